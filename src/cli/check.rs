@@ -1,0 +1,14 @@
+//! `snowdrift check FILE...`
+
+use std::path::PathBuf;
+
+pub fn run(files: &[PathBuf]) -> bool {
+    let mut ok = true;
+    for path in files {
+        match super::compile_file(path) {
+            Some((_, c)) => println!("{}", snowdrift::summary(&c.compiled)),
+            None => ok = false,
+        }
+    }
+    ok
+}

@@ -1,0 +1,76 @@
+//! Argument parsing and the subcommands. Each command returns an exit code:
+//! 0 on success, 1 when an effect or a run failed (diagnostics on stderr).
+
+mod build;
+mod check;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use snowdrift::codegen::targets::Target;
+
+#[derive(Parser)]
+#[command(
+    name = "snowdrift",
+    version,
+    about = "Compile and run GPU particle effects written as RON graphs"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Check effect files; print a summary line per valid effect.
+    Check {
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Write each pass's validated shader and the pass description.
+    Build {
+        file: PathBuf,
+        /// Directory for the outputs (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Shading languages to write (default: wgsl). Repeatable.
+        #[arg(long = "target", value_enum)]
+        targets: Vec<Target>,
+    },
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let ok = match cli.command {
+        Command::Check { files } => check::run(&files),
+        Command::Build { file, out, targets } => build::run(&file, &out, &targets),
+    };
+    if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
+
+/// Reads and compiles a file, printing diagnostics; `None` on failure.
+fn compile_file(path: &std::path::Path) -> Option<(snowdrift::SourceFile, snowdrift::Compilation)> {
+    let file = match snowdrift::SourceFile::read(path) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("{}: error: cannot read the file: {e}", path.display());
+            return None;
+        }
+    };
+    match snowdrift::compile(&file) {
+        Ok(c) => {
+            eprint!("{}", snowdrift::diag::render_all(&c.warnings, &file));
+            Some((file, c))
+        }
+        Err(diags) => {
+            eprint!("{}", snowdrift::diag::render_all(&diags, &file));
+            None
+        }
+    }
+}

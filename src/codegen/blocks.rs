@@ -1,0 +1,66 @@
+//! The hand-written WGSL building blocks under `shaders/`, compiled into
+//! the binary. A generated module includes only the blocks it uses.
+
+/// One `shaders/*.wgsl` file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Block {
+    Random,
+    Noise,
+    Shapes,
+    Spawn,
+    Math,
+    HeapBirth,
+    HeapDeath,
+    FreeListBirth,
+    FreeListDeath,
+}
+
+impl Block {
+    pub const ALL: [Block; 9] = [
+        Block::Random,
+        Block::Noise,
+        Block::Shapes,
+        Block::Spawn,
+        Block::Math,
+        Block::HeapBirth,
+        Block::HeapDeath,
+        Block::FreeListBirth,
+        Block::FreeListDeath,
+    ];
+
+    pub fn file(self) -> &'static str {
+        match self {
+            Block::Random => "random.wgsl",
+            Block::Noise => "noise.wgsl",
+            Block::Shapes => "shapes.wgsl",
+            Block::Spawn => "spawn.wgsl",
+            Block::Math => "math.wgsl",
+            Block::HeapBirth => "heap_birth.wgsl",
+            Block::HeapDeath => "heap_death.wgsl",
+            Block::FreeListBirth => "free_list_birth.wgsl",
+            Block::FreeListDeath => "free_list_death.wgsl",
+        }
+    }
+
+    pub fn source(self) -> &'static str {
+        match self {
+            Block::Random => include_str!("../../shaders/random.wgsl"),
+            Block::Noise => include_str!("../../shaders/noise.wgsl"),
+            Block::Shapes => include_str!("../../shaders/shapes.wgsl"),
+            Block::Spawn => include_str!("../../shaders/spawn.wgsl"),
+            Block::Math => include_str!("../../shaders/math.wgsl"),
+            Block::HeapBirth => include_str!("../../shaders/heap_birth.wgsl"),
+            Block::HeapDeath => include_str!("../../shaders/heap_death.wgsl"),
+            Block::FreeListBirth => include_str!("../../shaders/free_list_birth.wgsl"),
+            Block::FreeListDeath => include_str!("../../shaders/free_list_death.wgsl"),
+        }
+    }
+
+    /// Blocks this one calls into.
+    pub fn requires(self) -> &'static [Block] {
+        match self {
+            Block::Noise => &[Block::Random],
+            _ => &[],
+        }
+    }
+}

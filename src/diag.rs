@@ -1,0 +1,351 @@
+//! Diagnostics: source files, byte spans and the `file:line:col: error:` text.
+//!
+//! Every error the compiler reports about an author's file is a
+//! [`Diagnostic`] that carries the byte span of the offending text. The
+//! renderer prints the location line first (so editors and `grep` can jump
+//! to it), then the source line with a caret under the span, then notes:
+//!
+//! ```text
+//! pipelines/snow.ron:15:40: error: unknown node `wnd`
+//!    |
+//! 15 |         "air": Wind(velocity: Node("wnd"), coupling: 0.8),
+//!    |                                    ^^^^^ not a node of this effect
+//!    = help: did you mean `wind`?
+//! ```
+//!
+//! This module knows nothing about RON, the IR or naga; it only maps byte
+//! offsets to lines and renders text. Output is plain (no colour) so golden
+//! tests can compare it byte for byte.
+
+use std::fmt::{self, Write as _};
+use std::ops::Range;
+use std::path::Path;
+
+/// A half-open byte range into a [`SourceFile`]'s text.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
+pub struct Span {
+    pub start: u32,
+    pub end: u32,
+}
+
+impl Span {
+    pub fn new(start: usize, end: usize) -> Span {
+        Span {
+            start: start as u32,
+            end: end.max(start) as u32,
+        }
+    }
+
+    /// The smallest span that covers both.
+    pub fn join(self, other: Span) -> Span {
+        Span {
+            start: self.start.min(other.start),
+            end: self.end.max(other.end),
+        }
+    }
+
+    pub fn range(self) -> Range<usize> {
+        self.start as usize..self.end as usize
+    }
+
+    pub fn is_empty(self) -> bool {
+        self.start == self.end
+    }
+}
+
+/// The text of one effect file, with its name as the user gave it.
+#[derive(Clone, Debug)]
+pub struct SourceFile {
+    name: String,
+    text: String,
+    line_starts: Vec<usize>,
+}
+
+impl SourceFile {
+    pub fn new(name: impl Into<String>, text: impl Into<String>) -> SourceFile {
+        let text = text.into();
+        let line_starts = std::iter::once(0)
+            .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+            .collect();
+        SourceFile {
+            name: name.into(),
+            text,
+            line_starts,
+        }
+    }
+
+    /// Reads a file; the name shown in diagnostics is the path as given.
+    pub fn read(path: &Path) -> std::io::Result<SourceFile> {
+        let text = std::fs::read_to_string(path)?;
+        Ok(SourceFile::new(path.display().to_string(), text))
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    pub fn text(&self) -> &str {
+        &self.text
+    }
+
+    /// The text a span covers (empty if the span is out of range).
+    pub fn slice(&self, span: Span) -> &str {
+        self.text.get(span.range()).unwrap_or("")
+    }
+
+    /// 1-based line and column (in characters) of a byte offset.
+    pub fn line_col(&self, offset: usize) -> (usize, usize) {
+        let offset = offset.min(self.text.len());
+        let line = match self.line_starts.binary_search(&offset) {
+            Ok(i) => i,
+            Err(i) => i - 1,
+        };
+        let start = self.line_starts[line];
+        let col = self.text[start..floor_char_boundary(&self.text, offset)]
+            .chars()
+            .count();
+        (line + 1, col + 1)
+    }
+
+    /// The text of a 1-based line, without its line break.
+    pub fn line_text(&self, line: usize) -> &str {
+        let start = self.line_starts[line - 1];
+        let end = self
+            .line_starts
+            .get(line)
+            .copied()
+            .unwrap_or(self.text.len());
+        self.text[start..end].trim_end_matches(['\n', '\r'])
+    }
+}
+
+fn floor_char_boundary(s: &str, mut i: usize) -> usize {
+    while i > 0 && !s.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Severity {
+    Error,
+    Warning,
+}
+
+/// One message about a place in the author's file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Diagnostic {
+    pub severity: Severity,
+    pub message: String,
+    pub span: Span,
+    /// Short text printed after the carets.
+    pub label: String,
+    /// Secondary places ("first defined here").
+    pub related: Vec<(Span, String)>,
+    /// `= note:` and `= help:` lines.
+    pub notes: Vec<String>,
+}
+
+impl Diagnostic {
+    pub fn error(span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            severity: Severity::Error,
+            message: message.into(),
+            span,
+            label: String::new(),
+            related: Vec::new(),
+            notes: Vec::new(),
+        }
+    }
+
+    pub fn warning(span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic {
+            severity: Severity::Warning,
+            ..Diagnostic::error(span, message)
+        }
+    }
+
+    pub fn with_label(mut self, label: impl Into<String>) -> Diagnostic {
+        self.label = label.into();
+        self
+    }
+
+    pub fn with_related(mut self, span: Span, label: impl Into<String>) -> Diagnostic {
+        self.related.push((span, label.into()));
+        self
+    }
+
+    pub fn with_help(mut self, help: impl Into<String>) -> Diagnostic {
+        self.notes.push(format!("help: {}", help.into()));
+        self
+    }
+
+    pub fn with_note(mut self, note: impl Into<String>) -> Diagnostic {
+        self.notes.push(format!("note: {}", note.into()));
+        self
+    }
+
+    pub fn is_error(&self) -> bool {
+        self.severity == Severity::Error
+    }
+
+    /// Renders the diagnostic against the file it refers to.
+    pub fn render(&self, file: &SourceFile) -> String {
+        let mut out = String::new();
+        let (line, col) = file.line_col(self.span.start as usize);
+        let kind = match self.severity {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+        };
+        let _ = writeln!(
+            out,
+            "{}:{line}:{col}: {kind}: {}",
+            file.name(),
+            self.message
+        );
+        let mut places = vec![(self.span, self.label.as_str())];
+        places.extend(self.related.iter().map(|(s, l)| (*s, l.as_str())));
+        let width = places
+            .iter()
+            .map(|(s, _)| file.line_col(s.start as usize).0.to_string().len())
+            .max()
+            .unwrap_or(1);
+        let pad = " ".repeat(width);
+        let _ = writeln!(out, "{pad} |");
+        for (i, (span, label)) in places.iter().enumerate() {
+            if i > 0 {
+                let (l, c) = file.line_col(span.start as usize);
+                let _ = writeln!(out, "{pad} = {}:{l}:{c}:", file.name());
+            }
+            render_excerpt(&mut out, file, *span, label, width);
+        }
+        for note in &self.notes {
+            let _ = writeln!(out, "{pad} = {note}");
+        }
+        out
+    }
+}
+
+/// One source line with carets under the part of `span` on that line.
+fn render_excerpt(out: &mut String, file: &SourceFile, span: Span, label: &str, width: usize) {
+    let (line, col) = file.line_col(span.start as usize);
+    let text = file.line_text(line);
+    let (end_line, end_col) = file.line_col(span.end as usize);
+    let text_chars = text.chars().count();
+    let caret_end = if end_line == line {
+        end_col
+    } else {
+        text_chars + 1
+    };
+    let carets = caret_end.saturating_sub(col).max(1);
+    // Tabs keep their width in the caret line so the carets line up.
+    let lead: String = text
+        .chars()
+        .take(col - 1)
+        .map(|c| if c == '\t' { '\t' } else { ' ' })
+        .collect();
+    let _ = writeln!(out, "{line:>width$} | {text}");
+    let label = if label.is_empty() {
+        String::new()
+    } else {
+        format!(" {label}")
+    };
+    let _ = writeln!(out, "{:width$} | {lead}{}{label}", "", "^".repeat(carets));
+}
+
+/// Renders a list of diagnostics, errors and warnings in the order given.
+pub fn render_all(diags: &[Diagnostic], file: &SourceFile) -> String {
+    diags.iter().map(|d| d.render(file)).collect()
+}
+
+/// The names closest to `wanted` by edit distance, best first, for
+/// "did you mean" hints. Only names within a third of the length count.
+pub fn suggest<'a>(wanted: &str, names: impl IntoIterator<Item = &'a str>) -> Vec<&'a str> {
+    let limit = (wanted.chars().count() / 3).max(1);
+    let mut scored: Vec<(usize, &str)> = names
+        .into_iter()
+        .map(|n| (edit_distance(wanted, n), n))
+        .filter(|(d, _)| *d <= limit)
+        .collect();
+    scored.sort();
+    scored.dedup();
+    scored.into_iter().map(|(_, n)| n).collect()
+}
+
+/// Levenshtein distance over characters, case-insensitive for ASCII.
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let a: Vec<char> = a.chars().map(|c| c.to_ascii_lowercase()).collect();
+    let b: Vec<char> = b.chars().map(|c| c.to_ascii_lowercase()).collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    let mut cur = vec![0; b.len() + 1];
+    for i in 1..=a.len() {
+        cur[0] = i;
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            cur[j] = (prev[j] + 1).min(cur[j - 1] + 1).min(prev[j - 1] + cost);
+        }
+        std::mem::swap(&mut prev, &mut cur);
+    }
+    prev[b.len()]
+}
+
+/// A "did you mean" help line, or a list of what exists when nothing is close.
+pub fn name_help<'a>(
+    what: &str,
+    wanted: &str,
+    names: impl IntoIterator<Item = &'a str> + Clone,
+) -> String {
+    let close = suggest(wanted, names.clone());
+    if let Some(best) = close.first() {
+        return format!("did you mean `{best}`?");
+    }
+    let all: Vec<String> = names.into_iter().map(|n| format!("`{n}`")).collect();
+    if all.is_empty() {
+        format!("this effect declares no {what}")
+    } else {
+        format!("{what} that exist: {}", all.join(", "))
+    }
+}
+
+/// A failure that is not about a place in a file (I/O, device, limits).
+#[derive(Debug, thiserror::Error)]
+pub struct PlainError(pub String);
+
+impl fmt::Display for PlainError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_col_counts_characters_from_one() {
+        let f = SourceFile::new("x.ron", "ab\ncdé f\n");
+        assert_eq!(f.line_col(0), (1, 1));
+        assert_eq!(f.line_col(3), (2, 1));
+        // 'é' is two bytes; the column after it is 4.
+        assert_eq!(f.line_col(3 + "cdé".len()), (2, 4));
+    }
+
+    #[test]
+    fn render_points_at_the_span() {
+        let f = SourceFile::new("x.ron", "a: Node(\"wnd\"),\n");
+        let d = Diagnostic::error(Span::new(8, 13), "unknown node `wnd`")
+            .with_label("not a node")
+            .with_help("did you mean `wind`?");
+        assert_eq!(
+            d.render(&f),
+            "x.ron:1:9: error: unknown node `wnd`\n  |\n1 | a: Node(\"wnd\"),\n  |         ^^^^^ not a node\n  = help: did you mean `wind`?\n"
+        );
+    }
+
+    #[test]
+    fn suggestions_are_close_names_only() {
+        assert_eq!(suggest("wnd", ["wind", "gravity"]), vec!["wind"]);
+        assert!(suggest("zzzzzz", ["wind"]).is_empty());
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+    }
+}

@@ -1,0 +1,740 @@
+//! A RON parser that keeps the byte span of every value.
+//!
+//! The `ron` crate turns text straight into serde types and forgets where
+//! each value came from, so a wrong node name could only be reported at the
+//! start of the file. This parser reads the same syntax into a small tree of
+//! [`Value`]s, each with its [`Span`]; [`super::de`] then feeds that tree to
+//! serde, attaching the span of whatever value an error is about.
+//!
+//! Supported: comments (`//`, nested `/* */`), `#![enable(..)]` headers,
+//! booleans, integers (decimal, `0x`, `0o`, `0b`, `_` separators), floats
+//! (exponents, `inf`, `NaN`), strings (escapes, raw `r#".."#`), chars, unit
+//! `()`, tuples, anonymous and named structs, lists, maps and enum variants.
+
+use crate::diag::{Diagnostic, Span};
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Value {
+    pub kind: Kind,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Kind {
+    Bool(bool),
+    Int(i128),
+    Float(f64),
+    Str(String),
+    Char(char),
+    /// `()`
+    Unit,
+    /// A bare identifier: a unit variant, `None`.
+    Ident(String),
+    /// `[a, b]`
+    List(Vec<Value>),
+    /// `(a, b)`
+    Tuple(Vec<Value>),
+    /// `(a: 1, b: 2)`
+    Struct(Vec<Field>),
+    /// `{k: v}`
+    Map(Vec<(Value, Value)>),
+    /// `Name(..)`: a named struct, tuple struct or enum variant with data.
+    Named {
+        name: String,
+        name_span: Span,
+        body: Body,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Body {
+    Tuple(Vec<Value>),
+    Struct(Vec<Field>),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Field {
+    pub name: String,
+    pub name_span: Span,
+    pub value: Value,
+}
+
+impl Value {
+    /// Where an error about this value as a whole should point: the name of
+    /// a named value, else the value itself.
+    pub fn head(&self) -> Span {
+        match &self.kind {
+            Kind::Named { name_span, .. } => *name_span,
+            _ => self.span,
+        }
+    }
+
+    /// A short description for "expected X, found Y" messages.
+    pub fn describe(&self) -> String {
+        match &self.kind {
+            Kind::Bool(b) => format!("boolean `{b}`"),
+            Kind::Int(i) => format!("integer `{i}`"),
+            Kind::Float(f) => format!("number `{f}`"),
+            Kind::Str(s) => format!("string {s:?}"),
+            Kind::Char(c) => format!("character {c:?}"),
+            Kind::Unit => "`()`".into(),
+            Kind::Ident(i) => format!("`{i}`"),
+            Kind::List(_) => "a list `[..]`".into(),
+            Kind::Tuple(items) => format!("a tuple of {} values", items.len()),
+            Kind::Struct(_) => "a struct `(..: ..)`".into(),
+            Kind::Map(_) => "a map `{..}`".into(),
+            Kind::Named { name, .. } => format!("`{name}(..)`"),
+        }
+    }
+}
+
+/// Parses a whole RON document.
+pub fn parse(text: &str) -> Result<Value, Diagnostic> {
+    let mut p = Parser { text, pos: 0 };
+    p.skip_trivia()?;
+    p.skip_extensions()?;
+    let value = p.value()?;
+    p.skip_trivia()?;
+    if p.pos < text.len() {
+        let tok = p.token_span();
+        return Err(Diagnostic::error(
+            tok,
+            format!(
+                "unexpected `{}` after the end of the value",
+                &text[tok.range()]
+            ),
+        )
+        .with_label("the effect should end here"));
+    }
+    Ok(value)
+}
+
+struct Parser<'a> {
+    text: &'a str,
+    pos: usize,
+}
+
+type PResult<T> = Result<T, Diagnostic>;
+
+fn is_ident_start(c: char) -> bool {
+    c.is_ascii_alphabetic() || c == '_'
+}
+
+fn is_ident_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || c == '_'
+}
+
+impl<'a> Parser<'a> {
+    fn rest(&self) -> &'a str {
+        &self.text[self.pos..]
+    }
+
+    fn peek(&self) -> Option<char> {
+        self.rest().chars().next()
+    }
+
+    fn bump(&mut self) -> Option<char> {
+        let c = self.peek()?;
+        self.pos += c.len_utf8();
+        Some(c)
+    }
+
+    /// The span of the token at the cursor, for "unexpected X" errors.
+    fn token_span(&self) -> Span {
+        let rest = self.rest();
+        let mut chars = rest.char_indices();
+        let len = match chars.next() {
+            None => 0,
+            Some((_, c)) if is_ident_char(c) => rest
+                .find(|c: char| !is_ident_char(c) && c != '.')
+                .unwrap_or(rest.len()),
+            Some((_, c)) => c.len_utf8(),
+        };
+        Span::new(self.pos, self.pos + len)
+    }
+
+    fn found(&self) -> String {
+        match self.peek() {
+            None => "the end of the file".into(),
+            Some(_) => format!("`{}`", &self.text[self.token_span().range()]),
+        }
+    }
+
+    fn expected(&self, what: &str) -> Diagnostic {
+        let span = self.token_span();
+        Diagnostic::error(span, format!("expected {what}, found {}", self.found()))
+    }
+
+    fn skip_trivia(&mut self) -> PResult<()> {
+        loop {
+            let rest = self.rest();
+            if let Some(c) = rest.chars().next().filter(|c| c.is_whitespace()) {
+                self.pos += c.len_utf8();
+            } else if rest.starts_with("//") {
+                self.pos += rest.find('\n').unwrap_or(rest.len());
+            } else if rest.starts_with("/*") {
+                let start = self.pos;
+                self.pos += 2;
+                let mut depth = 1;
+                while depth > 0 {
+                    let rest = self.rest();
+                    if rest.is_empty() {
+                        return Err(Diagnostic::error(
+                            Span::new(start, start + 2),
+                            "unterminated block comment",
+                        )
+                        .with_label("this comment is never closed with `*/`"));
+                    } else if rest.starts_with("/*") {
+                        depth += 1;
+                        self.pos += 2;
+                    } else if rest.starts_with("*/") {
+                        depth -= 1;
+                        self.pos += 2;
+                    } else {
+                        self.bump();
+                    }
+                }
+            } else {
+                return Ok(());
+            }
+        }
+    }
+
+    /// `#![enable(implicit_some)]` headers: accepted and ignored, since this
+    /// reader always accepts both `Some(x)` and a bare `x` for optional values.
+    fn skip_extensions(&mut self) -> PResult<()> {
+        while self.rest().starts_with("#!") {
+            let start = self.pos;
+            match self.rest().find(']') {
+                Some(end) => self.pos += end + 1,
+                None => {
+                    return Err(Diagnostic::error(
+                        Span::new(start, start + 2),
+                        "unterminated `#![..]` attribute",
+                    ));
+                }
+            }
+            self.skip_trivia()?;
+        }
+        Ok(())
+    }
+
+    fn eat(&mut self, c: char) -> bool {
+        if self.peek() == Some(c) {
+            self.pos += c.len_utf8();
+            true
+        } else {
+            false
+        }
+    }
+
+    fn value(&mut self) -> PResult<Value> {
+        self.skip_trivia()?;
+        let start = self.pos;
+        let kind = match self.peek() {
+            None => return Err(self.expected("a value")),
+            Some('(') => return self.paren(start),
+            Some('[') => {
+                self.bump();
+                let items = self.items(']')?;
+                Kind::List(items)
+            }
+            Some('{') => {
+                self.bump();
+                Kind::Map(self.map_entries()?)
+            }
+            Some('"') => Kind::Str(self.string()?),
+            Some('\'') => Kind::Char(self.char_lit()?),
+            Some('r') if self.rest().starts_with("r\"") || self.rest().starts_with("r#") => {
+                Kind::Str(self.raw_string()?)
+            }
+            Some(c) if c.is_ascii_digit() || c == '-' || c == '+' || c == '.' => self.number()?,
+            Some(c) if is_ident_start(c) => {
+                let name = self.ident();
+                let name_span = Span::new(start, self.pos);
+                match name.as_str() {
+                    "true" => Kind::Bool(true),
+                    "false" => Kind::Bool(false),
+                    "inf" => Kind::Float(f64::INFINITY),
+                    "NaN" => Kind::Float(f64::NAN),
+                    _ => {
+                        let before = self.pos;
+                        self.skip_trivia()?;
+                        if self.peek() == Some('(') {
+                            let body = self.named_body()?;
+                            return Ok(Value {
+                                kind: Kind::Named {
+                                    name,
+                                    name_span,
+                                    body,
+                                },
+                                span: Span::new(start, self.pos),
+                            });
+                        }
+                        self.pos = before;
+                        Kind::Ident(name)
+                    }
+                }
+            }
+            Some(_) => return Err(self.expected("a value")),
+        };
+        Ok(Value {
+            kind,
+            span: Span::new(start, self.pos),
+        })
+    }
+
+    fn ident(&mut self) -> String {
+        let start = self.pos;
+        if self.rest().starts_with("r#") {
+            self.pos += 2;
+        }
+        while self.peek().is_some_and(is_ident_char) {
+            self.bump();
+        }
+        self.text[start..self.pos]
+            .trim_start_matches("r#")
+            .to_string()
+    }
+
+    /// After `(`: unit, anonymous struct or tuple.
+    fn paren(&mut self, start: usize) -> PResult<Value> {
+        self.bump();
+        self.skip_trivia()?;
+        if self.eat(')') {
+            return Ok(Value {
+                kind: Kind::Unit,
+                span: Span::new(start, self.pos),
+            });
+        }
+        let kind = if self.at_field() {
+            Kind::Struct(self.fields()?)
+        } else {
+            Kind::Tuple(self.items(')')?)
+        };
+        Ok(Value {
+            kind,
+            span: Span::new(start, self.pos),
+        })
+    }
+
+    fn named_body(&mut self) -> PResult<Body> {
+        self.bump(); // '('
+        self.skip_trivia()?;
+        if self.at_field() {
+            Ok(Body::Struct(self.fields()?))
+        } else {
+            Ok(Body::Tuple(self.items(')')?))
+        }
+    }
+
+    /// Whether the cursor is at `ident :` (but not `ident ::`).
+    fn at_field(&self) -> bool {
+        let rest = self.rest();
+        let Some(c) = rest.chars().next() else {
+            return false;
+        };
+        if !is_ident_start(c) {
+            return false;
+        }
+        let after = rest.trim_start_matches("r#");
+        let len = after
+            .find(|c: char| !is_ident_char(c))
+            .unwrap_or(after.len());
+        let mut tail = &after[len..];
+        loop {
+            tail = tail.trim_start();
+            if let Some(t) = tail.strip_prefix("//") {
+                tail = t.find('\n').map_or("", |i| &t[i..]);
+            } else {
+                break;
+            }
+        }
+        tail.starts_with(':') && !tail.starts_with("::")
+    }
+
+    fn fields(&mut self) -> PResult<Vec<Field>> {
+        let mut fields = Vec::new();
+        loop {
+            self.skip_trivia()?;
+            if self.eat(')') {
+                return Ok(fields);
+            }
+            if !self.peek().is_some_and(is_ident_start) {
+                return Err(self.expected("a field name or `)`"));
+            }
+            let start = self.pos;
+            let name = self.ident();
+            let name_span = Span::new(start, self.pos);
+            self.skip_trivia()?;
+            if !self.eat(':') {
+                return Err(self.expected(&format!("`:` after field `{name}`")));
+            }
+            let value = self.value()?;
+            fields.push(Field {
+                name,
+                name_span,
+                value,
+            });
+            self.skip_trivia()?;
+            if self.eat(')') {
+                return Ok(fields);
+            }
+            if !self.eat(',') {
+                return Err(self.expected("`,` or `)`"));
+            }
+        }
+    }
+
+    fn items(&mut self, close: char) -> PResult<Vec<Value>> {
+        let mut items = Vec::new();
+        loop {
+            self.skip_trivia()?;
+            if self.eat(close) {
+                return Ok(items);
+            }
+            items.push(self.value()?);
+            self.skip_trivia()?;
+            if self.eat(close) {
+                return Ok(items);
+            }
+            if !self.eat(',') {
+                return Err(self.expected(&format!("`,` or `{close}`")));
+            }
+        }
+    }
+
+    fn map_entries(&mut self) -> PResult<Vec<(Value, Value)>> {
+        let mut entries = Vec::new();
+        loop {
+            self.skip_trivia()?;
+            if self.eat('}') {
+                return Ok(entries);
+            }
+            let key = self.value()?;
+            self.skip_trivia()?;
+            if !self.eat(':') {
+                return Err(self.expected("`:` after the map key"));
+            }
+            let value = self.value()?;
+            entries.push((key, value));
+            self.skip_trivia()?;
+            if self.eat('}') {
+                return Ok(entries);
+            }
+            if !self.eat(',') {
+                return Err(self.expected("`,` or `}`"));
+            }
+        }
+    }
+
+    fn number(&mut self) -> PResult<Kind> {
+        let start = self.pos;
+        let negative = self.eat('-');
+        if !negative {
+            self.eat('+');
+        }
+        let rest = self.rest();
+        if rest.starts_with("inf") {
+            self.pos += 3;
+            return Ok(Kind::Float(if negative {
+                f64::NEG_INFINITY
+            } else {
+                f64::INFINITY
+            }));
+        }
+        if rest.starts_with("NaN") {
+            self.pos += 3;
+            return Ok(Kind::Float(f64::NAN));
+        }
+        let radix = if rest.starts_with("0x") {
+            16
+        } else if rest.starts_with("0o") {
+            8
+        } else if rest.starts_with("0b") {
+            2
+        } else {
+            10
+        };
+        if radix != 10 {
+            self.pos += 2;
+            let digits_start = self.pos;
+            while self.peek().is_some_and(|c| c.is_digit(radix) || c == '_') {
+                self.bump();
+            }
+            let digits: String = self.text[digits_start..self.pos].replace('_', "");
+            let span = Span::new(start, self.pos);
+            let v = i128::from_str_radix(&digits, radix)
+                .map_err(|_| Diagnostic::error(span, "this integer is not valid"))?;
+            return Ok(Kind::Int(if negative { -v } else { v }));
+        }
+        let mut is_float = false;
+        while let Some(c) = self.peek() {
+            if c.is_ascii_digit() || c == '_' {
+                self.bump();
+            } else if c == '.' && !is_float {
+                is_float = true;
+                self.bump();
+            } else if (c == 'e' || c == 'E') && self.pos > start {
+                is_float = true;
+                self.bump();
+                if !self.eat('-') {
+                    self.eat('+');
+                }
+            } else {
+                break;
+            }
+        }
+        if self.peek().is_some_and(is_ident_start) {
+            // `1.0f32`, `3x`: a number glued to letters.
+            while self.peek().is_some_and(is_ident_char) {
+                self.bump();
+            }
+            let span = Span::new(start, self.pos);
+            return Err(Diagnostic::error(
+                span,
+                format!("`{}` is not a number", &self.text[span.range()]),
+            ));
+        }
+        let span = Span::new(start, self.pos);
+        let text: String = self.text[span.range()].replace('_', "");
+        let bad = || Diagnostic::error(span, format!("`{}` is not a number", &text));
+        if text == "-" || text == "+" || text == "." || text.is_empty() {
+            return Err(self.expected_at(start, "a value"));
+        }
+        if is_float {
+            text.parse::<f64>().map(Kind::Float).map_err(|_| bad())
+        } else {
+            text.parse::<i128>().map(Kind::Int).map_err(|_| bad())
+        }
+    }
+
+    fn expected_at(&mut self, pos: usize, what: &str) -> Diagnostic {
+        self.pos = pos;
+        self.expected(what)
+    }
+
+    fn string(&mut self) -> PResult<String> {
+        let start = self.pos;
+        self.bump(); // '"'
+        let mut out = String::new();
+        loop {
+            let Some(c) = self.bump() else {
+                return Err(
+                    Diagnostic::error(Span::new(start, start + 1), "unterminated string")
+                        .with_label("this string is never closed"),
+                );
+            };
+            match c {
+                '"' => return Ok(out),
+                '\\' => out.push(self.escape()?),
+                c => out.push(c),
+            }
+        }
+    }
+
+    fn escape(&mut self) -> PResult<char> {
+        let at = self.pos - 1;
+        let bad = |p: &Self| Diagnostic::error(Span::new(at, p.pos), "unknown escape sequence");
+        Ok(match self.bump() {
+            Some('n') => '\n',
+            Some('t') => '\t',
+            Some('r') => '\r',
+            Some('0') => '\0',
+            Some('\\') => '\\',
+            Some('"') => '"',
+            Some('\'') => '\'',
+            Some('x') => {
+                let hex = self.rest().get(..2).unwrap_or("").to_string();
+                self.pos += hex.len();
+                u8::from_str_radix(&hex, 16)
+                    .ok()
+                    .filter(|b| b.is_ascii())
+                    .map(char::from)
+                    .ok_or_else(|| bad(self))?
+            }
+            Some('u') => {
+                if !self.eat('{') {
+                    return Err(bad(self));
+                }
+                let end = self.rest().find('}').ok_or_else(|| bad(self))?;
+                let hex = &self.rest()[..end];
+                let c = u32::from_str_radix(hex, 16)
+                    .ok()
+                    .and_then(char::from_u32)
+                    .ok_or_else(|| bad(self))?;
+                self.pos += end + 1;
+                c
+            }
+            _ => return Err(bad(self)),
+        })
+    }
+
+    fn raw_string(&mut self) -> PResult<String> {
+        let start = self.pos;
+        self.bump(); // 'r'
+        let mut hashes = 0;
+        while self.eat('#') {
+            hashes += 1;
+        }
+        if !self.eat('"') {
+            return Err(self.expected("`\"` to start a raw string"));
+        }
+        let close = format!("\"{}", "#".repeat(hashes));
+        match self.rest().find(&close) {
+            Some(end) => {
+                let s = self.rest()[..end].to_string();
+                self.pos += end + close.len();
+                Ok(s)
+            }
+            None => Err(
+                Diagnostic::error(Span::new(start, start + 1), "unterminated raw string")
+                    .with_label(format!("this string is never closed with `{close}`")),
+            ),
+        }
+    }
+
+    fn char_lit(&mut self) -> PResult<char> {
+        let start = self.pos;
+        self.bump();
+        let c = match self.bump() {
+            Some('\\') => self.escape()?,
+            Some(c) => c,
+            None => {
+                return Err(Diagnostic::error(
+                    Span::new(start, self.pos),
+                    "unterminated character",
+                ));
+            }
+        };
+        if !self.eat('\'') {
+            return Err(Diagnostic::error(
+                Span::new(start, self.pos),
+                "unterminated character",
+            ));
+        }
+        Ok(c)
+    }
+}
+
+/// Maps an offset inside a string literal's *content* to a byte offset in
+/// the file, walking escapes, so errors inside expression strings land on
+/// the right character. `literal` is the span of the literal, quotes included.
+pub fn string_content_offset(file_text: &str, literal: Span, content_offset: usize) -> usize {
+    let raw = &file_text[literal.range()];
+    let mut i = 0; // byte index in raw
+    // Skip the opening delimiter.
+    if raw.starts_with('r') {
+        i = raw.find('"').map_or(0, |q| q + 1);
+    } else if raw.starts_with('"') {
+        i = 1;
+    }
+    let is_raw = raw.starts_with('r');
+    let mut produced = 0; // bytes of content produced so far
+    let bytes = raw.as_bytes();
+    while produced < content_offset && i < raw.len() {
+        if !is_raw && bytes[i] == b'\\' {
+            // One escape produces one char; find its length in the raw text.
+            let esc_len = match bytes.get(i + 1) {
+                Some(b'x') => 4,
+                Some(b'u') => raw[i..].find('}').map_or(2, |e| e + 1),
+                _ => 2,
+            };
+            let produced_char =
+                crate::effect::tree::decode_escape_len(&raw[i..i + esc_len.min(raw.len() - i)]);
+            produced += produced_char;
+            i += esc_len;
+        } else {
+            let c = raw[i..].chars().next().unwrap_or(' ');
+            produced += c.len_utf8();
+            i += c.len_utf8();
+        }
+    }
+    literal.start as usize + i
+}
+
+/// The UTF-8 length of the char an escape sequence stands for.
+fn decode_escape_len(esc: &str) -> usize {
+    let mut p = Parser { text: esc, pos: 1 };
+    p.escape().map(|c| c.len_utf8()).unwrap_or(1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn kind(text: &str) -> Kind {
+        parse(text).unwrap().kind
+    }
+
+    #[test]
+    fn parses_the_value_forms() {
+        assert_eq!(kind("true"), Kind::Bool(true));
+        assert_eq!(kind("-12"), Kind::Int(-12));
+        assert_eq!(kind("0x1F"), Kind::Int(31));
+        assert_eq!(kind("1_000"), Kind::Int(1000));
+        assert_eq!(kind("2.5e1"), Kind::Float(25.0));
+        assert_eq!(kind("-inf"), Kind::Float(f64::NEG_INFINITY));
+        assert!(matches!(kind("NaN"), Kind::Float(f) if f.is_nan()));
+        assert_eq!(kind("\"a\\n\\u{e9}\""), Kind::Str("a\né".into()));
+        assert_eq!(kind("r#\"say \"hi\"\"#"), Kind::Str("say \"hi\"".into()));
+        assert_eq!(kind("()"), Kind::Unit);
+        assert_eq!(kind("None"), Kind::Ident("None".into()));
+        assert!(matches!(kind("(1, 2,)"), Kind::Tuple(v) if v.len() == 2));
+        assert!(matches!(kind("(a: 1, b: 2)"), Kind::Struct(v) if v.len() == 2));
+        assert!(matches!(kind("[1, /* c */ 2] // tail"), Kind::List(v) if v.len() == 2));
+        assert!(matches!(kind("{\"a\": 1}"), Kind::Map(v) if v.len() == 1));
+        assert!(matches!(
+            kind("#![enable(implicit_some)]\nX(a: 1)"),
+            Kind::Named {
+                body: Body::Struct(_),
+                ..
+            }
+        ));
+        assert!(matches!(
+            kind("Some(3)"),
+            Kind::Named {
+                body: Body::Tuple(_),
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn spans_cover_the_value() {
+        let text = "Effect(name: \"x\", rate: 1.5)";
+        let v = parse(text).unwrap();
+        let Kind::Named {
+            body: Body::Struct(fields),
+            name_span,
+            ..
+        } = v.kind
+        else {
+            panic!("not a named struct")
+        };
+        assert_eq!(&text[name_span.range()], "Effect");
+        assert_eq!(&text[fields[1].name_span.range()], "rate");
+        assert_eq!(&text[fields[1].value.span.range()], "1.5");
+    }
+
+    #[test]
+    fn syntax_errors_point_at_the_token() {
+        let e = parse("(a: 1 b: 2)").unwrap_err();
+        assert_eq!(e.message, "expected `,` or `)`, found `b`");
+        assert_eq!(e.span, Span::new(6, 7));
+        let e = parse("[1, 2").unwrap_err();
+        assert_eq!(e.message, "expected `,` or `]`, found the end of the file");
+        assert!(parse("\"abc").is_err());
+        assert!(parse("1.0f32").is_err());
+        assert!(parse("/* open").is_err());
+    }
+
+    #[test]
+    fn string_offsets_map_through_escapes() {
+        let text = r#"x: "a\"bc""#;
+        let lit = Span::new(3, text.len());
+        // content is a"bc; offset 2 ('b') sits after the two-byte escape.
+        assert_eq!(string_content_offset(text, lit, 2), 7);
+        assert_eq!(&text[7..8], "b");
+    }
+}
