@@ -22,6 +22,7 @@ pub mod diag;
 pub mod effect;
 pub mod io;
 pub mod ir;
+pub mod runtime;
 
 pub use codegen::Compiled;
 pub use diag::{Diagnostic, SourceFile};

@@ -3,6 +3,7 @@
 
 mod build;
 mod check;
+mod run;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -10,6 +11,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use snowdrift::codegen::targets::Target;
+use snowdrift::runtime::Backend;
 
 #[derive(Parser)]
 #[command(
@@ -39,6 +41,37 @@ enum Command {
         #[arg(long = "target", value_enum)]
         targets: Vec<Target>,
     },
+    /// Simulate an effect headless.
+    Run {
+        file: PathBuf,
+        /// Steps to simulate.
+        #[arg(long, default_value_t = 600)]
+        frames: u32,
+        /// Seconds per step (default: the effect's time_step).
+        #[arg(long)]
+        dt: Option<f32>,
+        /// Random seed (default: the effect's seed).
+        #[arg(long)]
+        seed: Option<u32>,
+        /// Set a parameter: NAME=VALUE or NAME=X,Y,Z. Repeatable.
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// Write the live particles at the end as CSV.
+        #[arg(long)]
+        dump: Option<PathBuf>,
+        /// Print per-frame live, spawned, died and dropped counts.
+        #[arg(long)]
+        stats: bool,
+        /// Print the commands of the first frames.
+        #[arg(long)]
+        print_schedule: bool,
+        /// Graphics API to use.
+        #[arg(long, value_enum, default_value_t = Backend::Vulkan)]
+        backend: Backend,
+        /// Say which adapter runs the effect.
+        #[arg(short, long)]
+        verbose: bool,
+    },
 }
 
 pub fn main() -> ExitCode {
@@ -46,6 +79,29 @@ pub fn main() -> ExitCode {
     let ok = match cli.command {
         Command::Check { files } => check::run(&files),
         Command::Build { file, out, targets } => build::run(&file, &out, &targets),
+        Command::Run {
+            file,
+            frames,
+            dt,
+            seed,
+            set,
+            dump,
+            stats,
+            print_schedule,
+            backend,
+            verbose,
+        } => run::run(&run::RunArgs {
+            file,
+            frames,
+            dt,
+            seed,
+            set,
+            dump,
+            stats,
+            print_schedule,
+            backend,
+            verbose,
+        }),
     };
     if ok {
         ExitCode::SUCCESS

@@ -48,6 +48,14 @@ pub struct Compiled {
 }
 
 impl Compiled {
+    /// The same effect with another random seed (the seed is a uniform, so
+    /// no shader changes).
+    pub fn with_seed(mut self, seed: u32) -> Compiled {
+        self.ir.seed = seed;
+        self.desc.seed = seed;
+        self
+    }
+
     pub fn pass(&self, name: &str) -> Option<&CompiledPass> {
         self.passes.iter().find(|p| p.desc.name == name)
     }

@@ -1,0 +1,152 @@
+//! The device: a headless context that picks the best adapter, or an app's
+//! own `wgpu::Device` and `Queue`.
+
+use std::sync::{Arc, Mutex};
+
+use super::RuntimeError;
+
+/// Which graphics API to look for adapters on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Backend {
+    /// Vulkan (Mesa lavapipe runs it on the CPU when there is no GPU).
+    #[default]
+    Vulkan,
+    /// OpenGL / GLES.
+    Gl,
+    /// Metal (macOS).
+    Metal,
+    /// Direct3D 12 (Windows).
+    Dx12,
+    /// Whatever the platform offers.
+    Any,
+}
+
+impl Backend {
+    fn backends(self) -> wgpu::Backends {
+        match self {
+            Backend::Vulkan => wgpu::Backends::VULKAN,
+            Backend::Gl => wgpu::Backends::GL,
+            Backend::Metal => wgpu::Backends::METAL,
+            Backend::Dx12 => wgpu::Backends::DX12,
+            Backend::Any => wgpu::Backends::all(),
+        }
+    }
+}
+
+/// A device and queue to run effects on, with what is known about them.
+#[derive(Clone)]
+pub struct Gpu {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    /// `None` when the app handed us its device.
+    pub adapter: Option<wgpu::AdapterInfo>,
+    /// The first GPU error seen, kept so a run can fail with a message
+    /// instead of a panic.
+    errors: Arc<Mutex<Option<String>>>,
+}
+
+impl std::fmt::Debug for Gpu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Gpu")
+            .field("adapter", &self.adapter_name())
+            .finish()
+    }
+}
+
+/// Prefer real GPUs, then virtual ones, then CPU rasterisers like lavapipe.
+fn rank(t: wgpu::DeviceType) -> u8 {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Cpu => 3,
+        wgpu::DeviceType::Other => 4,
+    }
+}
+
+impl Gpu {
+    /// Opens the best adapter of `backend` with its full limits.
+    pub fn headless(backend: Backend) -> Result<Gpu, RuntimeError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = backend.backends();
+        let instance = wgpu::Instance::new(desc);
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(backend.backends()));
+        adapters.sort_by_key(|a| rank(a.get_info().device_type));
+        let Some(adapter) = adapters.into_iter().next() else {
+            return Err(RuntimeError::NoAdapter {
+                backend: format!("{backend:?}"),
+            });
+        };
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("snowdrift"),
+            required_features: wgpu::Features::empty(),
+            required_limits: limits,
+            ..Default::default()
+        }))
+        .map_err(|e| RuntimeError::Device {
+            adapter: info.name.clone(),
+            message: e.to_string(),
+        })?;
+        Ok(Gpu::wrap(device, queue, Some(info)))
+    }
+
+    /// Uses an app's own device and queue (its limits decide capacities).
+    pub fn from_device(device: wgpu::Device, queue: wgpu::Queue) -> Gpu {
+        Gpu::wrap(device, queue, None)
+    }
+
+    fn wrap(device: wgpu::Device, queue: wgpu::Queue, adapter: Option<wgpu::AdapterInfo>) -> Gpu {
+        let errors = Arc::new(Mutex::new(None));
+        let sink = errors.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            let mut slot = sink.lock().unwrap_or_else(|p| p.into_inner());
+            slot.get_or_insert_with(|| e.to_string());
+        }));
+        Gpu {
+            device,
+            queue,
+            adapter,
+            errors,
+        }
+    }
+
+    /// "name (backend, driver)" for `-v` and benchmark reports.
+    pub fn adapter_name(&self) -> String {
+        match &self.adapter {
+            Some(i) => format!(
+                "{} ({:?}, {:?}, {} {})",
+                i.name, i.device_type, i.backend, i.driver, i.driver_info
+            ),
+            None => "the application's device".into(),
+        }
+    }
+
+    /// Whether the adapter runs on the CPU (lavapipe, llvmpipe, WARP).
+    pub fn is_cpu(&self) -> bool {
+        self.adapter
+            .as_ref()
+            .is_some_and(|i| i.device_type == wgpu::DeviceType::Cpu)
+    }
+
+    /// Fails with the first GPU error seen since the device opened.
+    pub fn check(&self) -> Result<(), RuntimeError> {
+        let slot = self.errors.lock().unwrap_or_else(|p| p.into_inner());
+        match slot.as_ref() {
+            Some(e) => Err(RuntimeError::Gpu(e.clone())),
+            None => Ok(()),
+        }
+    }
+
+    /// Blocks until the GPU has finished all submitted work.
+    pub fn wait(&self) -> Result<(), RuntimeError> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
+        self.check()
+    }
+}
