@@ -34,12 +34,52 @@ pub struct Compilation {
     pub warnings: Vec<Diagnostic>,
 }
 
+/// Settings that replace the file's own, as if the author had written them
+/// (the command line's `--capacity`, benchmarks, tests). A value that is out
+/// of range is reported at the setting it replaces.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    pub capacity: Option<u32>,
+    pub seed: Option<u32>,
+    pub allocator: Option<effect::Allocator>,
+    pub passes: Option<effect::PassLayout>,
+    pub integrate: Option<effect::Integrator>,
+}
+
+impl Overrides {
+    fn apply(&self, e: &mut effect::Effect) {
+        let at = e.capacity.span;
+        let set = |v| Some(effect::Spanned::new(v, at));
+        if let Some(c) = self.capacity {
+            e.capacity = effect::Spanned::new(c as i64, at);
+        }
+        if let Some(s) = self.seed {
+            e.seed = set(s as i64);
+        }
+        if let Some(a) = self.allocator {
+            e.allocator = Some(effect::Spanned::new(a, at));
+        }
+        if let Some(p) = self.passes {
+            e.passes = Some(effect::Spanned::new(p, at));
+        }
+        if let Some(i) = self.integrate {
+            e.integrate = Some(effect::Spanned::new(i, at));
+        }
+    }
+}
+
 /// RON text to validated passes: parse, lower, generate, validate.
 ///
 /// On failure returns every diagnostic found (warnings included), each
 /// pointing into `file`; render them with [`diag::render_all`].
 pub fn compile(file: &SourceFile) -> Result<Compilation, Vec<Diagnostic>> {
-    let effect = effect::parse(file).map_err(|d| vec![d])?;
+    compile_with(file, &Overrides::default())
+}
+
+/// [`compile`] with some of the file's settings replaced.
+pub fn compile_with(file: &SourceFile, overrides: &Overrides) -> Result<Compilation, Vec<Diagnostic>> {
+    let mut effect = effect::parse(file).map_err(|d| vec![d])?;
+    overrides.apply(&mut effect);
     let (ir, warnings) = ir::lower(&effect, file)?;
     let compiled = codegen::generate(&ir)?;
     Ok(Compilation { compiled, warnings })

@@ -748,6 +748,61 @@ impl Simulation {
         Ok(())
     }
 
+    /// Benchmarks only: runs the per-particle passes `steps` times over
+    /// the live range in one submission, without births or readbacks, and
+    /// returns the wall time from submit to completion.
+    pub fn time_updates(&mut self, steps: u32) -> Result<std::time::Duration, RuntimeError> {
+        self.finish()?;
+        let desc = &self.compiled.desc;
+        let range = self.draw_range();
+        let input = StepInput {
+            step: self.step,
+            time: self.time as f32,
+            dt: self.dt_prev,
+            range,
+            spawn_total: 0,
+            current: self.current,
+            params_dirty: false,
+        };
+        let starts = vec![(0, 0); desc.emitters.len()];
+        self.write_globals(&input, self.dt_prev, &starts);
+        let plan = plan_step(desc, &input);
+        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            let mut current = self.current;
+            for _ in 0..steps {
+                for cmd in &plan {
+                    match cmd {
+                        Command::Dispatch { pass: i, size, .. } => {
+                            let p = &self.passes[*i];
+                            pass.set_pipeline(&p.pipeline);
+                            pass.set_bind_group(0, &p.groups[current.index()], &[]);
+                            match size {
+                                Size::Invocations(n) => {
+                                    let (x, y) = workgroups(&self.gpu, *n, p.workgroup);
+                                    pass.dispatch_workgroups(x, y, 1);
+                                }
+                                Size::Indirect => {
+                                    let ind = self.buf.indirect.as_ref().expect("GPU free list has an indirect buffer");
+                                    pass.dispatch_workgroups_indirect(ind, 0);
+                                }
+                            }
+                        }
+                        Command::Swap { current: c } => current = *c,
+                        _ => {}
+                    }
+                }
+            }
+            self.current = current;
+        }
+        self.gpu.wait()?;
+        let start = std::time::Instant::now();
+        self.gpu.queue.submit([enc.finish()]);
+        self.gpu.wait()?;
+        Ok(start.elapsed())
+    }
+
     /// The CPU heap, for tests of slot packing.
     pub fn heap(&self) -> Option<&CpuHeap> {
         self.heap.as_ref()
