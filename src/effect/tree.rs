@@ -376,12 +376,13 @@ impl<'a> Parser<'a> {
                 name_span,
                 value,
             });
+            let value_end = self.pos;
             self.skip_trivia()?;
             if self.eat(')') {
                 return Ok(fields);
             }
             if !self.eat(',') {
-                return Err(self.expected("`,` or `)`"));
+                return Err(self.missing_comma(value_end, ")"));
             }
         }
     }
@@ -394,12 +395,13 @@ impl<'a> Parser<'a> {
                 return Ok(items);
             }
             items.push(self.value()?);
+            let value_end = self.pos;
             self.skip_trivia()?;
             if self.eat(close) {
                 return Ok(items);
             }
             if !self.eat(',') {
-                return Err(self.expected(&format!("`,` or `{close}`")));
+                return Err(self.missing_comma(value_end, &close.to_string()));
             }
         }
     }
@@ -418,13 +420,25 @@ impl<'a> Parser<'a> {
             }
             let value = self.value()?;
             entries.push((key, value));
+            let value_end = self.pos;
             self.skip_trivia()?;
             if self.eat('}') {
                 return Ok(entries);
             }
             if !self.eat(',') {
-                return Err(self.expected("`,` or `}`"));
+                return Err(self.missing_comma(value_end, "}"));
             }
+        }
+    }
+
+    /// "expected `,` or `)`", with a hint at the end of the value before
+    /// when the next token sits on a later line (a forgotten comma).
+    fn missing_comma(&self, value_end: usize, close: &str) -> Diagnostic {
+        let d = self.expected(&format!("`,` or `{close}`"));
+        if self.text[value_end..self.pos].contains('\n') {
+            d.with_related(Span::new(value_end, value_end), "a `,` may be missing here")
+        } else {
+            d
         }
     }
 

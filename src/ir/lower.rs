@@ -21,7 +21,12 @@ pub fn lower(
     let mut l = Lowerer::new(file);
     let effect = l.effect(src);
     let mut diags = l.diags;
-    diags.sort_by_key(|d| (d.span.start, !d.is_error()));
+    // With errors present, "not used" warnings are mostly their echoes
+    // (a misspelt reference leaves its target unused): keep errors only.
+    if diags.iter().any(Diagnostic::is_error) {
+        diags.retain(Diagnostic::is_error);
+    }
+    diags.sort_by_key(|d| d.span.start);
     match effect {
         Some(e) if !diags.iter().any(Diagnostic::is_error) => Ok((e, diags)),
         _ => Err(diags),
