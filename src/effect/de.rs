@@ -28,6 +28,15 @@ impl DeError {
         self
     }
 
+    /// serde calls a name or `Name(..)` where another type was expected
+    /// "enum"; say what was written instead.
+    fn found_enum(mut self, v: &Value) -> DeError {
+        if let Some(head) = self.message.strip_suffix(", found enum") {
+            self.message = format!("{head}, found {}", v.describe());
+        }
+        self
+    }
+
     pub fn into_diagnostic(self) -> Diagnostic {
         let mut d = Diagnostic::error(self.span.unwrap_or_default(), self.message);
         if let Some(h) = self.help {
@@ -63,7 +72,23 @@ impl de::Error for DeError {
     }
 
     fn invalid_type(unexp: de::Unexpected, exp: &dyn de::Expected) -> Self {
+        // serde names Rust types (`i64`, `floating point`); an author
+        // thinks of integers and numbers.
+        let exp = match exp.to_string().as_str() {
+            "i8" | "i16" | "i32" | "i64" | "u8" | "u16" | "u32" | "u64" => "an integer".to_string(),
+            "f32" | "f64" => "a number".to_string(),
+            other => other.to_string(),
+        };
+        let unexp = match unexp {
+            de::Unexpected::Float(f) => format!("number `{f:?}`"),
+            other => other.to_string(),
+        };
         Self::custom(format_args!("expected {exp}, found {unexp}"))
+    }
+
+    fn invalid_length(len: usize, exp: &dyn de::Expected) -> Self {
+        let s = if len == 1 { "" } else { "s" };
+        Self::custom(format_args!("expected {exp}, found {len} value{s}"))
     }
 
     fn unknown_variant(variant: &str, expected: &'static [&'static str]) -> Self {
@@ -136,7 +161,7 @@ impl<'de> de::Deserializer<'de> for ValueDe<'_> {
                 } else if let Ok(u) = u64::try_from(*i) {
                     visitor.visit_u64(u)
                 } else {
-                    visitor.visit_i128(*i)
+                    return Err(DeError::custom(format!("integer `{i}` is too large")).at(v.span));
                 }
             }
             Kind::Float(f) => visitor.visit_f64(*f),
@@ -144,7 +169,9 @@ impl<'de> de::Deserializer<'de> for ValueDe<'_> {
             Kind::Char(c) => visitor.visit_char(*c),
             Kind::Unit => visitor.visit_unit(),
             Kind::Ident(i) if i == "None" => visitor.visit_none(),
-            Kind::Ident(_) => visitor.visit_enum(EnumDe { value: v }),
+            Kind::Ident(_) => visitor
+                .visit_enum(EnumDe { value: v })
+                .map_err(|e| e.found_enum(v)),
             Kind::List(items) | Kind::Tuple(items) => visitor.visit_seq(SeqDe::new(items)),
             Kind::Struct(fields) => visitor.visit_map(FieldsDe::new(fields)),
             Kind::Map(entries) => visitor.visit_map(MapDe::new(entries)),
@@ -153,7 +180,9 @@ impl<'de> de::Deserializer<'de> for ValueDe<'_> {
                 body: Body::Tuple(items),
                 ..
             } if name == "Some" && items.len() == 1 => visitor.visit_some(ValueDe(&items[0])),
-            Kind::Named { .. } => visitor.visit_enum(EnumDe { value: v }),
+            Kind::Named { .. } => visitor
+                .visit_enum(EnumDe { value: v })
+                .map_err(|e| e.found_enum(v)),
         };
         r.map_err(|e| e.at(v.head()))
     }
@@ -312,11 +341,28 @@ impl<'de> de::Deserializer<'de> for ValueDe<'_> {
                 .visit_enum(EnumDe { value: v })
                 .map_err(|e| e.at(v.head())),
             _ => Err(DeError {
-                message: format!("expected a `{name}`, found {}", v.describe()),
+                message: format!("expected {}, found {}", type_words(name), v.describe()),
                 help: Some(format!("write one of {}", one_of(variants))),
                 span: Some(v.head()),
             }),
         }
+    }
+
+    fn deserialize_str<V: Visitor<'de>>(self, visitor: V) -> R<V::Value> {
+        let v = self.0;
+        match &v.kind {
+            Kind::Str(s) => visitor.visit_str(s).map_err(|e: DeError| e.at(v.span)),
+            Kind::Ident(name) => Err(DeError {
+                message: format!("expected a string, found `{name}`"),
+                help: Some(format!("names are written in quotes: `\"{name}\"`")),
+                span: Some(v.span),
+            }),
+            _ => Err(invalid(v, "a string")),
+        }
+    }
+
+    fn deserialize_string<V: Visitor<'de>>(self, visitor: V) -> R<V::Value> {
+        self.deserialize_str(visitor)
     }
 
     fn deserialize_identifier<V: Visitor<'de>>(self, visitor: V) -> R<V::Value> {
@@ -334,9 +380,26 @@ impl<'de> de::Deserializer<'de> for ValueDe<'_> {
     }
 
     serde::forward_to_deserialize_any! {
-        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string
+        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char
         bytes byte_buf
     }
+}
+
+/// `KillRule` -> "a kill rule": a type name as an author would say it.
+fn type_words(name: &str) -> String {
+    let mut words = String::new();
+    for c in name.chars() {
+        if c.is_ascii_uppercase() && !words.is_empty() {
+            words.push(' ');
+        }
+        words.push(c.to_ascii_lowercase());
+    }
+    let article = if words.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    };
+    format!("{article} {words}")
 }
 
 fn wrong_name(expected: &str, found: &str, span: Span) -> DeError {

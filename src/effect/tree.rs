@@ -74,7 +74,7 @@ impl Value {
         match &self.kind {
             Kind::Bool(b) => format!("boolean `{b}`"),
             Kind::Int(i) => format!("integer `{i}`"),
-            Kind::Float(f) => format!("number `{f}`"),
+            Kind::Float(f) => format!("number `{f:?}`"),
             Kind::Str(s) => format!("string {s:?}"),
             Kind::Char(c) => format!("character {c:?}"),
             Kind::Unit => "`()`".into(),
@@ -90,7 +90,11 @@ impl Value {
 
 /// Parses a whole RON document.
 pub fn parse(text: &str) -> Result<Value, Diagnostic> {
-    let mut p = Parser { text, pos: 0 };
+    let mut p = Parser {
+        text,
+        pos: 0,
+        depth: 0,
+    };
     p.skip_trivia()?;
     p.skip_extensions()?;
     let value = p.value()?;
@@ -112,7 +116,13 @@ pub fn parse(text: &str) -> Result<Value, Diagnostic> {
 struct Parser<'a> {
     text: &'a str,
     pos: usize,
+    /// Brackets open at the cursor.
+    depth: u32,
 }
+
+/// Deeper nesting than this is refused rather than risking the stack
+/// (a real effect nests a handful of levels).
+const MAX_DEPTH: u32 = 64;
 
 type PResult<T> = Result<T, Diagnostic>;
 
@@ -148,6 +158,11 @@ impl<'a> Parser<'a> {
             Some((_, c)) if is_ident_char(c) => rest
                 .find(|c: char| !is_ident_char(c) && c != '.')
                 .unwrap_or(rest.len()),
+            // A string on one line is one token: `found "size"`, not `found "`.
+            Some((_, '"')) => rest[1..]
+                .find(['"', '\n'])
+                .filter(|&i| rest.as_bytes()[i + 1] == b'"')
+                .map_or(1, |i| i + 2),
             Some((_, c)) => c.len_utf8(),
         };
         Span::new(self.pos, self.pos + len)
@@ -230,18 +245,31 @@ impl<'a> Parser<'a> {
 
     fn value(&mut self) -> PResult<Value> {
         self.skip_trivia()?;
+        if self.depth >= MAX_DEPTH {
+            return Err(
+                Diagnostic::error(self.token_span(), "the effect is nested too deeply")
+                    .with_label(format!("more than {MAX_DEPTH} levels of brackets")),
+            );
+        }
+        self.depth += 1;
+        let v = self.value_inner();
+        self.depth -= 1;
+        v
+    }
+
+    fn value_inner(&mut self) -> PResult<Value> {
         let start = self.pos;
         let kind = match self.peek() {
             None => return Err(self.expected("a value")),
             Some('(') => return self.paren(start),
             Some('[') => {
                 self.bump();
-                let items = self.items(']')?;
+                let items = self.items(start, ']')?;
                 Kind::List(items)
             }
             Some('{') => {
                 self.bump();
-                Kind::Map(self.map_entries()?)
+                Kind::Map(self.map_entries(start)?)
             }
             Some('"') => Kind::Str(self.string()?),
             Some('\'') => Kind::Char(self.char_lit()?),
@@ -308,9 +336,9 @@ impl<'a> Parser<'a> {
             });
         }
         let kind = if self.at_field() {
-            Kind::Struct(self.fields()?)
+            Kind::Struct(self.fields(start)?)
         } else {
-            Kind::Tuple(self.items(')')?)
+            Kind::Tuple(self.items(start, ')')?)
         };
         Ok(Value {
             kind,
@@ -319,12 +347,13 @@ impl<'a> Parser<'a> {
     }
 
     fn named_body(&mut self) -> PResult<Body> {
+        let open = self.pos;
         self.bump(); // '('
         self.skip_trivia()?;
         if self.at_field() {
-            Ok(Body::Struct(self.fields()?))
+            Ok(Body::Struct(self.fields(open)?))
         } else {
-            Ok(Body::Tuple(self.items(')')?))
+            Ok(Body::Tuple(self.items(open, ')')?))
         }
     }
 
@@ -353,19 +382,27 @@ impl<'a> Parser<'a> {
         tail.starts_with(':') && !tail.starts_with("::")
     }
 
-    fn fields(&mut self) -> PResult<Vec<Field>> {
-        let mut fields = Vec::new();
+    /// The fields of a struct whose `(` is at `open`.
+    fn fields(&mut self, open: usize) -> PResult<Vec<Field>> {
+        let mut fields: Vec<Field> = Vec::new();
         loop {
             self.skip_trivia()?;
             if self.eat(')') {
                 return Ok(fields);
             }
             if !self.peek().is_some_and(is_ident_start) {
-                return Err(self.expected("a field name or `)`"));
+                let d = self.expected("a field name or `)`");
+                return Err(self.unclosed(d, open, ")"));
             }
             let start = self.pos;
             let name = self.ident();
             let name_span = Span::new(start, self.pos);
+            if let Some(first) = fields.iter().find(|f| f.name == name) {
+                return Err(
+                    Diagnostic::error(name_span, format!("field `{name}` is given twice"))
+                        .with_related(first.name_span, "first given here"),
+                );
+            }
             self.skip_trivia()?;
             if !self.eat(':') {
                 return Err(self.expected(&format!("`:` after field `{name}`")));
@@ -376,42 +413,52 @@ impl<'a> Parser<'a> {
                 name_span,
                 value,
             });
-            let value_end = self.pos;
             self.skip_trivia()?;
             if self.eat(')') {
                 return Ok(fields);
             }
             if !self.eat(',') {
-                return Err(self.missing_comma(value_end, ")"));
+                let prev = &fields[fields.len() - 1].value;
+                return Err(self.missing_comma(prev, open, ")"));
             }
         }
     }
 
-    fn items(&mut self, close: char) -> PResult<Vec<Value>> {
+    /// The items of a list or tuple whose bracket is at `open`.
+    fn items(&mut self, open: usize, close: char) -> PResult<Vec<Value>> {
+        let close_str = close.to_string();
         let mut items = Vec::new();
         loop {
             self.skip_trivia()?;
             if self.eat(close) {
                 return Ok(items);
             }
+            if self.peek().is_none() {
+                let d = self.expected(&format!("a value or `{close}`"));
+                return Err(self.unclosed(d, open, &close_str));
+            }
             items.push(self.value()?);
-            let value_end = self.pos;
             self.skip_trivia()?;
             if self.eat(close) {
                 return Ok(items);
             }
             if !self.eat(',') {
-                return Err(self.missing_comma(value_end, &close.to_string()));
+                return Err(self.missing_comma(&items[items.len() - 1], open, &close_str));
             }
         }
     }
 
-    fn map_entries(&mut self) -> PResult<Vec<(Value, Value)>> {
-        let mut entries = Vec::new();
+    /// The entries of a map whose `{` is at `open`.
+    fn map_entries(&mut self, open: usize) -> PResult<Vec<(Value, Value)>> {
+        let mut entries: Vec<(Value, Value)> = Vec::new();
         loop {
             self.skip_trivia()?;
             if self.eat('}') {
                 return Ok(entries);
+            }
+            if self.peek().is_none() {
+                let d = self.expected("a map key or `}`");
+                return Err(self.unclosed(d, open, "}"));
             }
             let key = self.value()?;
             self.skip_trivia()?;
@@ -420,25 +467,51 @@ impl<'a> Parser<'a> {
             }
             let value = self.value()?;
             entries.push((key, value));
-            let value_end = self.pos;
             self.skip_trivia()?;
             if self.eat('}') {
                 return Ok(entries);
             }
             if !self.eat(',') {
-                return Err(self.missing_comma(value_end, "}"));
+                return Err(self.missing_comma(&entries[entries.len() - 1].1, open, "}"));
             }
         }
     }
 
-    /// "expected `,` or `)`", with a hint at the end of the value before
-    /// when the next token sits on a later line (a forgotten comma).
-    fn missing_comma(&self, value_end: usize, close: &str) -> Diagnostic {
+    /// "expected `,` or `)`" after `prev`, with a hint at the likely
+    /// mistake: a string whose closing quote is missing (it swallowed the
+    /// lines after it), a forgotten comma (the next token sits on a later
+    /// line), or a bracket that was never closed.
+    fn missing_comma(&self, prev: &Value, open: usize, close: &str) -> Diagnostic {
         let d = self.expected(&format!("`,` or `{close}`"));
-        if self.text[value_end..self.pos].contains('\n') {
+        let value_end = prev.span.end as usize;
+        if matches!(&prev.kind, Kind::Str(s) if s.contains('\n')) {
+            let quote = Span::new(prev.span.start as usize, prev.span.start as usize + 1);
+            d.with_related(
+                quote,
+                "this string runs over several lines: is its closing `\"` missing?",
+            )
+        } else if self.peek().is_some() && self.text[value_end..self.pos].contains('\n') {
             d.with_related(Span::new(value_end, value_end), "a `,` may be missing here")
         } else {
-            d
+            self.unclosed(d, open, close)
+        }
+    }
+
+    /// Adds a note at the opening bracket when the cursor shows it was never
+    /// closed: the file ends, or a `:` or another kind of bracket comes
+    /// where an item or the closing bracket should.
+    fn unclosed(&self, d: Diagnostic, open: usize, close: &str) -> Diagnostic {
+        let bracket = &self.text[open..open + 1];
+        match self.peek() {
+            None => d.with_related(
+                Span::new(open, open + 1),
+                format!("this `{bracket}` is never closed"),
+            ),
+            Some(c) if c == ':' || (")]}".contains(c) && !close.starts_with(c)) => d.with_related(
+                Span::new(open, open + 1),
+                format!("this `{bracket}` may be missing its `{close}`"),
+            ),
+            Some(_) => d,
         }
     }
 
@@ -669,7 +742,11 @@ pub fn string_content_offset(file_text: &str, literal: Span, content_offset: usi
 
 /// The UTF-8 length of the char an escape sequence stands for.
 fn decode_escape_len(esc: &str) -> usize {
-    let mut p = Parser { text: esc, pos: 1 };
+    let mut p = Parser {
+        text: esc,
+        pos: 1,
+        depth: 0,
+    };
     p.escape().map(|c| c.len_utf8()).unwrap_or(1)
 }
 

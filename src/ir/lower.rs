@@ -9,7 +9,7 @@ use std::collections::{HashMap, HashSet};
 use super::eval::{Constants, eval_in};
 use super::expr::{self, Ast, AstKind, Signature};
 use super::*;
-use crate::diag::{Diagnostic, SourceFile, Span, name_help};
+use crate::diag::{self, Diagnostic, SourceFile, Span, name_help};
 use crate::effect::{self as fx, InputKind, Spanned, tree::string_content_offset};
 
 /// Lowers a parsed effect. On success returns the IR and any warnings; on
@@ -597,19 +597,7 @@ impl<'a> Lowerer<'a> {
         let mut seen: HashMap<Handle<Attribute>, Span> = HashMap::new();
         for (attr_name, input) in s.init.iter() {
             let Some(attr) = self.attrs.find(|a| a.name == attr_name.value) else {
-                let names: Vec<String> = self.attrs.iter().map(|(_, a)| a.name.clone()).collect();
-                self.error(
-                    Diagnostic::error(
-                        attr_name.span,
-                        format!("unknown attribute `{}`", attr_name.value),
-                    )
-                    .with_label("not an attribute of this effect")
-                    .with_help(name_help(
-                        "attributes",
-                        &attr_name.value,
-                        names.iter().map(String::as_str),
-                    )),
-                );
+                self.unknown_attribute(&attr_name.value, attr_name.span);
                 continue;
             };
             if let Some(first) = seen.get(&attr) {
@@ -940,20 +928,7 @@ impl<'a> Lowerer<'a> {
             },
             fx::Node::Set(s) => {
                 let Some(attr) = self.attrs.find(|a| a.name == s.attr.value) else {
-                    let names: Vec<String> =
-                        self.attrs.iter().map(|(_, a)| a.name.clone()).collect();
-                    self.error(
-                        Diagnostic::error(
-                            s.attr.span,
-                            format!("unknown attribute `{}`", s.attr.value),
-                        )
-                        .with_label("not an attribute of this effect")
-                        .with_help(name_help(
-                            "attributes",
-                            &s.attr.value,
-                            names.iter().map(String::as_str),
-                        )),
-                    );
+                    self.unknown_attribute(&s.attr.value, s.attr.span);
                     return None;
                 };
                 let ty = self.attrs[attr].ty;
@@ -1334,17 +1309,26 @@ impl<'a> Lowerer<'a> {
             let ty = self.attrs[h].ty;
             return Some(self.add(ExprKind::Attr(h), ty, span));
         }
-        let names: Vec<String> = self.attrs.iter().map(|(_, a)| a.name.clone()).collect();
-        self.error(
-            Diagnostic::error(span, format!("unknown attribute `{name}`"))
-                .with_label("not an attribute of this effect")
-                .with_help(name_help(
-                    "attributes",
-                    name,
-                    names.iter().map(String::as_str),
-                )),
-        );
+        self.unknown_attribute(name, span);
         None
+    }
+
+    /// "unknown attribute", with a close name or how to declare one.
+    fn unknown_attribute(&mut self, name: &str, span: Span) {
+        let names: Vec<String> = self.attrs.iter().map(|(_, a)| a.name.clone()).collect();
+        let mut d = Diagnostic::error(span, format!("unknown attribute `{name}`"))
+            .with_label("not an attribute of this effect")
+            .with_help(name_help(
+                "attributes",
+                name,
+                names.iter().map(String::as_str),
+            ));
+        if diag::suggest(name, names.iter().map(String::as_str)).is_empty() {
+            d = d.with_help(format!(
+                "declare it, e.g. `attributes: {{ \"{name}\": F32 }}`"
+            ));
+        }
+        self.error(d);
     }
 
     /// A reference to a `Value` node, lowering it first if need be.
