@@ -1,0 +1,273 @@
+//! Golden diagnostics: every effect in `tests/wrong/` is wrong on purpose,
+//! and `NAME.expected` next to it holds the exact text `snowdrift check`
+//! prints for it. Adding a `.ron` file (and blessing it) adds a test.
+//!
+//! Regenerate the expected files after an intended change with
+//!
+//! ```text
+//! SNOWDRIFT_BLESS=1 cargo test --test diagnostics
+//! ```
+//!
+//! and read the diff before committing it.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use snowdrift::SourceFile;
+
+/// Wrong files, as paths relative to the crate root (what diagnostics show).
+fn wrong_files() -> Vec<String> {
+    let dir = root().join("tests/wrong");
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", dir.display()))
+        .map(|e| {
+            e.expect("directory entry")
+                .file_name()
+                .into_string()
+                .unwrap()
+        })
+        .filter(|n| n.ends_with(".ron"))
+        .map(|n| format!("tests/wrong/{n}"))
+        .collect();
+    files.sort();
+    files
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn expected_path(input: &str) -> PathBuf {
+    root().join(Path::new(input).with_extension("expected"))
+}
+
+fn blessing() -> bool {
+    std::env::var_os("SNOWDRIFT_BLESS").is_some_and(|v| v != "0" && !v.is_empty())
+}
+
+/// Compiles `input` (relative to the crate root) through the library and
+/// returns what `snowdrift check` would print on stderr, or `Err` if the
+/// effect unexpectedly compiled.
+fn render(input: &str) -> Result<String, String> {
+    let text = std::fs::read_to_string(root().join(input))
+        .unwrap_or_else(|e| panic!("cannot read {input}: {e}"));
+    let file = SourceFile::new(input, text);
+    match snowdrift::compile(&file) {
+        Ok(c) => Err(format!(
+            "{input} compiled, but every file in tests/wrong/ must fail\n{}",
+            snowdrift::diag::render_all(&c.warnings, &file)
+        )),
+        Err(diags) => {
+            if !diags.iter().any(|d| d.is_error()) {
+                return Err(format!("{input} failed without any error diagnostic"));
+            }
+            Ok(snowdrift::diag::render_all(&diags, &file))
+        }
+    }
+}
+
+/// Checks one wrong file against its expected text; `Err` describes every
+/// way it does not match.
+fn check(input: &str, expected: &str) -> Result<(), String> {
+    let actual = render(input)?;
+    check_first_line(input, &actual)?;
+    if actual != expected {
+        return Err(format!(
+            "{input}: diagnostics differ from {} (- expected, + actual):\n{}",
+            expected_path(input).display(),
+            diff(expected, &actual)
+        ));
+    }
+    Ok(())
+}
+
+/// The first line must be `FILE:LINE:COL: error: MESSAGE`, with LINE and
+/// COL inside the file.
+fn check_first_line(input: &str, rendered: &str) -> Result<(), String> {
+    let first = rendered.lines().next().unwrap_or("");
+    let bad = |why: &str| Err(format!("{input}: first line {first:?} {why}"));
+    let Some(rest) = first.strip_prefix(&format!("{input}:")) else {
+        return bad("does not start with the file name");
+    };
+    let Some((place, message)) = rest.split_once(": error: ") else {
+        return bad("is not an error");
+    };
+    if message.trim().is_empty() {
+        return bad("has no message");
+    }
+    let nums: Vec<usize> = place.split(':').filter_map(|n| n.parse().ok()).collect();
+    let [line, col] = nums[..] else {
+        return bad("has no LINE:COL");
+    };
+    let text = std::fs::read_to_string(root().join(input)).unwrap();
+    let lines: Vec<&str> = text.split('\n').collect();
+    if line == 0 || line > lines.len() {
+        return bad("points at a line outside the file");
+    }
+    if col == 0 || col > lines[line - 1].chars().count() + 1 {
+        return bad("points at a column outside its line");
+    }
+    Ok(())
+}
+
+/// A line diff (longest common subsequence), enough to read a change.
+fn diff(expected: &str, actual: &str) -> String {
+    let a: Vec<&str> = expected.lines().collect();
+    let b: Vec<&str> = actual.lines().collect();
+    let mut lcs = vec![vec![0usize; b.len() + 1]; a.len() + 1];
+    for i in (0..a.len()).rev() {
+        for j in (0..b.len()).rev() {
+            lcs[i][j] = if a[i] == b[j] {
+                lcs[i + 1][j + 1] + 1
+            } else {
+                lcs[i + 1][j].max(lcs[i][j + 1])
+            };
+        }
+    }
+    let (mut i, mut j) = (0, 0);
+    let mut out = String::new();
+    while i < a.len() || j < b.len() {
+        if i < a.len() && j < b.len() && a[i] == b[j] {
+            out += &format!("  {}\n", a[i]);
+            i += 1;
+            j += 1;
+        } else if j < b.len() && (i == a.len() || lcs[i][j + 1] >= lcs[i + 1][j]) {
+            out += &format!("+ {}\n", b[j]);
+            j += 1;
+        } else {
+            out += &format!("- {}\n", a[i]);
+            i += 1;
+        }
+    }
+    if expected.ends_with('\n') != actual.ends_with('\n') {
+        out += "(the two differ in the final line break)\n";
+    }
+    out
+}
+
+#[test]
+fn every_wrong_file_prints_its_expected_diagnostics() {
+    let files = wrong_files();
+    assert!(
+        files.len() >= 14,
+        "tests/wrong/ should hold at least 14 wrong effects, found {}",
+        files.len()
+    );
+    let mut failures = Vec::new();
+    for input in &files {
+        let path = expected_path(input);
+        if blessing() {
+            match render(input) {
+                Ok(text) => std::fs::write(&path, text)
+                    .unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display())),
+                Err(e) => failures.push(e),
+            }
+            continue;
+        }
+        let expected = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) => {
+                failures.push(format!(
+                    "{input}: no expected output at {} ({e}); run with SNOWDRIFT_BLESS=1",
+                    path.display()
+                ));
+                continue;
+            }
+        };
+        if let Err(e) = check(input, &expected) {
+            failures.push(e);
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} wrong files failed:\n\n{}",
+        failures.len(),
+        files.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn every_expected_file_has_its_effect() {
+    let dir = root().join("tests/wrong");
+    let orphans: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "expected"))
+        .filter(|p| !p.with_extension("ron").exists())
+        .map(|p| p.display().to_string())
+        .collect();
+    assert!(
+        orphans.is_empty(),
+        "expected files without a .ron: {orphans:?}"
+    );
+}
+
+#[test]
+fn every_wrong_file_reports_an_error_first() {
+    for input in wrong_files() {
+        let text = render(&input).unwrap_or_else(|e| panic!("{e}"));
+        check_first_line(&input, &text).unwrap_or_else(|e| panic!("{e}"));
+    }
+}
+
+#[test]
+fn the_checker_itself_notices_a_difference() {
+    // Guards the harness: a wrong expectation must be reported, with a diff.
+    let input = "tests/wrong/negative_rate.ron";
+    let e = check(input, "not what it prints\n").unwrap_err();
+    assert!(e.contains("- not what it prints"), "{e}");
+    assert!(e.contains("+ tests/wrong/negative_rate.ron:"), "{e}");
+    assert!(check_first_line(input, "negative_rate.ron:1:1: error: x").is_err());
+    assert!(check_first_line(input, &format!("{input}:1:1: warning: x")).is_err());
+    assert!(check_first_line(input, &format!("{input}:999:1: error: x")).is_err());
+    assert!(check_first_line(input, &format!("{input}:1:1: error: x")).is_ok());
+}
+
+fn snowdrift(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_snowdrift"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("run the snowdrift binary")
+}
+
+#[test]
+fn the_binary_prints_the_same_diagnostics_and_fails() {
+    let input = "tests/wrong/misspelt_node_reference.ron";
+    let out = snowdrift(&["check", input]);
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    // The binary and the library agree, and both match the golden file
+    // (which a concurrent bless run may be rewriting: then it is not read).
+    assert_eq!(stderr, render(input).unwrap());
+    if !blessing() {
+        let expected = std::fs::read_to_string(expected_path(input)).unwrap();
+        assert_eq!(stderr, expected);
+    }
+    assert!(out.stdout.is_empty(), "a failed check prints no summary");
+}
+
+#[test]
+fn the_binary_accepts_every_shipped_pipeline() {
+    let mut pipelines: Vec<String> = std::fs::read_dir(root().join("pipelines"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.ends_with(".ron"))
+        .map(|n| format!("pipelines/{n}"))
+        .collect();
+    pipelines.sort();
+    assert!(!pipelines.is_empty(), "no pipelines/*.ron found");
+    for p in &pipelines {
+        let out = snowdrift(&["check", p]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{p} failed:\n{stderr}");
+        assert!(!stderr.contains("error"), "{p} printed errors:\n{stderr}");
+        let stdout = String::from_utf8(out.stdout).unwrap();
+        assert_eq!(
+            stdout.lines().count(),
+            1,
+            "{p}: one summary line, got {stdout:?}"
+        );
+    }
+}
