@@ -17,6 +17,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod bench;
 pub mod codegen;
 pub mod diag;
 pub mod effect;
@@ -77,7 +78,10 @@ pub fn compile(file: &SourceFile) -> Result<Compilation, Vec<Diagnostic>> {
 }
 
 /// [`compile`] with some of the file's settings replaced.
-pub fn compile_with(file: &SourceFile, overrides: &Overrides) -> Result<Compilation, Vec<Diagnostic>> {
+pub fn compile_with(
+    file: &SourceFile,
+    overrides: &Overrides,
+) -> Result<Compilation, Vec<Diagnostic>> {
     let mut effect = effect::parse(file).map_err(|d| vec![d])?;
     overrides.apply(&mut effect);
     let (ir, warnings) = ir::lower(&effect, file)?;

@@ -1,6 +1,7 @@
 //! Argument parsing and the subcommands. Each command returns an exit code:
 //! 0 on success, 1 when an effect or a run failed (diagnostics on stderr).
 
+mod bench;
 mod build;
 mod check;
 mod run;
@@ -72,6 +73,30 @@ enum Command {
         #[arg(short, long)]
         verbose: bool,
     },
+    /// Measure update throughput (generated vs hand-written kernel vs a
+    /// plain copy) and the allocators' frame cost.
+    Bench {
+        /// The fountain effect the hand-written kernel mirrors.
+        #[arg(long, default_value = "pipelines/fountain.ron")]
+        file: PathBuf,
+        /// Particle counts as powers of two.
+        #[arg(long, value_delimiter = ',', default_values_t = [16, 18, 20])]
+        sizes: Vec<u32>,
+        /// Updates per timed batch.
+        #[arg(long, default_value_t = 40)]
+        steps: u32,
+        /// Batches per measurement (the median is reported).
+        #[arg(long, default_value_t = 3)]
+        batches: u32,
+        /// Capacity for the allocator comparison.
+        #[arg(long, default_value_t = 1 << 20)]
+        alloc_capacity: u32,
+        /// Births per second for the allocator comparison.
+        #[arg(long, default_value_t = 240000.0)]
+        alloc_rate: f32,
+        #[arg(long, value_enum, default_value_t = Backend::Vulkan)]
+        backend: Backend,
+    },
 }
 
 pub fn main() -> ExitCode {
@@ -101,6 +126,23 @@ pub fn main() -> ExitCode {
             print_schedule,
             backend,
             verbose,
+        }),
+        Command::Bench {
+            file,
+            sizes,
+            steps,
+            batches,
+            alloc_capacity,
+            alloc_rate,
+            backend,
+        } => bench::run(&bench::BenchArgs {
+            file,
+            sizes,
+            steps,
+            batches,
+            alloc_capacity,
+            alloc_rate,
+            backend,
         }),
     };
     if ok {

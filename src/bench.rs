@@ -1,0 +1,330 @@
+//! `snowdrift bench`: throughput of the generated fountain kernel beside a
+//! hand-written kernel doing the same arithmetic and a plain copy of the
+//! same bytes, all measured in one run on one adapter; and the frame cost
+//! of the two allocators at a high spawn rate.
+//!
+//! Times are wall clock from submit to completion of a batch of passes in
+//! one submission, the median of several batches. The hand-written kernel
+//! is checked against the generated one on the same input before it is
+//! timed, so the comparison is of equal work.
+
+use std::time::{Duration, Instant};
+
+use crate::runtime::{Gpu, RuntimeError, Simulation};
+use crate::{Overrides, SourceFile, compile_with, effect};
+
+const HANDWRITTEN: &str = include_str!("../benches/fountain_handwritten.wgsl");
+
+/// One row of the throughput table.
+#[derive(Clone, Debug)]
+pub struct Throughput {
+    pub particles: u32,
+    /// Bytes each update reads plus writes per particle.
+    pub bytes_per_update: u32,
+    /// Particle updates per second.
+    pub generated: f64,
+    pub handwritten: f64,
+    /// A copy of the same bytes, in particles per second.
+    pub copy: f64,
+    /// Largest difference between the two kernels' outputs.
+    pub max_difference: f32,
+}
+
+/// One row of the allocator comparison.
+#[derive(Clone, Debug)]
+pub struct FrameCost {
+    pub allocator: &'static str,
+    pub births_per_second: f32,
+    pub capacity: u32,
+    pub live: u32,
+    pub ms_per_frame: f64,
+}
+
+fn fountain(file: &SourceFile, overrides: &Overrides) -> Result<crate::Compiled, String> {
+    compile_with(file, overrides)
+        .map(|c| c.compiled)
+        .map_err(|d| crate::diag::render_all(&d, file))
+}
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+/// Throughput at each size; `steps` updates per timed batch.
+pub fn throughput(
+    gpu: &Gpu,
+    file: &SourceFile,
+    sizes: &[u32],
+    steps: u32,
+    batches: u32,
+) -> Result<Vec<Throughput>, String> {
+    let e = |e: RuntimeError| e.to_string();
+    let mut rows = Vec::new();
+    for &n in sizes {
+        let compiled = fountain(
+            file,
+            &Overrides {
+                capacity: Some(n),
+                ..Default::default()
+            },
+        )?;
+        let dt = compiled.desc.time_step;
+        let stride = compiled.desc.particle.stride as u64;
+        let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
+        // Fill every slot in the first step, then stop births.
+        sim.set_param("rate", &[n as f32 / dt]).map_err(e)?;
+        sim.step(dt).map_err(e)?;
+        sim.set_param("rate", &[0.0]).map_err(e)?;
+        sim.step(dt).map_err(e)?;
+        sim.finish().map_err(e)?;
+
+        let hand = Handwritten::new(gpu, n as u64 * stride);
+        let max_difference = hand.check(gpu, &mut sim, n, dt)?;
+
+        let generated = median(
+            (0..batches)
+                .map(|_| sim.time_updates(steps))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(e)?,
+        );
+        let hand_time = median(
+            (0..batches)
+                .map(|_| hand.time(gpu, n, dt, steps))
+                .collect::<Result<Vec<_>, _>>()?,
+        );
+        let copy_time = median(
+            (0..batches)
+                .map(|_| hand.time_copy(gpu, steps))
+                .collect::<Result<Vec<_>, _>>()?,
+        );
+        let rate = |d: Duration| n as f64 * steps as f64 / d.as_secs_f64();
+        rows.push(Throughput {
+            particles: n,
+            bytes_per_update: 2 * stride as u32,
+            generated: rate(generated),
+            handwritten: rate(hand_time),
+            copy: rate(copy_time),
+            max_difference,
+        });
+    }
+    Ok(rows)
+}
+
+/// Milliseconds per whole frame (births, update, readbacks) in steady state.
+pub fn allocators(
+    gpu: &Gpu,
+    file: &SourceFile,
+    capacity: u32,
+    births_per_second: f32,
+    warmup: u32,
+    frames: u32,
+) -> Result<Vec<FrameCost>, String> {
+    let e = |e: RuntimeError| e.to_string();
+    let mut rows = Vec::new();
+    for (name, alloc) in [
+        ("CpuHeap", effect::Allocator::CpuHeap),
+        ("GpuFreeList", effect::Allocator::GpuFreeList),
+    ] {
+        let compiled = fountain(
+            file,
+            &Overrides {
+                capacity: Some(capacity),
+                allocator: Some(alloc),
+                ..Default::default()
+            },
+        )?;
+        let dt = compiled.desc.time_step;
+        let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
+        sim.set_param("rate", &[births_per_second]).map_err(e)?;
+        for _ in 0..warmup {
+            sim.step(dt).map_err(e)?;
+        }
+        sim.finish().map_err(e)?;
+        let start = Instant::now();
+        for _ in 0..frames {
+            sim.step(dt).map_err(e)?;
+        }
+        let live = sim.finish().map_err(e)?.last().map_or(0, |s| s.live);
+        rows.push(FrameCost {
+            allocator: name,
+            births_per_second,
+            capacity,
+            live,
+            ms_per_frame: start.elapsed().as_secs_f64() * 1000.0 / frames as f64,
+        });
+    }
+    Ok(rows)
+}
+
+/// The hand-written kernel and the buffers for it and the copy.
+struct Handwritten {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    frame: wgpu::Buffer,
+    a: wgpu::Buffer,
+    b: wgpu::Buffer,
+    bytes: u64,
+}
+
+impl Handwritten {
+    fn new(gpu: &Gpu, bytes: u64) -> Self {
+        let d = &gpu.device;
+        let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("hand-written fountain"),
+            source: wgpu::ShaderSource::Wgsl(HANDWRITTEN.into()),
+        });
+        let pipeline = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("hand-written fountain"),
+            layout: None,
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let layout = pipeline.get_bind_group_layout(0);
+        let storage = |label| {
+            d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        Handwritten {
+            frame: d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("frame"),
+                size: 32,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }),
+            a: storage("hand A"),
+            b: storage("hand B"),
+            pipeline,
+            layout,
+            bytes,
+        }
+    }
+
+    fn write_frame(&self, gpu: &Gpu, n: u32, dt: f32) {
+        let mut f = [0u8; 32];
+        f[0..12].copy_from_slice(bytemuck::cast_slice(&[0.0f32, -9.81, 0.0]));
+        f[12..16].copy_from_slice(&dt.to_le_bytes());
+        f[16..20].copy_from_slice(&n.to_le_bytes());
+        gpu.queue.write_buffer(&self.frame, 0, &f);
+    }
+
+    fn group(&self, gpu: &Gpu, src: &wgpu::Buffer, dst: &wgpu::Buffer) -> wgpu::BindGroup {
+        gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.frame.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: src.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: dst.as_entire_binding(),
+                },
+            ],
+        })
+    }
+
+    fn dispatch(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        group: &wgpu::BindGroup,
+        n: u32,
+        max: u32,
+    ) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, group, &[]);
+        let groups = n.div_ceil(64);
+        let x = groups.min(max);
+        pass.dispatch_workgroups(x, groups.div_ceil(x.max(1)).max(1), 1);
+    }
+
+    /// Runs one update of each kernel on the simulation's current state and
+    /// returns the largest difference between the results.
+    fn check(&self, gpu: &Gpu, sim: &mut Simulation, n: u32, dt: f32) -> Result<f32, String> {
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(sim.state_buffer(), 0, &self.a, 0, self.bytes);
+        gpu.queue.submit([enc.finish()]);
+        self.write_frame(gpu, n, dt);
+        let group = self.group(gpu, &self.a, &self.b);
+        let max = gpu.device.limits().max_compute_workgroups_per_dimension;
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            self.dispatch(&mut pass, &group, n, max);
+        }
+        gpu.queue.submit([enc.finish()]);
+        sim.time_updates(1).map_err(|e| e.to_string())?;
+        let ours = read(gpu, sim.state_buffer(), self.bytes)?;
+        let theirs = read(gpu, &self.b, self.bytes)?;
+        Ok(ours
+            .iter()
+            .zip(&theirs)
+            .map(|(a, b)| (a - b).abs() / a.abs().max(1.0))
+            .fold(0.0, f32::max))
+    }
+
+    fn time(&self, gpu: &Gpu, n: u32, dt: f32, steps: u32) -> Result<Duration, String> {
+        self.write_frame(gpu, n, dt);
+        let ab = self.group(gpu, &self.a, &self.b);
+        let ba = self.group(gpu, &self.b, &self.a);
+        let max = gpu.device.limits().max_compute_workgroups_per_dimension;
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            for k in 0..steps {
+                self.dispatch(&mut pass, if k % 2 == 0 { &ab } else { &ba }, n, max);
+            }
+        }
+        submit_timed(gpu, enc)
+    }
+
+    fn time_copy(&self, gpu: &Gpu, steps: u32) -> Result<Duration, String> {
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        for k in 0..steps {
+            let (s, d) = if k % 2 == 0 {
+                (&self.a, &self.b)
+            } else {
+                (&self.b, &self.a)
+            };
+            enc.copy_buffer_to_buffer(s, 0, d, 0, self.bytes);
+        }
+        submit_timed(gpu, enc)
+    }
+}
+
+fn submit_timed(gpu: &Gpu, enc: wgpu::CommandEncoder) -> Result<Duration, String> {
+    gpu.wait().map_err(|e| e.to_string())?;
+    let start = Instant::now();
+    gpu.queue.submit([enc.finish()]);
+    gpu.wait().map_err(|e| e.to_string())?;
+    Ok(start.elapsed())
+}
+
+fn read(gpu: &Gpu, src: &wgpu::Buffer, bytes: u64) -> Result<Vec<f32>, String> {
+    let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("bench readback"),
+        size: bytes,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = gpu.device.create_command_encoder(&Default::default());
+    enc.copy_buffer_to_buffer(src, 0, &staging, 0, bytes);
+    gpu.queue.submit([enc.finish()]);
+    staging.map_async(wgpu::MapMode::Read, .., |_| {});
+    gpu.wait().map_err(|e| e.to_string())?;
+    let view = staging.get_mapped_range(..).map_err(|e| e.to_string())?;
+    Ok(bytemuck::cast_slice(&view).to_vec())
+}
