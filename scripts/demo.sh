@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# The main job: check and build every shipped effect, then simulate the
+# default effect (the fountain) for ten seconds and dump its particles.
+# Outputs go to out/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/setup.sh
+
+cargo build --release --quiet
+bin=target/release/snowdrift
+$bin check pipelines/*.ron
+for f in pipelines/*.ron; do
+    $bin build "$f" --out out/shaders >/dev/null
+done
+echo "wrote the validated WGSL and pass descriptions of every effect to out/shaders/"
+$bin run pipelines/fountain.ron --frames 600 --stats --dump out/fountain.csv -v > out/fountain-stats.csv
+tail -n 3 out/fountain-stats.csv
+echo "per-frame stats in out/fountain-stats.csv, the live particles in out/fountain.csv"

@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Every test: unit, compiler (snapshots, diagnostics, fuzz) and GPU tests on
+# the Vulkan adapter (lavapipe without a GPU). Unreviewed snapshot changes fail.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/setup.sh
+
+export INSTA_UPDATE=no
+cargo test --all-targets
+cargo run --quiet --example headless >/dev/null
+echo "all tests passed"

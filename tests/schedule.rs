@@ -1,0 +1,80 @@
+//! The step schedule as data: printed plans for each shipped effect and
+//! the allocator / pass-layout variants, snapshot-tested without a GPU.
+
+use snowdrift::runtime::schedule::{State, StepInput, plan_step, render};
+use snowdrift::{Overrides, SourceFile, compile_with, effect};
+
+fn plan_text(path: &str, overrides: &Overrides) -> String {
+    let file = SourceFile::read(path.as_ref()).expect("shipped pipelines are readable");
+    let compiled = compile_with(&file, overrides)
+        .unwrap_or_else(|d| panic!("{}", snowdrift::diag::render_all(&d, &file)))
+        .compiled;
+    let desc = &compiled.desc;
+    let mut out = String::new();
+    // Step 0 births and reads A; step 1 runs from wherever step 0 left off.
+    let mut current = State::A;
+    for step in 0..2 {
+        let input = StepInput {
+            step,
+            time: step as f32 * desc.time_step,
+            dt: desc.time_step,
+            range: 200 * (step + 1),
+            spawn_total: 200,
+            current,
+            params_dirty: step == 0,
+        };
+        let plan = plan_step(desc, &input);
+        out.push_str(&format!("step {step}:\n{}", render(&plan)));
+        if let Some(snowdrift::runtime::schedule::Command::Swap { current: c }) = plan.last() {
+            current = *c;
+        }
+    }
+    out
+}
+
+#[test]
+fn shipped_effects() {
+    for name in ["fountain", "snow", "fireworks", "sparks_stateless"] {
+        let text = plan_text(&format!("pipelines/{name}.ron"), &Overrides::default());
+        insta::assert_snapshot!(name, text);
+    }
+}
+
+#[test]
+fn split_passes_keep_the_state_in_place() {
+    let text = plan_text(
+        "pipelines/fountain.ron",
+        &Overrides {
+            passes: Some(effect::PassLayout::Split),
+            ..Default::default()
+        },
+    );
+    // The paper's layout: velocity A -> B, position B -> A, no swap.
+    assert!(text.contains("dispatch velocity"), "{text}");
+    assert!(text.contains("dispatch position"), "{text}");
+    assert!(!text.contains("swap"), "{text}");
+    insta::assert_snapshot!("fountain_split", text);
+}
+
+#[test]
+fn gpu_free_list_dispatches_indirectly() {
+    let text = plan_text(
+        "pipelines/fountain.ron",
+        &Overrides {
+            allocator: Some(effect::Allocator::GpuFreeList),
+            ..Default::default()
+        },
+    );
+    assert!(!text.contains("upload spawn_slots"), "{text}");
+    assert!(text.contains("dispatch prepare"), "{text}");
+    assert!(text.contains("indirect"), "{text}");
+    insta::assert_snapshot!("fountain_gpu_free_list", text);
+}
+
+#[test]
+fn fused_steps_alternate_the_buffers() {
+    let text = plan_text("pipelines/fountain.ron", &Overrides::default());
+    let step1 = text.split("step 1:").nth(1).expect("two steps");
+    assert!(text.contains("reads state A, writes state B"), "{text}");
+    assert!(step1.contains("reads state B, writes state A"), "{text}");
+}
