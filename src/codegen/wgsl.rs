@@ -503,7 +503,7 @@ impl<'a> Writer<'a> {
     fn velocity_op(&mut self, op: &Op) {
         let roots = self.fx.op_exprs(op);
         self.region(op, |w| {
-            w.line(format!("// {} ({})", op.name, op.kind_name));
+            w.line(format!("// {} ({})", op.name.escape_default(), op.kind_name));
             w.ensure_values(&roots);
             w.open("{");
             w.velocity_op_body(op);
@@ -652,7 +652,7 @@ impl<'a> Writer<'a> {
         };
         let roots = self.fx.op_exprs(op);
         self.region(op, |w| {
-            w.line(format!("// {} ({})", op.name, op.kind_name));
+            w.line(format!("// {} ({})", op.name.escape_default(), op.kind_name));
             w.ensure_values(&roots);
             let pos = w.attr_role(AttrRole::Position);
             let cond = match rule {
@@ -1175,7 +1175,7 @@ impl Writer<'_> {
     fn emitter_fn(&mut self, i: usize, e: &Emitter) {
         self.reset_values();
         let start = self.out.len();
-        self.line(format!("// emitter `{}`", e.name));
+        self.line(format!("// emitter `{}`", e.name.escape_default()));
         self.open(format!("fn spawn_{i}(rng: u32) -> Particle {{"));
         self.line(format!("let xf = globals.emitters[{i}u].transform;"));
         // Shape samples use their own sites, far from the expressions' ones.

@@ -40,6 +40,12 @@ fn reject_non_finite(v: &tree::Value) -> Result<(), Diagnostic> {
             format!("`{f}` is not a finite number"),
         )
         .with_label("NaN and infinity are not allowed in an effect")),
+        // Everything is f32 on the GPU; a larger number would become infinity.
+        Kind::Float(f) if (*f as f32).is_infinite() => Err(Diagnostic::error(
+            v.span,
+            format!("`{f:e}` is too large for a 32-bit float"),
+        )
+        .with_label(format!("the largest is about {:.1e}", f32::MAX))),
         Kind::List(items) | Kind::Tuple(items) => items.iter().try_for_each(reject_non_finite),
         Kind::Struct(fields)
         | Kind::Named {

@@ -920,12 +920,35 @@ impl<'a> Lowerer<'a> {
                     pull,
                 }
             }
-            fx::Node::Turbulence(t) => OpKind::Turbulence {
-                strength: self.input(&t.strength, Some(Ty::F32), u, &of("strength"))?,
-                scale: self.positive(&t.scale, "turbulence scale"),
-                noise: t.noise.as_ref().map_or(NoiseKind::Curl, |n| n.value),
-                speed: t.speed.as_ref().map_or(0.0, |s| s.value as f32),
-            },
+            fx::Node::Turbulence(t) => {
+                let scale = self.positive(&t.scale, "turbulence scale");
+                let speed = t.speed.as_ref().map_or(0.0, |s| s.value as f32);
+                // The shader samples the noise at position / scale and
+                // drifts it at speed / scale: both must be f32 numbers.
+                if scale > 0.0 && !(1.0 / scale).is_finite() {
+                    self.error(
+                        Diagnostic::error(t.scale.span, "the turbulence scale is too small")
+                            .with_label("swirls this small cannot be represented"),
+                    );
+                } else if let Some(s) = &t.speed
+                    && scale > 0.0
+                    && !(speed / scale).is_finite()
+                {
+                    self.error(
+                        Diagnostic::error(
+                            s.span,
+                            "the turbulence speed is too large for its scale",
+                        )
+                        .with_label("speed / scale does not fit in an f32"),
+                    );
+                }
+                OpKind::Turbulence {
+                    strength: self.input(&t.strength, Some(Ty::F32), u, &of("strength"))?,
+                    scale,
+                    noise: t.noise.as_ref().map_or(NoiseKind::Curl, |n| n.value),
+                    speed,
+                }
+            }
             fx::Node::Set(s) => {
                 let Some(attr) = self.attrs.find(|a| a.name == s.attr.value) else {
                     self.unknown_attribute(&s.attr.value, s.attr.span);
@@ -1240,8 +1263,15 @@ impl<'a> Lowerer<'a> {
         let ty = ty.expect("at least one key");
         let life = self.life(i.span);
         let mut acc = vals[0].1;
-        for w in vals.windows(2) {
+        for (k, w) in vals.windows(2).enumerate() {
             let ((t0, _), (t1, v1)) = (w[0], w[1]);
+            if !(1.0 / (t1 - t0)).is_finite() {
+                self.error(
+                    Diagnostic::error(keys[k + 1].0.span, "gradient keys are too close together")
+                        .with_label(format!("no room to blend after {}", keys[k].0.value)),
+                );
+                return None;
+            }
             // saturate((life - t0) / (t1 - t0)) blends toward the next key.
             let t0c = self.add(ExprKind::Const([t0, 0.0, 0.0, 0.0]), Ty::F32, i.span);
             let inv = self.add(
@@ -2128,7 +2158,24 @@ fn stateless(effect: &Effect) -> Statefulness {
             _ => return stateful(why("depends on the particle's state")),
         }
     }
+    if !closed_form_is_finite(&form) {
+        return stateful(
+            "its closed form would overflow f32 (extreme acceleration or drag)".into(),
+        );
+    }
     Statefulness::Stateless(form)
+}
+
+/// Whether the closed form's constants, as the shader computes them from
+/// literals, stay finite: naga folds constant expressions and rejects an
+/// infinite result, so such an effect is simulated step by step instead.
+fn closed_form_is_finite(form: &ClosedForm) -> bool {
+    let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
+    if !finite(&form.accel) || !finite(&form.wind_term) || !form.damping.is_finite() {
+        return false;
+    }
+    form.damping == 0.0
+        || (0..3).all(|i| ((form.accel[i] + form.wind_term[i]) / form.damping).is_finite())
 }
 
 /// Adds storage the back end needs but the author never sees.
