@@ -1,0 +1,94 @@
+//! Snapshots of what the compiler emits for every shipped pipeline: each
+//! pass's WGSL (`snapshots__{effect}__{pass}.snap`) and the pass
+//! description the runtime consumes (`snapshots__{effect}__desc.snap`).
+//!
+//! After an intended change to code generation, review and accept with
+//! `cargo insta review` (or `INSTA_UPDATE=always cargo test --test
+//! snapshots`, then read the diff).
+
+use std::path::PathBuf;
+
+use ron::ser::PrettyConfig;
+use snowdrift::{Compiled, SourceFile};
+
+fn pipelines() -> Vec<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    files.sort();
+    assert!(!files.is_empty(), "no pipelines/*.ron");
+    files
+}
+
+/// The effect's file stem (`pipelines/snow.ron` -> `snow`).
+fn stem(path: &std::path::Path) -> String {
+    path.file_stem().unwrap().to_string_lossy().into_owned()
+}
+
+fn compile(path: &std::path::Path) -> Compiled {
+    let rel = format!("pipelines/{}", path.file_name().unwrap().to_string_lossy());
+    let text = std::fs::read_to_string(path).unwrap();
+    let file = SourceFile::new(rel, text);
+    match snowdrift::compile(&file) {
+        Ok(c) => c.compiled,
+        Err(d) => panic!("{}", snowdrift::diag::render_all(&d, &file)),
+    }
+}
+
+fn description(c: &Compiled) -> String {
+    ron::ser::to_string_pretty(&c.desc, PrettyConfig::new().struct_names(true))
+        .expect("the description serializes")
+}
+
+#[test]
+fn wgsl_of_every_pass() {
+    for path in pipelines() {
+        let effect = stem(&path);
+        let compiled = compile(&path);
+        assert!(!compiled.passes.is_empty(), "{effect} has no passes");
+        for pass in &compiled.passes {
+            let name = format!("{effect}__{}", pass.desc.name);
+            insta::assert_snapshot!(name, pass.wgsl);
+        }
+    }
+}
+
+#[test]
+fn pass_descriptions() {
+    for path in pipelines() {
+        let effect = stem(&path);
+        let compiled = compile(&path);
+        insta::assert_snapshot!(format!("{effect}__desc"), description(&compiled));
+    }
+}
+
+#[test]
+fn compiling_twice_gives_the_same_bytes() {
+    for path in pipelines() {
+        let effect = stem(&path);
+        let (a, b) = (compile(&path), compile(&path));
+        assert_eq!(a.passes.len(), b.passes.len(), "{effect}: pass count");
+        for (x, y) in a.passes.iter().zip(&b.passes) {
+            assert_eq!(x.desc.name, y.desc.name, "{effect}: pass order");
+            assert!(
+                x.wgsl == y.wgsl,
+                "{effect}: pass `{}` differs between two compilations",
+                x.desc.name
+            );
+        }
+        assert_eq!(description(&a), description(&b), "{effect}: description");
+        // And on another thread, whose hash maps are seeded differently.
+        let p = path.clone();
+        let c = std::thread::spawn(move || compile(&p)).join().unwrap();
+        let same = a
+            .passes
+            .iter()
+            .zip(&c.passes)
+            .all(|(x, y)| x.wgsl == y.wgsl);
+        assert!(same && a.passes.len() == c.passes.len(), "{effect}: thread");
+        assert_eq!(description(&a), description(&c), "{effect}: description");
+    }
+}
