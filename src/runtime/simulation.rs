@@ -10,7 +10,7 @@
 
 use std::collections::VecDeque;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicU8, Ordering};
 
 use glam::Mat4;
 
@@ -42,7 +42,7 @@ struct InFlight {
     step: u32,
     ring: usize,
     submission: wgpu::SubmissionIndex,
-    mapped: Arc<AtomicBool>,
+    mapped: MapFlag,
     stats: StepStats,
 }
 
@@ -599,7 +599,7 @@ impl Simulation {
     fn execute(
         &mut self,
         plan: &[Command],
-    ) -> Result<(wgpu::SubmissionIndex, Arc<AtomicBool>), RuntimeError> {
+    ) -> Result<(wgpu::SubmissionIndex, MapFlag), RuntimeError> {
         let gpu = &self.gpu;
         let mut enc = gpu
             .device
@@ -607,7 +607,7 @@ impl Simulation {
                 label: Some("snowdrift step"),
             });
         let mut submission = None;
-        let mapped = Arc::new(AtomicBool::new(false));
+        let mapped = MapFlag::default();
         let mut i = 0;
         while i < plan.len() {
             match &plan[i] {
@@ -680,12 +680,7 @@ impl Simulation {
                     submission = Some(gpu.queue.submit([done.finish()]));
                 }
                 Command::MapReadback { ring } => {
-                    let flag = mapped.clone();
-                    self.buf.readback[*ring].map_async(wgpu::MapMode::Read, .., move |r| {
-                        if r.is_ok() {
-                            flag.store(true, Ordering::Release);
-                        }
-                    });
+                    self.buf.readback[*ring].map_async(wgpu::MapMode::Read, .., mapped.callback());
                 }
                 Command::Swap { current } => self.current = *current,
             }
@@ -708,7 +703,7 @@ impl Simulation {
             })
             .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
         self.gpu.check()?;
-        if !f.mapped.load(Ordering::Acquire) {
+        if !f.mapped.wait(&self.gpu)? {
             return Err(RuntimeError::Gpu(format!(
                 "the readback of step {} did not map",
                 f.step
@@ -784,7 +779,11 @@ impl Simulation {
                                     pass.dispatch_workgroups(x, y, 1);
                                 }
                                 Size::Indirect => {
-                                    let ind = self.buf.indirect.as_ref().expect("GPU free list has an indirect buffer");
+                                    let ind = self
+                                        .buf
+                                        .indirect
+                                        .as_ref()
+                                        .expect("GPU free list has an indirect buffer");
                                     pass.dispatch_workgroups_indirect(ind, 0);
                                 }
                             }
@@ -947,6 +946,46 @@ fn make_pass(gpu: &Gpu, buf: &Buffers, pass: &CompiledPass) -> Pass {
     }
 }
 
+/// What a `map_async` callback reported: not yet, mapped, or failed.
+#[derive(Clone, Default)]
+struct MapFlag(Arc<AtomicU8>);
+
+impl MapFlag {
+    const PENDING: u8 = 0;
+    const MAPPED: u8 = 1;
+    const FAILED: u8 = 2;
+
+    fn callback(&self) -> impl FnOnce(Result<(), wgpu::BufferAsyncError>) + Send + 'static {
+        let state = self.0.clone();
+        move |r| {
+            let v = if r.is_ok() {
+                Self::MAPPED
+            } else {
+                Self::FAILED
+            };
+            state.store(v, Ordering::Release);
+        }
+    }
+
+    /// Whether the buffer mapped, once its callback has run. A poll that
+    /// returned has not always run it: when threads share the device,
+    /// another thread's poll may have collected the callback and not called
+    /// it yet, so this polls until it has.
+    fn wait(&self, gpu: &Gpu) -> Result<bool, RuntimeError> {
+        let start = std::time::Instant::now();
+        while self.0.load(Ordering::Acquire) == Self::PENDING {
+            if start.elapsed() > std::time::Duration::from_secs(30) {
+                return Ok(false);
+            }
+            gpu.device
+                .poll(wgpu::PollType::Poll)
+                .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
+            std::thread::yield_now();
+        }
+        Ok(self.0.load(Ordering::Acquire) == Self::MAPPED)
+    }
+}
+
 /// Maps `bytes` of a buffer, waits, and hands the bytes to `read`.
 fn read_mapped<T>(
     gpu: &Gpu,
@@ -954,15 +993,10 @@ fn read_mapped<T>(
     bytes: u64,
     read: impl FnOnce(&[u8]) -> T,
 ) -> Result<T, RuntimeError> {
-    let flag = Arc::new(AtomicBool::new(false));
-    let f = flag.clone();
-    buffer.map_async(wgpu::MapMode::Read, ..bytes, move |r| {
-        if r.is_ok() {
-            f.store(true, Ordering::Release);
-        }
-    });
+    let flag = MapFlag::default();
+    buffer.map_async(wgpu::MapMode::Read, ..bytes, flag.callback());
     gpu.wait()?;
-    if !flag.load(Ordering::Acquire) {
+    if !flag.wait(gpu)? {
         return Err(RuntimeError::Gpu("a readback did not map".into()));
     }
     let out = {
