@@ -41,6 +41,8 @@ pub struct CpuHeap {
 #[derive(Debug, Clone)]
 struct Cohort {
     born: u32,
+    /// Time of birth as the GPU has it (f32), for stateless effects.
+    born_time: f32,
     age: f32,
     /// (lifetime bits, slot), shortest first. Lifetimes are positive, so
     /// their bit patterns order like the numbers.
@@ -100,10 +102,17 @@ impl CpuHeap {
 
     /// Records the lifetime of the particle just allocated in `slot`.
     pub fn schedule_death(&mut self, slot: u32, lifetime: f32) {
+        self.schedule_death_at(slot, lifetime, 0.0);
+    }
+
+    /// [`Self::schedule_death`] for a particle born at `born_time` seconds
+    /// (as the GPU's f32), for [`Self::free_expired_at`].
+    pub fn schedule_death_at(&mut self, slot: u32, lifetime: f32, born_time: f32) {
         let born = self.born[slot as usize];
         if self.cohorts.back().is_none_or(|c| c.born != born) {
             self.cohorts.push_back(Cohort {
                 born,
+                born_time,
                 age: 0.0,
                 lifetimes: BinaryHeap::new(),
             });
@@ -117,10 +126,28 @@ impl CpuHeap {
     /// After a step of `dt` ran on the GPU: ages every cohort as the GPU
     /// did and frees the slots whose `age > lifetime`. Returns how many.
     pub fn age_and_free(&mut self, dt: f32) -> u32 {
+        for c in &mut self.cohorts {
+            c.age += dt;
+        }
+        self.free_expired()
+    }
+
+    /// Stateless effects store no age: the GPU computes it when it
+    /// evaluates, as `now - birth time` in f32, which is not the sum of the
+    /// steps' dt. Ages every cohort that way at time `now` and frees the
+    /// slots whose `age > lifetime`, so the CPU frees a slot exactly when
+    /// the evaluation at `now` finds it dead. Returns how many.
+    pub fn free_expired_at(&mut self, now: f32) -> u32 {
+        for c in &mut self.cohorts {
+            c.age = now - c.born_time;
+        }
+        self.free_expired()
+    }
+
+    fn free_expired(&mut self) -> u32 {
         let mut freed = 0;
         let mut expired = Vec::new();
         for c in &mut self.cohorts {
-            c.age += dt;
             while let Some(Reverse((bits, slot))) = c.lifetimes.peek().copied() {
                 if !(c.age > f32::from_bits(bits)) {
                     break;
@@ -251,6 +278,28 @@ mod tests {
         h.schedule_death(s, 0.5);
         let steps = (1..1000).find(|_| h.age_and_free(dt) == 1).unwrap();
         assert_eq!(steps, n);
+    }
+
+    #[test]
+    fn stateless_ages_are_now_minus_birth_time() {
+        let mut h = CpuHeap::new(2);
+        let dt = 1.0f32 / 60.0;
+        let born = 0.3f32;
+        let s = h.allocate(0).unwrap();
+        h.schedule_death_at(s, 0.5, born);
+        // Freed at the first step end `now` where the f32 difference, as
+        // the evaluate pass computes it, passes the lifetime.
+        let (mut t, mut prev) = (born as f64, born);
+        for _ in 0..100 {
+            t += dt as f64;
+            let now = t as f32;
+            if h.free_expired_at(now) == 1 {
+                assert!(now - born > 0.5 && prev - born <= 0.5);
+                break;
+            }
+            prev = now;
+        }
+        assert!(!h.is_live(s));
     }
 
     #[test]

@@ -401,7 +401,7 @@ impl Simulation {
                                 dt,
                             )
                             .unwrap_or(f32::MAX);
-                            heap.schedule_death(slot, life);
+                            heap.schedule_death_at(slot, life, self.time as f32);
                         }
                         self.spawn_slots.push(slot);
                         spawn_total += 1;
@@ -435,7 +435,13 @@ impl Simulation {
         if let Some(heap) = &mut self.heap {
             // This step's update kills these by age; their slots are free
             // for the next step's births, which run after it on the queue.
-            stats.died += heap.age_and_free(dt);
+            // Stateless effects die when evaluated at a time past their
+            // lifetime, so free them by that age (`time - birth`, f32).
+            stats.died += if self.compiled.desc.is_stateless() {
+                heap.free_expired_at((self.time + dt as f64) as f32)
+            } else {
+                heap.age_and_free(dt)
+            };
         }
         self.in_flight.push_back(InFlight {
             step: k,
