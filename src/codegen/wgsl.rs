@@ -580,22 +580,42 @@ impl<'a> Writer<'a> {
         let pos = self.attr_role(AttrRole::Position);
         let vel = self.attr_role(AttrRole::Velocity);
         self.line(format!("let pred = {pos} + {vel} * globals.dt;"));
+        // A container box keeps particles `radius` off its walls by colliding
+        // with the box shrunk by the radius. Testing the nearest wall against
+        // the radius instead left a particle near an edge, pushed off one
+        // wall, inside the other wall's band.
+        let shrink = c.radius > 0.0 && matches!(c.shape, Shape::Box { inside: true, .. });
+        let local_radius = match c.movable {
+            Some(_) => format!("{} / xf.scale", lit(c.radius)),
+            None => lit(c.radius),
+        };
+        let sdf = |w: &mut Self, p: &str| match &c.shape {
+            Shape::Box { center, half, .. } if shrink => {
+                w.use_block(Block::Shapes);
+                format!(
+                    "inverted(sd_box({p}, {}, max({} - vec3<f32>({local_radius}), vec3<f32>(0.0))))",
+                    konst3(*center),
+                    konst3(*half)
+                )
+            }
+            shape => w.sdf(shape, p),
+        };
         match c.movable {
             Some(i) => {
                 self.line(format!("let xf = globals.colliders[{i}u];"));
                 self.line("let local = (xf.local_from_world * vec4<f32>(pred, 1.0)).xyz;");
-                let hit = self.sdf(&c.shape, "local");
+                let hit = sdf(self, "local");
                 self.line(format!("let hit_local = {hit};"));
                 self.line(
                     "let hit = vec4<f32>(normalize((xf.world_from_local * vec4<f32>(hit_local.xyz, 0.0)).xyz), hit_local.w * xf.scale);",
                 );
             }
             None => {
-                let hit = self.sdf(&c.shape, "pred");
+                let hit = sdf(self, "pred");
                 self.line(format!("let hit = {hit};"));
             }
         }
-        let radius = lit(c.radius);
+        let radius = if shrink { lit(0.0) } else { lit(c.radius) };
         self.open(format!("if (hit.w < {radius}) {{"));
         self.line("let n = hit.xyz;");
         self.line(format!("let depth = {radius} - hit.w;"));
