@@ -1,0 +1,108 @@
+//! Shared by the runtime test binaries: one headless device per binary and
+//! small helpers for inline effects.
+//!
+//! The device is opened once, lazily, on Vulkan (Mesa lavapipe on machines
+//! without a GPU). Without an adapter every test that needs it panics with
+//! the reason: these tests never skip.
+
+#![allow(dead_code)] // each test binary uses a different part of this
+
+use std::sync::OnceLock;
+
+use snowdrift::runtime::{Backend, Gpu, Particles, Simulation, StepStats};
+use snowdrift::{Compiled, Overrides};
+
+/// The one device of this test binary.
+pub fn gpu() -> &'static Gpu {
+    static GPU: OnceLock<Gpu> = OnceLock::new();
+    GPU.get_or_init(|| match Gpu::headless(Backend::Vulkan) {
+        Ok(gpu) => gpu,
+        Err(e) => panic!("the runtime tests need a Vulkan adapter and found none: {e}"),
+    })
+}
+
+/// Compiles inline RON, panicking with the rendered diagnostics on failure.
+pub fn compile(text: &str) -> Compiled {
+    compile_with(text, &Overrides::default())
+}
+
+pub fn compile_with(text: &str, overrides: &Overrides) -> Compiled {
+    let file = snowdrift::SourceFile::new("inline.ron", text);
+    match snowdrift::compile_with(&file, overrides) {
+        Ok(c) => c.compiled,
+        Err(d) => panic!(
+            "test effect does not compile:\n{}\n{text}",
+            snowdrift::diag::render_all(&d, &file)
+        ),
+    }
+}
+
+pub fn sim(compiled: &Compiled) -> Simulation {
+    Simulation::new(gpu(), compiled).unwrap_or_else(|e| panic!("Simulation::new: {e}"))
+}
+
+pub fn step(sim: &mut Simulation, dt: f32) {
+    sim.step(dt)
+        .unwrap_or_else(|e| panic!("step {}: {e}", sim.steps()));
+}
+
+pub fn steps(sim: &mut Simulation, n: u32, dt: f32) {
+    for _ in 0..n {
+        step(sim, dt);
+    }
+}
+
+pub fn particles(sim: &mut Simulation) -> Particles {
+    sim.particles()
+        .unwrap_or_else(|e| panic!("particles() after step {}: {e}", sim.steps()))
+}
+
+/// Every step's stats, waiting for the ones in flight.
+pub fn stats(sim: &mut Simulation) -> Vec<StepStats> {
+    sim.finish()
+        .unwrap_or_else(|e| panic!("finish(): {e}"))
+        .to_vec()
+}
+
+/// A deterministic generator for test inputs (xorshift32).
+pub struct Rng(pub u32);
+
+impl Rng {
+    pub fn next_u32(&mut self) -> u32 {
+        let mut x = self.0;
+        x ^= x << 13;
+        x ^= x >> 17;
+        x ^= x << 5;
+        self.0 = x;
+        x
+    }
+
+    /// Uniform in [0, 1).
+    pub fn f64(&mut self) -> f64 {
+        (self.next_u32() >> 8) as f64 / 16777216.0
+    }
+
+    /// A uniformly distributed unit vector.
+    pub fn unit(&mut self) -> [f64; 3] {
+        let z = 2.0 * self.f64() - 1.0;
+        let phi = std::f64::consts::TAU * self.f64();
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        [r * phi.cos(), r * phi.sin(), z]
+    }
+}
+
+pub fn length(v: [f32; 3]) -> f64 {
+    v.iter().map(|x| (*x as f64).powi(2)).sum::<f64>().sqrt()
+}
+
+pub fn dist(a: [f32; 3], b: [f64; 3]) -> f64 {
+    (0..3)
+        .map(|i| (a[i] as f64 - b[i]).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// A RON vector literal `(x, y, z)` with enough digits to round-trip.
+pub fn v3(v: [f64; 3]) -> String {
+    format!("({:?}, {:?}, {:?})", v[0], v[1], v[2])
+}
