@@ -503,7 +503,11 @@ impl<'a> Writer<'a> {
     fn velocity_op(&mut self, op: &Op) {
         let roots = self.fx.op_exprs(op);
         self.region(op, |w| {
-            w.line(format!("// {} ({})", op.name.escape_default(), op.kind_name));
+            w.line(format!(
+                "// {} ({})",
+                op.name.escape_default(),
+                op.kind_name
+            ));
             w.ensure_values(&roots);
             w.open("{");
             w.velocity_op_body(op);
@@ -672,7 +676,11 @@ impl<'a> Writer<'a> {
         };
         let roots = self.fx.op_exprs(op);
         self.region(op, |w| {
-            w.line(format!("// {} ({})", op.name.escape_default(), op.kind_name));
+            w.line(format!(
+                "// {} ({})",
+                op.name.escape_default(),
+                op.kind_name
+            ));
             w.ensure_values(&roots);
             let pos = w.attr_role(AttrRole::Position);
             let cond = match rule {
