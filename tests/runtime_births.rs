@@ -1,5 +1,5 @@
-//! Births and deaths on the GPU: rates, bursts, lifetimes, and runs that
-//! repeat exactly. Expected counts come from the effect's numbers (rate
+//! Births and deaths on the GPU: rates, bursts, lifetimes, moved emitters,
+//! each death rule, and runs that repeat exactly. Expected counts come from the effect's numbers (rate
 //! times time, burst schedules), never from an earlier run.
 
 mod common;
@@ -416,5 +416,74 @@ fn kill_rules_fire_in_the_step_the_motion_predicts() {
                 assert_eq!((h.live(), h.range()), (0, 0), "{rule}: heap slot not freed");
             }
         }
+    }
+}
+
+/// A moved emitter spawns in its transformed shape, with its transformed
+/// direction, from the next step on.
+#[test]
+fn moved_emitters_spawn_where_they_were_moved() {
+    use glam::{Mat4, Quat, Vec3};
+    let text = effect(
+        1024,
+        r#"rate: 600.0,
+            shape: Disc(center: (1.0, 0.0, 0.0), normal: (0.0, 1.0, 0.0), radius: 0.5),
+            init: { "velocity": "direction * 2.0", "lifetime": 10.0 }"#,
+        &[],
+    );
+    // Scale 3, a quarter turn about z (so the disc's normal +y becomes -x),
+    // then up 5: the disc is centred on (0, 8, 0) in the plane x = 0 with
+    // radius 1.5, and particles leave along -x.
+    let m = Mat4::from_scale_rotation_translation(
+        Vec3::splat(3.0),
+        Quat::from_rotation_z(std::f32::consts::FRAC_PI_2),
+        Vec3::new(0.0, 5.0, 0.0),
+    );
+    let dt = 0.02f32;
+    for allocator in ALLOCATORS {
+        let mut s = sim(&with_allocator(&text, allocator));
+        assert!(s.set_emitter_transform("nope", m).is_err());
+        s.set_emitter_transform("e", m).unwrap();
+        steps(&mut s, 5, dt);
+        s.set_emitter_transform("e", Mat4::IDENTITY).unwrap();
+        step(&mut s, dt);
+        let p = particles(&mut s);
+        let (mut moved, mut home, mut widest) = (0, 0, 0.0f64);
+        for i in 0..p.len() {
+            let (x, v) = (p.position(i), p.velocity(i));
+            // Born in the last step (one update) or before (two or more).
+            if p.age(i) < 1.5 * dt {
+                // From the untransformed disc, along +y: one step of travel.
+                let r = dist([x[0], 0.0, x[2]], [1.0, 0.0, 0.0]);
+                assert!(r <= 0.5 + 1e-5, "{allocator:?}: {x:?} off the home disc");
+                assert!((x[1] as f64 - 2.0 * dt as f64).abs() < 1e-5);
+                assert!(dist(v, [0.0, 2.0, 0.0]) < 1e-5, "{v:?}");
+                home += 1;
+            } else {
+                // x = -2 * age along the moved direction, on the moved disc.
+                let age = p.age(i) as f64;
+                assert!(
+                    (x[0] as f64 + 2.0 * age).abs() < 1e-4,
+                    "{allocator:?}: {x:?} at age {age}"
+                );
+                let r = dist([0.0, x[1], x[2]], [0.0, 8.0, 0.0]);
+                assert!(r <= 1.5 + 1e-4, "{allocator:?}: {x:?} off the moved disc");
+                assert!(dist(v, [-2.0, 0.0, 0.0]) < 1e-4, "{v:?}");
+                widest = widest.max(r);
+                moved += 1;
+            }
+        }
+        // 600/s for 5 steps, then one more: whole particles of rate * time
+        // (just under 60 and 72, as 0.02 is just under 0.02 in f32).
+        let births = |steps: f64| (600.0 * steps * dt as f64).floor() as u32;
+        assert_eq!(
+            (moved, home),
+            (births(5.0), births(6.0) - births(5.0)),
+            "{allocator:?}"
+        );
+        assert!(
+            widest > 1.0,
+            "the moved disc is not scaled: widest {widest}"
+        );
     }
 }

@@ -171,6 +171,65 @@ fn gravity_trajectories_match_each_integrators_closed_form() {
     }
 }
 
+/// Steps of changing length: the GPU's state against the same recurrence
+/// in f64 on the CPU. Semi-implicit Euler: v += g dt, x += v dt. Verlet
+/// scales the last displacement by dt / dt_prev, which under constant
+/// gravity is that same recurrence from the Taylor start v0 - g dt0 / 2.
+#[test]
+fn changing_step_lengths_follow_the_recurrence() {
+    let x0 = f32v([0.0, 2.0, 0.0]);
+    let v0 = f32v([1.5, 3.0, 0.5]);
+    let g = f32v([0.0, -9.81, 0.0]);
+    let text = one_particle(x0, v0, &[("g", "Gravity((0.0, -9.81, 0.0))")]);
+    let dts: Vec<f32> = (0..60)
+        .map(|k| [1.0 / 60.0, 1.0 / 30.0, 1.0 / 120.0, 1.0 / 45.0][k % 4])
+        .collect();
+    for (integrate, passes, allocator) in combinations() {
+        let compiled = compile_with(
+            &text,
+            &Overrides {
+                integrate: Some(integrate),
+                passes: Some(passes),
+                allocator: Some(allocator),
+                ..Default::default()
+            },
+        );
+        let mut s = sim(&compiled);
+        let mut v = v0;
+        if integrate == Integrator::Verlet {
+            v = std::array::from_fn(|i| v0[i] - g[i] * dts[0] as f64 / 2.0);
+        }
+        let mut x = x0;
+        for (k, &dt) in dts.iter().enumerate() {
+            step(&mut s, dt);
+            let dt = dt as f64;
+            v = std::array::from_fn(|i| v[i] + g[i] * dt);
+            x = std::array::from_fn(|i| x[i] + v[i] * dt);
+            if k % 20 == 19 {
+                let (gx, gv) = only_particle(&particles(&mut s));
+                // As in the constant-step test, with |x_i| < 3, |v_i| < 9
+                // (1.2 s of flight), dt <= 1/30, and Verlet's velocity
+                // rounding divided by the shortest step, 1/120.
+                let n = (k + 1) as f64;
+                let (xm, vm, dtm) = (3.0, 9.0, 1.0 / 30.0);
+                let mut tol = 2.0 * EPS * (n * (xm + vm * dtm) + n * n * vm * dtm / 2.0);
+                let mut vtol = 2.0 * EPS * n * vm;
+                if integrate == Integrator::Verlet {
+                    tol += EPS * n * n * (xm + vm * dtm) * 4.0;
+                    vtol += 2.0 * EPS * (n + 1.0) * (xm + vm * dtm) * 120.0 * 4.0;
+                }
+                let (ex, ev) = (max_err(gx, x), max_err(gv, v));
+                assert!(
+                    ex <= tol && ev <= vtol,
+                    "{integrate:?} {passes:?} {allocator:?} after {} steps: \
+                     x {gx:?} vs {x:?} ({ex:.2e} > {tol:.2e}?), v {gv:?} vs {v:?} ({ev:.2e} > {vtol:.2e}?)",
+                    k + 1
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn drag_decays_speed_exponentially() {
     let k = 0.8f32 as f64;
