@@ -870,7 +870,7 @@ impl<'a> Writer<'a> {
     fn entry_point(&mut self, name: &str, var: &str, guard: &str) {
         self.line(format!("const WORKGROUP: u32 = {WORKGROUP}u;"));
         self.blank();
-        self.line("@compute @workgroup_size(64)");
+        self.line(format!("@compute @workgroup_size({WORKGROUP})"));
         self.open(format!(
             "fn {name}(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {{"
         ));
@@ -947,11 +947,7 @@ fn collect_direct_values(fx: &Effect, root: Handle<Expr>, out: &mut Vec<Handle<V
     // handled by `value_deps`).
     let e = &fx.exprs[root];
     match &e.kind {
-        ExprKind::Value(v) => {
-            if !out.contains(v) {
-                out.push(*v);
-            }
-        }
+        ExprKind::Value(v) if !out.contains(v) => out.push(*v),
         ExprKind::Unary(_, a) | ExprKind::Swizzle(a, _) => collect_direct_values(fx, *a, out),
         ExprKind::Binary(_, a, b) => {
             collect_direct_values(fx, *a, out);
@@ -1098,10 +1094,11 @@ pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Modu
     w.params_struct();
     w.alloc_structs(&binds);
     w.bindings(&binds);
-    if kills_here && let Some(b) = death_block(fx) {
-        if binds.contains(&Bind::Counters) {
-            w.use_block(b);
-        }
+    if kills_here
+        && let Some(b) = death_block(fx)
+        && binds.contains(&Bind::Counters)
+    {
+        w.use_block(b);
     }
     w.entry_point(entry, "slot", range_guard(fx));
     w.skip_dead();
@@ -1424,23 +1421,6 @@ impl Writer<'_> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn literals_are_valid_wgsl_floats() {
-        assert_eq!(lit(1.0), "1.0");
-        assert_eq!(lit(-9.81), "(-9.81)");
-        assert_eq!(lit(1e-7), "1e-7");
-        assert_eq!(
-            konst([0.0, -9.81, 0.0, 0.0], Ty::Vec3),
-            "vec3<f32>(0.0, -9.81, 0.0)"
-        );
-        assert_eq!(konst([2.0; 4], Ty::Vec4), "vec4<f32>(2.0)");
-    }
-}
-
 /// Sprites: one camera-facing quad per live particle, read straight from
 /// the particle buffer (the paper's "vertex texture" path). Stateless
 /// effects evaluate their closed form here, as the paper's vertex program.
@@ -1532,4 +1512,21 @@ pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.line("return vec4<f32>(in.color.rgb * a, a);");
     w.close();
     Some(w.finish("render", "sprite_vs"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn literals_are_valid_wgsl_floats() {
+        assert_eq!(lit(1.0), "1.0");
+        assert_eq!(lit(-9.81), "(-9.81)");
+        assert_eq!(lit(1e-7), "1e-7");
+        assert_eq!(
+            konst([0.0, -9.81, 0.0, 0.0], Ty::Vec3),
+            "vec3<f32>(0.0, -9.81, 0.0)"
+        );
+        assert_eq!(konst([2.0; 4], Ty::Vec4), "vec4<f32>(2.0)");
+    }
 }

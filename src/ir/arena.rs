@@ -111,8 +111,8 @@ impl<T> Arena<T> {
         (0..self.items.len()).map(Handle::new)
     }
 
-    pub fn find(&self, mut pred: impl FnMut(&T) -> bool) -> Option<Handle<T>> {
-        self.items.iter().position(|t| pred(t)).map(Handle::new)
+    pub fn find(&self, pred: impl FnMut(&T) -> bool) -> Option<Handle<T>> {
+        self.items.iter().position(pred).map(Handle::new)
     }
 }
 

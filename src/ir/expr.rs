@@ -274,8 +274,7 @@ impl Parser {
     /// Precedence climbing over the binary operators.
     fn binary(&mut self, min_prec: u8) -> Result<Ast, SyntaxError> {
         let mut lhs = self.unary()?;
-        loop {
-            let Tok::Punct(p) = self.peek() else { break };
+        while let Tok::Punct(p) = self.peek() {
             let Some((op, prec)) = binop(p) else { break };
             if prec < min_prec {
                 break;

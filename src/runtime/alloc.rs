@@ -149,7 +149,9 @@ impl CpuHeap {
         let mut expired = Vec::new();
         for c in &mut self.cohorts {
             while let Some(Reverse((bits, slot))) = c.lifetimes.peek().copied() {
-                if !(c.age > f32::from_bits(bits)) {
+                // The GPU's test, `age > lifetime`, exactly.
+                let dies = c.age > f32::from_bits(bits);
+                if !dies {
                     break;
                 }
                 c.lifetimes.pop();
@@ -271,7 +273,7 @@ mod tests {
         // The GPU's age after n steps is n f32 additions of dt.
         let mut age = 0.0f32;
         let mut n = 0;
-        while !(age > 0.5) {
+        while age <= 0.5 {
             age += dt;
             n += 1;
         }
@@ -310,7 +312,7 @@ mod tests {
             rng ^= rng << 13;
             rng ^= rng >> 17;
             rng ^= rng << 5;
-            if rng % 3 == 0 {
+            if rng.is_multiple_of(3) {
                 let _ = h.report_death(rng % 64, step);
             } else if let Some(s) = h.allocate(step) {
                 h.schedule_death(s, (rng % 7) as f32 + 0.5);

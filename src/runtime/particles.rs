@@ -127,7 +127,9 @@ pub(crate) fn decode(
     let mut values = Vec::new();
     for slot in 0..range.min(raw.len() / stride) {
         let p = &raw[slot * stride..(slot + 1) * stride];
-        if !(p[lifetime] > 0.0) {
+        // As on the GPU: alive only with a positive lifetime (NaN is dead).
+        let alive = p[lifetime] > 0.0;
+        if !alive {
             continue;
         }
         slots.push(slot as u32);

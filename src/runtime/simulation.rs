@@ -867,7 +867,7 @@ fn check_limits(gpu: &Gpu, desc: &PipelineDesc) -> Result<(), RuntimeError> {
     Ok(())
 }
 
-fn buffer_for<'a>(buf: &'a Buffers, r: Resource, current: State) -> &'a wgpu::Buffer {
+fn buffer_for(buf: &Buffers, r: Resource, current: State) -> &wgpu::Buffer {
     let missing = "the description only binds buffers this allocator has";
     match r {
         Resource::Globals => &buf.globals,
