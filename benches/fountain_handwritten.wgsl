@@ -19,9 +19,12 @@ struct Frame {
 @group(0) @binding(1) var<storage, read> src: array<Particle>;
 @group(0) @binding(2) var<storage, read_write> dst: array<Particle>;
 
-@compute @workgroup_size(64)
+// The bench sets this to the generated passes' workgroup size.
+override workgroup: u32 = 64u;
+
+@compute @workgroup_size(workgroup)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let i = gid.x + gid.y * groups.x * 64u;
+    let i = gid.x + gid.y * groups.x * workgroup;
     if (i >= frame.range) {
         return;
     }

@@ -10,6 +10,7 @@
 
 use std::time::{Duration, Instant};
 
+use crate::codegen::wgsl::WORKGROUP;
 use crate::runtime::{Gpu, RuntimeError, Simulation};
 use crate::{Overrides, SourceFile, compile_with, effect};
 
@@ -82,22 +83,16 @@ pub fn throughput(
         let hand = Handwritten::new(gpu, n as u64 * stride);
         let max_difference = hand.check(gpu, &mut sim, n, dt)?;
 
-        let generated = median(
-            (0..batches)
-                .map(|_| sim.time_updates(steps))
-                .collect::<Result<Vec<_>, _>>()
-                .map_err(e)?,
-        );
-        let hand_time = median(
-            (0..batches)
-                .map(|_| hand.time(gpu, n, dt, steps))
-                .collect::<Result<Vec<_>, _>>()?,
-        );
-        let copy_time = median(
-            (0..batches)
-                .map(|_| hand.time_copy(gpu, steps))
-                .collect::<Result<Vec<_>, _>>()?,
-        );
+        // Interleaved, so a slow spell of a shared machine hits all three.
+        let (mut gen_times, mut hand_times, mut copy_times) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..batches {
+            gen_times.push(sim.time_updates(steps).map_err(e)?);
+            hand_times.push(hand.time(gpu, n, dt, steps)?);
+            copy_times.push(hand.time_copy(gpu, steps)?);
+        }
+        let generated = median(gen_times);
+        let hand_time = median(hand_times);
+        let copy_time = median(copy_times);
         let rate = |d: Duration| n as f64 * steps as f64 / d.as_secs_f64();
         rows.push(Throughput {
             particles: n,
@@ -179,7 +174,10 @@ impl Handwritten {
             layout: None,
             module: &module,
             entry_point: Some("main"),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &[("workgroup", WORKGROUP as f64)],
+                ..Default::default()
+            },
             cache: None,
         });
         let layout = pipeline.get_bind_group_layout(0);
@@ -246,7 +244,7 @@ impl Handwritten {
     ) {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, group, &[]);
-        let groups = n.div_ceil(64);
+        let groups = n.div_ceil(WORKGROUP);
         let x = groups.min(max);
         pass.dispatch_workgroups(x, groups.div_ceil(x.max(1)).max(1), 1);
     }

@@ -19,8 +19,10 @@ use crate::ir::{
     Statefulness, Ty, UnOp, ValueNode,
 };
 
-/// Threads per workgroup of the per-particle passes.
-pub const WORKGROUP: u32 = 64;
+/// Threads per workgroup of the per-particle passes. 256 rather than 64:
+/// on lavapipe 64 ran the fountain at half the speed at 2^20 particles
+/// (`snowdrift bench`), and 256 suits GPUs as well.
+pub const WORKGROUP: u32 = 256;
 
 /// Generated source of one pass and where each node's code is.
 #[derive(Clone, Debug)]
@@ -584,6 +586,11 @@ impl<'a> Writer<'a> {
         let pos = self.attr_role(AttrRole::Position);
         let vel = self.attr_role(AttrRole::Velocity);
         self.line(format!("let pred = {pos} + {vel} * globals.dt;"));
+        if let (None, Shape::Plane { normal, offset }) = (c.movable, &c.shape)
+            && let Some((axis, sign)) = axis_of(*normal)
+        {
+            return self.collide_axis_plane(c, axis, sign, *offset);
+        }
         // A container box keeps particles `radius` off its walls by colliding
         // with the box shrunk by the radius. Testing the nearest wall against
         // the radius instead left a particle near an edge, pushed off one
@@ -647,6 +654,48 @@ impl<'a> Writer<'a> {
             Contact::Stick => {
                 self.line(format!("{vel} = vec3<f32>(0.0);"));
                 self.line(format!("{pos} = pred + n * depth;"));
+                let stuck = self.attr_role(AttrRole::Stuck);
+                self.line(format!("{stuck} = 1.0;"));
+            }
+            Contact::Kill => self.kill_now(false),
+        }
+        self.close();
+    }
+
+    /// A fixed plane whose normal is an axis (the ground, a wall): the same
+    /// response as [`Self::collide`], written per component. Shaders are
+    /// compiled without fast-math, so `dot(v, vec3(0, 1, 0))` keeps its
+    /// multiplications by zero; on a CPU adapter those are real work.
+    fn collide_axis_plane(&mut self, c: &Collide, axis: usize, positive: bool, offset: f32) {
+        let pos = self.attr_role(AttrRole::Position);
+        let vel = self.attr_role(AttrRole::Velocity);
+        let k = ["x", "y", "z"][axis];
+        let (neg, add) = if positive { ("", "+=") } else { ("-", "-=") };
+        let radius = lit(c.radius);
+        self.line(format!(
+            "// plane normal {neg}{k}: distance and normal speed are one component"
+        ));
+        self.line(format!("let dist = {neg}pred.{k} - {};", lit(offset)));
+        self.open(format!("if (dist < {radius}) {{"));
+        self.line(format!("let depth = {radius} - dist;"));
+        self.line("var q = pred;");
+        match c.contact {
+            Contact::Bounce => {
+                self.line(format!("var v = {vel};"));
+                self.open(format!("if ({neg}{vel}.{k} < 0.0) {{"));
+                if c.friction != 0.0 {
+                    self.line(format!("v = {} * v;", lit(1.0 - c.friction)));
+                }
+                self.line(format!("v.{k} = {} * {vel}.{k};", lit(-c.restitution)));
+                self.close();
+                self.line(format!("q.{k} {add} depth * {};", lit(1.0 + c.restitution)));
+                self.line(format!("{vel} = v;"));
+                self.line(format!("{pos} = q - v * globals.dt;"));
+            }
+            Contact::Stick => {
+                self.line(format!("q.{k} {add} depth;"));
+                self.line(format!("{vel} = vec3<f32>(0.0);"));
+                self.line(format!("{pos} = q;"));
                 let stuck = self.attr_role(AttrRole::Stuck);
                 self.line(format!("{stuck} = 1.0;"));
             }
@@ -969,6 +1018,13 @@ fn collect_direct_values(fx: &Effect, root: Handle<Expr>, out: &mut Vec<Handle<V
         }
         _ => {}
     }
+}
+
+/// `Some((axis, positive))` when `n` is exactly a coordinate axis.
+fn axis_of(n: [f32; 3]) -> Option<(usize, bool)> {
+    let axis = n.iter().position(|c| c.abs() == 1.0)?;
+    let others_zero = (0..3).filter(|i| *i != axis).all(|i| n[i] == 0.0);
+    others_zero.then_some((axis, n[axis] > 0.0))
 }
 
 fn sanitize(name: &str) -> String {
