@@ -232,32 +232,16 @@ impl Ty {
 const FLOATS: &[&str] = &[
     "0.0", "1.0", "0.5", "2.0", "-3.5", "1e30", "1e-30", "7", ".25", "100.0", "0.0001", "1e38",
 ];
-const UNARY_FUNCS: &[&str] = &[
-    "abs",
-    "sign",
-    "floor",
-    "ceil",
-    "fract",
-    "round",
-    "sqrt",
-    "inverse_sqrt",
-    "exp",
-    "exp2",
-    "log",
-    "log2",
-    "sin",
-    "cos",
-    "tan",
-    "asin",
-    "acos",
-    "atan",
-    "sinh",
-    "cosh",
-    "tanh",
-    "saturate",
-];
-const BINARY_FUNCS: &[&str] = &["min", "max", "pow", "step", "atan2", "mod"];
-const TERNARY_FUNCS: &[&str] = &["clamp", "mix", "smoothstep"];
+/// The language's component-wise functions taking `arity` arguments, from
+/// its own table, so new functions are fuzzed without touching this file.
+fn funcs(arity: usize) -> Vec<&'static str> {
+    use snowdrift::ir::expr::{FUNCTION_NAMES, Signature, function};
+    FUNCTION_NAMES
+        .iter()
+        .copied()
+        .filter(|n| matches!(function(n), Some((_, Signature::Componentwise(a))) if a == arity))
+        .collect()
+}
 
 /// Random expressions of a wanted type: mostly well-typed, now and then a
 /// wrong piece, so the type checker gets exercised too.
@@ -302,16 +286,16 @@ impl ExprGen<'_> {
             }
             2 => format!("-{}", self.gen_expr(ty, d)),
             3 => {
-                let f = *self.rng.pick(UNARY_FUNCS);
+                let f = *self.rng.pick(&funcs(1));
                 format!("{f}({})", self.gen_expr(ty, d))
             }
             4 => {
-                let f = *self.rng.pick(BINARY_FUNCS);
+                let f = *self.rng.pick(&funcs(2));
                 let (a, b) = (self.gen_expr(ty, d), self.gen_expr(ty, d));
                 format!("{f}({a}, {b})")
             }
             5 => {
-                let f = *self.rng.pick(TERNARY_FUNCS);
+                let f = *self.rng.pick(&funcs(3));
                 let last = if self.rng.chance(50) { Ty::F32 } else { ty };
                 let (a, b) = (self.gen_expr(ty, d), self.gen_expr(ty, d));
                 let c = self.gen_expr(last, d);

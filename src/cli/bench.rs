@@ -4,14 +4,28 @@ use std::path::PathBuf;
 
 use snowdrift::runtime::{Backend, Gpu};
 
+#[derive(clap::Args)]
 pub struct BenchArgs {
-    pub file: PathBuf,
-    pub sizes: Vec<u32>,
-    pub steps: u32,
-    pub batches: u32,
-    pub alloc_capacity: u32,
-    pub alloc_rate: f32,
-    pub backend: Backend,
+    /// The fountain effect the hand-written kernel mirrors.
+    #[arg(long, default_value = "pipelines/fountain.ron")]
+    file: PathBuf,
+    /// Particle counts as powers of two.
+    #[arg(long, value_delimiter = ',', default_values_t = [16, 18, 20])]
+    sizes: Vec<u32>,
+    /// Updates per timed batch.
+    #[arg(long, default_value_t = 20)]
+    steps: u32,
+    /// Batches per measurement, interleaved (the median is reported).
+    #[arg(long, default_value_t = 9)]
+    batches: u32,
+    /// Capacity for the allocator comparison.
+    #[arg(long, default_value_t = 1 << 20)]
+    alloc_capacity: u32,
+    /// Births per second for the allocator comparison.
+    #[arg(long, default_value_t = 240000.0)]
+    alloc_rate: f32,
+    #[arg(long, value_enum, default_value_t = Backend::Vulkan)]
+    backend: Backend,
 }
 
 pub fn run(args: &BenchArgs) -> bool {

@@ -6,17 +6,37 @@ use std::path::PathBuf;
 use snowdrift::io::write_atomic;
 use snowdrift::runtime::{Backend, Gpu, Simulation, schedule};
 
+#[derive(clap::Args)]
 pub struct RunArgs {
-    pub file: PathBuf,
-    pub frames: u32,
-    pub dt: Option<f32>,
-    pub seed: Option<u32>,
-    pub set: Vec<String>,
-    pub dump: Option<PathBuf>,
-    pub stats: bool,
-    pub print_schedule: bool,
-    pub backend: Backend,
-    pub verbose: bool,
+    /// The effect file (`pipelines/*.ron`).
+    file: PathBuf,
+    /// Steps to simulate.
+    #[arg(long, default_value_t = 600)]
+    frames: u32,
+    /// Seconds per step (default: the effect's time_step).
+    #[arg(long)]
+    dt: Option<f32>,
+    /// Random seed (default: the effect's seed).
+    #[arg(long)]
+    seed: Option<u32>,
+    /// Set a parameter: NAME=VALUE or NAME=X,Y,Z. Repeatable.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    set: Vec<String>,
+    /// Write the live particles at the end as CSV.
+    #[arg(long)]
+    dump: Option<PathBuf>,
+    /// Print per-frame live, spawned, died and dropped counts.
+    #[arg(long)]
+    stats: bool,
+    /// Print the commands of the first frames.
+    #[arg(long)]
+    print_schedule: bool,
+    /// Graphics API to use.
+    #[arg(long, value_enum, default_value_t = Backend::Vulkan)]
+    backend: Backend,
+    /// Say which adapter runs the effect.
+    #[arg(short, long)]
+    verbose: bool,
 }
 
 pub fn run(args: &RunArgs) -> bool {

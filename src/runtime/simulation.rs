@@ -473,17 +473,7 @@ impl Simulation {
         let mut source = self.current;
         if let Some(eval) = &self.evaluate {
             // Stateless: compute the state now from the birth records.
-            let input = StepInput {
-                step: self.step,
-                time: self.time as f32,
-                dt: self.dt_prev,
-                range,
-                spawn_total: 0,
-                current: self.current,
-                params_dirty: false,
-            };
-            let starts = vec![(0, 0); desc.emitters.len()];
-            self.write_globals(&input, self.dt_prev, &starts);
+            self.write_idle_globals();
             let mut enc = self.gpu.device.create_command_encoder(&Default::default());
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
@@ -525,6 +515,23 @@ impl Simulation {
             range as usize,
             self.dt_prev,
         ))
+    }
+
+    /// Globals for passes run between steps (evaluation, benchmarks): the
+    /// current time and range, no births.
+    fn write_idle_globals(&self) -> StepInput {
+        let input = StepInput {
+            step: self.step,
+            time: self.time as f32,
+            dt: self.dt_prev,
+            range: self.draw_range(),
+            spawn_total: 0,
+            current: self.current,
+            params_dirty: false,
+        };
+        let starts = vec![(0, 0); self.compiled.desc.emitters.len()];
+        self.write_globals(&input, self.dt_prev, &starts);
+        input
     }
 
     fn write_globals(&self, input: &StepInput, dt_prev: f32, starts: &[(u32, u32)]) {
@@ -754,20 +761,8 @@ impl Simulation {
     /// returns the wall time from submit to completion.
     pub fn time_updates(&mut self, steps: u32) -> Result<std::time::Duration, RuntimeError> {
         self.finish()?;
-        let desc = &self.compiled.desc;
-        let range = self.draw_range();
-        let input = StepInput {
-            step: self.step,
-            time: self.time as f32,
-            dt: self.dt_prev,
-            range,
-            spawn_total: 0,
-            current: self.current,
-            params_dirty: false,
-        };
-        let starts = vec![(0, 0); desc.emitters.len()];
-        self.write_globals(&input, self.dt_prev, &starts);
-        let plan = plan_step(desc, &input);
+        let input = self.write_idle_globals();
+        let plan = plan_step(&self.compiled.desc, &input);
         let mut enc = self.gpu.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
