@@ -92,10 +92,11 @@ impl de::Error for DeError {
     }
 
     fn unknown_variant(variant: &str, expected: &'static [&'static str]) -> Self {
+        let what = variant_noun(expected);
         DeError {
-            message: format!("unknown variant `{variant}`"),
+            message: format!("unknown {what} `{variant}`"),
             help: Some(with_all(
-                name_help("variants", variant, expected.iter().copied()),
+                name_help(&format!("{what}s"), variant, expected.iter().copied()),
                 expected,
             )),
             span: None,
@@ -123,6 +124,31 @@ impl de::Error for DeError {
 
     fn duplicate_field(field: &'static str) -> Self {
         Self::custom(format_args!("field `{field}` is given twice"))
+    }
+}
+
+/// What the variants of a format enum are called, recognised by a member
+/// (serde only hands over the list of names).
+fn variant_noun(expected: &[&str]) -> &'static str {
+    let has = |name: &str| expected.contains(&name);
+    if has("Spawn") && has("Kill") {
+        "node kind"
+    } else if has("Plane") {
+        "collider shape"
+    } else if has("Cone") {
+        "spawn shape"
+    } else if has("Age") && has("When") {
+        "kill rule"
+    } else if has("CpuHeap") {
+        "allocator"
+    } else if has("SemiImplicitEuler") {
+        "integrator"
+    } else if has("Bounce") {
+        "contact response"
+    } else if has("Param") && has("Uniform") {
+        "input form"
+    } else {
+        "variant"
     }
 }
 
