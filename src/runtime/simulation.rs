@@ -648,23 +648,7 @@ impl Simulation {
                         pass: index, size, ..
                     }) = plan.get(i)
                     {
-                        let p = &self.passes[*index];
-                        pass.set_pipeline(&p.pipeline);
-                        pass.set_bind_group(0, &p.groups[self.current.index()], &[]);
-                        match size {
-                            Size::Invocations(n) => {
-                                let (x, y) = workgroups(gpu, *n, p.workgroup);
-                                pass.dispatch_workgroups(x, y, 1);
-                            }
-                            Size::Indirect => {
-                                let ind = self
-                                    .buf
-                                    .indirect
-                                    .as_ref()
-                                    .expect("GPU free list has an indirect buffer");
-                                pass.dispatch_workgroups_indirect(ind, 0);
-                            }
-                        }
+                        self.record_dispatch(&mut pass, *index, *size, self.current);
                         i += 1;
                     }
                     continue;
@@ -701,6 +685,33 @@ impl Simulation {
         }
         let submission = submission.unwrap_or_else(|| gpu.queue.submit([enc.finish()]));
         Ok((submission, mapped))
+    }
+
+    /// One pass of the description, bound for the given current state.
+    fn record_dispatch(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        index: usize,
+        size: Size,
+        current: State,
+    ) {
+        let p = &self.passes[index];
+        pass.set_pipeline(&p.pipeline);
+        pass.set_bind_group(0, &p.groups[current.index()], &[]);
+        match size {
+            Size::Invocations(n) => {
+                let (x, y) = workgroups(&self.gpu, n, p.workgroup);
+                pass.dispatch_workgroups(x, y, 1);
+            }
+            Size::Indirect => {
+                let args = self
+                    .buf
+                    .indirect
+                    .as_ref()
+                    .expect("the GPU free list has an indirect buffer");
+                pass.dispatch_workgroups_indirect(args, 0);
+            }
+        }
     }
 
     /// Waits for the oldest step in flight and takes in what it reported.
@@ -771,23 +782,7 @@ impl Simulation {
                 for cmd in &plan {
                     match cmd {
                         Command::Dispatch { pass: i, size, .. } => {
-                            let p = &self.passes[*i];
-                            pass.set_pipeline(&p.pipeline);
-                            pass.set_bind_group(0, &p.groups[current.index()], &[]);
-                            match size {
-                                Size::Invocations(n) => {
-                                    let (x, y) = workgroups(&self.gpu, *n, p.workgroup);
-                                    pass.dispatch_workgroups(x, y, 1);
-                                }
-                                Size::Indirect => {
-                                    let ind = self
-                                        .buf
-                                        .indirect
-                                        .as_ref()
-                                        .expect("GPU free list has an indirect buffer");
-                                    pass.dispatch_workgroups_indirect(ind, 0);
-                                }
-                            }
+                            self.record_dispatch(&mut pass, *i, *size, current);
                         }
                         Command::Swap { current: c } => current = *c,
                         _ => {}
