@@ -49,12 +49,10 @@ enum ValueState {
     Failed,
 }
 
-/// Maps offsets in an expression's text to spans in the file.
+/// The string literal an expression was written in: offsets in the
+/// expression map to the file through the literal's escapes.
 #[derive(Clone, Copy)]
-enum TextSpan {
-    /// A string literal: offsets go through its escapes.
-    Literal(Span),
-}
+struct TextSpan(Span);
 
 const RESERVED: &[&str] = &[
     "position",
@@ -291,7 +289,7 @@ impl<'a> Lowerer<'a> {
         let mut movable = Vec::new();
         let mut ops = Vec::new();
         for &(name, span, node) in &update {
-            if let Some(op) = self.op(name, span, node, &mut movable, &emitter_nodes) {
+            if let Some(op) = self.op(name, span, node, &mut movable) {
                 ops.push(op);
             }
         }
@@ -300,7 +298,7 @@ impl<'a> Lowerer<'a> {
         for (name, span, node) in &op_nodes {
             if !in_update.contains(name) {
                 let mut scratch = Vec::new();
-                self.op(name, *span, node, &mut scratch, &emitter_nodes);
+                self.op(name, *span, node, &mut scratch);
                 self.diags.push(
                     Diagnostic::warning(*span, format!("node `{name}` is not used"))
                         .with_label("not listed in `update`")
@@ -864,7 +862,6 @@ impl<'a> Lowerer<'a> {
         span: Span,
         node: &'a fx::Node,
         movable: &mut Vec<String>,
-        emitters: &[(&str, Span, &fx::Spawn)],
     ) -> Option<Op> {
         let u = Ctx::Update;
         let of = |field: &str| format!("`{field}` of `{name}`");
@@ -990,10 +987,7 @@ impl<'a> Lowerer<'a> {
                 })
             }
             fx::Node::Kill(rule) => OpKind::Kill(match &rule.value {
-                fx::KillRule::Age => {
-                    let _ = emitters;
-                    KillRule::Age
-                }
+                fx::KillRule::Age => KillRule::Age,
                 fx::KillRule::Outside(v) => KillRule::Volume {
                     shape: self.volume(v),
                     inside: false,
@@ -1155,9 +1149,9 @@ impl<'a> Lowerer<'a> {
                 Some(self.add(ExprKind::Param(h), ty, p.span))
             }
             InputKind::Node(n) => self.value_ref(&n.value, n.span, ctx),
-            InputKind::Attr(a) => self.attr_ref(&a.value, a.span, ctx),
+            InputKind::Attr(a) => self.attr_ref(&a.value, a.span),
             InputKind::Expr(text) => {
-                let map = TextSpan::Literal(text.span);
+                let map = TextSpan(text.span);
                 match expr::parse(&text.value) {
                     Ok(ast) => self.check(&ast, ctx, map),
                     Err(e) => {
@@ -1333,8 +1327,7 @@ impl<'a> Lowerer<'a> {
         None
     }
 
-    fn attr_ref(&mut self, name: &str, span: Span, ctx: Ctx) -> Option<Handle<Expr>> {
-        let _ = ctx;
+    fn attr_ref(&mut self, name: &str, span: Span) -> Option<Handle<Expr>> {
         if let Some(h) = self.attrs.find(|a| a.name == name) {
             let ty = self.attrs[h].ty;
             return Some(self.add(ExprKind::Attr(h), ty, span));
@@ -1478,17 +1471,14 @@ impl<'a> Lowerer<'a> {
     }
 
     fn text_span(&self, map: TextSpan, range: std::ops::Range<usize>) -> Span {
-        match map {
-            TextSpan::Literal(lit) => {
-                let text = self.file.text();
-                if lit.end as usize > text.len() {
-                    return lit;
-                }
-                let start = string_content_offset(text, lit, range.start);
-                let end = string_content_offset(text, lit, range.end);
-                Span::new(start, end)
-            }
+        let TextSpan(lit) = map;
+        let text = self.file.text();
+        if lit.end as usize > text.len() {
+            return lit;
         }
+        let start = string_content_offset(text, lit, range.start);
+        let end = string_content_offset(text, lit, range.end);
+        Span::new(start, end)
     }
 
     /// Type-checks an expression's syntax tree into the arena.
@@ -1629,7 +1619,7 @@ impl<'a> Lowerer<'a> {
             _ => {}
         }
         if self.attrs.find(|a| a.name == name).is_some() {
-            return self.attr_ref(name, span, ctx);
+            return self.attr_ref(name, span);
         }
         if self.value_defs.iter().any(|(n, _, _)| *n == name) {
             return self.value_ref(name, span, ctx);
@@ -1684,8 +1674,7 @@ impl<'a> Lowerer<'a> {
         if comps.len() > 4 {
             return bad(self, "at most four components".into());
         }
-        if let Some(c) = comps.iter().find(|c| **c as usize >= ty.width()) {
-            let _ = c;
+        if comps.iter().any(|c| *c as usize >= ty.width()) {
             return bad(
                 self,
                 format!("{} has only {} components", ty.name(), ty.width()),
