@@ -235,11 +235,11 @@ const FLOATS: &[&str] = &[
 /// The language's component-wise functions taking `arity` arguments, from
 /// its own table, so new functions are fuzzed without touching this file.
 fn funcs(arity: usize) -> Vec<&'static str> {
-    use snowdrift::ir::expr::{FUNCTION_NAMES, Signature, function};
-    FUNCTION_NAMES
+    use snowdrift::ir::expr::{FUNCTIONS, Signature};
+    FUNCTIONS
         .iter()
-        .copied()
-        .filter(|n| matches!(function(n), Some((_, Signature::Componentwise(a))) if a == arity))
+        .filter(|f| f.signature == Signature::Componentwise(arity))
+        .map(|f| f.name)
         .collect()
 }
 

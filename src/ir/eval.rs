@@ -5,6 +5,8 @@
 //! a slot comes free without reading anything back. The random functions
 //! here are bit-for-bit those of `shaders/random.wgsl`.
 
+use std::collections::HashMap;
+
 use super::{BinOp, Builtin, Effect, Expr, ExprKind, Func, Handle, UnOp};
 
 /// PCG hash (Jarkko and Olano, "Hash Functions for GPU Rendering", 2020).
@@ -51,20 +53,45 @@ pub fn eval(effect: &Effect, h: Handle<Expr>, env: &dyn Env) -> Option<[f32; 4]>
 }
 
 /// Evaluation over a bare expression arena (used before the effect is complete).
+///
+/// Each value node is evaluated once per call, however often it is read.
+/// The recursion is bounded by the IR's nesting limits (expression depth
+/// and [`super::MAX_VALUE_DEPTH`]).
 pub fn eval_in(
     exprs: &super::Arena<Expr>,
     value_expr: &dyn Fn(Handle<super::ValueNode>) -> Handle<Expr>,
     h: Handle<Expr>,
     env: &dyn Env,
 ) -> Option<[f32; 4]> {
+    let mut memo = ValueMemo::new();
+    eval_memo(exprs, value_expr, h, env, &mut memo)
+}
+
+/// Values already evaluated in one call (or why not).
+type ValueMemo = HashMap<Handle<super::ValueNode>, Option<[f32; 4]>>;
+
+fn eval_memo(
+    exprs: &super::Arena<Expr>,
+    value_expr: &dyn Fn(Handle<super::ValueNode>) -> Handle<Expr>,
+    h: Handle<Expr>,
+    env: &dyn Env,
+    memo: &mut ValueMemo,
+) -> Option<[f32; 4]> {
     let e = &exprs[h];
     let n = e.ty.width();
-    let ev = |h: Handle<Expr>| eval_in(exprs, value_expr, h, env);
+    let mut ev = |h: Handle<Expr>| eval_memo(exprs, value_expr, h, env, memo);
     Some(match &e.kind {
         ExprKind::Const(c) => *c,
         ExprKind::Attr(a) => env.attr(*a)?,
         ExprKind::Param(p) => env.param(*p)?,
-        ExprKind::Value(v) => ev(value_expr(*v))?,
+        ExprKind::Value(v) => {
+            if let Some(known) = memo.get(v) {
+                return *known;
+            }
+            let r = eval_memo(exprs, value_expr, value_expr(*v), env, memo);
+            memo.insert(*v, r);
+            r?
+        }
         ExprKind::Builtin(b) => env.builtin(*b)?,
         ExprKind::Rand { site } => [env.rand(*site)?, 0.0, 0.0, 0.0],
         ExprKind::Unary(op, a) => {

@@ -5,12 +5,14 @@
 //!
 //! ```text
 //! params.wind * (1.0 + params.gust * sin(time * 0.7 + position.x))
-//! age > 0.5 && speed_of(velocity) < 2.0 ? 1.0 : 0.0
+//! age > 0.5 && length(velocity) < 2.0 ? 1.0 : 0.0
 //! ```
 //!
 //! Literals are f32; `vec2/vec3/vec4(..)` build vectors; `.x`/`.xyz`/`.rgba`
 //! swizzle; `params.NAME` reads a parameter; other names are attributes,
-//! value nodes or built-ins (`time`, `dt`, `life`, `direction`, `pi`).
+//! value nodes or built-ins (`time`, `dt`, `life`, `direction`, `pi`,
+//! `tau`, `true`, `false`). The functions are those of [`FUNCTIONS`], plus
+//! [`SPECIAL_FUNCTIONS`] (constructors and random numbers).
 //! Operators: `+ - * / %` (a scalar mixes with a vector), comparisons and
 //! `&& || !` on scalars, and `cond ? a : b`.
 //!
@@ -425,100 +427,124 @@ pub enum Signature {
     NoiseVector,
 }
 
-pub fn function(name: &str) -> Option<(Func, Signature)> {
-    use Signature::*;
-    Some(match name {
-        "abs" => (Func::Abs, Componentwise(1)),
-        "sign" => (Func::Sign, Componentwise(1)),
-        "floor" => (Func::Floor, Componentwise(1)),
-        "ceil" => (Func::Ceil, Componentwise(1)),
-        "fract" => (Func::Fract, Componentwise(1)),
-        "round" => (Func::Round, Componentwise(1)),
-        "sqrt" => (Func::Sqrt, Componentwise(1)),
-        "inverse_sqrt" => (Func::InverseSqrt, Componentwise(1)),
-        "exp" => (Func::Exp, Componentwise(1)),
-        "exp2" => (Func::Exp2, Componentwise(1)),
-        "log" => (Func::Log, Componentwise(1)),
-        "log2" => (Func::Log2, Componentwise(1)),
-        "sin" => (Func::Sin, Componentwise(1)),
-        "cos" => (Func::Cos, Componentwise(1)),
-        "tan" => (Func::Tan, Componentwise(1)),
-        "asin" => (Func::Asin, Componentwise(1)),
-        "acos" => (Func::Acos, Componentwise(1)),
-        "atan" => (Func::Atan, Componentwise(1)),
-        "sinh" => (Func::Sinh, Componentwise(1)),
-        "cosh" => (Func::Cosh, Componentwise(1)),
-        "tanh" => (Func::Tanh, Componentwise(1)),
-        "saturate" => (Func::Saturate, Componentwise(1)),
-        "min" => (Func::Min, Componentwise(2)),
-        "max" => (Func::Max, Componentwise(2)),
-        "pow" => (Func::Pow, Componentwise(2)),
-        "step" => (Func::Step, Componentwise(2)),
-        "atan2" => (Func::Atan2, Componentwise(2)),
-        "mod" => (Func::Mod, Componentwise(2)),
-        "clamp" => (Func::Clamp, Componentwise(3)),
-        "mix" => (Func::Mix, Componentwise(3)),
-        "smoothstep" => (Func::Smoothstep, Componentwise(3)),
-        "normalize" => (Func::Normalize, VectorUnary),
-        "length" => (Func::Length, Reduce1),
-        "distance" => (Func::Distance, Reduce2),
-        "dot" => (Func::Dot, Reduce2),
-        "cross" => (Func::Cross, Cross),
-        "reflect" => (Func::Reflect, VectorBinary),
-        "noise" => (Func::Noise, NoiseScalar),
-        "curl" => (Func::Curl, NoiseVector),
-        _ => return None,
-    })
+/// One built-in function of the language.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FuncDef {
+    /// What authors write.
+    pub name: &'static str,
+    pub func: Func,
+    pub signature: Signature,
+    /// The WGSL spelling: a WGSL built-in, except for three helpers from
+    /// `shaders/` (`mod_` + the type's name, e.g. `mod_vec3`, for the
+    /// floored modulo; `value_noise`; `curl_noise`).
+    pub wgsl: &'static str,
 }
 
-/// Every function name, for "did you mean" hints.
-pub const FUNCTION_NAMES: &[&str] = &[
-    "abs",
-    "sign",
-    "floor",
-    "ceil",
-    "fract",
-    "round",
-    "sqrt",
-    "inverse_sqrt",
-    "exp",
-    "exp2",
-    "log",
-    "log2",
-    "sin",
-    "cos",
-    "tan",
-    "asin",
-    "acos",
-    "atan",
-    "sinh",
-    "cosh",
-    "tanh",
-    "saturate",
-    "min",
-    "max",
-    "pow",
-    "step",
-    "atan2",
-    "mod",
-    "clamp",
-    "mix",
-    "smoothstep",
-    "normalize",
-    "length",
-    "distance",
-    "dot",
-    "cross",
-    "reflect",
-    "noise",
-    "curl",
-    "vec2",
-    "vec3",
-    "vec4",
-    "rand",
-    "uniform",
-    "rand_dir",
-];
+const fn fd(name: &'static str, func: Func, signature: Signature, wgsl: &'static str) -> FuncDef {
+    FuncDef {
+        name,
+        func,
+        signature,
+        wgsl,
+    }
+}
+
+/// The one table of functions: names, IR functions, signatures and WGSL
+/// spellings. Lowering, codegen, "did you mean" hints and the fuzzer all
+/// read it.
+pub const FUNCTIONS: &[FuncDef] = {
+    use Signature::*;
+    &[
+        fd("abs", Func::Abs, Componentwise(1), "abs"),
+        fd("sign", Func::Sign, Componentwise(1), "sign"),
+        fd("floor", Func::Floor, Componentwise(1), "floor"),
+        fd("ceil", Func::Ceil, Componentwise(1), "ceil"),
+        fd("fract", Func::Fract, Componentwise(1), "fract"),
+        fd("round", Func::Round, Componentwise(1), "round"),
+        fd("sqrt", Func::Sqrt, Componentwise(1), "sqrt"),
+        fd(
+            "inverse_sqrt",
+            Func::InverseSqrt,
+            Componentwise(1),
+            "inverseSqrt",
+        ),
+        fd("exp", Func::Exp, Componentwise(1), "exp"),
+        fd("exp2", Func::Exp2, Componentwise(1), "exp2"),
+        fd("log", Func::Log, Componentwise(1), "log"),
+        fd("log2", Func::Log2, Componentwise(1), "log2"),
+        fd("sin", Func::Sin, Componentwise(1), "sin"),
+        fd("cos", Func::Cos, Componentwise(1), "cos"),
+        fd("tan", Func::Tan, Componentwise(1), "tan"),
+        fd("asin", Func::Asin, Componentwise(1), "asin"),
+        fd("acos", Func::Acos, Componentwise(1), "acos"),
+        fd("atan", Func::Atan, Componentwise(1), "atan"),
+        fd("sinh", Func::Sinh, Componentwise(1), "sinh"),
+        fd("cosh", Func::Cosh, Componentwise(1), "cosh"),
+        fd("tanh", Func::Tanh, Componentwise(1), "tanh"),
+        fd("saturate", Func::Saturate, Componentwise(1), "saturate"),
+        fd("min", Func::Min, Componentwise(2), "min"),
+        fd("max", Func::Max, Componentwise(2), "max"),
+        fd("pow", Func::Pow, Componentwise(2), "pow"),
+        fd("step", Func::Step, Componentwise(2), "step"),
+        fd("atan2", Func::Atan2, Componentwise(2), "atan2"),
+        fd("mod", Func::Mod, Componentwise(2), "mod_"),
+        fd("clamp", Func::Clamp, Componentwise(3), "clamp"),
+        fd("mix", Func::Mix, Componentwise(3), "mix"),
+        fd(
+            "smoothstep",
+            Func::Smoothstep,
+            Componentwise(3),
+            "smoothstep",
+        ),
+        fd("normalize", Func::Normalize, VectorUnary, "normalize"),
+        fd("length", Func::Length, Reduce1, "length"),
+        fd("distance", Func::Distance, Reduce2, "distance"),
+        fd("dot", Func::Dot, Reduce2, "dot"),
+        fd("cross", Func::Cross, Cross, "cross"),
+        fd("reflect", Func::Reflect, VectorBinary, "reflect"),
+        fd("noise", Func::Noise, NoiseScalar, "value_noise"),
+        fd("curl", Func::Curl, NoiseVector, "curl_noise"),
+    ]
+};
+
+/// Functions lowering builds itself rather than as a [`Func`]: vector
+/// constructors and random numbers.
+pub const SPECIAL_FUNCTIONS: &[&str] = &["vec2", "vec3", "vec4", "rand", "uniform", "rand_dir"];
+
+/// The function an author's name stands for, and how it types its arguments.
+pub fn function(name: &str) -> Option<(Func, Signature)> {
+    FUNCTIONS
+        .iter()
+        .find(|f| f.name == name)
+        .map(|f| (f.func, f.signature))
+}
+
+/// Every function name (the table's, then the special ones), for hints.
+pub fn function_names() -> impl Iterator<Item = &'static str> + Clone {
+    FUNCTIONS
+        .iter()
+        .map(|f| f.name)
+        .chain(SPECIAL_FUNCTIONS.iter().copied())
+}
+
+impl Func {
+    fn def(self) -> &'static FuncDef {
+        FUNCTIONS
+            .iter()
+            .find(|f| f.func == self)
+            .expect("every Func has a row in FUNCTIONS (tested)")
+    }
+
+    /// The name authors write.
+    pub fn name(self) -> &'static str {
+        self.def().name
+    }
+
+    /// How the function is spelt in WGSL (see [`FuncDef::wgsl`]).
+    pub fn wgsl_name(self) -> &'static str {
+        self.def().wgsl
+    }
+}
 
 #[cfg(test)]
 mod tests {
@@ -554,6 +580,63 @@ mod tests {
         assert_eq!(shape("params.wind.xz"), "params.wind.xz");
         assert_eq!(shape("mix(a, b, 0.5e1)"), "mix(a,b,5)");
         assert_eq!(shape(".5 + 1."), "(0.5 + 1)");
+    }
+
+    #[test]
+    fn every_func_has_one_row() {
+        use crate::ir::Func::*;
+        let all = [
+            Abs,
+            Sign,
+            Floor,
+            Ceil,
+            Fract,
+            Round,
+            Sqrt,
+            InverseSqrt,
+            Exp,
+            Exp2,
+            Log,
+            Log2,
+            Sin,
+            Cos,
+            Tan,
+            Asin,
+            Acos,
+            Atan,
+            Sinh,
+            Cosh,
+            Tanh,
+            Saturate,
+            Normalize,
+            Min,
+            Max,
+            Pow,
+            Step,
+            Atan2,
+            Mod,
+            Clamp,
+            Mix,
+            Smoothstep,
+            Length,
+            Distance,
+            Dot,
+            Cross,
+            Reflect,
+            Noise,
+            Curl,
+        ];
+        assert_eq!(all.len(), FUNCTIONS.len());
+        for f in all {
+            assert_eq!(FUNCTIONS.iter().filter(|d| d.func == f).count(), 1, "{f:?}");
+            assert_eq!(function(f.name()), Some((f, f.def().signature)));
+        }
+        assert_eq!(Func::InverseSqrt.wgsl_name(), "inverseSqrt");
+        assert_eq!(Func::Curl.wgsl_name(), "curl_noise");
+        let names: Vec<&str> = function_names().collect();
+        for (i, n) in names.iter().enumerate() {
+            assert!(!names[..i].contains(n), "{n} twice");
+        }
     }
 
     #[test]

@@ -13,17 +13,27 @@
 //! 2. velocity operations (forces, `Set`, collisions) in `update` order,
 //! 3. integration (`integrate`), age += dt,
 //! 4. death rules (`Kill`) in `update` order.
+//!
+//! Value nodes only read value nodes before them in [`Effect::values`], and
+//! no chain of them is deeper than [`MAX_VALUE_DEPTH`]; with the expression
+//! parser's own nesting limit, that bounds every recursive walk over the
+//! IR. What expressions read is answered by [`walk`], once per node.
 
 pub mod arena;
 pub mod eval;
 pub mod expr;
 mod lower;
+pub mod walk;
 
 pub use arena::{Arena, Handle};
 pub use lower::lower;
 
 use crate::diag::Span;
 pub use crate::effect::{Allocator, Blend, Contact, Falloff, Integrator, NoiseKind, PassLayout};
+
+/// The most value nodes one chain may nest (a value reading a value reading
+/// ..., this many in all); deeper chains are an error at the value node.
+pub const MAX_VALUE_DEPTH: u32 = 64;
 
 /// The value types of the expression language and of attributes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
@@ -480,6 +490,8 @@ pub struct Effect {
     pub gpu_deaths: bool,
     /// Names of movable colliders, by index.
     pub movable_colliders: Vec<String>,
+    /// What each value node reads, summarised once when it was lowered.
+    pub summaries: walk::Summaries,
 }
 
 impl Effect {
@@ -512,46 +524,29 @@ impl Effect {
 
     /// Whether any expression reachable from `root` draws random numbers.
     pub fn uses_random(&self, root: Handle<Expr>) -> bool {
-        let mut found = false;
-        self.visit(root, &mut |e| {
-            if matches!(e.kind, ExprKind::Rand { .. }) {
-                found = true;
-            }
-        });
-        found
+        self.reads(&[root]).random
     }
 
-    /// Calls `f` on every expression reachable from `root`, value nodes included.
+    /// What `roots` read through value nodes: the value nodes in the order
+    /// to compute them, attributes, random numbers (see [`walk::Reads`]).
+    pub fn reads(&self, roots: &[Handle<Expr>]) -> walk::Reads {
+        self.summaries.reads(&self.exprs, roots)
+    }
+
+    /// The value nodes `roots` read, each after the values it reads, each once.
+    pub fn value_order(&self, roots: &[Handle<Expr>]) -> Vec<Handle<ValueNode>> {
+        self.reads(roots).values
+    }
+
+    /// The attributes value node `v` reads, through the values it reads too.
+    pub fn value_reads(&self, v: Handle<ValueNode>) -> &[Handle<Attribute>] {
+        self.summaries.attrs(v)
+    }
+
+    /// Calls `f` once on every expression reachable from `root`, value
+    /// nodes included (each entered once).
     pub fn visit(&self, root: Handle<Expr>, f: &mut impl FnMut(&Expr)) {
-        let e = &self.exprs[root];
-        f(e);
-        match &e.kind {
-            ExprKind::Const(_)
-            | ExprKind::Attr(_)
-            | ExprKind::Param(_)
-            | ExprKind::Builtin(_)
-            | ExprKind::Rand { .. } => {}
-            ExprKind::Value(v) => self.visit(self.values[*v].expr, f),
-            ExprKind::Unary(_, a) | ExprKind::Swizzle(a, _) => self.visit(*a, f),
-            ExprKind::Binary(_, a, b) => {
-                self.visit(*a, f);
-                self.visit(*b, f);
-            }
-            ExprKind::Call(_, args) | ExprKind::Construct(args) => {
-                for a in args {
-                    self.visit(*a, f);
-                }
-            }
-            ExprKind::Select {
-                cond,
-                accept,
-                reject,
-            } => {
-                self.visit(*cond, f);
-                self.visit(*accept, f);
-                self.visit(*reject, f);
-            }
-        }
+        walk::each(&self.exprs, &self.values, &[root], f);
     }
 
     /// Every expression an operation reads directly.

@@ -1,0 +1,283 @@
+//! File-format types to IR: resolution, type checking, range checks,
+//! cycle detection, dead-node removal and the analyses the back end needs.
+//!
+//! Every problem found is collected, so one `check` run reports them all;
+//! each diagnostic points at the name or value in the author's file.
+
+mod analyses;
+mod emitters;
+mod fold;
+mod inputs;
+mod names;
+mod numbers;
+mod ops;
+mod types;
+mod values;
+
+use std::collections::{HashMap, HashSet};
+
+use super::*;
+use crate::diag::{Diagnostic, SourceFile, Span};
+use crate::effect as fx;
+
+/// Lowers a parsed effect. On success returns the IR and any warnings; on
+/// failure every error (and warning) found, in file order.
+pub fn lower(
+    src: &fx::Effect,
+    file: &SourceFile,
+) -> Result<(Effect, Vec<Diagnostic>), Vec<Diagnostic>> {
+    let mut l = Lowerer::new(file);
+    let effect = l.effect(src);
+    let mut diags = l.diags;
+    // With errors present, "not used" warnings are mostly their echoes
+    // (a misspelt reference leaves its target unused): keep errors only.
+    if diags.iter().any(Diagnostic::is_error) {
+        diags.retain(Diagnostic::is_error);
+    }
+    diags.sort_by_key(|d| d.span.start);
+    match effect {
+        Some(e) if !diags.iter().any(Diagnostic::is_error) => Ok((e, diags)),
+        _ => Err(diags),
+    }
+}
+
+/// Where an expression is evaluated; some names exist only in some places.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Ctx {
+    Birth,
+    Update,
+    Render,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum ValueState {
+    Pending,
+    InProgress,
+    Done(Handle<ValueNode>),
+    Failed,
+}
+
+/// The string literal an expression was written in: offsets in the
+/// expression map to the file through the literal's escapes.
+#[derive(Clone, Copy)]
+struct TextSpan(Span);
+
+const RESERVED: &[&str] = &[
+    "position",
+    "velocity",
+    "age",
+    "lifetime",
+    "time",
+    "dt",
+    "life",
+    "direction",
+    "pi",
+    "tau",
+    "params",
+    "true",
+    "false",
+];
+
+pub(super) struct Lowerer<'a> {
+    file: &'a SourceFile,
+    diags: Vec<Diagnostic>,
+    attrs: Arena<Attribute>,
+    params: Arena<Param>,
+    values: Arena<ValueNode>,
+    exprs: Arena<Expr>,
+    /// Value nodes by name: definition and lowering state.
+    value_defs: Vec<(&'a str, Span, &'a fx::Input)>,
+    value_state: Vec<ValueState>,
+    value_stack: Vec<usize>,
+    /// Index into `value_defs` by name.
+    value_index: HashMap<&'a str, usize>,
+    /// What each lowered value node reads.
+    summaries: walk::Summaries,
+    /// Every node's kind and name span, for messages about wrong references.
+    node_kinds: HashMap<&'a str, (&'static str, Span)>,
+    next_site: u32,
+    used_values: HashSet<Handle<ValueNode>>,
+}
+
+impl<'a> Lowerer<'a> {
+    pub(super) fn new(file: &'a SourceFile) -> Self {
+        Lowerer {
+            file,
+            diags: Vec::new(),
+            attrs: Arena::new(),
+            params: Arena::new(),
+            values: Arena::new(),
+            exprs: Arena::new(),
+            value_defs: Vec::new(),
+            value_state: Vec::new(),
+            value_stack: Vec::new(),
+            value_index: HashMap::new(),
+            summaries: walk::Summaries::default(),
+            node_kinds: HashMap::new(),
+            next_site: 0,
+            used_values: HashSet::new(),
+        }
+    }
+
+    fn error(&mut self, d: Diagnostic) {
+        self.diags.push(d);
+    }
+
+    fn err(&mut self, span: Span, msg: impl Into<String>) {
+        self.diags.push(Diagnostic::error(span, msg));
+    }
+
+    // ----- the effect ----------------------------------------------------
+
+    fn effect(&mut self, src: &'a fx::Effect) -> Option<Effect> {
+        if src.name.value.trim().is_empty() {
+            self.err(src.name.span, "the effect's name must not be empty");
+        }
+        let capacity = self.count(&src.capacity, "capacity", 1, 1 << 26);
+        let seed = src
+            .seed
+            .as_ref()
+            .map_or(0, |s| self.count(s, "seed", 0, u32::MAX as i64));
+        let time_step = match &src.time_step {
+            Some(t) => {
+                let v = self.positive(t, "time_step");
+                if t.value > 1.0 {
+                    self.error(
+                        Diagnostic::error(
+                            t.span,
+                            format!("time_step of {} s is too long", t.value),
+                        )
+                        .with_label("at most 1 second")
+                        .with_help("a step is usually 1/60 s (0.016667)"),
+                    );
+                }
+                v
+            }
+            None => 1.0 / 60.0,
+        };
+        let allocator = src
+            .allocator
+            .as_ref()
+            .map_or(Allocator::CpuHeap, |a| a.value);
+        let layout = src.passes.as_ref().map_or(PassLayout::Fused, |p| p.value);
+        let integrator = src
+            .integrate
+            .as_ref()
+            .map_or(Integrator::SemiImplicitEuler, |i| i.value);
+
+        self.declare_attributes(src);
+        self.declare_params(src);
+        let (emitter_nodes, op_nodes) = self.classify_nodes(src);
+        let update = self.resolve_update(src, &op_nodes);
+
+        // Emitters first, so rand sites of births come before updates.
+        let mut emitters = Vec::new();
+        for (name, node_span, spawn) in &emitter_nodes {
+            if let Some(e) = self.emitter(name, *node_span, spawn) {
+                emitters.push(e);
+            }
+        }
+        if emitter_nodes.is_empty() {
+            self.error(
+                Diagnostic::error(src.nodes_span(), "this effect has no `Spawn` node")
+                    .with_label("no particle is ever born")
+                    .with_help(
+                        "add an emitter: `\"emit\": Spawn(rate: 100.0, shape: Point((0, 0, 0)))`",
+                    ),
+            );
+        }
+
+        let mut movable = Vec::new();
+        let mut ops = Vec::new();
+        for &(name, span, node) in &update {
+            if let Some(op) = self.op(name, span, node, &mut movable) {
+                ops.push(op);
+            }
+        }
+        // Unused operation nodes: checked for errors, then dropped.
+        let in_update: HashSet<&str> = update.iter().map(|(n, _, _)| *n).collect();
+        for (name, span, node) in &op_nodes {
+            if !in_update.contains(name) {
+                let mut scratch = Vec::new();
+                self.op(name, *span, node, &mut scratch);
+                self.diags.push(
+                    Diagnostic::warning(*span, format!("node `{name}` is not used"))
+                        .with_label("not listed in `update`")
+                        .with_help("add it to `update`, or remove it"),
+                );
+            }
+        }
+
+        let sort = match &src.sort {
+            None => Sort::None,
+            Some(s) => match &s.value {
+                fx::Sort::Full => Sort::Full,
+                fx::Sort::OddEvenMerge { passes_per_frame } => Sort::OddEvenMerge {
+                    passes_per_frame: self.count(passes_per_frame, "passes_per_frame", 1, 1024),
+                },
+            },
+        };
+        let render = src.render.as_ref().and_then(|r| self.render(r));
+
+        // Value nodes nobody reads: report their errors, then drop them.
+        for i in 0..self.value_defs.len() {
+            if self.value_state[i] == ValueState::Pending {
+                self.lower_value(i);
+            }
+            if let ValueState::Done(h) = self.value_state[i]
+                && !self.used_values.contains(&h)
+            {
+                let (name, span, _) = self.value_defs[i];
+                self.diags.push(
+                    Diagnostic::warning(span, format!("value `{name}` is not used"))
+                        .with_label("no node reads it")
+                        .with_help(
+                            "use it by name in an expression or with `Node(..)`, or remove it",
+                        ),
+                );
+            }
+        }
+
+        if self.diags.iter().any(Diagnostic::is_error) {
+            return None;
+        }
+        let mut effect = Effect {
+            name: src.name.value.clone(),
+            capacity,
+            seed,
+            time_step,
+            allocator,
+            layout,
+            integrator,
+            attributes: std::mem::take(&mut self.attrs),
+            params: std::mem::take(&mut self.params),
+            values: std::mem::take(&mut self.values),
+            exprs: std::mem::take(&mut self.exprs),
+            emitters,
+            ops,
+            sort,
+            render,
+            statefulness: Statefulness::Stateful {
+                reason: String::new(),
+            },
+            cpu_lifetimes: false,
+            gpu_deaths: false,
+            movable_colliders: movable,
+            summaries: std::mem::take(&mut self.summaries),
+        };
+        self.check_lifetimes(&effect, &emitter_nodes);
+        analyses::analyze(&mut effect);
+        analyses::add_hidden_attributes(&mut effect);
+        Some(effect)
+    }
+}
+
+impl fx::Effect {
+    /// Where to point when the problem is the node table as a whole.
+    fn nodes_span(&self) -> Span {
+        self.nodes
+            .iter()
+            .next()
+            .map_or(self.name.span, |(n, _)| n.span)
+    }
+}

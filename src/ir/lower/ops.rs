@@ -1,0 +1,229 @@
+//! Operation nodes (forces, `Set`, collisions, death rules), collider and
+//! volume shapes, and `render`. Must not decide the order of operations
+//! beyond the author's `update` list, nor analyse the effect as a whole.
+
+use super::*;
+
+impl<'a> Lowerer<'a> {
+    pub(super) fn op(
+        &mut self,
+        name: &str,
+        span: Span,
+        node: &'a fx::Node,
+        movable: &mut Vec<String>,
+    ) -> Option<Op> {
+        let u = Ctx::Update;
+        let of = |field: &str| format!("`{field}` of `{name}`");
+        let kind = match node {
+            fx::Node::Gravity(i) => {
+                OpKind::Accelerate(self.input(i, Some(Ty::Vec3), u, &of("Gravity"))?)
+            }
+            fx::Node::Force(i) => {
+                OpKind::Accelerate(self.input(i, Some(Ty::Vec3), u, &of("Force"))?)
+            }
+            fx::Node::Drag(i) => {
+                let k = self.input(i, Some(Ty::F32), u, &of("Drag"))?;
+                self.const_non_negative(k, i.span, "drag");
+                OpKind::Drag(k)
+            }
+            fx::Node::Wind(w) => {
+                let velocity = self.input(&w.velocity, Some(Ty::Vec3), u, &of("velocity"));
+                let coupling = self.input(&w.coupling, Some(Ty::F32), u, &of("coupling"));
+                let coupling = coupling?;
+                self.const_non_negative(coupling, w.coupling.span, "coupling");
+                OpKind::Wind {
+                    velocity: velocity?,
+                    coupling,
+                }
+            }
+            fx::Node::Attractor(a) => {
+                let center = self.input(&a.center, Some(Ty::Vec3), u, &of("center"));
+                let strength = self.input(&a.strength, Some(Ty::F32), u, &of("strength"));
+                let radius = a.radius.as_ref().map(|r| self.positive(r, "radius"));
+                OpKind::Attractor {
+                    center: center?,
+                    strength: strength?,
+                    falloff: a
+                        .falloff
+                        .as_ref()
+                        .map_or(Falloff::InverseSquare, |f| f.value),
+                    radius,
+                }
+            }
+            fx::Node::Vortex(v) => {
+                let center = self.input(&v.center, Some(Ty::Vec3), u, &of("center"));
+                let strength = self.input(&v.strength, Some(Ty::F32), u, &of("strength"));
+                let pull = match &v.pull {
+                    Some(p) => Some(self.input(p, Some(Ty::F32), u, &of("pull"))?),
+                    None => None,
+                };
+                OpKind::Vortex {
+                    center: center?,
+                    axis: self.direction(&v.axis, "the vortex axis"),
+                    strength: strength?,
+                    falloff: v.falloff.as_ref().map_or(Falloff::Constant, |f| f.value),
+                    radius: v.radius.as_ref().map(|r| self.positive(r, "radius")),
+                    pull,
+                }
+            }
+            fx::Node::Turbulence(t) => {
+                let scale = self.positive(&t.scale, "turbulence scale");
+                let speed = t.speed.as_ref().map_or(0.0, |s| s.value as f32);
+                // The shader samples the noise at position / scale and
+                // drifts it at speed / scale: both must be f32 numbers.
+                if scale > 0.0 && !(1.0 / scale).is_finite() {
+                    self.error(
+                        Diagnostic::error(t.scale.span, "the turbulence scale is too small")
+                            .with_label("swirls this small cannot be represented"),
+                    );
+                } else if let Some(s) = &t.speed
+                    && scale > 0.0
+                    && !(speed / scale).is_finite()
+                {
+                    self.error(
+                        Diagnostic::error(
+                            s.span,
+                            "the turbulence speed is too large for its scale",
+                        )
+                        .with_label("speed / scale does not fit in an f32"),
+                    );
+                }
+                OpKind::Turbulence {
+                    strength: self.input(&t.strength, Some(Ty::F32), u, &of("strength"))?,
+                    scale,
+                    noise: t.noise.as_ref().map_or(NoiseKind::Curl, |n| n.value),
+                    speed,
+                }
+            }
+            fx::Node::Set(s) => {
+                let Some(attr) = self.attrs.find(|a| a.name == s.attr.value) else {
+                    self.unknown_attribute(&s.attr.value, s.attr.span);
+                    return None;
+                };
+                let ty = self.attrs[attr].ty;
+                OpKind::Set {
+                    attr,
+                    value: self.input(&s.value, Some(ty), u, &of("value"))?,
+                }
+            }
+            fx::Node::Collide(c) => {
+                let shape = self.collider(&c.shape);
+                let restitution = c
+                    .restitution
+                    .as_ref()
+                    .map_or(0.5, |r| self.unit_range(r, "restitution"));
+                let friction = c
+                    .friction
+                    .as_ref()
+                    .map_or(0.0, |f| self.unit_range(f, "friction"));
+                let radius = c
+                    .radius
+                    .as_ref()
+                    .map_or(0.0, |r| self.non_negative(r, "radius"));
+                let index = if c.movable {
+                    movable.push(name.to_string());
+                    Some(movable.len() as u32 - 1)
+                } else {
+                    None
+                };
+                OpKind::Collide(Collide {
+                    shape,
+                    restitution,
+                    friction,
+                    contact: c.on_contact.as_ref().map_or(Contact::Bounce, |k| k.value),
+                    radius,
+                    movable: index,
+                })
+            }
+            fx::Node::Kill(rule) => OpKind::Kill(match &rule.value {
+                fx::KillRule::Age => KillRule::Age,
+                fx::KillRule::Outside(v) => KillRule::Volume {
+                    shape: self.volume(v),
+                    inside: false,
+                },
+                fx::KillRule::Inside(v) => KillRule::Volume {
+                    shape: self.volume(v),
+                    inside: true,
+                },
+                fx::KillRule::SpeedBelow(i) => {
+                    KillRule::SpeedBelow(self.input(i, Some(Ty::F32), u, &of("SpeedBelow"))?)
+                }
+                fx::KillRule::When(i) => {
+                    KillRule::When(self.input(i, Some(Ty::Bool), u, &of("When"))?)
+                }
+            }),
+            fx::Node::Spawn(_) | fx::Node::Value(_) => {
+                unreachable!("classified as emitters and values")
+            }
+        };
+        Some(Op {
+            name: name.to_string(),
+            kind_name: node.kind_name(),
+            span,
+            kind,
+        })
+    }
+
+    pub(super) fn collider(&mut self, s: &fx::Spanned<fx::Collider>) -> Shape {
+        match &s.value {
+            fx::Collider::Plane { normal, offset } => Shape::Plane {
+                normal: self.direction(normal, "the plane's normal"),
+                offset: offset.value as f32,
+            },
+            fx::Collider::Sphere {
+                center,
+                radius,
+                inside,
+            } => Shape::Sphere {
+                center: Self::vec3(center),
+                radius: self.positive(radius, "the sphere's radius"),
+                inside: *inside,
+            },
+            fx::Collider::Box {
+                center,
+                half,
+                inside,
+            } => Shape::Box {
+                center: Self::vec3(center),
+                half: self.half_extents(half, "the box's half extents"),
+                inside: *inside,
+            },
+        }
+    }
+
+    pub(super) fn volume(&mut self, v: &fx::Spanned<fx::Volume>) -> Shape {
+        match &v.value {
+            fx::Volume::Box { center, half } => Shape::Box {
+                center: Self::vec3(center),
+                half: self.half_extents(half, "the box's half extents"),
+                inside: false,
+            },
+            fx::Volume::Sphere { center, radius } => Shape::Sphere {
+                center: Self::vec3(center),
+                radius: self.positive(radius, "the sphere's radius"),
+                inside: false,
+            },
+        }
+    }
+
+    pub(super) fn render(&mut self, r: &'a fx::Spanned<fx::Render>) -> Option<Render> {
+        let fx::Render::Sprites { size, color, blend } = &r.value;
+        let size = match size {
+            Some(s) => {
+                let h = self.input(s, Some(Ty::F32), Ctx::Render, "the sprite `size`")?;
+                self.const_non_negative(h, s.span, "sprite size");
+                h
+            }
+            None => self.add(ExprKind::Const([0.05, 0.0, 0.0, 0.0]), Ty::F32, r.span),
+        };
+        let color = match color {
+            Some(c) => self.input(c, Some(Ty::Vec4), Ctx::Render, "the sprite `color`")?,
+            None => self.add(ExprKind::Const([1.0; 4]), Ty::Vec4, r.span),
+        };
+        Some(Render {
+            size,
+            color,
+            blend: blend.as_ref().map_or(Blend::Alpha, |b| b.value),
+        })
+    }
+}

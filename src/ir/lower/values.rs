@@ -1,0 +1,166 @@
+//! Value nodes: references by name, lowering on first use, cycles (with
+//! their path), depth, and which values are used. Must not walk expressions
+//! itself: what a value reads comes from `ir::walk`.
+
+use super::inputs::no_random_in_render;
+use super::*;
+use crate::diag::name_help;
+
+impl<'a> Lowerer<'a> {
+    /// A reference to a `Value` node, lowering it first if need be.
+    pub(super) fn value_ref(&mut self, name: &str, span: Span, ctx: Ctx) -> Option<Handle<Expr>> {
+        let Some(&index) = self.value_index.get(name) else {
+            let mut d = match self.node_kinds.get(name) {
+                Some((kind, _)) => {
+                    Diagnostic::error(span, format!("`{name}` is a {kind} node, not a Value node"))
+                        .with_label("only Value nodes can be read")
+                }
+                None => Diagnostic::error(span, format!("unknown node `{name}`"))
+                    .with_label("no Value node has this name"),
+            };
+            let names: Vec<&str> = self.value_defs.iter().map(|(n, _, _)| *n).collect();
+            d = d.with_help(name_help("Value nodes", name, names.iter().copied()));
+            self.error(d);
+            return None;
+        };
+        let h = match self.value_state[index] {
+            ValueState::Done(h) => h,
+            ValueState::Failed => return None,
+            ValueState::InProgress => {
+                let start = self
+                    .value_stack
+                    .iter()
+                    .position(|&i| i == index)
+                    .unwrap_or(0);
+                let mut path: Vec<&str> = self.value_stack[start..]
+                    .iter()
+                    .map(|&i| self.value_defs[i].0)
+                    .collect();
+                path.push(name);
+                let (_, def_span, _) = self.value_defs[index];
+                self.error(
+                    Diagnostic::error(span, format!("value `{name}` depends on itself"))
+                        .with_label(format!("cycle: {}", path.join(" -> ")))
+                        .with_related(def_span, "defined here"),
+                );
+                // Mark the cycle's members failed so each is reported once.
+                for &i in &self.value_stack[start..] {
+                    self.value_state[i] = ValueState::Failed;
+                }
+                return None;
+            }
+            ValueState::Pending if self.value_stack.len() >= MAX_VALUE_DEPTH as usize => {
+                self.too_deep_here(name, span);
+                return None;
+            }
+            ValueState::Pending => self.lower_value(index)?,
+        };
+        self.mark_used(h);
+        let expr = self.values[h].expr;
+        let ty = self.exprs[expr].ty;
+        if self.summaries.direction(h) && ctx != Ctx::Birth {
+            self.error(
+                Diagnostic::error(
+                    span,
+                    format!("value `{name}` reads `direction`, which exists only at birth"),
+                )
+                .with_label("used outside a Spawn's `init`"),
+            );
+            return None;
+        }
+        if self.summaries.random(h) && ctx == Ctx::Render {
+            self.error(no_random_in_render(span));
+            return None;
+        }
+        Some(self.add(ExprKind::Value(h), ty, span))
+    }
+
+    /// Marks `h` used, and every value it reads (each once).
+    fn mark_used(&mut self, h: Handle<ValueNode>) {
+        let mut stack = vec![h];
+        while let Some(v) = stack.pop() {
+            if self.used_values.insert(v) {
+                stack.extend_from_slice(self.summaries.direct(v));
+            }
+        }
+    }
+
+    /// Reading `name` at `span` would lower one value node more than
+    /// [`MAX_VALUE_DEPTH`] deep: the chain on the stack is reported at the
+    /// reference and each of its members fails (once).
+    fn too_deep_here(&mut self, name: &str, span: Span) {
+        let first = self.value_stack[0];
+        let last = self.value_stack[self.value_stack.len() - 1];
+        let (first_name, first_span, _) = self.value_defs[first];
+        let last_name = self.value_defs[last].0;
+        self.error(
+            Diagnostic::error(
+                span,
+                format!("value `{first_name}` nests more than {MAX_VALUE_DEPTH} Value nodes deep"),
+            )
+            .with_label(format!(
+                "`{last_name}` reads `{name}` here, {} levels down",
+                MAX_VALUE_DEPTH + 1
+            ))
+            .with_related(first_span, "the chain starts here")
+            .with_help(too_deep_help()),
+        );
+        for &i in &self.value_stack {
+            self.value_state[i] = ValueState::Failed;
+        }
+    }
+
+    pub(super) fn lower_value(&mut self, index: usize) -> Option<Handle<ValueNode>> {
+        self.value_state[index] = ValueState::InProgress;
+        self.value_stack.push(index);
+        let (name, span, input) = self.value_defs[index];
+        // A value is typed once; its context restrictions are checked where it is used.
+        let result = self.input_any(input, Ctx::Birth);
+        self.value_stack.pop();
+        if self.value_state[index] == ValueState::Failed {
+            return None;
+        }
+        let Some(expr) = result else {
+            self.value_state[index] = ValueState::Failed;
+            return None;
+        };
+        let h = self.values.append(ValueNode {
+            name: name.to_string(),
+            expr,
+            span,
+        });
+        self.summaries.push(&self.exprs, h, expr);
+        if self.summaries.depth(h) > MAX_VALUE_DEPTH {
+            // Lowered from the bottom of a chain up (nothing read it first):
+            // the first value past the limit is the one reported.
+            let deepest = self
+                .summaries
+                .direct(h)
+                .iter()
+                .copied()
+                .max_by_key(|v| self.summaries.depth(*v))
+                .map_or_else(String::new, |v| self.values[v].name.clone());
+            self.error(
+                Diagnostic::error(
+                    span,
+                    format!("value `{name}` nests more than {MAX_VALUE_DEPTH} Value nodes deep"),
+                )
+                .with_label(format!(
+                    "it reads `{deepest}`, which is {MAX_VALUE_DEPTH} deep"
+                ))
+                .with_help(too_deep_help()),
+            );
+            self.value_state[index] = ValueState::Failed;
+            return None;
+        }
+        self.value_state[index] = ValueState::Done(h);
+        Some(h)
+    }
+}
+
+fn too_deep_help() -> String {
+    format!(
+        "a chain of Value nodes (a value reading a value reading ...) may be at most \
+         {MAX_VALUE_DEPTH} deep; compute it in fewer steps"
+    )
+}
