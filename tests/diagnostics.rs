@@ -271,3 +271,108 @@ fn the_binary_accepts_every_shipped_pipeline() {
         );
     }
 }
+
+/// An effect whose emitter's lifetime reads `lifetime` and whose `nodes`
+/// also hold `values` (lines `"name": Value(..),`), one node per line: the
+/// first value is on line 6.
+fn effect_with_values(values: &[String], lifetime: &str) -> String {
+    let mut text = String::from("Effect(\n    name: \"values\",\n    capacity: 64,\n");
+    text += "    attributes: { \"size\": F32 },\n    nodes: {\n";
+    for v in values {
+        text += &format!("        {v}\n");
+    }
+    text += "        \"emit\": Spawn(rate: 10.0, shape: Point((0, 0, 0)), init: {\n";
+    text += &format!("            \"lifetime\": \"{lifetime}\",\n");
+    text += "            \"size\": \"v0 * 0.01\",\n";
+    text += "        }),\n        \"expire\": Kill(Age),\n    },\n";
+    text += "    update: [\"expire\"],\n)\n";
+    text
+}
+
+#[test]
+fn values_that_share_inputs_are_lowered_once_each() {
+    // Each value reads the one before twice: walking through the value
+    // nodes instead of summarising each once would take 2^40 steps.
+    let mut values = vec![r#""v0": Value(1.0),"#.to_string()];
+    for k in 1..40 {
+        values.push(format!(
+            r#""v{k}": Value("v{p} * 0.5 + v{p} * 0.5"),"#,
+            p = k - 1
+        ));
+    }
+    let text = effect_with_values(&values, "v39");
+    let start = std::time::Instant::now();
+    let c = snowdrift::compile_str("shared.ron", &text)
+        .unwrap_or_else(|(f, d)| panic!("{}", snowdrift::diag::render_all(&d, &f)));
+    assert_eq!(c.compiled.ir.values.len(), 40);
+    assert!(
+        c.compiled.ir.cpu_lifetimes,
+        "the lifetime is computable at birth"
+    );
+    // The CPU evaluates each value once too: (0.5 + 0.5) forty times over.
+    let ir = &c.compiled.ir;
+    let lifetime = ir.emitters[0].init[0].1;
+    let v = snowdrift::ir::eval::eval(ir, lifetime, &snowdrift::ir::eval::Constants);
+    assert_eq!(v.map(|v| v[0]), Some(1.0));
+    assert!(
+        start.elapsed() < std::time::Duration::from_secs(60),
+        "took {:?}",
+        start.elapsed()
+    );
+}
+
+#[test]
+fn the_deepest_value_chain_allowed_compiles() {
+    // 64 values in a chain (the limit), each reference under 30 unary
+    // minus signs: the recursion this takes fits a test thread's stack.
+    let depth = snowdrift::ir::MAX_VALUE_DEPTH as usize;
+    let mut values = vec![r#""v0": Value(1.0),"#.to_string()];
+    for k in 1..depth {
+        let neg = "-(".repeat(30) + &format!("v{}", k - 1) + &")".repeat(30);
+        values.push(format!(r#""v{k}": Value("{neg} + 1.0"),"#));
+    }
+    let text = effect_with_values(&values, &format!("abs(v{}) + 1.0", depth - 1));
+    let c = snowdrift::compile_str("deep.ron", &text)
+        .unwrap_or_else(|(f, d)| panic!("{}", snowdrift::diag::render_all(&d, &f)));
+    assert_eq!(c.compiled.ir.values.len(), depth);
+}
+
+#[test]
+fn a_long_value_chain_is_an_error_at_the_node_past_the_limit() {
+    // 100 000 values, each reading the one before; the emitter reads the
+    // last. Lowering stops 64 levels down instead of overflowing the stack.
+    let n = 100_000;
+    let mut values = vec![r#""v0": Value(1.0),"#.to_string()];
+    for k in 1..n {
+        values.push(format!(r#""v{k}": Value("v{}"),"#, k - 1));
+    }
+    let text = effect_with_values(&values, &format!("v{}", n - 1));
+    let start = std::time::Instant::now();
+    let Err((file, diags)) = snowdrift::compile_str("chain.ron", &text) else {
+        panic!("a chain of {n} values compiled");
+    };
+    let rendered = snowdrift::diag::render_all(&diags, &file);
+    let firsts: Vec<&str> = rendered
+        .lines()
+        .filter(|l| l.starts_with("chain.ron:"))
+        .collect();
+    // Line of value k: 6 + k. The emitter's read reaches v99936, which
+    // reads v99935 (column 26: inside the string); lowering the unused
+    // bottom of the chain, v64 is the first value past the limit.
+    assert_eq!(
+        firsts,
+        [
+            "chain.ron:70:9: error: value `v64` nests more than 64 Value nodes deep",
+            "chain.ron:99942:26: error: value `v99999` nests more than 64 Value nodes deep",
+        ],
+        "{}",
+        &rendered[..rendered.len().min(4000)]
+    );
+    assert!(rendered.contains("`v99936` reads `v99935` here, 65 levels down"));
+    assert!(rendered.contains("it reads `v63`, which is 64 deep"));
+    assert!(
+        start.elapsed() < std::time::Duration::from_secs(60),
+        "took {:?}",
+        start.elapsed()
+    );
+}
