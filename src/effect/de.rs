@@ -20,9 +20,36 @@ pub struct DeError {
     pub message: String,
     pub help: Option<String>,
     pub span: Option<Span>,
+    /// An unknown variant whose enum is not named yet: serde's derived
+    /// code reports it without the type; [`ValueDe::deserialize_enum`]
+    /// knows the type and words the message.
+    unknown_variant: Option<(String, &'static [&'static str])>,
 }
 
 impl DeError {
+    fn variant_of(what: &str, variant: &str, expected: &'static [&'static str]) -> DeError {
+        DeError {
+            message: format!("unknown {what} `{variant}`"),
+            help: Some(with_all(
+                name_help(&format!("{what}s"), variant, expected.iter().copied()),
+                expected,
+            )),
+            span: None,
+            unknown_variant: None,
+        }
+    }
+
+    /// Words an unknown variant of the enum `type_name`, if this is one.
+    fn in_enum(self, type_name: &str) -> DeError {
+        match &self.unknown_variant {
+            Some((variant, expected)) => DeError {
+                span: self.span,
+                ..DeError::variant_of(&variant_noun(type_name), variant, expected)
+            },
+            None => self,
+        }
+    }
+
     fn at(mut self, span: Span) -> DeError {
         self.span.get_or_insert(span);
         self
@@ -68,6 +95,7 @@ impl de::Error for DeError {
             message: msg.to_string(),
             help: None,
             span: None,
+            unknown_variant: None,
         }
     }
 
@@ -92,15 +120,13 @@ impl de::Error for DeError {
     }
 
     fn unknown_variant(variant: &str, expected: &'static [&'static str]) -> Self {
-        let what = variant_noun(expected);
-        DeError {
-            message: format!("unknown {what} `{variant}`"),
-            help: Some(with_all(
-                name_help(&format!("{what}s"), variant, expected.iter().copied()),
-                expected,
-            )),
-            span: None,
+        // Inputs are read by a visitor of our own, without a type name.
+        if expected == super::INPUT_VARIANTS {
+            return DeError::variant_of("input form", variant, expected);
         }
+        let mut e = DeError::variant_of("variant", variant, expected);
+        e.unknown_variant = Some((variant.to_string(), expected));
+        e
     }
 
     fn unknown_field(field: &str, expected: &'static [&'static str]) -> Self {
@@ -115,6 +141,7 @@ impl de::Error for DeError {
                 )
             }),
             span: None,
+            unknown_variant: None,
         }
     }
 
@@ -127,28 +154,27 @@ impl de::Error for DeError {
     }
 }
 
-/// What the variants of a format enum are called, recognised by a member
-/// (serde only hands over the list of names).
-fn variant_noun(expected: &[&str]) -> &'static str {
-    let has = |name: &str| expected.contains(&name);
-    if has("Spawn") && has("Kill") {
-        "node kind"
-    } else if has("Plane") {
-        "collider shape"
-    } else if has("Cone") {
-        "spawn shape"
-    } else if has("Age") && has("When") {
-        "kill rule"
-    } else if has("CpuHeap") {
-        "allocator"
-    } else if has("SemiImplicitEuler") {
-        "integrator"
-    } else if has("Bounce") {
-        "contact response"
-    } else if has("Param") && has("Uniform") {
-        "input form"
-    } else {
-        "variant"
+/// What the variants of a format enum are called, by the enum's type name.
+fn variant_noun(type_name: &str) -> String {
+    match type_name {
+        "Node" => "node kind".into(),
+        "Shape" => "spawn shape".into(),
+        "Collider" => "collider shape".into(),
+        "Volume" => "volume shape".into(),
+        "KillRule" => "kill rule".into(),
+        "Allocator" => "allocator".into(),
+        "PassLayout" => "pass layout".into(),
+        "Integrator" => "integrator".into(),
+        "Contact" => "contact response".into(),
+        "AttrType" => "attribute type".into(),
+        "ParamValue" => "parameter type".into(),
+        "Falloff" => "falloff".into(),
+        "NoiseKind" => "noise kind".into(),
+        "Sort" => "sort".into(),
+        "Render" => "renderer".into(),
+        "Blend" => "blend mode".into(),
+        // A type added later: its name in words ("NoiseKind" -> "noise kind").
+        other => type_words(other),
     }
 }
 
@@ -365,11 +391,12 @@ impl<'de> de::Deserializer<'de> for ValueDe<'_> {
         match &v.kind {
             Kind::Ident(_) | Kind::Named { .. } => visitor
                 .visit_enum(EnumDe { value: v })
-                .map_err(|e| e.at(v.head())),
+                .map_err(|e| e.in_enum(name).at(v.head())),
             _ => Err(DeError {
                 message: format!("expected {}, found {}", type_words(name), v.describe()),
                 help: Some(format!("write one of {}", one_of(variants))),
                 span: Some(v.head()),
+                unknown_variant: None,
             }),
         }
     }
@@ -382,6 +409,7 @@ impl<'de> de::Deserializer<'de> for ValueDe<'_> {
                 message: format!("expected a string, found `{name}`"),
                 help: Some(format!("names are written in quotes: `\"{name}\"`")),
                 span: Some(v.span),
+                unknown_variant: None,
             }),
             _ => Err(invalid(v, "a string")),
         }
@@ -433,6 +461,7 @@ fn wrong_name(expected: &str, found: &str, span: Span) -> DeError {
         message: format!("expected `{expected}`, found `{found}`"),
         help: None,
         span: Some(span),
+        unknown_variant: None,
     }
 }
 

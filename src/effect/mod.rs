@@ -90,6 +90,18 @@ pub struct Effect {
     pub update: Vec<Name>,
     pub sort: Option<Spanned<Sort>>,
     pub render: Option<Spanned<Render>>,
+    /// The default camera for pictures and the window.
+    pub view: Option<Spanned<View>>,
+}
+
+/// `View(eye: (x, y, z), target: (x, y, z), fov: degrees)`: a camera at
+/// `eye` looking at `target`, with a vertical field of view in degrees.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct View {
+    pub eye: V3,
+    pub target: V3,
+    pub fov: Num,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -402,7 +414,7 @@ pub enum InputKind {
     Gradient(Vec<(Num, Input)>),
 }
 
-const INPUT_VARIANTS: &[&str] = &[
+pub(super) const INPUT_VARIANTS: &[&str] = &[
     "Const", "Param", "Node", "Attr", "Expr", "Uniform", "Gradient",
 ];
 

@@ -442,6 +442,16 @@ pub struct Render {
     pub blend: Blend,
 }
 
+/// The effect's default camera, as the file states it (checked: `eye` and
+/// `target` differ, the field of view is inside (0, 180) degrees).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct View {
+    pub eye: [f32; 3],
+    pub target: [f32; 3],
+    /// Vertical field of view, in degrees.
+    pub fov_degrees: f32,
+}
+
 /// Why an effect needs (or does not need) stored state.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Statefulness {
@@ -481,6 +491,8 @@ pub struct Effect {
     pub ops: Vec<Op>,
     pub sort: Sort,
     pub render: Option<Render>,
+    /// The default camera, when the file gives one (`view: View(..)`).
+    pub view: Option<View>,
     pub statefulness: Statefulness,
     /// Every emitter's lifetime can be computed on the CPU at birth and no
     /// operation changes age or lifetime: the CPU heap frees those slots on

@@ -13,6 +13,7 @@ mod numbers;
 mod ops;
 mod types;
 mod values;
+mod view;
 
 use std::collections::{HashMap, HashSet};
 
@@ -218,6 +219,7 @@ impl<'a> Lowerer<'a> {
             },
         };
         let render = src.render.as_ref().and_then(|r| self.render(r));
+        let view = src.view.as_ref().map(|v| self.view(v));
 
         // Value nodes nobody reads: report their errors, then drop them.
         for i in 0..self.value_defs.len() {
@@ -257,6 +259,7 @@ impl<'a> Lowerer<'a> {
             ops,
             sort,
             render,
+            view,
             statefulness: Statefulness::Stateful {
                 reason: String::new(),
             },

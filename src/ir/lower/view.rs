@@ -1,0 +1,40 @@
+//! The effect's default camera (`view: View(..)`): eye and target must
+//! differ and the field of view must lie strictly between 0 and 180
+//! degrees. Must not frame the scene itself (the renderer does that when
+//! the file has no view).
+
+use super::*;
+
+impl<'a> Lowerer<'a> {
+    pub(super) fn view(&mut self, v: &fx::Spanned<fx::View>) -> View {
+        let fx::View { eye, target, fov } = &v.value;
+        let (e, t) = (Self::vec3(eye), Self::vec3(target));
+        let d = [t[0] - e[0], t[1] - e[1], t[2] - e[2]];
+        if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() < 1e-6 {
+            self.error(
+                Diagnostic::error(target.span, "the view's target is where its eye is")
+                    .with_label("the camera would look nowhere")
+                    .with_related(eye.span, "the eye")
+                    .with_help("move the target to the point the camera looks at"),
+            );
+        }
+        if !(fov.value > 0.0 && fov.value < 180.0) {
+            self.error(
+                Diagnostic::error(
+                    fov.span,
+                    format!(
+                        "the view's fov must be between 0 and 180 degrees, found {}",
+                        fov.value
+                    ),
+                )
+                .with_label("vertical field of view in degrees, both ends excluded")
+                .with_help("45.0 is a usual choice"),
+            );
+        }
+        View {
+            eye: e,
+            target: t,
+            fov_degrees: fov.value as f32,
+        }
+    }
+}
