@@ -17,7 +17,7 @@
 //! offsets to lines and renders text. Output is plain (no colour) so golden
 //! tests can compare it byte for byte.
 
-use std::fmt::{self, Write as _};
+use std::fmt::Write as _;
 use std::ops::Range;
 use std::path::Path;
 
@@ -304,16 +304,6 @@ pub fn name_help<'a>(
         format!("this effect declares no {what}")
     } else {
         format!("{what} that exist: {}", all.join(", "))
-    }
-}
-
-/// A failure that is not about a place in a file (I/O, device, limits).
-#[derive(Debug, thiserror::Error)]
-pub struct PlainError(pub String);
-
-impl fmt::Display for PlainError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
     }
 }
 

@@ -36,8 +36,10 @@ pub struct Compilation {
 }
 
 /// Settings that replace the file's own, as if the author had written them
-/// (the command line's `--capacity`, benchmarks, tests). A value that is out
-/// of range is reported at the setting it replaces.
+/// (benchmarks and tests; the command line has no flags for them). A
+/// diagnostic about a replaced setting points at the setting it replaces
+/// in the file, or, where the file does not have that setting, at its
+/// `capacity`.
 #[derive(Clone, Debug, Default)]
 pub struct Overrides {
     pub capacity: Option<u32>,
@@ -49,23 +51,23 @@ pub struct Overrides {
 
 impl Overrides {
     fn apply(&self, e: &mut effect::Effect) {
-        let at = e.capacity.span;
-        let set = |v| Some(effect::Spanned::new(v, at));
+        let fallback = e.capacity.span;
+        fn replace<T, U>(old: &mut Option<effect::Spanned<T>>, new: Option<U>, fallback: diag::Span)
+        where
+            U: Into<T>,
+        {
+            if let Some(v) = new {
+                let at = old.as_ref().map_or(fallback, |s| s.span);
+                *old = Some(effect::Spanned::new(v.into(), at));
+            }
+        }
         if let Some(c) = self.capacity {
-            e.capacity = effect::Spanned::new(c as i64, at);
+            e.capacity = effect::Spanned::new(c.into(), e.capacity.span);
         }
-        if let Some(s) = self.seed {
-            e.seed = set(s as i64);
-        }
-        if let Some(a) = self.allocator {
-            e.allocator = Some(effect::Spanned::new(a, at));
-        }
-        if let Some(p) = self.passes {
-            e.passes = Some(effect::Spanned::new(p, at));
-        }
-        if let Some(i) = self.integrate {
-            e.integrate = Some(effect::Spanned::new(i, at));
-        }
+        replace(&mut e.seed, self.seed, fallback);
+        replace(&mut e.allocator, self.allocator, fallback);
+        replace(&mut e.passes, self.passes, fallback);
+        replace(&mut e.integrate, self.integrate, fallback);
     }
 }
 
@@ -120,4 +122,31 @@ pub fn summary(c: &Compiled) -> String {
         d.capacity,
         state
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overrides_keep_the_span_of_the_setting_they_replace() {
+        let text = "Effect(name: \"x\", capacity: 8, seed: 5, nodes: {})";
+        let file = SourceFile::new("x.ron", text);
+        let mut e = effect::parse(&file).expect("parses");
+        let (cap, seed) = (e.capacity.span, e.seed.as_ref().expect("seed").span);
+        Overrides {
+            capacity: Some(16),
+            seed: Some(9),
+            passes: Some(effect::PassLayout::Split),
+            ..Overrides::default()
+        }
+        .apply(&mut e);
+        assert_eq!((e.capacity.value, e.capacity.span), (16, cap));
+        let s = e.seed.expect("seed");
+        assert_eq!((s.value, s.span), (9, seed));
+        assert_ne!(seed, cap);
+        // Not in the file: at the capacity.
+        let p = e.passes.expect("passes");
+        assert_eq!((p.value, p.span), (effect::PassLayout::Split, cap));
+    }
 }

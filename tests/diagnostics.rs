@@ -376,3 +376,42 @@ fn a_long_value_chain_is_an_error_at_the_node_past_the_limit() {
         start.elapsed()
     );
 }
+
+#[test]
+fn nested_random_ranges_stay_small() {
+    // `Uniform(Uniform(..), ..)` 40 deep: a range that read its low end
+    // twice would write 2^40 copies of the innermost one into the shader.
+    let mut input = "Uniform(1.0, 2.0)".to_string();
+    for _ in 0..40 {
+        input = format!("Uniform({input}, 3.0)");
+    }
+    let values = [format!(r#""v0": Value({input}),"#)];
+    let text = effect_with_values(&values, "2.0");
+    let c = snowdrift::compile_str("ranges.ron", &text)
+        .unwrap_or_else(|(f, d)| panic!("{}", snowdrift::diag::render_all(&d, &f)));
+    let birth = &c.compiled.passes[0].wgsl;
+    assert!(
+        birth.len() < 100_000,
+        "birth shader is {} bytes",
+        birth.len()
+    );
+    // One random site per range (each written at most twice).
+    let sites: std::collections::BTreeSet<&str> = birth
+        .match_indices("rand01(rng, ")
+        .map(|(i, _)| &birth[i..i + birth[i..].find('u').unwrap_or(0)])
+        .collect();
+    // (Sites from 65536 up are the spawn shape's own.)
+    let ranges: Vec<&&str> = sites
+        .iter()
+        .filter(|s| {
+            s["rand01(rng, ".len()..]
+                .parse::<u32>()
+                .is_ok_and(|n| n < 65536)
+        })
+        .collect();
+    assert_eq!(ranges.len(), 41, "{sites:?}");
+    assert!(
+        birth.matches("rand01(rng, ").count() < 100,
+        "linear, not 2^40"
+    );
+}

@@ -234,16 +234,14 @@ impl Summaries {
             ExprKind::Rand { .. } => s.random = true,
             ExprKind::Builtin(Builtin::Direction) => s.direction = true,
             ExprKind::Call(Func::Noise | Func::Curl, _) => s.noise = true,
-            ExprKind::Value(v) => {
-                if values_seen.insert(*v) {
-                    s.direct.push(*v);
-                    let inner = self.get(*v);
-                    s.random |= inner.random;
-                    s.direction |= inner.direction;
-                    s.noise |= inner.noise;
-                    for a in &inner.attrs {
-                        add_attr(&mut s, *a);
-                    }
+            ExprKind::Value(v) if values_seen.insert(*v) => {
+                s.direct.push(*v);
+                let inner = self.get(*v);
+                s.random |= inner.random;
+                s.direction |= inner.direction;
+                s.noise |= inner.noise;
+                for a in &inner.attrs {
+                    add_attr(&mut s, *a);
                 }
             }
             _ => {}

@@ -48,7 +48,7 @@ impl<'a> Lowerer<'a> {
         let mut inits: Vec<(Handle<Attribute>, Span, Handle<Expr>)> = Vec::new();
         let mut seen: HashMap<Handle<Attribute>, Span> = HashMap::new();
         for (attr_name, input) in s.init.iter() {
-            let Some(attr) = self.attrs.find(|a| a.name == attr_name.value) else {
+            let Some(attr) = self.attr_named(&attr_name.value) else {
                 self.unknown_attribute(&attr_name.value, attr_name.span);
                 continue;
             };

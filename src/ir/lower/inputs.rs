@@ -121,7 +121,8 @@ impl<'a> Lowerer<'a> {
         }
     }
 
-    /// a + (b - a) * r, with one random number per component.
+    /// a + (b - a) * r (a (1 - r) + b r when `a` is not a leaf), with one
+    /// random number per component.
     pub(super) fn uniform(
         &mut self,
         a: Handle<Expr>,
@@ -130,6 +131,23 @@ impl<'a> Lowerer<'a> {
         span: Span,
     ) -> Handle<Expr> {
         let r = self.rand_of_width(ty.width(), span);
+        let leaf = matches!(
+            self.exprs[a].kind,
+            ExprKind::Const(_)
+                | ExprKind::Attr(_)
+                | ExprKind::Param(_)
+                | ExprKind::Value(_)
+                | ExprKind::Builtin(_)
+        );
+        if !leaf {
+            // a (1 - r) + b r: reads `a` once, so a range whose low end is
+            // itself a range stays linear in size when written out.
+            let one = self.add(ExprKind::Const([1.0, 0.0, 0.0, 0.0]), Ty::F32, span);
+            let rest = self.add(ExprKind::Binary(BinOp::Sub, one, r), ty, span);
+            let low = self.add(ExprKind::Binary(BinOp::Mul, a, rest), ty, span);
+            let high = self.add(ExprKind::Binary(BinOp::Mul, b, r), ty, span);
+            return self.add(ExprKind::Binary(BinOp::Add, low, high), ty, span);
+        }
         let d = self.add(ExprKind::Binary(BinOp::Sub, b, a), ty, span);
         let m = self.add(ExprKind::Binary(BinOp::Mul, d, r), ty, span);
         self.add(ExprKind::Binary(BinOp::Add, a, m), ty, span)

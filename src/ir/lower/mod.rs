@@ -3,6 +3,20 @@
 //!
 //! Every problem found is collected, so one `check` run reports them all;
 //! each diagnostic points at the name or value in the author's file.
+//!
+//! This file holds the [`Lowerer`]'s state and the walk over the effect as
+//! a whole (settings, then emitters, operations, `render`, `view`, unused
+//! nodes); each concern has a file of its own: `numbers` (range checks),
+//! `names` (declarations, the node table, `update`), `emitters`, `ops`,
+//! `inputs` (input forms and random sites), `values` (value nodes: first-use
+//! lowering, cycles, depth), `types` (expression type checking), `fold`
+//! (appending with constant folding), `view`, and `analyses` (lifetimes,
+//! deaths, the stateless form, hidden attributes).
+//!
+//! Must not: produce text other than diagnostics, see codegen or the
+//! runtime, or walk expressions through value nodes itself (that is
+//! [`super::walk`], once per node). Lowering is linear in the file: names
+//! are found through maps, and a value node is lowered and summarised once.
 
 mod analyses;
 mod emitters;
@@ -90,6 +104,9 @@ pub(super) struct Lowerer<'a> {
     value_defs: Vec<(&'a str, Span, &'a fx::Input)>,
     value_state: Vec<ValueState>,
     value_stack: Vec<usize>,
+    /// Attributes and parameters by name.
+    attr_index: HashMap<String, Handle<Attribute>>,
+    param_index: HashMap<String, Handle<Param>>,
     /// Index into `value_defs` by name.
     value_index: HashMap<&'a str, usize>,
     /// What each lowered value node reads.
@@ -113,6 +130,8 @@ impl<'a> Lowerer<'a> {
             value_state: Vec::new(),
             value_stack: Vec::new(),
             value_index: HashMap::new(),
+            attr_index: HashMap::new(),
+            param_index: HashMap::new(),
             summaries: walk::Summaries::default(),
             node_kinds: HashMap::new(),
             next_site: 0,

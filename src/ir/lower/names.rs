@@ -77,6 +77,9 @@ impl<'a> Lowerer<'a> {
                 span: name.span,
             });
         }
+        for (h, a) in self.attrs.iter() {
+            self.attr_index.entry(a.name.clone()).or_insert(h);
+        }
     }
 
     pub(super) fn declare_params(&mut self, src: &fx::Effect) {
@@ -111,6 +114,9 @@ impl<'a> Lowerer<'a> {
                 span: name.span,
             });
         }
+        for (h, p) in self.params.iter() {
+            self.param_index.entry(p.name.clone()).or_insert(h);
+        }
     }
 
     /// Splits nodes into emitters, value nodes and operations; reports duplicates.
@@ -142,7 +148,7 @@ impl<'a> Lowerer<'a> {
             match &node.value {
                 fx::Node::Spawn(s) => emitters.push((name.value.as_str(), name.span, s)),
                 fx::Node::Value(input) => {
-                    if self.attrs.find(|a| a.name == name.value).is_some()
+                    if self.attr_named(&name.value).is_some()
                         || RESERVED.contains(&name.value.as_str())
                     {
                         self.error(
@@ -172,6 +178,11 @@ impl<'a> Lowerer<'a> {
         src: &'a fx::Effect,
         ops: &[(&'a str, Span, &'a fx::Node)],
     ) -> Vec<(&'a str, Span, &'a fx::Node)> {
+        let op_index: HashMap<&str, usize> = ops
+            .iter()
+            .enumerate()
+            .map(|(i, (n, _, _))| (*n, i))
+            .collect();
         let mut out = Vec::new();
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for name in &src.update {
@@ -186,7 +197,7 @@ impl<'a> Lowerer<'a> {
                 continue;
             }
             seen.insert(&name.value, name.span);
-            if let Some((n, span, node)) = ops.iter().find(|(n, _, _)| *n == name.value) {
+            if let Some((n, span, node)) = op_index.get(name.value.as_str()).map(|&i| &ops[i]) {
                 out.push((*n, *span, *node));
                 continue;
             }
@@ -223,7 +234,7 @@ impl<'a> Lowerer<'a> {
     }
 
     pub(super) fn param_named(&mut self, name: &str, span: Span) -> Option<Handle<Param>> {
-        if let Some(h) = self.params.find(|x| x.name == name) {
+        if let Some(h) = self.param_index.get(name).copied() {
             return Some(h);
         }
         let names: Vec<String> = self.params.iter().map(|(_, p)| p.name.clone()).collect();
@@ -239,8 +250,13 @@ impl<'a> Lowerer<'a> {
         None
     }
 
+    /// The attribute declared (or built in) with this name.
+    pub(super) fn attr_named(&self, name: &str) -> Option<Handle<Attribute>> {
+        self.attr_index.get(name).copied()
+    }
+
     pub(super) fn attr_ref(&mut self, name: &str, span: Span) -> Option<Handle<Expr>> {
-        if let Some(h) = self.attrs.find(|a| a.name == name) {
+        if let Some(h) = self.attr_named(name) {
             let ty = self.attrs[h].ty;
             return Some(self.add(ExprKind::Attr(h), ty, span));
         }

@@ -96,7 +96,7 @@ impl<'a> Lowerer<'a> {
                 }
             }
             fx::Node::Set(s) => {
-                let Some(attr) = self.attrs.find(|a| a.name == s.attr.value) else {
+                let Some(attr) = self.attr_named(&s.attr.value) else {
                     self.unknown_attribute(&s.attr.value, s.attr.span);
                     return None;
                 };

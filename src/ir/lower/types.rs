@@ -145,7 +145,7 @@ impl<'a> Lowerer<'a> {
             }
             _ => {}
         }
-        if self.attrs.find(|a| a.name == name).is_some() {
+        if self.attr_named(name).is_some() {
             return self.attr_ref(name, span);
         }
         if self.value_index.contains_key(name) {
@@ -159,7 +159,7 @@ impl<'a> Lowerer<'a> {
         }
         let mut d = Diagnostic::error(span, format!("unknown name `{name}`"))
             .with_label("not an attribute, value or built-in");
-        if self.params.find(|p| p.name == name).is_some() {
+        if self.param_index.get(name).copied().is_some() {
             d = d.with_help(format!("`{name}` is a parameter: write `params.{name}`"));
         } else if expr::function_names().any(|f| f == name) {
             d = d.with_help(format!("`{name}` is a function: write `{name}(..)`"));
