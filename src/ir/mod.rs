@@ -487,7 +487,9 @@ pub struct Effect {
     pub values: Arena<ValueNode>,
     pub exprs: Arena<Expr>,
     pub emitters: Vec<Emitter>,
-    /// Velocity operations then death rules, in the author's order within each.
+    /// Operations in `update` order (velocity operations and death rules as
+    /// listed); [`Effect::velocity_ops`] and [`Effect::kill_ops`] give each
+    /// phase of the step, in that order.
     pub ops: Vec<Op>,
     pub sort: Sort,
     pub render: Option<Render>,

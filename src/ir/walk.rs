@@ -275,3 +275,83 @@ pub fn each(
         stack.extend(kids.iter().rev());
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diag::Span;
+    use crate::ir::{AttrRole, BinOp, Ty};
+
+    #[test]
+    fn values_come_dependencies_first_each_once() {
+        let mut exprs: Arena<Expr> = Arena::new();
+        let mut values: Arena<ValueNode> = Arena::new();
+        let mut attrs: Arena<Attribute> = Arena::new();
+        let mut summaries = Summaries::default();
+        let mut e = |exprs: &mut Arena<Expr>, kind| {
+            exprs.append(Expr {
+                kind,
+                ty: Ty::F32,
+                span: Span::default(),
+            })
+        };
+        let mut attr = |name: &str| {
+            attrs.append(Attribute {
+                name: name.into(),
+                ty: Ty::F32,
+                role: AttrRole::Author,
+                span: Span::default(),
+            })
+        };
+        let (a0, a1) = (attr("a0"), attr("a1"));
+        let mut value = |exprs: &Arena<Expr>, summaries: &mut Summaries, expr| {
+            let h = values.append(ValueNode {
+                name: format!("v{}", values.len()),
+                expr,
+                span: Span::default(),
+            });
+            summaries.push(exprs, h, expr);
+            h
+        };
+        let add = |a, b| ExprKind::Binary(BinOp::Add, a, b);
+        // v0 = a0 + rand; v1 = v0 * v0; v2 = (v1 + v0) + direction
+        let x = e(&mut exprs, ExprKind::Attr(a0));
+        let r = e(&mut exprs, ExprKind::Rand { site: 0 });
+        let v0e = e(&mut exprs, add(x, r));
+        let v0 = value(&exprs, &mut summaries, v0e);
+        let r0 = e(&mut exprs, ExprKind::Value(v0));
+        let v1e = e(&mut exprs, ExprKind::Binary(BinOp::Mul, r0, r0));
+        let v1 = value(&exprs, &mut summaries, v1e);
+        let r1 = e(&mut exprs, ExprKind::Value(v1));
+        let r0b = e(&mut exprs, ExprKind::Value(v0));
+        let s = e(&mut exprs, add(r1, r0b));
+        let d = e(&mut exprs, ExprKind::Builtin(Builtin::Direction));
+        let v2e = e(&mut exprs, add(s, d));
+        let v2 = value(&exprs, &mut summaries, v2e);
+        // root = (v2 + v1) + a1
+        let r2 = e(&mut exprs, ExprKind::Value(v2));
+        let r1b = e(&mut exprs, ExprKind::Value(v1));
+        let t = e(&mut exprs, add(r2, r1b));
+        let y = e(&mut exprs, ExprKind::Attr(a1));
+        let root = e(&mut exprs, add(t, y));
+
+        let reads = summaries.reads(&exprs, &[root]);
+        assert_eq!(reads.values, vec![v0, v1, v2]);
+        assert_eq!(reads.attrs, vec![a0, a1]);
+        assert!(reads.random && reads.direction && !reads.noise);
+        assert!(!reads.cpu_evaluable());
+        assert_eq!(
+            [v0, v1, v2].map(|v| summaries.depth(v)),
+            [1, 2, 3],
+            "depth counts value nodes"
+        );
+        assert_eq!(summaries.direct(v2), &[v1, v0]);
+        assert_eq!(summaries.attrs(v1), &[a0]);
+        let only_v0 = summaries.reads(&exprs, &[r0]);
+        assert_eq!(only_v0.values, vec![v0]);
+        // `each` enters a shared value once.
+        let mut seen = 0;
+        each(&exprs, &values, &[root], |_| seen += 1);
+        assert_eq!(seen, exprs.len(), "every expression handle once");
+    }
+}
