@@ -322,25 +322,24 @@ fn values_that_share_inputs_are_lowered_once_each() {
 }
 
 #[test]
-fn the_deepest_value_chain_allowed_compiles() {
-    // 64 values in a chain (the limit), each reference under 30 unary
-    // minus signs: the recursion this takes fits a test thread's stack.
-    let depth = snowdrift::ir::MAX_VALUE_DEPTH as usize;
+fn a_chain_of_500_values_compiles() {
+    // A plain reference costs two levels (the input, the name): 500 values
+    // nest 999 levels, inside the limit of 1024.
+    assert_eq!(snowdrift::ir::MAX_NESTING, 1024);
     let mut values = vec![r#""v0": Value(1.0),"#.to_string()];
-    for k in 1..depth {
-        let neg = "-(".repeat(30) + &format!("v{}", k - 1) + &")".repeat(30);
-        values.push(format!(r#""v{k}": Value("{neg} + 1.0"),"#));
+    for k in 1..500 {
+        values.push(format!(r#""v{k}": Value("v{}"),"#, k - 1));
     }
-    let text = effect_with_values(&values, &format!("abs(v{}) + 1.0", depth - 1));
-    let c = snowdrift::compile_str("deep.ron", &text)
+    let text = effect_with_values(&values, "abs(v499) + 1.0");
+    let c = snowdrift::compile_str("chain500.ron", &text)
         .unwrap_or_else(|(f, d)| panic!("{}", snowdrift::diag::render_all(&d, &f)));
-    assert_eq!(c.compiled.ir.values.len(), depth);
+    assert_eq!(c.compiled.ir.values.len(), 500);
 }
 
 #[test]
 fn a_long_value_chain_is_an_error_at_the_node_past_the_limit() {
     // 100 000 values, each reading the one before; the emitter reads the
-    // last. Lowering stops 64 levels down instead of overflowing the stack.
+    // last. Lowering stops instead of overflowing the stack.
     let n = 100_000;
     let mut values = vec![r#""v0": Value(1.0),"#.to_string()];
     for k in 1..n {
@@ -356,20 +355,21 @@ fn a_long_value_chain_is_an_error_at_the_node_past_the_limit() {
         .lines()
         .filter(|l| l.starts_with("chain.ron:"))
         .collect();
-    // Line of value k: 6 + k. The emitter's read reaches v99936, which
-    // reads v99935 (column 26: inside the string); lowering the unused
-    // bottom of the chain, v64 is the first value past the limit.
+    // Line of value k: 6 + k; a plain reference costs two levels. From the
+    // emitter down, lowering stops 640 values down (1024 + 256 levels: the
+    // most any accepted file reaches); from the unused bottom of the chain
+    // up, v512 is the first value past 1024 levels.
     assert_eq!(
         firsts,
         [
-            "chain.ron:70:9: error: value `v64` nests more than 64 Value nodes deep",
-            "chain.ron:99942:26: error: value `v99999` nests more than 64 Value nodes deep",
+            "chain.ron:518:9: error: value `v512` nests more than 1024 levels deep",
+            "chain.ron:99366:25: error: value `v99999` nests more than 1024 levels deep",
         ],
         "{}",
         &rendered[..rendered.len().min(4000)]
     );
-    assert!(rendered.contains("`v99936` reads `v99935` here, 65 levels down"));
-    assert!(rendered.contains("it reads `v63`, which is 64 deep"));
+    assert!(rendered.contains("here, in `v99360`, 640 Value nodes down"));
+    assert!(rendered.contains("1025 levels, with the Value nodes it reads"));
     assert!(
         start.elapsed() < std::time::Duration::from_secs(60),
         "took {:?}",
@@ -413,5 +413,43 @@ fn nested_random_ranges_stay_small() {
     assert!(
         birth.matches("rand01(rng, ").count() < 100,
         "linear, not 2^40"
+    );
+}
+
+#[test]
+fn the_deepest_nesting_everywhere_is_an_error_not_a_stack_overflow() {
+    // Every limit at once: a chain of 64 values, each reading the one
+    // before from under 55 nested `Uniform`s (the file's nesting limit)
+    // and 60 unary minus signs (the expression's), on a thread with the
+    // stack a test thread gets by default.
+    let mut values = vec![r#""v0": Value(1.0),"#.to_string()];
+    for k in 1..64 {
+        let mut input = format!("\"{}v{}\"", "-".repeat(60), k - 1);
+        for _ in 0..55 {
+            input = format!("Uniform({input}, 100.0)");
+        }
+        values.push(format!(r#""v{k}": Value({input}),"#));
+    }
+    let text = effect_with_values(&values, "abs(v63) + 1.0");
+    let result = std::thread::Builder::new()
+        .stack_size(2 << 20)
+        .spawn(move || match snowdrift::compile_str("nested.ron", &text) {
+            Ok(_) => Err("compiled".to_string()),
+            Err((f, d)) => Ok(snowdrift::diag::render_all(&d, &f)),
+        })
+        .expect("spawn")
+        .join()
+        .expect("compiling returned instead of overflowing");
+    let rendered = result.unwrap_or_else(|e| panic!("{e}"));
+    let firsts: Vec<&str> = rendered
+        .lines()
+        .filter(|l| l.starts_with("nested.ron:"))
+        .collect();
+    assert_eq!(firsts.len(), 2, "{rendered}");
+    assert!(
+        firsts
+            .iter()
+            .all(|l| l.contains("nests more than 1024 levels deep")),
+        "{rendered}"
     );
 }

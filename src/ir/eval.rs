@@ -56,7 +56,7 @@ pub fn eval(effect: &Effect, h: Handle<Expr>, env: &dyn Env) -> Option<[f32; 4]>
 ///
 /// Each value node is evaluated once per call, however often it is read.
 /// The recursion is bounded by the IR's nesting limits (expression depth
-/// and [`super::MAX_VALUE_DEPTH`]).
+/// and [`super::MAX_NESTING`]).
 pub fn eval_in(
     exprs: &super::Arena<Expr>,
     value_expr: &dyn Fn(Handle<super::ValueNode>) -> Handle<Expr>,

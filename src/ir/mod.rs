@@ -15,9 +15,8 @@
 //! 4. death rules (`Kill`) in `update` order.
 //!
 //! Value nodes only read value nodes before them in [`Effect::values`], and
-//! no chain of them is deeper than [`MAX_VALUE_DEPTH`]; with the expression
-//! parser's own nesting limit, that bounds every recursive walk over the
-//! IR. What expressions read is answered by [`walk`], once per node.
+//! none nests deeper than [`MAX_NESTING`] levels counting the values it
+//! reads, which bounds every recursive walk over the IR. What expressions read is answered by [`walk`], once per node.
 
 pub mod arena;
 pub mod eval;
@@ -31,9 +30,13 @@ pub use lower::lower;
 use crate::diag::Span;
 pub use crate::effect::{Allocator, Blend, Contact, Falloff, Integrator, NoiseKind, PassLayout};
 
-/// The most value nodes one chain may nest (a value reading a value reading
-/// ..., this many in all); deeper chains are an error at the value node.
-pub const MAX_VALUE_DEPTH: u32 = 64;
+/// The most levels a value node may nest: its inputs and expression
+/// operators, counting through the value nodes it reads (a chain of plain
+/// references costs two levels a value). Lowering recurses through such a
+/// chain; the limit keeps that recursion within a 2 MiB thread stack in a
+/// debug build (tested with every limit reached at once), while a real
+/// effect nests a few dozen levels.
+pub const MAX_NESTING: u32 = 1024;
 
 /// The value types of the expression language and of attributes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]

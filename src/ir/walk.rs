@@ -288,7 +288,7 @@ mod tests {
         let mut values: Arena<ValueNode> = Arena::new();
         let mut attrs: Arena<Attribute> = Arena::new();
         let mut summaries = Summaries::default();
-        let mut e = |exprs: &mut Arena<Expr>, kind| {
+        let e = |exprs: &mut Arena<Expr>, kind| {
             exprs.append(Expr {
                 kind,
                 ty: Ty::F32,

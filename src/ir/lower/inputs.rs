@@ -38,7 +38,17 @@ impl<'a> Lowerer<'a> {
         Some(h)
     }
 
+    /// Lowers an input of any type (one level of nesting; see `enter`).
     pub(super) fn input_any(&mut self, i: &'a fx::Input, ctx: Ctx) -> Option<Handle<Expr>> {
+        if !self.enter(i.span) {
+            return None;
+        }
+        let r = self.input_form(i, ctx);
+        self.nesting -= 1;
+        r
+    }
+
+    fn input_form(&mut self, i: &'a fx::Input, ctx: Ctx) -> Option<Handle<Expr>> {
         match &i.value {
             InputKind::Number(x) => {
                 Some(self.add(ExprKind::Const([*x as f32, 0.0, 0.0, 0.0]), Ty::F32, i.span))

@@ -107,6 +107,13 @@ pub(super) struct Lowerer<'a> {
     /// Attributes and parameters by name.
     attr_index: HashMap<String, Handle<Attribute>>,
     param_index: HashMap<String, Handle<Param>>,
+    /// Levels of inputs and expressions being lowered now (see `enter`).
+    nesting: u32,
+    /// For each value on `value_stack`: `nesting` when it began, and the
+    /// deepest it has reached since (with the costs of the values it read).
+    value_frames: Vec<(u32, u32)>,
+    /// Each lowered value's nesting, by index into `value_defs`.
+    value_cost: Vec<u32>,
     /// Index into `value_defs` by name.
     value_index: HashMap<&'a str, usize>,
     /// What each lowered value node reads.
@@ -130,6 +137,9 @@ impl<'a> Lowerer<'a> {
             value_state: Vec::new(),
             value_stack: Vec::new(),
             value_index: HashMap::new(),
+            nesting: 0,
+            value_frames: Vec::new(),
+            value_cost: Vec::new(),
             attr_index: HashMap::new(),
             param_index: HashMap::new(),
             summaries: walk::Summaries::default(),

@@ -166,6 +166,7 @@ impl<'a> Lowerer<'a> {
                     self.value_index.insert(&name.value, self.value_defs.len());
                     self.value_defs.push((&name.value, name.span, input));
                     self.value_state.push(ValueState::Pending);
+                    self.value_cost.push(0);
                 }
                 _ => ops.push((name.value.as_str(), name.span, &node.value)),
             }

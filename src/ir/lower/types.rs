@@ -11,6 +11,21 @@ impl<'a> Lowerer<'a> {
     /// Type-checks an expression's syntax tree into the arena.
     pub(super) fn check(&mut self, ast: &Ast, ctx: Ctx, map: TextSpan) -> Option<Handle<Expr>> {
         let span = self.text_span(map, ast.range.clone());
+        if !self.enter(span) {
+            return None;
+        }
+        let r = self.check_node(ast, span, ctx, map);
+        self.nesting -= 1;
+        r
+    }
+
+    fn check_node(
+        &mut self,
+        ast: &Ast,
+        span: Span,
+        ctx: Ctx,
+        map: TextSpan,
+    ) -> Option<Handle<Expr>> {
         match &ast.kind {
             AstKind::Num(n) => {
                 Some(self.add(ExprKind::Const([*n as f32, 0.0, 0.0, 0.0]), Ty::F32, span))

@@ -1,5 +1,6 @@
 //! Value nodes: references by name, lowering on first use, cycles (with
-//! their path), depth, and which values are used. Must not walk expressions
+//! their path), how deeply they nest (with the values they read), and
+//! which values are used. Must not walk expressions
 //! itself: what a value reads comes from `ir::walk`.
 
 use super::inputs::no_random_in_render;
@@ -49,12 +50,13 @@ impl<'a> Lowerer<'a> {
                 }
                 return None;
             }
-            ValueState::Pending if self.value_stack.len() >= MAX_VALUE_DEPTH as usize => {
-                self.too_deep_here(name, span);
-                return None;
-            }
             ValueState::Pending => self.lower_value(index)?,
         };
+        // What reading it here costs the value being lowered, if any.
+        let cost = self.value_cost[index];
+        if let Some((base, deepest)) = self.value_frames.last_mut() {
+            *deepest = (*deepest).max(self.nesting - *base + cost);
+        }
         self.mark_used(h);
         let expr = self.values[h].expr;
         let ty = self.exprs[expr].ty;
@@ -85,38 +87,52 @@ impl<'a> Lowerer<'a> {
         }
     }
 
-    /// Reading `name` at `span` would lower one value node more than
-    /// [`MAX_VALUE_DEPTH`] deep: the chain on the stack is reported at the
-    /// reference and each of its members fails (once).
-    fn too_deep_here(&mut self, name: &str, span: Span) {
+    /// Enters one level of input or expression nesting. Past what any
+    /// accepted file can reach (`MAX_NESTING` and the file's and
+    /// expression's own limits above it), the chain of values being lowered
+    /// is reported here, once, and fails: the recursion stops.
+    pub(super) fn enter(&mut self, span: Span) -> bool {
+        self.nesting += 1;
+        if let Some((base, deepest)) = self.value_frames.last_mut() {
+            *deepest = (*deepest).max(self.nesting - *base);
+        }
+        if self.nesting <= MAX_NESTING + 256 || self.value_stack.is_empty() {
+            return true;
+        }
+        self.nesting -= 1;
         let first = self.value_stack[0];
-        let last = self.value_stack[self.value_stack.len() - 1];
-        let (first_name, first_span, _) = self.value_defs[first];
-        let last_name = self.value_defs[last].0;
-        self.error(
-            Diagnostic::error(
-                span,
-                format!("value `{first_name}` nests more than {MAX_VALUE_DEPTH} Value nodes deep"),
-            )
-            .with_label(format!(
-                "`{last_name}` reads `{name}` here, {} levels down",
-                MAX_VALUE_DEPTH + 1
-            ))
-            .with_related(first_span, "the chain starts here")
-            .with_help(too_deep_help()),
-        );
+        if self.value_state[first] != ValueState::Failed {
+            let (first_name, first_span, _) = self.value_defs[first];
+            let last_name = self.value_defs[self.value_stack[self.value_stack.len() - 1]].0;
+            self.error(
+                Diagnostic::error(
+                    span,
+                    format!("value `{first_name}` nests more than {MAX_NESTING} levels deep"),
+                )
+                .with_label(format!(
+                    "here, in `{last_name}`, {} Value nodes down",
+                    self.value_stack.len()
+                ))
+                .with_related(first_span, "the chain starts here")
+                .with_help(too_deep_help()),
+            );
+        }
         for &i in &self.value_stack {
             self.value_state[i] = ValueState::Failed;
         }
+        false
     }
 
     pub(super) fn lower_value(&mut self, index: usize) -> Option<Handle<ValueNode>> {
         self.value_state[index] = ValueState::InProgress;
         self.value_stack.push(index);
+        self.value_frames.push((self.nesting, 0));
         let (name, span, input) = self.value_defs[index];
         // A value is typed once; its context restrictions are checked where it is used.
         let result = self.input_any(input, Ctx::Birth);
         self.value_stack.pop();
+        let (_, cost) = self.value_frames.pop().unwrap_or_default();
+        self.value_cost[index] = cost;
         if self.value_state[index] == ValueState::Failed {
             return None;
         }
@@ -124,35 +140,26 @@ impl<'a> Lowerer<'a> {
             self.value_state[index] = ValueState::Failed;
             return None;
         };
+        if cost > MAX_NESTING {
+            // Lowered from the bottom of a chain up (nothing read it
+            // first): the first value past the limit is the one reported.
+            self.error(
+                Diagnostic::error(
+                    span,
+                    format!("value `{name}` nests more than {MAX_NESTING} levels deep"),
+                )
+                .with_label(format!("{cost} levels, with the Value nodes it reads"))
+                .with_help(too_deep_help()),
+            );
+            self.value_state[index] = ValueState::Failed;
+            return None;
+        }
         let h = self.values.append(ValueNode {
             name: name.to_string(),
             expr,
             span,
         });
         self.summaries.push(&self.exprs, h, expr);
-        if self.summaries.depth(h) > MAX_VALUE_DEPTH {
-            // Lowered from the bottom of a chain up (nothing read it first):
-            // the first value past the limit is the one reported.
-            let deepest = self
-                .summaries
-                .direct(h)
-                .iter()
-                .copied()
-                .max_by_key(|v| self.summaries.depth(*v))
-                .map_or_else(String::new, |v| self.values[v].name.clone());
-            self.error(
-                Diagnostic::error(
-                    span,
-                    format!("value `{name}` nests more than {MAX_VALUE_DEPTH} Value nodes deep"),
-                )
-                .with_label(format!(
-                    "it reads `{deepest}`, which is {MAX_VALUE_DEPTH} deep"
-                ))
-                .with_help(too_deep_help()),
-            );
-            self.value_state[index] = ValueState::Failed;
-            return None;
-        }
         self.value_state[index] = ValueState::Done(h);
         Some(h)
     }
@@ -160,7 +167,7 @@ impl<'a> Lowerer<'a> {
 
 fn too_deep_help() -> String {
     format!(
-        "a chain of Value nodes (a value reading a value reading ...) may be at most \
-         {MAX_VALUE_DEPTH} deep; compute it in fewer steps"
+        "a value may nest at most {MAX_NESTING} levels of inputs and expressions, \
+         counting those of the Value nodes it reads (and theirs); compute it in fewer steps"
     )
 }
