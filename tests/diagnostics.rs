@@ -322,18 +322,18 @@ fn values_that_share_inputs_are_lowered_once_each() {
 }
 
 #[test]
-fn a_chain_of_500_values_compiles() {
-    // A plain reference costs two levels (the input, the name): 500 values
-    // nest 999 levels, inside the limit of 1024.
-    assert_eq!(snowdrift::ir::MAX_NESTING, 1024);
+fn a_chain_of_250_values_compiles() {
+    // A plain reference costs two levels (the input, the name): 250 values
+    // nest 499 levels, inside the limit of 512.
+    assert_eq!(snowdrift::ir::MAX_NESTING, 512);
     let mut values = vec![r#""v0": Value(1.0),"#.to_string()];
-    for k in 1..500 {
+    for k in 1..250 {
         values.push(format!(r#""v{k}": Value("v{}"),"#, k - 1));
     }
-    let text = effect_with_values(&values, "abs(v499) + 1.0");
-    let c = snowdrift::compile_str("chain500.ron", &text)
+    let text = effect_with_values(&values, "abs(v249) + 1.0");
+    let c = snowdrift::compile_str("chain250.ron", &text)
         .unwrap_or_else(|(f, d)| panic!("{}", snowdrift::diag::render_all(&d, &f)));
-    assert_eq!(c.compiled.ir.values.len(), 500);
+    assert_eq!(c.compiled.ir.values.len(), 250);
 }
 
 #[test]
@@ -356,20 +356,20 @@ fn a_long_value_chain_is_an_error_at_the_node_past_the_limit() {
         .filter(|l| l.starts_with("chain.ron:"))
         .collect();
     // Line of value k: 6 + k; a plain reference costs two levels. From the
-    // emitter down, lowering stops 640 values down (1024 + 256 levels: the
-    // most any accepted file reaches); from the unused bottom of the chain
-    // up, v512 is the first value past 1024 levels.
+    // emitter down, lowering stops 512 values down (2 x 512 levels: more
+    // than any accepted file reaches); from the unused bottom of the chain
+    // up, v256 is the first value past 512 levels.
     assert_eq!(
         firsts,
         [
-            "chain.ron:518:9: error: value `v512` nests more than 1024 levels deep",
-            "chain.ron:99366:25: error: value `v99999` nests more than 1024 levels deep",
+            "chain.ron:262:9: error: value `v256` nests more than 512 levels deep",
+            "chain.ron:99494:25: error: value `v99999` nests more than 512 levels deep",
         ],
         "{}",
         &rendered[..rendered.len().min(4000)]
     );
-    assert!(rendered.contains("here, in `v99360`, 640 Value nodes down"));
-    assert!(rendered.contains("1025 levels, with the Value nodes it reads"));
+    assert!(rendered.contains("here, in `v99488`, 512 Value nodes down"));
+    assert!(rendered.contains("513 levels, with the Value nodes it reads"));
     assert!(
         start.elapsed() < std::time::Duration::from_secs(60),
         "took {:?}",
@@ -449,7 +449,30 @@ fn the_deepest_nesting_everywhere_is_an_error_not_a_stack_overflow() {
     assert!(
         firsts
             .iter()
-            .all(|l| l.contains("nests more than 1024 levels deep")),
+            .all(|l| l.contains("nests more than 512 levels deep")),
         "{rendered}"
     );
+}
+
+#[test]
+fn a_gradient_has_at_most_256_keys() {
+    let keys: Vec<String> = (0..300)
+        .map(|k| format!("({}, {k}.0)", k as f64 / 300.0))
+        .collect();
+    let values = [format!(r#""v0": Value(Gradient([{}])),"#, keys.join(", "))];
+    let text = effect_with_values(&values, "2.0");
+    let Err((file, diags)) = snowdrift::compile_str("keys.ron", &text) else {
+        panic!("a gradient of 300 keys compiled");
+    };
+    let rendered = snowdrift::diag::render_all(&diags, &file);
+    assert!(
+        rendered.starts_with("keys.ron:6:")
+            && rendered
+                .lines()
+                .next()
+                .unwrap_or("")
+                .ends_with("error: a gradient has at most 256 keys"),
+        "{rendered}"
+    );
+    assert!(rendered.contains("key 257"), "{rendered}");
 }

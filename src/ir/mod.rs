@@ -36,7 +36,7 @@ pub use crate::effect::{Allocator, Blend, Contact, Falloff, Integrator, NoiseKin
 /// chain; the limit keeps that recursion within a 2 MiB thread stack in a
 /// debug build (tested with every limit reached at once), while a real
 /// effect nests a few dozen levels.
-pub const MAX_NESTING: u32 = 1024;
+pub const MAX_NESTING: u32 = 512;
 
 /// The value types of the expression language and of attributes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]

@@ -7,6 +7,9 @@ use super::*;
 use crate::effect::{InputKind, tree::string_content_offset};
 use crate::ir::expr;
 
+/// The most keys one gradient may have.
+const MAX_GRADIENT_KEYS: usize = 256;
+
 impl<'a> Lowerer<'a> {
     /// Lowers an input and checks it has the expected type.
     pub(super) fn input(
@@ -191,6 +194,36 @@ impl<'a> Lowerer<'a> {
             );
             return None;
         }
+        if keys.len() > MAX_GRADIENT_KEYS {
+            self.error(
+                Diagnostic::error(
+                    keys[MAX_GRADIENT_KEYS].0.span,
+                    format!("a gradient has at most {MAX_GRADIENT_KEYS} keys"),
+                )
+                .with_label(format!("key {}", MAX_GRADIENT_KEYS + 1)),
+            );
+            return None;
+        }
+        // Each key blends over the ones before it: a level of nesting each.
+        let mut entered = 0;
+        while entered < keys.len() && self.enter(i.span) {
+            entered += 1;
+        }
+        let r = if entered == keys.len() {
+            self.gradient_keys(i, keys, ctx)
+        } else {
+            None
+        };
+        self.nesting -= entered as u32;
+        r
+    }
+
+    fn gradient_keys(
+        &mut self,
+        i: &'a fx::Input,
+        keys: &'a [(fx::Num, fx::Input)],
+        ctx: Ctx,
+    ) -> Option<Handle<Expr>> {
         let mut vals = Vec::new();
         let mut ty = None;
         for (k, (t, v)) in keys.iter().enumerate() {

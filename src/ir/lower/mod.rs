@@ -112,6 +112,8 @@ pub(super) struct Lowerer<'a> {
     /// For each value on `value_stack`: `nesting` when it began, and the
     /// deepest it has reached since (with the costs of the values it read).
     value_frames: Vec<(u32, u32)>,
+    /// An input outside value nodes was reported as nested too deeply.
+    deep_input_reported: bool,
     /// Each lowered value's nesting, by index into `value_defs`.
     value_cost: Vec<u32>,
     /// Index into `value_defs` by name.
@@ -140,6 +142,7 @@ impl<'a> Lowerer<'a> {
             nesting: 0,
             value_frames: Vec::new(),
             value_cost: Vec::new(),
+            deep_input_reported: false,
             attr_index: HashMap::new(),
             param_index: HashMap::new(),
             summaries: walk::Summaries::default(),

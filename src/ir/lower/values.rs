@@ -87,16 +87,36 @@ impl<'a> Lowerer<'a> {
         }
     }
 
-    /// Enters one level of input or expression nesting. Past what any
-    /// accepted file can reach (`MAX_NESTING` and the file's and
-    /// expression's own limits above it), the chain of values being lowered
-    /// is reported here, once, and fails: the recursion stops.
+    /// Enters one level of input or expression nesting (or a gradient key).
+    /// An input outside value nodes may nest `MAX_NESTING` levels; inside a
+    /// chain of values being lowered, past what an accepted file can reach
+    /// (a node's input, then a value's), the chain is reported here, once,
+    /// and fails: the recursion stops.
     pub(super) fn enter(&mut self, span: Span) -> bool {
         self.nesting += 1;
         if let Some((base, deepest)) = self.value_frames.last_mut() {
             *deepest = (*deepest).max(self.nesting - *base);
         }
-        if self.nesting <= MAX_NESTING + 256 || self.value_stack.is_empty() {
+        if self.value_stack.is_empty() {
+            // An input of a node (not of a value node) nests only itself.
+            if self.nesting <= MAX_NESTING {
+                return true;
+            }
+            self.nesting -= 1;
+            if !self.deep_input_reported {
+                self.deep_input_reported = true;
+                self.error(
+                    Diagnostic::error(
+                        span,
+                        format!("this input nests more than {MAX_NESTING} levels deep"),
+                    )
+                    .with_label("counting inputs, operators and gradient keys")
+                    .with_help("compute it in fewer steps"),
+                );
+            }
+            return false;
+        }
+        if self.nesting <= 2 * MAX_NESTING {
             return true;
         }
         self.nesting -= 1;
