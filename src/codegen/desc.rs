@@ -7,6 +7,7 @@
 
 use serde::Serialize;
 
+pub use super::registry::Resource;
 use crate::ir::{AttrRole, Integrator, Ty};
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -37,7 +38,8 @@ pub struct PipelineDesc {
     /// A pass run only when someone reads the particles (stateless effects).
     pub evaluate: Option<PassDesc>,
     pub sort: SortDesc,
-    pub render: Option<RenderDesc>,
+    /// The sprite shader (role `Render`), when the effect renders.
+    pub render: Option<PassDesc>,
 }
 
 impl PipelineDesc {
@@ -45,11 +47,17 @@ impl PipelineDesc {
         self.stateful_because.is_none()
     }
 
-    pub fn pass(&self, name: &str) -> Option<&PassDesc> {
+    /// Every pass: the step's, then evaluation and rendering.
+    pub fn all_passes(&self) -> impl Iterator<Item = &PassDesc> {
         self.passes
             .iter()
             .chain(self.evaluate.as_ref())
-            .find(|p| p.name == name)
+            .chain(self.render.as_ref())
+    }
+
+    /// The first pass of a role.
+    pub fn pass_with_role(&self, role: PassRole) -> Option<&PassDesc> {
+        self.all_passes().find(|p| p.role == role)
     }
 }
 
@@ -166,18 +174,110 @@ pub struct DeathsDesc {
     pub gpu_decided: bool,
 }
 
+/// What a pass is for. The plan and the runtime find passes by role; a new
+/// kind of pass is a new role.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq, Hash)]
+pub enum PassRole {
+    /// Newborns: one invocation per birth, writing the buffer the update reads.
+    Birth,
+    /// The fused simulation step.
+    Update,
+    /// The split layout's first half (forces, collisions).
+    Velocity,
+    /// The split layout's second half (integration, death rules).
+    Position,
+    /// The GPU free list's indirect-dispatch arguments.
+    Prepare,
+    /// Stateless effects: the state now, from birth records (on readback).
+    Evaluate,
+    /// One stage of the sort network.
+    SortStage,
+    /// Baking a collider's depth maps.
+    Bake,
+    /// Drawing the particles.
+    Render,
+}
+
+impl PassRole {
+    /// Whether the role runs in every simulation step.
+    pub fn is_step(self) -> bool {
+        matches!(
+            self,
+            PassRole::Birth
+                | PassRole::Update
+                | PassRole::Velocity
+                | PassRole::Position
+                | PassRole::Prepare
+                | PassRole::SortStage
+        )
+    }
+}
+
+/// One pass: its role, what it runs and what it binds.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct PassDesc {
     pub name: String,
-    pub entry_point: String,
+    pub role: PassRole,
     /// The WGSL file `snowdrift build` writes for this pass.
     pub file: String,
-    pub workgroup_size: [u32; 3],
-    pub dispatch: Dispatch,
+    pub kind: PassKind,
     pub bindings: Vec<BindingDesc>,
 }
 
-/// How many invocations a pass needs.
+impl PassDesc {
+    /// The compute entry point, or the vertex entry point of a render pass.
+    pub fn entry_point(&self) -> &str {
+        match &self.kind {
+            PassKind::Compute { entry_point, .. } => entry_point,
+            PassKind::Render(r) => &r.vertex_entry,
+        }
+    }
+
+    /// The bindings of one group, in binding order.
+    pub fn group(&self, group: u32) -> impl Iterator<Item = &BindingDesc> {
+        self.bindings.iter().filter(move |b| b.group == group)
+    }
+
+    /// Groups `0..=max` this pass binds (empty groups included).
+    pub fn group_count(&self) -> u32 {
+        self.bindings.iter().map(|b| b.group + 1).max().unwrap_or(0)
+    }
+}
+
+/// What the runtime builds for a pass.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub enum PassKind {
+    Compute {
+        entry_point: String,
+        workgroup_size: [u32; 3],
+        dispatch: Dispatch,
+    },
+    Render(RenderState),
+}
+
+/// A render pipeline's fixed state, as the renderer creates it.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct RenderState {
+    pub vertex_entry: String,
+    pub fragment_entry: String,
+    pub blend: crate::ir::Blend,
+    /// Whether fragments are depth-tested against the target's depth (when
+    /// the renderer gives one), and whether they write it.
+    pub depth_test: bool,
+    pub depth_write: bool,
+    pub topology: Topology,
+    /// Vertices drawn per instance (one instance per slot).
+    pub vertices_per_instance: u32,
+    /// The fragment shader's output is colour times alpha.
+    pub premultiplied: bool,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+pub enum Topology {
+    TriangleList,
+}
+
+/// How many invocations a compute pass needs.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 pub enum Dispatch {
     /// One per particle born this step (`globals.spawn_total`).
@@ -190,6 +290,7 @@ pub enum Dispatch {
     Single,
 }
 
+/// One binding a pass uses, as naga's module declares it.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct BindingDesc {
     pub group: u32,
@@ -197,23 +298,48 @@ pub struct BindingDesc {
     /// The variable's name in the WGSL.
     pub name: String,
     pub resource: Resource,
-    pub access: Access,
+    pub kind: BindingKind,
+    /// The shader stages that use it.
+    pub stages: Vec<Stage>,
 }
 
-/// The runtime's buffers, by role.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Resource {
-    Globals,
-    Params,
-    /// The particle buffer this step reads (ping-pong "A").
-    StateCurrent,
-    /// The particle buffer this step writes (ping-pong "B").
-    StateNext,
-    Counters,
-    DeadList,
-    SpawnSlots,
-    FreeList,
-    Indirect,
+impl BindingDesc {
+    /// A storage buffer (counted against the device's per-stage limit).
+    pub fn is_storage_buffer(&self) -> bool {
+        matches!(
+            self.kind,
+            BindingKind::Buffer {
+                access: Access::StorageRead | Access::StorageReadWrite
+            }
+        )
+    }
+}
+
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+pub enum Stage {
+    Compute,
+    Vertex,
+    Fragment,
+}
+
+/// What a binding is, read back from naga's module (address space and type).
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+pub enum BindingKind {
+    Buffer {
+        access: Access,
+    },
+    Texture {
+        dimension: TextureDimension,
+        sample: SampleType,
+    },
+    StorageTexture {
+        dimension: TextureDimension,
+        format: StorageFormat,
+        access: TextureAccess,
+    },
+    Sampler {
+        comparison: bool,
+    },
 }
 
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
@@ -223,18 +349,39 @@ pub enum Access {
     StorageReadWrite,
 }
 
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+pub enum TextureDimension {
+    D2,
+    D2Array,
+    Cube,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+pub enum SampleType {
+    Float { filterable: bool },
+    Depth,
+    Uint,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+pub enum StorageFormat {
+    Rgba8Unorm,
+    Rgba16Float,
+    Rgba32Float,
+    R32Float,
+    R32Uint,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+pub enum TextureAccess {
+    ReadOnly,
+    WriteOnly,
+    ReadWrite,
+}
+
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub enum SortDesc {
     None,
     OddEvenMerge { passes_per_frame: u32 },
     Full,
-}
-
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct RenderDesc {
-    pub blend: crate::ir::Blend,
-    /// Shader for the sprites (vertex `sprite_vs`, fragment `sprite_fs`).
-    pub file: String,
-    /// Group 0 as the vertex stage uses it; group 1 binding 0 is the camera.
-    pub bindings: Vec<BindingDesc>,
 }

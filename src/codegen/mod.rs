@@ -14,13 +14,14 @@
 pub mod blocks;
 pub mod desc;
 pub mod layout;
+pub mod registry;
 pub mod targets;
 pub mod validate;
 pub mod wgsl;
 
 use desc::{
-    AllocatorDesc, BurstDesc, DeathsDesc, Dispatch, EmitterDesc, ParamDesc, PassDesc, PipelineDesc,
-    RateDesc, RenderDesc, Resource, SortDesc,
+    AllocatorDesc, BurstDesc, DeathsDesc, Dispatch, EmitterDesc, ParamDesc, PassDesc, PassKind,
+    PassRole, PipelineDesc, RateDesc, RenderState, Resource, SortDesc, Stage, Topology,
 };
 use validate::Validated;
 use wgsl::{Module, Phase};
@@ -61,11 +62,51 @@ impl Compiled {
     }
 }
 
+/// Which particle buffer a pass's `src` and `dst` are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StateIo {
+    pub src: Resource,
+    pub dst: Resource,
+}
+
+impl StateIo {
+    /// Reads the current buffer, writes the next one.
+    pub const FORWARD: StateIo = StateIo {
+        src: Resource::StateCurrent,
+        dst: Resource::StateNext,
+    };
+    /// The split layout's position pass: reads next, writes current.
+    pub const BACK: StateIo = StateIo {
+        src: Resource::StateNext,
+        dst: Resource::StateCurrent,
+    };
+    /// Births write into the buffer the update reads.
+    pub const BIRTH: StateIo = StateIo {
+        src: Resource::StateCurrent,
+        dst: Resource::StateCurrent,
+    };
+
+    /// The buffer a registry role is bound to in this pass.
+    pub fn apply(self, r: Resource) -> Resource {
+        match r {
+            Resource::StateCurrent => self.src,
+            Resource::StateNext => self.dst,
+            other => other,
+        }
+    }
+}
+
+/// A pass before validation: its module and what the description needs.
 struct Planned {
     module: Module,
-    dispatch: Dispatch,
-    src: Resource,
-    dst: Resource,
+    role: PassRole,
+    kind: PlannedKind,
+    io: StateIo,
+}
+
+enum PlannedKind {
+    Compute(Dispatch),
+    Render(RenderState),
 }
 
 /// Generates and validates every pass of an effect.
@@ -75,83 +116,83 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
         Allocator::CpuHeap => Dispatch::LiveRange,
         Allocator::GpuFreeList => Dispatch::Indirect,
     };
-    let mut plan = vec![Planned {
-        module: wgsl::birth_module(fx, &particle),
-        dispatch: Dispatch::Births,
-        src: Resource::StateCurrent,
-        dst: Resource::StateCurrent,
-    }];
-    let mut evaluate = None;
+    let compute = |module, role, dispatch, io| Planned {
+        module,
+        role,
+        kind: PlannedKind::Compute(dispatch),
+        io,
+    };
+    let mut plan = vec![compute(
+        wgsl::birth_module(fx, &particle),
+        PassRole::Birth,
+        Dispatch::Births,
+        StateIo::BIRTH,
+    )];
     if fx.is_stateless() {
-        evaluate = Some(Planned {
-            module: wgsl::evaluate_module(fx, &particle),
-            dispatch: Dispatch::LiveRange,
-            src: Resource::StateCurrent,
-            dst: Resource::StateNext,
-        });
+        plan.push(compute(
+            wgsl::evaluate_module(fx, &particle),
+            PassRole::Evaluate,
+            Dispatch::LiveRange,
+            StateIo::FORWARD,
+        ));
     } else {
         if fx.allocator == Allocator::GpuFreeList {
-            plan.push(Planned {
-                module: wgsl::prepare_module(fx, &particle),
-                dispatch: Dispatch::Single,
-                src: Resource::StateCurrent,
-                dst: Resource::StateNext,
-            });
+            plan.push(compute(
+                wgsl::prepare_module(fx, &particle),
+                PassRole::Prepare,
+                Dispatch::Single,
+                StateIo::FORWARD,
+            ));
         }
         match fx.layout {
-            PassLayout::Fused => plan.push(Planned {
-                module: wgsl::update_module(fx, &particle, Phase::Fused),
-                dispatch: per_slot,
-                src: Resource::StateCurrent,
-                dst: Resource::StateNext,
-            }),
+            PassLayout::Fused => plan.push(compute(
+                wgsl::update_module(fx, &particle, Phase::Fused),
+                PassRole::Update,
+                per_slot,
+                StateIo::FORWARD,
+            )),
             PassLayout::Split => {
-                plan.push(Planned {
-                    module: wgsl::update_module(fx, &particle, Phase::Velocity),
-                    dispatch: per_slot,
-                    src: Resource::StateCurrent,
-                    dst: Resource::StateNext,
-                });
-                plan.push(Planned {
-                    module: wgsl::update_module(fx, &particle, Phase::Position),
-                    dispatch: per_slot,
-                    src: Resource::StateNext,
-                    dst: Resource::StateCurrent,
-                });
+                plan.push(compute(
+                    wgsl::update_module(fx, &particle, Phase::Velocity),
+                    PassRole::Velocity,
+                    per_slot,
+                    StateIo::FORWARD,
+                ));
+                plan.push(compute(
+                    wgsl::update_module(fx, &particle, Phase::Position),
+                    PassRole::Position,
+                    per_slot,
+                    StateIo::BACK,
+                ));
             }
         }
     }
-    let step_passes = plan.len();
-    plan.extend(evaluate);
-    let render = wgsl::render_module(fx, &particle);
-    let has_render = render.is_some();
-    plan.extend(render.map(|module| Planned {
-        module,
-        dispatch: Dispatch::Single,
-        src: Resource::StateCurrent,
-        dst: Resource::StateNext,
-    }));
+    if let (Some(module), Some(r)) = (wgsl::render_module(fx, &particle), &fx.render) {
+        plan.push(Planned {
+            module,
+            role: PassRole::Render,
+            kind: PlannedKind::Render(RenderState {
+                vertex_entry: wgsl::SPRITE_VS.into(),
+                fragment_entry: wgsl::SPRITE_FS.into(),
+                blend: r.blend,
+                // Sprites are tested against the scene's depth but do not
+                // write it: they are translucent.
+                depth_test: true,
+                depth_write: false,
+                topology: Topology::TriangleList,
+                vertices_per_instance: 6,
+                premultiplied: true,
+            }),
+            io: StateIo::FORWARD,
+        });
+    }
 
     // Validate all modules, collecting every failure.
     let mut errors = Vec::new();
     let mut passes = Vec::new();
     for p in plan {
-        match validate::validate(&p.module) {
-            Ok(v) => {
-                let entry = p.module.entry_point.clone();
-                passes.push(CompiledPass {
-                    desc: PassDesc {
-                        name: p.module.pass.clone(),
-                        file: format!("{}.{}.wgsl", file_stem(&fx.name), p.module.pass),
-                        workgroup_size: validate::workgroup_size(&v, &entry),
-                        bindings: validate::bindings(&v, &entry, p.src, p.dst),
-                        entry_point: entry,
-                        dispatch: p.dispatch,
-                    },
-                    wgsl: p.module.source,
-                    validated: v,
-                });
-            }
+        match describe(fx, p) {
+            Ok(c) => passes.push(c),
             Err(d) => errors.push(d),
         }
     }
@@ -160,13 +201,17 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
     }
 
     // Uniform layouts, as naga computed them for the birth pass.
-    let birth = &passes[0].validated;
     let missing = |what: &str| {
         vec![Diagnostic::error(
             Default::default(),
             format!("internal error: no `{what}` struct in the birth pass"),
         )]
     };
+    let birth = &passes
+        .iter()
+        .find(|p: &&CompiledPass| p.desc.role == PassRole::Birth)
+        .ok_or_else(|| missing("birth pass"))?
+        .validated;
     let globals = validate::struct_layout(birth, "Globals").ok_or_else(|| missing("Globals"))?;
     let emitter = validate::struct_layout(birth, "Emitter").ok_or_else(|| missing("Emitter"))?;
     let collider = validate::struct_layout(birth, "Collider");
@@ -209,7 +254,12 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
         })
         .collect();
 
-    let evaluate = fx.is_stateless().then(|| passes[step_passes].desc.clone());
+    let with_role = |role: PassRole| {
+        passes
+            .iter()
+            .find(|p| p.desc.role == role)
+            .map(|p| p.desc.clone())
+    };
     let desc = PipelineDesc {
         effect: fx.name.clone(),
         capacity: fx.capacity,
@@ -236,11 +286,12 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
             cpu_lifetimes: fx.cpu_lifetimes,
             gpu_decided: fx.gpu_deaths,
         },
-        passes: passes[..step_passes]
+        passes: passes
             .iter()
+            .filter(|p| p.desc.role.is_step())
             .map(|p| p.desc.clone())
             .collect(),
-        evaluate,
+        evaluate: with_role(PassRole::Evaluate),
         sort: match fx.sort {
             ir::Sort::None => SortDesc::None,
             ir::Sort::OddEvenMerge { passes_per_frame } => {
@@ -248,23 +299,47 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
             }
             ir::Sort::Full => SortDesc::Full,
         },
-        render: fx
-            .render
-            .as_ref()
-            .filter(|_| has_render)
-            .map(|r| RenderDesc {
-                blend: r.blend,
-                file: format!("{}.render.wgsl", file_stem(&fx.name)),
-                bindings: passes
-                    .last()
-                    .map(|p| p.desc.bindings.clone())
-                    .unwrap_or_default(),
-            }),
+        render: with_role(PassRole::Render),
     };
     Ok(Compiled {
         ir: fx.clone(),
         desc,
         passes,
+    })
+}
+
+/// Validates one pass and describes it from naga's module.
+fn describe(fx: &ir::Effect, p: Planned) -> Result<CompiledPass, Diagnostic> {
+    let v = validate::validate(&p.module)?;
+    let (kind, entries) = match p.kind {
+        PlannedKind::Compute(dispatch) => {
+            let entry = p.module.entry_point.clone();
+            let kind = PassKind::Compute {
+                workgroup_size: validate::workgroup_size(&v, &entry),
+                entry_point: entry.clone(),
+                dispatch,
+            };
+            (kind, vec![(entry, Stage::Compute)])
+        }
+        PlannedKind::Render(r) => {
+            let entries = vec![
+                (r.vertex_entry.clone(), Stage::Vertex),
+                (r.fragment_entry.clone(), Stage::Fragment),
+            ];
+            (PassKind::Render(r), entries)
+        }
+    };
+    let bindings = validate::bindings(&p.module, &v, &entries, p.io)?;
+    Ok(CompiledPass {
+        desc: PassDesc {
+            name: p.module.pass.clone(),
+            role: p.role,
+            file: format!("{}.{}.wgsl", file_stem(&fx.name), p.module.pass),
+            kind,
+            bindings,
+        },
+        wgsl: p.module.source,
+        validated: v,
     })
 }
 

@@ -12,6 +12,7 @@ use std::ops::Range;
 use super::blocks::Block;
 use super::desc::{AgeStorage, FieldDesc, ParticleLayout};
 use super::layout::swizzle;
+use super::registry::{self, Resource};
 use crate::diag::Span;
 use crate::ir::{
     AttrRole, Attribute, Builtin, ClosedForm, Collide, Contact, Effect, Emitter, Expr, ExprKind,
@@ -23,6 +24,10 @@ use crate::ir::{
 /// on lavapipe 64 ran the fountain at half the speed at 2^20 particles
 /// (`snowdrift bench`), and 256 suits GPUs as well.
 pub const WORKGROUP: u32 = 256;
+
+/// The sprite shader's vertex and fragment entry points.
+pub const SPRITE_VS: &str = "sprite_vs";
+pub const SPRITE_FS: &str = "sprite_fs";
 
 /// Generated source of one pass and where each node's code is.
 #[derive(Clone, Debug)]
@@ -864,27 +869,18 @@ impl<'a> Writer<'a> {
         self.blank();
     }
 
-    fn bindings(&mut self, list: &[Bind]) {
-        for b in list {
-            let decl = match b {
-                Bind::Globals => "var<uniform> globals: Globals;",
-                Bind::Params if self.fx.params.is_empty() => continue,
-                Bind::Params => "var<uniform> params: Params;",
-                Bind::Src => "var<storage, read> src: array<Particle>;",
-                Bind::Dst => "var<storage, read_write> dst: array<Particle>;",
-                Bind::Counters => "var<storage, read_write> counters: Counters;",
-                Bind::DeadList => "var<storage, read_write> dead_list: array<u32>;",
-                Bind::SpawnSlots => "var<storage, read> spawn_slots: array<u32>;",
-                Bind::FreeList => "var<storage, read_write> free_list: FreeList;",
-                Bind::Indirect => "var<storage, read_write> indirect: DispatchArgs;",
-            };
-            self.line(format!("@group(0) @binding({}) {decl}", b.binding()));
+    fn bindings(&mut self, list: &[Resource]) {
+        for r in list {
+            if *r == Resource::Params && self.fx.params.is_empty() {
+                continue;
+            }
+            self.line(registry::declaration(*r));
         }
         self.blank();
     }
 
-    fn alloc_structs(&mut self, list: &[Bind]) {
-        if list.contains(&Bind::Counters) {
+    fn alloc_structs(&mut self, list: &[Resource]) {
+        if list.contains(&Resource::Counters) {
             self.line("// Per-step counts, cleared before each step and read back by the CPU.");
             self.open("struct Counters {");
             for f in ["dead_count", "spawned", "dropped", "died"] {
@@ -893,7 +889,7 @@ impl<'a> Writer<'a> {
             self.close();
             self.blank();
         }
-        if list.contains(&Bind::FreeList) {
+        if list.contains(&Resource::FreeList) {
             self.line("// A stack of free slot indices; `count` of them are free.");
             self.open("struct FreeList {");
             self.line("count: atomic<i32>,");
@@ -904,7 +900,7 @@ impl<'a> Writer<'a> {
             self.close();
             self.blank();
         }
-        if list.contains(&Bind::Indirect) {
+        if list.contains(&Resource::Indirect) {
             self.open("struct DispatchArgs {");
             self.line("x: u32,");
             self.line("y: u32,");
@@ -957,36 +953,6 @@ impl<'a> Writer<'a> {
             entry_point: entry.into(),
             source: self.out,
             regions: self.regions,
-        }
-    }
-}
-
-/// Resources a module binds; numbers are fixed per resource.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Bind {
-    Globals,
-    Params,
-    Src,
-    Dst,
-    Counters,
-    DeadList,
-    SpawnSlots,
-    FreeList,
-    Indirect,
-}
-
-impl Bind {
-    fn binding(self) -> u32 {
-        match self {
-            Bind::Globals => 0,
-            Bind::Params => 1,
-            Bind::Src => 2,
-            Bind::Dst => 3,
-            Bind::Counters => 4,
-            Bind::DeadList => 5,
-            Bind::SpawnSlots => 6,
-            Bind::FreeList => 7,
-            Bind::Indirect => 8,
         }
     }
 }
@@ -1101,13 +1067,17 @@ fn wgsl_func(f: Func) -> &'static str {
     }
 }
 
-fn death_binds(fx: &Effect) -> Vec<Bind> {
+fn death_binds(fx: &Effect) -> Vec<Resource> {
     let any_kill = fx.ops.iter().any(|o| {
         o.kind.is_kill() || matches!(&o.kind, OpKind::Collide(c) if c.contact == Contact::Kill)
     });
     match fx.allocator {
-        crate::ir::Allocator::CpuHeap if fx.gpu_deaths => vec![Bind::Counters, Bind::DeadList],
-        crate::ir::Allocator::GpuFreeList if any_kill => vec![Bind::Counters, Bind::FreeList],
+        crate::ir::Allocator::CpuHeap if fx.gpu_deaths => {
+            vec![Resource::Counters, Resource::DeadList]
+        }
+        crate::ir::Allocator::GpuFreeList if any_kill => {
+            vec![Resource::Counters, Resource::FreeList]
+        }
         _ => vec![],
     }
 }
@@ -1135,7 +1105,12 @@ pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Modu
         Phase::Position => ("position", "position"),
     };
     let mut w = Writer::new(fx, layout);
-    let mut binds = vec![Bind::Globals, Bind::Params, Bind::Src, Bind::Dst];
+    let mut binds = vec![
+        Resource::Globals,
+        Resource::Params,
+        Resource::StateCurrent,
+        Resource::StateNext,
+    ];
     let kills_here = phase != Phase::Velocity
         || fx
             .ops
@@ -1152,7 +1127,7 @@ pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Modu
     w.bindings(&binds);
     if kills_here
         && let Some(b) = death_block(fx)
-        && binds.contains(&Bind::Counters)
+        && binds.contains(&Resource::Counters)
     {
         w.use_block(b);
     }
@@ -1196,14 +1171,14 @@ pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Modu
 /// The birth pass: one invocation per newborn, each running its emitter.
 pub fn birth_module(fx: &Effect, layout: &ParticleLayout) -> Module {
     let mut w = Writer::new(fx, layout);
-    let mut binds = vec![Bind::Globals, Bind::Params, Bind::Dst];
+    let mut binds = vec![Resource::Globals, Resource::Params, Resource::StateNext];
     match fx.allocator {
         crate::ir::Allocator::CpuHeap => {
-            binds.push(Bind::SpawnSlots);
+            binds.push(Resource::SpawnSlots);
             w.use_block(Block::HeapBirth);
         }
         crate::ir::Allocator::GpuFreeList => {
-            binds.extend([Bind::Counters, Bind::FreeList]);
+            binds.extend([Resource::Counters, Resource::FreeList]);
             w.use_block(Block::FreeListBirth);
         }
     }
@@ -1405,7 +1380,7 @@ impl Writer<'_> {
 /// highest ever used.
 pub fn prepare_module(fx: &Effect, layout: &ParticleLayout) -> Module {
     let mut w = Writer::new(fx, layout);
-    let binds = [Bind::FreeList, Bind::Indirect];
+    let binds = [Resource::FreeList, Resource::Indirect];
     w.header("prepare");
     w.alloc_structs(&binds);
     w.bindings(&binds);
@@ -1429,7 +1404,11 @@ pub fn evaluate_module(fx: &Effect, layout: &ParticleLayout) -> Module {
         unreachable!("only stateless effects are evaluated")
     };
     let mut w = Writer::new(fx, layout);
-    let binds = [Bind::Globals, Bind::Src, Bind::Dst];
+    let binds = [
+        Resource::Globals,
+        Resource::StateCurrent,
+        Resource::StateNext,
+    ];
     w.header("evaluate");
     w.particle_struct();
     w.globals_struct();
@@ -1500,11 +1479,11 @@ pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.line("@location(1) color: vec4<f32>,");
     w.close();
     w.blank();
-    w.bindings(&[Bind::Globals, Bind::Params, Bind::Src]);
-    w.line("@group(1) @binding(0) var<uniform> camera: Camera;");
+    w.bindings(&[Resource::Globals, Resource::Params, Resource::StateCurrent]);
+    w.line(registry::declaration(Resource::Camera));
     w.blank();
     w.line("@vertex");
-    w.open("fn sprite_vs(@builtin(vertex_index) vertex: u32, @builtin(instance_index) slot: u32) -> VertexOut {");
+    w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) slot: u32) -> VertexOut {{"));
     w.line("var out: VertexOut;");
     w.line("let p = src[slot];");
     let lane = w.lifetime_lane();
@@ -1558,7 +1537,9 @@ pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.close();
     w.blank();
     w.line("@fragment");
-    w.open("fn sprite_fs(in: VertexOut) -> @location(0) vec4<f32> {");
+    w.open(format!(
+        "fn {SPRITE_FS}(in: VertexOut) -> @location(0) vec4<f32> {{"
+    ));
     w.line("let r2 = dot(in.uv, in.uv);");
     w.open("if (r2 > 1.0) {");
     w.line("discard;");
@@ -1567,7 +1548,7 @@ pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.line("let a = in.color.a * (1.0 - r2);");
     w.line("return vec4<f32>(in.color.rgb * a, a);");
     w.close();
-    Some(w.finish("render", "sprite_vs"))
+    Some(w.finish("render", SPRITE_VS))
 }
 
 #[cfg(test)]

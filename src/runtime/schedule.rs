@@ -9,7 +9,7 @@
 
 use std::fmt;
 
-use crate::codegen::desc::{AllocatorDesc, Dispatch, PipelineDesc, Resource};
+use crate::codegen::desc::{AllocatorDesc, Dispatch, PassKind, PassRole, PipelineDesc, Resource};
 
 /// One of the two particle buffers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -129,7 +129,10 @@ pub fn plan_step(desc: &PipelineDesc, input: &StepInput) -> Vec<Command> {
     };
     let mut swap = false;
     for (i, p) in desc.passes.iter().enumerate() {
-        let size = match p.dispatch {
+        let PassKind::Compute { dispatch, .. } = p.kind else {
+            continue;
+        };
+        let size = match dispatch {
             Dispatch::Births if input.spawn_total == 0 => continue,
             Dispatch::Births => Size::Invocations(input.spawn_total),
             Dispatch::LiveRange if input.range == 0 => continue,
@@ -147,7 +150,7 @@ pub fn plan_step(desc: &PipelineDesc, input: &StepInput) -> Vec<Command> {
             .iter()
             .find(|b| b.name == "dst")
             .and_then(|b| state(b.resource));
-        if p.dispatch != Dispatch::Births {
+        if p.role != PassRole::Birth {
             // The pass that writes "next" last decides where the step ends.
             swap = writes == Some(input.current.other());
         }

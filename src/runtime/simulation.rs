@@ -20,7 +20,9 @@ use super::births::{BirthClock, cpu_lifetime};
 use super::device::Gpu;
 use super::particles::{Particles, decode};
 use super::schedule::{Command, READBACK_DELAY, READBACK_RING, Size, State, StepInput, plan_step};
-use crate::codegen::desc::{Access, AllocatorDesc, BindingDesc, PassDesc, PipelineDesc, Resource};
+use crate::codegen::desc::{
+    Access, AllocatorDesc, BindingDesc, BindingKind, PassDesc, PassKind, PipelineDesc, Resource,
+};
 use crate::codegen::{Compiled, CompiledPass};
 use crate::ir::AttrRole;
 
@@ -838,12 +840,7 @@ fn check_limits(gpu: &Gpu, desc: &PipelineDesc) -> Result<(), RuntimeError> {
     let needed = desc
         .passes
         .iter()
-        .map(|p| {
-            p.bindings
-                .iter()
-                .filter(|b| b.access != Access::Uniform)
-                .count() as u32
-        })
+        .map(|p| p.bindings.iter().filter(|b| b.is_storage_buffer()).count() as u32)
         .max()
         .unwrap_or(0);
     if needed > limits.max_storage_buffers_per_shader_stage {
@@ -869,6 +866,7 @@ fn buffer_for(buf: &Buffers, r: Resource, current: State) -> &wgpu::Buffer {
         Resource::SpawnSlots => buf.spawn_slots.as_ref().expect(missing),
         Resource::FreeList => buf.free_list.as_ref().expect(missing),
         Resource::Indirect => buf.indirect.as_ref().expect(missing),
+        _ => panic!("{missing}"),
     }
 }
 
@@ -877,10 +875,14 @@ fn layout_entry(b: &BindingDesc, visibility: wgpu::ShaderStages) -> wgpu::BindGr
         binding: b.binding,
         visibility,
         ty: wgpu::BindingType::Buffer {
-            ty: match b.access {
-                Access::Uniform => wgpu::BufferBindingType::Uniform,
-                Access::StorageRead => wgpu::BufferBindingType::Storage { read_only: true },
-                Access::StorageReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
+            ty: match b.kind {
+                BindingKind::Buffer {
+                    access: Access::Uniform,
+                } => wgpu::BufferBindingType::Uniform,
+                BindingKind::Buffer {
+                    access: Access::StorageRead,
+                } => wgpu::BufferBindingType::Storage { read_only: true },
+                _ => wgpu::BufferBindingType::Storage { read_only: false },
             },
             has_dynamic_offset: false,
             min_binding_size: None,
@@ -916,7 +918,7 @@ fn make_pass(gpu: &Gpu, buf: &Buffers, pass: &CompiledPass) -> Pass {
         label: Some(&d.name),
         layout: Some(&layout),
         module: &module,
-        entry_point: Some(&d.entry_point),
+        entry_point: Some(d.entry_point()),
         compilation_options: Default::default(),
         cache: None,
     });
@@ -938,7 +940,10 @@ fn make_pass(gpu: &Gpu, buf: &Buffers, pass: &CompiledPass) -> Pass {
     Pass {
         pipeline,
         groups: [group(State::A), group(State::B)],
-        workgroup: d.workgroup_size[0],
+        workgroup: match &d.kind {
+            PassKind::Compute { workgroup_size, .. } => workgroup_size[0],
+            PassKind::Render(_) => 1,
+        },
     }
 }
 

@@ -1,0 +1,207 @@
+//! The one table of resources a generated module may bind.
+//!
+//! Every binding any pass declares is an [`Entry`] here: its role
+//! ([`Resource`]), the WGSL variable name, the declaration text the writer
+//! emits, and its group and binding numbers. The writer declares bindings
+//! from this table ([`declaration`]), validation maps naga's globals back to
+//! roles through it ([`by_name`]) and reads each binding's kind from naga's
+//! module; the runtime creates its layouts from those kinds. A WGSL global
+//! that is not in the table is an internal error, never dropped.
+//!
+//! Group 0 holds what a pass reads and writes per effect; group 1 holds
+//! per-view resources (the renderer's camera).
+//!
+//! To add a resource: a [`Resource`] variant, its row in [`entry`], and
+//! (when the runtime must create it) its creation in `runtime::resources`.
+
+use serde::Serialize;
+
+/// Depth maps a module may bind (`depth_map_0` ..).
+pub const MAX_DEPTH_MAPS: u32 = 8;
+
+/// The runtime's resources, by role.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Resource {
+    /// Per-step uniforms (time, dt, range, emitters, colliders).
+    Globals,
+    /// The effect's parameters.
+    Params,
+    /// The particle buffer a step reads (ping-pong "A"). Declared as `src`;
+    /// a pass that runs the other way round (the split layout's position
+    /// pass) binds `src` to [`Resource::StateNext`] instead.
+    StateCurrent,
+    /// The particle buffer a step writes (ping-pong "B"), declared as `dst`.
+    StateNext,
+    /// Per-step atomic counts read back by the CPU.
+    Counters,
+    /// Slots the GPU killed this step (CPU heap).
+    DeadList,
+    /// Slots the CPU heap gave this step's births.
+    SpawnSlots,
+    /// The GPU free list: a stack of free slots.
+    FreeList,
+    /// Indirect dispatch arguments written by `prepare`.
+    Indirect,
+    /// The renderer's camera (per view, group 1).
+    Camera,
+    /// Sort keys (order-preserving u32 of the sort key), one per slot.
+    SortKeys,
+    /// Slots in draw order, what the sort network permutes.
+    SortOrder,
+    /// A collider's baked depth map, numbered within the effect.
+    DepthMap(u32),
+    /// The sampler depth maps are read with.
+    DepthSampler,
+    /// The sprite's texture.
+    SpriteTexture,
+    /// The sampler of the sprite's texture.
+    SpriteSampler,
+    /// The compute splat renderer's accumulation buffer.
+    SplatAccum,
+}
+
+/// One row of the table.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Entry {
+    pub resource: Resource,
+    /// The variable's name in WGSL.
+    pub name: String,
+    /// The declaration after `@group(g) @binding(b)`.
+    pub decl: String,
+    pub group: u32,
+    pub binding: u32,
+    /// For float textures: whether the runtime's texture is filterable
+    /// (naga cannot tell; a 32-bit float texture is not).
+    pub filterable: bool,
+}
+
+/// The row of a resource.
+pub fn entry(r: Resource) -> Entry {
+    let row = |name: &str, decl: &str, group: u32, binding: u32| Entry {
+        resource: r,
+        name: name.to_string(),
+        decl: decl.to_string(),
+        group,
+        binding,
+        filterable: true,
+    };
+    match r {
+        Resource::Globals => row("globals", "var<uniform> globals: Globals;", 0, 0),
+        Resource::Params => row("params", "var<uniform> params: Params;", 0, 1),
+        Resource::StateCurrent => row("src", "var<storage, read> src: array<Particle>;", 0, 2),
+        Resource::StateNext => row(
+            "dst",
+            "var<storage, read_write> dst: array<Particle>;",
+            0,
+            3,
+        ),
+        Resource::Counters => row(
+            "counters",
+            "var<storage, read_write> counters: Counters;",
+            0,
+            4,
+        ),
+        Resource::DeadList => row(
+            "dead_list",
+            "var<storage, read_write> dead_list: array<u32>;",
+            0,
+            5,
+        ),
+        Resource::SpawnSlots => row(
+            "spawn_slots",
+            "var<storage, read> spawn_slots: array<u32>;",
+            0,
+            6,
+        ),
+        Resource::FreeList => row(
+            "free_list",
+            "var<storage, read_write> free_list: FreeList;",
+            0,
+            7,
+        ),
+        Resource::Indirect => row(
+            "indirect",
+            "var<storage, read_write> indirect: DispatchArgs;",
+            0,
+            8,
+        ),
+        Resource::SortKeys => row(
+            "sort_keys",
+            "var<storage, read_write> sort_keys: array<u32>;",
+            0,
+            9,
+        ),
+        Resource::SortOrder => row(
+            "sort_order",
+            "var<storage, read_write> sort_order: array<u32>;",
+            0,
+            10,
+        ),
+        Resource::SplatAccum => row(
+            "splat_accum",
+            "var<storage, read_write> splat_accum: array<atomic<u32>>;",
+            0,
+            11,
+        ),
+        Resource::SpriteTexture => row(
+            "sprite_texture",
+            "var sprite_texture: texture_2d<f32>;",
+            0,
+            12,
+        ),
+        Resource::SpriteSampler => row("sprite_sampler", "var sprite_sampler: sampler;", 0, 13),
+        Resource::DepthSampler => row("depth_sampler", "var depth_sampler: sampler;", 0, 14),
+        Resource::DepthMap(n) => {
+            let name = format!("depth_map_{n}");
+            Entry {
+                decl: format!("var {name}: texture_2d<f32>;"),
+                name,
+                resource: r,
+                group: 0,
+                binding: 16 + n,
+                // Depth and normal are stored as 32-bit floats (brief, §4).
+                filterable: false,
+            }
+        }
+        Resource::Camera => row("camera", "var<uniform> camera: Camera;", 1, 0),
+    }
+}
+
+/// Every row, in (group, binding) order.
+pub fn all() -> Vec<Entry> {
+    let mut v: Vec<Entry> = [
+        Resource::Globals,
+        Resource::Params,
+        Resource::StateCurrent,
+        Resource::StateNext,
+        Resource::Counters,
+        Resource::DeadList,
+        Resource::SpawnSlots,
+        Resource::FreeList,
+        Resource::Indirect,
+        Resource::Camera,
+        Resource::SortKeys,
+        Resource::SortOrder,
+        Resource::DepthSampler,
+        Resource::SpriteTexture,
+        Resource::SpriteSampler,
+        Resource::SplatAccum,
+    ]
+    .into_iter()
+    .chain((0..MAX_DEPTH_MAPS).map(Resource::DepthMap))
+    .map(entry)
+    .collect();
+    v.sort_by_key(|e| (e.group, e.binding));
+    v
+}
+
+/// The row whose WGSL variable is `name`.
+pub fn by_name(name: &str) -> Option<Entry> {
+    all().into_iter().find(|e| e.name == name)
+}
+
+/// `@group(g) @binding(b) var ...;`, the line the writer emits.
+pub fn declaration(r: Resource) -> String {
+    let e = entry(r);
+    format!("@group({}) @binding({}) {}", e.group, e.binding, e.decl)
+}
