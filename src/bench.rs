@@ -86,7 +86,7 @@ pub fn throughput(
         // Interleaved, so a slow spell of a shared machine hits all three.
         let (mut gen_times, mut hand_times, mut copy_times) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..batches {
-            gen_times.push(sim.time_updates(steps).map_err(e)?);
+            gen_times.push(time_updates(gpu, &mut sim, steps).map_err(e)?);
             hand_times.push(hand.time(gpu, n, dt, steps)?);
             copy_times.push(hand.time_copy(gpu, steps)?);
         }
@@ -264,7 +264,7 @@ impl Handwritten {
             self.dispatch(&mut pass, &group, n, max);
         }
         gpu.queue.submit([enc.finish()]);
-        sim.time_updates(1).map_err(|e| e.to_string())?;
+        time_updates(gpu, sim, 1).map_err(|e| e.to_string())?;
         let ours = read(gpu, sim.state_buffer(), self.bytes)?;
         let theirs = read(gpu, &self.b, self.bytes)?;
         Ok(ours
@@ -301,6 +301,19 @@ impl Handwritten {
         }
         submit_timed(gpu, enc)
     }
+}
+
+/// The generated kernel: the per-particle passes run `steps` times over the
+/// live range in one submission, without births or readbacks; the wall
+/// time from submit to completion.
+pub fn time_updates(gpu: &Gpu, sim: &mut Simulation, steps: u32) -> Result<Duration, RuntimeError> {
+    sim.finish()?;
+    let commands = sim.encode_updates(steps)?;
+    gpu.wait()?;
+    let start = Instant::now();
+    gpu.queue.submit([commands]);
+    gpu.wait()?;
+    Ok(start.elapsed())
 }
 
 fn submit_timed(gpu: &Gpu, enc: wgpu::CommandEncoder) -> Result<Duration, String> {

@@ -1,7 +1,8 @@
 //! The step schedule as data: printed plans for each shipped effect and
 //! the allocator / pass-layout variants, snapshot-tested without a GPU.
 
-use snowdrift::runtime::schedule::{State, StepInput, plan_step, render};
+use snowdrift::codegen::desc::AllocatorDesc;
+use snowdrift::runtime::schedule::{FrameState, StepInput, plan_step, render};
 use snowdrift::{Overrides, SourceFile, compile_with, effect};
 
 fn plan_text(path: &str, overrides: &Overrides) -> String {
@@ -12,21 +13,27 @@ fn plan_text(path: &str, overrides: &Overrides) -> String {
     let desc = &compiled.desc;
     let mut out = String::new();
     // Step 0 births and reads A; step 1 runs from wherever step 0 left off.
-    let mut current = State::A;
+    let mut frame = FrameState::default();
     for step in 0..2 {
+        let heap = desc.allocator == AllocatorDesc::CpuHeap;
         let input = StepInput {
             step,
             time: step as f32 * desc.time_step,
             dt: desc.time_step,
             range: 200 * (step + 1),
             spawn_total: 200,
-            current,
-            params_dirty: step == 0,
+            globals: vec![0; desc.globals.size as usize],
+            params: (step == 0).then(|| vec![0; desc.params_size as usize]),
+            spawn_slots: if heap {
+                (200 * step..200 * (step + 1)).collect()
+            } else {
+                Vec::new()
+            },
         };
-        let plan = plan_step(desc, &input);
+        let plan = plan_step(desc, &input, &frame);
         out.push_str(&format!("step {step}:\n{}", render(&plan)));
-        if let Some(snowdrift::runtime::schedule::Command::Swap { current: c }) = plan.last() {
-            current = *c;
+        if let Some(snowdrift::runtime::schedule::Command::Swap { current }) = plan.last() {
+            frame.current = *current;
         }
     }
     out
@@ -77,4 +84,47 @@ fn fused_steps_alternate_the_buffers() {
     let step1 = text.split("step 1:").nth(1).expect("two steps");
     assert!(text.contains("reads state A, writes state B"), "{text}");
     assert!(step1.contains("reads state B, writes state A"), "{text}");
+}
+
+#[test]
+fn commands_carry_their_data() {
+    let file = SourceFile::read("pipelines/fountain.ron".as_ref()).expect("readable");
+    let compiled = compile_with(&file, &Overrides::default())
+        .unwrap_or_else(|d| panic!("{}", snowdrift::diag::render_all(&d, &file)))
+        .compiled;
+    let desc = &compiled.desc;
+    let input = StepInput {
+        step: 3,
+        time: 0.05,
+        dt: desc.time_step,
+        range: 10,
+        spawn_total: 3,
+        globals: vec![7; desc.globals.size as usize],
+        params: Some(vec![9; desc.params_size as usize]),
+        spawn_slots: vec![4, 1, 8],
+    };
+    let plan = plan_step(desc, &input, &FrameState::default());
+    use snowdrift::runtime::schedule::Command;
+    assert!(
+        plan.iter()
+            .any(|c| matches!(c, Command::WriteGlobals { bytes, .. } if *bytes == input.globals))
+    );
+    assert!(plan.iter().any(
+        |c| matches!(c, Command::WriteParams { bytes } if Some(bytes) == input.params.as_ref())
+    ));
+    assert!(
+        plan.iter()
+            .any(|c| matches!(c, Command::UploadSpawnSlots { slots } if *slots == [4, 1, 8]))
+    );
+    // Unchanged parameters are not written again.
+    let quiet = StepInput {
+        params: None,
+        ..input
+    };
+    let plan = plan_step(desc, &quiet, &FrameState::default());
+    assert!(
+        !plan
+            .iter()
+            .any(|c| matches!(c, Command::WriteParams { .. }))
+    );
 }

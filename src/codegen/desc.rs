@@ -339,6 +339,8 @@ pub enum BindingKind {
     },
     Sampler {
         comparison: bool,
+        /// Whether the sampler filters (false for unfilterable textures).
+        filtering: bool,
     },
 }
 

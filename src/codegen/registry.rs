@@ -70,8 +70,9 @@ pub struct Entry {
     pub decl: String,
     pub group: u32,
     pub binding: u32,
-    /// For float textures: whether the runtime's texture is filterable
-    /// (naga cannot tell; a 32-bit float texture is not).
+    /// For float textures and samplers: whether the runtime's texture is
+    /// filterable and the sampler filters (naga cannot tell; a 32-bit float
+    /// texture is not filterable).
     pub filterable: bool,
 }
 
@@ -150,7 +151,10 @@ pub fn entry(r: Resource) -> Entry {
             12,
         ),
         Resource::SpriteSampler => row("sprite_sampler", "var sprite_sampler: sampler;", 0, 13),
-        Resource::DepthSampler => row("depth_sampler", "var depth_sampler: sampler;", 0, 14),
+        Resource::DepthSampler => Entry {
+            filterable: false,
+            ..row("depth_sampler", "var depth_sampler: sampler;", 0, 14)
+        },
         Resource::DepthMap(n) => {
             let name = format!("depth_map_{n}");
             Entry {

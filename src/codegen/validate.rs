@@ -164,6 +164,7 @@ fn binding_kind(
     match &module.types[gv.ty].inner {
         TypeInner::Sampler { comparison } => Ok(BindingKind::Sampler {
             comparison: *comparison,
+            filtering: row.filterable,
         }),
         TypeInner::Image {
             dim,
@@ -340,7 +341,10 @@ mod tests {
         );
         assert_eq!(
             kind(Resource::DepthSampler),
-            Some(BindingKind::Sampler { comparison: false })
+            Some(BindingKind::Sampler {
+                comparison: false,
+                filtering: false
+            })
         );
         let camera = b.iter().find(|x| x.resource == Resource::Camera);
         assert_eq!(camera.map(|c| (c.group, c.binding)), Some((1, 0)));

@@ -1,5 +1,6 @@
 //! The device: a headless context that picks the best adapter, or an app's
-//! own `wgpu::Device` and `Queue`.
+//! own `wgpu::Device` and `Queue`. Opening one here is `async`; the
+//! blocking `Gpu::headless` and `Gpu::wait` are in [`super::blocking`].
 
 use std::sync::{Arc, Mutex};
 
@@ -65,12 +66,13 @@ fn rank(t: wgpu::DeviceType) -> u8 {
 }
 
 impl Gpu {
-    /// Opens the best adapter of `backend` with its full limits.
-    pub fn headless(backend: Backend) -> Result<Gpu, RuntimeError> {
+    /// Opens the best adapter of `backend` with its full limits, without
+    /// blocking (the blocking form is [`Gpu::headless`]).
+    pub async fn request(backend: Backend) -> Result<Gpu, RuntimeError> {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = backend.backends();
         let instance = wgpu::Instance::new(desc);
-        let mut adapters = pollster::block_on(instance.enumerate_adapters(backend.backends()));
+        let mut adapters = instance.enumerate_adapters(backend.backends()).await;
         adapters.sort_by_key(|a| rank(a.get_info().device_type));
         let Some(adapter) = adapters.into_iter().next() else {
             return Err(RuntimeError::NoAdapter {
@@ -79,16 +81,18 @@ impl Gpu {
         };
         let info = adapter.get_info();
         let limits = adapter.limits();
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("snowdrift"),
-            required_features: wgpu::Features::empty(),
-            required_limits: limits,
-            ..Default::default()
-        }))
-        .map_err(|e| RuntimeError::Device {
-            adapter: info.name.clone(),
-            message: e.to_string(),
-        })?;
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("snowdrift"),
+                required_features: wgpu::Features::empty(),
+                required_limits: limits,
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| RuntimeError::Device {
+                adapter: info.name.clone(),
+                message: e.to_string(),
+            })?;
         Ok(Gpu::wrap(device, queue, Some(info)))
     }
 
@@ -123,13 +127,6 @@ impl Gpu {
         }
     }
 
-    /// Whether the adapter runs on the CPU (lavapipe, llvmpipe, WARP).
-    pub fn is_cpu(&self) -> bool {
-        self.adapter
-            .as_ref()
-            .is_some_and(|i| i.device_type == wgpu::DeviceType::Cpu)
-    }
-
     /// Fails with the first GPU error seen since the device opened.
     pub fn check(&self) -> Result<(), RuntimeError> {
         let slot = self.errors.lock().unwrap_or_else(|p| p.into_inner());
@@ -137,16 +134,5 @@ impl Gpu {
             Some(e) => Err(RuntimeError::Gpu(e.clone())),
             None => Ok(()),
         }
-    }
-
-    /// Blocks until the GPU has finished all submitted work.
-    pub fn wait(&self) -> Result<(), RuntimeError> {
-        self.device
-            .poll(wgpu::PollType::Wait {
-                submission_index: None,
-                timeout: None,
-            })
-            .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
-        self.check()
     }
 }

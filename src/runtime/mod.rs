@@ -2,9 +2,19 @@
 //!
 //! - [`device`]: a headless context (best adapter; lavapipe without a GPU)
 //!   or an app's own `Device`/`Queue`.
-//! - [`simulation`]: buffers, pipelines and the executor; one
-//!   [`Simulation`] per effect instance.
-//! - [`schedule`]: a step as a list of commands, printable without a GPU.
+//! - [`simulation`]: one [`Simulation`] per effect instance, and its
+//!   non-blocking core (`try_step`, `poll_readbacks`, `try_particles`).
+//! - [`step`]: the CPU's decisions of a step (births, slots, lifetimes,
+//!   what a readback reports), pure Rust.
+//! - [`schedule`]: a step as a list of commands that carry their data,
+//!   and the [`schedule::FrameState`] that lasts across frames; printable
+//!   without a GPU.
+//! - [`executor`]: runs a plan's commands with one `match`.
+//! - [`resources`], [`pipelines`], [`uniforms`], [`readback`]: buffers by
+//!   registry role; compute and render pipelines from the description;
+//!   uniform bytes; map flags.
+//! - [`blocking`]: everything that waits (`step`, `finish`, `particles`,
+//!   `Gpu::headless`), for the command line and tests.
 //! - [`alloc`], [`births`]: the CPU side of birth and death, pure Rust.
 //! - [`particles`]: particles read back, and their CSV form.
 //!
@@ -15,14 +25,22 @@
 
 pub mod alloc;
 pub mod births;
+pub mod blocking;
 pub mod device;
+pub mod executor;
 pub mod particles;
+pub mod pipelines;
+pub mod readback;
+pub mod resources;
 pub mod schedule;
 pub mod simulation;
+pub mod step;
+pub mod uniforms;
 
 pub use device::{Backend, Gpu};
 pub use particles::Particles;
-pub use simulation::{Simulation, StepStats};
+pub use simulation::Simulation;
+pub use step::StepStats;
 
 /// Everything that can go wrong at run time, each with what to do about it.
 #[derive(Debug, thiserror::Error)]
@@ -51,4 +69,8 @@ pub enum RuntimeError {
     BadStep(f32),
     #[error("GPU error: {0}")]
     Gpu(String),
+    #[error(
+        "internal error: pass `{pass}` binds {resource}, which this runtime does not create yet"
+    )]
+    MissingResource { pass: String, resource: String },
 }

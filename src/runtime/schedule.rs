@@ -1,11 +1,14 @@
 //! A step as data: the list of commands one executor runs.
 //!
-//! [`plan_step`] turns the pass description and this step's numbers into
-//! [`Command`]s over named resources; the executor in
-//! [`super::simulation`] runs them with one `match`. The plan needs no GPU,
-//! so it can be printed (`snowdrift run --print-schedule`) and
-//! snapshot-tested. Which passes appear, fused or split, comes from the
-//! compiler; the plan only follows the description.
+//! [`plan_step`] turns the pass description, this step's decisions
+//! ([`StepInput`], made by [`super::step`]) and the state that lasts across
+//! frames ([`FrameState`]) into [`Command`]s over named resources; the
+//! executor in [`super::executor`] runs them with one `match`. Every command
+//! carries what it needs (the bytes of an upload, the slots of the births),
+//! so the executor reads nothing on the side. The plan needs no GPU, so it
+//! can be printed (`snowdrift run --print-schedule`) and snapshot-tested.
+//! Which passes appear, and in what order, comes from the compiler's pass
+//! roles; the plan only follows the description.
 
 use std::fmt;
 
@@ -42,28 +45,55 @@ pub enum Size {
     Indirect,
 }
 
+/// State that lasts from one frame to the next, owned by the simulation
+/// and changed only by the commands that carry the change (`Swap`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FrameState {
+    /// The particle buffer the next step reads.
+    pub current: State,
+    /// The sort network's position: the index of the next pass of the
+    /// network to run, so an amortised sort (`OddEvenMerge`) continues
+    /// where the last frame stopped. Not used until the sort lands.
+    pub sort_cursor: u32,
+}
+
+impl Default for FrameState {
+    fn default() -> Self {
+        FrameState {
+            current: State::A,
+            sort_cursor: 0,
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub enum Command {
-    /// This step's uniforms.
+    /// This step's uniforms, as bytes laid out by naga.
     WriteGlobals {
         step: u32,
         time: f32,
         dt: f32,
         range: u32,
         spawn_total: u32,
+        bytes: Vec<u8>,
     },
     /// Parameters changed since the last step.
-    WriteParams,
+    WriteParams {
+        bytes: Vec<u8>,
+    },
     /// The CPU heap's slots for this step's births.
     UploadSpawnSlots {
-        count: u32,
+        slots: Vec<u32>,
     },
     ClearCounters,
     Dispatch {
-        /// Index into the description's passes.
+        /// Index into the description's step passes.
         pass: usize,
+        role: PassRole,
         name: String,
         size: Size,
+        /// Which buffer is current for the pass's bindings.
+        bind: State,
         /// Which particle buffer the pass reads and writes.
         reads: Option<State>,
         writes: Option<State>,
@@ -83,14 +113,14 @@ pub enum Command {
     },
 }
 
-/// How many steps a readback may take before the CPU waits for it: the
+/// How many steps a readback may take before the CPU needs it: the
 /// runtime keeps at most this many steps in flight.
 pub const READBACK_DELAY: u32 = 2;
 /// Readback slots: in flight plus the one being filled.
 pub const READBACK_RING: usize = READBACK_DELAY as usize + 1;
 
-/// This step's numbers, decided by the CPU before planning.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// This step's numbers and data, decided by the CPU before planning.
+#[derive(Clone, Debug, PartialEq)]
 pub struct StepInput {
     pub step: u32,
     pub time: f32,
@@ -99,32 +129,42 @@ pub struct StepInput {
     pub range: u32,
     /// Births this step.
     pub spawn_total: u32,
-    pub current: State,
-    pub params_dirty: bool,
+    /// The globals uniform's bytes.
+    pub globals: Vec<u8>,
+    /// The params uniform's bytes, when they changed.
+    pub params: Option<Vec<u8>>,
+    /// Slots for this step's births (CPU heap; empty otherwise).
+    pub spawn_slots: Vec<u32>,
 }
 
 /// The commands of one simulation step.
-pub fn plan_step(desc: &PipelineDesc, input: &StepInput) -> Vec<Command> {
+pub fn plan_step(desc: &PipelineDesc, input: &StepInput, frame: &FrameState) -> Vec<Command> {
     let mut out = vec![Command::WriteGlobals {
         step: input.step,
         time: input.time,
         dt: input.dt,
         range: input.range,
         spawn_total: input.spawn_total,
+        bytes: input.globals.clone(),
     }];
-    if input.params_dirty && desc.params_size > 0 {
-        out.push(Command::WriteParams);
+    if let Some(bytes) = &input.params
+        && desc.params_size > 0
+    {
+        out.push(Command::WriteParams {
+            bytes: bytes.clone(),
+        });
     }
     let heap = desc.allocator == AllocatorDesc::CpuHeap;
-    if heap && input.spawn_total > 0 {
+    if heap && !input.spawn_slots.is_empty() {
         out.push(Command::UploadSpawnSlots {
-            count: input.spawn_total,
+            slots: input.spawn_slots.clone(),
         });
     }
     out.push(Command::ClearCounters);
+    let current = frame.current;
     let state = |r: Resource| match r {
-        Resource::StateCurrent => Some(input.current),
-        Resource::StateNext => Some(input.current.other()),
+        Resource::StateCurrent => Some(current),
+        Resource::StateNext => Some(current.other()),
         _ => None,
     };
     let mut swap = false;
@@ -140,24 +180,29 @@ pub fn plan_step(desc: &PipelineDesc, input: &StepInput) -> Vec<Command> {
             Dispatch::Indirect => Size::Indirect,
             Dispatch::Single => Size::Invocations(1),
         };
-        let reads = p
-            .bindings
-            .iter()
-            .find(|b| b.name == "src")
-            .and_then(|b| state(b.resource));
-        let writes = p
-            .bindings
-            .iter()
-            .find(|b| b.name == "dst")
-            .and_then(|b| state(b.resource));
-        if p.role != PassRole::Birth {
-            // The pass that writes "next" last decides where the step ends.
-            swap = writes == Some(input.current.other());
+        let bound = |name: &str| {
+            p.bindings
+                .iter()
+                .find(|b| b.name == name)
+                .and_then(|b| state(b.resource))
+        };
+        let (reads, writes) = (bound("src"), bound("dst"));
+        match p.role {
+            // Births write the buffer the update reads; they end nothing.
+            PassRole::Birth => {}
+            // The simulation pass that writes "next" last decides where
+            // the step ends.
+            PassRole::Update | PassRole::Velocity | PassRole::Position => {
+                swap = writes == Some(current.other());
+            }
+            _ => {}
         }
         out.push(Command::Dispatch {
             pass: i,
+            role: p.role,
             name: p.name.clone(),
             size,
+            bind: current,
             reads,
             writes,
         });
@@ -168,7 +213,7 @@ pub fn plan_step(desc: &PipelineDesc, input: &StepInput) -> Vec<Command> {
     out.push(Command::MapReadback { ring });
     if swap {
         out.push(Command::Swap {
-            current: input.current.other(),
+            current: current.other(),
         });
     }
     out
@@ -192,12 +237,22 @@ impl fmt::Display for Command {
                 dt,
                 range,
                 spawn_total,
+                bytes,
             } => write!(
                 f,
-                "write globals        step={step} time={time:.4} dt={dt:.5} range={range} births={spawn_total}"
+                "write globals        step={step} time={time:.4} dt={dt:.5} range={range} births={spawn_total} ({} bytes)",
+                bytes.len()
             ),
-            Command::WriteParams => write!(f, "write params"),
-            Command::UploadSpawnSlots { count } => write!(f, "upload spawn_slots   {count} slots"),
+            Command::WriteParams { bytes } => {
+                write!(f, "write params         ({} bytes)", bytes.len())
+            }
+            Command::UploadSpawnSlots { slots } => {
+                write!(f, "upload spawn_slots   {} slots", slots.len())?;
+                if let (Some(lo), Some(hi)) = (slots.iter().min(), slots.iter().max()) {
+                    write!(f, " ({lo}..={hi})")?;
+                }
+                Ok(())
+            }
             Command::ClearCounters => write!(f, "clear counters"),
             Command::Dispatch {
                 name,

@@ -1,102 +1,63 @@
-//! An effect running on a device: buffers, pipelines, the allocators and
-//! the executor of [`super::schedule`] plans.
+//! An effect running on a device: the [`Simulation`] and its non-blocking
+//! core.
 //!
-//! Each [`Simulation::step`] decides on the CPU what the step needs (births
-//! per emitter, slots from the CPU heap, the live range), plans the step as
-//! commands and runs them. Readbacks (counters, the dead list) are mapped
-//! asynchronously and collected exactly `READBACK_DELAY` steps later, so a
-//! run never waits on the GPU in the middle of a step and two runs with the
-//! same inputs make the same decisions.
+//! [`Simulation::try_step`] decides on the CPU what the step needs
+//! ([`super::step`]: births per emitter, slots from the CPU heap, the live
+//! range), plans it as commands ([`super::schedule`]) and hands them to the
+//! executor ([`super::executor`]). It never waits: readbacks (counters, the
+//! dead list) are mapped asynchronously and taken in by
+//! [`Simulation::poll_readbacks`] once their callbacks have run. The
+//! decisions of step `s` use the readback of step `s - READBACK_DELAY`, and
+//! only that one, so they never depend on GPU timing: when that readback
+//! has not arrived, `try_step` does nothing and returns `Ok(false)`. A
+//! caller that must not block (a browser's frame callback) calls
+//! `try_step` each frame and steps again on a later frame when it returns
+//! `false`; the blocking helpers in [`super::blocking`] (`step`, `finish`,
+//! `particles`) wait instead.
 
 use std::collections::VecDeque;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicU8, Ordering};
 
 use glam::Mat4;
 
 use super::RuntimeError;
 use super::alloc::CpuHeap;
-use super::births::{BirthClock, cpu_lifetime};
+use super::births::BirthClock;
 use super::device::Gpu;
 use super::particles::{Particles, decode};
-use super::schedule::{Command, READBACK_DELAY, READBACK_RING, Size, State, StepInput, plan_step};
-use crate::codegen::desc::{
-    Access, AllocatorDesc, BindingDesc, BindingKind, PassDesc, PassKind, PipelineDesc, Resource,
-};
+use super::pipelines::{self, ComputePass, RenderPipeline};
+use super::readback::{InFlight, MapState, PendingParticles};
+use super::resources::Buffers;
+use super::schedule::{Command, FrameState, READBACK_DELAY, READBACK_RING, StepInput, plan_step};
+use super::step::{self, StepStats, StepTime};
+use super::uniforms::{self, GlobalsInput};
+use crate::codegen::desc::{AllocatorDesc, PassRole, PipelineDesc};
 use crate::codegen::{Compiled, CompiledPass};
 use crate::ir::AttrRole;
 
-/// What happened in one step, known once its readback has arrived.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct StepStats {
-    pub step: u32,
-    /// Particles born.
-    pub spawned: u32,
-    /// Births refused because every slot was taken.
-    pub dropped: u32,
-    /// Particles that died during the step.
-    pub died: u32,
-    /// Live after the step.
-    pub live: u32,
-}
-
-struct InFlight {
-    step: u32,
-    ring: usize,
-    submission: wgpu::SubmissionIndex,
-    mapped: MapFlag,
-    stats: StepStats,
-}
-
-struct Buffers {
-    state: [wgpu::Buffer; 2],
-    globals: wgpu::Buffer,
-    params: Option<wgpu::Buffer>,
-    spawn_slots: Option<wgpu::Buffer>,
-    counters: wgpu::Buffer,
-    dead_list: Option<wgpu::Buffer>,
-    free_list: Option<wgpu::Buffer>,
-    indirect: Option<wgpu::Buffer>,
-    readback: Vec<wgpu::Buffer>,
-    readback_size: u64,
-    /// Created on the first `particles()` call.
-    particles: Option<wgpu::Buffer>,
-}
-
-struct Pass {
-    pipeline: wgpu::ComputePipeline,
-    /// Bind group by which state buffer is current.
-    groups: [wgpu::BindGroup; 2],
-    workgroup: u32,
-}
-
-/// Bytes of the per-step counters struct.
-const COUNTERS: u64 = 16;
-
 /// A compiled effect instantiated on a device.
 pub struct Simulation {
-    gpu: Gpu,
-    compiled: Compiled,
-    passes: Vec<Pass>,
-    evaluate: Option<Pass>,
-    buf: Buffers,
-    current: State,
-    step: u32,
-    time: f64,
-    dt_prev: f32,
+    pub(super) gpu: Gpu,
+    pub(super) compiled: Compiled,
+    /// One per step pass of the description, in its order.
+    pub(super) passes: Vec<ComputePass>,
+    pub(super) evaluate: Option<ComputePass>,
+    pub(super) buf: Buffers,
+    pub(super) frame: FrameState,
+    pub(super) step: u32,
+    pub(super) time: f64,
+    pub(super) dt_prev: f32,
     clock: BirthClock,
-    heap: Option<CpuHeap>,
+    pub(super) heap: Option<CpuHeap>,
     params: Vec<[f32; 4]>,
     params_dirty: bool,
     emitter_xf: Vec<Mat4>,
     collider_xf: Vec<Mat4>,
-    dead_capacity: u32,
-    in_flight: VecDeque<InFlight>,
+    pub(super) in_flight: VecDeque<InFlight>,
     stats: Vec<StepStats>,
     live: u32,
-    spawn_slots: Vec<u32>,
     last_plan: Vec<Command>,
     authored: Vec<String>,
+    pub(super) pending_particles: Option<PendingParticles>,
 }
 
 impl Simulation {
@@ -105,93 +66,25 @@ impl Simulation {
     pub fn new(gpu: &Gpu, compiled: &Compiled) -> Result<Simulation, RuntimeError> {
         let desc = &compiled.desc;
         check_limits(gpu, desc)?;
-        let device = &gpu.device;
-        let capacity = desc.capacity as u64;
-        let state_size = capacity * desc.particle.stride as u64;
-        let storage = |label: &str, size: u64, extra: wgpu::BufferUsages| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: size.max(16),
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | extra,
-                mapped_at_creation: false,
+        let buf = Buffers::new(gpu, desc);
+        let compiled_pass = |name: &str| -> Result<&CompiledPass, RuntimeError> {
+            compiled.pass(name).ok_or_else(|| {
+                RuntimeError::Gpu(format!("internal error: pass `{name}` is not compiled"))
             })
         };
-        let uniform = |label: &str, size: u64| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: size.max(16),
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
-        };
-        let heap_alloc = desc.allocator == AllocatorDesc::CpuHeap;
-        let dead_capacity = if heap_alloc && desc.deaths.gpu_decided {
-            // Deaths past this in one step wait a step (see heap_death.wgsl).
-            desc.capacity.min((desc.capacity / 8).max(4096))
-        } else {
-            0
-        };
-        let extra = if heap_alloc {
-            dead_capacity as u64 * 4
-        } else {
-            16 // free-list head: count, high water
-        };
-        let readback_size = COUNTERS + extra;
-        let copy_src = wgpu::BufferUsages::COPY_SRC;
-        let buf = Buffers {
-            state: [
-                storage("state A", state_size, copy_src),
-                storage("state B", state_size, copy_src),
-            ],
-            globals: uniform("globals", desc.globals.size as u64),
-            params: (desc.params_size > 0).then(|| uniform("params", desc.params_size as u64)),
-            spawn_slots: heap_alloc
-                .then(|| storage("spawn slots", capacity * 4, wgpu::BufferUsages::empty())),
-            counters: storage("counters", COUNTERS, copy_src),
-            dead_list: (dead_capacity > 0)
-                .then(|| storage("dead list", dead_capacity as u64 * 4, copy_src)),
-            free_list: (!heap_alloc).then(|| storage("free list", 16 + capacity * 4, copy_src)),
-            indirect: (!heap_alloc).then(|| storage("indirect", 16, wgpu::BufferUsages::INDIRECT)),
-            readback: (0..READBACK_RING)
-                .map(|i| {
-                    device.create_buffer(&wgpu::BufferDescriptor {
-                        label: Some(&format!("readback {i}")),
-                        size: readback_size,
-                        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                        mapped_at_creation: false,
-                    })
-                })
-                .collect(),
-            readback_size,
-            particles: None,
-        };
-        if let Some(fl) = &buf.free_list {
-            // Every slot free, lowest on top of the stack.
-            let mut init: Vec<u32> = vec![desc.capacity, 0, 0, 0];
-            init.extend((0..desc.capacity).rev());
-            gpu.queue.write_buffer(fl, 0, bytemuck::cast_slice(&init));
-        }
-
-        let make = |p: &CompiledPass| make_pass(gpu, &buf, p);
-        let passes: Vec<Pass> = desc
+        let passes = desc
             .passes
             .iter()
-            .map(|pd| {
-                make(
-                    compiled
-                        .pass(&pd.name)
-                        .expect("every described pass is compiled"),
-                )
-            })
-            .collect();
-        let evaluate = desc.evaluate.as_ref().map(|pd| {
-            make(
-                compiled
-                    .pass(&pd.name)
-                    .expect("the evaluate pass is compiled"),
-            )
-        });
-
+            .map(|pd| pipelines::compute_pass(gpu, &buf, compiled_pass(&pd.name)?))
+            .collect::<Result<Vec<_>, _>>()?;
+        let evaluate = match &desc.evaluate {
+            Some(pd) => Some(pipelines::compute_pass(
+                gpu,
+                &buf,
+                compiled_pass(&pd.name)?,
+            )?),
+            None => None,
+        };
         let params = compiled.ir.params.iter().map(|(_, p)| p.default).collect();
         let authored = compiled
             .ir
@@ -205,24 +98,23 @@ impl Simulation {
             compiled: compiled.clone(),
             passes,
             evaluate,
-            current: State::A,
+            frame: FrameState::default(),
             step: 0,
             time: 0.0,
             dt_prev: desc.time_step,
             clock: BirthClock::new(&desc.emitters),
-            heap: heap_alloc.then(|| CpuHeap::new(desc.capacity)),
+            heap: (desc.allocator == AllocatorDesc::CpuHeap).then(|| CpuHeap::new(desc.capacity)),
             params,
             params_dirty: true,
             emitter_xf: vec![Mat4::IDENTITY; desc.emitters.len()],
             collider_xf: vec![Mat4::IDENTITY; desc.movable_colliders.len()],
-            dead_capacity,
             in_flight: VecDeque::new(),
             stats: Vec::new(),
             live: 0,
-            spawn_slots: Vec::new(),
             last_plan: Vec::new(),
             buf,
             authored,
+            pending_particles: None,
         };
         gpu.check()?;
         Ok(sim)
@@ -252,10 +144,16 @@ impl Simulation {
         &self.last_plan
     }
 
+    /// The state that lasts across frames (current buffer, sort cursor).
+    pub fn frame_state(&self) -> &FrameState {
+        &self.frame
+    }
+
     /// The particle buffer the last step wrote (what a renderer should draw).
-    /// Stateless effects hold birth records here; see [`Self::render_buffer`].
+    /// Stateless effects hold birth records here, which the render pass
+    /// evaluates in its vertex shader.
     pub fn state_buffer(&self) -> &wgpu::Buffer {
-        &self.buf.state[self.current.index()]
+        &self.buf.state[self.frame.current.index()]
     }
 
     /// Slots a renderer needs to cover: the live range with the CPU heap,
@@ -270,6 +168,39 @@ impl Simulation {
     /// The uniforms a renderer binds with the state buffer (group 0).
     pub fn uniform_buffers(&self) -> (&wgpu::Buffer, Option<&wgpu::Buffer>) {
         (&self.buf.globals, self.buf.params.as_ref())
+    }
+
+    /// The render pipeline of the effect's `Render` pass for a target of
+    /// `color` format (and `depth` format, when it has a depth attachment).
+    /// `None` when the effect does not render.
+    pub fn render_pipeline(
+        &self,
+        color: wgpu::TextureFormat,
+        depth: Option<wgpu::TextureFormat>,
+    ) -> Result<Option<RenderPipeline>, RuntimeError> {
+        let Some(pd) = self.compiled.desc.pass_with_role(PassRole::Render) else {
+            return Ok(None);
+        };
+        let Some(pass) = self.compiled.pass(&pd.name) else {
+            return Ok(None);
+        };
+        pipelines::render_pipeline(&self.gpu, pass, color, depth).map(Some)
+    }
+
+    /// Group 0 of the render pass over this simulation's buffers, bound to
+    /// the state the last step wrote. Group 1 (the camera) is the
+    /// renderer's own.
+    pub fn render_bind_group(
+        &self,
+        pipeline: &RenderPipeline,
+    ) -> Result<Option<wgpu::BindGroup>, RuntimeError> {
+        let (Some(pd), Some(layout)) = (
+            self.compiled.desc.pass_with_role(PassRole::Render),
+            pipeline.layouts.first(),
+        ) else {
+            return Ok(None);
+        };
+        pipelines::bind_group(&self.gpu, &self.buf, pd, 0, layout, self.frame.current).map(Some)
     }
 
     /// Changes a parameter; takes effect from the next step.
@@ -311,18 +242,15 @@ impl Simulation {
 
     /// Moves an emitter: its shape is transformed by `m` from the next step.
     pub fn set_emitter_transform(&mut self, name: &str, m: Mat4) -> Result<(), RuntimeError> {
-        let i = self
-            .compiled
-            .desc
+        let desc = &self.compiled.desc;
+        let i = desc
             .emitters
             .iter()
             .position(|e| e.name == name)
             .ok_or_else(|| RuntimeError::Unknown {
                 what: "emitter",
                 name: name.into(),
-                known: self
-                    .compiled
-                    .desc
+                known: desc
                     .emitters
                     .iter()
                     .map(|e| e.name.clone())
@@ -349,21 +277,61 @@ impl Simulation {
         Ok(())
     }
 
-    /// Advances the simulation by one step of `dt` seconds.
-    pub fn step(&mut self, dt: f32) -> Result<(), RuntimeError> {
+    /// Whether the readback the next step decides with has been taken in
+    /// (the one of step `steps() - READBACK_DELAY`).
+    pub fn ready_to_step(&self) -> bool {
+        !self
+            .in_flight
+            .front()
+            .is_some_and(|f| f.step + READBACK_DELAY <= self.step)
+    }
+
+    /// Takes in every readback that has arrived, oldest first, without
+    /// waiting; returns how many. Call it (or [`Self::try_step`], which
+    /// calls it) every frame.
+    pub fn poll_readbacks(&mut self) -> Result<usize, RuntimeError> {
+        self.gpu
+            .device
+            .poll(wgpu::PollType::Poll)
+            .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
+        self.gpu.check()?;
+        let mut taken = 0;
+        while let Some(f) = self.in_flight.front() {
+            match f.mapped.state() {
+                MapState::Pending => break,
+                MapState::Failed => {
+                    return Err(RuntimeError::Gpu(format!(
+                        "the readback of step {} did not map",
+                        f.step
+                    )));
+                }
+                MapState::Mapped => {
+                    self.take_front()?;
+                    taken += 1;
+                }
+            }
+        }
+        Ok(taken)
+    }
+
+    /// Advances the simulation by one step of `dt` seconds if the readback
+    /// the step decides with has arrived; never waits. `Ok(false)`: it has
+    /// not, nothing changed, try again later.
+    pub fn try_step(&mut self, dt: f32) -> Result<bool, RuntimeError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(RuntimeError::BadStep(dt));
         }
-        let k = self.step;
-        // Collect the readback of step k - DELAY (waiting if it is late).
-        while self
-            .in_flight
-            .front()
-            .is_some_and(|f| f.step + READBACK_DELAY <= k)
-        {
-            self.collect_front()?;
+        self.poll_readbacks()?;
+        if !self.ready_to_step() {
+            return Ok(false);
         }
-        // Births: counts per emitter, then slots (CPU heap) and lifetimes.
+        self.step_now(dt)?;
+        Ok(true)
+    }
+
+    /// One step, once its readback is in: decide, plan, execute.
+    fn step_now(&mut self, dt: f32) -> Result<(), RuntimeError> {
+        let k = self.step;
         let desc = &self.compiled.desc;
         let params = &self.params;
         let param = |name: &str| {
@@ -375,75 +343,57 @@ impl Simulation {
         let counts = self
             .clock
             .counts(&desc.emitters, &param, self.time, dt as f64);
+        let time = self.time as f32;
+        let births = step::decide_births(
+            desc,
+            &self.compiled.ir,
+            self.heap.as_mut(),
+            &counts,
+            &self.params,
+            StepTime { step: k, time, dt },
+        );
         let mut stats = StepStats {
             step: k,
             ..Default::default()
         };
-        let mut starts = Vec::with_capacity(counts.len());
-        let mut spawn_total = 0u32;
-        match &mut self.heap {
-            Some(heap) => {
-                self.spawn_slots.clear();
-                for (e, &n) in counts.iter().enumerate() {
-                    starts.push((spawn_total, 0));
-                    for _ in 0..n {
-                        let Some(slot) = heap.allocate(k) else {
-                            stats.dropped += 1;
-                            continue;
-                        };
-                        if desc.deaths.cpu_lifetimes {
-                            let life = cpu_lifetime(
-                                &self.compiled.ir,
-                                e,
-                                &self.params,
-                                desc.seed,
-                                k,
-                                spawn_total,
-                                self.time as f32,
-                                dt,
-                            )
-                            .unwrap_or(f32::MAX);
-                            heap.schedule_death_at(slot, life, self.time as f32);
-                        }
-                        self.spawn_slots.push(slot);
-                        spawn_total += 1;
-                    }
-                    starts.last_mut().expect("pushed above").1 = spawn_total - starts[e].0;
-                }
-                stats.spawned = spawn_total;
-            }
-            None => {
-                for &n in &counts {
-                    starts.push((spawn_total, n));
-                    spawn_total = spawn_total.saturating_add(n);
-                }
-            }
+        if self.heap.is_some() {
+            stats.spawned = births.spawn_total;
+            stats.dropped = births.dropped;
         }
         let range = self.draw_range();
+        let dt_prev = if k == 0 { dt } else { self.dt_prev };
+        let globals = uniforms::globals_bytes(
+            desc,
+            &GlobalsInput {
+                step: k,
+                time,
+                dt,
+                dt_prev,
+                range,
+                spawn_total: births.spawn_total,
+                starts: &births.starts,
+                emitter_xf: &self.emitter_xf,
+                collider_xf: &self.collider_xf,
+            },
+        );
         let input = StepInput {
             step: k,
-            time: self.time as f32,
+            time,
             dt,
             range,
-            spawn_total,
-            current: self.current,
-            params_dirty: self.params_dirty,
+            spawn_total: births.spawn_total,
+            globals,
+            params: self
+                .params_dirty
+                .then(|| uniforms::params_bytes(desc, &self.params)),
+            spawn_slots: births.spawn_slots,
         };
-        let plan = plan_step(desc, &input);
-        let dt_prev = if k == 0 { dt } else { self.dt_prev };
-        self.write_globals(&input, dt_prev, &starts);
+        let plan = plan_step(desc, &input, &self.frame);
         let (submission, mapped) = self.execute(&plan)?;
         self.params_dirty = false;
         if let Some(heap) = &mut self.heap {
-            // This step's update kills these by age; their slots are free
-            // for the next step's births, which run after it on the queue.
-            // Stateless effects die when evaluated at a time past their
-            // lifetime, so free them by that age (`time - birth`, f32).
-            stats.died += if self.compiled.desc.is_stateless() {
-                heap.free_expired_at((self.time + dt as f64) as f32)
-            } else {
-                heap.age_and_free(dt)
-            };
+            stats.died +=
+                step::free_after_step(&self.compiled.desc, heap, self.time + dt as f64, dt);
         }
         self.in_flight.push_back(InFlight {
             step: k,
@@ -459,33 +409,75 @@ impl Simulation {
         self.gpu.check()
     }
 
-    /// Waits for every step in flight and collects its stats.
-    pub fn finish(&mut self) -> Result<&[StepStats], RuntimeError> {
-        while !self.in_flight.is_empty() {
-            self.collect_front()?;
-        }
-        Ok(&self.stats)
+    /// Takes in the oldest readback, which has mapped.
+    pub(super) fn take_front(&mut self) -> Result<(), RuntimeError> {
+        let Some(f) = self.in_flight.pop_front() else {
+            return Ok(());
+        };
+        let rb = &self.buf.readback[f.ring];
+        let words: Vec<u32> = {
+            let view = rb
+                .get_mapped_range(..self.buf.readback_size)
+                .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
+            bytemuck::cast_slice(&view).to_vec()
+        };
+        rb.unmap();
+        let mut stats = f.stats;
+        step::apply_readback(
+            &self.compiled.desc,
+            self.heap.as_mut(),
+            self.buf.dead_capacity,
+            f.step,
+            &words,
+            &mut stats,
+            &mut self.live,
+        );
+        self.stats.push(stats);
+        Ok(())
     }
 
-    /// Reads the live particles back (waits for the GPU).
-    pub fn particles(&mut self) -> Result<Particles, RuntimeError> {
-        self.finish()?;
+    /// Globals for passes run between steps (evaluation, benchmarks): the
+    /// current time and range, no births.
+    pub(super) fn write_idle_globals(&self) {
+        let desc = &self.compiled.desc;
+        let starts = vec![(0, 0); desc.emitters.len()];
+        let bytes = uniforms::globals_bytes(
+            desc,
+            &GlobalsInput {
+                step: self.step,
+                time: self.time as f32,
+                dt: self.dt_prev,
+                dt_prev: self.dt_prev,
+                range: self.draw_range(),
+                spawn_total: 0,
+                starts: &starts,
+                emitter_xf: &self.emitter_xf,
+                collider_xf: &self.collider_xf,
+            },
+        );
+        self.gpu.queue.write_buffer(&self.buf.globals, 0, &bytes);
+    }
+
+    /// Asks for the live particles: runs the evaluation pass (stateless
+    /// effects), copies the state and maps it; never waits. Take them with
+    /// [`Self::try_particles`] once they have arrived. Readbacks of steps
+    /// still in flight are unaffected.
+    pub fn request_particles(&mut self) -> Result<(), RuntimeError> {
         let desc = &self.compiled.desc;
         let range = self.draw_range();
-        let mut source = self.current;
+        let mut source = self.frame.current;
+        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
         if let Some(eval) = &self.evaluate {
             // Stateless: compute the state now from the birth records.
             self.write_idle_globals();
-            let mut enc = self.gpu.device.create_command_encoder(&Default::default());
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
                 pass.set_pipeline(&eval.pipeline);
-                pass.set_bind_group(0, &eval.groups[self.current.index()], &[]);
-                let (x, y) = workgroups(&self.gpu, range, eval.workgroup);
+                pass.set_bind_group(0, &eval.groups[self.frame.current.index()], &[]);
+                let (x, y) = super::executor::workgroups(&self.gpu, range, eval.workgroup);
                 pass.dispatch_workgroups(x, y, 1);
             }
-            self.gpu.queue.submit([enc.finish()]);
-            source = self.current.other();
+            source = self.frame.current.other();
         }
         let stride = desc.particle.stride as u64;
         let bytes = (range as u64 * stride).max(4);
@@ -498,324 +490,73 @@ impl Simulation {
                 mapped_at_creation: false,
             })
         });
-        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
         if range > 0 {
             enc.copy_buffer_to_buffer(&self.buf.state[source.index()], 0, staging, 0, bytes);
         }
-        self.gpu.queue.submit([enc.finish()]);
-        let raw: Vec<f32> = if range > 0 {
-            read_mapped(&self.gpu, staging, bytes, |b| {
-                bytemuck::cast_slice(b).to_vec()
-            })?
-        } else {
-            Vec::new()
+        let submission = self.gpu.queue.submit([enc.finish()]);
+        let mapped = super::readback::MapFlag::default();
+        if range > 0 {
+            staging.map_async(wgpu::MapMode::Read, ..bytes, mapped.callback());
+        }
+        self.pending_particles = Some(PendingParticles {
+            mapped,
+            submission,
+            range,
+            bytes,
+        });
+        Ok(())
+    }
+
+    /// The particles asked for with [`Self::request_particles`], once they
+    /// have arrived; `None` before (or when none were asked for).
+    pub fn try_particles(&mut self) -> Result<Option<Particles>, RuntimeError> {
+        let Some(p) = &self.pending_particles else {
+            return Ok(None);
         };
-        Ok(decode(
-            &desc.particle,
+        let raw: Vec<f32> = if p.range == 0 {
+            Vec::new()
+        } else {
+            self.gpu
+                .device
+                .poll(wgpu::PollType::Poll)
+                .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
+            match p.mapped.state() {
+                MapState::Pending => return Ok(None),
+                MapState::Failed => {
+                    self.pending_particles = None;
+                    return Err(RuntimeError::Gpu(
+                        "the particle readback did not map".into(),
+                    ));
+                }
+                MapState::Mapped => {}
+            }
+            let Some(staging) = &self.buf.particles else {
+                return Ok(None);
+            };
+            let raw = {
+                let view = staging
+                    .get_mapped_range(..p.bytes)
+                    .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
+                bytemuck::cast_slice(&view).to_vec()
+            };
+            staging.unmap();
+            raw
+        };
+        let range = p.range;
+        self.pending_particles = None;
+        Ok(Some(decode(
+            &self.compiled.desc.particle,
             &self.authored,
             &raw,
             range as usize,
             self.dt_prev,
-        ))
-    }
-
-    /// Globals for passes run between steps (evaluation, benchmarks): the
-    /// current time and range, no births.
-    fn write_idle_globals(&self) -> StepInput {
-        let input = StepInput {
-            step: self.step,
-            time: self.time as f32,
-            dt: self.dt_prev,
-            range: self.draw_range(),
-            spawn_total: 0,
-            current: self.current,
-            params_dirty: false,
-        };
-        let starts = vec![(0, 0); self.compiled.desc.emitters.len()];
-        self.write_globals(&input, self.dt_prev, &starts);
-        input
-    }
-
-    fn write_globals(&self, input: &StepInput, dt_prev: f32, starts: &[(u32, u32)]) {
-        let desc = &self.compiled.desc;
-        let mut g = vec![0u8; desc.globals.size as usize];
-        let put = |g: &mut Vec<u8>, at: Option<u32>, bytes: &[u8]| {
-            if let Some(at) = at {
-                g[at as usize..at as usize + bytes.len()].copy_from_slice(bytes);
-            }
-        };
-        let off = |m: &str| desc.globals.offset(m);
-        put(&mut g, off("time"), &input.time.to_le_bytes());
-        put(&mut g, off("dt"), &input.dt.to_le_bytes());
-        put(&mut g, off("dt_prev"), &dt_prev.to_le_bytes());
-        put(&mut g, off("step"), &input.step.to_le_bytes());
-        put(&mut g, off("seed"), &desc.seed.to_le_bytes());
-        put(&mut g, off("range"), &input.range.to_le_bytes());
-        put(&mut g, off("spawn_total"), &input.spawn_total.to_le_bytes());
-        put(&mut g, off("capacity"), &desc.capacity.to_le_bytes());
-        if let Some(base) = off("emitters") {
-            for (i, (start, count)) in starts.iter().enumerate() {
-                let at = base + i as u32 * desc.emitter.size;
-                let xf = self.emitter_xf[i].to_cols_array();
-                put(
-                    &mut g,
-                    desc.emitter.offset("transform").map(|o| at + o),
-                    bytemuck::cast_slice(&xf),
-                );
-                put(
-                    &mut g,
-                    desc.emitter.offset("start").map(|o| at + o),
-                    &start.to_le_bytes(),
-                );
-                put(
-                    &mut g,
-                    desc.emitter.offset("count").map(|o| at + o),
-                    &count.to_le_bytes(),
-                );
-            }
-        }
-        if let (Some(base), Some(c)) = (off("colliders"), &desc.collider) {
-            for (i, m) in self.collider_xf.iter().enumerate() {
-                let at = base + i as u32 * c.size;
-                let inv = m.inverse().to_cols_array();
-                let scale = m.x_axis.truncate().length();
-                put(
-                    &mut g,
-                    c.offset("world_from_local").map(|o| at + o),
-                    bytemuck::cast_slice(&m.to_cols_array()),
-                );
-                put(
-                    &mut g,
-                    c.offset("local_from_world").map(|o| at + o),
-                    bytemuck::cast_slice(&inv),
-                );
-                put(
-                    &mut g,
-                    c.offset("scale").map(|o| at + o),
-                    &scale.to_le_bytes(),
-                );
-            }
-        }
-        self.gpu.queue.write_buffer(&self.buf.globals, 0, &g);
-    }
-
-    fn params_bytes(&self) -> Vec<u8> {
-        let desc = &self.compiled.desc;
-        let mut bytes = vec![0u8; desc.params_size as usize];
-        for (p, v) in desc.params.iter().zip(&self.params) {
-            let at = p.offset as usize;
-            let n = p.ty.width();
-            bytes[at..at + 4 * n].copy_from_slice(bytemuck::cast_slice(&v[..n]));
-        }
-        bytes
-    }
-
-    /// Runs a plan: the executor of [`Command`]s.
-    fn execute(
-        &mut self,
-        plan: &[Command],
-    ) -> Result<(wgpu::SubmissionIndex, MapFlag), RuntimeError> {
-        let gpu = &self.gpu;
-        let mut enc = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("snowdrift step"),
-            });
-        let mut submission = None;
-        let mapped = MapFlag::default();
-        let mut i = 0;
-        while i < plan.len() {
-            match &plan[i] {
-                Command::WriteGlobals { .. } => {} // written by `write_globals`
-                Command::WriteParams => {
-                    if let Some(p) = &self.buf.params {
-                        gpu.queue.write_buffer(p, 0, &self.params_bytes());
-                    }
-                }
-                Command::UploadSpawnSlots { count } => {
-                    if let Some(s) = &self.buf.spawn_slots {
-                        let n = (*count as usize).min(self.spawn_slots.len());
-                        gpu.queue
-                            .write_buffer(s, 0, bytemuck::cast_slice(&self.spawn_slots[..n]));
-                    }
-                }
-                Command::ClearCounters => enc.clear_buffer(&self.buf.counters, 0, None),
-                Command::Dispatch { .. } => {
-                    // Consecutive dispatches share one compute pass.
-                    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some("snowdrift passes"),
-                        timestamp_writes: None,
-                    });
-                    while let Some(Command::Dispatch {
-                        pass: index, size, ..
-                    }) = plan.get(i)
-                    {
-                        self.record_dispatch(&mut pass, *index, *size, self.current);
-                        i += 1;
-                    }
-                    continue;
-                }
-                Command::CopyToReadback { ring } => {
-                    let rb = &self.buf.readback[*ring];
-                    enc.copy_buffer_to_buffer(&self.buf.counters, 0, rb, 0, COUNTERS);
-                    if let Some(d) = &self.buf.dead_list {
-                        enc.copy_buffer_to_buffer(
-                            d,
-                            0,
-                            rb,
-                            COUNTERS,
-                            self.dead_capacity as u64 * 4,
-                        );
-                    }
-                    if let Some(f) = &self.buf.free_list {
-                        enc.copy_buffer_to_buffer(f, 0, rb, COUNTERS, 16);
-                    }
-                }
-                Command::Submit => {
-                    let done = std::mem::replace(
-                        &mut enc,
-                        gpu.device.create_command_encoder(&Default::default()),
-                    );
-                    submission = Some(gpu.queue.submit([done.finish()]));
-                }
-                Command::MapReadback { ring } => {
-                    self.buf.readback[*ring].map_async(wgpu::MapMode::Read, .., mapped.callback());
-                }
-                Command::Swap { current } => self.current = *current,
-            }
-            i += 1;
-        }
-        let submission = submission.unwrap_or_else(|| gpu.queue.submit([enc.finish()]));
-        Ok((submission, mapped))
-    }
-
-    /// One pass of the description, bound for the given current state.
-    fn record_dispatch(
-        &self,
-        pass: &mut wgpu::ComputePass<'_>,
-        index: usize,
-        size: Size,
-        current: State,
-    ) {
-        let p = &self.passes[index];
-        pass.set_pipeline(&p.pipeline);
-        pass.set_bind_group(0, &p.groups[current.index()], &[]);
-        match size {
-            Size::Invocations(n) => {
-                let (x, y) = workgroups(&self.gpu, n, p.workgroup);
-                pass.dispatch_workgroups(x, y, 1);
-            }
-            Size::Indirect => {
-                let args = self
-                    .buf
-                    .indirect
-                    .as_ref()
-                    .expect("the GPU free list has an indirect buffer");
-                pass.dispatch_workgroups_indirect(args, 0);
-            }
-        }
-    }
-
-    /// Waits for the oldest step in flight and takes in what it reported.
-    fn collect_front(&mut self) -> Result<(), RuntimeError> {
-        let Some(f) = self.in_flight.pop_front() else {
-            return Ok(());
-        };
-        self.gpu
-            .device
-            .poll(wgpu::PollType::Wait {
-                submission_index: Some(f.submission),
-                timeout: None,
-            })
-            .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
-        self.gpu.check()?;
-        if !f.mapped.wait(&self.gpu)? {
-            return Err(RuntimeError::Gpu(format!(
-                "the readback of step {} did not map",
-                f.step
-            )));
-        }
-        let rb = &self.buf.readback[f.ring];
-        let words: Vec<u32> = {
-            let view = rb
-                .get_mapped_range(..self.buf.readback_size)
-                .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
-            bytemuck::cast_slice(&view).to_vec()
-        };
-        rb.unmap();
-        let mut stats = f.stats;
-        match &mut self.heap {
-            Some(heap) => {
-                // counters: dead_count, spawned, dropped, died; then the list.
-                let reported = words[0].min(self.dead_capacity) as usize;
-                for &slot in &words[4..4 + reported] {
-                    if heap.report_death(slot, f.step) {
-                        stats.died += 1;
-                    }
-                }
-                self.live = self.live + stats.spawned - stats.died;
-                stats.live = self.live;
-            }
-            None => {
-                stats.spawned = words[1];
-                stats.dropped = words[2];
-                stats.died = words[3];
-                let free = words[4] as i32;
-                stats.live = self.compiled.desc.capacity - free.max(0) as u32;
-                self.live = stats.live;
-            }
-        }
-        self.stats.push(stats);
-        Ok(())
-    }
-
-    /// Benchmarks only: runs the per-particle passes `steps` times over
-    /// the live range in one submission, without births or readbacks, and
-    /// returns the wall time from submit to completion.
-    pub fn time_updates(&mut self, steps: u32) -> Result<std::time::Duration, RuntimeError> {
-        self.finish()?;
-        let input = self.write_idle_globals();
-        let plan = plan_step(&self.compiled.desc, &input);
-        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_compute_pass(&Default::default());
-            let mut current = self.current;
-            for _ in 0..steps {
-                for cmd in &plan {
-                    match cmd {
-                        Command::Dispatch { pass: i, size, .. } => {
-                            self.record_dispatch(&mut pass, *i, *size, current);
-                        }
-                        Command::Swap { current: c } => current = *c,
-                        _ => {}
-                    }
-                }
-            }
-            self.current = current;
-        }
-        self.gpu.wait()?;
-        let start = std::time::Instant::now();
-        self.gpu.queue.submit([enc.finish()]);
-        self.gpu.wait()?;
-        Ok(start.elapsed())
+        )))
     }
 
     /// The CPU heap, for tests of slot packing.
     pub fn heap(&self) -> Option<&CpuHeap> {
         self.heap.as_ref()
     }
-}
-
-fn workgroups(gpu: &Gpu, invocations: u32, size: u32) -> (u32, u32) {
-    let groups = invocations.div_ceil(size.max(1));
-    let max = gpu
-        .device
-        .limits()
-        .max_compute_workgroups_per_dimension
-        .max(1);
-    let x = groups.min(max);
-    let y = if x == 0 { 1 } else { groups.div_ceil(x) };
-    (x, y.max(1))
 }
 
 fn check_limits(gpu: &Gpu, desc: &PipelineDesc) -> Result<(), RuntimeError> {
@@ -852,160 +593,4 @@ fn check_limits(gpu: &Gpu, desc: &PipelineDesc) -> Result<(), RuntimeError> {
         )));
     }
     Ok(())
-}
-
-fn buffer_for(buf: &Buffers, r: Resource, current: State) -> &wgpu::Buffer {
-    let missing = "the description only binds buffers this allocator has";
-    match r {
-        Resource::Globals => &buf.globals,
-        Resource::Params => buf.params.as_ref().expect(missing),
-        Resource::StateCurrent => &buf.state[current.index()],
-        Resource::StateNext => &buf.state[current.other().index()],
-        Resource::Counters => &buf.counters,
-        Resource::DeadList => buf.dead_list.as_ref().expect(missing),
-        Resource::SpawnSlots => buf.spawn_slots.as_ref().expect(missing),
-        Resource::FreeList => buf.free_list.as_ref().expect(missing),
-        Resource::Indirect => buf.indirect.as_ref().expect(missing),
-        _ => panic!("{missing}"),
-    }
-}
-
-fn layout_entry(b: &BindingDesc, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding: b.binding,
-        visibility,
-        ty: wgpu::BindingType::Buffer {
-            ty: match b.kind {
-                BindingKind::Buffer {
-                    access: Access::Uniform,
-                } => wgpu::BufferBindingType::Uniform,
-                BindingKind::Buffer {
-                    access: Access::StorageRead,
-                } => wgpu::BufferBindingType::Storage { read_only: true },
-                _ => wgpu::BufferBindingType::Storage { read_only: false },
-            },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
-/// Pipeline and bind groups of one pass. The module handed to wgpu is the
-/// one naga validated, not text parsed again.
-fn make_pass(gpu: &Gpu, buf: &Buffers, pass: &CompiledPass) -> Pass {
-    let device = &gpu.device;
-    let d: &PassDesc = &pass.desc;
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some(&d.name),
-        source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(pass.validated.module.clone())),
-    });
-    let entries: Vec<_> = d
-        .bindings
-        .iter()
-        .map(|b| layout_entry(b, wgpu::ShaderStages::COMPUTE))
-        .collect();
-    let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some(&d.name),
-        entries: &entries,
-    });
-    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some(&d.name),
-        bind_group_layouts: &[Some(&bgl)],
-        immediate_size: 0,
-    });
-    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some(&d.name),
-        layout: Some(&layout),
-        module: &module,
-        entry_point: Some(d.entry_point()),
-        compilation_options: Default::default(),
-        cache: None,
-    });
-    let group = |current: State| {
-        let entries: Vec<_> = d
-            .bindings
-            .iter()
-            .map(|b| wgpu::BindGroupEntry {
-                binding: b.binding,
-                resource: buffer_for(buf, b.resource, current).as_entire_binding(),
-            })
-            .collect();
-        device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some(&d.name),
-            layout: &bgl,
-            entries: &entries,
-        })
-    };
-    Pass {
-        pipeline,
-        groups: [group(State::A), group(State::B)],
-        workgroup: match &d.kind {
-            PassKind::Compute { workgroup_size, .. } => workgroup_size[0],
-            PassKind::Render(_) => 1,
-        },
-    }
-}
-
-/// What a `map_async` callback reported: not yet, mapped, or failed.
-#[derive(Clone, Default)]
-struct MapFlag(Arc<AtomicU8>);
-
-impl MapFlag {
-    const PENDING: u8 = 0;
-    const MAPPED: u8 = 1;
-    const FAILED: u8 = 2;
-
-    fn callback(&self) -> impl FnOnce(Result<(), wgpu::BufferAsyncError>) + Send + 'static {
-        let state = self.0.clone();
-        move |r| {
-            let v = if r.is_ok() {
-                Self::MAPPED
-            } else {
-                Self::FAILED
-            };
-            state.store(v, Ordering::Release);
-        }
-    }
-
-    /// Whether the buffer mapped, once its callback has run. A poll that
-    /// returned has not always run it: when threads share the device,
-    /// another thread's poll may have collected the callback and not called
-    /// it yet, so this polls until it has.
-    fn wait(&self, gpu: &Gpu) -> Result<bool, RuntimeError> {
-        let start = std::time::Instant::now();
-        while self.0.load(Ordering::Acquire) == Self::PENDING {
-            if start.elapsed() > std::time::Duration::from_secs(30) {
-                return Ok(false);
-            }
-            gpu.device
-                .poll(wgpu::PollType::Poll)
-                .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
-            std::thread::yield_now();
-        }
-        Ok(self.0.load(Ordering::Acquire) == Self::MAPPED)
-    }
-}
-
-/// Maps `bytes` of a buffer, waits, and hands the bytes to `read`.
-fn read_mapped<T>(
-    gpu: &Gpu,
-    buffer: &wgpu::Buffer,
-    bytes: u64,
-    read: impl FnOnce(&[u8]) -> T,
-) -> Result<T, RuntimeError> {
-    let flag = MapFlag::default();
-    buffer.map_async(wgpu::MapMode::Read, ..bytes, flag.callback());
-    gpu.wait()?;
-    if !flag.wait(gpu)? {
-        return Err(RuntimeError::Gpu("a readback did not map".into()));
-    }
-    let out = {
-        let view = buffer
-            .get_mapped_range(..bytes)
-            .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
-        read(&view)
-    };
-    buffer.unmap();
-    Ok(out)
 }

@@ -1,0 +1,319 @@
+//! Pipelines from the pass description: compute pipelines for the
+//! simulation's passes and render pipelines for `Render` passes, with bind
+//! group layouts built from each binding's kind (buffer, texture, storage
+//! texture, sampler) and stages. The module handed to wgpu is the one naga
+//! validated, not text parsed again.
+
+use std::borrow::Cow;
+
+use super::RuntimeError;
+use super::device::Gpu;
+use super::resources::Buffers;
+use super::schedule::State;
+use crate::codegen::CompiledPass;
+use crate::codegen::desc::{
+    Access, BindingDesc, BindingKind, PassDesc, PassKind, RenderState, SampleType, Stage,
+    StorageFormat, TextureAccess, TextureDimension, Topology,
+};
+use crate::ir::Blend;
+
+/// A compute pass ready to dispatch.
+pub struct ComputePass {
+    pub pipeline: wgpu::ComputePipeline,
+    /// Bind group 0 by which state buffer is current.
+    pub groups: [wgpu::BindGroup; 2],
+    /// Threads per workgroup along x.
+    pub workgroup: u32,
+}
+
+/// A render pipeline and its bind group layouts (index = group number), for
+/// a renderer to bind the simulation's group 0 and its own per-view group 1.
+pub struct RenderPipeline {
+    pub pipeline: wgpu::RenderPipeline,
+    pub layouts: Vec<wgpu::BindGroupLayout>,
+    pub state: RenderState,
+}
+
+fn view_dimension(d: TextureDimension) -> wgpu::TextureViewDimension {
+    match d {
+        TextureDimension::D2 => wgpu::TextureViewDimension::D2,
+        TextureDimension::D2Array => wgpu::TextureViewDimension::D2Array,
+        TextureDimension::Cube => wgpu::TextureViewDimension::Cube,
+    }
+}
+
+/// The wgpu binding type of a binding's kind.
+pub fn binding_type(kind: BindingKind) -> wgpu::BindingType {
+    match kind {
+        BindingKind::Buffer { access } => wgpu::BindingType::Buffer {
+            ty: match access {
+                Access::Uniform => wgpu::BufferBindingType::Uniform,
+                Access::StorageRead => wgpu::BufferBindingType::Storage { read_only: true },
+                Access::StorageReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
+            },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        BindingKind::Texture { dimension, sample } => wgpu::BindingType::Texture {
+            sample_type: match sample {
+                SampleType::Float { filterable } => wgpu::TextureSampleType::Float { filterable },
+                SampleType::Depth => wgpu::TextureSampleType::Depth,
+                SampleType::Uint => wgpu::TextureSampleType::Uint,
+            },
+            view_dimension: view_dimension(dimension),
+            multisampled: false,
+        },
+        BindingKind::StorageTexture {
+            dimension,
+            format,
+            access,
+        } => wgpu::BindingType::StorageTexture {
+            access: match access {
+                TextureAccess::ReadOnly => wgpu::StorageTextureAccess::ReadOnly,
+                TextureAccess::WriteOnly => wgpu::StorageTextureAccess::WriteOnly,
+                TextureAccess::ReadWrite => wgpu::StorageTextureAccess::ReadWrite,
+            },
+            format: match format {
+                StorageFormat::Rgba8Unorm => wgpu::TextureFormat::Rgba8Unorm,
+                StorageFormat::Rgba16Float => wgpu::TextureFormat::Rgba16Float,
+                StorageFormat::Rgba32Float => wgpu::TextureFormat::Rgba32Float,
+                StorageFormat::R32Float => wgpu::TextureFormat::R32Float,
+                StorageFormat::R32Uint => wgpu::TextureFormat::R32Uint,
+            },
+            view_dimension: view_dimension(dimension),
+        },
+        BindingKind::Sampler {
+            comparison,
+            filtering,
+        } => wgpu::BindingType::Sampler(if comparison {
+            wgpu::SamplerBindingType::Comparison
+        } else if filtering {
+            wgpu::SamplerBindingType::Filtering
+        } else {
+            wgpu::SamplerBindingType::NonFiltering
+        }),
+    }
+}
+
+fn visibility(stages: &[Stage]) -> wgpu::ShaderStages {
+    stages
+        .iter()
+        .fold(wgpu::ShaderStages::NONE, |v, s| match s {
+            Stage::Compute => v | wgpu::ShaderStages::COMPUTE,
+            Stage::Vertex => v | wgpu::ShaderStages::VERTEX,
+            Stage::Fragment => v | wgpu::ShaderStages::FRAGMENT,
+        })
+}
+
+pub fn layout_entry(b: &BindingDesc) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding: b.binding,
+        visibility: visibility(&b.stages),
+        ty: binding_type(b.kind),
+        count: None,
+    }
+}
+
+/// One layout per group `0..pass.group_count()` (empty groups included).
+pub fn bind_group_layouts(gpu: &Gpu, d: &PassDesc) -> Vec<wgpu::BindGroupLayout> {
+    (0..d.group_count())
+        .map(|g| {
+            let entries: Vec<_> = d.group(g).map(layout_entry).collect();
+            gpu.device
+                .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                    label: Some(&format!("{} group {g}", d.name)),
+                    entries: &entries,
+                })
+        })
+        .collect()
+}
+
+fn shader(gpu: &Gpu, pass: &CompiledPass) -> wgpu::ShaderModule {
+    gpu.device
+        .create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(&pass.desc.name),
+            source: wgpu::ShaderSource::Naga(Cow::Owned(pass.validated.module.clone())),
+        })
+}
+
+fn pipeline_layout(
+    gpu: &Gpu,
+    name: &str,
+    layouts: &[wgpu::BindGroupLayout],
+) -> wgpu::PipelineLayout {
+    let refs: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(Some).collect();
+    gpu.device
+        .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(name),
+            bind_group_layouts: &refs,
+            immediate_size: 0,
+        })
+}
+
+/// Bind group `group` of a pass over the simulation's buffers, for the
+/// given current state.
+pub fn bind_group(
+    gpu: &Gpu,
+    buf: &Buffers,
+    d: &PassDesc,
+    group: u32,
+    layout: &wgpu::BindGroupLayout,
+    current: State,
+) -> Result<wgpu::BindGroup, RuntimeError> {
+    let entries = d
+        .group(group)
+        .map(|b| {
+            Ok(wgpu::BindGroupEntry {
+                binding: b.binding,
+                resource: buf
+                    .buffer(b.resource, current, &d.name)?
+                    .as_entire_binding(),
+            })
+        })
+        .collect::<Result<Vec<_>, RuntimeError>>()?;
+    Ok(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(&d.name),
+        layout,
+        entries: &entries,
+    }))
+}
+
+/// A compute pass and its bind groups over the simulation's buffers.
+pub fn compute_pass(
+    gpu: &Gpu,
+    buf: &Buffers,
+    pass: &CompiledPass,
+) -> Result<ComputePass, RuntimeError> {
+    let d = &pass.desc;
+    let PassKind::Compute {
+        entry_point,
+        workgroup_size,
+        ..
+    } = &d.kind
+    else {
+        return Err(RuntimeError::Gpu(format!(
+            "internal error: pass `{}` is not a compute pass",
+            d.name
+        )));
+    };
+    let module = shader(gpu, pass);
+    let layouts = bind_group_layouts(gpu, d);
+    let layout = pipeline_layout(gpu, &d.name, &layouts);
+    let pipeline = gpu
+        .device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(&d.name),
+            layout: Some(&layout),
+            module: &module,
+            entry_point: Some(entry_point),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+    let Some(group0) = layouts.first() else {
+        return Err(RuntimeError::Gpu(format!(
+            "internal error: compute pass `{}` binds nothing",
+            d.name
+        )));
+    };
+    Ok(ComputePass {
+        pipeline,
+        groups: [
+            bind_group(gpu, buf, d, 0, group0, State::A)?,
+            bind_group(gpu, buf, d, 0, group0, State::B)?,
+        ],
+        workgroup: workgroup_size[0],
+    })
+}
+
+fn blend_state(blend: Blend, premultiplied: bool) -> wgpu::BlendState {
+    let src = if premultiplied {
+        wgpu::BlendFactor::One
+    } else {
+        wgpu::BlendFactor::SrcAlpha
+    };
+    match blend {
+        Blend::Additive => wgpu::BlendState {
+            color: wgpu::BlendComponent {
+                src_factor: src,
+                dst_factor: wgpu::BlendFactor::One,
+                operation: wgpu::BlendOperation::Add,
+            },
+            alpha: wgpu::BlendComponent {
+                src_factor: wgpu::BlendFactor::One,
+                dst_factor: wgpu::BlendFactor::One,
+                operation: wgpu::BlendOperation::Add,
+            },
+        },
+        Blend::Alpha if premultiplied => wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING,
+        Blend::Alpha => wgpu::BlendState::ALPHA_BLENDING,
+    }
+}
+
+/// The render pipeline of a `Render` pass for a target of `color` format
+/// and, when the target has one, a depth attachment of `depth` format.
+pub fn render_pipeline(
+    gpu: &Gpu,
+    pass: &CompiledPass,
+    color: wgpu::TextureFormat,
+    depth: Option<wgpu::TextureFormat>,
+) -> Result<RenderPipeline, RuntimeError> {
+    let d = &pass.desc;
+    let PassKind::Render(state) = &d.kind else {
+        return Err(RuntimeError::Gpu(format!(
+            "internal error: pass `{}` is not a render pass",
+            d.name
+        )));
+    };
+    let module = shader(gpu, pass);
+    let layouts = bind_group_layouts(gpu, d);
+    let layout = pipeline_layout(gpu, &d.name, &layouts);
+    let topology = match state.topology {
+        Topology::TriangleList => wgpu::PrimitiveTopology::TriangleList,
+    };
+    let pipeline = gpu
+        .device
+        .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(&d.name),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some(&state.vertex_entry),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology,
+                ..Default::default()
+            },
+            depth_stencil: depth.map(|format| wgpu::DepthStencilState {
+                format,
+                depth_write_enabled: Some(state.depth_write),
+                depth_compare: Some(if state.depth_test {
+                    wgpu::CompareFunction::LessEqual
+                } else {
+                    wgpu::CompareFunction::Always
+                }),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some(&state.fragment_entry),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: color,
+                    blend: Some(blend_state(state.blend, state.premultiplied)),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+    gpu.check()?;
+    Ok(RenderPipeline {
+        pipeline,
+        layouts,
+        state: state.clone(),
+    })
+}

@@ -1,0 +1,137 @@
+//! The GPU resources of one simulation, by registry role: created from the
+//! pass description and found by [`Resource`] when a bind group or a
+//! command needs them.
+
+use super::RuntimeError;
+use super::device::Gpu;
+use super::schedule::{READBACK_RING, State};
+use crate::codegen::desc::{AllocatorDesc, PipelineDesc, Resource};
+
+/// Bytes of the per-step counters struct.
+pub const COUNTERS: u64 = 16;
+
+pub struct Buffers {
+    pub state: [wgpu::Buffer; 2],
+    pub globals: wgpu::Buffer,
+    pub params: Option<wgpu::Buffer>,
+    pub spawn_slots: Option<wgpu::Buffer>,
+    pub counters: wgpu::Buffer,
+    pub dead_list: Option<wgpu::Buffer>,
+    pub free_list: Option<wgpu::Buffer>,
+    pub indirect: Option<wgpu::Buffer>,
+    pub readback: Vec<wgpu::Buffer>,
+    pub readback_size: u64,
+    /// Dead-list entries one step can report (CPU heap with GPU deaths).
+    pub dead_capacity: u32,
+    /// Created on the first particle readback.
+    pub particles: Option<wgpu::Buffer>,
+}
+
+impl Buffers {
+    /// Every buffer the description's passes bind, sized for its capacity.
+    pub fn new(gpu: &Gpu, desc: &PipelineDesc) -> Buffers {
+        let device = &gpu.device;
+        let capacity = desc.capacity as u64;
+        let state_size = capacity * desc.particle.stride as u64;
+        let storage = |label: &str, size: u64, extra: wgpu::BufferUsages| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | extra,
+                mapped_at_creation: false,
+            })
+        };
+        let uniform = |label: &str, size: u64| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let heap_alloc = desc.allocator == AllocatorDesc::CpuHeap;
+        let dead_capacity = if heap_alloc && desc.deaths.gpu_decided {
+            // Deaths past this in one step wait a step (see heap_death.wgsl).
+            desc.capacity.min((desc.capacity / 8).max(4096))
+        } else {
+            0
+        };
+        let extra = if heap_alloc {
+            dead_capacity as u64 * 4
+        } else {
+            16 // free-list head: count, high water
+        };
+        let readback_size = COUNTERS + extra;
+        let copy_src = wgpu::BufferUsages::COPY_SRC;
+        let buf = Buffers {
+            state: [
+                storage("state A", state_size, copy_src),
+                storage("state B", state_size, copy_src),
+            ],
+            globals: uniform("globals", desc.globals.size as u64),
+            params: (desc.params_size > 0).then(|| uniform("params", desc.params_size as u64)),
+            spawn_slots: heap_alloc
+                .then(|| storage("spawn slots", capacity * 4, wgpu::BufferUsages::empty())),
+            counters: storage("counters", COUNTERS, copy_src),
+            dead_list: (dead_capacity > 0)
+                .then(|| storage("dead list", dead_capacity as u64 * 4, copy_src)),
+            free_list: (!heap_alloc).then(|| storage("free list", 16 + capacity * 4, copy_src)),
+            indirect: (!heap_alloc).then(|| storage("indirect", 16, wgpu::BufferUsages::INDIRECT)),
+            readback: (0..READBACK_RING)
+                .map(|i| {
+                    device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some(&format!("readback {i}")),
+                        size: readback_size,
+                        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                        mapped_at_creation: false,
+                    })
+                })
+                .collect(),
+            readback_size,
+            dead_capacity,
+            particles: None,
+        };
+        if let Some(fl) = &buf.free_list {
+            // Every slot free, lowest on top of the stack.
+            let mut init: Vec<u32> = vec![desc.capacity, 0, 0, 0];
+            init.extend((0..desc.capacity).rev());
+            gpu.queue.write_buffer(fl, 0, bytemuck::cast_slice(&init));
+        }
+        buf
+    }
+
+    /// The buffer that plays `r` when `current` is the state being read.
+    /// Resources the registry declares but this runtime does not create
+    /// (the renderer's camera, textures, the sort's buffers) are an error
+    /// naming the pass.
+    pub fn buffer(
+        &self,
+        r: Resource,
+        current: State,
+        pass: &str,
+    ) -> Result<&wgpu::Buffer, RuntimeError> {
+        let found = match r {
+            Resource::Globals => Some(&self.globals),
+            Resource::Params => self.params.as_ref(),
+            Resource::StateCurrent => Some(&self.state[current.index()]),
+            Resource::StateNext => Some(&self.state[current.other().index()]),
+            Resource::Counters => Some(&self.counters),
+            Resource::DeadList => self.dead_list.as_ref(),
+            Resource::SpawnSlots => self.spawn_slots.as_ref(),
+            Resource::FreeList => self.free_list.as_ref(),
+            Resource::Indirect => self.indirect.as_ref(),
+            Resource::Camera
+            | Resource::SortKeys
+            | Resource::SortOrder
+            | Resource::DepthMap(_)
+            | Resource::DepthSampler
+            | Resource::SpriteTexture
+            | Resource::SpriteSampler
+            | Resource::SplatAccum => None,
+        };
+        found.ok_or_else(|| RuntimeError::MissingResource {
+            pass: pass.to_string(),
+            resource: format!("{r:?}"),
+        })
+    }
+}

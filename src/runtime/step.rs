@@ -1,0 +1,148 @@
+//! The CPU's decisions for a step, apart from the GPU: which births, which
+//! slots and lifetimes, which slots the step frees, and what a readback
+//! reports. Pure Rust over the allocator; no wgpu here, so every decision
+//! is a function of the inputs and the readbacks collected at a fixed
+//! delay, never of GPU timing.
+
+use super::alloc::CpuHeap;
+use super::births::cpu_lifetime;
+use crate::codegen::desc::PipelineDesc;
+use crate::ir;
+
+/// What happened in one step, known once its readback has arrived.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StepStats {
+    pub step: u32,
+    /// Particles born.
+    pub spawned: u32,
+    /// Births refused because every slot was taken.
+    pub dropped: u32,
+    /// Particles that died during the step.
+    pub died: u32,
+    /// Live after the step.
+    pub live: u32,
+}
+
+/// This step's births, decided on the CPU.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Births {
+    /// Slots for the births, in birth order (CPU heap; empty otherwise).
+    pub spawn_slots: Vec<u32>,
+    /// Per emitter: its first birth index and how many it has.
+    pub starts: Vec<(u32, u32)>,
+    pub spawn_total: u32,
+    /// Births refused because the CPU heap was full.
+    pub dropped: u32,
+}
+
+/// The time of a step, for the CPU's lifetime evaluation.
+#[derive(Clone, Copy, Debug)]
+pub struct StepTime {
+    pub step: u32,
+    pub time: f32,
+    pub dt: f32,
+}
+
+/// Slots and lifetimes for `counts[e]` births per emitter. With the CPU
+/// heap, slots are the lowest free ones and lifetimes the CPU can compute
+/// schedule the slot's release; with the GPU free list the GPU picks slots.
+pub fn decide_births(
+    desc: &PipelineDesc,
+    fx: &ir::Effect,
+    heap: Option<&mut CpuHeap>,
+    counts: &[u32],
+    params: &[[f32; 4]],
+    t: StepTime,
+) -> Births {
+    let mut b = Births {
+        starts: Vec::with_capacity(counts.len()),
+        ..Default::default()
+    };
+    match heap {
+        Some(heap) => {
+            for (e, &n) in counts.iter().enumerate() {
+                let first = b.spawn_total;
+                for _ in 0..n {
+                    let Some(slot) = heap.allocate(t.step) else {
+                        b.dropped += 1;
+                        continue;
+                    };
+                    if desc.deaths.cpu_lifetimes {
+                        let life = cpu_lifetime(
+                            fx,
+                            e,
+                            params,
+                            desc.seed,
+                            t.step,
+                            b.spawn_total,
+                            t.time,
+                            t.dt,
+                        )
+                        .unwrap_or(f32::MAX);
+                        heap.schedule_death_at(slot, life, t.time);
+                    }
+                    b.spawn_slots.push(slot);
+                    b.spawn_total += 1;
+                }
+                b.starts.push((first, b.spawn_total - first));
+            }
+        }
+        None => {
+            for &n in counts {
+                b.starts.push((b.spawn_total, n));
+                b.spawn_total = b.spawn_total.saturating_add(n);
+            }
+        }
+    }
+    b
+}
+
+/// Slots the step's own passes free by age (CPU heap): this step's update
+/// kills these, so they are free for the next step's births, which run
+/// after it on the queue. Stateless effects die when evaluated at a time
+/// past their lifetime, so they are freed by that age (`time - birth`, f32).
+/// Returns how many died.
+pub fn free_after_step(desc: &PipelineDesc, heap: &mut CpuHeap, time_after: f64, dt: f32) -> u32 {
+    if desc.is_stateless() {
+        heap.free_expired_at(time_after as f32)
+    } else {
+        heap.age_and_free(dt)
+    }
+}
+
+/// Takes in a readback of step `step`: `words` are the counters (dead
+/// count, spawned, dropped, died), then the dead list (CPU heap) or the
+/// free list's head (count, high water). Updates `live` and the stats.
+pub fn apply_readback(
+    desc: &PipelineDesc,
+    heap: Option<&mut CpuHeap>,
+    dead_capacity: u32,
+    step: u32,
+    words: &[u32],
+    stats: &mut StepStats,
+    live: &mut u32,
+) {
+    let word = |i: usize| words.get(i).copied().unwrap_or(0);
+    match heap {
+        Some(heap) => {
+            let reported = word(0).min(dead_capacity) as usize;
+            let listed = words.get(4..4 + reported).unwrap_or(&[]);
+            for &slot in listed {
+                // A report about an older occupant of the slot is ignored.
+                if heap.report_death(slot, step) {
+                    stats.died += 1;
+                }
+            }
+            *live = (*live + stats.spawned).saturating_sub(stats.died);
+            stats.live = *live;
+        }
+        None => {
+            stats.spawned = word(1);
+            stats.dropped = word(2);
+            stats.died = word(3);
+            let free = word(4) as i32;
+            stats.live = desc.capacity - (free.max(0) as u32).min(desc.capacity);
+            *live = stats.live;
+        }
+    }
+}
