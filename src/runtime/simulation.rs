@@ -286,9 +286,13 @@ impl Simulation {
             .is_some_and(|f| f.step + READBACK_DELAY <= self.step)
     }
 
-    /// Takes in every readback that has arrived, oldest first, without
-    /// waiting; returns how many. Call it (or [`Self::try_step`], which
-    /// calls it) every frame.
+    /// Takes in the readbacks that have arrived and are due, oldest first,
+    /// without waiting; returns how many. A readback is due once the step
+    /// that decides with it is next (step `s` for the readback of step
+    /// `s - READBACK_DELAY`): taking one in earlier would free slots
+    /// earlier, and the decisions would depend on GPU timing. Call it (or
+    /// [`Self::try_step`], which calls it) every frame; the stats of the
+    /// last steps arrive with [`Self::finish`].
     pub fn poll_readbacks(&mut self) -> Result<usize, RuntimeError> {
         self.gpu
             .device
@@ -296,7 +300,11 @@ impl Simulation {
             .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
         self.gpu.check()?;
         let mut taken = 0;
-        while let Some(f) = self.in_flight.front() {
+        while let Some(f) = self
+            .in_flight
+            .front()
+            .filter(|f| f.step + READBACK_DELAY <= self.step)
+        {
             match f.mapped.state() {
                 MapState::Pending => break,
                 MapState::Failed => {

@@ -1,0 +1,77 @@
+//! WGSL text for each pass, written from the IR.
+//!
+//! Every line of node code is recorded in a [`Region`] naming the node that
+//! produced it, so a naga failure in generated code can name the node. All
+//! iteration is over arenas and vectors in IR order, so the same IR always
+//! gives the same bytes.
+
+//!
+//! The writer is split by concern: [`writer`] (the text, regions and the
+//! module's header: structs, bindings, entry-point heads), [`expr`]
+//! (expressions and value lets), [`particle`] (particle storage),
+//! [`ops`] (forces, `Set`, kill rules, integration), [`collide`]
+//! (colliders), and one file per pass under [`passes`].
+
+mod collide;
+mod expr;
+mod ops;
+mod particle;
+mod passes;
+mod writer;
+
+use std::ops::Range;
+
+use super::desc::FieldDesc;
+use crate::diag::Span;
+
+pub use expr::lit;
+pub(crate) use expr::{konst, konst3};
+pub use passes::{birth_module, evaluate_module, prepare_module, render_module, update_module};
+pub(crate) use writer::{CachedValue, Writer};
+
+/// Threads per workgroup of the per-particle passes. 256 rather than 64:
+/// on lavapipe 64 ran the fountain at half the speed at 2^20 particles
+/// (`snowdrift bench`), and 256 suits GPUs as well.
+pub const WORKGROUP: u32 = 256;
+
+/// The sprite shader's vertex and fragment entry points.
+pub const SPRITE_VS: &str = "sprite_vs";
+pub const SPRITE_FS: &str = "sprite_fs";
+
+/// Generated source of one pass and where each node's code is.
+#[derive(Clone, Debug)]
+pub struct Module {
+    pub pass: String,
+    pub entry_point: String,
+    pub source: String,
+    pub regions: Vec<Region>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Region {
+    pub range: Range<usize>,
+    pub node: String,
+    pub span: Span,
+}
+
+/// Which part of the step a simulation module runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Velocity and position operations in one pass.
+    Fused,
+    /// Forces and collisions (the paper's velocity pass).
+    Velocity,
+    /// Integration and death rules (the paper's position pass).
+    Position,
+}
+
+/// What the velocity lanes hold in a buffer a module reads or writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum VelLanes {
+    Velocity,
+    PreviousPosition,
+}
+
+pub fn particle_wgsl_name(f: &FieldDesc) -> String {
+    format!("a_{}", f.name)
+}

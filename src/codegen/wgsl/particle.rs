@@ -1,0 +1,106 @@
+//! Particle storage: the `Particle` struct of vec4 lanes, loading a slot into
+//! `a_*` locals and writing them back (Verlet's previous position and the
+//! stateless birth time converted on the way).
+
+use super::super::desc::AgeStorage;
+use super::super::layout::swizzle;
+use super::*;
+use crate::ir::AttrRole;
+
+impl Writer<'_> {
+    /// Locals `a_*` from the particle `p`.
+    pub(crate) fn load_particle(&mut self, vel: VelLanes, age: AgeStorage) {
+        let fields = self.layout.fields.clone();
+        for f in &fields {
+            let lane = format!("p.l{}", f.lane);
+            let read = if f.ty.width() == 4 {
+                lane
+            } else {
+                format!("{lane}.{}", swizzle(f.component, f.ty.width()))
+            };
+            let name = particle_wgsl_name(f);
+            match f.role {
+                AttrRole::Velocity if vel == VelLanes::PreviousPosition => self.line(format!(
+                    "var {name} = (a_position - {read}) / globals.dt_prev;"
+                )),
+                AttrRole::Age if age == AgeStorage::BirthTime => {
+                    self.line(format!("var {name} = globals.time - {read};"))
+                }
+                _ => self.line(format!("var {name} = {read};")),
+            }
+        }
+    }
+
+    /// `Particle(...)` from the locals.
+    pub(crate) fn particle_value(&self, vel: VelLanes, age: AgeStorage) -> String {
+        let mut lanes = Vec::new();
+        for lane in 0..self.layout.lanes {
+            let mut parts: Vec<(u32, String, usize)> = self
+                .layout
+                .fields
+                .iter()
+                .filter(|f| f.lane == lane)
+                .map(|f| {
+                    let name = particle_wgsl_name(f);
+                    let v = match f.role {
+                        AttrRole::Velocity if vel == VelLanes::PreviousPosition => {
+                            "a_position - a_velocity * globals.dt".to_string()
+                        }
+                        AttrRole::Age if age == AgeStorage::BirthTime => "globals.time".to_string(),
+                        _ => name,
+                    };
+                    (f.component, v, f.ty.width())
+                })
+                .collect();
+            parts.sort_by_key(|p| p.0);
+            if let [(0, v, 4)] = parts.as_slice() {
+                lanes.push(v.clone());
+                continue;
+            }
+            let mut args = Vec::new();
+            let mut at = 0;
+            for (c, v, w) in parts {
+                while at < c {
+                    args.push("0.0".to_string());
+                    at += 1;
+                }
+                args.push(v);
+                at += w as u32;
+            }
+            while at < 4 {
+                args.push("0.0".to_string());
+                at += 1;
+            }
+            lanes.push(format!("vec4<f32>({})", args.join(", ")));
+        }
+        format!("Particle({})", lanes.join(", "))
+    }
+
+    pub(crate) fn lifetime_lane(&self) -> String {
+        let f = self
+            .layout
+            .field(AttrRole::Lifetime)
+            .expect("lifetime is always stored");
+        format!("l{}.{}", f.lane, swizzle(f.component, 1))
+    }
+
+    pub(crate) fn particle_struct(&mut self) {
+        self.line("// One particle: vec4 lanes, as the paper's RGBA float textures.");
+        self.open("struct Particle {");
+        for lane in 0..self.layout.lanes {
+            let names: Vec<String> = self
+                .layout
+                .fields
+                .iter()
+                .filter(|f| f.lane == lane)
+                .map(|f| {
+                    let w = f.ty.width();
+                    format!("{}.{}", f.name, swizzle(f.component, w))
+                })
+                .collect();
+            self.line(format!("l{lane}: vec4<f32>, // {}", names.join(", ")));
+        }
+        self.close();
+        self.blank();
+    }
+}

@@ -1,0 +1,215 @@
+//! The birth pass: one invocation per newborn, each running its emitter.
+
+use super::super::*;
+use crate::codegen::blocks::Block;
+use crate::codegen::desc::{AgeStorage, ParticleLayout};
+use crate::codegen::registry::Resource;
+use crate::ir::{AttrRole, Effect, Emitter, Falloff, Integrator, Op, OpKind, SpawnShape};
+
+/// The birth pass: one invocation per newborn, each running its emitter.
+pub fn birth_module(fx: &Effect, layout: &ParticleLayout) -> Module {
+    let mut w = Writer::new(fx, layout);
+    let mut binds = vec![Resource::Globals, Resource::Params, Resource::StateNext];
+    match fx.allocator {
+        crate::ir::Allocator::CpuHeap => {
+            binds.push(Resource::SpawnSlots);
+            w.use_block(Block::HeapBirth);
+        }
+        crate::ir::Allocator::GpuFreeList => {
+            binds.extend([Resource::Counters, Resource::FreeList]);
+            w.use_block(Block::FreeListBirth);
+        }
+    }
+    w.use_block(Block::Random);
+    w.use_block(Block::Spawn);
+    w.header("birth");
+    w.particle_struct();
+    w.globals_struct();
+    w.params_struct();
+    w.alloc_structs(&binds);
+    w.bindings(&binds);
+    w.entry_point("birth", "index", "globals.spawn_total");
+    w.line("let target_slot = acquire_slot(index);");
+    w.line("if (target_slot == NO_SLOT) {");
+    w.line("    return;");
+    w.line("}");
+    w.line("let rng = stream_key(globals.seed, globals.step, index);");
+    let n = fx.emitters.len();
+    if n == 1 {
+        w.line("dst[target_slot] = spawn_0(rng);");
+    } else {
+        w.line("var particle: Particle;");
+        // Emitters own consecutive ranges of this step's births.
+        w.line("var emitter = 0u;");
+        for i in 1..n {
+            w.line(format!("if (index >= globals.emitters[{i}u].start) {{"));
+            w.line(format!("    emitter = {i}u;"));
+            w.line("}");
+        }
+        w.open("switch emitter {");
+        for i in 0..n {
+            if i + 1 == n {
+                w.line(format!("default: {{ particle = spawn_{i}(rng); }}"));
+            } else {
+                w.line(format!("case {i}u: {{ particle = spawn_{i}(rng); }}"));
+            }
+        }
+        w.close();
+        w.line("dst[target_slot] = particle;");
+    }
+    w.close();
+    w.blank();
+    for (i, e) in fx.emitters.iter().enumerate() {
+        w.emitter_fn(i, e);
+    }
+    w.finish("birth", "birth")
+}
+
+impl Writer<'_> {
+    pub(crate) fn emitter_fn(&mut self, i: usize, e: &Emitter) {
+        self.reset_values();
+        let start = self.out.len();
+        self.line(format!("// emitter `{}`", e.name.escape_default()));
+        self.open(format!("fn spawn_{i}(rng: u32) -> Particle {{"));
+        self.line(format!("let xf = globals.emitters[{i}u].transform;"));
+        // Shape samples use their own sites, far from the expressions' ones.
+        let r = |k: u32| format!("rand01(rng, {}u)", 0x10000 + k);
+        let sample = match &e.shape {
+            SpawnShape::Point { at } => format!("spawn_point({}, {}, {})", konst3(*at), r(0), r(1)),
+            SpawnShape::Sphere {
+                center,
+                radius,
+                surface,
+            } => format!(
+                "spawn_sphere({}, {}, {surface}, {}, {}, {})",
+                konst3(*center),
+                lit(*radius),
+                r(0),
+                r(1),
+                r(2)
+            ),
+            SpawnShape::Box { center, half } => format!(
+                "spawn_box({}, {}, {}, {}, {})",
+                konst3(*center),
+                konst3(*half),
+                r(0),
+                r(1),
+                r(2)
+            ),
+            SpawnShape::Disc {
+                center,
+                normal,
+                radius,
+            } => format!(
+                "spawn_disc({}, {}, {}, {}, {})",
+                konst3(*center),
+                konst3(*normal),
+                lit(*radius),
+                r(0),
+                r(1)
+            ),
+            SpawnShape::Cone {
+                apex,
+                axis,
+                angle,
+                radius,
+            } => format!(
+                "spawn_cone({}, {}, {}, {}, {}, {}, {}, {})",
+                konst3(*apex),
+                konst3(*axis),
+                lit(*angle),
+                lit(*radius),
+                r(0),
+                r(1),
+                r(2),
+                r(3)
+            ),
+        };
+        self.line(format!("let s = {sample};"));
+        self.line("let direction = normalize((xf * vec4<f32>(s.direction, 0.0)).xyz);");
+        let fields = self.layout.fields.clone();
+        for f in &fields {
+            let name = particle_wgsl_name(f);
+            let init = match f.role {
+                AttrRole::Position => "(xf * vec4<f32>(s.position, 1.0)).xyz".to_string(),
+                AttrRole::Lifetime => "3.4028235e38".to_string(),
+                AttrRole::RandomId => "f32(pcg(rng ^ 0x5bd1e995u) >> 8u)".to_string(),
+                _ => konst([0.0; 4], f.ty),
+            };
+            self.line(format!("var {name} = {init};"));
+        }
+        self.regions.push(Region {
+            range: start..self.out.len(),
+            node: e.name.clone(),
+            span: e.span,
+        });
+        for (attr, value) in &e.init {
+            let start = self.out.len();
+            self.ensure_values(&[*value]);
+            let v = self.expr(*value);
+            let name = self.attr_name(*attr);
+            self.line(format!("{name} = {v};"));
+            self.wrote(*attr);
+            self.regions.push(Region {
+                range: start..self.out.len(),
+                node: e.name.clone(),
+                span: e.span,
+            });
+        }
+        let lifetime = self.attr_role(AttrRole::Lifetime);
+        self.line("// A lifetime that is not positive would read as a dead slot.");
+        self.line(format!("{lifetime} = max({lifetime}, 1e-6);"));
+        let verlet = self.fx.integrator == Integrator::Verlet && !self.fx.is_stateless();
+        if verlet {
+            self.verlet_start();
+        }
+        let age = if self.fx.is_stateless() {
+            AgeStorage::BirthTime
+        } else {
+            AgeStorage::Age
+        };
+        if verlet {
+            // Taylor start: x_prev = x0 - v0 dt + a0 dt^2 / 2, so Verlet follows
+            // x0 + v0 t + a t^2 / 2 exactly under constant acceleration. The
+            // velocity lanes hold the previous position under Verlet.
+            let v = self.attr_role(AttrRole::Velocity);
+            self.line(format!(
+                "{v} = a_position - ({v} - 0.5 * accel * globals.dt) * globals.dt_prev;"
+            ));
+        }
+        let value = self.particle_value(VelLanes::Velocity, age);
+        self.line(format!("return {value};"));
+        self.close();
+        self.blank();
+    }
+
+    /// `accel`: the acceleration forces give a newborn, for the Verlet start.
+    pub(crate) fn verlet_start(&mut self) {
+        self.line("var accel = vec3<f32>(0.0);");
+        let ops: Vec<Op> = self
+            .fx
+            .velocity_ops()
+            .filter(|o| o.kind.is_acceleration())
+            .cloned()
+            .collect();
+        for op in &ops {
+            let roots = self.fx.op_exprs(op);
+            self.region(op, |w| {
+                if roots.iter().any(|r| w.fx.uses_random(*r)) {
+                    // Forces that draw random numbers start from zero instead.
+                    return;
+                }
+                w.ensure_values(&roots);
+                w.open("{");
+                if let OpKind::Attractor { falloff, .. } | OpKind::Vortex { falloff, .. } = &op.kind
+                    && *falloff != Falloff::Constant
+                {
+                    w.use_block(Block::Math);
+                }
+                let a = w.acceleration(op);
+                w.line(format!("accel += {a};"));
+                w.close();
+            });
+        }
+    }
+}

@@ -1,0 +1,47 @@
+//! One file per pass: each builds its module from the writer's parts.
+
+mod birth;
+mod evaluate;
+mod prepare;
+mod render;
+mod update;
+
+pub use birth::birth_module;
+pub use evaluate::evaluate_module;
+pub use prepare::prepare_module;
+pub use render::render_module;
+pub use update::update_module;
+
+use crate::codegen::blocks::Block;
+use crate::codegen::registry::Resource;
+use crate::ir::{Contact, Effect, OpKind};
+
+pub(crate) fn death_binds(fx: &Effect) -> Vec<Resource> {
+    let any_kill = fx.ops.iter().any(|o| {
+        o.kind.is_kill() || matches!(&o.kind, OpKind::Collide(c) if c.contact == Contact::Kill)
+    });
+    match fx.allocator {
+        crate::ir::Allocator::CpuHeap if fx.gpu_deaths => {
+            vec![Resource::Counters, Resource::DeadList]
+        }
+        crate::ir::Allocator::GpuFreeList if any_kill => {
+            vec![Resource::Counters, Resource::FreeList]
+        }
+        _ => vec![],
+    }
+}
+
+pub(crate) fn death_block(fx: &Effect) -> Option<Block> {
+    match fx.allocator {
+        crate::ir::Allocator::CpuHeap if fx.gpu_deaths => Some(Block::HeapDeath),
+        crate::ir::Allocator::GpuFreeList => Some(Block::FreeListDeath),
+        _ => None,
+    }
+}
+
+pub(crate) fn range_guard(fx: &Effect) -> &'static str {
+    match fx.allocator {
+        crate::ir::Allocator::CpuHeap => "globals.range",
+        crate::ir::Allocator::GpuFreeList => "globals.capacity",
+    }
+}

@@ -1,0 +1,28 @@
+//! The GPU free list's indirect-dispatch pass.
+
+use super::super::*;
+use crate::codegen::desc::ParticleLayout;
+use crate::codegen::registry::Resource;
+use crate::ir::Effect;
+
+/// The GPU free list's indirect-dispatch pass: covers slots up to the
+/// highest ever used.
+pub fn prepare_module(fx: &Effect, layout: &ParticleLayout) -> Module {
+    let mut w = Writer::new(fx, layout);
+    let binds = [Resource::FreeList, Resource::Indirect];
+    w.header("prepare");
+    w.alloc_structs(&binds);
+    w.bindings(&binds);
+    w.line(format!("const WORKGROUP: u32 = {WORKGROUP}u;"));
+    w.blank();
+    w.line("@compute @workgroup_size(1)");
+    w.open("fn prepare() {");
+    w.line("let n = atomicLoad(&free_list.high_water);");
+    w.line("let groups = (n + WORKGROUP - 1u) / WORKGROUP;");
+    w.line("let x = min(groups, 65535u);");
+    w.line("indirect.x = x;");
+    w.line("indirect.y = select(1u, (groups + 65534u) / 65535u, groups > 65535u);");
+    w.line("indirect.z = 1u;");
+    w.close();
+    w.finish("prepare", "prepare")
+}

@@ -1,0 +1,101 @@
+//! The sprite shader: camera-facing quads pulled from the particle buffer.
+
+use super::super::*;
+use crate::codegen::desc::{AgeStorage, ParticleLayout};
+use crate::codegen::registry::{self, Resource};
+use crate::ir::{Effect, Integrator, Statefulness};
+
+/// Sprites: one camera-facing quad per live particle, read straight from
+/// the particle buffer (the paper's "vertex texture" path). Stateless
+/// effects evaluate their closed form here, as the paper's vertex program.
+pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+    let render = fx.render.as_ref()?;
+    let mut w = Writer::new(fx, layout);
+    w.header("render");
+    w.particle_struct();
+    w.globals_struct();
+    w.params_struct();
+    w.line("// Set by the app each frame; right/up span the sprite plane.");
+    w.open("struct Camera {");
+    w.line("view_proj: mat4x4<f32>,");
+    w.line("right: vec4<f32>,");
+    w.line("up: vec4<f32>,");
+    w.close();
+    w.blank();
+    w.open("struct VertexOut {");
+    w.line("@builtin(position) clip: vec4<f32>,");
+    w.line("@location(0) uv: vec2<f32>,");
+    w.line("@location(1) color: vec4<f32>,");
+    w.close();
+    w.blank();
+    w.bindings(&[Resource::Globals, Resource::Params, Resource::StateCurrent]);
+    w.line(registry::declaration(Resource::Camera));
+    w.blank();
+    w.line("@vertex");
+    w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) slot: u32) -> VertexOut {{"));
+    w.line("var out: VertexOut;");
+    w.line("let p = src[slot];");
+    let lane = w.lifetime_lane();
+    w.open(format!("if (!(p.{lane} > 0.0)) {{"));
+    w.line("// Dead: a point outside the clip volume, so nothing is drawn.");
+    w.line("out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);");
+    w.line("return out;");
+    w.close();
+    let stateless = fx.is_stateless();
+    let age = if stateless {
+        AgeStorage::BirthTime
+    } else {
+        AgeStorage::Age
+    };
+    let vel = if fx.integrator == Integrator::Verlet && !stateless {
+        VelLanes::PreviousPosition
+    } else {
+        VelLanes::Velocity
+    };
+    w.load_particle(vel, age);
+    if let Statefulness::Stateless(form) = &fx.statefulness {
+        w.closed_form(form);
+        if fx.has_kill_age() {
+            w.open("if (a_age > a_lifetime) {");
+            w.line("out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);");
+            w.line("return out;");
+            w.close();
+        }
+    }
+    let start = w.out.len();
+    w.ensure_values(&[render.size, render.color]);
+    let size = w.expr(render.size);
+    let color = w.expr(render.color);
+    w.line(format!("let size = {size};"));
+    w.line(format!("let color = {color};"));
+    w.regions.push(Region {
+        range: start..w.out.len(),
+        node: "render".into(),
+        span: fx.exprs[render.size].span,
+    });
+    w.line("// Two triangles: corners (-1,-1) (1,-1) (-1,1) / (-1,1) (1,-1) (1,1).");
+    w.line("let corner_index = array<u32, 6>(0u, 1u, 2u, 2u, 1u, 3u)[vertex % 6u];");
+    w.line("let corner = vec2<f32>(f32(corner_index & 1u), f32(corner_index >> 1u)) * 2.0 - 1.0;");
+    w.line(
+        "let world = a_position + (camera.right.xyz * corner.x + camera.up.xyz * corner.y) * size;",
+    );
+    w.line("out.clip = camera.view_proj * vec4<f32>(world, 1.0);");
+    w.line("out.uv = corner;");
+    w.line("out.color = color;");
+    w.line("return out;");
+    w.close();
+    w.blank();
+    w.line("@fragment");
+    w.open(format!(
+        "fn {SPRITE_FS}(in: VertexOut) -> @location(0) vec4<f32> {{"
+    ));
+    w.line("let r2 = dot(in.uv, in.uv);");
+    w.open("if (r2 > 1.0) {");
+    w.line("discard;");
+    w.close();
+    w.line("// A soft round sprite: alpha falls to zero at the rim.");
+    w.line("let a = in.color.a * (1.0 - r2);");
+    w.line("return vec4<f32>(in.color.rgb * a, a);");
+    w.close();
+    Some(w.finish("render", SPRITE_VS))
+}

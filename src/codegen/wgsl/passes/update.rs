@@ -1,0 +1,79 @@
+//! The simulation pass: fused, or one half of the split layout.
+
+use super::super::*;
+use super::*;
+use crate::codegen::blocks::Block;
+use crate::codegen::desc::{AgeStorage, ParticleLayout};
+use crate::codegen::registry::Resource;
+use crate::ir::{AttrRole, Contact, Effect, Integrator, OpKind};
+
+/// The simulation pass (or one half of it, for the split layout).
+pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Module {
+    let (pass, entry) = match phase {
+        Phase::Fused => ("update", "update"),
+        Phase::Velocity => ("velocity", "velocity"),
+        Phase::Position => ("position", "position"),
+    };
+    let mut w = Writer::new(fx, layout);
+    let mut binds = vec![
+        Resource::Globals,
+        Resource::Params,
+        Resource::StateCurrent,
+        Resource::StateNext,
+    ];
+    let kills_here = phase != Phase::Velocity
+        || fx
+            .ops
+            .iter()
+            .any(|o| matches!(&o.kind, OpKind::Collide(c) if c.contact == Contact::Kill));
+    if kills_here {
+        binds.extend(death_binds(fx));
+    }
+    w.header(pass);
+    w.particle_struct();
+    w.globals_struct();
+    w.params_struct();
+    w.alloc_structs(&binds);
+    w.bindings(&binds);
+    if kills_here
+        && let Some(b) = death_block(fx)
+        && binds.contains(&Resource::Counters)
+    {
+        w.use_block(b);
+    }
+    w.entry_point(entry, "slot", range_guard(fx));
+    w.skip_dead();
+    let verlet = fx.integrator == Integrator::Verlet;
+    let (vel_in, vel_out) = match (phase, verlet) {
+        (_, false) => (VelLanes::Velocity, VelLanes::Velocity),
+        (Phase::Fused, true) => (VelLanes::PreviousPosition, VelLanes::PreviousPosition),
+        (Phase::Velocity, true) => (VelLanes::PreviousPosition, VelLanes::Velocity),
+        (Phase::Position, true) => (VelLanes::Velocity, VelLanes::PreviousPosition),
+    };
+    w.load_particle(vel_in, AgeStorage::Age);
+    if fx
+        .ops
+        .iter()
+        .flat_map(|o| fx.op_exprs(o))
+        .any(|h| fx.uses_random(h))
+    {
+        w.use_block(Block::Random);
+        let id = w.attr_role(AttrRole::RandomId);
+        w.line(format!(
+            "let rng = stream_key(globals.seed, globals.step, u32({id}));"
+        ));
+    }
+    if phase != Phase::Position {
+        w.velocity_phase();
+    }
+    if phase != Phase::Velocity {
+        w.integrate();
+        for op in fx.kill_ops() {
+            w.kill_op(op);
+        }
+    }
+    let value = w.particle_value(vel_out, AgeStorage::Age);
+    w.line(format!("dst[slot] = {value};"));
+    w.close();
+    w.finish(pass, entry)
+}
