@@ -15,6 +15,8 @@ use crate::runtime::{Gpu, RuntimeError, Simulation};
 use crate::{Overrides, SourceFile, compile_with, effect};
 
 const HANDWRITTEN: &str = include_str!("../benches/fountain_handwritten.wgsl");
+/// The effect the hand-written kernel mirrors.
+const REFERENCE: &str = include_str!("../pipelines/fountain.ron");
 
 /// One row of the throughput table.
 #[derive(Clone, Debug)]
@@ -47,9 +49,41 @@ fn fountain(file: &SourceFile, overrides: &Overrides) -> Result<crate::Compiled,
         .map_err(|d| crate::diag::render_all(&d, file))
 }
 
-fn median(mut v: Vec<Duration>) -> Duration {
+/// The median of at least one duration.
+fn median(mut v: Vec<Duration>) -> Result<Duration, String> {
     v.sort();
-    v[v.len() / 2]
+    v.get(v.len() / 2)
+        .copied()
+        .ok_or_else(|| "no batches were timed".to_string())
+}
+
+/// The update pass's WGSL without its first line (which names the effect).
+fn update_body(c: &crate::Compiled) -> Option<&str> {
+    let wgsl = &c.pass("update")?.wgsl;
+    Some(wgsl.split_once('\n').map_or("", |(_, rest)| rest))
+}
+
+/// Refuses an effect whose update is not the one the hand-written kernel
+/// mirrors (`pipelines/fountain.ron`'s): the comparison would not be of
+/// equal work.
+fn check_mirrors_fountain(compiled: &crate::Compiled, capacity: u32) -> Result<(), String> {
+    let reference = SourceFile::new("pipelines/fountain.ron", REFERENCE);
+    let reference = fountain(
+        &reference,
+        &Overrides {
+            capacity: Some(capacity),
+            ..Default::default()
+        },
+    )?;
+    match (update_body(compiled), update_body(&reference)) {
+        (Some(a), Some(b)) if a == b => Ok(()),
+        _ => Err(format!(
+            "the hand-written kernel mirrors pipelines/fountain.ron, and effect `{}` has another \
+             update pass, so the comparison would not be of equal work; run the throughput table \
+             on pipelines/fountain.ron (or a file whose update is the same)",
+            compiled.desc.effect
+        )),
+    }
 }
 
 /// Throughput at each size; `steps` updates per timed batch.
@@ -61,6 +95,9 @@ pub fn throughput(
     batches: u32,
 ) -> Result<Vec<Throughput>, String> {
     let e = |e: RuntimeError| e.to_string();
+    if batches == 0 || steps == 0 {
+        return Err("the throughput table needs at least one batch of at least one step".into());
+    }
     let mut rows = Vec::new();
     for &n in sizes {
         let compiled = fountain(
@@ -70,6 +107,7 @@ pub fn throughput(
                 ..Default::default()
             },
         )?;
+        check_mirrors_fountain(&compiled, n)?;
         let dt = compiled.desc.time_step;
         let stride = compiled.desc.particle.stride as u64;
         let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
@@ -90,9 +128,9 @@ pub fn throughput(
             hand_times.push(hand.time(gpu, n, dt, steps)?);
             copy_times.push(hand.time_copy(gpu, steps)?);
         }
-        let generated = median(gen_times);
-        let hand_time = median(hand_times);
-        let copy_time = median(copy_times);
+        let generated = median(gen_times)?;
+        let hand_time = median(hand_times)?;
+        let copy_time = median(copy_times)?;
         let rate = |d: Duration| n as f64 * steps as f64 / d.as_secs_f64();
         rows.push(Throughput {
             particles: n,
@@ -116,6 +154,9 @@ pub fn allocators(
     frames: u32,
 ) -> Result<Vec<FrameCost>, String> {
     let e = |e: RuntimeError| e.to_string();
+    if frames == 0 {
+        return Err("the allocator comparison needs at least one frame".into());
+    }
     let mut rows = Vec::new();
     for (name, alloc) in [
         ("CpuHeap", effect::Allocator::CpuHeap),

@@ -9,17 +9,18 @@ pub struct BenchArgs {
     /// The fountain effect the hand-written kernel mirrors.
     #[arg(long, default_value = "pipelines/fountain.ron")]
     file: PathBuf,
-    /// Particle counts as powers of two.
-    #[arg(long, value_delimiter = ',', default_values_t = [16, 18, 20])]
+    /// Particle counts as powers of two (each 0 to 30).
+    #[arg(long, value_delimiter = ',', default_values_t = [16, 18, 20],
+          value_parser = clap::value_parser!(u32).range(0..=30))]
     sizes: Vec<u32>,
-    /// Updates per timed batch.
-    #[arg(long, default_value_t = 20)]
+    /// Updates per timed batch (at least 1).
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..))]
     steps: u32,
-    /// Batches per measurement, interleaved (the median is reported).
-    #[arg(long, default_value_t = 9)]
+    /// Batches per measurement, interleaved (the median is reported; at least 1).
+    #[arg(long, default_value_t = 9, value_parser = clap::value_parser!(u32).range(1..))]
     batches: u32,
-    /// Capacity for the allocator comparison.
-    #[arg(long, default_value_t = 1 << 20)]
+    /// Capacity for the allocator comparison (at least 1).
+    #[arg(long, default_value_t = 1 << 20, value_parser = clap::value_parser!(u32).range(1..))]
     alloc_capacity: u32,
     /// Births per second for the allocator comparison.
     #[arg(long, default_value_t = 240000.0)]
@@ -43,7 +44,14 @@ fn run_inner(args: &BenchArgs) -> Result<(), String> {
         .map_err(|e| format!("cannot read the file: {e}"))?;
     let gpu = Gpu::headless(args.backend).map_err(|e| e.to_string())?;
     println!("adapter: {}", gpu.adapter_name());
-    let sizes: Vec<u32> = args.sizes.iter().map(|log2| 1u32 << log2).collect();
+    let sizes = args
+        .sizes
+        .iter()
+        .map(|&log2| {
+            1u32.checked_shl(log2)
+                .ok_or_else(|| format!("--sizes {log2}: 2^{log2} particles do not fit in 32 bits"))
+        })
+        .collect::<Result<Vec<u32>, String>>()?;
     let rows = snowdrift::bench::throughput(&gpu, &file, &sizes, args.steps, args.batches)?;
     if let Some(r) = rows.first() {
         println!(

@@ -62,10 +62,6 @@ impl CpuHeap {
         }
     }
 
-    pub fn capacity(&self) -> u32 {
-        self.capacity
-    }
-
     /// Slots the CPU believes occupied (GPU deaths not yet reported count).
     pub fn live(&self) -> u32 {
         self.live
