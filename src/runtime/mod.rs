@@ -25,6 +25,7 @@
 
 pub mod alloc;
 pub mod births;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod blocking;
 pub mod device;
 pub mod executor;

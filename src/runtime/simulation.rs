@@ -280,10 +280,9 @@ impl Simulation {
     /// Whether the readback the next step decides with has been taken in
     /// (the one of step `steps() - READBACK_DELAY`).
     pub fn ready_to_step(&self) -> bool {
-        !self
-            .in_flight
+        self.in_flight
             .front()
-            .is_some_and(|f| f.step + READBACK_DELAY <= self.step)
+            .is_none_or(|f| f.step + READBACK_DELAY > self.step)
     }
 
     /// Takes in the readbacks that have arrived and are due, oldest first,

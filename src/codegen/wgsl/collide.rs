@@ -6,6 +6,7 @@ use super::*;
 use crate::ir::{AttrRole, Collide, Contact, Shape};
 
 impl Writer<'_> {
+    /// Signed distance and normal of a shape at `p` (world space).
     pub(crate) fn sdf(&mut self, shape: &Shape, p: &str) -> String {
         self.use_block(Block::Shapes);
         let hit = match shape {

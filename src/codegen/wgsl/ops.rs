@@ -183,8 +183,6 @@ impl Writer<'_> {
         }
     }
 
-    /// Signed distance and normal of a shape at `p` (world space).
-
     /// Marks the particle dead and leaves the pass. `known` deaths (by age,
     /// with lifetimes the CPU computed) need no report.
     pub(crate) fn kill_now(&mut self, known: bool) {
