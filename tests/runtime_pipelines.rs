@@ -7,6 +7,7 @@ mod common;
 
 use common::{gpu, sim};
 use snowdrift::codegen::desc::{PassKind, PassRole};
+use snowdrift::runtime::schedule::READBACK_DELAY;
 use snowdrift::{Compiled, SourceFile};
 
 fn shipped(name: &str) -> Compiled {
@@ -60,6 +61,16 @@ fn try_step_makes_the_same_decisions_as_step() {
         while !polled.try_step(dt).expect("try_step") {
             refused += 1;
             std::thread::yield_now();
+        }
+        // Readbacks are taken in exactly when due, never earlier: after
+        // step s, those of steps 0..s - READBACK_DELAY.
+        for s in [&blocking, &polled] {
+            assert_eq!(
+                s.stats().len() as u32,
+                s.steps().saturating_sub(READBACK_DELAY),
+                "after {} steps",
+                s.steps()
+            );
         }
     }
     assert_eq!(polled.steps(), 40);

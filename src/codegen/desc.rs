@@ -67,7 +67,7 @@ pub enum AllocatorDesc {
     GpuFreeList,
 }
 
-/// Particle storage: an array of structs of `lanes` vec4<f32> each.
+/// Particle storage: an array of structs of `lanes` `vec4<f32>` each.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct ParticleLayout {
     pub lanes: u32,

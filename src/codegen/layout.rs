@@ -1,6 +1,6 @@
 //! Where each attribute lives in a particle's storage.
 //!
-//! A particle is an array of vec4<f32> "lanes", like the paper's RGBA float
+//! A particle is an array of `vec4<f32>` "lanes", like the paper's RGBA float
 //! textures: lane 0 is position.xyz + age, lane 1 is velocity.xyz (or the
 //! previous position, for Verlet) + lifetime. Other attributes are packed
 //! into further lanes, largest first, each into the first lane with room,

@@ -4,12 +4,25 @@
 //! effects get a birth pass and an evaluation pass and no simulation at all;
 //! stateful ones get birth and either one fused update pass or the paper's
 //! separate velocity and position passes; the GPU free list adds a one-thread
-//! `prepare` pass for its indirect dispatch.
+//! `prepare` pass for its indirect dispatch; an effect that renders gets
+//! the sprite shader. Each pass is described by its role ([`PassRole`]) and
+//! kind ([`PassKind`]: a compute dispatch, or a render pipeline's state),
+//! so the runtime finds passes by role, never by position.
+//!
+//! - [`registry`]: the one table of resources a module may bind (role,
+//!   WGSL name and declaration, group and binding).
+//! - [`wgsl`]: the writer, one module per pass.
+//! - [`validate`]: naga parse and validation; bindings and their kinds,
+//!   workgroup sizes and struct layouts read back.
+//! - [`desc`]: the pass description the runtime consumes.
+//! - [`layout`], [`blocks`], [`targets`]: particle lanes, `shaders/`
+//!   building blocks, other shading languages.
 //!
 //! Invariants: codegen never touches wgpu; every module is validated by naga
 //! before it leaves this module, and all failing modules are reported at
-//! once; bindings, workgroup sizes and uniform offsets in the description
-//! come from naga's view of the module.
+//! once; bindings (with their kinds), workgroup sizes and uniform offsets in
+//! the description come from naga's view of the module, and a global the
+//! registry does not know is an internal error.
 
 pub mod blocks;
 pub mod desc;

@@ -20,8 +20,11 @@
 //!
 //! Invariants: the runtime never parses RON and never writes WGSL; every
 //! shader it hands to wgpu is a module naga validated in [`crate::codegen`];
-//! buffer layouts, bindings and workgroup sizes come from the pass
-//! description, never from constants here.
+//! buffer layouts, bindings (with their kinds) and workgroup sizes come
+//! from the pass description, never from constants here; passes are found
+//! by role. The core never waits for the GPU (only [`blocking`] does), and
+//! decisions never depend on GPU timing: a step decides with the readback
+//! of the step `READBACK_DELAY` before it, taken in exactly then.
 
 pub mod alloc;
 pub mod births;

@@ -4,13 +4,12 @@
 //! produced it, so a naga failure in generated code can name the node. All
 //! iteration is over arenas and vectors in IR order, so the same IR always
 //! gives the same bytes.
-
 //!
-//! The writer is split by concern: [`writer`] (the text, regions and the
-//! module's header: structs, bindings, entry-point heads), [`expr`]
-//! (expressions and value lets), [`particle`] (particle storage),
-//! [`ops`] (forces, `Set`, kill rules, integration), [`collide`]
-//! (colliders), and one file per pass under [`passes`].
+//! The writer is split by concern: `writer` (the text, regions and the
+//! module's header: structs, bindings, entry-point heads), `expr`
+//! (expressions and value lets), `particle` (particle storage),
+//! `ops` (forces, `Set`, kill rules, integration), `collide`
+//! (colliders), and one file per pass under `passes`.
 
 mod collide;
 mod expr;
