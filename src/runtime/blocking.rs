@@ -79,8 +79,8 @@ impl Simulation {
         if self.try_step(dt)? {
             Ok(())
         } else {
-            Err(RuntimeError::Gpu(
-                "internal error: a step was refused after its readback arrived".into(),
+            Err(RuntimeError::Internal(
+                "a step was refused after its readback arrived".into(),
             ))
         }
     }

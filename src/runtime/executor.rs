@@ -100,8 +100,8 @@ impl Simulation {
         current: State,
     ) -> Result<(), RuntimeError> {
         let Some(p) = self.passes.get(index) else {
-            return Err(RuntimeError::Gpu(format!(
-                "internal error: the plan names step pass {index}, which does not exist"
+            return Err(RuntimeError::Internal(format!(
+                "the plan names step pass {index}, which does not exist"
             )));
         };
         pass.set_pipeline(&p.pipeline);

@@ -73,6 +73,9 @@ pub enum RuntimeError {
     BadStep(f32),
     #[error("GPU error: {0}")]
     Gpu(String),
+    /// A bug in snowdrift: the description and the runtime disagree.
+    #[error("internal error: {0} (this is a bug in snowdrift; please report it)")]
+    Internal(String),
     #[error(
         "internal error: pass `{pass}` binds {resource}, which this runtime does not create yet"
     )]

@@ -191,8 +191,8 @@ pub fn compute_pass(
         ..
     } = &d.kind
     else {
-        return Err(RuntimeError::Gpu(format!(
-            "internal error: pass `{}` is not a compute pass",
+        return Err(RuntimeError::Internal(format!(
+            "pass `{}` is not a compute pass",
             d.name
         )));
     };
@@ -210,8 +210,8 @@ pub fn compute_pass(
             cache: None,
         });
     let Some(group0) = layouts.first() else {
-        return Err(RuntimeError::Gpu(format!(
-            "internal error: compute pass `{}` binds nothing",
+        return Err(RuntimeError::Internal(format!(
+            "compute pass `{}` binds nothing",
             d.name
         )));
     };
@@ -259,8 +259,8 @@ pub fn render_pipeline(
 ) -> Result<RenderPipeline, RuntimeError> {
     let d = &pass.desc;
     let PassKind::Render(state) = &d.kind else {
-        return Err(RuntimeError::Gpu(format!(
-            "internal error: pass `{}` is not a render pass",
+        return Err(RuntimeError::Internal(format!(
+            "pass `{}` is not a render pass",
             d.name
         )));
     };

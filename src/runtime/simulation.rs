@@ -68,9 +68,9 @@ impl Simulation {
         check_limits(gpu, desc)?;
         let buf = Buffers::new(gpu, desc);
         let compiled_pass = |name: &str| -> Result<&CompiledPass, RuntimeError> {
-            compiled.pass(name).ok_or_else(|| {
-                RuntimeError::Gpu(format!("internal error: pass `{name}` is not compiled"))
-            })
+            compiled
+                .pass(name)
+                .ok_or_else(|| RuntimeError::Internal(format!("pass `{name}` is not compiled")))
         };
         let passes = desc
             .passes
@@ -188,8 +188,9 @@ impl Simulation {
     }
 
     /// Group 0 of the render pass over this simulation's buffers, bound to
-    /// the state the last step wrote. Group 1 (the camera) is the
-    /// renderer's own.
+    /// the state the last step wrote: make it again after a step that
+    /// swapped the buffers ([`FrameState::current`] changed). Group 1 (the
+    /// camera) is the renderer's own.
     pub fn render_bind_group(
         &self,
         pipeline: &RenderPipeline,
