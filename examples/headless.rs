@@ -5,8 +5,12 @@
 //! `cargo run --example headless [EFFECT.ron]`
 //!
 //! An app with its own renderer would create the `Gpu` from its device
-//! (`Gpu::from_device(device, queue)`) and bind `sim.state_buffer()` in its
-//! own pass instead of reading particles back.
+//! (`Gpu::from_device(device, queue)`), build the sprite pipeline for its
+//! target with `sim.render_pipeline(color_format, depth_format)` and bind
+//! `sim.render_bind_group(..)` (or `sim.state_buffer()` in a pipeline of
+//! its own) instead of reading particles back. An app that must never
+//! block (a browser) calls `sim.try_step(dt)` each frame instead of
+//! `sim.step(dt)`, which waits when a readback is late.
 
 use std::process::ExitCode;
 
