@@ -3,7 +3,7 @@
 
 use super::super::blocks::Block;
 use super::*;
-use crate::ir::{Attribute, Builtin, Effect, Expr, ExprKind, Func, Handle, Ty, UnOp, ValueNode};
+use crate::ir::{Builtin, Expr, ExprKind, Func, Handle, Ty, UnOp};
 
 impl Writer<'_> {
     pub(crate) fn expr(&mut self, h: Handle<Expr>) -> String {
@@ -42,17 +42,17 @@ impl Writer<'_> {
                     Func::Mod => {
                         self.use_block(Block::Math);
                         self.math.insert(ty);
-                        format!("mod_{}({joined})", ty.name())
+                        format!("{}{}({joined})", f.wgsl_name(), ty.name())
                     }
                     Func::Noise => {
                         self.use_block(Block::Noise);
-                        format!("value_noise({joined})")
+                        format!("{}({joined})", f.wgsl_name())
                     }
                     Func::Curl => {
                         self.use_block(Block::Noise);
-                        format!("curl_noise({joined})")
+                        format!("{}({joined})", f.wgsl_name())
                     }
-                    _ => format!("{}({joined})", wgsl_func(f)),
+                    _ => format!("{}({joined})", f.wgsl_name()),
                 }
             }
             ExprKind::Swizzle(a, comps) => {
@@ -84,12 +84,9 @@ impl Writer<'_> {
 
     /// Writes `let`s for the value nodes `roots` read that are missing or stale.
     pub(crate) fn ensure_values(&mut self, roots: &[Handle<Expr>]) {
-        let mut order = Vec::new();
-        for r in roots {
-            self.value_deps(*r, &mut order);
-        }
+        let order = self.fx.value_order(roots);
         for v in order {
-            let reads = self.value_reads(v);
+            let reads = self.fx.value_reads(v).to_vec();
             let fresh = self.values.get(&v).is_some_and(|c| {
                 c.versions
                     .iter()
@@ -120,66 +117,6 @@ impl Writer<'_> {
                 .collect();
             self.values.insert(v, CachedValue { name, versions });
         }
-    }
-
-    /// Value nodes reachable from `root`, dependencies first, each once.
-    pub(crate) fn value_deps(&self, root: Handle<Expr>, order: &mut Vec<Handle<ValueNode>>) {
-        let mut direct = Vec::new();
-        collect_direct_values(self.fx, root, &mut direct);
-        for v in direct {
-            if order.contains(&v) {
-                continue;
-            }
-            self.value_deps(self.fx.values[v].expr, order);
-            if !order.contains(&v) {
-                order.push(v);
-            }
-        }
-    }
-
-    pub(crate) fn value_reads(&self, v: Handle<ValueNode>) -> Vec<Handle<Attribute>> {
-        let mut reads = Vec::new();
-        self.fx.visit(self.fx.values[v].expr, &mut |e| {
-            if let ExprKind::Attr(a) = e.kind
-                && !reads.contains(&a)
-            {
-                reads.push(a);
-            }
-        });
-        reads
-    }
-}
-
-pub(crate) fn collect_direct_values(
-    fx: &Effect,
-    root: Handle<Expr>,
-    out: &mut Vec<Handle<ValueNode>>,
-) {
-    // Like `Effect::visit`, but stops at value nodes (their insides are
-    // handled by `value_deps`).
-    let e = &fx.exprs[root];
-    match &e.kind {
-        ExprKind::Value(v) if !out.contains(v) => out.push(*v),
-        ExprKind::Unary(_, a) | ExprKind::Swizzle(a, _) => collect_direct_values(fx, *a, out),
-        ExprKind::Binary(_, a, b) => {
-            collect_direct_values(fx, *a, out);
-            collect_direct_values(fx, *b, out);
-        }
-        ExprKind::Call(_, args) | ExprKind::Construct(args) => {
-            for a in args {
-                collect_direct_values(fx, *a, out);
-            }
-        }
-        ExprKind::Select {
-            cond,
-            accept,
-            reject,
-        } => {
-            collect_direct_values(fx, *cond, out);
-            collect_direct_values(fx, *accept, out);
-            collect_direct_values(fx, *reject, out);
-        }
-        _ => {}
     }
 }
 
@@ -212,48 +149,6 @@ pub(crate) fn konst(c: [f32; 4], ty: Ty) -> String {
                 format!("{}({})", ty.wgsl(), parts.join(", "))
             }
         }
-    }
-}
-
-pub(crate) fn wgsl_func(f: Func) -> &'static str {
-    match f {
-        Func::Abs => "abs",
-        Func::Sign => "sign",
-        Func::Floor => "floor",
-        Func::Ceil => "ceil",
-        Func::Fract => "fract",
-        Func::Round => "round",
-        Func::Sqrt => "sqrt",
-        Func::InverseSqrt => "inverseSqrt",
-        Func::Exp => "exp",
-        Func::Exp2 => "exp2",
-        Func::Log => "log",
-        Func::Log2 => "log2",
-        Func::Sin => "sin",
-        Func::Cos => "cos",
-        Func::Tan => "tan",
-        Func::Asin => "asin",
-        Func::Acos => "acos",
-        Func::Atan => "atan",
-        Func::Sinh => "sinh",
-        Func::Cosh => "cosh",
-        Func::Tanh => "tanh",
-        Func::Saturate => "saturate",
-        Func::Normalize => "normalize",
-        Func::Min => "min",
-        Func::Max => "max",
-        Func::Pow => "pow",
-        Func::Step => "step",
-        Func::Atan2 => "atan2",
-        Func::Clamp => "clamp",
-        Func::Mix => "mix",
-        Func::Smoothstep => "smoothstep",
-        Func::Length => "length",
-        Func::Distance => "distance",
-        Func::Dot => "dot",
-        Func::Cross => "cross",
-        Func::Reflect => "reflect",
-        Func::Mod | Func::Noise | Func::Curl => unreachable!("written through helpers"),
     }
 }
 
