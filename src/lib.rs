@@ -24,6 +24,7 @@ pub mod effect;
 pub mod io;
 pub mod ir;
 pub mod runtime;
+pub mod sort;
 
 pub use codegen::Compiled;
 pub use diag::{Diagnostic, SourceFile};
