@@ -14,6 +14,7 @@
 pub mod blocks;
 pub mod desc;
 pub mod layout;
+pub mod sort;
 pub mod targets;
 pub mod validate;
 pub mod wgsl;

@@ -19,6 +19,7 @@ pub mod device;
 pub mod particles;
 pub mod schedule;
 pub mod simulation;
+pub mod sort;
 
 pub use device::{Backend, Gpu};
 pub use particles::Particles;
