@@ -48,15 +48,18 @@ fn sort_key(f: f32, descending: bool) -> u32 {
 }
 
 // Thread t's pair in pass (p, k): (lower, upper, 1), or (_, _, 0) when the
-// pair would leave its block of 2p.
+// pair would leave its block of 2p. p and k are powers of two, so the
+// divisions are shifts (lavapipe has no vector integer division).
 fn pair_of(p: u32, k: u32, t: u32) -> vec3<u32> {
+    let lk = countTrailingZeros(k);
     if k == p {
-        let x = (t / p) * 2u * p + t % p;
+        let x = ((t >> lk) << (lk + 1u)) | (t & (k - 1u));
         return vec3<u32>(x, x + p, 1u);
     }
-    let x = (t / k) * 2u * k + k + t % k;
+    let x = (((t >> lk) << (lk + 1u)) | k) | (t & (k - 1u));
     let y = x + k;
-    return vec3<u32>(x, y, select(0u, 1u, x / (2u * p) == y / (2u * p)));
+    let block = countTrailingZeros(p) + 1u;
+    return vec3<u32>(x, y, select(0u, 1u, (x >> block) == (y >> block)));
 }
 
 // One pass over the whole network, one thread per pair.
@@ -92,7 +95,7 @@ fn sort_local(
 ) {
     let l = min(sp.n, LOCAL);
     let s = sp.stride;
-    let base = (wg.x / s) * l * s + wg.x % s;
+    let base = (wg.x / s) * l * s + (wg.x & (s - 1u));
     for (var m = li; m < l; m += THREADS) {
         local_keys[m] = keys[base + s * m];
         local_order[m] = order[base + s * m];

@@ -8,8 +8,14 @@ use snowdrift::runtime::sort::GpuSort;
 use snowdrift::sort::fuse::run_dispatch;
 use snowdrift::sort::{Cursor, DEAD, Mode, padded, sort_pairs, sortedness};
 
+/// Fused dispatches unless `fuse` is false (the default on lavapipe).
+fn new_sort_with(capacity: u32, fuse: bool) -> GpuSort {
+    GpuSort::with_fusion(gpu(), capacity, fuse)
+        .unwrap_or_else(|e| panic!("GpuSort::new({capacity}): {e}"))
+}
+
 fn new_sort(capacity: u32) -> GpuSort {
-    GpuSort::new(gpu(), capacity).unwrap_or_else(|e| panic!("GpuSort::new({capacity}): {e}"))
+    new_sort_with(capacity, true)
 }
 
 /// Keys for `range` live positions (a few dead among them, many equal),
@@ -40,9 +46,14 @@ fn read(sort: &GpuSort, n: u32) -> Vec<(u32, u32)> {
 }
 
 fn check_full(range: u32, seed: u32) {
+    check_full_with(range, seed, true);
+    check_full_with(range, seed, false);
+}
+
+fn check_full_with(range: u32, seed: u32, fuse: bool) {
     let input = keys(range, seed);
     let n = input.len() as u32;
-    let mut sort = new_sort(range);
+    let mut sort = new_sort_with(range, fuse);
     let slots: Vec<u32> = (0..n).collect();
     sort.upload(&input, &slots).unwrap();
     let mut cursor = Cursor::new();
@@ -52,11 +63,20 @@ fn check_full(range: u32, seed: u32) {
         .unwrap();
     gpu().queue.submit([encoder.finish()]);
     assert_eq!(frame.size, n);
+    let locals = frame
+        .dispatches
+        .iter()
+        .filter(|d| matches!(d, snowdrift::sort::Dispatch::Local { .. }))
+        .count();
+    assert_eq!(locals > 0, fuse && n > 1, "fused: {fuse}");
     let got = read(&sort, n);
     let mut want: Vec<(u32, u32)> = input.iter().copied().zip(slots).collect();
     sort_pairs(&mut want);
     let first_diff = got.iter().zip(&want).position(|(a, b)| a != b);
-    assert_eq!(first_diff, None, "range {range}: GPU and CPU differ");
+    assert_eq!(
+        first_diff, None,
+        "range {range}, fused {fuse}: GPU and CPU differ"
+    );
     let s = sort.sortedness(n).unwrap();
     assert_eq!(s, 1.0, "range {range}");
 }
@@ -91,9 +111,14 @@ fn gpu_full_sort_equals_cpu_for_ranges_not_powers_of_two() {
 
 #[test]
 fn amortised_frames_match_the_cpu_frame_by_frame() {
+    amortised_frames_match(true);
+    amortised_frames_match(false);
+}
+
+fn amortised_frames_match(fuse: bool) {
     let range = 1 << 14;
     let input = keys(range, 8);
-    let mut sort = new_sort(range);
+    let mut sort = new_sort_with(range, fuse);
     let slots: Vec<u32> = (0..range).collect();
     sort.upload(&input, &slots).unwrap();
     let mut cpu: Vec<(u32, u32)> = input.iter().copied().zip(slots).collect();

@@ -264,6 +264,10 @@ fn dispatch_count_at_2_20_is_55() {
             assert_eq!(*count, 11);
         }
     }
+    // Unfused: every pass its own global dispatch.
+    let unfused = snowdrift::sort::dispatches_for(1 << 20, snowdrift::sort::UNFUSED, 0..210);
+    assert_eq!(unfused.len(), 210);
+    assert!(unfused.iter().all(|d| matches!(d, Dispatch::Global { .. })));
     // Small networks are one dispatch.
     assert_eq!(dispatches(1024, LOCAL).len(), 1);
     assert_eq!(dispatches(2048, LOCAL).len(), 1);

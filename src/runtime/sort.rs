@@ -21,7 +21,7 @@ use std::collections::HashMap;
 
 use super::{Gpu, RuntimeError};
 use crate::codegen::sort::{self as shader, SortModule};
-use crate::sort::{Cursor, Dispatch, Frame, Mode, padded, pass_at};
+use crate::sort::{Cursor, Dispatch, Frame, Mode, UNFUSED, padded, pass_at};
 
 /// One `SortPass` uniform (see `shaders/sort.wgsl`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, bytemuck::Pod, bytemuck::Zeroable)]
@@ -70,11 +70,20 @@ pub struct GpuSort {
     count: wgpu::ComputePipeline,
     entry_size: u64,
     entries: HashMap<Params, u32>,
+    /// Elements per fused workgroup, or [`UNFUSED`].
+    fusion: u32,
 }
 
 impl GpuSort {
-    /// Buffers for the network of `capacity` keys (padded to a power of two).
+    /// Buffers for the network of `capacity` keys (padded to a power of
+    /// two); passes fused in workgroup memory except on CPU adapters
+    /// (lavapipe), where global passes are faster.
     pub fn new(gpu: &Gpu, capacity: u32) -> Result<GpuSort, RuntimeError> {
+        GpuSort::with_fusion(gpu, capacity, !gpu.is_cpu())
+    }
+
+    /// As [`GpuSort::new`], choosing whether to fuse.
+    pub fn with_fusion(gpu: &Gpu, capacity: u32, fuse: bool) -> Result<GpuSort, RuntimeError> {
         let shader = shader::module().map_err(|d| RuntimeError::Gpu(d.message.clone()))?;
         let device = &gpu.device;
         let limits = device.limits();
@@ -192,7 +201,7 @@ impl GpuSort {
                 cache: None,
             })
         };
-        let sort = GpuSort {
+        let mut sort = GpuSort {
             gpu: gpu.clone(),
             capacity: cap,
             global: pipeline(shader::GLOBAL),
@@ -208,8 +217,12 @@ impl GpuSort {
             group,
             entry_size,
             entries: HashMap::new(),
+            fusion: UNFUSED,
         };
         gpu.check()?;
+        if fuse {
+            sort.fusion = sort.shader.local;
+        }
         Ok(sort)
     }
 
@@ -218,9 +231,10 @@ impl GpuSort {
         self.capacity
     }
 
-    /// Elements per workgroup of the fused dispatches.
+    /// Elements per workgroup of the fused dispatches, or [`UNFUSED`]: the
+    /// `local` argument of [`Cursor::frame`] for this sort.
     pub fn local(&self) -> u32 {
-        self.shader.local
+        self.fusion
     }
 
     /// `keys[i]`: the sort key at position `i` (the key pass writes it).
@@ -268,7 +282,7 @@ impl GpuSort {
                 self.capacity
             )));
         }
-        let frame = cursor.frame(range, mode, self.shader.local);
+        let frame = cursor.frame(range, mode, self.fusion);
         let reset = frame.resize.reset(frame.size);
         if !reset.is_empty() {
             let offset = self.entry(Params {
@@ -438,4 +452,78 @@ impl GpuSort {
         self.gpu.wait()?;
         Ok(start.elapsed().as_secs_f64() * 1e3 / frames.max(1) as f64)
     }
+}
+
+/// One row of the sort's benchmark (`"sort"` in `snowdrift bench`'s JSON).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SortTiming {
+    pub particles: u32,
+    /// `"full"` or `"amortised(P)"`.
+    pub mode: String,
+    /// Whether passes were fused in workgroup memory.
+    pub fused: bool,
+    /// Passes per frame, averaged over a cycle.
+    pub passes: f64,
+    /// Dispatches per frame, averaged over a cycle.
+    pub dispatches: f64,
+    /// Milliseconds per frame, averaged over the measured frames.
+    pub sort_ms: f64,
+}
+
+/// Times the sort alone on `particles` random keys: a whole cycle of frames
+/// in amortised mode (so every part of the network is in the average), at
+/// least `min_frames` frames, after one cycle of warm-up.
+pub fn measure(
+    gpu: &Gpu,
+    particles: u32,
+    mode: Mode,
+    min_frames: u32,
+    fuse: bool,
+) -> Result<SortTiming, RuntimeError> {
+    let mut sort = GpuSort::with_fusion(gpu, particles, fuse)?;
+    let n = padded(particles);
+    let mut x = 0x1234_5678u32;
+    let keys: Vec<u32> = (0..n)
+        .map(|i| {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            if i < particles {
+                x >> 1
+            } else {
+                crate::sort::DEAD
+            }
+        })
+        .collect();
+    let slots: Vec<u32> = (0..n).collect();
+    sort.upload(&keys, &slots)?;
+    let mut cursor = Cursor::new();
+    let cycle = match mode {
+        Mode::Full => 1,
+        Mode::Amortised { passes_per_frame } => {
+            crate::sort::pass_count(n).div_ceil(passes_per_frame.max(1))
+        }
+    }
+    .max(1);
+    let mut plan = cursor;
+    let (mut passes, mut dispatches) = (0usize, 0usize);
+    for _ in 0..cycle {
+        let f = plan.frame(particles, mode, sort.local());
+        passes += f.passes.len();
+        dispatches += f.dispatches.len();
+    }
+    let frames = min_frames.max(1).div_ceil(cycle) * cycle;
+    sort.time_frames(particles, mode, &mut cursor, cycle)?;
+    let sort_ms = sort.time_frames(particles, mode, &mut cursor, frames)?;
+    Ok(SortTiming {
+        particles,
+        mode: match mode {
+            Mode::Full => "full".into(),
+            Mode::Amortised { passes_per_frame } => format!("amortised({passes_per_frame})"),
+        },
+        fused: fuse,
+        passes: passes as f64 / cycle as f64,
+        dispatches: dispatches as f64 / cycle as f64,
+        sort_ms,
+    })
 }

@@ -38,6 +38,13 @@ use super::network::{Pass, pass_at, pass_count, run_pass};
 /// workgroup memory, WebGPU's default limit.
 pub const LOCAL: u32 = 2048;
 
+/// The `local` argument for no fused dispatches at all: every pass its own
+/// global dispatch. On lavapipe (CPU) that is the faster choice: there a
+/// pass in workgroup memory costs 2 to 4 times a global pass (measured at
+/// 2^20, see [`crate::runtime::sort`]), as caches already keep a global pass
+/// cheap and fusion only saves memory traffic.
+pub const UNFUSED: u32 = 0;
+
 /// One dispatch of a sort: passes of the network, by index in
 /// [`super::passes`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -89,8 +96,12 @@ pub fn stride(n: u32, local: u32, pass: Pass) -> Option<u32> {
 }
 
 /// Passes `range` for `n` keys as dispatches: runs of passes with the same
-/// stride become one local dispatch, the others global ones.
+/// stride become one local dispatch, the others global ones ([`UNFUSED`]:
+/// all global).
 pub fn dispatches_for(n: u32, local: u32, range: Range<u32>) -> Vec<Dispatch> {
+    if local == UNFUSED {
+        return range.map(|pass| Dispatch::Global { pass }).collect();
+    }
     assert!(local.is_power_of_two() && local >= 2, "local size {local}");
     let mut out: Vec<Dispatch> = Vec::new();
     for i in range {

@@ -18,7 +18,7 @@ pub mod keys;
 pub mod network;
 pub mod schedule;
 
-pub use fuse::{Dispatch, LOCAL, dispatches, dispatches_for};
+pub use fuse::{Dispatch, LOCAL, UNFUSED, dispatches, dispatches_for};
 pub use keys::{DEAD, Direction, order_key, sort_key};
 pub use network::{Pass, inversions, pass_at, pass_count, passes, sort_pairs, sortedness};
 pub use schedule::{Cursor, Frame, Mode, Resize, padded};

@@ -158,7 +158,7 @@ impl Cursor {
     }
 
     /// This frame's plan for an occupied `range`, with `local` elements per
-    /// workgroup for the fused dispatches.
+    /// workgroup for the fused dispatches ([`super::UNFUSED`]: none).
     pub fn frame(&mut self, range: u32, mode: Mode, local: u32) -> Frame {
         let resize = self.resize(range);
         let before = self.cycles;
