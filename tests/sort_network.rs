@@ -466,3 +466,96 @@ fn summary_lines() {
         "sort: odd-even merge, 55 passes, 100 per frame, a full cycle every 1 frame"
     );
 }
+
+/// Amortised sorting of moving keys, as the runtime will run it: each frame
+/// the key pass recomputes the distance of the slot at every position to an
+/// orbiting camera, then the frame's passes run (`None`: a full sort on the
+/// first frame only, a stale order after). Returns per frame the
+/// sortedness and the fraction of all pairs in order (1 - inversions /
+/// pairs), both over the whole network, dead padding included.
+fn orbit(points: &[[f32; 3]], frames: u32, mode: Option<Mode>, turn: f32) -> Vec<(f64, f64)> {
+    let range = points.len() as u32;
+    let n = padded(range) as usize;
+    let mut pairs: Vec<(u32, u32)> = (0..n as u32).map(|i| (DEAD, i)).collect();
+    let mut c = Cursor::new();
+    let mut out = Vec::new();
+    for f in 0..frames {
+        let a = f as f32 * turn;
+        let eye = [30.0 * a.cos(), 5.0, 30.0 * a.sin()];
+        for pair in pairs.iter_mut() {
+            pair.0 = match points.get(pair.1 as usize) {
+                Some(p) => {
+                    let d: f32 = (0..3).map(|i| (p[i] - eye[i]).powi(2)).sum::<f32>().sqrt();
+                    sort_key(d, Direction::Descending)
+                }
+                None => DEAD,
+            };
+        }
+        if let Some(mode) = mode.or((f == 0).then_some(Mode::Full)) {
+            let plan = c.frame(range, mode, LOCAL);
+            for d in &plan.dispatches {
+                run_dispatch(&mut pairs, LOCAL, *d);
+            }
+        }
+        let keys: Vec<u32> = pairs.iter().map(|p| p.0).collect();
+        let all = (n * (n - 1) / 2) as f64;
+        out.push((sortedness(&keys), 1.0 - inversions(&keys) as f64 / all));
+    }
+    out
+}
+
+/// Steady state on a cloud of 10 000 points in a 20^3 box seen from 30
+/// away (a 16 384 network, 105 passes; 6 384 dead keys, so a random live
+/// order scores 0.70 sortedness), the camera orbiting at 0.05 degrees per
+/// frame for 300 frames, minimum after the first cycle. Measured (printed
+/// with --nocapture): full 1 / 1; P = 4 0.690 sortedness, 0.9984 of all
+/// pairs in order; P = 1 0.678 / 0.9946; a stale order (sorted once)
+/// 0.697 / 0.9695. Adjacent sortedness is a harsh measure for dense clouds:
+/// neighbours 0.0035 apart in depth swap with any motion, and mid-cycle
+/// passes disturb neighbours too, so by it the amortised order is no better
+/// than a stale one, while by pairs in order it stays close to sorted.
+#[test]
+fn amortised_sortedness_stays_high_under_an_orbiting_camera() {
+    let mut rng = Rng(2024);
+    let unit = |r: &mut Rng| (r.next() >> 8) as f32 / 16_777_216.0;
+    let points: Vec<[f32; 3]> = (0..10_000)
+        .map(|_| {
+            [
+                20.0 * unit(&mut rng) - 10.0,
+                20.0 * unit(&mut rng) - 10.0,
+                20.0 * unit(&mut rng) - 10.0,
+            ]
+        })
+        .collect();
+    let turn = 0.05f32.to_radians();
+    let mut mins = Vec::new();
+    for mode in [
+        Some(Mode::Full),
+        Some(Mode::Amortised {
+            passes_per_frame: 4,
+        }),
+        Some(Mode::Amortised {
+            passes_per_frame: 1,
+        }),
+        None,
+    ] {
+        let s = orbit(&points, 300, mode, turn);
+        let cycle = match mode {
+            Some(Mode::Amortised { passes_per_frame }) => 105u32.div_ceil(passes_per_frame),
+            _ => 1,
+        } as usize;
+        let min_adj = s[cycle..].iter().map(|x| x.0).fold(1.0, f64::min);
+        let min_pairs = s[cycle..].iter().map(|x| x.1).fold(1.0, f64::min);
+        println!("{mode:?}: min sortedness {min_adj:.4}, min pairs in order {min_pairs:.6}");
+        mins.push((min_adj, min_pairs));
+    }
+    assert_eq!(mins[0], (1.0, 1.0), "full");
+    for (i, m) in mins[1..3].iter().enumerate() {
+        assert!(m.0 > 0.65 && m.1 > 0.99, "amortised {i}: {m:?}");
+        assert!(
+            m.1 > mins[3].1,
+            "amortised beats a stale order: {m:?} {:?}",
+            mins[3]
+        );
+    }
+}
