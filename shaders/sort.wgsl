@@ -19,8 +19,9 @@ struct SortPass {
     count: u32,
     // `sort_init`: the first position set to the identity.
     first: u32,
-    _pad0: u32,
-    _pad1: u32,
+    // `sort_encode_keys`: 1 for descending order.
+    descending: u32,
+    _pad: u32,
 }
 
 @group(0) @binding(0) var<storage, read_write> keys: array<u32>;
@@ -139,6 +140,16 @@ fn sort_init(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = sp.first + gid.x;
     if i < sp.n {
         order[i] = i;
+    }
+}
+
+// keys[i] for i < n holds the bits of an f32; replace them by its sort key
+// (tests and benchmarks; a key pass calls sort_key itself).
+@compute @workgroup_size(256)
+fn sort_encode_keys(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if i < sp.n {
+        keys[i] = sort_key(bitcast<f32>(keys[i]), sp.descending != 0u);
     }
 }
 

@@ -214,3 +214,44 @@ fn growing_the_range_extends_the_order_with_the_identity() {
         "beyond the capacity"
     );
 }
+
+#[test]
+fn gpu_sort_key_equals_cpu_sort_key() {
+    use snowdrift::sort::{Direction, sort_key};
+    let mut rng = Rng(77);
+    let mut floats: Vec<f32> = vec![
+        0.0,
+        -0.0,
+        1.0,
+        -1.0,
+        f32::MIN_POSITIVE,
+        -f32::MIN_POSITIVE,
+        f32::from_bits(1),
+        -f32::from_bits(1),
+        f32::MAX,
+        f32::MIN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::from_bits(0x7fff_ffff),
+        f32::from_bits(0xffff_ffff),
+    ];
+    floats.extend((0..4000).map(|_| f32::from_bits(rng.next_u32())));
+    let n = floats.len() as u32;
+    let bits: Vec<u32> = floats.iter().map(|f| f.to_bits()).collect();
+    for dir in [Direction::Ascending, Direction::Descending] {
+        let mut sort = new_sort(n);
+        sort.upload(&bits, &vec![0; n as usize]).unwrap();
+        let mut encoder = gpu().device.create_command_encoder(&Default::default());
+        sort.encode_keys(&mut encoder, n, dir == Direction::Descending);
+        gpu().queue.submit([encoder.finish()]);
+        let (got, _) = sort.read(n).unwrap();
+        for (i, f) in floats.iter().enumerate() {
+            assert_eq!(
+                got[i],
+                sort_key(*f, dir),
+                "{f:e} ({:#x}) {dir:?}",
+                f.to_bits()
+            );
+        }
+    }
+}

@@ -17,8 +17,10 @@ pub const LOCAL: &str = "sort_local";
 pub const INIT: &str = "sort_init";
 /// Adjacent pairs in order, counted with `atomicAdd`.
 pub const SORTEDNESS: &str = "sort_sortedness";
+/// f32 bits to sort keys in place (tests, benchmarks).
+pub const ENCODE_KEYS: &str = "sort_encode_keys";
 
-pub const ENTRY_POINTS: [&str; 4] = [GLOBAL, LOCAL, INIT, SORTEDNESS];
+pub const ENTRY_POINTS: [&str; 5] = [GLOBAL, LOCAL, INIT, SORTEDNESS, ENCODE_KEYS];
 
 /// Bindings of group 0 (all entry points share one layout).
 pub const KEYS: u32 = 0;

@@ -33,7 +33,8 @@ struct Params {
     stride: u32,
     count: u32,
     first: u32,
-    pad: [u32; 2],
+    descending: u32,
+    pad: u32,
 }
 
 impl Params {
@@ -45,7 +46,8 @@ impl Params {
             stride: 1,
             count: 0,
             first: 0,
-            pad: [0; 2],
+            descending: 0,
+            pad: 0,
         }
     }
 }
@@ -68,6 +70,7 @@ pub struct GpuSort {
     local: wgpu::ComputePipeline,
     init: wgpu::ComputePipeline,
     count: wgpu::ComputePipeline,
+    encode_keys: wgpu::ComputePipeline,
     entry_size: u64,
     entries: HashMap<Params, u32>,
     /// Elements per fused workgroup, or [`UNFUSED`].
@@ -208,6 +211,7 @@ impl GpuSort {
             local: pipeline(shader::LOCAL),
             init: pipeline(shader::INIT),
             count: pipeline(shader::SORTEDNESS),
+            encode_keys: pipeline(shader::ENCODE_KEYS),
             shader,
             keys,
             order,
@@ -356,6 +360,20 @@ impl GpuSort {
         let frame = self.begin(encoder, range, mode, cursor)?;
         self.encode_passes(encoder, &frame);
         Ok(frame)
+    }
+
+    /// Turns positions `0..n` of the keys buffer, holding f32 bits, into
+    /// sort keys with the shader's `sort_key` (tests, benchmarks).
+    pub fn encode_keys(&mut self, encoder: &mut wgpu::CommandEncoder, n: u32, descending: bool) {
+        let n = n.min(self.capacity);
+        let offset = self.entry(Params {
+            descending: descending.into(),
+            ..Params::new(n)
+        });
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&self.encode_keys);
+        pass.set_bind_group(0, &self.group, &[offset]);
+        pass.dispatch_workgroups(n.div_ceil(self.shader.workgroup), 1, 1);
     }
 
     /// Writes keys and slots at positions `0..keys.len()` (tests, benches).
