@@ -16,6 +16,19 @@
 //! benchmarks). Each dispatch reads its parameters from one uniform buffer
 //! at a dynamic offset; entries are appended, never rewritten while in use,
 //! so several frames may be encoded before one submission.
+//!
+//! Measured on lavapipe (llvmpipe, Mesa 22.3.6, 2 shared cores, load ~5;
+//! `cargo bench --bench sort`), ms per frame, fused / unfused:
+//!
+//! | keys | full           | amortised, P = 4 |
+//! |------|----------------|------------------|
+//! | 2^16 | 80-106 / 38-45 | 2.9-3.9 / 1.2-1.8 |
+//! | 2^18 | 418-629 / 156-255 | 6.4-19 / 2.3-4.6 |
+//! | 2^20 | 1030-3300 / 600-980 | 26-79 / 15-25 |
+//!
+//! On a CPU adapter a pass in workgroup memory costs more than a global
+//! pass (caches already make a global pass cheap), so [`GpuSort::new`]
+//! fuses only on GPUs.
 
 use std::collections::HashMap;
 
@@ -194,21 +207,27 @@ impl GpuSort {
                 shader.validated.module.clone(),
             )),
         });
-        let pipeline = |entry: &str| {
+        let pipeline_with = |entry: &str, zero_workgroup: bool| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
                 layout: Some(&layout),
                 module: &module,
                 entry_point: Some(entry),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    zero_initialize_workgroup_memory: zero_workgroup,
+                    ..Default::default()
+                },
                 cache: None,
             })
         };
+        let pipeline = |entry: &str| pipeline_with(entry, true);
         let mut sort = GpuSort {
             gpu: gpu.clone(),
             capacity: cap,
             global: pipeline(shader::GLOBAL),
-            local: pipeline(shader::LOCAL),
+            // Every element of its workgroup arrays is written before it is
+            // read, so the zeroing WGSL asks for is skipped.
+            local: pipeline_with(shader::LOCAL, false),
             init: pipeline(shader::INIT),
             count: pipeline(shader::SORTEDNESS),
             encode_keys: pipeline(shader::ENCODE_KEYS),
