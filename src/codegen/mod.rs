@@ -28,6 +28,7 @@ pub mod blocks;
 pub mod desc;
 pub mod layout;
 pub mod registry;
+pub mod sort;
 pub mod targets;
 pub mod validate;
 pub mod wgsl;

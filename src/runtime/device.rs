@@ -116,6 +116,14 @@ impl Gpu {
         }
     }
 
+    /// Whether the adapter runs on the CPU (lavapipe, llvmpipe, WARP): the
+    /// sort fuses its passes in workgroup memory only on real GPUs.
+    pub fn is_cpu(&self) -> bool {
+        self.adapter
+            .as_ref()
+            .is_some_and(|i| i.device_type == wgpu::DeviceType::Cpu)
+    }
+
     /// "name (backend, driver)" for `-v` and benchmark reports.
     pub fn adapter_name(&self) -> String {
         match &self.adapter {

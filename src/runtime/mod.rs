@@ -38,6 +38,7 @@ pub mod readback;
 pub mod resources;
 pub mod schedule;
 pub mod simulation;
+pub mod sort;
 pub mod step;
 pub mod uniforms;
 
