@@ -17,12 +17,14 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#[cfg(feature = "gpu")]
 pub mod bench;
 pub mod codegen;
 pub mod diag;
 pub mod effect;
 pub mod io;
 pub mod ir;
+#[cfg(feature = "gpu")]
 pub mod runtime;
 
 pub use codegen::Compiled;

@@ -6,7 +6,8 @@ use std::sync::{Arc, Mutex};
 use super::RuntimeError;
 
 /// Which graphics API to look for adapters on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Backend {
     /// Vulkan (Mesa lavapipe runs it on the CPU when there is no GPU).
     #[default]
