@@ -54,26 +54,46 @@ impl BirthClock {
     }
 
     /// Particles from bursts due before `t1` that have not fired yet.
+    ///
+    /// Counted arithmetically, not one period at a time, so a burst with
+    /// a tiny `every` costs the same as any other: the repeats due before
+    /// `t1` are those `k` with `at + k * every < t1`.
     fn fire(&mut self, emitter: usize, index: usize, b: &BurstDesc, t1: f64) -> u64 {
         let fired = &mut self.fired[emitter][index];
-        let mut n = 0;
-        loop {
-            let max = match (b.every, b.times) {
-                (None, _) => 1,
-                (Some(_), Some(t)) => t,
-                (Some(_), None) => u32::MAX,
-            };
-            if *fired >= max {
-                break;
+        let at = b.at as f64;
+        let due: u64 = match b.every.map(|e| e as f64) {
+            None => u64::from(at < t1),
+            // A non-positive or non-finite period (the IR rejects them):
+            // fire once, as if it did not repeat.
+            Some(every) if !(every.is_finite() && every > 0.0) => u64::from(at < t1),
+            Some(every) => {
+                if at >= t1 {
+                    0
+                } else {
+                    // Smallest k with at + k * every >= t1, i.e. the number of
+                    // repeats strictly before t1, fixed up for rounding (at
+                    // most a step each way: the estimate is off by one at most).
+                    let mut k = ((t1 - at) / every).ceil().clamp(1.0, u32::MAX as f64) as u64;
+                    let time = |k: u64| at + every * (k as f64);
+                    if k > 1 && time(k - 1) >= t1 {
+                        k -= 1;
+                    }
+                    if k < u32::MAX as u64 && time(k) < t1 {
+                        k += 1;
+                    }
+                    k
+                }
             }
-            let at = b.at as f64 + b.every.map_or(0.0, |e| e as f64) * *fired as f64;
-            if at >= t1 {
-                break;
-            }
-            *fired += 1;
-            n += b.count as u64;
-        }
-        n
+        };
+        let max = match (b.every, b.times) {
+            (None, _) => 1,
+            (Some(_), Some(t)) => t as u64,
+            (Some(_), None) => u32::MAX as u64,
+        };
+        let due = due.min(max);
+        let new = due.saturating_sub(*fired as u64);
+        *fired = due.max(*fired as u64) as u32;
+        new * b.count as u64
     }
 }
 
@@ -200,6 +220,67 @@ mod tests {
             .map(|k| c.counts(&e, &|_| 0.0, k as f64, 1.0)[0])
             .sum();
         assert_eq!(total, 7);
+    }
+
+    #[test]
+    fn a_burst_with_a_tiny_period_is_counted_not_looped() {
+        // One repeat every nanosecond: 10^8 repeats in the first 0.1 s.
+        // A loop per period would take seconds; the count is arithmetic.
+        let e = [emitter(
+            0.0,
+            vec![BurstDesc {
+                at: 0.0,
+                count: 1,
+                every: Some(1e-9),
+                times: None,
+            }],
+        )];
+        let mut c = BirthClock::new(&e);
+        let start = std::time::Instant::now();
+        let first = c.counts(&e, &|_| 0.0, 0.0, 0.1)[0];
+        let second = c.counts(&e, &|_| 0.0, 0.1, 0.1)[0];
+        assert!(start.elapsed().as_secs_f64() < 0.5, "{:?}", start.elapsed());
+        let expect = 0.1 / (1e-9f32 as f64);
+        assert!(
+            (first as f64 - expect).abs() / expect < 1e-6,
+            "{first} vs {expect}"
+        );
+        assert!(
+            (second as f64 - expect).abs() / expect < 1e-6,
+            "{second} vs {expect}"
+        );
+        // A step far beyond the u32 range saturates, never overflows.
+        let big = [emitter(
+            0.0,
+            vec![BurstDesc {
+                at: 0.0,
+                count: 1000,
+                every: Some(1e-9),
+                times: None,
+            }],
+        )];
+        let mut c = BirthClock::new(&big);
+        assert_eq!(c.counts(&big, &|_| 0.0, 0.0, 1e6)[0], u32::MAX);
+    }
+
+    #[test]
+    fn bursts_limited_by_times_count_each_repeat_once() {
+        let e = [emitter(
+            0.0,
+            vec![BurstDesc {
+                at: 1.0,
+                count: 5,
+                every: Some(0.25),
+                times: Some(6),
+            }],
+        )];
+        let mut c = BirthClock::new(&e);
+        // [0, 1): nothing yet; [1, 1.6): repeats at 1.0, 1.25, 1.5.
+        assert_eq!(c.counts(&e, &|_| 0.0, 0.0, 1.0)[0], 0);
+        assert_eq!(c.counts(&e, &|_| 0.0, 1.0, 0.6)[0], 15);
+        // [1.6, 100): the other three, then the limit.
+        assert_eq!(c.counts(&e, &|_| 0.0, 1.6, 98.4)[0], 15);
+        assert_eq!(c.counts(&e, &|_| 0.0, 100.0, 1.0)[0], 0);
     }
 
     #[test]
