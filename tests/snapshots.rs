@@ -1,6 +1,10 @@
 //! Snapshots of what the compiler emits for every shipped pipeline: each
 //! pass's WGSL (`snapshots__{effect}__{pass}.snap`) and the pass
 //! description the runtime consumes (`snapshots__{effect}__desc.snap`).
+//! Also every pass of the small test inputs in `tests/in/*.ron`
+//! (`snapshots__in_{stem}__{pass}.snap`), which cover what no shipped
+//! effect uses (`passes: Split`, `Verlet`, the GPU free list's `prepare`
+//! pass, a movable collider), as naga's `tests/in` does.
 //!
 //! After an intended change to code generation, review and accept with
 //! `cargo insta review` (or `INSTA_UPDATE=always cargo test --test
@@ -12,14 +16,23 @@ use ron::ser::PrettyConfig;
 use snowdrift::{Compiled, SourceFile};
 
 fn pipelines() -> Vec<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("pipelines");
+    ron_files("pipelines")
+}
+
+/// `tests/in/*.ron`, sorted.
+fn inputs() -> Vec<PathBuf> {
+    ron_files("tests/in")
+}
+
+fn ron_files(dir: &str) -> Vec<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(dir);
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "ron"))
         .collect();
     files.sort();
-    assert!(!files.is_empty(), "no pipelines/*.ron");
+    assert!(!files.is_empty(), "no {}/*.ron", dir.display());
     files
 }
 
@@ -29,7 +42,8 @@ fn stem(path: &std::path::Path) -> String {
 }
 
 fn compile(path: &std::path::Path) -> Compiled {
-    let rel = format!("pipelines/{}", path.file_name().unwrap().to_string_lossy());
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let rel = path.strip_prefix(root).unwrap_or(path).display().to_string();
     let text = std::fs::read_to_string(path).unwrap();
     let file = SourceFile::new(rel, text);
     match snowdrift::compile(&file) {
@@ -53,6 +67,28 @@ fn wgsl_of_every_pass() {
             let name = format!("{effect}__{}", pass.desc.name);
             insta::assert_snapshot!(name, pass.wgsl);
         }
+    }
+}
+
+#[test]
+fn wgsl_of_every_pass_of_the_test_inputs() {
+    let mut passes = Vec::new();
+    for path in inputs() {
+        let effect = format!("in_{}", stem(&path));
+        let compiled = compile(&path);
+        assert!(!compiled.passes.is_empty(), "{effect} has no passes");
+        for pass in &compiled.passes {
+            passes.push(pass.desc.name.clone());
+            let name = format!("{effect}__{}", pass.desc.name);
+            insta::assert_snapshot!(name, pass.wgsl);
+        }
+    }
+    // What the inputs are for: each of these passes appears somewhere.
+    for needed in ["velocity", "position", "prepare"] {
+        assert!(
+            passes.iter().any(|p| p == needed),
+            "no test input has a `{needed}` pass"
+        );
     }
 }
 
