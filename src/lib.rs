@@ -25,6 +25,8 @@ pub mod effect;
 pub mod io;
 pub mod ir;
 #[cfg(feature = "gpu")]
+pub mod render;
+#[cfg(feature = "gpu")]
 pub mod runtime;
 
 pub use codegen::Compiled;

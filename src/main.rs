@@ -34,9 +34,8 @@ fn quiet_window_system() {
         let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
         // Only a directory that is ours and private (another user could
         // have made it first).
-        let private = std::fs::symlink_metadata(&dir).is_ok_and(|m| {
-            m.is_dir() && m.uid() == uid && m.permissions().mode() & 0o777 == 0o700
-        });
+        let private = std::fs::symlink_metadata(&dir)
+            .is_ok_and(|m| m.is_dir() && m.uid() == uid && m.permissions().mode() & 0o777 == 0o700);
         if private {
             // SAFETY: called first thing in `main`, before any thread.
             unsafe { std::env::set_var("XDG_RUNTIME_DIR", &dir) };

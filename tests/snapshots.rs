@@ -43,7 +43,11 @@ fn stem(path: &std::path::Path) -> String {
 
 fn compile(path: &std::path::Path) -> Compiled {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let rel = path.strip_prefix(root).unwrap_or(path).display().to_string();
+    let rel = path
+        .strip_prefix(root)
+        .unwrap_or(path)
+        .display()
+        .to_string();
     let text = std::fs::read_to_string(path).unwrap();
     let file = SourceFile::new(rel, text);
     match snowdrift::compile(&file) {

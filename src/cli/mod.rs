@@ -4,6 +4,7 @@
 mod bench;
 mod build;
 mod check;
+mod render;
 mod run;
 
 use std::path::PathBuf;

@@ -37,6 +37,8 @@ pub struct RunArgs {
     /// Say which adapter runs the effect.
     #[arg(short, long)]
     verbose: bool,
+    #[command(flatten)]
+    render: super::render::RenderArgs,
 }
 
 pub fn run(args: &RunArgs) -> bool {
@@ -92,6 +94,8 @@ fn run_inner(args: &RunArgs) -> Result<(), String> {
     for (name, values) in &sets {
         sim.set_param(name, values).map_err(|e| e.to_string())?;
     }
+    let mut recorder =
+        super::render::Recorder::new(&args.render, &gpu, &compiled, &sets, args.frames, dt)?;
     let bar = (std::io::stderr().is_terminal() && args.frames > 1).then(|| {
         let b = indicatif::ProgressBar::new(args.frames as u64);
         b.set_style(
@@ -103,6 +107,9 @@ fn run_inner(args: &RunArgs) -> Result<(), String> {
     let start = std::time::Instant::now();
     for frame in 0..args.frames {
         sim.step(dt).map_err(|e| e.to_string())?;
+        if let Some(r) = &mut recorder {
+            r.after_step(frame, &mut sim)?;
+        }
         if args.print_schedule && frame < 2 {
             println!("frame {frame}:");
             print!("{}", schedule::render(sim.last_plan()));
@@ -119,6 +126,9 @@ fn run_inner(args: &RunArgs) -> Result<(), String> {
         b.finish_and_clear();
     }
     let elapsed = start.elapsed();
+    if let Some(r) = recorder {
+        r.finish()?;
+    }
     if args.stats {
         println!("frame,live,spawned,died,dropped");
         for s in &stats {

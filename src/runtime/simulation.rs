@@ -265,6 +265,12 @@ impl Simulation {
         }
     }
 
+    /// Writes the globals a draw between steps reads (the current time and
+    /// range, no births), so a stateless effect is drawn at `time()`.
+    pub fn prepare_draw(&self) {
+        self.write_idle_globals();
+    }
+
     /// The uniforms a renderer binds with the state buffer (group 0).
     pub fn uniform_buffers(&self) -> (&wgpu::Buffer, Option<&wgpu::Buffer>) {
         (&self.buf.globals, self.buf.params.as_ref())

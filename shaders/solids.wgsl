@@ -1,0 +1,40 @@
+// Colliders as simply shaded solids, drawn before the sprites into the same
+// colour and depth targets so sprites are depth-tested against them.
+// Validated by naga in src/render/solids.rs before it reaches wgpu.
+
+struct Camera {
+    view_proj: mat4x4<f32>,
+    right: vec4<f32>,
+    up: vec4<f32>,
+}
+
+struct Solid {
+    // rgb: the surface colour; a: ambient light.
+    color: vec4<f32>,
+    // xyz: direction towards the light (world space, unit length).
+    light: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> camera: Camera;
+@group(0) @binding(1) var<uniform> solid: Solid;
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) normal: vec3<f32>,
+}
+
+@vertex
+fn solid_vs(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>) -> VertexOut {
+    var out: VertexOut;
+    out.clip = camera.view_proj * vec4<f32>(position, 1.0);
+    out.normal = normal;
+    return out;
+}
+
+@fragment
+fn solid_fs(in: VertexOut) -> @location(0) vec4<f32> {
+    let n = normalize(in.normal);
+    let diffuse = max(dot(n, solid.light.xyz), 0.0);
+    let shade = solid.color.a + (1.0 - solid.color.a) * diffuse;
+    return vec4<f32>(solid.color.rgb * shade, 1.0);
+}

@@ -1,0 +1,577 @@
+//! The wgpu-facing part of the renderer, kept in one file: targets,
+//! pipelines, the draw and the readback. Everything else in `render` is
+//! pure Rust.
+//!
+//! What it uses of the runtime: `Simulation::state_buffer()`,
+//! `draw_range()`, `uniform_buffers()` and `prepare_draw()`, and of codegen
+//! the validated `render` pass (entry points `sprite_vs`/`sprite_fs`, group
+//! 0 as listed in `desc.render.bindings`, the camera at group 1 binding 0).
+
+use std::borrow::Cow;
+use std::sync::mpsc;
+
+use glam::Vec3;
+
+use super::camera::{Camera, CameraUniform, check_size_for_device};
+use super::image::Image;
+use super::scene;
+use super::{BlendMode, RenderError, solids};
+use crate::codegen::Compiled;
+use crate::codegen::desc::{Access, BindingDesc};
+use crate::runtime::{Gpu, Simulation};
+
+/// The colour target's format: linear 8-bit RGBA, read back as is.
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// How a picture is made: its size and background.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderOptions {
+    pub width: u32,
+    pub height: u32,
+    /// Linear RGB, each 0..1.
+    pub background: [f32; 3],
+    /// Draw the colliders as solids.
+    pub colliders: bool,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            width: 640,
+            height: 360,
+            background: [0.02, 0.02, 0.04],
+            colliders: true,
+        }
+    }
+}
+
+struct Sprites {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    bindings: Vec<BindingDesc>,
+    camera_group: wgpu::BindGroup,
+}
+
+struct Solids {
+    pipeline: wgpu::RenderPipeline,
+    group: wgpu::BindGroup,
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    count: u32,
+}
+
+/// Draws one effect's sprites (and its colliders) offscreen and reads the
+/// picture back.
+pub struct Renderer {
+    gpu: Gpu,
+    options: RenderOptions,
+    color: wgpu::Texture,
+    color_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    camera: wgpu::Buffer,
+    sprites: Sprites,
+    solids: Option<Solids>,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+}
+
+impl Renderer {
+    /// Targets and pipelines for `compiled` at `options`' size. Fails when
+    /// the effect has no `render`, or the size exceeds the device.
+    pub fn new(
+        gpu: &Gpu,
+        compiled: &Compiled,
+        options: RenderOptions,
+    ) -> Result<Renderer, RenderError> {
+        let device = &gpu.device;
+        let (w, h) = (options.width, options.height);
+        if w == 0 || h == 0 {
+            return Err(RenderError::Size(format!(
+                "{w}x{h}: width and height must be at least 1 pixel"
+            )));
+        }
+        check_size_for_device((w, h), device.limits().max_texture_dimension_2d)
+            .map_err(RenderError::Size)?;
+        let render = compiled
+            .desc
+            .render
+            .as_ref()
+            .ok_or(RenderError::NoSprites)?;
+        let pass = compiled.pass("render").ok_or(RenderError::NoSprites)?;
+        let blend = BlendMode::of(render.blend);
+
+        let color = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("render colour"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: COLOR_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let depth = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("render depth"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let camera = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("camera"),
+            size: std::mem::size_of::<CameraUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let uniform_entry = |binding: u32, visibility| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+
+        // Sprites: the render pass's validated module, as is.
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("sprites"),
+            source: wgpu::ShaderSource::Naga(Cow::Owned(pass.validated.module.clone())),
+        });
+        let bindings = render.bindings.clone();
+        let entries: Vec<_> = bindings
+            .iter()
+            .filter(|b| b.group == 0)
+            .map(|b| wgpu::BindGroupLayoutEntry {
+                binding: b.binding,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: match b.access {
+                        Access::Uniform => wgpu::BufferBindingType::Uniform,
+                        Access::StorageRead => wgpu::BufferBindingType::Storage { read_only: true },
+                        Access::StorageReadWrite => {
+                            wgpu::BufferBindingType::Storage { read_only: false }
+                        }
+                    },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            })
+            .collect();
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sprites group 0"),
+            entries: &entries,
+        });
+        let camera_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sprites camera"),
+            entries: &[uniform_entry(0, wgpu::ShaderStages::VERTEX)],
+        });
+        let camera_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sprites camera"),
+            layout: &camera_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: camera.as_entire_binding(),
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("sprites"),
+            bind_group_layouts: &[Some(&layout), Some(&camera_layout)],
+            immediate_size: 0,
+        });
+        let (blend_state, depth_write) = match blend {
+            BlendMode::Additive => (
+                Some(wgpu::BlendState {
+                    color: wgpu::BlendComponent {
+                        src_factor: wgpu::BlendFactor::One,
+                        dst_factor: wgpu::BlendFactor::One,
+                        operation: wgpu::BlendOperation::Add,
+                    },
+                    alpha: wgpu::BlendComponent {
+                        src_factor: wgpu::BlendFactor::One,
+                        dst_factor: wgpu::BlendFactor::One,
+                        operation: wgpu::BlendOperation::Add,
+                    },
+                }),
+                false,
+            ),
+            // The sprite shader writes premultiplied colour.
+            BlendMode::Alpha => (Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING), false),
+            BlendMode::Opaque => (None, true),
+        };
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("sprites"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("sprite_vs"),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: wgpu::PrimitiveState::default(),
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(depth_write),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("sprite_fs"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: COLOR_FORMAT,
+                    blend: blend_state,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let sprites = Sprites {
+            pipeline,
+            layout,
+            bindings,
+            camera_group,
+        };
+
+        // Colliders: a fixed shader naga validated (solids.rs).
+        let solids = if options.colliders {
+            let mut bounds = scene::scene_bounds(&compiled.ir);
+            scene::drop_onto_planes(&compiled.ir, &mut bounds);
+            let extent = (bounds.size().max_element() * 3.0).max(4.0);
+            let mesh = scene::collider_mesh(&compiled.ir, bounds.center(), extent);
+            if mesh.indices.is_empty() {
+                None
+            } else {
+                let module = solids::module().map_err(RenderError::Shader)?;
+                Some(make_solids(gpu, &camera, module, &mesh))
+            }
+        } else {
+            None
+        };
+
+        let padded_row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("render readback"),
+            size: padded_row as u64 * h as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        gpu.check().map_err(|e| RenderError::Gpu(e.to_string()))?;
+        Ok(Renderer {
+            gpu: gpu.clone(),
+            options,
+            color_view: color.create_view(&Default::default()),
+            color,
+            depth_view: depth.create_view(&Default::default()),
+            camera,
+            sprites,
+            solids,
+            readback,
+            padded_row,
+        })
+    }
+
+    pub fn options(&self) -> &RenderOptions {
+        &self.options
+    }
+
+    /// Draws the simulation's current state (colliders, then sprites) into
+    /// the offscreen target and submits the work; no readback.
+    pub fn draw(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<(), RenderError> {
+        let device = &self.gpu.device;
+        // Globals for now (a stateless effect's closed form reads the time).
+        sim.prepare_draw();
+        self.gpu
+            .queue
+            .write_buffer(&self.camera, 0, bytemuck::bytes_of(&camera.uniform()));
+        let (globals, params) = sim.uniform_buffers();
+        let state = sim.state_buffer();
+        let entries: Vec<wgpu::BindGroupEntry> = self
+            .sprites
+            .bindings
+            .iter()
+            .filter(|b| b.group == 0)
+            .filter_map(|b| {
+                let buffer = match b.name.as_str() {
+                    "globals" => Some(globals),
+                    "params" => params,
+                    "src" => Some(state),
+                    _ => None,
+                }?;
+                Some(wgpu::BindGroupEntry {
+                    binding: b.binding,
+                    resource: buffer.as_entire_binding(),
+                })
+            })
+            .collect();
+        let wanted = self
+            .sprites
+            .bindings
+            .iter()
+            .filter(|b| b.group == 0)
+            .count();
+        if entries.len() != wanted {
+            return Err(RenderError::Gpu(
+                "the sprite shader binds a resource the renderer does not know".into(),
+            ));
+        }
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sprites group 0"),
+            layout: &self.sprites.layout,
+            entries: &entries,
+        });
+        let [r, g, b] = self.options.background;
+        let mut enc = device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("frame"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &self.color_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: r as f64,
+                            g: g as f64,
+                            b: b as f64,
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if let Some(s) = &self.solids {
+                pass.set_pipeline(&s.pipeline);
+                pass.set_bind_group(0, &s.group, &[]);
+                pass.set_vertex_buffer(0, s.vertices.slice(..));
+                pass.set_index_buffer(s.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..s.count, 0, 0..1);
+            }
+            let instances = sim.draw_range();
+            if instances > 0 {
+                pass.set_pipeline(&self.sprites.pipeline);
+                pass.set_bind_group(0, &group, &[]);
+                pass.set_bind_group(1, &self.sprites.camera_group, &[]);
+                // Six vertices (two triangles) per particle slot.
+                pass.draw(0..6, 0..instances);
+            }
+        }
+        self.gpu.queue.submit([enc.finish()]);
+        self.gpu
+            .check()
+            .map_err(|e| RenderError::Gpu(e.to_string()))
+    }
+
+    /// Blocks until the GPU is done with everything submitted.
+    pub fn wait(&self) -> Result<(), RenderError> {
+        self.gpu.wait().map_err(|e| RenderError::Gpu(e.to_string()))
+    }
+
+    /// Reads the last drawn picture back (blocking).
+    pub fn read_image(&mut self) -> Result<Image, RenderError> {
+        let (w, h) = (self.options.width, self.options.height);
+        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.color,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+        );
+        self.gpu.queue.submit([enc.finish()]);
+        let (tx, rx) = mpsc::channel();
+        self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r.is_ok());
+        });
+        self.wait()?;
+        let mapped = rx
+            .recv_timeout(std::time::Duration::from_secs(30))
+            .unwrap_or(false);
+        if !mapped {
+            return Err(RenderError::Gpu(
+                "the picture's readback did not map".into(),
+            ));
+        }
+        let mut rgba = Vec::with_capacity(w as usize * h as usize * 4);
+        {
+            let view = self
+                .readback
+                .get_mapped_range(..)
+                .map_err(|e| RenderError::Gpu(e.to_string()))?;
+            for row in view.chunks_exact(self.padded_row as usize).take(h as usize) {
+                rgba.extend_from_slice(&row[..w as usize * 4]);
+            }
+        }
+        self.readback.unmap();
+        // The target is opaque: alpha is coverage bookkeeping, not output.
+        for p in rgba.chunks_exact_mut(4) {
+            p[3] = 255;
+        }
+        Image::new(w, h, rgba)
+            .ok_or_else(|| RenderError::Gpu("a readback of the wrong size".into()))
+    }
+
+    /// [`Self::draw`] then [`Self::read_image`].
+    pub fn render(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<Image, RenderError> {
+        self.draw(sim, camera)?;
+        self.read_image()
+    }
+}
+
+fn make_solids(
+    gpu: &Gpu,
+    camera: &wgpu::Buffer,
+    module: naga::Module,
+    mesh: &scene::Mesh,
+) -> Solids {
+    use wgpu::util::DeviceExt as _;
+    let device = &gpu.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("solids"),
+        source: wgpu::ShaderSource::Naga(Cow::Owned(module)),
+    });
+    let light = Vec3::new(0.4, 1.0, 0.6).normalize();
+    let uniform: [f32; 8] = [0.55, 0.56, 0.6, 0.35, light.x, light.y, light.z, 0.0];
+    let solid = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("solid"),
+        contents: bytemuck::cast_slice(&uniform),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    debug_assert_eq!(std::mem::size_of_val(&uniform) as u64, solids::UNIFORM_SIZE);
+    let entry = |binding: u32, visibility| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    };
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("solids"),
+        entries: &[
+            entry(0, wgpu::ShaderStages::VERTEX),
+            entry(1, wgpu::ShaderStages::FRAGMENT),
+        ],
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("solids"),
+        layout: &layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: camera.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: solid.as_entire_binding(),
+            },
+        ],
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("solids"),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("solids"),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some(solids::VERTEX),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: 24,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &attributes,
+            })],
+        },
+        primitive: wgpu::PrimitiveState {
+            cull_mode: Some(wgpu::Face::Back),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some(solids::FRAGMENT),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: COLOR_FORMAT,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("solid vertices"),
+        contents: bytemuck::cast_slice(&mesh.vertices),
+        usage: wgpu::BufferUsages::VERTEX,
+    });
+    let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("solid indices"),
+        contents: bytemuck::cast_slice(&mesh.indices),
+        usage: wgpu::BufferUsages::INDEX,
+    });
+    Solids {
+        pipeline,
+        group,
+        vertices,
+        indices,
+        count: mesh.indices.len() as u32,
+    }
+}

@@ -1,0 +1,68 @@
+//! The renderer: an effect's sprites (and its colliders) drawn headless
+//! into an RGBA8 picture.
+//!
+//! - [`camera`]: the camera and its uniform, the default view framing a
+//!   scene, the command line's `--camera`/`--size`/`--background`, and an
+//!   orbit camera for the window to come.
+//! - [`scene`]: a rough box around the scene and the colliders as meshes,
+//!   from the IR.
+//! - [`solids`]: the colliders' shader, validated by naga.
+//! - [`image`]: pictures read back, compared with a tolerance, written as
+//!   PNG or GIF.
+//! - [`gpu`]: the wgpu side, in one file: targets, pipelines, the draw and
+//!   the readback.
+//!
+//! Invariants: the renderer never parses RON; every shader it hands to
+//! wgpu is a naga module that was validated first (the effect's `render`
+//! pass from codegen, `shaders/solids.wgsl` through [`solids::module`]),
+//! passed as `wgpu::ShaderSource::Naga`. Sprites are pulled straight from
+//! the particle state buffer by the vertex shader: six vertices per slot of
+//! `Simulation::draw_range()`, dead slots clipped away, no CPU copy.
+//!
+//! Blending: `Additive` adds (order-free); `Alpha` composites premultiplied
+//! colour "over", unsorted until the sort lands; `Opaque` writes depth.
+
+pub mod camera;
+pub mod gpu;
+pub mod image;
+pub mod scene;
+pub mod solids;
+pub mod view;
+
+pub use camera::{Aabb, Camera, Orbit};
+pub use gpu::{RenderOptions, Renderer};
+pub use image::Image;
+
+/// How sprites are blended into the picture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BlendMode {
+    /// One, one: order-free.
+    Additive,
+    /// Premultiplied "over"; correct only back to front (drawn unsorted
+    /// until the sort's order buffer exists).
+    Alpha,
+    /// No blending; depth written.
+    Opaque,
+}
+
+impl BlendMode {
+    pub fn of(b: crate::ir::Blend) -> BlendMode {
+        match b {
+            crate::ir::Blend::Additive => BlendMode::Additive,
+            crate::ir::Blend::Alpha => BlendMode::Alpha,
+        }
+    }
+}
+
+/// What can go wrong drawing.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("the effect has no `render: Sprites(..)`, so there is nothing to draw")]
+    NoSprites,
+    #[error("--size {0}")]
+    Size(String),
+    #[error("internal error: a renderer shader failed naga validation: {0}")]
+    Shader(String),
+    #[error("GPU error: {0}")]
+    Gpu(String),
+}

@@ -1,0 +1,49 @@
+//! The default view of an effect: frame its emitters and colliders (from
+//! the IR) and where its particles go (from a short probe run).
+
+use glam::Vec3;
+
+use super::RenderError;
+use super::camera::{Aabb, Camera};
+use super::scene;
+use crate::codegen::Compiled;
+use crate::runtime::{Gpu, Simulation};
+
+/// Steps the probe runs at most.
+pub const PROBE_STEPS: u32 = 300;
+
+/// A camera that shows the effect over its first `steps` steps of `dt`
+/// with the given parameter values: the scene's box from the IR, grown by
+/// where 98% of the particles are at a few moments of a probe simulation
+/// (at most [`PROBE_STEPS`] steps), then dropped onto any ground plane.
+pub fn default_camera(
+    gpu: &Gpu,
+    compiled: &Compiled,
+    params: &[(String, Vec<f32>)],
+    steps: u32,
+    dt: f32,
+    aspect: f32,
+) -> Result<Camera, RenderError> {
+    let gpu_err = |e: crate::runtime::RuntimeError| RenderError::Gpu(e.to_string());
+    let mut bounds = scene::scene_bounds(&compiled.ir);
+    let mut sim = Simulation::new(gpu, compiled).map_err(gpu_err)?;
+    for (name, value) in params {
+        sim.set_param(name, value).map_err(gpu_err)?;
+    }
+    let steps = steps.clamp(1, PROBE_STEPS);
+    let every = (steps / 6).max(1);
+    let mut points = Vec::new();
+    for k in 1..=steps {
+        sim.step(dt).map_err(gpu_err)?;
+        if k % every == 0 || k == steps {
+            let p = sim.particles().map_err(gpu_err)?;
+            points.extend((0..p.len()).map(|i| Vec3::from_array(p.position(i))));
+        }
+    }
+    bounds.union(&Aabb::robust(&points, 0.98));
+    scene::drop_onto_planes(&compiled.ir, &mut bounds);
+    if bounds.is_empty() {
+        bounds.add_box(Vec3::ZERO, Vec3::ONE);
+    }
+    Ok(Camera::framing(&bounds, aspect))
+}
