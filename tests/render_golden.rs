@@ -1,0 +1,245 @@
+//! Golden images: each shipped effect drawn at a fixed seed (the file's),
+//! frame and camera, 160x90, compared with `tests/golden/<effect>.png`
+//! with a tolerance (pixels whose largest channel differs by more than
+//! [`TOLERANCE`], at most [`MAX_FRACTION`] of them), not bytes.
+//!
+//! On a mismatch the picture drawn and a diff image (differing pixels in
+//! red) are written to `target/render-golden/`. After an intended change,
+//! look at the new pictures and update them with
+//!
+//! ```text
+//! SNOWDRIFT_BLESS=1 cargo test --test render_golden
+//! ```
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use glam::Vec3;
+use snowdrift::render::{Camera, Image, RenderOptions, Renderer};
+use snowdrift::runtime::{Backend, Gpu, Simulation};
+use snowdrift::{Compiled, Overrides, SourceFile};
+
+const WIDTH: u32 = 160;
+const HEIGHT: u32 = 90;
+/// Per channel, out of 255.
+const TOLERANCE: u8 = 24;
+/// Of the picture's pixels.
+const MAX_FRACTION: f64 = 0.01;
+
+fn gpu() -> &'static Gpu {
+    static GPU: OnceLock<Gpu> = OnceLock::new();
+    GPU.get_or_init(|| match Gpu::headless(Backend::Vulkan) {
+        Ok(gpu) => gpu,
+        Err(e) => panic!("the render tests need a Vulkan adapter and found none: {e}"),
+    })
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn bless() -> bool {
+    std::env::var_os("SNOWDRIFT_BLESS").is_some_and(|v| v != "0" && !v.is_empty())
+}
+
+fn compile(name: &str, overrides: &Overrides) -> Compiled {
+    let rel = format!("pipelines/{name}.ron");
+    let text = std::fs::read_to_string(root().join(&rel)).expect("the effect file");
+    let file = SourceFile::new(rel, text);
+    match snowdrift::compile_with(&file, overrides) {
+        Ok(c) => c.compiled,
+        Err(d) => panic!("{}", snowdrift::diag::render_all(&d, &file)),
+    }
+}
+
+/// Each shipped effect, its frame and its camera (eye, target).
+fn scenes() -> Vec<(&'static str, u32, Vec3, Vec3)> {
+    vec![
+        (
+            "fountain",
+            90,
+            Vec3::new(0.0, 2.5, 7.0),
+            Vec3::new(0.0, 1.4, 0.0),
+        ),
+        (
+            "snow",
+            150,
+            Vec3::new(0.0, 4.5, 9.0),
+            Vec3::new(0.0, 1.8, 0.0),
+        ),
+        (
+            "fireworks",
+            150,
+            Vec3::new(0.0, 9.0, 30.0),
+            Vec3::new(0.0, 9.0, 0.0),
+        ),
+        (
+            "sparks_stateless",
+            60,
+            Vec3::new(1.5, 1.5, 5.0),
+            Vec3::new(1.5, 0.8, 0.0),
+        ),
+    ]
+}
+
+fn draw(compiled: &Compiled, steps: u32, eye: Vec3, target: Vec3) -> Image {
+    draw_at(compiled, steps, eye, target, (WIDTH, HEIGHT))
+}
+
+fn draw_at(compiled: &Compiled, steps: u32, eye: Vec3, target: Vec3, size: (u32, u32)) -> Image {
+    let gpu = gpu();
+    let mut sim = Simulation::new(gpu, compiled).expect("simulation");
+    for _ in 0..steps {
+        sim.step(compiled.desc.time_step).expect("step");
+    }
+    let options = RenderOptions {
+        width: size.0,
+        height: size.1,
+        ..Default::default()
+    };
+    let mut r = Renderer::new(gpu, compiled, options).expect("renderer");
+    let camera = Camera::look_at(eye, target, size.0 as f32 / size.1 as f32);
+    r.render(&mut sim, &camera).expect("render")
+}
+
+fn write(path: &Path, img: &Image) {
+    std::fs::create_dir_all(path.parent().expect("a parent")).expect("dir");
+    snowdrift::io::write_atomic(path, &img.to_png().expect("png")).expect("write");
+}
+
+#[test]
+fn every_shipped_effect_matches_its_golden_image() {
+    let out = root().join("target/render-golden");
+    let mut failures = Vec::new();
+    for (name, steps, eye, target) in scenes() {
+        let img = draw(&compile(name, &Overrides::default()), steps, eye, target);
+        // Never bless a blank picture.
+        assert!(
+            img.lit_pixels(8) > 40,
+            "{name}: the picture is almost blank"
+        );
+        let golden = root().join(format!("tests/golden/{name}.png"));
+        if bless() {
+            write(&golden, &img);
+            continue;
+        }
+        let bytes = std::fs::read(&golden).unwrap_or_else(|e| {
+            panic!(
+                "{}: {e}; create it with SNOWDRIFT_BLESS=1 cargo test --test render_golden",
+                golden.display()
+            )
+        });
+        let want = Image::from_png(&bytes).expect("the golden image decodes");
+        let d = img.compare(&want, TOLERANCE);
+        let ok = d.is_some_and(|d| d.fraction <= MAX_FRACTION);
+        if !ok {
+            write(&out.join(format!("{name}.png")), &img);
+            if let Some(diff) = img.diff_image(&want, TOLERANCE) {
+                write(&out.join(format!("{name}.diff.png")), &diff);
+            }
+            failures.push(format!(
+                "{name}: {d:?} (at most {MAX_FRACTION} of the pixels may differ by more \
+                 than {TOLERANCE}); see {}/{name}.png and {name}.diff.png",
+                out.display()
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn the_comparison_sees_a_different_picture() {
+    // The golden test can fail: a frame a second later is not the same
+    // picture as the fountain's golden frame.
+    let (name, steps, eye, target) = scenes()[0];
+    let c = compile(name, &Overrides::default());
+    let a = draw(&c, steps, eye, target);
+    let b = draw(&c, steps + 60, eye, target);
+    let d = a.compare(&b, TOLERANCE).expect("same size");
+    assert!(d.fraction > MAX_FRACTION, "{d:?}");
+}
+
+/// Averages `f`x`f` blocks: the stateless closed form and stepped
+/// integration place a particle a fraction of a pixel apart.
+fn downsample(img: &Image, f: u32) -> Image {
+    let (w, h) = (img.width / f, img.height / f);
+    let mut rgba = Vec::with_capacity((w * h * 4) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            let mut sum = [0u32; 4];
+            for dy in 0..f {
+                for dx in 0..f {
+                    let p = img.pixel(x * f + dx, y * f + dy);
+                    for c in 0..4 {
+                        sum[c] += p[c] as u32;
+                    }
+                }
+            }
+            rgba.extend(sum.map(|s| (s / (f * f)) as u8));
+        }
+    }
+    Image::new(w, h, rgba).expect("sized")
+}
+
+/// Sum of |a - b| over the colour channels, over the sum of a's light
+/// above the background.
+fn relative_l1(a: &Image, b: &Image) -> f64 {
+    let bg = a.pixel(0, 0);
+    let (mut diff, mut light) = (0u64, 0u64);
+    for (p, q) in a.rgba.chunks_exact(4).zip(b.rgba.chunks_exact(4)) {
+        for c in 0..3 {
+            diff += p[c].abs_diff(q[c]) as u64;
+            light += p[c].saturating_sub(bg[c]) as u64;
+        }
+    }
+    diff as f64 / light.max(1) as f64
+}
+
+#[test]
+fn a_stateless_effect_and_the_same_forced_stateful_draw_the_same_picture() {
+    let (name, steps, eye, target) = scenes()[3];
+    let stateless = compile(name, &Overrides::default());
+    assert!(stateless.desc.is_stateless());
+    // The GPU free list needs a pass of its own, so the effect is stepped.
+    let stateful = compile(
+        name,
+        &Overrides {
+            allocator: Some(snowdrift::effect::Allocator::GpuFreeList),
+            ..Default::default()
+        },
+    );
+    assert!(!stateful.desc.is_stateless());
+    // Sprites a few pixels wide (at 160x90 they are under a pixel, and
+    // which pixel centres they cover is noise), compared in 8x8 blocks.
+    let size = (640, 360);
+    let a = draw_at(&stateless, steps, eye, target, size);
+    let b = draw_at(&stateful, steps, eye, target, size);
+    assert!(
+        a.lit_pixels(8) > 100,
+        "the stateless picture is almost blank"
+    );
+    let (sa, sb) = (downsample(&a, 8), downsample(&b, 8));
+    let near = relative_l1(&sa, &sb);
+    // Pictures of other moments, for scale: the tolerance below must tell
+    // them apart from the same moment.
+    let earlier = relative_l1(
+        &sa,
+        &downsample(&draw_at(&stateless, steps / 3, eye, target, size), 8),
+    );
+    let reseeded = relative_l1(
+        &sa,
+        &downsample(
+            &draw_at(&stateless.clone().with_seed(99), steps, eye, target, size),
+            8,
+        ),
+    );
+    eprintln!(
+        "relative L1 in 8x8 blocks: stateful {near:.3}, earlier frame {earlier:.3}, other seed {reseeded:.3}"
+    );
+    // Measured on lavapipe: 0.23 stateful, 0.48 earlier, 0.41 another seed.
+    assert!(near <= 0.3, "stateless vs stateful differ by {near:.3}");
+    assert!(
+        earlier > 0.3 && earlier > near * 1.5,
+        "earlier {earlier:.3} vs {near:.3}"
+    );
+}
