@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The main job: check and build every shipped effect, then simulate the
-# default effect (the fountain) for ten seconds and dump its particles.
-# Outputs go to out/.
+# The main job: check and build every shipped effect, simulate the default
+# effect (the fountain) for ten seconds and dump its particles, then draw
+# it: PNG frames and an animated GIF. Outputs go to out/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/setup.sh
@@ -16,3 +16,5 @@ echo "wrote the validated WGSL and pass descriptions of every effect to out/shad
 $bin run pipelines/fountain.ron --frames 600 --stats --dump out/fountain.csv -v > out/fountain-stats.csv
 tail -n 3 out/fountain-stats.csv
 echo "per-frame stats in out/fountain-stats.csv, the live particles in out/fountain.csv"
+$bin run pipelines/fountain.ron --frames 300 --frame-every 5 --png out/fountain-frames --gif out/fountain.gif
+echo "the fountain drawn: PNG frames in out/fountain-frames/ (frame-00000.png ...), the animation in out/fountain.gif"
