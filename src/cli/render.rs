@@ -103,7 +103,7 @@ impl Recorder {
 
     /// After step `frame` (0-based): draws it when it is one to draw.
     pub fn after_step(&mut self, frame: u32, sim: &mut Simulation) -> Result<(), String> {
-        if (frame + 1) % self.every != 0 {
+        if !(frame + 1).is_multiple_of(self.every) {
             return Ok(());
         }
         let img = self

@@ -35,7 +35,7 @@ pub fn default_camera(
     let mut points = Vec::new();
     for k in 1..=steps {
         sim.step(dt).map_err(gpu_err)?;
-        if k % every == 0 || k == steps {
+        if k.is_multiple_of(every) || k == steps {
             let p = sim.particles().map_err(gpu_err)?;
             points.extend((0..p.len()).map(|i| Vec3::from_array(p.position(i))));
         }
