@@ -88,3 +88,35 @@ fn sprites_behind_a_collider_are_hidden_and_in_front_are_not() {
         "sprites in front are hidden"
     );
 }
+
+#[test]
+fn a_size_beyond_the_device_is_a_clear_error() {
+    let gpu = Gpu::headless(Backend::Vulkan).expect("a Vulkan adapter");
+    let c = snowdrift::compile_str("depth.ron", &effect(0.0))
+        .map_err(|_| "compiles")
+        .expect("compiles")
+        .compiled;
+    let max = gpu.device.limits().max_texture_dimension_2d;
+    let options = RenderOptions {
+        width: max + 1,
+        height: 8,
+        ..Default::default()
+    };
+    let e = Renderer::new(&gpu, &c, options)
+        .err()
+        .expect("too wide")
+        .to_string();
+    assert!(
+        e.starts_with("--size") && e.contains(&max.to_string()),
+        "{e}"
+    );
+    let zero = RenderOptions {
+        width: 0,
+        ..Default::default()
+    };
+    let e = Renderer::new(&gpu, &c, zero)
+        .err()
+        .expect("zero")
+        .to_string();
+    assert!(e.contains("at least 1 pixel"), "{e}");
+}

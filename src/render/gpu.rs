@@ -88,7 +88,7 @@ impl Renderer {
         let (w, h) = (options.width, options.height);
         if w == 0 || h == 0 {
             return Err(RenderError::Size(format!(
-                "{w}x{h}: width and height must be at least 1 pixel"
+                "--size {w}x{h}: width and height must be at least 1 pixel"
             )));
         }
         check_size_for_device((w, h), device.limits().max_texture_dimension_2d)

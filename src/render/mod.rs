@@ -59,7 +59,7 @@ impl BlendMode {
 pub enum RenderError {
     #[error("the effect has no `render: Sprites(..)`, so there is nothing to draw")]
     NoSprites,
-    #[error("--size {0}")]
+    #[error("{0}")]
     Size(String),
     #[error("internal error: a renderer shader failed naga validation: {0}")]
     Shader(String),
