@@ -1,5 +1,5 @@
 //! A quick measurement, not a check: the time to draw the fountain's
-//! sprites at 2^16 and 2^18 live particles, 640x360, on this adapter.
+//! sprites at 2^16, 2^18 and 2^20 live particles, 640x360, on this adapter.
 //! Run it by hand:
 //!
 //! ```text
@@ -23,7 +23,7 @@ fn fountain_draw_time() {
         std::fs::read_to_string(path).expect("file"),
     );
     println!("adapter: {}", gpu.adapter_name());
-    for log2 in [16u32, 18] {
+    for log2 in [16u32, 18, 20] {
         let n = 1u32 << log2;
         let overrides = Overrides {
             capacity: Some(n),
