@@ -122,8 +122,24 @@ impl Recorder {
         Ok(())
     }
 
-    /// Writes the GIF and says where the pictures are.
+    /// Writes the GIF and says where the pictures are, and from where they
+    /// were seen (as a `--camera` to copy).
     pub fn finish(self) -> Result<(), String> {
+        // Two decimals, and no "-0.00".
+        let r = |v: f32| {
+            let x = (v * 100.0).round() / 100.0;
+            if x == 0.0 { 0.0 } else { x }
+        };
+        let (e, t) = (self.camera.eye, self.camera.target);
+        eprintln!(
+            "camera: --camera {},{},{}:{},{},{}",
+            r(e.x),
+            r(e.y),
+            r(e.z),
+            r(t.x),
+            r(t.y),
+            r(t.z)
+        );
         if let Some(dir) = &self.png {
             eprintln!("wrote {} PNG frames to {}", self.drawn, dir.display());
         }
