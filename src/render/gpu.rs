@@ -2,10 +2,11 @@
 //! pipelines, the draw and the readback. Everything else in `render` is
 //! pure Rust.
 //!
-//! What it uses of the runtime: `Simulation::state_buffer()`,
-//! `draw_range()`, `uniform_buffers()` and `prepare_draw()`, and of codegen
-//! the validated `render` pass (entry points `sprite_vs`/`sprite_fs`, group
-//! 0 as listed in `desc.render.bindings`, the camera at group 1 binding 0).
+//! What it uses of the runtime: the render pipeline built from the
+//! description of the `Render` pass (`runtime::pipelines`), its group 0
+//! over the simulation's buffers (`Simulation::render_bind_group`),
+//! `draw_range()` and `prepare_draw()`. Group 1 (the registry's `Camera`)
+//! is the renderer's own.
 
 use std::borrow::Cow;
 use std::sync::mpsc;
@@ -15,9 +16,10 @@ use glam::Vec3;
 use super::camera::{Camera, CameraUniform, check_size_for_device};
 use super::image::Image;
 use super::scene;
-use super::{BlendMode, RenderError, solids};
+use super::{RenderError, solids};
 use crate::codegen::Compiled;
-use crate::codegen::desc::{Access, BindingDesc};
+use crate::codegen::desc::PassRole;
+use crate::runtime::pipelines::{self, RenderPipeline};
 use crate::runtime::{Gpu, Simulation};
 
 /// The colour target's format: linear 8-bit RGBA, read back as is.
@@ -47,9 +49,7 @@ impl Default for RenderOptions {
 }
 
 struct Sprites {
-    pipeline: wgpu::RenderPipeline,
-    layout: wgpu::BindGroupLayout,
-    bindings: Vec<BindingDesc>,
+    pipeline: RenderPipeline,
     camera_group: wgpu::BindGroup,
 }
 
@@ -93,13 +93,11 @@ impl Renderer {
         }
         check_size_for_device((w, h), device.limits().max_texture_dimension_2d)
             .map_err(RenderError::Size)?;
-        let render = compiled
+        let pass = compiled
             .desc
-            .render
-            .as_ref()
+            .pass_with_role(PassRole::Render)
+            .and_then(|d| compiled.pass(&d.name))
             .ok_or(RenderError::NoSprites)?;
-        let pass = compiled.pass("render").ok_or(RenderError::NoSprites)?;
-        let blend = BlendMode::of(render.blend);
 
         let color = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("render colour"),
@@ -135,119 +133,23 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let uniform_entry = |binding: u32, visibility| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-
-        // Sprites: the render pass's validated module, as is.
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("sprites"),
-            source: wgpu::ShaderSource::Naga(Cow::Owned(pass.validated.module.clone())),
-        });
-        let bindings = render.bindings.clone();
-        let entries: Vec<_> = bindings
-            .iter()
-            .filter(|b| b.group == 0)
-            .map(|b| wgpu::BindGroupLayoutEntry {
-                binding: b.binding,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: match b.access {
-                        Access::Uniform => wgpu::BufferBindingType::Uniform,
-                        Access::StorageRead => wgpu::BufferBindingType::Storage { read_only: true },
-                        Access::StorageReadWrite => {
-                            wgpu::BufferBindingType::Storage { read_only: false }
-                        }
-                    },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            })
-            .collect();
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("sprites group 0"),
-            entries: &entries,
-        });
-        let camera_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("sprites camera"),
-            entries: &[uniform_entry(0, wgpu::ShaderStages::VERTEX)],
-        });
+        // Sprites: the render pass's validated module and the pipeline state
+        // codegen described (blend, depth), built by the runtime.
+        let rp = pipelines::render_pipeline(gpu, pass, COLOR_FORMAT, Some(DEPTH_FORMAT))
+            .map_err(|e| RenderError::Gpu(e.to_string()))?;
+        let camera_layout = rp.layouts.get(1).ok_or_else(|| {
+            RenderError::Gpu("internal error: the sprite shader binds no camera (group 1)".into())
+        })?;
         let camera_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sprites camera"),
-            layout: &camera_layout,
+            layout: camera_layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
                 resource: camera.as_entire_binding(),
             }],
         });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("sprites"),
-            bind_group_layouts: &[Some(&layout), Some(&camera_layout)],
-            immediate_size: 0,
-        });
-        let (blend_state, depth_write) = match blend {
-            BlendMode::Additive => (
-                Some(wgpu::BlendState {
-                    color: wgpu::BlendComponent {
-                        src_factor: wgpu::BlendFactor::One,
-                        dst_factor: wgpu::BlendFactor::One,
-                        operation: wgpu::BlendOperation::Add,
-                    },
-                    alpha: wgpu::BlendComponent {
-                        src_factor: wgpu::BlendFactor::One,
-                        dst_factor: wgpu::BlendFactor::One,
-                        operation: wgpu::BlendOperation::Add,
-                    },
-                }),
-                false,
-            ),
-            // The sprite shader writes premultiplied colour.
-            BlendMode::Alpha => (Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING), false),
-            BlendMode::Opaque => (None, true),
-        };
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("sprites"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("sprite_vs"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState::default(),
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(depth_write),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("sprite_fs"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: COLOR_FORMAT,
-                    blend: blend_state,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
         let sprites = Sprites {
-            pipeline,
-            layout,
-            bindings,
+            pipeline: rp,
             camera_group,
         };
 
@@ -303,42 +205,11 @@ impl Renderer {
         self.gpu
             .queue
             .write_buffer(&self.camera, 0, bytemuck::bytes_of(&camera.uniform()));
-        let (globals, params) = sim.uniform_buffers();
-        let state = sim.state_buffer();
-        let entries: Vec<wgpu::BindGroupEntry> = self
-            .sprites
-            .bindings
-            .iter()
-            .filter(|b| b.group == 0)
-            .filter_map(|b| {
-                let buffer = match b.name.as_str() {
-                    "globals" => Some(globals),
-                    "params" => params,
-                    "src" => Some(state),
-                    _ => None,
-                }?;
-                Some(wgpu::BindGroupEntry {
-                    binding: b.binding,
-                    resource: buffer.as_entire_binding(),
-                })
-            })
-            .collect();
-        let wanted = self
-            .sprites
-            .bindings
-            .iter()
-            .filter(|b| b.group == 0)
-            .count();
-        if entries.len() != wanted {
-            return Err(RenderError::Gpu(
-                "the sprite shader binds a resource the renderer does not know".into(),
-            ));
-        }
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sprites group 0"),
-            layout: &self.sprites.layout,
-            entries: &entries,
-        });
+        // Group 0 over the buffer the last step wrote (the registry's roles).
+        let group = sim
+            .render_bind_group(&self.sprites.pipeline)
+            .map_err(|e| RenderError::Gpu(e.to_string()))?
+            .ok_or(RenderError::NoSprites)?;
         let [r, g, b] = self.options.background;
         let mut enc = device.create_command_encoder(&Default::default());
         {
@@ -379,11 +250,11 @@ impl Renderer {
             }
             let instances = sim.draw_range();
             if instances > 0 {
-                pass.set_pipeline(&self.sprites.pipeline);
+                pass.set_pipeline(&self.sprites.pipeline.pipeline);
                 pass.set_bind_group(0, &group, &[]);
                 pass.set_bind_group(1, &self.sprites.camera_group, &[]);
-                // Six vertices (two triangles) per particle slot.
-                pass.draw(0..6, 0..instances);
+                let per_instance = self.sprites.pipeline.state.vertices_per_instance;
+                pass.draw(0..per_instance, 0..instances);
             }
         }
         self.gpu.queue.submit([enc.finish()]);
