@@ -1,5 +1,6 @@
-//! The default view of an effect: frame its emitters and colliders (from
-//! the IR) and where its particles go (from a short probe run).
+//! The default view of an effect: the author's `view: View(..)` when the
+//! file has one; otherwise frame its emitters and colliders (from the IR)
+//! and where its particles go (from a short probe run).
 
 use glam::Vec3;
 
@@ -12,8 +13,18 @@ use crate::runtime::{Gpu, Simulation};
 /// Steps the probe runs at most.
 pub const PROBE_STEPS: u32 = 300;
 
+/// The effect's own `view`, if it has one.
+pub fn authored_camera(compiled: &Compiled, aspect: f32) -> Option<Camera> {
+    compiled.ir.view.as_ref().map(|v| {
+        let mut c = Camera::look_at(Vec3::from(v.eye), Vec3::from(v.target), aspect);
+        c.fov_y = v.fov_degrees.to_radians();
+        c
+    })
+}
+
 /// A camera that shows the effect over its first `steps` steps of `dt`
-/// with the given parameter values: the scene's box from the IR, grown by
+/// with the given parameter values: the author's `view` when the file has
+/// one (no probe run); otherwise the scene's box from the IR, grown by
 /// where 98% of the particles are at a few moments of a probe simulation
 /// (at most [`PROBE_STEPS`] steps), then dropped onto any ground plane.
 pub fn default_camera(
@@ -24,6 +35,9 @@ pub fn default_camera(
     dt: f32,
     aspect: f32,
 ) -> Result<Camera, RenderError> {
+    if let Some(c) = authored_camera(compiled, aspect) {
+        return Ok(c);
+    }
     let gpu_err = |e: crate::runtime::RuntimeError| RenderError::Gpu(e.to_string());
     let mut bounds = scene::scene_bounds(&compiled.ir);
     let mut sim = Simulation::new(gpu, compiled).map_err(gpu_err)?;
