@@ -19,6 +19,7 @@
 
 pub mod bench;
 pub mod codegen;
+pub mod depthmap;
 pub mod diag;
 pub mod effect;
 pub mod io;

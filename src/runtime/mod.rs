@@ -14,6 +14,7 @@
 //! description, never from constants here.
 
 pub mod alloc;
+pub mod bake;
 pub mod births;
 pub mod device;
 pub mod particles;
