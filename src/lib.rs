@@ -24,6 +24,7 @@ pub mod diag;
 pub mod effect;
 pub mod io;
 pub mod ir;
+pub mod mesh;
 pub mod runtime;
 
 pub use codegen::Compiled;

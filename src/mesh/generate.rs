@@ -1,0 +1,192 @@
+//! Procedural closed meshes, outward-facing (counter-clockwise seen from
+//! outside). `examples/make_meshes.rs` writes the shipped `meshes/*.obj`
+//! with these functions; `meshes/README.md` lists the parameters.
+
+use std::f32::consts::{PI, TAU};
+
+use glam::Vec3;
+
+use super::Mesh;
+
+/// A surface of revolution about +y of a profile `(radius, y)` running from
+/// the bottom pole (radius 0) to the top pole (radius 0): closed, with
+/// `segments` around. Profile points between the poles must have radius > 0.
+pub fn revolve(profile: &[(f32, f32)], segments: u32) -> Mesh {
+    let n = profile.len();
+    assert!(
+        n >= 3 && segments >= 3,
+        "a profile needs two poles and a point between"
+    );
+    let mut positions = vec![Vec3::new(0.0, profile[0].1, 0.0)];
+    for &(r, y) in &profile[1..n - 1] {
+        for j in 0..segments {
+            let a = TAU * j as f32 / segments as f32;
+            positions.push(Vec3::new(r * a.cos(), y, -r * a.sin()));
+        }
+    }
+    let top = positions.len() as u32;
+    positions.push(Vec3::new(0.0, profile[n - 1].1, 0.0));
+    let ring = |k: u32, j: u32| 1 + k * segments + j % segments;
+    let rings = (n - 2) as u32;
+    let mut triangles = Vec::new();
+    for j in 0..segments {
+        triangles.push([0, ring(0, j + 1), ring(0, j)]);
+        for k in 0..rings - 1 {
+            let (a, b, c, d) = (
+                ring(k, j),
+                ring(k, j + 1),
+                ring(k + 1, j),
+                ring(k + 1, j + 1),
+            );
+            triangles.push([a, b, d]);
+            triangles.push([a, d, c]);
+        }
+        triangles.push([top, ring(rings - 1, j), ring(rings - 1, j + 1)]);
+    }
+    Mesh {
+        positions,
+        triangles,
+    }
+}
+
+/// A UV sphere of `radius` at the origin: `rings` latitude bands.
+pub fn sphere(radius: f32, segments: u32, rings: u32) -> Mesh {
+    let profile: Vec<(f32, f32)> = (0..=rings)
+        .map(|k| {
+            let t = PI * k as f32 / rings as f32;
+            let (r, y) = (radius * t.sin(), -radius * t.cos());
+            (if k == 0 || k == rings { 0.0 } else { r }, y)
+        })
+        .collect();
+    revolve(&profile, segments)
+}
+
+/// An axis-aligned box with the given half extents, centred at the origin.
+pub fn cuboid(half: Vec3) -> Mesh {
+    let positions = (0..8)
+        .map(|i| {
+            Vec3::new(
+                if i & 1 == 0 { -half.x } else { half.x },
+                if i & 2 == 0 { -half.y } else { half.y },
+                if i & 4 == 0 { -half.z } else { half.z },
+            )
+        })
+        .collect();
+    // Each face as a quad, counter-clockwise seen from outside.
+    let quads = [
+        [0, 4, 6, 2], // -x
+        [1, 3, 7, 5], // +x
+        [0, 1, 5, 4], // -y
+        [2, 6, 7, 3], // +y
+        [0, 2, 3, 1], // -z
+        [4, 5, 7, 6], // +z
+    ];
+    let triangles = quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
+    Mesh {
+        positions,
+        triangles,
+    }
+}
+
+/// A torus about +y: `major` radius of the tube's centre line, `minor`
+/// radius of the tube.
+pub fn torus(major: f32, minor: f32, segments: u32, tube_segments: u32) -> Mesh {
+    let mut positions = Vec::new();
+    for i in 0..segments {
+        let a = TAU * i as f32 / segments as f32;
+        for j in 0..tube_segments {
+            let b = TAU * j as f32 / tube_segments as f32;
+            let r = major + minor * b.cos();
+            positions.push(Vec3::new(r * a.cos(), minor * b.sin(), -r * a.sin()));
+        }
+    }
+    let id = |i: u32, j: u32| (i % segments) * tube_segments + j % tube_segments;
+    let mut triangles = Vec::new();
+    for i in 0..segments {
+        for j in 0..tube_segments {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i, j + 1), id(i + 1, j + 1));
+            triangles.push([a, b, d]);
+            triangles.push([a, d, c]);
+        }
+    }
+    Mesh {
+        positions,
+        triangles,
+    }
+}
+
+/// A statue-like closed surface of revolution, 2 units tall, standing on
+/// y = 0: a round pedestal, a tapering body with shoulders, a neck and a
+/// head. The profile, bottom to top, as `(radius, y)`.
+pub const STATUE_PROFILE: &[(f32, f32)] = &[
+    (0.0, 0.0),
+    (0.60, 0.0),
+    (0.60, 0.25),
+    (0.50, 0.30),
+    (0.32, 0.32),
+    (0.30, 0.60),
+    (0.26, 0.95),
+    (0.30, 1.25),
+    (0.38, 1.38),
+    (0.30, 1.48),
+    (0.12, 1.54),
+    (0.11, 1.60),
+];
+
+pub fn statue(segments: u32, head_rings: u32) -> Mesh {
+    let mut profile = STATUE_PROFILE.to_vec();
+    // The head: a sphere of radius 0.22 centred at y = 1.78, from where the
+    // neck meets it to the top pole.
+    let (c, r) = (1.78f32, 0.22f32);
+    let start = ((1.60 - c) / r).asin(); // angle below the equator
+    for k in 0..=head_rings {
+        let t = start + (PI / 2.0 - start) * k as f32 / head_rings as f32;
+        let rad = if k == head_rings { 0.0 } else { r * t.cos() };
+        let y = c + r * t.sin();
+        if k == 0 && (rad - 0.11).abs() < 0.02 {
+            continue; // the neck's last point already sits here
+        }
+        profile.push((rad, y));
+    }
+    revolve(&profile, segments)
+}
+
+/// The volume enclosed (positive for outward-facing triangles).
+pub fn signed_volume(m: &Mesh) -> f32 {
+    m.triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| m.positions[i as usize]);
+            a.dot(b.cross(c)) / 6.0
+        })
+        .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn generated_meshes_are_closed_and_outward() {
+        let meshes = [
+            ("sphere", sphere(1.0, 32, 16), 4.0 / 3.0 * PI),
+            ("box", cuboid(Vec3::new(1.0, 0.5, 0.25)), 1.0),
+            ("torus", torus(1.0, 0.3, 32, 16), 2.0 * PI * PI * 1.0 * 0.09),
+            ("statue", statue(32, 8), 0.0),
+        ];
+        for (name, m, volume) in meshes {
+            assert_eq!(m.boundary_edges(), 0, "{name} is open");
+            let v = signed_volume(&m);
+            assert!(v > 0.0, "{name} faces inward: volume {v}");
+            if volume > 0.0 {
+                assert!(
+                    (v - volume).abs() < 0.05 * volume,
+                    "{name}: volume {v}, expected {volume}"
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,270 @@
+//! Triangle meshes for mesh colliders: OBJ loading ([`load`], with `tobj`),
+//! the effect's placement ([`Placement`]), validation with errors that say
+//! what to fix ([`MeshError`]), and procedural generators ([`generate`])
+//! that made the OBJ files shipped under `meshes/`.
+//!
+//! Validation rejects what would make a depth map meaningless (no faces,
+//! NaN or infinite coordinates, a file that cannot be read or parsed) and
+//! accepts an open mesh with a [`MeshWarning::Open`] naming its boundary
+//! edges: the maps of an open mesh still bound it, but "inside" is only
+//! meaningful for a closed surface.
+
+pub mod generate;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use glam::{Mat4, Quat, Vec3};
+
+/// An indexed triangle mesh in object (collider) coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh {
+    pub positions: Vec<Vec3>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// The effect's `scale`, `rotate` (degrees about x, then y, then z) and
+/// `translate` of a mesh, applied in that order when it loads.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Placement {
+    pub scale: f32,
+    pub rotate_deg: Vec3,
+    pub translate: Vec3,
+}
+
+impl Default for Placement {
+    fn default() -> Self {
+        Placement {
+            scale: 1.0,
+            rotate_deg: Vec3::ZERO,
+            translate: Vec3::ZERO,
+        }
+    }
+}
+
+impl Placement {
+    /// The matrix `translate * rotate_z * rotate_y * rotate_x * scale`.
+    pub fn matrix(&self) -> Mat4 {
+        let r = self.rotate_deg * (std::f32::consts::PI / 180.0);
+        let q =
+            Quat::from_rotation_z(r.z) * Quat::from_rotation_y(r.y) * Quat::from_rotation_x(r.x);
+        Mat4::from_scale_rotation_translation(Vec3::splat(self.scale), q, self.translate)
+    }
+}
+
+/// Why a mesh cannot be used as a collider, each with what to do about it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MeshError {
+    #[error(
+        "cannot read mesh `{path}`: {message}. Check the path; it is relative to the effect file"
+    )]
+    Unreadable { path: PathBuf, message: String },
+    #[error("mesh `{path}` is not a valid OBJ file: {message}. Export it again as Wavefront OBJ")]
+    Parse { path: PathBuf, message: String },
+    #[error(
+        "mesh `{path}` has no faces (only {vertices} vertices); a collider needs triangles \
+         (`f` lines): export the surface, not a point cloud"
+    )]
+    NoFaces { path: PathBuf, vertices: usize },
+    #[error(
+        "mesh `{path}` has a vertex that is not a finite number (vertex {index}: {value:?}); \
+         fix or remove it in the modelling tool"
+    )]
+    NotFinite {
+        path: PathBuf,
+        index: usize,
+        value: [f32; 3],
+    },
+    #[error("mesh `{path}`: scale must be a positive finite number, got {scale}")]
+    BadScale { path: PathBuf, scale: f32 },
+}
+
+/// What is suspicious but usable about a mesh.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum MeshWarning {
+    /// Edges used by only one triangle (or by more than two): the surface is
+    /// not closed, so "inside" is only what the depth maps bound.
+    Open { boundary_edges: usize },
+}
+
+impl std::fmt::Display for MeshWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MeshWarning::Open { boundary_edges } => write!(
+                f,
+                "the mesh is not watertight: {boundary_edges} boundary edges. Its depth maps \
+                 still bound it, but particles may pass through the holes; close it in the \
+                 modelling tool for reliable collisions"
+            ),
+        }
+    }
+}
+
+/// A loaded, placed and validated mesh with its warnings.
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    pub mesh: Mesh,
+    pub warnings: Vec<MeshWarning>,
+}
+
+/// Loads an OBJ file (all its objects, triangulated), applies `placement`
+/// and validates the result.
+pub fn load(path: &Path, placement: &Placement) -> Result<Loaded, MeshError> {
+    let bytes = std::fs::read(path).map_err(|e| MeshError::Unreadable {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })?;
+    parse_obj(path, &bytes, placement)
+}
+
+/// [`load`] from bytes already read; `path` only names the mesh in errors.
+pub fn parse_obj(path: &Path, bytes: &[u8], placement: &Placement) -> Result<Loaded, MeshError> {
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: false,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    let mut reader = std::io::BufReader::new(bytes);
+    let (models, _materials) =
+        tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed)).map_err(
+            |e| MeshError::Parse {
+                path: path.to_owned(),
+                message: e.to_string(),
+            },
+        )?;
+    let mut mesh = Mesh {
+        positions: Vec::new(),
+        triangles: Vec::new(),
+    };
+    for m in &models {
+        let base = mesh.positions.len() as u32;
+        mesh.positions.extend(
+            m.mesh
+                .positions
+                .chunks_exact(3)
+                .map(|c| Vec3::new(c[0], c[1], c[2])),
+        );
+        mesh.triangles.extend(
+            m.mesh
+                .indices
+                .chunks_exact(3)
+                .map(|t| [base + t[0], base + t[1], base + t[2]]),
+        );
+    }
+    if mesh.triangles.is_empty() {
+        // tobj drops vertices no face uses: count the `v` lines for the message.
+        let vertices = bytes
+            .split(|&b| b == b'\n')
+            .filter(|l| l.starts_with(b"v ") || l.starts_with(b"v\t"))
+            .count();
+        return Err(MeshError::NoFaces {
+            path: path.to_owned(),
+            vertices,
+        });
+    }
+    from_mesh(path, mesh, placement)
+}
+
+/// Places and validates a mesh made in memory (`path` names it in errors).
+pub fn from_mesh(path: &Path, mut mesh: Mesh, placement: &Placement) -> Result<Loaded, MeshError> {
+    if let Some((index, p)) = mesh
+        .positions
+        .iter()
+        .enumerate()
+        .find(|(_, p)| !p.is_finite())
+    {
+        return Err(MeshError::NotFinite {
+            path: path.to_owned(),
+            index,
+            value: p.to_array(),
+        });
+    }
+    if mesh.triangles.is_empty() {
+        return Err(MeshError::NoFaces {
+            path: path.to_owned(),
+            vertices: mesh.positions.len(),
+        });
+    }
+    if !(placement.scale.is_finite() && placement.scale > 0.0) {
+        return Err(MeshError::BadScale {
+            path: path.to_owned(),
+            scale: placement.scale,
+        });
+    }
+    let m = placement.matrix();
+    for p in &mut mesh.positions {
+        *p = m.transform_point3(*p);
+    }
+    let boundary_edges = mesh.boundary_edges();
+    let warnings = if boundary_edges > 0 {
+        vec![MeshWarning::Open { boundary_edges }]
+    } else {
+        Vec::new()
+    };
+    Ok(Loaded { mesh, warnings })
+}
+
+impl Mesh {
+    /// Edges (between positions equal bit for bit) not shared by exactly two
+    /// triangles: 0 for a closed, manifold surface.
+    pub fn boundary_edges(&self) -> usize {
+        let mut weld: HashMap<[u32; 3], u32> = HashMap::new();
+        let ids: Vec<u32> = self
+            .positions
+            .iter()
+            .map(|p| {
+                let key = p.to_array().map(f32::to_bits);
+                let n = weld.len() as u32;
+                *weld.entry(key).or_insert(n)
+            })
+            .collect();
+        let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+        for t in &self.triangles {
+            for k in 0..3 {
+                let (a, b) = (ids[t[k] as usize], ids[t[(k + 1) % 3] as usize]);
+                if a != b {
+                    *edges.entry((a.min(b), a.max(b))).or_default() += 1;
+                }
+            }
+        }
+        edges.values().filter(|&&n| n != 2).count()
+    }
+
+    /// The axis-aligned bounds `(min, max)`.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.positions.iter().fold(
+            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        )
+    }
+
+    /// Writes the mesh as OBJ text (`v` and 1-based `f` lines).
+    pub fn write_obj(&self, out: &mut impl std::io::Write, comment: &str) -> std::io::Result<()> {
+        for line in comment.lines() {
+            writeln!(out, "# {line}")?;
+        }
+        for p in &self.positions {
+            writeln!(out, "v {} {} {}", p.x, p.y, p.z)?;
+        }
+        for t in &self.triangles {
+            writeln!(out, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1)?;
+        }
+        Ok(())
+    }
+
+    /// The triangles as a flat list of corners, each with its face normal
+    /// (what the baking pass rasterises).
+    pub fn flat_vertices(&self) -> Vec<[f32; 6]> {
+        let mut out = Vec::with_capacity(self.triangles.len() * 3);
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| self.positions[i as usize]);
+            let n = (b - a).cross(c - a).normalize_or_zero();
+            for p in [a, b, c] {
+                out.push([p.x, p.y, p.z, n.x, n.y, n.z]);
+            }
+        }
+        out
+    }
+}
