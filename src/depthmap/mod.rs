@@ -1,4 +1,58 @@
-//! Depth maps of mesh colliders (the paper's section 4), CPU side.
+//! Depth maps of mesh colliders (the paper's section 4), CPU side: no wgpu
+//! here. The GPU baking is [`crate::runtime::bake`].
 //!
-//! - [`octahedral`]: unit normals as 16/20/24-bit octahedral codes.
+//! - [`octahedral`]: unit normals as 16/20/24-bit octahedral codes, with the
+//!   WGSL twin `shaders/octahedral.wgsl`.
+//! - [`spec`]: what maps a collider has ([`MapSpec`]), which combinations
+//!   are allowed, what they cost, and the [`spec::auto`] set.
+//! - [`frame`]: the transform T (object to map coordinates) and z_scale of
+//!   each map, fitted to the mesh.
+//! - [`lookup`]: maps read back ([`BakedMap`]), f(P) per map, the
+//!   combination rule and the guards (footprint, silhouettes).
+//! - [`image`]: RGBA8 pictures of baked maps (depth as grey, normals as
+//!   colour) for `snowdrift bake`.
+//!
+//! # Formats and their cost
+//!
+//! A texel holds the distance to the surface along the map's projection
+//! (normalised to [0, 1] over the map's depth range) and the surface
+//! normal. r is the resolution (a face of a cube is r x r).
+//!
+//! | map | layers | `Float` (RGBA32F: normal xyz, depth) | `Fixed8` (RGBA8: 8+8 octahedral normal, 16-bit depth) | `Fixed16` (RGBA16: front depth, front normal, back depth, back normal) |
+//! |---|---|---|---|---|
+//! | `Ortho` | `Front` or `Back` | 16 r^2 B | 4 r^2 B | not allowed (it is the two-layer format) |
+//! | `Ortho` | `FrontBack` | 32 r^2 B (two textures) | 8 r^2 B (two textures) | 8 r^2 B (one texture) |
+//! | `Cube` | (nearest from the centre) | 96 r^2 B (six faces) | 24 r^2 B | not allowed |
+//!
+//! For example `Auto` at r = 128 (three `FrontBack` `Fixed16` maps) costs
+//! 3 x 8 x 128^2 B = 384 KiB. A resolution is from [`spec::MIN_RESOLUTION`]
+//! to the device's `max_texture_dimension_2d` (8192 on lavapipe and most
+//! GPUs); [`MapSpec::check`] says what is wrong with a combination.
+//!
+//! # The lookup
+//!
+//! Orthographic: P' = T P, f = z_scale (dist(P'.x, P'.y) - P'.z) for a front
+//! layer and z_scale (P'.z - dist) for a back layer (f > 0 outside). Depth
+//! cube: P' = (P - c) / s with c the mesh's centre and s its half extents,
+//! f = (1 - dist(P') / |P'|) |s * P'|. The maps of a collider combine with
+//! the paper's rule ([`lookup::combine`]): f = max f_i if every f_i < 0,
+//! else the smallest f_i >= 0.
+//!
+//! Guards: a point outside a map's footprint, or whose texel saw no
+//! surface, gets f_i = +inf from that map (the footprint covers the whole
+//! mesh, so such a point is outside it): outside every map there is no
+//! collision. Depths are interpolated bilinearly only between four texels
+//! that all saw the surface and whose depths differ by less than
+//! [`lookup::SILHOUETTE_SLOPE`] texel widths; across a jump (a silhouette)
+//! the nearest texel is used, so no false surface is made between the
+//! object and the background.
+
+pub mod frame;
+pub mod image;
+pub mod lookup;
 pub mod octahedral;
+pub mod spec;
+
+pub use frame::Frame;
+pub use lookup::{BakedMap, Collider, Layer, Sample, Texel, combine};
+pub use spec::{Format, Layers, MapSpec, SpecError};

@@ -1,0 +1,443 @@
+//! Baked maps on the CPU: texels decoded from the GPU's bytes, f(P) per
+//! map, and the combination rule. The update pass's WGSL lookup does the
+//! same arithmetic on the same texels.
+
+use glam::{Vec2, Vec3};
+
+use super::frame::{CUBE_RANGE, Frame, cube_face_of};
+use super::octahedral::{self, OctBits};
+use super::spec::{Format, Layers, MapSpec};
+
+/// Depths of four neighbouring texels are interpolated only if they differ
+/// by less than this many texel widths (a surface steeper than about 72
+/// degrees to the map's plane); across a larger jump, a silhouette, the
+/// nearest texel is used, so no false surface appears between the object
+/// and what lies behind it.
+pub const SILHOUETTE_SLOPE: f32 = 3.0;
+
+/// One texel: the normalised distance to the surface (`None` where the map
+/// saw no surface) and the surface normal in object coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Texel {
+    pub depth: Option<f32>,
+    pub normal: Vec3,
+}
+
+/// Which surface a layer holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    Front,
+    Back,
+    /// Face k of a depth cube (0..6: +x, -x, +y, -y, +z, -z).
+    CubeFace(u32),
+}
+
+/// An r x r grid of texels, rows from the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layer {
+    pub side: Side,
+    pub texels: Vec<Texel>,
+}
+
+/// A map read back from the GPU: its spec, its frame and its layers (one or
+/// two for an orthographic map, six faces for a cube).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BakedMap {
+    pub spec: MapSpec,
+    pub frame: Frame,
+    pub resolution: u32,
+    pub layers: Vec<Layer>,
+}
+
+/// f and the normal there (object coordinates; zero where f is infinite).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    pub f: f32,
+    pub normal: Vec3,
+}
+
+impl Sample {
+    /// "Outside, far": what a map says where it knows nothing.
+    pub const OUTSIDE: Sample = Sample {
+        f: f32::INFINITY,
+        normal: Vec3::ZERO,
+    };
+
+    /// Whether the point is inside the collider (f < 0).
+    pub fn inside(&self) -> bool {
+        self.f < 0.0
+    }
+}
+
+/// The paper's combination rule: f = max f_i if every f_i < 0, else the
+/// smallest f_i >= 0 (0 counts as outside: on the surface), computed
+/// incrementally: take f_i when (f < 0 and f_i > f) or (f_i >= 0 and
+/// f_i < f). `None` for no samples.
+pub fn combine(samples: impl IntoIterator<Item = Sample>) -> Option<Sample> {
+    let mut best: Option<Sample> = None;
+    for s in samples {
+        best = Some(match best {
+            None => s,
+            Some(b) if (b.f < 0.0 && s.f > b.f) || (s.f >= 0.0 && s.f < b.f) => s,
+            Some(b) => b,
+        });
+    }
+    best
+}
+
+/// Texel values of the fixed formats: depth code 0 means no surface,
+/// otherwise depth = (code - 1) / 65534.
+pub fn depth_from_code(code: u16) -> Option<f32> {
+    (code != 0).then(|| (code - 1) as f32 / 65534.0)
+}
+
+/// The code of a depth in [0, 1] (what `depthmap.wgsl` writes).
+pub fn depth_code(depth: f32) -> u16 {
+    1 + (depth.clamp(0.0, 1.0) * 65534.0 + 0.5).floor() as u16
+}
+
+fn u16_at(b: &[u8], i: usize) -> u16 {
+    u16::from_le_bytes([b[i], b[i + 1]])
+}
+
+/// Decodes one texture's tightly packed texels. `Fixed16` gives two
+/// layers' texels (front, back) per texel, the others one.
+pub fn decode_texels(format: Format, bytes: &[u8]) -> Vec<[Texel; 2]> {
+    let oct = |code: u16| octahedral::decode(code as u32, OctBits::B16);
+    let none = Texel {
+        depth: None,
+        normal: Vec3::ZERO,
+    };
+    match format {
+        Format::Float => bytes
+            .chunks_exact(16)
+            .map(|c| {
+                let v: [f32; 4] = bytemuck::pod_read_unaligned(c);
+                let t = Texel {
+                    depth: (v[3] >= 0.0).then_some(v[3]),
+                    normal: Vec3::new(v[0], v[1], v[2]),
+                };
+                [t, none]
+            })
+            .collect(),
+        Format::Fixed8 => bytes
+            .chunks_exact(4)
+            .map(|c| {
+                let depth = depth_from_code(u16_at(c, 2));
+                [
+                    Texel {
+                        depth,
+                        normal: oct(u16_at(c, 0)),
+                    },
+                    none,
+                ]
+            })
+            .collect(),
+        Format::Fixed16 => bytes
+            .chunks_exact(8)
+            .map(|c| {
+                [
+                    Texel {
+                        depth: depth_from_code(u16_at(c, 0)),
+                        normal: oct(u16_at(c, 2)),
+                    },
+                    Texel {
+                        depth: depth_from_code(u16_at(c, 4)),
+                        normal: oct(u16_at(c, 6)),
+                    },
+                ]
+            })
+            .collect(),
+    }
+}
+
+impl BakedMap {
+    /// Builds a map from the bytes of its textures, in the order the bake
+    /// renders them: front then back (one texture for `Fixed16`), or the
+    /// six cube faces.
+    pub fn from_textures(spec: MapSpec, frame: Frame, textures: &[Vec<u8>]) -> BakedMap {
+        let format = spec.format();
+        let resolution = spec.resolution();
+        let take = |i: usize, half: usize| -> Vec<Texel> {
+            decode_texels(format, &textures[i])
+                .into_iter()
+                .map(|t| t[half])
+                .collect()
+        };
+        let layers = match spec {
+            MapSpec::Ortho { layers, format, .. } => {
+                let one = |side, i| Layer {
+                    side,
+                    texels: take(i, 0),
+                };
+                match (layers, format) {
+                    (Layers::Front, _) => vec![one(Side::Front, 0)],
+                    (Layers::Back, _) => vec![one(Side::Back, 0)],
+                    (Layers::FrontBack, Format::Fixed16) => vec![
+                        one(Side::Front, 0),
+                        Layer {
+                            side: Side::Back,
+                            texels: take(0, 1),
+                        },
+                    ],
+                    (Layers::FrontBack, _) => vec![one(Side::Front, 0), one(Side::Back, 1)],
+                }
+            }
+            MapSpec::Cube { .. } => (0..6)
+                .map(|k| Layer {
+                    side: Side::CubeFace(k),
+                    texels: take(k as usize, 0),
+                })
+                .collect(),
+        };
+        BakedMap {
+            spec,
+            frame,
+            resolution,
+            layers,
+        }
+    }
+
+    /// f_i of each layer at an object-space point (an orthographic map with
+    /// front and back gives two).
+    pub fn samples(&self, p: Vec3) -> Vec<Sample> {
+        let r = self.resolution as f32;
+        match self.frame {
+            Frame::Ortho {
+                map_from_object,
+                z_scale,
+                ..
+            } => {
+                let q = map_from_object.transform_point3(p);
+                if !(q.x.abs() <= 1.0 && q.y.abs() <= 1.0) {
+                    return vec![Sample::OUTSIDE; self.layers.len()];
+                }
+                // A texel's width in object units over z_scale, in depth units.
+                let row0 = map_from_object.row(0).truncate().length();
+                let jump = SILHOUETTE_SLOPE * (2.0 / (r * row0)) / z_scale;
+                let at = Vec2::new((q.x + 1.0) * 0.5 * r - 0.5, (1.0 - q.y) * 0.5 * r - 0.5);
+                self.layers
+                    .iter()
+                    .map(|layer| match self.fetch(layer, at, |_| jump) {
+                        None => Sample::OUTSIDE,
+                        Some((d, n)) => Sample {
+                            f: match layer.side {
+                                Side::Back => z_scale * (q.z - d),
+                                _ => z_scale * (d - q.z),
+                            },
+                            normal: n,
+                        },
+                    })
+                    .collect()
+            }
+            Frame::Cube { half, .. } => {
+                let q = self.frame.to_map(p);
+                let q = if q.length_squared() == 0.0 {
+                    Vec3::new(1e-6, 0.0, 0.0)
+                } else {
+                    q
+                };
+                let Some((k, u, v)) = cube_face_of(q) else {
+                    return vec![Sample::OUTSIDE];
+                };
+                let layer = &self.layers[k as usize];
+                let at = Vec2::new((u + 1.0) * 0.5 * r - 0.5, (1.0 - v) * 0.5 * r - 0.5);
+                let len = q.length();
+                let jump = |d: f32| SILHOUETTE_SLOPE * (2.0 / r) * d.max(1.0 / CUBE_RANGE);
+                vec![match self.fetch(layer, at, jump) {
+                    None => Sample::OUTSIDE,
+                    Some((d, n)) => Sample {
+                        f: (1.0 - d * CUBE_RANGE / len) * (half * q).length(),
+                        normal: n,
+                    },
+                }]
+            }
+        }
+    }
+
+    /// The combined f of this map's layers.
+    pub fn sample(&self, p: Vec3) -> Sample {
+        combine(self.samples(p)).unwrap_or(Sample::OUTSIDE)
+    }
+
+    fn texel(&self, layer: &Layer, i: i64, j: i64) -> Texel {
+        let r = self.resolution as i64;
+        let (i, j) = (i.clamp(0, r - 1), j.clamp(0, r - 1));
+        layer.texels[(j * r + i) as usize]
+    }
+
+    /// Depth and normal at continuous texel coordinates `at` (texel centres
+    /// at integers): bilinear where the four texels saw a smooth surface
+    /// (depths within `jump(max depth)`), else the nearest texel.
+    fn fetch(&self, layer: &Layer, at: Vec2, jump: impl Fn(f32) -> f32) -> Option<(f32, Vec3)> {
+        let (i0, j0) = (at.x.floor() as i64, at.y.floor() as i64);
+        let (tx, ty) = (at.x - at.x.floor(), at.y - at.y.floor());
+        let quad = [
+            self.texel(layer, i0, j0),
+            self.texel(layer, i0 + 1, j0),
+            self.texel(layer, i0, j0 + 1),
+            self.texel(layer, i0 + 1, j0 + 1),
+        ];
+        let nearest = quad[usize::from(tx >= 0.5) + 2 * usize::from(ty >= 0.5)];
+        let depths: Option<Vec<f32>> = quad.iter().map(|t| t.depth).collect();
+        if let Some(d) = depths {
+            let (lo, hi) = d
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
+            if hi - lo <= jump(hi) {
+                let top = d[0] + (d[1] - d[0]) * tx;
+                let bottom = d[2] + (d[3] - d[2]) * tx;
+                return Some((top + (bottom - top) * ty, nearest.normal));
+            }
+        }
+        nearest.depth.map(|d| (d, nearest.normal))
+    }
+}
+
+/// A collider's maps (object coordinates).
+#[derive(Clone, Debug, Default)]
+pub struct Collider {
+    pub maps: Vec<BakedMap>,
+}
+
+impl Collider {
+    /// f(P) combined over every layer of every map; [`Sample::OUTSIDE`]
+    /// without maps or outside all of them.
+    pub fn sample(&self, p: Vec3) -> Sample {
+        combine(self.maps.iter().flat_map(|m| m.samples(p))).unwrap_or(Sample::OUTSIDE)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn s(f: f32) -> Sample {
+        Sample {
+            f,
+            normal: Vec3::new(f, 0.0, 0.0),
+        }
+    }
+
+    fn f_of(fs: &[f32]) -> Option<f32> {
+        combine(fs.iter().map(|&f| s(f))).map(|x| x.f)
+    }
+
+    #[test]
+    fn combination_rule_every_branch() {
+        // No maps: nothing to say.
+        assert_eq!(f_of(&[]), None);
+        // One map: its value.
+        assert_eq!(f_of(&[-0.5]), Some(-0.5));
+        assert_eq!(f_of(&[0.5]), Some(0.5));
+        // All negative: the largest (the nearest way out), in any order.
+        assert_eq!(f_of(&[-0.3, -0.1, -0.7]), Some(-0.1));
+        assert_eq!(f_of(&[-0.1, -0.3, -0.7]), Some(-0.1));
+        // Any positive: the smallest positive, wherever the negatives are.
+        assert_eq!(f_of(&[-0.3, 0.4, 0.2, -0.1]), Some(0.2));
+        assert_eq!(f_of(&[0.4, -0.3, 0.2]), Some(0.2));
+        assert_eq!(f_of(&[0.2, 0.4, -0.05]), Some(0.2));
+        // All positive: the smallest.
+        assert_eq!(f_of(&[0.9, 0.3, 0.5]), Some(0.3));
+        // Zero is on the surface: it counts as outside and beats positives.
+        assert_eq!(f_of(&[-0.2, 0.0]), Some(0.0));
+        assert_eq!(f_of(&[0.0, -0.2, 0.3]), Some(0.0));
+        // A map that knows nothing (+inf) never makes a point inside...
+        assert_eq!(f_of(&[-0.2, f32::INFINITY, -0.1]), Some(f32::INFINITY));
+        // ...and never hides a finite positive value.
+        assert_eq!(f_of(&[f32::INFINITY, 0.3]), Some(0.3));
+        // Outside every map: no collision.
+        assert!(
+            !combine([Sample::OUTSIDE, Sample::OUTSIDE])
+                .unwrap()
+                .inside()
+        );
+        // The normal travels with the chosen value.
+        assert_eq!(combine([s(-0.3), s(0.2), s(0.4)]).unwrap().normal.x, 0.2);
+    }
+
+    #[test]
+    fn depth_codes_round_trip() {
+        for d in [0.0, 0.25, 0.5, 1.0] {
+            let back = depth_from_code(depth_code(d)).unwrap();
+            assert!((back - d).abs() <= 0.5 / 65534.0, "{d} {back}");
+        }
+        assert_eq!(depth_from_code(0), None);
+    }
+
+    /// A 4x4 front map of a step: the left half at depth 0.2, the right
+    /// half at 0.8 (e.g. an object in front of a far floor).
+    fn step_map() -> BakedMap {
+        let spec = MapSpec::Ortho {
+            direction: Vec3::Z,
+            resolution: 8,
+            layers: Layers::Front,
+            format: Format::Float,
+        };
+        let frame = Frame::ortho(&[Vec3::splat(-1.0), Vec3::splat(1.0)], Vec3::Z, 8);
+        let texels = (0..64)
+            .map(|i| Texel {
+                depth: Some(if i % 8 < 4 { 0.2 } else { 0.8 }),
+                normal: -Vec3::Z,
+            })
+            .collect();
+        BakedMap {
+            spec,
+            frame,
+            resolution: 8,
+            layers: vec![Layer {
+                side: Side::Front,
+                texels,
+            }],
+        }
+    }
+
+    #[test]
+    fn silhouettes_make_no_false_surface() {
+        let m = step_map();
+        let Frame::Ortho {
+            map_from_object,
+            z_scale,
+            ..
+        } = m.frame
+        else {
+            unreachable!()
+        };
+        let inv = map_from_object.inverse();
+        // Just left of the step, between texel centres 3 and 4: the depth is
+        // the left texel's 0.2, not a ramp towards 0.8.
+        for x in [-0.05f32, -0.01] {
+            let p = inv.transform_point3(Vec3::new(x, 0.0, 0.5));
+            let f = m.sample(p).f;
+            assert!((f - z_scale * (0.2 - 0.5)).abs() < 1e-4, "x {x}: f {f}");
+        }
+        let p = inv.transform_point3(Vec3::new(0.05, 0.0, 0.5));
+        assert!((m.sample(p).f - z_scale * 0.3).abs() < 1e-4);
+        // Within a flat region depths interpolate (and equal the plateau).
+        let p = inv.transform_point3(Vec3::new(-0.6, 0.3, 0.1));
+        assert!((m.sample(p).f - z_scale * 0.1).abs() < 1e-4);
+    }
+
+    #[test]
+    fn outside_the_footprint_and_empty_texels_say_outside() {
+        let mut m = step_map();
+        let Frame::Ortho {
+            map_from_object, ..
+        } = m.frame
+        else {
+            unreachable!()
+        };
+        let inv = map_from_object.inverse();
+        // Deep behind the front surface but beside the map: no collision.
+        let beside = inv.transform_point3(Vec3::new(1.2, 0.0, 0.9));
+        assert_eq!(m.sample(beside), Sample::OUTSIDE);
+        // A texel that saw nothing: no surface in that column.
+        for t in &mut m.layers[0].texels {
+            t.depth = None;
+        }
+        let p = inv.transform_point3(Vec3::new(0.0, 0.0, 0.9));
+        assert_eq!(m.sample(p), Sample::OUTSIDE);
+    }
+}
