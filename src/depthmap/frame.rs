@@ -119,7 +119,7 @@ impl Frame {
 /// the two axes across it (u, v) in that order.
 pub fn cube_face(k: u32) -> (usize, f32, usize, usize) {
     let a = (k / 2) as usize;
-    let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+    let s = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
     (a, s, (a + 1) % 3, (a + 2) % 3)
 }
 

@@ -201,6 +201,27 @@ impl BakedMap {
     /// f_i of each layer at an object-space point (an orthographic map with
     /// front and back gives two).
     pub fn samples(&self, p: Vec3) -> Vec<Sample> {
+        self.samples_with(p, Distance::AlongRay)
+    }
+
+    /// [`BakedMap::samples`] measuring `distance`.
+    pub fn samples_with(&self, p: Vec3, distance: Distance) -> Vec<Sample> {
+        let mut out = self.samples_along_ray(p);
+        if distance == Distance::TangentPlane {
+            let ray = match self.frame {
+                Frame::Ortho { direction, .. } => direction,
+                Frame::Cube { centre, .. } => (p - centre).normalize_or_zero(),
+            };
+            for s in &mut out {
+                if s.f.is_finite() {
+                    s.f *= s.normal.dot(ray).abs();
+                }
+            }
+        }
+        out
+    }
+
+    fn samples_along_ray(&self, p: Vec3) -> Vec<Sample> {
         let r = self.resolution as f32;
         match self.frame {
             Frame::Ortho {
@@ -268,7 +289,8 @@ impl BakedMap {
 
     /// Depth and normal at continuous texel coordinates `at` (texel centres
     /// at integers): bilinear where the four texels saw a smooth surface
-    /// (depths within `jump(max depth)`), else the nearest texel.
+    /// (depths within `jump(max depth)`), else the nearest texel that saw
+    /// the surface; `None` where none of the four did.
     fn fetch(&self, layer: &Layer, at: Vec2, jump: impl Fn(f32) -> f32) -> Option<(f32, Vec3)> {
         let (i0, j0) = (at.x.floor() as i64, at.y.floor() as i64);
         let (tx, ty) = (at.x - at.x.floor(), at.y - at.y.floor());
@@ -292,21 +314,55 @@ impl BakedMap {
                 return Some((top + (bottom - top) * ty, nearest.normal));
             }
         }
-        nearest.depth.map(|d| (d, nearest.normal))
+        if nearest.depth.is_some() {
+            return nearest.depth.map(|d| (d, nearest.normal));
+        }
+        // The nearest texel's centre missed the surface but the point may
+        // not have (a texel at a silhouette): the nearest of the quad that
+        // saw it. All four empty: no surface here.
+        let centre = |k: usize| Vec2::new((k % 2) as f32, (k / 2) as f32);
+        let t = Vec2::new(tx, ty);
+        (0..4)
+            .filter(|&k| quad[k].depth.is_some())
+            .min_by(|&a, &b| {
+                let (da, db) = (centre(a).distance(t), centre(b).distance(t));
+                da.total_cmp(&db)
+            })
+            .and_then(|k| quad[k].depth.map(|d| (d, quad[k].normal)))
     }
+}
+
+/// What distance a map's f_i measures.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Distance {
+    /// The paper's: along the map's projection (orthographic) or along the
+    /// ray from the centre (cube). An upper bound of the distance to the
+    /// surface, larger by 1 / |n . d| where the surface is oblique.
+    #[default]
+    AlongRay,
+    /// The paper's f_i times |n . d|: the distance to the tangent plane at
+    /// the surface point the texel saw (exact for planes, close to the
+    /// Euclidean distance near smooth surfaces).
+    TangentPlane,
 }
 
 /// A collider's maps (object coordinates).
 #[derive(Clone, Debug, Default)]
 pub struct Collider {
     pub maps: Vec<BakedMap>,
+    pub distance: Distance,
 }
 
 impl Collider {
     /// f(P) combined over every layer of every map; [`Sample::OUTSIDE`]
     /// without maps or outside all of them.
     pub fn sample(&self, p: Vec3) -> Sample {
-        combine(self.maps.iter().flat_map(|m| m.samples(p))).unwrap_or(Sample::OUTSIDE)
+        combine(
+            self.maps
+                .iter()
+                .flat_map(|m| m.samples_with(p, self.distance)),
+        )
+        .unwrap_or(Sample::OUTSIDE)
     }
 }
 
@@ -433,11 +489,15 @@ mod tests {
         // Deep behind the front surface but beside the map: no collision.
         let beside = inv.transform_point3(Vec3::new(1.2, 0.0, 0.9));
         assert_eq!(m.sample(beside), Sample::OUTSIDE);
-        // A texel that saw nothing: no surface in that column.
-        for t in &mut m.layers[0].texels {
+        // Texels that saw nothing: no surface in those columns...
+        for t in &mut m.layers[0].texels[..32] {
             t.depth = None;
         }
-        let p = inv.transform_point3(Vec3::new(0.0, 0.0, 0.9));
+        let p = inv.transform_point3(Vec3::new(0.0, 0.6, 0.9));
         assert_eq!(m.sample(p), Sample::OUTSIDE);
+        // ...but next to a texel that did, that texel answers (a point
+        // inside near a silhouette still collides).
+        let p = inv.transform_point3(Vec3::new(-0.6, 0.05, 0.9));
+        assert!(m.sample(p).inside(), "{:?}", m.sample(p));
     }
 }

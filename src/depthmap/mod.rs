@@ -54,5 +54,5 @@ pub mod octahedral;
 pub mod spec;
 
 pub use frame::Frame;
-pub use lookup::{BakedMap, Collider, Layer, Sample, Texel, combine};
+pub use lookup::{BakedMap, Collider, Distance, Layer, Sample, Texel, combine};
 pub use spec::{Format, Layers, MapSpec, SpecError};

@@ -124,7 +124,6 @@ pub fn parse_obj(path: &Path, bytes: &[u8], placement: &Placement) -> Result<Loa
         single_index: false,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     let mut reader = std::io::BufReader::new(bytes);
     let (models, _materials) =

@@ -17,7 +17,13 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU8, Ordering};
 
+use glam::Mat4;
+use wgpu::util::DeviceExt;
+
 use super::{Gpu, RuntimeError};
+use crate::depthmap::frame::{Frame, cube_face_clip};
+use crate::depthmap::{BakedMap, Format, Layers, MapSpec};
+use crate::mesh::Mesh;
 
 /// Parses and validates WGSL with naga, then hands naga's module to wgpu.
 pub fn shader_module(
@@ -73,4 +79,377 @@ pub fn read_buffer(gpu: &Gpu, buffer: &wgpu::Buffer, bytes: u64) -> Result<Vec<u
         .to_vec();
     buffer.unmap();
     Ok(out)
+}
+
+/// The bake shader: `octahedral.wgsl` then `depthmap.wgsl`.
+pub fn bake_wgsl() -> String {
+    format!(
+        "{}\n{}",
+        crate::depthmap::octahedral::WGSL,
+        include_str!("../../shaders/depthmap.wgsl")
+    )
+}
+
+/// A map on the GPU: one 2D-array texture whose layers are the map's
+/// textures (front, back; or the six cube faces; one for `Fixed16`).
+#[derive(Debug)]
+pub struct MapTexture {
+    pub spec: MapSpec,
+    pub frame: Frame,
+    pub texture: wgpu::Texture,
+}
+
+/// The texture format of a map format.
+pub fn texture_format(format: Format) -> wgpu::TextureFormat {
+    match format {
+        Format::Float => wgpu::TextureFormat::Rgba32Float,
+        Format::Fixed8 => wgpu::TextureFormat::Rgba8Uint,
+        Format::Fixed16 => wgpu::TextureFormat::Rgba16Uint,
+    }
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct BakeUniform {
+    clip_from_object: [[f32; 4]; 4],
+    map_from_object: [[f32; 4]; 4],
+    info: [f32; 4],
+}
+
+/// One draw: which layer of the texture, which depth test, which channels.
+struct Draw {
+    layer: u32,
+    uniform: BakeUniform,
+    farthest: bool,
+    mask: wgpu::ColorWrites,
+}
+
+fn draws(spec: &MapSpec, frame: &Frame) -> Vec<Draw> {
+    let m = frame.map_from_object();
+    let uniform = |clip: Mat4, info: [f32; 4]| BakeUniform {
+        clip_from_object: clip.to_cols_array_2d(),
+        map_from_object: m.to_cols_array_2d(),
+        info,
+    };
+    match (*spec, *frame) {
+        (MapSpec::Ortho { layers, format, .. }, Frame::Ortho { direction: d, .. }) => {
+            let front = |layer, mask| Draw {
+                layer,
+                uniform: uniform(m, [d.x, d.y, d.z, 0.0]),
+                farthest: false,
+                mask,
+            };
+            let back = |layer, mask| Draw {
+                layer,
+                uniform: uniform(m, [d.x, d.y, d.z, 1.0]),
+                farthest: true,
+                mask,
+            };
+            let all = wgpu::ColorWrites::ALL;
+            let rg = wgpu::ColorWrites::RED | wgpu::ColorWrites::GREEN;
+            let ba = wgpu::ColorWrites::BLUE | wgpu::ColorWrites::ALPHA;
+            match (layers, format) {
+                (Layers::Front, _) => vec![front(0, all)],
+                (Layers::Back, _) => vec![back(0, all)],
+                (Layers::FrontBack, Format::Fixed16) => vec![front(0, rg), back(0, ba)],
+                (Layers::FrontBack, _) => vec![front(0, all), back(1, all)],
+            }
+        }
+        (MapSpec::Cube { .. }, Frame::Cube { centre: c, .. }) => (0..6)
+            .map(|k| Draw {
+                layer: k,
+                uniform: uniform(cube_face_clip(k) * m, [c.x, c.y, c.z, 2.0]),
+                farthest: false,
+                mask: wgpu::ColorWrites::ALL,
+            })
+            .collect(),
+        _ => Vec::new(),
+    }
+}
+
+/// The frame a spec gets around a mesh.
+pub fn frame_for(spec: &MapSpec, mesh: &Mesh) -> Frame {
+    match *spec {
+        MapSpec::Ortho {
+            direction,
+            resolution,
+            ..
+        } => Frame::ortho(&mesh.positions, direction, resolution),
+        MapSpec::Cube { .. } => Frame::cube(&mesh.positions),
+    }
+}
+
+/// Rasterises `mesh` into each map of `specs` on the GPU; the maps stay on
+/// the GPU. A spec the device cannot hold is an error naming the limit.
+pub fn bake_textures(
+    gpu: &Gpu,
+    mesh: &Mesh,
+    specs: &[MapSpec],
+) -> Result<Vec<MapTexture>, RuntimeError> {
+    let device = &gpu.device;
+    let max = device.limits().max_texture_dimension_2d;
+    for s in specs {
+        s.check(max)
+            .map_err(|e| RuntimeError::Limit(format!("depth map {s:?}: {e}")))?;
+    }
+    let module = shader_module(gpu, "depthmap bake", &bake_wgsl())?;
+    let vertices = mesh.flat_vertices();
+    let vbuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("depthmap bake vertices"),
+        contents: bytemuck::cast_slice(&vertices),
+        usage: wgpu::BufferUsages::VERTEX,
+    });
+    let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("depthmap bake"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("depthmap bake"),
+        bind_group_layouts: &[Some(&bgl)],
+        immediate_size: 0,
+    });
+    let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+    let mut pipelines: Vec<((Format, bool, u32), wgpu::RenderPipeline)> = Vec::new();
+    let mut pipeline = |format: Format, farthest: bool, mask: wgpu::ColorWrites| {
+        let key = (format, farthest, mask.bits());
+        if let Some((_, p)) = pipelines.iter().find(|(k, _)| *k == key) {
+            return p.clone();
+        }
+        let p = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("depthmap bake"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: 24,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &attributes,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: wgpu::TextureFormat::Depth32Float,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(if farthest {
+                    wgpu::CompareFunction::Greater
+                } else {
+                    wgpu::CompareFunction::Less
+                }),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some(match format {
+                    Format::Float => "fs_float",
+                    Format::Fixed8 => "fs_fixed8",
+                    Format::Fixed16 => "fs_fixed16",
+                }),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: texture_format(format),
+                    blend: None,
+                    write_mask: mask,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        pipelines.push((key, p.clone()));
+        p
+    };
+
+    let mut out = Vec::new();
+    let mut enc = device.create_command_encoder(&Default::default());
+    for spec in specs {
+        let frame = frame_for(spec, mesh);
+        let r = spec.resolution();
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("depth map"),
+            size: wgpu::Extent3d {
+                width: r,
+                height: r,
+                depth_or_array_layers: spec.textures(),
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: texture_format(spec.format()),
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let depth = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("depth map z-buffer"),
+            size: wgpu::Extent3d {
+                width: r,
+                height: r,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Depth32Float,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let depth_view = depth.create_view(&Default::default());
+        let mut cleared = vec![false; spec.textures() as usize];
+        for draw in draws(spec, &frame) {
+            let ubuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("depthmap bake uniform"),
+                contents: bytemuck::bytes_of(&draw.uniform),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("depthmap bake"),
+                layout: &bgl,
+                entries: &[wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: ubuf.as_entire_binding(),
+                }],
+            });
+            let view = texture.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2),
+                base_array_layer: draw.layer,
+                array_layer_count: Some(1),
+                ..Default::default()
+            });
+            let clear = match spec.format() {
+                Format::Float => wgpu::Color {
+                    r: 0.0,
+                    g: 0.0,
+                    b: 0.0,
+                    a: -1.0,
+                },
+                _ => wgpu::Color::TRANSPARENT,
+            };
+            let first = !std::mem::replace(&mut cleared[draw.layer as usize], true);
+            let p = pipeline(spec.format(), draw.farthest, draw.mask);
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("depthmap bake"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: if first {
+                            wgpu::LoadOp::Clear(clear)
+                        } else {
+                            wgpu::LoadOp::Load
+                        },
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(if draw.farthest { 0.0 } else { 1.0 }),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                ..Default::default()
+            });
+            pass.set_pipeline(&p);
+            pass.set_bind_group(0, &group, &[]);
+            pass.set_vertex_buffer(0, vbuf.slice(..));
+            pass.draw(0..vertices.len() as u32, 0..1);
+        }
+        out.push(MapTexture {
+            spec: *spec,
+            frame,
+            texture,
+        });
+    }
+    gpu.queue.submit([enc.finish()]);
+    gpu.check()?;
+    Ok(out)
+}
+
+/// Copies a map's texels to the CPU.
+pub fn read_back(gpu: &Gpu, map: &MapTexture) -> Result<BakedMap, RuntimeError> {
+    let device = &gpu.device;
+    let r = map.spec.resolution();
+    let texel = map.spec.texel_bytes() as u32;
+    let row = r * texel;
+    let padded =
+        row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let layers = map.spec.textures();
+    let bytes = padded as u64 * r as u64 * layers as u64;
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("depth map readback"),
+        size: bytes,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = device.create_command_encoder(&Default::default());
+    enc.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture: &map.texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(r),
+            },
+        },
+        wgpu::Extent3d {
+            width: r,
+            height: r,
+            depth_or_array_layers: layers,
+        },
+    );
+    gpu.queue.submit([enc.finish()]);
+    let raw = read_buffer(gpu, &buffer, bytes)?;
+    let textures: Vec<Vec<u8>> = raw
+        .chunks_exact((padded * r) as usize)
+        .map(|layer| {
+            layer
+                .chunks_exact(padded as usize)
+                .flat_map(|line| &line[..row as usize])
+                .copied()
+                .collect()
+        })
+        .collect();
+    Ok(BakedMap::from_textures(map.spec, map.frame, &textures))
+}
+
+/// Bakes every map and reads them back (tests, `snowdrift bake`).
+pub fn bake(gpu: &Gpu, mesh: &Mesh, specs: &[MapSpec]) -> Result<Vec<BakedMap>, RuntimeError> {
+    bake_textures(gpu, mesh, specs)?
+        .iter()
+        .map(|m| read_back(gpu, m))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn bake_shader_validates() {
+        if let Err(e) = super::validate_wgsl(&super::bake_wgsl()) {
+            panic!("{e}");
+        }
+    }
 }
