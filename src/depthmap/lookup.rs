@@ -8,6 +8,47 @@ use super::frame::{CUBE_RANGE, Frame, cube_face_of};
 use super::octahedral::{self, OctBits};
 use super::spec::{Format, Layers, MapSpec};
 
+/// The WGSL twin of this module's lookup, for the update pass
+/// (`shaders/depthmap_lookup.wgsl`; needs [`super::octahedral::WGSL`]
+/// in front of it).
+pub const LOOKUP_WGSL: &str = include_str!("../../shaders/depthmap_lookup.wgsl");
+
+/// One map's numbers for the WGSL lookup (`DmMap`), 112 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct MapUniform {
+    pub t: [[f32; 4]; 4],
+    pub a: [f32; 4],
+    pub b: [f32; 4],
+    pub c: [f32; 4],
+}
+
+impl MapUniform {
+    pub fn new(map: &BakedMap) -> MapUniform {
+        let r = map.resolution as f32;
+        let (ja, jr) = map.jump();
+        let c = [ja, jr, 0.0, 0.0];
+        match map.frame {
+            Frame::Ortho {
+                map_from_object,
+                z_scale,
+                direction: d,
+            } => MapUniform {
+                t: map_from_object.to_cols_array_2d(),
+                a: [d.x, d.y, d.z, z_scale],
+                b: [0.0, 0.0, 0.0, r],
+                c,
+            },
+            Frame::Cube { centre, half } => MapUniform {
+                t: glam::Mat4::IDENTITY.to_cols_array_2d(),
+                a: [centre.x, centre.y, centre.z, 0.0],
+                b: [half.x, half.y, half.z, r],
+                c,
+            },
+        }
+    }
+}
+
 /// Depths of four neighbouring texels are interpolated only if they differ
 /// by less than this many texel widths (a surface steeper than about 72
 /// degrees to the map's plane); across a larger jump, a silhouette, the
@@ -221,6 +262,27 @@ impl BakedMap {
         out
     }
 
+    /// The silhouette threshold as `(abs, rel)`: four depths (normalised)
+    /// are interpolated when max - min <= abs + rel * max(max, 0.5).
+    /// Orthographic: [`SILHOUETTE_SLOPE`] texel widths over z_scale; cube:
+    /// that slope times the texel's angular width at the depth (the 0.5 is
+    /// 1 / [`CUBE_RANGE`]). The update pass gets the same two numbers.
+    pub fn jump(&self) -> (f32, f32) {
+        let r = self.resolution as f32;
+        match self.frame {
+            Frame::Ortho {
+                map_from_object,
+                z_scale,
+                ..
+            } => {
+                // A texel's width in object units over z_scale, in depth units.
+                let row0 = map_from_object.row(0).truncate().length();
+                (SILHOUETTE_SLOPE * (2.0 / (r * row0)) / z_scale, 0.0)
+            }
+            Frame::Cube { .. } => (0.0, SILHOUETTE_SLOPE * (2.0 / r)),
+        }
+    }
+
     fn samples_along_ray(&self, p: Vec3) -> Vec<Sample> {
         let r = self.resolution as f32;
         match self.frame {
@@ -233,13 +295,12 @@ impl BakedMap {
                 if !(q.x.abs() <= 1.0 && q.y.abs() <= 1.0) {
                     return vec![Sample::OUTSIDE; self.layers.len()];
                 }
-                // A texel's width in object units over z_scale, in depth units.
-                let row0 = map_from_object.row(0).truncate().length();
-                let jump = SILHOUETTE_SLOPE * (2.0 / (r * row0)) / z_scale;
+                let (ja, jr) = self.jump();
+                let jump = |hi: f32| ja + jr * hi.max(0.5);
                 let at = Vec2::new((q.x + 1.0) * 0.5 * r - 0.5, (1.0 - q.y) * 0.5 * r - 0.5);
                 self.layers
                     .iter()
-                    .map(|layer| match self.fetch(layer, at, |_| jump) {
+                    .map(|layer| match self.fetch(layer, at, jump) {
                         None => Sample::OUTSIDE,
                         Some((d, n)) => Sample {
                             f: match layer.side {
@@ -264,7 +325,8 @@ impl BakedMap {
                 let layer = &self.layers[k as usize];
                 let at = Vec2::new((u + 1.0) * 0.5 * r - 0.5, (1.0 - v) * 0.5 * r - 0.5);
                 let len = q.length();
-                let jump = |d: f32| SILHOUETTE_SLOPE * (2.0 / r) * d.max(1.0 / CUBE_RANGE);
+                let (ja, jr) = self.jump();
+                let jump = |hi: f32| ja + jr * hi.max(0.5);
                 vec![match self.fetch(layer, at, jump) {
                     None => Sample::OUTSIDE,
                     Some((d, n)) => Sample {
