@@ -6,7 +6,7 @@
 // Per map the update pass binds its texture (texture_2d_array<f32> for
 // Float, texture_2d_array<u32> for Fixed8 and Fixed16) and one DmMap
 // (src/depthmap/lookup.rs MapUniform). A map contributes one DmSample per
-// layer; combine them with dm_combine, starting from the first. A sample
+// layer; combine them with dm_combine, starting from dm_none(). A sample
 // with f >= DM_FAR means "outside, far" (the CPU's +inf).
 //
 // How the generated code composes one orthographic Fixed16 front+back map
@@ -48,6 +48,11 @@ struct DmCube {
 
 fn dm_outside() -> DmSample {
     return DmSample(DM_FAR, vec3<f32>(0.0));
+}
+
+// The identity of dm_combine (the CPU's "no sample yet"): start from it.
+fn dm_none() -> DmSample {
+    return DmSample(-DM_FAR, vec3<f32>(0.0));
 }
 
 // The paper's rule, incrementally: take s when (acc.f < 0 and s.f > acc.f)

@@ -285,3 +285,87 @@ fn wgsl_lookup_matches_cpu() {
     // Float rounding may flip a silhouette threshold at a handful of points.
     assert!(mismatches <= n / 1000, "{mismatches} of {n} points differ");
 }
+
+/// The kernel `bake::lookup_kernel_wgsl` generates (as the update pass
+/// will), over single-layer maps too, on the torus and the sphere.
+#[test]
+fn generated_lookup_matches_cpu() {
+    let gpu = common::gpu();
+    let single = vec![
+        MapSpec::Ortho {
+            direction: Vec3::Z,
+            resolution: 64,
+            layers: Layers::Front,
+            format: Format::Float,
+        },
+        MapSpec::Ortho {
+            direction: Vec3::new(0.0, 1.0, 1.0),
+            resolution: 64,
+            layers: Layers::Back,
+            format: Format::Fixed8,
+        },
+        MapSpec::Ortho {
+            direction: Vec3::X,
+            resolution: 32,
+            layers: Layers::FrontBack,
+            format: Format::Fixed16,
+        },
+        // No cube: from the torus's centre (in its hole) a cube sees only
+        // the inner wall, and its "outside beyond the wall" would win.
+    ];
+    for (name, specs) in [
+        ("torus", single),
+        ("sphere", snowdrift::depthmap::spec::auto()),
+    ] {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("meshes/{name}.obj"));
+        let mesh = snowdrift::mesh::load(&path, &Default::default())
+            .unwrap()
+            .mesh;
+        let textures = bake::bake_textures(gpu, &mesh, &specs).unwrap_or_else(|e| panic!("{e}"));
+        let maps: Vec<_> = textures
+            .iter()
+            .map(|t| bake::read_back(gpu, t).unwrap())
+            .collect();
+        let collider = Collider {
+            maps,
+            distance: Distance::AlongRay,
+        };
+        let mut rng = common::Rng(7);
+        let points: Vec<Vec3> = (0..10_000)
+            .map(|_| {
+                let mut u = || 2.6 * rng.f64() as f32 - 1.3;
+                Vec3::new(u(), u(), u())
+            })
+            .collect();
+        let lookup =
+            bake::GpuLookup::new(gpu, &textures, &points).unwrap_or_else(|e| panic!("{e}"));
+        let got = lookup.samples(gpu).unwrap_or_else(|e| panic!("{e}"));
+        let mut mismatches = 0;
+        let mut inside = 0;
+        for (p, g) in points.iter().zip(&got) {
+            let cpu = collider.sample(*p);
+            inside += usize::from(cpu.inside());
+            let same = if cpu.f.is_finite() {
+                (g.f - cpu.f).abs() <= 1e-4 * cpu.f.abs().max(1.0)
+            } else {
+                g.f == f32::INFINITY
+            };
+            if !same {
+                mismatches += 1;
+                if mismatches <= 5 {
+                    println!("{name}: differs at {p}: cpu {cpu:?}, gpu {g:?}");
+                }
+            }
+        }
+        println!(
+            "{name}: generated lookup vs CPU: {mismatches} of {} differ, {inside} inside",
+            points.len()
+        );
+        assert!(inside > 100, "{name}: {inside} inside");
+        assert!(
+            mismatches <= points.len() / 1000,
+            "{name}: {mismatches} differ"
+        );
+    }
+}

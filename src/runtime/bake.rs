@@ -444,6 +444,261 @@ pub fn bake(gpu: &Gpu, mesh: &Mesh, specs: &[MapSpec]) -> Result<Vec<BakedMap>, 
         .collect()
 }
 
+/// The compute kernel that looks every point up in `specs`' maps with
+/// `shaders/depthmap_lookup.wgsl` and writes (f, normal): how generated
+/// update code composes the lookup, one block per map (binding 0: the
+/// `DmMap`s, 1: points, 2: output, 3 + k: map k's texture). With no maps
+/// it only writes "outside" (the baseline of the lookup benchmark).
+pub fn lookup_kernel_wgsl(specs: &[MapSpec]) -> String {
+    use std::fmt::Write;
+    let mut s = format!(
+        "{}\n{}\n",
+        crate::depthmap::octahedral::WGSL,
+        crate::depthmap::lookup::LOOKUP_WGSL
+    );
+    let n = specs.len().max(1);
+    let _ = writeln!(
+        s,
+        "@group(0) @binding(0) var<storage, read> maps: array<DmMap, {n}>;"
+    );
+    s.push_str("@group(0) @binding(1) var<storage, read> points: array<vec4<f32>>;\n");
+    s.push_str("@group(0) @binding(2) var<storage, read_write> out: array<vec4<f32>>;\n");
+    for (k, spec) in specs.iter().enumerate() {
+        let ty = match spec.format() {
+            Format::Float => "f32",
+            _ => "u32",
+        };
+        let _ = writeln!(
+            s,
+            "@group(0) @binding({}) var t{k}: texture_2d_array<{ty}>;",
+            3 + k
+        );
+    }
+    s.push_str(
+        "\n@compute @workgroup_size(64)\nfn main(@builtin(global_invocation_id) id: vec3<u32>) {\n    \
+         let i = id.x;\n    if i >= arrayLength(&points) { return; }\n    let p = points[i].xyz;\n    \
+         var acc = dm_none();\n",
+    );
+    for (k, spec) in specs.iter().enumerate() {
+        let _ = writeln!(s, "    {{\n        let m = maps[{k}];");
+        match *spec {
+            MapSpec::Ortho { layers, format, .. } => {
+                let gather = |back: bool| match format {
+                    Format::Fixed16 => format!("dm_gather_fixed16(t{k}, {back}, c.xy, m)"),
+                    Format::Fixed8 | Format::Float => {
+                        let f = if format == Format::Float {
+                            "float"
+                        } else {
+                            "fixed8"
+                        };
+                        let layer = i32::from(back && layers == Layers::FrontBack);
+                        format!("dm_gather_{f}(t{k}, {layer}, c.xy, m)")
+                    }
+                };
+                s.push_str("        let c = dm_ortho_coords(m, p);\n        if c.w > 0.5 {\n");
+                if layers != Layers::Back {
+                    let _ = writeln!(
+                        s,
+                        "            acc = dm_combine(acc, dm_ortho_front(dm_filter({}, c.xy, m), c.z, m));",
+                        gather(false)
+                    );
+                }
+                if layers != Layers::Front {
+                    let _ = writeln!(
+                        s,
+                        "            acc = dm_combine(acc, dm_ortho_back(dm_filter({}, c.xy, m), c.z, m));",
+                        gather(true)
+                    );
+                }
+                // Outside the footprint each layer says "outside, far".
+                s.push_str("        } else {\n            acc = dm_combine(acc, dm_outside());\n        }\n");
+            }
+            MapSpec::Cube { format, .. } => {
+                let f = if format == Format::Float {
+                    "float"
+                } else {
+                    "fixed8"
+                };
+                let _ = writeln!(
+                    s,
+                    "        let k = dm_cube_coords(m, p);\n        \
+                     acc = dm_combine(acc, dm_cube_f(dm_filter(dm_gather_{f}(t{k}, k.face, k.at, m), k.at, m), k, m));"
+                );
+            }
+        }
+        s.push_str("    }\n");
+    }
+    if specs.is_empty() {
+        s.push_str("    acc = dm_outside();\n");
+    }
+    s.push_str("    out[i] = vec4<f32>(acc.f, acc.n);\n}\n");
+    s
+}
+
+/// The WGSL lookup run over points on the GPU (tests and benchmarks).
+pub struct GpuLookup {
+    pipeline: wgpu::ComputePipeline,
+    group: wgpu::BindGroup,
+    out: wgpu::Buffer,
+    read: wgpu::Buffer,
+    points: u32,
+}
+
+impl GpuLookup {
+    pub fn new(
+        gpu: &Gpu,
+        maps: &[MapTexture],
+        points: &[glam::Vec3],
+    ) -> Result<GpuLookup, RuntimeError> {
+        let dev = &gpu.device;
+        let specs: Vec<MapSpec> = maps.iter().map(|m| m.spec).collect();
+        let module = shader_module(gpu, "depthmap lookup", &lookup_kernel_wgsl(&specs))?;
+        let storage = |read_only: bool| wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        };
+        let mut types = vec![storage(true), storage(true), storage(false)];
+        types.extend(specs.iter().map(|s| wgpu::BindingType::Texture {
+            sample_type: match s.format() {
+                Format::Float => wgpu::TextureSampleType::Float { filterable: false },
+                _ => wgpu::TextureSampleType::Uint,
+            },
+            view_dimension: wgpu::TextureViewDimension::D2Array,
+            multisampled: false,
+        }));
+        let entries: Vec<_> = types
+            .into_iter()
+            .enumerate()
+            .map(|(i, ty)| wgpu::BindGroupLayoutEntry {
+                binding: i as u32,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty,
+                count: None,
+            })
+            .collect();
+        let bgl = dev.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("depthmap lookup"),
+            entries: &entries,
+        });
+        let layout = dev.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("depthmap lookup"),
+            bind_group_layouts: &[Some(&bgl)],
+            immediate_size: 0,
+        });
+        let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("depthmap lookup"),
+            layout: Some(&layout),
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let mut uniforms = Vec::new();
+        for m in maps {
+            uniforms.push(crate::depthmap::lookup::MapUniform::new(&read_back(
+                gpu, m,
+            )?));
+        }
+        if uniforms.is_empty() {
+            uniforms.push(bytemuck::Zeroable::zeroed());
+        }
+        let init = |bytes: &[u8]| {
+            dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("depthmap lookup"),
+                contents: bytes,
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+        };
+        let maps_buf = init(bytemuck::cast_slice(&uniforms));
+        let pts: Vec<[f32; 4]> = points.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect();
+        let points_buf = init(bytemuck::cast_slice(&pts));
+        let bytes = (points.len().max(1) * 16) as u64;
+        let buffer = |usage| {
+            dev.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("depthmap lookup"),
+                size: bytes,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        let out = buffer(wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC);
+        let read = buffer(wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST);
+        let views: Vec<_> = maps
+            .iter()
+            .map(|m| {
+                m.texture.create_view(&wgpu::TextureViewDescriptor {
+                    dimension: Some(wgpu::TextureViewDimension::D2Array),
+                    ..Default::default()
+                })
+            })
+            .collect();
+        let mut group_entries = vec![
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: maps_buf.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: points_buf.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: out.as_entire_binding(),
+            },
+        ];
+        for (i, v) in views.iter().enumerate() {
+            group_entries.push(wgpu::BindGroupEntry {
+                binding: 3 + i as u32,
+                resource: wgpu::BindingResource::TextureView(v),
+            });
+        }
+        let group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("depthmap lookup"),
+            layout: &bgl,
+            entries: &group_entries,
+        });
+        Ok(GpuLookup {
+            pipeline,
+            group,
+            out,
+            read,
+            points: points.len() as u32,
+        })
+    }
+
+    /// Dispatches the lookup `times` times in one submission and waits.
+    pub fn run(&self, gpu: &Gpu, times: u32) -> Result<(), RuntimeError> {
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        for _ in 0..times {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &self.group, &[]);
+            pass.dispatch_workgroups(self.points.div_ceil(64), 1, 1);
+        }
+        gpu.queue.submit([enc.finish()]);
+        gpu.wait()
+    }
+
+    /// Runs once and reads the samples back (f = +inf for "outside, far").
+    pub fn samples(&self, gpu: &Gpu) -> Result<Vec<crate::depthmap::Sample>, RuntimeError> {
+        self.run(gpu, 1)?;
+        let bytes = self.points.max(1) as u64 * 16;
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(&self.out, 0, &self.read, 0, bytes);
+        gpu.queue.submit([enc.finish()]);
+        let raw = read_buffer(gpu, &self.read, bytes)?;
+        let v: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&raw);
+        Ok(v.iter()
+            .take(self.points as usize)
+            .map(|g| crate::depthmap::Sample {
+                f: if g[0] >= 1e30 { f32::INFINITY } else { g[0] },
+                normal: glam::Vec3::new(g[1], g[2], g[3]),
+            })
+            .collect())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
