@@ -9,16 +9,20 @@
 // layer; combine them with dm_combine, starting from dm_none(). A sample
 // with f >= DM_FAR means "outside, far" (the CPU's +inf).
 //
-// How the generated code composes one orthographic Fixed16 front+back map
-// `m` over texture `tex` at object-space point `p`:
+// How generated code composes the front layer of an orthographic Fixed16
+// map `m` over texture `tex` at object-space point `p` into `acc` (see
+// src/runtime/bake.rs lookup_kernel_wgsl, which writes it for any maps):
 //   let c = dm_ortho_coords(m, p);
-//   var front = dm_outside(); var back = dm_outside();
+//   var f = DM_FAR;
+//   var s = vec2<f32>(-1.0, 0.0);
 //   if c.w > 0.5 {
-//       front = dm_ortho_front(dm_filter(dm_gather_fixed16(tex, false, c.xy, m), c.xy, m), c.z, m);
-//       back  = dm_ortho_back(dm_filter(dm_gather_fixed16(tex, true, c.xy, m), c.xy, m), c.z, m);
+//       s = dm_filter(dm_gather_fixed16(tex, false, c.xy, m), c.xy, m);
+//       f = dm_ortho_front(s, c.z, m);
 //   }
-// and a cube over `tex`: let k = dm_cube_coords(m, p);
-//   dm_cube_f(dm_filter(dm_gather_fixed8(tex, k.face, k.at, m), k.at, m), k, m)
+//   if dm_takes(acc.f, f) {
+//       acc = DmSample(f, select(vec3<f32>(0.0), dm_normal_fixed16(tex, false, c.xy, i32(s.y), m), f < DM_FAR));
+//   }
+// The normal is decoded only when a sample is taken.
 
 const DM_FAR: f32 = 1e30;
 // Must match src/depthmap/frame.rs CUBE_RANGE.
@@ -116,94 +120,97 @@ fn dm_clamp(at: vec2<f32>, di: i32, dj: i32, m: DmMap) -> vec2<i32> {
     return vec2<i32>(clamp(i, 0, r - 1), clamp(j, 0, r - 1));
 }
 
-// Each texel decoded as (normal xyz, depth in [0, 1] or -1 for no surface),
-// in the order (i0, j0), (i0 + 1, j0), (i0, j0 + 1), (i0 + 1, j0 + 1).
-fn dm_gather_float(tex: texture_2d_array<f32>, layer: i32, at: vec2<f32>, m: DmMap) -> array<vec4<f32>, 4> {
-    var out: array<vec4<f32>, 4>;
+// The four depths around `at` (in [0, 1], or -1 for no surface), in the
+// order (i0, j0), (i0 + 1, j0), (i0, j0 + 1), (i0 + 1, j0 + 1). Normals are
+// decoded later, only for the texel whose sample is taken (dm_normal_*).
+fn dm_gather_float(tex: texture_2d_array<f32>, layer: i32, at: vec2<f32>, m: DmMap) -> vec4<f32> {
+    var out: vec4<f32>;
     for (var k = 0; k < 4; k++) {
-        let v = textureLoad(tex, dm_clamp(at, k % 2, k / 2, m), layer, 0);
-        out[k] = vec4<f32>(v.xyz, select(-1.0, v.w, v.w >= 0.0));
+        let w = textureLoad(tex, dm_clamp(at, k % 2, k / 2, m), layer, 0).w;
+        out[k] = select(-1.0, w, w >= 0.0);
     }
     return out;
 }
 
-fn dm_gather_fixed8(tex: texture_2d_array<u32>, layer: i32, at: vec2<f32>, m: DmMap) -> array<vec4<f32>, 4> {
-    var out: array<vec4<f32>, 4>;
+fn dm_gather_fixed8(tex: texture_2d_array<u32>, layer: i32, at: vec2<f32>, m: DmMap) -> vec4<f32> {
+    var out: vec4<f32>;
     for (var k = 0; k < 4; k++) {
         let v = textureLoad(tex, dm_clamp(at, k % 2, k / 2, m), layer, 0);
-        out[k] = vec4<f32>(oct_decode(v.x | (v.y << 8u), 8u), dm_depth(v.z | (v.w << 8u)));
+        out[k] = dm_depth(v.z | (v.w << 8u));
     }
     return out;
 }
 
-fn dm_gather_fixed16(tex: texture_2d_array<u32>, back: bool, at: vec2<f32>, m: DmMap) -> array<vec4<f32>, 4> {
-    var out: array<vec4<f32>, 4>;
+fn dm_gather_fixed16(tex: texture_2d_array<u32>, back: bool, at: vec2<f32>, m: DmMap) -> vec4<f32> {
+    var out: vec4<f32>;
     for (var k = 0; k < 4; k++) {
         let v = textureLoad(tex, dm_clamp(at, k % 2, k / 2, m), 0, 0);
-        if back {
-            out[k] = vec4<f32>(oct_decode(v.w, 8u), dm_depth(v.z));
-        } else {
-            out[k] = vec4<f32>(oct_decode(v.y, 8u), dm_depth(v.x));
-        }
+        out[k] = dm_depth(select(v.x, v.z, back));
     }
     return out;
 }
 
-// Bilinear depth where all four saw the surface and their depths differ
-// by no more than the silhouette threshold; else the nearest texel that
-// saw it; depth -1 where none did. The normal is the nearest texel's.
-fn dm_filter(q: array<vec4<f32>, 4>, at: vec2<f32>, m: DmMap) -> vec4<f32> {
+// The normal of texel k (0..4, as dm_gather_*) of the quad around `at`.
+fn dm_normal_float(tex: texture_2d_array<f32>, layer: i32, at: vec2<f32>, k: i32, m: DmMap) -> vec3<f32> {
+    return textureLoad(tex, dm_clamp(at, k % 2, k / 2, m), layer, 0).xyz;
+}
+
+fn dm_normal_fixed8(tex: texture_2d_array<u32>, layer: i32, at: vec2<f32>, k: i32, m: DmMap) -> vec3<f32> {
+    let v = textureLoad(tex, dm_clamp(at, k % 2, k / 2, m), layer, 0);
+    return oct_decode(v.x | (v.y << 8u), 8u);
+}
+
+fn dm_normal_fixed16(tex: texture_2d_array<u32>, back: bool, at: vec2<f32>, k: i32, m: DmMap) -> vec3<f32> {
+    let v = textureLoad(tex, dm_clamp(at, k % 2, k / 2, m), 0, 0);
+    return oct_decode(select(v.y, v.w, back), 8u);
+}
+
+// (depth, texel): the bilinear depth where all four saw the surface and
+// their depths differ by no more than the silhouette threshold (texel: the
+// nearest), else the nearest texel that saw it; depth -1 where none did.
+fn dm_filter(d: vec4<f32>, at: vec2<f32>, m: DmMap) -> vec2<f32> {
     let t = at - floor(at);
     let nearest = select(0, 1, t.x >= 0.5) + select(0, 2, t.y >= 0.5);
-    var lo = 1e30;
-    var hi = -1e30;
-    var all = true;
-    for (var k = 0; k < 4; k++) {
-        all = all && q[k].w >= 0.0;
-        lo = min(lo, q[k].w);
-        hi = max(hi, q[k].w);
+    let lo = min(min(d.x, d.y), min(d.z, d.w));
+    let hi = max(max(d.x, d.y), max(d.z, d.w));
+    if lo >= 0.0 && hi - lo <= m.c.x + m.c.y * max(hi, 0.5) {
+        let top = d.x + (d.y - d.x) * t.x;
+        let bottom = d.z + (d.w - d.z) * t.x;
+        return vec2<f32>(top + (bottom - top) * t.y, f32(nearest));
     }
-    if all && hi - lo <= m.c.x + m.c.y * max(hi, 0.5) {
-        let top = q[0].w + (q[1].w - q[0].w) * t.x;
-        let bottom = q[2].w + (q[3].w - q[2].w) * t.x;
-        return vec4<f32>(q[nearest].xyz, top + (bottom - top) * t.y);
-    }
-    if q[nearest].w >= 0.0 {
-        return q[nearest];
+    if d[nearest] >= 0.0 {
+        return vec2<f32>(d[nearest], f32(nearest));
     }
     var best = -1;
     var best_d = 1e30;
     for (var k = 0; k < 4; k++) {
         let c = vec2<f32>(f32(k % 2), f32(k / 2));
-        let d = distance(c, t);
-        if q[k].w >= 0.0 && d < best_d {
+        let e = distance(c, t);
+        if d[k] >= 0.0 && e < best_d {
             best = k;
-            best_d = d;
+            best_d = e;
         }
     }
     if best < 0 {
-        return vec4<f32>(0.0, 0.0, 0.0, -1.0);
+        return vec2<f32>(-1.0, 0.0);
     }
-    return q[best];
+    return vec2<f32>(d[best], f32(best));
 }
 
-fn dm_ortho_front(s: vec4<f32>, z: f32, m: DmMap) -> DmSample {
-    if s.w < 0.0 {
-        return dm_outside();
-    }
-    return DmSample(m.a.w * (s.w - z), s.xyz);
+// Whether dm_combine would take a sample of value f over acc.
+fn dm_takes(acc: f32, f: f32) -> bool {
+    return (acc < 0.0 && f > acc) || (f >= 0.0 && f < acc);
 }
 
-fn dm_ortho_back(s: vec4<f32>, z: f32, m: DmMap) -> DmSample {
-    if s.w < 0.0 {
-        return dm_outside();
-    }
-    return DmSample(m.a.w * (z - s.w), s.xyz);
+// f of a filtered depth (s.x >= 0; s.x < 0 is "outside, far": DM_FAR).
+fn dm_ortho_front(s: vec2<f32>, z: f32, m: DmMap) -> f32 {
+    return select(DM_FAR, m.a.w * (s.x - z), s.x >= 0.0);
 }
 
-fn dm_cube_f(s: vec4<f32>, k: DmCube, m: DmMap) -> DmSample {
-    if s.w < 0.0 {
-        return dm_outside();
-    }
-    return DmSample((1.0 - s.w * DM_CUBE_RANGE / length(k.q)) * length(m.b.xyz * k.q), s.xyz);
+fn dm_ortho_back(s: vec2<f32>, z: f32, m: DmMap) -> f32 {
+    return select(DM_FAR, m.a.w * (z - s.x), s.x >= 0.0);
+}
+
+fn dm_cube_f(s: vec2<f32>, k: DmCube, m: DmMap) -> f32 {
+    return select(DM_FAR, (1.0 - s.x * DM_CUBE_RANGE / length(k.q)) * length(m.b.xyz * k.q), s.x >= 0.0);
 }

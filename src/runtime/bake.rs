@@ -481,37 +481,50 @@ pub fn lookup_kernel_wgsl(specs: &[MapSpec]) -> String {
     );
     for (k, spec) in specs.iter().enumerate() {
         let _ = writeln!(s, "    {{\n        let m = maps[{k}];");
+        // One layer: `filtered` computes s (depth, texel) and f where the
+        // layer applies; the normal is decoded only if the sample is taken.
+        let take = |s: &mut String, filtered: &str, normal: &str| {
+            let _ = writeln!(
+                s,
+                "        {{\n            var f = DM_FAR;\n            var s = vec2<f32>(-1.0, 0.0);\n{filtered}            \
+                 if dm_takes(acc.f, f) {{\n                var n = vec3<f32>(0.0);\n                \
+                 if f < DM_FAR {{ n = {normal}; }}\n                acc = DmSample(f, n);\n            }}\n        }}"
+            );
+        };
         match *spec {
             MapSpec::Ortho { layers, format, .. } => {
-                let gather = |back: bool| match format {
-                    Format::Fixed16 => format!("dm_gather_fixed16(t{k}, {back}, c.xy, m)"),
-                    Format::Fixed8 | Format::Float => {
-                        let f = if format == Format::Float {
-                            "float"
-                        } else {
-                            "fixed8"
-                        };
-                        let layer = i32::from(back && layers == Layers::FrontBack);
-                        format!("dm_gather_{f}(t{k}, {layer}, c.xy, m)")
-                    }
+                s.push_str("        let c = dm_ortho_coords(m, p);\n");
+                let sides = match layers {
+                    Layers::Front => vec![false],
+                    Layers::Back => vec![true],
+                    Layers::FrontBack => vec![false, true],
                 };
-                s.push_str("        let c = dm_ortho_coords(m, p);\n        if c.w > 0.5 {\n");
-                if layers != Layers::Back {
-                    let _ = writeln!(
-                        s,
-                        "            acc = dm_combine(acc, dm_ortho_front(dm_filter({}, c.xy, m), c.z, m));",
-                        gather(false)
+                for back in sides {
+                    let (gather, normal) = match format {
+                        Format::Fixed16 => (
+                            format!("dm_gather_fixed16(t{k}, {back}, c.xy, m)"),
+                            format!("dm_normal_fixed16(t{k}, {back}, c.xy, i32(s.y), m)"),
+                        ),
+                        Format::Fixed8 | Format::Float => {
+                            let f = if format == Format::Float {
+                                "float"
+                            } else {
+                                "fixed8"
+                            };
+                            let layer = i32::from(back && layers == Layers::FrontBack);
+                            (
+                                format!("dm_gather_{f}(t{k}, {layer}, c.xy, m)"),
+                                format!("dm_normal_{f}(t{k}, {layer}, c.xy, i32(s.y), m)"),
+                            )
+                        }
+                    };
+                    let side = if back { "back" } else { "front" };
+                    let filtered = format!(
+                        "            if c.w > 0.5 {{\n                s = dm_filter({gather}, c.xy, m);\n                \
+                         f = dm_ortho_{side}(s, c.z, m);\n            }}\n"
                     );
+                    take(&mut s, &filtered, &normal);
                 }
-                if layers != Layers::Front {
-                    let _ = writeln!(
-                        s,
-                        "            acc = dm_combine(acc, dm_ortho_back(dm_filter({}, c.xy, m), c.z, m));",
-                        gather(true)
-                    );
-                }
-                // Outside the footprint each layer says "outside, far".
-                s.push_str("        } else {\n            acc = dm_combine(acc, dm_outside());\n        }\n");
             }
             MapSpec::Cube { format, .. } => {
                 let f = if format == Format::Float {
@@ -519,11 +532,13 @@ pub fn lookup_kernel_wgsl(specs: &[MapSpec]) -> String {
                 } else {
                     "fixed8"
                 };
-                let _ = writeln!(
-                    s,
-                    "        let k = dm_cube_coords(m, p);\n        \
-                     acc = dm_combine(acc, dm_cube_f(dm_filter(dm_gather_{f}(t{k}, k.face, k.at, m), k.at, m), k, m));"
+                s.push_str("        let q = dm_cube_coords(m, p);\n");
+                let filtered = format!(
+                    "            s = dm_filter(dm_gather_{f}(t{k}, q.face, q.at, m), q.at, m);\n            \
+                     f = dm_cube_f(s, q, m);\n"
                 );
+                let normal = format!("dm_normal_{f}(t{k}, q.face, q.at, i32(s.y), m)");
+                take(&mut s, &filtered, &normal);
             }
         }
         s.push_str("    }\n");
