@@ -150,6 +150,22 @@ fn dm_gather_fixed16(tex: texture_2d_array<u32>, back: bool, at: vec2<f32>, m: D
     return out;
 }
 
+struct DmPair {
+    front: vec4<f32>,
+    back: vec4<f32>,
+}
+
+// Both layers of a Fixed16 map from one set of four loads.
+fn dm_gather_fixed16_both(tex: texture_2d_array<u32>, at: vec2<f32>, m: DmMap) -> DmPair {
+    var out: DmPair;
+    for (var k = 0; k < 4; k++) {
+        let v = textureLoad(tex, dm_clamp(at, k % 2, k / 2, m), 0, 0);
+        out.front[k] = dm_depth(v.x);
+        out.back[k] = dm_depth(v.z);
+    }
+    return out;
+}
+
 // The normal of texel k (0..4, as dm_gather_*) of the quad around `at`.
 fn dm_normal_float(tex: texture_2d_array<f32>, layer: i32, at: vec2<f32>, k: i32, m: DmMap) -> vec3<f32> {
     return textureLoad(tex, dm_clamp(at, k % 2, k / 2, m), layer, 0).xyz;

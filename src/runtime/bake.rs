@@ -499,10 +499,23 @@ pub fn lookup_kernel_wgsl(specs: &[MapSpec]) -> String {
                     Layers::Back => vec![true],
                     Layers::FrontBack => vec![false, true],
                 };
+                // Fixed16 keeps both layers in one texel: load it once.
+                let both = format == Format::Fixed16 && layers == Layers::FrontBack;
+                if both {
+                    let _ = writeln!(
+                        s,
+                        "        var g = DmPair(vec4<f32>(-1.0), vec4<f32>(-1.0));\n        \
+                         if c.w > 0.5 {{ g = dm_gather_fixed16_both(t{k}, c.xy, m); }}"
+                    );
+                }
                 for back in sides {
                     let (gather, normal) = match format {
                         Format::Fixed16 => (
-                            format!("dm_gather_fixed16(t{k}, {back}, c.xy, m)"),
+                            if both {
+                                format!("g.{}", if back { "back" } else { "front" })
+                            } else {
+                                format!("dm_gather_fixed16(t{k}, {back}, c.xy, m)")
+                            },
                             format!("dm_normal_fixed16(t{k}, {back}, c.xy, i32(s.y), m)"),
                         ),
                         Format::Fixed8 | Format::Float => {
