@@ -20,10 +20,12 @@
 #[cfg(feature = "gpu")]
 pub mod bench;
 pub mod codegen;
+pub mod depthmap;
 pub mod diag;
 pub mod effect;
 pub mod io;
 pub mod ir;
+pub mod mesh;
 #[cfg(feature = "gpu")]
 pub mod render;
 #[cfg(feature = "gpu")]

@@ -27,6 +27,7 @@
 //! of the step `READBACK_DELAY` before it, taken in exactly then.
 
 pub mod alloc;
+pub mod bake;
 pub mod births;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod blocking;
