@@ -6,6 +6,8 @@ mod build;
 mod check;
 mod render;
 mod run;
+#[cfg(feature = "window")]
+mod view;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -47,6 +49,11 @@ enum Command {
     /// Measure update throughput (generated vs hand-written kernel vs a
     /// plain copy) and the allocators' frame cost.
     Bench(bench::BenchArgs),
+    /// Show an effect live in a window; reload it when the file changes.
+    /// Drag to orbit, scroll to zoom, double-click to reset; space pauses,
+    /// R restarts, S saves a screenshot, Esc quits.
+    #[cfg(feature = "window")]
+    View(view::ViewArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -56,6 +63,8 @@ pub fn main() -> ExitCode {
         Command::Build { file, out, targets } => build::run(&file, &out, &targets),
         Command::Run(args) => run::run(&args),
         Command::Bench(args) => bench::run(&args),
+        #[cfg(feature = "window")]
+        Command::View(args) => view::run(&args),
     };
     if ok {
         ExitCode::SUCCESS

@@ -110,7 +110,10 @@ impl Renderer {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: COLOR_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            // TEXTURE_BINDING: the live window copies it onto its surface.
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         });
         let depth = device.create_texture(&wgpu::TextureDescriptor {
@@ -194,6 +197,12 @@ impl Renderer {
 
     pub fn options(&self) -> &RenderOptions {
         &self.options
+    }
+
+    /// The offscreen colour target ([`COLOR_FORMAT`]) the last draw wrote:
+    /// what the live window shows (copied onto its surface).
+    pub fn color_view(&self) -> &wgpu::TextureView {
+        &self.color_view
     }
 
     /// Draws the simulation's current state (colliders, then sprites) into

@@ -11,6 +11,12 @@
 //!   PNG or GIF.
 //! - [`gpu`]: the wgpu side, in one file: targets, pipelines, the draw and
 //!   the readback.
+//! - [`embed`]: an effect's sprites recorded into an app's own render pass
+//!   with the app's camera and depth attachment.
+//! - [`reload`]: what the live window does when the effect file changes
+//!   (pure: text in, the effect to run or the diagnostics out).
+//! - [`blit`]: the shader that copies a drawn picture onto a window.
+//! - `window` (feature `window`): `snowdrift view`, the live window.
 //!
 //! Invariants: the renderer never parses RON; every shader it hands to
 //! wgpu is a naga module that was validated first (the effect's `render`
@@ -22,14 +28,20 @@
 //! Blending: `Additive` adds (order-free); `Alpha` composites premultiplied
 //! colour "over", unsorted until the sort lands; `Opaque` writes depth.
 
+pub mod blit;
 pub mod camera;
+pub mod embed;
 pub mod gpu;
 pub mod image;
+pub mod reload;
 pub mod scene;
 pub mod solids;
 pub mod view;
+#[cfg(feature = "window")]
+pub mod window;
 
 pub use camera::{Aabb, Camera, Orbit};
+pub use embed::{CameraMatrices, EffectRenderer};
 pub use gpu::{RenderOptions, Renderer};
 pub use image::Image;
 

@@ -80,6 +80,27 @@ impl Gpu {
                 backend: format!("{backend:?}"),
             });
         };
+        Gpu::open(adapter).await
+    }
+
+    /// Opens the best adapter of `instance` that can present to `surface`
+    /// (a window's), with its full limits: the device a window draws with.
+    pub async fn request_for_surface(
+        instance: &wgpu::Instance,
+        surface: &wgpu::Surface<'_>,
+    ) -> Result<(Gpu, wgpu::Adapter), RuntimeError> {
+        let mut adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
+        adapters.retain(|a| a.is_surface_supported(surface));
+        adapters.sort_by_key(|a| rank(a.get_info().device_type));
+        let Some(adapter) = adapters.into_iter().next() else {
+            return Err(RuntimeError::NoAdapter {
+                backend: "any that can present to this window".into(),
+            });
+        };
+        Ok((Gpu::open(adapter.clone()).await?, adapter))
+    }
+
+    async fn open(adapter: wgpu::Adapter) -> Result<Gpu, RuntimeError> {
         let info = adapter.get_info();
         let limits = adapter.limits();
         let (device, queue) = adapter

@@ -1,0 +1,137 @@
+//! Copies a drawn picture onto a window's surface (`shaders/blit.wgsl`),
+//! pixel for pixel, whatever the surface's format: the live window shows
+//! exactly the picture the headless renderer draws, so a screenshot is
+//! that picture read back.
+//!
+//! The shader is parsed and validated by naga here, like every shader the
+//! renderer hands to wgpu.
+
+use std::borrow::Cow;
+
+use naga::valid::{Capabilities, ValidationFlags, Validator};
+
+use crate::runtime::Gpu;
+
+/// The WGSL source, compiled into the binary.
+pub const SOURCE: &str = include_str!("../../shaders/blit.wgsl");
+pub const VERTEX: &str = "blit_vs";
+pub const FRAGMENT: &str = "blit_fs";
+
+/// The validated module, or naga's message.
+pub fn module() -> Result<naga::Module, String> {
+    let module = naga::front::wgsl::parse_str(SOURCE)
+        .map_err(|e| e.emit_to_string_with_path(SOURCE, "shaders/blit.wgsl"))?;
+    Validator::new(ValidationFlags::all(), Capabilities::default())
+        .validate(&module)
+        .map_err(|e| e.emit_to_string_with_path(SOURCE, "shaders/blit.wgsl"))?;
+    Ok(module)
+}
+
+/// The copy's pipeline for one target format.
+pub struct Blit {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+}
+
+impl Blit {
+    pub fn new(gpu: &Gpu, target: wgpu::TextureFormat) -> Result<Blit, String> {
+        let device = &gpu.device;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("blit"),
+            source: wgpu::ShaderSource::Naga(Cow::Owned(module()?)),
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("blit"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("blit"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("blit"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some(VERTEX),
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some(FRAGMENT),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: target,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        gpu.check().map_err(|e| e.to_string())?;
+        Ok(Blit { pipeline, layout })
+    }
+
+    /// Records the copy of `picture` onto `target` (same size).
+    pub fn record(
+        &self,
+        gpu: &Gpu,
+        encoder: &mut wgpu::CommandEncoder,
+        picture: &wgpu::TextureView,
+        target: &wgpu::TextureView,
+    ) {
+        let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("blit"),
+            layout: &self.layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(picture),
+            }],
+        });
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("blit"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: target,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_blit_shader_validates_with_its_entry_points() {
+        let m = super::module().expect("blit.wgsl validates");
+        for ep in [super::VERTEX, super::FRAGMENT] {
+            assert!(m.entry_points.iter().any(|e| e.name == ep), "{ep}");
+        }
+    }
+}

@@ -1,0 +1,181 @@
+//! What the live window does when the effect file changes, kept pure so it
+//! can be tested without a window or a device: text in, and either a new
+//! effect to restart with, or the diagnostics to print while the last good
+//! effect keeps running.
+
+use std::path::{Path, PathBuf};
+
+use crate::codegen::Compiled;
+use crate::diag::{SourceFile, render_all};
+
+/// The outcome of one look at the file.
+#[derive(Debug)]
+pub enum Reload {
+    /// The text compiled: restart with this effect. `warnings` is the
+    /// rendered warnings (empty when there are none).
+    Compiled {
+        compiled: Box<Compiled>,
+        warnings: String,
+    },
+    /// The text has errors (or the file could not be read): `diagnostics`
+    /// is what to print; the last good effect, if any, stays current.
+    Failed { diagnostics: String },
+    /// The same text as last time: nothing to do (editors often write a
+    /// file more than once per save).
+    Unchanged,
+}
+
+/// Decides what a change of the effect file means.
+#[derive(Debug)]
+pub struct Reloader {
+    path: PathBuf,
+    seed: Option<u32>,
+    last_text: Option<String>,
+    current: Option<Compiled>,
+}
+
+impl Reloader {
+    /// For the file at `path` (the name diagnostics show), with the seed
+    /// replaced when `seed` is given.
+    pub fn new(path: impl Into<PathBuf>, seed: Option<u32>) -> Reloader {
+        Reloader {
+            path: path.into(),
+            seed,
+            last_text: None,
+            current: None,
+        }
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The last effect that compiled, if one ever did.
+    pub fn current(&self) -> Option<&Compiled> {
+        self.current.as_ref()
+    }
+
+    /// Reads the file and looks at its text ([`Self::load`]); a file that
+    /// cannot be read is a failure that keeps the last good effect.
+    pub fn load_file(&mut self) -> Reload {
+        match std::fs::read_to_string(&self.path) {
+            Ok(text) => self.load(&text),
+            Err(e) => {
+                // Not the text any more: a later read of the same text
+                // than before the failure must reload.
+                self.last_text = None;
+                Reload::Failed {
+                    diagnostics: format!(
+                        "{}: error: cannot read the file: {e}\n",
+                        self.path.display()
+                    ),
+                }
+            }
+        }
+    }
+
+    /// Compiles `text` unless it is the text last seen.
+    pub fn load(&mut self, text: &str) -> Reload {
+        if self.last_text.as_deref() == Some(text) {
+            return Reload::Unchanged;
+        }
+        self.last_text = Some(text.to_string());
+        let file = SourceFile::new(self.path.display().to_string(), text);
+        match crate::compile(&file) {
+            Ok(c) => {
+                let compiled = match self.seed {
+                    Some(s) => c.compiled.with_seed(s),
+                    None => c.compiled,
+                };
+                self.current = Some(compiled.clone());
+                Reload::Compiled {
+                    compiled: Box::new(compiled),
+                    warnings: render_all(&c.warnings, &file),
+                }
+            }
+            Err(diags) => Reload::Failed {
+                diagnostics: render_all(&diags, &file),
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fountain() -> String {
+        std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/pipelines/fountain.ron"
+        ))
+        .expect("fountain.ron")
+    }
+
+    #[test]
+    fn good_then_broken_then_fixed() {
+        let good = fountain();
+        let mut r = Reloader::new("pipelines/fountain.ron", None);
+        assert!(r.current().is_none());
+        let Reload::Compiled { compiled, .. } = r.load(&good) else {
+            panic!("the shipped fountain compiles");
+        };
+        assert_eq!(compiled.desc.effect, "fountain");
+        assert_eq!(r.load(&good).kind(), "unchanged");
+
+        // A typo in a node name: the diagnostics say where, the last good
+        // effect stays current.
+        let broken = good.replace("\"gravity\", \"air\"", "\"gravty\", \"air\"");
+        assert_ne!(broken, good);
+        let Reload::Failed { diagnostics } = r.load(&broken) else {
+            panic!("a misspelt node must fail");
+        };
+        assert!(
+            diagnostics.contains("pipelines/fountain.ron:") && diagnostics.contains("error:"),
+            "{diagnostics}"
+        );
+        assert!(diagnostics.contains("gravty"), "{diagnostics}");
+        let kept = r.current().expect("the last good effect is kept");
+        assert_eq!(kept.desc.effect, "fountain");
+        assert_eq!(kept.desc.capacity, 65536);
+
+        // Fixed, with a change: the new effect replaces the old one.
+        let fixed = good.replace("capacity: 65536", "capacity: 4096");
+        let Reload::Compiled { compiled, warnings } = r.load(&fixed) else {
+            panic!("the fixed file compiles");
+        };
+        assert!(warnings.is_empty(), "{warnings}");
+        assert_eq!(compiled.desc.capacity, 4096);
+        assert_eq!(r.current().map(|c| c.desc.capacity), Some(4096));
+    }
+
+    #[test]
+    fn a_file_that_cannot_be_read_keeps_the_last_good_effect() {
+        let dir = std::env::temp_dir().join(format!("snowdrift-reload-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let path = dir.join("effect.ron");
+        std::fs::write(&path, fountain()).expect("write");
+        let mut r = Reloader::new(&path, Some(7));
+        assert_eq!(r.load_file().kind(), "compiled");
+        std::fs::remove_file(&path).expect("remove");
+        let Reload::Failed { diagnostics } = r.load_file() else {
+            panic!("a missing file fails");
+        };
+        assert!(diagnostics.contains("cannot read"), "{diagnostics}");
+        assert!(r.current().is_some());
+        // Written back with the same text: loaded again, not `Unchanged`.
+        std::fs::write(&path, fountain()).expect("write");
+        assert_eq!(r.load_file().kind(), "compiled");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    impl Reload {
+        fn kind(&self) -> &'static str {
+            match self {
+                Reload::Compiled { .. } => "compiled",
+                Reload::Failed { .. } => "failed",
+                Reload::Unchanged => "unchanged",
+            }
+        }
+    }
+}

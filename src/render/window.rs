@@ -1,0 +1,588 @@
+//! `snowdrift view`: the live window (winit), with reload on save (notify).
+//!
+//! Each frame steps the simulation once, draws it with the headless
+//! [`Renderer`] (colliders, then sprites) and copies the picture onto the
+//! window's surface ([`super::blit`]): the window shows exactly what
+//! `snowdrift run --png` writes, and a screenshot is that picture read back.
+//!
+//! Keys and mouse: drag to orbit, scroll to zoom, double-click to reset the
+//! view; space pauses, `R` restarts, `S` saves a screenshot, `Esc` or `Q`
+//! quits. When the file changes the effect is recompiled and restarted
+//! ([`super::reload::Reloader`]); a file with errors keeps the last good
+//! effect running and its diagnostics are printed.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use glam::Vec3;
+use winit::application::ApplicationHandler;
+use winit::dpi::{PhysicalPosition, PhysicalSize};
+use winit::event::{ElementState, KeyEvent, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
+use winit::keyboard::{Key, NamedKey};
+use winit::window::{Window, WindowId};
+
+use super::blit::Blit;
+use super::camera::Orbit;
+use super::reload::{Reload, Reloader};
+use super::{Camera, RenderOptions, Renderer, view};
+use crate::codegen::Compiled;
+use crate::io::write_atomic;
+use crate::runtime::{Gpu, Simulation};
+
+/// What `snowdrift view` was asked for.
+#[derive(Clone, Debug)]
+pub struct ViewOptions {
+    pub path: PathBuf,
+    /// The window's inner size in pixels.
+    pub size: (u32, u32),
+    pub background: [f32; 3],
+    /// `--camera`: the eye, and the target when given.
+    pub camera: Option<(Vec3, Option<Vec3>)>,
+    pub seed: Option<u32>,
+    /// Run this many frames, then exit (after the screenshot, if any).
+    pub frames: Option<u32>,
+    /// Where `--frames` saves the last frame.
+    pub screenshot: Option<PathBuf>,
+    /// Reload the effect when its file changes.
+    pub watch: bool,
+}
+
+/// Opens the window and runs until it is closed (or `frames` have run).
+pub fn run(options: ViewOptions) -> Result<(), String> {
+    let mut reloader = Reloader::new(&options.path, options.seed);
+    match reloader.load_file() {
+        Reload::Compiled { warnings, .. } => eprint!("{warnings}"),
+        Reload::Failed { diagnostics } => {
+            eprint!("{diagnostics}");
+            return Err("the effect has errors (see above)".into());
+        }
+        Reload::Unchanged => {}
+    }
+    let event_loop = EventLoop::<Event>::with_user_event()
+        .build()
+        .map_err(|e| format!("cannot open a window: {e} (no display? try `xvfb-run -a`)"))?;
+    let watcher = if options.watch {
+        match watch(&options.path, event_loop.create_proxy()) {
+            Ok(w) => Some(w),
+            Err(e) => {
+                eprintln!(
+                    "warning: not watching {} for changes: {e}",
+                    options.path.display()
+                );
+                None
+            }
+        }
+    } else {
+        None
+    };
+    let mut app = App {
+        options,
+        reloader,
+        live: None,
+        error: None,
+        reload_at: None,
+        _watcher: watcher,
+    };
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| format!("the window's event loop failed: {e}"))?;
+    match app.error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// Events from outside the window.
+#[derive(Debug)]
+enum Event {
+    /// The effect file (or its directory entry) changed.
+    FileChanged,
+}
+
+/// Watches the file's directory (editors often save by renaming a new file
+/// over the old one) for changes to the file's name.
+fn watch(path: &Path, proxy: EventLoopProxy<Event>) -> notify::Result<notify::RecommendedWatcher> {
+    use notify::Watcher as _;
+    let name = path.file_name().map(|n| n.to_os_string());
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+        .to_path_buf();
+    let mut watcher = notify::recommended_watcher(move |res: notify::Result<notify::Event>| {
+        let Ok(ev) = res else { return };
+        let ours = ev
+            .paths
+            .iter()
+            .any(|p| p.file_name().map(|n| n.to_os_string()) == name);
+        if ours && !matches!(ev.kind, notify::EventKind::Access(_)) {
+            let _ = proxy.send_event(Event::FileChanged);
+        }
+    })?;
+    watcher.watch(&dir, notify::RecursiveMode::NonRecursive)?;
+    Ok(watcher)
+}
+
+/// How long to wait after a change before reading the file, so that a save
+/// written in pieces is read whole.
+const DEBOUNCE: Duration = Duration::from_millis(120);
+
+/// Two clicks closer than this (in time) are a double-click.
+const DOUBLE_CLICK: Duration = Duration::from_millis(400);
+
+struct App {
+    options: ViewOptions,
+    reloader: Reloader,
+    live: Option<Live>,
+    error: Option<String>,
+    reload_at: Option<Instant>,
+    _watcher: Option<notify::RecommendedWatcher>,
+}
+
+/// The running effect.
+struct Running {
+    compiled: Compiled,
+    sim: Simulation,
+    renderer: Renderer,
+    dt: f32,
+}
+
+/// The window and everything drawn into it.
+struct Live {
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    window: Arc<Window>,
+    gpu: Gpu,
+    blit: Blit,
+    effect: Running,
+    orbit: Orbit,
+    paused: bool,
+    frames: u32,
+    cursor: Option<PhysicalPosition<f64>>,
+    dragging: bool,
+    last_click: Option<Instant>,
+    last_frame: Option<Instant>,
+    frame_ms: f64,
+    title_at: Instant,
+}
+
+impl Running {
+    fn new(gpu: &Gpu, compiled: Compiled, options: RenderOptions) -> Result<Running, String> {
+        let sim = Simulation::new(gpu, &compiled).map_err(|e| e.to_string())?;
+        let renderer = Renderer::new(gpu, &compiled, options).map_err(|e| e.to_string())?;
+        let dt = compiled.desc.time_step;
+        Ok(Running {
+            compiled,
+            sim,
+            renderer,
+            dt,
+        })
+    }
+}
+
+impl App {
+    fn render_options(&self, size: PhysicalSize<u32>) -> RenderOptions {
+        RenderOptions {
+            width: size.width.max(1),
+            height: size.height.max(1),
+            background: self.options.background,
+            ..Default::default()
+        }
+    }
+
+    fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<Live, String> {
+        let (w, h) = self.options.size;
+        let attributes = Window::default_attributes()
+            .with_title(format!("snowdrift view: {}", self.options.path.display()))
+            .with_inner_size(PhysicalSize::new(w, h));
+        let window = Arc::new(
+            event_loop
+                .create_window(attributes)
+                .map_err(|e| format!("cannot open a window: {e}"))?,
+        );
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = wgpu::Backends::PRIMARY;
+        let instance = wgpu::Instance::new(desc);
+        let surface = instance
+            .create_surface(window.clone())
+            .map_err(|e| format!("cannot draw into the window: {e}"))?;
+        let (gpu, adapter) = pollster::block_on(Gpu::request_for_surface(&instance, &surface))
+            .map_err(|e| e.to_string())?;
+        let caps = surface.get_capabilities(&adapter);
+        // The picture is linear RGBA8 written as is (like the PNGs): a
+        // surface format without sRGB encoding shows the same colours.
+        let format = [
+            wgpu::TextureFormat::Bgra8Unorm,
+            wgpu::TextureFormat::Rgba8Unorm,
+        ]
+        .into_iter()
+        .find(|f| caps.formats.contains(f))
+        .or_else(|| caps.formats.iter().copied().find(|f| !f.is_srgb()))
+        .or_else(|| caps.formats.first().copied())
+        .ok_or("the window's surface offers no format")?;
+        let alpha_mode = if caps.alpha_modes.contains(&wgpu::CompositeAlphaMode::Opaque) {
+            wgpu::CompositeAlphaMode::Opaque
+        } else {
+            caps.alpha_modes
+                .first()
+                .copied()
+                .unwrap_or(wgpu::CompositeAlphaMode::Auto)
+        };
+        let size = window.inner_size();
+        let config = wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            format,
+            color_space: wgpu::SurfaceColorSpace::Auto,
+            width: size.width.max(1),
+            height: size.height.max(1),
+            desired_maximum_frame_latency: 2,
+            present_mode: wgpu::PresentMode::Fifo,
+            alpha_mode,
+            view_formats: vec![],
+        };
+        surface.configure(&gpu.device, &config);
+        let blit = Blit::new(&gpu, format)?;
+        let compiled = self
+            .reloader
+            .current()
+            .cloned()
+            .ok_or("internal error: no effect to show")?;
+        let aspect = config.width as f32 / config.height as f32;
+        let camera = self.initial_camera(&gpu, &compiled, aspect)?;
+        let effect = Running::new(&gpu, compiled, self.render_options(size))?;
+        eprintln!("adapter: {}", gpu.adapter_name());
+        Ok(Live {
+            surface,
+            config,
+            window,
+            gpu,
+            blit,
+            effect,
+            orbit: Orbit::from_camera(&camera),
+            paused: false,
+            frames: 0,
+            cursor: None,
+            dragging: false,
+            last_click: None,
+            last_frame: None,
+            frame_ms: 0.0,
+            title_at: Instant::now(),
+        })
+    }
+
+    fn initial_camera(
+        &self,
+        gpu: &Gpu,
+        compiled: &Compiled,
+        aspect: f32,
+    ) -> Result<Camera, String> {
+        let dt = compiled.desc.time_step;
+        let steps = self.options.frames.unwrap_or(view::PROBE_STEPS);
+        let default = || {
+            view::default_camera(gpu, compiled, &[], steps, dt, aspect).map_err(|e| e.to_string())
+        };
+        Ok(match self.options.camera {
+            Some((eye, Some(target))) => Camera::look_at(eye, target, aspect),
+            Some((eye, None)) => Camera::look_at(eye, default()?.target, aspect),
+            None => default()?,
+        })
+    }
+
+    /// Looks at the file again; restarts with the new effect if it compiled.
+    fn reload(&mut self) -> Result<(), String> {
+        let outcome = self.reloader.load_file();
+        let Some(live) = &mut self.live else {
+            return Ok(());
+        };
+        match outcome {
+            Reload::Compiled { compiled, warnings } => {
+                eprint!("{warnings}");
+                let options = *live.effect.renderer.options();
+                match Running::new(&live.gpu, *compiled, options) {
+                    Ok(r) => {
+                        live.effect = r;
+                        eprintln!("reloaded {}", self.options.path.display());
+                    }
+                    Err(e) => eprintln!(
+                        "{}: error: {e}; keeping the last good effect",
+                        self.options.path.display()
+                    ),
+                }
+            }
+            Reload::Failed { diagnostics } => {
+                eprint!("{diagnostics}");
+                eprintln!(
+                    "{}: the effect has errors; keeping the last good effect running",
+                    self.options.path.display()
+                );
+            }
+            Reload::Unchanged => {}
+        }
+        Ok(())
+    }
+
+    fn fail(&mut self, event_loop: &ActiveEventLoop, e: String) {
+        self.error.get_or_insert(e);
+        event_loop.exit();
+    }
+}
+
+impl Live {
+    fn camera(&self) -> Camera {
+        self.orbit
+            .camera(self.config.width as f32 / self.config.height as f32)
+    }
+
+    fn resize(&mut self, size: PhysicalSize<u32>, background: [f32; 3]) -> Result<(), String> {
+        let (w, h) = (size.width.max(1), size.height.max(1));
+        if (w, h) == (self.config.width, self.config.height) {
+            return Ok(());
+        }
+        self.config.width = w;
+        self.config.height = h;
+        self.surface.configure(&self.gpu.device, &self.config);
+        let options = RenderOptions {
+            width: w,
+            height: h,
+            background,
+            ..Default::default()
+        };
+        self.effect.renderer =
+            Renderer::new(&self.gpu, &self.effect.compiled, options).map_err(|e| e.to_string())?;
+        Ok(())
+    }
+
+    fn restart(&mut self) -> Result<(), String> {
+        self.effect.sim =
+            Simulation::new(&self.gpu, &self.effect.compiled).map_err(|e| e.to_string())?;
+        Ok(())
+    }
+
+    /// Steps (unless paused), draws and presents one frame. Whether a
+    /// frame was presented.
+    fn frame(&mut self) -> Result<bool, String> {
+        let texture = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t) => t,
+            wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
+                return Ok(false);
+            }
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.surface.configure(&self.gpu.device, &self.config);
+                return Ok(false);
+            }
+            wgpu::CurrentSurfaceTexture::Validation => {
+                return Err(self
+                    .gpu
+                    .check()
+                    .err()
+                    .map_or("the window's surface failed validation".into(), |e| {
+                        e.to_string()
+                    }));
+            }
+        };
+        if !self.paused {
+            let dt = self.effect.dt;
+            self.effect.sim.step(dt).map_err(|e| e.to_string())?;
+        }
+        let camera = self.camera();
+        self.effect
+            .renderer
+            .draw(&mut self.effect.sim, &camera)
+            .map_err(|e| e.to_string())?;
+        let view = texture.texture.create_view(&Default::default());
+        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        self.blit.record(
+            &self.gpu,
+            &mut enc,
+            self.effect.renderer.color_view(),
+            &view,
+        );
+        self.gpu.queue.submit([enc.finish()]);
+        self.window.pre_present_notify();
+        self.gpu.queue.present(texture);
+        self.gpu.check().map_err(|e| e.to_string())?;
+        self.frames += 1;
+        let now = Instant::now();
+        if let Some(prev) = self.last_frame {
+            let ms = (now - prev).as_secs_f64() * 1e3;
+            self.frame_ms = if self.frame_ms == 0.0 {
+                ms
+            } else {
+                self.frame_ms * 0.9 + ms * 0.1
+            };
+        }
+        self.last_frame = Some(now);
+        if now - self.title_at > Duration::from_millis(250) || self.frames == 1 {
+            self.title_at = now;
+            self.window.set_title(&self.title());
+        }
+        Ok(true)
+    }
+
+    fn title(&self) -> String {
+        let live = self.effect.sim.stats().last().map_or(0, |s| s.live);
+        format!(
+            "snowdrift view: {} | {live} live | {:.1} ms/frame{}",
+            self.effect.compiled.desc.effect,
+            self.frame_ms,
+            if self.paused { " | paused" } else { "" }
+        )
+    }
+
+    /// Saves the picture the window shows as a PNG.
+    fn screenshot(&mut self, path: &Path) -> Result<(), String> {
+        let image = self
+            .effect
+            .renderer
+            .read_image()
+            .map_err(|e| e.to_string())?;
+        write_atomic(path, &image.to_png()?)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        eprintln!("saved {}", path.display());
+        Ok(())
+    }
+}
+
+impl ApplicationHandler<Event> for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.live.is_some() {
+            return;
+        }
+        match self.open(event_loop) {
+            Ok(live) => {
+                live.window.request_redraw();
+                self.live = Some(live);
+            }
+            Err(e) => self.fail(event_loop, e),
+        }
+    }
+
+    fn user_event(&mut self, _: &ActiveEventLoop, event: Event) {
+        match event {
+            Event::FileChanged => self.reload_at = Some(Instant::now() + DEBOUNCE),
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _: WindowId, event: WindowEvent) {
+        let background = self.options.background;
+        let Some(live) = &mut self.live else {
+            return;
+        };
+        let mut result = Ok(());
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(size) => result = live.resize(size, background),
+            WindowEvent::RedrawRequested => match live.frame() {
+                Ok(true) => {
+                    if let Some(n) = self.options.frames
+                        && live.frames >= n
+                    {
+                        if let Some(path) = &self.options.screenshot {
+                            result = live.screenshot(path);
+                        }
+                        event_loop.exit();
+                    }
+                }
+                Ok(false) => {}
+                Err(e) => result = Err(e),
+            },
+            WindowEvent::KeyboardInput {
+                event:
+                    KeyEvent {
+                        logical_key,
+                        state: ElementState::Pressed,
+                        repeat: false,
+                        ..
+                    },
+                ..
+            } => match logical_key.as_ref() {
+                Key::Named(NamedKey::Space) => {
+                    live.paused = !live.paused;
+                    live.window.set_title(&live.title());
+                }
+                Key::Named(NamedKey::Escape) => event_loop.exit(),
+                Key::Character(c) if c.eq_ignore_ascii_case("q") => event_loop.exit(),
+                Key::Character(c) if c.eq_ignore_ascii_case("r") => result = live.restart(),
+                Key::Character(c) if c.eq_ignore_ascii_case("s") => {
+                    let path = PathBuf::from(format!(
+                        "{}-{:05}.png",
+                        live.effect.compiled.desc.effect,
+                        live.effect.sim.steps()
+                    ));
+                    result = live.screenshot(&path);
+                }
+                _ => {}
+            },
+            WindowEvent::MouseInput {
+                state,
+                button: MouseButton::Left,
+                ..
+            } => {
+                live.dragging = state == ElementState::Pressed;
+                if state == ElementState::Pressed {
+                    let now = Instant::now();
+                    if live.last_click.is_some_and(|t| now - t < DOUBLE_CLICK) {
+                        live.orbit.reset();
+                        live.last_click = None;
+                    } else {
+                        live.last_click = Some(now);
+                    }
+                }
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                if let (true, Some(prev)) = (live.dragging, live.cursor) {
+                    let height = live.config.height as f32;
+                    live.orbit.drag(
+                        (position.x - prev.x) as f32,
+                        (position.y - prev.y) as f32,
+                        height,
+                    );
+                    // A drag is not the first half of a double-click.
+                    live.last_click = None;
+                }
+                live.cursor = Some(position);
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                let lines = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => (p.y / 40.0) as f32,
+                };
+                live.orbit.scroll(lines);
+            }
+            _ => return,
+        }
+        live.window.request_redraw();
+        if let Err(e) = result {
+            self.fail(event_loop, e);
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        if let Some(at) = self.reload_at
+            && Instant::now() >= at
+        {
+            self.reload_at = None;
+            if let Err(e) = self.reload() {
+                self.fail(event_loop, e);
+                return;
+            }
+        }
+        if let Some(live) = &self.live {
+            // Paused, a frame is drawn only for input (the camera moves).
+            if !live.paused {
+                live.window.request_redraw();
+            }
+            if live.paused {
+                event_loop.set_control_flow(match self.reload_at {
+                    Some(at) => ControlFlow::WaitUntil(at),
+                    None => ControlFlow::Wait,
+                });
+            } else {
+                event_loop.set_control_flow(ControlFlow::Poll);
+            }
+        }
+    }
+}
