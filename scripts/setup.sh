@@ -20,6 +20,19 @@ if need_vulkan; then
     fi
 fi
 
+# `snowdrift view` is tested in a virtual X server (tests/view_window.rs).
+if ! command -v xvfb-run >/dev/null 2>&1; then
+    if command -v apt-get >/dev/null 2>&1; then
+        echo "setup: installing xvfb and xauth (a virtual display for the window test)" >&2
+        if [ "$(id -u)" -eq 0 ]; then sudo=""; else sudo="sudo"; fi
+        $sudo apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq xvfb xauth >/dev/null
+    else
+        echo "setup: xvfb-run not found; install Xvfb (the window test needs it)" >&2
+        exit 1
+    fi
+fi
+
 if ! command -v cargo >/dev/null 2>&1; then
     echo "setup: cargo not found; install Rust 1.87 or newer from https://rustup.rs" >&2
     exit 1

@@ -1,0 +1,91 @@
+//! `snowdrift view` under Xvfb (lavapipe draws, Xvfb shows): `--frames N
+//! --screenshot PATH` saves a picture that is not blank. Needs `xvfb-run`
+//! (`apt-get install xvfb xauth`; scripts/test.sh installs it): without it
+//! this test fails, it does not skip.
+
+use std::process::Command;
+
+fn xvfb_run() -> &'static str {
+    let found = Command::new("sh")
+        .args(["-c", "command -v xvfb-run"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert!(
+        found,
+        "xvfb-run is missing: install it (`apt-get install xvfb xauth`, or run scripts/test.sh, \
+         which does) to test `snowdrift view`"
+    );
+    "xvfb-run"
+}
+
+#[test]
+fn a_screenshot_under_xvfb_is_not_blank() {
+    let dir = std::env::temp_dir().join(format!("snowdrift-view-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let shot = dir.join("view.png");
+    let out = Command::new(xvfb_run())
+        .args(["-a", env!("CARGO_BIN_EXE_snowdrift"), "view"])
+        .args(["pipelines/fountain.ron", "--frames", "30", "--size", "320x180"])
+        .arg("--screenshot")
+        .arg(&shot)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("xvfb-run runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "view failed:\n{err}");
+    assert!(
+        !err.lines().any(|l| l.starts_with("error:")),
+        "a successful view printed an error line:\n{err}"
+    );
+    let bytes = std::fs::read(&shot).unwrap_or_else(|e| panic!("{}: {e}\n{err}", shot.display()));
+    let img = snowdrift::render::Image::from_png(&bytes).expect("a PNG");
+    assert_eq!((img.width, img.height), (320, 180), "the window's size");
+    // The background (0.02, 0.02, 0.04) in the corner...
+    let bg = img.pixel(0, 0);
+    assert!(bg[0] <= 8 && bg[2] <= 14, "background {bg:?}");
+    // ...and a fountain of sprites and the ground plane on it.
+    let lit = img.lit_pixels(16);
+    assert!(
+        lit > 320 * 180 / 50,
+        "only {lit} pixels differ from the background"
+    );
+    // No temporary file left beside the screenshot.
+    let stray: Vec<_> = std::fs::read_dir(&dir)
+        .expect("dir")
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+        .collect();
+    assert!(stray.is_empty(), "{stray:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_effect_with_errors_is_reported_before_any_window_opens() {
+    // No display is needed to say that the file is wrong.
+    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
+        .args(["view", "tests/wrong/capacity_zero.ron", "--frames", "1"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("tests/wrong/capacity_zero.ron:") && err.contains("error:"),
+        "{err}"
+    );
+}
+
+#[test]
+fn screenshot_needs_frames() {
+    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
+        .args(["view", "pipelines/fountain.ron", "--screenshot", "x.png"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("--frames"), "{err}");
+}
