@@ -8,4 +8,7 @@ source scripts/setup.sh
 export INSTA_UPDATE=no
 cargo test --all-targets
 cargo run --quiet --example headless >/dev/null
+# The embedding example in a virtual display (tests/view_window.rs runs
+# `snowdrift view --frames --screenshot` the same way).
+xvfb-run -a cargo run --quiet --example embed_winit -- --frames 10 >/dev/null
 echo "all tests passed"

@@ -26,7 +26,13 @@ fn a_screenshot_under_xvfb_is_not_blank() {
     let shot = dir.join("view.png");
     let out = Command::new(xvfb_run())
         .args(["-a", env!("CARGO_BIN_EXE_snowdrift"), "view"])
-        .args(["pipelines/fountain.ron", "--frames", "30", "--size", "320x180"])
+        .args([
+            "pipelines/fountain.ron",
+            "--frames",
+            "30",
+            "--size",
+            "320x180",
+        ])
         .arg("--screenshot")
         .arg(&shot)
         .current_dir(env!("CARGO_MANIFEST_DIR"))

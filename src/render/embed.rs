@@ -42,7 +42,8 @@
 //! for the app's formats; its depth state is the one codegen described:
 //! blended sprites (`Additive`, `Alpha`) test depth and do not write it,
 //! opaque ones write it. The camera is the app's: `proj` maps to wgpu's
-//! clip space (depth 0..1, as `glam`'s `perspective_rh` does); the sprites
+//! clip space (depth 0..1, as
+//! `glam::camera::rh::proj::directx::perspective` does); the sprites
 //! face the camera, their plane taken from `view`.
 //!
 //! `draw` writes the camera and the effect's globals through the queue, so
