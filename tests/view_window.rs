@@ -3,6 +3,8 @@
 //! (`apt-get install xvfb xauth`; scripts/test.sh installs it): without it
 //! this test fails, it does not skip.
 
+#![cfg(feature = "window")]
+
 use std::process::Command;
 
 fn xvfb_run() -> &'static str {
@@ -94,4 +96,72 @@ fn screenshot_needs_frames() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(err.contains("--frames"), "{err}");
+}
+
+#[test]
+fn the_window_reloads_on_save_and_keeps_the_last_good_effect_on_errors() {
+    use std::io::BufRead as _;
+    use std::sync::mpsc;
+    use std::time::Duration;
+
+    let dir = std::env::temp_dir().join(format!("snowdrift-view-reload-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("effect.ron");
+    let good = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/pipelines/fountain.ron"
+    ))
+    .expect("fountain.ron")
+    .replace("capacity: 65536", "capacity: 4096");
+    std::fs::write(&path, &good).expect("write");
+    let mut child = Command::new(xvfb_run())
+        .args(["-a", env!("CARGO_BIN_EXE_snowdrift"), "view"])
+        .arg(&path)
+        .args(["--frames", "1500", "--size", "160x90"])
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .expect("xvfb-run runs");
+    let stderr = child.stderr.take().expect("stderr");
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stderr)
+            .lines()
+            .map_while(Result::ok)
+        {
+            let _ = tx.send(line);
+        }
+    });
+    let mut log = String::new();
+    let mut wait_for = |what: &str| {
+        loop {
+            match rx.recv_timeout(Duration::from_secs(60)) {
+                Ok(line) => {
+                    log.push_str(&line);
+                    log.push('\n');
+                    if line.contains(what) {
+                        return log.clone();
+                    }
+                }
+                Err(_) => panic!("no line with `{what}` from the window:\n{log}"),
+            }
+        }
+    };
+    wait_for("adapter:");
+    // A typo: the diagnostics are printed, the fountain keeps running.
+    std::fs::write(
+        &path,
+        good.replace("\"gravity\", \"air\"", "\"gravty\", \"air\""),
+    )
+    .expect("write");
+    let log = wait_for("keeping the last good effect");
+    assert!(log.contains("unknown node `gravty`"), "{log}");
+    assert!(log.contains("effect.ron:33:"), "{log}");
+    // Fixed: recompiled and restarted.
+    std::fs::write(&path, good.replace("capacity: 4096", "capacity: 2048")).expect("write");
+    wait_for("reloaded");
+    let status = child.wait().expect("the window exits after its frames");
+    assert!(status.success(), "{log}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -58,6 +58,6 @@ fn run_inner(args: &ViewArgs) -> Result<(), String> {
         seed: args.seed,
         frames: args.frames,
         screenshot: args.screenshot.clone(),
-        watch: !args.no_watch && args.frames.is_none(),
+        watch: !args.no_watch,
     })
 }
