@@ -2,7 +2,7 @@
 //! spinning cube with its own small shader) that draws a snowdrift effect
 //! into the same render pass, depth-tested against the cube.
 //!
-//! `cargo run --example embed_winit [EFFECT.ron] [--frames N]`
+//! `cargo run --example embed_winit [EFFECT.ron] [--frames N [--screenshot PATH]]`
 //!
 //! What snowdrift needs from the app: its `wgpu::Device` and `Queue`
 //! (`Gpu::from_device`), its target formats (`EffectRenderer::new`), and,
@@ -272,6 +272,14 @@ impl Scene {
             .get_default_config(&adapter, size.width.max(1), size.height.max(1))
             .ok_or("the surface is not supported by the adapter")?;
         config.present_mode = wgpu::PresentMode::Fifo;
+        // For `--screenshot`: the surface's texture copied out, if it can be.
+        if surface
+            .get_capabilities(&adapter)
+            .usages
+            .contains(wgpu::TextureUsages::COPY_SRC)
+        {
+            config.usage |= wgpu::TextureUsages::COPY_SRC;
+        }
         surface.configure(&device, &config);
 
         // Snowdrift on the app's device: a simulation and its sprites for
@@ -297,6 +305,68 @@ impl Scene {
         })
     }
 
+    /// Copies the frame out of the surface's texture and writes a PNG.
+    fn save(&self, texture: &wgpu::Texture, path: &std::path::Path) -> Result<(), String> {
+        if !self.config.usage.contains(wgpu::TextureUsages::COPY_SRC) {
+            return Err("this surface cannot be copied from".into());
+        }
+        let (w, h) = (self.config.width, self.config.height);
+        let row = (w * 4).div_ceil(256) * 256;
+        let buf = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("screenshot"),
+            size: (row * h) as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = self.device.create_command_encoder(&Default::default());
+        enc.copy_texture_to_buffer(
+            texture.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buf,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(row),
+                    rows_per_image: Some(h),
+                },
+            },
+            texture.size(),
+        );
+        self.queue.submit([enc.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        buf.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r.is_ok());
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| e.to_string())?;
+        if !rx.recv().unwrap_or(false) {
+            return Err("the screenshot did not map".into());
+        }
+        let bgra = matches!(
+            self.config.format,
+            wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+        );
+        let mut rgba = Vec::with_capacity((w * h * 4) as usize);
+        {
+            let view = buf.get_mapped_range(..).map_err(|e| e.to_string())?;
+            for r in view.chunks_exact(row as usize).take(h as usize) {
+                for p in r[..(w * 4) as usize].chunks_exact(4) {
+                    let [a, b, c] = if bgra {
+                        [p[2], p[1], p[0]]
+                    } else {
+                        [p[0], p[1], p[2]]
+                    };
+                    rgba.extend_from_slice(&[a, b, c, 255]);
+                }
+            }
+        }
+        let img =
+            snowdrift::render::Image::new(w, h, rgba).ok_or("a readback of the wrong size")?;
+        snowdrift::io::write_atomic(path, &img.to_png()?).map_err(|e| e.to_string())?;
+        println!("saved {}", path.display());
+        Ok(())
+    }
+
     fn resize(&mut self, size: PhysicalSize<u32>) {
         self.config.width = size.width.max(1);
         self.config.height = size.height.max(1);
@@ -304,7 +374,7 @@ impl Scene {
         self.depth = depth_view(&self.device, self.config.width, self.config.height);
     }
 
-    fn frame(&mut self) -> Result<(), String> {
+    fn frame(&mut self, screenshot: Option<&std::path::Path>) -> Result<(), String> {
         let texture = match self.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t)
             | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
@@ -386,6 +456,9 @@ impl Scene {
                 .map_err(|e| e.to_string())?;
         }
         self.queue.submit([encoder.finish()]);
+        if let Some(path) = screenshot {
+            self.save(&texture.texture, path)?;
+        }
         self.window.pre_present_notify();
         self.queue.present(texture);
         self.frames += 1;
@@ -396,6 +469,7 @@ impl Scene {
 struct App {
     compiled: snowdrift::Compiled,
     frames: Option<u32>,
+    screenshot: Option<std::path::PathBuf>,
     scene: Option<Scene>,
     error: Option<String>,
 }
@@ -419,7 +493,9 @@ impl ApplicationHandler for App {
             WindowEvent::CloseRequested => event_loop.exit(),
             WindowEvent::Resized(size) => scene.resize(size),
             WindowEvent::RedrawRequested => {
-                if let Err(e) = scene.frame() {
+                let last = self.frames.is_some_and(|n| scene.frames + 1 >= n);
+                let shot = self.screenshot.as_deref().filter(|_| last);
+                if let Err(e) = scene.frame(shot) {
                     self.error = Some(e);
                     event_loop.exit();
                 } else if self.frames.is_some_and(|n| scene.frames >= n) {
@@ -441,15 +517,18 @@ impl ApplicationHandler for App {
 fn main() -> ExitCode {
     let mut path = "pipelines/fountain.ron".to_string();
     let mut frames = None;
+    let mut screenshot = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         if a == "--frames" {
             frames = args.next().and_then(|n| n.parse::<u32>().ok());
+        } else if a == "--screenshot" {
+            screenshot = args.next().map(std::path::PathBuf::from);
         } else {
             path = a;
         }
     }
-    match run(&path, frames) {
+    match run(&path, frames, screenshot) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("{path}: error: {e}");
@@ -458,7 +537,11 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(path: &str, frames: Option<u32>) -> Result<(), String> {
+fn run(
+    path: &str,
+    frames: Option<u32>,
+    screenshot: Option<std::path::PathBuf>,
+) -> Result<(), String> {
     let file = snowdrift::SourceFile::read(path.as_ref()).map_err(|e| e.to_string())?;
     let compiled = snowdrift::compile(&file)
         .map_err(|d| snowdrift::diag::render_all(&d, &file))?
@@ -467,6 +550,7 @@ fn run(path: &str, frames: Option<u32>) -> Result<(), String> {
     let mut app = App {
         compiled,
         frames,
+        screenshot,
         scene: None,
         error: None,
     };
