@@ -472,6 +472,14 @@ impl ApplicationHandler<Event> for App {
             return;
         };
         let mut result = Ok(());
+        // Input redraws (a paused effect still follows the camera).
+        let input = matches!(
+            event,
+            WindowEvent::KeyboardInput { .. }
+                | WindowEvent::MouseInput { .. }
+                | WindowEvent::CursorMoved { .. }
+                | WindowEvent::MouseWheel { .. }
+        );
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
             WindowEvent::Resized(size) => result = live.resize(size, background),
@@ -552,9 +560,11 @@ impl ApplicationHandler<Event> for App {
                 };
                 live.orbit.scroll(lines);
             }
-            _ => return,
+            _ => {}
         }
-        live.window.request_redraw();
+        if input {
+            live.window.request_redraw();
+        }
         if let Err(e) = result {
             self.fail(event_loop, e);
         }
