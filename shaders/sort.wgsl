@@ -2,7 +2,7 @@
 // by key; the pass list, the pairs and the fused dispatches are those of
 // src/sort/ (network.rs, fuse.rs), which the tests compare with.
 //
-// keys[i] and order[i] are the key and the particle slot at position i of
+// sort_keys[i] and sort_order[i] are the key and the particle slot at position i of
 // the network (0..n, n a power of two). A pass never swaps equal keys.
 
 struct SortPass {
@@ -24,10 +24,8 @@ struct SortPass {
     _pad: u32,
 }
 
-@group(0) @binding(0) var<storage, read_write> keys: array<u32>;
-@group(0) @binding(1) var<storage, read_write> order: array<u32>;
-@group(0) @binding(2) var<uniform> sp: SortPass;
-@group(0) @binding(3) var<storage, read_write> in_order: array<atomic<u32>>;
+// The bindings (sort_keys, sort_order, sort_pass, sort_in_order) are the
+// registry's (src/codegen/registry.rs), declared in front of this text.
 
 // Elements per workgroup of the fused dispatch: 2 x 2048 u32 = 16 KiB.
 const LOCAL: u32 = 2048u;
@@ -67,21 +65,21 @@ fn pair_of(p: u32, k: u32, t: u32) -> vec3<u32> {
 @compute @workgroup_size(256)
 fn sort_global(@builtin(global_invocation_id) gid: vec3<u32>) {
     let t = gid.x;
-    if t >= sp.n / 2u {
+    if t >= sort_pass.n / 2u {
         return;
     }
-    let pr = pair_of(sp.p, sp.k, t);
+    let pr = pair_of(sort_pass.p, sort_pass.k, t);
     if pr.z == 0u {
         return;
     }
-    let a = keys[pr.x];
-    let b = keys[pr.y];
+    let a = sort_keys[pr.x];
+    let b = sort_keys[pr.y];
     if a > b {
-        keys[pr.x] = b;
-        keys[pr.y] = a;
-        let s = order[pr.x];
-        order[pr.x] = order[pr.y];
-        order[pr.y] = s;
+        sort_keys[pr.x] = b;
+        sort_keys[pr.y] = a;
+        let s = sort_order[pr.x];
+        sort_order[pr.x] = sort_order[pr.y];
+        sort_order[pr.y] = s;
     }
 }
 
@@ -94,17 +92,17 @@ fn sort_local(
     @builtin(workgroup_id) wg: vec3<u32>,
     @builtin(local_invocation_index) li: u32,
 ) {
-    let l = min(sp.n, LOCAL);
-    let s = sp.stride;
+    let l = min(sort_pass.n, LOCAL);
+    let s = sort_pass.stride;
     let base = (wg.x / s) * l * s + (wg.x & (s - 1u));
     for (var m = li; m < l; m += THREADS) {
-        local_keys[m] = keys[base + s * m];
-        local_order[m] = order[base + s * m];
+        local_keys[m] = sort_keys[base + s * m];
+        local_order[m] = sort_order[base + s * m];
     }
     workgroupBarrier();
-    var p = sp.p;
-    var k = sp.k;
-    for (var c = 0u; c < sp.count; c++) {
+    var p = sort_pass.p;
+    var k = sort_pass.k;
+    for (var c = 0u; c < sort_pass.count; c++) {
         for (var t = li; t < l / 2u; t += THREADS) {
             let pr = pair_of(p, k, t);
             if pr.z == 1u {
@@ -128,8 +126,8 @@ fn sort_local(
         }
     }
     for (var m = li; m < l; m += THREADS) {
-        keys[base + s * m] = local_keys[m];
-        order[base + s * m] = local_order[m];
+        sort_keys[base + s * m] = local_keys[m];
+        sort_order[base + s * m] = local_order[m];
     }
 }
 
@@ -137,36 +135,36 @@ fn sort_local(
 // shrank; the key pass then writes their keys).
 @compute @workgroup_size(256)
 fn sort_init(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = sp.first + gid.x;
-    if i < sp.n {
-        order[i] = i;
+    let i = sort_pass.first + gid.x;
+    if i < sort_pass.n {
+        sort_order[i] = i;
     }
 }
 
-// keys[i] for i < n holds the bits of an f32; replace them by its sort key
+// sort_keys[i] for i < n holds the bits of an f32; replace them by its sort key
 // (tests and benchmarks; a key pass calls sort_key itself).
 @compute @workgroup_size(256)
 fn sort_encode_keys(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
-    if i < sp.n {
-        keys[i] = sort_key(bitcast<f32>(keys[i]), sp.descending != 0u);
+    if i < sort_pass.n {
+        sort_keys[i] = sort_key(bitcast<f32>(sort_keys[i]), sort_pass.descending != 0u);
     }
 }
 
 var<workgroup> group_in_order: atomic<u32>;
 
-// in_order[0] += the adjacent pairs i, i + 1 < n with keys[i] <= keys[i + 1].
+// in_order[0] += the adjacent pairs i, i + 1 < n with sort_keys[i] <= sort_keys[i + 1].
 @compute @workgroup_size(256)
 fn sort_sortedness(
     @builtin(global_invocation_id) gid: vec3<u32>,
     @builtin(local_invocation_index) li: u32,
 ) {
     let i = gid.x;
-    if i + 1u < sp.n && keys[i] <= keys[i + 1u] {
+    if i + 1u < sort_pass.n && sort_keys[i] <= sort_keys[i + 1u] {
         atomicAdd(&group_in_order, 1u);
     }
     workgroupBarrier();
     if li == 0u {
-        atomicAdd(&in_order[0], atomicLoad(&group_in_order));
+        atomicAdd(&sort_in_order[0], atomicLoad(&group_in_order));
     }
 }

@@ -115,8 +115,18 @@ pub fn summary(c: &Compiled) -> String {
         None => "stateless (closed form, no simulation pass)".to_string(),
         Some(why) => format!("stateful: {why}"),
     };
+    let sort = match d.sort {
+        codegen::desc::SortDesc::None => String::new(),
+        codegen::desc::SortDesc::Full => {
+            format!("; {}", sort::summary(d.capacity, sort::Mode::Full))
+        }
+        codegen::desc::SortDesc::OddEvenMerge { passes_per_frame } => format!(
+            "; {}",
+            sort::summary(d.capacity, sort::Mode::Amortised { passes_per_frame })
+        ),
+    };
     format!(
-        "{}: {} pass{} ({}), {} attributes ({} declared), {} bytes per particle, capacity {}, {}",
+        "{}: {} pass{} ({}), {} attributes ({} declared), {} bytes per particle, capacity {}, {}{}",
         d.effect,
         passes.len(),
         if passes.len() == 1 { "" } else { "es" },
@@ -125,7 +135,8 @@ pub fn summary(c: &Compiled) -> String {
         authored,
         d.particle.stride,
         d.capacity,
-        state
+        state,
+        sort
     )
 }
 

@@ -25,7 +25,7 @@ pub struct RenderArgs {
     /// Where the camera stands, and optionally what it looks at
     /// (default: a view that frames the effect).
     #[arg(long, value_name = "EYE_X,EYE_Y,EYE_Z[:TARGET_X,TARGET_Y,TARGET_Z]")]
-    camera: Option<String>,
+    pub(super) camera: Option<String>,
     /// Background colour, each channel 0..1.
     #[arg(long, value_name = "R,G,B", default_value = "0.02,0.02,0.04")]
     background: String,
@@ -99,6 +99,11 @@ impl Recorder {
             gif,
             drawn: 0,
         }))
+    }
+
+    /// The eye the pictures are drawn from (the sort's eye too).
+    pub fn eye(&self) -> glam::Vec3 {
+        self.camera.eye
     }
 
     /// After step `frame` (0-based): draws it when it is one to draw.

@@ -96,6 +96,15 @@ fn run_inner(args: &RunArgs) -> Result<(), String> {
     }
     let mut recorder =
         super::render::Recorder::new(&args.render, &gpu, &compiled, &sets, args.frames, dt)?;
+    // The sort's eye: --camera, else the pictures' camera, else the
+    // effect's default (its `view`, or a point framing it).
+    if let Some(c) = args.render.camera.as_deref() {
+        let (eye, _) = snowdrift::render::camera::parse_camera(c)?;
+        sim.set_camera(eye);
+    } else if let Some(r) = &recorder {
+        sim.set_camera(r.eye());
+    }
+    let mut sortedness = Vec::new();
     let bar = (std::io::stderr().is_terminal() && args.frames > 1).then(|| {
         let b = indicatif::ProgressBar::new(args.frames as u64);
         b.set_style(
@@ -109,6 +118,11 @@ fn run_inner(args: &RunArgs) -> Result<(), String> {
         sim.step(dt).map_err(|e| e.to_string())?;
         if let Some(r) = &mut recorder {
             r.after_step(frame, &mut sim)?;
+        }
+        if args.stats
+            && let Some(v) = sim.sortedness().map_err(|e| e.to_string())?
+        {
+            sortedness.push(v);
         }
         if args.print_schedule && frame < 2 {
             println!("frame {frame}:");
@@ -130,17 +144,31 @@ fn run_inner(args: &RunArgs) -> Result<(), String> {
         r.finish()?;
     }
     if args.stats {
-        println!("frame,live,spawned,died,dropped");
+        let sorted = sim.is_sorted();
+        // The last column: the fraction of adjacent draw positions in
+        // back-to-front order after the frame's sort (sorted effects).
+        println!(
+            "frame,live,spawned,died,dropped{}",
+            if sorted { ",sortedness" } else { "" }
+        );
         for s in &stats {
-            println!(
+            print!(
                 "{},{},{},{},{}",
                 s.step, s.live, s.spawned, s.died, s.dropped
             );
+            match sortedness.get(s.step as usize) {
+                Some(v) if sorted => println!(",{v:.6}"),
+                _ => println!(),
+            }
         }
     }
     if let Some(path) = &args.dump {
         let particles = sim.particles().map_err(|e| e.to_string())?;
-        write_atomic(path, particles.to_csv().as_bytes())
+        let mut csv = particles.to_csv();
+        if let Some(ranks) = sim.ranks(sim.draw_range()).map_err(|e| e.to_string())? {
+            csv = with_rank_column(&csv, &ranks);
+        }
+        write_atomic(path, csv.as_bytes())
             .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         eprintln!("wrote {} particles to {}", particles.len(), path.display());
     }
@@ -155,4 +183,23 @@ fn run_inner(args: &RunArgs) -> Result<(), String> {
         last.live
     );
     Ok(())
+}
+
+/// The dump with a last column `rank`: the particle's place in draw order
+/// (0 drawn first), from its slot (the first column).
+fn with_rank_column(csv: &str, ranks: &[u32]) -> String {
+    let mut out = String::with_capacity(csv.len() + csv.len() / 8);
+    for (i, line) in csv.lines().enumerate() {
+        out.push_str(line);
+        if i == 0 {
+            out.push_str(",rank\n");
+            continue;
+        }
+        let slot = line.split(',').next().and_then(|s| s.parse::<usize>().ok());
+        match slot.and_then(|s| ranks.get(s)) {
+            Some(r) => out.push_str(&format!(",{r}\n")),
+            None => out.push_str(",\n"),
+        }
+    }
+    out
 }

@@ -288,6 +288,15 @@ pub enum Dispatch {
     Indirect,
     /// One invocation.
     Single,
+    /// The sort's key pass: one per position of the network (the occupied
+    /// range padded to a power of two).
+    SortPositions,
+    /// A global pass of the sort network: one per compared pair (half the
+    /// network's size).
+    SortPairs,
+    /// Fused passes of the sort network: one workgroup per block of
+    /// `min(size, local)` positions held in workgroup memory.
+    SortBlocks,
 }
 
 /// One binding a pass uses, as naga's module declares it.

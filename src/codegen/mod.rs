@@ -181,6 +181,27 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
             }
         }
     }
+    if fx.sort != ir::Sort::None {
+        // The sort ends the step: keys of the state it wrote, then passes
+        // of the network (run by the runtime's sort with dynamic offsets).
+        plan.push(compute(
+            sort::key_module(fx, &particle),
+            PassRole::SortStage,
+            Dispatch::SortPositions,
+            StateIo::FORWARD,
+        ));
+        for (entry, dispatch) in [
+            (sort::GLOBAL, Dispatch::SortPairs),
+            (sort::LOCAL, Dispatch::SortBlocks),
+        ] {
+            plan.push(compute(
+                sort::entry_module(entry),
+                PassRole::SortStage,
+                dispatch,
+                StateIo::FORWARD,
+            ));
+        }
+    }
     if let (Some(module), Some(r)) = (wgsl::render_module(fx, &particle), &fx.render) {
         plan.push(Planned {
             module,

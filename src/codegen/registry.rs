@@ -58,6 +58,12 @@ pub enum Resource {
     SpriteSampler,
     /// The compute splat renderer's accumulation buffer.
     SplatAccum,
+    /// One pass of the sort network (`SortPass`), bound at a dynamic offset.
+    SortPass,
+    /// The sort's count of adjacent positions in order (sortedness).
+    SortInOrder,
+    /// The key pass's camera eye and network size (`SortView`).
+    SortView,
 }
 
 /// One row of the table.
@@ -168,6 +174,15 @@ pub fn entry(r: Resource) -> Entry {
             }
         }
         Resource::Camera => row("camera", "var<uniform> camera: Camera;", 1, 0),
+        // After the depth maps (16 + MAX_DEPTH_MAPS).
+        Resource::SortPass => row("sort_pass", "var<uniform> sort_pass: SortPass;", 0, 28),
+        Resource::SortInOrder => row(
+            "sort_in_order",
+            "var<storage, read_write> sort_in_order: array<atomic<u32>>;",
+            0,
+            29,
+        ),
+        Resource::SortView => row("sort_view", "var<uniform> sort_view: SortView;", 0, 30),
     }
 }
 
@@ -190,6 +205,9 @@ pub fn all() -> Vec<Entry> {
         Resource::SpriteTexture,
         Resource::SpriteSampler,
         Resource::SplatAccum,
+        Resource::SortPass,
+        Resource::SortInOrder,
+        Resource::SortView,
     ]
     .into_iter()
     .chain((0..MAX_DEPTH_MAPS).map(Resource::DepthMap))

@@ -1,10 +1,20 @@
 //! The sort network's shader (`shaders/sort.wgsl`), validated by naga like
-//! every generated module. It is hand-written: the network is the same for
-//! every effect; what is per effect is the key pass, which can include
-//! [`key_function`] (`sort_key(f, descending)`).
+//! every generated module. Its text is hand-written (the network is the
+//! same for every effect) and its bindings are the registry's
+//! ([`BINDINGS`], declared in front of it). What is per effect is the key
+//! pass, generated here by [`key_module`] from the effect: for every
+//! position `i` of the network, `slot = sort_order[i]`, and `sort_keys[i]`
+//! is the sort key of the slot's key expression (the distance to the
+//! camera's eye by default), or `DEAD_KEY` when the slot is `>= range` or
+//! dead. Keys are descending: the largest key (the farthest particle) is
+//! drawn first, for distances and for the author's `key:` alike.
 
+use super::registry::{self, Resource};
 use super::validate::{Validated, struct_layout, validate, workgroup_size};
+use super::wgsl::{Module, VelLanes, Writer};
+use crate::codegen::desc::{AgeStorage, ParticleLayout};
 use crate::diag::Diagnostic;
+use crate::ir::{Allocator, Effect, Integrator, SortKey, Statefulness};
 
 /// The shader text.
 pub const SOURCE: &str = include_str!("../../shaders/sort.wgsl");
@@ -22,11 +32,44 @@ pub const ENCODE_KEYS: &str = "sort_encode_keys";
 
 pub const ENTRY_POINTS: [&str; 5] = [GLOBAL, LOCAL, INIT, SORTEDNESS, ENCODE_KEYS];
 
-/// Bindings of group 0 (all entry points share one layout).
-pub const KEYS: u32 = 0;
-pub const ORDER: u32 = 1;
-pub const PARAMS: u32 = 2;
-pub const IN_ORDER: u32 = 3;
+/// The registry's resources the network's module binds, all in group 0.
+pub const BINDINGS: [Resource; 4] = [
+    Resource::SortKeys,
+    Resource::SortOrder,
+    Resource::SortPass,
+    Resource::SortInOrder,
+];
+
+/// The generated key pass's entry point and pass name.
+pub const KEY_PASS: &str = "sort_key_pass";
+
+/// A resource's binding number in group 0 (the registry's).
+pub fn binding(r: Resource) -> u32 {
+    registry::entry(r).binding
+}
+
+/// The network's module text: the registry's declarations, then
+/// `shaders/sort.wgsl`.
+pub fn source() -> String {
+    let mut s = String::from("// Bindings from the registry (src/codegen/registry.rs).\n");
+    for r in BINDINGS {
+        s.push_str(&registry::declaration(r));
+        s.push('\n');
+    }
+    s.push('\n');
+    s.push_str(SOURCE);
+    s
+}
+
+/// The network's module for one entry point (for the pass description).
+pub fn entry_module(entry: &str) -> Module {
+    Module {
+        pass: entry.into(),
+        entry_point: entry.into(),
+        source: source(),
+        regions: Vec::new(),
+    }
+}
 
 /// The validated module and what the runtime reads back from it.
 #[derive(Clone, Debug)]
@@ -42,7 +85,7 @@ pub struct SortModule {
 
 /// Parses and validates `shaders/sort.wgsl`.
 pub fn module() -> Result<SortModule, Diagnostic> {
-    let validated = validate_text(SOURCE)?;
+    let validated = validate_text(&source())?;
     let workgroup = workgroup_size(&validated, GLOBAL)[0];
     for entry in ENTRY_POINTS {
         if workgroup_size(&validated, entry)[0] != workgroup {
@@ -75,7 +118,7 @@ pub fn key_function() -> &'static str {
 /// The one place this module builds a [`super::wgsl::Module`] (whose shape
 /// may move with the codegen's restructuring).
 fn validate_text(source: &str) -> Result<Validated, Diagnostic> {
-    validate(&super::wgsl::Module {
+    validate(&Module {
         pass: "sort".into(),
         entry_point: GLOBAL.into(),
         source: source.into(),
@@ -93,4 +136,79 @@ fn local_size(m: &naga::Module) -> Option<u32> {
         naga::Expression::Literal(naga::Literal::U32(v)) => Some(v),
         _ => None,
     }
+}
+
+/// The effect's key pass (role `SortStage`): one invocation per position of
+/// the network, reading the state the step wrote.
+pub fn key_module(fx: &Effect, layout: &ParticleLayout) -> Module {
+    let mut w = Writer::new(fx, layout);
+    w.header(KEY_PASS);
+    w.particle_struct();
+    w.globals_struct();
+    w.params_struct();
+    w.line("// The camera's eye (distance keys) and the network's size.");
+    w.open("struct SortView {");
+    w.line("eye: vec4<f32>,");
+    w.line("size: u32,");
+    w.line("pad0: u32,");
+    w.line("pad1: u32,");
+    w.line("pad2: u32,");
+    w.close();
+    w.blank();
+    w.bindings(&[
+        Resource::Globals,
+        Resource::Params,
+        Resource::StateCurrent,
+        Resource::SortKeys,
+        Resource::SortOrder,
+        Resource::SortView,
+    ]);
+    w.line(key_function());
+    w.entry_point(KEY_PASS, "i", "sort_view.size");
+    let range = match fx.allocator {
+        Allocator::CpuHeap => "globals.range",
+        Allocator::GpuFreeList => "globals.capacity",
+    };
+    w.line("let slot = sort_order[i];");
+    w.open(format!("if (slot >= {range}) {{"));
+    w.line("sort_keys[i] = DEAD_KEY;");
+    w.line("return;");
+    w.close();
+    w.line("let p = src[slot];");
+    let lane = w.lifetime_lane();
+    w.open(format!("if (!(p.{lane} > 0.0)) {{"));
+    w.line("sort_keys[i] = DEAD_KEY;");
+    w.line("return;");
+    w.close();
+    let stateless = fx.is_stateless();
+    let age = if stateless {
+        AgeStorage::BirthTime
+    } else {
+        AgeStorage::Age
+    };
+    let vel = if fx.integrator == Integrator::Verlet && !stateless {
+        VelLanes::PreviousPosition
+    } else {
+        VelLanes::Velocity
+    };
+    w.load_particle(vel, age);
+    if let Statefulness::Stateless(form) = &fx.statefulness {
+        w.closed_form(form);
+        if fx.has_kill_age() {
+            w.open("if (a_age > a_lifetime) {");
+            w.line("sort_keys[i] = DEAD_KEY;");
+            w.line("return;");
+            w.close();
+        }
+    }
+    let key = match fx.sort_key {
+        SortKey::Distance => "distance(a_position, sort_view.eye.xyz)".to_string(),
+        SortKey::Expr(h) => {
+            w.ensure_values(&[h]);
+            w.expr(h)
+        }
+    };
+    w.line(format!("sort_keys[i] = sort_key({key}, true);"));
+    w.close();
+    w.finish(KEY_PASS, KEY_PASS)
 }

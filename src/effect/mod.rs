@@ -370,7 +370,13 @@ pub enum Volume {
 #[derive(Debug, Clone, Deserialize)]
 pub enum Sort {
     /// Batcher's network spread across frames, a few passes per frame.
-    OddEvenMerge { passes_per_frame: Spanned<i64> },
+    /// `key`: an f32 expression to sort by instead of the distance to the
+    /// camera (largest first).
+    OddEvenMerge {
+        passes_per_frame: Spanned<i64>,
+        #[serde(default)]
+        key: Option<Input>,
+    },
     /// The whole network every frame.
     Full,
 }

@@ -438,6 +438,16 @@ pub enum Sort {
     Full,
 }
 
+/// What the sort orders by: the largest key is drawn first.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SortKey {
+    /// The distance to the camera (back to front).
+    #[default]
+    Distance,
+    /// The author's f32 expression (`key: "age"`), no randomness.
+    Expr(Handle<Expr>),
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Render {
     pub size: Handle<Expr>,
@@ -495,6 +505,8 @@ pub struct Effect {
     /// phase of the step, in that order.
     pub ops: Vec<Op>,
     pub sort: Sort,
+    /// What the sort orders by (when `sort` is not `None`).
+    pub sort_key: SortKey,
     pub render: Option<Render>,
     /// The default camera, when the file gives one (`view: View(..)`).
     pub view: Option<View>,

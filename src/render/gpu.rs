@@ -248,7 +248,7 @@ impl Renderer {
                 pass.set_index_buffer(s.indices.slice(..), wgpu::IndexFormat::Uint32);
                 pass.draw_indexed(0..s.count, 0, 0..1);
             }
-            let instances = sim.draw_range();
+            let instances = sim.draw_instances();
             if instances > 0 {
                 pass.set_pipeline(&self.sprites.pipeline.pipeline);
                 pass.set_bind_group(0, &group, &[]);

@@ -83,6 +83,22 @@ impl Simulation {
                 Command::MapReadback { ring } => {
                     self.buf.readback[*ring].map_async(wgpu::MapMode::Read, .., mapped.callback());
                 }
+                Command::WriteSortView { bytes, .. } => {
+                    if let Some(b) = &self.buf.sort_view {
+                        gpu.queue.write_buffer(b, 0, bytes);
+                    }
+                }
+                Command::SortReset { positions } => {
+                    if let Some(s) = &mut self.buf.sort {
+                        s.encode_reset(&mut enc, positions.clone());
+                    }
+                }
+                Command::SortPasses { frame, .. } => {
+                    if let Some(s) = &mut self.buf.sort {
+                        s.encode_passes(&mut enc, frame);
+                    }
+                }
+                Command::SortCursor { cursor } => self.frame.sort_cursor = *cursor,
                 Command::Swap { current } => self.frame.current = *current,
             }
             i += 1;
@@ -99,7 +115,7 @@ impl Simulation {
         size: Size,
         current: State,
     ) -> Result<(), RuntimeError> {
-        let Some(p) = self.passes.get(index) else {
+        let Some(Some(p)) = self.passes.get(index) else {
             return Err(RuntimeError::Internal(format!(
                 "the plan names step pass {index}, which does not exist"
             )));

@@ -25,6 +25,11 @@ pub struct Buffers {
     pub dead_capacity: u32,
     /// Created on the first particle readback.
     pub particles: Option<wgpu::Buffer>,
+    /// The sort's keys, order and pipelines (sorted effects; set by
+    /// [`super::Simulation::new`], which can fail on device limits).
+    pub sort: Option<super::sort::GpuSort>,
+    /// The key pass's uniform (`SortView`: eye, network size).
+    pub sort_view: Option<wgpu::Buffer>,
 }
 
 impl Buffers {
@@ -90,6 +95,9 @@ impl Buffers {
             readback_size,
             dead_capacity,
             particles: None,
+            sort: None,
+            sort_view: (desc.sort != crate::codegen::desc::SortDesc::None)
+                .then(|| uniform("sort view", 32)),
         };
         if let Some(fl) = &buf.free_list {
             // Every slot free, lowest on top of the stack.
@@ -120,9 +128,12 @@ impl Buffers {
             Resource::SpawnSlots => self.spawn_slots.as_ref(),
             Resource::FreeList => self.free_list.as_ref(),
             Resource::Indirect => self.indirect.as_ref(),
+            Resource::SortKeys => self.sort.as_ref().map(|s| s.keys()),
+            Resource::SortOrder => self.sort.as_ref().map(|s| s.order()),
+            Resource::SortView => self.sort_view.as_ref(),
+            // The network's own uniform table and count, bound by the sort.
+            Resource::SortPass | Resource::SortInOrder => None,
             Resource::Camera
-            | Resource::SortKeys
-            | Resource::SortOrder
             | Resource::DepthMap(_)
             | Resource::DepthSampler
             | Resource::SpriteTexture

@@ -12,7 +12,10 @@
 
 use std::fmt;
 
-use crate::codegen::desc::{AllocatorDesc, Dispatch, PassKind, PassRole, PipelineDesc, Resource};
+use crate::codegen::desc::{
+    AllocatorDesc, Dispatch, PassKind, PassRole, PipelineDesc, Resource, SortDesc,
+};
+use crate::sort::{Cursor, Frame as SortFrame, Mode};
 
 /// One of the two particle buffers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -46,23 +49,53 @@ pub enum Size {
 }
 
 /// State that lasts from one frame to the next, owned by the simulation
-/// and changed only by the commands that carry the change (`Swap`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// and changed only by the commands that carry the change (`Swap`,
+/// `SortCursor`) or by the caller's inputs (the camera's eye).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrameState {
     /// The particle buffer the next step reads.
     pub current: State,
-    /// The sort network's position: the index of the next pass of the
-    /// network to run, so an amortised sort (`OddEvenMerge`) continues
-    /// where the last frame stopped. Not used until the sort lands.
-    pub sort_cursor: u32,
+    /// The sort network's position (its size and next pass), so an
+    /// amortised sort (`OddEvenMerge`) continues where the last frame
+    /// stopped.
+    pub sort_cursor: Cursor,
+    /// The camera's eye the key pass measures distances from.
+    pub eye: [f32; 3],
+    /// Elements per fused sort dispatch on this device, or
+    /// [`crate::sort::UNFUSED`] (every pass global; CPU adapters).
+    pub sort_local: u32,
 }
 
 impl Default for FrameState {
     fn default() -> Self {
         FrameState {
             current: State::A,
-            sort_cursor: 0,
+            sort_cursor: Cursor::new(),
+            eye: [0.0; 3],
+            sort_local: crate::sort::UNFUSED,
         }
+    }
+}
+
+impl FrameState {
+    /// The changes a plan's commands carry (what the executor does to it).
+    pub fn apply(&mut self, plan: &[Command]) {
+        for c in plan {
+            match c {
+                Command::Swap { current } => self.current = *current,
+                Command::SortCursor { cursor } => self.sort_cursor = *cursor,
+                _ => {}
+            }
+        }
+    }
+}
+
+/// The sort's mode for a description, `None` when the effect is unsorted.
+pub fn sort_mode(desc: &PipelineDesc) -> Option<Mode> {
+    match desc.sort {
+        SortDesc::None => None,
+        SortDesc::Full => Some(Mode::Full),
+        SortDesc::OddEvenMerge { passes_per_frame } => Some(Mode::Amortised { passes_per_frame }),
     }
 }
 
@@ -106,6 +139,27 @@ pub enum Command {
     /// Ask for the readback; it is collected `READBACK_DELAY` steps later.
     MapReadback {
         ring: usize,
+    },
+    /// The key pass's uniform: the camera's eye and the network's size.
+    WriteSortView {
+        eye: [f32; 3],
+        size: u32,
+        bytes: Vec<u8>,
+    },
+    /// Positions of the sort order reset to the identity (the network's
+    /// size changed).
+    SortReset {
+        positions: std::ops::Range<u32>,
+    },
+    /// This frame's part of the sort network.
+    SortPasses {
+        frame: SortFrame,
+        /// The network's passes at this size.
+        total: u32,
+    },
+    /// Where the next frame's sort continues.
+    SortCursor {
+        cursor: Cursor,
     },
     /// The buffer written this step is read next step.
     Swap {
@@ -168,11 +222,18 @@ pub fn plan_step(desc: &PipelineDesc, input: &StepInput, frame: &FrameState) -> 
         _ => None,
     };
     let mut swap = false;
+    let mut key_pass = None;
     for (i, p) in desc.passes.iter().enumerate() {
         let PassKind::Compute { dispatch, .. } = p.kind else {
             continue;
         };
         let size = match dispatch {
+            // The sort runs after the step's passes (below).
+            Dispatch::SortPositions => {
+                key_pass = Some((i, p.name.clone()));
+                continue;
+            }
+            Dispatch::SortPairs | Dispatch::SortBlocks => continue,
             Dispatch::Births if input.spawn_total == 0 => continue,
             Dispatch::Births => Size::Invocations(input.spawn_total),
             Dispatch::LiveRange if input.range == 0 => continue,
@@ -206,6 +267,38 @@ pub fn plan_step(desc: &PipelineDesc, input: &StepInput, frame: &FrameState) -> 
             reads,
             writes,
         });
+    }
+    if let (Some(mode), Some((index, name))) = (sort_mode(desc), key_pass) {
+        // The sort ends the step: keys of the state the step wrote, then
+        // the next passes of the network, continuing where it stopped.
+        let after = if swap { current.other() } else { current };
+        let mut cursor = frame.sort_cursor;
+        let f = cursor.frame(input.range, mode, frame.sort_local);
+        out.push(Command::WriteSortView {
+            eye: frame.eye,
+            size: f.size,
+            bytes: sort_view_bytes(frame.eye, f.size),
+        });
+        let reset = f.resize.reset(f.size);
+        if !reset.is_empty() {
+            out.push(Command::SortReset { positions: reset });
+        }
+        out.push(Command::Dispatch {
+            pass: index,
+            role: PassRole::SortStage,
+            name,
+            size: Size::Invocations(f.size),
+            bind: after,
+            reads: Some(after),
+            writes: None,
+        });
+        if !f.dispatches.is_empty() {
+            out.push(Command::SortPasses {
+                total: crate::sort::pass_count(f.size),
+                frame: f,
+            });
+        }
+        out.push(Command::SortCursor { cursor });
     }
     let ring = (input.step as usize) % READBACK_RING;
     out.push(Command::CopyToReadback { ring });
@@ -280,9 +373,61 @@ impl fmt::Display for Command {
                 f,
                 "map readback[{ring}]   (read {READBACK_DELAY} steps later)"
             ),
+            Command::WriteSortView { eye, size, bytes } => write!(
+                f,
+                "write sort_view      eye=({:.2}, {:.2}, {:.2}) size={size} ({} bytes)",
+                eye[0],
+                eye[1],
+                eye[2],
+                bytes.len()
+            ),
+            Command::SortReset { positions } => write!(
+                f,
+                "sort order identity  positions {}..{}",
+                positions.start, positions.end
+            ),
+            Command::SortPasses { frame, total } => {
+                let local = frame
+                    .dispatches
+                    .iter()
+                    .filter(|d| matches!(d, crate::sort::Dispatch::Local { .. }))
+                    .count();
+                write!(
+                    f,
+                    "sort passes          {}..{} of {total} (n={}): {} dispatches ({} global, {} fused)",
+                    frame.passes.start,
+                    frame.passes.end,
+                    frame.size,
+                    frame.dispatches.len(),
+                    frame.dispatches.len() - local,
+                    local
+                )?;
+                if frame.ends_cycle {
+                    write!(f, ", ends the cycle")?;
+                }
+                Ok(())
+            }
+            Command::SortCursor { cursor } => write!(
+                f,
+                "sort cursor          next frame starts at pass {} (n={})",
+                cursor.next(),
+                cursor.size()
+            ),
             Command::Swap { current } => write!(f, "swap: next step reads {current}"),
         }
     }
+}
+
+/// The key pass's `SortView` uniform: `eye` (vec4), then the size.
+pub fn sort_view_bytes(eye: [f32; 3], size: u32) -> Vec<u8> {
+    let mut b = Vec::with_capacity(32);
+    for v in eye {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    b.extend_from_slice(&0f32.to_le_bytes());
+    b.extend_from_slice(&size.to_le_bytes());
+    b.extend_from_slice(&[0; 12]);
+    b
 }
 
 /// A printable plan: one line per command.

@@ -30,7 +30,7 @@ use super::resources::Buffers;
 use super::schedule::{Command, FrameState, READBACK_DELAY, READBACK_RING, StepInput, plan_step};
 use super::step::{self, StepStats, StepTime};
 use super::uniforms::{self, GlobalsInput};
-use crate::codegen::desc::{AllocatorDesc, PassRole, PipelineDesc};
+use crate::codegen::desc::{AllocatorDesc, Dispatch, PassKind, PassRole, PipelineDesc};
 use crate::codegen::{Compiled, CompiledPass};
 use crate::ir::AttrRole;
 
@@ -38,8 +38,9 @@ use crate::ir::AttrRole;
 pub struct Simulation {
     pub(super) gpu: Gpu,
     pub(super) compiled: Compiled,
-    /// One per step pass of the description, in its order.
-    pub(super) passes: Vec<ComputePass>,
+    /// One per step pass of the description, in its order (`None` for the
+    /// sort network's passes, which [`super::sort::GpuSort`] runs).
+    pub(super) passes: Vec<Option<ComputePass>>,
     pub(super) evaluate: Option<ComputePass>,
     pub(super) buf: Buffers,
     pub(super) frame: FrameState,
@@ -66,7 +67,11 @@ impl Simulation {
     pub fn new(gpu: &Gpu, compiled: &Compiled) -> Result<Simulation, RuntimeError> {
         let desc = &compiled.desc;
         check_limits(gpu, desc)?;
-        let buf = Buffers::new(gpu, desc);
+        let mut buf = Buffers::new(gpu, desc);
+        let sorted = super::schedule::sort_mode(desc).is_some();
+        if sorted {
+            buf.sort = Some(super::sort::GpuSort::new(gpu, desc.capacity)?);
+        }
         let compiled_pass = |name: &str| -> Result<&CompiledPass, RuntimeError> {
             compiled
                 .pass(name)
@@ -75,7 +80,13 @@ impl Simulation {
         let passes = desc
             .passes
             .iter()
-            .map(|pd| pipelines::compute_pass(gpu, &buf, compiled_pass(&pd.name)?))
+            .map(|pd| match pd.kind {
+                PassKind::Compute {
+                    dispatch: Dispatch::SortPairs | Dispatch::SortBlocks,
+                    ..
+                } => Ok(None),
+                _ => pipelines::compute_pass(gpu, &buf, compiled_pass(&pd.name)?).map(Some),
+            })
             .collect::<Result<Vec<_>, _>>()?;
         let evaluate = match &desc.evaluate {
             Some(pd) => Some(pipelines::compute_pass(
@@ -98,7 +109,14 @@ impl Simulation {
             compiled: compiled.clone(),
             passes,
             evaluate,
-            frame: FrameState::default(),
+            frame: FrameState {
+                eye: default_eye(&compiled.ir),
+                sort_local: buf
+                    .sort
+                    .as_ref()
+                    .map_or(crate::sort::UNFUSED, |s| s.local()),
+                ..FrameState::default()
+            },
             step: 0,
             time: 0.0,
             dt_prev: desc.time_step,
@@ -147,6 +165,72 @@ impl Simulation {
     /// The state that lasts across frames (current buffer, sort cursor).
     pub fn frame_state(&self) -> &FrameState {
         &self.frame
+    }
+
+    /// Sets the camera's eye the sort measures distances from (back to
+    /// front); takes effect from the next step. The default is the
+    /// effect's `view` eye, or a point framing its emitters and colliders
+    /// from the front, a little above ([`default_eye`]).
+    pub fn set_camera(&mut self, eye: glam::Vec3) {
+        self.frame.eye = eye.to_array();
+    }
+
+    /// The eye the sort measures distances from.
+    pub fn camera_eye(&self) -> glam::Vec3 {
+        glam::Vec3::from_array(self.frame.eye)
+    }
+
+    /// Whether the effect sorts its particles.
+    pub fn is_sorted(&self) -> bool {
+        self.buf.sort.is_some()
+    }
+
+    /// Instances a renderer draws: the sort network's size for a sorted
+    /// effect (the sprite shader reads the slot from the order and culls
+    /// the padding), else [`Self::draw_range`].
+    pub fn draw_instances(&self) -> u32 {
+        if self.buf.sort.is_some() {
+            self.frame.sort_cursor.size()
+        } else {
+            self.draw_range()
+        }
+    }
+
+    /// The fraction of adjacent positions of the sort whose keys are in
+    /// order after the last step, counted on the GPU (waits for it);
+    /// `None` for an unsorted effect.
+    pub fn sortedness(&mut self) -> Result<Option<f64>, RuntimeError> {
+        let n = self.frame.sort_cursor.size();
+        match &mut self.buf.sort {
+            Some(s) => s.sortedness(n).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// The sort's keys and order (slots by draw position, 0 drawn first)
+    /// after the last step, read back (waits); `None` when unsorted.
+    pub fn sort_state(&self) -> Result<Option<(Vec<u32>, Vec<u32>)>, RuntimeError> {
+        let n = self.frame.sort_cursor.size();
+        match &self.buf.sort {
+            Some(s) => s.read(n).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// Each slot's place in draw order (`rank[slot]`, 0 drawn first) for
+    /// slots `0..range`; `None` when unsorted. A slot outside the order
+    /// (cannot happen while the range fits the network) gets `u32::MAX`.
+    pub fn ranks(&self, range: u32) -> Result<Option<Vec<u32>>, RuntimeError> {
+        let Some((_, order)) = self.sort_state()? else {
+            return Ok(None);
+        };
+        let mut rank = vec![u32::MAX; range as usize];
+        for (pos, &slot) in order.iter().enumerate() {
+            if let Some(r) = rank.get_mut(slot as usize) {
+                *r = pos as u32;
+            }
+        }
+        Ok(Some(rank))
     }
 
     /// The particle buffer the last step wrote (what a renderer should draw).
@@ -607,4 +691,21 @@ fn check_limits(gpu: &Gpu, desc: &PipelineDesc) -> Result<(), RuntimeError> {
         )));
     }
     Ok(())
+}
+
+/// The eye the sort uses until [`Simulation::set_camera`]: the effect's
+/// `view` eye, else the eye of a camera framing its emitters and colliders
+/// (the renderer's framing, without the probe run, so no GPU is needed).
+pub fn default_eye(fx: &crate::ir::Effect) -> [f32; 3] {
+    if let Some(v) = &fx.view {
+        return v.eye;
+    }
+    let mut bounds = crate::render::scene::scene_bounds(fx);
+    crate::render::scene::drop_onto_planes(fx, &mut bounds);
+    if bounds.is_empty() {
+        bounds.add_box(glam::Vec3::ZERO, glam::Vec3::ONE);
+    }
+    crate::render::camera::Camera::framing(&bounds, 1.0)
+        .eye
+        .to_array()
 }

@@ -33,6 +33,7 @@
 use std::collections::HashMap;
 
 use super::{Gpu, RuntimeError};
+use crate::codegen::registry::Resource;
 use crate::codegen::sort::{self as shader, SortModule};
 use crate::sort::{Cursor, Dispatch, Frame, Mode, UNFUSED, padded, pass_at};
 
@@ -152,13 +153,19 @@ impl GpuSort {
             },
             count: None,
         };
+        let (b_keys, b_order, b_params, b_in_order) = (
+            shader::binding(Resource::SortKeys),
+            shader::binding(Resource::SortOrder),
+            shader::binding(Resource::SortPass),
+            shader::binding(Resource::SortInOrder),
+        );
         let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("sort"),
             entries: &[
-                storage_entry(shader::KEYS),
-                storage_entry(shader::ORDER),
+                storage_entry(b_keys),
+                storage_entry(b_order),
                 wgpu::BindGroupLayoutEntry {
-                    binding: shader::PARAMS,
+                    binding: b_params,
                     visibility: wgpu::ShaderStages::COMPUTE,
                     ty: wgpu::BindingType::Buffer {
                         ty: wgpu::BufferBindingType::Uniform,
@@ -167,7 +174,7 @@ impl GpuSort {
                     },
                     count: None,
                 },
-                storage_entry(shader::IN_ORDER),
+                storage_entry(b_in_order),
             ],
         });
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -175,15 +182,15 @@ impl GpuSort {
             layout: &bgl,
             entries: &[
                 wgpu::BindGroupEntry {
-                    binding: shader::KEYS,
+                    binding: b_keys,
                     resource: keys.as_entire_binding(),
                 },
                 wgpu::BindGroupEntry {
-                    binding: shader::ORDER,
+                    binding: b_order,
                     resource: order.as_entire_binding(),
                 },
                 wgpu::BindGroupEntry {
-                    binding: shader::PARAMS,
+                    binding: b_params,
                     resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                         buffer: &params,
                         offset: 0,
@@ -191,7 +198,7 @@ impl GpuSort {
                     }),
                 },
                 wgpu::BindGroupEntry {
-                    binding: shader::IN_ORDER,
+                    binding: b_in_order,
                     resource: in_order.as_entire_binding(),
                 },
             ],
@@ -306,22 +313,32 @@ impl GpuSort {
             )));
         }
         let frame = cursor.frame(range, mode, self.fusion);
-        let reset = frame.resize.reset(frame.size);
-        if !reset.is_empty() {
-            let offset = self.entry(Params {
-                first: reset.start,
-                ..Params::new(reset.end)
-            });
-            let mut pass = encoder.begin_compute_pass(&Default::default());
-            pass.set_pipeline(&self.init);
-            pass.set_bind_group(0, &self.group, &[offset]);
-            pass.dispatch_workgroups(
-                reset.len().div_ceil(self.shader.workgroup as usize) as u32,
-                1,
-                1,
-            );
-        }
+        self.encode_reset(encoder, frame.resize.reset(frame.size));
         Ok(frame)
+    }
+
+    /// Sets positions `reset` of the order to the identity.
+    pub fn encode_reset(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        reset: std::ops::Range<u32>,
+    ) {
+        let reset = reset.start..reset.end.min(self.capacity);
+        if reset.is_empty() {
+            return;
+        }
+        let offset = self.entry(Params {
+            first: reset.start,
+            ..Params::new(reset.end)
+        });
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&self.init);
+        pass.set_bind_group(0, &self.group, &[offset]);
+        pass.dispatch_workgroups(
+            reset.len().div_ceil(self.shader.workgroup as usize) as u32,
+            1,
+            1,
+        );
     }
 
     /// Step 3 of a frame: its dispatches, in one compute pass.

@@ -241,16 +241,41 @@ impl<'a> Lowerer<'a> {
             }
         }
 
+        let mut sort_key = SortKey::Distance;
         let sort = match &src.sort {
             None => Sort::None,
             Some(s) => match &s.value {
                 fx::Sort::Full => Sort::Full,
-                fx::Sort::OddEvenMerge { passes_per_frame } => Sort::OddEvenMerge {
-                    passes_per_frame: self.count(passes_per_frame, "passes_per_frame", 1, 1024),
-                },
+                fx::Sort::OddEvenMerge {
+                    passes_per_frame,
+                    key,
+                } => {
+                    if let Some(k) = key
+                        && let Some(h) = self.input(k, Some(Ty::F32), Ctx::Render, "the sort `key`")
+                    {
+                        sort_key = SortKey::Expr(h);
+                    }
+                    Sort::OddEvenMerge {
+                        passes_per_frame: self.count(passes_per_frame, "passes_per_frame", 1, 1024),
+                    }
+                }
             },
         };
         let render = src.render.as_ref().and_then(|r| self.render(r));
+        if let (Some(r), Some(fr), Sort::None) = (&render, &src.render, &sort)
+            && r.blend == Blend::Alpha
+        {
+            let fx::Render::Sprites { blend, .. } = &fr.value;
+            let span = blend.as_ref().map_or(fr.span, |b| b.span);
+            self.diags.push(
+                Diagnostic::warning(
+                    span,
+                    "`blend: Alpha` without `sort:` is drawn unsorted: overlapping sprites may composite in the wrong order",
+                )
+                .with_label("drawn in slot order")
+                .with_help("add `sort: OddEvenMerge(passes_per_frame: 4)` or use `blend: Additive`"),
+            );
+        }
         let view = src.view.as_ref().map(|v| self.view(v));
 
         // Value nodes nobody reads: report their errors, then drop them.
@@ -290,6 +315,7 @@ impl<'a> Lowerer<'a> {
             emitters,
             ops,
             sort,
+            sort_key,
             render,
             view,
             statefulness: Statefulness::Stateful {

@@ -29,11 +29,28 @@ pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.close();
     w.blank();
     w.bindings(&[Resource::Globals, Resource::Params, Resource::StateCurrent]);
+    let sorted = fx.sort != crate::ir::Sort::None;
+    if sorted {
+        // Draw order from the sort (read-only here; the network writes it).
+        w.line(registry::declaration(Resource::SortOrder).replace("read_write", "read"));
+    }
     w.line(registry::declaration(Resource::Camera));
     w.blank();
     w.line("@vertex");
-    w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) slot: u32) -> VertexOut {{"));
-    w.line("var out: VertexOut;");
+    if sorted {
+        w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VertexOut {{"));
+        w.line("var out: VertexOut;");
+        w.line("// Instance i draws the slot at position i of the sorted order;");
+        w.line("// positions past the occupied range are padding.");
+        w.line("let slot = sort_order[instance];");
+        w.open(format!("if (slot >= {}) {{", super::range_guard(fx)));
+        w.line("out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);");
+        w.line("return out;");
+        w.close();
+    } else {
+        w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) slot: u32) -> VertexOut {{"));
+        w.line("var out: VertexOut;");
+    }
     w.line("let p = src[slot];");
     let lane = w.lifetime_lane();
     w.open(format!("if (!(p.{lane} > 0.0)) {{"));
