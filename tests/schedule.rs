@@ -32,9 +32,7 @@ fn plan_text(path: &str, overrides: &Overrides) -> String {
         };
         let plan = plan_step(desc, &input, &frame);
         out.push_str(&format!("step {step}:\n{}", render(&plan)));
-        if let Some(snowdrift::runtime::schedule::Command::Swap { current }) = plan.last() {
-            frame.current = *current;
-        }
+        frame.apply(&plan);
     }
     out
 }
@@ -126,5 +124,83 @@ fn commands_carry_their_data() {
         !plan
             .iter()
             .any(|c| matches!(c, Command::WriteParams { .. }))
+    );
+}
+
+/// A sorted effect's step ends with the key pass and the next passes of the
+/// network, continuing where the last frame stopped, and a full sort runs
+/// the whole network each frame.
+#[test]
+fn sorted_steps_continue_the_network() {
+    use snowdrift::runtime::schedule::Command;
+    let run = |overrides: &Overrides, frames: u32| {
+        let file = SourceFile::read("pipelines/snow.ron".as_ref()).expect("readable");
+        let compiled = compile_with(&file, overrides)
+            .unwrap_or_else(|d| panic!("{}", snowdrift::diag::render_all(&d, &file)))
+            .compiled;
+        let desc = compiled.desc.clone();
+        let mut frame = FrameState::default();
+        let mut ran = Vec::new();
+        for step in 0..frames {
+            let input = StepInput {
+                step,
+                time: step as f32 * desc.time_step,
+                dt: desc.time_step,
+                range: 1000,
+                spawn_total: 0,
+                globals: vec![0; desc.globals.size as usize],
+                params: None,
+                spawn_slots: Vec::new(),
+            };
+            let plan = plan_step(&desc, &input, &frame);
+            let key = plan
+                .iter()
+                .position(|c| matches!(c, Command::Dispatch { name, .. } if name == "sort_key_pass"))
+                .expect("a key pass");
+            let passes = plan
+                .iter()
+                .position(|c| matches!(c, Command::SortPasses { .. }))
+                .expect("sort passes");
+            assert!(key < passes, "keys before the network");
+            if let Command::SortPasses { frame: f, total } = &plan[passes] {
+                assert_eq!((f.size, *total), (1024, 55));
+                ran.push(f.passes.clone());
+            }
+            frame.apply(&plan);
+        }
+        ran
+    };
+    let amortised = run(&Overrides::default(), 15);
+    assert_eq!(amortised[0], 0..4);
+    assert_eq!(amortised[1], 4..8);
+    // 55 passes at 4 per frame: 14 frames, the last one runs 3, then over.
+    assert_eq!(amortised[13], 52..55);
+    assert_eq!(amortised[14], 0..4);
+    let text = std::fs::read_to_string("pipelines/snow.ron").expect("readable");
+    let full = text.replace("OddEvenMerge(passes_per_frame: 4)", "Full");
+    let dir = std::env::temp_dir().join("snowdrift-schedule-full");
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("snow_full.ron");
+    std::fs::write(&path, full).expect("writable");
+    let file = SourceFile::read(&path).expect("readable");
+    let compiled = compile_with(&file, &Overrides::default())
+        .unwrap_or_else(|d| panic!("{}", snowdrift::diag::render_all(&d, &file)))
+        .compiled;
+    let input = StepInput {
+        step: 0,
+        time: 0.0,
+        dt: compiled.desc.time_step,
+        range: 1000,
+        spawn_total: 0,
+        globals: vec![0; compiled.desc.globals.size as usize],
+        params: None,
+        spawn_slots: Vec::new(),
+    };
+    let plan = plan_step(&compiled.desc, &input, &FrameState::default());
+    assert!(
+        plan.iter()
+            .any(|c| matches!(c, Command::SortPasses { frame, .. } if frame.passes == (0..55))),
+        "{}",
+        render(&plan)
     );
 }
