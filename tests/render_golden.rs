@@ -89,6 +89,7 @@ fn draw(compiled: &Compiled, steps: u32, eye: Vec3, target: Vec3) -> Image {
 fn draw_at(compiled: &Compiled, steps: u32, eye: Vec3, target: Vec3, size: (u32, u32)) -> Image {
     let gpu = gpu();
     let mut sim = Simulation::new(gpu, compiled).expect("simulation");
+    sim.set_camera(eye);
     for _ in 0..steps {
         sim.step(compiled.desc.time_step).expect("step");
     }

@@ -155,7 +155,9 @@ fn sorted_steps_continue_the_network() {
             let plan = plan_step(&desc, &input, &frame);
             let key = plan
                 .iter()
-                .position(|c| matches!(c, Command::Dispatch { name, .. } if name == "sort_key_pass"))
+                .position(
+                    |c| matches!(c, Command::Dispatch { name, .. } if name == "sort_key_pass"),
+                )
                 .expect("a key pass");
             let passes = plan
                 .iter()

@@ -29,7 +29,11 @@ fn orbit(angle: f32) -> Vec3 {
 /// The key bits as a float distance again (descending keys invert).
 fn distance_of(key: u32) -> f32 {
     let k = !key;
-    let b = if k & 0x8000_0000 != 0 { k & 0x7fff_ffff } else { !k };
+    let b = if k & 0x8000_0000 != 0 {
+        k & 0x7fff_ffff
+    } else {
+        !k
+    };
     f32::from_bits(b)
 }
 
@@ -161,10 +165,18 @@ fn amortised_sort_stays_mostly_sorted_while_the_camera_orbits() {
     let min = steady.iter().copied().fold(1.0, f64::min);
     eprintln!("steady-state sortedness, P = 4 at 16384: min {min:.4}");
     assert!(min > STEADY_BOUND, "min {min}: {steady:?}");
+    // The frames that end a cycle come close to sorted again.
+    let max = steady.iter().copied().fold(0.0, f64::max);
+    assert!(max > 0.85, "max {max}: {steady:?}");
 }
 
-/// The bound measured on lavapipe (see the report; `min` printed above).
-const STEADY_BOUND: f64 = 0.0;
+/// Measured on lavapipe (llvmpipe, Mesa 22.3.6): min 0.475 with the camera
+/// orbiting at 0.01 rad per frame, 0.487 with it still. Adjacent-pair
+/// sortedness is harsh: a flake falls past ~30 neighbours in draw order per
+/// frame (16384 flakes spread over ~6 m of distance), so mid-cycle about
+/// half the adjacent pairs are swapped locally, while the order is right
+/// to within a few dozen positions; each cycle's end brings it back to ~0.9.
+const STEADY_BOUND: f64 = 0.4;
 
 /// Writes `docs/sort_sortedness.png`: sortedness over 300 frames of
 /// snow.ron (its full capacity) with the camera orbiting, for P = 1, 4 and
@@ -224,5 +236,6 @@ fn plot_sortedness() {
         }
     }
     let _ = gpu();
-    img.save("docs/sort_sortedness.png").expect("writable docs/");
+    img.save("docs/sort_sortedness.png")
+        .expect("writable docs/");
 }
