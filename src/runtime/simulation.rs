@@ -34,6 +34,9 @@ use crate::codegen::desc::{AllocatorDesc, Dispatch, PassKind, PassRole, Pipeline
 use crate::codegen::{Compiled, CompiledPass};
 use crate::ir::AttrRole;
 
+/// The sort's buffers read back: `(keys, order)` by draw position.
+pub type SortState = (Vec<u32>, Vec<u32>);
+
 /// A compiled effect instantiated on a device.
 pub struct Simulation {
     pub(super) gpu: Gpu,
@@ -209,7 +212,7 @@ impl Simulation {
 
     /// The sort's keys and order (slots by draw position, 0 drawn first)
     /// after the last step, read back (waits); `None` when unsorted.
-    pub fn sort_state(&self) -> Result<Option<(Vec<u32>, Vec<u32>)>, RuntimeError> {
+    pub fn sort_state(&self) -> Result<Option<SortState>, RuntimeError> {
         let n = self.frame.sort_cursor.size();
         match &self.buf.sort {
             Some(s) => s.read(n).map(Some),
