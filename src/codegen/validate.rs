@@ -277,7 +277,9 @@ mod tests {
              struct Counters { n: atomic<u32> }\n\
              struct FreeList { count: atomic<i32>, slots: array<u32> }\n\
              struct DispatchArgs { x: u32 }\n\
-             struct Camera { view_proj: mat4x4<f32> }\n",
+             struct Camera { view_proj: mat4x4<f32> }\n\
+             struct SortPass { p: u32 }\n\
+             struct SortView { size: u32 }\n",
         );
         for e in all() {
             s.push_str(&declaration(e.resource));
@@ -292,6 +294,8 @@ mod tests {
              atomicAdd(&free_list.count, 1);\n\
              indirect.x = free_list.slots[0];\n\
              sort_order[0] = sort_keys[0];\n\
+             sort_order[1] = sort_pass.p + sort_view.size;\n\
+             atomicAdd(&sort_in_order[0], 1u);\n\
              atomicAdd(&splat_accum[0], 1u);\n\
              x += textureSampleLevel(sprite_texture, sprite_sampler, vec2<f32>(0.5), 0.0).x;\n\
              x += textureSampleLevel(depth_map_0, depth_sampler, vec2<f32>(0.5), 0.0).x;\n",
