@@ -239,3 +239,31 @@ fn plot_sortedness() {
     img.save("docs/sort_sortedness.png")
         .expect("writable docs/");
 }
+
+/// The author's key: `key: "age"` with enough passes per frame for the
+/// whole network draws the oldest particle first (largest key first).
+#[test]
+fn author_key_orders_by_age_oldest_first() {
+    let compiled = snow("OddEvenMerge(passes_per_frame: 1024, key: \"age\")", 4096);
+    let mut s = sim(&compiled);
+    for _ in 0..6 {
+        step(&mut s, 1.0 / 60.0);
+    }
+    let p = s.particles().expect("particles");
+    let ranks = s.ranks(s.draw_range()).expect("ranks").expect("sorted");
+    let age = p
+        .columns
+        .iter()
+        .position(|c| c == "age")
+        .expect("an age column");
+    let mut by_rank: Vec<(u32, f32)> = (0..p.len())
+        .map(|i| (ranks[p.slots[i] as usize], p.row(i)[age]))
+        .collect();
+    by_rank.sort_by_key(|&(r, _)| r);
+    assert!(by_rank.len() > 1000);
+    assert!(
+        by_rank.windows(2).all(|w| w[0].1 >= w[1].1),
+        "ages by rank are not descending"
+    );
+    assert!(by_rank[0].1 > by_rank[by_rank.len() - 1].1);
+}
