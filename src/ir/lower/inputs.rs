@@ -124,8 +124,8 @@ impl<'a> Lowerer<'a> {
                     );
                     return None;
                 }
-                if ctx == Ctx::Render {
-                    self.error(no_random_in_render(i.span));
+                if ctx.per_frame() {
+                    self.error(no_random_in_render(ctx, i.span));
                     return None;
                 }
                 Some(self.uniform(a, b, ta, i.span))
@@ -302,8 +302,13 @@ impl<'a> Lowerer<'a> {
     }
 }
 
-pub(super) fn no_random_in_render(span: Span) -> Diagnostic {
-    Diagnostic::error(span, "random numbers are not allowed in `render`")
+pub(super) fn no_random_in_render(ctx: Ctx, span: Span) -> Diagnostic {
+    let place = if ctx == Ctx::Sort {
+        "a sort `key`"
+    } else {
+        "`render`"
+    };
+    Diagnostic::error(span, format!("random numbers are not allowed in {place}"))
         .with_label("they would change every frame")
         .with_help("draw them at birth into an attribute, and read that")
 }

@@ -62,6 +62,15 @@ enum Ctx {
     Birth,
     Update,
     Render,
+    /// The sort's `key` (per frame, like `render`).
+    Sort,
+}
+
+impl Ctx {
+    /// Per-frame contexts, where a random number would change every frame.
+    fn per_frame(self) -> bool {
+        matches!(self, Ctx::Render | Ctx::Sort)
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -251,7 +260,7 @@ impl<'a> Lowerer<'a> {
                     key,
                 } => {
                     if let Some(k) = key
-                        && let Some(h) = self.input(k, Some(Ty::F32), Ctx::Render, "the sort `key`")
+                        && let Some(h) = self.input(k, Some(Ty::F32), Ctx::Sort, "the sort `key`")
                     {
                         sort_key = SortKey::Expr(h);
                     }

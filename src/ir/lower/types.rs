@@ -307,8 +307,8 @@ impl<'a> Lowerer<'a> {
             }
         };
         let random = |this: &mut Self| {
-            if ctx == Ctx::Render {
-                this.error(no_random_in_render(nspan));
+            if ctx.per_frame() {
+                this.error(no_random_in_render(ctx, nspan));
                 false
             } else {
                 true

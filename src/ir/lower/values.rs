@@ -70,8 +70,8 @@ impl<'a> Lowerer<'a> {
             );
             return None;
         }
-        if self.summaries.random(h) && ctx == Ctx::Render {
-            self.error(no_random_in_render(span));
+        if self.summaries.random(h) && ctx.per_frame() {
+            self.error(no_random_in_render(ctx, span));
             return None;
         }
         Some(self.add(ExprKind::Value(h), ty, span))
