@@ -210,10 +210,10 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
                 vertex_entry: wgsl::SPRITE_VS.into(),
                 fragment_entry: wgsl::SPRITE_FS.into(),
                 blend: r.blend,
-                // Sprites are tested against the scene's depth but do not
-                // write it: they are translucent.
+                // Sprites are tested against the scene's depth; only opaque
+                // ones write it (blended ones are translucent).
                 depth_test: true,
-                depth_write: false,
+                depth_write: r.blend == crate::ir::Blend::Opaque,
                 topology: Topology::TriangleList,
                 vertices_per_instance: 6,
                 premultiplied: true,

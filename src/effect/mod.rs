@@ -392,8 +392,12 @@ pub enum Render {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 pub enum Blend {
+    /// Premultiplied "over", back to front (through the sort when there is one).
     Alpha,
+    /// Order-free sum.
     Additive,
+    /// Hard-edged discs that write depth: no blending, no order needed.
+    Opaque,
 }
 
 /// A value a node reads: a literal, a reference, an expression, a random

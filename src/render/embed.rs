@@ -166,7 +166,7 @@ impl EffectRenderer {
         self.gpu
             .queue
             .write_buffer(&self.camera, 0, bytemuck::bytes_of(&camera.uniform()));
-        let instances = sim.draw_range();
+        let instances = sim.draw_instances();
         if instances == 0 {
             return Ok(());
         }

@@ -5,7 +5,7 @@
 //! What it uses of the runtime: the render pipeline built from the
 //! description of the `Render` pass (`runtime::pipelines`), its group 0
 //! over the simulation's buffers (`Simulation::render_bind_group`),
-//! `draw_range()` and `prepare_draw()`. Group 1 (the registry's `Camera`)
+//! `draw_instances()` and `prepare_draw()`. Group 1 (the registry's `Camera`)
 //! is the renderer's own.
 
 use std::borrow::Cow;

@@ -23,10 +23,13 @@
 //! pass from codegen, `shaders/solids.wgsl` through [`solids::module`]),
 //! passed as `wgpu::ShaderSource::Naga`. Sprites are pulled straight from
 //! the particle state buffer by the vertex shader: six vertices per slot of
-//! `Simulation::draw_range()`, dead slots clipped away, no CPU copy.
+//! `Simulation::draw_instances()` (for a sorted effect, per position of the
+//! sort's order buffer, read back to front), dead slots clipped away, no
+//! CPU copy.
 //!
 //! Blending: `Additive` adds (order-free); `Alpha` composites premultiplied
-//! colour "over", unsorted until the sort lands; `Opaque` writes depth.
+//! colour "over", back to front through the sort's order buffer when the
+//! effect has `sort:` (unsorted otherwise, and `check` warns).
 
 pub mod blit;
 pub mod camera;
@@ -44,27 +47,6 @@ pub use camera::{Aabb, Camera, Orbit};
 pub use embed::{CameraMatrices, EffectRenderer};
 pub use gpu::{RenderOptions, Renderer};
 pub use image::Image;
-
-/// How sprites are blended into the picture.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BlendMode {
-    /// One, one: order-free.
-    Additive,
-    /// Premultiplied "over"; correct only back to front (drawn unsorted
-    /// until the sort's order buffer exists).
-    Alpha,
-    /// No blending; depth written.
-    Opaque,
-}
-
-impl BlendMode {
-    pub fn of(b: crate::ir::Blend) -> BlendMode {
-        match b {
-            crate::ir::Blend::Additive => BlendMode::Additive,
-            crate::ir::Blend::Alpha => BlendMode::Alpha,
-        }
-    }
-}
 
 /// What can go wrong drawing.
 #[derive(Debug, thiserror::Error)]

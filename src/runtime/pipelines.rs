@@ -225,13 +225,14 @@ pub fn compute_pass(
     })
 }
 
-fn blend_state(blend: Blend, premultiplied: bool) -> wgpu::BlendState {
+/// How sprites blend into the target; `None` for opaque ones.
+fn blend_state(blend: Blend, premultiplied: bool) -> Option<wgpu::BlendState> {
     let src = if premultiplied {
         wgpu::BlendFactor::One
     } else {
         wgpu::BlendFactor::SrcAlpha
     };
-    match blend {
+    Some(match blend {
         Blend::Additive => wgpu::BlendState {
             color: wgpu::BlendComponent {
                 src_factor: src,
@@ -246,7 +247,8 @@ fn blend_state(blend: Blend, premultiplied: bool) -> wgpu::BlendState {
         },
         Blend::Alpha if premultiplied => wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING,
         Blend::Alpha => wgpu::BlendState::ALPHA_BLENDING,
-    }
+        Blend::Opaque => return None,
+    })
 }
 
 /// The render pipeline of a `Render` pass for a target of `color` format
@@ -303,7 +305,7 @@ pub fn render_pipeline(
                 compilation_options: Default::default(),
                 targets: &[Some(wgpu::ColorTargetState {
                     format: color,
-                    blend: Some(blend_state(state.blend, state.premultiplied)),
+                    blend: blend_state(state.blend, state.premultiplied),
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
             }),

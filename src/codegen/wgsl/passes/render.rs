@@ -110,9 +110,14 @@ pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.open("if (r2 > 1.0) {");
     w.line("discard;");
     w.close();
-    w.line("// A soft round sprite: alpha falls to zero at the rim.");
-    w.line("let a = in.color.a * (1.0 - r2);");
-    w.line("return vec4<f32>(in.color.rgb * a, a);");
+    if render.blend == crate::ir::Blend::Opaque {
+        w.line("// An opaque disc: written as is, depth included.");
+        w.line("return vec4<f32>(in.color.rgb, 1.0);");
+    } else {
+        w.line("// A soft round sprite: alpha falls to zero at the rim.");
+        w.line("let a = in.color.a * (1.0 - r2);");
+        w.line("return vec4<f32>(in.color.rgb * a, a);");
+    }
     w.close();
     Some(w.finish("render", SPRITE_VS))
 }
