@@ -196,6 +196,15 @@ pub enum PassRole {
     Bake,
     /// Drawing the particles.
     Render,
+    /// The compute splat: small sprites accumulated in fixed point into the
+    /// registry's `SplatAccum` (additive effects).
+    Splat,
+    /// The splat's resolve: a full-screen triangle adding the accumulated
+    /// colour to the target (and clearing the accumulation).
+    SplatResolve,
+    /// The sprite quads for sprites too large to splat (drawn beside
+    /// `Splat`; `Render` draws every sprite).
+    RenderLarge,
 }
 
 impl PassRole {
@@ -288,6 +297,8 @@ pub enum Dispatch {
     Indirect,
     /// One invocation.
     Single,
+    /// One per slot a renderer covers (`Simulation::draw_range()`).
+    DrawRange,
 }
 
 /// One binding a pass uses, as naga's module declares it.

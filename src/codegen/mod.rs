@@ -58,7 +58,9 @@ pub struct Compiled {
     pub ir: ir::Effect,
     pub desc: PipelineDesc,
     /// Passes in step order, then the evaluation pass if any, then the
-    /// sprite shader if the effect renders.
+    /// sprite shader if the effect renders, then (additive effects) the
+    /// compute splat, its resolve and the large-sprite quads (found by role;
+    /// not in the pipeline description).
     pub passes: Vec<CompiledPass>,
 }
 
@@ -191,6 +193,51 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
                 blend: r.blend,
                 // Sprites are tested against the scene's depth but do not
                 // write it: they are translucent.
+                depth_test: true,
+                depth_write: false,
+                topology: Topology::TriangleList,
+                vertices_per_instance: 6,
+                premultiplied: true,
+            }),
+            io: StateIo::FORWARD,
+        });
+    }
+    // Additive effects: the compute splat for small sprites, its resolve,
+    // and the quads for the rest (the renderer picks this or `Render`).
+    if let (Some(splat), Some(resolve), Some(large), Some(r)) = (
+        wgsl::splat_module(fx, &particle),
+        wgsl::splat_resolve_module(fx, &particle),
+        wgsl::render_large_module(fx, &particle),
+        &fx.render,
+    ) {
+        plan.push(compute(
+            splat,
+            PassRole::Splat,
+            Dispatch::DrawRange,
+            StateIo::FORWARD,
+        ));
+        plan.push(Planned {
+            module: resolve,
+            role: PassRole::SplatResolve,
+            kind: PlannedKind::Render(RenderState {
+                vertex_entry: wgsl::RESOLVE_VS.into(),
+                fragment_entry: wgsl::RESOLVE_FS.into(),
+                blend: r.blend,
+                depth_test: false,
+                depth_write: false,
+                topology: Topology::TriangleList,
+                vertices_per_instance: 3,
+                premultiplied: true,
+            }),
+            io: StateIo::FORWARD,
+        });
+        plan.push(Planned {
+            module: large,
+            role: PassRole::RenderLarge,
+            kind: PlannedKind::Render(RenderState {
+                vertex_entry: wgsl::SPRITE_VS.into(),
+                fragment_entry: wgsl::SPRITE_FS.into(),
+                blend: r.blend,
                 depth_test: true,
                 depth_write: false,
                 topology: Topology::TriangleList,

@@ -56,8 +56,15 @@ pub enum Resource {
     SpriteTexture,
     /// The sampler of the sprite's texture.
     SpriteSampler,
-    /// The compute splat renderer's accumulation buffer.
+    /// The compute splat renderer's accumulation buffer: per pixel of the
+    /// target, premultiplied red, green, blue in fixed point.
     SplatAccum,
+    /// The splat's target: size in pixels, fixed-point scale, the largest
+    /// projected radius splatted (per view, group 1).
+    SplatTarget,
+    /// The scene's depth (the colliders drawn as solids), read by the splat
+    /// to depth-test sprites (per view, group 1).
+    SceneDepth,
 }
 
 /// One row of the table.
@@ -168,6 +175,13 @@ pub fn entry(r: Resource) -> Entry {
             }
         }
         Resource::Camera => row("camera", "var<uniform> camera: Camera;", 1, 0),
+        Resource::SplatTarget => row(
+            "splat_target",
+            "var<uniform> splat_target: SplatTarget;",
+            1,
+            1,
+        ),
+        Resource::SceneDepth => row("scene_depth", "var scene_depth: texture_depth_2d;", 1, 2),
     }
 }
 
@@ -190,6 +204,8 @@ pub fn all() -> Vec<Entry> {
         Resource::SpriteTexture,
         Resource::SpriteSampler,
         Resource::SplatAccum,
+        Resource::SplatTarget,
+        Resource::SceneDepth,
     ]
     .into_iter()
     .chain((0..MAX_DEPTH_MAPS).map(Resource::DepthMap))

@@ -277,7 +277,8 @@ mod tests {
              struct Counters { n: atomic<u32> }\n\
              struct FreeList { count: atomic<i32>, slots: array<u32> }\n\
              struct DispatchArgs { x: u32 }\n\
-             struct Camera { view_proj: mat4x4<f32> }\n",
+             struct Camera { view_proj: mat4x4<f32> }\n\
+             struct SplatTarget { width: u32 }\n",
         );
         for e in all() {
             s.push_str(&declaration(e.resource));
@@ -292,7 +293,8 @@ mod tests {
              atomicAdd(&free_list.count, 1);\n\
              indirect.x = free_list.slots[0];\n\
              sort_order[0] = sort_keys[0];\n\
-             atomicAdd(&splat_accum[0], 1u);\n\
+             atomicAdd(&splat_accum[0], splat_target.width);\n\
+             x += textureLoad(scene_depth, vec2<i32>(0), 0);\n\
              x += textureSampleLevel(sprite_texture, sprite_sampler, vec2<f32>(0.5), 0.0).x;\n\
              x += textureSampleLevel(depth_map_0, depth_sampler, vec2<f32>(0.5), 0.0).x;\n",
         );

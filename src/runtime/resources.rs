@@ -127,7 +127,9 @@ impl Buffers {
             | Resource::DepthSampler
             | Resource::SpriteTexture
             | Resource::SpriteSampler
-            | Resource::SplatAccum => None,
+            | Resource::SplatAccum
+            | Resource::SplatTarget
+            | Resource::SceneDepth => None,
         };
         found.ok_or_else(|| RuntimeError::MissingResource {
             pass: pass.to_string(),

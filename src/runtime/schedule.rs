@@ -179,6 +179,8 @@ pub fn plan_step(desc: &PipelineDesc, input: &StepInput, frame: &FrameState) -> 
             Dispatch::LiveRange => Size::Invocations(input.range),
             Dispatch::Indirect => Size::Indirect,
             Dispatch::Single => Size::Invocations(1),
+            // A renderer's pass, never part of a step.
+            Dispatch::DrawRange => continue,
         };
         let bound = |name: &str| {
             p.bindings

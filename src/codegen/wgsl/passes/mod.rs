@@ -4,12 +4,18 @@ mod birth;
 mod evaluate;
 mod prepare;
 mod render;
+mod splat;
 mod update;
 
 pub use birth::birth_module;
 pub use evaluate::evaluate_module;
 pub use prepare::prepare_module;
-pub use render::render_module;
+pub use render::{render_large_module, render_module};
+pub use splat::{
+    CHANNELS as SPLAT_CHANNELS, MAX_RADIUS_PX as SPLAT_MAX_RADIUS_PX, RESOLVE_FS, RESOLVE_VS,
+    SATURATED as SPLAT_SATURATED, SCALE as SPLAT_SCALE, SPLAT_ENTRY, splat_module,
+    splat_resolve_module, splats,
+};
 pub use update::update_module;
 
 use crate::codegen::blocks::Block;

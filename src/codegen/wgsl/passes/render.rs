@@ -9,9 +9,24 @@ use crate::ir::{Effect, Integrator, Statefulness};
 /// the particle buffer (the paper's "vertex texture" path). Stateless
 /// effects evaluate their closed form here, as the paper's vertex program.
 pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+    sprite_module(fx, layout, false)
+}
+
+/// The quads beside the compute splat: the same sprite shader, except that
+/// sprites the splat draws (projected radius at most the splat's limit) are
+/// clipped away, so each sprite is drawn once.
+pub fn render_large_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+    if !super::splat::splats(fx) {
+        return None;
+    }
+    sprite_module(fx, layout, true)
+}
+
+fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Option<Module> {
     let render = fx.render.as_ref()?;
+    let pass = if large_only { "render_large" } else { "render" };
     let mut w = Writer::new(fx, layout);
-    w.header("render");
+    w.header(pass);
     w.particle_struct();
     w.globals_struct();
     w.params_struct();
@@ -28,8 +43,14 @@ pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.line("@location(1) color: vec4<f32>,");
     w.close();
     w.blank();
+    if large_only {
+        w.splat_target_struct();
+    }
     w.bindings(&[Resource::Globals, Resource::Params, Resource::StateCurrent]);
     w.line(registry::declaration(Resource::Camera));
+    if large_only {
+        w.line(registry::declaration(Resource::SplatTarget));
+    }
     w.blank();
     w.line("@vertex");
     w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) slot: u32) -> VertexOut {{"));
@@ -73,6 +94,14 @@ pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
         node: "render".into(),
         span: fx.exprs[render.size].span,
     });
+    if large_only {
+        w.sprite_extent();
+        w.open("if (small) {");
+        w.line("// The compute splat draws it.");
+        w.line("out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);");
+        w.line("return out;");
+        w.close();
+    }
     w.line("// Two triangles: corners (-1,-1) (1,-1) (-1,1) / (-1,1) (1,-1) (1,1).");
     w.line("let corner_index = array<u32, 6>(0u, 1u, 2u, 2u, 1u, 3u)[vertex % 6u];");
     w.line("let corner = vec2<f32>(f32(corner_index & 1u), f32(corner_index >> 1u)) * 2.0 - 1.0;");
@@ -97,5 +126,5 @@ pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.line("let a = in.color.a * (1.0 - r2);");
     w.line("return vec4<f32>(in.color.rgb * a, a);");
     w.close();
-    Some(w.finish("render", SPRITE_VS))
+    Some(w.finish(pass, SPRITE_VS))
 }

@@ -1,0 +1,256 @@
+//! The compute splat: small additive sprites accumulated with integer
+//! atomics instead of drawn as quads, and its resolve.
+//!
+//! A sprite whose projected radius is at most `splat_target.max_radius`
+//! pixels (the renderer uses [`MAX_RADIUS_PX`]) is splatted: the pass
+//! evaluates the sprite's fragment kernel (`1 - r^2` inside the disc, the
+//! quad's `sprite_fs`) at the centres of the pixels the quad would cover,
+//! depth-tests each against the scene's depth (`LessEqual`, as the quad
+//! pipeline) and adds premultiplied colour to the registry's `SplatAccum`,
+//! three `u32` per pixel (red, green, blue) in fixed point: [`SCALE`] units
+//! per 1.0. Larger sprites go through the quads (`render_large`, whose
+//! vertex shader drops the small ones with the same test), so nothing is
+//! drawn twice. Integer addition is associative, so the sum does not depend
+//! on the order the atomics land in: the picture is deterministic.
+//!
+//! Saturation: one sample adds at most 16.0 per channel (brighter colours
+//! are clamped). A channel whose value before an add was already at or past
+//! [`SATURATED`] (2^31, i.e. 32768.0, far past what an 8-bit target shows)
+//! is set back to `SATURATED`, so the `u32` cannot wrap unless more than
+//! 2048 adds race between two resets; any value past `SATURATED` resolves
+//! to the same white. The target is opaque (alpha is not accumulated).
+//!
+//! The resolve is a full-screen triangle whose fragment shader reads each
+//! pixel's sums with `atomicExchange(.., 0)` (so the buffer is left clear
+//! for the next frame) and adds colour / scale to the target with the
+//! additive blend.
+
+use super::super::*;
+use crate::codegen::desc::{AgeStorage, ParticleLayout};
+use crate::codegen::registry::{self, Resource};
+use crate::ir::{Blend, Effect, Integrator, Statefulness};
+
+/// The compute splat's entry point.
+pub const SPLAT_ENTRY: &str = "splat";
+/// The resolve's vertex and fragment entry points.
+pub const RESOLVE_VS: &str = "splat_resolve_vs";
+pub const RESOLVE_FS: &str = "splat_resolve_fs";
+/// Sprites of projected radius up to this many pixels are splatted.
+pub const MAX_RADIUS_PX: f32 = 1.5;
+/// Fixed-point units per 1.0 of premultiplied colour.
+pub const SCALE: f32 = 65536.0;
+/// Where a channel stops counting (see the module's note).
+pub const SATURATED: u32 = 1 << 31;
+/// `u32`s per pixel in `SplatAccum`.
+pub const CHANNELS: u32 = 3;
+
+/// Whether an effect gets the splat passes: additive sprites only (the sum
+/// does not depend on order; alpha blending does).
+pub fn splats(fx: &Effect) -> bool {
+    fx.render.as_ref().is_some_and(|r| r.blend == Blend::Additive)
+}
+
+impl Writer<'_> {
+    /// The camera uniform, as the sprite shader declares it.
+    pub(crate) fn camera_struct(&mut self) {
+        self.line("// Set by the app each frame; right/up span the sprite plane.");
+        self.open("struct Camera {");
+        self.line("view_proj: mat4x4<f32>,");
+        self.line("right: vec4<f32>,");
+        self.line("up: vec4<f32>,");
+        self.close();
+        self.blank();
+    }
+
+    pub(crate) fn splat_target_struct(&mut self) {
+        self.line("// The splat's target (set by the renderer per view).");
+        self.open("struct SplatTarget {");
+        self.line("width: u32,");
+        self.line("height: u32,");
+        self.line("// Fixed-point units per 1.0 of premultiplied colour.");
+        self.line("scale: f32,");
+        self.line("// Sprites up to this projected radius (pixels) are splatted.");
+        self.line("max_radius: f32,");
+        self.close();
+        self.blank();
+    }
+
+    /// The sprite's projected half-extent in pixels (`radius_px`, exact for
+    /// the camera-facing quad) and `small`: whether the splat draws it.
+    /// Needs `a_position`, `size`, `camera` and `splat_target`; the quads
+    /// of `render_large` use the same lines, so each sprite is drawn by
+    /// exactly one path.
+    pub(crate) fn sprite_extent(&mut self) {
+        self.line("let centre_clip = camera.view_proj * vec4<f32>(a_position, 1.0);");
+        self.line(
+            "let right_clip = camera.view_proj * vec4<f32>(a_position + camera.right.xyz * size, 1.0);",
+        );
+        self.line(
+            "let up_clip = camera.view_proj * vec4<f32>(a_position + camera.up.xyz * size, 1.0);",
+        );
+        self.line(
+            "let half_px = vec2<f32>(f32(splat_target.width), f32(splat_target.height)) * 0.5;",
+        );
+        self.line("let radius_px = vec2<f32>(");
+        self.line("    abs(right_clip.x / right_clip.w - centre_clip.x / centre_clip.w),");
+        self.line("    abs(up_clip.y / up_clip.w - centre_clip.y / centre_clip.w),");
+        self.line(") * half_px;");
+        self.line("let small = centre_clip.w > 0.0 && right_clip.w > 0.0 && up_clip.w > 0.0");
+        self.line("    && max(radius_px.x, radius_px.y) <= splat_target.max_radius;");
+    }
+
+    /// Loads the particle (leaving with `dead` for a dead one), evaluates a
+    /// stateless effect's closed form and binds `size` and `color`.
+    fn sprite_values(&mut self, dead: &str) {
+        let fx = self.fx;
+        let Some(render) = fx.render.as_ref() else {
+            return;
+        };
+        self.line("let p = src[slot];");
+        let lane = self.lifetime_lane();
+        self.open(format!("if (!(p.{lane} > 0.0)) {{"));
+        self.line(dead);
+        self.close();
+        let stateless = fx.is_stateless();
+        let age = if stateless {
+            AgeStorage::BirthTime
+        } else {
+            AgeStorage::Age
+        };
+        let vel = if fx.integrator == Integrator::Verlet && !stateless {
+            VelLanes::PreviousPosition
+        } else {
+            VelLanes::Velocity
+        };
+        self.load_particle(vel, age);
+        if let Statefulness::Stateless(form) = &fx.statefulness {
+            self.closed_form(form);
+            if fx.has_kill_age() {
+                self.open("if (a_age > a_lifetime) {");
+                self.line(dead);
+                self.close();
+            }
+        }
+        let start = self.out.len();
+        self.ensure_values(&[render.size, render.color]);
+        let size = self.expr(render.size);
+        let color = self.expr(render.color);
+        self.line(format!("let size = {size};"));
+        self.line(format!("let color = {color};"));
+        self.regions.push(Region {
+            range: start..self.out.len(),
+            node: "render".into(),
+            span: fx.exprs[render.size].span,
+        });
+    }
+}
+
+/// The compute splat of an additive effect's small sprites.
+pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+    if !splats(fx) {
+        return None;
+    }
+    let mut w = Writer::new(fx, layout);
+    w.header("splat");
+    w.particle_struct();
+    w.globals_struct();
+    w.params_struct();
+    w.camera_struct();
+    w.splat_target_struct();
+    w.bindings(&[
+        Resource::Globals,
+        Resource::Params,
+        Resource::StateCurrent,
+        Resource::SplatAccum,
+    ]);
+    w.line(registry::declaration(Resource::Camera));
+    w.line(registry::declaration(Resource::SplatTarget));
+    w.line(registry::declaration(Resource::SceneDepth));
+    w.blank();
+    w.line(format!("const SATURATED: u32 = {SATURATED}u;"));
+    w.blank();
+    w.line("// Adds one channel of one sample, in fixed point, saturating.");
+    w.open("fn splat_add(i: u32, v: f32) {");
+    w.line("let q = u32(clamp(v, 0.0, 16.0) * splat_target.scale + 0.5);");
+    w.open("if (q == 0u) {");
+    w.line("return;");
+    w.close();
+    w.open("if (atomicAdd(&splat_accum[i], q) >= SATURATED) {");
+    w.line("atomicStore(&splat_accum[i], SATURATED);");
+    w.close();
+    w.close();
+    w.blank();
+    w.entry_point(SPLAT_ENTRY, "slot", super::range_guard(fx));
+    w.sprite_values("return;");
+    w.sprite_extent();
+    w.line("// Too large (the quads draw it), or degenerate (nothing to draw).");
+    w.open("if (!small || !(min(radius_px.x, radius_px.y) > 0.0)) {");
+    w.line("return;");
+    w.close();
+    w.line("let ndc = centre_clip.xyz / centre_clip.w;");
+    w.open("if (ndc.z < 0.0 || ndc.z > 1.0) {");
+    w.line("return;");
+    w.close();
+    w.line("// Pixel coordinates, y down, as the rasteriser's framebuffer.");
+    w.line("let centre_px = vec2<f32>(ndc.x + 1.0, 1.0 - ndc.y) * half_px;");
+    w.line("let lo = max(vec2<i32>(ceil(centre_px - radius_px - 0.5)), vec2<i32>(0));");
+    w.line("let hi = min(vec2<i32>(floor(centre_px + radius_px - 0.5)),");
+    w.line("    vec2<i32>(i32(splat_target.width), i32(splat_target.height)) - 1);");
+    w.line("// Premultiplied, as the quad's fragment shader outputs it.");
+    w.line("let rgb = color.rgb * color.a;");
+    w.open("for (var y = lo.y; y <= hi.y; y = y + 1) {");
+    w.open("for (var x = lo.x; x <= hi.x; x = x + 1) {");
+    w.line("let d = (vec2<f32>(f32(x), f32(y)) + 0.5 - centre_px) / radius_px;");
+    w.line("let r2 = dot(d, d);");
+    w.open("if (r2 > 1.0 || ndc.z > textureLoad(scene_depth, vec2<i32>(x, y), 0)) {");
+    w.line("continue;");
+    w.close();
+    w.line("let c = rgb * (1.0 - r2);");
+    w.line(format!(
+        "let i = (u32(y) * splat_target.width + u32(x)) * {CHANNELS}u;"
+    ));
+    w.line("splat_add(i, c.r);");
+    w.line("splat_add(i + 1u, c.g);");
+    w.line("splat_add(i + 2u, c.b);");
+    w.close();
+    w.close();
+    w.close();
+    Some(w.finish("splat", SPLAT_ENTRY))
+}
+
+/// The resolve: adds the accumulated colour to the target and clears it.
+pub fn splat_resolve_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+    if !splats(fx) {
+        return None;
+    }
+    let mut w = Writer::new(fx, layout);
+    w.header("splat_resolve");
+    w.splat_target_struct();
+    w.bindings(&[Resource::SplatAccum]);
+    w.line(registry::declaration(Resource::SplatTarget));
+    w.blank();
+    w.line("// One triangle covering the target.");
+    w.line("@vertex");
+    w.open(format!(
+        "fn {RESOLVE_VS}(@builtin(vertex_index) v: u32) -> @builtin(position) vec4<f32> {{"
+    ));
+    w.line("let uv = vec2<f32>(f32((v << 1u) & 2u), f32(v & 2u));");
+    w.line("return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);");
+    w.close();
+    w.blank();
+    w.line("@fragment");
+    w.open(format!(
+        "fn {RESOLVE_FS}(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {{"
+    ));
+    w.line("let px = vec2<u32>(frag.xy);");
+    w.line(format!(
+        "let i = (px.y * splat_target.width + px.x) * {CHANNELS}u;"
+    ));
+    w.line("// Read and clear: the buffer is zero again for the next frame.");
+    w.line("let r = atomicExchange(&splat_accum[i], 0u);");
+    w.line("let g = atomicExchange(&splat_accum[i + 1u], 0u);");
+    w.line("let b = atomicExchange(&splat_accum[i + 2u], 0u);");
+    w.line("return vec4<f32>(vec3<f32>(f32(r), f32(g), f32(b)) / splat_target.scale, 0.0);");
+    w.close();
+    Some(w.finish("splat_resolve", RESOLVE_VS))
+}
