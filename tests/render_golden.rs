@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use glam::Vec3;
-use snowdrift::render::{Camera, Image, RenderOptions, Renderer};
+use snowdrift::render::{Camera, DrawPath, Image, RenderOptions, Renderer};
 use snowdrift::runtime::{Backend, Gpu, Simulation};
 use snowdrift::{Compiled, Overrides, SourceFile};
 
@@ -87,6 +87,17 @@ fn draw(compiled: &Compiled, steps: u32, eye: Vec3, target: Vec3) -> Image {
 }
 
 fn draw_at(compiled: &Compiled, steps: u32, eye: Vec3, target: Vec3, size: (u32, u32)) -> Image {
+    draw_by(compiled, steps, eye, target, size, DrawPath::Auto)
+}
+
+fn draw_by(
+    compiled: &Compiled,
+    steps: u32,
+    eye: Vec3,
+    target: Vec3,
+    size: (u32, u32),
+    path: DrawPath,
+) -> Image {
     let gpu = gpu();
     let mut sim = Simulation::new(gpu, compiled).expect("simulation");
     for _ in 0..steps {
@@ -97,7 +108,7 @@ fn draw_at(compiled: &Compiled, steps: u32, eye: Vec3, target: Vec3, size: (u32,
         height: size.1,
         ..Default::default()
     };
-    let mut r = Renderer::new(gpu, compiled, options).expect("renderer");
+    let mut r = Renderer::with_path(gpu, compiled, options, path).expect("renderer");
     let camera = Camera::look_at(eye, target, size.0 as f32 / size.1 as f32);
     r.render(&mut sim, &camera).expect("render")
 }
@@ -111,15 +122,30 @@ fn write(path: &Path, img: &Image) {
 fn every_shipped_effect_matches_its_golden_image() {
     let out = root().join("target/render-golden");
     let mut failures = Vec::new();
-    for (name, steps, eye, target) in scenes() {
-        let img = draw(&compile(name, &Overrides::default()), steps, eye, target);
+    for ((name, steps, eye, target), path) in scenes()
+        .into_iter()
+        .flat_map(|s| [(s, DrawPath::Quads), (s, DrawPath::Splat)])
+    {
+        let compiled = compile(name, &Overrides::default());
+        if path.resolve(&compiled).is_err() {
+            // Alpha blending has no splat path.
+            continue;
+        }
+        // Every draw path must match the same golden image (blessed from
+        // the quads).
+        let img = draw_by(&compiled, steps, eye, target, (WIDTH, HEIGHT), path);
+        let name = &*format!("{name}.{}", path.name());
         // Never bless a blank picture.
         assert!(
             img.lit_pixels(8) > 40,
             "{name}: the picture is almost blank"
         );
-        let golden = root().join(format!("tests/golden/{name}.png"));
+        let stem = name.split('.').next().unwrap_or(name);
+        let golden = root().join(format!("tests/golden/{stem}.png"));
         if bless() {
+            if path != DrawPath::Quads {
+                continue;
+            }
             write(&golden, &img);
             continue;
         }
@@ -130,6 +156,8 @@ fn every_shipped_effect_matches_its_golden_image() {
             )
         });
         let want = Image::from_png(&bytes).expect("the golden image decodes");
+        // Every picture drawn is kept, to look at beside the golden one.
+        write(&out.join(format!("{name}.png")), &img);
         let d = img.compare(&want, TOLERANCE);
         let ok = d.is_some_and(|d| d.fraction <= MAX_FRACTION);
         if !ok {

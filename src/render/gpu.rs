@@ -16,6 +16,7 @@ use glam::Vec3;
 use super::camera::{Camera, CameraUniform, check_size_for_device};
 use super::image::Image;
 use super::scene;
+use super::splat::{DrawPath, SplatPath};
 use super::{RenderError, solids};
 use crate::codegen::Compiled;
 use crate::codegen::desc::PassRole;
@@ -74,6 +75,8 @@ pub struct Renderer {
     solids: Option<Solids>,
     readback: wgpu::Buffer,
     padded_row: u32,
+    /// The compute splat, when the path drawn is [`DrawPath::Splat`].
+    splat: Option<SplatPath>,
 }
 
 impl Renderer {
@@ -84,6 +87,18 @@ impl Renderer {
         compiled: &Compiled,
         options: RenderOptions,
     ) -> Result<Renderer, RenderError> {
+        Self::with_path(gpu, compiled, options, DrawPath::Auto)
+    }
+
+    /// [`Self::new`] drawing sprites by `path` ([`DrawPath::Auto`]: the
+    /// compute splat for additive effects, quads otherwise).
+    pub fn with_path(
+        gpu: &Gpu,
+        compiled: &Compiled,
+        options: RenderOptions,
+        path: DrawPath,
+    ) -> Result<Renderer, RenderError> {
+        let path = path.resolve(compiled)?;
         let device = &gpu.device;
         let (w, h) = (options.width, options.height);
         if w == 0 || h == 0 {
@@ -124,7 +139,8 @@ impl Renderer {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: DEPTH_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            // Sampled by the compute splat's depth test.
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         });
         let camera = device.create_buffer(&wgpu::BufferDescriptor {
@@ -177,19 +193,41 @@ impl Renderer {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
+        let depth_view = depth.create_view(&Default::default());
+        let splat = match path {
+            DrawPath::Splat => Some(SplatPath::new(
+                gpu,
+                compiled,
+                (w, h),
+                COLOR_FORMAT,
+                (DEPTH_FORMAT, &depth_view),
+                &camera,
+            )?),
+            _ => None,
+        };
         gpu.check().map_err(|e| RenderError::Gpu(e.to_string()))?;
         Ok(Renderer {
             gpu: gpu.clone(),
             options,
             color_view: color.create_view(&Default::default()),
             color,
-            depth_view: depth.create_view(&Default::default()),
+            depth_view,
             camera,
             sprites,
             solids,
             readback,
             padded_row,
+            splat,
         })
+    }
+
+    /// How this renderer draws sprites.
+    pub fn path(&self) -> DrawPath {
+        if self.splat.is_some() {
+            DrawPath::Splat
+        } else {
+            DrawPath::Quads
+        }
     }
 
     pub fn options(&self) -> &RenderOptions {
@@ -210,6 +248,10 @@ impl Renderer {
             .render_bind_group(&self.sprites.pipeline)
             .map_err(|e| RenderError::Gpu(e.to_string()))?
             .ok_or(RenderError::NoSprites)?;
+        let large = match &self.splat {
+            Some(s) => Some(s.large_group0(&self.gpu, sim)?),
+            None => None,
+        };
         let [r, g, b] = self.options.background;
         let mut enc = device.create_command_encoder(&Default::default());
         {
@@ -249,13 +291,24 @@ impl Renderer {
                 pass.draw_indexed(0..s.count, 0, 0..1);
             }
             let instances = sim.draw_range();
-            if instances > 0 {
+            if let (Some(s), Some(large)) = (&self.splat, &large) {
+                // Sprites too large to splat, as quads.
+                if instances > 0 {
+                    pass.set_pipeline(&s.large.pipeline);
+                    pass.set_bind_group(0, large, &[]);
+                    pass.set_bind_group(1, &s.large_group1, &[]);
+                    pass.draw(0..s.large.state.vertices_per_instance, 0..instances);
+                }
+            } else if instances > 0 {
                 pass.set_pipeline(&self.sprites.pipeline.pipeline);
                 pass.set_bind_group(0, &group, &[]);
                 pass.set_bind_group(1, &self.sprites.camera_group, &[]);
                 let per_instance = self.sprites.pipeline.state.vertices_per_instance;
                 pass.draw(0..per_instance, 0..instances);
             }
+        }
+        if let Some(s) = &self.splat {
+            s.encode(&self.gpu, sim, &mut enc, sim.draw_range(), &self.color_view)?;
         }
         self.gpu.queue.submit([enc.finish()]);
         self.gpu

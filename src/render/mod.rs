@@ -11,6 +11,7 @@
 //!   PNG or GIF.
 //! - [`gpu`]: the wgpu side, in one file: targets, pipelines, the draw and
 //!   the readback.
+//! - [`splat`]: the compute splat draw path's wgpu side ([`DrawPath`]).
 //!
 //! Invariants: the renderer never parses RON; every shader it hands to
 //! wgpu is a naga module that was validated first (the effect's `render`
@@ -27,11 +28,13 @@ pub mod gpu;
 pub mod image;
 pub mod scene;
 pub mod solids;
+pub mod splat;
 pub mod view;
 
 pub use camera::{Aabb, Camera, Orbit};
 pub use gpu::{RenderOptions, Renderer};
 pub use image::Image;
+pub use splat::DrawPath;
 
 /// How sprites are blended into the picture.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -47,7 +47,9 @@ pub const CHANNELS: u32 = 3;
 /// Whether an effect gets the splat passes: additive sprites only (the sum
 /// does not depend on order; alpha blending does).
 pub fn splats(fx: &Effect) -> bool {
-    fx.render.as_ref().is_some_and(|r| r.blend == Blend::Additive)
+    fx.render
+        .as_ref()
+        .is_some_and(|r| r.blend == Blend::Additive)
 }
 
 impl Writer<'_> {

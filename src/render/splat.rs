@@ -1,0 +1,327 @@
+//! The compute splat draw path, wgpu side: small additive sprites are
+//! accumulated by the `Splat` pass into a `u32` buffer (fixed point,
+//! `codegen::wgsl` `SPLAT_SCALE` units per 1.0) and added to the target by the
+//! `SplatResolve` pass; sprites too large to splat are drawn as quads by the
+//! `RenderLarge` pass in the frame's render pass. All three shaders come
+//! from codegen (naga-validated, `ShaderSource::Naga`).
+//!
+//! Order in a frame: clear, solids, large quads (one render pass); the
+//! splat (compute), which reads the solids' depth as a texture; the resolve
+//! (a full-screen triangle, additive blend), which also clears the buffer.
+
+use std::borrow::Cow;
+
+use crate::codegen::desc::{PassDesc, PassKind, PassRole, Resource};
+use crate::codegen::{Compiled, CompiledPass, wgsl};
+use crate::runtime::pipelines::{self, RenderPipeline};
+use crate::runtime::{Gpu, Simulation};
+
+use super::RenderError;
+
+/// How sprites are drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DrawPath {
+    /// Instanced camera-facing quads through the rasteriser (every blend).
+    Quads,
+    /// Compute splat for sprites up to 1.5 px of radius, quads for larger
+    /// ones (additive effects only).
+    Splat,
+    /// `Splat` where the effect has it (additive), else `Quads`.
+    #[default]
+    Auto,
+}
+
+impl DrawPath {
+    /// The path used for `compiled`: `Auto` resolved; `Splat` on an effect
+    /// without the splat passes (alpha blending) is an error.
+    pub fn resolve(self, compiled: &Compiled) -> Result<DrawPath, RenderError> {
+        let has = find(compiled, PassRole::Splat).is_some();
+        match self {
+            DrawPath::Auto if has => Ok(DrawPath::Splat),
+            DrawPath::Auto => Ok(DrawPath::Quads),
+            DrawPath::Splat if !has => Err(RenderError::Gpu(format!(
+                "effect `{}` cannot be splatted: only additive sprites are (order matters for \
+                 alpha blending)",
+                compiled.desc.effect
+            ))),
+            p => Ok(p),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            DrawPath::Quads => "quads",
+            DrawPath::Splat => "splat",
+            DrawPath::Auto => "auto",
+        }
+    }
+}
+
+fn find(compiled: &Compiled, role: PassRole) -> Option<&CompiledPass> {
+    compiled.passes.iter().find(|p| p.desc.role == role)
+}
+
+fn gpu_err(e: impl std::fmt::Display) -> RenderError {
+    RenderError::Gpu(e.to_string())
+}
+
+/// `struct SplatTarget` of the generated shaders.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+struct SplatTargetUniform {
+    width: u32,
+    height: u32,
+    scale: f32,
+    max_radius: f32,
+}
+
+pub(crate) struct SplatPath {
+    compute: wgpu::ComputePipeline,
+    compute_desc: PassDesc,
+    compute_layout0: wgpu::BindGroupLayout,
+    compute_group1: wgpu::BindGroup,
+    workgroup: u32,
+    resolve: RenderPipeline,
+    resolve_groups: Vec<wgpu::BindGroup>,
+    /// The quads for large sprites, and their group 1.
+    pub(crate) large: RenderPipeline,
+    pub(crate) large_group1: wgpu::BindGroup,
+    large_desc: PassDesc,
+    accum: wgpu::Buffer,
+}
+
+impl SplatPath {
+    /// Pipelines and buffers for a `width` x `height` target whose depth
+    /// (the solids') is `depth`, drawing with `camera`.
+    pub(crate) fn new(
+        gpu: &Gpu,
+        compiled: &Compiled,
+        (width, height): (u32, u32),
+        color: wgpu::TextureFormat,
+        depth: (wgpu::TextureFormat, &wgpu::TextureView),
+        camera: &wgpu::Buffer,
+    ) -> Result<SplatPath, RenderError> {
+        let device = &gpu.device;
+        let missing = |what: &str| {
+            RenderError::Gpu(format!(
+                "internal error: effect `{}` has no `{what}` pass",
+                compiled.desc.effect
+            ))
+        };
+        let splat = find(compiled, PassRole::Splat).ok_or_else(|| missing("splat"))?;
+        let resolve = find(compiled, PassRole::SplatResolve).ok_or_else(|| missing("resolve"))?;
+        let large = find(compiled, PassRole::RenderLarge).ok_or_else(|| missing("render_large"))?;
+        let PassKind::Compute {
+            entry_point,
+            workgroup_size,
+            ..
+        } = &splat.desc.kind
+        else {
+            return Err(missing("compute splat"));
+        };
+
+        let accum = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("splat accumulation"),
+            size: (width as u64 * height as u64 * wgsl::SPLAT_CHANNELS as u64 * 4).max(16),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let target = SplatTargetUniform {
+            width,
+            height,
+            scale: wgsl::SPLAT_SCALE,
+            max_radius: wgsl::SPLAT_MAX_RADIUS_PX,
+        };
+        use wgpu::util::DeviceExt as _;
+        let target = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("splat target"),
+            contents: bytemuck::bytes_of(&target),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+
+        // The compute splat.
+        let layouts = pipelines::bind_group_layouts(gpu, &splat.desc);
+        let refs: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(Some).collect();
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("splat"),
+            bind_group_layouts: &refs,
+            immediate_size: 0,
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("splat"),
+            source: wgpu::ShaderSource::Naga(Cow::Owned(splat.validated.module.clone())),
+        });
+        let compute = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("splat"),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some(entry_point),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let view_group = |desc: &PassDesc, layout: &wgpu::BindGroupLayout, group: u32| {
+            let entries = desc
+                .group(group)
+                .map(|b| {
+                    let resource = match b.resource {
+                        Resource::Camera => camera.as_entire_binding(),
+                        Resource::SplatTarget => target.as_entire_binding(),
+                        Resource::SplatAccum => accum.as_entire_binding(),
+                        Resource::SceneDepth => wgpu::BindingResource::TextureView(depth.1),
+                        other => {
+                            return Err(RenderError::Gpu(format!(
+                                "internal error: pass `{}` binds {other:?} in a per-view group",
+                                desc.name
+                            )));
+                        }
+                    };
+                    Ok(wgpu::BindGroupEntry {
+                        binding: b.binding,
+                        resource,
+                    })
+                })
+                .collect::<Result<Vec<_>, RenderError>>()?;
+            Ok::<_, RenderError>(device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some(&desc.name),
+                layout,
+                entries: &entries,
+            }))
+        };
+        let (Some(compute_layout0), Some(layout1)) = (layouts.first(), layouts.get(1)) else {
+            return Err(missing("splat with two groups"));
+        };
+        let compute_group1 = view_group(&splat.desc, layout1, 1)?;
+
+        // The resolve: groups 0 (the buffer) and 1 (the target's size).
+        let resolve_pipeline =
+            pipelines::render_pipeline(gpu, resolve, color, None).map_err(gpu_err)?;
+        let resolve_groups = resolve_pipeline
+            .layouts
+            .iter()
+            .enumerate()
+            .map(|(g, l)| view_group(&resolve.desc, l, g as u32))
+            .collect::<Result<Vec<_>, _>>()?;
+
+        // The large quads.
+        let large_pipeline =
+            pipelines::render_pipeline(gpu, large, color, Some(depth.0)).map_err(gpu_err)?;
+        let large_layout1 = large_pipeline
+            .layouts
+            .get(1)
+            .ok_or_else(|| missing("render_large with a camera"))?;
+        let large_group1 = view_group(&large.desc, large_layout1, 1)?;
+
+        Ok(SplatPath {
+            compute,
+            compute_desc: splat.desc.clone(),
+            compute_layout0: compute_layout0.clone(),
+            compute_group1,
+            workgroup: workgroup_size[0].max(1),
+            resolve: resolve_pipeline,
+            resolve_groups,
+            large: large_pipeline,
+            large_group1,
+            large_desc: large.desc.clone(),
+            accum,
+        })
+    }
+
+    /// Group 0 of a pass that reads the simulation (globals, params, the
+    /// state buffer the last step wrote) and the accumulation buffer.
+    pub(crate) fn sim_group(
+        &self,
+        gpu: &Gpu,
+        sim: &Simulation,
+        desc: &PassDesc,
+        layout: &wgpu::BindGroupLayout,
+    ) -> Result<wgpu::BindGroup, RenderError> {
+        let (globals, params) = sim.uniform_buffers();
+        let entries = desc
+            .group(0)
+            .map(|b| {
+                let buffer = match b.resource {
+                    Resource::Globals => Some(globals),
+                    Resource::Params => params,
+                    Resource::StateCurrent => Some(sim.state_buffer()),
+                    Resource::SplatAccum => Some(&self.accum),
+                    _ => None,
+                }
+                .ok_or_else(|| {
+                    RenderError::Gpu(format!(
+                        "internal error: pass `{}` binds {:?}, which the renderer lacks",
+                        desc.name, b.resource
+                    ))
+                })?;
+                Ok(wgpu::BindGroupEntry {
+                    binding: b.binding,
+                    resource: buffer.as_entire_binding(),
+                })
+            })
+            .collect::<Result<Vec<_>, RenderError>>()?;
+        Ok(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some(&desc.name),
+            layout,
+            entries: &entries,
+        }))
+    }
+
+    /// Group 0 of the large quads.
+    pub(crate) fn large_group0(
+        &self,
+        gpu: &Gpu,
+        sim: &Simulation,
+    ) -> Result<wgpu::BindGroup, RenderError> {
+        let layout = self.large.layouts.first().ok_or_else(|| {
+            RenderError::Gpu("internal error: the large quads bind no group 0".into())
+        })?;
+        self.sim_group(gpu, sim, &self.large_desc, layout)
+    }
+
+    /// Records the splat over `instances` slots and the resolve into
+    /// `color` (after the frame's render pass).
+    pub(crate) fn encode(
+        &self,
+        gpu: &Gpu,
+        sim: &Simulation,
+        enc: &mut wgpu::CommandEncoder,
+        instances: u32,
+        color: &wgpu::TextureView,
+    ) -> Result<(), RenderError> {
+        if instances > 0 {
+            let group0 = self.sim_group(gpu, sim, &self.compute_desc, &self.compute_layout0)?;
+            let groups = instances.div_ceil(self.workgroup);
+            let x = groups.min(65535);
+            let y = groups.div_ceil(x);
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("splat"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.compute);
+            pass.set_bind_group(0, &group0, &[]);
+            pass.set_bind_group(1, &self.compute_group1, &[]);
+            pass.dispatch_workgroups(x, y, 1);
+        }
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("splat resolve"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: color,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.resolve.pipeline);
+        for (g, group) in self.resolve_groups.iter().enumerate() {
+            pass.set_bind_group(g as u32, group, &[]);
+        }
+        pass.draw(0..3, 0..1);
+        Ok(())
+    }
+}
