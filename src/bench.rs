@@ -380,3 +380,242 @@ fn read(gpu: &Gpu, src: &wgpu::Buffer, bytes: u64) -> Result<Vec<f32>, String> {
     let view = staging.get_mapped_range(..).map_err(|e| e.to_string())?;
     Ok(bytemuck::cast_slice(&view).to_vec())
 }
+
+/// One row of the frame table: an effect at a capacity, drawn by one path.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct FrameRow {
+    pub effect: String,
+    /// The capacity (the table's size).
+    pub particles: u32,
+    /// Live particles when the frames were timed.
+    pub live: u32,
+    pub width: u32,
+    pub height: u32,
+    /// `Additive` or `Alpha`.
+    pub blend: String,
+    /// `quads` or `splat`.
+    pub path: String,
+    /// One simulation step to completion.
+    pub simulate_ms: f64,
+    /// The sort's passes per frame (0: they run inside the step until the
+    /// sort has a frame command of its own, so `simulate_ms` includes them).
+    pub sort_ms: f64,
+    /// The draw (colliders and sprites) to completion, no readback.
+    pub draw_ms: f64,
+    /// A whole frame, step then draw, to completion.
+    pub total_ms: f64,
+    /// A plain copy of the effect's particle state buffer (capacity x
+    /// stride bytes), the yardstick.
+    pub copy_ms: f64,
+    /// Steps of warm-up before timing.
+    pub warmup_steps: u32,
+}
+
+/// One effect for the frame table: its file, and the camera it is drawn
+/// with (eye, target).
+pub struct FrameEffect<'a> {
+    pub file: &'a SourceFile,
+    /// Eye and target; `None`: a camera framing the scene.
+    pub view: Option<(glam::Vec3, glam::Vec3)>,
+}
+
+/// The effect's text with every constant `rate: <number>` scaled by
+/// `factor` (emitters with a constant rate; a `rate` parameter is set
+/// through the simulation instead).
+fn scale_constant_rates(text: &str, factor: f64) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(i) = rest.find("rate:") {
+        let (head, tail) = rest.split_at(i + "rate:".len());
+        out.push_str(head);
+        let trimmed = tail.trim_start();
+        let spaces = &tail[..tail.len() - trimmed.len()];
+        let end = trimmed
+            .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e' || c == '-'))
+            .unwrap_or(trimmed.len());
+        match trimmed[..end].parse::<f64>() {
+            Ok(r) if end > 0 => {
+                out.push_str(spaces);
+                out.push_str(&format!("{:.1}", r * factor));
+                rest = &trimmed[end..];
+            }
+            _ => rest = tail,
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// Whole frames at each capacity in `sizes`: `frames` frames timed after a
+/// warm-up that fills the effect to its capacity.
+///
+/// Warm-up: births are raised so that the capacity fills before the
+/// shortest-lived particles die (a `rate` parameter is set to
+/// `capacity / fill_seconds`; a constant emitter rate is scaled by the same
+/// factor in the text), then the effect is stepped until the live count
+/// reaches 98% of the capacity or `max_warmup` steps have run.
+/// The draw paths tried are those of `paths` the effect has (`quads`
+/// always, `splat` for additive effects).
+#[allow(clippy::too_many_arguments)]
+pub fn frames(
+    gpu: &Gpu,
+    fx: &FrameEffect<'_>,
+    sizes: &[u32],
+    (width, height): (u32, u32),
+    fill_seconds: f32,
+    max_warmup: u32,
+    frames: u32,
+    paths: &[crate::render::DrawPath],
+) -> Result<Vec<FrameRow>, String> {
+    use crate::render::{Camera, DrawPath, RenderOptions, Renderer};
+    let e = |e: RuntimeError| e.to_string();
+    let r = |e: crate::render::RenderError| e.to_string();
+    if frames == 0 {
+        return Err("the frame table needs at least one frame".into());
+    }
+    let mut rows = Vec::new();
+    for &n in sizes {
+        let overrides = Overrides {
+            capacity: Some(n),
+            ..Default::default()
+        };
+        // First compile as written, to learn the emitters' rates.
+        let plain = fountain(fx.file, &overrides)?;
+        let has_rate_param = plain.desc.params.iter().any(|p| p.name == "rate");
+        let constant: f64 = plain
+            .desc
+            .emitters
+            .iter()
+            .map(|e| match e.rate {
+                crate::codegen::desc::RateDesc::Const(r) => r as f64,
+                _ => 0.0,
+            })
+            .sum();
+        let target_rate = n as f64 / fill_seconds as f64;
+        let compiled = if !has_rate_param && constant > 0.0 {
+            let text = scale_constant_rates(fx.file.text(), target_rate / constant);
+            let scaled = SourceFile::new(fx.file.name().to_string(), text);
+            fountain(&scaled, &overrides)?
+        } else {
+            plain
+        };
+        let dt = compiled.desc.time_step;
+        let blend = compiled
+            .ir
+            .render
+            .as_ref()
+            .map_or("None".to_string(), |r| format!("{:?}", r.blend));
+        for &path in paths {
+            if path == DrawPath::Auto || path.resolve(&compiled).is_err() {
+                continue;
+            }
+            let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
+            if has_rate_param {
+                sim.set_param("rate", &[target_rate as f32]).map_err(e)?;
+            }
+            let mut warmup = 0;
+            let mut live = 0;
+            while warmup < max_warmup {
+                sim.step(dt).map_err(e)?;
+                warmup += 1;
+                if warmup % 30 == 0 {
+                    live = sim.finish().map_err(e)?.last().map_or(0, |s| s.live);
+                    if live as f64 >= 0.98 * n as f64 {
+                        break;
+                    }
+                }
+            }
+            let options = RenderOptions {
+                width,
+                height,
+                ..Default::default()
+            };
+            let mut renderer = Renderer::with_path(gpu, &compiled, options, path).map_err(r)?;
+            let aspect = width as f32 / height as f32;
+            let camera = match fx.view {
+                Some((eye, target)) => Camera::look_at(eye, target, aspect),
+                None => Camera::framing(&crate::render::scene::scene_bounds(&compiled.ir), aspect),
+            };
+            // One untimed frame (pipelines, first use).
+            renderer.draw(&mut sim, &camera).map_err(r)?;
+            renderer.wait().map_err(r)?;
+            let (mut sim_t, mut draw_t, mut total_t) = (Vec::new(), Vec::new(), Vec::new());
+            for _ in 0..frames {
+                sim.finish().map_err(e)?;
+                let t = Instant::now();
+                sim.step(dt).map_err(e)?;
+                sim.finish().map_err(e)?;
+                let stepped = t.elapsed();
+                let t = Instant::now();
+                renderer.draw(&mut sim, &camera).map_err(r)?;
+                renderer.wait().map_err(r)?;
+                draw_t.push(t.elapsed());
+                sim_t.push(stepped);
+                // A whole frame back to back.
+                let t = Instant::now();
+                sim.step(dt).map_err(e)?;
+                renderer.draw(&mut sim, &camera).map_err(r)?;
+                sim.finish().map_err(e)?;
+                renderer.wait().map_err(r)?;
+                total_t.push(t.elapsed());
+            }
+            live = sim.finish().map_err(e)?.last().map_or(live, |s| s.live);
+            let copy = time_state_copy(gpu, &sim, compiled.desc.particle.stride, n, frames)?;
+            let ms = |v: Vec<Duration>| median(v).map(|d| d.as_secs_f64() * 1e3);
+            rows.push(FrameRow {
+                effect: compiled.desc.effect.clone(),
+                particles: n,
+                live,
+                width,
+                height,
+                blend: blend.clone(),
+                path: path.name().to_string(),
+                simulate_ms: ms(sim_t)?,
+                sort_ms: 0.0,
+                draw_ms: ms(draw_t)?,
+                total_ms: ms(total_t)?,
+                copy_ms: copy.as_secs_f64() * 1e3,
+                warmup_steps: warmup,
+            });
+        }
+    }
+    Ok(rows)
+}
+
+/// The median time of a plain copy of the simulation's state buffer.
+fn time_state_copy(
+    gpu: &Gpu,
+    sim: &Simulation,
+    stride: u32,
+    n: u32,
+    times: u32,
+) -> Result<Duration, String> {
+    let bytes = stride as u64 * n as u64;
+    let dst = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("bench copy"),
+        size: bytes,
+        usage: wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut v = Vec::new();
+    for _ in 0..times.max(1) {
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(sim.state_buffer(), 0, &dst, 0, bytes);
+        v.push(submit_timed(gpu, enc)?);
+    }
+    median(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::scale_constant_rates;
+
+    #[test]
+    fn constant_rates_are_scaled_and_the_rest_kept() {
+        let text = "Spawn(rate: 30000.0, shape: Box)\n rate: Param(\"rate\")";
+        assert_eq!(
+            scale_constant_rates(text, 2.0),
+            "Spawn(rate: 60000.0, shape: Box)\n rate: Param(\"rate\")"
+        );
+    }
+}

@@ -271,3 +271,27 @@ fn a_stateless_effect_and_the_same_forced_stateful_draw_the_same_picture() {
         "earlier {earlier:.3} vs {near:.3}"
     );
 }
+
+#[test]
+fn the_splat_and_the_quads_draw_the_same_picture_at_full_size() {
+    // At 640x360 the fountain's sprites are about a pixel and a quarter in
+    // radius: the splat's kernel at pixel centres must match the quads'.
+    let (name, steps, eye, target) = scenes()[0];
+    let c = compile(name, &Overrides::default());
+    let size = (640, 360);
+    let quads = draw_by(&c, steps, eye, target, size, DrawPath::Quads);
+    let splat = draw_by(&c, steps, eye, target, size, DrawPath::Splat);
+    let out = root().join("target/render-golden");
+    write(&out.join("fountain.640.quads.png"), &quads);
+    write(&out.join("fountain.640.splat.png"), &splat);
+    assert!(
+        quads.lit_pixels(8) > 400,
+        "the quads picture is almost blank"
+    );
+    let d = splat.compare(&quads, TOLERANCE).expect("same size");
+    assert!(d.fraction <= MAX_FRACTION, "{d:?}");
+    // And the splat did draw: a picture without the sprites is far off.
+    let bare = draw_by(&c, 0, eye, target, size, DrawPath::Splat);
+    let far = bare.compare(&quads, TOLERANCE).expect("same size");
+    assert!(far.fraction > MAX_FRACTION, "{far:?}");
+}

@@ -1,7 +1,14 @@
-//! `snowdrift bench`: the throughput table and the allocator comparison.
+//! `snowdrift bench`: the throughput table, the allocator comparison and
+//! the frame table (simulate / sort / draw per effect, size and draw path);
+//! `--json PATH` writes every figure printed, and the tables are written to
+//! `docs/BENCHMARKS.md` (`--markdown`).
 
+use std::fmt::Write as _;
 use std::path::PathBuf;
 
+use glam::Vec3;
+use snowdrift::bench::{FrameCost, FrameEffect, FrameRow, Throughput};
+use snowdrift::render::DrawPath;
 use snowdrift::runtime::{Backend, Gpu};
 
 #[derive(clap::Args)]
@@ -27,6 +34,55 @@ pub struct BenchArgs {
     alloc_rate: f32,
     #[arg(long, value_enum, default_value_t = Backend::Vulkan)]
     backend: Backend,
+    /// Effects of the frame table.
+    #[arg(long, value_delimiter = ',',
+          default_values = ["pipelines/fountain.ron", "pipelines/snow.ron"])]
+    frame_effects: Vec<PathBuf>,
+    /// Capacities of the frame table as powers of two (each 0 to 30).
+    #[arg(long, value_delimiter = ',', default_values_t = [16, 18, 20],
+          value_parser = clap::value_parser!(u32).range(0..=30))]
+    frame_sizes: Vec<u32>,
+    /// Frames timed per row (the median is reported; at least 1).
+    #[arg(long, default_value_t = 7, value_parser = clap::value_parser!(u32).range(1..))]
+    frames: u32,
+    /// The frame table's picture size.
+    #[arg(long, default_value = "640x360")]
+    size: String,
+    /// Draw paths of the frame table (each effect gets those it has).
+    #[arg(long, value_enum, value_delimiter = ',', default_values = ["quads", "splat"])]
+    paths: Vec<PathArg>,
+    /// Tables to run.
+    #[arg(long, value_enum, value_delimiter = ',',
+          default_values = ["throughput", "allocators", "frames"])]
+    tables: Vec<Table>,
+    /// Also write every figure printed as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Where the tables are written as Markdown (`-` for nowhere).
+    #[arg(long, default_value = "docs/BENCHMARKS.md")]
+    markdown: PathBuf,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum PathArg {
+    Quads,
+    Splat,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Table {
+    Throughput,
+    Allocators,
+    Frames,
+}
+
+/// Everything measured, for the JSON and Markdown reports.
+#[derive(Default)]
+struct Report {
+    adapter: String,
+    throughput: Vec<Throughput>,
+    allocators: Vec<FrameCost>,
+    frames: Vec<FrameRow>,
 }
 
 pub fn run(args: &BenchArgs) -> bool {
@@ -42,8 +98,13 @@ pub fn run(args: &BenchArgs) -> bool {
 fn run_inner(args: &BenchArgs) -> Result<(), String> {
     let file = snowdrift::SourceFile::read(&args.file)
         .map_err(|e| format!("cannot read the file: {e}"))?;
+    let (width, height) = snowdrift::render::camera::parse_size(&args.size)?;
     let gpu = Gpu::headless(args.backend).map_err(|e| e.to_string())?;
     println!("adapter: {}", gpu.adapter_name());
+    let mut report = Report {
+        adapter: gpu.adapter_name(),
+        ..Default::default()
+    };
     let sizes = args
         .sizes
         .iter()
@@ -52,20 +113,27 @@ fn run_inner(args: &BenchArgs) -> Result<(), String> {
                 .ok_or_else(|| format!("--sizes {log2}: 2^{log2} particles do not fit in 32 bits"))
         })
         .collect::<Result<Vec<u32>, String>>()?;
-    let rows = snowdrift::bench::throughput(&gpu, &file, &sizes, args.steps, args.batches)?;
+    let rows = if args.tables.contains(&Table::Throughput) {
+        snowdrift::bench::throughput(&gpu, &file, &sizes, args.steps, args.batches)?
+    } else {
+        Vec::new()
+    };
     if let Some(r) = rows.first() {
+        println!();
         println!(
-            "\nupdate throughput, {} ({} bytes read + written per particle per step), {} steps per batch, median of {}:",
+            "update throughput, {} ({} bytes read + written per particle per step), {} steps per batch, median of {}:",
             args.file.display(),
             r.bytes_per_update,
             args.steps,
             args.batches
         );
     }
-    println!(
-        "{:>10} {:>14} {:>14} {:>14} {:>10} {:>10} {:>12}",
-        "particles", "generated/s", "hand/s", "copy/s", "gen/hand", "gen/copy", "max diff"
-    );
+    if !rows.is_empty() {
+        println!(
+            "{:>10} {:>14} {:>14} {:>14} {:>10} {:>10} {:>12}",
+            "particles", "generated/s", "hand/s", "copy/s", "gen/hand", "gen/copy", "max diff"
+        );
+    }
     for r in &rows {
         println!(
             "{:>10} {:>12.1} M {:>12.1} M {:>12.1} M {:>10.2} {:>10.2} {:>12.1e}",
@@ -87,27 +155,337 @@ fn run_inner(args: &BenchArgs) -> Result<(), String> {
             gbs(r.copy)
         );
     }
+    report.throughput = rows;
     let warmup = 240;
     let frames = 120;
-    let costs = snowdrift::bench::allocators(
-        &gpu,
-        &file,
-        args.alloc_capacity,
-        args.alloc_rate,
-        warmup,
-        frames,
-    )?;
-    println!(
-        "\nwhole frames (births, update, readback) at {:.0} births/s ({:.0} per frame), capacity {}, after {warmup} frames of warm-up, mean of {frames}:",
-        args.alloc_rate,
-        args.alloc_rate / 60.0,
-        args.alloc_capacity
-    );
+    let costs = if args.tables.contains(&Table::Allocators) {
+        snowdrift::bench::allocators(
+            &gpu,
+            &file,
+            args.alloc_capacity,
+            args.alloc_rate,
+            warmup,
+            frames,
+        )?
+    } else {
+        Vec::new()
+    };
+    if !costs.is_empty() {
+        println!(
+            "\nwhole frames (births, update, readback) at {:.0} births/s ({:.0} per frame), capacity {}, after {warmup} frames of warm-up, mean of {frames}:",
+            args.alloc_rate,
+            args.alloc_rate / 60.0,
+            args.alloc_capacity
+        );
+    }
     for c in &costs {
         println!(
             "{:>12}: {:8.3} ms per frame, {} live",
             c.allocator, c.ms_per_frame, c.live
         );
     }
+    report.allocators = costs;
+    if args.tables.contains(&Table::Frames) {
+        report.frames = frame_table(&gpu, args, (width, height))?;
+    }
+    if let Some(path) = &args.json {
+        snowdrift::io::write_atomic(path, json(&report).as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        println!("\nwrote {}", path.display());
+    }
+    if args.markdown.as_os_str() != "-" {
+        if let Some(dir) = args.markdown.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        }
+        snowdrift::io::write_atomic(&args.markdown, markdown(&report, args).as_bytes())
+            .map_err(|e| format!("cannot write {}: {e}", args.markdown.display()))?;
+        println!("wrote {}", args.markdown.display());
+    }
     Ok(())
+}
+
+/// The camera the frame table draws a shipped effect with (the golden
+/// images'); other effects are framed.
+fn view_of(name: &str) -> Option<(Vec3, Vec3)> {
+    match name {
+        "fountain" => Some((Vec3::new(0.0, 2.5, 7.0), Vec3::new(0.0, 1.4, 0.0))),
+        "snow" => Some((Vec3::new(0.0, 4.5, 9.0), Vec3::new(0.0, 1.8, 0.0))),
+        _ => None,
+    }
+}
+
+/// Seconds in which births fill the capacity: shorter than the shipped
+/// effects' shortest lifetimes (fountain 3 s, snow 6 s).
+const FILL_SECONDS: f32 = 2.5;
+/// Warm-up steps at most (10 s at 60 steps/s).
+const MAX_WARMUP: u32 = 600;
+
+fn frame_table(gpu: &Gpu, args: &BenchArgs, size: (u32, u32)) -> Result<Vec<FrameRow>, String> {
+    let sizes = args
+        .frame_sizes
+        .iter()
+        .map(|&log2| {
+            1u32.checked_shl(log2).ok_or_else(|| {
+                format!("--frame-sizes {log2}: 2^{log2} particles do not fit in 32 bits")
+            })
+        })
+        .collect::<Result<Vec<u32>, String>>()?;
+    println!(
+        "\nwhole frames at {}x{}: one step, the draw (colliders + sprites, no readback), both to \
+         completion, and step + draw back to back; median of {} frames after filling the \
+         capacity (births at capacity / {FILL_SECONDS} s, until 98% live or {MAX_WARMUP} steps); \
+         copy = a plain copy of the particle state buffer; sort: 0 (no sort pass runs per frame yet):",
+        size.0, size.1, args.frames
+    );
+    println!(
+        "{:>10} {:>9} {:>9} {:>8} {:>6} {:>11} {:>8} {:>9} {:>10} {:>9}",
+        "effect",
+        "particles",
+        "live",
+        "blend",
+        "path",
+        "simulate ms",
+        "sort ms",
+        "draw ms",
+        "total ms",
+        "copy ms"
+    );
+    let paths: Vec<DrawPath> = args
+        .paths
+        .iter()
+        .map(|p| match p {
+            PathArg::Quads => DrawPath::Quads,
+            PathArg::Splat => DrawPath::Splat,
+        })
+        .collect();
+    let mut rows = Vec::new();
+    for path in &args.frame_effects {
+        let file = snowdrift::SourceFile::read(path)
+            .map_err(|e| format!("{}: cannot read the file: {e}", path.display()))?;
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+        let fx = FrameEffect {
+            file: &file,
+            view: view_of(stem),
+        };
+        let r = snowdrift::bench::frames(
+            gpu,
+            &fx,
+            &sizes,
+            size,
+            FILL_SECONDS,
+            MAX_WARMUP,
+            args.frames,
+            &paths,
+        )?;
+        for f in &r {
+            println!(
+                "{:>10} {:>9} {:>9} {:>8} {:>6} {:>11.2} {:>8.2} {:>9.2} {:>10.2} {:>9.2}",
+                f.effect,
+                f.particles,
+                f.live,
+                f.blend,
+                f.path,
+                f.simulate_ms,
+                f.sort_ms,
+                f.draw_ms,
+                f.total_ms,
+                f.copy_ms
+            );
+        }
+        rows.extend(r);
+    }
+    Ok(rows)
+}
+
+fn json_str(s: &str) -> String {
+    let mut o = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => o.push_str("\\\""),
+            '\\' => o.push_str("\\\\"),
+            c if (c as u32) < 0x20 => {
+                let _ = write!(o, "\\u{:04x}", c as u32);
+            }
+            c => o.push(c),
+        }
+    }
+    o.push('"');
+    o
+}
+
+/// A finite number, or `null`.
+fn json_num(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x}")
+    } else {
+        "null".into()
+    }
+}
+
+fn json(r: &Report) -> String {
+    let mut o = String::from("{\n");
+    let _ = writeln!(o, "  \"adapter\": {},", json_str(&r.adapter));
+    let rows = |items: Vec<String>| {
+        if items.is_empty() {
+            "[]".to_string()
+        } else {
+            format!("[\n    {}\n  ]", items.join(",\n    "))
+        }
+    };
+    let t: Vec<String> = r
+        .throughput
+        .iter()
+        .map(|t| {
+            format!(
+                "{{\"particles\": {}, \"bytes_per_update\": {}, \"generated_per_s\": {}, \
+                 \"handwritten_per_s\": {}, \"copy_per_s\": {}, \"max_difference\": {}}}",
+                t.particles,
+                t.bytes_per_update,
+                json_num(t.generated),
+                json_num(t.handwritten),
+                json_num(t.copy),
+                json_num(t.max_difference as f64)
+            )
+        })
+        .collect();
+    let _ = writeln!(o, "  \"throughput\": {},", rows(t));
+    let a: Vec<String> = r
+        .allocators
+        .iter()
+        .map(|c| {
+            format!(
+                "{{\"allocator\": {}, \"births_per_second\": {}, \"capacity\": {}, \"live\": {}, \
+                 \"ms_per_frame\": {}}}",
+                json_str(c.allocator),
+                json_num(c.births_per_second as f64),
+                c.capacity,
+                c.live,
+                json_num(c.ms_per_frame)
+            )
+        })
+        .collect();
+    let _ = writeln!(o, "  \"allocators\": {},", rows(a));
+    let f: Vec<String> = r
+        .frames
+        .iter()
+        .map(|f| {
+            format!(
+                "{{\"effect\": {}, \"particles\": {}, \"live\": {}, \"width\": {}, \"height\": {}, \
+                 \"blend\": {}, \"path\": {}, \"simulate_ms\": {}, \"sort_ms\": {}, \"draw_ms\": {}, \
+                 \"total_ms\": {}, \"copy_ms\": {}, \"warmup_steps\": {}}}",
+                json_str(&f.effect),
+                f.particles,
+                f.live,
+                f.width,
+                f.height,
+                json_str(&f.blend),
+                json_str(&f.path),
+                json_num(f.simulate_ms),
+                json_num(f.sort_ms),
+                json_num(f.draw_ms),
+                json_num(f.total_ms),
+                json_num(f.copy_ms),
+                f.warmup_steps
+            )
+        })
+        .collect();
+    let _ = writeln!(o, "  \"frames\": {}", rows(f));
+    o.push_str("}\n");
+    o
+}
+
+fn markdown(r: &Report, args: &BenchArgs) -> String {
+    let mut o = String::from("# Benchmarks\n\n");
+    let _ = writeln!(
+        o,
+        "Written by `snowdrift bench` (do not edit by hand; rerun it).\n\n\
+         - adapter: {}\n- date: {}\n- command: `snowdrift {}`\n",
+        r.adapter,
+        today(),
+        std::env::args().skip(1).collect::<Vec<_>>().join(" ")
+    );
+    if !r.frames.is_empty() {
+        let _ = writeln!(
+            o,
+            "## Whole frames\n\n{} frames per row, median; simulate = one step to completion, \
+             draw = colliders and sprites to completion (no readback), total = step and draw \
+             back to back; copy = a plain copy of the particle state buffer on the same adapter. \
+             Capacity filled first (births at capacity / {FILL_SECONDS} s until 98% live, at \
+             most {MAX_WARMUP} steps). `sort` is 0: no sort pass runs per frame yet. Draw paths: \
+             `quads` (instanced quads through the rasteriser) and `splat` (compute splat of \
+             sprites up to 1.5 px radius, quads for larger; additive only).\n",
+            args.frames
+        );
+        o.push_str(
+            "| effect | particles | live | size | blend | path | simulate ms | sort ms | draw ms | total ms | copy ms |\n\
+             |---|---:|---:|---|---|---|---:|---:|---:|---:|---:|\n",
+        );
+        for f in &r.frames {
+            let _ = writeln!(
+                o,
+                "| {} | {} | {} | {}x{} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
+                f.effect,
+                f.particles,
+                f.live,
+                f.width,
+                f.height,
+                f.blend,
+                f.path,
+                f.simulate_ms,
+                f.sort_ms,
+                f.draw_ms,
+                f.total_ms,
+                f.copy_ms
+            );
+        }
+        o.push('\n');
+    }
+    if !r.throughput.is_empty() {
+        o.push_str(
+            "## Update throughput\n\n| particles | generated M/s | hand-written M/s | copy M/s |\n\
+             |---:|---:|---:|---:|\n",
+        );
+        for t in &r.throughput {
+            let _ = writeln!(
+                o,
+                "| {} | {:.1} | {:.1} | {:.1} |",
+                t.particles,
+                t.generated / 1e6,
+                t.handwritten / 1e6,
+                t.copy / 1e6
+            );
+        }
+        o.push('\n');
+    }
+    if !r.allocators.is_empty() {
+        o.push_str("## Allocators (whole simulation frames)\n\n| allocator | births/s | capacity | live | ms per frame |\n|---|---:|---:|---:|---:|\n");
+        for c in &r.allocators {
+            let _ = writeln!(
+                o,
+                "| {} | {:.0} | {} | {} | {:.3} |",
+                c.allocator, c.births_per_second, c.capacity, c.live, c.ms_per_frame
+            );
+        }
+        o.push('\n');
+    }
+    o
+}
+
+/// Today's date (UTC), from the system clock.
+fn today() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs()) as i64;
+    // Civil from days (Howard Hinnant's algorithm).
+    let z = secs.div_euclid(86400) + 719468;
+    let era = z.div_euclid(146097);
+    let doe = z - era * 146097;
+    let yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
+    format!("{y:04}-{m:02}-{d:02}")
 }
