@@ -295,3 +295,24 @@ fn the_splat_and_the_quads_draw_the_same_picture_at_full_size() {
     let far = bare.compare(&quads, TOLERANCE).expect("same size");
     assert!(far.fraction > MAX_FRACTION, "{far:?}");
 }
+
+#[test]
+fn large_sprites_go_through_the_quads_of_the_splat_path() {
+    // Close up, the fountain's sprites are 1 to 4 pixels in radius: some
+    // splatted, the rest drawn as quads from the splat's list.
+    let (name, steps, _, target) = scenes()[0];
+    let c = compile(name, &Overrides::default());
+    let eye = Vec3::new(0.0, 1.6, 2.2);
+    let size = (640, 360);
+    let quads = draw_by(&c, steps, eye, target, size, DrawPath::Quads);
+    let splat = draw_by(&c, steps, eye, target, size, DrawPath::Splat);
+    let out = root().join("target/render-golden");
+    write(&out.join("fountain.close.quads.png"), &quads);
+    write(&out.join("fountain.close.splat.png"), &splat);
+    assert!(
+        quads.lit_pixels(8) > 1000,
+        "the quads picture is almost blank"
+    );
+    let d = splat.compare(&quads, TOLERANCE).expect("same size");
+    assert!(d.fraction <= MAX_FRACTION, "{d:?}");
+}

@@ -65,6 +65,14 @@ pub enum Resource {
     /// The scene's depth (the colliders drawn as solids), read by the splat
     /// to depth-test sprites (per view, group 1).
     SceneDepth,
+    /// Slots of the sprites too large to splat, appended by the splat
+    /// (per view, group 1).
+    LargeList,
+    /// The same list, read by the large quads' vertex shader.
+    LargeListRead,
+    /// The large quads' indirect draw arguments; the splat counts the
+    /// instances (per view, group 1).
+    LargeDraw,
 }
 
 /// One row of the table.
@@ -182,6 +190,24 @@ pub fn entry(r: Resource) -> Entry {
             1,
         ),
         Resource::SceneDepth => row("scene_depth", "var scene_depth: texture_depth_2d;", 1, 2),
+        Resource::LargeList => row(
+            "large_list",
+            "var<storage, read_write> large_list: array<u32>;",
+            1,
+            3,
+        ),
+        Resource::LargeDraw => row(
+            "large_draw",
+            "var<storage, read_write> large_draw: DrawArgs;",
+            1,
+            4,
+        ),
+        Resource::LargeListRead => row(
+            "large_list_read",
+            "var<storage, read> large_list_read: array<u32>;",
+            1,
+            5,
+        ),
     }
 }
 
@@ -206,6 +232,9 @@ pub fn all() -> Vec<Entry> {
         Resource::SplatAccum,
         Resource::SplatTarget,
         Resource::SceneDepth,
+        Resource::LargeList,
+        Resource::LargeListRead,
+        Resource::LargeDraw,
     ]
     .into_iter()
     .chain((0..MAX_DEPTH_MAPS).map(Resource::DepthMap))

@@ -278,7 +278,8 @@ mod tests {
              struct FreeList { count: atomic<i32>, slots: array<u32> }\n\
              struct DispatchArgs { x: u32 }\n\
              struct Camera { view_proj: mat4x4<f32> }\n\
-             struct SplatTarget { width: u32 }\n",
+             struct SplatTarget { width: u32 }\n\
+             struct DrawArgs { instances: atomic<u32> }\n",
         );
         for e in all() {
             s.push_str(&declaration(e.resource));
@@ -295,6 +296,7 @@ mod tests {
              sort_order[0] = sort_keys[0];\n\
              atomicAdd(&splat_accum[0], splat_target.width);\n\
              x += textureLoad(scene_depth, vec2<i32>(0), 0);\n\
+             large_list[atomicAdd(&large_draw.instances, 1u)] = large_list_read[0];\n\
              x += textureSampleLevel(sprite_texture, sprite_sampler, vec2<f32>(0.5), 0.0).x;\n\
              x += textureSampleLevel(depth_map_0, depth_sampler, vec2<f32>(0.5), 0.0).x;\n",
         );

@@ -248,10 +248,6 @@ impl Renderer {
             .render_bind_group(&self.sprites.pipeline)
             .map_err(|e| RenderError::Gpu(e.to_string()))?
             .ok_or(RenderError::NoSprites)?;
-        let large = match &self.splat {
-            Some(s) => Some(s.large_group0(&self.gpu, sim)?),
-            None => None,
-        };
         let [r, g, b] = self.options.background;
         let mut enc = device.create_command_encoder(&Default::default());
         {
@@ -291,15 +287,8 @@ impl Renderer {
                 pass.draw_indexed(0..s.count, 0, 0..1);
             }
             let instances = sim.draw_range();
-            if let (Some(s), Some(large)) = (&self.splat, &large) {
-                // Sprites too large to splat, as quads.
-                if instances > 0 {
-                    pass.set_pipeline(&s.large.pipeline);
-                    pass.set_bind_group(0, large, &[]);
-                    pass.set_bind_group(1, &s.large_group1, &[]);
-                    pass.draw(0..s.large.state.vertices_per_instance, 0..instances);
-                }
-            } else if instances > 0 {
+            // The splat path draws sprites after this pass (render/splat.rs).
+            if self.splat.is_none() && instances > 0 {
                 pass.set_pipeline(&self.sprites.pipeline.pipeline);
                 pass.set_bind_group(0, &group, &[]);
                 pass.set_bind_group(1, &self.sprites.camera_group, &[]);
@@ -308,7 +297,8 @@ impl Renderer {
             }
         }
         if let Some(s) = &self.splat {
-            s.encode(&self.gpu, sim, &mut enc, sim.draw_range(), &self.color_view)?;
+            let targets = (&self.color_view, &self.depth_view);
+            s.encode(&self.gpu, sim, &mut enc, sim.draw_range(), targets)?;
         }
         self.gpu.queue.submit([enc.finish()]);
         self.gpu

@@ -5,9 +5,11 @@
 //! `RenderLarge` pass in the frame's render pass. All three shaders come
 //! from codegen (naga-validated, `ShaderSource::Naga`).
 //!
-//! Order in a frame: clear, solids, large quads (one render pass); the
-//! splat (compute), which reads the solids' depth as a texture; the resolve
-//! (a full-screen triangle, additive blend), which also clears the buffer.
+//! Order in a frame: clear and solids (a render pass); the splat (compute),
+//! which reads the solids' depth as a texture and lists the sprites too
+//! large to splat; then a second render pass: the large quads (drawn
+//! indirect over that list) and the resolve (a full-screen triangle,
+//! additive blend), which also clears the buffer.
 
 use std::borrow::Cow;
 
@@ -84,10 +86,11 @@ pub(crate) struct SplatPath {
     resolve: RenderPipeline,
     resolve_groups: Vec<wgpu::BindGroup>,
     /// The quads for large sprites, and their group 1.
-    pub(crate) large: RenderPipeline,
-    pub(crate) large_group1: wgpu::BindGroup,
+    large: RenderPipeline,
+    large_group1: wgpu::BindGroup,
     large_desc: PassDesc,
     accum: wgpu::Buffer,
+    large_draw: wgpu::Buffer,
 }
 
 impl SplatPath {
@@ -132,6 +135,20 @@ impl SplatPath {
             scale: wgsl::SPLAT_SCALE,
             max_radius: wgsl::SPLAT_MAX_RADIUS_PX,
         };
+        let large_list = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("splat large list"),
+            size: (compiled.desc.capacity.max(1) as u64) * 4,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
+        let large_draw = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("splat large draw"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::INDIRECT
+                | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
         use wgpu::util::DeviceExt as _;
         let target = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("splat target"),
@@ -168,6 +185,10 @@ impl SplatPath {
                         Resource::SplatTarget => target.as_entire_binding(),
                         Resource::SplatAccum => accum.as_entire_binding(),
                         Resource::SceneDepth => wgpu::BindingResource::TextureView(depth.1),
+                        Resource::LargeList | Resource::LargeListRead => {
+                            large_list.as_entire_binding()
+                        }
+                        Resource::LargeDraw => large_draw.as_entire_binding(),
                         other => {
                             return Err(RenderError::Gpu(format!(
                                 "internal error: pass `{}` binds {other:?} in a per-view group",
@@ -194,7 +215,7 @@ impl SplatPath {
 
         // The resolve: groups 0 (the buffer) and 1 (the target's size).
         let resolve_pipeline =
-            pipelines::render_pipeline(gpu, resolve, color, None).map_err(gpu_err)?;
+            pipelines::render_pipeline(gpu, resolve, color, Some(depth.0)).map_err(gpu_err)?;
         let resolve_groups = resolve_pipeline
             .layouts
             .iter()
@@ -223,12 +244,13 @@ impl SplatPath {
             large_group1,
             large_desc: large.desc.clone(),
             accum,
+            large_draw,
         })
     }
 
     /// Group 0 of a pass that reads the simulation (globals, params, the
     /// state buffer the last step wrote) and the accumulation buffer.
-    pub(crate) fn sim_group(
+    fn sim_group(
         &self,
         gpu: &Gpu,
         sim: &Simulation,
@@ -266,27 +288,28 @@ impl SplatPath {
     }
 
     /// Group 0 of the large quads.
-    pub(crate) fn large_group0(
-        &self,
-        gpu: &Gpu,
-        sim: &Simulation,
-    ) -> Result<wgpu::BindGroup, RenderError> {
+    fn large_group0(&self, gpu: &Gpu, sim: &Simulation) -> Result<wgpu::BindGroup, RenderError> {
         let layout = self.large.layouts.first().ok_or_else(|| {
             RenderError::Gpu("internal error: the large quads bind no group 0".into())
         })?;
         self.sim_group(gpu, sim, &self.large_desc, layout)
     }
 
-    /// Records the splat over `instances` slots and the resolve into
-    /// `color` (after the frame's render pass).
+    /// Records the splat over `instances` slots, then the large quads and
+    /// the resolve into `color` (after the render pass of the solids, whose
+    /// depth is `depth`).
     pub(crate) fn encode(
         &self,
         gpu: &Gpu,
         sim: &Simulation,
         enc: &mut wgpu::CommandEncoder,
         instances: u32,
-        color: &wgpu::TextureView,
+        (color, depth): (&wgpu::TextureView, &wgpu::TextureView),
     ) -> Result<(), RenderError> {
+        // No large sprites yet: 6 vertices per instance, 0 instances.
+        gpu.queue
+            .write_buffer(&self.large_draw, 0, bytemuck::cast_slice(&[6u32, 0, 0, 0]));
+        let large = self.large_group0(gpu, sim)?;
         if instances > 0 {
             let group0 = self.sim_group(gpu, sim, &self.compute_desc, &self.compute_layout0)?;
             let groups = instances.div_ceil(self.workgroup);
@@ -312,11 +335,24 @@ impl SplatPath {
                     store: wgpu::StoreOp::Store,
                 },
             })],
-            depth_stencil_attachment: None,
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
             timestamp_writes: None,
             occlusion_query_set: None,
             multiview_mask: None,
         });
+        if instances > 0 {
+            pass.set_pipeline(&self.large.pipeline);
+            pass.set_bind_group(0, &large, &[]);
+            pass.set_bind_group(1, &self.large_group1, &[]);
+            pass.draw_indirect(&self.large_draw, 0);
+        }
         pass.set_pipeline(&self.resolve.pipeline);
         for (g, group) in self.resolve_groups.iter().enumerate() {
             pass.set_bind_group(g as u32, group, &[]);

@@ -129,7 +129,10 @@ impl Buffers {
             | Resource::SpriteSampler
             | Resource::SplatAccum
             | Resource::SplatTarget
-            | Resource::SceneDepth => None,
+            | Resource::SceneDepth
+            | Resource::LargeList
+            | Resource::LargeListRead
+            | Resource::LargeDraw => None,
         };
         found.ok_or_else(|| RuntimeError::MissingResource {
             pass: pass.to_string(),

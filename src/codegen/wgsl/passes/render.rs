@@ -12,9 +12,9 @@ pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     sprite_module(fx, layout, false)
 }
 
-/// The quads beside the compute splat: the same sprite shader, except that
-/// sprites the splat draws (projected radius at most the splat's limit) are
-/// clipped away, so each sprite is drawn once.
+/// The quads beside the compute splat: the same sprite shader over the
+/// slots the splat listed as too large to splat (instance `i` draws slot
+/// `large_list_read[i]`, drawn indirect), so each sprite is drawn once.
 pub fn render_large_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     if !super::splat::splats(fx) {
         return None;
@@ -43,19 +43,21 @@ fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Opti
     w.line("@location(1) color: vec4<f32>,");
     w.close();
     w.blank();
-    if large_only {
-        w.splat_target_struct();
-    }
     w.bindings(&[Resource::Globals, Resource::Params, Resource::StateCurrent]);
     w.line(registry::declaration(Resource::Camera));
     if large_only {
-        w.line(registry::declaration(Resource::SplatTarget));
+        w.line(registry::declaration(Resource::LargeListRead));
     }
     w.blank();
     w.line("@vertex");
-    w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) slot: u32) -> VertexOut {{"));
+    let instance = if large_only { "instance" } else { "slot" };
+    w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) {instance}: u32) -> VertexOut {{"));
     w.line("var out: VertexOut;");
-    w.line("let p = src[slot];");
+    if large_only {
+        w.line("let p = src[large_list_read[instance]];");
+    } else {
+        w.line("let p = src[slot];");
+    }
     let lane = w.lifetime_lane();
     w.open(format!("if (!(p.{lane} > 0.0)) {{"));
     w.line("// Dead: a point outside the clip volume, so nothing is drawn.");
@@ -94,14 +96,6 @@ fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Opti
         node: "render".into(),
         span: fx.exprs[render.size].span,
     });
-    if large_only {
-        w.sprite_extent();
-        w.open("if (small) {");
-        w.line("// The compute splat draws it.");
-        w.line("out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);");
-        w.line("return out;");
-        w.close();
-    }
     w.line("// Two triangles: corners (-1,-1) (1,-1) (-1,1) / (-1,1) (1,-1) (1,1).");
     w.line("let corner_index = array<u32, 6>(0u, 1u, 2u, 2u, 1u, 3u)[vertex % 6u];");
     w.line("let corner = vec2<f32>(f32(corner_index & 1u), f32(corner_index >> 1u)) * 2.0 - 1.0;");

@@ -8,9 +8,10 @@
 //! depth-tests each against the scene's depth (`LessEqual`, as the quad
 //! pipeline) and adds premultiplied colour to the registry's `SplatAccum`,
 //! three `u32` per pixel (red, green, blue) in fixed point: [`SCALE`] units
-//! per 1.0. Larger sprites go through the quads (`render_large`, whose
-//! vertex shader drops the small ones with the same test), so nothing is
-//! drawn twice. Integer addition is associative, so the sum does not depend
+//! per 1.0. Larger sprites go through the quads: the splat appends their
+//! slots to `large_list` and counts them in `large_draw` (indirect draw
+//! arguments), and `render_large` draws exactly those, so nothing is drawn
+//! twice and the rasteriser's vertex work is only for large sprites. Integer addition is associative, so the sum does not depend
 //! on the order the atomics land in: the picture is deterministic.
 //!
 //! Saturation: one sample adds at most 16.0 per channel (brighter colours
@@ -64,6 +65,17 @@ impl Writer<'_> {
         self.blank();
     }
 
+    pub(crate) fn draw_args_struct(&mut self) {
+        self.line("// Indirect draw arguments (wgpu's DrawIndirectArgs).");
+        self.open("struct DrawArgs {");
+        self.line("vertex_count: u32,");
+        self.line("instance_count: atomic<u32>,");
+        self.line("first_vertex: u32,");
+        self.line("first_instance: u32,");
+        self.close();
+        self.blank();
+    }
+
     pub(crate) fn splat_target_struct(&mut self) {
         self.line("// The splat's target (set by the renderer per view).");
         self.open("struct SplatTarget {");
@@ -79,10 +91,8 @@ impl Writer<'_> {
 
     /// The sprite's projected half-extent in pixels (`radius_px`, exact for
     /// the camera-facing quad) and `small`: whether the splat draws it.
-    /// Needs `a_position`, `size`, `camera` and `splat_target`; the quads
-    /// of `render_large` use the same lines, so each sprite is drawn by
-    /// exactly one path.
-    pub(crate) fn sprite_extent(&mut self) {
+    /// Needs `a_position`, `size`, `camera` and `splat_target`.
+    fn sprite_extent(&mut self) {
         self.line("let centre_clip = camera.view_proj * vec4<f32>(a_position, 1.0);");
         self.line(
             "let right_clip = camera.view_proj * vec4<f32>(a_position + camera.right.xyz * size, 1.0);",
@@ -159,6 +169,7 @@ pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.params_struct();
     w.camera_struct();
     w.splat_target_struct();
+    w.draw_args_struct();
     w.bindings(&[
         Resource::Globals,
         Resource::Params,
@@ -168,6 +179,8 @@ pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.line(registry::declaration(Resource::Camera));
     w.line(registry::declaration(Resource::SplatTarget));
     w.line(registry::declaration(Resource::SceneDepth));
+    w.line(registry::declaration(Resource::LargeList));
+    w.line(registry::declaration(Resource::LargeDraw));
     w.blank();
     w.line(format!("const SATURATED: u32 = {SATURATED}u;"));
     w.blank();
@@ -185,8 +198,13 @@ pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.entry_point(SPLAT_ENTRY, "slot", super::range_guard(fx));
     w.sprite_values("return;");
     w.sprite_extent();
-    w.line("// Too large (the quads draw it), or degenerate (nothing to draw).");
-    w.open("if (!small || !(min(radius_px.x, radius_px.y) > 0.0)) {");
+    w.open("if (!small) {");
+    w.line("// Too large: the quads draw it.");
+    w.line("large_list[atomicAdd(&large_draw.instance_count, 1u)] = slot;");
+    w.line("return;");
+    w.close();
+    w.open("if (!(min(radius_px.x, radius_px.y) > 0.0)) {");
+    w.line("// Degenerate: nothing to draw.");
     w.line("return;");
     w.close();
     w.line("let ndc = centre_clip.xyz / centre_clip.w;");
