@@ -56,3 +56,55 @@ fn bad_bench_flags_are_clear_errors() {
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn the_frame_table_is_written_as_json_and_markdown() {
+    let dir = std::env::temp_dir().join(format!("snowdrift-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    let (json, md) = (dir.join("bench.json"), dir.join("BENCHMARKS.md"));
+    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
+        .args([
+            "bench",
+            "--tables",
+            "frames",
+            "--frame-sizes",
+            "10",
+            "--frames",
+            "1",
+        ])
+        .args(["--size", "64x36", "--json"])
+        .arg(&json)
+        .arg("--markdown")
+        .arg(&md)
+        .output()
+        .expect("the binary runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&json).expect("the JSON was written");
+    for key in [
+        "\"adapter\"",
+        "\"frames\"",
+        "\"simulate_ms\"",
+        "\"sort_ms\"",
+        "\"draw_ms\"",
+        "\"total_ms\"",
+        "\"copy_ms\"",
+        "\"path\": \"splat\"",
+        "\"path\": \"quads\"",
+        "\"effect\": \"snow\"",
+        "\"blend\": \"Alpha\"",
+    ] {
+        assert!(text.contains(key), "{key} missing from {text}");
+    }
+    // One row per effect, size and path: fountain by both paths, snow
+    // (alpha) by the quads only.
+    assert_eq!(text.matches("\"particles\": 1024").count(), 3, "{text}");
+    let md = std::fs::read_to_string(&md).expect("the Markdown was written");
+    assert!(md.contains("| fountain | 1024 |"), "{md}");
+    assert!(md.contains("adapter:"), "{md}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
