@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use glam::Vec3;
-use snowdrift::render::{Camera, Image, RenderOptions, Renderer};
+use snowdrift::render::{Camera, DrawPath, Image, RenderOptions, Renderer};
 use snowdrift::runtime::{Backend, Gpu, Simulation};
 use snowdrift::{Compiled, Overrides, SourceFile};
 
@@ -87,6 +87,17 @@ fn draw(compiled: &Compiled, steps: u32, eye: Vec3, target: Vec3) -> Image {
 }
 
 fn draw_at(compiled: &Compiled, steps: u32, eye: Vec3, target: Vec3, size: (u32, u32)) -> Image {
+    draw_by(compiled, steps, eye, target, size, DrawPath::Auto)
+}
+
+fn draw_by(
+    compiled: &Compiled,
+    steps: u32,
+    eye: Vec3,
+    target: Vec3,
+    size: (u32, u32),
+    path: DrawPath,
+) -> Image {
     let gpu = gpu();
     let mut sim = Simulation::new(gpu, compiled).expect("simulation");
     sim.set_camera(eye);
@@ -98,7 +109,7 @@ fn draw_at(compiled: &Compiled, steps: u32, eye: Vec3, target: Vec3, size: (u32,
         height: size.1,
         ..Default::default()
     };
-    let mut r = Renderer::new(gpu, compiled, options).expect("renderer");
+    let mut r = Renderer::with_path(gpu, compiled, options, path).expect("renderer");
     let camera = Camera::look_at(eye, target, size.0 as f32 / size.1 as f32);
     r.render(&mut sim, &camera).expect("render")
 }
@@ -112,15 +123,30 @@ fn write(path: &Path, img: &Image) {
 fn every_shipped_effect_matches_its_golden_image() {
     let out = root().join("target/render-golden");
     let mut failures = Vec::new();
-    for (name, steps, eye, target) in scenes() {
-        let img = draw(&compile(name, &Overrides::default()), steps, eye, target);
+    for ((name, steps, eye, target), path) in scenes()
+        .into_iter()
+        .flat_map(|s| [(s, DrawPath::Quads), (s, DrawPath::Splat)])
+    {
+        let compiled = compile(name, &Overrides::default());
+        if path.resolve(&compiled).is_err() {
+            // Alpha blending has no splat path.
+            continue;
+        }
+        // Every draw path must match the same golden image (blessed from
+        // the quads).
+        let img = draw_by(&compiled, steps, eye, target, (WIDTH, HEIGHT), path);
+        let name = &*format!("{name}.{}", path.name());
         // Never bless a blank picture.
         assert!(
             img.lit_pixels(8) > 40,
             "{name}: the picture is almost blank"
         );
-        let golden = root().join(format!("tests/golden/{name}.png"));
+        let stem = name.split('.').next().unwrap_or(name);
+        let golden = root().join(format!("tests/golden/{stem}.png"));
         if bless() {
+            if path != DrawPath::Quads {
+                continue;
+            }
             write(&golden, &img);
             continue;
         }
@@ -131,6 +157,8 @@ fn every_shipped_effect_matches_its_golden_image() {
             )
         });
         let want = Image::from_png(&bytes).expect("the golden image decodes");
+        // Every picture drawn is kept, to look at beside the golden one.
+        write(&out.join(format!("{name}.png")), &img);
         let d = img.compare(&want, TOLERANCE);
         let ok = d.is_some_and(|d| d.fraction <= MAX_FRACTION);
         if !ok {
@@ -243,4 +271,49 @@ fn a_stateless_effect_and_the_same_forced_stateful_draw_the_same_picture() {
         earlier > 0.3 && earlier > near * 1.5,
         "earlier {earlier:.3} vs {near:.3}"
     );
+}
+
+#[test]
+fn the_splat_and_the_quads_draw_the_same_picture_at_full_size() {
+    // At 640x360 the fountain's sprites are about a pixel and a quarter in
+    // radius: the splat's kernel at pixel centres must match the quads'.
+    let (name, steps, eye, target) = scenes()[0];
+    let c = compile(name, &Overrides::default());
+    let size = (640, 360);
+    let quads = draw_by(&c, steps, eye, target, size, DrawPath::Quads);
+    let splat = draw_by(&c, steps, eye, target, size, DrawPath::Splat);
+    let out = root().join("target/render-golden");
+    write(&out.join("fountain.640.quads.png"), &quads);
+    write(&out.join("fountain.640.splat.png"), &splat);
+    assert!(
+        quads.lit_pixels(8) > 400,
+        "the quads picture is almost blank"
+    );
+    let d = splat.compare(&quads, TOLERANCE).expect("same size");
+    assert!(d.fraction <= MAX_FRACTION, "{d:?}");
+    // And the splat did draw: a picture without the sprites is far off.
+    let bare = draw_by(&c, 0, eye, target, size, DrawPath::Splat);
+    let far = bare.compare(&quads, TOLERANCE).expect("same size");
+    assert!(far.fraction > MAX_FRACTION, "{far:?}");
+}
+
+#[test]
+fn large_sprites_go_through_the_quads_of_the_splat_path() {
+    // Close up, the fountain's sprites are 1 to 4 pixels in radius: some
+    // splatted, the rest drawn as quads from the splat's list.
+    let (name, steps, _, target) = scenes()[0];
+    let c = compile(name, &Overrides::default());
+    let eye = Vec3::new(0.0, 1.6, 2.2);
+    let size = (640, 360);
+    let quads = draw_by(&c, steps, eye, target, size, DrawPath::Quads);
+    let splat = draw_by(&c, steps, eye, target, size, DrawPath::Splat);
+    let out = root().join("target/render-golden");
+    write(&out.join("fountain.close.quads.png"), &quads);
+    write(&out.join("fountain.close.splat.png"), &splat);
+    assert!(
+        quads.lit_pixels(8) > 1000,
+        "the quads picture is almost blank"
+    );
+    let d = splat.compare(&quads, TOLERANCE).expect("same size");
+    assert!(d.fraction <= MAX_FRACTION, "{d:?}");
 }

@@ -56,7 +56,8 @@ pub enum Resource {
     SpriteTexture,
     /// The sampler of the sprite's texture.
     SpriteSampler,
-    /// The compute splat renderer's accumulation buffer.
+    /// The compute splat renderer's accumulation buffer: per pixel of the
+    /// target, premultiplied red, green, blue in fixed point.
     SplatAccum,
     /// One pass of the sort network (`SortPass`), bound at a dynamic offset.
     SortPass,
@@ -64,6 +65,20 @@ pub enum Resource {
     SortInOrder,
     /// The key pass's camera eye and network size (`SortView`).
     SortView,
+    /// The splat's target: size in pixels, fixed-point scale, the largest
+    /// projected radius splatted (per view, group 1).
+    SplatTarget,
+    /// The scene's depth (the colliders drawn as solids), read by the splat
+    /// to depth-test sprites (per view, group 1).
+    SceneDepth,
+    /// Slots of the sprites too large to splat, appended by the splat
+    /// (per view, group 1).
+    LargeList,
+    /// The same list, read by the large quads' vertex shader.
+    LargeListRead,
+    /// The large quads' indirect draw arguments; the splat counts the
+    /// instances (per view, group 1).
+    LargeDraw,
 }
 
 /// One row of the table.
@@ -183,6 +198,31 @@ pub fn entry(r: Resource) -> Entry {
             29,
         ),
         Resource::SortView => row("sort_view", "var<uniform> sort_view: SortView;", 0, 30),
+        Resource::SplatTarget => row(
+            "splat_target",
+            "var<uniform> splat_target: SplatTarget;",
+            1,
+            1,
+        ),
+        Resource::SceneDepth => row("scene_depth", "var scene_depth: texture_depth_2d;", 1, 2),
+        Resource::LargeList => row(
+            "large_list",
+            "var<storage, read_write> large_list: array<u32>;",
+            1,
+            3,
+        ),
+        Resource::LargeDraw => row(
+            "large_draw",
+            "var<storage, read_write> large_draw: DrawArgs;",
+            1,
+            4,
+        ),
+        Resource::LargeListRead => row(
+            "large_list_read",
+            "var<storage, read> large_list_read: array<u32>;",
+            1,
+            5,
+        ),
     }
 }
 
@@ -208,6 +248,11 @@ pub fn all() -> Vec<Entry> {
         Resource::SortPass,
         Resource::SortInOrder,
         Resource::SortView,
+        Resource::SplatTarget,
+        Resource::SceneDepth,
+        Resource::LargeList,
+        Resource::LargeListRead,
+        Resource::LargeDraw,
     ]
     .into_iter()
     .chain((0..MAX_DEPTH_MAPS).map(Resource::DepthMap))

@@ -279,7 +279,9 @@ mod tests {
              struct DispatchArgs { x: u32 }\n\
              struct Camera { view_proj: mat4x4<f32> }\n\
              struct SortPass { p: u32 }\n\
-             struct SortView { size: u32 }\n",
+             struct SortView { size: u32 }\n\
+             struct SplatTarget { width: u32 }\n\
+             struct DrawArgs { instances: atomic<u32> }\n",
         );
         for e in all() {
             s.push_str(&declaration(e.resource));
@@ -297,6 +299,9 @@ mod tests {
              sort_order[1] = sort_pass.p + sort_view.size;\n\
              atomicAdd(&sort_in_order[0], 1u);\n\
              atomicAdd(&splat_accum[0], 1u);\n\
+             atomicAdd(&splat_accum[0], splat_target.width);\n\
+             x += textureLoad(scene_depth, vec2<i32>(0), 0);\n\
+             large_list[atomicAdd(&large_draw.instances, 1u)] = large_list_read[0];\n\
              x += textureSampleLevel(sprite_texture, sprite_sampler, vec2<f32>(0.5), 0.0).x;\n\
              x += textureSampleLevel(depth_map_0, depth_sampler, vec2<f32>(0.5), 0.0).x;\n",
         );

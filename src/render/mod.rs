@@ -17,6 +17,7 @@
 //!   (pure: text in, the effect to run or the diagnostics out).
 //! - [`blit`]: the shader that copies a drawn picture onto a window.
 //! - `window` (feature `window`): `snowdrift view`, the live window.
+//! - [`splat`]: the compute splat draw path's wgpu side ([`DrawPath`]).
 //!
 //! Invariants: the renderer never parses RON; every shader it hands to
 //! wgpu is a naga module that was validated first (the effect's `render`
@@ -39,6 +40,7 @@ pub mod image;
 pub mod reload;
 pub mod scene;
 pub mod solids;
+pub mod splat;
 pub mod view;
 #[cfg(feature = "window")]
 pub mod window;
@@ -47,6 +49,7 @@ pub use camera::{Aabb, Camera, Orbit};
 pub use embed::{CameraMatrices, EffectRenderer};
 pub use gpu::{RenderOptions, Renderer};
 pub use image::Image;
+pub use splat::DrawPath;
 
 /// What can go wrong drawing.
 #[derive(Debug, thiserror::Error)]

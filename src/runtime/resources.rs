@@ -138,7 +138,12 @@ impl Buffers {
             | Resource::DepthSampler
             | Resource::SpriteTexture
             | Resource::SpriteSampler
-            | Resource::SplatAccum => None,
+            | Resource::SplatAccum
+            | Resource::SplatTarget
+            | Resource::SceneDepth
+            | Resource::LargeList
+            | Resource::LargeListRead
+            | Resource::LargeDraw => None,
         };
         found.ok_or_else(|| RuntimeError::MissingResource {
             pass: pass.to_string(),

@@ -9,9 +9,24 @@ use crate::ir::{Effect, Integrator, Statefulness};
 /// the particle buffer (the paper's "vertex texture" path). Stateless
 /// effects evaluate their closed form here, as the paper's vertex program.
 pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+    sprite_module(fx, layout, false)
+}
+
+/// The quads beside the compute splat: the same sprite shader over the
+/// slots the splat listed as too large to splat (instance `i` draws slot
+/// `large_list_read[i]`, drawn indirect), so each sprite is drawn once.
+pub fn render_large_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+    if !super::splat::splats(fx) {
+        return None;
+    }
+    sprite_module(fx, layout, true)
+}
+
+fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Option<Module> {
     let render = fx.render.as_ref()?;
+    let pass = if large_only { "render_large" } else { "render" };
     let mut w = Writer::new(fx, layout);
-    w.header("render");
+    w.header(pass);
     w.particle_struct();
     w.globals_struct();
     w.params_struct();
@@ -29,15 +44,24 @@ pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.close();
     w.blank();
     w.bindings(&[Resource::Globals, Resource::Params, Resource::StateCurrent]);
-    let sorted = fx.sort != crate::ir::Sort::None;
+    // The large quads of the splat path draw from its list; order does not
+    // matter there (the splat path is for additive effects).
+    let sorted = fx.sort != crate::ir::Sort::None && !large_only;
     if sorted {
         // Draw order from the sort (read-only here; the network writes it).
         w.line(registry::declaration(Resource::SortOrder).replace("read_write", "read"));
     }
     w.line(registry::declaration(Resource::Camera));
+    if large_only {
+        w.line(registry::declaration(Resource::LargeListRead));
+    }
     w.blank();
     w.line("@vertex");
-    if sorted {
+    if large_only {
+        w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VertexOut {{"));
+        w.line("var out: VertexOut;");
+        w.line("let p = src[large_list_read[instance]];");
+    } else if sorted {
         w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VertexOut {{"));
         w.line("var out: VertexOut;");
         w.line("// Instance i draws the slot at position i of the sorted order;");
@@ -47,11 +71,12 @@ pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
         w.line("out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);");
         w.line("return out;");
         w.close();
+        w.line("let p = src[slot];");
     } else {
         w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) slot: u32) -> VertexOut {{"));
         w.line("var out: VertexOut;");
+        w.line("let p = src[slot];");
     }
-    w.line("let p = src[slot];");
     let lane = w.lifetime_lane();
     w.open(format!("if (!(p.{lane} > 0.0)) {{"));
     w.line("// Dead: a point outside the clip volume, so nothing is drawn.");
@@ -119,5 +144,5 @@ pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
         w.line("return vec4<f32>(in.color.rgb * a, a);");
     }
     w.close();
-    Some(w.finish("render", SPRITE_VS))
+    Some(w.finish(pass, SPRITE_VS))
 }
