@@ -108,3 +108,101 @@ fn the_frame_table_is_written_as_json_and_markdown() {
     assert!(md.contains("adapter:"), "{md}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_cpu_loop_matches_the_generated_update() {
+    // 2 s of simulated time: drops rise, fall and bounce on the ground.
+    let diff = snowdrift::bench::cpu_matches_gpu(gpu(), &file("fountain"), 4096, 120)
+        .expect("the fountain compiles and runs");
+    assert!(diff < 1e-3, "CPU and GPU differ by {diff}");
+}
+
+/// The numbers after `"key": ` in each row of the JSON's `section`.
+fn field(text: &str, section: &str, key: &str) -> Vec<f64> {
+    let start = text
+        .find(&format!("\"{section}\": ["))
+        .unwrap_or_else(|| panic!("no {section} in {text}"));
+    let body = &text[start..];
+    let body = &body[..body.find("\n  ]").unwrap_or(body.len())];
+    body.lines()
+        .filter_map(|l| {
+            let at = l.find(&format!("\"{key}\": "))? + key.len() + 4;
+            let rest = &l[at..];
+            let end = rest.find([',', '}']).unwrap_or(rest.len());
+            rest[..end].trim().parse().ok()
+        })
+        .collect()
+}
+
+#[test]
+fn the_sort_cpu_and_compile_rows_are_in_the_json() {
+    let dir = std::env::temp_dir().join(format!("snowdrift-bench-sort-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    let json = dir.join("bench.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
+        .args([
+            "bench",
+            "--tables",
+            "sort,cpu,compile",
+            "--sort-sizes",
+            "10",
+        ])
+        .args([
+            "--sizes",
+            "10",
+            "--steps",
+            "2",
+            "--batches",
+            "2",
+            "--markdown",
+            "-",
+        ])
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .expect("the binary runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&json).expect("the JSON was written");
+    // The sort: 2^10 keys, full and amortised(4); 10 * 11 / 2 passes.
+    assert!(text.contains("\"mode\": \"full\""), "{text}");
+    assert!(text.contains("\"mode\": \"amortised(4)\""), "{text}");
+    assert_eq!(
+        field(&text, "sort", "particles"),
+        [1024.0, 1024.0],
+        "{text}"
+    );
+    assert_eq!(field(&text, "sort", "passes"), [55.0, 55.0], "{text}");
+    let per_frame = field(&text, "sort", "passes_per_frame");
+    assert_eq!(per_frame[0], 55.0, "{text}");
+    assert!(per_frame[1] > 0.0 && per_frame[1] <= 4.0, "{text}");
+    assert_eq!(
+        field(&text, "sort", "frames_per_cycle"),
+        [1.0, 14.0],
+        "{text}"
+    );
+    for key in ["dispatches", "sort_ms", "simulate_ms"] {
+        let v = field(&text, "sort", key);
+        assert_eq!(v.len(), 2, "{key}: {text}");
+        assert!(v.iter().all(|&x| x > 0.0 && x.is_finite()), "{key}: {text}");
+    }
+    // The CPU baseline: both rates, and the two agree.
+    for key in ["cpu_updates_per_s", "gpu_updates_per_s", "threads"] {
+        let v = field(&text, "cpu_baseline", key);
+        assert!(v.len() == 1 && v[0] > 0.0, "{key}: {text}");
+    }
+    assert!(
+        field(&text, "cpu_baseline", "max_difference")[0] < 1e-3,
+        "{text}"
+    );
+    // Compile time: every shipped effect, naga a share of the whole.
+    assert_eq!(field(&text, "compile", "total_ms").len(), 4, "{text}");
+    for share in field(&text, "compile", "naga_share") {
+        assert!(share > 0.0 && share < 1.5, "{share}: {text}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -7,7 +7,9 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use glam::Vec3;
-use snowdrift::bench::{FrameCost, FrameEffect, FrameRow, Throughput};
+use snowdrift::bench::{
+    CompileRow, CpuRow, FrameCost, FrameEffect, FrameRow, SortRow, Spread, Throughput,
+};
 use snowdrift::render::DrawPath;
 use snowdrift::runtime::{Backend, Gpu};
 
@@ -51,9 +53,21 @@ pub struct BenchArgs {
     /// Draw paths of the frame table (each effect gets those it has).
     #[arg(long, value_enum, value_delimiter = ',', default_values = ["quads", "splat"])]
     paths: Vec<PathArg>,
+    /// The sorted effect of the sort table (its capacity is overridden).
+    #[arg(long, default_value = "pipelines/snow.ron")]
+    sort_file: PathBuf,
+    /// Sizes of the sort table as powers of two (each 1 to 30).
+    #[arg(long, value_delimiter = ',', default_values_t = [16, 18, 20],
+          value_parser = clap::value_parser!(u32).range(1..=30))]
+    sort_sizes: Vec<u32>,
+    /// Effects of the compile table.
+    #[arg(long, value_delimiter = ',',
+          default_values = ["pipelines/fireworks.ron", "pipelines/fountain.ron",
+                            "pipelines/snow.ron", "pipelines/sparks_stateless.ron"])]
+    compile_effects: Vec<PathBuf>,
     /// Tables to run.
     #[arg(long, value_enum, value_delimiter = ',',
-          default_values = ["throughput", "allocators", "frames"])]
+          default_values = ["throughput", "cpu", "allocators", "frames", "sort", "compile"])]
     tables: Vec<Table>,
     /// Also write every figure printed as JSON.
     #[arg(long)]
@@ -72,8 +86,14 @@ enum PathArg {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 enum Table {
     Throughput,
+    /// The fountain's update as a multi-threaded CPU loop beside the GPU.
+    Cpu,
     Allocators,
     Frames,
+    /// The sort alone per frame beside the step of the same effect.
+    Sort,
+    /// RON text to validated WGSL per effect, and naga's share.
+    Compile,
 }
 
 /// Everything measured, for the JSON and Markdown reports.
@@ -83,6 +103,9 @@ struct Report {
     throughput: Vec<Throughput>,
     allocators: Vec<FrameCost>,
     frames: Vec<FrameRow>,
+    sort: Vec<SortRow>,
+    cpu: Vec<CpuRow>,
+    compile: Vec<CompileRow>,
 }
 
 pub fn run(args: &BenchArgs) -> bool {
@@ -156,6 +179,9 @@ fn run_inner(args: &BenchArgs) -> Result<(), String> {
         );
     }
     report.throughput = rows;
+    if args.tables.contains(&Table::Cpu) {
+        report.cpu = cpu_table(&gpu, &file, &sizes, args)?;
+    }
     let warmup = 240;
     let frames = 120;
     let costs = if args.tables.contains(&Table::Allocators) {
@@ -187,6 +213,12 @@ fn run_inner(args: &BenchArgs) -> Result<(), String> {
     report.allocators = costs;
     if args.tables.contains(&Table::Frames) {
         report.frames = frame_table(&gpu, args, (width, height))?;
+    }
+    if args.tables.contains(&Table::Sort) {
+        report.sort = sort_table(&gpu, args)?;
+    }
+    if args.tables.contains(&Table::Compile) {
+        report.compile = compile_table(args)?;
     }
     if let Some(path) = &args.json {
         snowdrift::io::write_atomic(path, json(&report).as_bytes())
@@ -235,7 +267,8 @@ fn frame_table(gpu: &Gpu, args: &BenchArgs, size: (u32, u32)) -> Result<Vec<Fram
         "\nwhole frames at {}x{}: one step, the draw (colliders + sprites, no readback), both to \
          completion, and step + draw back to back; median of {} frames after filling the \
          capacity (births at capacity / {FILL_SECONDS} s, until 98% live or {MAX_WARMUP} steps); \
-         copy = a plain copy of the particle state buffer; sort: 0 (no sort pass runs per frame yet):",
+         copy = a plain copy of the particle state buffer; sort = the sort alone as in the sort \
+         table (0: unsorted; a sorted step includes its sort):",
         size.0, size.1, args.frames
     );
     println!(
@@ -294,6 +327,128 @@ fn frame_table(gpu: &Gpu, args: &BenchArgs, size: (u32, u32)) -> Result<Vec<Fram
             );
         }
         rows.extend(r);
+    }
+    Ok(rows)
+}
+
+fn cpu_table(
+    gpu: &Gpu,
+    file: &snowdrift::SourceFile,
+    sizes: &[u32],
+    args: &BenchArgs,
+) -> Result<Vec<CpuRow>, String> {
+    let rows = snowdrift::bench::cpu_baseline(gpu, file, sizes, args.steps, args.batches)?;
+    println!(
+        "\nthe fountain's update as a multi-threaded CPU loop (glam + rayon, in place) beside the \
+         generated GPU update, {} steps per batch, median (min-max) of {} interleaved batches, \
+         M updates/s:",
+        args.steps, args.batches
+    );
+    println!(
+        "{:>10} {:>26} {:>26} {:>8} {:>8} {:>10}",
+        "particles", "CPU", "GPU", "GPU/CPU", "threads", "max diff"
+    );
+    for r in &rows {
+        let m = |s: &Spread| Spread {
+            median: s.median / 1e6,
+            min: s.min / 1e6,
+            max: s.max / 1e6,
+        };
+        println!(
+            "{:>10} {:>26} {:>26} {:>8.2} {:>8} {:>10.1e}",
+            r.particles,
+            m(&r.cpu_updates_per_s).show(1),
+            m(&r.gpu_updates_per_s).show(1),
+            r.gpu_updates_per_s.median / r.cpu_updates_per_s.median,
+            r.threads,
+            r.max_difference
+        );
+    }
+    Ok(rows)
+}
+
+fn sort_table(gpu: &Gpu, args: &BenchArgs) -> Result<Vec<SortRow>, String> {
+    use snowdrift::sort::Mode;
+    let file = snowdrift::SourceFile::read(&args.sort_file)
+        .map_err(|e| format!("{}: cannot read the file: {e}", args.sort_file.display()))?;
+    let sizes: Vec<u32> = args.sort_sizes.iter().map(|&k| 1u32 << k).collect();
+    let rows = snowdrift::bench::sort_table(
+        gpu,
+        &file,
+        &sizes,
+        &[
+            Mode::Full,
+            Mode::Amortised {
+                passes_per_frame: 4,
+            },
+        ],
+        args.batches,
+        (FILL_SECONDS, MAX_WARMUP),
+    )?;
+    println!(
+        "\nthe sort per frame alone on random keys (a batch: one cycle of the network, the mean \
+         per frame) beside one step of {} with its sort removed, filled at that capacity; median \
+         (min-max) of {} interleaved batches:",
+        args.sort_file.display(),
+        args.batches
+    );
+    println!(
+        "{:>9} {:>13} {:>7} {:>11} {:>7} {:>11} {:>22} {:>22} {:>9}",
+        "particles",
+        "mode",
+        "passes",
+        "per frame",
+        "cycle",
+        "dispatches",
+        "sort ms",
+        "simulate ms",
+        "live"
+    );
+    for r in &rows {
+        println!(
+            "{:>9} {:>13} {:>7} {:>11.1} {:>7} {:>11.1} {:>22} {:>22} {:>9}",
+            r.particles,
+            r.mode,
+            r.passes,
+            r.passes_per_frame,
+            r.frames_per_cycle,
+            r.dispatches,
+            r.sort_ms.show(2),
+            r.simulate_ms.show(2),
+            r.live
+        );
+    }
+    Ok(rows)
+}
+
+fn compile_table(args: &BenchArgs) -> Result<Vec<CompileRow>, String> {
+    let files = args
+        .compile_effects
+        .iter()
+        .map(|p| {
+            snowdrift::SourceFile::read(p)
+                .map_err(|e| format!("{}: cannot read the file: {e}", p.display()))
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    let rows = snowdrift::bench::compile_table(&files, args.batches)?;
+    println!(
+        "\ncompile time, RON text to validated WGSL (this binary's build), and naga's parse + \
+         validation of the generated modules timed again; median (min-max) of {}:",
+        args.batches
+    );
+    println!(
+        "{:>18} {:>8} {:>24} {:>24} {:>11}",
+        "effect", "modules", "total ms", "naga ms", "naga share"
+    );
+    for r in &rows {
+        println!(
+            "{:>18} {:>8} {:>24} {:>24} {:>10.0}%",
+            r.effect,
+            r.modules,
+            r.total_ms.show(2),
+            r.naga_ms.show(2),
+            r.naga_share * 100.0
+        );
     }
     Ok(rows)
 }
@@ -390,7 +545,75 @@ fn json(r: &Report) -> String {
             )
         })
         .collect();
-    let _ = writeln!(o, "  \"frames\": {}", rows(f));
+    let _ = writeln!(o, "  \"frames\": {},", rows(f));
+    let s: Vec<String> = r
+        .sort
+        .iter()
+        .map(|s| {
+            format!(
+                "{{\"particles\": {}, \"mode\": {}, \"passes\": {}, \"passes_per_frame\": {}, \
+                 \"frames_per_cycle\": {}, \"dispatches\": {}, \"fused\": {}, \"live\": {}, \
+                 \"sort_ms\": {}, \"simulate_ms\": {}, \"spread\": {{\"sort_ms\": [{}, {}], \
+                 \"simulate_ms\": [{}, {}]}}}}",
+                s.particles,
+                json_str(&s.mode),
+                s.passes,
+                json_num(s.passes_per_frame),
+                s.frames_per_cycle,
+                json_num(s.dispatches),
+                s.fused,
+                s.live,
+                json_num(s.sort_ms.median),
+                json_num(s.simulate_ms.median),
+                json_num(s.sort_ms.min),
+                json_num(s.sort_ms.max),
+                json_num(s.simulate_ms.min),
+                json_num(s.simulate_ms.max)
+            )
+        })
+        .collect();
+    let _ = writeln!(o, "  \"sort\": {},", rows(s));
+    let c: Vec<String> = r
+        .cpu
+        .iter()
+        .map(|c| {
+            format!(
+                "{{\"particles\": {}, \"cpu_updates_per_s\": {}, \"gpu_updates_per_s\": {}, \
+                 \"threads\": {}, \"max_difference\": {}, \"spread\": {{\"cpu_updates_per_s\": \
+                 [{}, {}], \"gpu_updates_per_s\": [{}, {}]}}}}",
+                c.particles,
+                json_num(c.cpu_updates_per_s.median),
+                json_num(c.gpu_updates_per_s.median),
+                c.threads,
+                json_num(c.max_difference as f64),
+                json_num(c.cpu_updates_per_s.min),
+                json_num(c.cpu_updates_per_s.max),
+                json_num(c.gpu_updates_per_s.min),
+                json_num(c.gpu_updates_per_s.max)
+            )
+        })
+        .collect();
+    let _ = writeln!(o, "  \"cpu_baseline\": {},", rows(c));
+    let k: Vec<String> = r
+        .compile
+        .iter()
+        .map(|k| {
+            format!(
+                "{{\"effect\": {}, \"modules\": {}, \"total_ms\": {}, \"naga_ms\": {}, \
+                 \"naga_share\": {}, \"spread\": {{\"total_ms\": [{}, {}], \"naga_ms\": [{}, {}]}}}}",
+                json_str(&k.effect),
+                k.modules,
+                json_num(k.total_ms.median),
+                json_num(k.naga_ms.median),
+                json_num(k.naga_share),
+                json_num(k.total_ms.min),
+                json_num(k.total_ms.max),
+                json_num(k.naga_ms.min),
+                json_num(k.naga_ms.max)
+            )
+        })
+        .collect();
+    let _ = writeln!(o, "  \"compile\": {}", rows(k));
     o.push_str("}\n");
     o
 }
@@ -412,7 +635,7 @@ fn markdown(r: &Report, args: &BenchArgs) -> String {
              draw = colliders and sprites to completion (no readback), total = step and draw \
              back to back; copy = a plain copy of the particle state buffer on the same adapter. \
              Capacity filled first (births at capacity / {FILL_SECONDS} s until 98% live, at \
-             most {MAX_WARMUP} steps). `sort` is 0: no sort pass runs per frame yet. Draw paths: \
+             most {MAX_WARMUP} steps). `sort` = the sort alone in the effect's mode, as in the sort table (0: not sorted; a sorted effect's simulate includes its sort). Draw paths: \
              `quads` (instanced quads through the rasteriser) and `splat` (compute splat of \
              sprites up to 1.5 px radius, quads for larger; additive only).\n",
             args.frames
@@ -454,6 +677,72 @@ fn markdown(r: &Report, args: &BenchArgs) -> String {
                 t.generated / 1e6,
                 t.handwritten / 1e6,
                 t.copy / 1e6
+            );
+        }
+        o.push('\n');
+    }
+    if !r.cpu.is_empty() {
+        o.push_str(
+            "## CPU baseline (the fountain's update, glam + rayon)\n\nM updates/s, median (min-max) \
+             of interleaved batches.\n\n| particles | CPU | GPU | GPU/CPU | threads |\n|---:|---:|---:|---:|---:|\n",
+        );
+        for c in &r.cpu {
+            let m = |s: &Spread| Spread {
+                median: s.median / 1e6,
+                min: s.min / 1e6,
+                max: s.max / 1e6,
+            };
+            let _ = writeln!(
+                o,
+                "| {} | {} | {} | {:.2} | {} |",
+                c.particles,
+                m(&c.cpu_updates_per_s).show(1),
+                m(&c.gpu_updates_per_s).show(1),
+                c.gpu_updates_per_s.median / c.cpu_updates_per_s.median,
+                c.threads
+            );
+        }
+        o.push('\n');
+    }
+    if !r.sort.is_empty() {
+        o.push_str(
+            "## Sort per frame beside the step\n\nThe sort alone on random keys (a batch: one cycle \
+             of the network, mean per frame) and one step of the same effect with its sort removed, \
+             filled at that capacity; median (min-max) of interleaved batches. See \
+             [sorting.md](sorting.md).\n\n| particles | mode | passes | per frame | cycle (frames) | \
+             dispatches | sort ms | simulate ms |\n|---:|---|---:|---:|---:|---:|---:|---:|\n",
+        );
+        for s in &r.sort {
+            let _ = writeln!(
+                o,
+                "| {} | {} | {} | {:.1} | {} | {:.1} | {} | {} |",
+                s.particles,
+                s.mode,
+                s.passes,
+                s.passes_per_frame,
+                s.frames_per_cycle,
+                s.dispatches,
+                s.sort_ms.show(2),
+                s.simulate_ms.show(2)
+            );
+        }
+        o.push('\n');
+    }
+    if !r.compile.is_empty() {
+        o.push_str(
+            "## Compile time (RON text to validated WGSL)\n\nnaga = parse + validation of the \
+             generated modules timed again; median (min-max).\n\n| effect | modules | total ms | \
+             naga ms | naga share |\n|---|---:|---:|---:|---:|\n",
+        );
+        for k in &r.compile {
+            let _ = writeln!(
+                o,
+                "| {} | {} | {} | {} | {:.0}% |",
+                k.effect,
+                k.modules,
+                k.total_ms.show(2),
+                k.naga_ms.show(2),
+                k.naga_share * 100.0
             );
         }
         o.push('\n');
