@@ -918,7 +918,8 @@ pub struct CpuParticle {
 /// arithmetic of its generated WGSL: gravity, drag 0.1, the ground plane
 /// (restitution 0.3, friction 0.2), semi-implicit Euler, kill by age.
 pub fn fountain_cpu_step(p: &mut CpuParticle, gravity: glam::Vec3, dt: f32) {
-    if !(p.lifetime > 0.0) {
+    // `!(lifetime > 0)`, as the WGSL: NaN is dead too.
+    if p.lifetime.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         p.lifetime = 0.0;
         return;
     }
