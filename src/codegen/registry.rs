@@ -168,10 +168,11 @@ pub fn entry(r: Resource) -> Entry {
         Resource::SpriteTexture => row(
             "sprite_texture",
             "var sprite_texture: texture_2d<f32>;",
-            0,
-            12,
+            1,
+            6,
         ),
-        Resource::SpriteSampler => row("sprite_sampler", "var sprite_sampler: sampler;", 0, 13),
+        // The renderer's own group, beside the camera (`texture:` sprites).
+        Resource::SpriteSampler => row("sprite_sampler", "var sprite_sampler: sampler;", 1, 7),
         Resource::DepthSampler => Entry {
             filterable: false,
             ..row("depth_sampler", "var depth_sampler: sampler;", 0, 14)

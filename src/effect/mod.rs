@@ -387,6 +387,10 @@ pub enum Render {
         size: Option<Input>,
         color: Option<Input>,
         blend: Option<Spanned<Blend>>,
+        /// `texture: "flake.png"`: a PNG, relative to the effect file,
+        /// sampled in place of the soft round mask.
+        #[serde(default)]
+        texture: Option<Spanned<String>>,
     },
 }
 

@@ -453,6 +453,18 @@ pub struct Render {
     pub size: Handle<Expr>,
     pub color: Handle<Expr>,
     pub blend: Blend,
+    /// `texture:`, when given: the file the sprites sample.
+    pub texture: Option<SpriteTexture>,
+}
+
+/// A sprite texture: the path as written and as resolved against the
+/// effect file's folder. Lowering checks the file exists and starts with
+/// the PNG signature; the renderer decodes it (the `images` feature).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpriteTexture {
+    pub written: String,
+    pub path: std::path::PathBuf,
+    pub span: crate::diag::Span,
 }
 
 /// The effect's default camera, as the file states it (checked: `eye` and

@@ -131,14 +131,8 @@ impl EffectRenderer {
         let layout = pipeline.layouts.get(1).ok_or_else(|| {
             RenderError::Gpu("internal error: the sprite shader binds no camera (group 1)".into())
         })?;
-        let camera_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("embedded sprites camera"),
-            layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: camera.as_entire_binding(),
-            }],
-        });
+        let texture = compiled.ir.render.as_ref().and_then(|r| r.texture.as_ref());
+        let camera_group = super::texture::sprite_group(gpu, texture, layout, &camera)?;
         gpu.check().map_err(|e| RenderError::Gpu(e.to_string()))?;
         Ok(EffectRenderer {
             gpu: gpu.clone(),

@@ -159,14 +159,8 @@ impl Renderer {
         let camera_layout = rp.layouts.get(1).ok_or_else(|| {
             RenderError::Gpu("internal error: the sprite shader binds no camera (group 1)".into())
         })?;
-        let camera_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sprites camera"),
-            layout: camera_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: camera.as_entire_binding(),
-            }],
-        });
+        let texture = compiled.ir.render.as_ref().and_then(|r| r.texture.as_ref());
+        let camera_group = super::texture::sprite_group(gpu, texture, camera_layout, &camera)?;
         let sprites = Sprites {
             pipeline: rp,
             camera_group,

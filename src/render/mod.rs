@@ -17,6 +17,7 @@
 //!   (pure: text in, the effect to run or the diagnostics out).
 //! - [`blit`]: the shader that copies a drawn picture onto a window.
 //! - `window` (feature `window`): `snowdrift view`, the live window.
+//! - [`texture`]: the sprite's `texture:`, decoded and bound.
 //! - [`splat`]: the compute splat draw path's wgpu side ([`DrawPath`]).
 //!
 //! Invariants: the renderer never parses RON; every shader it hands to
@@ -41,6 +42,7 @@ pub mod reload;
 pub mod scene;
 pub mod solids;
 pub mod splat;
+pub mod texture;
 pub mod view;
 #[cfg(feature = "window")]
 pub mod window;
@@ -62,4 +64,7 @@ pub enum RenderError {
     Shader(String),
     #[error("GPU error: {0}")]
     Gpu(String),
+    /// The sprite's `texture:` could not be loaded (names the file).
+    #[error("{0}")]
+    Texture(String),
 }

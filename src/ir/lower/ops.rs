@@ -207,7 +207,12 @@ impl<'a> Lowerer<'a> {
     }
 
     pub(super) fn render(&mut self, r: &'a fx::Spanned<fx::Render>) -> Option<Render> {
-        let fx::Render::Sprites { size, color, blend } = &r.value;
+        let fx::Render::Sprites {
+            size,
+            color,
+            blend,
+            texture,
+        } = &r.value;
         let size = match size {
             Some(s) => {
                 let h = self.input(s, Some(Ty::F32), Ctx::Render, "the sprite `size`")?;
@@ -220,10 +225,50 @@ impl<'a> Lowerer<'a> {
             Some(c) => self.input(c, Some(Ty::Vec4), Ctx::Render, "the sprite `color`")?,
             None => self.add(ExprKind::Const([1.0; 4]), Ty::Vec4, r.span),
         };
+        let texture = texture.as_ref().and_then(|t| self.sprite_texture(t));
         Some(Render {
             size,
             color,
             blend: blend.as_ref().map_or(Blend::Alpha, |b| b.value),
+            texture,
+        })
+    }
+
+    /// `texture: "file.png"`: resolved against the effect file's folder and
+    /// checked here (exists, readable, starts with the PNG signature), so a
+    /// wrong path is an error at the string; the renderer decodes it.
+    fn sprite_texture(&mut self, t: &fx::Spanned<String>) -> Option<SpriteTexture> {
+        const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
+        let folder = std::path::Path::new(self.file.name())
+            .parent()
+            .unwrap_or(std::path::Path::new(""));
+        let path = folder.join(&t.value);
+        let shown = path.display();
+        let head = std::fs::File::open(&path).and_then(|mut f| {
+            use std::io::Read as _;
+            let mut head = [0u8; 8];
+            f.read_exact(&mut head).map(|()| head)
+        });
+        let problem = match head {
+            Ok(h) if h == PNG_SIGNATURE => None,
+            Ok(_) => Some(format!("`{shown}` is not a PNG file")),
+            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
+                Some(format!("`{shown}` is too short to be a PNG file"))
+            }
+            Err(e) => Some(format!("cannot read the sprite texture `{shown}`: {e}")),
+        };
+        if let Some(message) = problem {
+            self.diags.push(
+                Diagnostic::error(t.span, message)
+                    .with_label("the sprite texture")
+                    .with_help("the path is relative to the effect file; give a PNG image, or remove `texture:` for the soft round sprite"),
+            );
+            return None;
+        }
+        Some(SpriteTexture {
+            written: t.value.clone(),
+            path,
+            span: t.span,
         })
     }
 }

@@ -55,6 +55,11 @@ fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Opti
     if large_only {
         w.line(registry::declaration(Resource::LargeListRead));
     }
+    let textured = render.texture.is_some();
+    if textured {
+        w.line(registry::declaration(Resource::SpriteTexture));
+        w.line(registry::declaration(Resource::SpriteSampler));
+    }
     w.blank();
     w.line("@vertex");
     if large_only {
@@ -131,6 +136,22 @@ fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Opti
     w.open(format!(
         "fn {SPRITE_FS}(in: VertexOut) -> @location(0) vec4<f32> {{"
     ));
+    if textured {
+        w.line("// The sprite's texture (straight alpha) over the quad, v down.");
+        w.line("let tex = textureSample(sprite_texture, sprite_sampler, vec2<f32>(in.uv.x, -in.uv.y) * 0.5 + 0.5);");
+        if render.blend == crate::ir::Blend::Opaque {
+            w.line("// An opaque cut-out: texels under half alpha are holes.");
+            w.open("if (tex.a < 0.5) {");
+            w.line("discard;");
+            w.close();
+            w.line("return vec4<f32>(in.color.rgb * tex.rgb, 1.0);");
+        } else {
+            w.line("let a = in.color.a * tex.a;");
+            w.line("return vec4<f32>(in.color.rgb * tex.rgb * a, a);");
+        }
+        w.close();
+        return Some(w.finish(pass, SPRITE_VS));
+    }
     w.line("let r2 = dot(in.uv, in.uv);");
     w.open("if (r2 > 1.0) {");
     w.line("discard;");

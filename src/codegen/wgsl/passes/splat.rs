@@ -48,9 +48,11 @@ pub const CHANNELS: u32 = 3;
 /// Whether an effect gets the splat passes: additive sprites only (the sum
 /// does not depend on order; alpha blending does).
 pub fn splats(fx: &Effect) -> bool {
+    // Textured sprites are drawn as quads (the splat's kernel is the soft
+    // round mask only).
     fx.render
         .as_ref()
-        .is_some_and(|r| r.blend == Blend::Additive)
+        .is_some_and(|r| r.blend == Blend::Additive && r.texture.is_none())
 }
 
 impl Writer<'_> {

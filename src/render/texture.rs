@@ -1,0 +1,120 @@
+//! The sprite's `texture:`: decoded with the `image` crate (feature
+//! `images`), uploaded once, and bound with its sampler in group 1 beside
+//! the camera (the registry's `SpriteTexture` and `SpriteSampler`).
+//!
+//! Lowering already checked that the file exists and starts with the PNG
+//! signature (an error at the string); what can still fail here (a corrupt
+//! PNG, a file changed since, a build without `images`) is a
+//! [`RenderError::Texture`] that names the file.
+
+use crate::codegen::registry::{self, Resource};
+use crate::ir::SpriteTexture;
+use crate::runtime::Gpu;
+
+use super::RenderError;
+
+/// Straight-alpha RGBA8 pixels of `texture`'s file.
+#[cfg(feature = "images")]
+pub fn decode(texture: &SpriteTexture) -> Result<(u32, u32, Vec<u8>), RenderError> {
+    let shown = texture.path.display();
+    let img = image::ImageReader::open(&texture.path)
+        .map_err(|e| RenderError::Texture(format!("cannot open the sprite texture `{shown}`: {e}")))?
+        .with_guessed_format()
+        .map_err(|e| RenderError::Texture(format!("cannot read the sprite texture `{shown}`: {e}")))?
+        .decode()
+        .map_err(|e| {
+            RenderError::Texture(format!(
+                "cannot decode the sprite texture `{shown}`: {e} (give a PNG image, or remove `texture:`)"
+            ))
+        })?
+        .into_rgba8();
+    let (w, h) = img.dimensions();
+    Ok((w, h, img.into_raw()))
+}
+
+/// Without the `images` feature there is no decoder: a clear error.
+#[cfg(not(feature = "images"))]
+pub fn decode(texture: &SpriteTexture) -> Result<(u32, u32, Vec<u8>), RenderError> {
+    Err(RenderError::Texture(format!(
+        "the sprite texture `{}` cannot be loaded: snowdrift was built without the `images` feature",
+        texture.path.display()
+    )))
+}
+
+/// The sprite group (group 1): the camera, and the texture with its sampler
+/// when the effect has one.
+pub fn sprite_group(
+    gpu: &Gpu,
+    texture: Option<&SpriteTexture>,
+    layout: &wgpu::BindGroupLayout,
+    camera: &wgpu::Buffer,
+) -> Result<wgpu::BindGroup, RenderError> {
+    let device = &gpu.device;
+    let camera_binding = registry::entry(Resource::Camera).binding;
+    let Some(texture) = texture else {
+        return Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sprites camera"),
+            layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: camera_binding,
+                resource: camera.as_entire_binding(),
+            }],
+        }));
+    };
+    let (w, h, rgba) = decode(texture)?;
+    let max = device.limits().max_texture_dimension_2d;
+    if w == 0 || h == 0 || w > max || h > max {
+        return Err(RenderError::Texture(format!(
+            "the sprite texture `{}` is {w}x{h}; it must be 1 to {max} pixels a side",
+            texture.path.display()
+        )));
+    }
+    use wgpu::util::DeviceExt as _;
+    let tex = device.create_texture_with_data(
+        &gpu.queue,
+        &wgpu::TextureDescriptor {
+            label: Some("sprite texture"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            // Linear: the colour target is linear too.
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        &rgba,
+    );
+    let view = tex.create_view(&Default::default());
+    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("sprite sampler"),
+        address_mode_u: wgpu::AddressMode::ClampToEdge,
+        address_mode_v: wgpu::AddressMode::ClampToEdge,
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        ..Default::default()
+    });
+    Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("sprites camera and texture"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: camera_binding,
+                resource: camera.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: registry::entry(Resource::SpriteTexture).binding,
+                resource: wgpu::BindingResource::TextureView(&view),
+            },
+            wgpu::BindGroupEntry {
+                binding: registry::entry(Resource::SpriteSampler).binding,
+                resource: wgpu::BindingResource::Sampler(&sampler),
+            },
+        ],
+    }))
+}
