@@ -3,6 +3,9 @@
 //! `pipelines/textures/flake.png`), and the errors for a missing file or a
 //! file that is not a PNG (at the string, `file:line:col`).
 //!
+//! The texture's origin: [`make_flake`] below writes it (run it with
+//! `cargo test --test render_texture make_flake -- --ignored`).
+//!
 //! Update the golden image after an intended change (look at it first):
 //! `SNOWDRIFT_BLESS=1 cargo test --test render_texture`.
 
@@ -127,4 +130,35 @@ fn a_texture_that_is_not_a_png_is_an_error() {
     let e = error_for("textured_sprites.ron");
     assert!(e.contains("is not a PNG file"), "{e}");
     assert!(e.contains("t.ron:7:18"), "{e}");
+}
+
+/// Writes `pipelines/textures/flake.png`: a 32x32 soft six-armed snowflake
+/// (white, straight alpha). Deterministic; ignored so that tests never
+/// write into the source tree unasked.
+#[test]
+#[ignore]
+fn make_flake() {
+    use std::f32::consts::PI;
+    const N: u32 = 32;
+    let mut rgba = Vec::with_capacity((N * N * 4) as usize);
+    for y in 0..N {
+        for x in 0..N {
+            // Pixel centre in -1..1.
+            let px = (x as f32 + 0.5) / N as f32 * 2.0 - 1.0;
+            let py = (y as f32 + 0.5) / N as f32 * 2.0 - 1.0;
+            let r = (px * px + py * py).sqrt();
+            // Distance to the nearest of six arms.
+            let sector = PI / 3.0;
+            let off = (py.atan2(px).rem_euclid(sector) - sector / 2.0).abs();
+            let arm_dist = (sector / 2.0 - off) * r;
+            let arm = (1.0 - arm_dist / 0.09).clamp(0.0, 1.0) * (1.0 - r).clamp(0.0, 1.0);
+            // A soft core, so the flake still reads at a few pixels.
+            let core = (1.0 - r / 0.45).clamp(0.0, 1.0);
+            let a = (arm.max(core * core) * 1.2).min(1.0);
+            rgba.extend_from_slice(&[255, 255, 255, (a * 255.0).round() as u8]);
+        }
+    }
+    let img = Image::new(N, N, rgba).expect("32x32");
+    let path = root().join("pipelines/textures/flake.png");
+    snowdrift::io::write_atomic(&path, &img.to_png().expect("png")).expect("write");
 }
