@@ -105,7 +105,7 @@ fn the_texture_changes_the_picture() {
 
 fn error_for(texture: &str) -> String {
     let text = format!(
-        "Effect(\n    name: \"t\",\n    capacity: 16,\n    nodes: {{ \"e\": Spawn(rate: 1.0, init: {{ \"lifetime\": 1.0 }}) }},\n    update: [],\n    render: Sprites(\n        texture: \"{texture}\",\n    ),\n)\n"
+        "Effect(\n    name: \"t\",\n    capacity: 16,\n    nodes: {{ \"e\": Spawn(rate: 1.0, shape: Box(center: (0.0, 0.0, 0.0), half: (0.1, 0.1, 0.1)), init: {{ \"lifetime\": 1.0 }}) }},\n    update: [],\n    render: Sprites(\n        texture: \"{texture}\",\n    ),\n)\n"
     );
     let file = SourceFile::new(root().join("tests/in/t.ron").display().to_string(), text);
     match snowdrift::compile(&file) {
