@@ -13,10 +13,12 @@ pub enum Block {
     HeapDeath,
     FreeListBirth,
     FreeListDeath,
+    Octahedral,
+    DepthMapLookup,
 }
 
 impl Block {
-    pub const ALL: [Block; 9] = [
+    pub const ALL: [Block; 11] = [
         Block::Random,
         Block::Noise,
         Block::Shapes,
@@ -26,6 +28,8 @@ impl Block {
         Block::HeapDeath,
         Block::FreeListBirth,
         Block::FreeListDeath,
+        Block::Octahedral,
+        Block::DepthMapLookup,
     ];
 
     pub fn file(self) -> &'static str {
@@ -39,6 +43,8 @@ impl Block {
             Block::HeapDeath => "heap_death.wgsl",
             Block::FreeListBirth => "free_list_birth.wgsl",
             Block::FreeListDeath => "free_list_death.wgsl",
+            Block::Octahedral => "octahedral.wgsl",
+            Block::DepthMapLookup => "depthmap_lookup.wgsl",
         }
     }
 
@@ -53,6 +59,8 @@ impl Block {
             Block::HeapDeath => include_str!("../../shaders/heap_death.wgsl"),
             Block::FreeListBirth => include_str!("../../shaders/free_list_birth.wgsl"),
             Block::FreeListDeath => include_str!("../../shaders/free_list_death.wgsl"),
+            Block::Octahedral => include_str!("../../shaders/octahedral.wgsl"),
+            Block::DepthMapLookup => include_str!("../../shaders/depthmap_lookup.wgsl"),
         }
     }
 
@@ -60,6 +68,7 @@ impl Block {
     pub fn requires(self) -> &'static [Block] {
         match self {
             Block::Noise => &[Block::Random],
+            Block::DepthMapLookup => &[Block::Octahedral],
             _ => &[],
         }
     }

@@ -52,6 +52,9 @@ pub enum Resource {
     DepthMap(u32),
     /// The sampler depth maps are read with.
     DepthSampler,
+    /// Each depth map's transform and numbers (`DmMap`), indexed like
+    /// [`Resource::DepthMap`].
+    DepthMapInfo,
     /// The sprite's texture.
     SpriteTexture,
     /// The sampler of the sprite's texture.
@@ -176,15 +179,23 @@ pub fn entry(r: Resource) -> Entry {
             filterable: false,
             ..row("depth_sampler", "var depth_sampler: sampler;", 0, 14)
         },
+        Resource::DepthMapInfo => row(
+            "depth_maps",
+            &format!("var<uniform> depth_maps: array<DmMap, {MAX_DEPTH_MAPS}>;"),
+            0,
+            15,
+        ),
         Resource::DepthMap(n) => {
             let name = format!("depth_map_{n}");
             Entry {
-                decl: format!("var {name}: texture_2d<f32>;"),
+                // `Float` maps; `Fixed8` and `Fixed16` are declared with
+                // `u32` texels (see [`depth_map_declaration`]).
+                decl: format!("var {name}: texture_2d_array<f32>;"),
                 name,
                 resource: r,
                 group: 0,
                 binding: 16 + n,
-                // Depth and normal are stored as 32-bit floats (brief, §4).
+                // Read with textureLoad; 32-bit float maps are not filterable.
                 filterable: false,
             }
         }
@@ -242,6 +253,7 @@ pub fn all() -> Vec<Entry> {
         Resource::SortKeys,
         Resource::SortOrder,
         Resource::DepthSampler,
+        Resource::DepthMapInfo,
         Resource::SpriteTexture,
         Resource::SpriteSampler,
         Resource::SplatAccum,
@@ -271,4 +283,15 @@ pub fn by_name(name: &str) -> Option<Entry> {
 pub fn declaration(r: Resource) -> String {
     let e = entry(r);
     format!("@group({}) @binding({}) {}", e.group, e.binding, e.decl)
+}
+
+/// The declaration of depth map `n`, with `u32` texels for the fixed-point
+/// formats.
+pub fn depth_map_declaration(n: u32, uint_texels: bool) -> String {
+    let d = declaration(Resource::DepthMap(n));
+    if uint_texels {
+        d.replace("texture_2d_array<f32>", "texture_2d_array<u32>")
+    } else {
+        d
+    }
 }

@@ -344,7 +344,7 @@ mod tests {
         assert_eq!(
             kind(Resource::DepthMap(3)),
             Some(BindingKind::Texture {
-                dimension: TextureDimension::D2,
+                dimension: TextureDimension::D2Array,
                 sample: SampleType::Float { filterable: false }
             })
         );

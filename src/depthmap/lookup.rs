@@ -49,6 +49,99 @@ impl MapUniform {
     }
 }
 
+/// The WGSL that looks point `p` up in each of `specs`' maps and combines
+/// the samples into `acc` (a `var acc: DmSample`, from `dm_none()`), with
+/// `shaders/depthmap_lookup.wgsl`: one block per map, `map(k)` its `DmMap`
+/// and `tex(k)` its texture. Shared by the update pass and the lookup
+/// kernel of `runtime::bake` (4-space indented, as inside a function).
+pub fn maps_wgsl(
+    specs: &[MapSpec],
+    map: &dyn Fn(usize) -> String,
+    tex: &dyn Fn(usize) -> String,
+) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    for (k, spec) in specs.iter().enumerate() {
+        let t = tex(k);
+        let _ = writeln!(s, "    {{\n        let m = {};", map(k));
+        // One layer: `filtered` computes s (depth, texel) and f where the
+        // layer applies; the normal is decoded only if the sample is taken.
+        let take = |s: &mut String, filtered: &str, normal: &str| {
+            let _ = writeln!(
+                s,
+                "        {{\n            var f = DM_FAR;\n            var s = vec2<f32>(-1.0, 0.0);\n{filtered}            \
+                 if dm_takes(acc.f, f) {{\n                var n = vec3<f32>(0.0);\n                \
+                 if f < DM_FAR {{ n = {normal}; }}\n                acc = DmSample(f, n);\n            }}\n        }}"
+            );
+        };
+        match *spec {
+            MapSpec::Ortho { layers, format, .. } => {
+                s.push_str("        let c = dm_ortho_coords(m, p);\n");
+                let sides = match layers {
+                    Layers::Front => vec![false],
+                    Layers::Back => vec![true],
+                    Layers::FrontBack => vec![false, true],
+                };
+                // Fixed16 keeps both layers in one texel: load it once.
+                let both = format == Format::Fixed16 && layers == Layers::FrontBack;
+                if both {
+                    let _ = writeln!(
+                        s,
+                        "        var g = DmPair(vec4<f32>(-1.0), vec4<f32>(-1.0));\n        \
+                         if c.w > 0.5 {{ g = dm_gather_fixed16_both({t}, c.xy, m); }}"
+                    );
+                }
+                for back in sides {
+                    let (gather, normal) = match format {
+                        Format::Fixed16 => (
+                            if both {
+                                format!("g.{}", if back { "back" } else { "front" })
+                            } else {
+                                format!("dm_gather_fixed16({t}, {back}, c.xy, m)")
+                            },
+                            format!("dm_normal_fixed16({t}, {back}, c.xy, i32(s.y), m)"),
+                        ),
+                        Format::Fixed8 | Format::Float => {
+                            let f = if format == Format::Float {
+                                "float"
+                            } else {
+                                "fixed8"
+                            };
+                            let layer = i32::from(back && layers == Layers::FrontBack);
+                            (
+                                format!("dm_gather_{f}({t}, {layer}, c.xy, m)"),
+                                format!("dm_normal_{f}({t}, {layer}, c.xy, i32(s.y), m)"),
+                            )
+                        }
+                    };
+                    let side = if back { "back" } else { "front" };
+                    let filtered = format!(
+                        "            if c.w > 0.5 {{\n                s = dm_filter({gather}, c.xy, m);\n                \
+                         f = dm_ortho_{side}(s, c.z, m);\n            }}\n"
+                    );
+                    take(&mut s, &filtered, &normal);
+                }
+            }
+            MapSpec::Cube { format, .. } => {
+                let f = if format == Format::Float {
+                    "float"
+                } else {
+                    "fixed8"
+                };
+                s.push_str("        let q = dm_cube_coords(m, p);\n");
+                let filtered = format!(
+                    "            s = dm_filter(dm_gather_{f}({t}, q.face, q.at, m), q.at, m);\n            \
+                     f = dm_cube_f(s, q, m);\n"
+                );
+                let normal = format!("dm_normal_{f}({t}, q.face, q.at, i32(s.y), m)");
+                take(&mut s, &filtered, &normal);
+            }
+        }
+        s.push_str("    }\n");
+    }
+    s
+}
+
 /// Depths of four neighbouring texels are interpolated only if they differ
 /// by less than this many texel widths (a surface steeper than about 72
 /// degrees to the map's plane); across a larger jump, a silhouette, the

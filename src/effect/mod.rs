@@ -342,6 +342,80 @@ pub enum Collider {
         #[serde(default)]
         inside: bool,
     },
+    /// A triangle mesh (OBJ, relative to the effect file) captured in depth
+    /// maps (`crate::depthmap`).
+    Mesh {
+        file: Spanned<String>,
+        scale: Option<Num>,
+        /// Degrees about x, then y, then z.
+        rotate: Option<V3>,
+        translate: Option<V3>,
+        maps: Option<Spanned<Maps>>,
+    },
+}
+
+/// The depth maps of a mesh collider: `Auto` or a list.
+#[derive(Debug, Clone)]
+pub enum Maps {
+    Auto,
+    List(Vec<Spanned<MapDecl>>),
+}
+
+impl<'de> Deserialize<'de> for Maps {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Maps;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("`Auto` or a list of maps `[Ortho(..), Cube(..)]`")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Maps, A::Error> {
+                let mut v = Vec::new();
+                while let Some(m) = seq.next_element()? {
+                    v.push(m);
+                }
+                Ok(Maps::List(v))
+            }
+            fn visit_enum<A: EnumAccess<'de>>(self, data: A) -> Result<Maps, A::Error> {
+                let (name, variant): (String, _) = data.variant()?;
+                if name != "Auto" {
+                    return Err(sd::Error::unknown_variant(&name, &["Auto"]));
+                }
+                variant.unit_variant()?;
+                Ok(Maps::Auto)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// One depth map of a mesh collider.
+#[derive(Debug, Clone, Deserialize)]
+pub enum MapDecl {
+    Ortho {
+        direction: V3,
+        resolution: Option<Num>,
+        layers: Option<Spanned<MapLayers>>,
+        format: Option<Spanned<MapFormat>>,
+    },
+    Cube {
+        resolution: Option<Num>,
+        format: Option<Spanned<MapFormat>>,
+    },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+pub enum MapLayers {
+    Front,
+    Back,
+    FrontBack,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+pub enum MapFormat {
+    Float,
+    Fixed8,
+    Fixed16,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]

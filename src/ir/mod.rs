@@ -341,6 +341,19 @@ pub enum Shape {
         half: [f32; 3],
         inside: bool,
     },
+    /// A triangle mesh captured in depth maps.
+    Mesh(Box<MeshShape>),
+}
+
+/// A mesh collider: the mesh loaded at compile time (placement applied, so
+/// in the collider's own space) and the maps it is baked into.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshShape {
+    /// The file as written in the effect.
+    pub file: String,
+    pub placement: crate::mesh::Placement,
+    pub mesh: crate::mesh::Mesh,
+    pub maps: Vec<crate::depthmap::MapSpec>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -535,6 +548,25 @@ impl Effect {
 
     pub fn velocity_ops(&self) -> impl Iterator<Item = &Op> {
         self.ops.iter().filter(|o| !o.kind.is_kill())
+    }
+
+    /// The mesh colliders in op order: their maps are numbered in this
+    /// order (`depth_map_0` ..), each collider's maps in its list's order.
+    pub fn mesh_colliders(&self) -> impl Iterator<Item = &MeshShape> {
+        self.ops.iter().filter_map(|o| match &o.kind {
+            OpKind::Collide(Collide {
+                shape: Shape::Mesh(m),
+                ..
+            }) => Some(&**m),
+            _ => None,
+        })
+    }
+
+    /// Every depth map of the effect, numbered as the update pass binds them.
+    pub fn depth_maps(&self) -> Vec<crate::depthmap::MapSpec> {
+        self.mesh_colliders()
+            .flat_map(|m| m.maps.iter().copied())
+            .collect()
     }
 
     pub fn kill_ops(&self) -> impl Iterator<Item = &Op> {

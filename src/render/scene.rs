@@ -128,6 +128,10 @@ pub fn collider_mesh(fx: &ir::Effect, around: Vec3, extent: f32) -> Mesh {
 fn shape_mesh(shape: &Shape, around: Vec3, extent: f32) -> Mesh {
     let mut m = Mesh::default();
     match shape {
+        Shape::Mesh(mesh) => {
+            m.vertices = mesh.mesh.flat_vertices();
+            m.indices = (0..m.vertices.len() as u32).collect();
+        }
         Shape::Plane { normal, offset } => {
             let n = Vec3::from_array(*normal).normalize_or_zero();
             if n == Vec3::ZERO {

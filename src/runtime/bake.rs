@@ -479,83 +479,11 @@ pub fn lookup_kernel_wgsl(specs: &[MapSpec]) -> String {
          let i = id.x;\n    if i >= arrayLength(&points) { return; }\n    let p = points[i].xyz;\n    \
          var acc = dm_none();\n",
     );
-    for (k, spec) in specs.iter().enumerate() {
-        let _ = writeln!(s, "    {{\n        let m = maps[{k}];");
-        // One layer: `filtered` computes s (depth, texel) and f where the
-        // layer applies; the normal is decoded only if the sample is taken.
-        let take = |s: &mut String, filtered: &str, normal: &str| {
-            let _ = writeln!(
-                s,
-                "        {{\n            var f = DM_FAR;\n            var s = vec2<f32>(-1.0, 0.0);\n{filtered}            \
-                 if dm_takes(acc.f, f) {{\n                var n = vec3<f32>(0.0);\n                \
-                 if f < DM_FAR {{ n = {normal}; }}\n                acc = DmSample(f, n);\n            }}\n        }}"
-            );
-        };
-        match *spec {
-            MapSpec::Ortho { layers, format, .. } => {
-                s.push_str("        let c = dm_ortho_coords(m, p);\n");
-                let sides = match layers {
-                    Layers::Front => vec![false],
-                    Layers::Back => vec![true],
-                    Layers::FrontBack => vec![false, true],
-                };
-                // Fixed16 keeps both layers in one texel: load it once.
-                let both = format == Format::Fixed16 && layers == Layers::FrontBack;
-                if both {
-                    let _ = writeln!(
-                        s,
-                        "        var g = DmPair(vec4<f32>(-1.0), vec4<f32>(-1.0));\n        \
-                         if c.w > 0.5 {{ g = dm_gather_fixed16_both(t{k}, c.xy, m); }}"
-                    );
-                }
-                for back in sides {
-                    let (gather, normal) = match format {
-                        Format::Fixed16 => (
-                            if both {
-                                format!("g.{}", if back { "back" } else { "front" })
-                            } else {
-                                format!("dm_gather_fixed16(t{k}, {back}, c.xy, m)")
-                            },
-                            format!("dm_normal_fixed16(t{k}, {back}, c.xy, i32(s.y), m)"),
-                        ),
-                        Format::Fixed8 | Format::Float => {
-                            let f = if format == Format::Float {
-                                "float"
-                            } else {
-                                "fixed8"
-                            };
-                            let layer = i32::from(back && layers == Layers::FrontBack);
-                            (
-                                format!("dm_gather_{f}(t{k}, {layer}, c.xy, m)"),
-                                format!("dm_normal_{f}(t{k}, {layer}, c.xy, i32(s.y), m)"),
-                            )
-                        }
-                    };
-                    let side = if back { "back" } else { "front" };
-                    let filtered = format!(
-                        "            if c.w > 0.5 {{\n                s = dm_filter({gather}, c.xy, m);\n                \
-                         f = dm_ortho_{side}(s, c.z, m);\n            }}\n"
-                    );
-                    take(&mut s, &filtered, &normal);
-                }
-            }
-            MapSpec::Cube { format, .. } => {
-                let f = if format == Format::Float {
-                    "float"
-                } else {
-                    "fixed8"
-                };
-                s.push_str("        let q = dm_cube_coords(m, p);\n");
-                let filtered = format!(
-                    "            s = dm_filter(dm_gather_{f}(t{k}, q.face, q.at, m), q.at, m);\n            \
-                     f = dm_cube_f(s, q, m);\n"
-                );
-                let normal = format!("dm_normal_{f}(t{k}, q.face, q.at, i32(s.y), m)");
-                take(&mut s, &filtered, &normal);
-            }
-        }
-        s.push_str("    }\n");
-    }
+    s.push_str(&crate::depthmap::lookup::maps_wgsl(
+        specs,
+        &|k| format!("maps[{k}]"),
+        &|k| format!("t{k}"),
+    ));
     if specs.is_empty() {
         s.push_str("    acc = dm_outside();\n");
     }

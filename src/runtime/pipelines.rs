@@ -165,9 +165,7 @@ pub fn bind_group(
         .map(|b| {
             Ok(wgpu::BindGroupEntry {
                 binding: b.binding,
-                resource: buf
-                    .buffer(b.resource, current, &d.name)?
-                    .as_entire_binding(),
+                resource: buf.binding(b.resource, current, &d.name)?,
             })
         })
         .collect::<Result<Vec<_>, RuntimeError>>()?;

@@ -30,6 +30,96 @@ pub struct Buffers {
     pub sort: Option<super::sort::GpuSort>,
     /// The key pass's uniform (`SortView`: eye, network size).
     pub sort_view: Option<wgpu::Buffer>,
+    /// The mesh colliders' baked depth maps (set by
+    /// [`super::Simulation::new`], which can fail on device limits).
+    pub depth: Option<DepthMaps>,
+}
+
+/// Every depth map of an effect's mesh colliders, numbered as the update
+/// pass binds them (`depth_map_n`), and their `DmMap` uniforms.
+pub struct DepthMaps {
+    pub maps: Vec<super::bake::MapTexture>,
+    pub views: Vec<wgpu::TextureView>,
+    pub info: wgpu::Buffer,
+}
+
+impl DepthMaps {
+    /// Bakes every mesh collider of `fx` (`None` without mesh colliders).
+    pub fn bake(gpu: &Gpu, fx: &crate::ir::Effect) -> Result<Option<DepthMaps>, RuntimeError> {
+        let total = fx.depth_maps().len() as u32;
+        if total == 0 {
+            return Ok(None);
+        }
+        if total > crate::codegen::registry::MAX_DEPTH_MAPS {
+            return Err(RuntimeError::Limit(format!(
+                "the effect's mesh colliders have {total} depth maps; at most {} fit in one pass",
+                crate::codegen::registry::MAX_DEPTH_MAPS
+            )));
+        }
+        let info = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("depth map info"),
+            size: crate::codegen::registry::MAX_DEPTH_MAPS as u64
+                * std::mem::size_of::<crate::depthmap::lookup::MapUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut d = DepthMaps {
+            maps: Vec::new(),
+            views: Vec::new(),
+            info,
+        };
+        for m in fx.mesh_colliders() {
+            d.maps
+                .extend(super::bake::bake_textures(gpu, &m.mesh, &m.maps)?);
+        }
+        d.refresh(gpu)?;
+        Ok(Some(d))
+    }
+
+    /// Views and uniforms of the maps as they are now.
+    fn refresh(&mut self, gpu: &Gpu) -> Result<(), RuntimeError> {
+        self.views = self
+            .maps
+            .iter()
+            .map(|m| {
+                m.texture.create_view(&wgpu::TextureViewDescriptor {
+                    dimension: Some(wgpu::TextureViewDimension::D2Array),
+                    ..Default::default()
+                })
+            })
+            .collect();
+        let mut uniforms = Vec::new();
+        for m in &self.maps {
+            let baked = super::bake::read_back(gpu, m)?;
+            uniforms.push(crate::depthmap::lookup::MapUniform::new(&baked));
+        }
+        gpu.queue
+            .write_buffer(&self.info, 0, bytemuck::cast_slice(&uniforms));
+        Ok(())
+    }
+
+    /// Bakes the maps of mesh collider `k` (op order) again from `mesh`.
+    pub fn rebake(
+        &mut self,
+        gpu: &Gpu,
+        fx: &crate::ir::Effect,
+        k: usize,
+        mesh: &crate::mesh::Mesh,
+    ) -> Result<(), RuntimeError> {
+        let colliders: Vec<_> = fx.mesh_colliders().collect();
+        let Some(c) = colliders.get(k) else {
+            return Err(RuntimeError::Internal(format!(
+                "no mesh collider {k} (the effect has {})",
+                colliders.len()
+            )));
+        };
+        let first: usize = colliders[..k].iter().map(|c| c.maps.len()).sum();
+        let new = super::bake::bake_textures(gpu, mesh, &c.maps)?;
+        for (i, m) in new.into_iter().enumerate() {
+            self.maps[first + i] = m;
+        }
+        self.refresh(gpu)
+    }
 }
 
 impl Buffers {
@@ -98,6 +188,7 @@ impl Buffers {
             sort: None,
             sort_view: (desc.sort != crate::codegen::desc::SortDesc::None)
                 .then(|| uniform("sort view", 32)),
+            depth: None,
         };
         if let Some(fl) = &buf.free_list {
             // Every slot free, lowest on top of the stack.
@@ -131,6 +222,7 @@ impl Buffers {
             Resource::SortKeys => self.sort.as_ref().map(|s| s.keys()),
             Resource::SortOrder => self.sort.as_ref().map(|s| s.order()),
             Resource::SortView => self.sort_view.as_ref(),
+            Resource::DepthMapInfo => self.depth.as_ref().map(|d| &d.info),
             // The network's own uniform table and count, bound by the sort.
             Resource::SortPass | Resource::SortInOrder => None,
             Resource::Camera
@@ -149,5 +241,27 @@ impl Buffers {
             pass: pass.to_string(),
             resource: format!("{r:?}"),
         })
+    }
+
+    /// What plays `r` in a bind group: a texture view for depth maps, else
+    /// [`Self::buffer`]'s buffer.
+    pub fn binding(
+        &self,
+        r: Resource,
+        current: State,
+        pass: &str,
+    ) -> Result<wgpu::BindingResource<'_>, RuntimeError> {
+        if let Resource::DepthMap(n) = r {
+            return self
+                .depth
+                .as_ref()
+                .and_then(|d| d.views.get(n as usize))
+                .map(wgpu::BindingResource::TextureView)
+                .ok_or_else(|| RuntimeError::MissingResource {
+                    pass: pass.to_string(),
+                    resource: format!("{r:?}"),
+                });
+        }
+        Ok(self.buffer(r, current, pass)?.as_entire_binding())
     }
 }

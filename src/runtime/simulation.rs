@@ -71,6 +71,7 @@ impl Simulation {
         let desc = &compiled.desc;
         check_limits(gpu, desc)?;
         let mut buf = Buffers::new(gpu, desc);
+        buf.depth = super::resources::DepthMaps::bake(gpu, &compiled.ir)?;
         let sorted = super::schedule::sort_mode(desc).is_some();
         if sorted {
             buf.sort = Some(super::sort::GpuSort::new(gpu, desc.capacity)?);

@@ -3,7 +3,7 @@
 
 use super::super::blocks::Block;
 use super::*;
-use crate::ir::{AttrRole, Collide, Contact, Shape};
+use crate::ir::{AttrRole, Collide, Contact, MeshShape, Shape};
 
 impl Writer<'_> {
     /// Signed distance and normal of a shape at `p` (world space).
@@ -19,6 +19,7 @@ impl Writer<'_> {
             Shape::Box { center, half, .. } => {
                 format!("sd_box({p}, {}, {})", konst3(*center), konst3(*half))
             }
+            Shape::Mesh(m) => return self.mesh_lookup(m, p),
         };
         let inside = matches!(
             shape,
@@ -29,6 +30,35 @@ impl Writer<'_> {
         } else {
             hit
         }
+    }
+
+    /// The depth-map lookup of a mesh collider at `p` (its own space): the
+    /// maps combined with the paper's rule into (normal, f), f = +1e30 off
+    /// every map's footprint (no collision).
+    pub(crate) fn mesh_lookup(&mut self, m: &MeshShape, p: &str) -> String {
+        self.use_block(Block::DepthMapLookup);
+        let first = self.depth_maps_used as usize;
+        self.depth_maps_used += m.maps.len() as u32;
+        self.line(format!(
+            "// mesh \"{}\": {} depth maps, combined",
+            m.file.escape_default(),
+            m.maps.len()
+        ));
+        self.line("var dm_hit = vec4<f32>(0.0, 0.0, 0.0, DM_FAR);");
+        self.open("{");
+        self.line(format!("let p = {p};"));
+        self.line("var acc = dm_none();");
+        let text = crate::depthmap::lookup::maps_wgsl(
+            &m.maps,
+            &|k| format!("depth_maps[{}]", first + k),
+            &|k| format!("depth_map_{}", first + k),
+        );
+        for l in text.lines() {
+            self.line(l.strip_prefix("    ").unwrap_or(l));
+        }
+        self.line("dm_hit = vec4<f32>(acc.n, acc.f);");
+        self.close();
+        "dm_hit".to_string()
     }
 
     pub(crate) fn collide(&mut self, c: &Collide) {

@@ -28,6 +28,9 @@ pub(crate) struct Writer<'a> {
     pub(crate) value_count: HashMap<Handle<ValueNode>, u32>,
     pub(crate) attr_version: HashMap<Handle<Attribute>, u32>,
     pub(crate) temp: u32,
+    /// Depth maps the colliders written so far looked up (the next mesh
+    /// collider's first map).
+    pub(crate) depth_maps_used: u32,
 }
 
 impl<'a> Writer<'a> {
@@ -44,6 +47,7 @@ impl<'a> Writer<'a> {
             value_count: HashMap::new(),
             attr_version: HashMap::new(),
             temp: 0,
+            depth_maps_used: 0,
         }
     }
 
@@ -177,6 +181,20 @@ impl<'a> Writer<'a> {
                 continue;
             }
             self.line(registry::declaration(*r));
+        }
+        self.blank();
+    }
+
+    /// The depth maps of the effect's mesh colliders and their `DmMap`s.
+    pub(crate) fn depth_map_bindings(&mut self) {
+        let maps = self.fx.depth_maps();
+        if maps.is_empty() {
+            return;
+        }
+        self.line(registry::declaration(Resource::DepthMapInfo));
+        for (n, spec) in maps.iter().enumerate() {
+            let uint = spec.format() != crate::depthmap::Format::Float;
+            self.line(registry::depth_map_declaration(n as u32, uint));
         }
         self.blank();
     }

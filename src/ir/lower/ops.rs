@@ -188,7 +188,149 @@ impl<'a> Lowerer<'a> {
                 half: self.half_extents(half, "the box's half extents"),
                 inside: *inside,
             },
+            fx::Collider::Mesh {
+                file,
+                scale,
+                rotate,
+                translate,
+                maps,
+            } => {
+                let placement = crate::mesh::Placement {
+                    scale: scale
+                        .as_ref()
+                        .map_or(1.0, |s| self.positive(s, "the mesh's scale")),
+                    rotate_deg: rotate
+                        .as_ref()
+                        .map_or(glam::Vec3::ZERO, |r| Self::vec3(r).into()),
+                    translate: translate
+                        .as_ref()
+                        .map_or(glam::Vec3::ZERO, |t| Self::vec3(t).into()),
+                };
+                let maps = self.maps(maps.as_ref());
+                let mesh = self.load_mesh(file, &placement);
+                Shape::Mesh(Box::new(MeshShape {
+                    file: file.value.clone(),
+                    placement,
+                    mesh,
+                    maps,
+                }))
+            }
         }
+    }
+
+    /// Loads a collider's mesh, relative to the effect file; errors and the
+    /// open-mesh warning point at the `file` string.
+    fn load_mesh(
+        &mut self,
+        file: &fx::Spanned<String>,
+        placement: &crate::mesh::Placement,
+    ) -> crate::mesh::Mesh {
+        let base = std::path::Path::new(self.file.name())
+            .parent()
+            .unwrap_or(std::path::Path::new(""));
+        let path = base.join(&file.value);
+        match crate::mesh::load(&path, placement) {
+            Ok(loaded) => {
+                for w in &loaded.warnings {
+                    self.diags.push(
+                        Diagnostic::warning(file.span, w.to_string()).with_label("open mesh"),
+                    );
+                }
+                loaded.mesh
+            }
+            Err(e) => {
+                self.error(Diagnostic::error(file.span, e.to_string()).with_label("this mesh"));
+                crate::mesh::Mesh {
+                    positions: Vec::new(),
+                    triangles: Vec::new(),
+                }
+            }
+        }
+    }
+
+    /// The maps of a mesh collider, each checked against the largest
+    /// texture every device has (wgpu's default limit, 8192).
+    fn maps(&mut self, maps: Option<&fx::Spanned<fx::Maps>>) -> Vec<crate::depthmap::MapSpec> {
+        use crate::depthmap::{Format, Layers, MapSpec, spec};
+        let Some(maps) = maps else {
+            return spec::auto();
+        };
+        let list = match &maps.value {
+            fx::Maps::Auto => return spec::auto(),
+            fx::Maps::List(list) => list,
+        };
+        if list.is_empty() {
+            self.error(
+                Diagnostic::error(maps.span, "a mesh collider needs at least one depth map")
+                    .with_label("no maps")
+                    .with_help("write `maps: Auto` (or leave `maps` out) for three two-sided maps"),
+            );
+        }
+        let format = |f: &Option<fx::Spanned<fx::MapFormat>>, default: Format| {
+            f.as_ref().map_or(default, |f| match f.value {
+                fx::MapFormat::Float => Format::Float,
+                fx::MapFormat::Fixed8 => Format::Fixed8,
+                fx::MapFormat::Fixed16 => Format::Fixed16,
+            })
+        };
+        let mut out = Vec::new();
+        for m in list {
+            let resolution = |l: &mut Self, r: &Option<fx::Num>| {
+                r.as_ref().map_or(spec::AUTO_RESOLUTION, |r| {
+                    if r.value.fract() != 0.0 || r.value < 0.0 || r.value > u32::MAX as f64 {
+                        l.error(
+                            Diagnostic::error(
+                                r.span,
+                                "a map's `resolution` is a whole number of texels",
+                            )
+                            .with_label("not a whole number"),
+                        );
+                        spec::AUTO_RESOLUTION
+                    } else {
+                        r.value as u32
+                    }
+                })
+            };
+            let s = match &m.value {
+                fx::MapDecl::Ortho {
+                    direction,
+                    resolution: r,
+                    layers,
+                    format: f,
+                } => {
+                    let layers = layers
+                        .as_ref()
+                        .map_or(Layers::FrontBack, |l| match l.value {
+                            fx::MapLayers::Front => Layers::Front,
+                            fx::MapLayers::Back => Layers::Back,
+                            fx::MapLayers::FrontBack => Layers::FrontBack,
+                        });
+                    let default = if layers == Layers::FrontBack {
+                        Format::Fixed16
+                    } else {
+                        Format::Fixed8
+                    };
+                    MapSpec::Ortho {
+                        direction: Self::vec3(direction).into(),
+                        resolution: resolution(self, r),
+                        layers,
+                        format: format(f, default),
+                    }
+                }
+                fx::MapDecl::Cube {
+                    resolution: r,
+                    format: f,
+                } => MapSpec::Cube {
+                    resolution: resolution(self, r),
+                    format: format(f, Format::Fixed8),
+                },
+            };
+            if let Err(e) = s.check(MAX_MAP_DIMENSION) {
+                self.error(Diagnostic::error(m.span, e.to_string()).with_label("this map"));
+            }
+            out.push(s);
+        }
+        out
     }
 
     pub(super) fn volume(&mut self, v: &fx::Spanned<fx::Volume>) -> Shape {
@@ -227,3 +369,7 @@ impl<'a> Lowerer<'a> {
         })
     }
 }
+
+/// The largest 2D texture wgpu guarantees (its default limits): a map
+/// larger than this is a compile error; the runtime checks the device again.
+pub const MAX_MAP_DIMENSION: u32 = 8192;

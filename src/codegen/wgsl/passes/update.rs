@@ -35,6 +35,9 @@ pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Modu
     w.params_struct();
     w.alloc_structs(&binds);
     w.bindings(&binds);
+    if phase != Phase::Position {
+        w.depth_map_bindings();
+    }
     if kills_here
         && let Some(b) = death_block(fx)
         && binds.contains(&Resource::Counters)
