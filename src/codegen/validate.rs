@@ -281,7 +281,8 @@ mod tests {
              struct SortPass { p: u32 }\n\
              struct SortView { size: u32 }\n\
              struct SplatTarget { width: u32 }\n\
-             struct DrawArgs { instances: atomic<u32> }\n",
+             struct DrawArgs { instances: atomic<u32> }\n\
+             struct DmMap { a: vec4<f32> }\n",
         );
         for e in all() {
             s.push_str(&declaration(e.resource));
@@ -303,11 +304,12 @@ mod tests {
              x += textureLoad(scene_depth, vec2<i32>(0), 0);\n\
              large_list[atomicAdd(&large_draw.instances, 1u)] = large_list_read[0];\n\
              x += textureSampleLevel(sprite_texture, sprite_sampler, vec2<f32>(0.5), 0.0).x;\n\
-             x += textureSampleLevel(depth_map_0, depth_sampler, vec2<f32>(0.5), 0.0).x;\n",
+             x += depth_maps[0].a.x;\n\
+             x += textureSampleLevel(depth_map_0, depth_sampler, vec2<f32>(0.5), 0, 0.0).x;\n",
         );
         for n in 1..MAX_DEPTH_MAPS {
             s.push_str(&format!(
-                "x += textureLoad(depth_map_{n}, vec2<i32>(0), 0).x;\n"
+                "x += textureLoad(depth_map_{n}, vec2<i32>(0), 0, 0).x;\n"
             ));
         }
         s.push_str("dst[1].l0 = vec4<f32>(x);\n}\n");
