@@ -11,10 +11,10 @@
 
 use super::registry::{self, Resource};
 use super::validate::{Validated, struct_layout, validate, workgroup_size};
-use super::wgsl::{Module, VelLanes, Writer};
-use crate::codegen::desc::{AgeStorage, ParticleLayout};
+use super::wgsl::{Module, Writer};
+use crate::codegen::desc::ParticleLayout;
 use crate::diag::Diagnostic;
-use crate::ir::{Allocator, Effect, Integrator, SortKey, Statefulness};
+use crate::ir::{Allocator, Effect, SortKey};
 
 /// The shader text.
 pub const SOURCE: &str = include_str!("../../shaders/sort.wgsl");
@@ -175,32 +175,7 @@ pub fn key_module(fx: &Effect, layout: &ParticleLayout) -> Module {
     w.line("return;");
     w.close();
     w.line("let p = src[slot];");
-    let lane = w.lifetime_lane();
-    w.open(format!("if (!(p.{lane} > 0.0)) {{"));
-    w.line("sort_keys[i] = DEAD_KEY;");
-    w.line("return;");
-    w.close();
-    let stateless = fx.is_stateless();
-    let age = if stateless {
-        AgeStorage::BirthTime
-    } else {
-        AgeStorage::Age
-    };
-    let vel = if fx.integrator == Integrator::Verlet && !stateless {
-        VelLanes::PreviousPosition
-    } else {
-        VelLanes::Velocity
-    };
-    w.load_particle(vel, age);
-    if let Statefulness::Stateless(form) = &fx.statefulness {
-        w.closed_form(form);
-        if fx.has_kill_age() {
-            w.open("if (a_age > a_lifetime) {");
-            w.line("sort_keys[i] = DEAD_KEY;");
-            w.line("return;");
-            w.close();
-        }
-    }
+    w.load_live_particle(&["sort_keys[i] = DEAD_KEY;", "return;"], None);
     let key = match fx.sort_key {
         SortKey::Distance => "distance(a_position, sort_view.eye.xyz)".to_string(),
         SortKey::Expr(h) => {

@@ -9,6 +9,45 @@ use crate::ir::AttrRole;
 
 impl Writer<'_> {
     /// Locals `a_*` from the particle `p`.
+    /// Loads `p` as drawn or sorted now: leaves with the `dead` lines for a
+    /// dead slot (after the comment `why`, if any), loads the attributes,
+    /// and for a stateless effect evaluates the closed form and leaves with
+    /// `dead` again once the particle has outlived its lifetime.
+    pub(crate) fn load_live_particle(&mut self, dead: &[&str], why: Option<&str>) {
+        let fx = self.fx;
+        let lane = self.lifetime_lane();
+        self.open(format!("if (!(p.{lane} > 0.0)) {{"));
+        if let Some(why) = why {
+            self.line(why);
+        }
+        for l in dead {
+            self.line(l);
+        }
+        self.close();
+        let stateless = fx.is_stateless();
+        let age = if stateless {
+            AgeStorage::BirthTime
+        } else {
+            AgeStorage::Age
+        };
+        let vel = if fx.integrator == crate::ir::Integrator::Verlet && !stateless {
+            VelLanes::PreviousPosition
+        } else {
+            VelLanes::Velocity
+        };
+        self.load_particle(vel, age);
+        if let crate::ir::Statefulness::Stateless(form) = &fx.statefulness {
+            self.closed_form(form);
+            if fx.has_kill_age() {
+                self.open("if (a_age > a_lifetime) {");
+                for l in dead {
+                    self.line(l);
+                }
+                self.close();
+            }
+        }
+    }
+
     pub(crate) fn load_particle(&mut self, vel: VelLanes, age: AgeStorage) {
         let fields = self.layout.fields.clone();
         for f in &fields {

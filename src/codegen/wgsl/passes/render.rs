@@ -1,9 +1,9 @@
 //! The sprite shader: camera-facing quads pulled from the particle buffer.
 
 use super::super::*;
-use crate::codegen::desc::{AgeStorage, ParticleLayout};
+use crate::codegen::desc::ParticleLayout;
 use crate::codegen::registry::{self, Resource};
-use crate::ir::{Effect, Integrator, Statefulness};
+use crate::ir::Effect;
 
 /// Sprites: one camera-facing quad per live particle, read straight from
 /// the particle buffer (the paper's "vertex texture" path). Stateless
@@ -82,33 +82,10 @@ fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Opti
         w.line("var out: VertexOut;");
         w.line("let p = src[slot];");
     }
-    let lane = w.lifetime_lane();
-    w.open(format!("if (!(p.{lane} > 0.0)) {{"));
-    w.line("// Dead: a point outside the clip volume, so nothing is drawn.");
-    w.line("out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);");
-    w.line("return out;");
-    w.close();
-    let stateless = fx.is_stateless();
-    let age = if stateless {
-        AgeStorage::BirthTime
-    } else {
-        AgeStorage::Age
-    };
-    let vel = if fx.integrator == Integrator::Verlet && !stateless {
-        VelLanes::PreviousPosition
-    } else {
-        VelLanes::Velocity
-    };
-    w.load_particle(vel, age);
-    if let Statefulness::Stateless(form) = &fx.statefulness {
-        w.closed_form(form);
-        if fx.has_kill_age() {
-            w.open("if (a_age > a_lifetime) {");
-            w.line("out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);");
-            w.line("return out;");
-            w.close();
-        }
-    }
+    w.load_live_particle(
+        &["out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);", "return out;"],
+        Some("// Dead: a point outside the clip volume, so nothing is drawn."),
+    );
     let start = w.out.len();
     w.ensure_values(&[render.size, render.color]);
     let size = w.expr(render.size);

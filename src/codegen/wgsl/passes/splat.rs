@@ -27,9 +27,9 @@
 //! additive blend.
 
 use super::super::*;
-use crate::codegen::desc::{AgeStorage, ParticleLayout};
+use crate::codegen::desc::ParticleLayout;
 use crate::codegen::registry::{self, Resource};
-use crate::ir::{Blend, Effect, Integrator, Statefulness};
+use crate::ir::{Blend, Effect};
 
 /// The compute splat's entry point.
 pub const SPLAT_ENTRY: &str = "splat";
@@ -121,30 +121,7 @@ impl Writer<'_> {
             return;
         };
         self.line("let p = src[slot];");
-        let lane = self.lifetime_lane();
-        self.open(format!("if (!(p.{lane} > 0.0)) {{"));
-        self.line(dead);
-        self.close();
-        let stateless = fx.is_stateless();
-        let age = if stateless {
-            AgeStorage::BirthTime
-        } else {
-            AgeStorage::Age
-        };
-        let vel = if fx.integrator == Integrator::Verlet && !stateless {
-            VelLanes::PreviousPosition
-        } else {
-            VelLanes::Velocity
-        };
-        self.load_particle(vel, age);
-        if let Statefulness::Stateless(form) = &fx.statefulness {
-            self.closed_form(form);
-            if fx.has_kill_age() {
-                self.open("if (a_age > a_lifetime) {");
-                self.line(dead);
-                self.close();
-            }
-        }
+        self.load_live_particle(&[dead], None);
         let start = self.out.len();
         self.ensure_values(&[render.size, render.color]);
         let size = self.expr(render.size);
