@@ -199,10 +199,11 @@ fn the_sort_cpu_and_compile_rows_are_in_the_json() {
         field(&text, "cpu_baseline", "max_difference")[0] < 1e-3,
         "{text}"
     );
-    // Compile time: every shipped effect, naga a share of the whole.
+    // Compile time: every shipped effect, naga's time measured inside the
+    // same compile, so a share of the whole and never more.
     assert_eq!(field(&text, "compile", "total_ms").len(), 4, "{text}");
     for share in field(&text, "compile", "naga_share") {
-        assert!(share > 0.0 && share < 1.5, "{share}: {text}");
+        assert!(share > 0.0 && share <= 1.0, "{share}: {text}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -11,47 +11,44 @@ pub struct CompileRow {
     pub effect: String,
     /// RON text to validated WGSL (parse, lower, generate, naga), median.
     pub total_ms: Spread,
-    /// naga's parse and validation of the generated modules again, median.
+    /// The part of that compile spent in naga's parser and validator.
     pub naga_ms: Spread,
-    /// `naga_ms / total_ms` (medians).
+    /// Median over batches of each compile's naga time over its total.
     pub naga_share: f64,
     pub modules: usize,
 }
 
 /// Compile time of each file, `batches` times interleaved; naga's share
-/// timed by parsing and validating the generated modules again (the same
-/// work `codegen::validate` does inside the compile).
+/// is the time `codegen::validate` spent inside that same compile, so it
+/// can never exceed the whole.
 pub fn compile_table(files: &[SourceFile], batches: u32) -> Result<Vec<CompileRow>, String> {
-    use naga::valid::{Capabilities, ValidationFlags, Validator};
+    use crate::codegen::validate::naga_time;
     if batches == 0 {
         return Err("the compile table needs at least one batch".into());
     }
     let mut totals = vec![Vec::new(); files.len()];
     let mut nagas = vec![Vec::new(); files.len()];
+    let mut shares = vec![Vec::new(); files.len()];
     let mut names = vec![(String::new(), 0); files.len()];
     for _ in 0..batches {
         for (i, file) in files.iter().enumerate() {
-            let t = Instant::now();
+            let (t, naga_before) = (Instant::now(), naga_time());
             let c = fountain(file, &Overrides::default())?;
-            totals[i].push(t.elapsed());
-            let t = Instant::now();
-            for p in &c.passes {
-                let m = naga::front::wgsl::parse_str(&p.wgsl)
-                    .map_err(|e| format!("{}: {e}", p.desc.name))?;
-                Validator::new(ValidationFlags::all(), Capabilities::default())
-                    .validate(&m)
-                    .map_err(|e| format!("{}: {e}", p.desc.name))?;
-            }
-            nagas[i].push(t.elapsed());
+            let (total, naga) = (t.elapsed(), naga_time() - naga_before);
+            totals[i].push(total);
+            nagas[i].push(naga);
+            shares[i].push(naga.as_secs_f64() / total.as_secs_f64().max(1e-12));
             names[i] = (c.desc.effect.clone(), c.passes.len());
         }
     }
     let mut rows = Vec::new();
-    for ((t, n), (effect, modules)) in totals.into_iter().zip(nagas).zip(names) {
+    for (((t, n), mut s), (effect, modules)) in totals.into_iter().zip(nagas).zip(shares).zip(names)
+    {
         let (total_ms, naga_ms) = (Spread::ms(t)?, Spread::ms(n)?);
+        s.sort_by(f64::total_cmp);
         rows.push(CompileRow {
             effect,
-            naga_share: naga_ms.median / total_ms.median,
+            naga_share: s[s.len() / 2],
             total_ms,
             naga_ms,
             modules,

@@ -22,9 +22,29 @@ pub struct Validated {
     pub info: ModuleInfo,
 }
 
+thread_local! {
+    /// Time this thread has spent in naga's parser and validator, so the
+    /// compile benchmark can split one compile into its naga share and
+    /// the rest without timing naga a second time.
+    static NAGA_TIME: std::cell::Cell<std::time::Duration> =
+        const { std::cell::Cell::new(std::time::Duration::ZERO) };
+}
+
+/// Total time this thread has spent in [`validate`] so far.
+pub fn naga_time() -> std::time::Duration {
+    NAGA_TIME.with(|t| t.get())
+}
+
 /// Parses and validates one generated module. A failure is a bug in
 /// snowdrift; the diagnostic names the node whose code failed.
 pub fn validate(m: &Module) -> Result<Validated, Diagnostic> {
+    let start = std::time::Instant::now();
+    let result = validate_untimed(m);
+    NAGA_TIME.with(|t| t.set(t.get() + start.elapsed()));
+    result
+}
+
+fn validate_untimed(m: &Module) -> Result<Validated, Diagnostic> {
     let path = format!("{}.wgsl", m.pass);
     let module = naga::front::wgsl::parse_str(&m.source).map_err(|e| {
         let at = e.labels().next().and_then(|(s, _)| s.to_range());
