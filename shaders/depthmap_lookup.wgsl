@@ -27,6 +27,9 @@
 const DM_FAR: f32 = 1e30;
 // Must match src/depthmap/frame.rs CUBE_RANGE.
 const DM_CUBE_RANGE: f32 = 2.0;
+// The tunnelling guard's most samples along one step; must match
+// src/depthmap/lookup.rs MAX_SUBSTEPS.
+const DM_MAX_SUBSTEPS: f32 = 32.0;
 
 struct DmMap {
     // Orthographic: T (object to map coordinates). Cube: unused.
@@ -35,7 +38,9 @@ struct DmMap {
     a: vec4<f32>,
     // Orthographic: 0, 0, 0, resolution. Cube: half extents xyz, resolution.
     b: vec4<f32>,
-    // The silhouette threshold (abs, rel, 0, 0): see BakedMap::jump.
+    // The silhouette threshold (abs, rel: see BakedMap::jump), the larger
+    // side of a texel in object units (Frame::texel), 0 orthographic or 1
+    // cube.
     c: vec4<f32>,
 }
 
@@ -68,13 +73,11 @@ fn dm_combine(acc: DmSample, s: DmSample) -> DmSample {
     return acc;
 }
 
-// The tangent-plane distance: f |n . ray| (ray: the map's direction, or
-// normalize(p - centre) for a cube).
-fn dm_tangent_plane(s: DmSample, ray: vec3<f32>) -> DmSample {
-    if s.f >= DM_FAR {
-        return s;
-    }
-    return DmSample(s.f * abs(dot(s.n, ray)), s.n);
+// The unit ray from a cube's centre through p (zero at the centre), for
+// the tangent-plane distance.
+fn dm_cube_ray(p: vec3<f32>, m: DmMap) -> vec3<f32> {
+    let d = p - m.a.xyz;
+    return select(vec3<f32>(0.0), normalize(d), dot(d, d) > 0.0);
 }
 
 fn dm_depth(code: u32) -> f32 {
@@ -229,4 +232,62 @@ fn dm_ortho_back(s: vec2<f32>, z: f32, m: DmMap) -> f32 {
 
 fn dm_cube_f(s: vec2<f32>, k: DmCube, m: DmMap) -> f32 {
     return select(DM_FAR, (1.0 - s.x * DM_CUBE_RANGE / length(k.q)) * length(m.b.xyz * k.q), s.x >= 0.0);
+}
+
+// The tunnelling guard (generated per mesh collider in the update pass):
+// the part of the step a -> b inside the box [lo, hi] as (t0, t1) along
+// it, t0 > t1 where the step misses the box.
+fn dm_clip(a: vec3<f32>, b: vec3<f32>, lo: vec3<f32>, hi: vec3<f32>) -> vec2<f32> {
+    let d = b - a;
+    var t = vec2<f32>(0.0, 1.0);
+    for (var k = 0; k < 3; k++) {
+        if abs(d[k]) < 1e-20 {
+            if a[k] < lo[k] || a[k] > hi[k] {
+                return vec2<f32>(1.0, 0.0);
+            }
+        } else {
+            let u = (lo[k] - a[k]) / d[k];
+            let v = (hi[k] - a[k]) / d[k];
+            t = vec2<f32>(max(t.x, min(u, v)), min(t.y, max(u, v)));
+        }
+    }
+    return t;
+}
+
+// How many evenly spaced samples a stretch of `len` gets at `spacing`:
+// at least one (the end), at most DM_MAX_SUBSTEPS.
+fn dm_substeps(len: f32, spacing: f32) -> u32 {
+    return u32(clamp(ceil(len / spacing), 1.0, DM_MAX_SUBSTEPS));
+}
+
+// The part of the step a -> b (object space) inside map m's box, padded by
+// `pad` object units: the orthographic P' in [-1, 1]^2 x [0, 1], the cube's
+// padded bounds P' in [-1, 1]^3. A point outside every map's box is
+// outside the collider (its maps hold the whole mesh with a margin).
+fn dm_span(m: DmMap, a: vec3<f32>, b: vec3<f32>, pad: f32) -> vec2<f32> {
+    if m.c.w > 0.5 {
+        let e = pad / m.b.xyz;
+        return dm_clip((a - m.a.xyz) / m.b.xyz, (b - m.a.xyz) / m.b.xyz, -1.0 - e, 1.0 + e);
+    }
+    let qa = (m.t * vec4<f32>(a, 1.0)).xyz;
+    let qb = (m.t * vec4<f32>(b, 1.0)).xyz;
+    // Rows of T have lengths 1 / half widths and 1 / z_scale.
+    let rows = vec3<f32>(
+        length(vec3<f32>(m.t[0].x, m.t[1].x, m.t[2].x)),
+        length(vec3<f32>(m.t[0].y, m.t[1].y, m.t[2].y)),
+        1.0 / m.a.w,
+    );
+    let e = pad * rows;
+    return dm_clip(qa, qb, vec3<f32>(-1.0, -1.0, 0.0) - e, vec3<f32>(1.0, 1.0, 1.0) + e);
+}
+
+// The smallest interval holding both spans (an empty span adds nothing).
+fn dm_hull(u: vec2<f32>, v: vec2<f32>) -> vec2<f32> {
+    if v.x > v.y {
+        return u;
+    }
+    if u.x > u.y {
+        return v;
+    }
+    return vec2<f32>(min(u.x, v.x), max(u.y, v.y));
 }

@@ -53,10 +53,6 @@ fn wgsl_lookup_matches_cpu() {
         .iter()
         .map(|t| bake::read_back(gpu, t).unwrap_or_else(|e| panic!("{e}")))
         .collect();
-    let collider = Collider {
-        maps,
-        distance: Distance::AlongRay,
-    };
     let (lo, hi) = statue.bounds();
     let (c, e) = ((lo + hi) * 0.5, (hi - lo) * 0.65);
     let mut rng = common::Rng(99);
@@ -67,35 +63,45 @@ fn wgsl_lookup_matches_cpu() {
             c + e * Vec3::new(u(), u(), u())
         })
         .collect();
-    let lookup = bake::GpuLookup::new(gpu, &textures, &points).unwrap_or_else(|e| panic!("{e}"));
-    let got = lookup.samples(gpu).unwrap_or_else(|e| panic!("{e}"));
-    let (mut mismatches, mut inside, mut max_err) = (0, 0, 0.0f32);
-    for (p, g) in points.iter().zip(&got) {
-        let cpu = collider.sample(*p);
-        inside += usize::from(cpu.inside());
-        let same = if cpu.f.is_finite() {
-            let err = (g.f - cpu.f).abs();
-            max_err = max_err.max(err);
-            err <= 1e-4 * cpu.f.abs().max(1.0) && g.normal.dot(cpu.normal) > 0.999
-        } else {
-            g.f == f32::INFINITY && g.normal == Vec3::ZERO
+    for distance in [Distance::AlongRay, Distance::TangentPlane] {
+        let collider = Collider {
+            maps: maps.clone(),
+            distance,
         };
-        if !same {
-            mismatches += 1;
-            if mismatches <= 5 {
-                println!("differs at {p}: cpu {cpu:?}, gpu {g:?}");
+        let lookup = bake::GpuLookup::with_distance(gpu, &textures, &points, distance)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let got = lookup.samples(gpu).unwrap_or_else(|e| panic!("{e}"));
+        let (mut mismatches, mut inside, mut max_err) = (0, 0, 0.0f32);
+        for (p, g) in points.iter().zip(&got) {
+            let cpu = collider.sample(*p);
+            inside += usize::from(cpu.inside());
+            let same = if cpu.f.is_finite() {
+                let err = (g.f - cpu.f).abs();
+                max_err = max_err.max(err);
+                err <= 1e-4 * cpu.f.abs().max(1.0) && g.normal.dot(cpu.normal) > 0.999
+            } else {
+                g.f == f32::INFINITY && g.normal == Vec3::ZERO
+            };
+            if !same {
+                mismatches += 1;
+                if mismatches <= 5 {
+                    println!("{distance:?}: differs at {p}: cpu {cpu:?}, gpu {g:?}");
+                }
             }
         }
+        println!(
+            "WGSL vs CPU lookup ({distance:?}), 5 maps (Fixed16/Float/Fixed8 ortho, Fixed8/Float \
+             cubes) on {}: {mismatches} of {n} points differ (max |df| {max_err:e}); {inside} inside",
+            gpu.adapter_name()
+        );
+        // Both halves of the test must be exercised: points inside and outside.
+        assert!(inside > n / 20 && inside < n / 2, "{inside} of {n} inside");
+        // Float rounding may flip a silhouette threshold at a handful of points.
+        assert!(
+            mismatches <= n / 1000,
+            "{distance:?}: {mismatches} of {n} points differ"
+        );
     }
-    println!(
-        "WGSL vs CPU lookup, 5 maps (Fixed16/Float/Fixed8 ortho, Fixed8/Float cubes) on {}: \
-         {mismatches} of {n} points differ (max |df| {max_err:e}); {inside} inside",
-        gpu.adapter_name()
-    );
-    // Both halves of the test must be exercised: points inside and outside.
-    assert!(inside > n / 20 && inside < n / 2, "{inside} of {n} inside");
-    // Float rounding may flip a silhouette threshold at a handful of points.
-    assert!(mismatches <= n / 1000, "{mismatches} of {n} points differ");
 }
 
 /// The kernel `bake::lookup_kernel_wgsl` generates (as the update pass
@@ -139,10 +145,6 @@ fn generated_lookup_matches_cpu() {
             .iter()
             .map(|t| bake::read_back(gpu, t).unwrap())
             .collect();
-        let collider = Collider {
-            maps,
-            distance: Distance::AlongRay,
-        };
         let mut rng = common::Rng(7);
         let points: Vec<Vec3> = (0..10_000)
             .map(|_| {
@@ -150,34 +152,42 @@ fn generated_lookup_matches_cpu() {
                 Vec3::new(u(), u(), u())
             })
             .collect();
-        let lookup =
-            bake::GpuLookup::new(gpu, &textures, &points).unwrap_or_else(|e| panic!("{e}"));
-        let got = lookup.samples(gpu).unwrap_or_else(|e| panic!("{e}"));
-        let mut mismatches = 0;
-        let mut inside = 0;
-        for (p, g) in points.iter().zip(&got) {
-            let cpu = collider.sample(*p);
-            inside += usize::from(cpu.inside());
-            let same = if cpu.f.is_finite() {
-                (g.f - cpu.f).abs() <= 1e-4 * cpu.f.abs().max(1.0)
-            } else {
-                g.f == f32::INFINITY
+        // Both distances the generator writes (the update pass uses
+        // `lookup::DEFAULT_DISTANCE`).
+        for distance in [Distance::AlongRay, Distance::TangentPlane] {
+            let collider = Collider {
+                maps: maps.clone(),
+                distance,
             };
-            if !same {
-                mismatches += 1;
-                if mismatches <= 5 {
-                    println!("{name}: differs at {p}: cpu {cpu:?}, gpu {g:?}");
+            let lookup = bake::GpuLookup::with_distance(gpu, &textures, &points, distance)
+                .unwrap_or_else(|e| panic!("{e}"));
+            let got = lookup.samples(gpu).unwrap_or_else(|e| panic!("{e}"));
+            let mut mismatches = 0;
+            let mut inside = 0;
+            for (p, g) in points.iter().zip(&got) {
+                let cpu = collider.sample(*p);
+                inside += usize::from(cpu.inside());
+                let same = if cpu.f.is_finite() {
+                    (g.f - cpu.f).abs() <= 1e-4 * cpu.f.abs().max(1.0)
+                } else {
+                    g.f == f32::INFINITY
+                };
+                if !same {
+                    mismatches += 1;
+                    if mismatches <= 5 {
+                        println!("{name} {distance:?}: differs at {p}: cpu {cpu:?}, gpu {g:?}");
+                    }
                 }
             }
+            println!(
+                "{name} {distance:?}: generated lookup vs CPU: {mismatches} of {} differ, {inside} inside",
+                points.len()
+            );
+            assert!(inside > 100, "{name}: {inside} inside");
+            assert!(
+                mismatches <= points.len() / 1000,
+                "{name} {distance:?}: {mismatches} differ"
+            );
         }
-        println!(
-            "{name}: generated lookup vs CPU: {mismatches} of {} differ, {inside} inside",
-            points.len()
-        );
-        assert!(inside > 100, "{name}: {inside} inside");
-        assert!(
-            mismatches <= points.len() / 1000,
-            "{name}: {mismatches} differ"
-        );
     }
 }

@@ -92,6 +92,35 @@ impl Frame {
         }
     }
 
+    /// The frame `spec` gets around a mesh with these vertices (what the
+    /// bake renders with and the lookup reads by).
+    pub fn fit(spec: &super::MapSpec, positions: &[Vec3]) -> Frame {
+        match *spec {
+            super::MapSpec::Ortho {
+                direction,
+                resolution,
+                ..
+            } => Frame::ortho(positions, direction, resolution),
+            super::MapSpec::Cube { .. } => Frame::cube(positions),
+        }
+    }
+
+    /// The larger side of a texel in object units: across the footprint
+    /// for an orthographic map (its two axes may differ), at the bounds'
+    /// widest half extent for a cube. What the tunnelling guard steps by.
+    pub fn texel(&self, resolution: u32) -> f32 {
+        let r = resolution.max(1) as f32;
+        match *self {
+            Frame::Ortho {
+                map_from_object, ..
+            } => {
+                let row = |k: usize| map_from_object.row(k).truncate().length();
+                2.0 / (r * row(0).min(row(1)))
+            }
+            Frame::Cube { half, .. } => 2.0 * half.max_element() / r,
+        }
+    }
+
     /// P' of an object-space point.
     pub fn to_map(&self, p: Vec3) -> Vec3 {
         match *self {

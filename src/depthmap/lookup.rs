@@ -13,6 +13,13 @@ use super::spec::{Format, Layers, MapSpec};
 /// in front of it).
 pub const LOOKUP_WGSL: &str = include_str!("../../shaders/depthmap_lookup.wgsl");
 
+/// The tunnelling guard's most samples along one step (the WGSL's
+/// `DM_MAX_SUBSTEPS`); see the module doc of [`super`].
+pub const MAX_SUBSTEPS: u32 = 32;
+
+/// What the update pass's lookup measures (see [`Distance`]).
+pub const DEFAULT_DISTANCE: Distance = Distance::AlongRay;
+
 /// One map's numbers for the WGSL lookup (`DmMap`), 112 bytes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -25,10 +32,15 @@ pub struct MapUniform {
 
 impl MapUniform {
     pub fn new(map: &BakedMap) -> MapUniform {
-        let r = map.resolution as f32;
-        let (ja, jr) = map.jump();
-        let c = [ja, jr, 0.0, 0.0];
-        match map.frame {
+        MapUniform::of(map.resolution, &map.frame)
+    }
+
+    /// The numbers of a map of `resolution` in `frame` (no texels needed).
+    pub fn of(resolution: u32, frame: &Frame) -> MapUniform {
+        let r = resolution as f32;
+        let (ja, jr) = jump(resolution, frame);
+        let texel = frame.texel(resolution);
+        match *frame {
             Frame::Ortho {
                 map_from_object,
                 z_scale,
@@ -37,13 +49,13 @@ impl MapUniform {
                 t: map_from_object.to_cols_array_2d(),
                 a: [d.x, d.y, d.z, z_scale],
                 b: [0.0, 0.0, 0.0, r],
-                c,
+                c: [ja, jr, texel, 0.0],
             },
             Frame::Cube { centre, half } => MapUniform {
                 t: glam::Mat4::IDENTITY.to_cols_array_2d(),
                 a: [centre.x, centre.y, centre.z, 0.0],
                 b: [half.x, half.y, half.z, r],
-                c,
+                c: [ja, jr, texel, 1.0],
             },
         }
     }
@@ -56,6 +68,7 @@ impl MapUniform {
 /// kernel of `runtime::bake` (4-space indented, as inside a function).
 pub fn maps_wgsl(
     specs: &[MapSpec],
+    distance: Distance,
     map: &dyn Fn(usize) -> String,
     tex: &dyn Fn(usize) -> String,
 ) -> String {
@@ -65,14 +78,32 @@ pub fn maps_wgsl(
         let t = tex(k);
         let _ = writeln!(s, "    {{\n        let m = {};", map(k));
         // One layer: `filtered` computes s (depth, texel) and f where the
-        // layer applies; the normal is decoded only if the sample is taken.
-        let take = |s: &mut String, filtered: &str, normal: &str| {
-            let _ = writeln!(
+        // layer applies. Along the ray the normal is decoded only if the
+        // sample is taken; the tangent-plane distance needs it first (f
+        // times |n . ray|, `ray` the map's direction or the ray from a
+        // cube's centre), as `BakedMap::samples_with` does.
+        let take = |s: &mut String, filtered: &str, normal: &str, ray: &str| {
+            let _ = write!(
                 s,
-                "        {{\n            var f = DM_FAR;\n            var s = vec2<f32>(-1.0, 0.0);\n{filtered}            \
-                 if dm_takes(acc.f, f) {{\n                var n = vec3<f32>(0.0);\n                \
-                 if f < DM_FAR {{ n = {normal}; }}\n                acc = DmSample(f, n);\n            }}\n        }}"
+                "        {{\n            var f = DM_FAR;\n            var s = vec2<f32>(-1.0, 0.0);\n{filtered}"
             );
+            match distance {
+                Distance::AlongRay => {
+                    let _ = writeln!(
+                        s,
+                        "            if dm_takes(acc.f, f) {{\n                var n = vec3<f32>(0.0);\n                \
+                         if f < DM_FAR {{ n = {normal}; }}\n                acc = DmSample(f, n);\n            }}\n        }}"
+                    );
+                }
+                Distance::TangentPlane => {
+                    let _ = writeln!(
+                        s,
+                        "            var n = vec3<f32>(0.0);\n            \
+                         if f < DM_FAR {{ n = {normal}; f = f * abs(dot(n, {ray})); }}\n            \
+                         if dm_takes(acc.f, f) {{ acc = DmSample(f, n); }}\n        }}"
+                    );
+                }
+            }
         };
         match *spec {
             MapSpec::Ortho { layers, format, .. } => {
@@ -119,7 +150,7 @@ pub fn maps_wgsl(
                         "            if c.w > 0.5 {{\n                s = dm_filter({gather}, c.xy, m);\n                \
                          f = dm_ortho_{side}(s, c.z, m);\n            }}\n"
                     );
-                    take(&mut s, &filtered, &normal);
+                    take(&mut s, &filtered, &normal, "m.a.xyz");
                 }
             }
             MapSpec::Cube { format, .. } => {
@@ -134,7 +165,7 @@ pub fn maps_wgsl(
                      f = dm_cube_f(s, q, m);\n"
                 );
                 let normal = format!("dm_normal_{f}({t}, q.face, q.at, i32(s.y), m)");
-                take(&mut s, &filtered, &normal);
+                take(&mut s, &filtered, &normal, "dm_cube_ray(p, m)");
             }
         }
         s.push_str("    }\n");
@@ -361,19 +392,7 @@ impl BakedMap {
     /// that slope times the texel's angular width at the depth (the 0.5 is
     /// 1 / [`CUBE_RANGE`]). The update pass gets the same two numbers.
     pub fn jump(&self) -> (f32, f32) {
-        let r = self.resolution as f32;
-        match self.frame {
-            Frame::Ortho {
-                map_from_object,
-                z_scale,
-                ..
-            } => {
-                // A texel's width in object units over z_scale, in depth units.
-                let row0 = map_from_object.row(0).truncate().length();
-                (SILHOUETTE_SLOPE * (2.0 / (r * row0)) / z_scale, 0.0)
-            }
-            Frame::Cube { .. } => (0.0, SILHOUETTE_SLOPE * (2.0 / r)),
-        }
+        jump(self.resolution, &self.frame)
     }
 
     fn samples_along_ray(&self, p: Vec3) -> Vec<Sample> {
@@ -484,6 +503,23 @@ impl BakedMap {
                 da.total_cmp(&db)
             })
             .and_then(|k| quad[k].depth.map(|d| (d, quad[k].normal)))
+    }
+}
+
+/// [`BakedMap::jump`] of a map of `resolution` in `frame`.
+pub fn jump(resolution: u32, frame: &Frame) -> (f32, f32) {
+    let r = resolution as f32;
+    match *frame {
+        Frame::Ortho {
+            map_from_object,
+            z_scale,
+            ..
+        } => {
+            // A texel's width in object units over z_scale, in depth units.
+            let row0 = map_from_object.row(0).truncate().length();
+            (SILHOUETTE_SLOPE * (2.0 / (r * row0)) / z_scale, 0.0)
+        }
+        Frame::Cube { .. } => (0.0, SILHOUETTE_SLOPE * (2.0 / r)),
     }
 }
 

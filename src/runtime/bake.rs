@@ -22,7 +22,7 @@ use wgpu::util::DeviceExt;
 
 use super::{Gpu, RuntimeError};
 use crate::depthmap::frame::{Frame, cube_face_clip};
-use crate::depthmap::{BakedMap, Format, Layers, MapSpec};
+use crate::depthmap::{BakedMap, Distance, Format, Layers, MapSpec};
 use crate::mesh::Mesh;
 
 /// Parses and validates WGSL with naga, then hands naga's module to wgpu.
@@ -169,14 +169,7 @@ fn draws(spec: &MapSpec, frame: &Frame) -> Vec<Draw> {
 
 /// The frame a spec gets around a mesh.
 pub fn frame_for(spec: &MapSpec, mesh: &Mesh) -> Frame {
-    match *spec {
-        MapSpec::Ortho {
-            direction,
-            resolution,
-            ..
-        } => Frame::ortho(&mesh.positions, direction, resolution),
-        MapSpec::Cube { .. } => Frame::cube(&mesh.positions),
-    }
+    Frame::fit(spec, &mesh.positions)
 }
 
 /// Rasterises `mesh` into each map of `specs` on the GPU; the maps stay on
@@ -192,6 +185,42 @@ pub fn bake_textures(
         s.check(max)
             .map_err(|e| RuntimeError::Limit(format!("depth map {s:?}: {e}")))?;
     }
+    let mut maps: Vec<MapTexture> = specs
+        .iter()
+        .map(|spec| {
+            let r = spec.resolution();
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("depth map"),
+                size: wgpu::Extent3d {
+                    width: r,
+                    height: r,
+                    depth_or_array_layers: spec.textures(),
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: texture_format(spec.format()),
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::COPY_SRC
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            });
+            MapTexture {
+                spec: *spec,
+                frame: frame_for(spec, mesh),
+                texture,
+            }
+        })
+        .collect();
+    render_maps(gpu, mesh, &mut maps)?;
+    Ok(maps)
+}
+
+/// Rasterises `mesh` into maps that exist (a rebake: the textures, and so
+/// every bind group holding them, stay; each frame is fitted to the mesh
+/// again).
+pub fn render_maps(gpu: &Gpu, mesh: &Mesh, maps: &mut [MapTexture]) -> Result<(), RuntimeError> {
+    let device = &gpu.device;
     let module = shader_module(gpu, "depthmap bake", &bake_wgsl())?;
     let vertices = mesh.flat_vertices();
     let vbuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -274,27 +303,11 @@ pub fn bake_textures(
         p
     };
 
-    let mut out = Vec::new();
     let mut enc = device.create_command_encoder(&Default::default());
-    for spec in specs {
-        let frame = frame_for(spec, mesh);
+    for map in maps.iter_mut() {
+        map.frame = frame_for(&map.spec, mesh);
+        let (spec, frame, texture) = (&map.spec, map.frame, &map.texture);
         let r = spec.resolution();
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("depth map"),
-            size: wgpu::Extent3d {
-                width: r,
-                height: r,
-                depth_or_array_layers: spec.textures(),
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: texture_format(spec.format()),
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::COPY_SRC
-                | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
         let depth = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("depth map z-buffer"),
             size: wgpu::Extent3d {
@@ -372,15 +385,9 @@ pub fn bake_textures(
             pass.set_vertex_buffer(0, vbuf.slice(..));
             pass.draw(0..vertices.len() as u32, 0..1);
         }
-        out.push(MapTexture {
-            spec: *spec,
-            frame,
-            texture,
-        });
     }
     gpu.queue.submit([enc.finish()]);
-    gpu.check()?;
-    Ok(out)
+    gpu.check()
 }
 
 /// Copies a map's texels to the CPU.
@@ -449,7 +456,7 @@ pub fn bake(gpu: &Gpu, mesh: &Mesh, specs: &[MapSpec]) -> Result<Vec<BakedMap>, 
 /// update code composes the lookup, one block per map (binding 0: the
 /// `DmMap`s, 1: points, 2: output, 3 + k: map k's texture). With no maps
 /// it only writes "outside" (the baseline of the lookup benchmark).
-pub fn lookup_kernel_wgsl(specs: &[MapSpec]) -> String {
+pub fn lookup_kernel_wgsl(specs: &[MapSpec], distance: Distance) -> String {
     use std::fmt::Write;
     let mut s = format!(
         "{}\n{}\n",
@@ -481,6 +488,7 @@ pub fn lookup_kernel_wgsl(specs: &[MapSpec]) -> String {
     );
     s.push_str(&crate::depthmap::lookup::maps_wgsl(
         specs,
+        distance,
         &|k| format!("maps[{k}]"),
         &|k| format!("t{k}"),
     ));
@@ -501,14 +509,29 @@ pub struct GpuLookup {
 }
 
 impl GpuLookup {
+    /// The lookup the update pass does ([`crate::depthmap::lookup::DEFAULT_DISTANCE`]).
     pub fn new(
         gpu: &Gpu,
         maps: &[MapTexture],
         points: &[glam::Vec3],
     ) -> Result<GpuLookup, RuntimeError> {
+        Self::with_distance(gpu, maps, points, crate::depthmap::lookup::DEFAULT_DISTANCE)
+    }
+
+    /// The lookup measuring `distance`.
+    pub fn with_distance(
+        gpu: &Gpu,
+        maps: &[MapTexture],
+        points: &[glam::Vec3],
+        distance: Distance,
+    ) -> Result<GpuLookup, RuntimeError> {
         let dev = &gpu.device;
         let specs: Vec<MapSpec> = maps.iter().map(|m| m.spec).collect();
-        let module = shader_module(gpu, "depthmap lookup", &lookup_kernel_wgsl(&specs))?;
+        let module = shader_module(
+            gpu,
+            "depthmap lookup",
+            &lookup_kernel_wgsl(&specs, distance),
+        )?;
         let storage = |read_only: bool| wgpu::BindingType::Buffer {
             ty: wgpu::BufferBindingType::Storage { read_only },
             has_dynamic_offset: false,
@@ -550,12 +573,10 @@ impl GpuLookup {
             compilation_options: Default::default(),
             cache: None,
         });
-        let mut uniforms = Vec::new();
-        for m in maps {
-            uniforms.push(crate::depthmap::lookup::MapUniform::new(&read_back(
-                gpu, m,
-            )?));
-        }
+        let mut uniforms: Vec<_> = maps
+            .iter()
+            .map(|m| crate::depthmap::lookup::MapUniform::of(m.spec.resolution(), &m.frame))
+            .collect();
         if uniforms.is_empty() {
             uniforms.push(bytemuck::Zeroable::zeroed());
         }

@@ -36,6 +36,7 @@ pub mod executor;
 pub mod particles;
 pub mod pipelines;
 pub mod readback;
+pub mod rebake;
 pub mod resources;
 pub mod schedule;
 pub mod simulation;
@@ -71,6 +72,8 @@ pub enum RuntimeError {
         name: String,
         known: String,
     },
+    #[error("mesh collider `{name}`: {message}")]
+    Mesh { name: String, message: String },
     #[error("a step must be a positive number of seconds, got {0}")]
     BadStep(f32),
     #[error("GPU error: {0}")]

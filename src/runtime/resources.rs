@@ -88,17 +88,19 @@ impl DepthMaps {
                 })
             })
             .collect();
-        let mut uniforms = Vec::new();
-        for m in &self.maps {
-            let baked = super::bake::read_back(gpu, m)?;
-            uniforms.push(crate::depthmap::lookup::MapUniform::new(&baked));
-        }
+        let uniforms: Vec<_> = self
+            .maps
+            .iter()
+            .map(|m| crate::depthmap::lookup::MapUniform::of(m.spec.resolution(), &m.frame))
+            .collect();
         gpu.queue
             .write_buffer(&self.info, 0, bytemuck::cast_slice(&uniforms));
-        Ok(())
+        gpu.check()
     }
 
-    /// Bakes the maps of mesh collider `k` (op order) again from `mesh`.
+    /// Bakes the maps of mesh collider `k` (op order) again from `mesh`,
+    /// into the same textures (the passes' bind groups hold them), and
+    /// refreshes their frames and `DmMap`s.
     pub fn rebake(
         &mut self,
         gpu: &Gpu,
@@ -114,10 +116,7 @@ impl DepthMaps {
             )));
         };
         let first: usize = colliders[..k].iter().map(|c| c.maps.len()).sum();
-        let new = super::bake::bake_textures(gpu, mesh, &c.maps)?;
-        for (i, m) in new.into_iter().enumerate() {
-            self.maps[first + i] = m;
-        }
+        super::bake::render_maps(gpu, mesh, &mut self.maps[first..first + c.maps.len()])?;
         self.refresh(gpu)
     }
 }

@@ -19,7 +19,7 @@ impl Writer<'_> {
             Shape::Box { center, half, .. } => {
                 format!("sd_box({p}, {}, {})", konst3(*center), konst3(*half))
             }
-            Shape::Mesh(m) => return self.mesh_lookup(m, p),
+            Shape::Mesh(_) => unreachable!("mesh colliders are swept: Writer::mesh_lookup"),
         };
         let inside = matches!(
             shape,
@@ -32,33 +32,63 @@ impl Writer<'_> {
         }
     }
 
-    /// The depth-map lookup of a mesh collider at `p` (its own space): the
-    /// maps combined with the paper's rule into (normal, f), f = +1e30 off
-    /// every map's footprint (no collision).
-    pub(crate) fn mesh_lookup(&mut self, m: &MeshShape, p: &str) -> String {
+    /// The swept depth-map lookup of a mesh collider (its own space) from
+    /// `from` (the position) to `to` (the predicted position): the
+    /// tunnelling guard ([`crate::depthmap`]'s module doc). The step is
+    /// clipped to the hull of its maps' boxes padded by `radius` (local
+    /// units), and sampled at n evenly spaced points, n = clamp(ceil(length
+    /// / spacing), 1, MAX_SUBSTEPS), spacing = the finest map's texel + 2
+    /// radius; the first sample closer than `radius` is the contact. The
+    /// boxes and texels come from the maps' `DmMap`s, so a rebaked mesh
+    /// needs no new shader. Declares `dm_hit` (normal, f; f = DM_FAR
+    /// without contact) and `dm_at` (where). A step shorter than the
+    /// spacing that ends inside the boxes is the plain lookup at `to`.
+    pub(crate) fn mesh_lookup(&mut self, m: &MeshShape, from: &str, to: &str, radius: &str) {
+        use crate::depthmap::lookup;
         self.use_block(Block::DepthMapLookup);
         let first = self.depth_maps_used as usize;
         self.depth_maps_used += m.maps.len() as u32;
+        let map = |k: usize| format!("depth_maps[{}]", first + k);
         self.line(format!(
-            "// mesh \"{}\": {} depth maps, combined",
+            "// mesh \"{}\": {} depth maps, combined, swept from the position to the prediction",
             m.file.escape_default(),
             m.maps.len()
         ));
         self.line("var dm_hit = vec4<f32>(0.0, 0.0, 0.0, DM_FAR);");
+        self.line(format!("var dm_at = {to};"));
         self.open("{");
-        self.line(format!("let p = {p};"));
+        self.line(format!("let a = {from};"));
+        self.line(format!("let b = {to};"));
+        self.line("var span = vec2<f32>(1.0, 0.0);");
+        self.line("var spacing = DM_FAR;");
+        for k in 0..m.maps.len() {
+            self.line(format!(
+                "span = dm_hull(span, dm_span({}, a, b, {radius}));",
+                map(k)
+            ));
+            self.line(format!("spacing = min(spacing, {}.c.z);", map(k)));
+        }
+        self.open("if span.x <= span.y {");
+        self.line(format!(
+            "let steps = dm_substeps(length(b - a) * (span.y - span.x), spacing + 2.0 * {radius});"
+        ));
+        self.open("for (var i = 1u; i <= steps; i++) {");
+        self.line("let p = mix(a, b, span.x + (span.y - span.x) * f32(i) / f32(steps));");
         self.line("var acc = dm_none();");
-        let text = crate::depthmap::lookup::maps_wgsl(
-            &m.maps,
-            &|k| format!("depth_maps[{}]", first + k),
-            &|k| format!("depth_map_{}", first + k),
-        );
+        let text = lookup::maps_wgsl(&m.maps, lookup::DEFAULT_DISTANCE, &map, &|k| {
+            format!("depth_map_{}", first + k)
+        });
         for l in text.lines() {
             self.line(l.strip_prefix("    ").unwrap_or(l));
         }
+        self.open(format!("if acc.f < {radius} {{"));
         self.line("dm_hit = vec4<f32>(acc.n, acc.f);");
+        self.line("dm_at = p;");
+        self.line("break;");
         self.close();
-        "dm_hit".to_string()
+        self.close();
+        self.close();
+        self.close();
     }
 
     pub(crate) fn collide(&mut self, c: &Collide) {
@@ -90,8 +120,29 @@ impl Writer<'_> {
             }
             shape => w.sdf(shape, p),
         };
-        match c.movable {
-            Some(i) => {
+        // Where the response starts from: the prediction, or for a mesh the
+        // first contact along the step.
+        let mut at = "pred";
+        match (c.movable, &c.shape) {
+            (Some(i), Shape::Mesh(m)) => {
+                self.line(format!("let xf = globals.colliders[{i}u];"));
+                self.line("let local = (xf.local_from_world * vec4<f32>(pred, 1.0)).xyz;");
+                self.line(format!(
+                    "let local_from = (xf.local_from_world * vec4<f32>({pos}, 1.0)).xyz;"
+                ));
+                self.mesh_lookup(m, "local_from", "local", &local_radius);
+                self.line(
+                    "let hit = vec4<f32>(normalize((xf.world_from_local * vec4<f32>(dm_hit.xyz, 0.0)).xyz), dm_hit.w * xf.scale);",
+                );
+                self.line("let at = (xf.world_from_local * vec4<f32>(dm_at, 1.0)).xyz;");
+                at = "at";
+            }
+            (None, Shape::Mesh(m)) => {
+                self.mesh_lookup(m, &pos, "pred", &local_radius);
+                self.line("let hit = dm_hit;");
+                at = "dm_at";
+            }
+            (Some(i), _) => {
                 self.line(format!("let xf = globals.colliders[{i}u];"));
                 self.line("let local = (xf.local_from_world * vec4<f32>(pred, 1.0)).xyz;");
                 let hit = sdf(self, "local");
@@ -100,7 +151,7 @@ impl Writer<'_> {
                     "let hit = vec4<f32>(normalize((xf.world_from_local * vec4<f32>(hit_local.xyz, 0.0)).xyz), hit_local.w * xf.scale);",
                 );
             }
-            None => {
+            (None, _) => {
                 let hit = sdf(self, "pred");
                 self.line(format!("let hit = {hit};"));
             }
@@ -127,12 +178,12 @@ impl Writer<'_> {
                 let push = lit(1.0 + c.restitution);
                 self.line(format!("{vel} = v;"));
                 self.line(format!(
-                    "{pos} = pred + n * (depth * {push}) - v * globals.dt;"
+                    "{pos} = {at} + n * (depth * {push}) - v * globals.dt;"
                 ));
             }
             Contact::Stick => {
                 self.line(format!("{vel} = vec3<f32>(0.0);"));
-                self.line(format!("{pos} = pred + n * depth;"));
+                self.line(format!("{pos} = {at} + n * depth;"));
                 let stuck = self.attr_role(AttrRole::Stuck);
                 self.line(format!("{stuck} = 1.0;"));
             }

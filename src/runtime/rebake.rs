@@ -1,0 +1,84 @@
+//! Re-baking a deforming mesh collider: [`Simulation::rebake`].
+//!
+//! Rigid motion needs no re-bake (`movable: true` and
+//! `Simulation::set_collider_transform` change only the transform the
+//! update pass reads). A mesh that changes shape is rasterised again from
+//! its new vertex positions into the same textures, so no pipeline or bind
+//! group changes; the maps' frames are fitted to the new positions and
+//! their `DmMap` uniforms rewritten, and the update pass's lookup (whose
+//! bounds and guard spacing come from those uniforms) follows from the
+//! next step.
+
+use glam::Vec3;
+
+use super::RuntimeError;
+use super::simulation::Simulation;
+use crate::ir::{Collide, OpKind, Shape};
+
+impl Simulation {
+    /// Bakes mesh collider `collider` (the node's name) again with its
+    /// vertices at `positions`: in the OBJ file's coordinates, one per
+    /// vertex of the file in its order (the effect's `scale`, `rotate` and
+    /// `translate` are applied as at load); the triangles stay. Takes
+    /// effect from the next step. Waits for nothing but the GPU's
+    /// acceptance of the bake (no readback).
+    pub fn rebake(&mut self, collider: &str, positions: &[Vec3]) -> Result<(), RuntimeError> {
+        let meshes: Vec<(&str, &crate::ir::MeshShape)> = self
+            .compiled
+            .ir
+            .ops
+            .iter()
+            .filter_map(|o| match &o.kind {
+                OpKind::Collide(Collide {
+                    shape: Shape::Mesh(m),
+                    ..
+                }) => Some((o.name.as_str(), &**m)),
+                _ => None,
+            })
+            .collect();
+        let Some(k) = meshes.iter().position(|(n, _)| *n == collider) else {
+            return Err(RuntimeError::Unknown {
+                what: "mesh collider",
+                name: collider.into(),
+                known: meshes
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            });
+        };
+        let shape = meshes[k].1;
+        let bad = |message: String| RuntimeError::Mesh {
+            name: collider.into(),
+            message,
+        };
+        if positions.len() != shape.mesh.positions.len() {
+            return Err(bad(format!(
+                "{} positions given; the mesh `{}` has {} vertices",
+                positions.len(),
+                shape.file,
+                shape.mesh.positions.len()
+            )));
+        }
+        if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
+            return Err(bad(format!(
+                "vertex {i} is not finite: {:?}",
+                positions[i].to_array()
+            )));
+        }
+        let placement = shape.placement.matrix();
+        let mesh = crate::mesh::Mesh {
+            positions: positions
+                .iter()
+                .map(|p| placement.transform_point3(*p))
+                .collect(),
+            triangles: shape.mesh.triangles.clone(),
+        };
+        let depth = self
+            .buf
+            .depth
+            .as_mut()
+            .ok_or_else(|| RuntimeError::Internal("mesh collider without depth maps".into()))?;
+        depth.rebake(&self.gpu, &self.compiled.ir, k, &mesh)
+    }
+}
