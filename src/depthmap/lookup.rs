@@ -18,7 +18,7 @@ pub const LOOKUP_WGSL: &str = include_str!("../../shaders/depthmap_lookup.wgsl")
 pub const MAX_SUBSTEPS: u32 = 32;
 
 /// What the update pass's lookup measures (see [`Distance`]).
-pub const DEFAULT_DISTANCE: Distance = Distance::AlongRay;
+pub const DEFAULT_DISTANCE: Distance = Distance::TangentPlane;
 
 /// One map's numbers for the WGSL lookup (`DmMap`), 112 bytes.
 #[repr(C)]
@@ -523,17 +523,27 @@ pub fn jump(resolution: u32, frame: &Frame) -> (f32, f32) {
     }
 }
 
-/// What distance a map's f_i measures.
+/// What distance a map's f_i measures. The default (what the update pass
+/// uses, [`DEFAULT_DISTANCE`]) is [`Distance::TangentPlane`], chosen by
+/// measurement (tests/depthmap_bake.rs, tests/depthmap_collide.rs): near
+/// the surface its error against the exact signed distance is never worse
+/// in the mean and much smaller at the maximum where surfaces are oblique
+/// to every map (sphere, three 256^2 maps: max 0.72 texels against the
+/// paper's 2.62; box, one cube: 0.04 against 0.98), and particles rained on
+/// the sphere and torus stay outside the exact shape (closest approach
+/// +0.004 and +0.003 with radius 0.01) where along the ray some end up
+/// 0.005 inside. It costs a normal decode per layer instead of per taken
+/// sample.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Distance {
     /// The paper's: along the map's projection (orthographic) or along the
     /// ray from the centre (cube). An upper bound of the distance to the
     /// surface, larger by 1 / |n . d| where the surface is oblique.
-    #[default]
     AlongRay,
     /// The paper's f_i times |n . d|: the distance to the tangent plane at
     /// the surface point the texel saw (exact for planes, close to the
     /// Euclidean distance near smooth surfaces).
+    #[default]
     TangentPlane,
 }
 
