@@ -4,7 +4,18 @@
 //! WGSL lookup over 2^18 points (`lookup/...`, ten dispatches per
 //! iteration) with no maps (the baseline: read a point, write a sample),
 //! one cube, and the three `Auto` maps. The lookup's cost per particle per
-//! map is (lookup - baseline) / (10 * 2^18 * maps).
+//! map is (lookup - baseline) / (10 * 2^18 * maps). `lookup/auto_3_maps`
+//! measures the tangent-plane distance the update pass uses,
+//! `lookup/auto_3_maps_along_ray` the paper's.
+//!
+//! `step/...`: whole simulation steps (births done, update pass, readback
+//! ring; until the GPU is done) of 2^18 particles drifting inside the
+//! statue's bounds, without a collider and with the statue as a mesh
+//! collider (`Auto`, and the four maps of `pipelines/statue_fountain.ron`),
+//! same run: the collider's cost per particle per map is (step - no
+//! collider) / (2^18 * maps). `slow` particles move less than a texel per
+//! step (one sample: the plain lookup); `fast` ones about 3 m/s, a few
+//! sub-steps of the tunnelling guard.
 //!
 //! ```text
 //! cargo bench --bench depthmap -- --warm-up-time 1 --measurement-time 3
@@ -14,7 +25,7 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::Vec3;
-use snowdrift::depthmap::{Format, Layers, MapSpec, spec};
+use snowdrift::depthmap::{Distance, Format, Layers, MapSpec, spec};
 use snowdrift::mesh::{self, Mesh};
 use snowdrift::runtime::{Backend, Gpu, bake};
 
@@ -110,20 +121,23 @@ fn lookup(c: &mut Criterion) {
         .map(|_| lo + (hi - lo) * Vec3::new(next(), next(), next()))
         .collect();
     let mut group = c.benchmark_group("lookup");
-    let sets: [(&str, Vec<MapSpec>); 3] = [
-        ("baseline_no_maps", vec![]),
+    let sets: [(&str, Vec<MapSpec>, Distance); 4] = [
+        ("baseline_no_maps", vec![], Distance::TangentPlane),
         (
             "cube_fixed8_128",
             vec![MapSpec::Cube {
                 resolution: 128,
                 format: Format::Fixed8,
             }],
+            Distance::TangentPlane,
         ),
-        ("auto_3_maps", spec::auto()),
+        ("auto_3_maps", spec::auto(), Distance::TangentPlane),
+        ("auto_3_maps_along_ray", spec::auto(), Distance::AlongRay),
     ];
-    for (name, specs) in sets {
+    for (name, specs, distance) in sets {
         let maps = bake::bake_textures(&gpu, &mesh, &specs).unwrap_or_else(|e| panic!("{e}"));
-        let l = bake::GpuLookup::new(&gpu, &maps, &points).unwrap_or_else(|e| panic!("{e}"));
+        let l = bake::GpuLookup::with_distance(&gpu, &maps, &points, distance)
+            .unwrap_or_else(|e| panic!("{e}"));
         group.bench_function(name, |b| {
             b.iter(|| l.run(&gpu, 10).unwrap_or_else(|e| panic!("{e}")))
         });
@@ -131,5 +145,81 @@ fn lookup(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, baking, lookup);
+/// 2^18 particles kept inside the statue's bounds (an analytic container
+/// box in every case) with random velocities of
+/// `speed` (m/s), colliding with the statue through `maps` (RON), or not.
+fn drift_effect(maps: Option<&str>, speed: f32) -> String {
+    let statue = Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes/statue.obj");
+    let (collider, update) = match maps {
+        Some(m) => (
+            format!(
+                "\"statue\": Collide(shape: Mesh(file: \"{}\", maps: {m}), restitution: 0.5),",
+                statue.display()
+            ),
+            "\"statue\", \"room\", \"never\"",
+        ),
+        None => (String::new(), "\"room\", \"never\""),
+    };
+    format!(
+        r#"Effect(
+    name: "drift",
+    capacity: 262144,
+    seed: 1,
+    nodes: {{
+        "fill": Spawn(
+            bursts: [Burst(at: 0.0, count: 262144)],
+            shape: Box(center: (0.0, 1.0, 0.0), half: (0.6, 1.0, 0.6)),
+            init: {{
+                "velocity": "normalize(vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0)) + vec3(1e-4)) * {speed:?}",
+                "lifetime": 1000.0,
+            }},
+        ),
+        {collider}
+        // Keeps every particle inside the statue's bounds for the whole run.
+        "room": Collide(shape: Box(center: (0.0, 1.0, 0.0), half: (0.6, 1.0, 0.6), inside: true), restitution: 1.0),
+        "never": Kill(When("age > 900.0")),
+    }},
+    update: [{update}],
+)"#
+    )
+}
+
+fn stepping(c: &mut Criterion) {
+    let gpu = gpu();
+    let fountain_maps = "[Ortho(direction: (1.0, 0.0, 0.0), resolution: 256, layers: FrontBack, format: Fixed16), \
+         Ortho(direction: (0.0, -1.0, 0.0), resolution: 256, layers: FrontBack, format: Fixed16), \
+         Ortho(direction: (0.0, 0.0, 1.0), resolution: 256, layers: FrontBack, format: Fixed16), \
+         Ortho(direction: (0.0, -1.0, 0.0), resolution: 512, layers: Front, format: Fixed8)]";
+    let mut group = c.benchmark_group("step");
+    let cases: [(&str, Option<&str>, f32); 5] = [
+        ("slow_no_collider", None, 0.2),
+        ("slow_auto_3_maps", Some("Auto"), 0.2),
+        ("slow_fountain_4_maps", Some(fountain_maps), 0.2),
+        ("fast_no_collider", None, 3.0),
+        ("fast_auto_3_maps", Some("Auto"), 3.0),
+    ];
+    for (name, maps, speed) in cases {
+        let text = drift_effect(maps, speed);
+        let file = snowdrift::SourceFile::new("drift.ron", text);
+        let compiled = match snowdrift::compile(&file) {
+            Ok(c) => c.compiled,
+            Err(d) => panic!("{}", snowdrift::diag::render_all(&d, &file)),
+        };
+        let mut sim = snowdrift::runtime::Simulation::new(&gpu, &compiled)
+            .unwrap_or_else(|e| panic!("{e}"));
+        // The burst, then every particle alive.
+        for _ in 0..3 {
+            sim.step(1.0 / 60.0).unwrap_or_else(|e| panic!("{e}"));
+        }
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                sim.step(1.0 / 60.0).unwrap_or_else(|e| panic!("{e}"));
+                gpu.wait().unwrap_or_else(|e| panic!("{e}"));
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, baking, lookup, stepping);
 criterion_main!(benches);

@@ -36,7 +36,36 @@
 //! cube: P' = (P - c) / s with c the mesh's centre and s its half extents,
 //! f = (1 - dist(P') / |P'|) |s * P'|. The maps of a collider combine with
 //! the paper's rule ([`lookup::combine`]): f = max f_i if every f_i < 0,
-//! else the smallest f_i >= 0.
+//! else the smallest f_i >= 0. The update pass measures each f_i as the
+//! distance to the tangent plane at the surface point the texel saw, f_i
+//! |n . ray| ([`lookup::Distance`], [`lookup::DEFAULT_DISTANCE`]): measured
+//! more accurate than the paper's distance along the ray (tests/
+//! depthmap_bake.rs, tests/depthmap_collide.rs).
+//!
+//! # The tunnelling guard
+//!
+//! Sub-stepping along the step, generated per mesh collider in the update
+//! pass (`codegen::wgsl::collide`, helpers `dm_span`, `dm_clip`,
+//! `dm_substeps` in `shaders/depthmap_lookup.wgsl`): the segment from the
+//! position to the predicted position is clipped to the hull of the
+//! collider's map boxes (padded by the particle radius), and f is looked
+//! up at n evenly spaced points of it, n = clamp(ceil(length / spacing), 1,
+//! [`lookup::MAX_SUBSTEPS`] = 32), spacing = the finest map's texel (its
+//! larger side, [`Frame::texel`]) + 2 radius. The first point closer than
+//! the radius is the contact, and the response (the analytic colliders')
+//! starts there instead of at the predicted position. A step that stays
+//! within one spacing is the plain lookup at the predicted position.
+//!
+//! It holds, i.e. no particle passes a part at least one texel thick
+//! (plus 2 radius, as the maps see it), while a particle moves less than
+//! 32 spacings per step: for `Auto` on a 2-unit mesh (texel 0.016) 0.5
+//! units per step, 30 m/s at 60 steps per second; faster particles are
+//! still sampled 32 times, which guards walls thicker than a 32nd of the
+//! step. tests/depthmap_collide.rs fires particles at 24 m/s (0.4 units
+//! per step, ten thicknesses) at a 0.04 wall. Particles outside every
+//! map's box cost a few ALU operations per map and no texture fetch. The
+//! guard follows the particle, not the collider: a movable collider that
+//! moves fast can still sweep past particles between two steps.
 //!
 //! Guards: a point outside a map's footprint, or whose texel saw no
 //! surface, gets f_i = +inf from that map (the footprint covers the whole
