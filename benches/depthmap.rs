@@ -205,8 +205,8 @@ fn stepping(c: &mut Criterion) {
             Ok(c) => c.compiled,
             Err(d) => panic!("{}", snowdrift::diag::render_all(&d, &file)),
         };
-        let mut sim = snowdrift::runtime::Simulation::new(&gpu, &compiled)
-            .unwrap_or_else(|e| panic!("{e}"));
+        let mut sim =
+            snowdrift::runtime::Simulation::new(&gpu, &compiled).unwrap_or_else(|e| panic!("{e}"));
         // The burst, then every particle alive.
         for _ in 0..3 {
             sim.step(1.0 / 60.0).unwrap_or_else(|e| panic!("{e}"));

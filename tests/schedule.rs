@@ -39,7 +39,13 @@ fn plan_text(path: &str, overrides: &Overrides) -> String {
 
 #[test]
 fn shipped_effects() {
-    for name in ["fountain", "snow", "fireworks", "sparks_stateless", "statue_fountain"] {
+    for name in [
+        "fountain",
+        "snow",
+        "fireworks",
+        "sparks_stateless",
+        "statue_fountain",
+    ] {
         let text = plan_text(&format!("pipelines/{name}.ron"), &Overrides::default());
         insta::assert_snapshot!(name, text);
     }

@@ -212,6 +212,21 @@ mod tests {
     }
 
     #[test]
+    fn texels_are_the_larger_side() {
+        // A thin plate seen edge-on: one axis of the footprint is 0.04
+        // wide, the other 2; the guard must step by the wide one.
+        let pts = [Vec3::new(-1.0, -1.0, -0.02), Vec3::new(1.0, 1.0, 0.02)];
+        let r = 128;
+        let wide = 2.0 / (r as f32 - 2.0);
+        for d in [Vec3::X, Vec3::Y, Vec3::Z] {
+            let t = Frame::ortho(&pts, d, r).texel(r);
+            assert!((t - wide).abs() < 1e-5, "{d}: {t} vs {wide}");
+        }
+        let cube = Frame::cube(&pts).texel(64);
+        assert!((cube - 2.0 * 1.01 / 64.0).abs() < 1e-6, "{cube}");
+    }
+
+    #[test]
     fn cube_faces_project_their_own_directions() {
         for k in 0..6 {
             let (a, s, u, v) = cube_face(k);

@@ -616,6 +616,12 @@ mod tests {
     }
 
     #[test]
+    fn the_wgsl_guard_uses_the_same_limit() {
+        let line = format!("const DM_MAX_SUBSTEPS: f32 = {MAX_SUBSTEPS}.0;");
+        assert!(LOOKUP_WGSL.contains(&line), "{line}");
+    }
+
+    #[test]
     fn depth_codes_round_trip() {
         for d in [0.0, 0.25, 0.5, 1.0] {
             let back = depth_from_code(depth_code(d)).unwrap();
