@@ -529,7 +529,9 @@ pub fn jump(resolution: u32, frame: &Frame) -> (f32, f32) {
 /// the surface its error against the exact signed distance is never worse
 /// in the mean and much smaller at the maximum where surfaces are oblique
 /// to every map (sphere, three 256^2 maps: max 0.72 texels against the
-/// paper's 2.62; box, one cube: 0.04 against 0.98), and particles rained on
+/// paper's 2.62; box, one cube: 0.04 against 0.98; on the sphere at 64^2
+/// and 128^2 its max is 0.01 and 0.1 texel higher, its mean 0.03 lower),
+/// and particles rained on
 /// the sphere and torus stay outside the exact shape (closest approach
 /// +0.004 and +0.003 with radius 0.01) where along the ray some end up
 /// 0.005 inside. It costs a normal decode per layer instead of per taken
