@@ -476,3 +476,55 @@ fn a_gradient_has_at_most_256_keys() {
     );
     assert!(rendered.contains("key 257"), "{rendered}");
 }
+
+/// Every effect in `tests/warn/` compiles, and its warnings are exactly
+/// `NAME.expected` (blessed like the wrong files).
+#[test]
+fn every_warn_file_compiles_with_its_expected_warnings() {
+    let dir = root().join("tests/warn");
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .expect("tests/warn")
+        .map(|e| e.expect("entry").file_name().into_string().unwrap())
+        .filter(|n| n.ends_with(".ron"))
+        .map(|n| format!("tests/warn/{n}"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 2, "{files:?}");
+    for input in &files {
+        let text = std::fs::read_to_string(root().join(input)).expect("readable");
+        let file = SourceFile::new(input.as_str(), text);
+        let c = snowdrift::compile(&file)
+            .unwrap_or_else(|d| panic!("{}", snowdrift::diag::render_all(&d, &file)));
+        let rendered = snowdrift::diag::render_all(&c.warnings, &file);
+        assert!(
+            rendered.starts_with(&format!("{input}:")) && rendered.contains(": warning: "),
+            "{input} must warn: {rendered:?}"
+        );
+        let path = expected_path(input);
+        if blessing() {
+            std::fs::write(&path, &rendered).expect("writable");
+            continue;
+        }
+        let expected = std::fs::read_to_string(&path)
+            .unwrap_or_else(|e| panic!("{}: {e}; bless it", path.display()));
+        assert!(
+            rendered == expected,
+            "{input} (- expected, + actual):\n{}",
+            diff(&expected, &rendered)
+        );
+    }
+}
+
+#[test]
+fn an_open_mesh_warns_with_its_boundary_edges_at_the_file() {
+    let input = "tests/warn/open_mesh.ron";
+    let file = SourceFile::read(&root().join(input)).expect("readable");
+    let c = snowdrift::compile(&file).expect("an open mesh is accepted");
+    let rendered = snowdrift::diag::render_all(&c.warnings, &file);
+    // The box without its top: the rim of the hole is four edges.
+    let first = rendered.lines().next().unwrap_or("");
+    assert!(
+        first.ends_with(":10:31: warning: the mesh is not watertight: 4 boundary edges. Its depth maps still bound it, but particles may pass through the holes; close it in the modelling tool for reliable collisions"),
+        "{rendered}"
+    );
+}

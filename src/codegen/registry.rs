@@ -17,7 +17,7 @@
 use serde::Serialize;
 
 /// Depth maps a module may bind (`depth_map_0` ..).
-pub const MAX_DEPTH_MAPS: u32 = 8;
+pub const MAX_DEPTH_MAPS: u32 = crate::depthmap::MAX_MAPS;
 
 /// The runtime's resources, by role.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -56,3 +56,8 @@ pub mod spec;
 pub use frame::Frame;
 pub use lookup::{BakedMap, Collider, Distance, Layer, Sample, Texel, combine};
 pub use spec::{Format, Layers, MapSpec, SpecError};
+
+/// Depth maps one effect may have, all mesh colliders together: the update
+/// pass binds each as `depth_map_n` and their numbers as one
+/// `array<DmMap, MAX_MAPS>` uniform. More is an error at the map past it.
+pub const MAX_MAPS: u32 = 8;

@@ -173,8 +173,13 @@ fn variant_noun(type_name: &str) -> String {
         "Sort" => "sort".into(),
         "Render" => "renderer".into(),
         "Blend" => "blend mode".into(),
+        "MapFormat" => "map format".into(),
+        "MapLayers" => "map layers".into(),
+        "MapDecl" => "depth map kind".into(),
         // A type added later: its name in words ("NoiseKind" -> "noise kind").
-        other => type_words(other),
+        other => type_words(other)
+            .split_once(' ')
+            .map_or_else(|| other.to_lowercase(), |(_, words)| words.to_string()),
     }
 }
 

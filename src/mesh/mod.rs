@@ -125,6 +125,12 @@ pub fn parse_obj(path: &Path, bytes: &[u8], placement: &Placement) -> Result<Loa
         ignore_points: true,
         ignore_lines: true,
     };
+    if let Some(message) = not_text(bytes).or_else(|| bad_face(bytes)) {
+        return Err(MeshError::Parse {
+            path: path.to_owned(),
+            message,
+        });
+    }
     let mut reader = std::io::BufReader::new(bytes);
     let (models, _materials) =
         tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed)).map_err(
@@ -164,6 +170,75 @@ pub fn parse_obj(path: &Path, bytes: &[u8], placement: &Placement) -> Result<Loa
         });
     }
     from_mesh(path, mesh, placement)
+}
+
+/// What a file that is not OBJ text is instead, said by its first bytes
+/// (a picture or another mesh format named `.obj`); `None` for UTF-8 text.
+fn not_text(bytes: &[u8]) -> Option<String> {
+    if std::str::from_utf8(bytes).is_ok() {
+        return None;
+    }
+    let kind = if bytes.starts_with(b"\x89PNG") {
+        "a PNG image"
+    } else if bytes.starts_with(&[0xff, 0xd8, 0xff]) {
+        "a JPEG image"
+    } else if bytes.starts_with(b"glTF") {
+        "a binary glTF (.glb) model"
+    } else if bytes.starts_with(b"Kaydara FBX Binary") {
+        "a binary FBX model"
+    } else {
+        "binary data (a binary STL or other format?)"
+    };
+    Some(format!(
+        "it is not text but {kind}, and an OBJ file is text (`v` and `f` lines)"
+    ))
+}
+
+/// The first `f` line that tobj would drop or reject without saying where:
+/// fewer than three vertices (what a file cut off in the middle of its last
+/// face looks like), or a vertex index that is 0 or names a vertex not
+/// defined before it.
+fn bad_face(bytes: &[u8]) -> Option<String> {
+    let mut vertices: i64 = 0;
+    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line = line.split(|&b| b == b'#').next().unwrap_or(&[]);
+        let mut words = line
+            .split(|b| b.is_ascii_whitespace())
+            .filter(|w| !w.is_empty());
+        match words.next() {
+            Some(b"v") => vertices += 1,
+            Some(b"f") => {
+                let refs: Vec<&[u8]> = words.collect();
+                if refs.len() < 3 {
+                    return Some(format!(
+                        "line {}: a face (`f`) with {} vertices; a face needs at least 3 (is \
+                         the file cut off?)",
+                        i + 1,
+                        refs.len()
+                    ));
+                }
+                for r in refs {
+                    let index = r.split(|&b| b == b'/').next().unwrap_or(&[]);
+                    let Some(k) = std::str::from_utf8(index)
+                        .ok()
+                        .and_then(|t| t.parse::<i64>().ok())
+                    else {
+                        continue; // tobj reports what it cannot parse
+                    };
+                    if k == 0 || k > vertices || k < -vertices {
+                        return Some(format!(
+                            "line {}: a face uses vertex {k}, but {vertices} vertices are \
+                             defined before it (indices count from 1; negative ones back \
+                             from the last)",
+                            i + 1
+                        ));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    None
 }
 
 /// Places and validates a mesh made in memory (`path` names it in errors).

@@ -133,6 +133,9 @@ pub(super) struct Lowerer<'a> {
     node_kinds: HashMap<&'a str, (&'static str, Span)>,
     next_site: u32,
     used_values: HashSet<Handle<ValueNode>>,
+    /// Depth maps of the mesh colliders lowered so far (all colliders
+    /// share one pass's `depth_map_n` bindings).
+    depth_maps: u32,
 }
 
 impl<'a> Lowerer<'a> {
@@ -158,6 +161,7 @@ impl<'a> Lowerer<'a> {
             node_kinds: HashMap::new(),
             next_site: 0,
             used_values: HashSet::new(),
+            depth_maps: 0,
         }
     }
 

@@ -206,8 +206,24 @@ impl<'a> Lowerer<'a> {
                         .as_ref()
                         .map_or(glam::Vec3::ZERO, |t| Self::vec3(t).into()),
                 };
-                let maps = self.maps(maps.as_ref());
-                let mesh = self.load_mesh(file, &placement);
+                let maps: Vec<_> = self
+                    .maps(maps.as_ref(), s.span)
+                    .into_iter()
+                    .map(|(m, at)| {
+                        self.count_depth_map(at);
+                        m
+                    })
+                    .collect();
+                // A bad scale is reported at the scale; loading would only
+                // say it again at the file.
+                let mesh = if placement.scale.is_finite() && placement.scale > 0.0 {
+                    self.load_mesh(file, &placement)
+                } else {
+                    crate::mesh::Mesh {
+                        positions: Vec::new(),
+                        triangles: Vec::new(),
+                    }
+                };
                 Shape::Mesh(Box::new(MeshShape {
                     file: file.value.clone(),
                     placement,
@@ -218,6 +234,32 @@ impl<'a> Lowerer<'a> {
         }
     }
 
+    /// A file named in the effect, relative to the effect file's folder,
+    /// with `dir/..` folded away so messages show the path a reader would
+    /// type (`meshes/box.obj`, not `tests/in/../../meshes/box.obj`).
+    fn beside_effect(&self, written: &str) -> std::path::PathBuf {
+        use std::path::Component;
+        let folder = std::path::Path::new(self.file.name())
+            .parent()
+            .unwrap_or(std::path::Path::new(""));
+        let mut out = std::path::PathBuf::new();
+        for c in folder.join(written).components() {
+            match c {
+                Component::CurDir => {}
+                Component::ParentDir
+                    if matches!(out.components().next_back(), Some(Component::Normal(_))) =>
+                {
+                    out.pop();
+                }
+                other => out.push(other),
+            }
+        }
+        if out.as_os_str().is_empty() {
+            out.push(".");
+        }
+        out
+    }
+
     /// Loads a collider's mesh, relative to the effect file; errors and the
     /// open-mesh warning point at the `file` string.
     fn load_mesh(
@@ -225,10 +267,7 @@ impl<'a> Lowerer<'a> {
         file: &fx::Spanned<String>,
         placement: &crate::mesh::Placement,
     ) -> crate::mesh::Mesh {
-        let base = std::path::Path::new(self.file.name())
-            .parent()
-            .unwrap_or(std::path::Path::new(""));
-        let path = base.join(&file.value);
+        let path = self.beside_effect(&file.value);
         match crate::mesh::load(&path, placement) {
             Ok(loaded) => {
                 for w in &loaded.warnings {
@@ -249,14 +288,20 @@ impl<'a> Lowerer<'a> {
     }
 
     /// The maps of a mesh collider, each checked against the largest
-    /// texture every device has (wgpu's default limit, 8192).
-    fn maps(&mut self, maps: Option<&fx::Spanned<fx::Maps>>) -> Vec<crate::depthmap::MapSpec> {
-        use crate::depthmap::{Format, Layers, MapSpec, spec};
+    /// texture every device has (wgpu's default limit, 8192), each error at
+    /// the value that is wrong; with the span each map is reported at.
+    fn maps(
+        &mut self,
+        maps: Option<&fx::Spanned<fx::Maps>>,
+        shape: Span,
+    ) -> Vec<(crate::depthmap::MapSpec, Span)> {
+        use crate::depthmap::{Format, Layers, MapSpec, SpecError, spec};
+        let auto = |at: Span| spec::auto().into_iter().map(|m| (m, at)).collect();
         let Some(maps) = maps else {
-            return spec::auto();
+            return auto(shape);
         };
         let list = match &maps.value {
-            fx::Maps::Auto => return spec::auto(),
+            fx::Maps::Auto => return auto(maps.span),
             fx::Maps::List(list) => list,
         };
         if list.is_empty() {
@@ -276,7 +321,7 @@ impl<'a> Lowerer<'a> {
         let mut out = Vec::new();
         for m in list {
             let resolution = |l: &mut Self, r: &Option<fx::Num>| {
-                r.as_ref().map_or(spec::AUTO_RESOLUTION, |r| {
+                r.as_ref().map_or(Some(spec::AUTO_RESOLUTION), |r| {
                     if r.value.fract() != 0.0 || r.value < 0.0 || r.value > u32::MAX as f64 {
                         l.error(
                             Diagnostic::error(
@@ -285,13 +330,15 @@ impl<'a> Lowerer<'a> {
                             )
                             .with_label("not a whole number"),
                         );
-                        spec::AUTO_RESOLUTION
+                        None
                     } else {
-                        r.value as u32
+                        Some(r.value as u32)
                     }
                 })
             };
-            let s = match &m.value {
+            // Where each kind of mistake is shown: at the value written,
+            // else at the map.
+            let (s, res_span, dir_span, format_span) = match &m.value {
                 fx::MapDecl::Ortho {
                     direction,
                     resolution: r,
@@ -310,27 +357,77 @@ impl<'a> Lowerer<'a> {
                     } else {
                         Format::Fixed8
                     };
-                    MapSpec::Ortho {
-                        direction: Self::vec3(direction).into(),
-                        resolution: resolution(self, r),
-                        layers,
-                        format: format(f, default),
-                    }
+                    let Some(resolution) = resolution(self, r) else {
+                        continue;
+                    };
+                    (
+                        MapSpec::Ortho {
+                            direction: Self::vec3(direction).into(),
+                            resolution,
+                            layers,
+                            format: format(f, default),
+                        },
+                        r.as_ref().map(|r| r.span),
+                        Some(direction.span),
+                        f.as_ref().map(|f| f.span),
+                    )
                 }
                 fx::MapDecl::Cube {
                     resolution: r,
                     format: f,
-                } => MapSpec::Cube {
-                    resolution: resolution(self, r),
-                    format: format(f, Format::Fixed8),
-                },
+                } => {
+                    let Some(resolution) = resolution(self, r) else {
+                        continue;
+                    };
+                    (
+                        MapSpec::Cube {
+                            resolution,
+                            format: format(f, Format::Fixed8),
+                        },
+                        r.as_ref().map(|r| r.span),
+                        None,
+                        f.as_ref().map(|f| f.span),
+                    )
+                }
             };
             if let Err(e) = s.check(MAX_MAP_DIMENSION) {
-                self.error(Diagnostic::error(m.span, e.to_string()).with_label("this map"));
+                let (at, label) = match e {
+                    SpecError::Resolution { .. } => (res_span, "out of range"),
+                    SpecError::BadDirection(_) => (dir_span, "no direction"),
+                    SpecError::Fixed16NeedsFrontBack => (format_span, "needs `layers: FrontBack`"),
+                    SpecError::Fixed16Cube => (format_span, "not for a cube"),
+                };
+                self.error(
+                    Diagnostic::error(at.unwrap_or(m.span), e.to_string()).with_label(label),
+                );
             }
-            out.push(s);
+            out.push((s, m.span));
         }
         out
+    }
+
+    /// Counts a mesh collider's map against [`crate::depthmap::MAX_MAPS`]
+    /// (all colliders share one pass's bindings); the first map past the
+    /// limit is an error.
+    fn count_depth_map(&mut self, at: Span) {
+        use crate::depthmap::MAX_MAPS;
+        self.depth_maps += 1;
+        if self.depth_maps == MAX_MAPS + 1 {
+            self.error(
+                Diagnostic::error(
+                    at,
+                    format!(
+                        "too many depth maps: this is map {} of the effect, and one update pass \
+                         binds at most {MAX_MAPS} (the maps of every mesh collider together)",
+                        self.depth_maps
+                    ),
+                )
+                .with_label(format!("map {}", self.depth_maps))
+                .with_help(
+                    "use fewer maps (`maps: Auto` is three), or merge colliders into one mesh",
+                ),
+            );
+        }
     }
 
     pub(super) fn volume(&mut self, v: &fx::Spanned<fx::Volume>) -> Shape {
@@ -381,10 +478,7 @@ impl<'a> Lowerer<'a> {
     /// wrong path is an error at the string; the renderer decodes it.
     fn sprite_texture(&mut self, t: &fx::Spanned<String>) -> Option<SpriteTexture> {
         const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
-        let folder = std::path::Path::new(self.file.name())
-            .parent()
-            .unwrap_or(std::path::Path::new(""));
-        let path = folder.join(&t.value);
+        let path = self.beside_effect(&t.value);
         let shown = path.display();
         let head = std::fs::File::open(&path).and_then(|mut f| {
             use std::io::Read as _;
