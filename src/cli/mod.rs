@@ -1,6 +1,7 @@
 //! Argument parsing and the subcommands. Each command returns an exit code:
 //! 0 on success, 1 when an effect or a run failed (diagnostics on stderr).
 
+mod bake;
 mod bench;
 mod build;
 mod check;
@@ -46,6 +47,17 @@ enum Command {
     },
     /// Simulate an effect headless.
     Run(run::RunArgs),
+    /// Bake every depth map of the effect's mesh colliders and write each
+    /// layer as PNG pictures (depth as grey, normals as colour).
+    Bake {
+        file: PathBuf,
+        /// Directory for the pictures (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Graphics API to use.
+        #[arg(long, value_enum, default_value_t = snowdrift::runtime::Backend::Vulkan)]
+        backend: snowdrift::runtime::Backend,
+    },
     /// Measure update throughput (generated vs hand-written kernel vs a
     /// plain copy) and the allocators' frame cost.
     Bench(bench::BenchArgs),
@@ -62,6 +74,7 @@ pub fn main() -> ExitCode {
         Command::Check { files } => check::run(&files),
         Command::Build { file, out, targets } => build::run(&file, &out, &targets),
         Command::Run(args) => run::run(&args),
+        Command::Bake { file, out, backend } => bake::run(&file, &out, backend),
         Command::Bench(args) => bench::run(&args),
         #[cfg(feature = "window")]
         Command::View(args) => view::run(&args),
