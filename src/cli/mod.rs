@@ -5,6 +5,7 @@ mod bake;
 mod bench;
 mod build;
 mod check;
+mod interrupt;
 mod render;
 mod run;
 #[cfg(feature = "window")]

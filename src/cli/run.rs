@@ -39,6 +39,10 @@ pub struct RunArgs {
     verbose: bool,
     #[command(flatten)]
     render: super::render::RenderArgs,
+    /// Test hook: destroy the device after this many steps, to exercise
+    /// the device-lost path (what a driver reset or a removed GPU does).
+    #[arg(long, hide = true, value_name = "N")]
+    lose_device_after: Option<u32>,
 }
 
 pub fn run(args: &RunArgs) -> bool {
@@ -76,9 +80,11 @@ fn run_inner(args: &RunArgs) -> Result<(), String> {
         compiled = compiled.with_seed(seed);
     }
     let dt = args.dt.unwrap_or(compiled.desc.time_step);
-    if !(dt.is_finite() && dt > 0.0) {
+    // The same range as the file's `time_step`: a longer step is not a
+    // simulation any more (and 1e30 s would turn positions into infinity).
+    if !(dt.is_finite() && dt > 0.0 && dt <= 1.0) {
         return Err(format!(
-            "--dt must be a positive number of seconds, got {dt}"
+            "--dt must be a positive number of seconds, at most 1; got {dt}"
         ));
     }
     let sets = args
@@ -86,16 +92,37 @@ fn run_inner(args: &RunArgs) -> Result<(), String> {
         .iter()
         .map(|s| parse_set(s))
         .collect::<Result<Vec<_>, String>>()?;
+    super::interrupt::install();
     let gpu = Gpu::headless(args.backend).map_err(|e| e.to_string())?;
+    // Every failure from here on may be the device going away: say so, and
+    // that what was written is whole (each file is written atomically).
+    let mut done = 0u32;
+    simulate(args, &compiled, dt, &sets, &gpu, &mut done).map_err(|e| match gpu.lost() {
+        Some(why) => format!(
+            "the GPU device was lost after {done} steps ({why}); the run stopped, and every \
+             file it wrote before is complete"
+        ),
+        None => e,
+    })
+}
+
+fn simulate(
+    args: &RunArgs,
+    compiled: &snowdrift::Compiled,
+    dt: f32,
+    sets: &[(String, Vec<f32>)],
+    gpu: &Gpu,
+    done: &mut u32,
+) -> Result<(), String> {
     if args.verbose {
         eprintln!("adapter: {}", gpu.adapter_name());
     }
-    let mut sim = Simulation::new(&gpu, &compiled).map_err(|e| e.to_string())?;
-    for (name, values) in &sets {
+    let mut sim = Simulation::new(gpu, compiled).map_err(|e| e.to_string())?;
+    for (name, values) in sets {
         sim.set_param(name, values).map_err(|e| e.to_string())?;
     }
     let mut recorder =
-        super::render::Recorder::new(&args.render, &gpu, &compiled, &sets, args.frames, dt)?;
+        super::render::Recorder::new(&args.render, gpu, compiled, sets, args.frames, dt)?;
     // The sort's eye: --camera, else the pictures' camera, else the
     // effect's default (its `view`, or a point framing it).
     if let Some(c) = args.render.camera.as_deref() {
@@ -133,6 +160,20 @@ fn run_inner(args: &RunArgs) -> Result<(), String> {
         }
         if let Some(b) = &bar {
             b.inc(1);
+        }
+        *done = frame + 1;
+        if args.lose_device_after == Some(*done) {
+            gpu.device.destroy();
+        }
+        if super::interrupt::interrupted() {
+            if let Some(b) = bar {
+                b.abandon();
+            }
+            return Err(format!(
+                "interrupted after {done} of {} steps; every file written so far is complete \
+                 (the GIF and --dump are only written at the end)",
+                args.frames
+            ));
         }
     }
     let stats = sim.finish().map_err(|e| e.to_string())?.to_vec();

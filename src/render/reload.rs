@@ -169,6 +169,53 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
+    /// Every way a save can go wrong after a good effect ran: each is a
+    /// failure with a diagnostic, and the good effect stays current.
+    #[test]
+    fn every_kind_of_bad_save_keeps_the_last_good_effect() {
+        let dir = std::env::temp_dir().join(format!("snowdrift-reload-bad-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let path = dir.join("effect.ron");
+        let good = fountain();
+        std::fs::write(&path, &good).expect("write");
+        let mut r = Reloader::new(&path, None);
+        assert_eq!(r.load_file().kind(), "compiled");
+        let mesh = good
+            .replace(
+                "\"gravity\": Gravity(",
+                "\"rock\": Collide(shape: Mesh(file: \"missing.obj\")),\n        \"gravity\": Gravity(",
+            )
+            .replace("\"ground\", \"expire\"]", "\"ground\", \"rock\", \"expire\"]");
+        assert_ne!(mesh, good);
+        let truncated = &good[..good.len() / 2];
+        let bad: [(&str, &[u8], &str); 5] = [
+            ("empty", b"", "error:"),
+            ("truncated", truncated.as_bytes(), "error:"),
+            (
+                "a PNG saved over it",
+                include_bytes!("../../pipelines/textures/flake.png"),
+                "cannot read the file",
+            ),
+            ("a missing mesh", mesh.as_bytes(), "cannot read mesh"),
+            ("not an effect", b"(1, 2, 3)", "error:"),
+        ];
+        for (what, bytes, says) in bad {
+            std::fs::write(&path, bytes).expect("write");
+            let Reload::Failed { diagnostics } = r.load_file() else {
+                panic!("{what}: must fail");
+            };
+            assert!(diagnostics.contains(says), "{what}: {diagnostics}");
+            assert!(diagnostics.contains("effect.ron"), "{what}: {diagnostics}");
+            let kept = r.current().expect("the last good effect is kept");
+            assert_eq!(kept.desc.effect, "fountain", "{what}");
+            assert_eq!(kept.desc.capacity, 65536, "{what}");
+        }
+        // The good text again: a reload, not `Unchanged` (the text changed).
+        std::fs::write(&path, &good).expect("write");
+        assert_eq!(r.load_file().kind(), "compiled");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
     impl Reload {
         fn kind(&self) -> &'static str {
             match self {

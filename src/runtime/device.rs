@@ -45,6 +45,8 @@ pub struct Gpu {
     /// The first GPU error seen, kept so a run can fail with a message
     /// instead of a panic.
     errors: Arc<Mutex<Option<String>>>,
+    /// Why the device was lost, once wgpu's device-lost callback has run.
+    lost: Arc<Mutex<Option<String>>>,
 }
 
 impl std::fmt::Debug for Gpu {
@@ -130,12 +132,35 @@ impl Gpu {
             let mut slot = sink.lock().unwrap_or_else(|p| p.into_inner());
             slot.get_or_insert_with(|| e.to_string());
         }));
+        let lost = Arc::new(Mutex::new(None));
+        let sink = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            let mut slot = sink.lock().unwrap_or_else(|p| p.into_inner());
+            let why = match reason {
+                wgpu::DeviceLostReason::Destroyed => "the device was destroyed".to_string(),
+                wgpu::DeviceLostReason::Unknown => "lost by the driver".to_string(),
+            };
+            slot.get_or_insert_with(|| {
+                if message.is_empty() {
+                    why
+                } else {
+                    format!("{why}: {message}")
+                }
+            });
+        });
         Gpu {
             device,
             queue,
             adapter,
             errors,
+            lost,
         }
+    }
+
+    /// Why the device was lost, if wgpu has said it is (a driver reset, a
+    /// removed GPU, or `device.destroy()`); `None` while it works.
+    pub fn lost(&self) -> Option<String> {
+        self.lost.lock().unwrap_or_else(|p| p.into_inner()).clone()
     }
 
     /// Whether the adapter runs on the CPU (lavapipe, llvmpipe, WARP): the
@@ -157,8 +182,12 @@ impl Gpu {
         }
     }
 
-    /// Fails with the first GPU error seen since the device opened.
+    /// Fails with the first GPU error seen since the device opened, or
+    /// with [`RuntimeError::DeviceLost`] once the device is lost.
     pub fn check(&self) -> Result<(), RuntimeError> {
+        if let Some(why) = self.lost() {
+            return Err(RuntimeError::DeviceLost(why));
+        }
         let slot = self.errors.lock().unwrap_or_else(|p| p.into_inner());
         match slot.as_ref() {
             Some(e) => Err(RuntimeError::Gpu(e.clone())),

@@ -75,6 +75,8 @@ pub enum RuntimeError {
     BadStep(f32),
     #[error("GPU error: {0}")]
     Gpu(String),
+    #[error("the GPU device was lost ({0}); nothing more can run on it")]
+    DeviceLost(String),
     /// A bug in snowdrift: the description and the runtime disagree.
     #[error("internal error: {0} (this is a bug in snowdrift; please report it)")]
     Internal(String),
