@@ -97,7 +97,10 @@ fn every_layer_of_every_map_is_written_as_pictures() {
     // square with a texel of margin each side (h = e r / (r - 2)).
     let fraction = covered.len() as f64 / (48.0 * 48.0);
     let disc = std::f64::consts::FRAC_PI_4 * (46.0f64 / 48.0).powi(2);
-    assert!((fraction - disc).abs() < 0.02, "covered {fraction}, disc {disc}");
+    assert!(
+        (fraction - disc).abs() < 0.02,
+        "covered {fraction}, disc {disc}"
+    );
     // Nearest (brightest) at the centre, falling off toward the rim.
     let at = |x: u32, y: u32| depth.pixel(x, y)[0];
     let centre = at(24, 24).max(at(23, 23)).max(at(23, 24)).max(at(24, 23));

@@ -238,6 +238,10 @@ fn parse_vec3(s: &str) -> Result<Vec3, String> {
 /// device's `max_texture_dimension_2d` is checked at run time as well).
 pub const MAX_SIDE: u32 = 16384;
 
+/// The most pixels `--size` accepts: 2^26 (8192x8192, 256 MiB of RGBA8,
+/// which the renderer holds in a target, a depth buffer and a readback).
+pub const MAX_PIXELS: u64 = 1 << 26;
+
 /// `--size WxH`, e.g. `640x360`.
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let bad = || format!("--size `{s}`: write WIDTHxHEIGHT in pixels, e.g. 640x360");
@@ -251,6 +255,12 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     }
     if w > MAX_SIDE || h > MAX_SIDE {
         return Err(format!("--size `{s}`: at most {MAX_SIDE} pixels a side"));
+    }
+    if w as u64 * h as u64 > MAX_PIXELS {
+        return Err(format!(
+            "--size `{s}`: at most {MAX_PIXELS} pixels in all (8192x8192); a picture is read \
+             back whole, 4 bytes a pixel"
+        ));
     }
     Ok((w, h))
 }

@@ -43,6 +43,11 @@ pub struct StepTime {
     pub dt: f32,
 }
 
+/// With the GPU free list, the births a step asks the GPU for beyond
+/// `capacity` (which it counts as dropped): exact counts up to a million
+/// surplus births a step (60 million a second at 60 steps a second).
+pub const GPU_BIRTHS_OVER_CAPACITY: u32 = 1 << 20;
+
 /// Slots and lifetimes for `counts[e]` births per emitter. With the CPU
 /// heap, slots are the lowest free ones and lifetimes the CPU can compute
 /// schedule the slot's release; with the GPU free list the GPU picks slots.
@@ -62,10 +67,14 @@ pub fn decide_births(
         Some(heap) => {
             for (e, &n) in counts.iter().enumerate() {
                 let first = b.spawn_total;
-                for _ in 0..n {
+                for i in 0..n {
                     let Some(slot) = heap.allocate(t.step) else {
-                        b.dropped += 1;
-                        continue;
+                        // Full, and nothing frees a slot during births: the
+                        // rest are dropped at once (a rate of 3e38/s asks
+                        // for u32::MAX a step; counting them one by one
+                        // took minutes).
+                        b.dropped = b.dropped.saturating_add(n - i);
+                        break;
                     };
                     if desc.deaths.cpu_lifetimes {
                         let life = cpu_lifetime(
@@ -88,9 +97,17 @@ pub fn decide_births(
             }
         }
         None => {
+            // At most `capacity` births can find a slot in one step; the
+            // GPU counts the others as dropped. It is asked for at most
+            // GPU_BIRTHS_OVER_CAPACITY more than that (3e38/s would be
+            // u32::MAX threads, minutes of dispatch); births past that are
+            // dropped here, in `Births::dropped`.
+            let most = desc.capacity.saturating_add(GPU_BIRTHS_OVER_CAPACITY);
             for &n in counts {
-                b.starts.push((b.spawn_total, n));
-                b.spawn_total = b.spawn_total.saturating_add(n);
+                let take = n.min(most - b.spawn_total);
+                b.starts.push((b.spawn_total, take));
+                b.spawn_total += take;
+                b.dropped = b.dropped.saturating_add(n - take);
             }
         }
     }
@@ -138,7 +155,10 @@ pub fn apply_readback(
         }
         None => {
             stats.spawned = word(1);
-            stats.dropped = word(2);
+            // Those the GPU found no slot for, and those never asked for
+            // (decided on the CPU, already in `stats` when the step
+            // records them there).
+            stats.dropped = word(2).saturating_add(stats.dropped);
             stats.died = word(3);
             let free = word(4) as i32;
             stats.live = desc.capacity - (free.max(0) as u32).min(desc.capacity);

@@ -1,0 +1,274 @@
+//! Limits: each is a clear error or a documented clamp (README, "Limits"),
+//! never a panic, a hang or a lost device. Device limits are tested on a
+//! device opened with lowered limits, so the boundary is known exactly.
+
+use std::process::Command;
+
+use snowdrift::runtime::{Gpu, RuntimeError, Simulation};
+
+fn snowdrift(args: &[&str]) -> (Option<i32>, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// A clean failure: exit code 1, an `error:` line, no panic.
+fn fails_with(args: &[&str], want: &str) -> String {
+    let (code, _, err) = snowdrift(args);
+    assert_eq!(code, Some(1), "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    assert!(err.contains("error:"), "{args:?}: {err}");
+    assert!(err.contains(want), "{args:?}: want {want:?} in\n{err}");
+    err
+}
+
+/// The Vulkan adapter opened with `lower` applied to its limits.
+fn device_with(lower: impl Fn(&mut wgpu::Limits)) -> Gpu {
+    pollster::block_on(async {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = wgpu::Backends::VULKAN;
+        let instance = wgpu::Instance::new(desc);
+        let adapter = instance
+            .enumerate_adapters(wgpu::Backends::VULKAN)
+            .await
+            .into_iter()
+            .next()
+            .expect("these tests need a Vulkan adapter (lavapipe: mesa-vulkan-drivers)");
+        let mut limits = adapter.limits();
+        lower(&mut limits);
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("lowered limits"),
+                required_limits: limits,
+                ..Default::default()
+            })
+            .await
+            .expect("a device with lowered limits");
+        Gpu::from_device(device, queue)
+    })
+}
+
+fn compile(name: &str, text: &str) -> snowdrift::Compiled {
+    snowdrift::compile_str(name, text)
+        .unwrap_or_else(|(f, d)| panic!("{}", snowdrift::diag::render_all(&d, &f)))
+        .compiled
+}
+
+fn fountain(capacity: u32) -> snowdrift::Compiled {
+    let text = std::fs::read_to_string("pipelines/fountain.ron").expect("fountain");
+    let text = text.replace("capacity: 65536", &format!("capacity: {capacity}"));
+    compile("fountain.ron", &text)
+}
+
+#[test]
+fn capacity_beyond_the_devices_buffers_is_an_error_naming_what_fits() {
+    let max = 1u64 << 20;
+    let gpu = device_with(|l| l.max_storage_buffer_binding_size = max);
+    let stride = fountain(64).desc.particle.stride as u64;
+    let fits = (max / stride) as u32;
+    let err = match Simulation::new(&gpu, &fountain(fits + 1)) {
+        Err(RuntimeError::Limit(e)) => e,
+        Err(e) => panic!("not a limit error: {e}"),
+        Ok(_) => panic!("capacity {} fit in {max} bytes", fits + 1),
+    };
+    assert!(
+        err.contains(&format!("lower `capacity` to at most {fits}")),
+        "{err}"
+    );
+    // The largest capacity it names does fit, and runs.
+    let mut sim = Simulation::new(&gpu, &fountain(fits)).expect("the capacity it named");
+    sim.step(1.0 / 60.0).expect("a step");
+    sim.finish().expect("finished");
+    gpu.check().expect("no GPU error");
+}
+
+#[test]
+fn the_largest_capacity_on_the_real_device_is_an_error_not_a_crash() {
+    // 2^26 particles (the file format's limit) at 48+ bytes each: more than
+    // any storage binding lavapipe (or most GPUs) allows.
+    let dir = std::env::temp_dir().join(format!("snowdrift-limits-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("huge.ron");
+    let text = std::fs::read_to_string("pipelines/fountain.ron").expect("fountain");
+    std::fs::write(&path, text.replace("capacity: 65536", "capacity: 67108864")).expect("write");
+    let p = path.to_str().expect("utf-8");
+    fails_with(&["run", p, "--frames", "1"], "lower `capacity` to at most");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_depth_map_beyond_the_devices_textures_is_an_error() {
+    let gpu = device_with(|l| l.max_texture_dimension_2d = 256);
+    let effect = |resolution: u32| {
+        compile(
+            "maps.ron",
+            &format!(
+                r#"Effect(
+    name: "maps", capacity: 256,
+    nodes: {{
+        "emit": Spawn(rate: 10.0, shape: Point((0.0, 2.0, 0.0)), init: {{ "lifetime": 1.0 }}),
+        "rock": Collide(shape: Mesh(file: "meshes/box.obj",
+            maps: [Ortho(direction: (0.0, -1.0, 0.0), resolution: {resolution})])),
+        "expire": Kill(Age),
+    }},
+    update: ["rock", "expire"],
+)"#
+            ),
+        )
+    };
+    let err = match Simulation::new(&gpu, &effect(512)) {
+        Err(RuntimeError::Limit(e)) => e,
+        Err(e) => panic!("not a limit error: {e}"),
+        Ok(_) => panic!("a 512 map on a 256 device"),
+    };
+    assert!(err.contains("use 8 to 256"), "{err}");
+    // At the limit it bakes.
+    let mut sim = Simulation::new(&gpu, &effect(256)).expect("a 256 map on a 256 device");
+    sim.step(1.0 / 60.0).expect("a step");
+    sim.finish().expect("finished");
+    gpu.check().expect("no GPU error");
+}
+
+#[test]
+fn huge_spawn_rates_fill_the_capacity_and_drop_the_rest() {
+    // 3e38 drops a second (the largest f32): every step asks for u32::MAX
+    // births (the clamp of the count), far more than the 65536 slots; the
+    // run fills what is free and counts the rest as dropped at once
+    // (counted one by one, five steps took 330 s).
+    let start = std::time::Instant::now();
+    let (code, out, err) = snowdrift(&[
+        "run",
+        "pipelines/fountain.ron",
+        "--frames",
+        "5",
+        "--set",
+        "rate=3e38",
+        "--stats",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let took = start.elapsed();
+    assert!(took < std::time::Duration::from_secs(60), "took {took:?}");
+    let rows: Vec<Vec<u64>> = out
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().expect("a count")).collect())
+        .collect();
+    assert_eq!(rows.len(), 5, "{out}");
+    for r in &rows {
+        assert!(r[1] <= 65536, "live within capacity: {r:?}");
+    }
+    assert_eq!(rows[0][1], 65536, "the first step fills it: {out}");
+    assert_eq!(
+        rows[0][4],
+        u32::MAX as u64 - 65536,
+        "and drops the rest: {out}"
+    );
+}
+
+#[test]
+fn huge_spawn_rates_on_the_gpu_free_list_ask_the_gpu_for_capacity_at_most() {
+    // 1e30 drops a second with the GPU free list: the birth pass is
+    // dispatched for at most `capacity` + 2^20 threads (not u32::MAX), so
+    // five steps take seconds, not minutes.
+    let dir = std::env::temp_dir().join(format!("snowdrift-limits-fl-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("free_list.ron");
+    let text = std::fs::read_to_string("tests/in/free_list_movable.ron").expect("input");
+    assert!(text.contains("rate: 1000.0") && text.contains("allocator: GpuFreeList"));
+    std::fs::write(&path, text.replace("rate: 1000.0", "rate: 1e30")).expect("write");
+    let start = std::time::Instant::now();
+    let (code, out, err) = snowdrift(&[
+        "run",
+        path.to_str().expect("utf-8"),
+        "--frames",
+        "5",
+        "--stats",
+    ]);
+    let took = start.elapsed();
+    assert_eq!(code, Some(0), "{err}");
+    let rows: Vec<Vec<u64>> = out
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().expect("a count")).collect())
+        .collect();
+    assert_eq!(rows.len(), 5, "{out}");
+    assert_eq!(rows[0][1..3], [8192, 8192], "full after one step: {out}");
+    // The GPU counts the surplus it was asked for (2^20 a step past the
+    // capacity, `step::GPU_BIRTHS_OVER_CAPACITY`).
+    let over = snowdrift::runtime::step::GPU_BIRTHS_OVER_CAPACITY as u64;
+    assert_eq!(rows[0][4], over, "{out}");
+    assert!(rows[1..].iter().all(|r| r[4] == 8192 + over), "{out}");
+    for r in &rows {
+        assert!(r[1] <= 8192 && r[2] <= 8192, "{r:?}");
+    }
+    assert!(took < std::time::Duration::from_secs(60), "took {took:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn dt_and_set_values_that_are_not_finite_are_errors() {
+    let run = |extra: &[&str], want: &str| {
+        let mut args = vec!["run", "pipelines/fountain.ron", "--frames", "1"];
+        args.extend_from_slice(extra);
+        fails_with(&args, want);
+    };
+    for dt in ["nan", "NaN", "inf", "-inf", "0", "-0.01", "1e39"] {
+        run(&[&format!("--dt={dt}")], "--dt must be");
+    }
+    // As long as the file's own `time_step` allows.
+    run(&["--dt", "1.5"], "at most 1");
+    for v in ["nan", "inf", "-inf", "1e39"] {
+        run(&["--set", &format!("rate={v}")], "is not a finite number");
+    }
+    run(&["--set", "gravity=0,nan,0"], "is not a finite number");
+    run(&["--set", "rate=fast"], "`fast` is not a number");
+}
+
+#[test]
+fn huge_sizes_are_errors_before_the_device_is_asked() {
+    let run = |size: &str, want: &str| {
+        let dir = std::env::temp_dir().join("snowdrift-limits-never-written");
+        let d = dir.to_str().expect("utf-8").to_string();
+        let args = [
+            "run",
+            "pipelines/fountain.ron",
+            "--frames",
+            "1",
+            "--size",
+            size,
+            "--png",
+            &d,
+        ];
+        fails_with(&args, want);
+        assert!(!dir.exists(), "{size}: nothing written");
+    };
+    run("16385x16", "at most 16384 pixels a side");
+    run("4294967296x16", "WIDTHxHEIGHT");
+    run("16384x16384", "at most 67108864 pixels");
+    run("10000x8000", "at most 67108864 pixels");
+}
+
+#[test]
+fn textures_that_are_not_whole_pngs_are_errors() {
+    for (file, want) in [
+        ("tests/limits/truncated_texture.ron", "truncated.png"),
+        ("tests/limits/corrupt_texture.ron", "corrupt.png"),
+    ] {
+        // The compiler checks the signature only; these pass it.
+        let (code, _, err) = snowdrift(&["check", file]);
+        assert_eq!(code, Some(0), "{file}: {err}");
+        let dir = std::env::temp_dir().join(format!("snowdrift-limits-tex-{}", std::process::id()));
+        let d = dir.to_str().expect("utf-8").to_string();
+        let args = ["run", file, "--frames", "2", "--size", "32x32", "--png", &d];
+        let err = fails_with(&args, want);
+        assert!(err.contains(&format!("{file}: error:")), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
