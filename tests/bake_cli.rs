@@ -102,9 +102,9 @@ fn every_layer_of_every_map_is_written_as_pictures() {
         "covered {fraction}, disc {disc}"
     );
     // Nearest (brightest) at the centre, falling off toward the rim.
-    let at = |x: u32, y: u32| depth.pixel(x, y)[0];
+    let at = |x: u32, y: u32| depth.pixel(x, y)[0] as u16;
     let centre = at(24, 24).max(at(23, 23)).max(at(23, 24)).max(at(24, 23));
-    let brightest = greys.iter().copied().max().unwrap_or(0);
+    let brightest = greys.iter().copied().max().unwrap_or(0) as u16;
     assert!(
         centre + 2 >= brightest,
         "centre {centre}, brightest {brightest}"
@@ -115,7 +115,7 @@ fn every_layer_of_every_map_is_written_as_pictures() {
             let (dx, dy) = (x as f64 - 23.5, y as f64 - 23.5);
             (dx * dx + dy * dy).sqrt() > 21.0
         })
-        .map(|c| c.2)
+        .map(|c| c.2 as u16)
         .max()
         .expect("texels near the rim");
     assert!(rim + 60 < centre, "rim {rim}, centre {centre}");

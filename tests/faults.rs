@@ -177,7 +177,7 @@ fn sigint_during_run_png_leaves_only_whole_frames() {
         "{stderr}"
     );
     let n = whole_frames(&dir, (96, 54));
-    assert!(n >= 4 && n < 100000, "{n} frames");
+    assert!((4..100000).contains(&n), "{n} frames");
     // What it says matches what is there: one frame per step.
     assert!(
         stderr.contains(&format!("interrupted after {n} of")),

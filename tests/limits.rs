@@ -69,24 +69,35 @@ fn fountain(capacity: u32) -> snowdrift::Compiled {
 
 #[test]
 fn capacity_beyond_the_devices_buffers_is_an_error_naming_what_fits() {
+    // Either limit decides: the largest storage binding or the largest
+    // buffer (each lowered to 1 MiB in turn).
     let max = 1u64 << 20;
-    let gpu = device_with(|l| l.max_storage_buffer_binding_size = max);
-    let stride = fountain(64).desc.particle.stride as u64;
-    let fits = (max / stride) as u32;
-    let err = match Simulation::new(&gpu, &fountain(fits + 1)) {
-        Err(RuntimeError::Limit(e)) => e,
-        Err(e) => panic!("not a limit error: {e}"),
-        Ok(_) => panic!("capacity {} fit in {max} bytes", fits + 1),
-    };
-    assert!(
-        err.contains(&format!("lower `capacity` to at most {fits}")),
-        "{err}"
-    );
-    // The largest capacity it names does fit, and runs.
-    let mut sim = Simulation::new(&gpu, &fountain(fits)).expect("the capacity it named");
-    sim.step(1.0 / 60.0).expect("a step");
-    sim.finish().expect("finished");
-    gpu.check().expect("no GPU error");
+    type Lower = fn(&mut wgpu::Limits, u64);
+    let lowered: [(&str, Lower); 2] = [
+        ("max_storage_buffer_binding_size", |l, m| {
+            l.max_storage_buffer_binding_size = m
+        }),
+        ("max_buffer_size", |l, m| l.max_buffer_size = m),
+    ];
+    for (name, lower) in lowered {
+        let gpu = device_with(|l| lower(l, max));
+        let stride = fountain(64).desc.particle.stride as u64;
+        let fits = (max / stride) as u32;
+        let err = match Simulation::new(&gpu, &fountain(fits + 1)) {
+            Err(RuntimeError::Limit(e)) => e,
+            Err(e) => panic!("{name}: not a limit error: {e}"),
+            Ok(_) => panic!("{name}: capacity {} fit in {max} bytes", fits + 1),
+        };
+        assert!(
+            err.contains(&format!("lower `capacity` to at most {fits}")),
+            "{name}: {err}"
+        );
+        // The largest capacity it names does fit, and runs.
+        let mut sim = Simulation::new(&gpu, &fountain(fits)).expect("the capacity it named");
+        sim.step(1.0 / 60.0).expect("a step");
+        sim.finish().expect("finished");
+        gpu.check().expect("no GPU error");
+    }
 }
 
 #[test]
