@@ -212,10 +212,12 @@ fn huge_spawn_rates_on_the_gpu_free_list_ask_the_gpu_for_capacity_at_most() {
     assert_eq!(rows.len(), 5, "{out}");
     assert_eq!(rows[0][1..3], [8192, 8192], "full after one step: {out}");
     // The GPU counts the surplus it was asked for (2^20 a step past the
-    // capacity, `step::GPU_BIRTHS_OVER_CAPACITY`).
-    let over = snowdrift::runtime::step::GPU_BIRTHS_OVER_CAPACITY as u64;
-    assert_eq!(rows[0][4], over, "{out}");
-    assert!(rows[1..].iter().all(|r| r[4] == 8192 + over), "{out}");
+    // capacity, `step::GPU_BIRTHS_OVER_CAPACITY`) and the CPU those it
+    // never asked for: together every birth past the free slots, as the
+    // CPU heap counts them (each step asks for u32::MAX).
+    assert!(snowdrift::runtime::step::GPU_BIRTHS_OVER_CAPACITY < u32::MAX - 8192);
+    assert_eq!(rows[0][4], u32::MAX as u64 - 8192, "{out}");
+    assert!(rows[1..].iter().all(|r| r[4] == u32::MAX as u64), "{out}");
     for r in &rows {
         assert!(r[1] <= 8192 && r[2] <= 8192, "{r:?}");
     }

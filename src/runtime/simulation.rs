@@ -454,13 +454,15 @@ impl Simulation {
             &self.params,
             StepTime { step: k, time, dt },
         );
+        // Births decided away on the CPU count as dropped with either
+        // allocator; the GPU free list adds its own when the step is read.
         let mut stats = StepStats {
             step: k,
+            dropped: births.dropped,
             ..Default::default()
         };
         if self.heap.is_some() {
             stats.spawned = births.spawn_total;
-            stats.dropped = births.dropped;
         }
         let range = self.draw_range();
         let dt_prev = if k == 0 { dt } else { self.dt_prev };
