@@ -71,8 +71,9 @@ pub enum Resource {
     /// The splat's target: size in pixels, fixed-point scale, the largest
     /// projected radius splatted (per view, group 1).
     SplatTarget,
-    /// The scene's depth (the colliders drawn as solids), read by the splat
-    /// to depth-test sprites (per view, group 1).
+    /// The scene's depth (the colliders drawn as solids), copied from the
+    /// depth attachment into a buffer of `f32` rows, read by the splat to
+    /// depth-test sprites (per view, group 1).
     SceneDepth,
     /// Slots of the sprites too large to splat, appended by the splat
     /// (per view, group 1).
@@ -216,7 +217,12 @@ pub fn entry(r: Resource) -> Entry {
             1,
             1,
         ),
-        Resource::SceneDepth => row("scene_depth", "var scene_depth: texture_depth_2d;", 1, 2),
+        Resource::SceneDepth => row(
+            "scene_depth",
+            "var<storage, read> scene_depth: array<f32>;",
+            1,
+            2,
+        ),
         Resource::LargeList => row(
             "large_list",
             "var<storage, read_write> large_list: array<u32>;",

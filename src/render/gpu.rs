@@ -142,8 +142,8 @@ impl Renderer {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: DEPTH_FORMAT,
-            // Sampled by the compute splat's depth test.
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            // Copied into a buffer for the compute splat's depth test.
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         });
         let camera = device.create_buffer(&wgpu::BufferDescriptor {
@@ -197,7 +197,8 @@ impl Renderer {
                 compiled,
                 (w, h),
                 COLOR_FORMAT,
-                (DEPTH_FORMAT, &depth_view),
+                (DEPTH_FORMAT, &depth),
+                solids.is_some(),
                 &camera,
             )?),
             _ => None,

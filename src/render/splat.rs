@@ -5,9 +5,10 @@
 //! `RenderLarge` pass in the frame's render pass. All three shaders come
 //! from codegen (naga-validated, `ShaderSource::Naga`).
 //!
-//! Order in a frame: clear and solids (a render pass); the splat (compute),
-//! which reads the solids' depth as a texture and lists the sprites too
-//! large to splat; then a second render pass: the large quads (drawn
+//! Order in a frame: clear and solids (a render pass); a copy of the solids'
+//! depth into a storage buffer (when there are solids); the splat
+//! (compute), which depth-tests against that buffer and lists the sprites
+//! too large to splat; then a second render pass: the large quads (drawn
 //! indirect over that list) and the resolve (a full-screen triangle,
 //! additive blend), which also clears the buffer.
 
@@ -75,6 +76,9 @@ struct SplatTargetUniform {
     height: u32,
     scale: f32,
     max_radius: f32,
+    depth_stride: u32,
+    depth_test: u32,
+    pad: [u32; 2],
 }
 
 pub(crate) struct SplatPath {
@@ -91,17 +95,25 @@ pub(crate) struct SplatPath {
     large_desc: PassDesc,
     accum: wgpu::Buffer,
     large_draw: wgpu::Buffer,
+    /// The scene's depth as `f32` rows of `depth_row` bytes, copied from
+    /// the depth attachment each frame; `None`: nothing is drawn before the
+    /// sprites (no solids), so no copy and no test.
+    depth_copy: Option<(wgpu::Texture, wgpu::Buffer, u32)>,
+    size: (u32, u32),
 }
 
 impl SplatPath {
     /// Pipelines and buffers for a `width` x `height` target whose depth
-    /// (the solids') is `depth`, drawing with `camera`.
+    /// (the solids') is `depth`, drawing with `camera`. `solids`: whether
+    /// anything is drawn into the depth before the sprites (else the splat
+    /// skips the depth test).
     pub(crate) fn new(
         gpu: &Gpu,
         compiled: &Compiled,
         (width, height): (u32, u32),
         color: wgpu::TextureFormat,
-        depth: (wgpu::TextureFormat, &wgpu::TextureView),
+        depth: (wgpu::TextureFormat, &wgpu::Texture),
+        solids: bool,
         camera: &wgpu::Buffer,
     ) -> Result<SplatPath, RenderError> {
         let device = &gpu.device;
@@ -125,7 +137,21 @@ impl SplatPath {
 
         let accum = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("splat accumulation"),
-            size: (width as u64 * height as u64 * wgsl::SPLAT_CHANNELS as u64 * 4).max(16),
+            size: (width as u64 * height as u64 * wgsl::splat_channels(&compiled.ir) as u64 * 4)
+                .max(16),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        // Rows padded as a texture-to-buffer copy needs them.
+        let depth_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let depth_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("splat scene depth"),
+            size: if solids {
+                depth_row as u64 * height as u64
+            } else {
+                16
+            },
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -134,6 +160,9 @@ impl SplatPath {
             height,
             scale: wgsl::SPLAT_SCALE,
             max_radius: wgsl::SPLAT_MAX_RADIUS_PX,
+            depth_stride: depth_row / 4,
+            depth_test: solids as u32,
+            pad: [0; 2],
         };
         let large_list = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("splat large list"),
@@ -184,7 +213,7 @@ impl SplatPath {
                         Resource::Camera => camera.as_entire_binding(),
                         Resource::SplatTarget => target.as_entire_binding(),
                         Resource::SplatAccum => accum.as_entire_binding(),
-                        Resource::SceneDepth => wgpu::BindingResource::TextureView(depth.1),
+                        Resource::SceneDepth => depth_buffer.as_entire_binding(),
                         Resource::LargeList | Resource::LargeListRead => {
                             large_list.as_entire_binding()
                         }
@@ -245,6 +274,8 @@ impl SplatPath {
             large_desc: large.desc.clone(),
             accum,
             large_draw,
+            depth_copy: solids.then(|| (depth.1.clone(), depth_buffer, depth_row)),
+            size: (width, height),
         })
     }
 
@@ -310,6 +341,29 @@ impl SplatPath {
         gpu.queue
             .write_buffer(&self.large_draw, 0, bytemuck::cast_slice(&[6u32, 0, 0, 0]));
         let large = self.large_group0(gpu, sim)?;
+        if let (Some((texture, buffer, row)), true) = (&self.depth_copy, instances > 0) {
+            enc.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo {
+                    texture,
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::DepthOnly,
+                },
+                wgpu::TexelCopyBufferInfo {
+                    buffer,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(*row),
+                        rows_per_image: Some(self.size.1),
+                    },
+                },
+                wgpu::Extent3d {
+                    width: self.size.0,
+                    height: self.size.1,
+                    depth_or_array_layers: 1,
+                },
+            );
+        }
         if instances > 0 {
             let group0 = self.sim_group(gpu, sim, &self.compute_desc, &self.compute_layout0)?;
             let groups = instances.div_ceil(self.workgroup);

@@ -28,7 +28,7 @@ pub(crate) use expr::{konst, konst3};
 pub use passes::{
     RESOLVE_FS, RESOLVE_VS, SPLAT_CHANNELS, SPLAT_ENTRY, SPLAT_MAX_RADIUS_PX, SPLAT_SATURATED,
     SPLAT_SCALE, birth_module, evaluate_module, prepare_module, render_large_module, render_module,
-    splat_module, splat_resolve_module, splats, update_module,
+    splat_channels, splat_module, splat_resolve_module, splat_tint, splats, update_module,
 };
 pub(crate) use writer::{CachedValue, Writer};
 

@@ -6,9 +6,13 @@
 //! evaluates the sprite's fragment kernel (`1 - r^2` inside the disc, the
 //! quad's `sprite_fs`) at the centres of the pixels the quad would cover,
 //! depth-tests each against the scene's depth (`LessEqual`, as the quad
-//! pipeline) and adds premultiplied colour to the registry's `SplatAccum`,
-//! three `u32` per pixel (red, green, blue) in fixed point: [`SCALE`] units
-//! per 1.0. Larger sprites go through the quads: the splat appends their
+//! pipeline; the renderer copies the depth attachment into the `SceneDepth`
+//! storage buffer, a plain load being much cheaper than a `textureLoad` on
+//! lavapipe) and adds premultiplied colour to the registry's `SplatAccum` in
+//! fixed point, [`SCALE`] units per 1.0: three `u32` per pixel (red, green,
+//! blue), or one when the colour's hue is a constant ([`tint`]: every
+//! sprite's premultiplied colour is `tint * w`, so the pass adds `w` and the
+//! resolve multiplies by the tint; one atomic per pixel instead of three). Larger sprites go through the quads: the splat appends their
 //! slots to `large_list` and counts them in `large_draw` (indirect draw
 //! arguments), and `render_large` draws exactly those, so nothing is drawn
 //! twice and the rasteriser's vertex work is only for large sprites. Integer addition is associative, so the sum does not depend
@@ -25,6 +29,11 @@
 //! pixel's sums with `atomicExchange(.., 0)` (so the buffer is left clear
 //! for the next frame) and adds colour / scale to the target with the
 //! additive blend.
+//!
+//! Where the time goes (lavapipe, 2^20 fountain sprites of ~1.2 px radius
+//! at 640x360, about 5 pixels each): almost all of it in this pass, per
+//! pixel; the atomics (each a locked instruction per SIMD lane) about half,
+//! the depth `textureLoad`s about a third. See `docs/RENDERING.md`.
 
 use super::super::*;
 use crate::codegen::desc::ParticleLayout;
@@ -42,8 +51,78 @@ pub const MAX_RADIUS_PX: f32 = 1.5;
 pub const SCALE: f32 = 65536.0;
 /// Where a channel stops counting (see the module's note).
 pub const SATURATED: u32 = 1 << 31;
-/// `u32`s per pixel in `SplatAccum`.
+/// `u32`s per pixel in `SplatAccum` at most (see [`channels`]).
 pub const CHANNELS: u32 = 3;
+
+/// `u32`s per pixel in `SplatAccum` for this effect: one when the colour's
+/// hue is constant ([`tint`]), else three.
+pub fn channels(fx: &Effect) -> u32 {
+    if tint(fx).is_some() { 1 } else { CHANNELS }
+}
+
+/// The sprites' red, green and blue when they are the same constants for
+/// every particle (only alpha varies, e.g. a gradient whose keys share one
+/// colour): found structurally from the colour expression, never guessed.
+pub fn tint(fx: &Effect) -> Option<[f32; 3]> {
+    let render = fx.render.as_ref()?;
+    if fx.exprs[render.color].ty.width() != 4 {
+        return None;
+    }
+    match known(fx, render.color)[..3] {
+        [Some(r), Some(g), Some(b)] if r >= 0.0 && g >= 0.0 && b >= 0.0 => Some([r, g, b]),
+        _ => None,
+    }
+}
+
+/// The index in `SplatAccum` of the first channel of `pixel`.
+fn pixel_index(fx: &Effect, pixel: &str) -> String {
+    match channels(fx) {
+        1 => pixel.to_string(),
+        n => format!("({pixel}) * {n}u"),
+    }
+}
+
+/// Per component of `h`: its value when it is the same constant for every
+/// particle. Conservative: anything not understood is unknown.
+fn known(fx: &Effect, h: crate::ir::Handle<crate::ir::Expr>) -> Vec<Option<f32>> {
+    use crate::ir::{ExprKind, Func};
+    let e = &fx.exprs[h];
+    let n = e.ty.width();
+    let unknown = vec![None; n];
+    match &e.kind {
+        ExprKind::Const(c) => c[..n].iter().map(|&v| Some(v)).collect(),
+        ExprKind::Construct(parts) => {
+            let v: Vec<Option<f32>> = parts.iter().flat_map(|&p| known(fx, p)).collect();
+            if v.len() == n { v } else { unknown }
+        }
+        ExprKind::Swizzle(inner, pick) => {
+            let v = known(fx, *inner);
+            pick[..n]
+                .iter()
+                .map(|&i| v.get(i as usize).copied().flatten())
+                .collect()
+        }
+        // mix(a, b, t) and select(..) are `a` wherever `a` and `b` agree.
+        ExprKind::Call(Func::Mix, args) if args.len() == 3 => {
+            agree(known(fx, args[0]), known(fx, args[1]), n)
+        }
+        ExprKind::Select { accept, reject, .. } => agree(known(fx, *accept), known(fx, *reject), n),
+        _ => unknown,
+    }
+}
+
+fn agree(a: Vec<Option<f32>>, b: Vec<Option<f32>>, n: usize) -> Vec<Option<f32>> {
+    if a.len() != n || b.len() != n {
+        return vec![None; n];
+    }
+    a.into_iter()
+        .zip(b)
+        .map(|(x, y)| match (x, y) {
+            (Some(x), Some(y)) if x == y => Some(x),
+            _ => None,
+        })
+        .collect()
+}
 
 /// Whether an effect gets the splat passes: additive sprites only (the sum
 /// does not depend on order; alpha blending does).
@@ -87,6 +166,12 @@ impl Writer<'_> {
         self.line("scale: f32,");
         self.line("// Sprites up to this projected radius (pixels) are splatted.");
         self.line("max_radius: f32,");
+        self.line("// Floats per row of `scene_depth` (rows are padded for the copy).");
+        self.line("depth_stride: u32,");
+        self.line("// 0: nothing was drawn before the sprites, every depth is 1.");
+        self.line("depth_test: u32,");
+        self.line("pad0: u32,");
+        self.line("pad1: u32,");
         self.close();
         self.blank();
     }
@@ -195,22 +280,38 @@ pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.line("let lo = max(vec2<i32>(ceil(centre_px - radius_px - 0.5)), vec2<i32>(0));");
     w.line("let hi = min(vec2<i32>(floor(centre_px + radius_px - 0.5)),");
     w.line("    vec2<i32>(i32(splat_target.width), i32(splat_target.height)) - 1);");
-    w.line("// Premultiplied, as the quad's fragment shader outputs it.");
-    w.line("let rgb = color.rgb * color.a;");
+    let tinted = tint(fx);
+    if tinted.is_some() {
+        w.line("// Premultiplied colour is tint * w (the tint is constant, see the resolve).");
+        w.line("let w0 = color.a;");
+    } else {
+        w.line("// Premultiplied, as the quad's fragment shader outputs it.");
+        w.line("let rgb = color.rgb * color.a;");
+    }
+    w.line("let inv_radius = 1.0 / radius_px;");
     w.open("for (var y = lo.y; y <= hi.y; y = y + 1) {");
+    w.line("let row = u32(y);");
     w.open("for (var x = lo.x; x <= hi.x; x = x + 1) {");
-    w.line("let d = (vec2<f32>(f32(x), f32(y)) + 0.5 - centre_px) / radius_px;");
+    w.line("let d = (vec2<f32>(f32(x), f32(y)) + 0.5 - centre_px) * inv_radius;");
     w.line("let r2 = dot(d, d);");
-    w.open("if (r2 > 1.0 || ndc.z > textureLoad(scene_depth, vec2<i32>(x, y), 0)) {");
+    w.open("if (r2 > 1.0) {");
     w.line("continue;");
     w.close();
-    w.line("let c = rgb * (1.0 - r2);");
+    w.open("if (splat_target.depth_test != 0u && ndc.z > scene_depth[row * splat_target.depth_stride + u32(x)]) {");
+    w.line("continue;");
+    w.close();
     w.line(format!(
-        "let i = (u32(y) * splat_target.width + u32(x)) * {CHANNELS}u;"
+        "let i = {};",
+        pixel_index(fx, "row * splat_target.width + u32(x)")
     ));
-    w.line("splat_add(i, c.r);");
-    w.line("splat_add(i + 1u, c.g);");
-    w.line("splat_add(i + 2u, c.b);");
+    if tinted.is_some() {
+        w.line("splat_add(i, w0 * (1.0 - r2));");
+    } else {
+        w.line("let c = rgb * (1.0 - r2);");
+        w.line("splat_add(i, c.r);");
+        w.line("splat_add(i + 1u, c.g);");
+        w.line("splat_add(i + 2u, c.b);");
+    }
     w.close();
     w.close();
     w.close();
@@ -243,13 +344,22 @@ pub fn splat_resolve_module(fx: &Effect, layout: &ParticleLayout) -> Option<Modu
     ));
     w.line("let px = vec2<u32>(frag.xy);");
     w.line(format!(
-        "let i = (px.y * splat_target.width + px.x) * {CHANNELS}u;"
+        "let i = {};",
+        pixel_index(fx, "px.y * splat_target.width + px.x")
     ));
     w.line("// Read and clear: the buffer is zero again for the next frame.");
-    w.line("let r = atomicExchange(&splat_accum[i], 0u);");
-    w.line("let g = atomicExchange(&splat_accum[i + 1u], 0u);");
-    w.line("let b = atomicExchange(&splat_accum[i + 2u], 0u);");
-    w.line("return vec4<f32>(vec3<f32>(f32(r), f32(g), f32(b)) / splat_target.scale, 0.0);");
+    if let Some(t) = tint(fx) {
+        w.line("let w = atomicExchange(&splat_accum[i], 0u);");
+        w.line(format!(
+            "return vec4<f32>({} * (f32(w) / splat_target.scale), 0.0);",
+            crate::codegen::wgsl::konst3(t)
+        ));
+    } else {
+        w.line("let r = atomicExchange(&splat_accum[i], 0u);");
+        w.line("let g = atomicExchange(&splat_accum[i + 1u], 0u);");
+        w.line("let b = atomicExchange(&splat_accum[i + 2u], 0u);");
+        w.line("return vec4<f32>(vec3<f32>(f32(r), f32(g), f32(b)) / splat_target.scale, 0.0);");
+    }
     w.close();
     Some(w.finish("splat_resolve", RESOLVE_VS))
 }

@@ -1,0 +1,71 @@
+//! The compute splat accumulates one channel instead of three when every
+//! sprite's hue is the same constant (`codegen::wgsl::splat_tint`): the
+//! analysis must find the fountain's gradient tint and refuse colours whose
+//! hue varies per particle. (That the one-channel splat draws the quads'
+//! picture is checked by `render_golden`.)
+
+use snowdrift::codegen::wgsl::{splat_channels, splat_tint};
+use snowdrift::{Compiled, Overrides, SourceFile};
+
+fn compile_text(name: &str, text: String) -> Compiled {
+    let file = SourceFile::new(name.to_string(), text);
+    match snowdrift::compile_with(&file, &Overrides::default()) {
+        Ok(c) => c.compiled,
+        Err(d) => panic!("{}", snowdrift::diag::render_all(&d, &file)),
+    }
+}
+
+fn shipped(name: &str) -> String {
+    let path = format!("{}/pipelines/{name}.ron", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(path).expect("the effect file")
+}
+
+const FOUNTAIN_COLOR: &str = "Gradient([(0.0, (0.6, 0.8, 1.0, 0.9)), (1.0, (0.6, 0.8, 1.0, 0.0))])";
+
+fn fountain_with_color(color: &str) -> Compiled {
+    let text = shipped("fountain");
+    assert!(
+        text.contains(FOUNTAIN_COLOR),
+        "the fountain's colour changed"
+    );
+    compile_text("fountain.ron", text.replace(FOUNTAIN_COLOR, color))
+}
+
+#[test]
+fn a_gradient_whose_keys_share_one_colour_is_a_tint() {
+    let c = fountain_with_color(FOUNTAIN_COLOR);
+    assert_eq!(splat_tint(&c.ir), Some([0.6, 0.8, 1.0]));
+    assert_eq!(splat_channels(&c.ir), 1);
+    // The resolve multiplies the one channel by the tint.
+    let resolve = c
+        .passes
+        .iter()
+        .find(|p| p.desc.name == "splat_resolve")
+        .expect("a resolve pass");
+    assert!(
+        resolve.wgsl.contains("vec3<f32>(0.6, 0.8, 1.0)"),
+        "{}",
+        resolve.wgsl
+    );
+}
+
+#[test]
+fn a_constant_colour_is_a_tint() {
+    let c = fountain_with_color("(1.0, 0.5, 0.25, 0.7)");
+    assert_eq!(splat_tint(&c.ir), Some([1.0, 0.5, 0.25]));
+}
+
+#[test]
+fn a_hue_that_varies_is_not_a_tint() {
+    // Keys of different colours.
+    let c =
+        fountain_with_color("Gradient([(0.0, (0.6, 0.8, 1.0, 0.9)), (1.0, (1.0, 0.8, 1.0, 0.0))])");
+    assert_eq!(splat_tint(&c.ir), None);
+    assert_eq!(splat_channels(&c.ir), 3);
+    // The shipped effects whose colour depends on the particle.
+    for name in ["sparks_stateless", "fireworks"] {
+        let c = compile_text(&format!("{name}.ron"), shipped(name));
+        assert_eq!(splat_tint(&c.ir), None, "{name}");
+        assert_eq!(splat_channels(&c.ir), 3, "{name}");
+    }
+}
