@@ -33,7 +33,7 @@
 //! Where the time goes (lavapipe, 2^20 fountain sprites of ~1.2 px radius
 //! at 640x360, about 5 pixels each): almost all of it in this pass, per
 //! pixel; the atomics (each a locked instruction per SIMD lane) about half,
-//! the depth `textureLoad`s about a third. See `docs/RENDERING.md`.
+//! the depth `textureLoad`s about a third. See `docs/rendering.md`.
 
 use super::super::*;
 use crate::codegen::desc::ParticleLayout;
