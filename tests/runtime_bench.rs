@@ -207,3 +207,126 @@ fn the_sort_cpu_and_compile_rows_are_in_the_json() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_pass_paper_and_scaling_rows_are_in_the_json() {
+    let dir = std::env::temp_dir().join(format!("snowdrift-bench-pass-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    let (json, md, png) = (
+        dir.join("bench.json"),
+        dir.join("BENCHMARKS.md"),
+        dir.join("scaling.png"),
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
+        .args(["bench", "--tables", "passes,paper,scaling"])
+        .args(["--pass-effects", "benches/effects/paper_b.ron"])
+        .args(["--pass-size", "10", "--paper-size", "10"])
+        .args(["--scaling-sizes", "10,11", "--depth-map-size", "10"])
+        .args([
+            "--depth-map-counts",
+            "0,1,2",
+            "--frames",
+            "2",
+            "--size",
+            "64x36",
+        ])
+        .arg("--json")
+        .arg(&json)
+        .arg("--markdown")
+        .arg(&md)
+        .arg("--plot")
+        .arg(&png)
+        .output()
+        .expect("the binary runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&json).expect("the JSON was written");
+    // Per pass: the sorted, mesh-colliding effect has every kind of pass.
+    for pass in [
+        "\"pass\": \"update\"",
+        "\"pass\": \"sort_key_pass\"",
+        "\"pass\": \"sort network\"",
+        "\"pass\": \"draw\"",
+        "\"pass\": \"lookup statue\"",
+        "\"pass\": \"lookup ground\"",
+        "\"pass\": \"frame (wall clock)\"",
+    ] {
+        assert!(text.contains(pass), "{pass} missing from {text}");
+    }
+    // GPU spans are non-negative and the passes of a frame fit in its wall
+    // time (they run inside it, one after another).
+    let names = passes_by_name(&text);
+    let ms = |name: &str| {
+        names
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, ms)| *ms)
+            .unwrap_or_else(|| panic!("no pass {name} in {text}"))
+    };
+    let wall = ms("frame (wall clock)");
+    let gpu_passes: Vec<f64> = names
+        .iter()
+        .filter(|(n, _)| !n.starts_with("lookup") && !n.starts_with("frame"))
+        .map(|(_, ms)| *ms)
+        .collect();
+    assert!(gpu_passes.iter().all(|&x| x >= 0.0), "{text}");
+    assert!(gpu_passes.iter().sum::<f64>() <= wall, "{text}");
+    assert!(ms("lookup statue").is_finite(), "{text}");
+    // The paper's rows: three configurations, four rows (the fountain by
+    // both paths), each with the paper's figure and ours.
+    let fps = field(&text, "paper", "fps");
+    assert_eq!(fps.len(), 4, "{text}");
+    assert!(fps.iter().all(|&f| f > 0.0 && f.is_finite()), "{text}");
+    assert_eq!(
+        field(&text, "paper", "paper_fps"),
+        [10.0, 15.0, 10.0, 10.0],
+        "{text}"
+    );
+    assert!(text.contains("\"adapter\": \"llvmpipe") || text.contains("\"adapter\": "));
+    // Scaling: two sizes and three map counts, with the maps as asked.
+    assert_eq!(
+        field(&text, "scaling", "particles"),
+        [1024.0, 2048.0, 1024.0, 1024.0, 1024.0],
+        "{text}"
+    );
+    assert_eq!(
+        field(&text, "scaling", "depth_maps"),
+        [0.0, 0.0, 0.0, 1.0, 2.0],
+        "{text}"
+    );
+    assert!(text.contains("\"largest_capacity\""), "{text}");
+    let md = std::fs::read_to_string(&md).expect("the Markdown was written");
+    for section in ["## The paper's table", "## GPU time per pass", "## Scaling"] {
+        assert!(md.contains(section), "{section}: {md}");
+    }
+    let png = std::fs::read(&png).expect("the plot was written");
+    assert_eq!(&png[1..4], b"PNG");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_op_not_in_the_update_list_cannot_be_taken_out() {
+    let err = snowdrift::bench::without_op(&file("fountain").text().to_string(), "wind")
+        .expect_err("the fountain has no wind");
+    assert!(err.contains("wind"), "{err}");
+}
+
+/// (pass, median ms) of each row of the JSON's `"passes"` section.
+fn passes_by_name(text: &str) -> Vec<(String, f64)> {
+    let names: Vec<String> = text
+        .lines()
+        .filter(|l| l.contains("\"pass\": \""))
+        .filter_map(|l| {
+            let at = l.find("\"pass\": \"")? + 9;
+            let end = l[at..].find('"')?;
+            Some(l[at..at + end].to_string())
+        })
+        .collect();
+    let ms = field(text, "passes", "ms");
+    assert_eq!(names.len(), ms.len(), "{text}");
+    names.into_iter().zip(ms).collect()
+}

@@ -441,6 +441,8 @@ pub struct FrameRow {
     pub draw_ms: f64,
     /// A whole frame, step then draw, to completion.
     pub total_ms: f64,
+    /// The whole frames' median and spread.
+    pub total_spread: Spread,
     /// A plain copy of the effect's particle state buffer (capacity x
     /// stride bytes), the yardstick.
     pub copy_ms: f64,
@@ -490,7 +492,8 @@ fn scale_constant_rates(text: &str, factor: f64) -> String {
 /// shortest-lived particles die (a `rate` parameter is set to
 /// `capacity / fill_seconds`; a constant emitter rate is scaled by the same
 /// factor in the text), then the effect is stepped until the live count
-/// reaches 98% of the capacity or `max_warmup` steps have run.
+/// reaches 98% of the capacity and births run again after the first deaths
+/// (a steady state), or `max_warmup` steps have run.
 /// The draw paths tried are those of `paths` the effect has (`quads`
 /// always, `splat` for additive effects).
 #[allow(clippy::too_many_arguments)]
@@ -555,9 +558,10 @@ pub fn frames(
             while warmup < max_warmup {
                 sim.step(dt).map_err(e)?;
                 warmup += 1;
-                if warmup % 30 == 0 {
-                    live = sim.finish().map_err(e)?.last().map_or(0, |s| s.live);
-                    if live as f64 >= 0.98 * n as f64 {
+                if warmup % 30 == 0 || live as f64 >= 0.98 * n as f64 {
+                    let last = sim.finish().map_err(e)?.last().copied().unwrap_or_default();
+                    live = last.live;
+                    if sort::steady(&last, n) {
                         break;
                     }
                 }
@@ -623,7 +627,8 @@ pub fn frames(
                     Spread::of(sort_t)?.median
                 },
                 draw_ms: ms(draw_t)?,
-                total_ms: ms(total_t)?,
+                total_ms: ms(total_t.clone())?,
+                total_spread: Spread::ms(total_t)?,
                 copy_ms: copy.as_secs_f64() * 1e3,
                 warmup_steps: warmup,
             });
@@ -658,10 +663,14 @@ fn time_state_copy(
 
 mod compile;
 mod cpu;
+mod paper;
+mod passes;
 mod sort;
 
 pub use compile::*;
 pub use cpu::*;
+pub use paper::*;
+pub use passes::*;
 pub use sort::*;
 
 #[cfg(test)]

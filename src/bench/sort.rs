@@ -134,7 +134,7 @@ fn mode_name(mode: crate::sort::Mode) -> String {
 /// Compiles `file` at capacity `n` with every constant emitter rate scaled
 /// so births fill the capacity in `fill_seconds`; also returns the rate a
 /// `rate` parameter must be set to (if the effect has one).
-fn filling(
+pub(super) fn filling(
     file: &SourceFile,
     n: u32,
     fill_seconds: f32,
@@ -166,17 +166,25 @@ fn filling(
     }
 }
 
-/// Steps `sim` until 98% of `n` is live or `max_warmup` steps ran; the
-/// steps run and the live count.
-fn fill(sim: &mut Simulation, n: u32, dt: f32, max_warmup: u32) -> Result<(u32, u32), String> {
+/// Steps `sim` until 98% of `n` is live and births run again (the first
+/// deaths freed slots, so the frames timed after it have births and deaths
+/// as a running effect has), or `max_warmup` steps ran; the steps run and
+/// the live count.
+pub(super) fn fill(
+    sim: &mut Simulation,
+    n: u32,
+    dt: f32,
+    max_warmup: u32,
+) -> Result<(u32, u32), String> {
     let e = |e: RuntimeError| e.to_string();
     let (mut warmup, mut live) = (0, 0);
     while warmup < max_warmup {
         sim.step(dt).map_err(e)?;
         warmup += 1;
-        if warmup % 30 == 0 || warmup == max_warmup {
-            live = sim.finish().map_err(e)?.last().map_or(0, |s| s.live);
-            if live as f64 >= 0.98 * n as f64 {
+        if warmup % 30 == 0 || warmup == max_warmup || live as f64 >= 0.98 * n as f64 {
+            let last = sim.finish().map_err(e)?.last().copied().unwrap_or_default();
+            live = last.live;
+            if steady(&last, n) {
                 break;
             }
         }
@@ -184,8 +192,14 @@ fn fill(sim: &mut Simulation, n: u32, dt: f32, max_warmup: u32) -> Result<(u32, 
     Ok((warmup, live))
 }
 
+/// Whether a step's stats show a filled effect whose deaths have begun and
+/// whose births refill the slots they free.
+pub(super) fn steady(last: &crate::runtime::StepStats, n: u32) -> bool {
+    last.live as f64 >= 0.98 * n as f64 && last.spawned > 0 && last.died > 0
+}
+
 /// One step to completion, after waiting for the last.
-fn time_step(sim: &mut Simulation, dt: f32) -> Result<Duration, String> {
+pub(super) fn time_step(sim: &mut Simulation, dt: f32) -> Result<Duration, String> {
     let e = |e: RuntimeError| e.to_string();
     sim.finish().map_err(e)?;
     let t = Instant::now();

@@ -106,7 +106,9 @@ impl Gpu {
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("snowdrift"),
-                required_features: wgpu::Features::empty(),
+                // Timestamps where the adapter has them: `snowdrift bench`
+                // times passes with them; nothing else writes one.
+                required_features: adapter.features() & wgpu::Features::TIMESTAMP_QUERY,
                 required_limits: limits,
                 ..Default::default()
             })

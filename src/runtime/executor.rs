@@ -44,6 +44,22 @@ impl Simulation {
                     gpu.queue.write_buffer(s, 0, bytemuck::cast_slice(slots));
                 }
                 Command::ClearCounters => enc.clear_buffer(&self.buf.counters, 0, None),
+                Command::Dispatch {
+                    pass: index,
+                    size,
+                    bind,
+                    name,
+                    ..
+                } if self.timestamps.is_some() => {
+                    // Timed: each dispatch in a pass of its own.
+                    let span = self.timestamps.as_mut().and_then(|t| t.open(name));
+                    let t = self.timestamps.as_ref();
+                    let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some("snowdrift timed pass"),
+                        timestamp_writes: t.zip(span).map(|(t, k)| t.writes(k)),
+                    });
+                    self.record_dispatch(&mut pass, *index, *size, *bind)?;
+                }
                 Command::Dispatch { .. } => {
                     // Consecutive dispatches share one compute pass.
                     let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -89,13 +105,27 @@ impl Simulation {
                     }
                 }
                 Command::SortReset { positions } => {
+                    let mark = self
+                        .timestamps
+                        .as_mut()
+                        .map(|t| t.begin(&mut enc, "sort reset"));
                     if let Some(s) = &mut self.buf.sort {
                         s.encode_reset(&mut enc, positions.clone());
                     }
+                    if let (Some(t), Some(k)) = (&self.timestamps, mark) {
+                        t.end(&mut enc, k);
+                    }
                 }
                 Command::SortPasses { frame, .. } => {
+                    let mark = self
+                        .timestamps
+                        .as_mut()
+                        .map(|t| t.begin(&mut enc, "sort network"));
                     if let Some(s) = &mut self.buf.sort {
                         s.encode_passes(&mut enc, frame);
+                    }
+                    if let (Some(t), Some(k)) = (&self.timestamps, mark) {
+                        t.end(&mut enc, k);
                     }
                 }
                 Command::SortCursor { cursor } => self.frame.sort_cursor = *cursor,
@@ -133,6 +163,17 @@ impl Simulation {
             }
         }
         Ok(())
+    }
+
+    /// Times each pass of the following steps with `t`'s queries (`None`:
+    /// stop timing). Spans are added in the order the passes run.
+    pub fn set_timestamps(&mut self, t: Option<PassTimestamps>) {
+        self.timestamps = t;
+    }
+
+    /// The timestamp queries set with [`Self::set_timestamps`].
+    pub fn timestamps_mut(&mut self) -> Option<&mut PassTimestamps> {
+        self.timestamps.as_mut()
     }
 
     /// Benchmarks: the per-particle passes of `steps` steps over the live
@@ -173,6 +214,79 @@ impl Simulation {
         }
         self.frame = frame;
         Ok(enc.finish())
+    }
+}
+
+/// Timestamp queries around passes, for `snowdrift bench`'s per-pass
+/// table: a dispatch gets its pass's beginning and end written; the sort's
+/// commands, which open passes of their own, are bracketed by empty passes
+/// that write one timestamp each. Needs `Features::TIMESTAMP_QUERY` only.
+/// Spans past the query set's capacity are not timed.
+pub struct PassTimestamps {
+    pub query_set: wgpu::QuerySet,
+    /// Queries in the set (two per span).
+    pub capacity: u32,
+    /// Each timed span's name and first query, in the order they ran.
+    pub spans: Vec<(String, u32)>,
+}
+
+impl PassTimestamps {
+    /// A set of `spans` spans on `gpu`'s device.
+    pub fn new(gpu: &Gpu, spans: u32) -> PassTimestamps {
+        let capacity = (spans * 2).clamp(2, wgpu::QUERY_SET_MAX_QUERIES);
+        PassTimestamps {
+            query_set: gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass timestamps"),
+                ty: wgpu::QueryType::Timestamp,
+                count: capacity,
+            }),
+            capacity,
+            spans: Vec::new(),
+        }
+    }
+
+    /// Opens span `name`: its first query, or `None` when the set is full.
+    pub fn open(&mut self, name: &str) -> Option<u32> {
+        let k = self.spans.len() as u32 * 2;
+        (k + 2 <= self.capacity).then(|| {
+            self.spans.push((name.to_string(), k));
+            k
+        })
+    }
+
+    /// The timestamp writes of a pass that is span `k` by itself.
+    pub fn writes(&self, k: u32) -> wgpu::ComputePassTimestampWrites<'_> {
+        wgpu::ComputePassTimestampWrites {
+            query_set: &self.query_set,
+            beginning_of_pass_write_index: Some(k),
+            end_of_pass_write_index: Some(k + 1),
+        }
+    }
+
+    /// Writes query `k` from an empty pass.
+    fn mark(&self, enc: &mut wgpu::CommandEncoder, k: u32) {
+        enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("snowdrift timestamp"),
+            timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
+                query_set: &self.query_set,
+                beginning_of_pass_write_index: Some(k),
+                end_of_pass_write_index: None,
+            }),
+        });
+    }
+
+    /// Opens span `name` before commands that open passes of their own.
+    pub fn begin(&mut self, enc: &mut wgpu::CommandEncoder, name: &str) -> Option<u32> {
+        let k = self.open(name)?;
+        self.mark(enc, k);
+        Some(k)
+    }
+
+    /// Closes a span opened by [`Self::begin`].
+    pub fn end(&self, enc: &mut wgpu::CommandEncoder, k: Option<u32>) {
+        if let Some(k) = k {
+            self.mark(enc, k + 1);
+        }
     }
 }
 

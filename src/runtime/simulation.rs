@@ -62,6 +62,9 @@ pub struct Simulation {
     last_plan: Vec<Command>,
     authored: Vec<String>,
     pub(super) pending_particles: Option<PendingParticles>,
+    /// Timestamp queries around each pass (`snowdrift bench`); `None` runs
+    /// the passes as usual.
+    pub(super) timestamps: Option<super::executor::PassTimestamps>,
 }
 
 impl Simulation {
@@ -137,6 +140,7 @@ impl Simulation {
             buf,
             authored,
             pending_particles: None,
+            timestamps: None,
         };
         gpu.check()?;
         Ok(sim)

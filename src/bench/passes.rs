@@ -1,0 +1,334 @@
+//! The per-pass table: GPU time of each pass of a whole frame (births,
+//! update or velocity and position, the sort's key pass, reset and
+//! network, the draw) from timestamp queries, and the cost of each
+//! collider's lookup, which is inlined in the update pass: the update with
+//! the collider against the update of the same effect without it.
+
+use std::time::Instant;
+
+use super::sort::{fill, filling};
+use super::*;
+use crate::runtime::executor::PassTimestamps;
+
+/// One row of the per-pass table (`"passes"` in the JSON).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PassRow {
+    pub effect: String,
+    /// The capacity, filled before timing.
+    pub particles: u32,
+    pub live: u32,
+    /// The pass's name (`birth`, `update`, `sort network`, `draw`, ...),
+    /// `lookup <collider>` for a collider's share of the update, or
+    /// `frame (wall clock)` for the whole frame timed on the CPU.
+    pub pass: String,
+    /// Milliseconds per frame (a pass that runs twice in a frame counts
+    /// twice, one that did not run counts 0); median and spread over the
+    /// frames.
+    pub ms: Spread,
+}
+
+/// Milliseconds of each span of `t`, in order, read back (blocking).
+fn read_spans(gpu: &Gpu, t: &PassTimestamps) -> Result<Vec<(String, f64)>, String> {
+    let n = t.spans.len() as u32 * 2;
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let bytes = n as u64 * 8;
+    let resolve = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("timestamps"),
+        size: bytes,
+        usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("timestamps readback"),
+        size: bytes,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = gpu.device.create_command_encoder(&Default::default());
+    enc.resolve_query_set(&t.query_set, 0..n, &resolve, 0);
+    enc.copy_buffer_to_buffer(&resolve, 0, &staging, 0, bytes);
+    gpu.queue.submit([enc.finish()]);
+    staging.map_async(wgpu::MapMode::Read, .., |_| {});
+    gpu.wait().map_err(|e| e.to_string())?;
+    let view = staging.get_mapped_range(..).map_err(|e| e.to_string())?;
+    let ticks: Vec<u64> = bytemuck::cast_slice(&view).to_vec();
+    let ns = gpu.queue.get_timestamp_period() as f64;
+    t.spans
+        .iter()
+        .map(|(name, k)| {
+            let (a, b) = (ticks[*k as usize], ticks[*k as usize + 1]);
+            if b < a {
+                return Err(format!(
+                    "the adapter's timestamps for `{name}` run backwards ({a} then {b})"
+                ));
+            }
+            Ok((name.clone(), (b - a) as f64 * ns / 1e6))
+        })
+        .collect()
+}
+
+/// Whether the device was opened with timestamp queries.
+fn check_timestamps(gpu: &Gpu) -> Result<(), String> {
+    if gpu
+        .device
+        .features()
+        .contains(wgpu::Features::TIMESTAMP_QUERY)
+    {
+        Ok(())
+    } else {
+        Err(format!(
+            "the per-pass table needs timestamp queries, which {} does not offer",
+            gpu.adapter_name()
+        ))
+    }
+}
+
+/// The effect's text with `op` taken out of its `update: [...]` list (the
+/// node stays, unused). Errs when the list does not name it.
+pub fn without_op(text: &str, op: &str) -> Result<String, String> {
+    let quoted = format!("\"{op}\"");
+    let mut found = false;
+    let out: Vec<String> = text
+        .split_inclusive('\n')
+        .map(|line| {
+            if line.trim_start().starts_with("update:") && line.contains(&quoted) {
+                found = true;
+                line.replace(&format!("{quoted}, "), "")
+                    .replace(&format!(", {quoted}"), "")
+                    .replace(&quoted, "")
+            } else {
+                line.to_string()
+            }
+        })
+        .collect();
+    if found {
+        Ok(out.concat())
+    } else {
+        Err(format!(
+            "the effect's `update:` line (on one line) does not name `{op}`"
+        ))
+    }
+}
+
+/// A simulation filled at capacity `n`, with its timestamps set.
+fn filled(
+    gpu: &Gpu,
+    file: &SourceFile,
+    n: u32,
+    (fill_seconds, max_warmup): (f32, u32),
+) -> Result<(crate::Compiled, Simulation), String> {
+    let e = |e: RuntimeError| e.to_string();
+    let (compiled, rate) = filling(file, n, fill_seconds)?;
+    let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
+    if let Some(r) = rate {
+        sim.set_param("rate", &[r]).map_err(e)?;
+    }
+    fill(&mut sim, n, compiled.desc.time_step, max_warmup)?;
+    // Enough spans for a step of every pass and the sort's two.
+    let spans = compiled.desc.passes.len() as u32 + 4;
+    sim.set_timestamps(Some(PassTimestamps::new(gpu, spans)));
+    Ok((compiled, sim))
+}
+
+/// One timed step: each span's milliseconds, summed by name.
+fn timed_step(gpu: &Gpu, sim: &mut Simulation, dt: f32) -> Result<Vec<(String, f64)>, String> {
+    let e = |e: RuntimeError| e.to_string();
+    sim.finish().map_err(e)?;
+    if let Some(t) = sim.timestamps_mut() {
+        t.spans.clear();
+    }
+    sim.step(dt).map_err(e)?;
+    sim.finish().map_err(e)?;
+    let t = sim
+        .timestamps_mut()
+        .ok_or("the simulation lost its timestamps")?;
+    let mut by_name: Vec<(String, f64)> = Vec::new();
+    for (name, ms) in read_spans(gpu, t)? {
+        match by_name.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, total)) => *total += ms,
+            None => by_name.push((name, ms)),
+        }
+    }
+    Ok(by_name)
+}
+
+/// Adds `ms` to `name`'s list for frame `frame`, in first-seen order; a
+/// pass first seen late gets 0 for the frames before (it did not run).
+fn push(acc: &mut Vec<(String, Vec<f64>)>, frame: usize, name: &str, ms: f64) {
+    match acc.iter_mut().find(|(n, _)| n == name) {
+        Some((_, v)) => v.push(ms),
+        None => {
+            let mut v = vec![0.0; frame];
+            v.push(ms);
+            acc.push((name.to_string(), v));
+        }
+    }
+}
+
+/// Pads every list to `frames` entries with 0: passes that did not run.
+fn pad(acc: &mut [(String, Vec<f64>)], frames: usize) {
+    for (_, v) in acc {
+        v.resize(frames.max(v.len()), 0.0);
+    }
+}
+
+/// The per-pass table of one effect at capacity `n`: `frames` whole frames
+/// (a step, then the draw at `size` by `path`), each pass's GPU time from
+/// timestamps, the draw's between two timestamps submitted around it, and
+/// the frame's wall time. For each collider of the update (`Collide`
+/// nodes), the same effect without it runs interleaved and the row
+/// `lookup <name>` is the update's time with minus without, frame by frame
+/// (the particles move differently without the collider, so this is the
+/// lookup and its response together).
+pub fn pass_table(
+    gpu: &Gpu,
+    fx: &FrameEffect<'_>,
+    n: u32,
+    size: (u32, u32),
+    path: crate::render::DrawPath,
+    frames: u32,
+    filling_rule: (f32, u32),
+) -> Result<Vec<PassRow>, String> {
+    use crate::render::{Camera, RenderOptions, Renderer};
+    let e = |e: RuntimeError| e.to_string();
+    let r = |e: crate::render::RenderError| e.to_string();
+    check_timestamps(gpu)?;
+    if frames == 0 {
+        return Err("the per-pass table needs at least one frame".into());
+    }
+    let (compiled, mut sim) = filled(gpu, fx.file, n, filling_rule)?;
+    let dt = compiled.desc.time_step;
+    let colliders: Vec<String> = compiled
+        .ir
+        .ops
+        .iter()
+        .filter(|o| matches!(o.kind, crate::ir::OpKind::Collide(_)))
+        .map(|o| o.name.clone())
+        .collect();
+    let mut without = Vec::new();
+    for c in &colliders {
+        let text = without_op(fx.file.text(), c)?;
+        let file = SourceFile::new(fx.file.name().to_string(), text);
+        without.push((c.clone(), filled(gpu, &file, n, filling_rule)?.1));
+    }
+    let options = RenderOptions {
+        width: size.0,
+        height: size.1,
+        ..Default::default()
+    };
+    let mut renderer = Renderer::with_path(gpu, &compiled, options, path).map_err(r)?;
+    let aspect = size.0 as f32 / size.1 as f32;
+    let camera = match fx.view {
+        Some((eye, target)) => Camera::look_at(eye, target, aspect),
+        None => Camera::framing(&crate::render::scene::scene_bounds(&compiled.ir), aspect),
+    };
+    renderer.draw(&mut sim, &camera).map_err(r)?;
+    renderer.wait().map_err(r)?;
+    let mut draw_ts = PassTimestamps::new(gpu, 1);
+    let mut acc: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut lookups: Vec<Vec<f64>> = vec![Vec::new(); colliders.len()];
+    for frame in 0..frames as usize {
+        sim.finish().map_err(e)?;
+        let wall = Instant::now();
+        let step = timed_step(gpu, &mut sim, dt)?;
+        draw_ts.spans.clear();
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        let k = draw_ts.begin(&mut enc, "draw");
+        gpu.queue.submit([enc.finish()]);
+        renderer.draw(&mut sim, &camera).map_err(r)?;
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        draw_ts.end(&mut enc, k);
+        gpu.queue.submit([enc.finish()]);
+        renderer.wait().map_err(r)?;
+        let wall = wall.elapsed().as_secs_f64() * 1e3;
+        let update = |spans: &[(String, f64)]| {
+            spans
+                .iter()
+                .filter(|(n, _)| matches!(n.as_str(), "update" | "velocity" | "position"))
+                .map(|(_, ms)| ms)
+                .sum::<f64>()
+        };
+        for (i, (_, other)) in without.iter_mut().enumerate() {
+            let spans = timed_step(gpu, other, dt)?;
+            lookups[i].push(update(&step) - update(&spans));
+        }
+        for (name, ms) in &step {
+            push(&mut acc, frame, name, *ms);
+        }
+        for (name, ms) in read_spans(gpu, &draw_ts)? {
+            push(&mut acc, frame, &name, ms);
+        }
+        push(&mut acc, frame, "frame (wall clock)", wall);
+        pad(&mut acc, frame + 1);
+    }
+    let live = sim.finish().map_err(e)?.last().map_or(0, |s| s.live);
+    let mut rows = Vec::new();
+    let row = |pass: String, v: Vec<f64>| -> Result<PassRow, String> {
+        Ok(PassRow {
+            effect: compiled.desc.effect.clone(),
+            particles: n,
+            live,
+            pass,
+            ms: Spread::of(v)?,
+        })
+    };
+    for (name, v) in acc {
+        rows.push(row(name, v)?);
+    }
+    for (c, v) in colliders.iter().zip(lookups) {
+        rows.push(row(format!("lookup {c}"), v)?);
+    }
+    Ok(rows)
+}
+
+/// The update pass's GPU time per step of `file`'s effect at capacity `n`
+/// (filled), median of `steps` steps; with the number of depth maps its
+/// mesh colliders have and the live count.
+pub fn update_ms(
+    gpu: &Gpu,
+    file: &SourceFile,
+    n: u32,
+    steps: u32,
+    filling_rule: (f32, u32),
+) -> Result<(Spread, u32, u32), String> {
+    check_timestamps(gpu)?;
+    let (compiled, mut sim) = filled(gpu, file, n, filling_rule)?;
+    let mut v = Vec::new();
+    for _ in 0..steps.max(1) {
+        let spans = timed_step(gpu, &mut sim, compiled.desc.time_step)?;
+        v.push(
+            spans
+                .iter()
+                .filter(|(n, _)| matches!(n.as_str(), "update" | "velocity" | "position"))
+                .map(|(_, ms)| ms)
+                .sum(),
+        );
+    }
+    let live = sim
+        .finish()
+        .map_err(|e| e.to_string())?
+        .last()
+        .map_or(0, |s| s.live);
+    Ok((Spread::of(v)?, compiled.ir.depth_maps().len() as u32, live))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::without_op;
+
+    #[test]
+    fn an_op_is_taken_out_of_the_update_list_only() {
+        let text = "\"rock\": Collide(..),\n    update: [\"gravity\", \"rock\", \"ground\"],\n";
+        assert_eq!(
+            without_op(text, "rock").unwrap(),
+            "\"rock\": Collide(..),\n    update: [\"gravity\", \"ground\"],\n"
+        );
+        assert_eq!(
+            without_op(text, "ground").unwrap(),
+            "\"rock\": Collide(..),\n    update: [\"gravity\", \"rock\"],\n"
+        );
+        assert!(without_op(text, "wind").is_err());
+    }
+}
