@@ -21,6 +21,47 @@ fn the_hand_written_kernel_is_compared_only_with_the_fountain() {
         .expect("the fountain is what the kernel mirrors");
     assert_eq!(rows.len(), 1);
     assert!(rows[0].max_difference < 1e-5, "{:?}", rows[0]);
+    // One batch: the per-batch ratio is that batch's, the rates' ratio.
+    let r = &rows[0];
+    assert!(
+        r.ratio.min == r.ratio.median && r.ratio.median == r.ratio.max,
+        "{r:?}"
+    );
+    let rates = r.generated / r.handwritten;
+    assert!((r.ratio.median - rates).abs() < 1e-9 * rates, "{r:?}");
+}
+
+#[test]
+fn the_throughput_rows_are_in_the_json_under_the_issues_names() {
+    let dir = std::env::temp_dir().join(format!("snowdrift-bench-thr-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    let json = dir.join("bench.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
+        .args(["bench", "--tables", "throughput", "--sizes", "10,11"])
+        .args([
+            "--steps",
+            "2",
+            "--batches",
+            "3",
+            "--markdown",
+            "-",
+            "--json",
+        ])
+        .arg(&json)
+        .output()
+        .expect("the binary runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&json).expect("the JSON was written");
+    assert_eq!(field(&text, "throughput", "particles"), [1024.0, 2048.0]);
+    for key in ["generated", "handwritten", "copy", "ratio"] {
+        let v = field(&text, "throughput", key);
+        assert!(v.len() == 2 && v.iter().all(|&x| x > 0.0), "{key}: {text}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

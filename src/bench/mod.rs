@@ -31,6 +31,10 @@ pub struct Throughput {
     pub copy: f64,
     /// Largest difference between the two kernels' outputs.
     pub max_difference: f32,
+    /// Generated / hand-written per batch (the two run back to back in
+    /// each batch): median and spread, which says whether a gap is more
+    /// than a shared machine's noise.
+    pub ratio: Spread,
 }
 
 /// One row of the allocator comparison.
@@ -163,6 +167,13 @@ pub fn throughput(
             hand_times.push(hand.time(gpu, n, dt, steps)?);
             copy_times.push(hand.time_copy(gpu, steps)?);
         }
+        let ratio = Spread::of(
+            gen_times
+                .iter()
+                .zip(&hand_times)
+                .map(|(g, h)| h.as_secs_f64() / g.as_secs_f64())
+                .collect(),
+        )?;
         let generated = median(gen_times)?;
         let hand_time = median(hand_times)?;
         let copy_time = median(copy_times)?;
@@ -174,6 +185,7 @@ pub fn throughput(
             handwritten: rate(hand_time),
             copy: rate(copy_time),
             max_difference,
+            ratio,
         });
     }
     Ok(rows)

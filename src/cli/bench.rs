@@ -208,18 +208,26 @@ fn run_inner(args: &BenchArgs) -> Result<(), String> {
     }
     if !rows.is_empty() {
         println!(
-            "{:>10} {:>14} {:>14} {:>14} {:>10} {:>10} {:>12}",
-            "particles", "generated/s", "hand/s", "copy/s", "gen/hand", "gen/copy", "max diff"
+            "{:>10} {:>14} {:>14} {:>14} {:>10} {:>22} {:>10} {:>12}",
+            "particles",
+            "generated/s",
+            "hand/s",
+            "copy/s",
+            "gen/hand",
+            "per batch",
+            "gen/copy",
+            "max diff"
         );
     }
     for r in &rows {
         println!(
-            "{:>10} {:>12.1} M {:>12.1} M {:>12.1} M {:>10.2} {:>10.2} {:>12.1e}",
+            "{:>10} {:>12.1} M {:>12.1} M {:>12.1} M {:>10.2} {:>22} {:>10.2} {:>12.1e}",
             r.particles,
             r.generated / 1e6,
             r.handwritten / 1e6,
             r.copy / 1e6,
             r.generated / r.handwritten,
+            r.ratio.show(3),
             r.generated / r.copy,
             r.max_difference
         );

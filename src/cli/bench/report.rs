@@ -45,14 +45,22 @@ pub(super) fn json(r: &Report) -> String {
         .iter()
         .map(|t| {
             format!(
-                "{{\"particles\": {}, \"bytes_per_update\": {}, \"generated_per_s\": {}, \
-                 \"handwritten_per_s\": {}, \"copy_per_s\": {}, \"max_difference\": {}}}",
+                "{{\"particles\": {}, \"bytes_per_update\": {}, \"generated\": {}, \
+                 \"handwritten\": {}, \"copy\": {}, \"generated_per_s\": {}, \
+                 \"handwritten_per_s\": {}, \"copy_per_s\": {}, \"max_difference\": {}, \
+                 \"ratio\": {}, \"ratio_spread\": [{}, {}]}}",
                 t.particles,
                 t.bytes_per_update,
                 json_num(t.generated),
                 json_num(t.handwritten),
                 json_num(t.copy),
-                json_num(t.max_difference as f64)
+                json_num(t.generated),
+                json_num(t.handwritten),
+                json_num(t.copy),
+                json_num(t.max_difference as f64),
+                json_num(t.ratio.median),
+                json_num(t.ratio.min),
+                json_num(t.ratio.max)
             )
         })
         .collect();
@@ -225,17 +233,22 @@ pub(super) fn markdown(r: &Report, args: &BenchArgs) -> String {
     }
     if !r.throughput.is_empty() {
         o.push_str(
-            "## Update throughput\n\n| particles | generated M/s | hand-written M/s | copy M/s |\n\
-             |---:|---:|---:|---:|\n",
+            "## Update throughput\n\nMedians of interleaved batches; gen/hand per batch = the \
+             generated kernel's rate over the hand-written one's in the same batch, median \
+             (min-max).\n\n| particles | generated M/s | hand-written M/s | copy M/s | gen/hand \
+             | gen/hand per batch | gen/copy |\n|---:|---:|---:|---:|---:|---:|---:|\n",
         );
         for t in &r.throughput {
             let _ = writeln!(
                 o,
-                "| {} | {:.1} | {:.1} | {:.1} |",
+                "| {} | {:.1} | {:.1} | {:.1} | {:.2} | {} | {:.2} |",
                 t.particles,
                 t.generated / 1e6,
                 t.handwritten / 1e6,
-                t.copy / 1e6
+                t.copy / 1e6,
+                t.generated / t.handwritten,
+                t.ratio.show(3),
+                t.generated / t.copy
             );
         }
         o.push('\n');
