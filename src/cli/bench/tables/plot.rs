@@ -242,7 +242,7 @@ pub fn plot(rows: &[ScalingRow], path: &Path, adapter: &str) -> Result<(), Strin
                     .map_err(err)?;
                 let (px, py) = chart.backend_coord(&(x, y0));
                 let s = format!("2^{e}");
-                labels.push((px - width(&s, 2) / 2, py + 8, 2, s, [0; 3]));
+                labels.push((px - width(&s, 2) / 2, py + 12, 2, s, [0; 3]));
                 e += 2;
             }
             let mut e = y0 as i32;
@@ -325,7 +325,7 @@ pub fn plot(rows: &[ScalingRow], path: &Path, adapter: &str) -> Result<(), Strin
             for k in 0..=m1 as u32 {
                 let (px, py) = chart.backend_coord(&(k as f64, 0.0));
                 let s = k.to_string();
-                labels.push((px - width(&s, 2) / 2, py + 8, 2, s, [0; 3]));
+                labels.push((px - width(&s, 2) / 2, py + 12, 2, s, [0; 3]));
             }
             let color = RGBColor(44, 160, 44);
             let pts: Vec<(f64, f64)> = maps
