@@ -133,12 +133,11 @@ pub struct ScalingRow {
     pub particles: u32,
     pub live: u32,
     pub depth_maps: u32,
-    /// One step to completion, ms (particles); the update pass's GPU time
-    /// (depth maps).
+    /// One step to completion, ms (wall clock).
     pub simulate_ms: f64,
     /// The draw to completion, ms (0 for depth maps).
     pub draw_ms: f64,
-    /// Step and draw back to back (the update pass alone for depth maps).
+    /// Step and draw back to back (the step alone for depth maps).
     pub total_ms: Spread,
 }
 

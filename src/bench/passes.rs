@@ -177,7 +177,10 @@ fn pad(acc: &mut [(String, Vec<f64>)], frames: usize) {
 /// The per-pass table of one effect at capacity `n`: `frames` whole frames
 /// (a step, then the draw at `size` by `path`), each pass's GPU time from
 /// timestamps, the draw's between two timestamps submitted around it, and
-/// the frame's wall time. For each collider of the update (`Collide`
+/// the frame's wall time. On lavapipe a timestamp is taken when llvmpipe
+/// flushes its rasteriser, so the spans of compute passes can read near
+/// zero there: the draw and the wall clock are the figures to trust on a
+/// CPU adapter, every span on a real GPU. For each collider of the update (`Collide`
 /// nodes), the same effect without it runs interleaved and the row
 /// `lookup <name>` is the update's time with minus without, frame by frame
 /// (the particles move differently without the collider, so this is the
@@ -283,9 +286,11 @@ pub fn pass_table(
     Ok(rows)
 }
 
-/// The update pass's GPU time per step of `file`'s effect at capacity `n`
-/// (filled), median of `steps` steps; with the number of depth maps its
-/// mesh colliders have and the live count.
+/// One step of `file`'s effect at capacity `n` (filled), wall clock to
+/// completion, median of `steps` steps; with the number of depth maps its
+/// mesh colliders have and the live count. Wall clock, not timestamps: on
+/// lavapipe a compute pass's timestamps do not bracket its work (see
+/// [`pass_table`]).
 pub fn update_ms(
     gpu: &Gpu,
     file: &SourceFile,
@@ -293,18 +298,12 @@ pub fn update_ms(
     steps: u32,
     filling_rule: (f32, u32),
 ) -> Result<(Spread, u32, u32), String> {
-    check_timestamps(gpu)?;
     let (compiled, mut sim) = filled(gpu, file, n, filling_rule)?;
+    sim.set_timestamps(None);
     let mut v = Vec::new();
     for _ in 0..steps.max(1) {
-        let spans = timed_step(gpu, &mut sim, compiled.desc.time_step)?;
-        v.push(
-            spans
-                .iter()
-                .filter(|(n, _)| matches!(n.as_str(), "update" | "velocity" | "position"))
-                .map(|(_, ms)| ms)
-                .sum(),
-        );
+        let d = super::sort::time_step(&mut sim, compiled.desc.time_step)?;
+        v.push(d.as_secs_f64() * 1e3);
     }
     let live = sim
         .finish()

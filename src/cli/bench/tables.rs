@@ -35,7 +35,10 @@ pub(super) fn pass_table(
         "\nGPU time per pass of a whole frame (timestamp queries; the draw between two \
          timestamps submitted around it) at {n} particles, filled, drawn at {}x{} (splat where \
          the effect has it, else quads); lookup <collider> = the update with the collider minus \
-         the update without it, frame by frame; median (min-max) of {} frames, ms:",
+         the update without it, frame by frame; median (min-max) of {} frames, ms. On a CPU \
+         adapter (lavapipe) compute timestamps do not bracket the work (they are taken when the \
+         rasteriser flushes), so compute spans read far too low there; trust the draw and the \
+         wall clock:",
         size.0, size.1, args.frames
     );
     println!(
@@ -236,7 +239,7 @@ pub(super) fn scaling_table(
         (FILL_SECONDS, MAX_WARMUP),
     )?;
     println!(
-        "\nscaling against depth maps: {}, the update pass's GPU time (timestamps) at {n} \
+        "\nscaling against depth maps: {}, one step (wall clock, to completion) at {n} \
          particles with the statue's collider keeping its first k maps (0: no collider), \
          median (min-max) of {} steps:",
         args.depth_map_file.display(),
@@ -244,7 +247,7 @@ pub(super) fn scaling_table(
     );
     println!(
         "{:>10} {:>9} {:>24} {:>18}",
-        "maps", "live", "update ms", "ns / particle"
+        "maps", "live", "step ms", "ns / particle"
     );
     for r in &maps {
         println!(
@@ -384,7 +387,11 @@ pub(super) fn markdown_sections(
              inlined in the update pass, so this is the update with the collider minus the \
              update of the same effect without it, frame by frame (those particles move \
              differently). `frame (wall clock)`: the whole frame on the CPU's clock. Median \
-             (min-max), ms.\n\n| effect | particles | live | pass | ms |\n|---|---:|---:|---|---:|\n",
+             (min-max), ms. On a CPU adapter (lavapipe) compute timestamps do not bracket the \
+             work (they are taken when the rasteriser flushes), so the compute spans read far \
+             too low there (an update of 2^16 particles at 0.02 ms would be 3 G updates/s; the \
+             throughput table measures about 50 M/s): trust the draw and the wall clock on \
+             lavapipe, every span on a real GPU.\n\n| effect | particles | live | pass | ms |\n|---|---:|---:|---|---:|\n",
         );
         for p in passes {
             let _ = writeln!(
@@ -430,9 +437,9 @@ pub(super) fn markdown_sections(
             );
         }
         o.push_str(
-            "\nAgainst depth maps: `benches/effects/depth_maps.ron`, the update pass's GPU time \
-             with the statue's collider keeping its first k maps (16-bit front/back, 128^2; 0: \
-             no collider).\n\n| maps | particles | live | update ms | ns / particle |\n\
+            "\nAgainst depth maps: `benches/effects/depth_maps.ron`, one step (wall clock, to \
+             completion) with the statue's collider keeping its first k maps (16-bit front/back, 128^2; 0: \
+             no collider).\n\n| maps | particles | live | step ms | ns / particle |\n\
              |---:|---:|---:|---:|---:|\n",
         );
         for r in scaling.iter().filter(|r| r.against == "depth maps") {

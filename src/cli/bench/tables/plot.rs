@@ -350,13 +350,7 @@ pub fn plot(rows: &[ScalingRow], path: &Path, adapter: &str) -> Result<(), Strin
             }
             let (px, py) = chart.backend_coord(&(-0.3, t1));
             let n = maps[0].particles;
-            labels.push((
-                px,
-                py - 36,
-                2,
-                format!("update pass ms at {n} particles"),
-                [0; 3],
-            ));
+            labels.push((px, py - 36, 2, format!("step ms at {n} particles"), [0; 3]));
             let (px, py) = chart.backend_coord(&(m1 / 2.0, 0.0));
             labels.push((
                 px - width("depth maps", 2) / 2,
