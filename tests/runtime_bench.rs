@@ -351,7 +351,7 @@ fn the_pass_paper_and_scaling_rows_are_in_the_json() {
 
 #[test]
 fn an_op_not_in_the_update_list_cannot_be_taken_out() {
-    let err = snowdrift::bench::without_op(&file("fountain").text().to_string(), "wind")
+    let err = snowdrift::bench::without_op(file("fountain").text(), "wind")
         .expect_err("the fountain has no wind");
     assert!(err.contains("wind"), "{err}");
 }
