@@ -28,6 +28,8 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
+// Parsed once per run: the size of `bench`'s many flags does not matter.
+#[allow(clippy::large_enum_variant)]
 enum Command {
     /// Check effect files; print a summary line per valid effect.
     Check {
