@@ -31,6 +31,10 @@ pub struct Throughput {
     pub copy: f64,
     /// Largest difference between the two kernels' outputs.
     pub max_difference: f32,
+    /// Generated / hand-written per batch (the two run back to back in
+    /// each batch): median and spread, which says whether a gap is more
+    /// than a shared machine's noise.
+    pub ratio: Spread,
 }
 
 /// One row of the allocator comparison.
@@ -163,6 +167,13 @@ pub fn throughput(
             hand_times.push(hand.time(gpu, n, dt, steps)?);
             copy_times.push(hand.time_copy(gpu, steps)?);
         }
+        let ratio = Spread::of(
+            gen_times
+                .iter()
+                .zip(&hand_times)
+                .map(|(g, h)| h.as_secs_f64() / g.as_secs_f64())
+                .collect(),
+        )?;
         let generated = median(gen_times)?;
         let hand_time = median(hand_times)?;
         let copy_time = median(copy_times)?;
@@ -174,6 +185,7 @@ pub fn throughput(
             handwritten: rate(hand_time),
             copy: rate(copy_time),
             max_difference,
+            ratio,
         });
     }
     Ok(rows)
@@ -441,6 +453,8 @@ pub struct FrameRow {
     pub draw_ms: f64,
     /// A whole frame, step then draw, to completion.
     pub total_ms: f64,
+    /// The whole frames' median and spread.
+    pub total_spread: Spread,
     /// A plain copy of the effect's particle state buffer (capacity x
     /// stride bytes), the yardstick.
     pub copy_ms: f64,
@@ -490,7 +504,8 @@ fn scale_constant_rates(text: &str, factor: f64) -> String {
 /// shortest-lived particles die (a `rate` parameter is set to
 /// `capacity / fill_seconds`; a constant emitter rate is scaled by the same
 /// factor in the text), then the effect is stepped until the live count
-/// reaches 98% of the capacity or `max_warmup` steps have run.
+/// reaches 98% of the capacity and births run again after the first deaths
+/// (a steady state), or `max_warmup` steps have run.
 /// The draw paths tried are those of `paths` the effect has (`quads`
 /// always, `splat` for additive effects).
 #[allow(clippy::too_many_arguments)]
@@ -555,9 +570,10 @@ pub fn frames(
             while warmup < max_warmup {
                 sim.step(dt).map_err(e)?;
                 warmup += 1;
-                if warmup % 30 == 0 {
-                    live = sim.finish().map_err(e)?.last().map_or(0, |s| s.live);
-                    if live as f64 >= 0.98 * n as f64 {
+                if warmup % 30 == 0 || live as f64 >= 0.98 * n as f64 {
+                    let last = sim.finish().map_err(e)?.last().copied().unwrap_or_default();
+                    live = last.live;
+                    if sort::steady(&last, n) {
                         break;
                     }
                 }
@@ -623,7 +639,8 @@ pub fn frames(
                     Spread::of(sort_t)?.median
                 },
                 draw_ms: ms(draw_t)?,
-                total_ms: ms(total_t)?,
+                total_ms: ms(total_t.clone())?,
+                total_spread: Spread::ms(total_t)?,
                 copy_ms: copy.as_secs_f64() * 1e3,
                 warmup_steps: warmup,
             });
@@ -658,10 +675,14 @@ fn time_state_copy(
 
 mod compile;
 mod cpu;
+mod paper;
+mod passes;
 mod sort;
 
 pub use compile::*;
 pub use cpu::*;
+pub use paper::*;
+pub use passes::*;
 pub use sort::*;
 
 #[cfg(test)]
