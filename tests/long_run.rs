@@ -42,8 +42,9 @@ fn fountain_runs_long_with_both_allocators_and_they_agree() {
         let mut sim = common::sim(&compiled);
         sim.set_param("rate", &[RATE]).expect("rate parameter");
         let bound = check::live_bound(&compiled, &set, MAX_LIFETIME).expect("bound");
-        // rate * 4 s + one step: far below the capacity, so nothing drops.
-        assert_eq!(bound, 12051);
+        // rate * 4 s + one step's births (50.000004, rounded up) + 1: far
+        // below the capacity, so nothing drops.
+        assert_eq!(bound, 12000 + 51 + 1);
         let r = check::run(
             &mut sim,
             STEPS,
