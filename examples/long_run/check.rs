@@ -254,3 +254,51 @@ pub fn live_bound(
     }
     Ok(bound.min(d.capacity as f64) as u32)
 }
+
+/// Writes particles as text: the columns, then one row per particle with
+/// its slot first; f32 values print so that they read back exactly.
+pub fn write_dump(path: &str, p: &Particles) -> Result<(), String> {
+    use std::fmt::Write as _;
+    let mut out = format!("slot,{}\n", p.columns.join(","));
+    for i in 0..p.len() {
+        let _ = write!(out, "{}", p.slots[i]);
+        for v in p.row(i) {
+            let _ = write!(out, ",{v:?}");
+        }
+        out.push('\n');
+    }
+    let tmp = format!("{path}.tmp");
+    std::fs::write(&tmp, out).map_err(|e| format!("{tmp}: {e}"))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("{path}: {e}"))
+}
+
+/// Reads what [`write_dump`] wrote.
+pub fn read_dump(path: &str) -> Result<Particles, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+    let mut lines = text.lines();
+    let header = lines.next().ok_or(format!("{path}: empty"))?;
+    let columns: Vec<String> = header.split(',').skip(1).map(String::from).collect();
+    let mut p = Particles {
+        columns,
+        slots: Vec::new(),
+        values: Vec::new(),
+    };
+    for (n, line) in lines.enumerate() {
+        let bad = |e: String| format!("{path}:{}: {e}", n + 2);
+        let mut cells = line.split(',');
+        let slot = cells
+            .next()
+            .unwrap_or("")
+            .parse()
+            .map_err(|e| bad(format!("{e}")))?;
+        p.slots.push(slot);
+        for c in cells {
+            p.values
+                .push(c.parse::<f32>().map_err(|e| bad(format!("{c}: {e}")))?);
+        }
+        if p.values.len() != p.slots.len() * p.columns.len() {
+            return Err(bad("wrong number of values".into()));
+        }
+    }
+    Ok(p)
+}

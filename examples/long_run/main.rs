@@ -5,7 +5,13 @@
 //!
 //! `cargo run --example long_run -- [--file pipelines/fountain.ron]
 //!     [--steps 100000] [--capacity 65536] [--check-every 10000]
-//!     [--max-lifetime 4.0] [--set NAME=VALUE]`
+//!     [--max-lifetime 4.0] [--set NAME=VALUE]
+//!     [--allocator CpuHeap|GpuFreeList|both] [--dump FILE]`
+//! `cargo run --example long_run -- --compare A B`
+//!
+//! Both allocators run one after the other and their particles are
+//! compared; or one allocator per process (`--allocator`, `--dump`), in
+//! parallel, and `--compare` the two dumps after.
 //!
 //! `--max-lifetime` is the longest lifetime the effect's emitters give
 //! (fountain: `Uniform(3.0, 4.0)`), for the bound on the live count.
@@ -29,6 +35,9 @@ struct Args {
     check_every: u32,
     max_lifetime: f32,
     set: Vec<(String, Vec<f32>)>,
+    allocators: Vec<Allocator>,
+    dump: Option<String>,
+    compare: Option<(String, String)>,
 }
 
 fn args() -> Result<Args, String> {
@@ -39,6 +48,9 @@ fn args() -> Result<Args, String> {
         check_every: 10_000,
         max_lifetime: 4.0,
         set: Vec::new(),
+        allocators: vec![Allocator::CpuHeap, Allocator::GpuFreeList],
+        dump: None,
+        compare: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -69,6 +81,20 @@ fn args() -> Result<Args, String> {
                 }
                 a.set.push((name.to_string(), vals));
             }
+            "--allocator" => {
+                a.allocators = match value()?.as_str() {
+                    "CpuHeap" => vec![Allocator::CpuHeap],
+                    "GpuFreeList" => vec![Allocator::GpuFreeList],
+                    "both" => vec![Allocator::CpuHeap, Allocator::GpuFreeList],
+                    v => return Err(format!("--allocator {v}: CpuHeap, GpuFreeList or both")),
+                }
+            }
+            "--dump" => a.dump = Some(value()?),
+            "--compare" => {
+                let x = value()?;
+                let y = it.next().ok_or("--compare needs two files")?;
+                a.compare = Some((x, y));
+            }
             other => return Err(format!("unknown argument `{other}`")),
         }
     }
@@ -87,12 +113,16 @@ fn main() -> ExitCode {
 
 fn run() -> Result<(), String> {
     let a = args()?;
+    if let Some((x, y)) = &a.compare {
+        let (px, py) = (check::read_dump(x)?, check::read_dump(y)?);
+        return report_same(&px, &py);
+    }
     let file =
         snowdrift::SourceFile::read(a.file.as_ref()).map_err(|e| format!("{}: {e}", a.file))?;
     let gpu = Gpu::headless(Backend::Vulkan).map_err(|e| e.to_string())?;
     println!("adapter: {}", gpu.adapter_name());
     let mut runs = Vec::new();
-    for allocator in [Allocator::CpuHeap, Allocator::GpuFreeList] {
+    for &allocator in &a.allocators {
         let overrides = Overrides {
             allocator: Some(allocator),
             capacity: a.capacity,
@@ -119,12 +149,15 @@ fn run() -> Result<(), String> {
         })?;
         runs.push(r);
     }
-    let (heap, free) = (&runs[0], &runs[1]);
-    let c = check::compare(&heap.particles, &free.particles, 1e-5)?;
-    println!(
-        "same particles: {} and {} rows, {} identical bit for bit, largest relative difference {:.2e}",
-        c.rows.0, c.rows.1, c.identical, c.max_rel_diff
-    );
+    if let Some(path) = &a.dump {
+        // One run: its particles, for `--compare` with the other's.
+        let r = runs.last().ok_or("no run")?;
+        check::write_dump(path, &r.particles)?;
+        println!("wrote {} particles to {path}", r.final_live);
+    }
+    if let [heap, free] = &runs[..] {
+        report_same(&heap.particles, &free.particles)?;
+    }
     for r in &runs {
         println!(
             "{}: {} steps in {:.0} s ({:.2} ms/step), max live {}, final live {}, free {}, live + free = {} (capacity {}), spawned {}, died {}, dropped {}, {} checkpoints, no NaN or infinity",
@@ -143,5 +176,17 @@ fn run() -> Result<(), String> {
             r.checkpoints
         );
     }
+    Ok(())
+}
+
+fn report_same(
+    a: &snowdrift::runtime::Particles,
+    b: &snowdrift::runtime::Particles,
+) -> Result<(), String> {
+    let c = check::compare(a, b, 1e-5)?;
+    println!(
+        "same particles: {} and {} rows, {} identical bit for bit, largest relative difference {:.2e}",
+        c.rows.0, c.rows.1, c.identical, c.max_rel_diff
+    );
     Ok(())
 }
