@@ -77,6 +77,15 @@ pub enum MeshError {
     },
     #[error("mesh `{path}`: scale must be a positive finite number, got {scale}")]
     BadScale { path: PathBuf, scale: f32 },
+    #[error(
+        "mesh `{path}`: vertex {index} ({value:?}) lies beyond the largest 32-bit float once \
+         scaled, rotated and moved; use a smaller `scale` or a mesh nearer the origin"
+    )]
+    PlacedTooFar {
+        path: PathBuf,
+        index: usize,
+        value: [f32; 3],
+    },
 }
 
 /// What is suspicious but usable about a mesh.
@@ -193,8 +202,19 @@ pub fn from_mesh(path: &Path, mut mesh: Mesh, placement: &Placement) -> Result<L
         });
     }
     let m = placement.matrix();
-    for p in &mut mesh.positions {
-        *p = m.transform_point3(*p);
+    for (index, p) in mesh.positions.iter_mut().enumerate() {
+        let placed = m.transform_point3(*p);
+        // Finite vertices can overflow here (found by `fuzz/`'s `obj`
+        // target: a coordinate near f32::MAX, scaled by 2.5); an infinite
+        // one would make the depth maps and the bake NaN.
+        if !placed.is_finite() {
+            return Err(MeshError::PlacedTooFar {
+                path: path.to_owned(),
+                index,
+                value: p.to_array(),
+            });
+        }
+        *p = placed;
     }
     let boundary_edges = mesh.boundary_edges();
     let warnings = if boundary_edges > 0 {
