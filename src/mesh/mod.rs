@@ -134,7 +134,8 @@ pub fn parse_obj(path: &Path, bytes: &[u8], placement: &Placement) -> Result<Loa
         ignore_points: true,
         ignore_lines: true,
     };
-    let mut reader = std::io::BufReader::new(bytes);
+    let bytes = &positions_only(bytes);
+    let mut reader = std::io::BufReader::new(&bytes[..]);
     let (models, _materials) =
         tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed)).map_err(
             |e| MeshError::Parse {
@@ -173,6 +174,43 @@ pub fn parse_obj(path: &Path, bytes: &[u8], placement: &Placement) -> Result<Loa
         });
     }
     from_mesh(path, mesh, placement)
+}
+
+/// The OBJ text with what a collider does not use taken out before tobj
+/// reads it: `vt` and `vn` lines go and the corners `v/vt/vn` of faces
+/// (and lines, which tobj reads alike) become `v`.
+/// tobj 4.0.5 multiplies texture and normal indices unchecked (`vn * 3`),
+/// so one huge index panicked with overflow checks on (found by `fuzz/`'s
+/// `obj` target); positions, which tobj does check, are all that is kept.
+/// Lines are split as tobj splits them (on `\n`, words on whitespace);
+/// other lines, and lines that are not UTF-8 (tobj rejects them), pass
+/// through unchanged.
+fn positions_only(bytes: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(bytes.len());
+    for (k, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        if k > 0 {
+            out.push(b'\n');
+        }
+        let Ok(text) = std::str::from_utf8(line) else {
+            out.extend_from_slice(line);
+            continue;
+        };
+        let mut words = text.split_whitespace();
+        match words.next() {
+            Some("vt" | "vn") => {}
+            Some(head @ ("f" | "l")) => {
+                out.extend_from_slice(head.as_bytes());
+                for w in words {
+                    out.push(b' ');
+                    // A corner without its position stays as written: an error.
+                    let v = w.split('/').next().unwrap_or("");
+                    out.extend_from_slice(if v.is_empty() { w } else { v }.as_bytes());
+                }
+            }
+            _ => out.extend_from_slice(line),
+        }
+    }
+    out
 }
 
 /// Places and validates a mesh made in memory (`path` names it in errors).
