@@ -133,6 +133,25 @@ pub enum Severity {
 }
 
 /// One message about a place in the author's file.
+/// Control characters escaped (`\n` as the two characters `\` `n`): a
+/// message quotes the author's text (a name, a token), and a raw line
+/// break there split the `file:line:col: error: message` line (found by
+/// the fuzzers: a node named "grav<newline>ity", `r#` before a newline).
+fn one_line(s: String) -> String {
+    if !s.contains(char::is_control) {
+        return s;
+    }
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_debug().collect()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Diagnostic {
     pub severity: Severity,
@@ -150,7 +169,7 @@ impl Diagnostic {
     pub fn error(span: Span, message: impl Into<String>) -> Diagnostic {
         Diagnostic {
             severity: Severity::Error,
-            message: message.into(),
+            message: one_line(message.into()),
             span,
             label: String::new(),
             related: Vec::new(),
@@ -166,22 +185,22 @@ impl Diagnostic {
     }
 
     pub fn with_label(mut self, label: impl Into<String>) -> Diagnostic {
-        self.label = label.into();
+        self.label = one_line(label.into());
         self
     }
 
     pub fn with_related(mut self, span: Span, label: impl Into<String>) -> Diagnostic {
-        self.related.push((span, label.into()));
+        self.related.push((span, one_line(label.into())));
         self
     }
 
     pub fn with_help(mut self, help: impl Into<String>) -> Diagnostic {
-        self.notes.push(format!("help: {}", help.into()));
+        self.notes.push(format!("help: {}", one_line(help.into())));
         self
     }
 
     pub fn with_note(mut self, note: impl Into<String>) -> Diagnostic {
-        self.notes.push(format!("note: {}", note.into()));
+        self.notes.push(format!("note: {}", one_line(note.into())));
         self
     }
 
@@ -310,6 +329,21 @@ pub fn name_help<'a>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn control_characters_in_messages_are_escaped() {
+        let d = Diagnostic::error(Span::new(0, 1), "unknown node `a\nb`")
+            .with_label("x\ty")
+            .with_help("\u{0}");
+        assert_eq!(d.message, "unknown node `a\\nb`");
+        assert_eq!(d.label, "x\\ty");
+        assert_eq!(d.notes, ["help: \\0"]);
+        let f = SourceFile::new("a.ron", "ab");
+        assert_eq!(
+            d.render(&f).lines().next(),
+            Some("a.ron:1:1: error: unknown node `a\\nb`")
+        );
+    }
 
     #[test]
     fn line_col_counts_characters_from_one() {

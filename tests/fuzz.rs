@@ -9,7 +9,8 @@
 //!
 //! - compiling (and rendering the diagnostics) never panics;
 //! - every diagnostic renders as `NAME:LINE:COL: error:` (or `warning:`)
-//!   with its spans inside the text, on character boundaries;
+//!   with its spans inside the text, on character boundaries, and its
+//!   message on that one line (no control characters);
 //! - no diagnostic is an internal error (generated code naga rejected);
 //! - whenever compilation succeeds, every pass's WGSL parses and validates
 //!   with naga again, independently of the compiler's own check.
@@ -857,6 +858,11 @@ fn check_diagnostic(name: &str, text: &str, d: &Diagnostic, rendered: &str) -> R
         return Err(format!(
             "internal error (generated code naga rejected):\n{rendered}"
         ));
+    }
+    // The first line holds the whole message (cargo-fuzz found a raw line
+    // break in one: tests/fuzz_regressions/compile/error_16.ron).
+    if d.message.contains(|c: char| c.is_control()) {
+        return Err(format!("a control character in {:?}", d.message));
     }
     let spans = std::iter::once(d.span).chain(d.related.iter().map(|(s, _)| *s));
     for s in spans {

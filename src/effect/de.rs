@@ -173,8 +173,13 @@ fn variant_noun(type_name: &str) -> String {
         "Sort" => "sort".into(),
         "Render" => "renderer".into(),
         "Blend" => "blend mode".into(),
-        // A type added later: its name in words ("NoiseKind" -> "noise kind").
-        other => type_words(other),
+        "MapDecl" => "depth map kind".into(),
+        "MapLayers" => "map layers".into(),
+        "MapFormat" => "map format".into(),
+        // A type added later: its name in words ("NoiseKind" -> "noise
+        // kind"), without the article `type_words` adds (the fuzzer found
+        // "unknown a map layers `X`" before the three above were named).
+        other => words(other),
     }
 }
 
@@ -439,8 +444,8 @@ impl<'de> de::Deserializer<'de> for ValueDe<'_> {
     }
 }
 
-/// `KillRule` -> "a kill rule": a type name as an author would say it.
-fn type_words(name: &str) -> String {
+/// `KillRule` -> "kill rule".
+fn words(name: &str) -> String {
     let mut words = String::new();
     for c in name.chars() {
         if c.is_ascii_uppercase() && !words.is_empty() {
@@ -448,6 +453,12 @@ fn type_words(name: &str) -> String {
         }
         words.push(c.to_ascii_lowercase());
     }
+    words
+}
+
+/// `KillRule` -> "a kill rule": a type name as an author would say it.
+fn type_words(name: &str) -> String {
+    let words = words(name);
     let article = if words.starts_with(['a', 'e', 'i', 'o', 'u']) {
         "an"
     } else {

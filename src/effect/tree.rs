@@ -103,10 +103,7 @@ pub fn parse(text: &str) -> Result<Value, Diagnostic> {
         let tok = p.token_span();
         return Err(Diagnostic::error(
             tok,
-            format!(
-                "unexpected `{}` after the end of the value",
-                &text[tok.range()]
-            ),
+            format!("unexpected {} after the end of the value", p.found()),
         )
         .with_label("the effect should end here"));
     }
@@ -171,6 +168,9 @@ impl<'a> Parser<'a> {
     fn found(&self) -> String {
         match self.peek() {
             None => "the end of the file".into(),
+            // Escaped: a raw line break here split the message's first line
+            // (the fuzzer found `r#` then a newline).
+            Some(c) if c.is_whitespace() || c.is_control() => format!("character {c:?}"),
             Some(_) => format!("`{}`", &self.text[self.token_span().range()]),
         }
     }

@@ -47,7 +47,6 @@ mod common;
 mod exprs;
 mod nodes;
 
-
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use snowdrift::diag::SourceFile;
 use snowdrift::runtime::Simulation;
