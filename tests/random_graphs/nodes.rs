@@ -266,7 +266,7 @@ impl Gen {
     }
 
     pub(crate) fn falloff(&mut self) -> &'static str {
-        *self.rng.pick(&["Constant", "Linear", "InverseSquare"])
+        ["Constant", "Linear", "InverseSquare"][self.rng.below(3)]
     }
 
     pub(crate) fn collider(&mut self) -> String {
