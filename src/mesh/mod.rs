@@ -77,6 +77,15 @@ pub enum MeshError {
     },
     #[error("mesh `{path}`: scale must be a positive finite number, got {scale}")]
     BadScale { path: PathBuf, scale: f32 },
+    #[error(
+        "mesh `{path}`: vertex {index} ({value:?}) lies beyond the largest 32-bit float once \
+         scaled, rotated and moved; use a smaller `scale` or a mesh nearer the origin"
+    )]
+    PlacedTooFar {
+        path: PathBuf,
+        index: usize,
+        value: [f32; 3],
+    },
 }
 
 /// What is suspicious but usable about a mesh.
@@ -131,7 +140,8 @@ pub fn parse_obj(path: &Path, bytes: &[u8], placement: &Placement) -> Result<Loa
             message,
         });
     }
-    let mut reader = std::io::BufReader::new(bytes);
+    let bytes = &positions_only(bytes);
+    let mut reader = std::io::BufReader::new(&bytes[..]);
     let (models, _materials) =
         tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed)).map_err(
             |e| MeshError::Parse {
@@ -241,6 +251,43 @@ fn bad_face(bytes: &[u8]) -> Option<String> {
     None
 }
 
+/// The OBJ text with what a collider does not use taken out before tobj
+/// reads it: `vt` and `vn` lines go and the corners `v/vt/vn` of faces
+/// (and lines, which tobj reads alike) become `v`.
+/// tobj 4.0.5 multiplies texture and normal indices unchecked (`vn * 3`),
+/// so one huge index panicked with overflow checks on (found by `fuzz/`'s
+/// `obj` target); positions, which tobj does check, are all that is kept.
+/// Lines are split as tobj splits them (on `\n`, words on whitespace);
+/// other lines, and lines that are not UTF-8 (tobj rejects them), pass
+/// through unchanged.
+fn positions_only(bytes: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(bytes.len());
+    for (k, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        if k > 0 {
+            out.push(b'\n');
+        }
+        let Ok(text) = std::str::from_utf8(line) else {
+            out.extend_from_slice(line);
+            continue;
+        };
+        let mut words = text.split_whitespace();
+        match words.next() {
+            Some("vt" | "vn") => {}
+            Some(head @ ("f" | "l")) => {
+                out.extend_from_slice(head.as_bytes());
+                for w in words {
+                    out.push(b' ');
+                    // A corner without its position stays as written: an error.
+                    let v = w.split('/').next().unwrap_or("");
+                    out.extend_from_slice(if v.is_empty() { w } else { v }.as_bytes());
+                }
+            }
+            _ => out.extend_from_slice(line),
+        }
+    }
+    out
+}
+
 /// Places and validates a mesh made in memory (`path` names it in errors).
 pub fn from_mesh(path: &Path, mut mesh: Mesh, placement: &Placement) -> Result<Loaded, MeshError> {
     if let Some((index, p)) = mesh
@@ -268,8 +315,19 @@ pub fn from_mesh(path: &Path, mut mesh: Mesh, placement: &Placement) -> Result<L
         });
     }
     let m = placement.matrix();
-    for p in &mut mesh.positions {
-        *p = m.transform_point3(*p);
+    for (index, p) in mesh.positions.iter_mut().enumerate() {
+        let placed = m.transform_point3(*p);
+        // Finite vertices can overflow here (found by `fuzz/`'s `obj`
+        // target: a coordinate near f32::MAX, scaled by 2.5); an infinite
+        // one would make the depth maps and the bake NaN.
+        if !placed.is_finite() {
+            return Err(MeshError::PlacedTooFar {
+                path: path.to_owned(),
+                index,
+                value: p.to_array(),
+            });
+        }
+        *p = placed;
     }
     let boundary_edges = mesh.boundary_edges();
     let warnings = if boundary_edges > 0 {
