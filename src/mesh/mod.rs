@@ -206,15 +206,18 @@ fn not_text(bytes: &[u8]) -> Option<String> {
 
 /// The first `f` line that tobj would drop or reject without saying where:
 /// fewer than three vertices (what a file cut off in the middle of its last
-/// face looks like), or a vertex index that is 0 or names a vertex not
-/// defined before it.
+/// face looks like), or a vertex index that is 0, past the file's last
+/// vertex, or (negative, counted back) before its first. A positive index
+/// may name a vertex defined later in the file, as tobj allows.
 fn bad_face(bytes: &[u8]) -> Option<String> {
+    let lines = || bytes.split(|&b| b == b'\n');
+    let total = lines()
+        .filter(|l| words_of(l).first() == Some(&&b"v"[..]))
+        .count() as i64;
     let mut vertices: i64 = 0;
-    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
-        let line = line.split(|&b| b == b'#').next().unwrap_or(&[]);
-        let mut words = line
-            .split(|b| b.is_ascii_whitespace())
-            .filter(|w| !w.is_empty());
+    for (i, line) in lines().enumerate() {
+        let line_words = words_of(line);
+        let mut words = line_words.into_iter();
         match words.next() {
             Some(b"v") => vertices += 1,
             Some(b"f") => {
@@ -235,11 +238,17 @@ fn bad_face(bytes: &[u8]) -> Option<String> {
                     else {
                         continue; // tobj reports what it cannot parse
                     };
-                    if k == 0 || k > vertices || k < -vertices {
+                    if k == 0 || k > total {
+                        return Some(format!(
+                            "line {}: a face uses vertex {k}, but the file defines {total} \
+                             vertices (indices count from 1)",
+                            i + 1
+                        ));
+                    }
+                    if k < -vertices {
                         return Some(format!(
                             "line {}: a face uses vertex {k}, but {vertices} vertices are \
-                             defined before it (indices count from 1; negative ones back \
-                             from the last)",
+                             defined before it (negative indices count back from the last)",
                             i + 1
                         ));
                     }
@@ -249,6 +258,14 @@ fn bad_face(bytes: &[u8]) -> Option<String> {
         }
     }
     None
+}
+
+/// The words of an OBJ line, comments cut off.
+fn words_of(line: &[u8]) -> Vec<&[u8]> {
+    let line = line.split(|&b| b == b'#').next().unwrap_or(&[]);
+    line.split(|b| b.is_ascii_whitespace())
+        .filter(|w| !w.is_empty())
+        .collect()
 }
 
 /// The OBJ text with what a collider does not use taken out before tobj
