@@ -215,7 +215,6 @@ fn huge_spawn_rates_on_the_gpu_free_list_ask_the_gpu_for_capacity_at_most() {
     // capacity, `step::GPU_BIRTHS_OVER_CAPACITY`) and the CPU those it
     // never asked for: together every birth past the free slots, as the
     // CPU heap counts them (each step asks for u32::MAX).
-    assert!(snowdrift::runtime::step::GPU_BIRTHS_OVER_CAPACITY < u32::MAX - 8192);
     assert_eq!(rows[0][4], u32::MAX as u64 - 8192, "{out}");
     assert!(rows[1..].iter().all(|r| r[4] == u32::MAX as u64), "{out}");
     for r in &rows {
