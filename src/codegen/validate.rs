@@ -321,7 +321,7 @@ mod tests {
              atomicAdd(&sort_in_order[0], 1u);\n\
              atomicAdd(&splat_accum[0], 1u);\n\
              atomicAdd(&splat_accum[0], splat_target.width);\n\
-             x += textureLoad(scene_depth, vec2<i32>(0), 0);\n\
+             x += scene_depth[0];\n\
              large_list[atomicAdd(&large_draw.instances, 1u)] = large_list_read[0];\n\
              x += textureSampleLevel(sprite_texture, sprite_sampler, vec2<f32>(0.5), 0.0).x;\n\
              x += depth_maps[0].a.x;\n\
@@ -368,6 +368,12 @@ mod tests {
             Some(BindingKind::Texture {
                 dimension: TextureDimension::D2Array,
                 sample: SampleType::Float { filterable: false }
+            })
+        );
+        assert_eq!(
+            kind(Resource::SceneDepth),
+            Some(BindingKind::Buffer {
+                access: Access::StorageRead
             })
         );
         assert_eq!(

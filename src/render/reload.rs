@@ -55,6 +55,14 @@ impl Reloader {
         self.current.as_ref()
     }
 
+    /// Makes `compiled` the current effect again: the caller could not
+    /// start the one that just compiled and keeps running this one.
+    /// The same text saved again is then tried again.
+    pub fn restore(&mut self, compiled: Option<Compiled>) {
+        self.current = compiled;
+        self.last_text = None;
+    }
+
     /// Reads the file and looks at its text ([`Self::load`]); a file that
     /// cannot be read is a failure that keeps the last good effect.
     pub fn load_file(&mut self) -> Reload {
@@ -147,6 +155,23 @@ mod tests {
         assert!(warnings.is_empty(), "{warnings}");
         assert_eq!(compiled.desc.capacity, 4096);
         assert_eq!(r.current().map(|c| c.desc.capacity), Some(4096));
+    }
+
+    #[test]
+    fn an_effect_that_compiles_but_cannot_start_is_not_current() {
+        let good = fountain();
+        let mut r = Reloader::new("pipelines/fountain.ron", None);
+        assert_eq!(r.load(&good).kind(), "compiled");
+        let running = r.current().cloned();
+        // Compiles, then (say) the device refuses it: the window puts the
+        // running effect back.
+        let bigger = good.replace("capacity: 65536", "capacity: 67108864");
+        assert_eq!(r.load(&bigger).kind(), "compiled");
+        assert_eq!(r.current().map(|c| c.desc.capacity), Some(67108864));
+        r.restore(running);
+        assert_eq!(r.current().map(|c| c.desc.capacity), Some(65536));
+        // Saving the same text again tries it again.
+        assert_eq!(r.load(&bigger).kind(), "compiled");
     }
 
     #[test]

@@ -292,6 +292,10 @@ impl App {
 
     /// Looks at the file again; restarts with the new effect if it compiled.
     fn reload(&mut self) -> Result<(), String> {
+        // The effect running now, put back as the reloader's current one if
+        // the new one compiles but cannot start (a later window would
+        // otherwise be made with an effect that never ran).
+        let running = self.reloader.current().cloned();
         let outcome = self.reloader.load_file();
         let Some(live) = &mut self.live else {
             return Ok(());
@@ -305,10 +309,13 @@ impl App {
                         live.effect = r;
                         eprintln!("reloaded {}", self.options.path.display());
                     }
-                    Err(e) => eprintln!(
-                        "{}: error: {e}; keeping the last good effect",
-                        self.options.path.display()
-                    ),
+                    Err(e) => {
+                        self.reloader.restore(running);
+                        eprintln!(
+                            "{}: error: {e}; keeping the last good effect",
+                            self.options.path.display()
+                        )
+                    }
                 }
             }
             Reload::Failed { diagnostics } => {
