@@ -510,8 +510,8 @@ fn compile_table(args: &BenchArgs) -> Result<Vec<CompileRow>, String> {
         .collect::<Result<Vec<_>, String>>()?;
     let rows = snowdrift::bench::compile_table(&files, args.batches)?;
     println!(
-        "\ncompile time, RON text to validated WGSL (this binary's build), and naga's parse + \
-         validation of the generated modules timed again; median (min-max) of {}:",
+        "\ncompile time, RON text to validated WGSL (this binary's build), and the part of it \
+         spent in naga's parse + validation; median (min-max) of {}:",
         args.batches
     );
     println!(

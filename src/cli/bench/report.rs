@@ -302,8 +302,8 @@ pub(super) fn markdown(r: &Report, args: &BenchArgs) -> String {
     }
     if !r.compile.is_empty() {
         o.push_str(
-            "## Compile time (RON text to validated WGSL)\n\nnaga = parse + validation of the \
-             generated modules timed again; median (min-max).\n\n| effect | modules | total ms | \
+            "## Compile time (RON text to validated WGSL)\n\nnaga = the part of the compile \
+             spent in naga's parse + validation; median (min-max).\n\n| effect | modules | total ms | \
              naga ms | naga share |\n|---|---:|---:|---:|---:|\n",
         );
         for k in &r.compile {
