@@ -317,6 +317,37 @@ fn the_pass_paper_and_scaling_rows_are_in_the_json() {
     assert!(gpu_passes.iter().all(|&x| x >= 0.0), "{text}");
     assert!(gpu_passes.iter().sum::<f64>() <= wall, "{text}");
     assert!(ms("lookup statue").is_finite(), "{text}");
+    // The same passes on the CPU's clock, each submitted alone: every pass
+    // that ran took time, and they ran one after another inside the frame.
+    let walls: Vec<(String, f64)> = names
+        .iter()
+        .map(|(n, _)| n.clone())
+        .zip(field(&text, "passes", "wall_ms"))
+        .collect();
+    assert_eq!(walls.len(), names.len(), "{text}");
+    let wall_of = |name: &str| walls.iter().find(|(n, _)| n == name).map(|(_, ms)| *ms);
+    assert_eq!(wall_of("frame (wall clock)"), Some(wall), "{text}");
+    for pass in ["update", "sort_key_pass", "sort network", "draw"] {
+        assert!(wall_of(pass).is_some_and(|ms| ms > 0.0), "{pass}: {text}");
+    }
+    // Each frame's passes fit in it, so the sum of each pass's fastest
+    // frame fits in the fastest frame (medians of sums need not).
+    let mins: Vec<(String, f64)> = names
+        .iter()
+        .map(|(n, _)| n.clone())
+        .zip(spread_mins(&text, "passes", "wall_ms"))
+        .collect();
+    let frame_min = mins
+        .iter()
+        .find(|(n, _)| n == "frame (wall clock)")
+        .map(|(_, ms)| *ms)
+        .expect("a frame row");
+    let pass_mins: f64 = mins
+        .iter()
+        .filter(|(n, _)| !n.starts_with("lookup") && !n.starts_with("frame"))
+        .map(|(_, ms)| *ms)
+        .sum();
+    assert!(pass_mins <= frame_min, "{pass_mins} > {frame_min}: {text}");
     // The paper's rows: three configurations, four rows (the fountain by
     // both paths), each with the paper's figure and ours.
     let fps = field(&text, "paper", "fps");
@@ -354,6 +385,23 @@ fn an_op_not_in_the_update_list_cannot_be_taken_out() {
     let err = snowdrift::bench::without_op(file("fountain").text(), "wind")
         .expect_err("the fountain has no wind");
     assert!(err.contains("wind"), "{err}");
+}
+
+/// The smallest figure (`"spread": [min, max]` after `key`) of each row of
+/// a JSON section.
+fn spread_mins(text: &str, section: &str, key: &str) -> Vec<f64> {
+    let start = text
+        .find(&format!("\"{section}\": ["))
+        .unwrap_or_else(|| panic!("no {section} in {text}"));
+    let body = &text[start..];
+    let body = &body[..body.find("\n  ]").unwrap_or(body.len())];
+    body.lines()
+        .filter_map(|l| {
+            let rest = &l[l.find(&format!("\"{key}\": "))?..];
+            let rest = &rest[rest.find("\"spread\": [")? + 11..];
+            rest[..rest.find(',')?].trim().parse().ok()
+        })
+        .collect()
 }
 
 /// (pass, median ms) of each row of the JSON's `"passes"` section.

@@ -21,10 +21,15 @@ pub struct PassRow {
     /// `lookup <collider>` for a collider's share of the update, or
     /// `frame (wall clock)` for the whole frame timed on the CPU.
     pub pass: String,
-    /// Milliseconds per frame (a pass that runs twice in a frame counts
-    /// twice, one that did not run counts 0); median and spread over the
-    /// frames.
+    /// Milliseconds per frame from timestamp queries (a pass that runs
+    /// twice in a frame counts twice, one that did not run counts 0);
+    /// median and spread over the frames. For `frame (wall clock)`, the
+    /// frame's wall time.
     pub ms: Spread,
+    /// The same pass on the CPU's clock: submitted alone and waited for
+    /// (so it includes a submission's overhead, tens of microseconds on
+    /// lavapipe). The figure to trust on a CPU adapter.
+    pub wall_ms: Spread,
 }
 
 /// Milliseconds of each span of `t`, in order, read back (blocking).
@@ -128,30 +133,49 @@ fn filled(
     fill(&mut sim, n, compiled.desc.time_step, max_warmup)?;
     // Enough spans for a step of every pass and the sort's two.
     let spans = compiled.desc.passes.len() as u32 + 4;
-    sim.set_timestamps(Some(PassTimestamps::new(gpu, spans)));
+    let mut t = PassTimestamps::new(gpu, spans);
+    t.wall_clock = true;
+    sim.set_timestamps(Some(t));
     Ok((compiled, sim))
 }
 
-/// One timed step: each span's milliseconds, summed by name.
-fn timed_step(gpu: &Gpu, sim: &mut Simulation, dt: f32) -> Result<Vec<(String, f64)>, String> {
+/// Spans summed by name, in first-seen order.
+fn by_name(spans: impl IntoIterator<Item = (String, f64)>) -> Vec<(String, f64)> {
+    let mut out: Vec<(String, f64)> = Vec::new();
+    for (name, ms) in spans {
+        match out.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, total)) => *total += ms,
+            None => out.push((name, ms)),
+        }
+    }
+    out
+}
+
+/// One step's spans, each summed by name.
+struct TimedStep {
+    /// From timestamp queries.
+    gpu: Vec<(String, f64)>,
+    /// On the CPU's clock, each span submitted alone.
+    wall: Vec<(String, f64)>,
+}
+
+/// One timed step.
+fn timed_step(gpu: &Gpu, sim: &mut Simulation, dt: f32) -> Result<TimedStep, String> {
     let e = |e: RuntimeError| e.to_string();
     sim.finish().map_err(e)?;
     if let Some(t) = sim.timestamps_mut() {
         t.spans.clear();
+        t.walls.clear();
     }
     sim.step(dt).map_err(e)?;
     sim.finish().map_err(e)?;
     let t = sim
         .timestamps_mut()
         .ok_or("the simulation lost its timestamps")?;
-    let mut by_name: Vec<(String, f64)> = Vec::new();
-    for (name, ms) in read_spans(gpu, t)? {
-        match by_name.iter_mut().find(|(n, _)| *n == name) {
-            Some((_, total)) => *total += ms,
-            None => by_name.push((name, ms)),
-        }
-    }
-    Ok(by_name)
+    Ok(TimedStep {
+        gpu: by_name(read_spans(gpu, t)?),
+        wall: by_name(t.walls.drain(..)),
+    })
 }
 
 /// Adds `ms` to `name`'s list for frame `frame`, in first-seen order; a
@@ -176,11 +200,13 @@ fn pad(acc: &mut [(String, Vec<f64>)], frames: usize) {
 
 /// The per-pass table of one effect at capacity `n`: `frames` whole frames
 /// (a step, then the draw at `size` by `path`), each pass's GPU time from
-/// timestamps, the draw's between two timestamps submitted around it, and
-/// the frame's wall time. On lavapipe a timestamp is taken when llvmpipe
+/// timestamps (the draw's between two timestamps submitted around it) and
+/// on the CPU's clock (each pass submitted alone and waited for), and the
+/// frame's wall time. On lavapipe a timestamp is taken when llvmpipe
 /// flushes its rasteriser, so the spans of compute passes can read near
-/// zero there: the draw and the wall clock are the figures to trust on a
-/// CPU adapter, every span on a real GPU. For each collider of the update (`Collide`
+/// zero there: the wall-clock figures are the ones to trust on a CPU
+/// adapter, the timestamps on a real GPU (where a submission's wait is
+/// large beside a short pass). For each collider of the update (`Collide`
 /// nodes), the same effect without it runs interleaved and the row
 /// `lookup <name>` is the update's time with minus without, frame by frame
 /// (the particles move differently without the collider, so this is the
@@ -230,13 +256,16 @@ pub fn pass_table(
     renderer.draw(&mut sim, &camera).map_err(r)?;
     renderer.wait().map_err(r)?;
     let mut draw_ts = PassTimestamps::new(gpu, 1);
+    // Per name, the timestamp and the wall-clock figures of each frame.
     let mut acc: Vec<(String, Vec<f64>)> = Vec::new();
-    let mut lookups: Vec<Vec<f64>> = vec![Vec::new(); colliders.len()];
+    let mut acc_wall: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut lookups: Vec<(Vec<f64>, Vec<f64>)> = vec![Default::default(); colliders.len()];
     for frame in 0..frames as usize {
         sim.finish().map_err(e)?;
         let wall = Instant::now();
         let step = timed_step(gpu, &mut sim, dt)?;
         draw_ts.spans.clear();
+        let draw_wall = Instant::now();
         let mut enc = gpu.device.create_command_encoder(&Default::default());
         let k = draw_ts.begin(&mut enc, "draw");
         gpu.queue.submit([enc.finish()]);
@@ -245,6 +274,7 @@ pub fn pass_table(
         draw_ts.end(&mut enc, k);
         gpu.queue.submit([enc.finish()]);
         renderer.wait().map_err(r)?;
+        let draw_wall = draw_wall.elapsed().as_secs_f64() * 1e3;
         let wall = wall.elapsed().as_secs_f64() * 1e3;
         let update = |spans: &[(String, f64)]| {
             spans
@@ -255,33 +285,43 @@ pub fn pass_table(
         };
         for (i, (_, other)) in without.iter_mut().enumerate() {
             let spans = timed_step(gpu, other, dt)?;
-            lookups[i].push(update(&step) - update(&spans));
+            lookups[i].0.push(update(&step.gpu) - update(&spans.gpu));
+            lookups[i].1.push(update(&step.wall) - update(&spans.wall));
         }
-        for (name, ms) in &step {
+        for (name, ms) in step.gpu.iter().chain(&read_spans(gpu, &draw_ts)?) {
             push(&mut acc, frame, name, *ms);
         }
-        for (name, ms) in read_spans(gpu, &draw_ts)? {
-            push(&mut acc, frame, &name, ms);
+        for (name, ms) in &step.wall {
+            push(&mut acc_wall, frame, name, *ms);
         }
+        push(&mut acc_wall, frame, "draw", draw_wall);
         push(&mut acc, frame, "frame (wall clock)", wall);
+        push(&mut acc_wall, frame, "frame (wall clock)", wall);
         pad(&mut acc, frame + 1);
+        pad(&mut acc_wall, frame + 1);
     }
     let live = sim.finish().map_err(e)?.last().map_or(0, |s| s.live);
     let mut rows = Vec::new();
-    let row = |pass: String, v: Vec<f64>| -> Result<PassRow, String> {
+    let row = |pass: String, v: Vec<f64>, w: Vec<f64>| -> Result<PassRow, String> {
         Ok(PassRow {
             effect: compiled.desc.effect.clone(),
             particles: n,
             live,
             pass,
             ms: Spread::of(v)?,
+            wall_ms: Spread::of(w)?,
         })
     };
     for (name, v) in acc {
-        rows.push(row(name, v)?);
+        // A span the wall clock did not see (none today) reads 0 there.
+        let w = match acc_wall.iter().position(|(n, _)| *n == name) {
+            Some(k) => acc_wall.swap_remove(k).1,
+            None => vec![0.0; v.len()],
+        };
+        rows.push(row(name, v, w)?);
     }
-    for (c, v) in colliders.iter().zip(lookups) {
-        rows.push(row(format!("lookup {c}"), v)?);
+    for (c, (v, w)) in colliders.iter().zip(lookups) {
+        rows.push(row(format!("lookup {c}"), v, w)?);
     }
     Ok(rows)
 }

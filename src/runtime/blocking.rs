@@ -122,3 +122,25 @@ impl Simulation {
         self.take_front()
     }
 }
+
+impl super::executor::PassTimestamps {
+    /// The executor's wall-clock mark: submits what `enc` holds and waits
+    /// for it; with `name`, the time since the previous mark is that span's.
+    /// So each span is its own submission, timed to completion.
+    pub(super) fn wall_mark(
+        &mut self,
+        gpu: &Gpu,
+        enc: &mut wgpu::CommandEncoder,
+        name: Option<&str>,
+    ) -> Result<(), RuntimeError> {
+        let done = std::mem::replace(enc, gpu.device.create_command_encoder(&Default::default()));
+        gpu.queue.submit([done.finish()]);
+        gpu.wait()?;
+        if let (Some(name), Some(start)) = (name, self.wall_start) {
+            let ms = start.elapsed().as_secs_f64() * 1e3;
+            self.walls.push((name.to_string(), ms));
+        }
+        self.wall_start = Some(Instant::now());
+        Ok(())
+    }
+}

@@ -52,6 +52,7 @@ impl Simulation {
                     ..
                 } if self.timestamps.is_some() => {
                     // Timed: each dispatch in a pass of its own.
+                    self.wall_mark(&mut enc, None)?;
                     let span = self.timestamps.as_mut().and_then(|t| t.open(name));
                     let t = self.timestamps.as_ref();
                     let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -59,6 +60,8 @@ impl Simulation {
                         timestamp_writes: t.zip(span).map(|(t, k)| t.writes(k)),
                     });
                     self.record_dispatch(&mut pass, *index, *size, *bind)?;
+                    drop(pass);
+                    self.wall_mark(&mut enc, Some(name))?;
                 }
                 Command::Dispatch { .. } => {
                     // Consecutive dispatches share one compute pass.
@@ -105,6 +108,7 @@ impl Simulation {
                     }
                 }
                 Command::SortReset { positions } => {
+                    self.wall_mark(&mut enc, None)?;
                     let mark = self
                         .timestamps
                         .as_mut()
@@ -115,8 +119,10 @@ impl Simulation {
                     if let (Some(t), Some(k)) = (&self.timestamps, mark) {
                         t.end(&mut enc, k);
                     }
+                    self.wall_mark(&mut enc, Some("sort reset"))?;
                 }
                 Command::SortPasses { frame, .. } => {
+                    self.wall_mark(&mut enc, None)?;
                     let mark = self
                         .timestamps
                         .as_mut()
@@ -127,6 +133,7 @@ impl Simulation {
                     if let (Some(t), Some(k)) = (&self.timestamps, mark) {
                         t.end(&mut enc, k);
                     }
+                    self.wall_mark(&mut enc, Some("sort network"))?;
                 }
                 Command::SortCursor { cursor } => self.frame.sort_cursor = *cursor,
                 Command::Swap { current } => self.frame.current = *current,
@@ -169,6 +176,25 @@ impl Simulation {
     /// stop timing). Spans are added in the order the passes run.
     pub fn set_timestamps(&mut self, t: Option<PassTimestamps>) {
         self.timestamps = t;
+    }
+
+    /// With wall-clock timing on ([`PassTimestamps::wall_clock`]): submits
+    /// what `enc` holds and waits for it, then, with `name`, records the
+    /// time since the last mark as that span's. Does nothing otherwise.
+    fn wall_mark(
+        &mut self,
+        enc: &mut wgpu::CommandEncoder,
+        name: Option<&str>,
+    ) -> Result<(), RuntimeError> {
+        #[cfg(not(target_arch = "wasm32"))]
+        if let Some(t) = self.timestamps.as_mut()
+            && t.wall_clock
+        {
+            t.wall_mark(&self.gpu, enc, name)?;
+        }
+        #[cfg(target_arch = "wasm32")]
+        let _ = (enc, name);
+        Ok(())
     }
 
     /// The timestamp queries set with [`Self::set_timestamps`].
@@ -228,6 +254,14 @@ pub struct PassTimestamps {
     pub capacity: u32,
     /// Each timed span's name and first query, in the order they ran.
     pub spans: Vec<(String, u32)>,
+    /// Also time each span on the CPU's clock, submitted alone and waited
+    /// for (`blocking.rs`): slower frames, but on a CPU adapter, whose
+    /// compute timestamps do not bracket the work, the figure to trust.
+    pub wall_clock: bool,
+    /// Each wall-clock span's name and milliseconds, in the order they ran.
+    pub walls: Vec<(String, f64)>,
+    /// When the last wall-clock mark's wait returned.
+    pub(super) wall_start: Option<std::time::Instant>,
 }
 
 impl PassTimestamps {
@@ -242,6 +276,9 @@ impl PassTimestamps {
             }),
             capacity,
             spans: Vec::new(),
+            wall_clock: false,
+            walls: Vec::new(),
+            wall_start: None,
         }
     }
 

@@ -32,18 +32,19 @@ pub(super) fn pass_table(
 ) -> Result<Vec<PassRow>, String> {
     let n = pow2(args.pass_size, "--pass-size")?;
     println!(
-        "\nGPU time per pass of a whole frame (timestamp queries; the draw between two \
-         timestamps submitted around it) at {n} particles, filled, drawn at {}x{} (splat where \
-         the effect has it, else quads); lookup <collider> = the update with the collider minus \
-         the update without it, frame by frame; median (min-max) of {} frames, ms. On a CPU \
-         adapter (lavapipe) compute timestamps do not bracket the work (they are taken when the \
-         rasteriser flushes), so compute spans read far too low there; trust the draw and the \
-         wall clock:",
+        "\nGPU time per pass of a whole frame at {n} particles, filled, drawn at {}x{} (splat \
+         where the effect has it, else quads): from timestamp queries (the draw between two \
+         timestamps submitted around it), and on the CPU's clock with each pass submitted alone \
+         and waited for; lookup <collider> = the update with the collider minus the update \
+         without it, frame by frame; median (min-max) of {} frames, ms. On a CPU adapter \
+         (lavapipe) compute timestamps do not bracket the work (they are taken when the \
+         rasteriser flushes), so compute spans read far too low there: trust the wall clock \
+         there, the timestamps on a real GPU:",
         size.0, size.1, args.frames
     );
     println!(
-        "{:>16} {:>9} {:>9} {:>26} {:>24}",
-        "effect", "particles", "live", "pass", "ms"
+        "{:>16} {:>9} {:>9} {:>26} {:>24} {:>24}",
+        "effect", "particles", "live", "pass", "timestamps ms", "wall clock ms"
     );
     let mut rows = Vec::new();
     for path in &args.pass_effects {
@@ -69,12 +70,13 @@ pub(super) fn pass_table(
         )?;
         for p in &r {
             println!(
-                "{:>16} {:>9} {:>9} {:>26} {:>24}",
+                "{:>16} {:>9} {:>9} {:>26} {:>24} {:>24}",
                 p.effect,
                 p.particles,
                 p.live,
                 p.pass,
-                p.ms.show(3)
+                p.ms.show(3),
+                p.wall_ms.show(3)
             );
         }
         rows.extend(r);
@@ -291,12 +293,14 @@ pub(super) fn json_sections(
         .iter()
         .map(|p| {
             format!(
-                "{{\"effect\": {}, \"particles\": {}, \"live\": {}, \"pass\": {}, \"ms\": {}}}",
+                "{{\"effect\": {}, \"particles\": {}, \"live\": {}, \"pass\": {}, \"ms\": {}, \
+                 \"wall_ms\": {}}}",
                 json_str(&p.effect),
                 p.particles,
                 p.live,
                 json_str(&p.pass),
-                spread_json(&p.ms)
+                spread_json(&p.ms),
+                spread_json(&p.wall_ms)
             )
         })
         .collect();
@@ -383,25 +387,29 @@ pub(super) fn markdown_sections(
             "## GPU time per pass\n\nTimestamp queries around each pass of a whole frame (each \
              dispatch in a compute pass of its own; the sort's reset and network between two \
              empty passes that write a timestamp each; the draw between timestamps submitted \
-             before and after it). `lookup <collider>`: the collider's lookup and response are \
+             before and after it), and the same passes on the CPU's clock (`wall clock ms`: \
+             each pass submitted alone and waited for, so a submission's overhead is in it). \
+             `lookup <collider>`: the collider's lookup and response are \
              inlined in the update pass, so this is the update with the collider minus the \
              update of the same effect without it, frame by frame (those particles move \
              differently). `frame (wall clock)`: the whole frame on the CPU's clock. Median \
              (min-max), ms. On a CPU adapter (lavapipe) compute timestamps do not bracket the \
              work (they are taken when the rasteriser flushes), so the compute spans read far \
              too low there (an update of 2^16 particles at 0.02 ms would be 3 G updates/s; the \
-             throughput table measures about 50 M/s): trust the draw and the wall clock on \
-             lavapipe, every span on a real GPU.\n\n| effect | particles | live | pass | ms |\n|---|---:|---:|---|---:|\n",
+             throughput table measures about 50 M/s): trust the wall clock on lavapipe, the \
+             timestamps on a real GPU.\n\n| effect | particles | live | pass | timestamps ms \
+             | wall clock ms |\n|---|---:|---:|---|---:|---:|\n",
         );
         for p in passes {
             let _ = writeln!(
                 o,
-                "| {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} |",
                 p.effect,
                 p.particles,
                 p.live,
                 p.pass,
-                p.ms.show(3)
+                p.ms.show(3),
+                p.wall_ms.show(3)
             );
         }
         o.push('\n');
