@@ -3,6 +3,10 @@
 //!
 //! - [`octahedral`]: unit normals as 16/20/24-bit octahedral codes, with the
 //!   WGSL twin `shaders/octahedral.wgsl`.
+//! - [`normals`]: how `Fixed8` and `Fixed16` normals are decoded in the
+//!   update pass: with ALU (`normals: Alu`, the default) or from the
+//!   paper's 256^2 normal-index texture (`normals: Table`), written from
+//!   the CPU decoder.
 //! - [`spec`]: what maps a collider has ([`MapSpec`]), which combinations
 //!   are allowed, what they cost, and the [`spec::auto`] set.
 //! - [`frame`]: the transform T (object to map coordinates) and z_scale of
@@ -79,11 +83,13 @@
 pub mod frame;
 pub mod image;
 pub mod lookup;
+pub mod normals;
 pub mod octahedral;
 pub mod spec;
 
 pub use frame::Frame;
 pub use lookup::{BakedMap, Collider, Distance, Layer, Sample, Texel, combine};
+pub use normals::Normals;
 pub use spec::{Format, Layers, MapSpec, SpecError};
 
 /// Depth maps one effect may have, all mesh colliders together: the update

@@ -176,6 +176,7 @@ fn variant_noun(type_name: &str) -> String {
         "MapDecl" => "depth map kind".into(),
         "MapLayers" => "map layers".into(),
         "MapFormat" => "map format".into(),
+        "NormalDecode" => "normal decoding".into(),
         // A type added later: its name in words ("NoiseKind" -> "noise
         // kind"), without the article `type_words` adds (the fuzzer found
         // "unknown a map layers `X`" before the three above were named).

@@ -351,6 +351,9 @@ pub enum Collider {
         rotate: Option<V3>,
         translate: Option<V3>,
         maps: Option<Spanned<Maps>>,
+        /// How the 8+8-bit normals of `Fixed8` and `Fixed16` maps are
+        /// decoded; default `Alu`.
+        normals: Option<Spanned<NormalDecode>>,
     },
 }
 
@@ -416,6 +419,15 @@ pub enum MapFormat {
     Float,
     Fixed8,
     Fixed16,
+}
+
+/// How a mesh collider's octahedral normal codes are decoded: `Alu`
+/// (arithmetic in the shader) or `Table` (the paper's 256^2 normal-index
+/// texture, one load).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+pub enum NormalDecode {
+    Alu,
+    Table,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]

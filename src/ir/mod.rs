@@ -354,6 +354,20 @@ pub struct MeshShape {
     pub placement: crate::mesh::Placement,
     pub mesh: crate::mesh::Mesh,
     pub maps: Vec<crate::depthmap::MapSpec>,
+    /// How the normals of its `Fixed8` and `Fixed16` maps are decoded.
+    pub normals: crate::depthmap::Normals,
+}
+
+impl MeshShape {
+    /// Whether its lookup reads the normal-index texture: `normals: Table`
+    /// and a map that stores normal codes (not `Float`).
+    pub fn reads_normal_table(&self) -> bool {
+        self.normals == crate::depthmap::Normals::Table
+            && self
+                .maps
+                .iter()
+                .any(|m| m.format() != crate::depthmap::Format::Float)
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -572,6 +586,12 @@ impl Effect {
             }) => Some(&**m),
             _ => None,
         })
+    }
+
+    /// Whether some mesh collider reads the normal-index texture (the
+    /// update pass binds it, the runtime creates it).
+    pub fn uses_normal_table(&self) -> bool {
+        self.mesh_colliders().any(MeshShape::reads_normal_table)
     }
 
     /// Every depth map of the effect, numbered as the update pass binds them.

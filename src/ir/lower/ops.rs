@@ -194,6 +194,7 @@ impl<'a> Lowerer<'a> {
                 rotate,
                 translate,
                 maps,
+                normals,
             } => {
                 let placement = crate::mesh::Placement {
                     scale: scale
@@ -224,12 +225,47 @@ impl<'a> Lowerer<'a> {
                         triangles: Vec::new(),
                     }
                 };
+                let normals = self.normals(normals.as_ref(), &maps);
                 Shape::Mesh(Box::new(MeshShape {
                     file: file.value.clone(),
                     placement,
                     mesh,
                     maps,
+                    normals,
                 }))
+            }
+        }
+    }
+
+    /// A mesh collider's `normals`; `Table` where every map is `Float` (which
+    /// stores the normal itself, so nothing reads the table) is a warning.
+    fn normals(
+        &mut self,
+        normals: Option<&fx::Spanned<fx::NormalDecode>>,
+        maps: &[crate::depthmap::MapSpec],
+    ) -> crate::depthmap::Normals {
+        use crate::depthmap::{Format, Normals};
+        let Some(n) = normals else {
+            return Normals::Alu;
+        };
+        match n.value {
+            fx::NormalDecode::Alu => Normals::Alu,
+            fx::NormalDecode::Table => {
+                if !maps.is_empty() && maps.iter().all(|m| m.format() == Format::Float) {
+                    self.diags.push(
+                        Diagnostic::warning(
+                            n.span,
+                            "`normals: Table` has no effect: every map of this collider is \
+                             `Float`, which stores the normal itself",
+                        )
+                        .with_label("no normal codes to decode")
+                        .with_help(
+                            "remove `normals`, or use `Fixed8` or `Fixed16` maps (8+8-bit \
+                             normal codes) to read them from the table",
+                        ),
+                    );
+                }
+                Normals::Table
             }
         }
     }
