@@ -15,10 +15,11 @@ pub enum Block {
     FreeListDeath,
     Octahedral,
     DepthMapLookup,
+    DepthMapNormalTable,
 }
 
 impl Block {
-    pub const ALL: [Block; 11] = [
+    pub const ALL: [Block; 12] = [
         Block::Random,
         Block::Noise,
         Block::Shapes,
@@ -30,6 +31,7 @@ impl Block {
         Block::FreeListDeath,
         Block::Octahedral,
         Block::DepthMapLookup,
+        Block::DepthMapNormalTable,
     ];
 
     pub fn file(self) -> &'static str {
@@ -45,6 +47,7 @@ impl Block {
             Block::FreeListDeath => "free_list_death.wgsl",
             Block::Octahedral => "octahedral.wgsl",
             Block::DepthMapLookup => "depthmap_lookup.wgsl",
+            Block::DepthMapNormalTable => "depthmap_normal_table.wgsl",
         }
     }
 
@@ -61,6 +64,7 @@ impl Block {
             Block::FreeListDeath => include_str!("../../shaders/free_list_death.wgsl"),
             Block::Octahedral => include_str!("../../shaders/octahedral.wgsl"),
             Block::DepthMapLookup => include_str!("../../shaders/depthmap_lookup.wgsl"),
+            Block::DepthMapNormalTable => crate::depthmap::normals::TABLE_WGSL,
         }
     }
 
@@ -69,6 +73,7 @@ impl Block {
         match self {
             Block::Noise => &[Block::Random],
             Block::DepthMapLookup => &[Block::Octahedral],
+            Block::DepthMapNormalTable => &[Block::DepthMapLookup],
             _ => &[],
         }
     }

@@ -55,6 +55,11 @@ pub enum Resource {
     /// Each depth map's transform and numbers (`DmMap`), indexed like
     /// [`Resource::DepthMap`].
     DepthMapInfo,
+    /// The paper's normal-index texture: 256 x 256, texel (code & 255,
+    /// code >> 8) the unit normal of an 8+8-bit octahedral code, read with
+    /// `textureLoad` by mesh colliders with `normals: Table`
+    /// (`crate::depthmap::normals`).
+    NormalTable,
     /// The sprite's texture.
     SpriteTexture,
     /// The sampler of the sprite's texture.
@@ -187,6 +192,16 @@ pub fn entry(r: Resource) -> Entry {
             0,
             15,
         ),
+        // Rgba32Float, read with textureLoad: not filterable.
+        Resource::NormalTable => Entry {
+            filterable: false,
+            ..row(
+                "dm_normal_table",
+                "var dm_normal_table: texture_2d<f32>;",
+                0,
+                12,
+            )
+        },
         Resource::DepthMap(n) => {
             let name = format!("depth_map_{n}");
             Entry {
@@ -261,6 +276,7 @@ pub fn all() -> Vec<Entry> {
         Resource::SortOrder,
         Resource::DepthSampler,
         Resource::DepthMapInfo,
+        Resource::NormalTable,
         Resource::SpriteTexture,
         Resource::SpriteSampler,
         Resource::SplatAccum,

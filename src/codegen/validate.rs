@@ -325,6 +325,7 @@ mod tests {
              large_list[atomicAdd(&large_draw.instances, 1u)] = large_list_read[0];\n\
              x += textureSampleLevel(sprite_texture, sprite_sampler, vec2<f32>(0.5), 0.0).x;\n\
              x += depth_maps[0].a.x;\n\
+             x += textureLoad(dm_normal_table, vec2<u32>(0u), 0).x;\n\
              x += textureSampleLevel(depth_map_0, depth_sampler, vec2<f32>(0.5), 0, 0.0).x;\n",
         );
         for n in 1..MAX_DEPTH_MAPS {
@@ -367,6 +368,13 @@ mod tests {
             kind(Resource::DepthMap(3)),
             Some(BindingKind::Texture {
                 dimension: TextureDimension::D2Array,
+                sample: SampleType::Float { filterable: false }
+            })
+        );
+        assert_eq!(
+            kind(Resource::NormalTable),
+            Some(BindingKind::Texture {
+                dimension: TextureDimension::D2,
                 sample: SampleType::Float { filterable: false }
             })
         );

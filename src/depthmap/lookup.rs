@@ -66,14 +66,24 @@ impl MapUniform {
 /// `shaders/depthmap_lookup.wgsl`: one block per map, `map(k)` its `DmMap`
 /// and `tex(k)` its texture. Shared by the update pass and the lookup
 /// kernel of `runtime::bake` (4-space indented, as inside a function).
+/// With `table` (the name of the normal-index texture, `normals: Table`)
+/// `Fixed8` and `Fixed16` normals are read from it
+/// (`shaders/depthmap_normal_table.wgsl`), else decoded with `oct_decode`.
 pub fn maps_wgsl(
     specs: &[MapSpec],
     distance: Distance,
+    table: Option<&str>,
     map: &dyn Fn(usize) -> String,
     tex: &dyn Fn(usize) -> String,
 ) -> String {
     use std::fmt::Write;
     let mut s = String::new();
+    // The normal fetch of a fixed-point format (`fixed8`, `fixed16`):
+    // `texture, rest` are its arguments after the map's texture.
+    let fixed_normal = |f: &str, t: &str, rest: &str| match table {
+        Some(table) => format!("dm_normal_{f}_table({t}, {table}, {rest})"),
+        None => format!("dm_normal_{f}({t}, {rest})"),
+    };
     for (k, spec) in specs.iter().enumerate() {
         let t = tex(k);
         let _ = writeln!(s, "    {{\n        let m = {};", map(k));
@@ -130,7 +140,7 @@ pub fn maps_wgsl(
                             } else {
                                 format!("dm_gather_fixed16({t}, {back}, c.xy, m)")
                             },
-                            format!("dm_normal_fixed16({t}, {back}, c.xy, i32(s.y), m)"),
+                            fixed_normal("fixed16", &t, &format!("{back}, c.xy, i32(s.y), m")),
                         ),
                         Format::Fixed8 | Format::Float => {
                             let f = if format == Format::Float {
@@ -139,9 +149,14 @@ pub fn maps_wgsl(
                                 "fixed8"
                             };
                             let layer = i32::from(back && layers == Layers::FrontBack);
+                            let rest = format!("{layer}, c.xy, i32(s.y), m");
                             (
                                 format!("dm_gather_{f}({t}, {layer}, c.xy, m)"),
-                                format!("dm_normal_{f}({t}, {layer}, c.xy, i32(s.y), m)"),
+                                if format == Format::Float {
+                                    format!("dm_normal_float({t}, {rest})")
+                                } else {
+                                    fixed_normal(f, &t, &rest)
+                                },
                             )
                         }
                     };
@@ -164,7 +179,12 @@ pub fn maps_wgsl(
                     "            s = dm_filter(dm_gather_{f}({t}, q.face, q.at, m), q.at, m);\n            \
                      f = dm_cube_f(s, q, m);\n"
                 );
-                let normal = format!("dm_normal_{f}({t}, q.face, q.at, i32(s.y), m)");
+                let rest = "q.face, q.at, i32(s.y), m";
+                let normal = if format == Format::Float {
+                    format!("dm_normal_float({t}, {rest})")
+                } else {
+                    fixed_normal(f, &t, rest)
+                };
                 take(&mut s, &filtered, &normal, "dm_cube_ray(p, m)");
             }
         }

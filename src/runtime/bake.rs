@@ -22,7 +22,7 @@ use wgpu::util::DeviceExt;
 
 use super::{Gpu, RuntimeError};
 use crate::depthmap::frame::{Frame, cube_face_clip};
-use crate::depthmap::{BakedMap, Distance, Format, Layers, MapSpec};
+use crate::depthmap::{BakedMap, Distance, Format, Layers, MapSpec, Normals};
 use crate::mesh::Mesh;
 
 /// Parses and validates WGSL with naga, then hands naga's module to wgpu.
@@ -455,14 +455,26 @@ pub fn bake(gpu: &Gpu, mesh: &Mesh, specs: &[MapSpec]) -> Result<Vec<BakedMap>, 
 /// `shaders/depthmap_lookup.wgsl` and writes (f, normal): how generated
 /// update code composes the lookup, one block per map (binding 0: the
 /// `DmMap`s, 1: points, 2: output, 3 + k: map k's texture). With no maps
-/// it only writes "outside" (the baseline of the lookup benchmark).
-pub fn lookup_kernel_wgsl(specs: &[MapSpec], distance: Distance) -> String {
+/// it only writes "outside" (the baseline of the lookup benchmark). With
+/// [`Normals::Table`] the normal-index texture is binding 3 + maps (named
+/// `dm_normal_table`, as in the update pass) and fixed-point normals are
+/// read from it.
+pub fn lookup_kernel_wgsl(specs: &[MapSpec], distance: Distance, normals: Normals) -> String {
     use std::fmt::Write;
     let mut s = format!(
         "{}\n{}\n",
         crate::depthmap::octahedral::WGSL,
         crate::depthmap::lookup::LOOKUP_WGSL
     );
+    let table = normals == Normals::Table;
+    if table {
+        s.push_str(crate::depthmap::normals::TABLE_WGSL);
+        let _ = writeln!(
+            s,
+            "@group(0) @binding({}) var dm_normal_table: texture_2d<f32>;",
+            3 + specs.len()
+        );
+    }
     let n = specs.len().max(1);
     let _ = writeln!(
         s,
@@ -489,6 +501,7 @@ pub fn lookup_kernel_wgsl(specs: &[MapSpec], distance: Distance) -> String {
     s.push_str(&crate::depthmap::lookup::maps_wgsl(
         specs,
         distance,
+        table.then_some("dm_normal_table"),
         &|k| format!("maps[{k}]"),
         &|k| format!("t{k}"),
     ));
@@ -497,6 +510,52 @@ pub fn lookup_kernel_wgsl(specs: &[MapSpec], distance: Distance) -> String {
     }
     s.push_str("    out[i] = vec4<f32>(acc.f, acc.n);\n}\n");
     s
+}
+
+/// The paper's normal-index texture (`normals: Table`): 256 x 256
+/// `Rgba32Float`, texel (code & 255, code >> 8) the CPU decoder's normal of
+/// the 16-bit code ([`crate::depthmap::normals::table`]), uploaded once.
+pub struct NormalTable {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+}
+
+impl NormalTable {
+    pub fn new(gpu: &Gpu) -> NormalTable {
+        let size = crate::depthmap::normals::TABLE_SIZE;
+        let texels = crate::depthmap::normals::table();
+        let texture = gpu.device.create_texture_with_data(
+            &gpu.queue,
+            &wgpu::TextureDescriptor {
+                label: Some("normal table"),
+                size: wgpu::Extent3d {
+                    width: size,
+                    height: size,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba32Float,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            bytemuck::cast_slice(&texels),
+        );
+        let view = texture.create_view(&Default::default());
+        NormalTable { texture, view }
+    }
+
+    /// How a kernel binds it (what naga reports for `texture_2d<f32>` read
+    /// with textureLoad, not filterable).
+    pub fn binding_type() -> wgpu::BindingType {
+        wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        }
+    }
 }
 
 /// The WGSL lookup run over points on the GPU (tests and benchmarks).
@@ -525,13 +584,26 @@ impl GpuLookup {
         points: &[glam::Vec3],
         distance: Distance,
     ) -> Result<GpuLookup, RuntimeError> {
+        Self::with_options(gpu, maps, points, distance, Normals::Alu)
+    }
+
+    /// The lookup measuring `distance`, decoding fixed-point normals as
+    /// `normals` says (with `Table`, from a [`NormalTable`] made here).
+    pub fn with_options(
+        gpu: &Gpu,
+        maps: &[MapTexture],
+        points: &[glam::Vec3],
+        distance: Distance,
+        normals: Normals,
+    ) -> Result<GpuLookup, RuntimeError> {
         let dev = &gpu.device;
         let specs: Vec<MapSpec> = maps.iter().map(|m| m.spec).collect();
         let module = shader_module(
             gpu,
             "depthmap lookup",
-            &lookup_kernel_wgsl(&specs, distance),
+            &lookup_kernel_wgsl(&specs, distance, normals),
         )?;
+        let table = (normals == Normals::Table).then(|| NormalTable::new(gpu));
         let storage = |read_only: bool| wgpu::BindingType::Buffer {
             ty: wgpu::BufferBindingType::Storage { read_only },
             has_dynamic_offset: false,
@@ -546,6 +618,9 @@ impl GpuLookup {
             view_dimension: wgpu::TextureViewDimension::D2Array,
             multisampled: false,
         }));
+        if table.is_some() {
+            types.push(NormalTable::binding_type());
+        }
         let entries: Vec<_> = types
             .into_iter()
             .enumerate()
@@ -624,7 +699,11 @@ impl GpuLookup {
                 resource: out.as_entire_binding(),
             },
         ];
-        for (i, v) in views.iter().enumerate() {
+        for (i, v) in views
+            .iter()
+            .chain(table.as_ref().map(|t| &t.view))
+            .enumerate()
+        {
             group_entries.push(wgpu::BindGroupEntry {
                 binding: 3 + i as u32,
                 resource: wgpu::BindingResource::TextureView(v),

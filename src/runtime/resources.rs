@@ -41,6 +41,9 @@ pub struct DepthMaps {
     pub maps: Vec<super::bake::MapTexture>,
     pub views: Vec<wgpu::TextureView>,
     pub info: wgpu::Buffer,
+    /// The normal-index texture, where a collider has `normals: Table`
+    /// (uploaded once; a rebake leaves it as it is).
+    pub normal_table: Option<super::bake::NormalTable>,
 }
 
 impl DepthMaps {
@@ -67,6 +70,9 @@ impl DepthMaps {
             maps: Vec::new(),
             views: Vec::new(),
             info,
+            normal_table: fx
+                .uses_normal_table()
+                .then(|| super::bake::NormalTable::new(gpu)),
         };
         for m in fx.mesh_colliders() {
             d.maps
@@ -226,6 +232,7 @@ impl Buffers {
             Resource::SortPass | Resource::SortInOrder => None,
             Resource::Camera
             | Resource::DepthMap(_)
+            | Resource::NormalTable
             | Resource::DepthSampler
             | Resource::SpriteTexture
             | Resource::SpriteSampler
@@ -242,8 +249,8 @@ impl Buffers {
         })
     }
 
-    /// What plays `r` in a bind group: a texture view for depth maps, else
-    /// [`Self::buffer`]'s buffer.
+    /// What plays `r` in a bind group: a texture view for depth maps and
+    /// the normal-index texture, else [`Self::buffer`]'s buffer.
     pub fn binding(
         &self,
         r: Resource,
@@ -256,6 +263,17 @@ impl Buffers {
                 .as_ref()
                 .and_then(|d| d.views.get(n as usize))
                 .map(wgpu::BindingResource::TextureView)
+                .ok_or_else(|| RuntimeError::MissingResource {
+                    pass: pass.to_string(),
+                    resource: format!("{r:?}"),
+                });
+        }
+        if r == Resource::NormalTable {
+            return self
+                .depth
+                .as_ref()
+                .and_then(|d| d.normal_table.as_ref())
+                .map(|t| wgpu::BindingResource::TextureView(&t.view))
                 .ok_or_else(|| RuntimeError::MissingResource {
                     pass: pass.to_string(),
                     resource: format!("{r:?}"),

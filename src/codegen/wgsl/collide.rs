@@ -2,6 +2,7 @@
 //! movable), and the bounce, stick and kill responses.
 
 use super::super::blocks::Block;
+use super::super::registry::{self, Resource};
 use super::*;
 use crate::ir::{AttrRole, Collide, Contact, MeshShape, Shape};
 
@@ -75,9 +76,18 @@ impl Writer<'_> {
         self.open("for (var i = 1u; i <= steps; i++) {");
         self.line("let p = mix(a, b, span.x + (span.y - span.x) * f32(i) / f32(steps));");
         self.line("var acc = dm_none();");
-        let text = lookup::maps_wgsl(&m.maps, lookup::DEFAULT_DISTANCE, &map, &|k| {
-            format!("depth_map_{}", first + k)
+        // The normal-index texture (`normals: Table`), where a map has codes.
+        let table = m.reads_normal_table().then(|| {
+            self.use_block(Block::DepthMapNormalTable);
+            registry::entry(Resource::NormalTable).name
         });
+        let text = lookup::maps_wgsl(
+            &m.maps,
+            lookup::DEFAULT_DISTANCE,
+            table.as_deref(),
+            &map,
+            &|k| format!("depth_map_{}", first + k),
+        );
         for l in text.lines() {
             self.line(l.strip_prefix("    ").unwrap_or(l));
         }

@@ -192,6 +192,9 @@ impl<'a> Writer<'a> {
             return;
         }
         self.line(registry::declaration(Resource::DepthMapInfo));
+        if self.fx.uses_normal_table() {
+            self.line(registry::declaration(Resource::NormalTable));
+        }
         for (n, spec) in maps.iter().enumerate() {
             let uint = spec.format() != crate::depthmap::Format::Float;
             self.line(registry::depth_map_declaration(n as u32, uint));
