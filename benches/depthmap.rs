@@ -6,7 +6,10 @@
 //! one cube, and the three `Auto` maps. The lookup's cost per particle per
 //! map is (lookup - baseline) / (10 * 2^18 * maps). `lookup/auto_3_maps`
 //! measures the tangent-plane distance the update pass uses,
-//! `lookup/auto_3_maps_along_ray` the paper's.
+//! `lookup/auto_3_maps_along_ray` the paper's. The `..._table` cases read
+//! the 8+8-bit normals from the paper's 256^2 normal-index texture
+//! (`normals: Table`) instead of decoding them with ALU (`normals: Alu`,
+//! the others): same maps, same points.
 //!
 //! `step/...`: whole simulation steps (births done, update pass, readback
 //! ring; until the GPU is done) of 2^18 particles drifting inside the
@@ -15,7 +18,8 @@
 //! same run: the collider's cost per particle per map is (step - no
 //! collider) / (2^18 * maps). `slow` particles move less than a texel per
 //! step (one sample: the plain lookup); `fast` ones about 3 m/s, a few
-//! sub-steps of the tunnelling guard.
+//! sub-steps of the tunnelling guard. `slow_auto_3_maps_table`: the same
+//! with `normals: Table`.
 //!
 //! ```text
 //! cargo bench --bench depthmap -- --warm-up-time 1 --measurement-time 3
@@ -25,7 +29,7 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::Vec3;
-use snowdrift::depthmap::{Distance, Format, Layers, MapSpec, spec};
+use snowdrift::depthmap::{Distance, Format, Layers, MapSpec, Normals, spec};
 use snowdrift::mesh::{self, Mesh};
 use snowdrift::runtime::{Backend, Gpu, bake};
 
@@ -121,22 +125,27 @@ fn lookup(c: &mut Criterion) {
         .map(|_| lo + (hi - lo) * Vec3::new(next(), next(), next()))
         .collect();
     let mut group = c.benchmark_group("lookup");
-    let sets: [(&str, Vec<MapSpec>, Distance); 4] = [
-        ("baseline_no_maps", vec![], Distance::TangentPlane),
+    let cube = vec![MapSpec::Cube {
+        resolution: 128,
+        format: Format::Fixed8,
+    }];
+    let (plane, alu, table) = (Distance::TangentPlane, Normals::Alu, Normals::Table);
+    let sets: [(&str, Vec<MapSpec>, Distance, Normals); 6] = [
+        ("baseline_no_maps", vec![], plane, alu),
+        ("cube_fixed8_128", cube.clone(), plane, alu),
+        ("cube_fixed8_128_table", cube, plane, table),
+        ("auto_3_maps", spec::auto(), plane, alu),
+        ("auto_3_maps_table", spec::auto(), plane, table),
         (
-            "cube_fixed8_128",
-            vec![MapSpec::Cube {
-                resolution: 128,
-                format: Format::Fixed8,
-            }],
-            Distance::TangentPlane,
+            "auto_3_maps_along_ray",
+            spec::auto(),
+            Distance::AlongRay,
+            alu,
         ),
-        ("auto_3_maps", spec::auto(), Distance::TangentPlane),
-        ("auto_3_maps_along_ray", spec::auto(), Distance::AlongRay),
     ];
-    for (name, specs, distance) in sets {
+    for (name, specs, distance, normals) in sets {
         let maps = bake::bake_textures(&gpu, &mesh, &specs).unwrap_or_else(|e| panic!("{e}"));
-        let l = bake::GpuLookup::with_distance(&gpu, &maps, &points, distance)
+        let l = bake::GpuLookup::with_options(&gpu, &maps, &points, distance, normals)
             .unwrap_or_else(|e| panic!("{e}"));
         group.bench_function(name, |b| {
             b.iter(|| l.run(&gpu, 10).unwrap_or_else(|e| panic!("{e}")))
@@ -191,9 +200,11 @@ fn stepping(c: &mut Criterion) {
          Ortho(direction: (0.0, 0.0, 1.0), resolution: 256, layers: FrontBack, format: Fixed16), \
          Ortho(direction: (0.0, -1.0, 0.0), resolution: 512, layers: Front, format: Fixed8)]";
     let mut group = c.benchmark_group("step");
-    let cases: [(&str, Option<&str>, f32); 5] = [
+    let cases: [(&str, Option<&str>, f32); 6] = [
         ("slow_no_collider", None, 0.2),
         ("slow_auto_3_maps", Some("Auto"), 0.2),
+        // The rest of the `Mesh` after `maps:`.
+        ("slow_auto_3_maps_table", Some("Auto, normals: Table"), 0.2),
         ("slow_fountain_4_maps", Some(fountain_maps), 0.2),
         ("fast_no_collider", None, 3.0),
         ("fast_auto_3_maps", Some("Auto"), 3.0),
