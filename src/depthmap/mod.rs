@@ -33,6 +33,23 @@
 //! to the device's `max_texture_dimension_2d` (8192 on lavapipe and most
 //! GPUs); [`MapSpec::check`] says what is wrong with a combination.
 //!
+//! # Normals: ALU or the table
+//!
+//! `Fixed8` and `Fixed16` texels hold the normal as an 8+8-bit octahedral
+//! code. `normals: Alu` (the default) decodes it in the shader
+//! (`oct_decode`); `normals: Table` reads it from the paper's 256^2
+//! normal-index texture ([`normals`]): `Rgba32Float`, 1 MiB per effect,
+//! written once at load from the CPU decoder, so it holds exactly the
+//! CPU's normals (the ALU decode is within 1 ulp of them on lavapipe).
+//! `Rgba16Float` would halve the memory at about 5e-4 relative error per
+//! component, small beside the 8-bit quantisation (0.34 degrees mean) but
+//! not exact; the f32 table keeps the two options bit-comparable. Cost on
+//! lavapipe (llvmpipe LLVM 15.0.6, Mesa 22.3.6, `cargo bench --bench
+//! depthmap`, lookup per point per map): `Cube(128, Fixed8)` 131 ns with
+//! ALU, 120 ns with the table; `Auto` 222 to 225 ns with ALU, 213 to 243
+//! ns with the table (run to run noise is larger than the difference).
+//! The README's mesh collider section has the table.
+//!
 //! # The lookup
 //!
 //! Orthographic: P' = T P, f = z_scale (dist(P'.x, P'.y) - P'.z) for a front
