@@ -158,14 +158,19 @@ fn the_cpu_loop_matches_the_generated_update() {
     assert!(diff < 1e-3, "CPU and GPU differ by {diff}");
 }
 
-/// The numbers after `"key": ` in each row of the JSON's `section`.
-fn field(text: &str, section: &str, key: &str) -> Vec<f64> {
+/// The rows of a JSON section (`"section": [` up to its closing `]`).
+fn section<'a>(text: &'a str, section: &str) -> &'a str {
     let start = text
         .find(&format!("\"{section}\": ["))
         .unwrap_or_else(|| panic!("no {section} in {text}"));
     let body = &text[start..];
-    let body = &body[..body.find("\n  ]").unwrap_or(body.len())];
-    body.lines()
+    &body[..body.find("\n  ]").unwrap_or(body.len())]
+}
+
+/// The numbers after `"key": ` in each row of the JSON's section `name`.
+fn field(text: &str, name: &str, key: &str) -> Vec<f64> {
+    section(text, name)
+        .lines()
         .filter_map(|l| {
             let at = l.find(&format!("\"{key}\": "))? + key.len() + 4;
             let rest = &l[at..];
@@ -389,13 +394,9 @@ fn an_op_not_in_the_update_list_cannot_be_taken_out() {
 
 /// The smallest figure (`"spread": [min, max]` after `key`) of each row of
 /// a JSON section.
-fn spread_mins(text: &str, section: &str, key: &str) -> Vec<f64> {
-    let start = text
-        .find(&format!("\"{section}\": ["))
-        .unwrap_or_else(|| panic!("no {section} in {text}"));
-    let body = &text[start..];
-    let body = &body[..body.find("\n  ]").unwrap_or(body.len())];
-    body.lines()
+fn spread_mins(text: &str, name: &str, key: &str) -> Vec<f64> {
+    section(text, name)
+        .lines()
         .filter_map(|l| {
             let rest = &l[l.find(&format!("\"{key}\": "))?..];
             let rest = &rest[rest.find("\"spread\": [")? + 11..];

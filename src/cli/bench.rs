@@ -138,7 +138,7 @@ enum Table {
     Sort,
     /// RON text to validated WGSL per effect, and naga's share.
     Compile,
-    /// GPU time per pass of a whole frame, from timestamp queries.
+    /// Time per pass of a whole frame, from timestamp queries and the CPU clock.
     Passes,
     /// The paper's configurations beside its figures.
     Paper,
