@@ -1,6 +1,8 @@
 //! Depth maps on the adapter the runtime picks (lavapipe without a GPU):
 //! the time to bake one map of the statue (`bake/...`: shader module,
-//! pipelines, render passes, until the GPU is done; no readback), and the
+//! pipelines, render passes, until the GPU is done; no readback), the
+//! three `Auto` maps baked and rebaked (`bake/auto_3_maps_rebake`: the
+//! same textures, the pipelines kept, as a deforming mesh's rebake), and the
 //! WGSL lookup over 2^18 points (`lookup/...`, ten dispatches per
 //! iteration) with no maps (the baseline: read a point, write a sample),
 //! one cube, and the three `Auto` maps. The lookup's cost per particle per
@@ -107,6 +109,26 @@ fn baking(c: &mut Criterion) {
             })
         });
     }
+    // The three `Auto` maps baked from nothing (module, pipelines,
+    // textures, passes), and rebaked into the same textures with the
+    // pipelines kept, as `Simulation::rebake` does for a deforming mesh.
+    let auto = spec::auto();
+    group.bench_function("auto_3_maps", |b| {
+        b.iter(|| {
+            let maps = bake::bake_textures(&gpu, &mesh, &auto).unwrap_or_else(|e| panic!("{e}"));
+            gpu.wait().unwrap_or_else(|e| panic!("{e}"));
+            maps
+        })
+    });
+    let mut baker = bake::Baker::new(&gpu).unwrap_or_else(|e| panic!("{e}"));
+    let mut maps =
+        bake::bake_textures_with(&gpu, &mut baker, &mesh, &auto).unwrap_or_else(|e| panic!("{e}"));
+    group.bench_function("auto_3_maps_rebake", |b| {
+        b.iter(|| {
+            bake::render_maps(&gpu, &mut baker, &mesh, &mut maps).unwrap_or_else(|e| panic!("{e}"));
+            gpu.wait().unwrap_or_else(|e| panic!("{e}"));
+        })
+    });
     group.finish();
 }
 

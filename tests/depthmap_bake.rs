@@ -238,3 +238,59 @@ fn statue_pictures() {
         "{front:?} {back:?}"
     );
 }
+
+/// A rebake reuses the baker's pipelines (it builds none) and rasterises
+/// the same maps a fresh bake does; a rebake with other vertices changes
+/// them.
+#[test]
+fn a_rebake_reuses_the_pipelines_and_bakes_the_same_maps() {
+    let gpu = common::gpu();
+    let mesh = Shape::Sphere.mesh();
+    let mut specs = axis_maps(64, Format::Fixed16);
+    specs.push(MapSpec::Cube {
+        resolution: 32,
+        format: Format::Fixed8,
+    });
+    specs.push(MapSpec::Ortho {
+        direction: -Vec3::Y,
+        resolution: 64,
+        layers: Layers::Front,
+        format: Format::Float,
+    });
+    let read = |maps: &[bake::MapTexture]| -> Vec<BakedMap> {
+        maps.iter()
+            .map(|m| bake::read_back(gpu, m).expect("read back"))
+            .collect()
+    };
+    let mut baker = bake::Baker::new(gpu).expect("the bake's shader");
+    let mut maps =
+        bake::bake_textures_with(gpu, &mut baker, &mesh, &specs).expect("the first bake");
+    let made = baker.pipelines_made();
+    // Fixed16 front and back, the cube's faces, Float front: at least 3.
+    assert!(made >= 3, "{made} pipelines");
+    let first = read(&maps);
+
+    // The same mesh again into the same textures: nothing new built, the
+    // same texels.
+    bake::render_maps(gpu, &mut baker, &mesh, &mut maps).expect("a rebake");
+    assert_eq!(baker.pipelines_made(), made);
+    assert!(
+        read(&maps) == first,
+        "a rebake of the same mesh changed the maps"
+    );
+
+    // A sphere of half the size: the maps change, no pipeline is built.
+    let small = Mesh {
+        positions: mesh.positions.iter().map(|p| *p * 0.5).collect(),
+        triangles: mesh.triangles.clone(),
+    };
+    bake::render_maps(gpu, &mut baker, &small, &mut maps).expect("a rebake");
+    assert_eq!(baker.pipelines_made(), made);
+    assert!(
+        read(&maps) != first,
+        "the smaller sphere baked the same maps"
+    );
+    // And they are what a fresh bake of the small sphere gives.
+    let fresh = bake::bake(gpu, &small, &specs).expect("a fresh bake");
+    assert!(read(&maps) == fresh, "a rebake differs from a fresh bake");
+}

@@ -25,6 +25,9 @@ use crate::depthmap::frame::{Frame, cube_face_clip};
 use crate::depthmap::{BakedMap, Distance, Format, Layers, MapSpec, Normals};
 use crate::mesh::Mesh;
 
+mod pipelines;
+pub use pipelines::Baker;
+
 /// Parses and validates WGSL with naga, then hands naga's module to wgpu.
 pub fn shader_module(
     gpu: &Gpu,
@@ -179,6 +182,16 @@ pub fn bake_textures(
     mesh: &Mesh,
     specs: &[MapSpec],
 ) -> Result<Vec<MapTexture>, RuntimeError> {
+    bake_textures_with(gpu, &mut Baker::new(gpu)?, mesh, specs)
+}
+
+/// [`bake_textures`] with `baker`'s module and pipelines.
+pub fn bake_textures_with(
+    gpu: &Gpu,
+    baker: &mut Baker,
+    mesh: &Mesh,
+    specs: &[MapSpec],
+) -> Result<Vec<MapTexture>, RuntimeError> {
     let device = &gpu.device;
     let max = device.limits().max_texture_dimension_2d;
     for s in specs {
@@ -212,96 +225,27 @@ pub fn bake_textures(
             }
         })
         .collect();
-    render_maps(gpu, mesh, &mut maps)?;
+    render_maps(gpu, baker, mesh, &mut maps)?;
     Ok(maps)
 }
 
 /// Rasterises `mesh` into maps that exist (a rebake: the textures, and so
 /// every bind group holding them, stay; each frame is fitted to the mesh
-/// again).
-pub fn render_maps(gpu: &Gpu, mesh: &Mesh, maps: &mut [MapTexture]) -> Result<(), RuntimeError> {
+/// again), with `baker`'s module and pipelines (made on first use, then
+/// kept).
+pub fn render_maps(
+    gpu: &Gpu,
+    baker: &mut Baker,
+    mesh: &Mesh,
+    maps: &mut [MapTexture],
+) -> Result<(), RuntimeError> {
     let device = &gpu.device;
-    let module = shader_module(gpu, "depthmap bake", &bake_wgsl())?;
     let vertices = mesh.flat_vertices();
     let vbuf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("depthmap bake vertices"),
         contents: bytemuck::cast_slice(&vertices),
         usage: wgpu::BufferUsages::VERTEX,
     });
-    let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("depthmap bake"),
-        entries: &[wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        }],
-    });
-    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("depthmap bake"),
-        bind_group_layouts: &[Some(&bgl)],
-        immediate_size: 0,
-    });
-    let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
-    let mut pipelines: Vec<((Format, bool, u32), wgpu::RenderPipeline)> = Vec::new();
-    let mut pipeline = |format: Format, farthest: bool, mask: wgpu::ColorWrites| {
-        let key = (format, farthest, mask.bits());
-        if let Some((_, p)) = pipelines.iter().find(|(k, _)| *k == key) {
-            return p.clone();
-        }
-        let p = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("depthmap bake"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: 24,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &attributes,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: wgpu::TextureFormat::Depth32Float,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(if farthest {
-                    wgpu::CompareFunction::Greater
-                } else {
-                    wgpu::CompareFunction::Less
-                }),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some(match format {
-                    Format::Float => "fs_float",
-                    Format::Fixed8 => "fs_fixed8",
-                    Format::Fixed16 => "fs_fixed16",
-                }),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: texture_format(format),
-                    blend: None,
-                    write_mask: mask,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        pipelines.push((key, p.clone()));
-        p
-    };
 
     let mut enc = device.create_command_encoder(&Default::default());
     for map in maps.iter_mut() {
@@ -332,7 +276,7 @@ pub fn render_maps(gpu: &Gpu, mesh: &Mesh, maps: &mut [MapTexture]) -> Result<()
             });
             let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("depthmap bake"),
-                layout: &bgl,
+                layout: &baker.bind_group_layout,
                 entries: &[wgpu::BindGroupEntry {
                     binding: 0,
                     resource: ubuf.as_entire_binding(),
@@ -354,7 +298,7 @@ pub fn render_maps(gpu: &Gpu, mesh: &Mesh, maps: &mut [MapTexture]) -> Result<()
                 _ => wgpu::Color::TRANSPARENT,
             };
             let first = !std::mem::replace(&mut cleared[draw.layer as usize], true);
-            let p = pipeline(spec.format(), draw.farthest, draw.mask);
+            let p = baker.pipeline(gpu, spec.format(), draw.farthest, draw.mask);
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("depthmap bake"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {

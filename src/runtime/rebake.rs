@@ -3,8 +3,9 @@
 //! Rigid motion needs no re-bake (`movable: true` and
 //! `Simulation::set_collider_transform` change only the transform the
 //! update pass reads). A mesh that changes shape is rasterised again from
-//! its new vertex positions into the same textures, so no pipeline or bind
-//! group changes; the maps' frames are fitted to the new positions and
+//! its new vertex positions into the same textures with the pipelines the
+//! load built (`bake::Baker`), so no shader, pipeline or bind group is
+//! made; the maps' frames are fitted to the new positions and
 //! their `DmMap` uniforms rewritten, and the update pass's lookup (whose
 //! bounds and guard spacing come from those uniforms) follows from the
 //! next step.

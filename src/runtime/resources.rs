@@ -44,6 +44,8 @@ pub struct DepthMaps {
     /// The normal-index texture, where a collider has `normals: Table`
     /// (uploaded once; a rebake leaves it as it is).
     pub normal_table: Option<super::bake::NormalTable>,
+    /// The bake's module and pipelines, kept for rebakes.
+    pub baker: super::bake::Baker,
 }
 
 impl DepthMaps {
@@ -73,10 +75,11 @@ impl DepthMaps {
             normal_table: fx
                 .uses_normal_table()
                 .then(|| super::bake::NormalTable::new(gpu)),
+            baker: super::bake::Baker::new(gpu)?,
         };
         for m in fx.mesh_colliders() {
-            d.maps
-                .extend(super::bake::bake_textures(gpu, &m.mesh, &m.maps)?);
+            let maps = super::bake::bake_textures_with(gpu, &mut d.baker, &m.mesh, &m.maps)?;
+            d.maps.extend(maps);
         }
         d.refresh(gpu)?;
         Ok(Some(d))
@@ -122,7 +125,8 @@ impl DepthMaps {
             )));
         };
         let first: usize = colliders[..k].iter().map(|c| c.maps.len()).sum();
-        super::bake::render_maps(gpu, mesh, &mut self.maps[first..first + c.maps.len()])?;
+        let maps = &mut self.maps[first..first + c.maps.len()];
+        super::bake::render_maps(gpu, &mut self.baker, mesh, maps)?;
         self.refresh(gpu)
     }
 }
