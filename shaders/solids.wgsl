@@ -17,6 +17,11 @@ struct Solid {
 
 @group(0) @binding(0) var<uniform> camera: Camera;
 @group(0) @binding(1) var<uniform> solid: Solid;
+// Where each collider is: 0 the identity (colliders that stay where the
+// file puts them), 1 + i movable collider i as the app last placed it
+// (world from local: rigid motion and uniform scale). A collider is drawn
+// as one instance whose index picks its placement.
+@group(0) @binding(2) var<storage, read> placements: array<mat4x4<f32>>;
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
@@ -24,10 +29,16 @@ struct VertexOut {
 }
 
 @vertex
-fn solid_vs(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>) -> VertexOut {
+fn solid_vs(
+    @builtin(instance_index) placement: u32,
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+) -> VertexOut {
+    let m = placements[placement];
     var out: VertexOut;
-    out.clip = camera.view_proj * vec4<f32>(position, 1.0);
-    out.normal = normal;
+    out.clip = camera.view_proj * (m * vec4<f32>(position, 1.0));
+    // Rigid motion and uniform scale: the normal turns with the rotation.
+    out.normal = (m * vec4<f32>(normal, 0.0)).xyz;
     return out;
 }
 

@@ -75,12 +75,7 @@ fn sprites_behind_a_collider_are_hidden_and_in_front_are_not() {
         "no sprites drawn at all"
     );
     // The rock itself is drawn: grey, lit, in the middle.
-    let [r, g, b, _] = behind.pixel(48, 48);
-    assert!(
-        r > 40 && r.abs_diff(g) < 20 && g.abs_diff(b) < 30,
-        "{:?}",
-        (r, g, b)
-    );
+    assert!(is_solid(&behind, 48, 48), "{:?}", behind.pixel(48, 48));
     // In front of the rock: drawn over it.
     let front = draw(&gpu, 1.5, true);
     assert!(
@@ -119,4 +114,74 @@ fn a_size_beyond_the_device_is_a_clear_error() {
         .expect("zero")
         .to_string();
     assert!(e.contains("at least 1 pixel"), "{e}");
+}
+
+/// Whether pixel (x, y) shows the lit grey solid (not the dark background
+/// or a red sprite).
+fn is_solid(img: &Image, x: u32, y: u32) -> bool {
+    let [r, g, b, _] = img.pixel(x, y);
+    r > 40 && r.abs_diff(g) < 20 && g.abs_diff(b) < 30
+}
+
+/// The x of the middle of the pixels in row `y` that show the solid, or
+/// `None` when the row has none.
+fn solid_middle(img: &Image, y: u32) -> Option<f32> {
+    let xs: Vec<u32> = (0..img.width).filter(|&x| is_solid(img, x, y)).collect();
+    (!xs.is_empty()).then(|| xs.iter().sum::<u32>() as f32 / xs.len() as f32)
+}
+
+/// A collider the app moves (`movable: true`, `set_collider_transform`) is
+/// drawn where it is now, not where the file put it.
+#[test]
+fn a_moved_collider_is_drawn_where_it_is() {
+    let gpu = Gpu::headless(Backend::Vulkan).expect("a Vulkan adapter");
+    let text = r#"Effect(
+    name: "moved",
+    capacity: 64,
+    nodes: {
+        "dust": Spawn(
+            bursts: [Burst(at: 0.0, count: 8)],
+            shape: Point((0.0, 3.0, 0.0)),
+            init: { "lifetime": 100.0 },
+        ),
+        "block": Collide(shape: Box(center: (0.0, 1.0, 0.0), half: (0.4, 0.4, 0.4)), movable: true),
+    },
+    update: ["block"],
+    render: Sprites(size: 0.01, color: (1.0, 0.0, 0.0, 1.0), blend: Additive),
+)"#;
+    let c = match snowdrift::compile_str("moved.ron", text) {
+        Ok(c) => c.compiled,
+        Err((f, d)) => panic!("{}", snowdrift::diag::render_all(&d, &f)),
+    };
+    let mut sim = Simulation::new(&gpu, &c).expect("simulation");
+    sim.step(1.0 / 60.0).expect("step");
+    let options = RenderOptions {
+        width: 96,
+        height: 96,
+        ..Default::default()
+    };
+    let mut r = Renderer::new(&gpu, &c, options).expect("renderer");
+    let cam = Camera::look_at(Vec3::new(0.0, 1.0, 5.0), Vec3::new(0.0, 1.0, 0.0), 1.0);
+    let before = r.render(&mut sim, &cam).expect("render");
+    let at_rest = solid_middle(&before, 48).expect("the box is drawn");
+    assert!((at_rest - 48.0).abs() < 3.0, "the box at x = {at_rest}");
+    // One unit to the right (the camera sees about 4.1 units across at the
+    // box's distance, 96 pixels: about 23 pixels).
+    sim.set_collider_transform("block", glam::Mat4::from_translation(Vec3::X))
+        .expect("a movable collider");
+    sim.step(1.0 / 60.0).expect("step");
+    let after = r.render(&mut sim, &cam).expect("render");
+    let moved = solid_middle(&after, 48).expect("the moved box is drawn");
+    assert!(
+        (moved - at_rest - 23.2).abs() < 3.0,
+        "moved from x = {at_rest} to {moved}"
+    );
+    // Where it was (inside the old box, outside the new one) the box was
+    // drawn before and is not now.
+    let x = at_rest.round() as u32 - 5;
+    assert!(is_solid(&before, x, 48), "the box did not cover x = {x}");
+    assert!(
+        !is_solid(&after, x, 48),
+        "the box is still drawn at x = {x}"
+    );
 }

@@ -59,7 +59,12 @@ struct Solids {
     group: wgpu::BindGroup,
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
-    count: u32,
+    /// Each collider's indices and its placement (0: the identity, 1 + i:
+    /// movable collider i), drawn as that instance.
+    parts: Vec<(std::ops::Range<u32>, u32)>,
+    /// The placements (`shaders/solids.wgsl`), rewritten each draw from
+    /// the simulation's collider transforms.
+    placements: wgpu::Buffer,
 }
 
 /// Draws one effect's sprites (and its colliders) offscreen and reads the
@@ -247,6 +252,16 @@ impl Renderer {
         self.gpu
             .queue
             .write_buffer(&self.camera, 0, bytemuck::bytes_of(&camera.uniform()));
+        if let Some(s) = &self.solids {
+            // Movable colliders where the app last placed them.
+            let placements: Vec<glam::Mat4> = std::iter::once(glam::Mat4::IDENTITY)
+                .chain(sim.collider_transforms().iter().copied())
+                .take((s.placements.size() / 64) as usize)
+                .collect();
+            self.gpu
+                .queue
+                .write_buffer(&s.placements, 0, bytemuck::cast_slice(&placements));
+        }
         // Group 0 over the buffer the last step wrote (the registry's roles).
         let group = sim
             .render_bind_group(&self.sprites.pipeline)
@@ -288,7 +303,9 @@ impl Renderer {
                 pass.set_bind_group(0, &s.group, &[]);
                 pass.set_vertex_buffer(0, s.vertices.slice(..));
                 pass.set_index_buffer(s.indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..s.count, 0, 0..1);
+                for (indices, placement) in &s.parts {
+                    pass.draw_indexed(indices.clone(), 0, *placement..*placement + 1);
+                }
             }
             let instances = sim.draw_instances();
             // The splat path draws sprites after this pass (render/splat.rs).
@@ -410,11 +427,29 @@ fn make_solids(
         },
         count: None,
     };
+    // The identity, then one placement per movable collider.
+    let movable = mesh.parts.iter().filter_map(|p| p.movable).max();
+    let placements = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("solid placements"),
+        size: (movable.map_or(1, |m| m as u64 + 2)) * 64,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
     let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("solids"),
         entries: &[
             entry(0, wgpu::ShaderStages::VERTEX),
             entry(1, wgpu::ShaderStages::FRAGMENT),
+            wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: true },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            },
         ],
     });
     let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -428,6 +463,10 @@ fn make_solids(
             wgpu::BindGroupEntry {
                 binding: 1,
                 resource: solid.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: placements.as_entire_binding(),
             },
         ],
     });
@@ -490,6 +529,11 @@ fn make_solids(
         group,
         vertices,
         indices,
-        count: mesh.indices.len() as u32,
+        parts: mesh
+            .parts
+            .iter()
+            .map(|p| (p.indices.clone(), p.movable.map_or(0, |m| m + 1)))
+            .collect(),
+        placements,
     }
 }

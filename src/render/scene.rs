@@ -69,8 +69,12 @@ pub fn drop_onto_planes(fx: &ir::Effect, b: &mut Aabb) {
 }
 
 fn collider_shapes(fx: &ir::Effect) -> impl Iterator<Item = &Shape> {
+    colliders(fx).map(|c| &c.shape)
+}
+
+fn colliders(fx: &ir::Effect) -> impl Iterator<Item = &ir::Collide> {
     fx.ops.iter().filter_map(|op| match &op.kind {
-        OpKind::Collide(c) => Some(&c.shape),
+        OpKind::Collide(c) => Some(c),
         _ => None,
     })
 }
@@ -82,6 +86,17 @@ pub struct Mesh {
     /// position xyz, normal xyz.
     pub vertices: Vec<[f32; 6]>,
     pub indices: Vec<u32>,
+    /// Each collider's indices and the movable collider it is, if the app
+    /// moves it (`movable: true`), in the order of the effect's colliders.
+    pub parts: Vec<Part>,
+}
+
+/// One collider's share of a [`Mesh`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Part {
+    pub indices: std::ops::Range<u32>,
+    /// Index into the effect's movable colliders.
+    pub movable: Option<u32>,
 }
 
 impl Mesh {
@@ -119,8 +134,13 @@ impl Mesh {
 /// under `around`, `extent` to a side.
 pub fn collider_mesh(fx: &ir::Effect, around: Vec3, extent: f32) -> Mesh {
     let mut all = Mesh::default();
-    for shape in collider_shapes(fx) {
-        all.append(shape_mesh(shape, around, extent));
+    for c in colliders(fx) {
+        let start = all.indices.len() as u32;
+        all.append(shape_mesh(&c.shape, around, extent));
+        all.parts.push(Part {
+            indices: start..all.indices.len() as u32,
+            movable: c.movable,
+        });
     }
     all
 }

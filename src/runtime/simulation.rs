@@ -376,6 +376,13 @@ impl Simulation {
         Ok(())
     }
 
+    /// Where each movable collider is (world from local), by its index in
+    /// the description's `movable_colliders`: the identity until the app
+    /// moves it.
+    pub fn collider_transforms(&self) -> &[Mat4] {
+        &self.collider_xf
+    }
+
     /// Whether the readback the next step decides with has been taken in
     /// (the one of step `steps() - READBACK_DELAY`).
     pub fn ready_to_step(&self) -> bool {
