@@ -185,3 +185,54 @@ fn a_moved_collider_is_drawn_where_it_is() {
         "the box is still drawn at x = {x}"
     );
 }
+
+/// A mesh collider rebaked with new vertices (`Simulation::rebake`) is
+/// drawn with them: a sphere halved is drawn half as wide.
+#[test]
+fn a_rebaked_mesh_is_drawn_with_its_new_vertices() {
+    let gpu = Gpu::headless(Backend::Vulkan).expect("a Vulkan adapter");
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/meshes/sphere.obj");
+    let text = format!(
+        r#"Effect(
+    name: "rebaked",
+    capacity: 64,
+    nodes: {{
+        "dust": Spawn(
+            bursts: [Burst(at: 0.0, count: 8)],
+            shape: Point((0.0, 3.0, 0.0)),
+            init: {{ "lifetime": 100.0 }},
+        ),
+        "ball": Collide(shape: Mesh(file: "{file}")),
+    }},
+    update: ["ball"],
+    render: Sprites(size: 0.01, color: (1.0, 0.0, 0.0, 1.0), blend: Additive),
+)"#
+    );
+    let c = match snowdrift::compile_str("rebaked.ron", &text) {
+        Ok(c) => c.compiled,
+        Err((f, d)) => panic!("{}", snowdrift::diag::render_all(&d, &f)),
+    };
+    let mut sim = Simulation::new(&gpu, &c).expect("simulation");
+    sim.step(1.0 / 60.0).expect("step");
+    let options = RenderOptions {
+        width: 96,
+        height: 96,
+        ..Default::default()
+    };
+    let mut r = Renderer::new(&gpu, &c, options).expect("renderer");
+    let cam = Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 1.0);
+    let width = |img: &Image| (0..img.width).filter(|&x| is_solid(img, x, 48)).count();
+    let before = width(&r.render(&mut sim, &cam).expect("render"));
+    let sphere = snowdrift::mesh::load(std::path::Path::new(file), &Default::default())
+        .expect("the shipped sphere")
+        .mesh;
+    let halved: Vec<Vec3> = sphere.positions.iter().map(|p| *p * 0.5).collect();
+    sim.rebake("ball", &halved).expect("rebake");
+    sim.step(1.0 / 60.0).expect("step");
+    let after = width(&r.render(&mut sim, &cam).expect("render"));
+    // Radius 1 at distance 5 spans about a fifth of the view, radius 0.5
+    // half that.
+    assert!(before > 15, "the sphere is {before} pixels wide");
+    let ratio = after as f32 / before as f32;
+    assert!((ratio - 0.5).abs() < 0.1, "{before} -> {after} pixels wide");
+}

@@ -65,6 +65,37 @@ struct Solids {
     /// The placements (`shaders/solids.wgsl`), rewritten each draw from
     /// the simulation's collider transforms.
     placements: wgpu::Buffer,
+    /// Where the plane patches are centred and how large (the scene's).
+    around: Vec3,
+    extent: f32,
+    /// The simulation's rebake count the buffers were made for.
+    rebakes: u64,
+}
+
+impl Solids {
+    /// The colliders' vertices, indices and parts, made again from `mesh`.
+    fn set_mesh(&mut self, gpu: &Gpu, mesh: &scene::Mesh) {
+        use wgpu::util::DeviceExt as _;
+        self.vertices = gpu
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("solid vertices"),
+                contents: bytemuck::cast_slice(&mesh.vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+        self.indices = gpu
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("solid indices"),
+                contents: bytemuck::cast_slice(&mesh.indices),
+                usage: wgpu::BufferUsages::INDEX,
+            });
+        self.parts = mesh
+            .parts
+            .iter()
+            .map(|p| (p.indices.clone(), p.movable.map_or(0, |m| m + 1)))
+            .collect();
+    }
 }
 
 /// Draws one effect's sprites (and its colliders) offscreen and reads the
@@ -181,7 +212,9 @@ impl Renderer {
                 None
             } else {
                 let module = solids::module().map_err(RenderError::Shader)?;
-                Some(make_solids(gpu, &camera, module, &mesh))
+                let mut s = make_solids(gpu, &camera, module, &mesh);
+                (s.around, s.extent) = (bounds.center(), extent);
+                Some(s)
             }
         } else {
             None
@@ -252,7 +285,16 @@ impl Renderer {
         self.gpu
             .queue
             .write_buffer(&self.camera, 0, bytemuck::bytes_of(&camera.uniform()));
-        if let Some(s) = &self.solids {
+        if let Some(s) = &mut self.solids {
+            // A rebaked mesh collider with its new vertices.
+            if s.rebakes != sim.rebakes() {
+                let mesh =
+                    scene::collider_mesh_with(&sim.compiled().ir, s.around, s.extent, &|k| {
+                        sim.rebaked_mesh(k).cloned()
+                    });
+                s.set_mesh(&self.gpu, &mesh);
+                s.rebakes = sim.rebakes();
+            }
             // Movable colliders where the app last placed them.
             let placements: Vec<glam::Mat4> = std::iter::once(glam::Mat4::IDENTITY)
                 .chain(sim.collider_transforms().iter().copied())
@@ -514,26 +556,25 @@ fn make_solids(
         multiview_mask: None,
         cache: None,
     });
-    let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("solid vertices"),
-        contents: bytemuck::cast_slice(&mesh.vertices),
-        usage: wgpu::BufferUsages::VERTEX,
-    });
-    let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("solid indices"),
-        contents: bytemuck::cast_slice(&mesh.indices),
-        usage: wgpu::BufferUsages::INDEX,
-    });
-    Solids {
+    let empty = |usage| {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("solids"),
+            size: 4,
+            usage,
+            mapped_at_creation: false,
+        })
+    };
+    let mut solids = Solids {
         pipeline,
         group,
-        vertices,
-        indices,
-        parts: mesh
-            .parts
-            .iter()
-            .map(|p| (p.indices.clone(), p.movable.map_or(0, |m| m + 1)))
-            .collect(),
+        vertices: empty(wgpu::BufferUsages::VERTEX),
+        indices: empty(wgpu::BufferUsages::INDEX),
+        parts: Vec::new(),
         placements,
-    }
+        around: Vec3::ZERO,
+        extent: 0.0,
+        rebakes: 0,
+    };
+    solids.set_mesh(gpu, mesh);
+    solids
 }

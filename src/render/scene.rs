@@ -133,10 +133,37 @@ impl Mesh {
 /// Every analytic collider as one mesh. A plane becomes a square patch
 /// under `around`, `extent` to a side.
 pub fn collider_mesh(fx: &ir::Effect, around: Vec3, extent: f32) -> Mesh {
+    collider_mesh_with(fx, around, extent, &|_| None)
+}
+
+/// [`collider_mesh`] with mesh collider `k` (in the order of the effect's
+/// mesh colliders) drawn from `rebaked(k)` where that gives vertices (a
+/// rebake's, placed), else from its file.
+pub fn collider_mesh_with(
+    fx: &ir::Effect,
+    around: Vec3,
+    extent: f32,
+    rebaked: &dyn Fn(usize) -> Option<crate::mesh::Mesh>,
+) -> Mesh {
     let mut all = Mesh::default();
+    let mut meshes = 0;
     for c in colliders(fx) {
         let start = all.indices.len() as u32;
-        all.append(shape_mesh(&c.shape, around, extent));
+        let part = match &c.shape {
+            Shape::Mesh(_) => {
+                meshes += 1;
+                rebaked(meshes - 1).map(|m| {
+                    let vertices = m.flat_vertices();
+                    Mesh {
+                        indices: (0..vertices.len() as u32).collect(),
+                        vertices,
+                        parts: Vec::new(),
+                    }
+                })
+            }
+            _ => None,
+        };
+        all.append(part.unwrap_or_else(|| shape_mesh(&c.shape, around, extent)));
         all.parts.push(Part {
             indices: start..all.indices.len() as u32,
             movable: c.movable,

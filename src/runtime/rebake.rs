@@ -80,6 +80,12 @@ impl Simulation {
             .depth
             .as_mut()
             .ok_or_else(|| RuntimeError::Internal("mesh collider without depth maps".into()))?;
-        depth.rebake(&self.gpu, &self.compiled.ir, k, &mesh)
+        depth.rebake(&self.gpu, &self.compiled.ir, k, &mesh)?;
+        if self.rebaked.len() <= k {
+            self.rebaked.resize(k + 1, None);
+        }
+        self.rebaked[k] = Some(mesh);
+        self.rebakes += 1;
+        Ok(())
     }
 }

@@ -56,6 +56,11 @@ pub struct Simulation {
     params_dirty: bool,
     emitter_xf: Vec<Mat4>,
     collider_xf: Vec<Mat4>,
+    /// Each mesh collider's vertices as last rebaked (placed), if it was,
+    /// and how many rebakes there have been (the renderer redraws solids
+    /// from them).
+    pub(super) rebaked: Vec<Option<crate::mesh::Mesh>>,
+    pub(super) rebakes: u64,
     pub(super) in_flight: VecDeque<InFlight>,
     stats: Vec<StepStats>,
     live: u32,
@@ -133,6 +138,8 @@ impl Simulation {
             params_dirty: true,
             emitter_xf: vec![Mat4::IDENTITY; desc.emitters.len()],
             collider_xf: vec![Mat4::IDENTITY; desc.movable_colliders.len()],
+            rebaked: Vec::new(),
+            rebakes: 0,
             in_flight: VecDeque::new(),
             stats: Vec::new(),
             live: 0,
@@ -381,6 +388,23 @@ impl Simulation {
     /// moves it.
     pub fn collider_transforms(&self) -> &[Mat4] {
         &self.collider_xf
+    }
+
+    /// The effect this simulation runs.
+    pub fn compiled(&self) -> &crate::Compiled {
+        &self.compiled
+    }
+
+    /// How many times a mesh collider has been rebaked
+    /// ([`Self::rebake`]); a renderer redraws the colliders when it changes.
+    pub fn rebakes(&self) -> u64 {
+        self.rebakes
+    }
+
+    /// Mesh collider `k`'s vertices (placed, in the order of the effect's
+    /// mesh colliders) as last rebaked, or `None` if it never was.
+    pub fn rebaked_mesh(&self, k: usize) -> Option<&crate::mesh::Mesh> {
+        self.rebaked.get(k).and_then(Option::as_ref)
     }
 
     /// Whether the readback the next step decides with has been taken in
