@@ -130,37 +130,48 @@ fn solid_middle(img: &Image, y: u32) -> Option<f32> {
     (!xs.is_empty()).then(|| xs.iter().sum::<u32>() as f32 / xs.len() as f32)
 }
 
-/// A collider the app moves (`movable: true`, `set_collider_transform`) is
-/// drawn where it is now, not where the file put it.
-#[test]
-fn a_moved_collider_is_drawn_where_it_is() {
-    let gpu = Gpu::headless(Backend::Vulkan).expect("a Vulkan adapter");
-    let text = r#"Effect(
-    name: "moved",
+/// A few sprites above collider node `collider` (RON, named by `name` in
+/// `update`), one step taken, and a 96x96 renderer for it.
+fn collider_scene(gpu: &Gpu, name: &str, collider: &str) -> (Simulation, Renderer) {
+    let text = format!(
+        r#"Effect(
+    name: "colliders",
     capacity: 64,
-    nodes: {
+    nodes: {{
         "dust": Spawn(
             bursts: [Burst(at: 0.0, count: 8)],
             shape: Point((0.0, 3.0, 0.0)),
-            init: { "lifetime": 100.0 },
+            init: {{ "lifetime": 100.0 }},
         ),
-        "block": Collide(shape: Box(center: (0.0, 1.0, 0.0), half: (0.4, 0.4, 0.4)), movable: true),
-    },
-    update: ["block"],
+        "{name}": {collider},
+    }},
+    update: ["{name}"],
     render: Sprites(size: 0.01, color: (1.0, 0.0, 0.0, 1.0), blend: Additive),
-)"#;
-    let c = match snowdrift::compile_str("moved.ron", text) {
+)"#
+    );
+    let c = match snowdrift::compile_str("colliders.ron", &text) {
         Ok(c) => c.compiled,
         Err((f, d)) => panic!("{}", snowdrift::diag::render_all(&d, &f)),
     };
-    let mut sim = Simulation::new(&gpu, &c).expect("simulation");
+    let mut sim = Simulation::new(gpu, &c).expect("simulation");
     sim.step(1.0 / 60.0).expect("step");
     let options = RenderOptions {
         width: 96,
         height: 96,
         ..Default::default()
     };
-    let mut r = Renderer::new(&gpu, &c, options).expect("renderer");
+    let r = Renderer::new(gpu, &c, options).expect("renderer");
+    (sim, r)
+}
+
+/// A collider the app moves (`movable: true`, `set_collider_transform`) is
+/// drawn where it is now, not where the file put it.
+#[test]
+fn a_moved_collider_is_drawn_where_it_is() {
+    let gpu = Gpu::headless(Backend::Vulkan).expect("a Vulkan adapter");
+    let block =
+        "Collide(shape: Box(center: (0.0, 1.0, 0.0), half: (0.4, 0.4, 0.4)), movable: true)";
+    let (mut sim, mut r) = collider_scene(&gpu, "block", block);
     let cam = Camera::look_at(Vec3::new(0.0, 1.0, 5.0), Vec3::new(0.0, 1.0, 0.0), 1.0);
     let before = r.render(&mut sim, &cam).expect("render");
     let at_rest = solid_middle(&before, 48).expect("the box is drawn");
@@ -192,34 +203,8 @@ fn a_moved_collider_is_drawn_where_it_is() {
 fn a_rebaked_mesh_is_drawn_with_its_new_vertices() {
     let gpu = Gpu::headless(Backend::Vulkan).expect("a Vulkan adapter");
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/meshes/sphere.obj");
-    let text = format!(
-        r#"Effect(
-    name: "rebaked",
-    capacity: 64,
-    nodes: {{
-        "dust": Spawn(
-            bursts: [Burst(at: 0.0, count: 8)],
-            shape: Point((0.0, 3.0, 0.0)),
-            init: {{ "lifetime": 100.0 }},
-        ),
-        "ball": Collide(shape: Mesh(file: "{file}")),
-    }},
-    update: ["ball"],
-    render: Sprites(size: 0.01, color: (1.0, 0.0, 0.0, 1.0), blend: Additive),
-)"#
-    );
-    let c = match snowdrift::compile_str("rebaked.ron", &text) {
-        Ok(c) => c.compiled,
-        Err((f, d)) => panic!("{}", snowdrift::diag::render_all(&d, &f)),
-    };
-    let mut sim = Simulation::new(&gpu, &c).expect("simulation");
-    sim.step(1.0 / 60.0).expect("step");
-    let options = RenderOptions {
-        width: 96,
-        height: 96,
-        ..Default::default()
-    };
-    let mut r = Renderer::new(&gpu, &c, options).expect("renderer");
+    let ball = format!("Collide(shape: Mesh(file: \"{file}\"))");
+    let (mut sim, mut r) = collider_scene(&gpu, "ball", &ball);
     let cam = Camera::look_at(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, 1.0);
     let width = |img: &Image| (0..img.width).filter(|&x| is_solid(img, x, 48)).count();
     let before = width(&r.render(&mut sim, &cam).expect("render"));
