@@ -45,6 +45,10 @@ fn bless() -> bool {
 fn compile(name: &str, overrides: &Overrides) -> Compiled {
     let rel = format!("pipelines/{name}.ron");
     let text = std::fs::read_to_string(root().join(&rel)).expect("the effect file");
+    compile_text(rel, text, overrides)
+}
+
+fn compile_text(rel: String, text: String, overrides: &Overrides) -> Compiled {
     let file = SourceFile::new(rel, text);
     match snowdrift::compile_with(&file, overrides) {
         Ok(c) => c.compiled,
@@ -305,10 +309,27 @@ fn the_splat_and_the_quads_draw_the_same_picture_at_full_size() {
 
 #[test]
 fn large_sprites_go_through_the_quads_of_the_splat_path() {
-    // Close up, the fountain's sprites are 1 to 4 pixels in radius: some
-    // splatted, the rest drawn as quads from the splat's list.
+    // Close up and three times their size, the fountain's sprites are about
+    // 12 px in radius at the jet (2.2 m away), 6 px at the far side of the
+    // splash and tens of pixels at the near side, so on both sides of 8 px:
+    // some splatted, the rest drawn as quads from the splat's list.
+    assert_eq!(
+        snowdrift::codegen::wgsl::SPLAT_MAX_RADIUS_PX,
+        8.0,
+        "rescale this scene"
+    );
     let (name, steps, _, target) = scenes()[0];
-    let c = compile(name, &Overrides::default());
+    let rel = format!("pipelines/{name}.ron");
+    let text = std::fs::read_to_string(root().join(&rel)).expect("the effect file");
+    assert!(
+        text.contains("size: 0.02,"),
+        "the fountain's sprite size changed"
+    );
+    let c = compile_text(
+        rel,
+        text.replace("size: 0.02,", "size: 0.06,"),
+        &Overrides::default(),
+    );
     let eye = Vec3::new(0.0, 1.6, 2.2);
     let size = (640, 360);
     let quads = draw_by(&c, steps, eye, target, size, DrawPath::Quads);

@@ -174,7 +174,7 @@ pub fn key_module(fx: &Effect, layout: &ParticleLayout) -> Module {
     w.line("sort_keys[i] = DEAD_KEY;");
     w.line("return;");
     w.close();
-    w.line("let p = src[slot];");
+    w.line("let p = &src[slot];");
     w.load_live_particle(&["sort_keys[i] = DEAD_KEY;", "return;"], None);
     let key = match fx.sort_key {
         SortKey::Distance => "distance(a_position, sort_view.eye.xyz)".to_string(),

@@ -1,8 +1,9 @@
 //! The compute splat draw path, wgpu side: small additive sprites are
-//! accumulated by the `Splat` pass into a `u32` buffer (fixed point,
-//! `codegen::wgsl` `SPLAT_SCALE` units per 1.0) and added to the target by the
-//! `SplatResolve` pass; sprites too large to splat are drawn as quads by the
-//! `RenderLarge` pass in the frame's render pass. All three shaders come
+//! accumulated by the `Splat` pass into a `u32` buffer (fixed point at
+//! `codegen::wgsl::splat_scale_for` units per 1.0, so no sum can wrap) and
+//! added to the target by the `SplatResolve` pass; sprites too large to
+//! splat are drawn as quads by the `RenderLarge` pass in the frame's render
+//! pass. All three shaders come
 //! from codegen (naga-validated, `ShaderSource::Naga`).
 //!
 //! Order in a frame: clear and solids (a render pass); a copy of the solids'
@@ -26,7 +27,7 @@ use super::RenderError;
 pub enum DrawPath {
     /// Instanced camera-facing quads through the rasteriser (every blend).
     Quads,
-    /// Compute splat for sprites up to 1.5 px of radius, quads for larger
+    /// Compute splat for sprites up to 8 px of radius, quads for larger
     /// ones (additive effects only).
     Splat,
     /// `Splat` where the effect has it (additive), else `Quads`.
@@ -158,7 +159,10 @@ impl SplatPath {
         let target = SplatTargetUniform {
             width,
             height,
-            scale: wgsl::SPLAT_SCALE,
+            scale: wgsl::splat_scale_for(
+                compiled.desc.capacity,
+                wgsl::splat_sample_bound(&compiled.ir),
+            ),
             max_radius: wgsl::SPLAT_MAX_RADIUS_PX,
             depth_stride: depth_row / 4,
             depth_test: solids as u32,

@@ -204,8 +204,9 @@ pub(super) fn markdown(r: &Report, args: &BenchArgs) -> String {
              Capacity filled first (births at capacity / {FILL_SECONDS} s until 98% live and \
              births run again after the first deaths, at most {MAX_WARMUP} steps). `sort` = the sort alone in the effect's mode, as in the sort table (0: not sorted; a sorted effect's simulate includes its sort). Draw paths: \
              `quads` (instanced quads through the rasteriser) and `splat` (compute splat of \
-             sprites up to 1.5 px radius, quads for larger; additive only).\n",
-            args.frames
+             sprites up to {} px radius, quads for larger; additive only).\n",
+            args.frames,
+            snowdrift::codegen::wgsl::SPLAT_MAX_RADIUS_PX
         );
         o.push_str(
             "| effect | particles | live | size | blend | path | simulate ms | sort ms | draw ms | total ms | copy ms |\n\

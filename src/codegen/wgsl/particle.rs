@@ -13,6 +13,12 @@ impl Writer<'_> {
     /// dead slot (after the comment `why`, if any), loads the attributes,
     /// and for a stateless effect evaluates the closed form and leaves with
     /// `dead` again once the particle has outlived its lifetime.
+    ///
+    /// The passes that only read (draw, splat, sort keys) bind `p` as a
+    /// pointer, `let p = &src[slot];`, so each component is loaded where it
+    /// is used and the lanes a pass never reads are never loaded: on
+    /// lavapipe every per-lane load is a loop over the SIMD group, and the
+    /// splat reads 5 of the fountain's 8 floats.
     pub(crate) fn load_live_particle(&mut self, dead: &[&str], why: Option<&str>) {
         let fx = self.fx;
         let lane = self.lifetime_lane();

@@ -65,7 +65,7 @@ fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Opti
     if large_only {
         w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VertexOut {{"));
         w.line("var out: VertexOut;");
-        w.line("let p = src[large_list_read[instance]];");
+        w.line("let p = &src[large_list_read[instance]];");
     } else if sorted {
         w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VertexOut {{"));
         w.line("var out: VertexOut;");
@@ -76,11 +76,11 @@ fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Opti
         w.line("out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);");
         w.line("return out;");
         w.close();
-        w.line("let p = src[slot];");
+        w.line("let p = &src[slot];");
     } else {
         w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) slot: u32) -> VertexOut {{"));
         w.line("var out: VertexOut;");
-        w.line("let p = src[slot];");
+        w.line("let p = &src[slot];");
     }
     w.load_live_particle(
         &["out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);", "return out;"],

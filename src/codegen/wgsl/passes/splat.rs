@@ -9,31 +9,34 @@
 //! pipeline; the renderer copies the depth attachment into the `SceneDepth`
 //! storage buffer, a plain load being much cheaper than a `textureLoad` on
 //! lavapipe) and adds premultiplied colour to the registry's `SplatAccum` in
-//! fixed point, [`SCALE`] units per 1.0: three `u32` per pixel (red, green,
-//! blue), or one when the colour's hue is a constant ([`tint`]: every
-//! sprite's premultiplied colour is `tint * w`, so the pass adds `w` and the
-//! resolve multiplies by the tint; one atomic per pixel instead of three). Larger sprites go through the quads: the splat appends their
-//! slots to `large_list` and counts them in `large_draw` (indirect draw
-//! arguments), and `render_large` draws exactly those, so nothing is drawn
-//! twice and the rasteriser's vertex work is only for large sprites. Integer addition is associative, so the sum does not depend
-//! on the order the atomics land in: the picture is deterministic.
+//! fixed point, at most [`SCALE`] units per 1.0 ([`scale_for`]): three
+//! `u32` per pixel (red, green, blue), or one when the colour's hue is a
+//! constant ([`tint`]: every sprite's premultiplied colour is `tint * w`, so
+//! the pass adds `w` and the resolve multiplies by the tint; one atomic per
+//! pixel instead of three). Larger sprites go through the quads: the splat
+//! appends their slots to `large_list` and counts them in `large_draw`
+//! (indirect draw arguments), and `render_large` draws exactly those, so
+//! nothing is drawn twice and the rasteriser's vertex work is only for large
+//! sprites. Integer addition is associative, so the sum does not depend on
+//! the order the atomics land in: the picture is deterministic.
 //!
-//! Saturation: one sample adds at most 16.0 per channel (brighter colours
-//! are clamped). A channel whose value before an add was already at or past
-//! [`SATURATED`] (2^31, i.e. 32768.0, far past what an 8-bit target shows)
-//! is set back to `SATURATED`, so the `u32` cannot wrap unless more than
-//! 2048 adds race between two resets; any value past `SATURATED` resolves
-//! to the same white. The target is opaque (alpha is not accumulated).
+//! No overflow, by construction: one sample adds at most [`sample_bound`]
+//! per channel (the shader clamps to it: the sprite's largest alpha when the
+//! hue is a tint and the analysis can bound it, else 16.0), a pixel gets at
+//! most one sample per sprite, and the renderer picks the fixed-point scale
+//! with [`scale_for`] so that `capacity` such samples still fit in a `u32`.
+//! So no channel can wrap, and the pass needs no check after its add (on
+//! lavapipe every memory operation, even one no lane takes, costs the whole
+//! SIMD group). The target is opaque (alpha is not accumulated).
 //!
 //! The resolve is a full-screen triangle whose fragment shader reads each
 //! pixel's sums with `atomicExchange(.., 0)` (so the buffer is left clear
 //! for the next frame) and adds colour / scale to the target with the
 //! additive blend.
 //!
-//! Where the time goes (lavapipe, 2^20 fountain sprites of ~1.2 px radius
-//! at 640x360, about 5 pixels each): almost all of it in this pass, per
-//! pixel; the atomics (each a locked instruction per SIMD lane) about half,
-//! the depth `textureLoad`s about a third. See `docs/rendering.md`.
+//! Where the time goes on lavapipe, and why the pass is shaped as it is
+//! (pointer loads of only the lanes it reads, one loop over the disc's
+//! pixels, no saturation check): `docs/rendering.md`.
 
 use super::super::*;
 use crate::codegen::desc::ParticleLayout;
@@ -45,12 +48,50 @@ pub const SPLAT_ENTRY: &str = "splat";
 /// The resolve's vertex and fragment entry points.
 pub const RESOLVE_VS: &str = "splat_resolve_vs";
 pub const RESOLVE_FS: &str = "splat_resolve_fs";
-/// Sprites of projected radius up to this many pixels are splatted.
-pub const MAX_RADIUS_PX: f32 = 1.5;
-/// Fixed-point units per 1.0 of premultiplied colour.
+/// Sprites of projected radius up to this many pixels are splatted, larger
+/// ones drawn as quads. Chosen by measurement on lavapipe (fountain at 2^18
+/// with its sprites enlarged, interleaved in one process): a quad costs
+/// about a microsecond of single-threaded vertex work and triangle setup
+/// whatever its size, a splatted sprite a loop iteration per pixel, and the
+/// two meet near 10 px of radius (`docs/rendering.md`).
+pub const MAX_RADIUS_PX: f32 = 8.0;
+/// Fixed-point units per 1.0 of premultiplied colour at most (see
+/// [`scale_for`]).
 pub const SCALE: f32 = 65536.0;
-/// Where a channel stops counting (see the module's note).
-pub const SATURATED: u32 = 1 << 31;
+/// The largest value one sample adds to a channel when nothing tighter is
+/// known (brighter colours are clamped to it).
+pub const SAMPLE_MAX: f32 = 16.0;
+
+/// The fixed-point scale for `capacity` sprites whose samples are at most
+/// `bound` per channel: the largest power of two up to [`SCALE`] at which
+/// `capacity` samples, each rounded up by at most half a unit, still fit in
+/// a `u32`. (Precision: the rounding is at most half a unit per sample, and
+/// the scale is at least 256 up to 2^20 sprites at the 16.0 bound.)
+pub fn scale_for(capacity: u32, bound: f32) -> f32 {
+    let fits = |s: f64| capacity as f64 * (bound as f64 * s + 0.5) <= u32::MAX as f64;
+    let mut s = SCALE as f64;
+    while s > 1.0 && !fits(s) {
+        s /= 2.0;
+    }
+    s as f32
+}
+
+/// The most one sample of `fx` adds to a channel: the sprite's largest
+/// alpha for a tint (the pass adds `alpha * weight`, weight at most 1) when
+/// [`upper`] bounds it, else [`SAMPLE_MAX`].
+pub fn sample_bound(fx: &Effect) -> f32 {
+    let Some(render) = fx.render.as_ref() else {
+        return SAMPLE_MAX;
+    };
+    if tint(fx).is_none() {
+        return SAMPLE_MAX;
+    }
+    match upper(fx, render.color).get(3).copied().flatten() {
+        Some(a) => a.clamp(0.0, SAMPLE_MAX),
+        None => SAMPLE_MAX,
+    }
+}
+
 /// `u32`s per pixel in `SplatAccum` at most (see [`channels`]).
 pub const CHANNELS: u32 = 3;
 
@@ -122,6 +163,59 @@ fn agree(a: Vec<Option<f32>>, b: Vec<Option<f32>>, n: usize) -> Vec<Option<f32>>
             _ => None,
         })
         .collect()
+}
+
+/// Per component of `h`: a value it never exceeds, where one follows from
+/// the expression's structure (constants, and the blends of a `Gradient`:
+/// `mix` by a saturated factor and `select` stay within their two sides).
+/// Conservative: anything not understood is unbounded (`None`).
+fn upper(fx: &Effect, h: crate::ir::Handle<crate::ir::Expr>) -> Vec<Option<f32>> {
+    use crate::ir::{ExprKind, Func};
+    let e = &fx.exprs[h];
+    let n = e.ty.width();
+    let unknown = vec![None; n];
+    let both = |a: Vec<Option<f32>>, b: Vec<Option<f32>>| -> Vec<Option<f32>> {
+        if a.len() != n || b.len() != n {
+            return vec![None; n];
+        }
+        a.into_iter()
+            .zip(b)
+            .map(|(x, y)| Some(x?.max(y?)))
+            .collect()
+    };
+    match &e.kind {
+        ExprKind::Const(c) => c[..n].iter().map(|&v| Some(v)).collect(),
+        ExprKind::Construct(parts) => {
+            let v: Vec<Option<f32>> = parts.iter().flat_map(|&p| upper(fx, p)).collect();
+            if v.len() == n { v } else { unknown }
+        }
+        ExprKind::Swizzle(inner, pick) => {
+            let v = upper(fx, *inner);
+            pick[..n]
+                .iter()
+                .map(|&i| v.get(i as usize).copied().flatten())
+                .collect()
+        }
+        ExprKind::Call(Func::Saturate, args) if args.len() == 1 => vec![Some(1.0); n],
+        ExprKind::Call(Func::Mix, args) if args.len() == 3 && unit(fx, args[2]) => {
+            both(upper(fx, args[0]), upper(fx, args[1]))
+        }
+        ExprKind::Select { accept, reject, .. } => both(upper(fx, *accept), upper(fx, *reject)),
+        _ => unknown,
+    }
+}
+
+/// Whether every component of `h` is within [0, 1] by its structure.
+fn unit(fx: &Effect, h: crate::ir::Handle<crate::ir::Expr>) -> bool {
+    use crate::ir::{ExprKind, Func};
+    let e = &fx.exprs[h];
+    match &e.kind {
+        ExprKind::Const(c) => c[..e.ty.width()].iter().all(|v| (0.0..=1.0).contains(v)),
+        ExprKind::Construct(parts) => parts.iter().all(|&p| unit(fx, p)),
+        ExprKind::Swizzle(inner, _) => unit(fx, *inner),
+        ExprKind::Call(Func::Saturate, _) => true,
+        _ => false,
+    }
 }
 
 /// Whether an effect gets the splat passes: additive sprites only (the sum
@@ -205,7 +299,7 @@ impl Writer<'_> {
         let Some(render) = fx.render.as_ref() else {
             return;
         };
-        self.line("let p = src[slot];");
+        self.line("let p = &src[slot];");
         self.load_live_particle(&[dead], None);
         let start = self.out.len();
         self.ensure_values(&[render.size, render.color]);
@@ -246,17 +340,30 @@ pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.line(registry::declaration(Resource::LargeList));
     w.line(registry::declaration(Resource::LargeDraw));
     w.blank();
-    w.line(format!("const SATURATED: u32 = {SATURATED}u;"));
+    w.line("// A sample adds at most this much to a channel; with the renderer's scale");
+    w.line("// no sum can wrap (see the generator's `scale_for`).");
+    w.line(format!(
+        "const SAMPLE_MAX: f32 = {};",
+        crate::codegen::wgsl::lit(sample_bound(fx))
+    ));
     w.blank();
-    w.line("// Adds one channel of one sample, in fixed point, saturating.");
+    w.line("// Adds one channel of one sample, in fixed point.");
     w.open("fn splat_add(i: u32, v: f32) {");
-    w.line("let q = u32(clamp(v, 0.0, 16.0) * splat_target.scale + 0.5);");
-    w.open("if (q == 0u) {");
-    w.line("return;");
+    w.line("let q = u32(clamp(v, 0.0, SAMPLE_MAX) * splat_target.scale + 0.5);");
+    w.open("if (q != 0u) {");
+    w.line("atomicAdd(&splat_accum[i], q);");
     w.close();
-    w.open("if (atomicAdd(&splat_accum[i], q) >= SATURATED) {");
-    w.line("atomicStore(&splat_accum[i], SATURATED);");
     w.close();
+    w.blank();
+    w.line("// The pixels of row y whose centres are inside the sprite's disc, clipped");
+    w.line("// to the target: [x, x_end] (empty when x > x_end).");
+    w.open("fn row_span(y: i32, centre_px: vec2<f32>, radius_px: vec2<f32>, inv_radius: vec2<f32>, x: ptr<function, i32>, x_end: ptr<function, i32>) {");
+    w.line("let dy = (f32(y) + 0.5 - centre_px.y) * inv_radius.y;");
+    w.line("let half_width = sqrt(max(1.0 - dy * dy, 0.0)) * radius_px.x;");
+    w.line("*x = max(i32(ceil(centre_px.x - half_width - 0.5)), 0);");
+    w.line(
+        "*x_end = min(i32(floor(centre_px.x + half_width - 0.5)), i32(splat_target.width) - 1);",
+    );
     w.close();
     w.blank();
     w.entry_point(SPLAT_ENTRY, "slot", super::range_guard(fx));
@@ -289,29 +396,47 @@ pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
         w.line("let rgb = color.rgb * color.a;");
     }
     w.line("let inv_radius = 1.0 / radius_px;");
-    w.open("for (var y = lo.y; y <= hi.y; y = y + 1) {");
-    w.line("let row = u32(y);");
-    w.open("for (var x = lo.x; x <= hi.x; x = x + 1) {");
+    // One loop over the disc's pixels, row by row. On a SIMD CPU adapter
+    // (lavapipe) a group of lanes runs until its last lane is done and
+    // every memory operation costs the whole group, so the loop runs as many
+    // iterations as the group's largest disc has pixels (plus any empty
+    // row), not its largest bounding box, and a row's span costs one `sqrt`.
+    w.open("if (lo.y > hi.y) {");
+    w.line("return;");
+    w.close();
+    w.line("// The disc's pixels, a row at a time, in one loop: [x, x_end] is");
+    w.line("// the span of row y whose pixel centres are inside the disc.");
+    w.line("var y = lo.y;");
+    w.line("var x = 0;");
+    w.line("var x_end = -1;");
+    w.line("row_span(y, centre_px, radius_px, inv_radius, &x, &x_end);");
+    w.open("loop {");
+    w.open("if (x <= x_end) {");
     w.line("let d = (vec2<f32>(f32(x), f32(y)) + 0.5 - centre_px) * inv_radius;");
-    w.line("let r2 = dot(d, d);");
-    w.open("if (r2 > 1.0) {");
-    w.line("continue;");
-    w.close();
-    w.open("if (splat_target.depth_test != 0u && ndc.z > scene_depth[row * splat_target.depth_stride + u32(x)]) {");
-    w.line("continue;");
-    w.close();
+    w.line("let weight = max(1.0 - dot(d, d), 0.0);");
+    w.line("let row = u32(y);");
+    w.open("if (splat_target.depth_test == 0u || ndc.z <= scene_depth[row * splat_target.depth_stride + u32(x)]) {");
     w.line(format!(
         "let i = {};",
         pixel_index(fx, "row * splat_target.width + u32(x)")
     ));
     if tinted.is_some() {
-        w.line("splat_add(i, w0 * (1.0 - r2));");
+        w.line("splat_add(i, w0 * weight);");
     } else {
-        w.line("let c = rgb * (1.0 - r2);");
+        w.line("let c = rgb * weight;");
         w.line("splat_add(i, c.r);");
         w.line("splat_add(i + 1u, c.g);");
         w.line("splat_add(i + 2u, c.b);");
     }
+    w.close();
+    w.close();
+    w.line("x = x + 1;");
+    w.open("if (x > x_end) {");
+    w.line("y = y + 1;");
+    w.open("if (y > hi.y) {");
+    w.line("break;");
+    w.close();
+    w.line("row_span(y, centre_px, radius_px, inv_radius, &x, &x_end);");
     w.close();
     w.close();
     w.close();
