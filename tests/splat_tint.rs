@@ -2,9 +2,12 @@
 //! sprite's hue is the same constant (`codegen::wgsl::splat_tint`): the
 //! analysis must find the fountain's gradient tint and refuse colours whose
 //! hue varies per particle. (That the one-channel splat draws the quads'
-//! picture is checked by `render_golden`.)
+//! picture is checked by `render_golden`.) The bound on what one sample
+//! adds (`splat_sample_bound`, which sets the fixed-point scale) comes from
+//! the same structure: a tint's largest alpha where it is known, else the
+//! shader's clamp.
 
-use snowdrift::codegen::wgsl::{splat_channels, splat_tint};
+use snowdrift::codegen::wgsl::{SPLAT_SAMPLE_MAX, splat_channels, splat_sample_bound, splat_tint};
 use snowdrift::{Compiled, Overrides, SourceFile};
 
 fn compile_text(name: &str, text: String) -> Compiled {
@@ -68,4 +71,30 @@ fn a_hue_that_varies_is_not_a_tint() {
         assert_eq!(splat_tint(&c.ir), None, "{name}");
         assert_eq!(splat_channels(&c.ir), 3, "{name}");
     }
+}
+
+#[test]
+fn a_sample_adds_at_most_the_tints_largest_alpha() {
+    let bound = |color: &str| splat_sample_bound(&fountain_with_color(color).ir);
+    // The fountain's gradient fades from 0.9 to 0.
+    assert_eq!(bound(FOUNTAIN_COLOR), 0.9);
+    assert_eq!(bound("(1.0, 0.5, 0.25, 0.7)"), 0.7);
+    // The largest key, wherever it is.
+    assert_eq!(
+        bound(
+            "Gradient([(0.0, (1.0, 1.0, 1.0, 0.2)), (0.5, (1.0, 1.0, 1.0, 0.95)), (1.0, (1.0, 1.0, 1.0, 0.0))])"
+        ),
+        0.95
+    );
+    // Brighter than the clamp: the clamp.
+    assert_eq!(bound("(1.0, 1.0, 1.0, 40.0)"), SPLAT_SAMPLE_MAX);
+    // An alpha the analysis cannot bound, and a hue that varies: the clamp.
+    assert_eq!(
+        bound("\"vec4(0.6, 0.8, 1.0, 2.0 * life)\""),
+        SPLAT_SAMPLE_MAX
+    );
+    assert_eq!(
+        bound("Gradient([(0.0, (1.0, 0.0, 0.0, 1.0)), (1.0, (0.0, 0.0, 1.0, 0.5))])"),
+        SPLAT_SAMPLE_MAX
+    );
 }

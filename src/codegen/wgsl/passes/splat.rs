@@ -26,8 +26,8 @@
 //! most one sample per sprite, and the renderer picks the fixed-point scale
 //! with [`scale_for`] so that `capacity` such samples still fit in a `u32`.
 //! So no channel can wrap, and the pass needs no check after its add (on
-//! lavapipe every memory operation, even one no lane takes, costs the whole
-//! SIMD group). The target is opaque (alpha is not accumulated).
+//! lavapipe every memory operation, even one no lane takes, runs a loop over
+//! the SIMD group's lanes). The target is opaque (alpha is not accumulated).
 //!
 //! The resolve is a full-screen triangle whose fragment shader reads each
 //! pixel's sums with `atomicExchange(.., 0)` (so the buffer is left clear
@@ -87,8 +87,8 @@ pub fn sample_bound(fx: &Effect) -> f32 {
         return SAMPLE_MAX;
     }
     match upper(fx, render.color).get(3).copied().flatten() {
-        Some(a) => a.clamp(0.0, SAMPLE_MAX),
-        None => SAMPLE_MAX,
+        Some(a) if a.is_finite() => a.clamp(0.0, SAMPLE_MAX),
+        _ => SAMPLE_MAX,
     }
 }
 
