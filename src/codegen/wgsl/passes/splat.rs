@@ -126,81 +126,73 @@ fn pixel_index(fx: &Effect, pixel: &str) -> String {
 /// Per component of `h`: its value when it is the same constant for every
 /// particle. Conservative: anything not understood is unknown.
 fn known(fx: &Effect, h: crate::ir::Handle<crate::ir::Expr>) -> Vec<Option<f32>> {
-    use crate::ir::{ExprKind, Func};
-    let e = &fx.exprs[h];
-    let n = e.ty.width();
-    let unknown = vec![None; n];
-    match &e.kind {
-        ExprKind::Const(c) => c[..n].iter().map(|&v| Some(v)).collect(),
-        ExprKind::Construct(parts) => {
-            let v: Vec<Option<f32>> = parts.iter().flat_map(|&p| known(fx, p)).collect();
-            if v.len() == n { v } else { unknown }
-        }
-        ExprKind::Swizzle(inner, pick) => {
-            let v = known(fx, *inner);
-            pick[..n]
-                .iter()
-                .map(|&i| v.get(i as usize).copied().flatten())
-                .collect()
-        }
-        // mix(a, b, t) and select(..) are `a` wherever `a` and `b` agree.
-        ExprKind::Call(Func::Mix, args) if args.len() == 3 => {
-            agree(known(fx, args[0]), known(fx, args[1]), n)
-        }
-        ExprKind::Select { accept, reject, .. } => agree(known(fx, *accept), known(fx, *reject), n),
-        _ => unknown,
-    }
-}
-
-fn agree(a: Vec<Option<f32>>, b: Vec<Option<f32>>, n: usize) -> Vec<Option<f32>> {
-    if a.len() != n || b.len() != n {
-        return vec![None; n];
-    }
-    a.into_iter()
-        .zip(b)
-        .map(|(x, y)| match (x, y) {
-            (Some(x), Some(y)) if x == y => Some(x),
-            _ => None,
-        })
-        .collect()
+    components(fx, h, Fact::Known)
 }
 
 /// Per component of `h`: a value it never exceeds, where one follows from
-/// the expression's structure (constants, and the blends of a `Gradient`:
-/// `mix` by a saturated factor and `select` stay within their two sides).
-/// Conservative: anything not understood is unbounded (`None`).
+/// the expression's structure. Conservative: anything not understood is
+/// unbounded (`None`).
 fn upper(fx: &Effect, h: crate::ir::Handle<crate::ir::Expr>) -> Vec<Option<f32>> {
+    components(fx, h, Fact::Upper)
+}
+
+/// What [`components`] finds out about each component.
+#[derive(Clone, Copy, PartialEq)]
+enum Fact {
+    /// Its value, the same for every particle.
+    Known,
+    /// A value it never exceeds.
+    Upper,
+}
+
+/// Per component of `h`, the `fact` where the expression's structure gives
+/// one: constants, constructors and swizzles carry it; `mix(a, b, t)` and
+/// `select` are `a` wherever `a` and `b` agree (`Known`) and stay within
+/// their two sides (`Upper`; `mix` only by a factor in [0, 1], as a
+/// `Gradient`'s blends are); `saturate` is at most 1.
+fn components(fx: &Effect, h: crate::ir::Handle<crate::ir::Expr>, fact: Fact) -> Vec<Option<f32>> {
     use crate::ir::{ExprKind, Func};
     let e = &fx.exprs[h];
     let n = e.ty.width();
     let unknown = vec![None; n];
-    let both = |a: Vec<Option<f32>>, b: Vec<Option<f32>>| -> Vec<Option<f32>> {
+    let sides = |a, b| {
+        let (a, b) = (components(fx, a, fact), components(fx, b, fact));
         if a.len() != n || b.len() != n {
             return vec![None; n];
         }
         a.into_iter()
             .zip(b)
-            .map(|(x, y)| Some(x?.max(y?)))
+            .map(|(x, y)| match fact {
+                Fact::Known => x.filter(|&x| Some(x) == y),
+                Fact::Upper => Some(x?.max(y?)),
+            })
             .collect()
     };
     match &e.kind {
         ExprKind::Const(c) => c[..n].iter().map(|&v| Some(v)).collect(),
         ExprKind::Construct(parts) => {
-            let v: Vec<Option<f32>> = parts.iter().flat_map(|&p| upper(fx, p)).collect();
+            let v: Vec<Option<f32>> = parts
+                .iter()
+                .flat_map(|&p| components(fx, p, fact))
+                .collect();
             if v.len() == n { v } else { unknown }
         }
         ExprKind::Swizzle(inner, pick) => {
-            let v = upper(fx, *inner);
+            let v = components(fx, *inner, fact);
             pick[..n]
                 .iter()
                 .map(|&i| v.get(i as usize).copied().flatten())
                 .collect()
         }
-        ExprKind::Call(Func::Saturate, args) if args.len() == 1 => vec![Some(1.0); n],
-        ExprKind::Call(Func::Mix, args) if args.len() == 3 && unit(fx, args[2]) => {
-            both(upper(fx, args[0]), upper(fx, args[1]))
+        ExprKind::Call(Func::Mix, args)
+            if args.len() == 3 && (fact == Fact::Known || unit(fx, args[2])) =>
+        {
+            sides(args[0], args[1])
         }
-        ExprKind::Select { accept, reject, .. } => both(upper(fx, *accept), upper(fx, *reject)),
+        ExprKind::Select { accept, reject, .. } => sides(*accept, *reject),
+        ExprKind::Call(Func::Saturate, args) if fact == Fact::Upper && args.len() == 1 => {
+            vec![Some(1.0); n]
+        }
         _ => unknown,
     }
 }
