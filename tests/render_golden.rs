@@ -309,9 +309,9 @@ fn the_splat_and_the_quads_draw_the_same_picture_at_full_size() {
 
 #[test]
 fn large_sprites_go_through_the_quads_of_the_splat_path() {
-    // Close up and three times their size, the fountain's sprites are about
-    // 12 px in radius at the jet (2.2 m away), 6 px at the far side of the
-    // splash and tens of pixels at the near side, so on both sides of 8 px:
+    // Close up and twice their size, the fountain's sprites are about 6 px
+    // in radius at the jet (3 m away), 4 px at the far side of the splash
+    // and over 10 px at the near side, so on both sides of 8 px:
     // some splatted, the rest drawn as quads from the splat's list.
     assert_eq!(
         snowdrift::codegen::wgsl::SPLAT_MAX_RADIUS_PX,
@@ -327,10 +327,10 @@ fn large_sprites_go_through_the_quads_of_the_splat_path() {
     );
     let c = compile_text(
         rel,
-        text.replace("size: 0.02,", "size: 0.06,"),
+        text.replace("size: 0.02,", "size: 0.04,"),
         &Overrides::default(),
     );
-    let eye = Vec3::new(0.0, 1.6, 2.2);
+    let eye = Vec3::new(0.0, 1.6, 3.0);
     let size = (640, 360);
     let quads = draw_by(&c, steps, eye, target, size, DrawPath::Quads);
     let splat = draw_by(&c, steps, eye, target, size, DrawPath::Splat);
