@@ -66,7 +66,8 @@ pub const SAMPLE_MAX: f32 = 16.0;
 /// `bound` per channel: the largest power of two up to [`SCALE`] at which
 /// `capacity` samples, each rounded up by at most half a unit, still fit in
 /// a `u32`. (Precision: the rounding is at most half a unit per sample, and
-/// the scale is at least 256 up to 2^20 sprites at the 16.0 bound.)
+/// the scale is at least 128 up to 2^20 sprites at the 16.0 bound, 32 at
+/// 2^22.)
 pub fn scale_for(capacity: u32, bound: f32) -> f32 {
     let fits = |s: f64| capacity as f64 * (bound as f64 * s + 0.5) <= u32::MAX as f64;
     let mut s = SCALE as f64;
@@ -376,9 +377,9 @@ pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.close();
     w.line("// Pixel coordinates, y down, as the rasteriser's framebuffer.");
     w.line("let centre_px = vec2<f32>(ndc.x + 1.0, 1.0 - ndc.y) * half_px;");
-    w.line("let lo = max(vec2<i32>(ceil(centre_px - radius_px - 0.5)), vec2<i32>(0));");
-    w.line("let hi = min(vec2<i32>(floor(centre_px + radius_px - 0.5)),");
-    w.line("    vec2<i32>(i32(splat_target.width), i32(splat_target.height)) - 1);");
+    w.line("// The rows the disc covers (each row's columns come from `row_span`).");
+    w.line("let first_row = max(i32(ceil(centre_px.y - radius_px.y - 0.5)), 0);");
+    w.line("let last_row = min(i32(floor(centre_px.y + radius_px.y - 0.5)), i32(splat_target.height) - 1);");
     let tinted = tint(fx);
     if tinted.is_some() {
         w.line("// Premultiplied colour is tint * w (the tint is constant, see the resolve).");
@@ -390,15 +391,15 @@ pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.line("let inv_radius = 1.0 / radius_px;");
     // One loop over the disc's pixels, row by row. On a SIMD CPU adapter
     // (lavapipe) a group of lanes runs until its last lane is done and
-    // every memory operation costs the whole group, so the loop runs as many
+    // every memory operation loops over the group's lanes, so the loop runs as many
     // iterations as the group's largest disc has pixels (plus any empty
     // row), not its largest bounding box, and a row's span costs one `sqrt`.
-    w.open("if (lo.y > hi.y) {");
+    w.open("if (first_row > last_row) {");
     w.line("return;");
     w.close();
     w.line("// The disc's pixels, a row at a time, in one loop: [x, x_end] is");
     w.line("// the span of row y whose pixel centres are inside the disc.");
-    w.line("var y = lo.y;");
+    w.line("var y = first_row;");
     w.line("var x = 0;");
     w.line("var x_end = -1;");
     w.line("row_span(y, centre_px, radius_px, inv_radius, &x, &x_end);");
@@ -425,7 +426,7 @@ pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.line("x = x + 1;");
     w.open("if (x > x_end) {");
     w.line("y = y + 1;");
-    w.open("if (y > hi.y) {");
+    w.open("if (y > last_row) {");
     w.line("break;");
     w.close();
     w.line("row_span(y, centre_px, radius_px, inv_radius, &x, &x_end);");
