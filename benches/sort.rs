@@ -6,7 +6,7 @@
 //! cargo bench --bench sort
 //! ```
 
-use snowdrift::runtime::sort::measure;
+use snowdrift::bench::measure;
 use snowdrift::runtime::{Backend, Gpu};
 use snowdrift::sort::Mode;
 

@@ -1,5 +1,5 @@
-// Baking a mesh into depth maps (src/runtime/bake.rs). Prepended with
-// shaders/octahedral.wgsl. One draw per map layer: the runtime sets the
+// Baking a mesh into depth maps (src/runtime/bake.rs, assembled by
+// src/codegen/bake.rs). Prepended with shaders/octahedral.wgsl. One draw per map layer: the runtime sets the
 // depth test (nearest for front layers and cube faces, farthest for back
 // layers) and the colour target of the map's format; the fragment writes
 // the distance and the surface normal (object coordinates).
@@ -14,18 +14,8 @@
 // Must match src/depthmap/frame.rs CUBE_RANGE.
 const CUBE_RANGE: f32 = 2.0;
 
-struct Bake {
-    // Object to clip space of this layer (T for orthographic maps, the
-    // face's perspective times the cube's scale for cube faces).
-    clip_from_object: mat4x4<f32>,
-    // Object to map coordinates P' (the cube's (P - c) / s).
-    map_from_object: mat4x4<f32>,
-    // xyz: the projection direction (orthographic) or the centre (cube);
-    // w: 0 front layer, 1 back layer, 2 cube face.
-    info: vec4<f32>,
-}
-
-@group(0) @binding(0) var<uniform> bake: Bake;
+// `struct Bake` (src/structs.rs) and its binding (the registry's `bake`)
+// are prepended by src/codegen/bake.rs.
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,

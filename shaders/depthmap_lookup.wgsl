@@ -5,7 +5,7 @@
 //
 // Per map the update pass binds its texture (texture_2d_array<f32> for
 // Float, texture_2d_array<u32> for Fixed8 and Fixed16) and one DmMap
-// (src/depthmap/lookup.rs MapUniform). A map contributes one DmSample per
+// (src/structs.rs DmMap). A map contributes one DmSample per
 // layer; combine them with dm_combine, starting from dm_none(). A sample
 // with f >= DM_FAR means "outside, far" (the CPU's +inf).
 //

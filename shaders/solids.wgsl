@@ -1,19 +1,9 @@
 // Colliders as simply shaded solids, drawn before the sprites into the same
 // colour and depth targets so sprites are depth-tested against them.
-// Validated by naga in src/render/solids.rs before it reaches wgpu.
+// Validated by naga in src/codegen/solids.rs before it reaches wgpu.
 
-struct Camera {
-    view_proj: mat4x4<f32>,
-    right: vec4<f32>,
-    up: vec4<f32>,
-}
-
-struct Solid {
-    // rgb: the surface colour; a: ambient light.
-    color: vec4<f32>,
-    // xyz: direction towards the light (world space, unit length).
-    light: vec4<f32>,
-}
+// `struct Camera` and `struct Solid` (src/structs.rs) are prepended by
+// src/codegen/solids.rs.
 
 @group(0) @binding(0) var<uniform> camera: Camera;
 @group(0) @binding(1) var<uniform> solid: Solid;

@@ -21,7 +21,7 @@ struct SortPass {
     first: u32,
     // `sort_encode_keys`: 1 for descending order.
     descending: u32,
-    _pad: u32,
+    pad: u32,
 }
 
 // The bindings (sort_keys, sort_order, sort_pass, sort_in_order) are the

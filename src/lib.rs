@@ -17,7 +17,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-#[cfg(feature = "gpu")]
+pub mod assets;
+#[cfg(feature = "bench")]
 pub mod bench;
 pub mod codegen;
 pub mod depthmap;
@@ -26,11 +27,13 @@ pub mod effect;
 pub mod io;
 pub mod ir;
 pub mod mesh;
-#[cfg(feature = "gpu")]
+#[cfg(feature = "render")]
 pub mod render;
 #[cfg(feature = "gpu")]
 pub mod runtime;
+pub mod scene;
 pub mod sort;
+pub mod structs;
 
 pub use codegen::Compiled;
 pub use diag::{Diagnostic, SourceFile};
@@ -38,8 +41,13 @@ pub use diag::{Diagnostic, SourceFile};
 /// A compiled effect and the warnings found on the way.
 #[derive(Debug)]
 pub struct Compilation {
+    /// The validated modules, their description and the IR.
     pub compiled: Compiled,
+    /// Warnings (the effect compiled anyway).
     pub warnings: Vec<Diagnostic>,
+    /// The asset names the effect read (meshes, the sprite texture), in
+    /// the order it read them: what a reloader watches.
+    pub assets: Vec<String>,
 }
 
 /// Settings that replace the file's own, as if the author had written them
@@ -78,7 +86,9 @@ impl Overrides {
     }
 }
 
-/// RON text to validated passes: parse, lower, generate, validate.
+/// RON text to validated passes: parse, lower, generate, validate. The
+/// files the effect names are read from the file system, relative to the
+/// folder of `file`'s name ([`compile_with_assets`] takes another source).
 ///
 /// On failure returns every diagnostic found (warnings included), each
 /// pointing into `file`; render them with [`diag::render_all`].
@@ -91,11 +101,29 @@ pub fn compile_with(
     file: &SourceFile,
     overrides: &Overrides,
 ) -> Result<Compilation, Vec<Diagnostic>> {
+    compile_with_assets(file, overrides, &assets::FileSystem)
+}
+
+/// [`compile_with`] reading the files the effect names (meshes, the sprite
+/// texture) from `assets`, by the names [`assets::resolve`] gives: the
+/// compiler opens no file itself, so an effect compiles from memory, an
+/// app's asset system or a browser's fetches the same as from disk.
+pub fn compile_with_assets(
+    file: &SourceFile,
+    overrides: &Overrides,
+    assets: &dyn assets::AssetSource,
+) -> Result<Compilation, Vec<Diagnostic>> {
     let mut effect = effect::parse(file).map_err(|d| vec![d])?;
     overrides.apply(&mut effect);
-    let (ir, warnings) = ir::lower(&effect, file)?;
+    let recorder = assets::Recorder::new(assets);
+    let (ir, warnings) = ir::lower(&effect, file, &recorder)?;
     let compiled = codegen::generate(&ir)?;
-    Ok(Compilation { compiled, warnings })
+    let assets = recorder.into_read().into_iter().map(|(n, _)| n).collect();
+    Ok(Compilation {
+        compiled,
+        warnings,
+        assets,
+    })
 }
 
 /// [`compile`] for text in memory; `name` is what diagnostics call the file.

@@ -54,22 +54,17 @@ fn every_code_decodes_the_same_from_the_table_as_with_alu() {
         snowdrift::depthmap::lookup::LOOKUP_WGSL,
         normals::TABLE_WGSL
     );
-    let module = bake::shader_module(gpu, "normal table test", &src)
+    let module = snowdrift::codegen::bake::validate_wgsl(&src)
         .unwrap_or_else(|e| panic!("the table's WGSL does not validate: {e}"));
+    let module = bake::shader_module(gpu, "normal table test", &module);
     let table = bake::NormalTable::new(gpu);
-    let dev = &gpu.device;
+    let dev = &gpu.device();
     let n = (TABLE_SIZE * TABLE_SIZE) as usize;
     let bytes = (n * 2 * 16) as u64;
     let out = dev.create_buffer(&wgpu::BufferDescriptor {
         label: None,
         size: bytes,
         usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let read = dev.create_buffer(&wgpu::BufferDescriptor {
-        label: None,
-        size: bytes,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
     let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -101,9 +96,9 @@ fn every_code_decodes_the_same_from_the_table_as_with_alu() {
         pass.set_bind_group(0, &group, &[]);
         pass.dispatch_workgroups((n as u32).div_ceil(256), 1, 1);
     }
-    enc.copy_buffer_to_buffer(&out, 0, &read, 0, bytes);
-    gpu.queue.submit([enc.finish()]);
-    let raw = bake::read_buffer(gpu, &read, bytes).unwrap_or_else(|e| panic!("{e}"));
+    gpu.queue().submit([enc.finish()]);
+    let raw = snowdrift::runtime::blocking::read_bytes(gpu, &out, bytes)
+        .unwrap_or_else(|e| panic!("{e}"));
     let got: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&raw);
 
     let (mut table_vs_cpu, mut table_vs_alu, mut differ) = (0u32, 0u32, 0usize);

@@ -118,11 +118,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 fn wgsl_matches_cpu_on_the_gpu() {
     let src = format!("{}\n{KERNEL}", octahedral::WGSL);
     let gpu = common::gpu();
-    let module = snowdrift::runtime::bake::shader_module(gpu, "octahedral test", &src)
+    let module = snowdrift::codegen::bake::validate_wgsl(&src)
         .unwrap_or_else(|e| panic!("octahedral.wgsl does not validate: {e}"));
+    let module = snowdrift::runtime::bake::shader_module(gpu, "octahedral test", &module);
     let n = 1 << 16;
     let dirs = directions(n, 4242);
-    let dev = &gpu.device;
+    let dev = &gpu.device();
     let input: Vec<[f32; 4]> = dirs.iter().map(|d| [d.x, d.y, d.z, 0.0]).collect();
     let dirs_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: None,
@@ -137,18 +138,9 @@ fn wgsl_matches_cpu_on_the_gpu() {
             mapped_at_creation: false,
         })
     };
-    let read = |bytes: u64| {
-        dev.create_buffer(&wgpu::BufferDescriptor {
-            label: None,
-            size: bytes,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        })
-    };
     let codes_bytes = (n * 6 * 4) as u64;
     let dec_bytes = (n * 3 * 16) as u64;
     let (codes, decoded) = (storage(codes_bytes), storage(dec_bytes));
-    let (codes_r, decoded_r) = (read(codes_bytes), read(dec_bytes));
     let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: None,
         layout: None,
@@ -182,13 +174,11 @@ fn wgsl_matches_cpu_on_the_gpu() {
         pass.set_bind_group(0, &group, &[]);
         pass.dispatch_workgroups((n as u32).div_ceil(64), 1, 1);
     }
-    enc.copy_buffer_to_buffer(&codes, 0, &codes_r, 0, codes_bytes);
-    enc.copy_buffer_to_buffer(&decoded, 0, &decoded_r, 0, dec_bytes);
-    gpu.queue.submit([enc.finish()]);
-    let bake = snowdrift::runtime::bake::read_buffer;
-    let codes: Vec<u32> = bytemuck::cast_slice(&bake(gpu, &codes_r, codes_bytes).unwrap()).to_vec();
+    gpu.queue().submit([enc.finish()]);
+    let read = snowdrift::runtime::blocking::read_bytes;
+    let codes: Vec<u32> = bytemuck::pod_collect_to_vec(&read(gpu, &codes, codes_bytes).unwrap());
     let decoded: Vec<[f32; 4]> =
-        bytemuck::cast_slice(&bake(gpu, &decoded_r, dec_bytes).unwrap()).to_vec();
+        bytemuck::pod_collect_to_vec(&read(gpu, &decoded, dec_bytes).unwrap());
 
     let mut code_mismatch = [0usize; 6];
     let mut max_ulps = 0u32;

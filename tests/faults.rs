@@ -56,12 +56,12 @@ fn a_lost_device_is_reported_by_check() {
     sim.step(1.0 / 60.0).expect("a step");
     assert!(gpu.lost().is_none());
     gpu.check().expect("a working device");
-    gpu.device.destroy();
+    gpu.device().destroy();
     // wgpu runs the device-lost callback when it maintains the device
     // after the work already queued has finished.
     let start = Instant::now();
     while gpu.lost().is_none() && start.elapsed() < Duration::from_secs(20) {
-        let _ = gpu.device.poll(wgpu::PollType::Wait {
+        let _ = gpu.device().poll(wgpu::PollType::Wait {
             submission_index: None,
             timeout: Some(Duration::from_millis(200)),
         });

@@ -91,7 +91,7 @@ fn a_size_beyond_the_device_is_a_clear_error() {
         .map_err(|_| "compiles")
         .expect("compiles")
         .compiled;
-    let max = gpu.device.limits().max_texture_dimension_2d;
+    let max = gpu.device().limits().max_texture_dimension_2d;
     let options = RenderOptions {
         width: max + 1,
         height: 8,

@@ -34,10 +34,10 @@ fn keys(range: u32, seed: u32) -> Vec<u32> {
 }
 
 fn run_frame(sort: &mut GpuSort, range: u32, mode: Mode, cursor: &mut Cursor) {
-    let mut encoder = gpu().device.create_command_encoder(&Default::default());
+    let mut encoder = gpu().device().create_command_encoder(&Default::default());
     sort.encode(&mut encoder, range, mode, cursor)
         .unwrap_or_else(|e| panic!("encode: {e}"));
-    gpu().queue.submit([encoder.finish()]);
+    gpu().queue().submit([encoder.finish()]);
 }
 
 fn read(sort: &GpuSort, n: u32) -> Vec<(u32, u32)> {
@@ -57,11 +57,11 @@ fn check_full_with(range: u32, seed: u32, fuse: bool) {
     let slots: Vec<u32> = (0..n).collect();
     sort.upload(&input, &slots).unwrap();
     let mut cursor = Cursor::new();
-    let mut encoder = gpu().device.create_command_encoder(&Default::default());
+    let mut encoder = gpu().device().create_command_encoder(&Default::default());
     let frame = sort
         .encode(&mut encoder, range, Mode::Full, &mut cursor)
         .unwrap();
-    gpu().queue.submit([encoder.finish()]);
+    gpu().queue().submit([encoder.finish()]);
     assert_eq!(frame.size, n);
     let locals = frame
         .dispatches
@@ -157,9 +157,9 @@ fn amortised_and_full_reach_sortedness_1_on_unchanged_keys() {
     };
     let mut frames = 0;
     loop {
-        let mut encoder = gpu().device.create_command_encoder(&Default::default());
+        let mut encoder = gpu().device().create_command_encoder(&Default::default());
         let f = sort.encode(&mut encoder, range, mode, &mut cursor).unwrap();
-        gpu().queue.submit([encoder.finish()]);
+        gpu().queue().submit([encoder.finish()]);
         frames += 1;
         if f.ends_cycle {
             break;
@@ -182,22 +182,22 @@ fn growing_the_range_extends_the_order_with_the_identity() {
     let mut cursor = Cursor::new();
     run_frame(&mut sort, 0, Mode::Full, &mut cursor);
     // First frame: positions 0..1024 get the identity.
-    let mut encoder = gpu().device.create_command_encoder(&Default::default());
+    let mut encoder = gpu().device().create_command_encoder(&Default::default());
     let f = sort
         .begin(&mut encoder, 1000, Mode::Full, &mut cursor)
         .unwrap();
-    gpu().queue.submit([encoder.finish()]);
+    gpu().queue().submit([encoder.finish()]);
     assert_eq!(f.size, 1024);
     let (_, order) = sort.read(1024).unwrap();
     assert!(order.iter().enumerate().all(|(i, &s)| s == i as u32));
     // A permuted order over 0..1024, then growth to 4096 keeps it.
     let perm: Vec<u32> = (0..1024).rev().collect();
     sort.upload(&vec![DEAD; 1024], &perm).unwrap();
-    let mut encoder = gpu().device.create_command_encoder(&Default::default());
+    let mut encoder = gpu().device().create_command_encoder(&Default::default());
     let f = sort
         .begin(&mut encoder, 3000, Mode::Full, &mut cursor)
         .unwrap();
-    gpu().queue.submit([encoder.finish()]);
+    gpu().queue().submit([encoder.finish()]);
     assert_eq!(f.size, 4096);
     let (_, order) = sort.read(4096).unwrap();
     assert_eq!(&order[..1024], &perm[..]);
@@ -207,7 +207,7 @@ fn growing_the_range_extends_the_order_with_the_identity() {
             .enumerate()
             .all(|(i, &s)| s == 1024 + i as u32)
     );
-    let mut encoder = gpu().device.create_command_encoder(&Default::default());
+    let mut encoder = gpu().device().create_command_encoder(&Default::default());
     assert!(
         sort.begin(&mut encoder, 5000, Mode::Full, &mut cursor)
             .is_err(),
@@ -241,9 +241,9 @@ fn gpu_sort_key_equals_cpu_sort_key() {
     for dir in [Direction::Ascending, Direction::Descending] {
         let mut sort = new_sort(n);
         sort.upload(&bits, &vec![0; n as usize]).unwrap();
-        let mut encoder = gpu().device.create_command_encoder(&Default::default());
+        let mut encoder = gpu().device().create_command_encoder(&Default::default());
         sort.encode_keys(&mut encoder, n, dir == Direction::Descending);
-        gpu().queue.submit([encoder.finish()]);
+        gpu().queue().submit([encoder.finish()]);
         let (got, _) = sort.read(n).unwrap();
         for (i, f) in floats.iter().enumerate() {
             assert_eq!(

@@ -23,7 +23,7 @@ fn app_frame(
     camera: &CameraMatrices,
     depth_clear: f32,
 ) -> Image {
-    let device = &gpu.device;
+    let device = &gpu.device();
     let target = |format, usage| {
         device.create_texture(&wgpu::TextureDescriptor {
             label: Some("app target"),
@@ -110,7 +110,7 @@ fn app_frame(
             depth_or_array_layers: 1,
         },
     );
-    gpu.queue.submit([enc.finish()]);
+    gpu.queue().submit([enc.finish()]);
     let (tx, rx) = mpsc::channel();
     buf.map_async(wgpu::MapMode::Read, .., move |r| {
         let _ = tx.send(r.is_ok());

@@ -1,7 +1,7 @@
 //! The compile table: RON text to validated WGSL per effect, and the
 //! share of it spent in naga.
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use super::*;
 
@@ -18,11 +18,12 @@ pub struct CompileRow {
     pub modules: usize,
 }
 
-/// Compile time of each file, `batches` times interleaved; naga's share
-/// is the time `codegen::validate` spent inside that same compile, so it
-/// can never exceed the whole.
+/// Compile time of each file, `batches` times interleaved. naga's share is
+/// timed here, not in the compiler (which keeps no clock, so it runs where
+/// there is none, as in a browser): after each compile, its modules' WGSL
+/// is parsed and validated again by naga alone, the same work the compile
+/// did; the share is that time over the compile's, clamped to 1.
 pub fn compile_table(files: &[SourceFile], batches: u32) -> Result<Vec<CompileRow>, String> {
-    use crate::codegen::validate::naga_time;
     if batches == 0 {
         return Err("the compile table needs at least one batch".into());
     }
@@ -32,9 +33,10 @@ pub fn compile_table(files: &[SourceFile], batches: u32) -> Result<Vec<CompileRo
     let mut names = vec![(String::new(), 0); files.len()];
     for _ in 0..batches {
         for (i, file) in files.iter().enumerate() {
-            let (t, naga_before) = (Instant::now(), naga_time());
+            let t = Instant::now();
             let c = fountain(file, &Overrides::default())?;
-            let (total, naga) = (t.elapsed(), naga_time() - naga_before);
+            let total = t.elapsed();
+            let naga = naga_alone(&c)?.min(total);
             totals[i].push(total);
             nagas[i].push(naga);
             shares[i].push(naga.as_secs_f64() / total.as_secs_f64().max(1e-12));
@@ -55,4 +57,20 @@ pub fn compile_table(files: &[SourceFile], batches: u32) -> Result<Vec<CompileRo
         });
     }
     Ok(rows)
+}
+
+/// naga's parse and validation of every module of `c`, timed.
+fn naga_alone(c: &crate::Compiled) -> Result<Duration, String> {
+    let t = Instant::now();
+    for p in &c.passes {
+        let module = naga::front::wgsl::parse_str(&p.wgsl)
+            .map_err(|e| format!("{}: {}", p.desc.name, e.emit_to_string(&p.wgsl)))?;
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        )
+        .validate(&module)
+        .map_err(|e| format!("{}: {}", p.desc.name, e.emit_to_string(&p.wgsl)))?;
+    }
+    Ok(t.elapsed())
 }

@@ -252,7 +252,7 @@ struct Handwritten {
 
 impl Handwritten {
     fn new(gpu: &Gpu, bytes: u64) -> Self {
-        let d = &gpu.device;
+        let d = &gpu.device();
         let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("hand-written fountain"),
             source: wgpu::ShaderSource::Wgsl(HANDWRITTEN.into()),
@@ -299,11 +299,11 @@ impl Handwritten {
         f[0..12].copy_from_slice(bytemuck::cast_slice(&[0.0f32, -9.81, 0.0]));
         f[12..16].copy_from_slice(&dt.to_le_bytes());
         f[16..20].copy_from_slice(&n.to_le_bytes());
-        gpu.queue.write_buffer(&self.frame, 0, &f);
+        gpu.queue().write_buffer(&self.frame, 0, &f);
     }
 
     fn group(&self, gpu: &Gpu, src: &wgpu::Buffer, dst: &wgpu::Buffer) -> wgpu::BindGroup {
-        gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        gpu.device().create_bind_group(&wgpu::BindGroupDescriptor {
             label: None,
             layout: &self.layout,
             entries: &[
@@ -340,18 +340,18 @@ impl Handwritten {
     /// Runs one update of each kernel on the simulation's current state and
     /// returns the largest difference between the results.
     fn check(&self, gpu: &Gpu, sim: &mut Simulation, n: u32, dt: f32) -> Result<f32, String> {
-        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        let mut enc = gpu.device().create_command_encoder(&Default::default());
         enc.copy_buffer_to_buffer(sim.state_buffer(), 0, &self.a, 0, self.bytes);
-        gpu.queue.submit([enc.finish()]);
+        gpu.queue().submit([enc.finish()]);
         self.write_frame(gpu, n, dt);
         let group = self.group(gpu, &self.a, &self.b);
-        let max = gpu.device.limits().max_compute_workgroups_per_dimension;
-        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        let max = gpu.device().limits().max_compute_workgroups_per_dimension;
+        let mut enc = gpu.device().create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             self.dispatch(&mut pass, &group, n, max);
         }
-        gpu.queue.submit([enc.finish()]);
+        gpu.queue().submit([enc.finish()]);
         time_updates(gpu, sim, 1).map_err(|e| e.to_string())?;
         let ours = read(gpu, sim.state_buffer(), self.bytes)?;
         let theirs = read(gpu, &self.b, self.bytes)?;
@@ -366,8 +366,8 @@ impl Handwritten {
         self.write_frame(gpu, n, dt);
         let ab = self.group(gpu, &self.a, &self.b);
         let ba = self.group(gpu, &self.b, &self.a);
-        let max = gpu.device.limits().max_compute_workgroups_per_dimension;
-        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        let max = gpu.device().limits().max_compute_workgroups_per_dimension;
+        let mut enc = gpu.device().create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             for k in 0..steps {
@@ -378,7 +378,7 @@ impl Handwritten {
     }
 
     fn time_copy(&self, gpu: &Gpu, steps: u32) -> Result<Duration, String> {
-        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        let mut enc = gpu.device().create_command_encoder(&Default::default());
         for k in 0..steps {
             let (s, d) = if k % 2 == 0 {
                 (&self.a, &self.b)
@@ -399,7 +399,7 @@ pub fn time_updates(gpu: &Gpu, sim: &mut Simulation, steps: u32) -> Result<Durat
     let commands = sim.encode_updates(steps)?;
     gpu.wait()?;
     let start = Instant::now();
-    gpu.queue.submit([commands]);
+    gpu.queue().submit([commands]);
     gpu.wait()?;
     Ok(start.elapsed())
 }
@@ -407,25 +407,18 @@ pub fn time_updates(gpu: &Gpu, sim: &mut Simulation, steps: u32) -> Result<Durat
 fn submit_timed(gpu: &Gpu, enc: wgpu::CommandEncoder) -> Result<Duration, String> {
     gpu.wait().map_err(|e| e.to_string())?;
     let start = Instant::now();
-    gpu.queue.submit([enc.finish()]);
+    gpu.queue().submit([enc.finish()]);
     gpu.wait().map_err(|e| e.to_string())?;
     Ok(start.elapsed())
 }
 
+/// `bytes` of `src` as floats, through the runtime's one readback helper
+/// (waits).
 fn read(gpu: &Gpu, src: &wgpu::Buffer, bytes: u64) -> Result<Vec<f32>, String> {
-    let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("bench readback"),
-        size: bytes,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
+    let mut rb = crate::runtime::readback::read_buffer(gpu, "bench readback", src, 0, bytes, |b| {
+        bytemuck::pod_collect_to_vec::<u8, f32>(b)
     });
-    let mut enc = gpu.device.create_command_encoder(&Default::default());
-    enc.copy_buffer_to_buffer(src, 0, &staging, 0, bytes);
-    gpu.queue.submit([enc.finish()]);
-    staging.map_async(wgpu::MapMode::Read, .., |_| {});
-    gpu.wait().map_err(|e| e.to_string())?;
-    let view = staging.get_mapped_range(..).map_err(|e| e.to_string())?;
-    Ok(bytemuck::cast_slice(&view).to_vec())
+    crate::runtime::blocking::wait(gpu, &mut rb).map_err(|e| e.to_string())
 }
 
 /// One row of the frame table: an effect at a capacity, drawn by one path.
@@ -658,7 +651,7 @@ fn time_state_copy(
     times: u32,
 ) -> Result<Duration, String> {
     let bytes = stride as u64 * n as u64;
-    let dst = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+    let dst = gpu.device().create_buffer(&wgpu::BufferDescriptor {
         label: Some("bench copy"),
         size: bytes,
         usage: wgpu::BufferUsages::COPY_DST,
@@ -666,7 +659,7 @@ fn time_state_copy(
     });
     let mut v = Vec::new();
     for _ in 0..times.max(1) {
-        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        let mut enc = gpu.device().create_command_encoder(&Default::default());
         enc.copy_buffer_to_buffer(sim.state_buffer(), 0, &dst, 0, bytes);
         v.push(submit_timed(gpu, enc)?);
     }

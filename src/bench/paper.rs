@@ -144,7 +144,7 @@ pub struct ScalingRow {
 /// The largest capacity of `compiled`'s particle layout the adapter allows,
 /// and the limit that says so.
 pub fn largest_capacity(gpu: &Gpu, stride: u32) -> (u64, &'static str) {
-    let l = gpu.device.limits();
+    let l = gpu.device().limits();
     let (max, which) = if l.max_storage_buffer_binding_size <= l.max_buffer_size {
         (
             l.max_storage_buffer_binding_size,

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use super::sort::{fill, filling};
 use super::*;
-use crate::runtime::executor::PassTimestamps;
+use crate::runtime::timing::PassTimestamps;
 
 /// One row of the per-pass table (`"passes"` in the JSON).
 #[derive(Clone, Debug, serde::Serialize)]
@@ -39,27 +39,21 @@ fn read_spans(gpu: &Gpu, t: &PassTimestamps) -> Result<Vec<(String, f64)>, Strin
         return Ok(Vec::new());
     }
     let bytes = n as u64 * 8;
-    let resolve = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+    let resolve = gpu.device().create_buffer(&wgpu::BufferDescriptor {
         label: Some("timestamps"),
         size: bytes,
         usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
         mapped_at_creation: false,
     });
-    let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("timestamps readback"),
-        size: bytes,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let mut enc = gpu.device.create_command_encoder(&Default::default());
+    let staging = crate::runtime::readback::staging_buffer(gpu, "timestamps readback", bytes);
+    let mut enc = gpu.device().create_command_encoder(&Default::default());
     enc.resolve_query_set(&t.query_set, 0..n, &resolve, 0);
     enc.copy_buffer_to_buffer(&resolve, 0, &staging, 0, bytes);
-    gpu.queue.submit([enc.finish()]);
-    staging.map_async(wgpu::MapMode::Read, .., |_| {});
-    gpu.wait().map_err(|e| e.to_string())?;
-    let view = staging.get_mapped_range(..).map_err(|e| e.to_string())?;
-    let ticks: Vec<u64> = bytemuck::cast_slice(&view).to_vec();
-    let ns = gpu.queue.get_timestamp_period() as f64;
+    let mut rb = crate::runtime::readback::Readback::submit(gpu, enc, &staging, bytes, |b| {
+        bytemuck::pod_collect_to_vec::<u8, u64>(b)
+    });
+    let ticks = crate::runtime::blocking::wait(gpu, &mut rb).map_err(|e| e.to_string())?;
+    let ns = gpu.queue().get_timestamp_period() as f64;
     t.spans
         .iter()
         .map(|(name, k)| {
@@ -77,7 +71,7 @@ fn read_spans(gpu: &Gpu, t: &PassTimestamps) -> Result<Vec<(String, f64)>, Strin
 /// Whether the device was opened with timestamp queries.
 fn check_timestamps(gpu: &Gpu) -> Result<(), String> {
     if gpu
-        .device
+        .device()
         .features()
         .contains(wgpu::Features::TIMESTAMP_QUERY)
     {
@@ -266,13 +260,13 @@ pub fn pass_table(
         let step = timed_step(gpu, &mut sim, dt)?;
         draw_ts.spans.clear();
         let draw_wall = Instant::now();
-        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        let mut enc = gpu.device().create_command_encoder(&Default::default());
         let k = draw_ts.begin(&mut enc, "draw");
-        gpu.queue.submit([enc.finish()]);
+        gpu.queue().submit([enc.finish()]);
         renderer.draw(&mut sim, &camera).map_err(r)?;
-        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        let mut enc = gpu.device().create_command_encoder(&Default::default());
         draw_ts.end(&mut enc, k);
-        gpu.queue.submit([enc.finish()]);
+        gpu.queue().submit([enc.finish()]);
         renderer.wait().map_err(r)?;
         let draw_wall = draw_wall.elapsed().as_secs_f64() * 1e3;
         let wall = wall.elapsed().as_secs_f64() * 1e3;

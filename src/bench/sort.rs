@@ -30,7 +30,7 @@ fn with_sort(text: &str, sort: Option<&str>) -> Result<String, String> {
 }
 
 /// A sort network of its own on random keys, timed a cycle of frames at a
-/// time (as [`crate::runtime::sort::measure`], one figure per batch).
+/// time (one figure per batch).
 pub(super) struct SortBench {
     sort: crate::runtime::sort::GpuSort,
     cursor: crate::sort::Cursor,
@@ -43,10 +43,20 @@ pub(super) struct SortBench {
 
 impl SortBench {
     pub(super) fn new(gpu: &Gpu, range: u32, mode: crate::sort::Mode) -> Result<SortBench, String> {
+        Self::with_fusion(gpu, range, mode, !gpu.is_cpu())
+    }
+
+    /// [`Self::new`] with fusion in workgroup memory on or off.
+    fn with_fusion(
+        gpu: &Gpu,
+        range: u32,
+        mode: crate::sort::Mode,
+        fuse: bool,
+    ) -> Result<SortBench, String> {
         use crate::sort::{Cursor, Mode, padded, pass_count};
         let e = |e: RuntimeError| e.to_string();
         let range = range.max(2);
-        let sort = crate::runtime::sort::GpuSort::new(gpu, range).map_err(e)?;
+        let sort = crate::runtime::sort::GpuSort::with_fusion(gpu, range, fuse).map_err(e)?;
         let n = padded(range);
         let mut x = 0x1234_5678u32;
         let keys: Vec<u32> = (0..n)
@@ -88,10 +98,64 @@ impl SortBench {
     /// Milliseconds per frame over one cycle of frames (each frame its own
     /// submission, as in a running effect).
     pub(super) fn batch(&mut self) -> Result<f64, String> {
-        self.sort
-            .time_frames(self.range, self.mode, &mut self.cursor, self.cycle)
-            .map_err(|e| e.to_string())
+        self.frames(self.cycle)
     }
+
+    /// Milliseconds per frame over `frames` frames.
+    fn frames(&mut self, frames: u32) -> Result<f64, String> {
+        let e = |e: RuntimeError| e.to_string();
+        let gpu = self.sort.gpu().clone();
+        gpu.wait().map_err(e)?;
+        let start = Instant::now();
+        for _ in 0..frames {
+            let mut encoder = gpu.device().create_command_encoder(&Default::default());
+            self.sort
+                .encode(&mut encoder, self.range, self.mode, &mut self.cursor)
+                .map_err(e)?;
+            gpu.queue().submit([encoder.finish()]);
+        }
+        gpu.wait().map_err(e)?;
+        Ok(start.elapsed().as_secs_f64() * 1e3 / frames.max(1) as f64)
+    }
+}
+
+/// One figure of the sort alone (`cargo bench --bench sort`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SortTiming {
+    /// Keys sorted.
+    pub particles: u32,
+    /// `"full"` or `"amortised(P)"`.
+    pub mode: String,
+    /// Whether passes were fused in workgroup memory.
+    pub fused: bool,
+    /// Passes per frame, averaged over a cycle.
+    pub passes: f64,
+    /// Dispatches per frame, averaged over a cycle.
+    pub dispatches: f64,
+    /// Milliseconds per frame, averaged over the measured frames.
+    pub sort_ms: f64,
+}
+
+/// Times the sort alone on `particles` random keys: a whole cycle of frames
+/// in amortised mode (so every part of the network is in the average), at
+/// least `min_frames` frames, after one cycle of warm-up. Waits.
+pub fn measure(
+    gpu: &Gpu,
+    particles: u32,
+    mode: crate::sort::Mode,
+    min_frames: u32,
+    fuse: bool,
+) -> Result<SortTiming, String> {
+    let mut bench = SortBench::with_fusion(gpu, particles, mode, fuse)?;
+    let frames = min_frames.max(1).div_ceil(bench.cycle) * bench.cycle;
+    Ok(SortTiming {
+        particles: bench.range,
+        mode: mode_name(mode),
+        fused: fuse,
+        passes: bench.passes_per_frame,
+        dispatches: bench.dispatches,
+        sort_ms: bench.frames(frames)?,
+    })
 }
 
 /// One row of the sort table (`"sort"` in the JSON).

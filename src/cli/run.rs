@@ -163,7 +163,7 @@ fn simulate(
         }
         *done = frame + 1;
         if args.lose_device_after == Some(*done) {
-            gpu.device.destroy();
+            gpu.device().destroy();
         }
         if super::interrupt::interrupted() {
             if let Some(b) = bar {

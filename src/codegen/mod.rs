@@ -24,10 +24,12 @@
 //! the description come from naga's view of the module, and a global the
 //! registry does not know is an internal error.
 
+pub mod bake;
 pub mod blocks;
 pub mod desc;
 pub mod layout;
 pub mod registry;
+pub mod solids;
 pub mod sort;
 pub mod targets;
 pub mod validate;

@@ -88,6 +88,13 @@ pub enum Resource {
     /// The large quads' indirect draw arguments; the splat counts the
     /// instances (per view, group 1).
     LargeDraw,
+    /// The bake's uniform (`Bake`): one layer's transforms (the depth-map
+    /// bake, `codegen::bake`).
+    Bake,
+    /// The lookup kernel's points (`codegen::bake`, tests and benchmarks).
+    LookupPoints,
+    /// The lookup kernel's output: (f, normal) per point.
+    LookupOut,
 }
 
 /// One row of the table.
@@ -256,6 +263,21 @@ pub fn entry(r: Resource) -> Entry {
             1,
             5,
         ),
+        // The bake and lookup modules bind these beside no step resource;
+        // numbered after the sort's so every row has a binding of its own.
+        Resource::Bake => row("bake", "var<uniform> bake: Bake;", 0, 31),
+        Resource::LookupPoints => row(
+            "lookup_points",
+            "var<storage, read> lookup_points: array<vec4<f32>>;",
+            0,
+            32,
+        ),
+        Resource::LookupOut => row(
+            "lookup_out",
+            "var<storage, read_write> lookup_out: array<vec4<f32>>;",
+            0,
+            33,
+        ),
     }
 }
 
@@ -288,6 +310,9 @@ pub fn all() -> Vec<Entry> {
         Resource::LargeList,
         Resource::LargeListRead,
         Resource::LargeDraw,
+        Resource::Bake,
+        Resource::LookupPoints,
+        Resource::LookupOut,
     ]
     .into_iter()
     .chain((0..MAX_DEPTH_MAPS).map(Resource::DepthMap))

@@ -147,14 +147,7 @@ pub fn key_module(fx: &Effect, layout: &ParticleLayout) -> Module {
     w.globals_struct();
     w.params_struct();
     w.line("// The camera's eye (distance keys) and the network's size.");
-    w.open("struct SortView {");
-    w.line("eye: vec4<f32>,");
-    w.line("size: u32,");
-    w.line("pad0: u32,");
-    w.line("pad1: u32,");
-    w.line("pad2: u32,");
-    w.close();
-    w.blank();
+    w.gpu_struct::<crate::structs::SortView>();
     w.bindings(&[
         Resource::Globals,
         Resource::Params,

@@ -22,29 +22,9 @@ pub struct Validated {
     pub info: ModuleInfo,
 }
 
-thread_local! {
-    /// Time this thread has spent in naga's parser and validator, so the
-    /// compile benchmark can split one compile into its naga share and
-    /// the rest without timing naga a second time.
-    static NAGA_TIME: std::cell::Cell<std::time::Duration> =
-        const { std::cell::Cell::new(std::time::Duration::ZERO) };
-}
-
-/// Total time this thread has spent in [`validate`] so far.
-pub fn naga_time() -> std::time::Duration {
-    NAGA_TIME.with(|t| t.get())
-}
-
 /// Parses and validates one generated module. A failure is a bug in
 /// snowdrift; the diagnostic names the node whose code failed.
 pub fn validate(m: &Module) -> Result<Validated, Diagnostic> {
-    let start = std::time::Instant::now();
-    let result = validate_untimed(m);
-    NAGA_TIME.with(|t| t.set(t.get() + start.elapsed()));
-    result
-}
-
-fn validate_untimed(m: &Module) -> Result<Validated, Diagnostic> {
     let path = format!("{}.wgsl", m.pass);
     let module = naga::front::wgsl::parse_str(&m.source).map_err(|e| {
         let at = e.labels().next().and_then(|(s, _)| s.to_range());
@@ -302,7 +282,8 @@ mod tests {
              struct SortView { size: u32 }\n\
              struct SplatTarget { width: u32 }\n\
              struct DrawArgs { instances: atomic<u32> }\n\
-             struct DmMap { a: vec4<f32> }\n",
+             struct DmMap { a: vec4<f32> }\n\
+             struct Bake { info: vec4<f32> }\n",
         );
         for e in all() {
             s.push_str(&declaration(e.resource));
@@ -324,7 +305,8 @@ mod tests {
              x += scene_depth[0];\n\
              large_list[atomicAdd(&large_draw.instances, 1u)] = large_list_read[0];\n\
              x += textureSampleLevel(sprite_texture, sprite_sampler, vec2<f32>(0.5), 0.0).x;\n\
-             x += depth_maps[0].a.x;\n\
+             x += depth_maps[0].a.x + bake.info.x + lookup_points[0].x;\n\
+             lookup_out[0] = vec4<f32>(x);\n\
              x += textureLoad(dm_normal_table, vec2<u32>(0u), 0).x;\n\
              x += textureSampleLevel(depth_map_0, depth_sampler, vec2<f32>(0.5), 0, 0.0).x;\n",
         );
@@ -340,7 +322,7 @@ mod tests {
     #[test]
     fn every_registry_row_reads_back_with_its_role_and_kind() {
         let m = module(every_resource());
-        let v = validate(&m).unwrap_or_else(|d| panic!("{}", d.message));
+        let v = validate(&m).unwrap_or_else(|d| panic!("{d:?}"));
         let b = bindings(&m, &v, &[("main".into(), Stage::Compute)], StateIo::FORWARD)
             .unwrap_or_else(|d| panic!("{}", d.message));
         assert_eq!(b.len(), all().len(), "every row is bound once");

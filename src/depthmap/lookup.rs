@@ -20,17 +20,12 @@ pub const MAX_SUBSTEPS: u32 = 32;
 /// What the update pass's lookup measures (see [`Distance`]).
 pub const DEFAULT_DISTANCE: Distance = Distance::TangentPlane;
 
-/// One map's numbers for the WGSL lookup (`DmMap`), 112 bytes.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct MapUniform {
-    pub t: [[f32; 4]; 4],
-    pub a: [f32; 4],
-    pub b: [f32; 4],
-    pub c: [f32; 4],
-}
+/// One map's numbers for the WGSL lookup (`DmMap`, laid out in
+/// [`crate::structs`]), 112 bytes.
+pub use crate::structs::DmMap as MapUniform;
 
 impl MapUniform {
+    /// The numbers of a baked map.
     pub fn new(map: &BakedMap) -> MapUniform {
         MapUniform::of(map.resolution, &map.frame)
     }

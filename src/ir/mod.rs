@@ -484,13 +484,19 @@ pub struct Render {
     pub texture: Option<SpriteTexture>,
 }
 
-/// A sprite texture: the path as written and as resolved against the
-/// effect file's folder. Lowering checks the file exists and starts with
-/// the PNG signature; the renderer decodes it (the `images` feature).
+/// A sprite texture: the path as written, the asset name it resolved to
+/// (against the effect file's folder) and the bytes read. Lowering checks
+/// they start with the PNG signature; the renderer decodes them (the
+/// `images` feature).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SpriteTexture {
+    /// The path as the effect writes it.
     pub written: String,
-    pub path: std::path::PathBuf,
+    /// The asset name it resolved to ([`crate::assets::resolve`]).
+    pub name: String,
+    /// The file's bytes, as the asset source gave them.
+    pub bytes: crate::assets::AssetBytes,
+    /// Where the effect names it.
     pub span: crate::diag::Span,
 }
 

@@ -35,7 +35,7 @@ pub struct Blit {
 
 impl Blit {
     pub fn new(gpu: &Gpu, target: wgpu::TextureFormat) -> Result<Blit, String> {
-        let device = &gpu.device;
+        let device = &gpu.device();
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("blit"),
             source: wgpu::ShaderSource::Naga(Cow::Owned(module()?)),
@@ -95,7 +95,7 @@ impl Blit {
         picture: &wgpu::TextureView,
         target: &wgpu::TextureView,
     ) {
-        let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        let group = gpu.device().create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("blit"),
             layout: &self.layout,
             entries: &[wgpu::BindGroupEntry {

@@ -122,7 +122,7 @@ impl EffectRenderer {
             .ok_or(RenderError::NoSprites)?;
         let pipeline = pipelines::render_pipeline(gpu, pass, color_format, depth_format)
             .map_err(|e| RenderError::Gpu(e.to_string()))?;
-        let camera = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        let camera = gpu.device().create_buffer(&wgpu::BufferDescriptor {
             label: Some("embedded sprites camera"),
             size: std::mem::size_of::<CameraUniform>() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
@@ -156,9 +156,10 @@ impl EffectRenderer {
         sim: &Simulation,
         camera: &CameraMatrices,
     ) -> Result<(), RenderError> {
-        sim.prepare_draw();
+        sim.prepare_draw()
+            .map_err(|e| RenderError::Gpu(e.to_string()))?;
         self.gpu
-            .queue
+            .queue()
             .write_buffer(&self.camera, 0, bytemuck::bytes_of(&camera.uniform()));
         let instances = sim.draw_instances();
         if instances == 0 {

@@ -9,18 +9,19 @@
 //! is the renderer's own.
 
 use std::borrow::Cow;
-use std::sync::mpsc;
 
 use glam::Vec3;
 
+use super::RenderError;
 use super::camera::{Camera, CameraUniform, check_size_for_device};
 use super::image::Image;
 use super::scene;
 use super::splat::{DrawPath, SplatPath};
-use super::{RenderError, solids};
 use crate::codegen::Compiled;
 use crate::codegen::desc::PassRole;
+use crate::codegen::solids;
 use crate::runtime::pipelines::{self, RenderPipeline};
+use crate::runtime::readback::Readback;
 use crate::runtime::{Gpu, Simulation};
 
 /// The colour target's format: linear 8-bit RGBA, read back as is.
@@ -77,14 +78,14 @@ impl Solids {
     fn set_mesh(&mut self, gpu: &Gpu, mesh: &scene::Mesh) {
         use wgpu::util::DeviceExt as _;
         self.vertices = gpu
-            .device
+            .device()
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("solid vertices"),
                 contents: bytemuck::cast_slice(&mesh.vertices),
                 usage: wgpu::BufferUsages::VERTEX,
             });
         self.indices = gpu
-            .device
+            .device()
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("solid indices"),
                 contents: bytemuck::cast_slice(&mesh.indices),
@@ -135,7 +136,7 @@ impl Renderer {
         path: DrawPath,
     ) -> Result<Renderer, RenderError> {
         let path = path.resolve(compiled)?;
-        let device = &gpu.device;
+        let device = &gpu.device();
         let (w, h) = (options.width, options.height);
         if w == 0 || h == 0 {
             return Err(RenderError::Size(format!(
@@ -279,11 +280,12 @@ impl Renderer {
     /// Draws the simulation's current state (colliders, then sprites) into
     /// the offscreen target and submits the work; no readback.
     pub fn draw(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<(), RenderError> {
-        let device = &self.gpu.device;
+        let device = &self.gpu.device();
         // Globals for now (a stateless effect's closed form reads the time).
-        sim.prepare_draw();
+        sim.prepare_draw()
+            .map_err(|e| RenderError::Gpu(e.to_string()))?;
         self.gpu
-            .queue
+            .queue()
             .write_buffer(&self.camera, 0, bytemuck::bytes_of(&camera.uniform()));
         if let Some(s) = &mut self.solids {
             // A rebaked mesh collider with its new vertices.
@@ -301,7 +303,7 @@ impl Renderer {
                 .take((s.placements.size() / 64) as usize)
                 .collect();
             self.gpu
-                .queue
+                .queue()
                 .write_buffer(&s.placements, 0, bytemuck::cast_slice(&placements));
         }
         // Group 0 over the buffer the last step wrote (the registry's roles).
@@ -363,21 +365,27 @@ impl Renderer {
             let targets = (&self.color_view, &self.depth_view);
             s.encode(&self.gpu, sim, &mut enc, sim.draw_range(), targets)?;
         }
-        self.gpu.queue.submit([enc.finish()]);
+        self.gpu.queue().submit([enc.finish()]);
         self.gpu
             .check()
             .map_err(|e| RenderError::Gpu(e.to_string()))
     }
 
     /// Blocks until the GPU is done with everything submitted.
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn wait(&self) -> Result<(), RenderError> {
         self.gpu.wait().map_err(|e| RenderError::Gpu(e.to_string()))
     }
 
-    /// Reads the last drawn picture back (blocking).
-    pub fn read_image(&mut self) -> Result<Image, RenderError> {
+    /// Asks for the last drawn picture; never waits (take it with
+    /// [`Readback::try_take`]). The staging buffer is this renderer's, so
+    /// the readback must be taken (or dropped) before the next request.
+    pub fn request_image(&mut self) -> Readback<Option<Image>> {
         let (w, h) = (self.options.width, self.options.height);
-        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        let mut enc = self
+            .gpu
+            .device()
+            .create_command_encoder(&Default::default());
         enc.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.color,
@@ -399,40 +407,32 @@ impl Renderer {
                 depth_or_array_layers: 1,
             },
         );
-        self.gpu.queue.submit([enc.finish()]);
-        let (tx, rx) = mpsc::channel();
-        self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r.is_ok());
-        });
-        self.wait()?;
-        let mapped = rx
-            .recv_timeout(std::time::Duration::from_secs(30))
-            .unwrap_or(false);
-        if !mapped {
-            return Err(RenderError::Gpu(
-                "the picture's readback did not map".into(),
-            ));
-        }
-        let mut rgba = Vec::with_capacity(w as usize * h as usize * 4);
-        {
-            let view = self
-                .readback
-                .get_mapped_range(..)
-                .map_err(|e| RenderError::Gpu(e.to_string()))?;
-            for row in view.chunks_exact(self.padded_row as usize).take(h as usize) {
+        let padded_row = self.padded_row as usize;
+        let bytes = self.readback.size();
+        Readback::submit(&self.gpu, enc, &self.readback, bytes, move |view| {
+            let mut rgba = Vec::with_capacity(w as usize * h as usize * 4);
+            for row in view.chunks_exact(padded_row).take(h as usize) {
                 rgba.extend_from_slice(&row[..w as usize * 4]);
             }
-        }
-        self.readback.unmap();
-        // The target is opaque: alpha is coverage bookkeeping, not output.
-        for p in rgba.chunks_exact_mut(4) {
-            p[3] = 255;
-        }
-        Image::new(w, h, rgba)
+            // The target is opaque: alpha is coverage bookkeeping, not output.
+            for p in rgba.chunks_exact_mut(4) {
+                p[3] = 255;
+            }
+            Image::new(w, h, rgba)
+        })
+    }
+
+    /// Reads the last drawn picture back (waits for it).
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn read_image(&mut self) -> Result<Image, RenderError> {
+        let gpu = self.gpu.clone();
+        crate::runtime::blocking::wait(&gpu, &mut self.request_image())
+            .map_err(|e| RenderError::Gpu(e.to_string()))?
             .ok_or_else(|| RenderError::Gpu("a readback of the wrong size".into()))
     }
 
-    /// [`Self::draw`] then [`Self::read_image`].
+    /// [`Self::draw`] then [`Self::read_image`] (waits).
+    #[cfg(not(target_arch = "wasm32"))]
     pub fn render(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<Image, RenderError> {
         self.draw(sim, camera)?;
         self.read_image()
@@ -446,19 +446,21 @@ fn make_solids(
     mesh: &scene::Mesh,
 ) -> Solids {
     use wgpu::util::DeviceExt as _;
-    let device = &gpu.device;
+    let device = &gpu.device();
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("solids"),
         source: wgpu::ShaderSource::Naga(Cow::Owned(module)),
     });
     let light = Vec3::new(0.4, 1.0, 0.6).normalize();
-    let uniform: [f32; 8] = [0.55, 0.56, 0.6, 0.35, light.x, light.y, light.z, 0.0];
+    let uniform = crate::structs::Solid {
+        color: [0.55, 0.56, 0.6, 0.35],
+        light: [light.x, light.y, light.z, 0.0],
+    };
     let solid = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("solid"),
-        contents: bytemuck::cast_slice(&uniform),
+        contents: bytemuck::bytes_of(&uniform),
         usage: wgpu::BufferUsages::UNIFORM,
     });
-    debug_assert_eq!(std::mem::size_of_val(&uniform) as u64, solids::UNIFORM_SIZE);
     let entry = |binding: u32, visibility| wgpu::BindGroupLayoutEntry {
         binding,
         visibility,

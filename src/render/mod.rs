@@ -6,7 +6,6 @@
 //!   orbit camera for the window to come.
 //! - [`scene`]: a rough box around the scene and the colliders as meshes,
 //!   from the IR.
-//! - [`solids`]: the colliders' shader, validated by naga.
 //! - [`image`]: pictures read back, compared with a tolerance, written as
 //!   PNG or GIF.
 //! - [`gpu`]: the wgpu side, in one file: targets, pipelines, the draw and
@@ -22,7 +21,7 @@
 //!
 //! Invariants: the renderer never parses RON; every shader it hands to
 //! wgpu is a naga module that was validated first (the effect's `render`
-//! pass from codegen, `shaders/solids.wgsl` through [`solids::module`]),
+//! pass from codegen, `shaders/solids.wgsl` through [`crate::codegen::solids::module`]),
 //! passed as `wgpu::ShaderSource::Naga`. Sprites are pulled straight from
 //! the particle state buffer by the vertex shader: six vertices per slot of
 //! `Simulation::draw_instances()` (for a sorted effect, per position of the
@@ -40,7 +39,6 @@ pub mod gpu;
 pub mod image;
 pub mod reload;
 pub mod scene;
-pub mod solids;
 pub mod splat;
 pub mod texture;
 pub mod view;

@@ -1,10 +1,12 @@
-//! What the live window does when the effect file changes, kept pure so it
-//! can be tested without a window or a device: text in, and either a new
+//! What the live window does when the effect file or a file it names (a
+//! mesh, the sprite texture) changes, kept pure so it can be tested without
+//! a window or a device: text and an asset source in, and either a new
 //! effect to restart with, or the diagnostics to print while the last good
 //! effect keeps running.
 
 use std::path::{Path, PathBuf};
 
+use crate::assets::{AssetSource, FileSystem, Recorder, fingerprint};
 use crate::codegen::Compiled;
 use crate::diag::{SourceFile, render_all};
 
@@ -20,8 +22,9 @@ pub enum Reload {
     /// The text has errors (or the file could not be read): `diagnostics`
     /// is what to print; the last good effect, if any, stays current.
     Failed { diagnostics: String },
-    /// The same text as last time: nothing to do (editors often write a
-    /// file more than once per save).
+    /// The same text and the same bytes of every file it named as last
+    /// time: nothing to do (editors often write a file more than once per
+    /// save).
     Unchanged,
 }
 
@@ -31,23 +34,60 @@ pub struct Reloader {
     path: PathBuf,
     seed: Option<u32>,
     last_text: Option<String>,
+    /// The files the last compile read, with their fingerprints.
+    last_assets: Vec<(String, Option<u64>)>,
+    assets: Box<dyn AssetSource>,
     current: Option<Compiled>,
+}
+
+impl std::fmt::Debug for dyn AssetSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("AssetSource")
+    }
 }
 
 impl Reloader {
     /// For the file at `path` (the name diagnostics show), with the seed
     /// replaced when `seed` is given.
+    /// The named files are read from the file system.
     pub fn new(path: impl Into<PathBuf>, seed: Option<u32>) -> Reloader {
+        Reloader::with_assets(path, seed, Box::new(FileSystem))
+    }
+
+    /// [`Self::new`] reading the named files from `assets`.
+    pub fn with_assets(
+        path: impl Into<PathBuf>,
+        seed: Option<u32>,
+        assets: Box<dyn AssetSource>,
+    ) -> Reloader {
         Reloader {
             path: path.into(),
             seed,
             last_text: None,
+            last_assets: Vec::new(),
+            assets,
             current: None,
         }
     }
 
+    /// The effect file.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// The files the last compile read (the effect's meshes and texture,
+    /// as asset names): what to watch besides the effect file. Known even
+    /// when that compile failed.
+    pub fn asset_names(&self) -> impl Iterator<Item = &str> {
+        self.last_assets.iter().map(|(n, _)| n.as_str())
+    }
+
+    /// Whether a file the last compile read has other bytes now.
+    fn assets_changed(&self) -> bool {
+        self.last_assets.iter().any(|(name, print)| {
+            let now = self.assets.read(name).ok().map(|b| fingerprint(&b));
+            now != *print
+        })
     }
 
     /// The last effect that compiled, if one ever did.
@@ -82,14 +122,18 @@ impl Reloader {
         }
     }
 
-    /// Compiles `text` unless it is the text last seen.
+    /// Compiles `text` unless it is the text last seen and no file it
+    /// named has changed.
     pub fn load(&mut self, text: &str) -> Reload {
-        if self.last_text.as_deref() == Some(text) {
+        if self.last_text.as_deref() == Some(text) && !self.assets_changed() {
             return Reload::Unchanged;
         }
         self.last_text = Some(text.to_string());
         let file = SourceFile::new(self.path.display().to_string(), text);
-        match crate::compile(&file) {
+        let recorder = Recorder::new(self.assets.as_ref());
+        let result = crate::compile_with_assets(&file, &Default::default(), &recorder);
+        self.last_assets = recorder.into_read();
+        match result {
             Ok(c) => {
                 let compiled = match self.seed {
                     Some(s) => c.compiled.with_seed(s),

@@ -1,83 +1,13 @@
-//! What the renderer draws besides sprites, derived from the IR: a rough
-//! box around the scene (emitters and analytic colliders) for the default
-//! view, and the colliders as triangle meshes (a finite patch for a plane,
-//! spheres, boxes). Pure Rust; no wgpu here.
+//! What the renderer draws besides sprites, derived from the IR: the
+//! colliders as triangle meshes (a finite patch for a plane, spheres,
+//! boxes, the mesh colliders' own triangles). Pure Rust; no wgpu here. The
+//! box around the scene is [`crate::scene`]'s.
 
 use glam::Vec3;
 
-use super::camera::Aabb;
-use crate::ir::{self, OpKind, Shape, SpawnShape};
-
-/// The emitters' spawn shapes and the closed colliders (planes are
-/// unbounded: they only pull the box down onto themselves, see
-/// [`drop_onto_planes`]). Emitter transforms are the identity (an app that
-/// moves an emitter passes its own camera).
-pub fn scene_bounds(fx: &ir::Effect) -> Aabb {
-    let mut b = Aabb::empty();
-    for e in &fx.emitters {
-        match &e.shape {
-            SpawnShape::Point { at } => b.add(Vec3::from_array(*at)),
-            SpawnShape::Sphere { center, radius, .. } => {
-                b.add_box(Vec3::from_array(*center), Vec3::splat(*radius))
-            }
-            SpawnShape::Box { center, half } => {
-                b.add_box(Vec3::from_array(*center), Vec3::from_array(*half))
-            }
-            SpawnShape::Disc { center, radius, .. } => {
-                b.add_box(Vec3::from_array(*center), Vec3::splat(*radius))
-            }
-            SpawnShape::Cone { apex, radius, .. } => {
-                b.add_box(Vec3::from_array(*apex), Vec3::splat(*radius))
-            }
-        }
-    }
-    for shape in collider_shapes(fx) {
-        match shape {
-            Shape::Sphere {
-                center,
-                radius,
-                inside: false,
-            } => b.add_box(Vec3::from_array(*center), Vec3::splat(*radius)),
-            Shape::Box {
-                center,
-                half,
-                inside: false,
-            } => b.add_box(Vec3::from_array(*center), Vec3::from_array(*half)),
-            _ => {}
-        }
-    }
-    b
-}
-
-/// Extends `b` so that it reaches each plane collider under it: a fountain
-/// above its ground is framed with the ground in view.
-pub fn drop_onto_planes(fx: &ir::Effect, b: &mut Aabb) {
-    if b.is_empty() {
-        return;
-    }
-    let c = b.center();
-    for shape in collider_shapes(fx) {
-        if let Shape::Plane { normal, offset } = shape {
-            let n = Vec3::from_array(*normal).normalize_or_zero();
-            if n == Vec3::ZERO {
-                continue;
-            }
-            let d = c.dot(n) - offset;
-            b.add(c - n * d);
-        }
-    }
-}
-
-fn collider_shapes(fx: &ir::Effect) -> impl Iterator<Item = &Shape> {
-    colliders(fx).map(|c| &c.shape)
-}
-
-fn colliders(fx: &ir::Effect) -> impl Iterator<Item = &ir::Collide> {
-    fx.ops.iter().filter_map(|op| match &op.kind {
-        OpKind::Collide(c) => Some(c),
-        _ => None,
-    })
-}
+use crate::ir::{self, Shape};
+use crate::scene::colliders;
+pub use crate::scene::{drop_onto_planes, scene_bounds};
 
 /// A triangle list with a normal per vertex (counter-clockwise seen from
 /// the side the normal points to).

@@ -69,18 +69,7 @@ fn gpu_err(e: impl std::fmt::Display) -> RenderError {
     RenderError::Gpu(e.to_string())
 }
 
-/// `struct SplatTarget` of the generated shaders.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
-struct SplatTargetUniform {
-    width: u32,
-    height: u32,
-    scale: f32,
-    max_radius: f32,
-    depth_stride: u32,
-    depth_test: u32,
-    pad: [u32; 2],
-}
+use crate::structs::SplatTarget as SplatTargetUniform;
 
 pub(crate) struct SplatPath {
     compute: wgpu::ComputePipeline,
@@ -117,7 +106,7 @@ impl SplatPath {
         solids: bool,
         camera: &wgpu::Buffer,
     ) -> Result<SplatPath, RenderError> {
-        let device = &gpu.device;
+        let device = &gpu.device();
         let missing = |what: &str| {
             RenderError::Gpu(format!(
                 "internal error: effect `{}` has no `{what}` pass",
@@ -166,7 +155,8 @@ impl SplatPath {
             max_radius: wgsl::SPLAT_MAX_RADIUS_PX,
             depth_stride: depth_row / 4,
             depth_test: solids as u32,
-            pad: [0; 2],
+            pad0: 0,
+            pad1: 0,
         };
         let large_list = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("splat large list"),
@@ -315,7 +305,7 @@ impl SplatPath {
                 })
             })
             .collect::<Result<Vec<_>, RenderError>>()?;
-        Ok(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        Ok(gpu.device().create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some(&desc.name),
             layout,
             entries: &entries,
@@ -342,7 +332,7 @@ impl SplatPath {
         (color, depth): (&wgpu::TextureView, &wgpu::TextureView),
     ) -> Result<(), RenderError> {
         // No large sprites yet: 6 vertices per instance, 0 instances.
-        gpu.queue
+        gpu.queue()
             .write_buffer(&self.large_draw, 0, bytemuck::cast_slice(&[6u32, 0, 0, 0]));
         let large = self.large_group0(gpu, sim)?;
         if let (Some((texture, buffer, row)), true) = (&self.depth_copy, instances > 0) {

@@ -2,10 +2,11 @@
 //! `images`), uploaded once, and bound with its sampler in group 1 beside
 //! the camera (the registry's `SpriteTexture` and `SpriteSampler`).
 //!
-//! Lowering already checked that the file exists and starts with the PNG
-//! signature (an error at the string); what can still fail here (a corrupt
-//! PNG, a file changed since, a build without `images`) is a
-//! [`RenderError::Texture`] that names the file.
+//! Lowering already read the file from the effect's asset source and
+//! checked it starts with the PNG signature (an error at the string); the
+//! bytes travel in the IR. What can still fail here (a corrupt PNG, a
+//! build without `images`) is a [`RenderError::Texture`] that names the
+//! file.
 
 use crate::codegen::registry::{self, Resource};
 use crate::ir::SpriteTexture;
@@ -13,15 +14,11 @@ use crate::runtime::Gpu;
 
 use super::RenderError;
 
-/// Straight-alpha RGBA8 pixels of `texture`'s file.
+/// Straight-alpha RGBA8 pixels of `texture`'s bytes.
 #[cfg(feature = "images")]
 pub fn decode(texture: &SpriteTexture) -> Result<(u32, u32, Vec<u8>), RenderError> {
-    let shown = texture.path.display();
-    let img = image::ImageReader::open(&texture.path)
-        .map_err(|e| RenderError::Texture(format!("cannot open the sprite texture `{shown}`: {e}")))?
-        .with_guessed_format()
-        .map_err(|e| RenderError::Texture(format!("cannot read the sprite texture `{shown}`: {e}")))?
-        .decode()
+    let shown = &texture.name;
+    let img = image::load_from_memory_with_format(&texture.bytes, image::ImageFormat::Png)
         .map_err(|e| {
             RenderError::Texture(format!(
                 "cannot decode the sprite texture `{shown}`: {e} (give a PNG image, or remove `texture:`)"
@@ -37,7 +34,7 @@ pub fn decode(texture: &SpriteTexture) -> Result<(u32, u32, Vec<u8>), RenderErro
 pub fn decode(texture: &SpriteTexture) -> Result<(u32, u32, Vec<u8>), RenderError> {
     Err(RenderError::Texture(format!(
         "the sprite texture `{}` cannot be loaded: snowdrift was built without the `images` feature",
-        texture.path.display()
+        texture.name
     )))
 }
 
@@ -49,7 +46,7 @@ pub fn sprite_group(
     layout: &wgpu::BindGroupLayout,
     camera: &wgpu::Buffer,
 ) -> Result<wgpu::BindGroup, RenderError> {
-    let device = &gpu.device;
+    let device = &gpu.device();
     let camera_binding = registry::entry(Resource::Camera).binding;
     let Some(texture) = texture else {
         return Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -66,12 +63,12 @@ pub fn sprite_group(
     if w == 0 || h == 0 || w > max || h > max {
         return Err(RenderError::Texture(format!(
             "the sprite texture `{}` is {w}x{h}; it must be 1 to {max} pixels a side",
-            texture.path.display()
+            texture.name
         )));
     }
     use wgpu::util::DeviceExt as _;
     let tex = device.create_texture_with_data(
-        &gpu.queue,
+        gpu.queue(),
         &wgpu::TextureDescriptor {
             label: Some("sprite texture"),
             size: wgpu::Extent3d {

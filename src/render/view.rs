@@ -4,11 +4,16 @@
 
 use glam::Vec3;
 
+#[cfg(not(target_arch = "wasm32"))]
 use super::RenderError;
-use super::camera::{Aabb, Camera};
-use super::scene;
+#[cfg(not(target_arch = "wasm32"))]
+use super::camera::Aabb;
+use super::camera::Camera;
 use crate::codegen::Compiled;
+#[cfg(not(target_arch = "wasm32"))]
 use crate::runtime::{Gpu, Simulation};
+#[cfg(not(target_arch = "wasm32"))]
+use crate::scene;
 
 /// Steps the probe runs at most.
 pub const PROBE_STEPS: u32 = 300;
@@ -27,6 +32,9 @@ pub fn authored_camera(compiled: &Compiled, aspect: f32) -> Option<Camera> {
 /// one (no probe run); otherwise the scene's box from the IR, grown by
 /// where 98% of the particles are at a few moments of a probe simulation
 /// (at most [`PROBE_STEPS`] steps), then dropped onto any ground plane.
+/// Waits for the probe run (natively only; a browser app frames
+/// [`crate::scene::framed_bounds`] or steps a probe itself).
+#[cfg(not(target_arch = "wasm32"))]
 pub fn default_camera(
     gpu: &Gpu,
     compiled: &Compiled,
@@ -57,7 +65,7 @@ pub fn default_camera(
     bounds.union(&Aabb::robust(&points, 0.98));
     scene::drop_onto_planes(&compiled.ir, &mut bounds);
     if bounds.is_empty() {
-        bounds.add_box(Vec3::ZERO, Vec3::ONE);
+        bounds = scene::framed_bounds(&compiled.ir);
     }
     Ok(Camera::framing(&bounds, aspect))
 }

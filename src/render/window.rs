@@ -242,7 +242,7 @@ impl App {
             alpha_mode,
             view_formats: vec![],
         };
-        surface.configure(&gpu.device, &config);
+        surface.configure(gpu.device(), &config);
         let blit = Blit::new(&gpu, format)?;
         let compiled = self
             .reloader
@@ -349,7 +349,7 @@ impl Live {
         }
         self.config.width = w;
         self.config.height = h;
-        self.surface.configure(&self.gpu.device, &self.config);
+        self.surface.configure(self.gpu.device(), &self.config);
         let options = RenderOptions {
             width: w,
             height: h,
@@ -377,7 +377,7 @@ impl Live {
                 return Ok(false);
             }
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                self.surface.configure(&self.gpu.device, &self.config);
+                self.surface.configure(self.gpu.device(), &self.config);
                 return Ok(false);
             }
             wgpu::CurrentSurfaceTexture::Validation => {
@@ -400,16 +400,19 @@ impl Live {
             .draw(&mut self.effect.sim, &camera)
             .map_err(|e| e.to_string())?;
         let view = texture.texture.create_view(&Default::default());
-        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        let mut enc = self
+            .gpu
+            .device()
+            .create_command_encoder(&Default::default());
         self.blit.record(
             &self.gpu,
             &mut enc,
             self.effect.renderer.color_view(),
             &view,
         );
-        self.gpu.queue.submit([enc.finish()]);
+        self.gpu.queue().submit([enc.finish()]);
         self.window.pre_present_notify();
-        self.gpu.queue.present(texture);
+        self.gpu.queue().present(texture);
         self.gpu.check().map_err(|e| e.to_string())?;
         self.frames += 1;
         let now = Instant::now();

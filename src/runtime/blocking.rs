@@ -11,8 +11,9 @@ use std::time::{Duration, Instant};
 use super::RuntimeError;
 use super::device::{Backend, Gpu};
 use super::particles::Particles;
-use super::readback::{MapFlag, MapState};
-use super::simulation::Simulation;
+use super::readback::{MapState, Readback};
+use super::simulation::{Simulation, SortState};
+use super::sort::GpuSort;
 use super::step::StepStats;
 
 /// How long a readback may take before the run fails instead of hanging.
@@ -26,7 +27,7 @@ impl Gpu {
 
     /// Blocks until the GPU has finished all submitted work.
     pub fn wait(&self) -> Result<(), RuntimeError> {
-        self.device
+        self.device()
             .poll(wgpu::PollType::Wait {
                 submission_index: None,
                 timeout: None,
@@ -36,33 +37,35 @@ impl Gpu {
     }
 }
 
-/// Waits for `submission`, then for a map callback to have run. A poll
-/// that returned has not always run it: when threads share the device,
-/// another thread's poll may have collected the callback and not called it
-/// yet, so this polls until it has. Whether it mapped.
-fn wait_mapped(
-    gpu: &Gpu,
-    submission: wgpu::SubmissionIndex,
-    flag: &MapFlag,
-) -> Result<bool, RuntimeError> {
-    gpu.device
-        .poll(wgpu::PollType::Wait {
-            submission_index: Some(submission),
-            timeout: None,
-        })
-        .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
-    gpu.check()?;
-    let start = Instant::now();
-    while flag.state() == MapState::Pending {
-        if start.elapsed() > MAP_TIMEOUT {
-            return Ok(false);
-        }
-        gpu.device
-            .poll(wgpu::PollType::Poll)
+/// Waits for a readback and takes its value: the one place the runtime
+/// waits for a copy to the CPU. Waits for the readback's submission, then
+/// for its map callback to have run: a poll that returned has not always
+/// run it (when threads share the device, another thread's poll may have
+/// collected the callback and not called it yet), so this polls until it
+/// has, for at most [`MAP_TIMEOUT`].
+pub fn wait<T>(gpu: &Gpu, readback: &mut Readback<T>) -> Result<T, RuntimeError> {
+    if readback.state() == MapState::Pending {
+        gpu.device()
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(readback.submission().clone()),
+                timeout: None,
+            })
             .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
+        gpu.check()?;
+    }
+    let start = Instant::now();
+    loop {
+        if let Some(value) = readback.try_take(gpu)? {
+            return Ok(value);
+        }
+        if start.elapsed() > MAP_TIMEOUT {
+            return Err(RuntimeError::Gpu(format!(
+                "a readback did not map within {} s",
+                MAP_TIMEOUT.as_secs()
+            )));
+        }
         std::thread::yield_now();
     }
-    Ok(flag.state() == MapState::Mapped)
 }
 
 impl Simulation {
@@ -93,54 +96,78 @@ impl Simulation {
         Ok(self.stats())
     }
 
-    /// Reads the live particles back (waits for the GPU).
+    /// Reads the live particles back: waits for every step in flight, then
+    /// for the copy (a request already pending is the one waited for).
     pub fn particles(&mut self) -> Result<Particles, RuntimeError> {
         self.finish()?;
         self.request_particles()?;
-        if let Some(p) = &self.pending_particles
-            && p.range > 0
-            && !wait_mapped(&self.gpu, p.submission.clone(), &p.mapped)?
-        {
-            self.pending_particles = None;
-            return Err(RuntimeError::Gpu("a particle readback did not map".into()));
-        }
-        self.try_particles()?
-            .ok_or_else(|| RuntimeError::Gpu("the particle readback did not arrive".into()))
+        let gpu = self.gpu.clone();
+        let Some(p) = self.pending_particles.as_mut() else {
+            return Err(RuntimeError::Internal(
+                "no particle readback pending".into(),
+            ));
+        };
+        let (raw, range) = (wait(&gpu, &mut p.readback), p.range);
+        self.pending_particles = None;
+        Ok(self.decode_particles_of(raw?, range))
     }
 
     /// Waits for the oldest step in flight and takes in what it reported.
     fn wait_front(&mut self) -> Result<(), RuntimeError> {
-        let Some(f) = self.in_flight.front() else {
+        let gpu = self.gpu.clone();
+        let Some(f) = self.in_flight.front_mut() else {
             return Ok(());
         };
-        if !wait_mapped(&self.gpu, f.submission.clone(), &f.mapped)? {
-            return Err(RuntimeError::Gpu(format!(
-                "the readback of step {} did not map",
-                f.step
-            )));
-        }
-        self.take_front()
+        let step = f.step;
+        let words = wait(&gpu, &mut f.readback)
+            .map_err(|e| RuntimeError::Gpu(format!("the readback of step {step}: {e}")))?;
+        self.take_front(words)
+    }
+
+    /// The fraction of adjacent positions of the sort whose keys are in
+    /// order after the last step, counted on the GPU (waits for it);
+    /// `None` for an unsorted effect.
+    pub fn sortedness(&mut self) -> Result<Option<f64>, RuntimeError> {
+        let gpu = self.gpu.clone();
+        self.request_sortedness()
+            .map(|mut r| wait(&gpu, &mut r))
+            .transpose()
+    }
+
+    /// The sort's keys and order (slots by draw position, 0 drawn first)
+    /// after the last step, read back (waits); `None` when unsorted.
+    pub fn sort_state(&self) -> Result<Option<SortState>, RuntimeError> {
+        self.request_sort_state()
+            .map(|mut r| wait(&self.gpu, &mut r))
+            .transpose()
+    }
+
+    /// Each slot's place in draw order for slots `0..range` (waits); see
+    /// [`Self::request_ranks`].
+    pub fn ranks(&self, range: u32) -> Result<Option<Vec<u32>>, RuntimeError> {
+        self.request_ranks(range)
+            .map(|mut r| wait(&self.gpu, &mut r))
+            .transpose()
     }
 }
 
-impl super::executor::PassTimestamps {
-    /// The executor's wall-clock mark: submits what `enc` holds and waits
-    /// for it; with `name`, the time since the previous mark is that span's.
-    /// So each span is its own submission, timed to completion.
-    pub(super) fn wall_mark(
-        &mut self,
-        gpu: &Gpu,
-        enc: &mut wgpu::CommandEncoder,
-        name: Option<&str>,
-    ) -> Result<(), RuntimeError> {
-        let done = std::mem::replace(enc, gpu.device.create_command_encoder(&Default::default()));
-        gpu.queue.submit([done.finish()]);
-        gpu.wait()?;
-        if let (Some(name), Some(start)) = (name, self.wall_start) {
-            let ms = start.elapsed().as_secs_f64() * 1e3;
-            self.walls.push((name.to_string(), ms));
-        }
-        self.wall_start = Some(Instant::now());
-        Ok(())
+impl GpuSort {
+    /// Keys and slots at positions `0..n`, waiting for the GPU.
+    pub fn read(&self, n: u32) -> Result<(Vec<u32>, Vec<u32>), RuntimeError> {
+        wait(self.gpu(), &mut self.request_read(n))
     }
+
+    /// The fraction of adjacent positions `i, i + 1 < n` in order, counted
+    /// on the GPU; blocks until it is read back.
+    pub fn sortedness(&mut self, n: u32) -> Result<f64, RuntimeError> {
+        let gpu = self.gpu().clone();
+        wait(&gpu, &mut self.request_sortedness(n))
+    }
+}
+
+/// The first `bytes` of `source` (a `COPY_SRC` buffer), waiting for them
+/// (tests and tools; the core's form is [`super::readback::read_buffer`]).
+pub fn read_bytes(gpu: &Gpu, source: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, RuntimeError> {
+    let mut r = super::readback::read_buffer(gpu, "readback", source, 0, bytes, |b| b.to_vec());
+    wait(gpu, &mut r)
 }

@@ -24,6 +24,13 @@ pub enum Backend {
 }
 
 impl Backend {
+    /// A browser has one backend, its WebGPU, whichever was asked for.
+    #[cfg(target_arch = "wasm32")]
+    fn backends(self) -> wgpu::Backends {
+        wgpu::Backends::BROWSER_WEBGPU
+    }
+
+    #[cfg(not(target_arch = "wasm32"))]
     fn backends(self) -> wgpu::Backends {
         match self {
             Backend::Vulkan => wgpu::Backends::VULKAN,
@@ -38,10 +45,10 @@ impl Backend {
 /// A device and queue to run effects on, with what is known about them.
 #[derive(Clone)]
 pub struct Gpu {
-    pub device: wgpu::Device,
-    pub queue: wgpu::Queue,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
     /// `None` when the app handed us its device.
-    pub adapter: Option<wgpu::AdapterInfo>,
+    adapter: Option<wgpu::AdapterInfo>,
     /// The first GPU error seen, kept so a run can fail with a message
     /// instead of a panic.
     errors: Arc<Mutex<Option<String>>>,
@@ -57,7 +64,37 @@ impl std::fmt::Debug for Gpu {
     }
 }
 
+/// The best adapter: natively, every adapter of `backends` ranked by
+/// [`rank`]; in a browser, which lists none, the one it offers for high
+/// performance.
+async fn pick_adapter(
+    instance: &wgpu::Instance,
+    backends: wgpu::Backends,
+    surface: Option<&wgpu::Surface<'_>>,
+) -> Option<wgpu::Adapter> {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        let mut adapters = instance.enumerate_adapters(backends).await;
+        adapters.retain(|a| surface.is_none_or(|s| a.is_surface_supported(s)));
+        adapters.sort_by_key(|a| rank(a.get_info().device_type));
+        adapters.into_iter().next()
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        let _ = backends;
+        instance
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                compatible_surface: surface,
+                ..Default::default()
+            })
+            .await
+            .ok()
+    }
+}
+
 /// Prefer real GPUs, then virtual ones, then CPU rasterisers like lavapipe.
+#[cfg(not(target_arch = "wasm32"))]
 fn rank(t: wgpu::DeviceType) -> u8 {
     match t {
         wgpu::DeviceType::DiscreteGpu => 0,
@@ -75,9 +112,7 @@ impl Gpu {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = backend.backends();
         let instance = wgpu::Instance::new(desc);
-        let mut adapters = instance.enumerate_adapters(backend.backends()).await;
-        adapters.sort_by_key(|a| rank(a.get_info().device_type));
-        let Some(adapter) = adapters.into_iter().next() else {
+        let Some(adapter) = pick_adapter(&instance, backend.backends(), None).await else {
             return Err(RuntimeError::NoAdapter {
                 backend: format!("{backend:?}"),
             });
@@ -86,15 +121,14 @@ impl Gpu {
     }
 
     /// Opens the best adapter of `instance` that can present to `surface`
-    /// (a window's), with its full limits: the device a window draws with.
+    /// (a window's or a canvas's), with its full limits: the device a
+    /// window draws with.
     pub async fn request_for_surface(
         instance: &wgpu::Instance,
         surface: &wgpu::Surface<'_>,
     ) -> Result<(Gpu, wgpu::Adapter), RuntimeError> {
-        let mut adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
-        adapters.retain(|a| a.is_surface_supported(surface));
-        adapters.sort_by_key(|a| rank(a.get_info().device_type));
-        let Some(adapter) = adapters.into_iter().next() else {
+        let Some(adapter) = pick_adapter(instance, wgpu::Backends::all(), Some(surface)).await
+        else {
             return Err(RuntimeError::NoAdapter {
                 backend: "any that can present to this window".into(),
             });
@@ -157,6 +191,22 @@ impl Gpu {
             errors,
             lost,
         }
+    }
+
+    /// The device everything is created on (a cheap handle: clone it freely).
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+
+    /// The queue everything is submitted to.
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+
+    /// The adapter's description; `None` for an app's own device
+    /// ([`Gpu::from_device`]).
+    pub fn adapter(&self) -> Option<&wgpu::AdapterInfo> {
+        self.adapter.as_ref()
     }
 
     /// Why the device was lost, if wgpu has said it is (a driver reset, a

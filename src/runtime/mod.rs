@@ -42,6 +42,8 @@ pub mod schedule;
 pub mod simulation;
 pub mod sort;
 pub mod step;
+#[cfg(feature = "bench")]
+pub mod timing;
 pub mod uniforms;
 
 pub use device::{Backend, Gpu};

@@ -119,7 +119,7 @@ pub fn bind_group_layouts(gpu: &Gpu, d: &PassDesc) -> Vec<wgpu::BindGroupLayout>
     (0..d.group_count())
         .map(|g| {
             let entries: Vec<_> = d.group(g).map(layout_entry).collect();
-            gpu.device
+            gpu.device()
                 .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                     label: Some(&format!("{} group {g}", d.name)),
                     entries: &entries,
@@ -129,7 +129,7 @@ pub fn bind_group_layouts(gpu: &Gpu, d: &PassDesc) -> Vec<wgpu::BindGroupLayout>
 }
 
 fn shader(gpu: &Gpu, pass: &CompiledPass) -> wgpu::ShaderModule {
-    gpu.device
+    gpu.device()
         .create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(&pass.desc.name),
             source: wgpu::ShaderSource::Naga(Cow::Owned(pass.validated.module.clone())),
@@ -142,7 +142,7 @@ fn pipeline_layout(
     layouts: &[wgpu::BindGroupLayout],
 ) -> wgpu::PipelineLayout {
     let refs: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(Some).collect();
-    gpu.device
+    gpu.device()
         .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some(name),
             bind_group_layouts: &refs,
@@ -169,7 +169,7 @@ pub fn bind_group(
             })
         })
         .collect::<Result<Vec<_>, RuntimeError>>()?;
-    Ok(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+    Ok(gpu.device().create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some(&d.name),
         layout,
         entries: &entries,
@@ -198,7 +198,7 @@ pub fn compute_pass(
     let layouts = bind_group_layouts(gpu, d);
     let layout = pipeline_layout(gpu, &d.name, &layouts);
     let pipeline = gpu
-        .device
+        .device()
         .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some(&d.name),
             layout: Some(&layout),
@@ -271,7 +271,7 @@ pub fn render_pipeline(
         Topology::TriangleList => wgpu::PrimitiveTopology::TriangleList,
     };
     let pipeline = gpu
-        .device
+        .device()
         .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(&d.name),
             layout: Some(&layout),

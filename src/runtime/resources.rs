@@ -7,8 +7,11 @@ use super::device::Gpu;
 use super::schedule::{READBACK_RING, State};
 use crate::codegen::desc::{AllocatorDesc, PipelineDesc, Resource};
 
-/// Bytes of the per-step counters struct.
-pub const COUNTERS: u64 = 16;
+/// Bytes of the per-step counters struct ([`crate::structs::Counters`]).
+pub const COUNTERS: u64 = std::mem::size_of::<crate::structs::Counters>() as u64;
+/// Bytes of the free list's header ([`crate::structs::FreeListHeader`]),
+/// which a step's readback copies after the counters.
+pub const FREE_LIST_HEADER: u64 = std::mem::size_of::<crate::structs::FreeListHeader>() as u64;
 
 pub struct Buffers {
     pub state: [wgpu::Buffer; 2],
@@ -61,7 +64,7 @@ impl DepthMaps {
                 crate::codegen::registry::MAX_DEPTH_MAPS
             )));
         }
-        let info = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        let info = gpu.device().create_buffer(&wgpu::BufferDescriptor {
             label: Some("depth map info"),
             size: crate::codegen::registry::MAX_DEPTH_MAPS as u64
                 * std::mem::size_of::<crate::depthmap::lookup::MapUniform>() as u64,
@@ -102,7 +105,7 @@ impl DepthMaps {
             .iter()
             .map(|m| crate::depthmap::lookup::MapUniform::of(m.spec.resolution(), &m.frame))
             .collect();
-        gpu.queue
+        gpu.queue()
             .write_buffer(&self.info, 0, bytemuck::cast_slice(&uniforms));
         gpu.check()
     }
@@ -134,7 +137,7 @@ impl DepthMaps {
 impl Buffers {
     /// Every buffer the description's passes bind, sized for its capacity.
     pub fn new(gpu: &Gpu, desc: &PipelineDesc) -> Buffers {
-        let device = &gpu.device;
+        let device = &gpu.device();
         let capacity = desc.capacity as u64;
         let state_size = capacity * desc.particle.stride as u64;
         let storage = |label: &str, size: u64, extra: wgpu::BufferUsages| {
@@ -163,7 +166,7 @@ impl Buffers {
         let extra = if heap_alloc {
             dead_capacity as u64 * 4
         } else {
-            16 // free-list head: count, high water
+            FREE_LIST_HEADER
         };
         let readback_size = COUNTERS + extra;
         let copy_src = wgpu::BufferUsages::COPY_SRC;
@@ -203,7 +206,7 @@ impl Buffers {
             // Every slot free, lowest on top of the stack.
             let mut init: Vec<u32> = vec![desc.capacity, 0, 0, 0];
             init.extend((0..desc.capacity).rev());
-            gpu.queue.write_buffer(fl, 0, bytemuck::cast_slice(&init));
+            gpu.queue().write_buffer(fl, 0, bytemuck::cast_slice(&init));
         }
         buf
     }
@@ -245,7 +248,10 @@ impl Buffers {
             | Resource::SceneDepth
             | Resource::LargeList
             | Resource::LargeListRead
-            | Resource::LargeDraw => None,
+            | Resource::LargeDraw
+            | Resource::Bake
+            | Resource::LookupPoints
+            | Resource::LookupOut => None,
         };
         found.ok_or_else(|| RuntimeError::MissingResource {
             pass: pass.to_string(),

@@ -422,14 +422,14 @@ impl fmt::Display for Command {
 
 /// The key pass's `SortView` uniform: `eye` (vec4), then the size.
 pub fn sort_view_bytes(eye: [f32; 3], size: u32) -> Vec<u8> {
-    let mut b = Vec::with_capacity(32);
-    for v in eye {
-        b.extend_from_slice(&v.to_le_bytes());
-    }
-    b.extend_from_slice(&0f32.to_le_bytes());
-    b.extend_from_slice(&size.to_le_bytes());
-    b.extend_from_slice(&[0; 12]);
-    b
+    let view = crate::structs::SortView {
+        eye: [eye[0], eye[1], eye[2], 0.0],
+        size,
+        pad0: 0,
+        pad1: 0,
+        pad2: 0,
+    };
+    bytemuck::bytes_of(&view).to_vec()
 }
 
 /// A printable plan: one line per command.

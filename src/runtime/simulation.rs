@@ -25,7 +25,7 @@ use super::births::BirthClock;
 use super::device::Gpu;
 use super::particles::{Particles, decode};
 use super::pipelines::{self, ComputePass, RenderPipeline};
-use super::readback::{InFlight, MapState, PendingParticles};
+use super::readback::{InFlight, PendingParticles, Readback, staging_buffer};
 use super::resources::Buffers;
 use super::schedule::{Command, FrameState, READBACK_DELAY, READBACK_RING, StepInput, plan_step};
 use super::step::{self, StepStats, StepTime};
@@ -36,6 +36,8 @@ use crate::ir::AttrRole;
 
 /// The sort's buffers read back: `(keys, order)` by draw position.
 pub type SortState = (Vec<u32>, Vec<u32>);
+
+use super::sort::SortReadback;
 
 /// A compiled effect instantiated on a device.
 pub struct Simulation {
@@ -69,7 +71,8 @@ pub struct Simulation {
     pub(super) pending_particles: Option<PendingParticles>,
     /// Timestamp queries around each pass (`snowdrift bench`); `None` runs
     /// the passes as usual.
-    pub(super) timestamps: Option<super::executor::PassTimestamps>,
+    #[cfg(feature = "bench")]
+    pub(super) timestamps: Option<super::timing::PassTimestamps>,
 }
 
 impl Simulation {
@@ -122,7 +125,7 @@ impl Simulation {
             passes,
             evaluate,
             frame: FrameState {
-                eye: default_eye(&compiled.ir),
+                eye: crate::scene::default_eye(&compiled.ir).to_array(),
                 sort_local: buf
                     .sort
                     .as_ref()
@@ -147,6 +150,7 @@ impl Simulation {
             buf,
             authored,
             pending_particles: None,
+            #[cfg(feature = "bench")]
             timestamps: None,
         };
         gpu.check()?;
@@ -185,7 +189,7 @@ impl Simulation {
     /// Sets the camera's eye the sort measures distances from (back to
     /// front); takes effect from the next step. The default is the
     /// effect's `view` eye, or a point framing its emitters and colliders
-    /// from the front, a little above ([`default_eye`]).
+    /// from the front, a little above ([`crate::scene::default_eye`]).
     pub fn set_camera(&mut self, eye: glam::Vec3) {
         self.frame.eye = eye.to_array();
     }
@@ -211,41 +215,39 @@ impl Simulation {
         }
     }
 
-    /// The fraction of adjacent positions of the sort whose keys are in
-    /// order after the last step, counted on the GPU (waits for it);
-    /// `None` for an unsorted effect.
-    pub fn sortedness(&mut self) -> Result<Option<f64>, RuntimeError> {
+    /// Asks for the fraction of adjacent positions of the sort whose keys
+    /// are in order after the last step, counted on the GPU; never waits
+    /// (take it with [`Readback::try_take`]; the blocking form is
+    /// [`Self::sortedness`]). `None` for an unsorted effect.
+    pub fn request_sortedness(&mut self) -> Option<Readback<f64>> {
         let n = self.frame.sort_cursor.size();
-        match &mut self.buf.sort {
-            Some(s) => s.sortedness(n).map(Some),
-            None => Ok(None),
-        }
+        self.buf.sort.as_mut().map(|s| s.request_sortedness(n))
     }
 
-    /// The sort's keys and order (slots by draw position, 0 drawn first)
-    /// after the last step, read back (waits); `None` when unsorted.
-    pub fn sort_state(&self) -> Result<Option<SortState>, RuntimeError> {
+    /// Asks for the sort's keys and order (slots by draw position, 0 drawn
+    /// first) after the last step; never waits (blocking form:
+    /// [`Self::sort_state`]). `None` when unsorted. Allocates a staging
+    /// buffer per request.
+    pub fn request_sort_state(&self) -> Option<SortReadback> {
         let n = self.frame.sort_cursor.size();
-        match &self.buf.sort {
-            Some(s) => s.read(n).map(Some),
-            None => Ok(None),
-        }
+        self.buf.sort.as_ref().map(|s| s.request_read(n))
     }
 
-    /// Each slot's place in draw order (`rank[slot]`, 0 drawn first) for
-    /// slots `0..range`; `None` when unsorted. A slot outside the order
+    /// Asks for each slot's place in draw order (`rank[slot]`, 0 drawn
+    /// first) for slots `0..range`; never waits (blocking form:
+    /// [`Self::ranks`]). `None` when unsorted. A slot outside the order
     /// (cannot happen while the range fits the network) gets `u32::MAX`.
-    pub fn ranks(&self, range: u32) -> Result<Option<Vec<u32>>, RuntimeError> {
-        let Some((_, order)) = self.sort_state()? else {
-            return Ok(None);
-        };
-        let mut rank = vec![u32::MAX; range as usize];
-        for (pos, &slot) in order.iter().enumerate() {
-            if let Some(r) = rank.get_mut(slot as usize) {
-                *r = pos as u32;
-            }
-        }
-        Ok(Some(rank))
+    pub fn request_ranks(&self, range: u32) -> Option<Readback<Vec<u32>>> {
+        let n = self.frame.sort_cursor.size() as u64;
+        let sort = self.buf.sort.as_ref()?;
+        Some(super::readback::read_buffer(
+            &self.gpu,
+            "ranks readback",
+            sort.order(),
+            0,
+            n * 4,
+            move |b| ranks_of(&bytemuck::pod_collect_to_vec::<u8, u32>(b), range),
+        ))
     }
 
     /// The particle buffer the last step wrote (what a renderer should draw).
@@ -266,8 +268,8 @@ impl Simulation {
 
     /// Writes the globals a draw between steps reads (the current time and
     /// range, no births), so a stateless effect is drawn at `time()`.
-    pub fn prepare_draw(&self) {
-        self.write_idle_globals();
+    pub fn prepare_draw(&self) -> Result<(), RuntimeError> {
+        self.write_idle_globals()
     }
 
     /// The uniforms a renderer binds with the state buffer (group 0).
@@ -424,26 +426,25 @@ impl Simulation {
     /// last steps arrive with [`Self::finish`].
     pub fn poll_readbacks(&mut self) -> Result<usize, RuntimeError> {
         self.gpu
-            .device
+            .device()
             .poll(wgpu::PollType::Poll)
             .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
         self.gpu.check()?;
         let mut taken = 0;
+        let step = self.step;
         while let Some(f) = self
             .in_flight
-            .front()
-            .filter(|f| f.step + READBACK_DELAY <= self.step)
+            .front_mut()
+            .filter(|f| f.step + READBACK_DELAY <= step)
         {
-            match f.mapped.state() {
-                MapState::Pending => break,
-                MapState::Failed => {
-                    return Err(RuntimeError::Gpu(format!(
-                        "the readback of step {} did not map",
-                        f.step
-                    )));
+            let at = f.step;
+            match f.readback.take_if_mapped() {
+                Ok(None) => break,
+                Err(e) => {
+                    return Err(RuntimeError::Gpu(format!("the readback of step {at}: {e}")));
                 }
-                MapState::Mapped => {
-                    self.take_front()?;
+                Ok(Some(words)) => {
+                    self.take_front(words)?;
                     taken += 1;
                 }
             }
@@ -514,7 +515,7 @@ impl Simulation {
                 emitter_xf: &self.emitter_xf,
                 collider_xf: &self.collider_xf,
             },
-        );
+        )?;
         let input = StepInput {
             step: k,
             time,
@@ -528,7 +529,7 @@ impl Simulation {
             spawn_slots: births.spawn_slots,
         };
         let plan = plan_step(desc, &input, &self.frame);
-        let (submission, mapped) = self.execute(&plan)?;
+        let readback = self.execute(&plan)?;
         self.params_dirty = false;
         if let Some(heap) = &mut self.heap {
             stats.died +=
@@ -537,8 +538,7 @@ impl Simulation {
         self.in_flight.push_back(InFlight {
             step: k,
             ring: k as usize % READBACK_RING,
-            submission,
-            mapped,
+            readback,
             stats,
         });
         self.last_plan = plan;
@@ -548,19 +548,11 @@ impl Simulation {
         self.gpu.check()
     }
 
-    /// Takes in the oldest readback, which has mapped.
-    pub(super) fn take_front(&mut self) -> Result<(), RuntimeError> {
+    /// Takes in the oldest readback, whose words have arrived.
+    pub(super) fn take_front(&mut self, words: Vec<u32>) -> Result<(), RuntimeError> {
         let Some(f) = self.in_flight.pop_front() else {
             return Ok(());
         };
-        let rb = &self.buf.readback[f.ring];
-        let words: Vec<u32> = {
-            let view = rb
-                .get_mapped_range(..self.buf.readback_size)
-                .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
-            bytemuck::cast_slice(&view).to_vec()
-        };
-        rb.unmap();
         let mut stats = f.stats;
         step::apply_readback(
             &self.compiled.desc,
@@ -577,7 +569,7 @@ impl Simulation {
 
     /// Globals for passes run between steps (evaluation, benchmarks): the
     /// current time and range, no births.
-    pub(super) fn write_idle_globals(&self) {
+    pub(super) fn write_idle_globals(&self) -> Result<(), RuntimeError> {
         let desc = &self.compiled.desc;
         let starts = vec![(0, 0); desc.emitters.len()];
         let bytes = uniforms::globals_bytes(
@@ -593,22 +585,33 @@ impl Simulation {
                 emitter_xf: &self.emitter_xf,
                 collider_xf: &self.collider_xf,
             },
-        );
-        self.gpu.queue.write_buffer(&self.buf.globals, 0, &bytes);
+        )?;
+        self.gpu.queue().write_buffer(&self.buf.globals, 0, &bytes);
+        Ok(())
     }
 
     /// Asks for the live particles: runs the evaluation pass (stateless
     /// effects), copies the state and maps it; never waits. Take them with
     /// [`Self::try_particles`] once they have arrived. Readbacks of steps
-    /// still in flight are unaffected.
-    pub fn request_particles(&mut self) -> Result<(), RuntimeError> {
+    /// still in flight are unaffected. While an earlier request is still
+    /// pending this does nothing and returns `false` (its particles are
+    /// the ones [`Self::try_particles`] gives), so a caller may ask every
+    /// frame. The first request allocates a staging buffer of the whole
+    /// capacity on the GPU, kept for the next ones.
+    pub fn request_particles(&mut self) -> Result<bool, RuntimeError> {
+        if self.pending_particles.is_some() {
+            return Ok(false);
+        }
         let desc = &self.compiled.desc;
         let range = self.draw_range();
         let mut source = self.frame.current;
-        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        let mut enc = self
+            .gpu
+            .device()
+            .create_command_encoder(&Default::default());
         if let Some(eval) = &self.evaluate {
             // Stateless: compute the state now from the birth records.
-            self.write_idle_globals();
+            self.write_idle_globals()?;
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
                 pass.set_pipeline(&eval.pipeline);
@@ -619,77 +622,50 @@ impl Simulation {
             source = self.frame.current.other();
         }
         let stride = desc.particle.stride as u64;
-        let bytes = (range as u64 * stride).max(4);
-        let size = (desc.capacity as u64 * stride).max(16);
-        let staging = self.buf.particles.get_or_insert_with(|| {
-            self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("particles readback"),
-                size,
-                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            })
-        });
+        let bytes = range as u64 * stride;
+        let size = desc.capacity as u64 * stride;
+        let gpu = &self.gpu;
+        let staging = self
+            .buf
+            .particles
+            .get_or_insert_with(|| staging_buffer(gpu, "particles readback", size));
         if range > 0 {
             enc.copy_buffer_to_buffer(&self.buf.state[source.index()], 0, staging, 0, bytes);
         }
-        let submission = self.gpu.queue.submit([enc.finish()]);
-        let mapped = super::readback::MapFlag::default();
-        if range > 0 {
-            staging.map_async(wgpu::MapMode::Read, ..bytes, mapped.callback());
-        }
-        self.pending_particles = Some(PendingParticles {
-            mapped,
-            submission,
-            range,
-            bytes,
+        let readback = Readback::submit(gpu, enc, staging, bytes, |b| {
+            bytemuck::pod_collect_to_vec::<u8, f32>(b)
         });
-        Ok(())
+        self.pending_particles = Some(PendingParticles { readback, range });
+        Ok(true)
     }
 
     /// The particles asked for with [`Self::request_particles`], once they
-    /// have arrived; `None` before (or when none were asked for).
+    /// have arrived; `None` before (or when none were asked for). Polls
+    /// the device once; never waits.
     pub fn try_particles(&mut self) -> Result<Option<Particles>, RuntimeError> {
-        let Some(p) = &self.pending_particles else {
+        let Some(p) = &mut self.pending_particles else {
             return Ok(None);
         };
-        let raw: Vec<f32> = if p.range == 0 {
-            Vec::new()
-        } else {
-            self.gpu
-                .device
-                .poll(wgpu::PollType::Poll)
-                .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
-            match p.mapped.state() {
-                MapState::Pending => return Ok(None),
-                MapState::Failed => {
-                    self.pending_particles = None;
-                    return Err(RuntimeError::Gpu(
-                        "the particle readback did not map".into(),
-                    ));
-                }
-                MapState::Mapped => {}
-            }
-            let Some(staging) = &self.buf.particles else {
-                return Ok(None);
-            };
-            let raw = {
-                let view = staging
-                    .get_mapped_range(..p.bytes)
-                    .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
-                bytemuck::cast_slice(&view).to_vec()
-            };
-            staging.unmap();
-            raw
+        let raw = match p.readback.try_take(&self.gpu) {
+            Ok(None) => return Ok(None),
+            Ok(Some(raw)) => Ok(raw),
+            Err(e) => Err(e),
         };
         let range = p.range;
         self.pending_particles = None;
-        Ok(Some(decode(
+        let raw = raw?;
+        Ok(Some(self.decode_particles_of(raw, range)))
+    }
+
+    /// Particles from the words of a readback of `range` slots.
+    pub(super) fn decode_particles_of(&self, raw: Vec<f32>, range: u32) -> Particles {
+        decode(
             &self.compiled.desc.particle,
             &self.authored,
             &raw,
             range as usize,
             self.dt_prev,
-        )))
+        )
     }
 
     /// The CPU heap, for tests of slot packing.
@@ -699,7 +675,7 @@ impl Simulation {
 }
 
 fn check_limits(gpu: &Gpu, desc: &PipelineDesc) -> Result<(), RuntimeError> {
-    let limits = gpu.device.limits();
+    let limits = gpu.device().limits();
     let bytes = desc.capacity as u64 * desc.particle.stride as u64;
     let max = limits
         .max_storage_buffer_binding_size
@@ -734,19 +710,13 @@ fn check_limits(gpu: &Gpu, desc: &PipelineDesc) -> Result<(), RuntimeError> {
     Ok(())
 }
 
-/// The eye the sort uses until [`Simulation::set_camera`]: the effect's
-/// `view` eye, else the eye of a camera framing its emitters and colliders
-/// (the renderer's framing, without the probe run, so no GPU is needed).
-pub fn default_eye(fx: &crate::ir::Effect) -> [f32; 3] {
-    if let Some(v) = &fx.view {
-        return v.eye;
+/// `rank[slot]` for slots `0..range` from an order (slots by position).
+fn ranks_of(order: &[u32], range: u32) -> Vec<u32> {
+    let mut rank = vec![u32::MAX; range as usize];
+    for (pos, &slot) in order.iter().enumerate() {
+        if let Some(r) = rank.get_mut(slot as usize) {
+            *r = pos as u32;
+        }
     }
-    let mut bounds = crate::render::scene::scene_bounds(fx);
-    crate::render::scene::drop_onto_planes(fx, &mut bounds);
-    if bounds.is_empty() {
-        bounds.add_box(glam::Vec3::ZERO, glam::Vec3::ONE);
-    }
-    crate::render::camera::Camera::framing(&bounds, 1.0)
-        .eye
-        .to_array()
+    rank
 }

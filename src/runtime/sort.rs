@@ -32,39 +32,31 @@
 
 use std::collections::HashMap;
 
+use super::readback::{Readback, staging_buffer};
 use super::{Gpu, RuntimeError};
 use crate::codegen::registry::Resource;
 use crate::codegen::sort::{self as shader, SortModule};
 use crate::sort::{Cursor, Dispatch, Frame, Mode, UNFUSED, padded, pass_at};
 
-/// One `SortPass` uniform (see `shaders/sort.wgsl`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, bytemuck::Pod, bytemuck::Zeroable)]
-#[repr(C)]
-struct Params {
-    p: u32,
-    k: u32,
-    n: u32,
-    stride: u32,
-    count: u32,
-    first: u32,
-    descending: u32,
-    pad: u32,
-}
+/// One `SortPass` uniform ([`crate::structs::SortPass`]).
+use crate::structs::SortPass as Params;
 
-impl Params {
-    fn new(n: u32) -> Params {
-        Params {
-            p: 0,
-            k: 0,
-            n,
-            stride: 1,
-            count: 0,
-            first: 0,
-            descending: 0,
-            pad: 0,
-        }
+/// A pass over positions `0..n` with nothing else set.
+fn params(n: u32) -> Params {
+    Params {
+        p: 0,
+        k: 0,
+        n,
+        stride: 1,
+        count: 0,
+        first: 0,
+        descending: 0,
+        pad: 0,
     }
 }
+
+/// Keys and slots by position, read back ([`GpuSort::request_read`]).
+pub type SortReadback = Readback<(Vec<u32>, Vec<u32>)>;
 
 /// Uniform entries kept at once.
 const TABLE: u64 = 4096;
@@ -78,7 +70,6 @@ pub struct GpuSort {
     order: wgpu::Buffer,
     params: wgpu::Buffer,
     in_order: wgpu::Buffer,
-    readback: wgpu::Buffer,
     group: wgpu::BindGroup,
     global: wgpu::ComputePipeline,
     local: wgpu::ComputePipeline,
@@ -86,7 +77,8 @@ pub struct GpuSort {
     count: wgpu::ComputePipeline,
     encode_keys: wgpu::ComputePipeline,
     entry_size: u64,
-    entries: HashMap<Params, u32>,
+    /// Entries written, by their words (`SortPass` is all `u32`).
+    entries: HashMap<[u32; 8], u32>,
     /// Elements per fused workgroup, or [`UNFUSED`].
     fusion: u32,
 }
@@ -102,7 +94,7 @@ impl GpuSort {
     /// As [`GpuSort::new`], choosing whether to fuse.
     pub fn with_fusion(gpu: &Gpu, capacity: u32, fuse: bool) -> Result<GpuSort, RuntimeError> {
         let shader = shader::module().map_err(|d| RuntimeError::Gpu(d.message.clone()))?;
-        let device = &gpu.device;
+        let device = &gpu.device();
         let limits = device.limits();
         let cap = padded(capacity.max(2));
         let bytes = cap as u64 * 4;
@@ -135,12 +127,6 @@ impl GpuSort {
             label: Some("sort passes"),
             size: entry_size * TABLE,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("sort readback"),
-            size: bytes * 2,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
         let storage_entry = |binding| wgpu::BindGroupLayoutEntry {
@@ -243,7 +229,6 @@ impl GpuSort {
             order,
             params,
             in_order,
-            readback,
             group,
             entry_size,
             entries: HashMap::new(),
@@ -279,7 +264,8 @@ impl GpuSort {
 
     /// The byte offset of a uniform entry, appending it if new.
     fn entry(&mut self, params: Params) -> u32 {
-        if let Some(&i) = self.entries.get(&params) {
+        let key: [u32; 8] = bytemuck::cast(params);
+        if let Some(&i) = self.entries.get(&key) {
             return i * self.entry_size as u32;
         }
         if self.entries.len() as u64 >= TABLE {
@@ -288,8 +274,8 @@ impl GpuSort {
             self.entries.clear();
         }
         let i = self.entries.len() as u32;
-        self.entries.insert(params, i);
-        self.gpu.queue.write_buffer(
+        self.entries.insert(key, i);
+        self.gpu.queue().write_buffer(
             &self.params,
             i as u64 * self.entry_size,
             bytemuck::bytes_of(&params),
@@ -329,7 +315,7 @@ impl GpuSort {
         }
         let offset = self.entry(Params {
             first: reset.start,
-            ..Params::new(reset.end)
+            ..params(reset.end)
         });
         let mut pass = encoder.begin_compute_pass(&Default::default());
         pass.set_pipeline(&self.init);
@@ -354,7 +340,7 @@ impl GpuSort {
                     let offset = self.entry(Params {
                         p: ps.p,
                         k: ps.k,
-                        ..Params::new(n)
+                        ..params(n)
                     });
                     (false, offset, (n / 2).div_ceil(wg))
                 }
@@ -365,7 +351,7 @@ impl GpuSort {
                         k: first.k,
                         stride,
                         count,
-                        ..Params::new(n)
+                        ..params(n)
                     });
                     (true, offset, n / self.shader.local.min(n))
                 }
@@ -404,7 +390,7 @@ impl GpuSort {
         let n = n.min(self.capacity);
         let offset = self.entry(Params {
             descending: descending.into(),
-            ..Params::new(n)
+            ..params(n)
         });
         let mut pass = encoder.begin_compute_pass(&Default::default());
         pass.set_pipeline(&self.encode_keys);
@@ -423,35 +409,47 @@ impl GpuSort {
             )));
         }
         self.gpu
-            .queue
+            .queue()
             .write_buffer(&self.keys, 0, bytemuck::cast_slice(keys));
         self.gpu
-            .queue
+            .queue()
             .write_buffer(&self.order, 0, bytemuck::cast_slice(order));
         Ok(())
     }
 
-    /// Keys and slots at positions `0..n`, waiting for the GPU.
-    pub fn read(&self, n: u32) -> Result<(Vec<u32>, Vec<u32>), RuntimeError> {
+    /// Asks for the keys and slots at positions `0..n`; never waits (take
+    /// them with [`Readback::try_take`], or `blocking::wait`). Allocates a
+    /// staging buffer of `8 n` bytes on the GPU per request.
+    pub fn request_read(&self, n: u32) -> SortReadback {
         let n = n.min(self.capacity) as u64;
-        let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
-        encoder.copy_buffer_to_buffer(&self.keys, 0, &self.readback, 0, n * 4);
-        encoder.copy_buffer_to_buffer(&self.order, 0, &self.readback, n * 4, n * 4);
-        self.gpu.queue.submit([encoder.finish()]);
-        let words = self.map_words(n * 8)?;
-        let (k, o) = words.split_at(n as usize);
-        Ok((k.to_vec(), o.to_vec()))
+        let staging = staging_buffer(&self.gpu, "sort readback", n * 8);
+        let mut encoder = self
+            .gpu
+            .device()
+            .create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(&self.keys, 0, &staging, 0, n * 4);
+        encoder.copy_buffer_to_buffer(&self.order, 0, &staging, n * 4, n * 4);
+        Readback::submit(&self.gpu, encoder, &staging, n * 8, move |b| {
+            let words = bytemuck::pod_collect_to_vec::<u8, u32>(b);
+            let (k, o) = words.split_at(n as usize);
+            (k.to_vec(), o.to_vec())
+        })
     }
 
-    /// The fraction of adjacent positions `i, i + 1 < n` in order, counted
-    /// on the GPU; blocks until it is read back.
-    pub fn sortedness(&mut self, n: u32) -> Result<f64, RuntimeError> {
+    /// Asks for the fraction of adjacent positions `i, i + 1 < n` in
+    /// order, counted on the GPU; never waits. One dispatch and a staging
+    /// buffer of 4 bytes per request.
+    pub fn request_sortedness(&mut self, n: u32) -> Readback<f64> {
         let n = n.min(self.capacity);
+        let staging = staging_buffer(&self.gpu, "sortedness readback", 4);
+        let mut encoder = self
+            .gpu
+            .device()
+            .create_command_encoder(&Default::default());
         if n < 2 {
-            return Ok(1.0);
+            return Readback::submit(&self.gpu, encoder, &staging, 0, |_| 1.0);
         }
-        let offset = self.entry(Params::new(n));
-        let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
+        let offset = self.entry(params(n));
         encoder.clear_buffer(&self.in_order, 0, None);
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());
@@ -459,125 +457,15 @@ impl GpuSort {
             pass.set_bind_group(0, &self.group, &[offset]);
             pass.dispatch_workgroups(n.div_ceil(self.shader.workgroup), 1, 1);
         }
-        encoder.copy_buffer_to_buffer(&self.in_order, 0, &self.readback, 0, 4);
-        self.gpu.queue.submit([encoder.finish()]);
-        let words = self.map_words(4)?;
-        Ok(words[0] as f64 / (n - 1) as f64)
-    }
-
-    fn map_words(&self, bytes: u64) -> Result<Vec<u32>, RuntimeError> {
-        let slice = self.readback.slice(..bytes);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        self.gpu.wait()?;
-        match rx.recv_timeout(std::time::Duration::from_secs(60)) {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return Err(RuntimeError::Gpu(e.to_string())),
-            Err(_) => return Err(RuntimeError::Gpu("the sort readback did not map".into())),
-        }
-        let words = {
-            let view = slice
-                .get_mapped_range()
-                .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
-            bytemuck::pod_collect_to_vec::<u8, u32>(&view)
-        };
-        self.readback.unmap();
-        Ok(words)
-    }
-
-    /// Milliseconds per frame of `frames` frames of `mode` on keys already
-    /// in place (each frame its own submission, as in a running effect).
-    pub fn time_frames(
-        &mut self,
-        range: u32,
-        mode: Mode,
-        cursor: &mut Cursor,
-        frames: u32,
-    ) -> Result<f64, RuntimeError> {
-        self.gpu.wait()?;
-        let start = std::time::Instant::now();
-        for _ in 0..frames {
-            let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
-            self.encode(&mut encoder, range, mode, cursor)?;
-            self.gpu.queue.submit([encoder.finish()]);
-        }
-        self.gpu.wait()?;
-        Ok(start.elapsed().as_secs_f64() * 1e3 / frames.max(1) as f64)
-    }
-}
-
-/// One row of the sort's benchmark (`"sort"` in `snowdrift bench`'s JSON).
-#[derive(Clone, Debug, PartialEq)]
-pub struct SortTiming {
-    pub particles: u32,
-    /// `"full"` or `"amortised(P)"`.
-    pub mode: String,
-    /// Whether passes were fused in workgroup memory.
-    pub fused: bool,
-    /// Passes per frame, averaged over a cycle.
-    pub passes: f64,
-    /// Dispatches per frame, averaged over a cycle.
-    pub dispatches: f64,
-    /// Milliseconds per frame, averaged over the measured frames.
-    pub sort_ms: f64,
-}
-
-/// Times the sort alone on `particles` random keys: a whole cycle of frames
-/// in amortised mode (so every part of the network is in the average), at
-/// least `min_frames` frames, after one cycle of warm-up.
-pub fn measure(
-    gpu: &Gpu,
-    particles: u32,
-    mode: Mode,
-    min_frames: u32,
-    fuse: bool,
-) -> Result<SortTiming, RuntimeError> {
-    let mut sort = GpuSort::with_fusion(gpu, particles, fuse)?;
-    let n = padded(particles);
-    let mut x = 0x1234_5678u32;
-    let keys: Vec<u32> = (0..n)
-        .map(|i| {
-            x ^= x << 13;
-            x ^= x >> 17;
-            x ^= x << 5;
-            if i < particles {
-                x >> 1
-            } else {
-                crate::sort::DEAD
-            }
+        encoder.copy_buffer_to_buffer(&self.in_order, 0, &staging, 0, 4);
+        Readback::submit(&self.gpu, encoder, &staging, 4, move |b| {
+            let in_order = bytemuck::pod_read_unaligned::<u32>(&b[..4]);
+            in_order as f64 / (n - 1) as f64
         })
-        .collect();
-    let slots: Vec<u32> = (0..n).collect();
-    sort.upload(&keys, &slots)?;
-    let mut cursor = Cursor::new();
-    let cycle = match mode {
-        Mode::Full => 1,
-        Mode::Amortised { passes_per_frame } => {
-            crate::sort::pass_count(n).div_ceil(passes_per_frame.max(1))
-        }
     }
-    .max(1);
-    let mut plan = cursor;
-    let (mut passes, mut dispatches) = (0usize, 0usize);
-    for _ in 0..cycle {
-        let f = plan.frame(particles, mode, sort.local());
-        passes += f.passes.len();
-        dispatches += f.dispatches.len();
+
+    /// The device the sort runs on.
+    pub fn gpu(&self) -> &Gpu {
+        &self.gpu
     }
-    let frames = min_frames.max(1).div_ceil(cycle) * cycle;
-    sort.time_frames(particles, mode, &mut cursor, cycle)?;
-    let sort_ms = sort.time_frames(particles, mode, &mut cursor, frames)?;
-    Ok(SortTiming {
-        particles,
-        mode: match mode {
-            Mode::Full => "full".into(),
-            Mode::Amortised { passes_per_frame } => format!("amortised({passes_per_frame})"),
-        },
-        fused: fuse,
-        passes: passes as f64 / cycle as f64,
-        dispatches: dispatches as f64 / cycle as f64,
-        sort_ms,
-    })
 }

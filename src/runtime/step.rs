@@ -8,6 +8,7 @@ use super::alloc::CpuHeap;
 use super::births::cpu_lifetime;
 use crate::codegen::desc::PipelineDesc;
 use crate::ir;
+use crate::structs::{Counters, FreeListHeader, GpuStruct};
 
 /// What happened in one step, known once its readback has arrived.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -139,11 +140,15 @@ pub fn apply_readback(
     stats: &mut StepStats,
     live: &mut u32,
 ) {
-    let word = |i: usize| words.get(i).copied().unwrap_or(0);
+    // `Counters`, then the dead list (CPU heap) or the free list's header.
+    let n = COUNTER_WORDS;
+    let counters: Counters = read_struct(words);
+    debug_assert_eq!(Counters::size() as usize, n * 4);
+    let rest = words.get(n..).unwrap_or(&[]);
     match heap {
         Some(heap) => {
-            let reported = word(0).min(dead_capacity) as usize;
-            let listed = words.get(4..4 + reported).unwrap_or(&[]);
+            let reported = counters.dead_count.min(dead_capacity) as usize;
+            let listed = rest.get(..reported).unwrap_or(&[]);
             for &slot in listed {
                 // A report about an older occupant of the slot is ignored.
                 if heap.report_death(slot, step) {
@@ -154,15 +159,29 @@ pub fn apply_readback(
             stats.live = *live;
         }
         None => {
-            stats.spawned = word(1);
+            stats.spawned = counters.spawned;
             // Those the GPU found no slot for, and those never asked for
             // (decided on the CPU, already in `stats` when the step
             // records them there).
-            stats.dropped = word(2).saturating_add(stats.dropped);
-            stats.died = word(3);
-            let free = word(4) as i32;
+            stats.dropped = counters.dropped.saturating_add(stats.dropped);
+            stats.died = counters.died;
+            let free = read_struct::<FreeListHeader>(rest).count;
             stats.live = desc.capacity - (free.max(0) as u32).min(desc.capacity);
             *live = stats.live;
         }
     }
+}
+
+/// Words of [`Counters`] at the start of a step's readback.
+pub const COUNTER_WORDS: usize = std::mem::size_of::<Counters>() / 4;
+
+/// A shared struct from the first words of `words` (zero where a short
+/// readback has none).
+fn read_struct<T: bytemuck::Pod>(words: &[u32]) -> T {
+    let mut v = T::zeroed();
+    let bytes: &[u8] = bytemuck::cast_slice(words);
+    let dst = bytemuck::bytes_of_mut(&mut v);
+    let n = dst.len().min(bytes.len());
+    dst[..n].copy_from_slice(&bytes[..n]);
+    v
 }

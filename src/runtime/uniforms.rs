@@ -1,9 +1,13 @@
-//! The uniforms' bytes, laid out at the offsets naga computed (pure; the
-//! executor uploads them from the commands that carry them).
+//! The uniforms' bytes, laid out at the offsets naga computed for the
+//! variable-length `Globals` and `Params`, with the fixed entries from
+//! [`crate::structs`] (pure; the executor uploads them from the commands
+//! that carry them).
 
 use glam::Mat4;
 
+use super::RuntimeError;
 use crate::codegen::desc::PipelineDesc;
+use crate::structs::{Collider, Emitter};
 
 /// What the globals uniform holds for one step (or between steps).
 #[derive(Clone, Copy, Debug)]
@@ -20,67 +24,70 @@ pub struct GlobalsInput<'a> {
     pub collider_xf: &'a [Mat4],
 }
 
-/// The globals uniform's bytes.
-pub fn globals_bytes(desc: &PipelineDesc, g: &GlobalsInput<'_>) -> Vec<u8> {
+/// The globals uniform's bytes, at the offsets naga gave `struct Globals`;
+/// the emitter and collider entries are [`Emitter`] and [`Collider`]. A
+/// member the shaders must have and do not (a description out of step
+/// with this runtime) is an internal error, never a value silently left
+/// out.
+pub fn globals_bytes(desc: &PipelineDesc, g: &GlobalsInput<'_>) -> Result<Vec<u8>, RuntimeError> {
     let mut out = vec![0u8; desc.globals.size as usize];
-    let put = |out: &mut Vec<u8>, at: Option<u32>, bytes: &[u8]| {
-        if let Some(at) = at {
-            out[at as usize..at as usize + bytes.len()].copy_from_slice(bytes);
+    let mut put = |member: &str, bytes: &[u8]| -> Result<(), RuntimeError> {
+        let at = desc.globals.offset(member).map(|a| a as usize);
+        match at.and_then(|a| out.get_mut(a..a + bytes.len())) {
+            Some(slot) => {
+                slot.copy_from_slice(bytes);
+                Ok(())
+            }
+            None => Err(RuntimeError::Internal(format!(
+                "the globals of `{}` have no room for `{member}`",
+                desc.effect
+            ))),
         }
     };
-    let off = |m: &str| desc.globals.offset(m);
-    put(&mut out, off("time"), &g.time.to_le_bytes());
-    put(&mut out, off("dt"), &g.dt.to_le_bytes());
-    put(&mut out, off("dt_prev"), &g.dt_prev.to_le_bytes());
-    put(&mut out, off("step"), &g.step.to_le_bytes());
-    put(&mut out, off("seed"), &desc.seed.to_le_bytes());
-    put(&mut out, off("range"), &g.range.to_le_bytes());
-    put(&mut out, off("spawn_total"), &g.spawn_total.to_le_bytes());
-    put(&mut out, off("capacity"), &desc.capacity.to_le_bytes());
-    if let Some(base) = off("emitters") {
-        for (i, (start, count)) in g.starts.iter().enumerate() {
-            let at = base + i as u32 * desc.emitter.size;
-            let xf = g.emitter_xf.get(i).copied().unwrap_or(Mat4::IDENTITY);
-            put(
-                &mut out,
-                desc.emitter.offset("transform").map(|o| at + o),
-                bytemuck::cast_slice(&xf.to_cols_array()),
-            );
-            put(
-                &mut out,
-                desc.emitter.offset("start").map(|o| at + o),
-                &start.to_le_bytes(),
-            );
-            put(
-                &mut out,
-                desc.emitter.offset("count").map(|o| at + o),
-                &count.to_le_bytes(),
-            );
-        }
+    put("time", &g.time.to_le_bytes())?;
+    put("dt", &g.dt.to_le_bytes())?;
+    put("dt_prev", &g.dt_prev.to_le_bytes())?;
+    put("step", &g.step.to_le_bytes())?;
+    put("seed", &desc.seed.to_le_bytes())?;
+    put("range", &g.range.to_le_bytes())?;
+    put("spawn_total", &g.spawn_total.to_le_bytes())?;
+    put("capacity", &desc.capacity.to_le_bytes())?;
+    let emitters: Vec<Emitter> = g
+        .starts
+        .iter()
+        .enumerate()
+        .map(|(i, &(start, count))| Emitter {
+            transform: g
+                .emitter_xf
+                .get(i)
+                .copied()
+                .unwrap_or(Mat4::IDENTITY)
+                .to_cols_array_2d(),
+            start,
+            count,
+            pad0: 0,
+            pad1: 0,
+        })
+        .collect();
+    if !emitters.is_empty() {
+        put("emitters", bytemuck::cast_slice(&emitters))?;
     }
-    if let (Some(base), Some(c)) = (off("colliders"), &desc.collider) {
-        for (i, m) in g.collider_xf.iter().enumerate() {
-            let at = base + i as u32 * c.size;
-            let inv = m.inverse().to_cols_array();
-            let scale = m.x_axis.truncate().length();
-            put(
-                &mut out,
-                c.offset("world_from_local").map(|o| at + o),
-                bytemuck::cast_slice(&m.to_cols_array()),
-            );
-            put(
-                &mut out,
-                c.offset("local_from_world").map(|o| at + o),
-                bytemuck::cast_slice(&inv),
-            );
-            put(
-                &mut out,
-                c.offset("scale").map(|o| at + o),
-                &scale.to_le_bytes(),
-            );
-        }
+    let colliders: Vec<Collider> = g
+        .collider_xf
+        .iter()
+        .map(|m| Collider {
+            world_from_local: m.to_cols_array_2d(),
+            local_from_world: m.inverse().to_cols_array_2d(),
+            scale: m.x_axis.truncate().length(),
+            pad0: 0,
+            pad1: 0,
+            pad2: 0,
+        })
+        .collect();
+    if !colliders.is_empty() {
+        put("colliders", bytemuck::cast_slice(&colliders))?;
     }
-    out
+    Ok(out)
 }
 
 /// The params uniform's bytes.

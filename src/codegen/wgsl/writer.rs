@@ -116,22 +116,10 @@ impl<'a> Writer<'a> {
         self.blank();
     }
     pub(crate) fn globals_struct(&mut self) {
-        self.open("struct Emitter {");
-        self.line("transform: mat4x4<f32>,");
-        self.line("start: u32,");
-        self.line("count: u32,");
-        self.line("pad0: u32,");
-        self.line("pad1: u32,");
-        self.close();
-        self.blank();
+        self.gpu_struct::<crate::structs::Emitter>();
         let colliders = self.fx.movable_colliders.len();
         if colliders > 0 {
-            self.open("struct Collider {");
-            self.line("world_from_local: mat4x4<f32>,");
-            self.line("local_from_world: mat4x4<f32>,");
-            self.line("scale: f32,");
-            self.close();
-            self.blank();
+            self.gpu_struct::<crate::structs::Collider>();
         }
         self.open("struct Globals {");
         for f in [
@@ -205,32 +193,23 @@ impl<'a> Writer<'a> {
     pub(crate) fn alloc_structs(&mut self, list: &[Resource]) {
         if list.contains(&Resource::Counters) {
             self.line("// Per-step counts, cleared before each step and read back by the CPU.");
-            self.open("struct Counters {");
-            for f in ["dead_count", "spawned", "dropped", "died"] {
-                self.line(format!("{f}: atomic<u32>,"));
-            }
-            self.close();
-            self.blank();
+            self.gpu_struct::<crate::structs::Counters>();
         }
         if list.contains(&Resource::FreeList) {
             self.line("// A stack of free slot indices; `count` of them are free.");
-            self.open("struct FreeList {");
-            self.line("count: atomic<i32>,");
-            self.line("high_water: atomic<u32>,");
-            self.line("pad0: u32,");
-            self.line("pad1: u32,");
-            self.line("slots: array<u32>,");
-            self.close();
-            self.blank();
+            self.gpu_struct::<crate::structs::FreeListHeader>();
         }
         if list.contains(&Resource::Indirect) {
-            self.open("struct DispatchArgs {");
-            self.line("x: u32,");
-            self.line("y: u32,");
-            self.line("z: u32,");
-            self.close();
-            self.blank();
+            self.gpu_struct::<crate::structs::DispatchArgs>();
         }
+    }
+
+    /// A shared struct's declaration ([`crate::structs`]), then a blank line.
+    pub(crate) fn gpu_struct<T: crate::structs::GpuStruct>(&mut self) {
+        for l in T::wgsl().lines() {
+            self.line(l);
+        }
+        self.blank();
     }
 
     /// The entry point's head: the invocation's linear index as `var`, and

@@ -40,8 +40,9 @@ use crate::effect as fx;
 pub fn lower(
     src: &fx::Effect,
     file: &SourceFile,
+    assets: &dyn crate::assets::AssetSource,
 ) -> Result<(Effect, Vec<Diagnostic>), Vec<Diagnostic>> {
-    let mut l = Lowerer::new(file);
+    let mut l = Lowerer::new(file, assets);
     let effect = l.effect(src);
     let mut diags = l.diags;
     // With errors present, "not used" warnings are mostly their echoes
@@ -104,6 +105,8 @@ const RESERVED: &[&str] = &[
 
 pub(super) struct Lowerer<'a> {
     file: &'a SourceFile,
+    /// Where named files come from (the compiler opens none itself).
+    assets: &'a dyn crate::assets::AssetSource,
     diags: Vec<Diagnostic>,
     attrs: Arena<Attribute>,
     params: Arena<Param>,
@@ -139,9 +142,10 @@ pub(super) struct Lowerer<'a> {
 }
 
 impl<'a> Lowerer<'a> {
-    pub(super) fn new(file: &'a SourceFile) -> Self {
+    pub(super) fn new(file: &'a SourceFile, assets: &'a dyn crate::assets::AssetSource) -> Self {
         Lowerer {
             file,
+            assets,
             diags: Vec::new(),
             attrs: Arena::new(),
             params: Arena::new(),

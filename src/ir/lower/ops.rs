@@ -270,30 +270,13 @@ impl<'a> Lowerer<'a> {
         }
     }
 
-    /// A file named in the effect, relative to the effect file's folder,
-    /// with `dir/..` folded away so messages show the path a reader would
-    /// type (`meshes/box.obj`, not `tests/in/../../meshes/box.obj`).
-    fn beside_effect(&self, written: &str) -> std::path::PathBuf {
-        use std::path::Component;
-        let folder = std::path::Path::new(self.file.name())
-            .parent()
-            .unwrap_or(std::path::Path::new(""));
-        let mut out = std::path::PathBuf::new();
-        for c in folder.join(written).components() {
-            match c {
-                Component::CurDir => {}
-                Component::ParentDir
-                    if matches!(out.components().next_back(), Some(Component::Normal(_))) =>
-                {
-                    out.pop();
-                }
-                other => out.push(other),
-            }
-        }
-        if out.as_os_str().is_empty() {
-            out.push(".");
-        }
-        out
+    /// The bytes of a file named in the effect (relative to the effect
+    /// file's folder: [`crate::assets::resolve`]) from the asset source,
+    /// with the name it was asked for by.
+    fn read_asset(&mut self, written: &str) -> (String, Result<Vec<u8>, String>) {
+        let name = crate::assets::resolve(self.file.name(), written);
+        let bytes = self.assets.read(&name);
+        (name, bytes)
     }
 
     /// Loads a collider's mesh, relative to the effect file; errors and the
@@ -303,8 +286,15 @@ impl<'a> Lowerer<'a> {
         file: &fx::Spanned<String>,
         placement: &crate::mesh::Placement,
     ) -> crate::mesh::Mesh {
-        let path = self.beside_effect(&file.value);
-        match crate::mesh::load(&path, placement) {
+        let (name, bytes) = self.read_asset(&file.value);
+        let path = std::path::Path::new(&name);
+        let loaded = bytes
+            .map_err(|message| crate::mesh::MeshError::Unreadable {
+                path: path.to_owned(),
+                message,
+            })
+            .and_then(|bytes| crate::mesh::parse_obj(path, &bytes, placement));
+        match loaded {
             Ok(loaded) => {
                 for w in &loaded.warnings {
                     self.diags.push(
@@ -514,20 +504,14 @@ impl<'a> Lowerer<'a> {
     /// wrong path is an error at the string; the renderer decodes it.
     fn sprite_texture(&mut self, t: &fx::Spanned<String>) -> Option<SpriteTexture> {
         const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
-        let path = self.beside_effect(&t.value);
-        let shown = path.display();
-        let head = std::fs::File::open(&path).and_then(|mut f| {
-            use std::io::Read as _;
-            let mut head = [0u8; 8];
-            f.read_exact(&mut head).map(|()| head)
-        });
-        let problem = match head {
-            Ok(h) if h == PNG_SIGNATURE => None,
-            Ok(_) => Some(format!("`{shown}` is not a PNG file")),
-            Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
-                Some(format!("`{shown}` is too short to be a PNG file"))
+        let (name, bytes) = self.read_asset(&t.value);
+        let problem = match &bytes {
+            Ok(b) if b.starts_with(&PNG_SIGNATURE) => None,
+            Ok(b) if b.len() < PNG_SIGNATURE.len() => {
+                Some(format!("`{name}` is too short to be a PNG file"))
             }
-            Err(e) => Some(format!("cannot read the sprite texture `{shown}`: {e}")),
+            Ok(_) => Some(format!("`{name}` is not a PNG file")),
+            Err(e) => Some(format!("cannot read the sprite texture `{name}`: {e}")),
         };
         if let Some(message) = problem {
             self.diags.push(
@@ -539,7 +523,8 @@ impl<'a> Lowerer<'a> {
         }
         Some(SpriteTexture {
             written: t.value.clone(),
-            path,
+            name,
+            bytes: crate::assets::AssetBytes(bytes.ok()?.into()),
             span: t.span,
         })
     }

@@ -5,7 +5,8 @@
 //! deforming mesh (`Simulation::rebake`) only rasterises: it compiles no
 //! shader and builds no pipeline.
 
-use super::{Gpu, RuntimeError, bake_wgsl, shader_module, texture_format};
+use super::{Gpu, RuntimeError, internal, shader_module, texture_format};
+use crate::codegen::registry::{self, Resource};
 use crate::depthmap::Format;
 
 /// A pipeline's key: the map's format, whether it keeps the farthest
@@ -23,12 +24,13 @@ pub struct Baker {
 impl Baker {
     /// The bake's shader (validated by naga) and layouts; no pipeline yet.
     pub fn new(gpu: &Gpu) -> Result<Baker, RuntimeError> {
-        let device = &gpu.device;
-        let module = shader_module(gpu, "depthmap bake", &bake_wgsl())?;
+        let device = &gpu.device();
+        let validated = crate::codegen::bake::bake_module().map_err(internal)?;
+        let module = shader_module(gpu, "depthmap bake", &validated.module);
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("depthmap bake"),
             entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
+                binding: registry::entry(Resource::Bake).binding,
                 visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
                 ty: wgpu::BindingType::Buffer {
                     ty: wgpu::BufferBindingType::Uniform,
@@ -71,7 +73,7 @@ impl Baker {
         }
         let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
         let p = gpu
-            .device
+            .device()
             .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("depthmap bake"),
                 layout: Some(&self.layout),

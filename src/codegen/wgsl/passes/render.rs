@@ -31,12 +31,7 @@ fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Opti
     w.globals_struct();
     w.params_struct();
     w.line("// Set by the app each frame; right/up span the sprite plane.");
-    w.open("struct Camera {");
-    w.line("view_proj: mat4x4<f32>,");
-    w.line("right: vec4<f32>,");
-    w.line("up: vec4<f32>,");
-    w.close();
-    w.blank();
+    w.gpu_struct::<crate::structs::CameraUniform>();
     w.open("struct VertexOut {");
     w.line("@builtin(position) clip: vec4<f32>,");
     w.line("@location(0) uv: vec2<f32>,");

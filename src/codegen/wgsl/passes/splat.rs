@@ -225,42 +225,21 @@ impl Writer<'_> {
     /// The camera uniform, as the sprite shader declares it.
     pub(crate) fn camera_struct(&mut self) {
         self.line("// Set by the app each frame; right/up span the sprite plane.");
-        self.open("struct Camera {");
-        self.line("view_proj: mat4x4<f32>,");
-        self.line("right: vec4<f32>,");
-        self.line("up: vec4<f32>,");
-        self.close();
-        self.blank();
+        self.gpu_struct::<crate::structs::CameraUniform>();
     }
 
     pub(crate) fn draw_args_struct(&mut self) {
         self.line("// Indirect draw arguments (wgpu's DrawIndirectArgs).");
-        self.open("struct DrawArgs {");
-        self.line("vertex_count: u32,");
-        self.line("instance_count: atomic<u32>,");
-        self.line("first_vertex: u32,");
-        self.line("first_instance: u32,");
-        self.close();
-        self.blank();
+        self.gpu_struct::<crate::structs::DrawArgs>();
     }
 
     pub(crate) fn splat_target_struct(&mut self) {
         self.line("// The splat's target (set by the renderer per view).");
-        self.open("struct SplatTarget {");
-        self.line("width: u32,");
-        self.line("height: u32,");
-        self.line("// Fixed-point units per 1.0 of premultiplied colour.");
-        self.line("scale: f32,");
-        self.line("// Sprites up to this projected radius (pixels) are splatted.");
-        self.line("max_radius: f32,");
-        self.line("// Floats per row of `scene_depth` (rows are padded for the copy).");
-        self.line("depth_stride: u32,");
-        self.line("// 0: nothing was drawn before the sprites, every depth is 1.");
-        self.line("depth_test: u32,");
-        self.line("pad0: u32,");
-        self.line("pad1: u32,");
-        self.close();
-        self.blank();
+        self.line("// scale: fixed-point units per 1.0 of premultiplied colour;");
+        self.line("// max_radius: sprites up to this projected radius (pixels) are");
+        self.line("// splatted; depth_stride: floats per row of `scene_depth`;");
+        self.line("// depth_test 0: nothing was drawn before the sprites.");
+        self.gpu_struct::<crate::structs::SplatTarget>();
     }
 
     /// The sprite's projected half-extent in pixels (`radius_px`, exact for
