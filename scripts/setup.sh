@@ -34,7 +34,7 @@ if ! command -v xvfb-run >/dev/null 2>&1; then
 fi
 
 if ! command -v cargo >/dev/null 2>&1; then
-    echo "setup: cargo not found; install Rust 1.87 or newer from https://rustup.rs" >&2
+    echo "setup: cargo not found; install Rust 1.88 or newer (Cargo.toml rust-version) from https://rustup.rs" >&2
     exit 1
 fi
 

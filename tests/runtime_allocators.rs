@@ -179,7 +179,11 @@ fn check_sane(p: &Particles, step: u32) {
 fn check_accounting(st: &[snowdrift::runtime::StepStats], requested: u64, live: usize) {
     let sum =
         |f: fn(&snowdrift::runtime::StepStats) -> u32| st.iter().map(|x| f(x) as u64).sum::<u64>();
-    let (spawned, dropped, died) = (sum(|x| x.spawned), sum(|x| x.dropped), sum(|x| x.died));
+    let (spawned, dropped, died) = (
+        sum(|x| x.spawned),
+        sum(|x| x.dropped as u32),
+        sum(|x| x.died),
+    );
     assert!(dropped > 0, "the test should overflow the capacity");
     assert_eq!(spawned + dropped, requested, "requested births");
     assert_eq!(
@@ -293,7 +297,7 @@ fn births_past_capacity_are_dropped_and_counted() {
             assert_eq!(
                 (
                     total(|x| x.spawned),
-                    total(|x| x.dropped),
+                    total(|x| x.dropped as u32),
                     total(|x| x.died)
                 ),
                 (350, 100, 200),

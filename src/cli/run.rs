@@ -192,6 +192,17 @@ fn simulate(
             "frame,live,spawned,died,dropped{}",
             if sorted { ",sortedness" } else { "" }
         );
+        if let Some(s) = stats
+            .iter()
+            .find(|s| s.dropped == snowdrift::runtime::step::COUNT_PAST_RANGE)
+        {
+            eprintln!(
+                "warning: from frame {}, more births were dropped a frame than a 64-bit \
+                 counter holds: `dropped` reads {} there, meaning at least that many \
+                 (lower the rate)",
+                s.step, s.dropped
+            );
+        }
         for s in &stats {
             print!(
                 "{},{},{},{},{}",

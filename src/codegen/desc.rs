@@ -139,6 +139,8 @@ pub struct ParamDesc {
     pub offset: u32,
     pub default: Vec<f32>,
     pub color: bool,
+    /// The ranges of the places that read it ([`crate::ir::ParamRange`]).
+    pub ranges: Vec<crate::ir::ParamRange>,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]

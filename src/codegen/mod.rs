@@ -312,6 +312,7 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
                 .unwrap_or(0),
             default: p.default[..p.ty.width()].to_vec(),
             color: p.color,
+            ranges: p.ranges.clone(),
         })
         .collect();
 

@@ -333,6 +333,15 @@ pub fn declaration(r: Resource) -> String {
     format!("@group({}) @binding({}) {}", e.group, e.binding, e.decl)
 }
 
+/// The declaration of a `read_write` storage row with `read` access, for
+/// a pass that only reads what others write (the sprite shader reading
+/// the sort's order). `None` for a row that is not `read_write` storage.
+pub fn read_only_declaration(r: Resource) -> Option<String> {
+    let d = declaration(r);
+    d.contains("var<storage, read_write>")
+        .then(|| d.replace("var<storage, read_write>", "var<storage, read>"))
+}
+
 /// The declaration of depth map `n`, with `u32` texels for the fixed-point
 /// formats.
 pub fn depth_map_declaration(n: u32, uint_texels: bool) -> String {

@@ -125,6 +125,37 @@ pub struct Param {
     /// Declared as `Color(..)`: a UI would show a colour picker.
     pub color: bool,
     pub span: Span,
+    /// Where the default value is written.
+    pub default_span: Span,
+    /// The ranges of the places that read it (an emitter's rate: 0 or
+    /// more): a value outside one is an error at the default, on the
+    /// command line and from `Simulation::set_param`.
+    pub ranges: Vec<ParamRange>,
+}
+
+/// A range a parameter's value must lie in, and the place that needs it.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct ParamRange {
+    /// The smallest value allowed.
+    pub min: f32,
+    /// The largest value allowed.
+    pub max: f32,
+    /// What reads it, for messages ("the rate of emitter `jet`").
+    pub place: String,
+}
+
+impl ParamRange {
+    /// Why `v` is outside the range, or `None` inside it.
+    pub fn check(&self, v: f32) -> Option<String> {
+        (!(self.min..=self.max).contains(&v)).then(|| {
+            let range = if self.max == f32::MAX {
+                format!("{} or more", self.min)
+            } else {
+                format!("{} to {}", self.min, self.max)
+            };
+            format!("{v} is outside {range}, which {} takes", self.place)
+        })
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]

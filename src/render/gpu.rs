@@ -1,6 +1,8 @@
-//! The wgpu-facing part of the renderer, kept in one file: targets,
-//! pipelines, the draw and the readback. Everything else in `render` is
-//! pure Rust.
+//! The offscreen renderer ([`Renderer`]): targets, pipelines, the draw
+//! and the picture's readback. The other wgpu-facing files of `render` are
+//! `splat.rs` (the compute splat), `embed.rs` (drawing into an app's pass),
+//! `texture.rs`, `blit.rs` and `window.rs`; `camera.rs`, `view.rs`,
+//! `scene.rs`, `image.rs` and `reload.rs` are pure Rust.
 //!
 //! What it uses of the runtime: the render pipeline built from the
 //! description of the `Render` pass (`runtime::pipelines`), its group 0

@@ -1,9 +1,10 @@
-//! The renderer: an effect's sprites (and its colliders) drawn headless
-//! into an RGBA8 picture.
+//! The renderer (feature `render`): an effect's sprites (and its
+//! colliders) drawn offscreen into an RGBA8 picture, into an app's own
+//! render pass, or into `snowdrift view`'s window.
 //!
-//! - [`camera`]: the camera and its uniform, the default view framing a
-//!   scene, the command line's `--camera`/`--size`/`--background`, and an
-//!   orbit camera for the window to come.
+//! - [`camera`]: the command line's `--camera`/`--size`/`--background`;
+//!   the camera, its uniform and the orbit camera are
+//!   [`crate::scene`]'s.
 //! - [`scene`]: a rough box around the scene and the colliders as meshes,
 //!   from the IR.
 //! - [`image`]: pictures read back, compared with a tolerance, written as

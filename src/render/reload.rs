@@ -294,4 +294,43 @@ mod tests {
             }
         }
     }
+
+    /// A source the test changes while the reloader holds it.
+    struct Shared(std::rc::Rc<std::cell::RefCell<crate::assets::MemoryAssets>>);
+
+    impl AssetSource for Shared {
+        fn read(&self, name: &str) -> Result<Vec<u8>, String> {
+            self.0.borrow().read(name)
+        }
+    }
+
+    #[test]
+    fn a_saved_mesh_reloads_the_same_text() {
+        let root = env!("CARGO_MANIFEST_DIR");
+        let text = std::fs::read_to_string(format!("{root}/pipelines/statue_fountain.ron"))
+            .expect("statue_fountain.ron");
+        let mesh = std::fs::read(format!("{root}/meshes/statue.obj")).expect("statue.obj");
+        let files = std::rc::Rc::new(std::cell::RefCell::new(crate::assets::MemoryAssets::new()));
+        files.borrow_mut().insert("meshes/statue.obj", mesh.clone());
+        let mut r = Reloader::with_assets(
+            "pipelines/statue_fountain.ron",
+            None,
+            Box::new(Shared(files.clone())),
+        );
+        assert_eq!(r.load(&text).kind(), "compiled");
+        assert_eq!(r.asset_names().collect::<Vec<_>>(), ["meshes/statue.obj"]);
+        assert_eq!(r.load(&text).kind(), "unchanged");
+        // The mesh saved broken: the same text fails, the last good stays.
+        files
+            .borrow_mut()
+            .insert("meshes/statue.obj", b"f 1 2 3\n".to_vec());
+        let Reload::Failed { diagnostics } = r.load(&text) else {
+            panic!("a broken mesh must fail the reload");
+        };
+        assert!(diagnostics.contains("meshes/statue.obj"), "{diagnostics}");
+        assert!(r.current().is_some());
+        // Saved again, fixed: it compiles again.
+        files.borrow_mut().insert("meshes/statue.obj", mesh);
+        assert_eq!(r.load(&text).kind(), "compiled");
+    }
 }

@@ -63,28 +63,18 @@ pub fn run(options: ViewOptions) -> Result<(), String> {
     let event_loop = EventLoop::<Event>::with_user_event()
         .build()
         .map_err(|e| format!("cannot open a window: {e} (no display? try `xvfb-run -a`)"))?;
-    let watcher = if options.watch {
-        match watch(&options.path, event_loop.create_proxy()) {
-            Ok(w) => Some(w),
-            Err(e) => {
-                eprintln!(
-                    "warning: not watching {} for changes: {e}",
-                    options.path.display()
-                );
-                None
-            }
-        }
-    } else {
-        None
-    };
+    let proxy = event_loop.create_proxy();
     let mut app = App {
         options,
         reloader,
         live: None,
         error: None,
         reload_at: None,
-        _watcher: watcher,
+        watching: Vec::new(),
+        watcher: None,
+        proxy,
     };
+    app.rewatch();
     event_loop
         .run_app(&mut app)
         .map_err(|e| format!("the window's event loop failed: {e}"))?;
@@ -101,27 +91,40 @@ enum Event {
     FileChanged,
 }
 
-/// Watches the file's directory (editors often save by renaming a new file
-/// over the old one) for changes to the file's name.
-fn watch(path: &Path, proxy: EventLoopProxy<Event>) -> notify::Result<notify::RecommendedWatcher> {
+/// Watches the directories of `paths` (editors often save by renaming a
+/// new file over the old one) for changes to one of their names: the
+/// effect file and the files it names.
+fn watch(
+    paths: &[PathBuf],
+    proxy: EventLoopProxy<Event>,
+) -> notify::Result<notify::RecommendedWatcher> {
     use notify::Watcher as _;
-    let name = path.file_name().map(|n| n.to_os_string());
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."))
-        .to_path_buf();
+    let dir_of = |path: &Path| {
+        path.parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."))
+            .to_path_buf()
+    };
+    let names: Vec<_> = paths
+        .iter()
+        .filter_map(|p| p.file_name().map(|n| n.to_os_string()))
+        .collect();
     let mut watcher = notify::recommended_watcher(move |res: notify::Result<notify::Event>| {
         let Ok(ev) = res else { return };
         let ours = ev
             .paths
             .iter()
-            .any(|p| p.file_name().map(|n| n.to_os_string()) == name);
+            .any(|p| p.file_name().is_some_and(|n| names.iter().any(|m| m == n)));
         if ours && !matches!(ev.kind, notify::EventKind::Access(_)) {
             let _ = proxy.send_event(Event::FileChanged);
         }
     })?;
-    watcher.watch(&dir, notify::RecursiveMode::NonRecursive)?;
+    let mut dirs: Vec<PathBuf> = paths.iter().map(|p| dir_of(p)).collect();
+    dirs.sort();
+    dirs.dedup();
+    for dir in dirs {
+        watcher.watch(&dir, notify::RecursiveMode::NonRecursive)?;
+    }
     Ok(watcher)
 }
 
@@ -138,7 +141,11 @@ struct App {
     live: Option<Live>,
     error: Option<String>,
     reload_at: Option<Instant>,
-    _watcher: Option<notify::RecommendedWatcher>,
+    /// The files watched now: the effect and the files its last compile
+    /// read (`Reloader::asset_names`).
+    watching: Vec<PathBuf>,
+    watcher: Option<notify::RecommendedWatcher>,
+    proxy: EventLoopProxy<Event>,
 }
 
 /// The running effect.
@@ -290,6 +297,27 @@ impl App {
         })
     }
 
+    /// Watches the effect file and the files it named last (with
+    /// `--watch`), anew when that set changed.
+    fn rewatch(&mut self) {
+        if !self.options.watch {
+            return;
+        }
+        let mut paths = vec![self.options.path.clone()];
+        paths.extend(self.reloader.asset_names().map(PathBuf::from));
+        if paths == self.watching && self.watcher.is_some() {
+            return;
+        }
+        match watch(&paths, self.proxy.clone()) {
+            Ok(w) => self.watcher = Some(w),
+            Err(e) => eprintln!(
+                "warning: not watching {} for changes: {e}",
+                self.options.path.display()
+            ),
+        }
+        self.watching = paths;
+    }
+
     /// Looks at the file again; restarts with the new effect if it compiled.
     fn reload(&mut self) -> Result<(), String> {
         // The effect running now, put back as the reloader's current one if
@@ -297,6 +325,7 @@ impl App {
         // otherwise be made with an effect that never ran).
         let running = self.reloader.current().cloned();
         let outcome = self.reloader.load_file();
+        self.rewatch();
         let Some(live) = &mut self.live else {
             return Ok(());
         };

@@ -29,7 +29,7 @@ impl BirthClock {
         param: &dyn Fn(&str) -> f32,
         t0: f64,
         dt: f64,
-    ) -> Vec<u32> {
+    ) -> Vec<u64> {
         let t1 = t0 + dt;
         emitters
             .iter()
@@ -44,11 +44,13 @@ impl BirthClock {
                 self.carry[i] += rate * dt;
                 let whole = self.carry[i].floor();
                 self.carry[i] -= whole;
+                // Saturates at u64::MAX births a step (a rate past 1e21/s):
+                // the count the stats then call past their range.
                 let mut n = whole as u64;
                 for (b, burst) in e.bursts.iter().enumerate() {
-                    n += self.fire(i, b, burst, t1);
+                    n = n.saturating_add(self.fire(i, b, burst, t1));
                 }
-                n.min(u32::MAX as u64) as u32
+                n
             })
             .collect()
     }
@@ -190,10 +192,10 @@ mod tests {
         )];
         let mut c = BirthClock::new(&e);
         let dt = 0.1;
-        let per_step: Vec<u32> = (0..60)
+        let per_step: Vec<u64> = (0..60)
             .map(|k| c.counts(&e, &|_| 0.0, k as f64 * dt, dt)[0])
             .collect();
-        assert_eq!(per_step.iter().sum::<u32>(), 300);
+        assert_eq!(per_step.iter().sum::<u64>(), 300);
         // Fired in the steps containing t = 0.55, 1.55 and 2.55.
         let steps: Vec<usize> = per_step
             .iter()
@@ -216,7 +218,7 @@ mod tests {
             }],
         )];
         let mut c = BirthClock::new(&e);
-        let total: u32 = (0..10)
+        let total: u64 = (0..10)
             .map(|k| c.counts(&e, &|_| 0.0, k as f64, 1.0)[0])
             .sum();
         assert_eq!(total, 7);
@@ -260,7 +262,10 @@ mod tests {
             }],
         )];
         let mut c = BirthClock::new(&big);
-        assert_eq!(c.counts(&big, &|_| 0.0, 0.0, 1e6)[0], u32::MAX);
+        // 10^18 births in 10^6 s: past u32, counted exactly enough in u64.
+        let n = c.counts(&big, &|_| 0.0, 0.0, 1e6)[0];
+        let expect = 1e6 / (1e-9f32 as f64) * 1000.0;
+        assert!((n as f64 - expect).abs() / expect < 1e-6, "{n} vs {expect}");
     }
 
     #[test]

@@ -343,6 +343,12 @@ impl Simulation {
                 message: format!("{bad} is not a finite number"),
             });
         }
+        if let Some(why) = p.ranges.iter().find_map(|r| r.check(value[0])) {
+            return Err(RuntimeError::ParamValue {
+                name: name.into(),
+                message: why,
+            });
+        }
         self.params[i][..width].copy_from_slice(value);
         self.params_dirty = true;
         Ok(())

@@ -16,8 +16,9 @@ pub struct StepStats {
     pub step: u32,
     /// Particles born.
     pub spawned: u32,
-    /// Births refused because every slot was taken.
-    pub dropped: u32,
+    /// Births refused because every slot was taken. [`COUNT_PAST_RANGE`]
+    /// when more were asked for than a `u64` counts (a rate past 1e21/s).
+    pub dropped: u64,
     /// Particles that died during the step.
     pub died: u32,
     /// Live after the step.
@@ -33,8 +34,11 @@ pub struct Births {
     pub starts: Vec<(u32, u32)>,
     pub spawn_total: u32,
     /// Births refused because the CPU heap was full.
-    pub dropped: u32,
+    pub dropped: u64,
 }
+
+/// A count that saturated: more than a `u64` holds.
+pub const COUNT_PAST_RANGE: u64 = u64::MAX;
 
 /// The time of a step, for the CPU's lifetime evaluation.
 #[derive(Clone, Copy, Debug)]
@@ -56,7 +60,7 @@ pub fn decide_births(
     desc: &PipelineDesc,
     fx: &ir::Effect,
     heap: Option<&mut CpuHeap>,
-    counts: &[u32],
+    counts: &[u64],
     params: &[[f32; 4]],
     t: StepTime,
 ) -> Births {
@@ -72,8 +76,8 @@ pub fn decide_births(
                     let Some(slot) = heap.allocate(t.step) else {
                         // Full, and nothing frees a slot during births: the
                         // rest are dropped at once (a rate of 3e38/s asks
-                        // for u32::MAX a step; counting them one by one
-                        // took minutes).
+                        // for u64::MAX a step; counting them one by one
+                        // would take ages).
                         b.dropped = b.dropped.saturating_add(n - i);
                         break;
                     };
@@ -105,10 +109,10 @@ pub fn decide_births(
             // dropped here, in `Births::dropped`.
             let most = desc.capacity.saturating_add(GPU_BIRTHS_OVER_CAPACITY);
             for &n in counts {
-                let take = n.min(most - b.spawn_total);
+                let take = n.min((most - b.spawn_total) as u64) as u32;
                 b.starts.push((b.spawn_total, take));
                 b.spawn_total += take;
-                b.dropped = b.dropped.saturating_add(n - take);
+                b.dropped = b.dropped.saturating_add(n - take as u64);
             }
         }
     }
@@ -163,7 +167,7 @@ pub fn apply_readback(
             // Those the GPU found no slot for, and those never asked for
             // (decided on the CPU, already in `stats` when the step
             // records them there).
-            stats.dropped = counters.dropped.saturating_add(stats.dropped);
+            stats.dropped = (counters.dropped as u64).saturating_add(stats.dropped);
             stats.died = counters.died;
             let free = read_struct::<FreeListHeader>(rest).count;
             stats.live = desc.capacity - (free.max(0) as u32).min(desc.capacity);

@@ -130,6 +130,22 @@ impl<'a> Lowerer<'a> {
                         .with_label(format!("is {}", self.params[h].ty.name())),
                     );
                 }
+                let range = ParamRange {
+                    min: 0.0,
+                    max: f32::MAX,
+                    place: format!("the rate of emitter `{emitter}`"),
+                };
+                let param = &mut self.params[h];
+                if let Some(why) = range.check(param.default[0]) {
+                    let d = Diagnostic::error(
+                        param.default_span,
+                        format!("parameter `{}` defaults to {why}", param.name),
+                    )
+                    .with_label("the default")
+                    .with_related(p.span, "read here");
+                    self.error(d);
+                }
+                self.params[h].ranges.push(range);
                 Some(Rate::Param(h))
             }
             _ => {

@@ -112,6 +112,8 @@ impl<'a> Lowerer<'a> {
                 default: v.map(|x| x as f32),
                 color,
                 span: name.span,
+                default_span: value.span,
+                ranges: Vec::new(),
             });
         }
         for (h, p) in self.params.iter() {

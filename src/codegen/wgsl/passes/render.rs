@@ -44,7 +44,7 @@ fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Opti
     let sorted = fx.sort != crate::ir::Sort::None && !large_only;
     if sorted {
         // Draw order from the sort (read-only here; the network writes it).
-        w.line(registry::declaration(Resource::SortOrder).replace("read_write", "read"));
+        w.line(registry::read_only_declaration(Resource::SortOrder).unwrap_or_default());
     }
     w.line(registry::declaration(Resource::Camera));
     if large_only {
