@@ -78,5 +78,5 @@ fn a_name_the_source_lacks_is_an_error_at_its_string() {
         .text()
         .find("\"../meshes/statue.obj\"")
         .expect("the string");
-    assert!(d.iter().any(|d| d.span.start == at), "{shown}");
+    assert!(d.iter().any(|d| d.span.start as usize == at), "{shown}");
 }

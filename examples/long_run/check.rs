@@ -96,7 +96,7 @@ fn summarise(
         final_live: particles.len(),
         spawned: sum(|s| s.spawned),
         died: sum(|s| s.died),
-        dropped: sum(|s| s.dropped),
+        dropped: stats.iter().map(|s| s.dropped).sum(),
         free,
         checkpoints,
         particles,

@@ -12,8 +12,9 @@ use crate::depthmap::{Distance, Format, MapSpec, Normals};
 use crate::diag::Diagnostic;
 use crate::structs::GpuStruct;
 
-/// The bake shader: `octahedral.wgsl`, the bake uniform's binding, then
-/// `depthmap.wgsl`.
+/// The bake shader: `octahedral.wgsl`, the `Bake` struct
+/// ([`crate::structs::Bake`]), `depthmap.wgsl`, then the uniform's
+/// binding from the registry.
 pub fn bake_wgsl() -> String {
     format!(
         "{}\n{}\n{}",

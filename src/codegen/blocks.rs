@@ -4,21 +4,39 @@
 /// One `shaders/*.wgsl` file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Block {
+    /// `random.wgsl`: the PCG hash and per-particle streams (bit for bit
+    /// the CPU's in `ir::eval`).
     Random,
+    /// `noise.wgsl`: value and curl noise (needs `Random`).
     Noise,
+    /// `shapes.wgsl`: signed distances and normals of analytic colliders.
     Shapes,
+    /// `spawn.wgsl`: emitter shapes (where a newborn starts, and its
+    /// direction).
     Spawn,
+    /// `math.wgsl`: helpers of the expression language WGSL lacks.
     Math,
+    /// `heap_birth.wgsl`: births take the slots the CPU heap uploaded.
     HeapBirth,
+    /// `heap_death.wgsl`: deaths appended to the dead list for the CPU.
     HeapDeath,
+    /// `free_list_birth.wgsl`: births pop slots off the GPU free list.
     FreeListBirth,
+    /// `free_list_death.wgsl`: deaths push their slots back on it.
     FreeListDeath,
+    /// `octahedral.wgsl`: octahedral normal codes (the twin of
+    /// `depthmap::octahedral`).
     Octahedral,
+    /// `depthmap_lookup.wgsl`: depth-map lookup for mesh colliders (needs
+    /// `Octahedral`).
     DepthMapLookup,
+    /// `depthmap_normal_table.wgsl`: normals read from the normal-index
+    /// texture (`normals: Table`; needs `DepthMapLookup`).
     DepthMapNormalTable,
 }
 
 impl Block {
+    /// Every block, in declaration order.
     pub const ALL: [Block; 12] = [
         Block::Random,
         Block::Noise,
@@ -34,6 +52,8 @@ impl Block {
         Block::DepthMapNormalTable,
     ];
 
+    /// The file's name under `shaders/` (what the generated module's
+    /// `// ---- shaders/<file> ----` marker names).
     pub fn file(self) -> &'static str {
         match self {
             Block::Random => "random.wgsl",
@@ -51,6 +71,8 @@ impl Block {
         }
     }
 
+    /// The file's text, compiled into the binary (no file is read at run
+    /// time).
     pub fn source(self) -> &'static str {
         match self {
             Block::Random => include_str!("../../shaders/random.wgsl"),

@@ -10,39 +10,74 @@ use serde::Serialize;
 pub use super::registry::Resource;
 use crate::ir::{AttrRole, Integrator, Ty};
 
+/// An effect's description: its settings, the layouts of its particle and
+/// uniforms, its emitters, and the passes one step runs. Built by
+/// [`super::generate`]; the runtime creates its buffers and pipelines
+/// from it and plans each step by it.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct PipelineDesc {
+    /// The effect's name, as the file gives it: what the runtime's errors
+    /// name, and (through [`super::file_stem`]) the stem of the files
+    /// `snowdrift build` writes.
     pub effect: String,
+    /// Particle slots. The runtime sizes each particle buffer at
+    /// `capacity * particle.stride` bytes, gives the allocator this many
+    /// slots and writes it into `globals.capacity`.
     pub capacity: u32,
+    /// The random seed, written into `globals.seed` every step (and used by
+    /// the CPU to repeat the GPU's random lifetimes).
     pub seed: u32,
     /// Seconds per step unless the caller picks another.
     pub time_step: f32,
+    /// Which slot allocator the runtime runs.
     pub allocator: AllocatorDesc,
+    /// The integrator the simulation passes were generated for (for
+    /// reports; what it means for the buffers is
+    /// [`ParticleLayout::velocity_storage`]).
     pub integrator: Integrator,
     /// `None` when the effect is stateless; else why it needs state.
     pub stateful_because: Option<String>,
+    /// How a particle is stored in the state buffers: the runtime sizes
+    /// them and decodes readbacks by it.
     pub particle: ParticleLayout,
+    /// The `Globals` uniform as naga laid it out in the birth pass: the
+    /// runtime allocates `size` bytes and writes each step's time, `dt`,
+    /// range, counts and transforms at the members' offsets.
     pub globals: StructDesc,
     /// The element of `globals.emitters`.
     pub emitter: StructDesc,
     /// The element of `globals.colliders`, when some collider is movable.
     pub collider: Option<StructDesc>,
+    /// The effect's parameters in declaration order: the runtime finds
+    /// `set_param`'s names here and writes their values into the params
+    /// uniform at their offsets.
     pub params: Vec<ParamDesc>,
     /// Size of the params uniform (0 when the effect has none).
     pub params_size: u32,
+    /// The emitters in declaration order (the order of `globals.emitters`):
+    /// the runtime's birth clock counts each step's births from their rates
+    /// and bursts.
     pub emitters: Vec<EmitterDesc>,
+    /// Names of the colliders declared `movable: true`, by their index in
+    /// `globals.colliders` (what `set_collider_transform` looks up).
     pub movable_colliders: Vec<String>,
+    /// Who decides deaths and frees slots: what the runtime's allocator
+    /// must do besides the shaders.
     pub deaths: DeathsDesc,
     /// Passes in the order one step runs them.
     pub passes: Vec<PassDesc>,
     /// A pass run only when someone reads the particles (stateless effects).
     pub evaluate: Option<PassDesc>,
+    /// Whether and how the runtime sorts the particles at the end of a
+    /// step.
     pub sort: SortDesc,
     /// The sprite shader (role `Render`), when the effect renders.
     pub render: Option<PassDesc>,
 }
 
 impl PipelineDesc {
+    /// Whether the effect has no simulation pass (`stateful_because` is
+    /// `None`): the state is evaluated in closed form from birth records.
     pub fn is_stateless(&self) -> bool {
         self.stateful_because.is_none()
     }
@@ -61,18 +96,27 @@ impl PipelineDesc {
     }
 }
 
+/// Which slot allocator an effect uses (`allocator` in the file).
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 pub enum AllocatorDesc {
+    /// The CPU keeps the free slots: it uploads each step's birth slots to
+    /// `spawn_slots`, frees deaths it predicts or reads back from the dead
+    /// list, and per-slot passes cover the live range (`globals.range`).
     CpuHeap,
+    /// A stack of free slots on the GPU: births pop, deaths push, and
+    /// per-slot passes are dispatched indirectly by `prepare`.
     GpuFreeList,
 }
 
 /// Particle storage: an array of structs of `lanes` `vec4<f32>` each.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct ParticleLayout {
+    /// `vec4<f32>` lanes per particle (at least 2: position + age and
+    /// velocity + lifetime).
     pub lanes: u32,
     /// Bytes per particle.
     pub stride: u32,
+    /// Where each stored attribute lives, built-ins first.
     pub fields: Vec<FieldDesc>,
     /// What the velocity lanes hold in the simulation buffers.
     pub velocity_storage: VelocityStorage,
@@ -81,6 +125,8 @@ pub struct ParticleLayout {
 }
 
 impl ParticleLayout {
+    /// The first field of a role (built-ins are always there; hidden roles
+    /// only when the effect needs them). Does not allocate.
     pub fn field(&self, role: AttrRole) -> Option<&FieldDesc> {
         self.fields.iter().find(|f| f.role == role)
     }
@@ -91,25 +137,34 @@ impl ParticleLayout {
     }
 }
 
+/// What a particle's velocity lanes hold.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 pub enum VelocityStorage {
+    /// The velocity itself.
     Velocity,
     /// Verlet: the previous position; velocity is (x - prev) / dt_prev.
     PreviousPosition,
 }
 
+/// What a particle's age component holds.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 pub enum AgeStorage {
+    /// The age in seconds.
     Age,
     /// Stateless: the time of birth; age is time - birth.
     BirthTime,
 }
 
+/// Where one attribute lives in a particle.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct FieldDesc {
+    /// The attribute's name (`a_<name>` in the WGSL).
     pub name: String,
+    /// Its type: how many consecutive components it takes.
     pub ty: Ty,
+    /// Built-in, authored or hidden.
     pub role: AttrRole,
+    /// The `vec4<f32>` lane it is in.
     pub lane: u32,
     /// First component within the lane (0..4).
     pub component: u32,
@@ -118,11 +173,15 @@ pub struct FieldDesc {
 /// A uniform struct as naga laid it out.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct StructDesc {
+    /// The struct's size in bytes (naga's span, trailing padding included).
     pub size: u32,
+    /// Each member's name and byte offset, in declaration order.
     pub members: Vec<(String, u32)>,
 }
 
 impl StructDesc {
+    /// The byte offset of the member called `member`, `None` if there is
+    /// no such member.
     pub fn offset(&self, member: &str) -> Option<u32> {
         self.members
             .iter()
@@ -131,41 +190,60 @@ impl StructDesc {
     }
 }
 
+/// One parameter of the effect (`params` in the file).
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct ParamDesc {
+    /// The parameter's name (`p_<name>` in the `Params` struct).
     pub name: String,
+    /// Its type: how many floats `set_param` takes and the runtime writes.
     pub ty: Ty,
     /// Byte offset in the params uniform.
     pub offset: u32,
+    /// The default value, `ty.width()` floats.
     pub default: Vec<f32>,
+    /// Declared as `Color(..)`: a UI would show a colour picker.
     pub color: bool,
     /// The ranges of the places that read it ([`crate::ir::ParamRange`]).
     pub ranges: Vec<crate::ir::ParamRange>,
 }
 
+/// One emitter: what the CPU needs to count its births.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct EmitterDesc {
+    /// The emitter's name (what `set_emitter_transform` looks up).
     pub name: String,
+    /// Its continuous rate.
     pub rate: RateDesc,
+    /// Its bursts, in the file's order.
     pub bursts: Vec<BurstDesc>,
 }
 
+/// An emitter's continuous birth rate, in particles per second; the
+/// runtime carries fractions of a particle to the next step.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub enum RateDesc {
+    /// No continuous births (bursts only).
     None,
+    /// A fixed rate.
     Const(f32),
     /// The value of this parameter, read each step.
     Param(String),
 }
 
+/// A burst: `count` particles at once, at `at` and optionally repeating.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct BurstDesc {
+    /// Seconds after the effect starts.
     pub at: f32,
+    /// Particles per burst.
     pub count: u32,
+    /// Repeat period in seconds; `None` for a single burst.
     pub every: Option<f32>,
+    /// How many bursts in all when repeating; `None` for no end.
     pub times: Option<u32>,
 }
 
+/// Who decides deaths, and so what the runtime does to free slots.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct DeathsDesc {
     /// The CPU computes each particle's lifetime at birth and frees the slot
@@ -227,11 +305,18 @@ impl PassRole {
 /// One pass: its role, what it runs and what it binds.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct PassDesc {
+    /// The pass's name (`birth`, `update`, ...): the key of
+    /// [`super::Compiled::pass`] and the label of its wgpu objects.
     pub name: String,
+    /// What the pass is for.
     pub role: PassRole,
     /// The WGSL file `snowdrift build` writes for this pass.
     pub file: String,
+    /// A compute dispatch or a render pipeline.
     pub kind: PassKind,
+    /// The bindings the pass's entry points use, in (group, binding) order:
+    /// the runtime makes one bind group layout per group from their kinds
+    /// and binds each one's resource.
     pub bindings: Vec<BindingDesc>,
 }
 
@@ -258,24 +343,37 @@ impl PassDesc {
 /// What the runtime builds for a pass.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub enum PassKind {
+    /// A compute pipeline over a linear range of invocations.
     Compute {
+        /// The compute entry point's name.
         entry_point: String,
+        /// Threads per workgroup, as naga read `@workgroup_size`; the
+        /// runtime divides invocations by `workgroup_size[0]`, rounding up,
+        /// to get workgroups (folded into y past the per-dimension limit).
         workgroup_size: [u32; 3],
+        /// How many invocations the runtime asks for.
         dispatch: Dispatch,
     },
+    /// A render pipeline with this fixed state.
     Render(RenderState),
 }
 
 /// A render pipeline's fixed state, as the renderer creates it.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct RenderState {
+    /// The vertex shader's entry point.
     pub vertex_entry: String,
+    /// The fragment shader's entry point.
     pub fragment_entry: String,
+    /// How fragments blend into the colour target (the effect's `blend`).
     pub blend: crate::ir::Blend,
     /// Whether fragments are depth-tested against the target's depth (when
     /// the renderer gives one), and whether they write it.
     pub depth_test: bool,
+    /// Whether fragments write the target's depth (opaque sprites only).
     pub depth_write: bool,
+    /// How the vertices make primitives (no vertex buffers: the vertex
+    /// shader builds them from the vertex and instance index).
     pub topology: Topology,
     /// Vertices drawn per instance (one instance per slot).
     pub vertices_per_instance: u32,
@@ -283,8 +381,10 @@ pub struct RenderState {
     pub premultiplied: bool,
 }
 
+/// A render pass's primitive topology.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 pub enum Topology {
+    /// Every three vertices are one triangle.
     TriangleList,
 }
 
@@ -315,11 +415,16 @@ pub enum Dispatch {
 /// One binding a pass uses, as naga's module declares it.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct BindingDesc {
+    /// The bind group: 0 per effect, 1 per view ([`super::registry`]).
     pub group: u32,
+    /// The binding number within the group.
     pub binding: u32,
     /// The variable's name in the WGSL.
     pub name: String,
+    /// What the runtime binds there; `src` and `dst` are already the
+    /// particle buffer this pass reads or writes ([`super::StateIo`]).
     pub resource: Resource,
+    /// What the bind group layout entry declares.
     pub kind: BindingKind,
     /// The shader stages that use it.
     pub stages: Vec<Stage>,
@@ -337,75 +442,126 @@ impl BindingDesc {
     }
 }
 
+/// A shader stage: where a binding is visible.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 pub enum Stage {
+    /// A compute entry point.
     Compute,
+    /// A vertex entry point.
     Vertex,
+    /// A fragment entry point.
     Fragment,
 }
 
 /// What a binding is, read back from naga's module (address space and type).
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 pub enum BindingKind {
+    /// A `var<uniform>` or `var<storage>` buffer.
     Buffer {
+        /// Uniform, or storage read-only or read-write.
         access: Access,
     },
+    /// A sampled texture (`texture_2d<T>` and the like).
     Texture {
+        /// The view dimension.
         dimension: TextureDimension,
+        /// What the texels are read as.
         sample: SampleType,
     },
+    /// A storage texture (`texture_storage_*`; no registry row has one yet).
     StorageTexture {
+        /// The view dimension.
         dimension: TextureDimension,
+        /// The texel format.
         format: StorageFormat,
+        /// Whether the shader reads, writes or both.
         access: TextureAccess,
     },
+    /// A sampler.
     Sampler {
+        /// A comparison sampler (`sampler_comparison`).
         comparison: bool,
         /// Whether the sampler filters (false for unfilterable textures).
         filtering: bool,
     },
 }
 
+/// How a shader may access a buffer.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 pub enum Access {
+    /// `var<uniform>`.
     Uniform,
+    /// `var<storage, read>`.
     StorageRead,
+    /// `var<storage, read_write>`.
     StorageReadWrite,
 }
 
+/// A texture binding's view dimension.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 pub enum TextureDimension {
+    /// `texture_2d`.
     D2,
+    /// `texture_2d_array` (the depth maps: one layer per texture of a map).
     D2Array,
+    /// `texture_cube`.
     Cube,
 }
 
+/// What a sampled texture's texels are read as.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 pub enum SampleType {
-    Float { filterable: bool },
+    /// `f32` texels.
+    Float {
+        /// Whether the runtime's texture can be filtered (naga cannot tell;
+        /// the registry's [`super::registry::Entry::filterable`]).
+        filterable: bool,
+    },
+    /// A depth texture (`texture_depth_*`).
     Depth,
+    /// `u32` texels (the `Fixed8` and `Fixed16` depth maps).
     Uint,
 }
 
+/// A storage texture's texel format (the formats the runtime maps to wgpu).
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 pub enum StorageFormat {
+    /// `rgba8unorm`.
     Rgba8Unorm,
+    /// `rgba16float`.
     Rgba16Float,
+    /// `rgba32float`.
     Rgba32Float,
+    /// `r32float`.
     R32Float,
+    /// `r32uint`.
     R32Uint,
 }
 
+/// How a shader may access a storage texture.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
 pub enum TextureAccess {
+    /// `read`.
     ReadOnly,
+    /// `write`.
     WriteOnly,
+    /// `read_write`.
     ReadWrite,
 }
 
+/// Whether and how the runtime sorts the particles back to front, at the
+/// end of every step (the key pass, then passes of the network).
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub enum SortDesc {
+    /// Not sorted.
     None,
-    OddEvenMerge { passes_per_frame: u32 },
+    /// Amortised: the next `passes_per_frame` passes of the network each
+    /// step, continuing where the last step stopped
+    /// ([`crate::sort::Mode::Amortised`]).
+    OddEvenMerge {
+        /// Passes of the network run per step (at least one).
+        passes_per_frame: u32,
+    },
+    /// The whole network every step ([`crate::sort::Mode::Full`]).
     Full,
 }

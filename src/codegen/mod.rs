@@ -48,8 +48,11 @@ use crate::ir::{self, Allocator, PassLayout, Rate, Statefulness};
 /// One pass: its description, the WGSL text and naga's module of it.
 #[derive(Clone, Debug)]
 pub struct CompiledPass {
+    /// What the runtime needs to run it: role, kind and bindings.
     pub desc: PassDesc,
+    /// The generated WGSL text (what `snowdrift build` writes).
     pub wgsl: String,
+    /// naga's module and analysis of `wgsl`, handed to wgpu as is.
     pub validated: Validated,
 }
 
@@ -57,7 +60,9 @@ pub struct CompiledPass {
 /// the IR (for the CPU side of births: rates and lifetimes).
 #[derive(Clone, Debug)]
 pub struct Compiled {
+    /// The checked effect the passes were generated from.
     pub ir: ir::Effect,
+    /// The pass description the runtime consumes.
     pub desc: PipelineDesc,
     /// Passes in step order, then the evaluation pass if any, then the
     /// sprite shader if the effect renders, then (additive effects) the
@@ -75,6 +80,7 @@ impl Compiled {
         self
     }
 
+    /// The pass called `name` ([`PassDesc::name`]), if there is one.
     pub fn pass(&self, name: &str) -> Option<&CompiledPass> {
         self.passes.iter().find(|p| p.desc.name == name)
     }
@@ -83,7 +89,9 @@ impl Compiled {
 /// Which particle buffer a pass's `src` and `dst` are.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct StateIo {
+    /// The buffer bound as `src` (read).
     pub src: Resource,
+    /// The buffer bound as `dst` (written).
     pub dst: Resource,
 }
 

@@ -100,12 +100,15 @@ pub enum Resource {
 /// One row of the table.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Entry {
+    /// The role this row binds.
     pub resource: Resource,
     /// The variable's name in WGSL.
     pub name: String,
     /// The declaration after `@group(g) @binding(b)`.
     pub decl: String,
+    /// The bind group (0 per effect, 1 per view).
     pub group: u32,
+    /// The binding number, unique within its group.
     pub binding: u32,
     /// For float textures and samplers: whether the runtime's texture is
     /// filterable and the sampler filters (naga cannot tell; a 32-bit float

@@ -30,6 +30,8 @@ pub const SORTEDNESS: &str = "sort_sortedness";
 /// f32 bits to sort keys in place (tests, benchmarks).
 pub const ENCODE_KEYS: &str = "sort_encode_keys";
 
+/// Every entry point of `shaders/sort.wgsl` (checked to share one
+/// workgroup size).
 pub const ENTRY_POINTS: [&str; 5] = [GLOBAL, LOCAL, INIT, SORTEDNESS, ENCODE_KEYS];
 
 /// The registry's resources the network's module binds, all in group 0.
@@ -74,6 +76,7 @@ pub fn entry_module(entry: &str) -> Module {
 /// The validated module and what the runtime reads back from it.
 #[derive(Clone, Debug)]
 pub struct SortModule {
+    /// naga's module of [`source`], all entry points included.
     pub validated: Validated,
     /// Threads per workgroup (the same for every entry point).
     pub workgroup: u32,
@@ -95,8 +98,20 @@ pub fn module() -> Result<SortModule, Diagnostic> {
             ));
         }
     }
-    let params_size = struct_layout(&validated, "SortPass").map_or(0, |s| s.size);
-    let local = local_size(&validated.module).unwrap_or(crate::sort::LOCAL);
+    let internal = |what: &str| {
+        Diagnostic::error(
+            Default::default(),
+            format!("internal error: sort.wgsl {what}"),
+        )
+    };
+    let params_size = struct_layout(&validated, "SortPass")
+        .ok_or_else(|| internal("has no `struct SortPass`"))?
+        .size;
+    if params_size != std::mem::size_of::<crate::structs::SortPass>() as u32 {
+        return Err(internal("lays `SortPass` out unlike `structs::SortPass`"));
+    }
+    let local = local_size(&validated.module)
+        .ok_or_else(|| internal("has no `const LOCAL: u32` literal"))?;
     Ok(SortModule {
         validated,
         workgroup,

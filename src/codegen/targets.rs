@@ -4,13 +4,19 @@
 
 use super::validate::Validated;
 
+/// A shading language naga can write a validated module in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Target {
+    /// WGSL (`.wgsl`).
     Wgsl,
+    /// SPIR-V, little-endian words (`.spv`).
     Spirv,
+    /// Metal Shading Language 2.0 (`.metal`).
     Msl,
+    /// HLSL, naga's default shader model (`.hlsl`).
     Hlsl,
+    /// Desktop GLSL 4.30, a file per stage (`.comp.glsl`, `.vert.glsl`, ...).
     Glsl,
 }
 

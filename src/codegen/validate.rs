@@ -18,7 +18,9 @@ use crate::diag::{Diagnostic, Span};
 /// A module naga accepted, with its analysis.
 #[derive(Clone, Debug)]
 pub struct Validated {
+    /// The parsed module (what the runtime gives wgpu as `ShaderSource::Naga`).
     pub module: naga::Module,
+    /// The validator's analysis: which globals each entry point uses.
     pub info: ModuleInfo,
 }
 
@@ -226,6 +228,8 @@ fn binding_kind(
     }
 }
 
+/// The `@workgroup_size` of the entry point `entry`, as naga read it;
+/// `[1, 1, 1]` when the module has no such entry point.
 pub fn workgroup_size(v: &Validated, entry: &str) -> [u32; 3] {
     v.module
         .entry_points

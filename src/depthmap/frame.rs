@@ -24,14 +24,19 @@ pub const CUBE_NEAR: f32 = 1e-3;
 /// Where a map sits relative to its mesh.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Frame {
+    /// An orthographic map: P' = T P.
     Ortho {
         /// T: object to map coordinates (and clip space of the bake).
         map_from_object: Mat4,
+        /// The depth range in object units: f = z_scale (dist - P'.z) is
+        /// in object units.
         z_scale: f32,
         /// The unit projection direction in object coordinates.
         direction: Vec3,
     },
+    /// A depth cube: P' = (P - centre) / half.
     Cube {
+        /// c: the centre of the mesh's bounds (object coordinates).
         centre: Vec3,
         /// s: the half extents, so P' = (P - centre) / half.
         half: Vec3,

@@ -7,8 +7,11 @@ use super::lookup::{BakedMap, Layer};
 /// An RGBA8 image, rows from the top.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rgba8 {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// `width * height * 4` bytes: R, G, B, A per pixel, rows from the top.
     pub pixels: Vec<u8>,
 }
 

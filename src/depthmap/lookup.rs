@@ -199,14 +199,19 @@ pub const SILHOUETTE_SLOPE: f32 = 3.0;
 /// saw no surface) and the surface normal in object coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Texel {
+    /// Depth in [0, 1]: over the depth range of an orthographic map, |P'| /
+    /// [`CUBE_RANGE`] in a cube.
     pub depth: Option<f32>,
+    /// The unit normal (meaningless where `depth` is `None`).
     pub normal: Vec3,
 }
 
 /// Which surface a layer holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Side {
+    /// The nearest surface along an orthographic map's direction.
     Front,
+    /// The farthest surface along it.
     Back,
     /// Face k of a depth cube (0..6: +x, -x, +y, -y, +z, -z).
     CubeFace(u32),
@@ -215,7 +220,9 @@ pub enum Side {
 /// An r x r grid of texels, rows from the top.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Layer {
+    /// Which surface it holds.
     pub side: Side,
+    /// `r * r` texels, row by row.
     pub texels: Vec<Texel>,
 }
 
@@ -223,16 +230,24 @@ pub struct Layer {
 /// two for an orthographic map, six faces for a cube).
 #[derive(Clone, Debug, PartialEq)]
 pub struct BakedMap {
+    /// What was baked.
     pub spec: MapSpec,
+    /// Where the map sits around its mesh ([`Frame::fit`]).
     pub frame: Frame,
+    /// r: texels per side of every layer (the spec's resolution).
     pub resolution: u32,
+    /// Front, back or both (in that order), or the six cube faces.
     pub layers: Vec<Layer>,
 }
 
 /// f and the normal there (object coordinates; zero where f is infinite).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample {
+    /// The paper's f(P) in object units: negative inside, positive
+    /// outside, +inf where the map knows nothing.
     pub f: f32,
+    /// The normal of the nearest texel that saw the surface (zero where `f`
+    /// is infinite).
     pub normal: Vec3,
 }
 
@@ -567,7 +582,9 @@ pub enum Distance {
 /// A collider's maps (object coordinates).
 #[derive(Clone, Debug, Default)]
 pub struct Collider {
+    /// Every map, combined by [`combine`].
     pub maps: Vec<BakedMap>,
+    /// What each map's f_i measures (the update pass: [`DEFAULT_DISTANCE`]).
     pub distance: Distance,
 }
 

@@ -32,6 +32,7 @@ pub enum OctBits {
 }
 
 impl OctBits {
+    /// Every size, smallest first.
     pub const ALL: [OctBits; 3] = [OctBits::B16, OctBits::B20, OctBits::B24];
 
     /// Bits per component.
@@ -43,6 +44,7 @@ impl OctBits {
         }
     }
 
+    /// Bits of the whole code (both components).
     pub fn total(self) -> u32 {
         2 * self.per_component()
     }

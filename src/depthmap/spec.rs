@@ -30,13 +30,22 @@ pub enum Format {
 pub enum MapSpec {
     /// An orthographic map looking along `direction` (object coordinates).
     Ortho {
+        /// Where the map looks (need not be unit length; not zero).
         direction: Vec3,
+        /// r: texels per side.
         resolution: u32,
+        /// Which surfaces it keeps.
         layers: Layers,
+        /// How its texels are stored.
         format: Format,
     },
     /// A depth cube: six perspective faces from the mesh's centre.
-    Cube { resolution: u32, format: Format },
+    Cube {
+        /// r: texels per side of each face.
+        resolution: u32,
+        /// How its texels are stored (not `Fixed16`).
+        format: Format,
+    },
 }
 
 /// The smallest resolution allowed: below it a map cannot tell anything.
@@ -47,29 +56,41 @@ pub const AUTO_RESOLUTION: u32 = 128;
 /// What is wrong with a [`MapSpec`], said so an author can fix it.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SpecError {
+    /// An orthographic `direction` that is zero (or nearly) or not finite.
     #[error("`direction` must be a non-zero finite vector, got {0:?}")]
     BadDirection([f32; 3]),
+    /// A resolution below [`MIN_RESOLUTION`] or above the device's largest
+    /// 2D texture.
     #[error(
         "`resolution` {resolution} is out of range: use {MIN_RESOLUTION} to {max} (the device's \
          largest 2D texture)"
     )]
-    Resolution { resolution: u32, max: u32 },
+    Resolution {
+        /// The resolution asked for.
+        resolution: u32,
+        /// The device's largest 2D texture dimension.
+        max: u32,
+    },
+    /// `Fixed16` on an orthographic map with one layer.
     #[error(
         "`format: Fixed16` stores front and back in one texel: use it with `layers: FrontBack`, \
          or use `Fixed8` or `Float` for a single layer"
     )]
     Fixed16NeedsFrontBack,
+    /// `Fixed16` on a cube.
     #[error("a `Cube` map keeps one layer: use `format: Fixed8` or `Float`, not `Fixed16`")]
     Fixed16Cube,
 }
 
 impl MapSpec {
+    /// r: texels per side of each texture.
     pub fn resolution(&self) -> u32 {
         match *self {
             MapSpec::Ortho { resolution, .. } | MapSpec::Cube { resolution, .. } => resolution,
         }
     }
 
+    /// How its texels are stored.
     pub fn format(&self) -> Format {
         match *self {
             MapSpec::Ortho { format, .. } | MapSpec::Cube { format, .. } => format,

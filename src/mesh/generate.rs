@@ -136,6 +136,10 @@ pub const STATUE_PROFILE: &[(f32, f32)] = &[
     (0.11, 1.60),
 ];
 
+/// The statue: [`STATUE_PROFILE`] topped by a spherical head of radius
+/// 0.22, in `head_rings` steps of latitude from the neck to the top pole at
+/// y = 2, revolved with `segments` around ([`revolve`]; it panics for
+/// `segments < 3`).
 pub fn statue(segments: u32, head_rings: u32) -> Mesh {
     let mut profile = STATUE_PROFILE.to_vec();
     // The head: a sphere of radius 0.22 centred at y = 1.78, from where the

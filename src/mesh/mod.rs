@@ -19,7 +19,10 @@ use glam::{Mat4, Quat, Vec3};
 /// An indexed triangle mesh in object (collider) coordinates.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
+    /// The vertices.
     pub positions: Vec<Vec3>,
+    /// Indices into `positions`, three per triangle (the generators' are
+    /// counter-clockwise seen from outside).
     pub triangles: Vec<[u32; 3]>,
 }
 
@@ -27,8 +30,11 @@ pub struct Mesh {
 /// `translate` of a mesh, applied in that order when it loads.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Placement {
+    /// Uniform scale (positive and finite, else [`MeshError::BadScale`]).
     pub scale: f32,
+    /// Rotations in degrees about x, y and z, applied in that order.
     pub rotate_deg: Vec3,
+    /// The offset added last.
     pub translate: Vec3,
 }
 
@@ -55,35 +61,68 @@ impl Placement {
 /// Why a mesh cannot be used as a collider, each with what to do about it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MeshError {
+    /// The file could not be read.
     #[error(
         "cannot read mesh `{path}`: {message}. Check the path; it is relative to the effect file"
     )]
-    Unreadable { path: PathBuf, message: String },
+    Unreadable {
+        /// The mesh's path, as the effect names it.
+        path: PathBuf,
+        /// The I/O error.
+        message: String,
+    },
+    /// The bytes are not OBJ text, or tobj (or the checks before it)
+    /// rejected them.
     #[error("mesh `{path}` is not a valid OBJ file: {message}. Export it again as Wavefront OBJ")]
-    Parse { path: PathBuf, message: String },
+    Parse {
+        /// The mesh's path.
+        path: PathBuf,
+        /// What is wrong, with the line where known.
+        message: String,
+    },
+    /// No triangles.
     #[error(
         "mesh `{path}` has no faces (only {vertices} vertices); a collider needs triangles \
          (`f` lines): export the surface, not a point cloud"
     )]
-    NoFaces { path: PathBuf, vertices: usize },
+    NoFaces {
+        /// The mesh's path.
+        path: PathBuf,
+        /// How many vertices it has (`v` lines, for a file).
+        vertices: usize,
+    },
+    /// A vertex with a NaN or infinite coordinate.
     #[error(
         "mesh `{path}` has a vertex that is not a finite number (vertex {index}: {value:?}); \
          fix or remove it in the modelling tool"
     )]
     NotFinite {
+        /// The mesh's path.
         path: PathBuf,
+        /// The vertex's index, from 0.
         index: usize,
+        /// Its coordinates.
         value: [f32; 3],
     },
+    /// The placement's `scale` is zero, negative or not finite.
     #[error("mesh `{path}`: scale must be a positive finite number, got {scale}")]
-    BadScale { path: PathBuf, scale: f32 },
+    BadScale {
+        /// The mesh's path.
+        path: PathBuf,
+        /// The scale given.
+        scale: f32,
+    },
+    /// A finite vertex that is not finite once placed (f32 overflow).
     #[error(
         "mesh `{path}`: vertex {index} ({value:?}) lies beyond the largest 32-bit float once \
          scaled, rotated and moved; use a smaller `scale` or a mesh nearer the origin"
     )]
     PlacedTooFar {
+        /// The mesh's path.
         path: PathBuf,
+        /// The vertex's index, from 0.
         index: usize,
+        /// Its coordinates before placement.
         value: [f32; 3],
     },
 }
@@ -93,7 +132,10 @@ pub enum MeshError {
 pub enum MeshWarning {
     /// Edges used by only one triangle (or by more than two): the surface is
     /// not closed, so "inside" is only what the depth maps bound.
-    Open { boundary_edges: usize },
+    Open {
+        /// How many ([`Mesh::boundary_edges`]).
+        boundary_edges: usize,
+    },
 }
 
 impl std::fmt::Display for MeshWarning {
@@ -112,7 +154,9 @@ impl std::fmt::Display for MeshWarning {
 /// A loaded, placed and validated mesh with its warnings.
 #[derive(Clone, Debug)]
 pub struct Loaded {
+    /// The mesh, placed: positions in collider coordinates.
     pub mesh: Mesh,
+    /// What is suspicious about it (empty for a closed mesh).
     pub warnings: Vec<MeshWarning>,
 }
 

@@ -50,10 +50,20 @@ pub const UNFUSED: u32 = 0;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Dispatch {
     /// One pass over the whole range, one thread per pair.
-    Global { pass: u32 },
+    Global {
+        /// The pass's index.
+        pass: u32,
+    },
     /// Passes `first .. first + count` in workgroup memory, each workgroup
     /// holding the `min(L, n)` elements `base + i + stride * m`.
-    Local { first: u32, count: u32, stride: u32 },
+    Local {
+        /// The index of the first pass.
+        first: u32,
+        /// How many consecutive passes.
+        count: u32,
+        /// The distance between a workgroup's elements (1: contiguous).
+        stride: u32,
+    },
 }
 
 impl Dispatch {

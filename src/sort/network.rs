@@ -18,7 +18,9 @@
 /// distance `k` (a power of two, `1 <= k <= p`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Pass {
+    /// The stage: the length of the sorted runs it merges.
     pub p: u32,
+    /// The compare distance.
     pub k: u32,
 }
 

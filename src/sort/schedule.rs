@@ -37,7 +37,10 @@ pub enum Mode {
     /// The whole network every frame (with fused dispatches).
     Full,
     /// `passes_per_frame` passes each frame, spread over a cycle of frames.
-    Amortised { passes_per_frame: u32 },
+    Amortised {
+        /// Passes per frame (0 counts as 1).
+        passes_per_frame: u32,
+    },
 }
 
 /// The network's size for an occupied range: its next power of two (1 for
@@ -53,9 +56,15 @@ pub enum Resize {
     Kept,
     /// Grown from `from` (0 on the first frame): set positions
     /// `from..size` to the identity.
-    Grew { from: u32 },
+    Grew {
+        /// The old size.
+        from: u32,
+    },
     /// Shrunk from `from`: set positions `0..size` to the identity.
-    Shrank { from: u32 },
+    Shrank {
+        /// The old size.
+        from: u32,
+    },
 }
 
 impl Resize {
@@ -74,9 +83,11 @@ impl Resize {
 pub struct Frame {
     /// The network's size this frame (the key pass writes `0..size`).
     pub size: u32,
+    /// What to reset in the order buffer before the key pass.
     pub resize: Resize,
     /// Pass indices run this frame.
     pub passes: Range<u32>,
+    /// `passes` grouped into dispatches ([`dispatches_for`]).
     pub dispatches: Vec<Dispatch>,
     /// Whether this frame ran the network's last pass.
     pub ends_cycle: bool,
@@ -91,6 +102,7 @@ pub struct Cursor {
 }
 
 impl Cursor {
+    /// A cursor before the first frame (size 0).
     pub fn new() -> Cursor {
         Cursor::default()
     }

@@ -38,23 +38,35 @@ pub(crate) use writer::{CachedValue, Writer};
 /// (`snowdrift bench`), and 256 suits GPUs as well.
 pub const WORKGROUP: u32 = 256;
 
-/// The sprite shader's vertex and fragment entry points.
+/// The sprite shader's vertex entry point.
 pub const SPRITE_VS: &str = "sprite_vs";
+/// The sprite shader's fragment entry point.
 pub const SPRITE_FS: &str = "sprite_fs";
 
 /// Generated source of one pass and where each node's code is.
 #[derive(Clone, Debug)]
 pub struct Module {
+    /// The pass's name (`birth`, `update`, ...): what the description,
+    /// diagnostics and written file names call it.
     pub pass: String,
+    /// The compute entry point, or a render module's vertex entry point.
     pub entry_point: String,
+    /// The whole WGSL text, the building blocks it uses appended.
     pub source: String,
+    /// Where each node's code is in `source`.
     pub regions: Vec<Region>,
 }
 
+/// A stretch of generated text and the effect node that produced it: how a
+/// naga error in generated code is blamed on a node (the innermost region
+/// covering the error wins).
 #[derive(Clone, Debug)]
 pub struct Region {
+    /// Byte range in [`Module::source`].
     pub range: Range<usize>,
+    /// The node's name in the effect file.
     pub node: String,
+    /// Where the node is in the effect file.
     pub span: Span,
 }
 
@@ -76,6 +88,7 @@ pub(crate) enum VelLanes {
     PreviousPosition,
 }
 
+/// The WGSL name of a particle field's local variable, `a_<name>`.
 pub fn particle_wgsl_name(f: &FieldDesc) -> String {
     format!("a_{}", f.name)
 }

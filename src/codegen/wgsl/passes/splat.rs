@@ -45,8 +45,9 @@ use crate::ir::{Blend, Effect};
 
 /// The compute splat's entry point.
 pub const SPLAT_ENTRY: &str = "splat";
-/// The resolve's vertex and fragment entry points.
+/// The resolve's vertex entry point.
 pub const RESOLVE_VS: &str = "splat_resolve_vs";
+/// The resolve's fragment entry point.
 pub const RESOLVE_FS: &str = "splat_resolve_fs";
 /// Sprites of projected radius up to this many pixels are splatted, larger
 /// ones drawn as quads. Chosen by measurement on lavapipe (fountain at 2^18
@@ -79,7 +80,8 @@ pub fn scale_for(capacity: u32, bound: f32) -> f32 {
 
 /// The most one sample of `fx` adds to a channel: the sprite's largest
 /// alpha for a tint (the pass adds `alpha * weight`, weight at most 1) when
-/// [`upper`] bounds it, else [`SAMPLE_MAX`].
+/// the colour expression's structure bounds it (`upper`), else
+/// [`SAMPLE_MAX`].
 pub fn sample_bound(fx: &Effect) -> f32 {
     let Some(render) = fx.render.as_ref() else {
         return SAMPLE_MAX;
