@@ -27,10 +27,14 @@
 //! cargo bench --bench depthmap -- --warm-up-time 1 --measurement-time 3
 //! ```
 
+#[path = "../tests/common/rng.rs"]
+mod rng;
+
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::Vec3;
+use rng::Rng;
 use snowdrift::depthmap::{Distance, Format, Layers, MapSpec, Normals, spec};
 use snowdrift::mesh::{self, Mesh};
 use snowdrift::runtime::{Backend, Gpu, bake};
@@ -136,13 +140,8 @@ fn lookup(c: &mut Criterion) {
     let gpu = gpu();
     let mesh = statue();
     let (lo, hi) = mesh.bounds();
-    let mut x = 12345u32;
-    let mut next = move || {
-        x ^= x << 13;
-        x ^= x >> 17;
-        x ^= x << 5;
-        (x >> 8) as f32 / 16777216.0
-    };
+    let mut rng = Rng::new(12345);
+    let mut next = move || rng.f32();
     let points: Vec<Vec3> = (0..1 << 18)
         .map(|_| lo + (hi - lo) * Vec3::new(next(), next(), next()))
         .collect();

@@ -3,23 +3,13 @@
 //! pictures that show the mesh (a sphere's depth is nearest at its centre,
 //! its normal there faces the viewer).
 
+mod common;
+
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
+use common::cli::snowdrift;
 use snowdrift::render::Image;
-
-fn snowdrift(args: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("snowdrift-bake-{name}-{}", std::process::id()));
@@ -46,8 +36,9 @@ fn picture(dir: &Path, name: &str) -> Image {
 fn every_layer_of_every_map_is_written_as_pictures() {
     let dir = temp_dir("two");
     let out = dir.to_str().expect("utf-8 path");
-    let (ok, err) = snowdrift(&["bake", "tests/bake/two_colliders.ron", "--out", out]);
-    assert!(ok, "{err}");
+    let run = snowdrift(["bake", "tests/bake/two_colliders.ron", "--out", out]);
+    let err = &run.stderr;
+    assert!(run.ok(), "{err}");
 
     // The names follow from the effect: `statue` has Auto (three two-sided
     // orthographic maps), `ball` a cube (six faces) and a front map.
@@ -133,12 +124,14 @@ fn every_layer_of_every_map_is_written_as_pictures() {
 fn bake_without_a_mesh_collider_or_with_errors_writes_nothing() {
     let dir = temp_dir("none");
     let out = dir.to_str().expect("utf-8 path");
-    let (ok, err) = snowdrift(&["bake", "pipelines/fountain.ron", "--out", out]);
-    assert!(!ok);
+    let run = snowdrift(["bake", "pipelines/fountain.ron", "--out", out]);
+    let err = &run.stderr;
+    assert!(!run.ok());
     assert!(err.contains("no mesh collider"), "{err}");
     assert!(err.contains("pipelines/fountain.ron: error:"), "{err}");
-    let (ok, err) = snowdrift(&["bake", "tests/wrong/mesh_file_missing.ron", "--out", out]);
-    assert!(!ok);
+    let run = snowdrift(["bake", "tests/wrong/mesh_file_missing.ron", "--out", out]);
+    let err = &run.stderr;
+    assert!(!run.ok());
     assert!(
         err.starts_with("tests/wrong/mesh_file_missing.ron:10:23: error: cannot read mesh"),
         "{err}"

@@ -55,7 +55,7 @@ fn wgsl_lookup_matches_cpu() {
         .collect();
     let (lo, hi) = statue.bounds();
     let (c, e) = ((lo + hi) * 0.5, (hi - lo) * 0.65);
-    let mut rng = common::Rng(99);
+    let mut rng = common::rng::Rng::new(99);
     let n = 20_000usize;
     let points: Vec<Vec3> = (0..n)
         .map(|_| {
@@ -145,7 +145,7 @@ fn generated_lookup_matches_cpu() {
             .iter()
             .map(|t| bake::read_back(gpu, t).unwrap())
             .collect();
-        let mut rng = common::Rng(7);
+        let mut rng = common::rng::Rng::new(7);
         let points: Vec<Vec3> = (0..10_000)
             .map(|_| {
                 let mut u = || 2.6 * rng.f64() as f32 - 1.3;

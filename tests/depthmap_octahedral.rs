@@ -17,7 +17,7 @@ const PUBLISHED: [(OctBits, f64, f64); 3] = [
 const PUBLISHED_PRECISE_MAX_16: f64 = 0.64;
 
 fn directions(n: usize, seed: u32) -> Vec<Vec3> {
-    let mut rng = common::Rng(seed);
+    let mut rng = common::rng::Rng::new(seed.into());
     (0..n)
         .map(|_| {
             let u = rng.unit();

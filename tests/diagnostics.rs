@@ -10,9 +10,11 @@
 //!
 //! and read the diff before committing it.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
+use std::path::{Path, PathBuf};
+
+use common::cli::snowdrift;
 use snowdrift::SourceFile;
 
 /// Wrong files, as paths relative to the crate root (what diagnostics show).
@@ -224,20 +226,12 @@ fn the_checker_itself_notices_a_difference() {
     assert!(check_first_line(input, &format!("{input}:1:1: error: x")).is_ok());
 }
 
-fn snowdrift(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_snowdrift"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("run the snowdrift binary")
-}
-
 #[test]
 fn the_binary_prints_the_same_diagnostics_and_fails() {
     let input = "tests/wrong/misspelt_node_reference.ron";
-    let out = snowdrift(&["check", input]);
-    let stderr = String::from_utf8(out.stderr).unwrap();
-    assert_eq!(out.status.code(), Some(1), "stderr:\n{stderr}");
+    let out = snowdrift(["check", input]);
+    let stderr = out.stderr;
+    assert_eq!(out.code, Some(1), "stderr:\n{stderr}");
     // The binary and the library agree, and both match the golden file
     // (which a concurrent bless run may be rewriting: then it is not read).
     assert_eq!(stderr, render(input).unwrap());
@@ -259,11 +253,11 @@ fn the_binary_accepts_every_shipped_pipeline() {
     pipelines.sort();
     assert!(!pipelines.is_empty(), "no pipelines/*.ron found");
     for p in &pipelines {
-        let out = snowdrift(&["check", p]);
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(0), "{p} failed:\n{stderr}");
+        let out = snowdrift(["check", p]);
+        let stderr = &out.stderr;
+        assert_eq!(out.code, Some(0), "{p} failed:\n{stderr}");
         assert!(!stderr.contains("error"), "{p} printed errors:\n{stderr}");
-        let stdout = String::from_utf8(out.stdout).unwrap();
+        let stdout = &out.stdout;
         assert_eq!(
             stdout.lines().count(),
             1,

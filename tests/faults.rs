@@ -4,18 +4,16 @@
 //! temporary file. (`view` keeping the last good effect on a bad save is
 //! tested where it is decided, in `src/render/reload.rs`.)
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use common::cli::command as bin;
+
 use snowdrift::render::Image;
 use snowdrift::runtime::{Backend, Gpu, RuntimeError, Simulation};
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_snowdrift"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("snowdrift-faults-{name}-{}", std::process::id()));

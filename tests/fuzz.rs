@@ -15,14 +15,18 @@
 //! - whenever compilation succeeds, every pass's WGSL parses and validates
 //!   with naga again, independently of the compiler's own check.
 //!
-//! The random generator is a fixed-seed xorshift, so a failure reproduces.
+//! The random generator is a fixed-seed xorshift64* (`common::rng`), so a
+//! failure reproduces.
 //! Run with `--nocapture` to see the statistics.
+
+mod common;
 
 use std::fmt::Write as _;
 use std::ops::Range;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 
+use common::rng::Rng;
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use snowdrift::Diagnostic;
 use snowdrift::diag::{Severity, SourceFile};
@@ -37,37 +41,6 @@ fn env_number(name: &str, default: u64) -> u64 {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(default)
-}
-
-/// xorshift64*: small, fast, and the same on every machine.
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64) -> Rng {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-
-    fn next(&mut self) -> u64 {
-        let mut x = self.0;
-        x ^= x >> 12;
-        x ^= x << 25;
-        x ^= x >> 27;
-        self.0 = x;
-        x.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-
-    /// Uniform in `0..n` (n > 0).
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
-
-    fn chance(&mut self, percent: u64) -> bool {
-        self.next() % 100 < percent
-    }
-
-    fn pick<'a, T>(&mut self, items: &'a [T]) -> &'a T {
-        &items[self.below(items.len())]
-    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -1033,5 +1006,5 @@ fn the_judge_catches_what_it_should() {
     );
     // The generator is deterministic.
     let (mut a, mut b) = (Rng::new(1), Rng::new(1));
-    assert!((0..100).all(|_| a.next() == b.next()));
+    assert!((0..100).all(|_| a.next_u64() == b.next_u64()));
 }

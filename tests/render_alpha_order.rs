@@ -3,15 +3,13 @@
 //! composited last and covers the red one; sorted back to front the red
 //! one, nearer the camera, is on top.
 
+mod common;
+
+use common::gpu;
 use glam::Vec3;
 use snowdrift::render::{Camera, Image, RenderOptions, Renderer};
-use snowdrift::runtime::{Backend, Gpu, Simulation};
+use snowdrift::runtime::Simulation;
 use snowdrift::{Compiled, SourceFile};
-
-fn gpu() -> &'static Gpu {
-    static GPU: std::sync::OnceLock<Gpu> = std::sync::OnceLock::new();
-    GPU.get_or_init(|| Gpu::headless(Backend::Vulkan).expect("a Vulkan adapter (lavapipe)"))
-}
 
 fn layers(sort: &str) -> Compiled {
     let text = format!(

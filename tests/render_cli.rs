@@ -1,19 +1,9 @@
 //! `snowdrift run --png/--gif`: the files appear, and bad pictures
 //! arguments are clear errors.
 
-use std::process::Command;
+mod common;
 
-fn snowdrift(args: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::cli::snowdrift;
 
 #[test]
 fn png_frames_and_a_gif_are_written() {
@@ -21,7 +11,7 @@ fn png_frames_and_a_gif_are_written() {
     let _ = std::fs::remove_dir_all(&dir);
     let png = dir.join("frames");
     let gif = dir.join("anim.gif");
-    let (ok, err) = snowdrift(&[
+    let run = snowdrift([
         "run",
         "pipelines/fountain.ron",
         "--frames",
@@ -35,7 +25,8 @@ fn png_frames_and_a_gif_are_written() {
         "--gif",
         gif.to_str().expect("utf-8 path"),
     ]);
-    assert!(ok, "{err}");
+    let err = &run.stderr;
+    assert!(run.ok(), "{err}");
     for k in 0..3 {
         let p = png.join(format!("frame-{k:05}.png"));
         let bytes = std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}\n{err}", p.display()));
@@ -70,8 +61,9 @@ fn bad_picture_arguments_are_clear_errors() {
         let dir = dir.to_str().expect("utf-8").to_string();
         args.push(&dir);
         args.extend_from_slice(extra);
-        let (ok, err) = snowdrift(&args);
-        assert!(!ok, "{extra:?} succeeded");
+        let run = snowdrift(&args);
+        let err = &run.stderr;
+        assert!(!run.ok(), "{extra:?} succeeded");
         assert!(err.contains(want), "{extra:?}: {err}");
         assert!(err.lines().any(|l| l.contains("error:")), "{err}");
     }

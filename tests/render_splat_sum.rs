@@ -3,21 +3,14 @@
 //! in a `u32` (`codegen::wgsl::splat_scale_for`). A pixel under every
 //! sprite of a full effect must come out white, not wrapped back to dark.
 
-use std::sync::OnceLock;
+mod common;
 
+use common::gpu;
 use glam::Vec3;
 use snowdrift::codegen::wgsl::{SPLAT_SCALE, splat_sample_bound, splat_scale_for};
 use snowdrift::render::{Camera, DrawPath, RenderOptions, Renderer};
-use snowdrift::runtime::{Backend, Gpu, Simulation};
+use snowdrift::runtime::Simulation;
 use snowdrift::{Compiled, Overrides, SourceFile};
-
-fn gpu() -> &'static Gpu {
-    static GPU: OnceLock<Gpu> = OnceLock::new();
-    GPU.get_or_init(|| match Gpu::headless(Backend::Vulkan) {
-        Ok(gpu) => gpu,
-        Err(e) => panic!("the render tests need a Vulkan adapter and found none: {e}"),
-    })
-}
 
 const CAPACITY: u32 = 65536;
 

@@ -9,11 +9,14 @@
 //! Update the golden image after an intended change (look at it first):
 //! `SNOWDRIFT_BLESS=1 cargo test --test render_texture`.
 
+mod common;
+
 use std::path::PathBuf;
 
+use common::gpu;
 use glam::Vec3;
 use snowdrift::render::{Camera, DrawPath, Image, RenderOptions, Renderer};
-use snowdrift::runtime::{Backend, Gpu, Simulation};
+use snowdrift::runtime::Simulation;
 use snowdrift::{Compiled, SourceFile};
 
 const TOLERANCE: u8 = 24;
@@ -33,8 +36,8 @@ fn compile_file(rel: &str) -> Compiled {
 }
 
 fn draw(compiled: &Compiled, path: DrawPath) -> Image {
-    let gpu = Gpu::headless(Backend::Vulkan).expect("a Vulkan adapter (lavapipe)");
-    let mut sim = Simulation::new(&gpu, compiled).expect("simulation");
+    let gpu = gpu();
+    let mut sim = Simulation::new(gpu, compiled).expect("simulation");
     let (eye, target) = (Vec3::new(0.0, 1.0, 4.0), Vec3::new(0.0, 1.0, 0.0));
     sim.set_camera(eye);
     for _ in 0..60 {
@@ -45,7 +48,7 @@ fn draw(compiled: &Compiled, path: DrawPath) -> Image {
         height: 90,
         ..Default::default()
     };
-    let mut r = Renderer::with_path(&gpu, compiled, options, path).expect("renderer");
+    let mut r = Renderer::with_path(gpu, compiled, options, path).expect("renderer");
     assert_eq!(
         r.path(),
         DrawPath::Quads,
@@ -87,8 +90,11 @@ fn the_texture_changes_the_picture() {
     // The same effect without `texture:` (the soft round mask) differs.
     let text = std::fs::read_to_string(root().join("tests/in/textured_sprites.ron"))
         .expect("the effect file");
-    let plain = text.replace("texture: \"../../pipelines/textures/flake.png\",", "");
-    assert_ne!(plain, text);
+    let plain = common::replace_once(
+        &text,
+        "texture: \"../../pipelines/textures/flake.png\",",
+        "",
+    );
     let file = SourceFile::new(
         root().join("tests/in/plain.ron").display().to_string(),
         plain,

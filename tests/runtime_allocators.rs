@@ -62,11 +62,12 @@ fn cpu_heap_keeps_live_slots_packed() {
     // decides makes it stateful, with a dead list to read back.
     for gpu_deaths in [false, true] {
         let text = if gpu_deaths {
-            text.replace(
+            let text = replace_once(
+                text,
                 "\"expire\": Kill(Age),",
                 "\"expire\": Kill(Age), \"far\": Kill(Outside(Sphere(center: (0.0, 0.0, 0.0), radius: 50.0))),",
-            )
-            .replace("[\"g\", \"expire\"]", "[\"g\", \"expire\", \"far\"]")
+            );
+            replace_once(&text, "[\"g\", \"expire\"]", "[\"g\", \"expire\", \"far\"]")
         } else {
             text.to_string()
         };
@@ -260,9 +261,12 @@ fn births_past_capacity_are_dropped_and_counted() {
 )"#;
     // A stateful variant too, so the GPU free list is not the only one
     // with update passes.
-    let stateful = text
-        .replace("\"expire\": Kill(Age),", "\"expire\": Kill(Age), \"far\": Kill(Outside(Sphere(center: (0.0, 0.0, 0.0), radius: 50.0))),")
-        .replace("[\"expire\"]", "[\"expire\", \"far\"]");
+    let stateful = replace_once(
+        text,
+        "\"expire\": Kill(Age),",
+        "\"expire\": Kill(Age), \"far\": Kill(Outside(Sphere(center: (0.0, 0.0, 0.0), radius: 50.0))),",
+    );
+    let stateful = replace_once(&stateful, "[\"expire\"]", "[\"expire\", \"far\"]");
     for text in [text.to_string(), stateful] {
         for allocator in [Allocator::CpuHeap, Allocator::GpuFreeList] {
             let mut s = sim(&with(&text, allocator, None));

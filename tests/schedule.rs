@@ -1,6 +1,8 @@
 //! The step schedule as data: printed plans for each shipped effect and
 //! the allocator / pass-layout variants, snapshot-tested without a GPU.
 
+mod common;
+
 use snowdrift::codegen::desc::AllocatorDesc;
 use snowdrift::runtime::schedule::{FrameState, StepInput, plan_step, render};
 use snowdrift::{Overrides, SourceFile, compile_with, effect};
@@ -185,7 +187,7 @@ fn sorted_steps_continue_the_network() {
     assert_eq!(amortised[13], 52..55);
     assert_eq!(amortised[14], 0..4);
     let text = std::fs::read_to_string("pipelines/snow.ron").expect("readable");
-    let full = text.replace("OddEvenMerge(passes_per_frame: 4)", "Full");
+    let full = common::replace_once(&text, "OddEvenMerge(passes_per_frame: 4)", "Full");
     let dir = std::env::temp_dir().join("snowdrift-schedule-full");
     std::fs::create_dir_all(&dir).expect("temp dir");
     let path = dir.join("snow_full.ron");

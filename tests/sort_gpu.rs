@@ -3,7 +3,8 @@
 
 mod common;
 
-use common::{Rng, gpu};
+use common::gpu;
+use common::rng::Rng;
 use snowdrift::runtime::sort::GpuSort;
 use snowdrift::sort::fuse::run_dispatch;
 use snowdrift::sort::{Cursor, DEAD, Mode, padded, sort_pairs, sortedness};
@@ -21,7 +22,7 @@ fn new_sort(capacity: u32) -> GpuSort {
 /// Keys for `range` live positions (a few dead among them, many equal),
 /// padded with dead keys to the network's size; slots are the identity.
 fn keys(range: u32, seed: u32) -> Vec<u32> {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed.into());
     let mut k: Vec<u32> = (0..range)
         .map(|_| match rng.next_u32() % 16 {
             0 => DEAD,
@@ -218,7 +219,7 @@ fn growing_the_range_extends_the_order_with_the_identity() {
 #[test]
 fn gpu_sort_key_equals_cpu_sort_key() {
     use snowdrift::sort::{Direction, sort_key};
-    let mut rng = Rng(77);
+    let mut rng = Rng::new(77);
     let mut floats: Vec<f32> = vec![
         0.0,
         -0.0,

@@ -11,7 +11,7 @@ use snowdrift::{Overrides, SourceFile};
 const SNOW: &str = include_str!("../pipelines/snow.ron");
 
 fn snow(mode: &str, capacity: u32) -> snowdrift::Compiled {
-    let text = SNOW.replace("OddEvenMerge(passes_per_frame: 4)", mode);
+    let text = common::replace_once(SNOW, "OddEvenMerge(passes_per_frame: 4)", mode);
     compile_with(
         &text,
         &Overrides {

@@ -1,26 +1,15 @@
 //! The CPU sort network: pass list, sorting, key encoding, fusion and the
 //! cross-frame schedule (pure Rust, no GPU).
 
+mod common;
+
+use common::rng::Rng;
 use snowdrift::sort::fuse::{self, Dispatch, run_dispatch};
 use snowdrift::sort::network::run_pass;
 use snowdrift::sort::{
     Cursor, DEAD, Direction, LOCAL, Mode, Pass, Resize, dispatches, inversions, order_key, padded,
     pass_at, pass_count, passes, sort_key, sort_pairs, sortedness, summary,
 };
-
-/// xorshift32, deterministic test inputs.
-struct Rng(u32);
-
-impl Rng {
-    fn next(&mut self) -> u32 {
-        let mut x = self.0;
-        x ^= x << 13;
-        x ^= x >> 17;
-        x ^= x << 5;
-        self.0 = x;
-        x
-    }
-}
 
 fn with_slots(keys: &[u32]) -> Vec<(u32, u32)> {
     keys.iter()
@@ -87,12 +76,12 @@ fn pairs_and_partners_agree_and_are_disjoint() {
 
 #[test]
 fn network_sorts_random_sorted_reversed_and_equal_inputs() {
-    let mut rng = Rng(0x9e37_79b9);
+    let mut rng = Rng::new(0x9e37_79b9);
     for k in 0..=16u32 {
         let n = 1usize << k;
-        let random: Vec<u32> = (0..n).map(|_| rng.next()).collect();
+        let random: Vec<u32> = (0..n).map(|_| rng.next_u32()).collect();
         check_sorts(&random, "random");
-        let few: Vec<u32> = (0..n).map(|_| rng.next() % 7).collect();
+        let few: Vec<u32> = (0..n).map(|_| rng.next_u32() % 7).collect();
         check_sorts(&few, "few distinct");
         let mut sorted = random.clone();
         sorted.sort();
@@ -105,7 +94,7 @@ fn network_sorts_random_sorted_reversed_and_equal_inputs() {
 
 #[test]
 fn network_sorts_negative_and_denormal_float_keys() {
-    let mut rng = Rng(7);
+    let mut rng = Rng::new(7);
     let special = [
         0.0f32,
         -0.0,
@@ -126,10 +115,10 @@ fn network_sorts_negative_and_denormal_float_keys() {
         let n = 1usize << k;
         let floats: Vec<f32> = (0..n)
             .map(|i| match i % 3 {
-                0 => special[rng.next() as usize % special.len()],
+                0 => special[rng.next_u32() as usize % special.len()],
                 // denormals of either sign
-                1 => f32::from_bits(rng.next() & 0x807f_ffff),
-                _ => f32::from_bits(rng.next() & 0xbfff_ffff),
+                1 => f32::from_bits(rng.next_u32() & 0x807f_ffff),
+                _ => f32::from_bits(rng.next_u32() & 0xbfff_ffff),
             })
             .collect();
         for dir in [Direction::Ascending, Direction::Descending] {
@@ -178,8 +167,8 @@ fn key_encoding_preserves_order_and_dead_sorts_last() {
         }
     }
     // A range of 1000 live keys padded to 1024 with dead ones.
-    let mut rng = Rng(3);
-    let mut keys: Vec<u32> = (0..1000).map(|_| rng.next() >> 1).collect();
+    let mut rng = Rng::new(3);
+    let mut keys: Vec<u32> = (0..1000).map(|_| rng.next_u32() >> 1).collect();
     keys[17] = DEAD; // a dead slot inside the range
     assert_eq!(padded(1000), 1024);
     keys.resize(padded(1000) as usize, DEAD);
@@ -188,11 +177,12 @@ fn key_encoding_preserves_order_and_dead_sorts_last() {
 
 #[test]
 fn each_pass_never_increases_inversions() {
-    let mut rng = Rng(11);
+    let mut rng = Rng::new(11);
     for k in 1..=10u32 {
         for _ in 0..20 {
             let n = 1usize << k;
-            let mut pairs: Vec<(u32, u32)> = (0..n).map(|i| (rng.next() % 64, i as u32)).collect();
+            let mut pairs: Vec<(u32, u32)> =
+                (0..n).map(|i| (rng.next_u32() % 64, i as u32)).collect();
             let keys = |p: &[(u32, u32)]| p.iter().map(|x| x.0).collect::<Vec<_>>();
             let mut before = inversions(&keys(&pairs));
             for pass in passes(n as u32) {
@@ -214,10 +204,10 @@ fn each_pass_never_increases_inversions() {
 /// already sorted stays sorted through every pass.
 #[test]
 fn sortedness_is_monotone_only_from_sorted_input() {
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     let mut decreases = 0;
     for _ in 0..200 {
-        let mut pairs: Vec<(u32, u32)> = (0..64).map(|i| (rng.next() % 100, i)).collect();
+        let mut pairs: Vec<(u32, u32)> = (0..64).map(|i| (rng.next_u32() % 100, i)).collect();
         let mut before = sortedness(&pairs.iter().map(|p| p.0).collect::<Vec<_>>());
         for pass in passes(64) {
             run_pass(&mut pairs, pass);
@@ -294,11 +284,11 @@ fn dispatches_cover_the_pass_list_in_order() {
 
 #[test]
 fn fused_dispatches_equal_the_plain_pass_list() {
-    let mut rng = Rng(99);
+    let mut rng = Rng::new(99);
     for k in 1..=16u32 {
         let n = 1usize << k;
         for local in [2u32, 8, 64, LOCAL] {
-            let keys: Vec<u32> = (0..n).map(|_| rng.next() % 1000).collect();
+            let keys: Vec<u32> = (0..n).map(|_| rng.next_u32() % 1000).collect();
             let mut plain = with_slots(&keys);
             let mut fused = plain.clone();
             // Compare after every dispatch, not only at the end.
@@ -414,9 +404,9 @@ fn resizing_restarts_only_when_the_padded_size_changes() {
 
 #[test]
 fn amortised_cycle_sorts_unchanged_keys() {
-    let mut rng = Rng(123);
+    let mut rng = Rng::new(123);
     let range = 70_000u32;
-    let mut keys: Vec<u32> = (0..range).map(|_| rng.next() >> 1).collect();
+    let mut keys: Vec<u32> = (0..range).map(|_| rng.next_u32() >> 1).collect();
     keys.resize(padded(range) as usize, DEAD);
     let mut pairs = with_slots(&keys);
     let mut c = Cursor::new();
@@ -516,8 +506,8 @@ fn orbit(points: &[[f32; 3]], frames: u32, mode: Option<Mode>, turn: f32) -> Vec
 /// than a stale one, while by pairs in order it stays close to sorted.
 #[test]
 fn amortised_sortedness_stays_high_under_an_orbiting_camera() {
-    let mut rng = Rng(2024);
-    let unit = |r: &mut Rng| (r.next() >> 8) as f32 / 16_777_216.0;
+    let mut rng = Rng::new(2024);
+    let unit = |r: &mut Rng| r.f32();
     let points: Vec<[f32; 3]> = (0..10_000)
         .map(|_| {
             [

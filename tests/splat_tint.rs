@@ -7,6 +7,8 @@
 //! the same structure: a tint's largest alpha where it is known, else the
 //! shader's clamp.
 
+mod common;
+
 use snowdrift::codegen::wgsl::{SPLAT_SAMPLE_MAX, splat_channels, splat_sample_bound, splat_tint};
 use snowdrift::{Compiled, Overrides, SourceFile};
 
@@ -31,7 +33,10 @@ fn fountain_with_color(color: &str) -> Compiled {
         text.contains(FOUNTAIN_COLOR),
         "the fountain's colour changed"
     );
-    compile_text("fountain.ron", text.replace(FOUNTAIN_COLOR, color))
+    compile_text(
+        "fountain.ron",
+        common::replace_once(&text, FOUNTAIN_COLOR, color),
+    )
 }
 
 #[test]

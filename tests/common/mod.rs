@@ -1,11 +1,15 @@
-//! Shared by the runtime test binaries: one headless device per binary and
-//! small helpers for inline effects.
+//! Shared by the test binaries: one headless device per binary, small
+//! helpers for inline effects and variants of effect files, the one
+//! random generator ([`rng`]) and the one way to run the binary ([`cli`]).
 //!
 //! The device is opened once, lazily, on Vulkan (Mesa lavapipe on machines
 //! without a GPU). Without an adapter every test that needs it panics with
 //! the reason: these tests never skip.
 
 #![allow(dead_code)] // each test binary uses a different part of this
+
+pub mod cli;
+pub mod rng;
 
 use std::sync::OnceLock;
 
@@ -17,7 +21,7 @@ pub fn gpu() -> &'static Gpu {
     static GPU: OnceLock<Gpu> = OnceLock::new();
     GPU.get_or_init(|| match Gpu::headless(Backend::Vulkan) {
         Ok(gpu) => gpu,
-        Err(e) => panic!("the runtime tests need a Vulkan adapter and found none: {e}"),
+        Err(e) => panic!("the GPU tests need a Vulkan adapter (lavapipe) and found none: {e}"),
     })
 }
 
@@ -64,31 +68,15 @@ pub fn stats(sim: &mut Simulation) -> Vec<StepStats> {
         .to_vec()
 }
 
-/// A deterministic generator for test inputs (xorshift32).
-pub struct Rng(pub u32);
-
-impl Rng {
-    pub fn next_u32(&mut self) -> u32 {
-        let mut x = self.0;
-        x ^= x << 13;
-        x ^= x >> 17;
-        x ^= x << 5;
-        self.0 = x;
-        x
-    }
-
-    /// Uniform in [0, 1).
-    pub fn f64(&mut self) -> f64 {
-        (self.next_u32() >> 8) as f64 / 16777216.0
-    }
-
-    /// A uniformly distributed unit vector.
-    pub fn unit(&mut self) -> [f64; 3] {
-        let z = 2.0 * self.f64() - 1.0;
-        let phi = std::f64::consts::TAU * self.f64();
-        let r = (1.0 - z * z).max(0.0).sqrt();
-        [r * phi.cos(), r * phi.sin(), z]
-    }
+/// `text` with its one occurrence of `from` replaced by `to`. Panics when
+/// `from` occurs no times or more than once: a variant built by replacing
+/// text in an effect must not silently be the original (or change more than
+/// meant) when that effect is edited.
+#[track_caller]
+pub fn replace_once(text: &str, from: &str, to: &str) -> String {
+    let n = text.matches(from).count();
+    assert_eq!(n, 1, "`{from}` occurs {n} times, not once, in:\n{text}");
+    text.replacen(from, to, 1)
 }
 
 pub fn length(v: [f32; 3]) -> f64 {
