@@ -2,27 +2,16 @@
 //! never a panic, a hang or a lost device. Device limits are tested on a
 //! device opened with lowered limits, so the boundary is known exactly.
 
-use std::process::Command;
+mod common;
 
+use common::cli::snowdrift;
 use snowdrift::runtime::{Gpu, RuntimeError, Simulation};
-
-fn snowdrift(args: &[&str]) -> (Option<i32>, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs");
-    (
-        out.status.code(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 /// A clean failure: exit code 1, an `error:` line, no panic.
 fn fails_with(args: &[&str], want: &str) -> String {
-    let (code, _, err) = snowdrift(args);
-    assert_eq!(code, Some(1), "{args:?}: {err}");
+    let run = snowdrift(args);
+    let err = run.stderr;
+    assert_eq!(run.code, Some(1), "{args:?}: {err}");
     assert!(!err.contains("panicked"), "{args:?}: {err}");
     assert!(err.contains("error:"), "{args:?}: {err}");
     assert!(err.contains(want), "{args:?}: want {want:?} in\n{err}");
@@ -63,7 +52,7 @@ fn compile(name: &str, text: &str) -> snowdrift::Compiled {
 
 fn fountain(capacity: u32) -> snowdrift::Compiled {
     let text = std::fs::read_to_string("pipelines/fountain.ron").expect("fountain");
-    let text = text.replace("capacity: 65536", &format!("capacity: {capacity}"));
+    let text = common::replace_once(&text, "capacity: 65536", &format!("capacity: {capacity}"));
     compile("fountain.ron", &text)
 }
 
@@ -108,7 +97,8 @@ fn the_largest_capacity_on_the_real_device_is_an_error_not_a_crash() {
     std::fs::create_dir_all(&dir).expect("temp dir");
     let path = dir.join("huge.ron");
     let text = std::fs::read_to_string("pipelines/fountain.ron").expect("fountain");
-    std::fs::write(&path, text.replace("capacity: 65536", "capacity: 67108864")).expect("write");
+    let huge = common::replace_once(&text, "capacity: 65536", "capacity: 67108864");
+    std::fs::write(&path, huge).expect("write");
     let p = path.to_str().expect("utf-8");
     fails_with(&["run", p, "--frames", "1"], "lower `capacity` to at most");
     let _ = std::fs::remove_dir_all(&dir);
@@ -147,14 +137,22 @@ fn a_depth_map_beyond_the_devices_textures_is_an_error() {
     gpu.check().expect("no GPU error");
 }
 
+/// The rows of `run --stats` (all counts: the fountain is not sorted).
+fn stats_rows(out: &str) -> Vec<Vec<u64>> {
+    out.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().expect("a count")).collect())
+        .collect()
+}
+
 #[test]
 fn huge_spawn_rates_fill_the_capacity_and_drop_the_rest() {
     // 3e38 drops a second (the largest f32): every step asks for u32::MAX
     // births (the clamp of the count), far more than the 65536 slots; the
-    // run fills what is free and counts the rest as dropped at once
-    // (counted one by one, five steps took 330 s).
-    let start = std::time::Instant::now();
-    let (code, out, err) = snowdrift(&[
+    // run fills what is free and counts the rest as dropped. (That they
+    // are counted at once, not one by one, is
+    // `a_full_heap_counts_what_it_drops_at_once` below.)
+    let run = snowdrift([
         "run",
         "pipelines/fountain.ron",
         "--frames",
@@ -163,14 +161,9 @@ fn huge_spawn_rates_fill_the_capacity_and_drop_the_rest() {
         "rate=3e38",
         "--stats",
     ]);
-    assert_eq!(code, Some(0), "{err}");
-    let took = start.elapsed();
-    assert!(took < std::time::Duration::from_secs(60), "took {took:?}");
-    let rows: Vec<Vec<u64>> = out
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|v| v.parse().expect("a count")).collect())
-        .collect();
+    let out = &run.stdout;
+    assert!(run.ok(), "{}", run.stderr);
+    let rows = stats_rows(out);
     assert_eq!(rows.len(), 5, "{out}");
     for r in &rows {
         assert!(r[1] <= 65536, "live within capacity: {r:?}");
@@ -184,31 +177,115 @@ fn huge_spawn_rates_fill_the_capacity_and_drop_the_rest() {
 }
 
 #[test]
+fn a_full_heap_counts_what_it_drops_at_once() {
+    // The CPU heap's births: what does not fit is dropped in one count,
+    // not refused one by one. Here 10^4 steps each ask a full heap for
+    // u32::MAX births: counted one at a time that is 4.3e13 refusals
+    // (one step's 4.3e9 took over a minute: five steps of the run above
+    // took 330 s), hours of work; counted at once, microseconds. The
+    // watchdog is not a timing: it turns "hours" into a failure instead
+    // of a hang, 10^5 times above the work it waits for.
+    use snowdrift::runtime::alloc::CpuHeap;
+    use snowdrift::runtime::step::{StepTime, decide_births};
+    const CAPACITY: u32 = 64;
+    const STEPS: u32 = 10_000;
+    let compiled = fountain(CAPACITY);
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let (desc, fx) = (&compiled.desc, &compiled.ir);
+        let params: Vec<[f32; 4]> = fx.params.iter().map(|(_, p)| p.default).collect();
+        let mut heap = CpuHeap::new(CAPACITY);
+        let dt = desc.time_step;
+        let mut dropped = Vec::new();
+        for step in 0..STEPS {
+            let t = StepTime {
+                step,
+                time: step as f32 * dt,
+                dt,
+            };
+            let b = decide_births(desc, fx, Some(&mut heap), &[u32::MAX], &params, t);
+            dropped.push((b.spawn_total, b.dropped));
+        }
+        let _ = tx.send((dropped, heap.live()));
+    });
+    let (dropped, live) = rx
+        .recv_timeout(std::time::Duration::from_secs(120))
+        .expect("births past a full heap are counted at once, not one by one");
+    assert_eq!(live, CAPACITY);
+    assert_eq!(dropped[0], (CAPACITY, u32::MAX - CAPACITY));
+    assert!(
+        dropped[1..].iter().all(|&d| d == (0, u32::MAX)),
+        "nothing dies, so nothing more fits"
+    );
+}
+
+/// The free-list variant of `tests/in/free_list_movable.ron` with its rate
+/// raised to `rate`.
+fn free_list_at(rate: &str) -> String {
+    let text = std::fs::read_to_string("tests/in/free_list_movable.ron").expect("input");
+    assert!(text.contains("allocator: GpuFreeList"), "{text}");
+    common::replace_once(&text, "rate: 1000.0", &format!("rate: {rate}"))
+}
+
+#[test]
 fn huge_spawn_rates_on_the_gpu_free_list_ask_the_gpu_for_capacity_at_most() {
     // 1e30 drops a second with the GPU free list: the birth pass is
     // dispatched for at most `capacity` + 2^20 threads (not u32::MAX), so
-    // five steps take seconds, not minutes.
+    // five steps take seconds, not minutes. The dispatch is in the plan
+    // each step ran.
+    use snowdrift::codegen::desc::PassRole;
+    use snowdrift::runtime::schedule::{Command, Size};
+    use snowdrift::runtime::step::GPU_BIRTHS_OVER_CAPACITY;
+    let compiled = compile("free_list.ron", &free_list_at("1e30"));
+    let capacity = compiled.desc.capacity;
+    assert_eq!(capacity, 8192);
+    let most = capacity + GPU_BIRTHS_OVER_CAPACITY;
+    let mut sim = Simulation::new(common::gpu(), &compiled).expect("a simulation");
+    for step in 0..3 {
+        sim.step(compiled.desc.time_step).expect("a step");
+        let sizes: Vec<(PassRole, u32)> = sim
+            .last_plan()
+            .iter()
+            .filter_map(|c| match c {
+                Command::Dispatch {
+                    role,
+                    size: Size::Invocations(n),
+                    ..
+                } => Some((*role, *n)),
+                _ => None,
+            })
+            .collect();
+        // Each step asks for u32::MAX births: the GPU gets `most` of them.
+        assert!(
+            sizes.contains(&(PassRole::Birth, most)),
+            "step {step}: {sizes:?}"
+        );
+        assert!(
+            sizes.iter().all(|&(_, n)| n <= most),
+            "step {step}: {sizes:?}"
+        );
+    }
+    sim.finish().expect("finished");
+}
+
+#[test]
+fn huge_spawn_rates_on_the_gpu_free_list_count_every_drop() {
+    // The same from the command line, counted: the free list is full
+    // after one step, and every birth past the free slots is dropped.
     let dir = std::env::temp_dir().join(format!("snowdrift-limits-fl-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let path = dir.join("free_list.ron");
-    let text = std::fs::read_to_string("tests/in/free_list_movable.ron").expect("input");
-    assert!(text.contains("rate: 1000.0") && text.contains("allocator: GpuFreeList"));
-    std::fs::write(&path, text.replace("rate: 1000.0", "rate: 1e30")).expect("write");
-    let start = std::time::Instant::now();
-    let (code, out, err) = snowdrift(&[
+    std::fs::write(&path, free_list_at("1e30")).expect("write");
+    let run = snowdrift([
         "run",
         path.to_str().expect("utf-8"),
         "--frames",
         "5",
         "--stats",
     ]);
-    let took = start.elapsed();
-    assert_eq!(code, Some(0), "{err}");
-    let rows: Vec<Vec<u64>> = out
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|v| v.parse().expect("a count")).collect())
-        .collect();
+    let out = &run.stdout;
+    assert!(run.ok(), "{}", run.stderr);
+    let rows = stats_rows(out);
     assert_eq!(rows.len(), 5, "{out}");
     assert_eq!(rows[0][1..3], [8192, 8192], "full after one step: {out}");
     // The GPU counts the surplus it was asked for (2^20 a step past the
@@ -220,7 +297,6 @@ fn huge_spawn_rates_on_the_gpu_free_list_ask_the_gpu_for_capacity_at_most() {
     for r in &rows {
         assert!(r[1] <= 8192 && r[2] <= 8192, "{r:?}");
     }
-    assert!(took < std::time::Duration::from_secs(60), "took {took:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -274,8 +350,8 @@ fn textures_that_are_not_whole_pngs_are_errors() {
         ("tests/limits/corrupt_texture.ron", "corrupt.png"),
     ] {
         // The compiler checks the signature only; these pass it.
-        let (code, _, err) = snowdrift(&["check", file]);
-        assert_eq!(code, Some(0), "{file}: {err}");
+        let run = snowdrift(["check", file]);
+        assert!(run.ok(), "{file}: {}", run.stderr);
         let dir = std::env::temp_dir().join(format!("snowdrift-limits-tex-{}", std::process::id()));
         let d = dir.to_str().expect("utf-8").to_string();
         let args = ["run", file, "--frames", "2", "--size", "32x32", "--png", &d];
