@@ -224,8 +224,8 @@ mod tests {
 
     #[test]
     fn a_burst_with_a_tiny_period_is_counted_not_looped() {
-        // One repeat every nanosecond: 10^8 repeats in the first 0.1 s.
-        // A loop per period would take seconds; the count is arithmetic.
+        // One repeat every nanosecond: 10^8 repeats in the first 0.1 s,
+        // counted exactly.
         let e = [emitter(
             0.0,
             vec![BurstDesc {
@@ -236,10 +236,8 @@ mod tests {
             }],
         )];
         let mut c = BirthClock::new(&e);
-        let start = std::time::Instant::now();
         let first = c.counts(&e, &|_| 0.0, 0.0, 0.1)[0];
         let second = c.counts(&e, &|_| 0.0, 0.1, 0.1)[0];
-        assert!(start.elapsed().as_secs_f64() < 0.5, "{:?}", start.elapsed());
         let expect = 0.1 / (1e-9f32 as f64);
         assert!(
             (first as f64 - expect).abs() / expect < 1e-6,
@@ -261,6 +259,44 @@ mod tests {
         )];
         let mut c = BirthClock::new(&big);
         assert_eq!(c.counts(&big, &|_| 0.0, 0.0, 1e6)[0], u32::MAX);
+    }
+
+    #[test]
+    fn repeats_are_counted_at_once_however_many_are_due() {
+        // 1000 bursts, each due u32::MAX times (its most) in the first
+        // step: a loop per repeat would run 4.3e12 times (an hour at a
+        // nanosecond each), the arithmetic a few operations per burst.
+        // The work is what is bounded here: the watchdog is 10^5 times the
+        // microseconds the count takes and 30 times below the loop, so
+        // load cannot trip it, and a loop fails instead of hanging.
+        const BURSTS: u32 = 1000;
+        let e = vec![emitter(
+            0.0,
+            (0..BURSTS)
+                .map(|b| BurstDesc {
+                    at: b as f32 * 1e-3,
+                    count: 1,
+                    every: Some(1e-30),
+                    times: None,
+                })
+                .collect(),
+        )];
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let mut c = BirthClock::new(&e);
+            let first = c.counts(&e, &|_| 0.0, 0.0, 2.0)[0];
+            let fired = c.fired[0].clone();
+            let second = c.counts(&e, &|_| 0.0, 2.0, 1e6)[0];
+            let _ = tx.send((first, fired, second));
+        });
+        let (first, fired, second) = rx
+            .recv_timeout(std::time::Duration::from_secs(120))
+            .expect("the repeats of a burst are counted, not looped over");
+        // Every burst reached its u32::MAX repeats (the limit without
+        // `times`), so the step's total saturates, and no burst fires again.
+        assert!(fired.iter().all(|&f| f == u32::MAX), "{fired:?}");
+        assert_eq!(first, u32::MAX);
+        assert_eq!(second, 0);
     }
 
     #[test]
