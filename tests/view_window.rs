@@ -1,11 +1,15 @@
 //! `snowdrift view` under Xvfb (lavapipe draws, Xvfb shows): `--frames N
-//! --screenshot PATH` saves a picture that is not blank. Needs `xvfb-run`
-//! (`apt-get install xvfb xauth`; scripts/test.sh installs it): without it
-//! this test fails, it does not skip.
+//! --screenshot PATH` saves a picture of the sprites over the ground.
+//! Needs `xvfb-run` (`apt-get install xvfb xauth`; scripts/test.sh
+//! installs it): without it this test fails, it does not skip.
 
 #![cfg(feature = "window")]
 
+mod common;
+
 use std::process::Command;
+
+use common::cli::{Run, command, snowdrift};
 
 fn xvfb_run() -> &'static str {
     let found = Command::new("sh")
@@ -21,7 +25,7 @@ fn xvfb_run() -> &'static str {
 }
 
 #[test]
-fn a_screenshot_under_xvfb_is_not_blank() {
+fn a_screenshot_under_xvfb_shows_the_sprites() {
     let dir = std::env::temp_dir().join(format!("snowdrift-view-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
@@ -52,12 +56,23 @@ fn a_screenshot_under_xvfb_is_not_blank() {
     // The background (0.02, 0.02, 0.04) in the corner...
     let bg = img.pixel(0, 0);
     assert!(bg[0] <= 8 && bg[2] <= 14, "background {bg:?}");
-    // ...and a fountain of sprites and the ground plane on it.
-    let lit = img.lit_pixels(16);
-    assert!(
-        lit > 320 * 180 / 50,
-        "only {lit} pixels differ from the background"
-    );
+    // ...and a fountain of sprites and the ground plane on it, told apart
+    // by colour: the ground is grey (0.55, 0.56, 0.6, shaded: about 123,
+    // 125, 134) like the background, the sprites add light tinted (0.6,
+    // 0.8, 1.0), so blue exceeds red by 0.4 of what a sprite adds, or they
+    // saturate to white. A window showing the ground alone has no sprite
+    // pixels; this one has about 1150 (deterministic: fixed seed and dt).
+    let (mut sprites, mut ground) = (0, 0);
+    for p in img.rgba.chunks_exact(4) {
+        let (r, b) = (p[0] as i32, p[2] as i32);
+        if b - r > 24 || p[..3].iter().all(|&c| c >= 200) {
+            sprites += 1;
+        } else if (60..200).contains(&r) && (b - r).abs() <= 16 {
+            ground += 1;
+        }
+    }
+    assert!(sprites > 500, "only {sprites} pixels of sprites");
+    assert!(ground > 2000, "only {ground} pixels of ground");
     // No temporary file left beside the screenshot.
     let stray: Vec<_> = std::fs::read_dir(&dir)
         .expect("dir")
@@ -71,15 +86,15 @@ fn a_screenshot_under_xvfb_is_not_blank() {
 #[test]
 fn an_effect_with_errors_is_reported_before_any_window_opens() {
     // No display is needed to say that the file is wrong.
-    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
+    let out: Run = command()
         .args(["view", "tests/wrong/capacity_zero.ron", "--frames", "1"])
         .env_remove("DISPLAY")
         .env_remove("WAYLAND_DISPLAY")
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
-        .expect("the binary runs");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
+        .expect("the binary runs")
+        .into();
+    let err = &out.stderr;
+    assert!(!out.ok());
     assert!(
         err.contains("tests/wrong/capacity_zero.ron:") && err.contains("error:"),
         "{err}"
@@ -88,13 +103,9 @@ fn an_effect_with_errors_is_reported_before_any_window_opens() {
 
 #[test]
 fn screenshot_needs_frames() {
-    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
-        .args(["view", "pipelines/fountain.ron", "--screenshot", "x.png"])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
+    let out = snowdrift(["view", "pipelines/fountain.ron", "--screenshot", "x.png"]);
+    let err = &out.stderr;
+    assert!(!out.ok());
     assert!(err.contains("--frames"), "{err}");
 }
 
@@ -112,8 +123,8 @@ fn the_window_reloads_on_save_and_keeps_the_last_good_effect_on_errors() {
         env!("CARGO_MANIFEST_DIR"),
         "/pipelines/fountain.ron"
     ))
-    .expect("fountain.ron")
-    .replace("capacity: 65536", "capacity: 4096");
+    .expect("fountain.ron");
+    let good = common::replace_once(&good, "capacity: 65536", "capacity: 4096");
     std::fs::write(&path, &good).expect("write");
     let mut child = Command::new(xvfb_run())
         .args(["-a", env!("CARGO_BIN_EXE_snowdrift"), "view"])
@@ -152,14 +163,15 @@ fn the_window_reloads_on_save_and_keeps_the_last_good_effect_on_errors() {
     // A typo: the diagnostics are printed, the fountain keeps running.
     std::fs::write(
         &path,
-        good.replace("\"gravity\", \"air\"", "\"gravty\", \"air\""),
+        common::replace_once(&good, "\"gravity\", \"air\"", "\"gravty\", \"air\""),
     )
     .expect("write");
     let log = wait_for("keeping the last good effect");
     assert!(log.contains("unknown node `gravty`"), "{log}");
     assert!(log.contains("effect.ron:33:"), "{log}");
     // Fixed: recompiled and restarted.
-    std::fs::write(&path, good.replace("capacity: 4096", "capacity: 2048")).expect("write");
+    let smaller = common::replace_once(&good, "capacity: 4096", "capacity: 2048");
+    std::fs::write(&path, smaller).expect("write");
     wait_for("reloaded");
     let status = child.wait().expect("the window exits after its frames");
     assert!(status.success(), "{log}");
