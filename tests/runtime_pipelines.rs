@@ -1,13 +1,15 @@
 //! Pipelines built from the description, and the non-blocking core:
 //! every shipped effect's render pass becomes a wgpu render pipeline (with
-//! and without depth), and stepping with `try_step` makes the same
-//! decisions as the blocking `step`.
+//! and without depth), stepping with `try_step` makes the same decisions
+//! as the blocking `step`, and the particles can be asked for and polled
+//! for without waiting.
 
 mod common;
 
 use common::{gpu, sim};
 use snowdrift::codegen::desc::{PassKind, PassRole};
 use snowdrift::runtime::schedule::READBACK_DELAY;
+use snowdrift::runtime::{Backend, Gpu, Simulation};
 use snowdrift::{Compiled, SourceFile};
 
 fn shipped(name: &str) -> Compiled {
@@ -89,23 +91,51 @@ fn try_step_makes_the_same_decisions_as_step() {
 
 #[test]
 fn particles_arrive_without_waiting() {
-    let compiled = shipped("fountain");
+    // Nothing here waits for the GPU: the steps are taken with `try_step`,
+    // the particles are asked for right after a step over 2^18 particles
+    // (milliseconds of update on lavapipe, far more than the microseconds
+    // until the first poll), and then only polled. A `try_particles` that
+    // waited (or a `request_particles` that did) would hand them over at
+    // the first try. The device is this test's own: on the shared one, a
+    // concurrent test's blocking wait finishes this test's work too.
+    const CAPACITY: u32 = 1 << 18;
+    let gpu = Gpu::headless(Backend::Vulkan).expect("a Vulkan adapter (lavapipe)");
+    let compiled = common::compile_with(
+        include_str!("../pipelines/fountain.ron"),
+        &snowdrift::Overrides {
+            capacity: Some(CAPACITY),
+            ..Default::default()
+        },
+    );
     let dt = compiled.desc.time_step;
-    let mut s = sim(&compiled);
-    for _ in 0..5 {
-        s.step(dt).expect("step");
-    }
-    s.finish().expect("finish");
+    let mut s = Simulation::new(&gpu, &compiled).expect("a simulation");
+    // Full from the first step (lifetimes of 3 to 4 s: none die here).
+    s.set_param("rate", &[1e9]).expect("the fountain's rate");
     assert!(s.try_particles().expect("nothing asked").is_none());
-    s.request_particles().expect("request");
-    let mut got = None;
-    for _ in 0..100_000 {
-        if let Some(p) = s.try_particles().expect("try_particles") {
-            got = Some(p);
-            break;
+    let mut stepped = 0;
+    while stepped < READBACK_DELAY + 2 {
+        if s.try_step(dt).expect("try_step") {
+            stepped += 1;
+        } else {
+            std::thread::yield_now();
         }
-        std::thread::yield_now();
     }
-    let p = got.expect("the particle readback arrives");
-    assert!(!p.is_empty(), "five steps of a fountain leave particles");
+    s.request_particles().expect("request");
+    let mut pending = 0u64;
+    let p = loop {
+        match s.try_particles().expect("try_particles") {
+            Some(p) => break p,
+            None => pending += 1,
+        }
+        assert!(pending < 100_000_000, "the particle readback never arrived");
+        std::thread::yield_now();
+    };
+    assert!(
+        pending > 0,
+        "the particles were there at the first try, right after a step of {CAPACITY}: \
+         something waited for the GPU"
+    );
+    assert_eq!(p.len(), CAPACITY as usize, "the particles of the last step");
+    // Taken once: nothing is pending any more.
+    assert!(s.try_particles().expect("taken").is_none());
 }
