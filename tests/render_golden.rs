@@ -1,7 +1,8 @@
 //! Golden images: each shipped effect drawn at a fixed seed (the file's),
 //! frame and camera, 160x90, compared with `tests/golden/<effect>.png`
 //! with a tolerance (pixels whose largest channel differs by more than
-//! [`TOLERANCE`], at most [`MAX_FRACTION`] of them), not bytes.
+//! [`TOLERANCE`], at most [`MAX_FRACTION`] of the pixels lit in either
+//! picture, so a sparse effect cannot lose its sprites unseen), not bytes.
 //!
 //! On a mismatch the picture drawn and a diff image (differing pixels in
 //! red) are written to `target/render-golden/`. After an intended change,
@@ -11,28 +12,22 @@
 //! SNOWDRIFT_BLESS=1 cargo test --test render_golden
 //! ```
 
-use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+mod common;
 
+use std::path::{Path, PathBuf};
+
+use common::gpu;
 use glam::Vec3;
 use snowdrift::render::{Camera, DrawPath, Image, RenderOptions, Renderer};
-use snowdrift::runtime::{Backend, Gpu, Simulation};
+use snowdrift::runtime::Simulation;
 use snowdrift::{Compiled, Overrides, SourceFile};
 
 const WIDTH: u32 = 160;
 const HEIGHT: u32 = 90;
 /// Per channel, out of 255.
 const TOLERANCE: u8 = 24;
-/// Of the picture's pixels.
+/// Of the pixels lit in either picture (`Image::compare`), not of the frame.
 const MAX_FRACTION: f64 = 0.01;
-
-fn gpu() -> &'static Gpu {
-    static GPU: OnceLock<Gpu> = OnceLock::new();
-    GPU.get_or_init(|| match Gpu::headless(Backend::Vulkan) {
-        Ok(gpu) => gpu,
-        Err(e) => panic!("the render tests need a Vulkan adapter and found none: {e}"),
-    })
-}
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -198,6 +193,34 @@ fn the_comparison_sees_a_different_picture() {
     assert!(d.fraction > MAX_FRACTION, "{d:?}");
 }
 
+#[test]
+fn the_comparison_sees_a_sparse_picture_lose_sprites() {
+    // The fireworks' golden frame is sparse (a few hundred lit pixels of
+    // 14400). Without every other one of them it must not match, though
+    // the pixels lost are under 1% of the frame.
+    let golden = root().join("tests/golden/fireworks.png");
+    let golden = Image::from_png(&std::fs::read(&golden).expect("the golden image"))
+        .expect("the golden image decodes");
+    let bg = golden.pixel(0, 0);
+    let mut thinned = golden.clone();
+    let mut lit = 0usize;
+    for p in thinned.rgba.chunks_exact_mut(4) {
+        if (0..3).any(|c| p[c].abs_diff(bg[c]) > TOLERANCE) {
+            lit += 1;
+            if lit.is_multiple_of(2) {
+                p[..3].copy_from_slice(&bg[..3]);
+            }
+        }
+    }
+    let frame = (WIDTH * HEIGHT) as f64;
+    let d = thinned.compare(&golden, TOLERANCE).expect("same size");
+    assert!(
+        d.pixels as f64 / frame <= MAX_FRACTION,
+        "no longer sparse ({lit} lit pixels): this test needs a sparser picture"
+    );
+    assert!(d.fraction > MAX_FRACTION, "half the sprites lost and {d:?}");
+}
+
 /// Averages `f`x`f` blocks: the stateless closed form and stepped
 /// integration place a particle a fraction of a pixel apart.
 fn downsample(img: &Image, f: u32) -> Image {
@@ -327,7 +350,7 @@ fn large_sprites_go_through_the_quads_of_the_splat_path() {
     );
     let c = compile_text(
         rel,
-        text.replace("size: 0.02,", "size: 0.04,"),
+        common::replace_once(&text, "size: 0.02,", "size: 0.04,"),
         &Overrides::default(),
     );
     let eye = Vec3::new(0.0, 1.6, 3.0);

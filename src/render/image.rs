@@ -16,7 +16,8 @@ pub struct Difference {
     pub max: u8,
     /// Pixels whose largest channel difference exceeds the tolerance.
     pub pixels: usize,
-    /// `pixels` over the pixel count.
+    /// `pixels` over the pixels lit in either image or differing (see
+    /// [`Image::compare`]), not over the whole frame.
     pub fraction: f64,
 }
 
@@ -50,25 +51,42 @@ impl Image {
     }
 
     /// Per-pixel comparison: a pixel differs when any channel differs by
-    /// more than `tolerance`. `None` when the sizes differ.
+    /// more than `tolerance`. The fraction is over the pixels that show
+    /// something: lit in either image (a colour channel more than
+    /// `tolerance` from that image's top-left corner, its background, as
+    /// [`Self::lit_pixels`] counts) or differing. So a sparse picture that
+    /// lost half its sprites differs by about a half, not by the sprites'
+    /// share of the whole frame. `None` when the sizes differ.
     pub fn compare(&self, other: &Image, tolerance: u8) -> Option<Difference> {
         if (self.width, self.height) != (other.width, other.height) {
             return None;
         }
+        if self.rgba.is_empty() {
+            return Some(Difference {
+                max: 0,
+                pixels: 0,
+                fraction: 0.0,
+            });
+        }
+        let (bg_a, bg_b) = (self.pixel(0, 0), other.pixel(0, 0));
+        let lit = |p: &[u8], bg: [u8; 4]| (0..3).any(|c| p[c].abs_diff(bg[c]) > tolerance);
         let mut max = 0u8;
         let mut pixels = 0usize;
+        let mut shown = 0usize;
         for (a, b) in self.rgba.chunks_exact(4).zip(other.rgba.chunks_exact(4)) {
             let d = (0..4).map(|c| a[c].abs_diff(b[c])).max().unwrap_or(0);
             max = max.max(d);
             if d > tolerance {
                 pixels += 1;
+                shown += 1;
+            } else if lit(a, bg_a) || lit(b, bg_b) {
+                shown += 1;
             }
         }
-        let total = (self.width as usize * self.height as usize).max(1);
         Some(Difference {
             max,
             pixels,
-            fraction: pixels as f64 / total as f64,
+            fraction: pixels as f64 / shown.max(1) as f64,
         })
     }
 
@@ -192,8 +210,24 @@ mod tests {
         b.rgba[4 * 5 + 1] = 200;
         let d = a.compare(&b, 3).expect("same size");
         assert_eq!((d.max, d.pixels), (190, 1));
-        assert!((d.fraction - 1.0 / 16.0).abs() < 1e-12);
+        // The one pixel that shows anything is the one that differs.
+        assert_eq!(d.fraction, 1.0);
         assert!(a.compare(&solid(2, 2, [0; 4]), 3).is_none());
+        // Four sprites of one pixel on a 16x16 background, two of them
+        // lost: half of what shows differs (not 2 of 256 pixels).
+        let dark = solid(16, 16, [5, 5, 10, 255]);
+        let mut four = dark.clone();
+        for i in [17, 40, 100, 200] {
+            four.rgba[4 * i..4 * i + 3].copy_from_slice(&[200, 220, 250]);
+        }
+        let mut two = four.clone();
+        two.rgba[4 * 100..4 * 100 + 3].copy_from_slice(&[5, 5, 10]);
+        two.rgba[4 * 200..4 * 200 + 3].copy_from_slice(&[5, 5, 10]);
+        let d = four.compare(&two, 3).expect("same size");
+        assert_eq!(d.pixels, 2);
+        assert_eq!(d.fraction, 0.5);
+        assert_eq!(four.compare(&four, 3).map(|d| d.fraction), Some(0.0));
+        assert_eq!(dark.compare(&dark, 3).map(|d| d.fraction), Some(0.0));
         let diff = a.diff_image(&b, 3).expect("same size");
         assert_eq!(diff.pixel(1, 1)[0], 255);
         assert_eq!(diff.pixel(0, 0), [2, 2, 2, 255]);
