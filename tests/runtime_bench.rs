@@ -3,9 +3,12 @@
 
 mod common;
 
-use std::process::Command;
+use std::path::Path;
 
+use common::cli::snowdrift;
 use common::gpu;
+use serde::Deserialize;
+use serde_json::Value;
 use snowdrift::SourceFile;
 
 fn file(name: &str) -> SourceFile {
@@ -36,30 +39,37 @@ fn the_throughput_rows_are_in_the_json_under_the_issues_names() {
     let dir = std::env::temp_dir().join(format!("snowdrift-bench-thr-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("a temporary directory");
     let json = dir.join("bench.json");
-    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
-        .args(["bench", "--tables", "throughput", "--sizes", "10,11"])
-        .args([
-            "--steps",
-            "2",
-            "--batches",
-            "3",
-            "--markdown",
-            "-",
-            "--json",
-        ])
-        .arg(&json)
-        .output()
-        .expect("the binary runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = std::fs::read_to_string(&json).expect("the JSON was written");
+    let run = snowdrift([
+        "bench",
+        "--tables",
+        "throughput",
+        "--sizes",
+        "10,11",
+        "--steps",
+        "2",
+        "--batches",
+        "3",
+        "--markdown",
+        "-",
+        "--json",
+        utf8(&json),
+    ]);
+    assert!(run.ok(), "{}", run.stderr);
+    let text = read_json(&json);
     assert_eq!(field(&text, "throughput", "particles"), [1024.0, 2048.0]);
     for key in ["generated", "handwritten", "copy", "ratio"] {
         let v = field(&text, "throughput", key);
         assert!(v.len() == 2 && v.iter().all(|&x| x > 0.0), "{key}: {text}");
+    }
+    // The rates again under their per-second names, and each ratio's
+    // spread around it.
+    for (a, b) in [("generated", "generated_per_s"), ("copy", "copy_per_s")] {
+        assert_eq!(field(&text, "throughput", a), field(&text, "throughput", b));
+    }
+    for row in rows(&text, "throughput") {
+        let [lo, hi] = pair(&row["ratio_spread"]);
+        let ratio = row["ratio"].as_f64().expect("a ratio");
+        assert!(lo <= ratio && ratio <= hi, "{row}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -71,18 +81,6 @@ fn zero_batches_is_an_error_not_a_panic() {
     assert!(err.contains("at least one batch"), "{err}");
 }
 
-fn bench(args: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
-        .arg("bench")
-        .args(args)
-        .output()
-        .expect("the binary runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
 #[test]
 fn bad_bench_flags_are_clear_errors() {
     for (args, says) in [
@@ -90,8 +88,9 @@ fn bad_bench_flags_are_clear_errors() {
         (&["--batches", "0"][..], "0"),
         (&["--steps", "0"][..], "0"),
     ] {
-        let (ok, stderr) = bench(args);
-        assert!(!ok, "{args:?} must fail");
+        let run = snowdrift(["bench"].iter().chain(args));
+        let stderr = &run.stderr;
+        assert!(!run.ok(), "{args:?} must fail");
         assert!(stderr.contains("error"), "{args:?}: {stderr}");
         assert!(stderr.contains(says), "{args:?}: {stderr}");
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
@@ -103,47 +102,54 @@ fn the_frame_table_is_written_as_json_and_markdown() {
     let dir = std::env::temp_dir().join(format!("snowdrift-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("a temporary directory");
     let (json, md) = (dir.join("bench.json"), dir.join("BENCHMARKS.md"));
-    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
-        .args([
-            "bench",
-            "--tables",
-            "frames",
-            "--frame-sizes",
-            "10",
-            "--frames",
-            "1",
-        ])
-        .args(["--size", "64x36", "--json"])
-        .arg(&json)
-        .arg("--markdown")
-        .arg(&md)
-        .output()
-        .expect("the binary runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = std::fs::read_to_string(&json).expect("the JSON was written");
-    for key in [
-        "\"adapter\"",
-        "\"frames\"",
-        "\"simulate_ms\"",
-        "\"sort_ms\"",
-        "\"draw_ms\"",
-        "\"total_ms\"",
-        "\"copy_ms\"",
-        "\"path\": \"splat\"",
-        "\"path\": \"quads\"",
-        "\"effect\": \"snow\"",
-        "\"blend\": \"Alpha\"",
-    ] {
-        assert!(text.contains(key), "{key} missing from {text}");
-    }
+    let run = snowdrift([
+        "bench",
+        "--tables",
+        "frames",
+        "--frame-sizes",
+        "10",
+        "--frames",
+        "1",
+        "--size",
+        "64x36",
+        "--json",
+        utf8(&json),
+        "--markdown",
+        utf8(&md),
+    ]);
+    assert!(run.ok(), "{}{}", run.stdout, run.stderr);
+    let text = read_json(&json);
+    assert!(text["adapter"].is_string(), "{text}");
     // One row per effect, size and path: fountain by both paths, snow
     // (alpha) by the quads only.
-    assert_eq!(text.matches("\"particles\": 1024").count(), 3, "{text}");
+    let frames = rows(&text, "frames");
+    let mut shown: Vec<(&str, &str, &str)> = frames
+        .iter()
+        .map(|r| (string(r, "effect"), string(r, "path"), string(r, "blend")))
+        .collect();
+    shown.sort_unstable();
+    assert_eq!(
+        shown,
+        [
+            ("fountain", "quads", "Additive"),
+            ("fountain", "splat", "Additive"),
+            ("snow", "quads", "Alpha")
+        ],
+        "{text}"
+    );
+    assert_eq!(field(&text, "frames", "particles"), [1024.0; 3], "{text}");
+    for key in ["simulate_ms", "draw_ms", "total_ms", "copy_ms"] {
+        let v = field(&text, "frames", key);
+        assert!(
+            v.iter().all(|&ms| ms > 0.0 && ms.is_finite()),
+            "{key}: {text}"
+        );
+    }
+    // The sort's own time: none for the unsorted fountain.
+    for r in frames {
+        let sort = r["sort_ms"].as_f64().expect("sort_ms");
+        assert_eq!(sort == 0.0, string(r, "effect") == "fountain", "{r}");
+    }
     let md = std::fs::read_to_string(&md).expect("the Markdown was written");
     assert!(md.contains("| fountain | 1024 |"), "{md}");
     assert!(md.contains("adapter:"), "{md}");
@@ -158,26 +164,48 @@ fn the_cpu_loop_matches_the_generated_update() {
     assert!(diff < 1e-3, "CPU and GPU differ by {diff}");
 }
 
-/// The rows of a JSON section (`"section": [` up to its closing `]`).
-fn section<'a>(text: &'a str, section: &str) -> &'a str {
-    let start = text
-        .find(&format!("\"{section}\": ["))
-        .unwrap_or_else(|| panic!("no {section} in {text}"));
-    let body = &text[start..];
-    &body[..body.find("\n  ]").unwrap_or(body.len())]
+fn utf8(path: &Path) -> &str {
+    path.to_str().expect("a UTF-8 temporary path")
 }
 
-/// The numbers after `"key": ` in each row of the JSON's section `name`.
-fn field(text: &str, name: &str, key: &str) -> Vec<f64> {
-    section(text, name)
-        .lines()
-        .filter_map(|l| {
-            let at = l.find(&format!("\"{key}\": "))? + key.len() + 4;
-            let rest = &l[at..];
-            let end = rest.find([',', '}']).unwrap_or(rest.len());
-            rest[..end].trim().parse().ok()
+/// The `--json` file, parsed.
+fn read_json(path: &Path) -> Value {
+    let text = std::fs::read_to_string(path).expect("the JSON was written");
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("not JSON: {e}\n{text}"))
+}
+
+/// The rows of the JSON's section `name`.
+fn rows<'a>(json: &'a Value, name: &str) -> &'a [Value] {
+    json[name]
+        .as_array()
+        .unwrap_or_else(|| panic!("no array {name} in {json}"))
+}
+
+/// Number `key` of each row of the JSON's section `name`.
+fn field(json: &Value, name: &str, key: &str) -> Vec<f64> {
+    rows(json, name)
+        .iter()
+        .map(|r| {
+            r[key]
+                .as_f64()
+                .unwrap_or_else(|| panic!("{name}: no number {key} in {r}"))
         })
         .collect()
+}
+
+/// String `key` of a row.
+fn string<'a>(row: &'a Value, key: &str) -> &'a str {
+    row[key]
+        .as_str()
+        .unwrap_or_else(|| panic!("no string {key} in {row}"))
+}
+
+/// A `[min, max]` spread.
+fn pair(v: &Value) -> [f64; 2] {
+    match v.as_array().map(|a| a.as_slice()) {
+        Some([lo, hi]) => [lo, hi].map(|x| x.as_f64().unwrap_or_else(|| panic!("{v}"))),
+        _ => panic!("not [min, max]: {v}"),
+    }
 }
 
 #[test]
@@ -185,38 +213,31 @@ fn the_sort_cpu_and_compile_rows_are_in_the_json() {
     let dir = std::env::temp_dir().join(format!("snowdrift-bench-sort-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("a temporary directory");
     let json = dir.join("bench.json");
-    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
-        .args([
-            "bench",
-            "--tables",
-            "sort,cpu,compile",
-            "--sort-sizes",
-            "10",
-        ])
-        .args([
-            "--sizes",
-            "10",
-            "--steps",
-            "2",
-            "--batches",
-            "2",
-            "--markdown",
-            "-",
-        ])
-        .arg("--json")
-        .arg(&json)
-        .output()
-        .expect("the binary runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = std::fs::read_to_string(&json).expect("the JSON was written");
+    let run = snowdrift([
+        "bench",
+        "--tables",
+        "sort,cpu,compile",
+        "--sort-sizes",
+        "10",
+        "--sizes",
+        "10",
+        "--steps",
+        "2",
+        "--batches",
+        "2",
+        "--markdown",
+        "-",
+        "--json",
+        utf8(&json),
+    ]);
+    assert!(run.ok(), "{}{}", run.stdout, run.stderr);
+    let text = read_json(&json);
     // The sort: 2^10 keys, full and amortised(4); 10 * 11 / 2 passes.
-    assert!(text.contains("\"mode\": \"full\""), "{text}");
-    assert!(text.contains("\"mode\": \"amortised(4)\""), "{text}");
+    let modes: Vec<&str> = rows(&text, "sort")
+        .iter()
+        .map(|r| string(r, "mode"))
+        .collect();
+    assert_eq!(modes, ["full", "amortised(4)"], "{text}");
     assert_eq!(
         field(&text, "sort", "particles"),
         [1024.0, 1024.0],
@@ -235,6 +256,13 @@ fn the_sort_cpu_and_compile_rows_are_in_the_json() {
         let v = field(&text, "sort", key);
         assert_eq!(v.len(), 2, "{key}: {text}");
         assert!(v.iter().all(|&x| x > 0.0 && x.is_finite()), "{key}: {text}");
+    }
+    for row in rows(&text, "sort") {
+        for key in ["sort_ms", "simulate_ms"] {
+            let [lo, hi] = pair(&row["spread"][key]);
+            let median = row[key].as_f64().expect("a median");
+            assert!(lo <= median && median <= hi, "{key}: {row}");
+        }
     }
     // The CPU baseline: both rates, and the two agree.
     for key in ["cpu_updates_per_s", "gpu_updates_per_s", "threads"] {
@@ -263,95 +291,87 @@ fn the_pass_paper_and_scaling_rows_are_in_the_json() {
         dir.join("BENCHMARKS.md"),
         dir.join("scaling.png"),
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_snowdrift"))
-        .args(["bench", "--tables", "passes,paper,scaling"])
-        .args(["--pass-effects", "benches/effects/paper_b.ron"])
-        .args(["--pass-size", "10", "--paper-size", "10"])
-        .args(["--scaling-sizes", "10,11", "--depth-map-size", "10"])
-        .args([
-            "--depth-map-counts",
-            "0,1,2",
-            "--frames",
-            "2",
-            "--size",
-            "64x36",
-        ])
-        .arg("--json")
-        .arg(&json)
-        .arg("--markdown")
-        .arg(&md)
-        .arg("--plot")
-        .arg(&png)
-        .output()
-        .expect("the binary runs");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = std::fs::read_to_string(&json).expect("the JSON was written");
+    let run = snowdrift([
+        "bench",
+        "--tables",
+        "passes,paper,scaling",
+        "--pass-effects",
+        "benches/effects/paper_b.ron",
+        "--pass-size",
+        "10",
+        "--paper-size",
+        "10",
+        "--scaling-sizes",
+        "10,11",
+        "--depth-map-size",
+        "10",
+        "--depth-map-counts",
+        "0,1,2",
+        "--frames",
+        "2",
+        "--size",
+        "64x36",
+        "--json",
+        utf8(&json),
+        "--markdown",
+        utf8(&md),
+        "--plot",
+        utf8(&png),
+    ]);
+    assert!(run.ok(), "{}{}", run.stdout, run.stderr);
+    let text = read_json(&json);
     // Per pass: the sorted, mesh-colliding effect has every kind of pass.
+    let names = read_passes(&json);
     for pass in [
-        "\"pass\": \"update\"",
-        "\"pass\": \"sort_key_pass\"",
-        "\"pass\": \"sort network\"",
-        "\"pass\": \"draw\"",
-        "\"pass\": \"lookup statue\"",
-        "\"pass\": \"lookup ground\"",
-        "\"pass\": \"frame (wall clock)\"",
+        "update",
+        "sort_key_pass",
+        "sort network",
+        "draw",
+        "lookup statue",
+        "lookup ground",
+        "frame (wall clock)",
     ] {
-        assert!(text.contains(pass), "{pass} missing from {text}");
+        assert!(
+            names.iter().any(|p| p.pass == pass),
+            "{pass} missing from {text}"
+        );
     }
     // GPU spans are non-negative and the passes of a frame fit in its wall
     // time (they run inside it, one after another).
-    let names = passes_by_name(&text);
-    let ms = |name: &str| {
+    let pass = |name: &str| {
         names
             .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, ms)| *ms)
+            .find(|p| p.pass == name)
             .unwrap_or_else(|| panic!("no pass {name} in {text}"))
     };
-    let wall = ms("frame (wall clock)");
-    let gpu_passes: Vec<f64> = names
+    let frame = pass("frame (wall clock)");
+    let wall = frame.ms;
+    let gpu_passes: Vec<&PassJson> = names
         .iter()
-        .filter(|(n, _)| !n.starts_with("lookup") && !n.starts_with("frame"))
-        .map(|(_, ms)| *ms)
+        .filter(|p| !p.pass.starts_with("lookup") && !p.pass.starts_with("frame"))
         .collect();
-    assert!(gpu_passes.iter().all(|&x| x >= 0.0), "{text}");
-    assert!(gpu_passes.iter().sum::<f64>() <= wall, "{text}");
-    assert!(ms("lookup statue").is_finite(), "{text}");
+    assert!(gpu_passes.iter().all(|p| p.ms >= 0.0), "{text}");
+    assert!(
+        gpu_passes.iter().map(|p| p.ms).sum::<f64>() <= wall,
+        "{text}"
+    );
+    assert!(pass("lookup statue").ms.is_finite(), "{text}");
     // The same passes on the CPU's clock, each submitted alone: every pass
     // that ran took time, and they ran one after another inside the frame.
-    let walls: Vec<(String, f64)> = names
-        .iter()
-        .map(|(n, _)| n.clone())
-        .zip(field(&text, "passes", "wall_ms"))
-        .collect();
-    assert_eq!(walls.len(), names.len(), "{text}");
-    let wall_of = |name: &str| walls.iter().find(|(n, _)| n == name).map(|(_, ms)| *ms);
-    assert_eq!(wall_of("frame (wall clock)"), Some(wall), "{text}");
-    for pass in ["update", "sort_key_pass", "sort network", "draw"] {
-        assert!(wall_of(pass).is_some_and(|ms| ms > 0.0), "{pass}: {text}");
+    assert_eq!(frame.wall_ms, wall, "{text}");
+    for name in ["update", "sort_key_pass", "sort network", "draw"] {
+        assert!(pass(name).wall_ms > 0.0, "{name}: {text}");
+    }
+    // Each median within its spread.
+    for p in &names {
+        let ([lo, hi], [wlo, whi]) = (p.spread.ms, p.spread.wall_ms);
+        assert!(lo <= p.ms && p.ms <= hi, "{}: {text}", p.pass);
+        assert!(wlo <= p.wall_ms && p.wall_ms <= whi, "{}: {text}", p.pass);
     }
     // Each frame's passes fit in it, so the sum of each pass's fastest
     // frame fits in the fastest frame (medians of sums need not).
-    let mins: Vec<(String, f64)> = names
-        .iter()
-        .map(|(n, _)| n.clone())
-        .zip(spread_mins(&text, "passes", "wall_ms"))
-        .collect();
-    let frame_min = mins
-        .iter()
-        .find(|(n, _)| n == "frame (wall clock)")
-        .map(|(_, ms)| *ms)
-        .expect("a frame row");
-    let pass_mins: f64 = mins
-        .iter()
-        .filter(|(n, _)| !n.starts_with("lookup") && !n.starts_with("frame"))
-        .map(|(_, ms)| *ms)
-        .sum();
+    let frame_min = frame.spread.wall_ms[0];
+    let pass_mins: f64 = gpu_passes.iter().map(|p| p.spread.wall_ms[0]).sum();
     assert!(pass_mins <= frame_min, "{pass_mins} > {frame_min}: {text}");
     // The paper's rows: three configurations, four rows (the fountain by
     // both paths), each with the paper's figure and ours.
@@ -363,7 +383,13 @@ fn the_pass_paper_and_scaling_rows_are_in_the_json() {
         [10.0, 15.0, 10.0, 10.0],
         "{text}"
     );
-    assert!(text.contains("\"adapter\": \"llvmpipe") || text.contains("\"adapter\": "));
+    let adapter = string(&text, "adapter");
+    assert!(
+        rows(&text, "paper")
+            .iter()
+            .all(|r| string(r, "adapter") == adapter),
+        "{text}"
+    );
     // Scaling: two sizes and three map counts, with the maps as asked.
     assert_eq!(
         field(&text, "scaling", "particles"),
@@ -375,7 +401,11 @@ fn the_pass_paper_and_scaling_rows_are_in_the_json() {
         [0.0, 0.0, 0.0, 1.0, 2.0],
         "{text}"
     );
-    assert!(text.contains("\"largest_capacity\""), "{text}");
+    let largest = &text["largest_capacity"];
+    assert!(
+        largest["particles"].as_u64().is_some_and(|n| n >= 2048) && largest["limit"].is_string(),
+        "{text}"
+    );
     let md = std::fs::read_to_string(&md).expect("the Markdown was written");
     for section in ["## The paper's table", "## GPU time per pass", "## Scaling"] {
         assert!(md.contains(section), "{section}: {md}");
@@ -392,31 +422,47 @@ fn an_op_not_in_the_update_list_cannot_be_taken_out() {
     assert!(err.contains("wind"), "{err}");
 }
 
-/// The smallest figure (`"spread": [min, max]` after `key`) of each row of
-/// a JSON section.
-fn spread_mins(text: &str, name: &str, key: &str) -> Vec<f64> {
-    section(text, name)
-        .lines()
-        .filter_map(|l| {
-            let rest = &l[l.find(&format!("\"{key}\": "))?..];
-            let rest = &rest[rest.find("\"spread\": [")? + 11..];
-            rest[..rest.find(',')?].trim().parse().ok()
-        })
-        .collect()
+/// A row of the JSON's `"passes"` section. Read as a struct, so a field
+/// written twice (as `"spread"` once was, for `ms` and for `wall_ms`) or
+/// missing is an error.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PassJson {
+    effect: String,
+    particles: u32,
+    live: u32,
+    pass: String,
+    ms: f64,
+    wall_ms: f64,
+    spread: PassSpread,
 }
 
-/// (pass, median ms) of each row of the JSON's `"passes"` section.
-fn passes_by_name(text: &str) -> Vec<(String, f64)> {
-    let names: Vec<String> = text
-        .lines()
-        .filter(|l| l.contains("\"pass\": \""))
-        .filter_map(|l| {
-            let at = l.find("\"pass\": \"")? + 9;
-            let end = l[at..].find('"')?;
-            Some(l[at..at + end].to_string())
-        })
-        .collect();
-    let ms = field(text, "passes", "ms");
-    assert_eq!(names.len(), ms.len(), "{text}");
-    names.into_iter().zip(ms).collect()
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PassSpread {
+    ms: [f64; 2],
+    wall_ms: [f64; 2],
+}
+
+/// The `--json` file's `"passes"` section (the others are skipped).
+#[derive(Deserialize)]
+struct PassesJson {
+    passes: Vec<PassJson>,
+}
+
+/// The rows of the `"passes"` section, parsed from the file's text (a
+/// `serde_json::Value` keeps the last of two equal keys and hides the
+/// first).
+fn read_passes(path: &Path) -> Vec<PassJson> {
+    let text = std::fs::read_to_string(path).expect("the JSON was written");
+    let passes = serde_json::from_str::<PassesJson>(&text)
+        .unwrap_or_else(|e| panic!("the passes: {e}\n{text}"))
+        .passes;
+    for p in &passes {
+        assert!(
+            p.effect == "paper_b" && p.particles == 1024 && p.live <= 1024,
+            "{p:?}"
+        );
+    }
+    passes
 }

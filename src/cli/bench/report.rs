@@ -2,181 +2,334 @@
 
 use std::fmt::Write as _;
 
+use serde::Serialize;
+
 use super::{BenchArgs, FILL_SECONDS, MAX_WARMUP, Report};
 use snowdrift::bench::Spread;
 
-pub(super) fn json_str(s: &str) -> String {
-    let mut o = String::from("\"");
-    for c in s.chars() {
-        match c {
-            '"' => o.push_str("\\\""),
-            '\\' => o.push_str("\\\\"),
-            c if (c as u32) < 0x20 => {
-                let _ = write!(o, "\\u{:04x}", c as u32);
-            }
-            c => o.push(c),
-        }
-    }
-    o.push('"');
-    o
+/// `[min, max]` of a spread (its median is the row's own field).
+pub(super) fn range(s: &Spread) -> [f64; 2] {
+    [s.min, s.max]
 }
 
-/// A finite number, or `null`.
-pub(super) fn json_num(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x}")
-    } else {
-        "null".into()
-    }
+// The rows of `--json`, field for field in the order written (serde keeps
+// a struct's declaration order; non-finite numbers are written `null`).
+
+#[derive(Serialize)]
+struct ThroughputJson {
+    particles: u32,
+    bytes_per_update: u32,
+    generated: f64,
+    handwritten: f64,
+    copy: f64,
+    generated_per_s: f64,
+    handwritten_per_s: f64,
+    copy_per_s: f64,
+    max_difference: f64,
+    ratio: f64,
+    ratio_spread: [f64; 2],
+}
+
+#[derive(Serialize)]
+struct AllocatorJson<'a> {
+    allocator: &'a str,
+    births_per_second: f64,
+    capacity: u32,
+    live: u32,
+    ms_per_frame: f64,
+}
+
+#[derive(Serialize)]
+struct FrameJson<'a> {
+    effect: &'a str,
+    particles: u32,
+    live: u32,
+    width: u32,
+    height: u32,
+    blend: &'a str,
+    path: &'a str,
+    simulate_ms: f64,
+    sort_ms: f64,
+    draw_ms: f64,
+    total_ms: f64,
+    copy_ms: f64,
+    warmup_steps: u32,
+}
+
+#[derive(Serialize)]
+struct SortJson<'a> {
+    particles: u32,
+    mode: &'a str,
+    passes: u32,
+    passes_per_frame: f64,
+    frames_per_cycle: u32,
+    dispatches: f64,
+    fused: bool,
+    live: u32,
+    sort_ms: f64,
+    simulate_ms: f64,
+    spread: SortSpread,
+}
+
+#[derive(Serialize)]
+struct SortSpread {
+    sort_ms: [f64; 2],
+    simulate_ms: [f64; 2],
+}
+
+#[derive(Serialize)]
+struct CpuJson {
+    particles: u32,
+    cpu_updates_per_s: f64,
+    gpu_updates_per_s: f64,
+    threads: usize,
+    max_difference: f64,
+    spread: CpuSpread,
+}
+
+#[derive(Serialize)]
+struct CpuSpread {
+    cpu_updates_per_s: [f64; 2],
+    gpu_updates_per_s: [f64; 2],
+}
+
+#[derive(Serialize)]
+struct CompileJson<'a> {
+    effect: &'a str,
+    modules: usize,
+    total_ms: f64,
+    naga_ms: f64,
+    naga_share: f64,
+    spread: CompileSpread,
+}
+
+#[derive(Serialize)]
+struct CompileSpread {
+    total_ms: [f64; 2],
+    naga_ms: [f64; 2],
+}
+
+/// The whole `--json` file.
+#[derive(Serialize)]
+struct ReportJson<'a> {
+    adapter: &'a str,
+    throughput: Vec<ThroughputJson>,
+    allocators: Vec<AllocatorJson<'a>>,
+    frames: Vec<FrameJson<'a>>,
+    sort: Vec<SortJson<'a>>,
+    cpu_baseline: Vec<CpuJson>,
+    /// `passes`, `paper`, `scaling` and `largest_capacity`.
+    #[serde(flatten)]
+    tables: super::tables::JsonSections<'a>,
+    compile: Vec<CompileJson<'a>>,
 }
 
 pub(super) fn json(r: &Report) -> String {
-    let mut o = String::from("{\n");
-    let _ = writeln!(o, "  \"adapter\": {},", json_str(&r.adapter));
-    let rows = |items: Vec<String>| {
-        if items.is_empty() {
-            "[]".to_string()
-        } else {
-            format!("[\n    {}\n  ]", items.join(",\n    "))
-        }
+    let report = ReportJson {
+        adapter: &r.adapter,
+        throughput: r
+            .throughput
+            .iter()
+            .map(|t| ThroughputJson {
+                particles: t.particles,
+                bytes_per_update: t.bytes_per_update,
+                generated: t.generated,
+                handwritten: t.handwritten,
+                copy: t.copy,
+                generated_per_s: t.generated,
+                handwritten_per_s: t.handwritten,
+                copy_per_s: t.copy,
+                max_difference: t.max_difference as f64,
+                ratio: t.ratio.median,
+                ratio_spread: range(&t.ratio),
+            })
+            .collect(),
+        allocators: r
+            .allocators
+            .iter()
+            .map(|c| AllocatorJson {
+                allocator: c.allocator,
+                births_per_second: c.births_per_second as f64,
+                capacity: c.capacity,
+                live: c.live,
+                ms_per_frame: c.ms_per_frame,
+            })
+            .collect(),
+        frames: r
+            .frames
+            .iter()
+            .map(|f| FrameJson {
+                effect: &f.effect,
+                particles: f.particles,
+                live: f.live,
+                width: f.width,
+                height: f.height,
+                blend: &f.blend,
+                path: &f.path,
+                simulate_ms: f.simulate_ms,
+                sort_ms: f.sort_ms,
+                draw_ms: f.draw_ms,
+                total_ms: f.total_ms,
+                copy_ms: f.copy_ms,
+                warmup_steps: f.warmup_steps,
+            })
+            .collect(),
+        sort: r
+            .sort
+            .iter()
+            .map(|s| SortJson {
+                particles: s.particles,
+                mode: &s.mode,
+                passes: s.passes,
+                passes_per_frame: s.passes_per_frame,
+                frames_per_cycle: s.frames_per_cycle,
+                dispatches: s.dispatches,
+                fused: s.fused,
+                live: s.live,
+                sort_ms: s.sort_ms.median,
+                simulate_ms: s.simulate_ms.median,
+                spread: SortSpread {
+                    sort_ms: range(&s.sort_ms),
+                    simulate_ms: range(&s.simulate_ms),
+                },
+            })
+            .collect(),
+        cpu_baseline: r
+            .cpu
+            .iter()
+            .map(|c| CpuJson {
+                particles: c.particles,
+                cpu_updates_per_s: c.cpu_updates_per_s.median,
+                gpu_updates_per_s: c.gpu_updates_per_s.median,
+                threads: c.threads,
+                max_difference: c.max_difference as f64,
+                spread: CpuSpread {
+                    cpu_updates_per_s: range(&c.cpu_updates_per_s),
+                    gpu_updates_per_s: range(&c.gpu_updates_per_s),
+                },
+            })
+            .collect(),
+        tables: super::tables::json_sections(&r.passes, &r.paper, &r.scaling, r.largest),
+        compile: r
+            .compile
+            .iter()
+            .map(|k| CompileJson {
+                effect: &k.effect,
+                modules: k.modules,
+                total_ms: k.total_ms.median,
+                naga_ms: k.naga_ms.median,
+                naga_share: k.naga_share,
+                spread: CompileSpread {
+                    total_ms: range(&k.total_ms),
+                    naga_ms: range(&k.naga_ms),
+                },
+            })
+            .collect(),
     };
-    let t: Vec<String> = r
-        .throughput
-        .iter()
-        .map(|t| {
-            format!(
-                "{{\"particles\": {}, \"bytes_per_update\": {}, \"generated\": {}, \
-                 \"handwritten\": {}, \"copy\": {}, \"generated_per_s\": {}, \
-                 \"handwritten_per_s\": {}, \"copy_per_s\": {}, \"max_difference\": {}, \
-                 \"ratio\": {}, \"ratio_spread\": [{}, {}]}}",
-                t.particles,
-                t.bytes_per_update,
-                json_num(t.generated),
-                json_num(t.handwritten),
-                json_num(t.copy),
-                json_num(t.generated),
-                json_num(t.handwritten),
-                json_num(t.copy),
-                json_num(t.max_difference as f64),
-                json_num(t.ratio.median),
-                json_num(t.ratio.min),
-                json_num(t.ratio.max)
-            )
-        })
-        .collect();
-    let _ = writeln!(o, "  \"throughput\": {},", rows(t));
-    let a: Vec<String> = r
-        .allocators
-        .iter()
-        .map(|c| {
-            format!(
-                "{{\"allocator\": {}, \"births_per_second\": {}, \"capacity\": {}, \"live\": {}, \
-                 \"ms_per_frame\": {}}}",
-                json_str(c.allocator),
-                json_num(c.births_per_second as f64),
-                c.capacity,
-                c.live,
-                json_num(c.ms_per_frame)
-            )
-        })
-        .collect();
-    let _ = writeln!(o, "  \"allocators\": {},", rows(a));
-    let f: Vec<String> = r
-        .frames
-        .iter()
-        .map(|f| {
-            format!(
-                "{{\"effect\": {}, \"particles\": {}, \"live\": {}, \"width\": {}, \"height\": {}, \
-                 \"blend\": {}, \"path\": {}, \"simulate_ms\": {}, \"sort_ms\": {}, \"draw_ms\": {}, \
-                 \"total_ms\": {}, \"copy_ms\": {}, \"warmup_steps\": {}}}",
-                json_str(&f.effect),
-                f.particles,
-                f.live,
-                f.width,
-                f.height,
-                json_str(&f.blend),
-                json_str(&f.path),
-                json_num(f.simulate_ms),
-                json_num(f.sort_ms),
-                json_num(f.draw_ms),
-                json_num(f.total_ms),
-                json_num(f.copy_ms),
-                f.warmup_steps
-            )
-        })
-        .collect();
-    let _ = writeln!(o, "  \"frames\": {},", rows(f));
-    let s: Vec<String> = r
-        .sort
-        .iter()
-        .map(|s| {
-            format!(
-                "{{\"particles\": {}, \"mode\": {}, \"passes\": {}, \"passes_per_frame\": {}, \
-                 \"frames_per_cycle\": {}, \"dispatches\": {}, \"fused\": {}, \"live\": {}, \
-                 \"sort_ms\": {}, \"simulate_ms\": {}, \"spread\": {{\"sort_ms\": [{}, {}], \
-                 \"simulate_ms\": [{}, {}]}}}}",
-                s.particles,
-                json_str(&s.mode),
-                s.passes,
-                json_num(s.passes_per_frame),
-                s.frames_per_cycle,
-                json_num(s.dispatches),
-                s.fused,
-                s.live,
-                json_num(s.sort_ms.median),
-                json_num(s.simulate_ms.median),
-                json_num(s.sort_ms.min),
-                json_num(s.sort_ms.max),
-                json_num(s.simulate_ms.min),
-                json_num(s.simulate_ms.max)
-            )
-        })
-        .collect();
-    let _ = writeln!(o, "  \"sort\": {},", rows(s));
-    let c: Vec<String> = r
-        .cpu
-        .iter()
-        .map(|c| {
-            format!(
-                "{{\"particles\": {}, \"cpu_updates_per_s\": {}, \"gpu_updates_per_s\": {}, \
-                 \"threads\": {}, \"max_difference\": {}, \"spread\": {{\"cpu_updates_per_s\": \
-                 [{}, {}], \"gpu_updates_per_s\": [{}, {}]}}}}",
-                c.particles,
-                json_num(c.cpu_updates_per_s.median),
-                json_num(c.gpu_updates_per_s.median),
-                c.threads,
-                json_num(c.max_difference as f64),
-                json_num(c.cpu_updates_per_s.min),
-                json_num(c.cpu_updates_per_s.max),
-                json_num(c.gpu_updates_per_s.min),
-                json_num(c.gpu_updates_per_s.max)
-            )
-        })
-        .collect();
-    let _ = writeln!(o, "  \"cpu_baseline\": {},", rows(c));
-    let k: Vec<String> = r
-        .compile
-        .iter()
-        .map(|k| {
-            format!(
-                "{{\"effect\": {}, \"modules\": {}, \"total_ms\": {}, \"naga_ms\": {}, \
-                 \"naga_share\": {}, \"spread\": {{\"total_ms\": [{}, {}], \"naga_ms\": [{}, {}]}}}}",
-                json_str(&k.effect),
-                k.modules,
-                json_num(k.total_ms.median),
-                json_num(k.naga_ms.median),
-                json_num(k.naga_share),
-                json_num(k.total_ms.min),
-                json_num(k.total_ms.max),
-                json_num(k.naga_ms.min),
-                json_num(k.naga_ms.max)
-            )
-        })
-        .collect();
-    super::tables::json_sections(&mut o, &r.passes, &r.paper, &r.scaling, r.largest);
-    let _ = writeln!(o, "  \"compile\": {}", rows(k));
-    o.push_str("}\n");
-    o
+    // Only strings, numbers and sequences: serialising cannot fail.
+    let mut out = Vec::new();
+    let mut ser = serde_json::Serializer::with_formatter(&mut out, Rows::default());
+    report.serialize(&mut ser).expect("the report serialises");
+    out.push(b'\n');
+    String::from_utf8(out).expect("serde_json writes UTF-8")
+}
+
+/// The report's layout: the top-level object and the sections in it one
+/// entry a line, as `serde_json::to_string_pretty` would, and each row on
+/// a line of its own (`{"particles": 1024, "mode": "full", ...}`), so the
+/// file stays a line a row.
+#[derive(Default)]
+struct Rows {
+    depth: usize,
+    has_value: bool,
+}
+
+impl Rows {
+    /// Containers this deep or less are laid out one entry a line.
+    const LAID_OUT: usize = 2;
+
+    fn open<W: ?Sized + std::io::Write>(
+        &mut self,
+        w: &mut W,
+        bracket: &[u8],
+    ) -> std::io::Result<()> {
+        self.depth += 1;
+        self.has_value = false;
+        w.write_all(bracket)
+    }
+
+    fn close<W: ?Sized + std::io::Write>(
+        &mut self,
+        w: &mut W,
+        bracket: &[u8],
+    ) -> std::io::Result<()> {
+        let level = self.depth;
+        self.depth -= 1;
+        if level <= Self::LAID_OUT && self.has_value {
+            w.write_all(b"\n")?;
+            w.write_all(&b"  ".repeat(self.depth))?;
+        }
+        w.write_all(bracket)
+    }
+
+    fn entry<W: ?Sized + std::io::Write>(&mut self, w: &mut W, first: bool) -> std::io::Result<()> {
+        if self.depth <= Self::LAID_OUT {
+            w.write_all(if first { b"\n" } else { b",\n" })?;
+            w.write_all(&b"  ".repeat(self.depth))
+        } else if first {
+            Ok(())
+        } else {
+            w.write_all(b", ")
+        }
+    }
+}
+
+impl serde_json::ser::Formatter for Rows {
+    fn begin_array<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.open(w, b"[")
+    }
+
+    fn end_array<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.close(w, b"]")
+    }
+
+    fn begin_array_value<W: ?Sized + std::io::Write>(
+        &mut self,
+        w: &mut W,
+        first: bool,
+    ) -> std::io::Result<()> {
+        self.entry(w, first)
+    }
+
+    fn end_array_value<W: ?Sized + std::io::Write>(&mut self, _: &mut W) -> std::io::Result<()> {
+        self.has_value = true;
+        Ok(())
+    }
+
+    fn begin_object<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.open(w, b"{")
+    }
+
+    fn end_object<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.close(w, b"}")
+    }
+
+    fn begin_object_key<W: ?Sized + std::io::Write>(
+        &mut self,
+        w: &mut W,
+        first: bool,
+    ) -> std::io::Result<()> {
+        self.entry(w, first)
+    }
+
+    fn begin_object_value<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        w.write_all(b": ")
+    }
+
+    fn end_object_value<W: ?Sized + std::io::Write>(&mut self, _: &mut W) -> std::io::Result<()> {
+        self.has_value = true;
+        Ok(())
+    }
 }
 
 pub(super) fn markdown(r: &Report, args: &BenchArgs) -> String {

@@ -4,12 +4,13 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use serde::Serialize;
 use snowdrift::SourceFile;
-use snowdrift::bench::{FrameEffect, PaperConfig, PaperRow, PassRow, ScalingRow, Spread};
+use snowdrift::bench::{FrameEffect, PaperConfig, PaperRow, PassRow, ScalingRow};
 use snowdrift::render::DrawPath;
 use snowdrift::runtime::Gpu;
 
-use super::report::{json_num, json_str};
+use super::report::range;
 use super::{BenchArgs, FILL_SECONDS, MAX_WARMUP};
 
 mod plot;
@@ -264,89 +265,117 @@ pub(super) fn scaling_table(
     Ok((rows, largest))
 }
 
-fn spread_json(s: &Spread) -> String {
-    format!(
-        "{}, \"spread\": [{}, {}]",
-        json_num(s.median),
-        json_num(s.min),
-        json_num(s.max)
-    )
+#[derive(Serialize)]
+struct PassJson<'a> {
+    effect: &'a str,
+    particles: u32,
+    live: u32,
+    pass: &'a str,
+    ms: f64,
+    wall_ms: f64,
+    spread: PassSpread,
 }
 
-/// The `"passes"`, `"paper"` and `"scaling"` sections (each line ends with
-/// a comma: more sections follow).
-pub(super) fn json_sections(
-    o: &mut String,
-    passes: &[PassRow],
-    paper: &[PaperRow],
-    scaling: &[ScalingRow],
+#[derive(Serialize)]
+struct PassSpread {
+    ms: [f64; 2],
+    wall_ms: [f64; 2],
+}
+
+#[derive(Serialize)]
+struct PaperJson<'a> {
+    config: &'a str,
+    particles: u32,
+    fps: f64,
+    paper_fps: f64,
+    adapter: &'a str,
+    frame: &'a str,
+    live: u32,
+    ms: f64,
+    spread: [f64; 2],
+}
+
+#[derive(Serialize)]
+struct ScalingJson<'a> {
+    against: &'a str,
+    effect: &'a str,
+    particles: u32,
+    live: u32,
+    depth_maps: u32,
+    simulate_ms: f64,
+    draw_ms: f64,
+    total_ms: f64,
+    spread: [f64; 2],
+}
+
+#[derive(Serialize)]
+struct LargestJson {
+    particles: u64,
+    limit: &'static str,
+}
+
+/// The `"passes"`, `"paper"`, `"scaling"` and (when measured)
+/// `"largest_capacity"` sections, flattened into the report.
+#[derive(Serialize)]
+pub(super) struct JsonSections<'a> {
+    passes: Vec<PassJson<'a>>,
+    paper: Vec<PaperJson<'a>>,
+    scaling: Vec<ScalingJson<'a>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    largest_capacity: Option<LargestJson>,
+}
+
+pub(super) fn json_sections<'a>(
+    passes: &'a [PassRow],
+    paper: &'a [PaperRow],
+    scaling: &'a [ScalingRow],
     largest: Option<(u64, &'static str)>,
-) {
-    let rows = |items: Vec<String>| {
-        if items.is_empty() {
-            "[]".to_string()
-        } else {
-            format!("[\n    {}\n  ]", items.join(",\n    "))
-        }
-    };
-    let p: Vec<String> = passes
-        .iter()
-        .map(|p| {
-            format!(
-                "{{\"effect\": {}, \"particles\": {}, \"live\": {}, \"pass\": {}, \"ms\": {}, \
-                 \"wall_ms\": {}}}",
-                json_str(&p.effect),
-                p.particles,
-                p.live,
-                json_str(&p.pass),
-                spread_json(&p.ms),
-                spread_json(&p.wall_ms)
-            )
-        })
-        .collect();
-    let _ = writeln!(o, "  \"passes\": {},", rows(p));
-    let q: Vec<String> = paper
-        .iter()
-        .map(|p| {
-            format!(
-                "{{\"config\": {}, \"particles\": {}, \"fps\": {}, \"paper_fps\": {}, \
-                 \"adapter\": {}, \"frame\": {}, \"live\": {}, \"ms\": {}}}",
-                json_str(&p.config),
-                p.particles,
-                json_num(p.fps),
-                json_num(p.paper_fps),
-                json_str(&p.adapter),
-                json_str(&p.frame),
-                p.live,
-                spread_json(&p.ms)
-            )
-        })
-        .collect();
-    let _ = writeln!(o, "  \"paper\": {},", rows(q));
-    let s: Vec<String> = scaling
-        .iter()
-        .map(|s| {
-            format!(
-                "{{\"against\": {}, \"effect\": {}, \"particles\": {}, \"live\": {}, \
-                 \"depth_maps\": {}, \"simulate_ms\": {}, \"draw_ms\": {}, \"total_ms\": {}}}",
-                json_str(&s.against),
-                json_str(&s.effect),
-                s.particles,
-                s.live,
-                s.depth_maps,
-                json_num(s.simulate_ms),
-                json_num(s.draw_ms),
-                spread_json(&s.total_ms)
-            )
-        })
-        .collect();
-    let _ = writeln!(o, "  \"scaling\": {},", rows(s));
-    if let Some((n, limit)) = largest {
-        let _ = writeln!(
-            o,
-            "  \"largest_capacity\": {{\"particles\": {n}, \"limit\": {}}},",
-            json_str(limit)
-        );
+) -> JsonSections<'a> {
+    JsonSections {
+        passes: passes
+            .iter()
+            .map(|p| PassJson {
+                effect: &p.effect,
+                particles: p.particles,
+                live: p.live,
+                pass: &p.pass,
+                ms: p.ms.median,
+                wall_ms: p.wall_ms.median,
+                spread: PassSpread {
+                    ms: range(&p.ms),
+                    wall_ms: range(&p.wall_ms),
+                },
+            })
+            .collect(),
+        paper: paper
+            .iter()
+            .map(|p| PaperJson {
+                config: &p.config,
+                particles: p.particles,
+                fps: p.fps,
+                paper_fps: p.paper_fps,
+                adapter: &p.adapter,
+                frame: &p.frame,
+                live: p.live,
+                ms: p.ms.median,
+                spread: range(&p.ms),
+            })
+            .collect(),
+        scaling: scaling
+            .iter()
+            .map(|s| ScalingJson {
+                against: &s.against,
+                effect: &s.effect,
+                particles: s.particles,
+                live: s.live,
+                depth_maps: s.depth_maps,
+                simulate_ms: s.simulate_ms,
+                draw_ms: s.draw_ms,
+                total_ms: s.total_ms.median,
+                spread: range(&s.total_ms),
+            })
+            .collect(),
+        largest_capacity: largest.map(|(particles, limit)| LargestJson { particles, limit }),
     }
 }
 
