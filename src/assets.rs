@@ -19,6 +19,12 @@ pub trait AssetSource {
     fn read(&self, name: &str) -> Result<Vec<u8>, String>;
 }
 
+impl std::fmt::Debug for dyn AssetSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("AssetSource")
+    }
+}
+
 /// The file system, names relative to the working directory.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FileSystem;

@@ -24,11 +24,15 @@ use std::path::Path;
 /// A half-open byte range into a [`SourceFile`]'s text.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
 pub struct Span {
+    /// Byte offset of the first byte covered.
     pub start: u32,
+    /// Byte offset one past the last byte covered (`start` for an empty span).
     pub end: u32,
 }
 
 impl Span {
+    /// The span `start..end`; an `end` before `start` gives the empty span
+    /// at `start`. Offsets are stored as `u32` (cast, not checked).
     pub fn new(start: usize, end: usize) -> Span {
         Span {
             start: start as u32,
@@ -44,10 +48,12 @@ impl Span {
         }
     }
 
+    /// The span as a `usize` range, for slicing the file's text.
     pub fn range(self) -> Range<usize> {
         self.start as usize..self.end as usize
     }
 
+    /// Whether the span covers no bytes (a point between two bytes).
     pub fn is_empty(self) -> bool {
         self.start == self.end
     }
@@ -62,6 +68,9 @@ pub struct SourceFile {
 }
 
 impl SourceFile {
+    /// A file from its name (as diagnostics should show it) and its text;
+    /// indexes the line starts once, so it allocates in proportion to the
+    /// number of lines.
     pub fn new(name: impl Into<String>, text: impl Into<String>) -> SourceFile {
         let text = text.into();
         let line_starts = std::iter::once(0)
@@ -75,15 +84,19 @@ impl SourceFile {
     }
 
     /// Reads a file; the name shown in diagnostics is the path as given.
+    /// Fails if the file cannot be read or is not UTF-8.
     pub fn read(path: &Path) -> std::io::Result<SourceFile> {
         let text = std::fs::read_to_string(path)?;
         Ok(SourceFile::new(path.display().to_string(), text))
     }
 
+    /// The name diagnostics show for the file (the path as given, or the
+    /// name passed to [`SourceFile::new`]).
     pub fn name(&self) -> &str {
         &self.name
     }
 
+    /// The file's whole text.
     pub fn text(&self) -> &str {
         &self.text
     }
@@ -93,7 +106,9 @@ impl SourceFile {
         self.text.get(span.range()).unwrap_or("")
     }
 
-    /// 1-based line and column (in characters) of a byte offset.
+    /// 1-based line and column (in characters) of a byte offset. An offset
+    /// past the end counts as the end; one inside a multi-byte character
+    /// counts as that character's start.
     pub fn line_col(&self, offset: usize) -> (usize, usize) {
         let offset = offset.min(self.text.len());
         let line = match self.line_starts.binary_search(&offset) {
@@ -107,7 +122,9 @@ impl SourceFile {
         (line + 1, col + 1)
     }
 
-    /// The text of a 1-based line, without its line break.
+    /// The text of a 1-based line, without its line break (`\n` or `\r\n`).
+    ///
+    /// Panics if `line` is 0 or past the file's last line.
     pub fn line_text(&self, line: usize) -> &str {
         let start = self.line_starts[line - 1];
         let end = self
@@ -126,13 +143,15 @@ fn floor_char_boundary(s: &str, mut i: usize) -> usize {
     i
 }
 
+/// How serious a [`Diagnostic`] is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Severity {
+    /// The effect does not compile (`error:`; `check` exits with code 1).
     Error,
+    /// The effect compiles anyway (`warning:`).
     Warning,
 }
 
-/// One message about a place in the author's file.
 /// Control characters escaped (`\n` as the two characters `\` `n`): a
 /// message quotes the author's text (a name, a token), and a raw line
 /// break there split the `file:line:col: error: message` line (found by
@@ -152,10 +171,19 @@ fn one_line(s: String) -> String {
         .collect()
 }
 
+/// One message about a place in the author's file.
+///
+/// Built with [`Diagnostic::error`] or [`Diagnostic::warning`] and the
+/// `with_*` methods, which escape control characters so the rendered
+/// `file:line:col: error: message` line stays one line.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Diagnostic {
+    /// Error or warning.
     pub severity: Severity,
+    /// The one-line message after `error:` or `warning:`.
     pub message: String,
+    /// The text the message is about: its start gives the line and column,
+    /// and the carets underline it.
     pub span: Span,
     /// Short text printed after the carets.
     pub label: String,
@@ -166,6 +194,7 @@ pub struct Diagnostic {
 }
 
 impl Diagnostic {
+    /// An error at `span`, with no label, related places or notes.
     pub fn error(span: Span, message: impl Into<String>) -> Diagnostic {
         Diagnostic {
             severity: Severity::Error,
@@ -177,6 +206,7 @@ impl Diagnostic {
         }
     }
 
+    /// A warning at `span`, with no label, related places or notes.
     pub fn warning(span: Span, message: impl Into<String>) -> Diagnostic {
         Diagnostic {
             severity: Severity::Warning,
@@ -184,26 +214,32 @@ impl Diagnostic {
         }
     }
 
+    /// Sets the short text printed after the carets (replacing any).
     pub fn with_label(mut self, label: impl Into<String>) -> Diagnostic {
         self.label = one_line(label.into());
         self
     }
 
+    /// Adds a secondary place, rendered after the main one with its own
+    /// `= file:line:col:` line and carets.
     pub fn with_related(mut self, span: Span, label: impl Into<String>) -> Diagnostic {
         self.related.push((span, one_line(label.into())));
         self
     }
 
+    /// Adds a `= help:` line (a suggestion: "did you mean ..").
     pub fn with_help(mut self, help: impl Into<String>) -> Diagnostic {
         self.notes.push(format!("help: {}", one_line(help.into())));
         self
     }
 
+    /// Adds a `= note:` line (background: why, or what the rule is).
     pub fn with_note(mut self, note: impl Into<String>) -> Diagnostic {
         self.notes.push(format!("note: {}", one_line(note.into())));
         self
     }
 
+    /// Whether this is an [`Severity::Error`].
     pub fn is_error(&self) -> bool {
         self.severity == Severity::Error
     }

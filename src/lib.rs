@@ -59,10 +59,16 @@ pub struct Compilation {
 /// `capacity`.
 #[derive(Clone, Debug, Default)]
 pub struct Overrides {
+    /// Replaces `capacity` (most particles alive at once); still checked
+    /// against 1 to 2^26 like the file's own.
     pub capacity: Option<u32>,
+    /// Replaces `seed`, the random seed.
     pub seed: Option<u32>,
+    /// Replaces `allocator` (`CpuHeap` or `GpuFreeList`).
     pub allocator: Option<effect::Allocator>,
+    /// Replaces `passes` (`Fused` or `Split`).
     pub passes: Option<effect::PassLayout>,
+    /// Replaces `integrate` (`SemiImplicitEuler` or `Verlet`).
     pub integrate: Option<effect::Integrator>,
 }
 

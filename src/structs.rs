@@ -1,5 +1,5 @@
 //! The structs shared by Rust and WGSL, one `#[repr(C)]` Pod type each,
-//! declared once with [`gpu_struct!`]: the Rust type the runtime and the
+//! declared once with `gpu_struct!`: the Rust type the runtime and the
 //! renderer write or read, and the WGSL `struct` text generated from the
 //! same list ([`GpuStruct::wgsl`]), which the code generator emits. The
 //! two whose WGSL lives in `shaders/` (the sort's `SortPass`, the lookup's

@@ -180,11 +180,11 @@ fn huge_spawn_rates_fill_the_capacity_and_drop_the_rest() {
 fn a_full_heap_counts_what_it_drops_at_once() {
     // The CPU heap's births: what does not fit is dropped in one count,
     // not refused one by one. Here 10^4 steps each ask a full heap for
-    // u32::MAX births: counted one at a time that is 4.3e13 refusals
-    // (one step's 4.3e9 took over a minute: five steps of the run above
-    // took 330 s), hours of work; counted at once, microseconds. The
-    // watchdog is not a timing: it turns "hours" into a failure instead
-    // of a hang, 10^5 times above the work it waits for.
+    // u32::MAX births: counted one at a time that is 4.3e13 refusals,
+    // hours of work. The work is measured: the slots asked of the heap
+    // (`Births::heap_requests`) are the free ones and one refusal a step.
+    // The watchdog only turns a regression's hours into a failure instead
+    // of a hang.
     use snowdrift::runtime::alloc::CpuHeap;
     use snowdrift::runtime::step::{StepTime, decide_births};
     const CAPACITY: u32 = 64;
@@ -203,8 +203,8 @@ fn a_full_heap_counts_what_it_drops_at_once() {
                 time: step as f32 * dt,
                 dt,
             };
-            let b = decide_births(desc, fx, Some(&mut heap), &[u32::MAX], &params, t);
-            dropped.push((b.spawn_total, b.dropped));
+            let b = decide_births(desc, fx, Some(&mut heap), &[u32::MAX as u64], &params, t);
+            dropped.push((b.spawn_total, b.dropped, b.heap_requests));
         }
         let _ = tx.send((dropped, heap.live()));
     });
@@ -212,10 +212,13 @@ fn a_full_heap_counts_what_it_drops_at_once() {
         .recv_timeout(std::time::Duration::from_secs(120))
         .expect("births past a full heap are counted at once, not one by one");
     assert_eq!(live, CAPACITY);
-    assert_eq!(dropped[0], (CAPACITY, u32::MAX - CAPACITY));
+    assert_eq!(
+        dropped[0],
+        (CAPACITY, u32::MAX as u64 - CAPACITY as u64, CAPACITY + 1)
+    );
     assert!(
-        dropped[1..].iter().all(|&d| d == (0, u32::MAX)),
-        "nothing dies, so nothing more fits"
+        dropped[1..].iter().all(|&d| d == (0, u32::MAX as u64, 1)),
+        "nothing dies, so nothing more fits, and one refusal is all it takes"
     );
 }
 

@@ -54,9 +54,13 @@ fn requesting_particles_every_frame_is_safe_and_never_waits() {
             arrived += 1;
             assert!(p.len() <= 256);
         }
-        gpu.check().expect("no GPU error from the per-frame requests");
+        gpu.check()
+            .expect("no GPU error from the per-frame requests");
     }
-    assert!(asked >= 1 && arrived >= 1, "asked {asked}, arrived {arrived}");
+    assert!(
+        asked >= 1 && arrived >= 1,
+        "asked {asked}, arrived {arrived}"
+    );
     // A request while one is pending does nothing: asked counts only the
     // requests that started a readback, never more than frames polled.
     assert!(asked <= arrived + 1, "asked {asked}, arrived {arrived}");
@@ -77,7 +81,10 @@ fn request_forms_give_what_the_blocking_forms_give() {
 
     let mut st = sim.request_sort_state().expect("a sorted effect");
     let (keys, order) = poll(&sim, || st.try_take(gpu).expect("sort state"));
-    assert_eq!(Some((keys.clone(), order.clone())), sim.sort_state().expect("state"));
+    assert_eq!(
+        Some((keys.clone(), order.clone())),
+        sim.sort_state().expect("state")
+    );
     assert!(keys.windows(2).all(|w| w[0] <= w[1]) || keys.windows(2).all(|w| w[0] >= w[1]));
 
     let range = sim.draw_range();

@@ -8,6 +8,7 @@ use super::*;
 /// One row of the compile table (`"compile"` in the JSON).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct CompileRow {
+    /// The effect's name.
     pub effect: String,
     /// RON text to validated WGSL (parse, lower, generate, naga), median.
     pub total_ms: Spread,
@@ -15,6 +16,7 @@ pub struct CompileRow {
     pub naga_ms: Spread,
     /// Median over batches of each compile's naga time over its total.
     pub naga_share: f64,
+    /// Validated modules (passes) the effect compiles to.
     pub modules: usize,
 }
 

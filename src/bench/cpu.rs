@@ -9,8 +9,11 @@ use super::*;
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 pub struct CpuParticle {
+    /// Position (lane 0, xyz).
     pub position: glam::Vec3,
+    /// Age in seconds (lane 0, w).
     pub age: f32,
+    /// Velocity (lane 1, xyz).
     pub velocity: glam::Vec3,
     /// 0 for a dead slot.
     pub lifetime: f32,
@@ -126,9 +129,11 @@ pub fn cpu_matches_gpu(gpu: &Gpu, file: &SourceFile, n: u32, steps: u32) -> Resu
 /// One row of the CPU baseline (`"cpu_baseline"` in the JSON).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct CpuRow {
+    /// The capacity, every slot filled before timing.
     pub particles: u32,
     /// Updates per second, median of the batches (spread: min-max).
     pub cpu_updates_per_s: Spread,
+    /// The generated GPU update's updates per second, likewise.
     pub gpu_updates_per_s: Spread,
     /// rayon's threads.
     pub threads: usize,

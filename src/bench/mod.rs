@@ -21,11 +21,13 @@ const REFERENCE: &str = include_str!("../../pipelines/fountain.ron");
 /// One row of the throughput table.
 #[derive(Clone, Debug)]
 pub struct Throughput {
+    /// The capacity, every slot filled before timing.
     pub particles: u32,
     /// Bytes each update reads plus writes per particle.
     pub bytes_per_update: u32,
     /// Particle updates per second.
     pub generated: f64,
+    /// The hand-written kernel's particle updates per second.
     pub handwritten: f64,
     /// A copy of the same bytes, in particles per second.
     pub copy: f64,
@@ -40,10 +42,16 @@ pub struct Throughput {
 /// One row of the allocator comparison.
 #[derive(Clone, Debug)]
 pub struct FrameCost {
+    /// `CpuHeap` or `GpuFreeList`.
     pub allocator: &'static str,
+    /// The `rate` parameter the frames ran at.
     pub births_per_second: f32,
+    /// The effect's capacity.
     pub capacity: u32,
+    /// Live particles after the timed frames.
     pub live: u32,
+    /// Wall-clock milliseconds per step, the readbacks waited for at the
+    /// end.
     pub ms_per_frame: f64,
 }
 
@@ -65,8 +73,12 @@ fn median(mut v: Vec<Duration>) -> Result<Duration, String> {
 /// table can show how much a shared machine moved them.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Spread {
+    /// The middle figure (the upper of the two middle ones for an even
+    /// count).
     pub median: f64,
+    /// The smallest figure.
     pub min: f64,
+    /// The largest figure.
     pub max: f64,
 }
 
@@ -125,7 +137,8 @@ fn check_mirrors_fountain(compiled: &crate::Compiled, capacity: u32) -> Result<(
     }
 }
 
-/// Throughput at each size; `steps` updates per timed batch.
+/// Throughput at each size; `steps` updates per timed batch, `batches`
+/// batches. Blocks: every batch is submitted and waited for.
 pub fn throughput(
     gpu: &Gpu,
     file: &SourceFile,
@@ -191,7 +204,8 @@ pub fn throughput(
     Ok(rows)
 }
 
-/// Milliseconds per whole frame (births, update, readbacks) in steady state.
+/// Milliseconds per whole frame (births, update, readbacks) in steady state,
+/// for each allocator. Blocks (the blocking `Simulation::step`).
 pub fn allocators(
     gpu: &Gpu,
     file: &SourceFile,
@@ -424,12 +438,15 @@ fn read(gpu: &Gpu, src: &wgpu::Buffer, bytes: u64) -> Result<Vec<f32>, String> {
 /// One row of the frame table: an effect at a capacity, drawn by one path.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct FrameRow {
+    /// The effect's name.
     pub effect: String,
     /// The capacity (the table's size).
     pub particles: u32,
     /// Live particles when the frames were timed.
     pub live: u32,
+    /// The picture's width in pixels.
     pub width: u32,
+    /// The picture's height in pixels.
     pub height: u32,
     /// `Additive` or `Alpha`.
     pub blend: String,
@@ -458,6 +475,7 @@ pub struct FrameRow {
 /// One effect for the frame table: its file, and the camera it is drawn
 /// with (eye, target).
 pub struct FrameEffect<'a> {
+    /// The effect file.
     pub file: &'a SourceFile,
     /// Eye and target; `None`: a camera framing the scene.
     pub view: Option<(glam::Vec3, glam::Vec3)>,
@@ -500,7 +518,8 @@ fn scale_constant_rates(text: &str, factor: f64) -> String {
 /// reaches 98% of the capacity and births run again after the first deaths
 /// (a steady state), or `max_warmup` steps have run.
 /// The draw paths tried are those of `paths` the effect has (`quads`
-/// always, `splat` for additive effects).
+/// always, `splat` for additive effects). Blocks: every timed part is
+/// waited for.
 #[allow(clippy::too_many_arguments)]
 pub fn frames(
     gpu: &Gpu,

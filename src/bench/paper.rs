@@ -9,24 +9,32 @@ use super::*;
 /// One row of the paper's table (`"paper"` in the JSON).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct PaperRow {
+    /// The paper's configuration.
     pub config: String,
+    /// The effect's capacity.
     pub particles: u32,
     /// Frames per second from the median whole frame.
     pub fps: f64,
+    /// The paper's frames per second for the configuration.
     pub paper_fps: f64,
+    /// The adapter measured ([`Gpu::adapter_name`]).
     pub adapter: String,
     /// `simulation only`, or the draw path and picture size.
     pub frame: String,
     /// Whole frames, milliseconds.
     pub ms: Spread,
+    /// Live particles after the timed frames.
     pub live: u32,
 }
 
 /// One of the paper's configurations: its name, the effect, the paper's
 /// figure, and whether it is drawn (and by which paths).
 pub struct PaperConfig<'a> {
+    /// The configuration's name in the table.
     pub config: &'a str,
+    /// The effect that stands for it.
     pub file: &'a SourceFile,
+    /// The paper's frames per second for it.
     pub paper_fps: f64,
     /// Empty: simulation only.
     pub paths: &'a [crate::render::DrawPath],
@@ -43,7 +51,7 @@ pub fn view_of(compiled: &crate::Compiled) -> Option<(glam::Vec3, glam::Vec3)> {
 
 /// The paper's table: each configuration at its effect's own capacity,
 /// filled; whole steps (simulation only) or whole frames (step and draw to
-/// completion, back to back) at `size`, `frames` of them.
+/// completion, back to back) at `size`, `frames` of them. Blocks.
 pub fn paper_table(
     gpu: &Gpu,
     configs: &[PaperConfig<'_>],
@@ -129,9 +137,13 @@ pub struct ScalingRow {
     /// `particles` (the fountain's whole frame) or `depth maps` (the
     /// update pass of a mesh collider with that many maps).
     pub against: String,
+    /// The effect's name.
     pub effect: String,
+    /// The capacity.
     pub particles: u32,
+    /// Live particles when timed.
     pub live: u32,
+    /// The mesh collider's maps (0 for the particle scaling).
     pub depth_maps: u32,
     /// One step to completion, ms (wall clock).
     pub simulate_ms: f64,
@@ -141,7 +153,7 @@ pub struct ScalingRow {
     pub total_ms: Spread,
 }
 
-/// The largest capacity of `compiled`'s particle layout the adapter allows,
+/// The largest capacity of particles of `stride` bytes the adapter allows,
 /// and the limit that says so.
 pub fn largest_capacity(gpu: &Gpu, stride: u32) -> (u64, &'static str) {
     let l = gpu.device().limits();

@@ -13,9 +13,11 @@ use crate::runtime::timing::PassTimestamps;
 /// One row of the per-pass table (`"passes"` in the JSON).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct PassRow {
+    /// The effect's name.
     pub effect: String,
     /// The capacity, filled before timing.
     pub particles: u32,
+    /// Live particles when timed.
     pub live: u32,
     /// The pass's name (`birth`, `update`, `sort network`, `draw`, ...),
     /// `lookup <collider>` for a collider's share of the update, or

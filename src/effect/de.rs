@@ -3,8 +3,8 @@
 //!
 //! An error raised while a value is being read (a wrong type, an unknown
 //! variant, a missing field) gets the span of the innermost value or name it
-//! is about. [`Spanned`] fields receive the span of their value, so later
-//! stages can point at names and numbers too.
+//! is about. [`Spanned`](super::Spanned) fields receive the span of their
+//! value, so later stages can point at names and numbers too.
 
 use std::fmt;
 
@@ -17,8 +17,12 @@ use crate::diag::{Diagnostic, Span, name_help};
 /// A deserialization error, with the place it is about once known.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DeError {
+    /// What is wrong, in the author's terms ("unknown node kind `Grav`").
     pub message: String,
+    /// A `help:` line for the diagnostic (close names, what exists).
     pub help: Option<String>,
+    /// The value or name the error is about; `None` until the error has
+    /// travelled up to a value that sets it (the innermost wins).
     pub span: Option<Span>,
     /// An unknown variant whose enum is not named yet: serde's derived
     /// code reports it without the type; [`ValueDe::deserialize_enum`]
@@ -64,6 +68,8 @@ impl DeError {
         self
     }
 
+    /// The error as a [`Diagnostic`], with its help line; at the start of
+    /// the file when no span was ever set.
     pub fn into_diagnostic(self) -> Diagnostic {
         let mut d = Diagnostic::error(self.span.unwrap_or_default(), self.message);
         if let Some(h) = self.help {
@@ -197,6 +203,9 @@ pub fn from_value<T: de::DeserializeOwned>(value: &Value) -> Result<T, DeError> 
     T::deserialize(ValueDe(value))
 }
 
+/// A serde [`Deserializer`](de::Deserializer) over one tree [`Value`]:
+/// what [`from_value`] uses, and what spanned and nested values are read
+/// through.
 #[derive(Clone, Copy)]
 pub struct ValueDe<'a>(pub &'a Value);
 
@@ -740,7 +749,7 @@ impl<'de> de::VariantAccess<'de> for VariantDe<'_> {
     }
 }
 
-/// Serves `$start`, `$end` and `$value` to [`super::spanned::Spanned`].
+/// Serves `$__start`, `$__end` and `$__value` to [`super::spanned::Spanned`].
 struct SpannedDe<'a> {
     value: &'a Value,
     state: u8,

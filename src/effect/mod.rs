@@ -24,6 +24,11 @@ use crate::diag::{Diagnostic, SourceFile};
 pub use spanned::Spanned;
 
 /// Reads an effect from its text: RON syntax, then the format's types.
+///
+/// Fails with the first problem found, at its place in `file`: a syntax
+/// error, a NaN, an infinity or a number too large for an f32 anywhere in
+/// the file, or a value of the wrong shape (an unknown node kind or field,
+/// a missing required field). Nothing is resolved or range-checked here.
 pub fn parse(file: &SourceFile) -> Result<Effect, Diagnostic> {
     let tree = tree::parse(file.text())?;
     reject_non_finite(&tree)?;
@@ -64,31 +69,51 @@ fn reject_non_finite(v: &tree::Value) -> Result<(), Diagnostic> {
     }
 }
 
+/// A name as written in the file (a node, attribute or parameter name, a
+/// reference, an expression string), with its span.
 pub type Name = Spanned<String>;
+/// A number as written in the file, with its span (range-checked later).
 pub type Num = Spanned<f64>;
+/// A constant vector `(x, y, z)` as written in the file, with its span.
 pub type V3 = Spanned<[f64; 3]>;
 
 /// A whole effect: `Effect(name: .., capacity: .., ..)`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Effect {
+    /// `name`: the effect's name (`build` names its files after it); must
+    /// not be empty.
     pub name: Name,
-    /// Most particles alive at once.
+    /// Most particles alive at once, 1 to 2^26 (the device may allow fewer).
     pub capacity: Spanned<i64>,
+    /// `seed`: the random seed, 0 to 2^32-1 (default 0).
     pub seed: Option<Spanned<i64>>,
-    /// Fixed simulation step in seconds (default 1/60).
+    /// Fixed simulation step in seconds, more than 0 and at most 1
+    /// (default 1/60).
     pub time_step: Option<Num>,
+    /// `allocator`: how dead slots are found for births (default `CpuHeap`).
     pub allocator: Option<Spanned<Allocator>>,
+    /// `passes`: one update pass or the paper's two (default `Fused`).
     pub passes: Option<Spanned<PassLayout>>,
+    /// `integrate`: the integration scheme (default `SemiImplicitEuler`).
     pub integrate: Option<Spanned<Integrator>>,
+    /// `attributes`: the author's per-particle attributes and their types,
+    /// besides the built-in `position`, `velocity`, `age` and `lifetime`.
     #[serde(default)]
     pub attributes: Entries<Name, Spanned<AttrType>>,
+    /// `params`: uniforms an app or `--set` changes without recompiling,
+    /// each with its type and default value.
     #[serde(default)]
     pub params: Entries<Name, Spanned<ParamValue>>,
+    /// `nodes`: the graph, by node name.
     pub nodes: Entries<Name, Spanned<Node>>,
+    /// `update`: the operation nodes each step runs, by name, in order
+    /// (emitters and values are not listed).
     #[serde(default)]
     pub update: Vec<Name>,
+    /// `sort`: back-to-front ordering for drawing (default none).
     pub sort: Option<Spanned<Sort>>,
+    /// `render`: how particles are drawn (default: not drawn).
     pub render: Option<Spanned<Render>>,
     /// The default camera for pictures and the window.
     pub view: Option<Spanned<View>>,
@@ -99,19 +124,26 @@ pub struct Effect {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct View {
+    /// Where the camera is, in world units.
     pub eye: V3,
+    /// The point it looks at; must differ from `eye`.
     pub target: V3,
+    /// Vertical field of view in degrees, strictly between 0 and 180.
     pub fov: Num,
 }
 
+/// `allocator`: where births find free particle slots.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 pub enum Allocator {
     /// The paper's: a CPU heap of free slots, lowest first.
     CpuHeap,
-    /// An atomic counter and dead-index stack on the GPU.
+    /// An atomic counter and dead-index stack on the GPU: no CPU round
+    /// trip, but slots follow GPU thread order, so two runs may place the
+    /// same particles in different slots.
     GpuFreeList,
 }
 
+/// `passes`: how a step's operations are split into compute passes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 pub enum PassLayout {
     /// Velocity and position operations in one compute pass.
@@ -120,38 +152,55 @@ pub enum PassLayout {
     Split,
 }
 
+/// `integrate`: how velocity and position advance each step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 pub enum Integrator {
+    /// v += a dt, then x += v dt.
     SemiImplicitEuler,
+    /// x' = 2x - x_prev + a dt²; stores the previous position, and starts
+    /// so that it follows x0 + v0 t + a t²/2 exactly under constant
+    /// acceleration.
     Verlet,
 }
 
+/// The type of an author attribute in `attributes: {"name": F32, ..}`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 pub enum AttrType {
+    /// One f32.
     F32,
+    /// Two f32 components.
     Vec2,
+    /// Three f32 components.
     Vec3,
+    /// Four f32 components.
     Vec4,
 }
 
+/// A parameter's type and default value in `params: {"name": .., ..}`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 pub enum ParamValue {
+    /// `F32(x)`: a scalar.
     F32(f64),
+    /// `Vec2(x, y)`.
     Vec2(f64, f64),
+    /// `Vec3(x, y, z)`.
     Vec3(f64, f64, f64),
+    /// `Vec4(x, y, z, w)`.
     Vec4(f64, f64, f64, f64),
+    /// `Color(r, g, b, a)`: a vec4 an app may show as a colour.
     Color(f64, f64, f64, f64),
 }
 
+/// One entry of `nodes`: what the node is and its fields.
 #[derive(Debug, Clone, Deserialize)]
 pub enum Node {
     /// An emitter: how many particles are born, where, and with what values.
     Spawn(Spawn),
     /// A named expression other nodes can use by name.
     Value(Input),
-    /// Constant acceleration.
+    /// Constant acceleration: a vec3 in units/s².
     Gravity(Input),
-    /// Linear drag: velocity decays as exp(-k t).
+    /// Linear drag: velocity decays as exp(-k t); k ≥ 0, in 1/s.
     Drag(Input),
     /// Velocity relaxes toward a wind velocity.
     Wind(Wind),
@@ -161,17 +210,19 @@ pub enum Node {
     Vortex(Vortex),
     /// Noise-driven acceleration.
     Turbulence(Turbulence),
-    /// A custom acceleration.
+    /// A custom acceleration: a vec3 in units/s², any input form.
     Force(Input),
     /// Writes an attribute (velocity included) from an expression.
     Set(Set),
-    /// Collision with an analytic collider.
+    /// Collision with a plane, sphere, box or mesh.
     Collide(Collide),
     /// A death rule.
     Kill(Spanned<KillRule>),
 }
 
 impl Node {
+    /// The node kind as written in the file (`"Spawn"`, `"Gravity"`, ..),
+    /// for messages.
     pub fn kind_name(&self) -> &'static str {
         match self {
             Node::Spawn(_) => "Spawn",
@@ -190,53 +241,81 @@ impl Node {
     }
 }
 
+/// `Spawn(rate: .., bursts: [..], shape: .., init: {..})`: an emitter.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Spawn {
-    /// Particles per second: a number or `Param(..)`.
+    /// Particles per second, 0 or more: a number or an f32 `Param(..)`
+    /// (not an expression: the CPU counts births each step).
     pub rate: Option<Input>,
+    /// Particles born all at once at given times, besides `rate`.
     #[serde(default)]
     pub bursts: Vec<Spanned<Burst>>,
+    /// Where newborns are placed, in emitter space.
     pub shape: Spanned<Shape>,
     /// Initial values, by attribute name.
     #[serde(default)]
     pub init: Entries<Name, Input>,
 }
 
+/// `Burst(at: s, count: n, every: s, times: n)`: particles born at once.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Burst {
-    /// Seconds after the effect starts.
+    /// Seconds after the effect starts, 0 or more.
     pub at: Num,
+    /// Particles born in each burst, 1 to 2^26.
     pub count: Spanned<i64>,
-    /// Repeat period in seconds.
+    /// Repeat period in seconds, more than 0 (default: once).
     pub every: Option<Num>,
-    /// How many bursts in all when repeating (default: without end).
+    /// How many bursts in all when repeating (default: without end); needs
+    /// `every`.
     pub times: Option<Spanned<i64>>,
 }
 
+/// A spawn shape: where an emitter places newborns (emitter space), and
+/// the `direction` it gives `init`.
 #[derive(Debug, Clone, Deserialize)]
 pub enum Shape {
+    /// `Point((x, y, z))`: every particle at one point; `direction` is
+    /// random.
     Point(V3),
+    /// `Sphere(center, radius, surface)`: in the ball, or on its surface;
+    /// `direction` points outward.
     Sphere {
+        /// The sphere's centre.
         center: V3,
+        /// Its radius, more than 0.
         radius: Num,
+        /// Born on the surface only (default false: anywhere inside).
         #[serde(default)]
         surface: bool,
     },
+    /// `Box(center, half)`: anywhere in the box; `direction` points outward.
     Box {
+        /// The box's centre.
         center: V3,
+        /// Half its size along x, y and z, each 0 or more.
         half: V3,
     },
+    /// `Disc(center, normal, radius)`: anywhere on the disc; `direction` is
+    /// the normal.
     Disc {
+        /// The disc's centre.
         center: V3,
+        /// The disc's normal (any non-zero length).
         normal: V3,
+        /// Its radius, more than 0.
         radius: Num,
     },
+    /// `Cone(apex, axis, angle, radius)`: born at the apex (on a disc of
+    /// `radius` across the axis); `direction` is sampled within the cone.
     Cone {
+        /// The cone's tip.
         apex: V3,
+        /// The direction it opens along (any non-zero length).
         axis: V3,
-        /// Half-angle in degrees.
+        /// Half-angle in degrees, 0 to 180.
         angle: Num,
         /// Radius of the opening at the apex (default 0: a point).
         #[serde(default)]
@@ -244,14 +323,17 @@ pub enum Shape {
     },
 }
 
+/// `Wind(velocity: vec3, coupling: c)`: velocity relaxes toward the wind's.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Wind {
+    /// The wind's velocity, a vec3 in units/s (any input form).
     pub velocity: Input,
-    /// 1/s: how fast velocity relaxes toward the wind.
+    /// 1/s, 0 or more: how fast velocity relaxes toward the wind.
     pub coupling: Input,
 }
 
+/// How an attractor's or vortex's strength changes with distance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 pub enum Falloff {
     /// Same strength at every distance.
@@ -262,28 +344,42 @@ pub enum Falloff {
     InverseSquare,
 }
 
+/// `Attractor(center, strength, falloff, radius)`: pulls toward a point.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Attractor {
+    /// The point it pulls toward: a vec3 (any input form).
     pub center: Input,
+    /// Acceleration at unit distance, an f32; negative repels.
     pub strength: Input,
+    /// How strength falls with distance (default `InverseSquare`).
     pub falloff: Option<Spanned<Falloff>>,
-    /// No effect beyond this distance.
+    /// No effect beyond this distance, more than 0 (default: everywhere).
     pub radius: Option<Num>,
 }
 
+/// `Vortex(center, axis, strength, falloff, radius, pull)`: swirls around
+/// an axis.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Vortex {
+    /// A point on the axis: a vec3 (any input form).
     pub center: Input,
+    /// The axis direction (any non-zero length); the swirl turns about it.
     pub axis: V3,
+    /// Tangential acceleration at unit distance, an f32; positive turns by
+    /// the right-hand rule (counter-clockwise seen from where `axis` points).
     pub strength: Input,
+    /// How strength falls with distance from the axis (default `Constant`).
     pub falloff: Option<Spanned<Falloff>>,
+    /// No effect farther than this from the axis, more than 0 (default:
+    /// everywhere).
     pub radius: Option<Num>,
     /// Acceleration toward the axis (negative pushes away).
     pub pull: Option<Input>,
 }
 
+/// The noise field of a `Turbulence` node.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 pub enum NoiseKind {
     /// Divergence-free curl noise: swirls without clumping.
@@ -292,64 +388,97 @@ pub enum NoiseKind {
     Value,
 }
 
+/// `Turbulence(strength, scale, noise, speed)`: noise-driven acceleration.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Turbulence {
+    /// Scales the noise (about -1 to 1) into an acceleration, an f32 in
+    /// units/s².
     pub strength: Input,
-    /// Size of the swirls in world units.
+    /// Size of the swirls in world units, more than 0.
     pub scale: Num,
+    /// Which noise field (default `Curl`).
     pub noise: Option<Spanned<NoiseKind>>,
-    /// How fast the field drifts over time (units per second).
+    /// How fast the field drifts (along y, units per second; default 0).
     pub speed: Option<Num>,
 }
 
+/// `Set(attr: "name", value: input)`: writes an attribute every step.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Set {
+    /// The attribute written: an author attribute or a built-in
+    /// (`velocity` and `position` included).
     pub attr: Name,
+    /// The new value, of the attribute's type.
     pub value: Input,
 }
 
+/// `Collide(shape, restitution, friction, on_contact, radius, movable)`.
+///
+/// Tests the predicted position x + v dt; on contact pushes the particle
+/// out along the normal and sets v' = (1 - friction) v_t - restitution v_n.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Collide {
+    /// The collider's shape.
     pub shape: Spanned<Collider>,
+    /// Share of the normal speed kept on a bounce, 0 to 1 (default 0.5).
     pub restitution: Option<Num>,
+    /// Share of the tangential speed lost on contact, 0 to 1 (default 0).
     pub friction: Option<Num>,
+    /// What contact does (default `Bounce`).
     pub on_contact: Option<Spanned<Contact>>,
-    /// Particle radius kept off the surface.
+    /// Particle radius kept off the surface, 0 or more (default 0).
     pub radius: Option<Num>,
     /// Whether the app moves this collider at run time (costs a transform).
     #[serde(default)]
     pub movable: bool,
 }
 
+/// A collider shape, in the collider's own space.
 #[derive(Debug, Clone, Deserialize)]
 pub enum Collider {
+    /// `Plane(normal, offset)`: the plane dot(p, n) = offset, solid on the
+    /// side opposite the normal.
     Plane {
+        /// The side particles stay on (any non-zero length; normalised).
         normal: V3,
+        /// Signed distance of the plane from the origin along the normal.
         offset: Num,
     },
+    /// `Sphere(center, radius, inside)`.
     Sphere {
+        /// The sphere's centre.
         center: V3,
+        /// Its radius, more than 0.
         radius: Num,
+        /// `true`: a container that keeps particles inside (default false).
         #[serde(default)]
         inside: bool,
     },
+    /// `Box(center, half, inside)`: an axis-aligned box.
     Box {
+        /// The box's centre.
         center: V3,
+        /// Half its size along x, y and z, each more than 0.
         half: V3,
+        /// `true`: a container that keeps particles inside (default false).
         #[serde(default)]
         inside: bool,
     },
     /// A triangle mesh (OBJ, relative to the effect file) captured in depth
     /// maps (`crate::depthmap`).
     Mesh {
+        /// The OBJ file's path, relative to the effect file.
         file: Spanned<String>,
+        /// Uniform scale, more than 0 (default 1).
         scale: Option<Num>,
-        /// Degrees about x, then y, then z.
+        /// Degrees about x, then y, then z (default 0).
         rotate: Option<V3>,
+        /// Offset applied after scale and rotation (default 0).
         translate: Option<V3>,
+        /// The depth maps the mesh is baked into (default `Auto`).
         maps: Option<Spanned<Maps>>,
         /// How the 8+8-bit normals of `Fixed8` and `Fixed16` maps are
         /// decoded; default `Alu`.
@@ -360,7 +489,10 @@ pub enum Collider {
 /// The depth maps of a mesh collider: `Auto` or a list.
 #[derive(Debug, Clone)]
 pub enum Maps {
+    /// Three `FrontBack` `Fixed16` maps along x, y and z at 128².
     Auto,
+    /// The maps as listed (at least one; at most 8 per effect, all mesh
+    /// colliders together).
     List(Vec<Spanned<MapDecl>>),
 }
 
@@ -395,29 +527,49 @@ impl<'de> Deserialize<'de> for Maps {
 /// One depth map of a mesh collider.
 #[derive(Debug, Clone, Deserialize)]
 pub enum MapDecl {
+    /// `Ortho(direction, resolution, layers, format)`: an orthographic map
+    /// looking along a direction.
     Ortho {
+        /// The direction the map looks along (non-zero).
         direction: V3,
+        /// Texels per side, a whole number from 8 to 8192 (default 128).
         resolution: Option<Num>,
+        /// Which surfaces it records (default `FrontBack`).
         layers: Option<Spanned<MapLayers>>,
+        /// Texel format (default `Fixed16` for `FrontBack`, else `Fixed8`).
         format: Option<Spanned<MapFormat>>,
     },
+    /// `Cube(resolution, format)`: six perspective faces from the mesh's
+    /// centre.
     Cube {
+        /// Texels per face side, a whole number from 8 to 8192 (default 128).
         resolution: Option<Num>,
+        /// Texel format (default `Fixed8`; `Fixed16` is not allowed).
         format: Option<Spanned<MapFormat>>,
     },
 }
 
+/// Which surfaces an `Ortho` map records.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 pub enum MapLayers {
+    /// The nearest surface seen along the direction.
     Front,
+    /// The farthest surface seen along the direction.
     Back,
+    /// Both, so a point can be tested for lying between them.
     FrontBack,
 }
 
+/// How a depth map stores depth and normal per texel (GPU memory per
+/// layer of r x r texels in brackets).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 pub enum MapFormat {
+    /// Normal xyz and depth as 32-bit floats (16 r² B).
     Float,
+    /// 8+8-bit octahedral normal code and 16-bit depth (4 r² B).
     Fixed8,
+    /// Front and back in one texel, each 16-bit depth and 8+8-bit normal
+    /// (8 r² B for both); `Ortho` with `layers: FrontBack` only.
     Fixed16,
 }
 
@@ -426,40 +578,70 @@ pub enum MapFormat {
 /// texture, one load).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 pub enum NormalDecode {
+    /// Decode with arithmetic in the update pass (the default).
     Alu,
+    /// One load from the 256² normal-index texture; a warning when every
+    /// map of the collider is `Float` (no codes to decode).
     Table,
 }
 
+/// `on_contact`: what a collision does to the particle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 pub enum Contact {
+    /// Pushed out and reflected with restitution and friction (the default).
     Bounce,
+    /// Stops at the surface and skips every velocity operation for the rest
+    /// of its life.
     Stick,
+    /// Dies.
     Kill,
 }
 
+/// The rule of a `Kill(..)` node.
 #[derive(Debug, Clone, Deserialize)]
 pub enum KillRule {
-    /// Dies when age passes lifetime.
+    /// Dies when age passes lifetime (every emitter must then set `lifetime`).
     Age,
+    /// `Outside(volume)`: dies outside the volume.
     Outside(Spanned<Volume>),
+    /// `Inside(volume)`: dies inside the volume.
     Inside(Spanned<Volume>),
+    /// `SpeedBelow(f32)`: dies when its speed (units/s) is below this.
     SpeedBelow(Input),
+    /// `When(bool expression)`: dies when the expression is true.
     When(Input),
 }
 
+/// A volume of `Kill(Outside(..))` or `Kill(Inside(..))`.
 #[derive(Debug, Clone, Deserialize)]
 pub enum Volume {
-    Box { center: V3, half: V3 },
-    Sphere { center: V3, radius: Num },
+    /// `Box(center, half)`: an axis-aligned box; `half` more than 0 on
+    /// every axis.
+    Box {
+        /// The box's centre.
+        center: V3,
+        /// Half its size along x, y and z.
+        half: V3,
+    },
+    /// `Sphere(center, radius)`; `radius` more than 0.
+    Sphere {
+        /// The sphere's centre.
+        center: V3,
+        /// Its radius.
+        radius: Num,
+    },
 }
 
+/// `sort`: how particles are ordered back to front for drawing.
 #[derive(Debug, Clone, Deserialize)]
 pub enum Sort {
     /// Batcher's network spread across frames, a few passes per frame.
     /// `key`: an f32 expression to sort by instead of the distance to the
     /// camera (largest first).
     OddEvenMerge {
+        /// Network passes run each frame, 1 to 1024.
         passes_per_frame: Spanned<i64>,
+        /// The sort key (default: distance to the camera).
         #[serde(default)]
         key: Option<Input>,
     },
@@ -467,11 +649,19 @@ pub enum Sort {
     Full,
 }
 
+/// `render`: how the particles are drawn.
 #[derive(Debug, Clone, Deserialize)]
 pub enum Render {
+    /// `Sprites(size, color, blend, texture)`: one camera-facing sprite per
+    /// live particle. Random numbers are not allowed in its inputs.
     Sprites {
+        /// Half the sprite's width (its radius) in world units, an f32 0 or
+        /// more (default 0.05).
         size: Option<Input>,
+        /// Colour, a vec4 of straight (not premultiplied) RGBA; default
+        /// opaque white.
         color: Option<Input>,
+        /// How sprites combine with what is behind them (default `Alpha`).
         blend: Option<Spanned<Blend>>,
         /// `texture: "flake.png"`: a PNG, relative to the effect file,
         /// sampled in place of the soft round mask.
@@ -480,6 +670,7 @@ pub enum Render {
     },
 }
 
+/// How sprites are composited.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 pub enum Blend {
     /// Premultiplied "over", back to front (through the sort when there is one).
@@ -494,23 +685,25 @@ pub enum Blend {
 /// range or a gradient over the particle's life.
 pub type Input = Spanned<InputKind>;
 
+/// The forms an [`Input`] may take (`Const(x)` reads as `x`).
 #[derive(Debug, Clone, PartialEq)]
 pub enum InputKind {
-    /// `0.8`
+    /// `0.8`: a constant f32.
     Number(f64),
-    /// `(0, -9.8, 0)`
+    /// `(0, -9.8, 0)`: a constant vector (2 to 4 components, checked later).
     Vector(Vec<f64>),
-    /// `Param("wind")`
+    /// `Param("wind")`: a parameter, by name.
     Param(Name),
     /// `Node("gust")`: a `Value` node.
     Node(Name),
-    /// `Attr("size")`
+    /// `Attr("size")`: an attribute of the particle, by name.
     Attr(Name),
     /// `Expr("sin(time) * 2.0")`, or a bare string.
     Expr(Name),
     /// `Uniform(a, b)`: a fresh random value in [a, b) each time.
     Uniform(Box<Input>, Box<Input>),
-    /// `Gradient([(0.0, a), (1.0, b)])`: piecewise linear over age / lifetime.
+    /// `Gradient([(0.0, a), (1.0, b)])`: piecewise linear over age / lifetime;
+    /// keys in increasing order (1 to 256 of them), values of one type.
     Gradient(Vec<(Num, Input)>),
 }
 
@@ -655,6 +848,7 @@ impl<K, V> Default for Entries<K, V> {
 }
 
 impl<K, V> Entries<K, V> {
+    /// The pairs in the order written, duplicates included.
     pub fn iter(&self) -> impl Iterator<Item = &(K, V)> {
         self.0.iter()
     }

@@ -15,12 +15,20 @@ pub(crate) const SPANNED_FIELDS: &[&str] = &["$__start", "$__end", "$__value"];
 
 /// A value from the effect file and the byte span of its text.
 #[derive(Clone, Debug, PartialEq)]
+///
+/// It derefs to the value. It deserializes only through this crate's reader
+/// ([`super::de`]), which supplies the span; any other serde deserializer
+/// fails on it.
 pub struct Spanned<T> {
+    /// The value as read.
     pub value: T,
+    /// Where its text is in the effect file (a named value's span starts
+    /// at its name).
     pub span: Span,
 }
 
 impl<T> Spanned<T> {
+    /// A value with the span it is to be reported at.
     pub fn new(value: T, span: Span) -> Self {
         Spanned { value, span }
     }

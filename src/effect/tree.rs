@@ -16,18 +16,28 @@ use crate::diag::{Diagnostic, Span};
 mod literals;
 pub use literals::string_content_offset;
 
+/// One RON value and the byte span of its text.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Value {
+    /// What was written.
     pub kind: Kind,
+    /// From the value's first byte to just past its last (for a named
+    /// value, from the start of its name to its closing bracket).
     pub span: Span,
 }
 
+/// The forms a RON value can take.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Kind {
+    /// `true` or `false`.
     Bool(bool),
+    /// An integer literal, any radix, sign applied.
     Int(i128),
+    /// A number with a `.` or an exponent, or `inf`, `-inf`, `NaN`.
     Float(f64),
+    /// A string, escapes resolved (raw strings as written).
     Str(String),
+    /// A character literal `'c'`.
     Char(char),
     /// `()`
     Unit,
@@ -43,22 +53,33 @@ pub enum Kind {
     Map(Vec<(Value, Value)>),
     /// `Name(..)`: a named struct, tuple struct or enum variant with data.
     Named {
+        /// The name before the brackets (without an `r#` prefix).
         name: String,
+        /// Where the name is written.
         name_span: Span,
+        /// What is inside the brackets.
         body: Body,
     },
 }
 
+/// The inside of `Name(..)`.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Body {
+    /// `Name(a, b)`: values by position (also `Name()`).
     Tuple(Vec<Value>),
+    /// `Name(a: 1, b: 2)`: values by field name.
     Struct(Vec<Field>),
 }
 
+/// One `name: value` field of a struct, in the order written (the parser
+/// refuses a field given twice).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Field {
+    /// The field's name (without an `r#` prefix).
     pub name: String,
+    /// Where the name is written.
     pub name_span: Span,
+    /// The field's value.
     pub value: Value,
 }
 
@@ -91,7 +112,10 @@ impl Value {
     }
 }
 
-/// Parses a whole RON document.
+/// Parses a whole RON document: one value, optionally after `#![..]`
+/// headers, with nothing but comments and whitespace after it. Fails with
+/// a diagnostic at the first syntax error, or at nesting deeper than 64
+/// brackets.
 pub fn parse(text: &str) -> Result<Value, Diagnostic> {
     let mut p = Parser {
         text,

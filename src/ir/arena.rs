@@ -6,6 +6,9 @@ use std::hash::{Hash, Hasher};
 use std::marker::PhantomData;
 use std::ops::{Index, IndexMut};
 
+/// The index of an item in an [`Arena<T>`]: `Copy`, compared and hashed by
+/// index, for any `T`. Only meaningful for the arena that made it; indexing
+/// another arena with it gives the wrong item or panics.
 pub struct Handle<T> {
     index: u32,
     marker: PhantomData<fn() -> T>,
@@ -19,6 +22,7 @@ impl<T> Handle<T> {
         }
     }
 
+    /// The item's position in its arena (0 for the first appended).
     pub fn index(self) -> usize {
         self.index as usize
     }
@@ -58,6 +62,8 @@ impl<T> fmt::Debug for Handle<T> {
     }
 }
 
+/// Items of one type in the order appended, addressed by [`Handle`]s
+/// (`arena[handle]`). Items are never removed, so a handle stays valid.
 pub struct Arena<T> {
     items: Vec<T>,
 }
@@ -83,23 +89,28 @@ impl<T: Clone> Clone for Arena<T> {
 }
 
 impl<T> Arena<T> {
+    /// An empty arena (allocates nothing until the first item).
     pub fn new() -> Self {
         Self::default()
     }
 
+    /// Adds an item at the end and returns its handle.
     pub fn append(&mut self, item: T) -> Handle<T> {
         self.items.push(item);
         Handle::new(self.items.len() - 1)
     }
 
+    /// How many items the arena holds.
     pub fn len(&self) -> usize {
         self.items.len()
     }
 
+    /// Whether the arena holds no items.
     pub fn is_empty(&self) -> bool {
         self.items.is_empty()
     }
 
+    /// Every item with its handle, in the order appended.
     pub fn iter(&self) -> impl DoubleEndedIterator<Item = (Handle<T>, &T)> + ExactSizeIterator {
         self.items
             .iter()
@@ -107,10 +118,13 @@ impl<T> Arena<T> {
             .map(|(i, item)| (Handle::new(i), item))
     }
 
+    /// The handles of the items there are now, in order; the iterator does
+    /// not borrow the arena.
     pub fn handles(&self) -> impl Iterator<Item = Handle<T>> + use<T> {
         (0..self.items.len()).map(Handle::new)
     }
 
+    /// The handle of the first item `pred` accepts (a linear scan).
     pub fn find(&self, pred: impl FnMut(&T) -> bool) -> Option<Handle<T>> {
         self.items.iter().position(pred).map(Handle::new)
     }

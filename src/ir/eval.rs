@@ -28,16 +28,25 @@ pub fn rand01(key: u32, site: u32) -> f32 {
 }
 
 /// What an expression can read while being evaluated.
+///
+/// Every method defaults to `None` (not known here), which makes the whole
+/// evaluation return `None`. Values are four components, the unused ones
+/// zero.
 pub trait Env {
+    /// The value of attribute `h` for the particle being evaluated.
     fn attr(&self, _h: Handle<super::Attribute>) -> Option<[f32; 4]> {
         None
     }
+    /// The current value of parameter `h`.
     fn param(&self, _h: Handle<super::Param>) -> Option<[f32; 4]> {
         None
     }
+    /// The value of a built-in (`time`, `dt`, `direction`).
     fn builtin(&self, _b: Builtin) -> Option<[f32; 4]> {
         None
     }
+    /// The random number in [0, 1) drawn at random site `site` (see
+    /// [`rand01`] for the GPU's numbers).
     fn rand(&self, _site: u32) -> Option<f32> {
         None
     }

@@ -23,30 +23,44 @@ use std::ops::Range;
 
 use super::{BinOp, Func, UnOp};
 
+/// One node of a parsed expression, before names are resolved or types
+/// checked.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ast {
+    /// What the node is.
     pub kind: AstKind,
     /// Byte range in the expression text.
     pub range: Range<usize>,
 }
 
+/// The forms of an expression node.
 #[derive(Clone, Debug, PartialEq)]
 pub enum AstKind {
+    /// A number literal (`1`, `2.5`, `1e-3`, `1.0f`).
     Num(f64),
+    /// A bare name: an attribute, value node or built-in (`time`, `pi`,
+    /// `true`, ..), resolved later.
     Name(String),
-    /// `base.field`: a swizzle, or `params.NAME`.
+    /// `base.field`: a swizzle, or `params.NAME`; the range is the field's.
     Member(Box<Ast>, String, Range<usize>),
     /// `name(args)`; the range is the name's.
     Call(String, Range<usize>, Vec<Ast>),
+    /// `-a` or `!a`.
     Unary(UnOp, Box<Ast>),
+    /// `a op b`.
     Binary(BinOp, Box<Ast>, Box<Ast>),
+    /// `cond ? a : b`: the condition, then the value if true, then if false.
     Ternary(Box<Ast>, Box<Ast>, Box<Ast>),
 }
 
+/// Why an expression string does not parse, and where.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SyntaxError {
+    /// The diagnostic's message ("expected `)`, found `,`").
     pub message: String,
+    /// Byte range in the expression text (lowering maps it into the file).
     pub range: Range<usize>,
+    /// Text for under the carets; empty when there is nothing to add.
     pub label: String,
 }
 
@@ -154,7 +168,9 @@ impl Lexer<'_> {
     }
 }
 
-/// Parses one expression.
+/// Parses one expression: the whole text, nothing after it. Fails at the
+/// first lexical or syntax error, on an empty text, or past 64 levels of
+/// nesting.
 pub fn parse(text: &str) -> Result<Ast, SyntaxError> {
     let mut lexer = Lexer { text, pos: 0 };
     let mut toks = Vec::new();
@@ -432,7 +448,9 @@ pub enum Signature {
 pub struct FuncDef {
     /// What authors write.
     pub name: &'static str,
+    /// The IR function it lowers to.
     pub func: Func,
+    /// How it types its arguments.
     pub signature: Signature,
     /// The WGSL spelling: a WGSL built-in, except for three helpers from
     /// `shaders/` (`mod_` + the type's name, e.g. `mod_vec3`, for the

@@ -14,10 +14,13 @@ use crate::runtime::Gpu;
 
 /// The WGSL source, compiled into the binary.
 pub const SOURCE: &str = include_str!("../../shaders/blit.wgsl");
+/// The vertex entry point (a full-screen triangle).
 pub const VERTEX: &str = "blit_vs";
+/// The fragment entry point (one texel per pixel).
 pub const FRAGMENT: &str = "blit_fs";
 
-/// The validated module, or naga's message.
+/// The validated module, or naga's message. Parses and validates on the
+/// CPU on every call.
 pub fn module() -> Result<naga::Module, String> {
     let module = naga::front::wgsl::parse_str(SOURCE)
         .map_err(|e| e.emit_to_string_with_path(SOURCE, "shaders/blit.wgsl"))?;
@@ -34,6 +37,9 @@ pub struct Blit {
 }
 
 impl Blit {
+    /// The copy's shader module, layout and render pipeline for targets of
+    /// `target` format; submits nothing. Fails with naga's or wgpu's
+    /// message.
     pub fn new(gpu: &Gpu, target: wgpu::TextureFormat) -> Result<Blit, String> {
         let device = &gpu.device();
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -87,7 +93,9 @@ impl Blit {
         Ok(Blit { pipeline, layout })
     }
 
-    /// Records the copy of `picture` onto `target` (same size).
+    /// Records the copy of `picture` onto `target` (same size) as a render
+    /// pass that clears `target` first. Creates a bind group per call;
+    /// submits nothing.
     pub fn record(
         &self,
         gpu: &Gpu,

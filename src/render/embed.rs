@@ -72,7 +72,7 @@ pub struct CameraMatrices {
 }
 
 impl CameraMatrices {
-    /// The matrices of one of snowdrift's own cameras.
+    /// The matrices of one of snowdrift's own cameras (pure).
     pub fn of(camera: &Camera) -> CameraMatrices {
         CameraMatrices {
             view: camera.view(),
@@ -82,7 +82,8 @@ impl CameraMatrices {
     }
 
     /// The uniform the sprite shader reads: `proj * view`, and the sprite
-    /// plane (camera right and up in world space) from `view`'s rows.
+    /// plane (camera right and up in world space) from `view`'s rows
+    /// (pure).
     pub fn uniform(&self) -> CameraUniform {
         let right = self.view.row(0).truncate().normalize_or(Vec3::X);
         let up = self.view.row(1).truncate().normalize_or(Vec3::Y);
@@ -108,7 +109,10 @@ impl EffectRenderer {
     /// The sprite pipeline for the app's formats. Fails when the effect has
     /// no `render: Sprites(..)`. `gpu` is the app's device
     /// ([`Gpu::from_device`]) or one snowdrift opened; the simulations drawn
-    /// must live on the same device.
+    /// must live on the same device. Allocates the render pipeline (shader
+    /// module and layouts), a camera uniform and its bind group, and the
+    /// sprite texture when the effect has one (decoded on the CPU, uploaded
+    /// through the queue); submits nothing, never waits.
     pub fn new(
         gpu: &Gpu,
         compiled: &Compiled,
@@ -149,7 +153,9 @@ impl EffectRenderer {
 
     /// Records the simulation's current sprites into `pass` with the app's
     /// camera. Sets the pass's pipeline and bind groups 0 and 1: the app
-    /// sets its own again for draws after this one.
+    /// sets its own again for draws after this one. Writes the globals and
+    /// the camera through the queue (applied at the app's next submit) and
+    /// creates a bind group per call; submits nothing, never waits.
     pub fn draw(
         &self,
         pass: &mut wgpu::RenderPass<'_>,

@@ -28,12 +28,15 @@ use crate::runtime::{Gpu, Simulation};
 
 /// The colour target's format: linear 8-bit RGBA, read back as is.
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+/// The depth attachment's format (the splat path copies it to a buffer).
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// How a picture is made: its size and background.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderOptions {
+    /// Width in pixels (at least 1).
     pub width: u32,
+    /// Height in pixels (at least 1).
     pub height: u32,
     /// Linear RGB, each 0..1.
     pub background: [f32; 3],
@@ -121,6 +124,7 @@ pub struct Renderer {
 impl Renderer {
     /// Targets and pipelines for `compiled` at `options`' size. Fails when
     /// the effect has no `render`, or the size exceeds the device.
+    /// Allocates as [`Self::with_path`] does.
     pub fn new(
         gpu: &Gpu,
         compiled: &Compiled,
@@ -131,6 +135,14 @@ impl Renderer {
 
     /// [`Self::new`] drawing sprites by `path` ([`DrawPath::Auto`]: the
     /// compute splat for additive effects, quads otherwise).
+    ///
+    /// Allocates on the GPU: the colour and depth targets, a readback
+    /// buffer of the picture (4 bytes a pixel, rows padded), the camera
+    /// uniform, the sprite pipeline and its group (with the sprite texture,
+    /// decoded on the CPU and uploaded through the queue), the colliders'
+    /// pipeline and meshes when drawn, and the splat path's pipelines and
+    /// buffers (an accumulation buffer per pixel, a list of the capacity's
+    /// slots). Submits nothing; never waits.
     pub fn with_path(
         gpu: &Gpu,
         compiled: &Compiled,
@@ -269,6 +281,7 @@ impl Renderer {
         }
     }
 
+    /// The size and background it draws with.
     pub fn options(&self) -> &RenderOptions {
         &self.options
     }
@@ -280,7 +293,11 @@ impl Renderer {
     }
 
     /// Draws the simulation's current state (colliders, then sprites) into
-    /// the offscreen target and submits the work; no readback.
+    /// the offscreen target and submits the work; no readback, never waits.
+    /// Writes the globals, camera and collider placements through the
+    /// queue, creates the frame's bind groups over the simulation's
+    /// buffers, and after a [`Simulation::rebake`] uploads the colliders'
+    /// meshes again (new vertex and index buffers). One submission.
     pub fn draw(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<(), RenderError> {
         let device = &self.gpu.device();
         // Globals for now (a stateless effect's closed form reads the time).
@@ -373,7 +390,8 @@ impl Renderer {
             .map_err(|e| RenderError::Gpu(e.to_string()))
     }
 
-    /// Blocks until the GPU is done with everything submitted.
+    /// Blocks until the GPU is done with everything submitted (`Gpu::wait`),
+    /// not only this renderer's work.
     #[cfg(not(target_arch = "wasm32"))]
     pub fn wait(&self) -> Result<(), RenderError> {
         self.gpu.wait().map_err(|e| RenderError::Gpu(e.to_string()))
@@ -382,6 +400,7 @@ impl Renderer {
     /// Asks for the last drawn picture; never waits (take it with
     /// [`Readback::try_take`]). The staging buffer is this renderer's, so
     /// the readback must be taken (or dropped) before the next request.
+    /// Submits the copy; allocates nothing.
     pub fn request_image(&mut self) -> Readback<Option<Image>> {
         let (w, h) = (self.options.width, self.options.height);
         let mut enc = self
@@ -424,7 +443,8 @@ impl Renderer {
         })
     }
 
-    /// Reads the last drawn picture back (waits for it).
+    /// Reads the last drawn picture back (waits for it): submits the copy
+    /// into this renderer's readback buffer and blocks until it maps.
     #[cfg(not(target_arch = "wasm32"))]
     pub fn read_image(&mut self) -> Result<Image, RenderError> {
         let gpu = self.gpu.clone();
@@ -433,7 +453,8 @@ impl Renderer {
             .ok_or_else(|| RenderError::Gpu("a readback of the wrong size".into()))
     }
 
-    /// [`Self::draw`] then [`Self::read_image`] (waits).
+    /// [`Self::draw`] then [`Self::read_image`]: two submissions, then
+    /// blocks until the picture is back.
     #[cfg(not(target_arch = "wasm32"))]
     pub fn render(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<Image, RenderError> {
         self.draw(sim, camera)?;

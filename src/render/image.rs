@@ -4,8 +4,11 @@
 /// An RGBA8 picture, rows top to bottom, no padding.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Image {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// RGBA8 pixels, row by row from the top, `width * height * 4` bytes.
     pub rgba: Vec<u8>,
 }
 
@@ -22,6 +25,8 @@ pub struct Difference {
 }
 
 impl Image {
+    /// An image of `width` x `height` RGBA8 pixels; `None` when `rgba` is
+    /// not `width * height * 4` bytes.
     pub fn new(width: u32, height: u32, rgba: Vec<u8>) -> Option<Image> {
         (rgba.len() == width as usize * height as usize * 4).then_some(Image {
             width,
@@ -30,6 +35,7 @@ impl Image {
         })
     }
 
+    /// The RGBA of pixel (`x`, `y`), (0, 0) the top left; panics outside.
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
         let i = (y as usize * self.width as usize + x as usize) * 4;
         [
@@ -177,6 +183,8 @@ impl Gif {
         })
     }
 
+    /// Appends a frame (quantised to a palette); every frame must be the
+    /// size of the first.
     pub fn push(&mut self, img: &Image) -> Result<(), String> {
         if (img.width, img.height) != self.size {
             return Err("every GIF frame must have the same size".into());
@@ -189,6 +197,7 @@ impl Gif {
         self.encoder.write_frame(&frame).map_err(|e| e.to_string())
     }
 
+    /// The GIF's bytes, for the caller to write (atomically).
     pub fn finish(self) -> Result<Vec<u8>, String> {
         self.encoder.into_inner().map_err(|e| e.to_string())
     }

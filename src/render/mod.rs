@@ -55,12 +55,21 @@ pub use splat::DrawPath;
 /// What can go wrong drawing.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
+    /// The effect has no `render: Sprites(..)` pass: a renderer for it
+    /// ([`Renderer::new`], [`EffectRenderer::new`]) has nothing to draw.
     #[error("the effect has no `render: Sprites(..)`, so there is nothing to draw")]
     NoSprites,
+    /// The picture's size is 0 on a side or larger than the device's
+    /// largest 2D texture ([`Renderer::new`]).
     #[error("{0}")]
     Size(String),
+    /// A bug in snowdrift: a renderer shader (the solids') failed naga's
+    /// validation.
     #[error("internal error: a renderer shader failed naga validation: {0}")]
     Shader(String),
+    /// The runtime or wgpu failed (a [`crate::runtime::RuntimeError`]'s
+    /// message: a GPU error, a lost device, a readback that did not map),
+    /// or [`DrawPath::Splat`] was asked of an effect that is not additive.
     #[error("GPU error: {0}")]
     Gpu(String),
     /// The sprite's `texture:` could not be loaded (names the file).

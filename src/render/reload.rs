@@ -16,12 +16,17 @@ pub enum Reload {
     /// The text compiled: restart with this effect. `warnings` is the
     /// rendered warnings (empty when there are none).
     Compiled {
+        /// The effect, with the seed replaced if the reloader was given one.
         compiled: Box<Compiled>,
+        /// The warnings, rendered against the file.
         warnings: String,
     },
     /// The text has errors (or the file could not be read): `diagnostics`
     /// is what to print; the last good effect, if any, stays current.
-    Failed { diagnostics: String },
+    Failed {
+        /// The errors (and warnings), rendered against the file.
+        diagnostics: String,
+    },
     /// The same text and the same bytes of every file it named as last
     /// time: nothing to do (editors often write a file more than once per
     /// save).
@@ -38,12 +43,6 @@ pub struct Reloader {
     last_assets: Vec<(String, Option<u64>)>,
     assets: Box<dyn AssetSource>,
     current: Option<Compiled>,
-}
-
-impl std::fmt::Debug for dyn AssetSource {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("AssetSource")
-    }
 }
 
 impl Reloader {

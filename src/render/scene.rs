@@ -15,6 +15,7 @@ pub use crate::scene::{drop_onto_planes, scene_bounds};
 pub struct Mesh {
     /// position xyz, normal xyz.
     pub vertices: Vec<[f32; 6]>,
+    /// Three vertex indices per triangle.
     pub indices: Vec<u32>,
     /// Each collider's indices and the movable collider it is, if the app
     /// moves it (`movable: true`), in the order of the effect's colliders.
@@ -24,6 +25,7 @@ pub struct Mesh {
 /// One collider's share of a [`Mesh`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Part {
+    /// Its range of [`Mesh::indices`].
     pub indices: std::ops::Range<u32>,
     /// Index into the effect's movable colliders.
     pub movable: Option<u32>,

@@ -37,7 +37,8 @@ pub enum DrawPath {
 
 impl DrawPath {
     /// The path used for `compiled`: `Auto` resolved; `Splat` on an effect
-    /// without the splat passes (alpha blending) is an error.
+    /// without the splat passes (alpha blending) is an error
+    /// ([`RenderError::Gpu`]). Pure.
     pub fn resolve(self, compiled: &Compiled) -> Result<DrawPath, RenderError> {
         let has = find(compiled, PassRole::Splat).is_some();
         match self {
@@ -52,6 +53,7 @@ impl DrawPath {
         }
     }
 
+    /// Its name on the command line and in the benchmark tables.
     pub fn name(self) -> &'static str {
         match self {
             DrawPath::Quads => "quads",

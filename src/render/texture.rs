@@ -14,7 +14,8 @@ use crate::runtime::Gpu;
 
 use super::RenderError;
 
-/// Straight-alpha RGBA8 pixels of `texture`'s bytes.
+/// Straight-alpha RGBA8 pixels of `texture`'s bytes (decoded on the CPU).
+/// Returns width, height and the pixels.
 #[cfg(feature = "images")]
 pub fn decode(texture: &SpriteTexture) -> Result<(u32, u32, Vec<u8>), RenderError> {
     let shown = &texture.name;
@@ -39,7 +40,11 @@ pub fn decode(texture: &SpriteTexture) -> Result<(u32, u32, Vec<u8>), RenderErro
 }
 
 /// The sprite group (group 1): the camera, and the texture with its sampler
-/// when the effect has one.
+/// when the effect has one. Creates the bind group; with a texture, also
+/// decodes it, allocates the texture and a sampler, and uploads the pixels
+/// through the queue (at the next submission). Fails with
+/// [`RenderError::Texture`] when it cannot be decoded or is larger than the
+/// device's largest texture.
 pub fn sprite_group(
     gpu: &Gpu,
     texture: Option<&SpriteTexture>,

@@ -18,7 +18,7 @@ use crate::scene;
 /// Steps the probe runs at most.
 pub const PROBE_STEPS: u32 = 300;
 
-/// The effect's own `view`, if it has one.
+/// The effect's own `view`, if it has one (pure).
 pub fn authored_camera(compiled: &Compiled, aspect: f32) -> Option<Camera> {
     compiled.ir.view.as_ref().map(|v| {
         let mut c = Camera::look_at(Vec3::from(v.eye), Vec3::from(v.target), aspect);
@@ -33,7 +33,9 @@ pub fn authored_camera(compiled: &Compiled, aspect: f32) -> Option<Camera> {
 /// where 98% of the particles are at a few moments of a probe simulation
 /// (at most [`PROBE_STEPS`] steps), then dropped onto any ground plane.
 /// Waits for the probe run (natively only; a browser app frames
-/// [`crate::scene::framed_bounds`] or steps a probe itself).
+/// [`crate::scene::framed_bounds`] or steps a probe itself): the probe is
+/// a whole [`Simulation`] on `gpu` (its buffers and pipelines, dropped at
+/// the end), stepped and read back about six times, waiting for the GPU.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn default_camera(
     gpu: &Gpu,

@@ -34,12 +34,15 @@ use crate::runtime::{Gpu, Simulation};
 /// What `snowdrift view` was asked for.
 #[derive(Clone, Debug)]
 pub struct ViewOptions {
+    /// The effect file.
     pub path: PathBuf,
     /// The window's inner size in pixels.
     pub size: (u32, u32),
+    /// `--background`: linear RGB, each 0..1.
     pub background: [f32; 3],
     /// `--camera`: the eye, and the target when given.
     pub camera: Option<(Vec3, Option<Vec3>)>,
+    /// `--seed`: replaces the effect's seed (also after each reload).
     pub seed: Option<u32>,
     /// Run this many frames, then exit (after the screenshot, if any).
     pub frames: Option<u32>,
@@ -49,7 +52,10 @@ pub struct ViewOptions {
     pub watch: bool,
 }
 
-/// Opens the window and runs until it is closed (or `frames` have run).
+/// Opens the window and runs until it is closed (or `frames` have run):
+/// blocks the calling thread in winit's event loop, which must be the main
+/// thread on most platforms. Each frame steps, draws and presents, waiting
+/// for the GPU where the blocking helpers do (`Simulation::step`).
 pub fn run(options: ViewOptions) -> Result<(), String> {
     let mut reloader = Reloader::new(&options.path, options.seed);
     match reloader.load_file() {

@@ -21,6 +21,8 @@ use std::collections::{BinaryHeap, VecDeque};
 /// Marks a free slot in `born`.
 const FREE: u32 = u32::MAX;
 
+/// The CPU heap: which slots are free, who occupies the others (by birth
+/// step), and when the occupants with known lifetimes die.
 #[derive(Debug, Clone)]
 pub struct CpuHeap {
     capacity: u32,
@@ -50,6 +52,7 @@ struct Cohort {
 }
 
 impl CpuHeap {
+    /// An empty heap of `capacity` slots.
     pub fn new(capacity: u32) -> Self {
         CpuHeap {
             capacity,
@@ -72,6 +75,7 @@ impl CpuHeap {
         self.high
     }
 
+    /// Slots the CPU believes free: `capacity - live()`.
     pub fn free_slots(&self) -> u32 {
         self.capacity - self.live
     }

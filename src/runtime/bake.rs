@@ -13,7 +13,8 @@
 //! [`bake_textures`] keeps the maps on the GPU for the update pass;
 //! [`request_read_back`] brings one to the CPU ([`BakedMap`]) for the CPU
 //! lookup ([`crate::depthmap::lookup`]) and the PNG writer
-//! ([`crate::depthmap::image`]) without waiting (`blocking::bake` waits).
+//! ([`crate::depthmap::image`]) without waiting (`read_back` and `bake`,
+//! native only, wait).
 //! [`GpuLookup`] runs the update pass's lookup over points (tests and
 //! benchmarks); [`NormalTable`] is the paper's normal-index texture.
 
@@ -35,7 +36,8 @@ pub use lookup::GpuLookup;
 pub use normal_table::NormalTable;
 pub use pipelines::Baker;
 
-/// Hands a module naga validated (in [`crate::codegen`]) to wgpu.
+/// Hands a module naga validated (in [`crate::codegen`]) to wgpu: creates
+/// a shader module on the device.
 pub fn shader_module(gpu: &Gpu, label: &str, module: &naga::Module) -> wgpu::ShaderModule {
     gpu.device()
         .create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -53,12 +55,15 @@ pub(crate) fn internal(d: crate::diag::Diagnostic) -> RuntimeError {
 /// textures (front, back; or the six cube faces; one for `Fixed16`).
 #[derive(Debug)]
 pub struct MapTexture {
+    /// What the map is (ortho or cube, layers, resolution, format).
     pub spec: MapSpec,
+    /// Where it sits around the mesh (fitted at each bake).
     pub frame: Frame,
+    /// Its texels: one layer per texture of the map.
     pub texture: wgpu::Texture,
 }
 
-/// The texture format of a map format.
+/// The texture format of a map format (pure).
 pub fn texture_format(format: Format) -> wgpu::TextureFormat {
     match format {
         Format::Float => wgpu::TextureFormat::Rgba32Float,
@@ -118,13 +123,16 @@ fn draws(spec: &MapSpec, frame: &Frame) -> Vec<Draw> {
     }
 }
 
-/// The frame a spec gets around a mesh.
+/// The frame a spec gets around a mesh (pure).
 pub fn frame_for(spec: &MapSpec, mesh: &Mesh) -> Frame {
     Frame::fit(spec, &mesh.positions)
 }
 
 /// Rasterises `mesh` into each map of `specs` on the GPU; the maps stay on
 /// the GPU. A spec the device cannot hold is an error naming the limit.
+/// Allocates the maps' textures and a [`Baker`] (shader, layouts,
+/// pipelines) plus the bake's transient buffers; submits the bake once;
+/// does not wait.
 pub fn bake_textures(
     gpu: &Gpu,
     mesh: &Mesh,
@@ -133,7 +141,8 @@ pub fn bake_textures(
     bake_textures_with(gpu, &mut Baker::new(gpu)?, mesh, specs)
 }
 
-/// [`bake_textures`] with `baker`'s module and pipelines.
+/// [`bake_textures`] with `baker`'s module and pipelines: allocates the
+/// maps' textures (and any pipeline `baker` lacks) and submits once.
 pub fn bake_textures_with(
     gpu: &Gpu,
     baker: &mut Baker,
@@ -180,7 +189,9 @@ pub fn bake_textures_with(
 /// Rasterises `mesh` into maps that exist (a rebake: the textures, and so
 /// every bind group holding them, stay; each frame is fitted to the mesh
 /// again), with `baker`'s module and pipelines (made on first use, then
-/// kept).
+/// kept). Allocates a vertex buffer, a z-buffer per map and a uniform
+/// buffer and bind group per draw, dropped once the GPU is done with them;
+/// submits one command buffer; does not wait.
 pub fn render_maps(
     gpu: &Gpu,
     baker: &mut Baker,
@@ -283,13 +294,16 @@ pub fn render_maps(
 }
 
 /// Copies a map's texels to the CPU, waiting for them (tools and tests;
-/// [`request_read_back`] does not wait).
+/// [`request_read_back`] does not wait). Blocks; allocates a staging
+/// buffer of the map's size and submits the copy.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn read_back(gpu: &Gpu, map: &MapTexture) -> Result<BakedMap, RuntimeError> {
     super::blocking::wait(gpu, &mut request_read_back(gpu, map))
 }
 
 /// Bakes every map and reads them back, waiting (`snowdrift bake`, tests).
+/// Blocks; allocates as [`bake_textures`] does plus a staging buffer per
+/// map.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn bake(gpu: &Gpu, mesh: &Mesh, specs: &[MapSpec]) -> Result<Vec<BakedMap>, RuntimeError> {
     let mut pending: Vec<_> = bake_textures(gpu, mesh, specs)?
@@ -304,7 +318,7 @@ pub fn bake(gpu: &Gpu, mesh: &Mesh, specs: &[MapSpec]) -> Result<Vec<BakedMap>, 
 
 /// Asks for a map's texels on the CPU; never waits (take it with
 /// [`Readback::try_take`], or `blocking::wait`). Allocates a staging
-/// buffer of the map's size on the GPU.
+/// buffer of the map's size on the GPU and submits the copy.
 pub fn request_read_back(gpu: &Gpu, map: &MapTexture) -> Readback<BakedMap> {
     let device = &gpu.device();
     let r = map.spec.resolution();

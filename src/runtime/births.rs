@@ -11,14 +11,26 @@ pub struct BirthClock {
     carry: Vec<f64>,
     /// Bursts fired so far, per emitter and burst.
     fired: Vec<Vec<u32>>,
+    /// Repeat times evaluated so far: the work of counting bursts.
+    evaluations: u64,
 }
 
 impl BirthClock {
+    /// A clock at time 0 for `emitters`: no fraction carried, no burst
+    /// fired.
     pub fn new(emitters: &[EmitterDesc]) -> Self {
         BirthClock {
             carry: vec![0.0; emitters.len()],
             fired: emitters.iter().map(|e| vec![0; e.bursts.len()]).collect(),
+            evaluations: 0,
         }
+    }
+
+    /// Repeat times evaluated so far: at most two per repeating burst per
+    /// [`Self::counts`], however many repeats were due (the work is
+    /// arithmetic, never a loop over repeats).
+    pub fn evaluations(&self) -> u64 {
+        self.evaluations
     }
 
     /// Births per emitter for the step `[t0, t0 + dt)`. `param` gives a
@@ -77,6 +89,7 @@ impl BirthClock {
                     // most a step each way: the estimate is off by one at most).
                     let mut k = ((t1 - at) / every).ceil().clamp(1.0, u32::MAX as f64) as u64;
                     let time = |k: u64| at + every * (k as f64);
+                    self.evaluations += 2;
                     if k > 1 && time(k - 1) >= t1 {
                         k -= 1;
                     }
@@ -170,7 +183,7 @@ mod tests {
         let mut c = BirthClock::new(&e);
         let dt = 1.0 / 60.0;
         let total: u64 = (0..600)
-            .map(|k| c.counts(&e, &|_| 0.0, k as f64 * dt, dt)[0] as u64)
+            .map(|k| c.counts(&e, &|_| 0.0, k as f64 * dt, dt)[0])
             .sum();
         let expected = 1234.5 * 10.0;
         assert!(
@@ -270,10 +283,8 @@ mod tests {
     fn repeats_are_counted_at_once_however_many_are_due() {
         // 1000 bursts, each due u32::MAX times (its most) in the first
         // step: a loop per repeat would run 4.3e12 times (an hour at a
-        // nanosecond each), the arithmetic a few operations per burst.
-        // The work is what is bounded here: the watchdog is 10^5 times the
-        // microseconds the count takes and 30 times below the loop, so
-        // load cannot trip it, and a loop fails instead of hanging.
+        // nanosecond each). The work is what is measured: the repeat
+        // times evaluated, at most two per burst per step.
         const BURSTS: u32 = 1000;
         let e = vec![emitter(
             0.0,
@@ -286,21 +297,17 @@ mod tests {
                 })
                 .collect(),
         )];
-        let (tx, rx) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            let mut c = BirthClock::new(&e);
-            let first = c.counts(&e, &|_| 0.0, 0.0, 2.0)[0];
-            let fired = c.fired[0].clone();
-            let second = c.counts(&e, &|_| 0.0, 2.0, 1e6)[0];
-            let _ = tx.send((first, fired, second));
-        });
-        let (first, fired, second) = rx
-            .recv_timeout(std::time::Duration::from_secs(120))
-            .expect("the repeats of a burst are counted, not looped over");
+        let mut c = BirthClock::new(&e);
+        let first = c.counts(&e, &|_| 0.0, 0.0, 2.0)[0];
+        assert!(c.evaluations() <= 2 * BURSTS as u64, "{}", c.evaluations());
+        let fired = c.fired[0].clone();
+        let second = c.counts(&e, &|_| 0.0, 2.0, 1e6)[0];
+        assert!(c.evaluations() <= 4 * BURSTS as u64, "{}", c.evaluations());
         // Every burst reached its u32::MAX repeats (the limit without
-        // `times`), so the step's total saturates, and no burst fires again.
+        // `times`), all counted in the step's u64 total, and no burst fires
+        // again.
         assert!(fired.iter().all(|&f| f == u32::MAX), "{fired:?}");
-        assert_eq!(first, u32::MAX);
+        assert_eq!(first, BURSTS as u64 * u32::MAX as u64);
         assert_eq!(second, 0);
     }
 

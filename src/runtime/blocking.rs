@@ -20,12 +20,15 @@ use super::step::StepStats;
 const MAP_TIMEOUT: Duration = Duration::from_secs(30);
 
 impl Gpu {
-    /// Opens the best adapter of `backend` with its full limits (blocks).
+    /// Opens the best adapter of `backend` with its full limits: blocks
+    /// until wgpu has opened the device ([`Gpu::request`] awaited with
+    /// `pollster`). Allocates nothing on the device.
     pub fn headless(backend: Backend) -> Result<Gpu, RuntimeError> {
         pollster::block_on(Gpu::request(backend))
     }
 
-    /// Blocks until the GPU has finished all submitted work.
+    /// Blocks until the GPU has finished all submitted work, then fails
+    /// with the first GPU error seen ([`Gpu::check`]). Submits nothing.
     pub fn wait(&self) -> Result<(), RuntimeError> {
         self.device()
             .poll(wgpu::PollType::Wait {
@@ -42,7 +45,9 @@ impl Gpu {
 /// for its map callback to have run: a poll that returned has not always
 /// run it (when threads share the device, another thread's poll may have
 /// collected the callback and not called it yet), so this polls until it
-/// has, for at most [`MAP_TIMEOUT`].
+/// has, for at most `MAP_TIMEOUT` (30 s; then [`RuntimeError::Gpu`]).
+/// Submits and allocates nothing: the copy was submitted with the
+/// readback.
 pub fn wait<T>(gpu: &Gpu, readback: &mut Readback<T>) -> Result<T, RuntimeError> {
     if readback.state() == MapState::Pending {
         gpu.device()
@@ -71,7 +76,9 @@ pub fn wait<T>(gpu: &Gpu, readback: &mut Readback<T>) -> Result<T, RuntimeError>
 impl Simulation {
     /// Advances by one step of `dt` seconds, first waiting for the readback
     /// the step decides with (that of step `steps() - READBACK_DELAY`) if
-    /// it has not arrived. Same decisions as [`Self::try_step`].
+    /// it has not arrived. Same decisions as [`Self::try_step`]: writes
+    /// the step's uniforms through the queue and submits one command
+    /// buffer; allocates nothing on the GPU.
     pub fn step(&mut self, dt: f32) -> Result<(), RuntimeError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(RuntimeError::BadStep(dt));
@@ -88,7 +95,8 @@ impl Simulation {
         }
     }
 
-    /// Waits for every step in flight and collects its stats.
+    /// Waits for every step in flight and collects its stats (all steps'
+    /// so far). Blocks; submits nothing.
     pub fn finish(&mut self) -> Result<&[StepStats], RuntimeError> {
         while !self.in_flight.is_empty() {
             self.wait_front()?;
@@ -98,6 +106,9 @@ impl Simulation {
 
     /// Reads the live particles back: waits for every step in flight, then
     /// for the copy (a request already pending is the one waited for).
+    /// Submits the copy (and a stateless effect's evaluation pass); the
+    /// first readback allocates a staging buffer of the whole capacity,
+    /// kept for the next ones ([`Self::request_particles`]).
     pub fn particles(&mut self) -> Result<Particles, RuntimeError> {
         self.finish()?;
         self.request_particles()?;
@@ -126,7 +137,8 @@ impl Simulation {
 
     /// The fraction of adjacent positions of the sort whose keys are in
     /// order after the last step, counted on the GPU (waits for it);
-    /// `None` for an unsorted effect.
+    /// `None` for an unsorted effect. Submits one dispatch and a copy into
+    /// a fresh 4-byte staging buffer ([`Self::request_sortedness`]).
     pub fn sortedness(&mut self) -> Result<Option<f64>, RuntimeError> {
         let gpu = self.gpu.clone();
         self.request_sortedness()
@@ -136,6 +148,8 @@ impl Simulation {
 
     /// The sort's keys and order (slots by draw position, 0 drawn first)
     /// after the last step, read back (waits); `None` when unsorted.
+    /// Submits a copy into a fresh staging buffer of 8 bytes per position
+    /// ([`Self::request_sort_state`]).
     pub fn sort_state(&self) -> Result<Option<SortState>, RuntimeError> {
         self.request_sort_state()
             .map(|mut r| wait(&self.gpu, &mut r))
@@ -143,7 +157,8 @@ impl Simulation {
     }
 
     /// Each slot's place in draw order for slots `0..range` (waits); see
-    /// [`Self::request_ranks`].
+    /// [`Self::request_ranks`]. Submits a copy into a fresh staging buffer
+    /// of 4 bytes per position of the sort.
     pub fn ranks(&self, range: u32) -> Result<Option<Vec<u32>>, RuntimeError> {
         self.request_ranks(range)
             .map(|mut r| wait(&self.gpu, &mut r))
@@ -152,13 +167,17 @@ impl Simulation {
 }
 
 impl GpuSort {
-    /// Keys and slots at positions `0..n`, waiting for the GPU.
+    /// Keys and slots at positions `0..n`, waiting for the GPU. Submits a
+    /// copy into a fresh staging buffer of `8 n` bytes
+    /// ([`Self::request_read`]).
     pub fn read(&self, n: u32) -> Result<(Vec<u32>, Vec<u32>), RuntimeError> {
         wait(self.gpu(), &mut self.request_read(n))
     }
 
     /// The fraction of adjacent positions `i, i + 1 < n` in order, counted
-    /// on the GPU; blocks until it is read back.
+    /// on the GPU; blocks until it is read back. Submits one dispatch and a
+    /// copy into a fresh 4-byte staging buffer
+    /// ([`Self::request_sortedness`]).
     pub fn sortedness(&mut self, n: u32) -> Result<f64, RuntimeError> {
         let gpu = self.gpu().clone();
         wait(&gpu, &mut self.request_sortedness(n))
@@ -167,6 +186,7 @@ impl GpuSort {
 
 /// The first `bytes` of `source` (a `COPY_SRC` buffer), waiting for them
 /// (tests and tools; the core's form is [`super::readback::read_buffer`]).
+/// Submits a copy into a fresh staging buffer of `bytes`.
 pub fn read_bytes(gpu: &Gpu, source: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, RuntimeError> {
     let mut r = super::readback::read_buffer(gpu, "readback", source, 0, bytes, |b| b.to_vec());
     wait(gpu, &mut r)

@@ -1,6 +1,7 @@
 //! The device: a headless context that picks the best adapter, or an app's
 //! own `wgpu::Device` and `Queue`. Opening one here is `async`; the
-//! blocking `Gpu::headless` and `Gpu::wait` are in [`super::blocking`].
+//! blocking `Gpu::headless` and `Gpu::wait` are in `super::blocking`
+//! (native only).
 
 use std::sync::{Arc, Mutex};
 
@@ -107,7 +108,9 @@ fn rank(t: wgpu::DeviceType) -> u8 {
 
 impl Gpu {
     /// Opens the best adapter of `backend` with its full limits, without
-    /// blocking (the blocking form is [`Gpu::headless`]).
+    /// blocking (the blocking form is `Gpu::headless`, native only). The
+    /// device gets the adapter's timestamp queries where it has them and
+    /// no other optional feature.
     pub async fn request(backend: Backend) -> Result<Gpu, RuntimeError> {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = backend.backends();
@@ -122,7 +125,7 @@ impl Gpu {
 
     /// Opens the best adapter of `instance` that can present to `surface`
     /// (a window's or a canvas's), with its full limits: the device a
-    /// window draws with.
+    /// window draws with. `async` like [`Gpu::request`]; never blocks.
     pub async fn request_for_surface(
         instance: &wgpu::Instance,
         surface: &wgpu::Surface<'_>,
@@ -157,6 +160,10 @@ impl Gpu {
     }
 
     /// Uses an app's own device and queue (its limits decide capacities).
+    /// Installs snowdrift's uncaptured-error handler and device-lost
+    /// callback on `device`; wgpu keeps one of each per device, so they
+    /// replace any the app had set (read them with [`Gpu::check`] and
+    /// [`Gpu::lost`]). Allocates nothing.
     pub fn from_device(device: wgpu::Device, queue: wgpu::Queue) -> Gpu {
         Gpu::wrap(device, queue, None)
     }
@@ -235,7 +242,9 @@ impl Gpu {
     }
 
     /// Fails with the first GPU error seen since the device opened, or
-    /// with [`RuntimeError::DeviceLost`] once the device is lost.
+    /// with [`RuntimeError::DeviceLost`] once the device is lost. Reads
+    /// what the callbacks recorded: never polls or waits. The error is
+    /// kept, so once one is seen every later check fails with it.
     pub fn check(&self) -> Result<(), RuntimeError> {
         if let Some(why) = self.lost() {
             return Err(RuntimeError::DeviceLost(why));

@@ -11,43 +11,54 @@ pub struct Particles {
     /// Column names: `px,py,pz,vx,vy,vz,age,lifetime`, then the author's
     /// attributes (vectors as `name.x`, `name.y`, ..).
     pub columns: Vec<String>,
+    /// Each live particle's slot, ascending; row `i` is `slots[i]`'s.
     pub slots: Vec<u32>,
     /// Row-major values, `columns.len()` per particle.
     pub values: Vec<f32>,
 }
 
 impl Particles {
+    /// How many live particles.
     pub fn len(&self) -> usize {
         self.slots.len()
     }
 
+    /// Whether no particle is live.
     pub fn is_empty(&self) -> bool {
         self.slots.is_empty()
     }
 
+    /// Particle `i`'s values, one per column. Panics when `i >= len()`,
+    /// as do the accessors below.
     pub fn row(&self, i: usize) -> &[f32] {
         let n = self.columns.len();
         &self.values[i * n..(i + 1) * n]
     }
 
+    /// The index of column `name` in a row.
     pub fn column(&self, name: &str) -> Option<usize> {
         self.columns.iter().position(|c| c == name)
     }
 
+    /// Particle `i`'s position.
     pub fn position(&self, i: usize) -> [f32; 3] {
         let r = self.row(i);
         [r[0], r[1], r[2]]
     }
 
+    /// Particle `i`'s velocity (Verlet: implied by the previous position
+    /// and the last step's `dt`).
     pub fn velocity(&self, i: usize) -> [f32; 3] {
         let r = self.row(i);
         [r[3], r[4], r[5]]
     }
 
+    /// Particle `i`'s age in seconds.
     pub fn age(&self, i: usize) -> f32 {
         self.row(i)[6]
     }
 
+    /// Particle `i`'s lifetime in seconds.
     pub fn lifetime(&self, i: usize) -> f32 {
         self.row(i)[7]
     }

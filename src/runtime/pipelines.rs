@@ -19,6 +19,7 @@ use crate::ir::Blend;
 
 /// A compute pass ready to dispatch.
 pub struct ComputePass {
+    /// The pass's pipeline.
     pub pipeline: wgpu::ComputePipeline,
     /// Bind group 0 by which state buffer is current.
     pub groups: [wgpu::BindGroup; 2],
@@ -29,8 +30,12 @@ pub struct ComputePass {
 /// A render pipeline and its bind group layouts (index = group number), for
 /// a renderer to bind the simulation's group 0 and its own per-view group 1.
 pub struct RenderPipeline {
+    /// The pipeline.
     pub pipeline: wgpu::RenderPipeline,
+    /// Its bind group layouts, by group number.
     pub layouts: Vec<wgpu::BindGroupLayout>,
+    /// The draw state codegen described (blend, depth, vertices per
+    /// instance).
     pub state: RenderState,
 }
 
@@ -42,7 +47,7 @@ fn view_dimension(d: TextureDimension) -> wgpu::TextureViewDimension {
     }
 }
 
-/// The wgpu binding type of a binding's kind.
+/// The wgpu binding type of a binding's kind (pure).
 pub fn binding_type(kind: BindingKind) -> wgpu::BindingType {
     match kind {
         BindingKind::Buffer { access } => wgpu::BindingType::Buffer {
@@ -105,6 +110,8 @@ fn visibility(stages: &[Stage]) -> wgpu::ShaderStages {
         })
 }
 
+/// The bind group layout entry of a binding: its number, the stages that
+/// see it and its type (pure).
 pub fn layout_entry(b: &BindingDesc) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding: b.binding,
@@ -115,6 +122,7 @@ pub fn layout_entry(b: &BindingDesc) -> wgpu::BindGroupLayoutEntry {
 }
 
 /// One layout per group `0..pass.group_count()` (empty groups included).
+/// Creates the layouts on the device; submits nothing.
 pub fn bind_group_layouts(gpu: &Gpu, d: &PassDesc) -> Vec<wgpu::BindGroupLayout> {
     (0..d.group_count())
         .map(|g| {
@@ -151,7 +159,7 @@ fn pipeline_layout(
 }
 
 /// Bind group `group` of a pass over the simulation's buffers, for the
-/// given current state.
+/// given current state. Creates a bind group; submits nothing.
 pub fn bind_group(
     gpu: &Gpu,
     buf: &Buffers,
@@ -177,6 +185,8 @@ pub fn bind_group(
 }
 
 /// A compute pass and its bind groups over the simulation's buffers.
+/// Creates a shader module, layouts, the pipeline and two bind groups;
+/// submits nothing.
 pub fn compute_pass(
     gpu: &Gpu,
     buf: &Buffers,
@@ -251,6 +261,8 @@ fn blend_state(blend: Blend, premultiplied: bool) -> Option<wgpu::BlendState> {
 
 /// The render pipeline of a `Render` pass for a target of `color` format
 /// and, when the target has one, a depth attachment of `depth` format.
+/// Creates a shader module, layouts and the pipeline on every call;
+/// submits nothing.
 pub fn render_pipeline(
     gpu: &Gpu,
     pass: &CompiledPass,

@@ -81,8 +81,8 @@ type Decode<T> = Box<dyn FnOnce(&[u8]) -> T>;
 /// A copy to the CPU in flight: a staging buffer mapped after a
 /// submission, and how to turn its bytes into a `T`. The one readback
 /// helper of the runtime: the core only asks it [`Readback::try_take`]
-/// (never waits); [`super::blocking::wait`] is the one place that waits for
-/// one, for tools, tests and native apps.
+/// (never waits); `blocking::wait` (native only) is the one place that
+/// waits for one, for tools, tests and native apps.
 ///
 /// The staging buffer is the caller's (kept across frames, or fresh per
 /// request with [`staging_buffer`]); it is mapped from creation until the
@@ -99,7 +99,9 @@ pub struct Readback<T> {
 impl<T> Readback<T> {
     /// Submits `enc`, which must copy at least `bytes` into `staging`, and
     /// maps those bytes; `decode` turns them into the value. Does not wait.
-    /// `bytes == 0` maps nothing and is ready at once.
+    /// `bytes == 0` maps nothing and is ready at once (`enc` is still
+    /// submitted). Submits one command buffer; allocates nothing (the
+    /// staging buffer is the caller's).
     pub fn submit(
         gpu: &Gpu,
         enc: wgpu::CommandEncoder,
@@ -112,7 +114,7 @@ impl<T> Readback<T> {
     }
 
     /// Maps the first `bytes` of `staging`, which `submission` fills.
-    /// Does not wait.
+    /// Does not wait; submits and allocates nothing.
     pub fn map(
         staging: &wgpu::Buffer,
         bytes: u64,
@@ -197,7 +199,7 @@ pub fn staging_buffer(gpu: &Gpu, label: &str, size: u64) -> wgpu::Buffer {
 
 /// Copies `bytes` at `offset` of `source` (a `COPY_SRC` buffer) to the
 /// CPU through a fresh staging buffer: one GPU allocation per call, so
-/// several may be in flight at once. Does not wait.
+/// several may be in flight at once. Submits the copy; does not wait.
 pub fn read_buffer<T>(
     gpu: &Gpu,
     label: &str,

@@ -4,11 +4,11 @@
 //! `Simulation::set_collider_transform` change only the transform the
 //! update pass reads). A mesh that changes shape is rasterised again from
 //! its new vertex positions into the same textures with the pipelines the
-//! load built (`bake::Baker`), so no shader, pipeline or bind group is
-//! made; the maps' frames are fitted to the new positions and
-//! their `DmMap` uniforms rewritten, and the update pass's lookup (whose
-//! bounds and guard spacing come from those uniforms) follows from the
-//! next step.
+//! load built (`bake::Baker`), so no shader or pipeline is made and the
+//! passes' bind groups stay; the maps' frames are fitted to the new
+//! positions and their `DmMap` uniforms rewritten, and the update pass's
+//! lookup (whose bounds and guard spacing come from those uniforms)
+//! follows from the next step.
 
 use glam::Vec3;
 
@@ -21,8 +21,11 @@ impl Simulation {
     /// vertices at `positions`: in the OBJ file's coordinates, one per
     /// vertex of the file in its order (the effect's `scale`, `rotate` and
     /// `translate` are applied as at load); the triangles stay. Takes
-    /// effect from the next step. Waits for nothing but the GPU's
-    /// acceptance of the bake (no readback).
+    /// effect from the next step. Fails with [`RuntimeError::Unknown`] for
+    /// a name that is no mesh collider and [`RuntimeError::Mesh`] for
+    /// positions it cannot use. Never waits (no readback): submits one
+    /// bake, allocating only its transient vertex buffer, z-buffers and
+    /// per-draw uniforms, and writes the maps' uniforms through the queue.
     pub fn rebake(&mut self, collider: &str, positions: &[Vec3]) -> Result<(), RuntimeError> {
         let meshes: Vec<(&str, &crate::ir::MeshShape)> = self
             .compiled

@@ -13,16 +13,31 @@ pub const COUNTERS: u64 = std::mem::size_of::<crate::structs::Counters>() as u64
 /// which a step's readback copies after the counters.
 pub const FREE_LIST_HEADER: u64 = std::mem::size_of::<crate::structs::FreeListHeader>() as u64;
 
+/// Every buffer of one simulation, by the role it plays in the registry.
 pub struct Buffers {
+    /// The two particle buffers (`State::A`, `State::B`): one is read, the
+    /// other written, swapped by the steps.
     pub state: [wgpu::Buffer; 2],
+    /// The `Globals` uniform (time, step, range, emitters, colliders).
     pub globals: wgpu::Buffer,
+    /// The `Params` uniform; `None` when the effect has no parameters.
     pub params: Option<wgpu::Buffer>,
+    /// The CPU heap's slots for a step's births (CPU heap only).
     pub spawn_slots: Option<wgpu::Buffer>,
+    /// The per-step counters ([`COUNTERS`] bytes), cleared each step.
     pub counters: wgpu::Buffer,
+    /// Slots the GPU killed this step (CPU heap with GPU-decided deaths).
     pub dead_list: Option<wgpu::Buffer>,
+    /// The GPU free list: its header, then a stack of free slots (GPU free
+    /// list only).
     pub free_list: Option<wgpu::Buffer>,
+    /// The workgroup counts the `prepare` pass writes for indirect
+    /// dispatches (GPU free list only).
     pub indirect: Option<wgpu::Buffer>,
+    /// The readback ring: `READBACK_RING` mappable copies of a step's
+    /// counters and dead list or free-list header.
     pub readback: Vec<wgpu::Buffer>,
+    /// Bytes of each readback buffer.
     pub readback_size: u64,
     /// Dead-list entries one step can report (CPU heap with GPU deaths).
     pub dead_capacity: u32,
@@ -41,8 +56,12 @@ pub struct Buffers {
 /// Every depth map of an effect's mesh colliders, numbered as the update
 /// pass binds them (`depth_map_n`), and their `DmMap` uniforms.
 pub struct DepthMaps {
+    /// The maps, every mesh collider's in op order.
     pub maps: Vec<super::bake::MapTexture>,
+    /// One 2D-array view per map, as the update pass binds it.
     pub views: Vec<wgpu::TextureView>,
+    /// The `DmMap` uniforms (`MAX_DEPTH_MAPS` entries): each map's
+    /// resolution and frame.
     pub info: wgpu::Buffer,
     /// The normal-index texture, where a collider has `normals: Table`
     /// (uploaded once; a rebake leaves it as it is).
@@ -53,6 +72,11 @@ pub struct DepthMaps {
 
 impl DepthMaps {
     /// Bakes every mesh collider of `fx` (`None` without mesh colliders).
+    /// Allocates the maps' textures, the uniform buffer, the bake's shader
+    /// and pipelines (and the normal table where used) and submits one bake
+    /// per mesh collider; does not wait. Fails with
+    /// [`RuntimeError::Limit`] past `MAX_DEPTH_MAPS` maps or the device's
+    /// largest texture.
     pub fn bake(gpu: &Gpu, fx: &crate::ir::Effect) -> Result<Option<DepthMaps>, RuntimeError> {
         let total = fx.depth_maps().len() as u32;
         if total == 0 {
@@ -112,7 +136,9 @@ impl DepthMaps {
 
     /// Bakes the maps of mesh collider `k` (op order) again from `mesh`,
     /// into the same textures (the passes' bind groups hold them), and
-    /// refreshes their frames and `DmMap`s.
+    /// refreshes their frames and `DmMap`s. Submits one bake; allocates
+    /// only its transient vertex buffer, z-buffers and per-draw uniforms
+    /// (and new views of the same textures). Does not wait.
     pub fn rebake(
         &mut self,
         gpu: &Gpu,
@@ -136,6 +162,10 @@ impl DepthMaps {
 
 impl Buffers {
     /// Every buffer the description's passes bind, sized for its capacity.
+    /// Allocates them all on the GPU (the particle buffers are capacity x
+    /// stride bytes each) and queues the free list's initial contents
+    /// (written at the next submission); the sort and depth maps are
+    /// [`super::Simulation::new`]'s.
     pub fn new(gpu: &Gpu, desc: &PipelineDesc) -> Buffers {
         let device = &gpu.device();
         let capacity = desc.capacity as u64;
@@ -213,8 +243,9 @@ impl Buffers {
 
     /// The buffer that plays `r` when `current` is the state being read.
     /// Resources the registry declares but this runtime does not create
-    /// (the renderer's camera, textures, the sort's buffers) are an error
-    /// naming the pass.
+    /// (the renderer's camera, textures, the sort network's own table and
+    /// count) are an error naming the pass
+    /// ([`RuntimeError::MissingResource`]). A lookup.
     pub fn buffer(
         &self,
         r: Resource,
@@ -260,7 +291,7 @@ impl Buffers {
     }
 
     /// What plays `r` in a bind group: a texture view for depth maps and
-    /// the normal-index texture, else [`Self::buffer`]'s buffer.
+    /// the normal-index texture, else [`Self::buffer`]'s buffer. A lookup.
     pub fn binding(
         &self,
         r: Resource,

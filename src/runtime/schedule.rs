@@ -20,11 +20,14 @@ use crate::sort::{Cursor, Frame as SortFrame, Mode};
 /// One of the two particle buffers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum State {
+    /// The first (`state A`), read by the first step.
     A,
+    /// The second (`state B`).
     B,
 }
 
 impl State {
+    /// Its index in [`super::resources::Buffers::state`]: 0 for A, 1 for B.
     pub fn index(self) -> usize {
         match self {
             State::A => 0,
@@ -32,6 +35,7 @@ impl State {
         }
     }
 
+    /// The other buffer.
     pub fn other(self) -> State {
         match self {
             State::A => State::B,
@@ -40,6 +44,7 @@ impl State {
     }
 }
 
+/// How many invocations a dispatch runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Size {
     /// One invocation each.
@@ -99,70 +104,97 @@ pub fn sort_mode(desc: &PipelineDesc) -> Option<Mode> {
     }
 }
 
+/// One thing a step does, with the data it needs; the executor runs each
+/// with one `match` arm, in order.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Command {
-    /// This step's uniforms, as bytes laid out by naga.
+    /// This step's uniforms, as bytes laid out by naga. The numbers beside
+    /// the bytes are for printing the plan; the executor writes `bytes`.
     WriteGlobals {
+        /// The step's number.
         step: u32,
+        /// Simulated seconds at the start of the step.
         time: f32,
+        /// The step's length in seconds.
         dt: f32,
+        /// Slots the per-particle passes cover.
         range: u32,
+        /// Births this step.
         spawn_total: u32,
+        /// The globals uniform's bytes.
         bytes: Vec<u8>,
     },
     /// Parameters changed since the last step.
     WriteParams {
+        /// The params uniform's bytes.
         bytes: Vec<u8>,
     },
     /// The CPU heap's slots for this step's births.
     UploadSpawnSlots {
+        /// One slot per birth, in birth order.
         slots: Vec<u32>,
     },
+    /// Zeroes the per-step counters.
     ClearCounters,
+    /// One compute pass of the description.
     Dispatch {
         /// Index into the description's step passes.
         pass: usize,
+        /// The pass's role.
         role: PassRole,
+        /// The pass's name.
         name: String,
+        /// How many invocations.
         size: Size,
         /// Which buffer is current for the pass's bindings.
         bind: State,
-        /// Which particle buffer the pass reads and writes.
+        /// Which particle buffer the pass reads (`src`), if any.
         reads: Option<State>,
+        /// Which particle buffer the pass writes (`dst`), if any.
         writes: Option<State>,
     },
     /// Counters (and the dead list or free-list head) into a readback slot.
     CopyToReadback {
+        /// The readback ring's buffer.
         ring: usize,
     },
+    /// Submits what the step recorded.
     Submit,
     /// Ask for the readback; it is collected `READBACK_DELAY` steps later.
     MapReadback {
+        /// The readback ring's buffer.
         ring: usize,
     },
     /// The key pass's uniform: the camera's eye and the network's size.
     WriteSortView {
+        /// The eye the keys measure distances from.
         eye: [f32; 3],
+        /// The network's size this frame.
         size: u32,
+        /// The `SortView` uniform's bytes.
         bytes: Vec<u8>,
     },
     /// Positions of the sort order reset to the identity (the network's
     /// size changed).
     SortReset {
+        /// The positions reset.
         positions: std::ops::Range<u32>,
     },
     /// This frame's part of the sort network.
     SortPasses {
+        /// The frame's size, passes and dispatches ([`crate::sort`]'s plan).
         frame: SortFrame,
         /// The network's passes at this size.
         total: u32,
     },
     /// Where the next frame's sort continues.
     SortCursor {
+        /// The cursor after this frame's passes.
         cursor: Cursor,
     },
     /// The buffer written this step is read next step.
     Swap {
+        /// The buffer the next step reads.
         current: State,
     },
 }
@@ -176,8 +208,11 @@ pub const READBACK_RING: usize = READBACK_DELAY as usize + 1;
 /// This step's numbers and data, decided by the CPU before planning.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepInput {
+    /// The step's number.
     pub step: u32,
+    /// Simulated seconds at the start of the step.
     pub time: f32,
+    /// The step's length in seconds.
     pub dt: f32,
     /// Slots the per-particle passes cover (CPU heap; capacity otherwise).
     pub range: u32,
@@ -191,7 +226,7 @@ pub struct StepInput {
     pub spawn_slots: Vec<u32>,
 }
 
-/// The commands of one simulation step.
+/// The commands of one simulation step (pure: no GPU).
 pub fn plan_step(desc: &PipelineDesc, input: &StepInput, frame: &FrameState) -> Vec<Command> {
     let mut out = vec![Command::WriteGlobals {
         step: input.step,

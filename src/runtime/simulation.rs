@@ -12,8 +12,8 @@
 //! has not arrived, `try_step` does nothing and returns `Ok(false)`. A
 //! caller that must not block (a browser's frame callback) calls
 //! `try_step` each frame and steps again on a later frame when it returns
-//! `false`; the blocking helpers in [`super::blocking`] (`step`, `finish`,
-//! `particles`) wait instead.
+//! `false`; the blocking helpers in `super::blocking` (`step`, `finish`,
+//! `particles`; native only) wait instead.
 
 use std::collections::VecDeque;
 
@@ -77,7 +77,14 @@ pub struct Simulation {
 
 impl Simulation {
     /// Creates the buffers and pipelines of an effect on `gpu`. Fails with
-    /// a message saying what to change when the effect exceeds the device.
+    /// a message saying what to change when the effect exceeds the device
+    /// ([`RuntimeError::Limit`]).
+    ///
+    /// Allocates on the GPU: two particle buffers of the whole capacity,
+    /// the uniforms, counters and readback ring, the allocator's and the
+    /// sort's buffers, a compute pipeline and two bind groups per pass, and
+    /// the mesh colliders' depth maps, which it bakes now (one submission
+    /// per mesh collider). Does not wait for the GPU.
     pub fn new(gpu: &Gpu, compiled: &Compiled) -> Result<Simulation, RuntimeError> {
         let desc = &compiled.desc;
         check_limits(gpu, desc)?;
@@ -157,6 +164,8 @@ impl Simulation {
         Ok(sim)
     }
 
+    /// The effect's pass description: capacity, particle layout, passes
+    /// and their bindings, emitters, parameters.
     pub fn desc(&self) -> &PipelineDesc {
         &self.compiled.desc
     }
@@ -190,6 +199,7 @@ impl Simulation {
     /// front); takes effect from the next step. The default is the
     /// effect's `view` eye, or a point framing its emitters and colliders
     /// from the front, a little above ([`crate::scene::default_eye`]).
+    /// CPU only: the eye goes up with the next step's sort uniform.
     pub fn set_camera(&mut self, eye: glam::Vec3) {
         self.frame.eye = eye.to_array();
     }
@@ -218,7 +228,9 @@ impl Simulation {
     /// Asks for the fraction of adjacent positions of the sort whose keys
     /// are in order after the last step, counted on the GPU; never waits
     /// (take it with [`Readback::try_take`]; the blocking form is
-    /// [`Self::sortedness`]). `None` for an unsorted effect.
+    /// `Simulation::sortedness`, native only). `None` for an unsorted
+    /// effect. Submits one dispatch and a copy into a fresh 4-byte staging
+    /// buffer per request.
     pub fn request_sortedness(&mut self) -> Option<Readback<f64>> {
         let n = self.frame.sort_cursor.size();
         self.buf.sort.as_mut().map(|s| s.request_sortedness(n))
@@ -226,8 +238,9 @@ impl Simulation {
 
     /// Asks for the sort's keys and order (slots by draw position, 0 drawn
     /// first) after the last step; never waits (blocking form:
-    /// [`Self::sort_state`]). `None` when unsorted. Allocates a staging
-    /// buffer per request.
+    /// `Simulation::sort_state`, native only). `None` when unsorted.
+    /// Allocates a staging buffer of 8 bytes per position of the sort per
+    /// request, and submits the copy.
     pub fn request_sort_state(&self) -> Option<SortReadback> {
         let n = self.frame.sort_cursor.size();
         self.buf.sort.as_ref().map(|s| s.request_read(n))
@@ -235,8 +248,10 @@ impl Simulation {
 
     /// Asks for each slot's place in draw order (`rank[slot]`, 0 drawn
     /// first) for slots `0..range`; never waits (blocking form:
-    /// [`Self::ranks`]). `None` when unsorted. A slot outside the order
-    /// (cannot happen while the range fits the network) gets `u32::MAX`.
+    /// `Simulation::ranks`, native only). `None` when unsorted. A slot
+    /// outside the order (cannot happen while the range fits the network)
+    /// gets `u32::MAX`. Allocates a staging buffer of 4 bytes per position
+    /// of the sort per request, and submits the copy.
     pub fn request_ranks(&self, range: u32) -> Option<Readback<Vec<u32>>> {
         let n = self.frame.sort_cursor.size() as u64;
         let sort = self.buf.sort.as_ref()?;
@@ -252,7 +267,8 @@ impl Simulation {
 
     /// The particle buffer the last step wrote (what a renderer should draw).
     /// Stateless effects hold birth records here, which the render pass
-    /// evaluates in its vertex shader.
+    /// evaluates in its vertex shader. Which of the two buffers this is
+    /// changes with the steps that swap them.
     pub fn state_buffer(&self) -> &wgpu::Buffer {
         &self.buf.state[self.frame.current.index()]
     }
@@ -268,6 +284,8 @@ impl Simulation {
 
     /// Writes the globals a draw between steps reads (the current time and
     /// range, no births), so a stateless effect is drawn at `time()`.
+    /// Writes through the queue (applied at the next submission); submits
+    /// and allocates nothing.
     pub fn prepare_draw(&self) -> Result<(), RuntimeError> {
         self.write_idle_globals()
     }
@@ -279,7 +297,9 @@ impl Simulation {
 
     /// The render pipeline of the effect's `Render` pass for a target of
     /// `color` format (and `depth` format, when it has a depth attachment).
-    /// `None` when the effect does not render.
+    /// `None` when the effect does not render. Builds a new shader module,
+    /// bind group layouts and render pipeline on every call, so make it
+    /// once per target format and keep it; submits nothing.
     pub fn render_pipeline(
         &self,
         color: wgpu::TextureFormat,
@@ -297,7 +317,8 @@ impl Simulation {
     /// Group 0 of the render pass over this simulation's buffers, bound to
     /// the state the last step wrote: make it again after a step that
     /// swapped the buffers ([`FrameState::current`] changed). Group 1 (the
-    /// camera) is the renderer's own.
+    /// camera) is the renderer's own. Creates a bind group on every call;
+    /// submits nothing.
     pub fn render_bind_group(
         &self,
         pipeline: &RenderPipeline,
@@ -311,7 +332,9 @@ impl Simulation {
         pipelines::bind_group(&self.gpu, &self.buf, pd, 0, layout, self.frame.current).map(Some)
     }
 
-    /// Changes a parameter; takes effect from the next step.
+    /// Changes a parameter; takes effect from the next step. Fails with
+    /// [`RuntimeError::UnknownParam`] or [`RuntimeError::ParamValue`]. CPU
+    /// only: the params uniform is uploaded with the next step.
     pub fn set_param(&mut self, name: &str, value: &[f32]) -> Result<(), RuntimeError> {
         let desc = &self.compiled.desc;
         let Some(i) = desc.params.iter().position(|p| p.name == name) else {
@@ -355,6 +378,7 @@ impl Simulation {
     }
 
     /// Moves an emitter: its shape is transformed by `m` from the next step.
+    /// CPU only: the transform goes up with the next step's globals.
     pub fn set_emitter_transform(&mut self, name: &str, m: Mat4) -> Result<(), RuntimeError> {
         let desc = &self.compiled.desc;
         let i = desc
@@ -375,7 +399,9 @@ impl Simulation {
         Ok(())
     }
 
-    /// Moves a collider declared `movable: true` (rigid motion, uniform scale).
+    /// Moves a collider declared `movable: true` (rigid motion, uniform scale)
+    /// from the next step. CPU only: the transform goes up with the next
+    /// step's globals; no rebake.
     pub fn set_collider_transform(&mut self, name: &str, m: Mat4) -> Result<(), RuntimeError> {
         let desc = &self.compiled.desc;
         let i = desc
@@ -416,7 +442,7 @@ impl Simulation {
     }
 
     /// Whether the readback the next step decides with has been taken in
-    /// (the one of step `steps() - READBACK_DELAY`).
+    /// (the one of step `steps() - READBACK_DELAY`). Does not poll.
     pub fn ready_to_step(&self) -> bool {
         self.in_flight
             .front()
@@ -429,7 +455,8 @@ impl Simulation {
     /// `s - READBACK_DELAY`): taking one in earlier would free slots
     /// earlier, and the decisions would depend on GPU timing. Call it (or
     /// [`Self::try_step`], which calls it) every frame; the stats of the
-    /// last steps arrive with [`Self::finish`].
+    /// last steps arrive with `Simulation::finish` (native only). Polls the
+    /// device once without blocking; submits and allocates nothing.
     pub fn poll_readbacks(&mut self) -> Result<usize, RuntimeError> {
         self.gpu
             .device()
@@ -460,7 +487,10 @@ impl Simulation {
 
     /// Advances the simulation by one step of `dt` seconds if the readback
     /// the step decides with has arrived; never waits. `Ok(false)`: it has
-    /// not, nothing changed, try again later.
+    /// not, nothing changed, try again later. Polls the device once
+    /// ([`Self::poll_readbacks`]); a step writes its uniforms through the
+    /// queue and submits one command buffer (the passes, the sort, the copy
+    /// into a readback buffer of the ring), allocating nothing on the GPU.
     pub fn try_step(&mut self, dt: f32) -> Result<bool, RuntimeError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(RuntimeError::BadStep(dt));
@@ -603,7 +633,8 @@ impl Simulation {
     /// pending this does nothing and returns `false` (its particles are
     /// the ones [`Self::try_particles`] gives), so a caller may ask every
     /// frame. The first request allocates a staging buffer of the whole
-    /// capacity on the GPU, kept for the next ones.
+    /// capacity on the GPU, kept for the next ones. Each request submits
+    /// one command buffer.
     pub fn request_particles(&mut self) -> Result<bool, RuntimeError> {
         if self.pending_particles.is_some() {
             return Ok(false);

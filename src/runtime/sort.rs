@@ -86,12 +86,17 @@ pub struct GpuSort {
 impl GpuSort {
     /// Buffers for the network of `capacity` keys (padded to a power of
     /// two); passes fused in workgroup memory except on CPU adapters
-    /// (lavapipe), where global passes are faster.
+    /// (lavapipe), where global passes are faster. Allocates as
+    /// [`GpuSort::with_fusion`] does.
     pub fn new(gpu: &Gpu, capacity: u32) -> Result<GpuSort, RuntimeError> {
         GpuSort::with_fusion(gpu, capacity, !gpu.is_cpu())
     }
 
-    /// As [`GpuSort::new`], choosing whether to fuse.
+    /// As [`GpuSort::new`], choosing whether to fuse. Allocates the keys
+    /// and order buffers (4 bytes per padded key each), a table of 4096
+    /// uniform entries, a bind group and five compute pipelines; submits
+    /// nothing. Fails with [`RuntimeError::Limit`] when the padded
+    /// capacity exceeds the device's storage binding or dispatch size.
     pub fn with_fusion(gpu: &Gpu, capacity: u32, fuse: bool) -> Result<GpuSort, RuntimeError> {
         let shader = shader::module().map_err(|d| RuntimeError::Gpu(d.message.clone()))?;
         let device = &gpu.device();
@@ -285,6 +290,9 @@ impl GpuSort {
 
     /// Step 1 of a frame: the cursor's plan for `range`, and the order's new
     /// positions reset to the identity when the network's size changed.
+    /// Records into `encoder` (and writes any new uniform entry through the
+    /// queue); submits nothing. Fails with [`RuntimeError::Limit`] when
+    /// `range` pads past the capacity.
     pub fn begin(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
@@ -303,7 +311,8 @@ impl GpuSort {
         Ok(frame)
     }
 
-    /// Sets positions `reset` of the order to the identity.
+    /// Sets positions `reset` of the order to the identity: records one
+    /// dispatch (and writes any new uniform entry through the queue).
     pub fn encode_reset(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
@@ -327,7 +336,8 @@ impl GpuSort {
         );
     }
 
-    /// Step 3 of a frame: its dispatches, in one compute pass.
+    /// Step 3 of a frame: its dispatches, in one compute pass. Records only
+    /// (and writes any new uniform entries through the queue).
     pub fn encode_passes(&mut self, encoder: &mut wgpu::CommandEncoder, frame: &Frame) {
         let n = frame.size;
         let wg = self.shader.workgroup;
@@ -371,7 +381,7 @@ impl GpuSort {
         }
     }
 
-    /// Steps 1 and 3 for keys already in place.
+    /// Steps 1 and 3 for keys already in place; records only, as they do.
     pub fn encode(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
@@ -385,7 +395,8 @@ impl GpuSort {
     }
 
     /// Turns positions `0..n` of the keys buffer, holding f32 bits, into
-    /// sort keys with the shader's `sort_key` (tests, benchmarks).
+    /// sort keys with the shader's `sort_key` (tests, benchmarks). Records
+    /// one dispatch.
     pub fn encode_keys(&mut self, encoder: &mut wgpu::CommandEncoder, n: u32, descending: bool) {
         let n = n.min(self.capacity);
         let offset = self.entry(Params {
@@ -398,7 +409,10 @@ impl GpuSort {
         pass.dispatch_workgroups(n.div_ceil(self.shader.workgroup), 1, 1);
     }
 
-    /// Writes keys and slots at positions `0..keys.len()` (tests, benches).
+    /// Writes keys and slots at positions `0..keys.len()` (tests, benches)
+    /// through the queue, applied at the next submission. Fails with
+    /// [`RuntimeError::Limit`] when the lengths differ or exceed the
+    /// capacity.
     pub fn upload(&self, keys: &[u32], order: &[u32]) -> Result<(), RuntimeError> {
         if keys.len() != order.len() || keys.len() > self.capacity as usize {
             return Err(RuntimeError::Limit(format!(
@@ -419,7 +433,8 @@ impl GpuSort {
 
     /// Asks for the keys and slots at positions `0..n`; never waits (take
     /// them with [`Readback::try_take`], or `blocking::wait`). Allocates a
-    /// staging buffer of `8 n` bytes on the GPU per request.
+    /// staging buffer of `8 n` bytes on the GPU per request and submits the
+    /// copy.
     pub fn request_read(&self, n: u32) -> SortReadback {
         let n = n.min(self.capacity) as u64;
         let staging = staging_buffer(&self.gpu, "sort readback", n * 8);
@@ -437,8 +452,8 @@ impl GpuSort {
     }
 
     /// Asks for the fraction of adjacent positions `i, i + 1 < n` in
-    /// order, counted on the GPU; never waits. One dispatch and a staging
-    /// buffer of 4 bytes per request.
+    /// order, counted on the GPU; never waits. Submits one dispatch and a
+    /// copy into a staging buffer of 4 bytes allocated per request.
     pub fn request_sortedness(&mut self, n: u32) -> Readback<f64> {
         let n = n.min(self.capacity);
         let staging = staging_buffer(&self.gpu, "sortedness readback", 4);

@@ -13,6 +13,7 @@ use crate::structs::{Counters, FreeListHeader, GpuStruct};
 /// What happened in one step, known once its readback has arrived.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct StepStats {
+    /// The step's number (0 first).
     pub step: u32,
     /// Particles born.
     pub spawned: u32,
@@ -32,9 +33,15 @@ pub struct Births {
     pub spawn_slots: Vec<u32>,
     /// Per emitter: its first birth index and how many it has.
     pub starts: Vec<(u32, u32)>,
+    /// Births the step runs, all emitters together.
     pub spawn_total: u32,
-    /// Births refused because the CPU heap was full.
+    /// Births refused on the CPU: the CPU heap was full, or (GPU free list)
+    /// past the [`GPU_BIRTHS_OVER_CAPACITY`] the GPU is asked for beyond
+    /// the capacity.
     pub dropped: u64,
+    /// Slots asked of the CPU heap: the work of the births, at most one
+    /// past the free slots per emitter however many births were due.
+    pub heap_requests: u32,
 }
 
 /// A count that saturated: more than a `u64` holds.
@@ -43,8 +50,11 @@ pub const COUNT_PAST_RANGE: u64 = u64::MAX;
 /// The time of a step, for the CPU's lifetime evaluation.
 #[derive(Clone, Copy, Debug)]
 pub struct StepTime {
+    /// The step's number.
     pub step: u32,
+    /// Simulated seconds at the start of the step.
     pub time: f32,
+    /// The step's length in seconds.
     pub dt: f32,
 }
 
@@ -73,6 +83,7 @@ pub fn decide_births(
             for (e, &n) in counts.iter().enumerate() {
                 let first = b.spawn_total;
                 for i in 0..n {
+                    b.heap_requests += 1;
                     let Some(slot) = heap.allocate(t.step) else {
                         // Full, and nothing frees a slot during births: the
                         // rest are dropped at once (a rate of 3e38/s asks

@@ -11,7 +11,10 @@ use super::simulation::Simulation;
 
 impl Simulation {
     /// Times each pass of the following steps with `t`'s queries (`None`:
-    /// stop timing). Spans are added in the order the passes run.
+    /// stop timing). Spans are added in the order the passes run. Timed
+    /// steps record each pass in a compute pass of its own; with
+    /// [`PassTimestamps::wall_clock`] set, each span is also submitted
+    /// alone and waited for, so [`Self::try_step`] then blocks.
     pub fn set_timestamps(&mut self, t: Option<PassTimestamps>) {
         self.timestamps = t;
     }
@@ -81,7 +84,8 @@ impl Simulation {
     /// Benchmarks: the per-particle passes of `steps` steps over the live
     /// range in one command buffer, without births or readbacks (the
     /// globals are written now, for no births). Call it when no step is in
-    /// flight; submitting and timing it is the caller's.
+    /// flight; submitting and timing it is the caller's. Allocates nothing
+    /// on the GPU.
     pub fn encode_updates(&mut self, steps: u32) -> Result<wgpu::CommandBuffer, RuntimeError> {
         self.write_idle_globals()?;
         let desc = &self.compiled.desc;
@@ -146,7 +150,10 @@ pub struct PassTimestamps {
 }
 
 impl PassTimestamps {
-    /// A set of `spans` spans on `gpu`'s device.
+    /// A set of `spans` spans on `gpu`'s device: allocates a timestamp
+    /// query set of two queries per span (at most
+    /// `wgpu::QUERY_SET_MAX_QUERIES`). Needs the device to have
+    /// `Features::TIMESTAMP_QUERY`.
     pub fn new(gpu: &Gpu, spans: u32) -> PassTimestamps {
         let capacity = (spans * 2).clamp(2, wgpu::QUERY_SET_MAX_QUERIES);
         PassTimestamps {
@@ -194,14 +201,16 @@ impl PassTimestamps {
         });
     }
 
-    /// Opens span `name` before commands that open passes of their own.
+    /// Opens span `name` before commands that open passes of their own:
+    /// records an empty compute pass that writes its first timestamp.
     pub fn begin(&mut self, enc: &mut wgpu::CommandEncoder, name: &str) -> Option<u32> {
         let k = self.open(name)?;
         self.mark(enc, k);
         Some(k)
     }
 
-    /// Closes a span opened by [`Self::begin`].
+    /// Closes a span opened by [`Self::begin`], with an empty compute pass
+    /// writing its second timestamp.
     pub fn end(&self, enc: &mut wgpu::CommandEncoder, k: Option<u32>) {
         if let Some(k) = k {
             self.mark(enc, k + 1);

@@ -12,15 +12,25 @@ use crate::structs::{Collider, Emitter};
 /// What the globals uniform holds for one step (or between steps).
 #[derive(Clone, Copy, Debug)]
 pub struct GlobalsInput<'a> {
+    /// The step's number.
     pub step: u32,
+    /// Simulated seconds at the start of the step.
     pub time: f32,
+    /// The step's length in seconds.
     pub dt: f32,
+    /// The previous step's length (Verlet's velocity; `dt` on step 0).
     pub dt_prev: f32,
+    /// Slots the per-particle passes cover.
     pub range: u32,
+    /// Births this step, all emitters together.
     pub spawn_total: u32,
     /// Per emitter: the first of this step's births and how many.
     pub starts: &'a [(u32, u32)],
+    /// Each emitter's transform (world from emitter), by emitter index;
+    /// the identity where missing.
     pub emitter_xf: &'a [Mat4],
+    /// Each movable collider's transform (world from local), in the
+    /// description's `movable_colliders` order.
     pub collider_xf: &'a [Mat4],
 }
 
@@ -90,7 +100,8 @@ pub fn globals_bytes(desc: &PipelineDesc, g: &GlobalsInput<'_>) -> Result<Vec<u8
     Ok(out)
 }
 
-/// The params uniform's bytes.
+/// The params uniform's bytes, each parameter's components at the offset
+/// naga gave it.
 pub fn params_bytes(desc: &PipelineDesc, values: &[[f32; 4]]) -> Vec<u8> {
     let mut bytes = vec![0u8; desc.params_size as usize];
     for (p, v) in desc.params.iter().zip(values) {

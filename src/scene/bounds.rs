@@ -8,11 +8,14 @@ use crate::ir::{self, OpKind, Shape, SpawnShape};
 /// An axis-aligned box; `empty()` until a point is added.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aabb {
+    /// The smallest corner (+inf on every axis while empty).
     pub min: Vec3,
+    /// The largest corner (-inf on every axis while empty).
     pub max: Vec3,
 }
 
 impl Aabb {
+    /// The box holding nothing; adding a point makes it that point.
     pub fn empty() -> Aabb {
         Aabb {
             min: Vec3::splat(f32::INFINITY),
@@ -20,6 +23,7 @@ impl Aabb {
         }
     }
 
+    /// Whether the box holds no point (`min > max` on some axis, or NaN).
     pub fn is_empty(&self) -> bool {
         !(self.min.x <= self.max.x && self.min.y <= self.max.y && self.min.z <= self.max.z)
     }
@@ -32,11 +36,14 @@ impl Aabb {
         }
     }
 
+    /// Adds the box of half-extents `half` (signs ignored) around `center`.
     pub fn add_box(&mut self, center: Vec3, half: Vec3) {
         self.add(center - half.abs());
         self.add(center + half.abs());
     }
 
+    /// Grows this box to hold `other` too (an empty `other` changes
+    /// nothing).
     pub fn union(&mut self, other: &Aabb) {
         if !other.is_empty() {
             self.add(other.min);
@@ -44,6 +51,7 @@ impl Aabb {
         }
     }
 
+    /// The box's centre; the origin when empty.
     pub fn center(&self) -> Vec3 {
         if self.is_empty() {
             Vec3::ZERO
@@ -52,6 +60,7 @@ impl Aabb {
         }
     }
 
+    /// The box's extent on each axis; zero when empty.
     pub fn size(&self) -> Vec3 {
         if self.is_empty() {
             Vec3::ZERO

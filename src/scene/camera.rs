@@ -9,14 +9,20 @@ use crate::structs::CameraUniform;
 /// A perspective camera looking from `eye` at `target`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
+    /// Where the camera is.
     pub eye: Vec3,
+    /// The point it looks at.
     pub target: Vec3,
+    /// World up (+Y unless set); another perpendicular is used when the
+    /// camera looks along it.
     pub up: Vec3,
     /// Vertical field of view, radians.
     pub fov_y: f32,
     /// Width over height.
     pub aspect: f32,
+    /// Distance to the near clip plane.
     pub near: f32,
+    /// Distance to the far clip plane.
     pub far: f32,
 }
 
@@ -67,6 +73,7 @@ impl Camera {
         }
     }
 
+    /// View from world (right-handed, looking down -Z).
     pub fn view(&self) -> Mat4 {
         glam::camera::rh::view::look_at_mat4(self.eye, self.target, self.view_up())
     }
@@ -77,6 +84,7 @@ impl Camera {
         glam::camera::rh::proj::directx::perspective(self.fov_y, self.aspect, self.near, self.far)
     }
 
+    /// Clip from world: [`Self::proj`] times [`Self::view`].
     pub fn view_proj(&self) -> Mat4 {
         self.proj() * self.view()
     }
@@ -89,6 +97,7 @@ impl Camera {
         (right, up)
     }
 
+    /// The uniform the sprite, splat and solid shaders read.
     pub fn uniform(&self) -> CameraUniform {
         let (r, u) = self.right_up();
         CameraUniform {
@@ -103,11 +112,13 @@ impl Camera {
 /// orbits, scrolling zooms, reset goes back to where it started.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Orbit {
+    /// The point orbited and looked at.
     pub target: Vec3,
     /// Radians around +Y; 0 looks from +Z.
     pub yaw: f32,
     /// Radians above the horizon.
     pub pitch: f32,
+    /// Distance from the target to the eye.
     pub distance: f32,
     home: (Vec3, f32, f32, f32),
 }
@@ -136,6 +147,7 @@ impl Orbit {
         }
     }
 
+    /// Where the eye is now.
     pub fn eye(&self) -> Vec3 {
         let (sy, cy) = self.yaw.sin_cos();
         let (sp, cp) = self.pitch.sin_cos();
@@ -155,10 +167,12 @@ impl Orbit {
         self.distance = (self.distance * 0.9f32.powf(lines)).clamp(1e-2, 1e5);
     }
 
+    /// Back to the target, angles and distance it started with.
     pub fn reset(&mut self) {
         (self.target, self.yaw, self.pitch, self.distance) = self.home;
     }
 
+    /// The camera at [`Self::eye`] looking at the target ([`Camera::look_at`]).
     pub fn camera(&self, aspect: f32) -> Camera {
         Camera::look_at(self.eye(), self.target, aspect)
     }

@@ -19,6 +19,7 @@ pub struct GpuLookup {
 
 impl GpuLookup {
     /// The lookup the update pass does ([`crate::depthmap::lookup::DEFAULT_DISTANCE`]).
+    /// Allocates as [`Self::with_options`] does.
     pub fn new(
         gpu: &Gpu,
         maps: &[MapTexture],
@@ -27,7 +28,8 @@ impl GpuLookup {
         Self::with_distance(gpu, maps, points, crate::depthmap::lookup::DEFAULT_DISTANCE)
     }
 
-    /// The lookup measuring `distance`.
+    /// The lookup measuring `distance`; allocates as [`Self::with_options`]
+    /// does.
     pub fn with_distance(
         gpu: &Gpu,
         maps: &[MapTexture],
@@ -39,6 +41,9 @@ impl GpuLookup {
 
     /// The lookup measuring `distance`, decoding fixed-point normals as
     /// `normals` says (with `Table`, from a [`NormalTable`] made here).
+    /// Allocates a shader module, a compute pipeline, a bind group and
+    /// buffers for the points (16 bytes each, in and out); submits nothing.
+    /// Fails with [`RuntimeError::Limit`] past `MAX_DEPTH_MAPS` maps.
     pub fn with_options(
         gpu: &Gpu,
         maps: &[MapTexture],
@@ -192,7 +197,8 @@ impl GpuLookup {
         })
     }
 
-    /// Records the lookup `times` times into `enc`.
+    /// Records the lookup `times` times into `enc` (one compute pass each);
+    /// submits nothing.
     pub fn encode(&self, enc: &mut wgpu::CommandEncoder, times: u32) {
         for _ in 0..times {
             let mut pass = enc.begin_compute_pass(&Default::default());
@@ -203,7 +209,8 @@ impl GpuLookup {
     }
 
     /// Runs once and asks for the samples (f = +inf for "outside, far");
-    /// never waits. A staging buffer of 16 bytes per point per request.
+    /// never waits. Submits the lookup, then the copy into a staging buffer
+    /// of 16 bytes per point allocated per request.
     pub fn request_samples(&self, gpu: &Gpu) -> Readback<Vec<crate::depthmap::Sample>> {
         let mut enc = gpu.device().create_command_encoder(&Default::default());
         self.encode(&mut enc, 1);
@@ -229,7 +236,7 @@ impl GpuLookup {
     }
 
     /// Dispatches the lookup `times` times in one submission and waits
-    /// (the lookup benchmark).
+    /// for the whole GPU (`Gpu::wait`; the lookup benchmark).
     #[cfg(not(target_arch = "wasm32"))]
     pub fn run(&self, gpu: &Gpu, times: u32) -> Result<(), RuntimeError> {
         let mut enc = gpu.device().create_command_encoder(&Default::default());
@@ -238,7 +245,8 @@ impl GpuLookup {
         gpu.wait()
     }
 
-    /// Runs once and reads the samples back, waiting for them.
+    /// Runs once and reads the samples back, waiting for them (blocks;
+    /// allocates as [`Self::request_samples`] does).
     #[cfg(not(target_arch = "wasm32"))]
     pub fn samples(&self, gpu: &Gpu) -> Result<Vec<crate::depthmap::Sample>, RuntimeError> {
         crate::runtime::blocking::wait(gpu, &mut self.request_samples(gpu))

@@ -8,11 +8,15 @@ use super::Gpu;
 /// `Rgba32Float`, texel (code & 255, code >> 8) the CPU decoder's normal of
 /// the 16-bit code ([`crate::depthmap::normals::table`]), uploaded once.
 pub struct NormalTable {
+    /// The texture.
     pub texture: wgpu::Texture,
+    /// Its view, as a kernel binds it.
     pub view: wgpu::TextureView,
 }
 
 impl NormalTable {
+    /// Builds the table on the CPU and uploads it: allocates a 1 MiB
+    /// texture, written through the queue (at the next submission).
     pub fn new(gpu: &Gpu) -> NormalTable {
         let size = crate::depthmap::normals::TABLE_SIZE;
         let texels = crate::depthmap::normals::table();

@@ -23,6 +23,7 @@ pub struct Baker {
 
 impl Baker {
     /// The bake's shader (validated by naga) and layouts; no pipeline yet.
+    /// Creates the shader module and layouts; submits nothing.
     pub fn new(gpu: &Gpu) -> Result<Baker, RuntimeError> {
         let device = &gpu.device();
         let validated = crate::codegen::bake::bake_module().map_err(internal)?;
