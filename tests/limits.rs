@@ -169,10 +169,16 @@ fn huge_spawn_rates_fill_the_capacity_and_drop_the_rest() {
         assert!(r[1] <= 65536, "live within capacity: {r:?}");
     }
     assert_eq!(rows[0][1], 65536, "the first step fills it: {out}");
-    assert_eq!(
-        rows[0][4],
-        u32::MAX as u64 - 65536,
-        "and drops the rest: {out}"
+    // 3e38/s asks for more than a u64 counts each step: every frame's
+    // dropped is past the counter's range, which the run says on stderr.
+    assert!(
+        rows.iter().all(|r| r[4] == u64::MAX),
+        "and drops the rest, past any counter: {out}"
+    );
+    assert!(
+        run.stderr.contains("than a 64-bit counter holds"),
+        "{}",
+        run.stderr
     );
 }
 
@@ -293,10 +299,9 @@ fn huge_spawn_rates_on_the_gpu_free_list_count_every_drop() {
     assert_eq!(rows[0][1..3], [8192, 8192], "full after one step: {out}");
     // The GPU counts the surplus it was asked for (2^20 a step past the
     // capacity, `step::GPU_BIRTHS_OVER_CAPACITY`) and the CPU those it
-    // never asked for: together every birth past the free slots, as the
-    // CPU heap counts them (each step asks for u32::MAX).
-    assert_eq!(rows[0][4], u32::MAX as u64 - 8192, "{out}");
-    assert!(rows[1..].iter().all(|r| r[4] == u32::MAX as u64), "{out}");
+    // never asked for. At 1e30/s a step asks for more births than a u64
+    // counts, so every frame's count is past the counter's range.
+    assert!(rows.iter().all(|r| r[4] == u64::MAX), "{out}");
     for r in &rows {
         assert!(r[1] <= 8192 && r[2] <= 8192, "{r:?}");
     }

@@ -62,7 +62,7 @@ fn draw(compiled: &Compiled, path: DrawPath) -> Image {
 fn a_textured_effect_matches_its_golden_image() {
     let compiled = compile_file("tests/in/textured_sprites.ron");
     let tex = compiled.ir.render.as_ref().and_then(|r| r.texture.as_ref());
-    assert!(tex.is_some_and(|t| t.name == "pipelines/textures/flake.png"));
+    assert!(tex.is_some_and(|t| t.name.ends_with("/pipelines/textures/flake.png")));
     // Additive, but textured: no splat path.
     assert!(DrawPath::Splat.resolve(&compiled).is_err());
     let img = draw(&compiled, DrawPath::Auto);

@@ -1035,7 +1035,11 @@ fn rate_parameter_changes_births() {
     steps(&mut s, 50, dt);
     s.set_param("rate", &[100.0]).unwrap();
     steps(&mut s, 50, dt);
-    s.set_param("rate", &[-5.0]).unwrap(); // a negative rate spawns nothing
+    // A negative rate is refused (a rate takes 0 or more); zero spawns
+    // nothing.
+    let e = s.set_param("rate", &[-5.0]).expect_err("a negative rate");
+    assert!(e.to_string().contains("0 or more"), "{e}");
+    s.set_param("rate", &[0.0]).unwrap();
     steps(&mut s, 50, dt);
     let st = stats(&mut s);
     let per = |r: std::ops::Range<usize>| st[r].iter().map(|x| x.spawned).sum::<u32>() as f64;

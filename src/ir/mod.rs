@@ -174,7 +174,8 @@ pub struct ParamRange {
 }
 
 impl ParamRange {
-    /// Why `v` is outside the range, or `None` inside it.
+    /// Why `v` is outside the range ("outside 0 or more, which the rate
+    /// of emitter `jet` takes"), or `None` inside it.
     pub fn check(&self, v: f32) -> Option<String> {
         (!(self.min..=self.max).contains(&v)).then(|| {
             let range = if self.max == f32::MAX {
@@ -182,7 +183,7 @@ impl ParamRange {
             } else {
                 format!("{} to {}", self.min, self.max)
             };
-            format!("{v} is outside {range}, which {} takes", self.place)
+            format!("outside {range}, which {} takes", self.place)
         })
     }
 }

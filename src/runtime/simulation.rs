@@ -369,7 +369,7 @@ impl Simulation {
         if let Some(why) = p.ranges.iter().find_map(|r| r.check(value[0])) {
             return Err(RuntimeError::ParamValue {
                 name: name.into(),
-                message: why,
+                message: format!("{} is {why}", value[0]),
             });
         }
         self.params[i][..width].copy_from_slice(value);

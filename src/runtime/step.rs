@@ -127,6 +127,11 @@ pub fn decide_births(
             }
         }
     }
+    // More births due than a u64 counts (the clock saturated): the drops
+    // are past the counter's range too, whatever fitted.
+    if counts.contains(&COUNT_PAST_RANGE) {
+        b.dropped = COUNT_PAST_RANGE;
+    }
     b
 }
 

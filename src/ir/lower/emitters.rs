@@ -139,7 +139,10 @@ impl<'a> Lowerer<'a> {
                 if let Some(why) = range.check(param.default[0]) {
                     let d = Diagnostic::error(
                         param.default_span,
-                        format!("parameter `{}` defaults to {why}", param.name),
+                        format!(
+                            "parameter `{}` defaults to {}, {why}",
+                            param.name, param.default[0]
+                        ),
                     )
                     .with_label("the default")
                     .with_related(p.span, "read here");
