@@ -56,11 +56,9 @@ impl MapFlag {
 }
 
 /// A step whose readback has been asked for and not yet taken in.
-pub struct InFlight {
+pub(crate) struct InFlight {
     /// The step's number.
     pub step: u32,
-    /// Which readback ring buffer it copied into.
-    pub ring: usize,
     /// The counters (and dead list or free-list header) as words.
     pub readback: Readback<Vec<u32>>,
     /// What the CPU already knows of the step (births, CPU-decided deaths).
@@ -68,7 +66,7 @@ pub struct InFlight {
 }
 
 /// A particle readback asked for with `Simulation::request_particles`.
-pub struct PendingParticles {
+pub(crate) struct PendingParticles {
     /// The state's words, slots `0..range`.
     pub readback: Readback<Vec<f32>>,
     /// Slots copied.

@@ -14,60 +14,62 @@ pub const COUNTERS: u64 = std::mem::size_of::<crate::structs::Counters>() as u64
 pub const FREE_LIST_HEADER: u64 = std::mem::size_of::<crate::structs::FreeListHeader>() as u64;
 
 /// Every buffer of one simulation, by the role it plays in the registry.
+/// Its fields are the runtime's own; an app reaches the buffers it may
+/// bind through `Simulation` (`state_buffer`, `render_bind_group`).
 pub struct Buffers {
     /// The two particle buffers (`State::A`, `State::B`): one is read, the
     /// other written, swapped by the steps.
-    pub state: [wgpu::Buffer; 2],
+    pub(crate) state: [wgpu::Buffer; 2],
     /// The `Globals` uniform (time, step, range, emitters, colliders).
-    pub globals: wgpu::Buffer,
+    pub(crate) globals: wgpu::Buffer,
     /// The `Params` uniform; `None` when the effect has no parameters.
-    pub params: Option<wgpu::Buffer>,
+    pub(crate) params: Option<wgpu::Buffer>,
     /// The CPU heap's slots for a step's births (CPU heap only).
-    pub spawn_slots: Option<wgpu::Buffer>,
+    pub(crate) spawn_slots: Option<wgpu::Buffer>,
     /// The per-step counters ([`COUNTERS`] bytes), cleared each step.
-    pub counters: wgpu::Buffer,
+    pub(crate) counters: wgpu::Buffer,
     /// Slots the GPU killed this step (CPU heap with GPU-decided deaths).
-    pub dead_list: Option<wgpu::Buffer>,
+    pub(crate) dead_list: Option<wgpu::Buffer>,
     /// The GPU free list: its header, then a stack of free slots (GPU free
     /// list only).
-    pub free_list: Option<wgpu::Buffer>,
+    pub(crate) free_list: Option<wgpu::Buffer>,
     /// The workgroup counts the `prepare` pass writes for indirect
     /// dispatches (GPU free list only).
-    pub indirect: Option<wgpu::Buffer>,
+    pub(crate) indirect: Option<wgpu::Buffer>,
     /// The readback ring: `READBACK_RING` mappable copies of a step's
     /// counters and dead list or free-list header.
-    pub readback: Vec<wgpu::Buffer>,
+    pub(crate) readback: Vec<wgpu::Buffer>,
     /// Bytes of each readback buffer.
-    pub readback_size: u64,
+    pub(crate) readback_size: u64,
     /// Dead-list entries one step can report (CPU heap with GPU deaths).
-    pub dead_capacity: u32,
+    pub(crate) dead_capacity: u32,
     /// Created on the first particle readback.
-    pub particles: Option<wgpu::Buffer>,
+    pub(crate) particles: Option<wgpu::Buffer>,
     /// The sort's keys, order and pipelines (sorted effects; set by
     /// [`super::Simulation::new`], which can fail on device limits).
-    pub sort: Option<super::sort::GpuSort>,
+    pub(crate) sort: Option<super::sort::GpuSort>,
     /// The key pass's uniform (`SortView`: eye, network size).
-    pub sort_view: Option<wgpu::Buffer>,
+    pub(crate) sort_view: Option<wgpu::Buffer>,
     /// The mesh colliders' baked depth maps (set by
     /// [`super::Simulation::new`], which can fail on device limits).
-    pub depth: Option<DepthMaps>,
+    pub(crate) depth: Option<DepthMaps>,
 }
 
 /// Every depth map of an effect's mesh colliders, numbered as the update
 /// pass binds them (`depth_map_n`), and their `DmMap` uniforms.
 pub struct DepthMaps {
     /// The maps, every mesh collider's in op order.
-    pub maps: Vec<super::bake::MapTexture>,
+    pub(crate) maps: Vec<super::bake::MapTexture>,
     /// One 2D-array view per map, as the update pass binds it.
-    pub views: Vec<wgpu::TextureView>,
+    pub(crate) views: Vec<wgpu::TextureView>,
     /// The `DmMap` uniforms (`MAX_DEPTH_MAPS` entries): each map's
     /// resolution and frame.
-    pub info: wgpu::Buffer,
+    pub(crate) info: wgpu::Buffer,
     /// The normal-index texture, where a collider has `normals: Table`
     /// (uploaded once; a rebake leaves it as it is).
-    pub normal_table: Option<super::bake::NormalTable>,
+    pub(crate) normal_table: Option<super::bake::NormalTable>,
     /// The bake's module and pipelines, kept for rebakes.
-    pub baker: super::bake::Baker,
+    pub(crate) baker: super::bake::Baker,
 }
 
 impl DepthMaps {

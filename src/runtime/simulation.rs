@@ -27,7 +27,7 @@ use super::particles::{Particles, decode};
 use super::pipelines::{self, ComputePass, RenderPipeline};
 use super::readback::{InFlight, PendingParticles, Readback, staging_buffer};
 use super::resources::Buffers;
-use super::schedule::{Command, FrameState, READBACK_DELAY, READBACK_RING, StepInput, plan_step};
+use super::schedule::{Command, FrameState, READBACK_DELAY, StepInput, plan_step};
 use super::step::{self, StepStats, StepTime};
 use super::uniforms::{self, GlobalsInput};
 use crate::codegen::desc::{AllocatorDesc, Dispatch, PassKind, PassRole, PipelineDesc};
@@ -573,7 +573,6 @@ impl Simulation {
         }
         self.in_flight.push_back(InFlight {
             step: k,
-            ring: k as usize % READBACK_RING,
             readback,
             stats,
         });
