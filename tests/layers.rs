@@ -55,7 +55,13 @@ fn the_runtime_names_neither_the_renderer_nor_the_benchmark() {
 
 #[test]
 fn the_compiler_opens_no_file_and_reads_no_clock() {
-    let compiler = ["src/effect", "src/ir", "src/codegen", "src/scene", "src/sort"];
+    let compiler = [
+        "src/effect",
+        "src/ir",
+        "src/codegen",
+        "src/scene",
+        "src/sort",
+    ];
     let found = offenders(
         &compiler,
         &["std::fs", "File::open", "Instant", "SystemTime", "wgpu::"],
