@@ -27,7 +27,7 @@ pub enum State {
 }
 
 impl State {
-    /// Its index in [`super::resources::Buffers::state`]: 0 for A, 1 for B.
+    /// Its index in the simulation's pair of state buffers: 0 for A, 1 for B.
     pub fn index(self) -> usize {
         match self {
             State::A => 0,
