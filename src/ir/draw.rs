@@ -1,0 +1,70 @@
+//! The IR's sorting, sprite rendering and default view (re-exported from
+//! [`crate::ir`]).
+
+use super::*;
+
+/// How particles are ordered for drawing (`sort`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Sort {
+    /// Not sorted: drawn in slot order.
+    None,
+    /// Batcher's odd-even merge network, a few passes a frame, continuing
+    /// where the last frame stopped.
+    OddEvenMerge {
+        /// Network passes each frame, 1 to 1024.
+        passes_per_frame: u32,
+    },
+    /// The whole network every frame.
+    Full,
+}
+
+/// What the sort orders by: the largest key is drawn first.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SortKey {
+    /// The distance to the camera (back to front).
+    #[default]
+    Distance,
+    /// The author's f32 expression (`key: "age"`), no randomness.
+    Expr(Handle<Expr>),
+}
+
+/// How the particles are drawn: one camera-facing sprite each.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Render {
+    /// Half the sprite's width in world units, an f32 (default 0.05).
+    pub size: Handle<Expr>,
+    /// Straight RGBA colour, a vec4 (default opaque white).
+    pub color: Handle<Expr>,
+    /// How sprites composite (default `Alpha`).
+    pub blend: Blend,
+    /// `texture:`, when given: the file the sprites sample.
+    pub texture: Option<SpriteTexture>,
+}
+
+/// A sprite texture: the path as written, the asset name it resolved to
+/// (against the effect file's folder) and the bytes read. Lowering checks
+/// they start with the PNG signature; the renderer decodes them (the
+/// `images` feature).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpriteTexture {
+    /// The path as the effect writes it.
+    pub written: String,
+    /// The asset name it resolved to ([`crate::assets::resolve`]).
+    pub name: String,
+    /// The file's bytes, as the asset source gave them.
+    pub bytes: crate::assets::AssetBytes,
+    /// Where the effect names it.
+    pub span: crate::diag::Span,
+}
+
+/// The effect's default camera, as the file states it (checked: `eye` and
+/// `target` differ, the field of view is inside (0, 180) degrees).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct View {
+    /// Where the camera is.
+    pub eye: [f32; 3],
+    /// The point it looks at.
+    pub target: [f32; 3],
+    /// Vertical field of view, in degrees.
+    pub fov_degrees: f32,
+}
