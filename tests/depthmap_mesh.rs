@@ -134,6 +134,27 @@ fn no_faces_is_an_error() {
 }
 
 #[test]
+fn a_built_mesh_naming_a_missing_vertex_is_an_error() {
+    // An app's mesh built in memory, not read from OBJ: an index past the
+    // vertices is an error naming the triangle, never a panic later.
+    let m = mesh::Mesh {
+        positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+        triangles: vec![[0, 1, 2], [0, 2, 7]],
+    };
+    let e = mesh::from_mesh(Path::new("built"), m, &Placement::default()).unwrap_err();
+    assert_eq!(
+        e,
+        MeshError::BadIndex {
+            path: "built".into(),
+            triangle: 1,
+            index: 7,
+            vertices: 3
+        }
+    );
+    assert!(e.to_string().contains("triangle 1 names vertex 7"), "{e}");
+}
+
+#[test]
 fn nan_and_infinite_vertices_are_errors() {
     for bad in ["nan", "inf", "-inf"] {
         let e = parse(&format!("v 0 0 0\nv 1 {bad} 0\nv 0 1 0\nf 1 2 3\n")).unwrap_err();

@@ -80,6 +80,22 @@ pub enum MeshError {
         /// What is wrong, with the line where known.
         message: String,
     },
+    /// A triangle names a vertex the mesh does not have (a mesh built in
+    /// memory; the OBJ reader refuses such faces itself).
+    #[error(
+        "mesh `{path}`: triangle {triangle} names vertex {index}, but the mesh has {vertices} \
+         vertices; build it again with indices below {vertices}"
+    )]
+    BadIndex {
+        /// The mesh's name.
+        path: PathBuf,
+        /// The triangle, counted from 0.
+        triangle: usize,
+        /// The index it names.
+        index: u32,
+        /// The vertices there are.
+        vertices: usize,
+    },
     /// No triangles.
     #[error(
         "mesh `{path}` has no faces (only {vertices} vertices); a collider needs triangles \
@@ -367,6 +383,19 @@ pub fn from_mesh(path: &Path, mut mesh: Mesh, placement: &Placement) -> Result<L
         return Err(MeshError::NoFaces {
             path: path.to_owned(),
             vertices: mesh.positions.len(),
+        });
+    }
+    let vertices = mesh.positions.len();
+    if let Some((triangle, &index)) = mesh.triangles.iter().enumerate().find_map(|(t, tri)| {
+        tri.iter()
+            .find(|&&i| i as usize >= vertices)
+            .map(|i| (t, i))
+    }) {
+        return Err(MeshError::BadIndex {
+            path: path.to_owned(),
+            triangle,
+            index,
+            vertices,
         });
     }
     if !(placement.scale.is_finite() && placement.scale > 0.0) {

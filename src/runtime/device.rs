@@ -133,7 +133,7 @@ impl Gpu {
         let Some(adapter) = pick_adapter(instance, wgpu::Backends::all(), Some(surface)).await
         else {
             return Err(RuntimeError::NoAdapter {
-                backend: "any that can present to this window".into(),
+                backend: "window-capable".into(),
             });
         };
         Ok((Gpu::open(adapter.clone()).await?, adapter))

@@ -98,7 +98,7 @@ impl GpuSort {
     /// nothing. Fails with [`RuntimeError::Limit`] when the padded
     /// capacity exceeds the device's storage binding or dispatch size.
     pub fn with_fusion(gpu: &Gpu, capacity: u32, fuse: bool) -> Result<GpuSort, RuntimeError> {
-        let shader = shader::module().map_err(|d| RuntimeError::Gpu(d.message.clone()))?;
+        let shader = shader::module().map_err(|d| RuntimeError::Internal(d.message.clone()))?;
         let device = &gpu.device();
         let limits = device.limits();
         let cap = padded(capacity.max(2));
