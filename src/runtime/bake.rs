@@ -63,6 +63,17 @@ pub struct MapTexture {
     pub texture: wgpu::Texture,
 }
 
+impl MapTexture {
+    /// The 2D-array view the lookup binds (the update pass's and the
+    /// lookup kernel's `depth_map_k`). Creates a view, no GPU memory.
+    pub fn array_view(&self) -> wgpu::TextureView {
+        self.texture.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        })
+    }
+}
+
 /// The texture format of a map format (pure).
 pub fn texture_format(format: Format) -> wgpu::TextureFormat {
     match format {

@@ -119,12 +119,7 @@ impl DepthMaps {
         self.views = self
             .maps
             .iter()
-            .map(|m| {
-                m.texture.create_view(&wgpu::TextureViewDescriptor {
-                    dimension: Some(wgpu::TextureViewDimension::D2Array),
-                    ..Default::default()
-                })
-            })
+            .map(super::bake::MapTexture::array_view)
             .collect();
         let uniforms: Vec<_> = self
             .maps

@@ -149,15 +149,7 @@ impl GpuLookup {
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        let views: Vec<_> = maps
-            .iter()
-            .map(|m| {
-                m.texture.create_view(&wgpu::TextureViewDescriptor {
-                    dimension: Some(wgpu::TextureViewDimension::D2Array),
-                    ..Default::default()
-                })
-            })
-            .collect();
+        let views: Vec<_> = maps.iter().map(super::MapTexture::array_view).collect();
         let mut group_entries = vec![
             wgpu::BindGroupEntry {
                 binding: binding(Resource::DepthMapInfo),
