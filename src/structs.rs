@@ -301,6 +301,32 @@ gpu_struct! {
     }
 }
 
+gpu_struct! {
+    /// One post-processing pass's uniform (`struct Post`, generated in
+    /// front of `shaders/post.wgsl`): the bloom's bright pass, downsamples
+    /// and blurs, and the tone map.
+    Post as "Post" {
+        /// The size of one texel of the pass's target in UV units.
+        target_texel: [f32; 2] = "vec2<f32>",
+        /// The size of one texel of the pass's source in UV units.
+        source_texel: [f32; 2] = "vec2<f32>",
+        /// The blur's direction in source texels ((1, 0) or (0, 1)).
+        direction: [f32; 2] = "vec2<f32>",
+        /// The blur's standard deviation in source texels.
+        sigma: f32 = "f32",
+        /// Light whose brightest channel is above this blooms.
+        threshold: f32 = "f32",
+        /// How much of the blurred light the tone map adds back.
+        strength: f32 = "f32",
+        /// Where the tone curve leaves the identity (below: unchanged).
+        knee: f32 = "f32",
+        /// Padding to 48 bytes.
+        pad0: f32 = "f32",
+        /// Padding to 48 bytes.
+        pad1: f32 = "f32",
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -419,6 +445,18 @@ mod tests {
         let v = Validated { module, info };
         same_layout::<Solid>(&v);
         same_layout::<CameraUniform>(&v);
+    }
+
+    #[test]
+    fn post_matches_post_wgsl() {
+        let module = crate::codegen::post::module().unwrap_or_else(|e| panic!("{e}"));
+        let info = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::default(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{e}"));
+        same_layout::<Post>(&Validated { module, info });
     }
 
     #[test]

@@ -196,7 +196,7 @@ fn the_comparison_sees_a_different_picture() {
 #[test]
 fn the_comparison_sees_a_sparse_picture_lose_sprites() {
     // The fireworks' golden frame is sparse (a few hundred lit pixels of
-    // 14400). Without every other one of them it must not match, though
+    // 14400). Without every third one of them it must not match, though
     // the pixels lost are under 1% of the frame.
     let golden = root().join("tests/golden/fireworks.png");
     let golden = Image::from_png(&std::fs::read(&golden).expect("the golden image"))
@@ -207,7 +207,7 @@ fn the_comparison_sees_a_sparse_picture_lose_sprites() {
     for p in thinned.rgba.chunks_exact_mut(4) {
         if (0..3).any(|c| p[c].abs_diff(bg[c]) > TOLERANCE) {
             lit += 1;
-            if lit.is_multiple_of(2) {
+            if lit.is_multiple_of(3) {
                 p[..3].copy_from_slice(&bg[..3]);
             }
         }
@@ -218,7 +218,10 @@ fn the_comparison_sees_a_sparse_picture_lose_sprites() {
         d.pixels as f64 / frame <= MAX_FRACTION,
         "no longer sparse ({lit} lit pixels): this test needs a sparser picture"
     );
-    assert!(d.fraction > MAX_FRACTION, "half the sprites lost and {d:?}");
+    assert!(
+        d.fraction > MAX_FRACTION,
+        "a third of the sprites lost and {d:?}"
+    );
 }
 
 /// Averages `f`x`f` blocks: the stateless closed form and stepped

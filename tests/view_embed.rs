@@ -1,12 +1,14 @@
 //! `EffectRenderer`: an effect drawn into an app's own render pass with the
 //! app's camera matrices and depth attachment draws what the headless
-//! renderer draws, and is depth-tested against the app's depth.
+//! renderer draws (the app's target is HDR, tone-mapped here on the CPU by
+//! the renderer's curve), and is depth-tested against the app's depth.
 
 mod common;
 
 use std::sync::mpsc;
 
 use glam::Vec3;
+use snowdrift::codegen::post::tone;
 use snowdrift::render::{Camera, CameraMatrices, EffectRenderer, Image, RenderOptions, Renderer};
 use snowdrift::runtime::Gpu;
 
@@ -14,8 +16,9 @@ const W: u32 = 160;
 const H: u32 = 90;
 const BG: [f32; 3] = [0.02, 0.02, 0.04];
 
-/// An app's frame: its own colour and depth targets, depth cleared to
-/// `depth_clear`, the effect drawn into its pass; read back.
+/// An app's frame: its own colour (`Rgba16Float`) and depth targets, depth
+/// cleared to `depth_clear`, the effect drawn into its pass; read back and
+/// tone-mapped by [`tone`] to 8 bits.
 fn app_frame(
     gpu: &Gpu,
     sprites: &EffectRenderer,
@@ -41,7 +44,7 @@ fn app_frame(
         })
     };
     let color = target(
-        wgpu::TextureFormat::Rgba8Unorm,
+        wgpu::TextureFormat::Rgba16Float,
         wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
     );
     let depth = target(
@@ -82,7 +85,7 @@ fn app_frame(
         });
         sprites.draw(&mut pass, sim, camera).expect("draw");
     }
-    let row = (W * 4).div_ceil(256) * 256;
+    let row = (W * 8).div_ceil(256) * 256;
     let buf = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("app readback"),
         size: (row * H) as u64,
@@ -121,13 +124,35 @@ fn app_frame(
     {
         let view = buf.get_mapped_range(..).expect("mapped");
         for r in view.chunks_exact(row as usize).take(H as usize) {
-            rgba.extend_from_slice(&r[..W as usize * 4]);
+            for h in r[..W as usize * 8].chunks_exact(2) {
+                let x = half_to_f32(u16::from_le_bytes([h[0], h[1]]));
+                rgba.push((tone(x) * 255.0).round() as u8);
+            }
         }
     }
     for p in rgba.chunks_exact_mut(4) {
         p[3] = 255;
     }
     Image::new(W, H, rgba).expect("size")
+}
+
+/// An IEEE half float (finite; the target holds nothing else).
+fn half_to_f32(h: u16) -> f32 {
+    let sign = if h >> 15 == 1 { -1.0 } else { 1.0 };
+    let exp = ((h >> 10) & 0x1f) as i32;
+    let frac = (h & 0x3ff) as f32;
+    sign * match exp {
+        0 => frac * 2f32.powi(-24),
+        _ => (1.0 + frac / 1024.0) * 2f32.powi(exp - 15),
+    }
+}
+
+#[test]
+fn half_floats_decode() {
+    assert_eq!(half_to_f32(0x3c00), 1.0);
+    assert_eq!(half_to_f32(0xc000), -2.0);
+    assert_eq!(half_to_f32(0x3555), 0.333_251_95);
+    assert_eq!(half_to_f32(0x0001), 2f32.powi(-24));
 }
 
 #[test]
@@ -165,7 +190,7 @@ fn an_app_pass_draws_what_the_renderer_draws_and_tests_its_depth() {
     let sprites = EffectRenderer::new(
         gpu,
         &compiled,
-        wgpu::TextureFormat::Rgba8Unorm,
+        wgpu::TextureFormat::Rgba16Float,
         Some(wgpu::TextureFormat::Depth32Float),
     )
     .expect("effect renderer");

@@ -28,6 +28,7 @@ pub mod bake;
 pub mod blocks;
 pub mod desc;
 pub mod layout;
+pub mod post;
 pub mod registry;
 pub mod solids;
 pub mod sort;

@@ -125,6 +125,25 @@ pub struct Effect {
     pub render: Option<Spanned<Render>>,
     /// The default camera for pictures and the window.
     pub view: Option<Spanned<View>>,
+    /// `bloom`: bright light blurred and added back before the tone map
+    /// (default: none).
+    pub bloom: Option<Spanned<Bloom>>,
+}
+
+/// `Bloom(threshold: .., strength: .., radius: ..)`: the light of the HDR
+/// picture above `threshold` (brightest channel, linear) is blurred with a
+/// Gaussian of standard deviation `radius` (a fraction of the picture's
+/// height) and added back `strength` times. Every field is optional.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bloom {
+    /// At least 0 (default 0.8): light below it does not bloom.
+    pub threshold: Option<Num>,
+    /// At least 0 (default 0.6): how much of the blurred light is added.
+    pub strength: Option<Num>,
+    /// More than 0, at most 0.25 (default 0.02): the blur's standard
+    /// deviation as a fraction of the picture's height.
+    pub radius: Option<Num>,
 }
 
 /// `View(eye: (x, y, z), target: (x, y, z), fov: degrees)`: a camera at

@@ -68,3 +68,26 @@ pub struct View {
     /// Vertical field of view, in degrees.
     pub fov_degrees: f32,
 }
+
+/// The effect's bloom (`bloom: Bloom(..)`), checked: `threshold` and
+/// `strength` at least 0, `radius` in (0, 0.25].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bloom {
+    /// Light whose brightest channel is above this blooms (linear HDR).
+    pub threshold: f32,
+    /// How much of the blurred light is added back.
+    pub strength: f32,
+    /// The blur's standard deviation, as a fraction of the picture's height.
+    pub radius: f32,
+}
+
+impl Bloom {
+    /// `threshold` when the file leaves it out.
+    pub const THRESHOLD: f32 = 0.8;
+    /// `strength` when the file leaves it out.
+    pub const STRENGTH: f32 = 0.6;
+    /// `radius` when the file leaves it out.
+    pub const RADIUS: f32 = 0.02;
+    /// The largest `radius`.
+    pub const MAX_RADIUS: f32 = 0.25;
+}

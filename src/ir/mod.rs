@@ -483,6 +483,8 @@ pub struct Effect {
     pub render: Option<Render>,
     /// The default camera, when the file gives one (`view: View(..)`).
     pub view: Option<View>,
+    /// The picture's bloom, when the file asks for one.
+    pub bloom: Option<Bloom>,
     /// Whether the effect runs stateless, in closed form, and if not why.
     pub statefulness: Statefulness,
     /// Every emitter's lifetime can be computed on the CPU at birth and no

@@ -46,6 +46,12 @@
 //! `glam::camera::rh::proj::directx::perspective` does); the sprites
 //! face the camera, their plane taken from `view`.
 //!
+//! The sprites write linear colour into the app's target, as the
+//! offscreen renderer writes its HDR target: the tone map and the effect's
+//! `bloom:` ([`super::post`]) are the app's to apply (an app that wants
+//! additive light past 1.0 to glow passes an HDR format, such as
+//! `Rgba16Float`, and tone-maps it its own way).
+//!
 //! `draw` writes the camera and the effect's globals through the queue, so
 //! they take effect at the app's next `queue.submit`, the one that carries
 //! the pass: draw one effect with one camera per submit (a second camera

@@ -17,6 +17,7 @@ use glam::Vec3;
 use super::RenderError;
 use super::camera::{Camera, CameraUniform, check_size_for_device};
 use super::image::Image;
+use super::post::{HDR_FORMAT, Post};
 use super::scene;
 use super::splat::{DrawPath, SplatPath};
 use crate::codegen::Compiled;
@@ -26,7 +27,8 @@ use crate::runtime::pipelines::{self, RenderPipeline};
 use crate::runtime::readback::Readback;
 use crate::runtime::{Gpu, Simulation};
 
-/// The colour target's format: linear 8-bit RGBA, read back as is.
+/// The picture's format: 8-bit RGBA, tone-mapped from the HDR target
+/// ([`super::post::HDR_FORMAT`]), read back as is.
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// The depth attachment's format (the splat path copies it to a buffer).
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -109,8 +111,8 @@ impl Solids {
 pub struct Renderer {
     gpu: Gpu,
     options: RenderOptions,
-    color: wgpu::Texture,
-    color_view: wgpu::TextureView,
+    /// The HDR target, the picture and the tone map (and bloom) between.
+    post: Post,
     depth_view: wgpu::TextureView,
     camera: wgpu::Buffer,
     sprites: Sprites,
@@ -165,23 +167,8 @@ impl Renderer {
             .and_then(|d| compiled.pass(&d.name))
             .ok_or(RenderError::NoSprites)?;
 
-        let color = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("render colour"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: COLOR_FORMAT,
-            // TEXTURE_BINDING: the live window copies it onto its surface.
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::COPY_SRC
-                | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
-        });
+        // The HDR target drawn into and the 8-bit picture it is tone-mapped to.
+        let post = Post::new(gpu, (w, h), compiled.ir.bloom)?;
         let depth = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("render depth"),
             size: wgpu::Extent3d {
@@ -205,7 +192,7 @@ impl Renderer {
         });
         // Sprites: the render pass's validated module and the pipeline state
         // codegen described (blend, depth), built by the runtime.
-        let rp = pipelines::render_pipeline(gpu, pass, COLOR_FORMAT, Some(DEPTH_FORMAT))
+        let rp = pipelines::render_pipeline(gpu, pass, HDR_FORMAT, Some(DEPTH_FORMAT))
             .map_err(|e| RenderError::Gpu(e.to_string()))?;
         let camera_layout = rp.layouts.get(1).ok_or_else(|| {
             RenderError::Gpu("internal error: the sprite shader binds no camera (group 1)".into())
@@ -249,7 +236,7 @@ impl Renderer {
                 gpu,
                 compiled,
                 (w, h),
-                COLOR_FORMAT,
+                HDR_FORMAT,
                 (DEPTH_FORMAT, &depth),
                 solids.is_some(),
                 &camera,
@@ -260,8 +247,7 @@ impl Renderer {
         Ok(Renderer {
             gpu: gpu.clone(),
             options,
-            color_view: color.create_view(&Default::default()),
-            color,
+            post,
             depth_view,
             camera,
             sprites,
@@ -286,10 +272,10 @@ impl Renderer {
         &self.options
     }
 
-    /// The offscreen colour target ([`COLOR_FORMAT`]) the last draw wrote:
+    /// The picture ([`COLOR_FORMAT`], tone-mapped) the last draw wrote:
     /// what the live window shows (copied onto its surface).
     pub fn color_view(&self) -> &wgpu::TextureView {
-        &self.color_view
+        self.post.picture_view()
     }
 
     /// Draws the simulation's current state (colliders, then sprites) into
@@ -336,7 +322,7 @@ impl Renderer {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("frame"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.color_view,
+                    view: self.post.hdr_view(),
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
@@ -381,9 +367,10 @@ impl Renderer {
             }
         }
         if let Some(s) = &self.splat {
-            let targets = (&self.color_view, &self.depth_view);
+            let targets = (self.post.hdr_view(), &self.depth_view);
             s.encode(&self.gpu, sim, &mut enc, sim.draw_range(), targets)?;
         }
+        self.post.record(&mut enc);
         self.gpu.queue().submit([enc.finish()]);
         self.gpu
             .check()
@@ -409,7 +396,7 @@ impl Renderer {
             .create_command_encoder(&Default::default());
         enc.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
-                texture: &self.color,
+                texture: self.post.picture(),
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
@@ -573,7 +560,7 @@ fn make_solids(
             entry_point: Some(solids::FRAGMENT),
             compilation_options: Default::default(),
             targets: &[Some(wgpu::ColorTargetState {
-                format: COLOR_FORMAT,
+                format: HDR_FORMAT,
                 blend: None,
                 write_mask: wgpu::ColorWrites::ALL,
             })],

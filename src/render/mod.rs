@@ -1,5 +1,6 @@
 //! The renderer (feature `render`): an effect's sprites (and its
-//! colliders) drawn offscreen into an RGBA8 picture, into an app's own
+//! colliders) drawn offscreen into a linear HDR target and tone-mapped
+//! (with the effect's bloom) into an RGBA8 picture, into an app's own
 //! render pass, or into `snowdrift view`'s window.
 //!
 //! - [`camera`]: the command line's `--camera`/`--size`/`--background`;
@@ -19,6 +20,8 @@
 //! - `window` (feature `window`): `snowdrift view`, the live window.
 //! - [`texture`]: the sprite's `texture:`, decoded and bound.
 //! - [`splat`]: the compute splat draw path's wgpu side ([`DrawPath`]).
+//! - [`post`]: the HDR target, the bloom and the tone map to the 8-bit
+//!   picture.
 //!
 //! Invariants: the renderer never parses RON; every shader it hands to
 //! wgpu is a naga module that was validated first (the effect's `render`
@@ -38,6 +41,7 @@ pub mod camera;
 pub mod embed;
 pub mod gpu;
 pub mod image;
+pub mod post;
 pub mod reload;
 pub mod scene;
 pub mod splat;

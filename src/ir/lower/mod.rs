@@ -294,6 +294,7 @@ impl<'a> Lowerer<'a> {
             );
         }
         let view = src.view.as_ref().map(|v| self.view(v));
+        let bloom = src.bloom.as_ref().map(|b| self.bloom(&b.value));
 
         // Value nodes nobody reads: report their errors, then drop them.
         for i in 0..self.value_defs.len() {
@@ -335,6 +336,7 @@ impl<'a> Lowerer<'a> {
             sort_key,
             render,
             view,
+            bloom,
             statefulness: Statefulness::Stateful {
                 reason: String::new(),
             },

@@ -1,4 +1,5 @@
-//! The effect's default camera (`view: View(..)`): eye and target must
+//! The effect's default camera (`view: View(..)`) and its bloom
+//! (`bloom: Bloom(..)`, ranges only): eye and target must
 //! differ and the field of view must lie strictly between 0 and 180
 //! degrees. Must not frame the scene itself (the renderer does that when
 //! the file has no view).
@@ -35,6 +36,40 @@ impl<'a> Lowerer<'a> {
             eye: e,
             target: t,
             fov_degrees: fov.value as f32,
+        }
+    }
+
+    pub(super) fn bloom(&mut self, b: &fx::Bloom) -> Bloom {
+        let threshold = b.threshold.as_ref().map_or(Bloom::THRESHOLD, |n| {
+            self.non_negative(n, "the bloom's threshold")
+        });
+        let strength = b.strength.as_ref().map_or(Bloom::STRENGTH, |n| {
+            self.non_negative(n, "the bloom's strength")
+        });
+        let radius = match &b.radius {
+            None => Bloom::RADIUS,
+            Some(n) => {
+                if !(n.value > 0.0 && n.value <= Bloom::MAX_RADIUS as f64) {
+                    self.error(
+                        Diagnostic::error(
+                            n.span,
+                            format!(
+                                "the bloom's radius must be more than 0 and at most {}, found {}",
+                                Bloom::MAX_RADIUS,
+                                n.value
+                            ),
+                        )
+                        .with_label("a fraction of the picture's height")
+                        .with_help("0.02 is a glow of about 7 pixels at 360 pixels high"),
+                    );
+                }
+                n.value as f32
+            }
+        };
+        Bloom {
+            threshold,
+            strength,
+            radius,
         }
     }
 }
