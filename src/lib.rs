@@ -163,8 +163,17 @@ pub fn summary(c: &Compiled) -> String {
             sort::summary(d.capacity, sort::Mode::Amortised { passes_per_frame })
         ),
     };
+    let trail = d.trail.map_or(String::new(), |t| {
+        format!(
+            "; trails of {} positions every {} step{} ({:.1} MiB: capacity x length x 16 bytes)",
+            t.length,
+            t.every,
+            if t.every == 1 { "" } else { "s" },
+            t.bytes(d.capacity) as f64 / 1048576.0
+        )
+    });
     format!(
-        "{}: {} pass{} ({}), {} attributes ({} declared), {} bytes per particle, capacity {}, {}{}",
+        "{}: {} pass{} ({}), {} attributes ({} declared), {} bytes per particle, capacity {}, {}{}{}",
         d.effect,
         passes.len(),
         if passes.len() == 1 { "" } else { "es" },
@@ -174,7 +183,8 @@ pub fn summary(c: &Compiled) -> String {
         d.particle.stride,
         d.capacity,
         state,
-        sort
+        sort,
+        trail
     )
 }
 

@@ -79,6 +79,12 @@ fn scenes() -> Vec<(&'static str, u32, Vec3, Vec3)> {
             Vec3::new(1.5, 0.8, 0.0),
         ),
         (
+            "comets",
+            120,
+            Vec3::new(0.0, 3.5, 11.0),
+            Vec3::new(0.0, 2.5, 0.0),
+        ),
+        (
             "statue_fountain",
             150,
             Vec3::new(2.4, 2.6, 4.6),

@@ -73,6 +73,26 @@ pub struct PipelineDesc {
     pub sort: SortDesc,
     /// The sprite shader (role `Render`), when the effect renders.
     pub render: Option<PassDesc>,
+    /// The trails' ring, when the effect draws trails: the runtime
+    /// allocates `capacity x length` positions of 16 bytes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub trail: Option<TrailDesc>,
+}
+
+/// A trail's ring (`render: Trails(length, every, ..)`).
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+pub struct TrailDesc {
+    /// Past positions kept per particle.
+    pub length: u32,
+    /// Steps between two positions kept.
+    pub every: u32,
+}
+
+impl TrailDesc {
+    /// The ring's bytes for `capacity` particles.
+    pub fn bytes(&self, capacity: u32) -> u64 {
+        capacity as u64 * self.length as u64 * 16
+    }
 }
 
 impl PipelineDesc {

@@ -228,7 +228,8 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
                 depth_test: true,
                 depth_write: r.blend == crate::ir::Blend::Opaque,
                 topology: Topology::TriangleList,
-                vertices_per_instance: 6,
+                // A trail: two triangles per segment between its points.
+                vertices_per_instance: r.trail.map_or(6, |t| 6 * t.length),
                 premultiplied: true,
             }),
             io: StateIo::FORWARD,
@@ -394,6 +395,14 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
             ir::Sort::Full => SortDesc::Full,
         },
         render: with_role(PassRole::Render),
+        trail: fx
+            .render
+            .as_ref()
+            .and_then(|r| r.trail)
+            .map(|t| desc::TrailDesc {
+                length: t.length,
+                every: t.every,
+            }),
     };
     Ok(Compiled {
         ir: fx.clone(),

@@ -95,6 +95,10 @@ pub enum Resource {
     LookupPoints,
     /// The lookup kernel's output: (f, normal) per point.
     LookupOut,
+    /// The trails' ring: `length` past positions per slot (slot-major,
+    /// xyz and 1), filled at birth and written every `every` steps by the
+    /// update pass, read by the trail shader.
+    Trail,
 }
 
 /// One row of the table.
@@ -177,6 +181,12 @@ pub fn entry(r: Resource) -> Entry {
             "var<storage, read_write> sort_order: array<u32>;",
             0,
             10,
+        ),
+        Resource::Trail => row(
+            "trail",
+            "var<storage, read_write> trail: array<vec4<f32>>;",
+            0,
+            13,
         ),
         Resource::SplatAccum => row(
             "splat_accum",
@@ -316,6 +326,7 @@ pub fn all() -> Vec<Entry> {
         Resource::Bake,
         Resource::LookupPoints,
         Resource::LookupOut,
+        Resource::Trail,
     ]
     .into_iter()
     .chain((0..MAX_DEPTH_MAPS).map(Resource::DepthMap))

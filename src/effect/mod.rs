@@ -512,6 +512,23 @@ pub enum Render {
         #[serde(default)]
         texture: Option<Spanned<String>>,
     },
+    /// `Trails(length, every, width, color, blend)`: each live particle
+    /// keeps its last `length` positions (a ring written every `every`
+    /// steps), drawn as a camera-facing strip from its position (`u` = 0)
+    /// to the oldest (`u` = 1). `width` and `color` may read `u`.
+    Trails {
+        /// Positions kept per particle, 2 to 256: the ring costs capacity x
+        /// length x 16 bytes.
+        length: Spanned<i64>,
+        /// Steps between two positions kept, 1 to 1024 (default 1).
+        every: Option<Spanned<i64>>,
+        /// The strip's whole width in world units, an f32 (default 0.05).
+        width: Option<Input>,
+        /// Straight RGBA colour, a vec4 (default opaque white).
+        color: Option<Input>,
+        /// How strips combine with what is behind them (default `Alpha`).
+        blend: Option<Spanned<Blend>>,
+    },
 }
 
 /// How sprites are composited.

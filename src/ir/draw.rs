@@ -28,10 +28,12 @@ pub enum SortKey {
     Expr(Handle<Expr>),
 }
 
-/// How the particles are drawn: one camera-facing sprite each.
+/// How the particles are drawn: one camera-facing sprite each, or (with
+/// `trail`) one camera-facing strip along its last positions.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Render {
-    /// Half the sprite's width in world units, an f32 (default 0.05).
+    /// Sprites: half the sprite's width in world units; trails: the
+    /// strip's whole width. An f32 (default 0.05).
     pub size: Handle<Expr>,
     /// Straight RGBA colour, a vec4 (default opaque white).
     pub color: Handle<Expr>,
@@ -39,6 +41,33 @@ pub struct Render {
     pub blend: Blend,
     /// `texture:`, when given: the file the sprites sample.
     pub texture: Option<SpriteTexture>,
+    /// `Trails(..)`: the ring of past positions the strips are drawn along.
+    pub trail: Option<Trail>,
+}
+
+/// A trail's ring (checked: `length` 2 to [`Trail::MAX_LENGTH`], `every`
+/// 1 to [`Trail::MAX_EVERY`], the ring within [`Trail::MAX_BYTES`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Trail {
+    /// Past positions kept per particle.
+    pub length: u32,
+    /// Steps between two positions kept.
+    pub every: u32,
+}
+
+impl Trail {
+    /// The most positions a particle keeps.
+    pub const MAX_LENGTH: u32 = 256;
+    /// The most steps between two positions kept.
+    pub const MAX_EVERY: u32 = 1024;
+    /// The largest ring: wgpu's default limit of one storage buffer
+    /// binding (128 MiB); the runtime checks the device's own limit again.
+    pub const MAX_BYTES: u64 = 128 << 20;
+
+    /// The ring's bytes for `capacity` particles (16 a position).
+    pub fn bytes(&self, capacity: u32) -> u64 {
+        capacity as u64 * self.length as u64 * 16
+    }
 }
 
 /// A sprite texture: the path as written, the asset name it resolved to

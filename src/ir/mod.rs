@@ -216,6 +216,9 @@ pub enum Builtin {
     Dt,
     /// The emitter shape's direction at the birth point (birth only).
     Direction,
+    /// Where along a trail a vertex is: 0 at the particle, 1 at the oldest
+    /// position kept (a trail's `width` and `color` only).
+    TrailU,
 }
 
 /// A prefix operator of the expression language.

@@ -128,7 +128,7 @@ impl Env for BirthEnv<'_> {
         match b {
             Builtin::Time => Some([self.time, 0.0, 0.0, 0.0]),
             Builtin::Dt => Some([self.dt, 0.0, 0.0, 0.0]),
-            Builtin::Direction => None,
+            Builtin::Direction | Builtin::TrailU => None,
         }
     }
     fn rand(&self, site: u32) -> Option<f32> {

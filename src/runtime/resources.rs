@@ -53,6 +53,9 @@ pub struct Buffers {
     /// The mesh colliders' baked depth maps (set by
     /// [`super::Simulation::new`], which can fail on device limits).
     pub(crate) depth: Option<DepthMaps>,
+    /// The trails' ring (capacity x length positions), when the effect
+    /// draws trails.
+    pub(crate) trail: Option<wgpu::Buffer>,
 }
 
 /// Every depth map of an effect's mesh colliders, numbered as the update
@@ -228,6 +231,13 @@ impl Buffers {
             sort_view: (desc.sort != crate::codegen::desc::SortDesc::None)
                 .then(|| uniform("sort view", 32)),
             depth: None,
+            trail: desc.trail.map(|t| {
+                storage(
+                    "trail",
+                    t.bytes(desc.capacity),
+                    wgpu::BufferUsages::COPY_SRC,
+                )
+            }),
         };
         if let Some(fl) = &buf.free_list {
             // Every slot free, lowest on top of the stack.
@@ -263,6 +273,7 @@ impl Buffers {
             Resource::SortOrder => self.sort.as_ref().map(|s| s.order()),
             Resource::SortView => self.sort_view.as_ref(),
             Resource::DepthMapInfo => self.depth.as_ref().map(|d| &d.info),
+            Resource::Trail => self.trail.as_ref(),
             // The network's own uniform table and count, bound by the sort.
             Resource::SortPass | Resource::SortInOrder => None,
             Resource::Camera

@@ -273,6 +273,14 @@ impl Simulation {
         &self.buf.state[self.frame.current.index()]
     }
 
+    /// The trails' ring (`render: Trails(..)`; `None` without trails):
+    /// `length` positions per slot, slot-major, each `vec4<f32>` (xyz, 1),
+    /// entry `(step / every) % length` written by step `step`. Usage
+    /// `STORAGE | COPY_SRC | COPY_DST`, so an app can copy it out.
+    pub fn trail_buffer(&self) -> Option<&wgpu::Buffer> {
+        self.buf.trail.as_ref()
+    }
+
     /// Slots a renderer needs to cover: the live range with the CPU heap,
     /// the whole capacity with the GPU free list.
     pub fn draw_range(&self) -> u32 {
@@ -728,6 +736,23 @@ fn check_limits(gpu: &Gpu, desc: &PipelineDesc) -> Result<(), RuntimeError> {
             gpu.adapter_name(),
             max as f64 / 1048576.0,
         )));
+    }
+    if let Some(t) = desc.trail {
+        let bytes = t.bytes(desc.capacity);
+        if bytes > max {
+            let fits = max / (desc.capacity as u64 * 16);
+            return Err(RuntimeError::Limit(format!(
+                "effect `{}`: a trail of {} positions for capacity {} needs {:.1} MiB, \
+                 but {} allows {:.1} MiB in one buffer; lower the trail's `length` to at most {fits}, \
+                 or lower `capacity`",
+                desc.effect,
+                t.length,
+                desc.capacity,
+                bytes as f64 / 1048576.0,
+                gpu.adapter_name(),
+                max as f64 / 1048576.0,
+            )));
+        }
     }
     let needed = desc
         .passes

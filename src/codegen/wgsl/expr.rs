@@ -19,6 +19,7 @@ impl Writer<'_> {
             ExprKind::Builtin(Builtin::Time) => "globals.time".into(),
             ExprKind::Builtin(Builtin::Dt) => "globals.dt".into(),
             ExprKind::Builtin(Builtin::Direction) => "direction".into(),
+            ExprKind::Builtin(Builtin::TrailU) => "trail_u".into(),
             ExprKind::Rand { site } => {
                 self.use_block(Block::Random);
                 format!("rand01(rng, {site}u)")

@@ -121,6 +121,31 @@ impl Writer<'_> {
         format!("Particle({})", lanes.join(", "))
     }
 
+    /// The lanes of the stored position (`l0.xyz`).
+    pub(crate) fn position_lane(&self) -> String {
+        let f = self
+            .layout
+            .field(AttrRole::Position)
+            .expect("position is always stored");
+        format!("l{}.{}", f.lane, swizzle(f.component, 3))
+    }
+
+    /// The trail's ring, when the effect draws trails: declared (read-only
+    /// for the vertex shader, which may not write storage), and its length
+    /// and spacing as constants.
+    pub(crate) fn trail_binding(&mut self, read_only: bool) -> Option<crate::ir::Trail> {
+        use crate::codegen::registry::{self, Resource};
+        let t = self.fx.render.as_ref().and_then(|r| r.trail)?;
+        self.line(if read_only {
+            registry::read_only_declaration(Resource::Trail).unwrap_or_default()
+        } else {
+            registry::declaration(Resource::Trail)
+        });
+        self.line(format!("const TRAIL_LENGTH: u32 = {}u;", t.length));
+        self.line(format!("const TRAIL_EVERY: u32 = {}u;", t.every));
+        Some(t)
+    }
+
     pub(crate) fn lifetime_lane(&self) -> String {
         let f = self
             .layout

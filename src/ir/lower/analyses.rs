@@ -37,6 +37,9 @@ pub(super) fn stateless(effect: &Effect) -> Statefulness {
     if effect.allocator != Allocator::CpuHeap {
         return stateful("the GPU free list frees slots on the GPU, which takes a pass".into());
     }
+    if effect.render.as_ref().is_some_and(|r| r.trail.is_some()) {
+        return stateful("its trails keep past positions, which the update pass writes".into());
+    }
     if effect.has_kill_age() && !effect.cpu_lifetimes {
         return stateful("lifetimes are only known on the GPU".into());
     }

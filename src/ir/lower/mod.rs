@@ -139,6 +139,10 @@ pub(super) struct Lowerer<'a> {
     /// Depth maps of the mesh colliders lowered so far (all colliders
     /// share one pass's `depth_map_n` bindings).
     depth_maps: u32,
+    /// Lowering a trail's `width` or `color`: `u` is the place along it.
+    trail_inputs: bool,
+    /// The effect's capacity once checked (what a trail's ring is sized by).
+    capacity: Option<u32>,
 }
 
 impl<'a> Lowerer<'a> {
@@ -166,6 +170,8 @@ impl<'a> Lowerer<'a> {
             next_site: 0,
             used_values: HashSet::new(),
             depth_maps: 0,
+            trail_inputs: false,
+            capacity: None,
         }
     }
 
@@ -184,6 +190,7 @@ impl<'a> Lowerer<'a> {
             self.err(src.name.span, "the effect's name must not be empty");
         }
         let capacity = self.count(&src.capacity, "capacity", 1, 1 << 26);
+        self.capacity = Some(capacity);
         let seed = src
             .seed
             .as_ref()
@@ -282,7 +289,7 @@ impl<'a> Lowerer<'a> {
         if let (Some(r), Some(fr), Sort::None) = (&render, &src.render, &sort)
             && r.blend == Blend::Alpha
         {
-            let fx::Render::Sprites { blend, .. } = &fr.value;
+            let (fx::Render::Sprites { blend, .. } | fx::Render::Trails { blend, .. }) = &fr.value;
             let span = blend.as_ref().map_or(fr.span, |b| b.span);
             self.diags.push(
                 Diagnostic::warning(

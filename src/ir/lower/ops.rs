@@ -472,12 +472,15 @@ impl<'a> Lowerer<'a> {
     }
 
     pub(super) fn render(&mut self, r: &'a fx::Spanned<fx::Render>) -> Option<Render> {
-        let fx::Render::Sprites {
-            size,
-            color,
-            blend,
-            texture,
-        } = &r.value;
+        let (size, color, blend, texture) = match &r.value {
+            fx::Render::Sprites {
+                size,
+                color,
+                blend,
+                texture,
+            } => (size, color, blend, texture),
+            fx::Render::Trails { .. } => return self.trails(r),
+        };
         let size = match size {
             Some(s) => {
                 let h = self.input(s, Some(Ty::F32), Ctx::Render, "the sprite `size`")?;
@@ -496,6 +499,66 @@ impl<'a> Lowerer<'a> {
             color,
             blend: blend.as_ref().map_or(Blend::Alpha, |b| b.value),
             texture,
+            trail: None,
+        })
+    }
+
+    /// `Trails(..)`: the ring's numbers (its bytes against wgpu's default
+    /// binding limit, reported at `length`), then `width` and `color`,
+    /// where `u` is the place along the strip.
+    fn trails(&mut self, r: &'a fx::Spanned<fx::Render>) -> Option<Render> {
+        let fx::Render::Trails {
+            length,
+            every,
+            width,
+            color,
+            blend,
+        } = &r.value
+        else {
+            return None;
+        };
+        let n = self.count(length, "the trail's length", 2, Trail::MAX_LENGTH as i64);
+        let every = every.as_ref().map_or(1, |e| {
+            self.count(e, "the trail's `every`", 1, Trail::MAX_EVERY as i64)
+        });
+        let trail = Trail { length: n, every };
+        if let Some(capacity) = self.capacity
+            && trail.bytes(capacity) > Trail::MAX_BYTES
+        {
+            let fits = Trail::MAX_BYTES / (capacity as u64 * 16);
+            self.error(
+                Diagnostic::error(
+                    length.span,
+                    format!(
+                        "a trail of {n} positions for capacity {capacity} needs {:.1} MiB, more than the {} MiB one buffer may hold",
+                        trail.bytes(capacity) as f64 / 1048576.0,
+                        Trail::MAX_BYTES >> 20
+                    ),
+                )
+                .with_label("capacity x length x 16 bytes")
+                .with_help(format!(
+                    "lower `length` to at most {fits}, or lower `capacity`"
+                )),
+            );
+        }
+        self.trail_inputs = true;
+        let size = match width {
+            Some(s) => self
+                .input(s, Some(Ty::F32), Ctx::Render, "the trail's `width`")
+                .inspect(|&h| self.const_non_negative(h, s.span, "trail width")),
+            None => Some(self.add(ExprKind::Const([0.05, 0.0, 0.0, 0.0]), Ty::F32, r.span)),
+        };
+        let color = match color {
+            Some(c) => self.input(c, Some(Ty::Vec4), Ctx::Render, "the trail's `color`"),
+            None => Some(self.add(ExprKind::Const([1.0; 4]), Ty::Vec4, r.span)),
+        };
+        self.trail_inputs = false;
+        Some(Render {
+            size: size?,
+            color: color?,
+            blend: blend.as_ref().map_or(Blend::Alpha, |b| b.value),
+            texture: None,
+            trail: Some(trail),
         })
     }
 

@@ -151,6 +151,17 @@ impl<'a> Lowerer<'a> {
                 }
                 return Some(self.add(ExprKind::Builtin(Builtin::Direction), Ty::Vec3, span));
             }
+            "u" if self.trail_inputs => {
+                if !self.value_stack.is_empty() {
+                    self.error(
+                        Diagnostic::error(span, "`u` exists only in a trail's `width` and `color`")
+                            .with_label("read in a value node")
+                            .with_help("write the expression that reads `u` in the trail's `width` or `color` itself"),
+                    );
+                    return None;
+                }
+                return Some(self.add(ExprKind::Builtin(Builtin::TrailU), Ty::F32, span));
+            }
             "params" => {
                 self.error(
                     Diagnostic::error(span, "`params` needs a parameter name")
@@ -174,7 +185,9 @@ impl<'a> Lowerer<'a> {
         }
         let mut d = Diagnostic::error(span, format!("unknown name `{name}`"))
             .with_label("not an attribute, value or built-in");
-        if self.param_index.get(name).copied().is_some() {
+        if name == "u" {
+            d = d.with_help("`u`, the place along a trail, exists only in `render: Trails(..)`'s `width` and `color`");
+        } else if self.param_index.get(name).copied().is_some() {
             d = d.with_help(format!("`{name}` is a parameter: write `params.{name}`"));
         } else if expr::function_names().any(|f| f == name) {
             d = d.with_help(format!("`{name}` is a function: write `{name}(..)`"));

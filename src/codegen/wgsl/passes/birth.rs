@@ -28,6 +28,7 @@ pub fn birth_module(fx: &Effect, layout: &ParticleLayout) -> Module {
     w.params_struct();
     w.alloc_structs(&binds);
     w.bindings(&binds);
+    let trail = w.trail_binding(false);
     w.entry_point("birth", "index", "globals.spawn_total");
     w.line("let target_slot = acquire_slot(index);");
     w.line("if (target_slot == NO_SLOT) {");
@@ -56,6 +57,17 @@ pub fn birth_module(fx: &Effect, layout: &ParticleLayout) -> Module {
         }
         w.close();
         w.line("dst[target_slot] = particle;");
+    }
+    if trail.is_some() {
+        w.line("// The whole ring starts at the birth point: no strip reaches back");
+        w.line("// to the slot's last occupant.");
+        w.line(format!(
+            "let born_at = vec4<f32>(dst[target_slot].{}, 1.0);",
+            w.position_lane()
+        ));
+        w.open("for (var k = 0u; k < TRAIL_LENGTH; k++) {");
+        w.line("trail[target_slot * TRAIL_LENGTH + k] = born_at;");
+        w.close();
     }
     w.close();
     w.blank();

@@ -5,6 +5,7 @@ mod evaluate;
 mod prepare;
 mod render;
 mod splat;
+mod trail;
 mod update;
 
 pub use birth::birth_module;

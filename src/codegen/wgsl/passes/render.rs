@@ -9,6 +9,9 @@ use crate::ir::Effect;
 /// the particle buffer (the paper's "vertex texture" path). Stateless
 /// effects evaluate their closed form here, as the paper's vertex program.
 pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+    if fx.render.as_ref()?.trail.is_some() {
+        return super::trail::trail_module(fx, layout);
+    }
     sprite_module(fx, layout, false)
 }
 
@@ -26,61 +29,13 @@ fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Opti
     let render = fx.render.as_ref()?;
     let pass = if large_only { "render_large" } else { "render" };
     let mut w = Writer::new(fx, layout);
-    w.header(pass);
-    w.particle_struct();
-    w.globals_struct();
-    w.params_struct();
-    w.line("// Set by the app each frame; right/up span the sprite plane.");
-    w.gpu_struct::<crate::structs::CameraUniform>();
-    w.open("struct VertexOut {");
-    w.line("@builtin(position) clip: vec4<f32>,");
-    w.line("@location(0) uv: vec2<f32>,");
-    w.line("@location(1) color: vec4<f32>,");
-    w.close();
-    w.blank();
-    w.bindings(&[Resource::Globals, Resource::Params, Resource::StateCurrent]);
-    // The large quads of the splat path draw from its list; order does not
-    // matter there (the splat path is for additive effects).
-    let sorted = fx.sort != crate::ir::Sort::None && !large_only;
-    if sorted {
-        // Draw order from the sort (read-only here; the network writes it).
-        w.line(registry::read_only_declaration(Resource::SortOrder).unwrap_or_default());
-    }
-    w.line(registry::declaration(Resource::Camera));
-    if large_only {
-        w.line(registry::declaration(Resource::LargeListRead));
-    }
     let textured = render.texture.is_some();
-    if textured {
-        w.line(registry::declaration(Resource::SpriteTexture));
-        w.line(registry::declaration(Resource::SpriteSampler));
-    }
-    w.blank();
-    w.line("@vertex");
-    if large_only {
-        w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VertexOut {{"));
-        w.line("var out: VertexOut;");
-        w.line("let p = &src[large_list_read[instance]];");
-    } else if sorted {
-        w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VertexOut {{"));
-        w.line("var out: VertexOut;");
-        w.line("// Instance i draws the slot at position i of the sorted order;");
-        w.line("// positions past the occupied range are padding.");
-        w.line("let slot = sort_order[instance];");
-        w.open(format!("if (slot >= {}) {{", super::range_guard(fx)));
-        w.line("out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);");
-        w.line("return out;");
-        w.close();
-        w.line("let p = &src[slot];");
-    } else {
-        w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) slot: u32) -> VertexOut {{"));
-        w.line("var out: VertexOut;");
-        w.line("let p = &src[slot];");
-    }
-    w.load_live_particle(
-        &["out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);", "return out;"],
-        Some("// Dead: a point outside the clip volume, so nothing is drawn."),
-    );
+    vertex_start(&mut w, pass, large_only, |w| {
+        if textured {
+            w.line(registry::declaration(Resource::SpriteTexture));
+            w.line(registry::declaration(Resource::SpriteSampler));
+        }
+    });
     let start = w.out.len();
     w.ensure_values(&[render.size, render.color]);
     let size = w.expr(render.size);
@@ -138,4 +93,69 @@ fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Opti
     }
     w.close();
     Some(w.finish(pass, SPRITE_VS))
+}
+
+/// What every sprite-like vertex shader begins with: the structs, the
+/// bindings (`extra` declares the pass's own), and the vertex entry point
+/// up to the live particle's `a_*` locals of the instance's slot (through
+/// the sort's order when sorted, the splat's list of large sprites when
+/// `large_only`); a dead slot leaves with a vertex outside the clip volume.
+pub(super) fn vertex_start(
+    w: &mut Writer,
+    pass: &str,
+    large_only: bool,
+    extra: impl FnOnce(&mut Writer),
+) {
+    let fx = w.fx;
+    w.header(pass);
+    w.particle_struct();
+    w.globals_struct();
+    w.params_struct();
+    w.line("// Set by the app each frame; right/up span the sprite plane.");
+    w.gpu_struct::<crate::structs::CameraUniform>();
+    w.open("struct VertexOut {");
+    w.line("@builtin(position) clip: vec4<f32>,");
+    w.line("@location(0) uv: vec2<f32>,");
+    w.line("@location(1) color: vec4<f32>,");
+    w.close();
+    w.blank();
+    w.bindings(&[Resource::Globals, Resource::Params, Resource::StateCurrent]);
+    // The large quads of the splat path draw from its list; order does not
+    // matter there (the splat path is for additive effects).
+    let sorted = fx.sort != crate::ir::Sort::None && !large_only;
+    if sorted {
+        // Draw order from the sort (read-only here; the network writes it).
+        w.line(registry::read_only_declaration(Resource::SortOrder).unwrap_or_default());
+    }
+    w.line(registry::declaration(Resource::Camera));
+    if large_only {
+        w.line(registry::declaration(Resource::LargeListRead));
+    }
+    extra(w);
+    w.blank();
+    w.line("@vertex");
+    if large_only {
+        w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VertexOut {{"));
+        w.line("var out: VertexOut;");
+        w.line("let p = &src[large_list_read[instance]];");
+    } else if sorted {
+        w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) instance: u32) -> VertexOut {{"));
+        w.line("var out: VertexOut;");
+        w.line("// Instance i draws the slot at position i of the sorted order;");
+        w.line("// positions past the occupied range are padding.");
+        w.line("let slot = sort_order[instance];");
+        w.open(format!("if (slot >= {}) {{", super::range_guard(fx)));
+        w.line("out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);");
+        w.line("return out;");
+        w.close();
+        w.line("let p = &src[slot];");
+    } else {
+        w.open(format!("fn {SPRITE_VS}(@builtin(vertex_index) vertex: u32, @builtin(instance_index) slot: u32) -> VertexOut {{"));
+        w.line("var out: VertexOut;");
+        w.line("let p = &src[slot];");
+    }
+    w.load_live_particle(
+        &["out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0);", "return out;"],
+        Some("// Dead: a point outside the clip volume, so nothing is drawn."),
+    );
 }

@@ -217,10 +217,10 @@ fn unit(fx: &Effect, h: crate::ir::Handle<crate::ir::Expr>) -> bool {
 /// does not depend on order; alpha blending does).
 pub fn splats(fx: &Effect) -> bool {
     // Textured sprites are drawn as quads (the splat's kernel is the soft
-    // round mask only).
+    // round mask only); trails are strips, drawn by the rasteriser.
     fx.render
         .as_ref()
-        .is_some_and(|r| r.blend == Blend::Additive && r.texture.is_none())
+        .is_some_and(|r| r.blend == Blend::Additive && r.texture.is_none() && r.trail.is_none())
 }
 
 impl Writer<'_> {

@@ -38,6 +38,11 @@ pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Modu
     if phase != Phase::Position {
         w.depth_map_bindings();
     }
+    let trail = if phase != Phase::Velocity {
+        w.trail_binding(false)
+    } else {
+        None
+    };
     if kills_here
         && let Some(b) = death_block(fx)
         && binds.contains(&Resource::Counters)
@@ -77,6 +82,13 @@ pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Modu
     }
     let value = w.particle_value(vel_out, AgeStorage::Age);
     w.line(format!("dst[slot] = {value};"));
+    if trail.is_some() {
+        w.line("// Every TRAIL_EVERY steps the new position enters the ring, over the");
+        w.line("// oldest; the trail shader finds the newest from the step number.");
+        w.open("if (globals.step % TRAIL_EVERY == 0u) {");
+        w.line("trail[slot * TRAIL_LENGTH + (globals.step / TRAIL_EVERY) % TRAIL_LENGTH] = vec4<f32>(a_position, 1.0);");
+        w.close();
+    }
     w.close();
     w.finish(pass, entry)
 }
