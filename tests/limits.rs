@@ -368,3 +368,26 @@ fn textures_that_are_not_whole_pngs_are_errors() {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+#[test]
+fn a_trail_beyond_the_devices_buffers_is_an_error_at_its_length() {
+    // comets.ron: 4096 particles, 48 bytes each (192 KiB a state buffer);
+    // with a 1 MiB binding limit its ring fits 16 positions, not 24.
+    let gpu = device_with(|l| l.max_storage_buffer_binding_size = 1 << 20);
+    let text = std::fs::read_to_string("pipelines/comets.ron").expect("comets");
+    let err = match Simulation::new(&gpu, &compile("comets.ron", &text)) {
+        Err(RuntimeError::Limit(e)) => e,
+        Err(e) => panic!("not a limit error: {e}"),
+        Ok(_) => panic!("a 1.5 MiB ring fit in a 1 MiB binding"),
+    };
+    assert!(
+        err.contains("lower the trail's `length` to at most 16"),
+        "{err}"
+    );
+    // The length it names fits, and runs.
+    let text = common::replace_once(&text, "length: 24", "length: 16");
+    let mut sim = Simulation::new(&gpu, &compile("comets.ron", &text)).expect("length 16");
+    sim.step(1.0 / 60.0).expect("a step");
+    sim.finish().expect("finished");
+    gpu.check().expect("no GPU error");
+}
