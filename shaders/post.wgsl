@@ -1,8 +1,9 @@
 // The picture's post-processing, after the shared `Post` struct: the sprites
 // and colliders are drawn into a linear HDR target; the bloom (optional)
 // takes the light above a threshold at half size, halves it further until
-// its blur is at most 8 texels wide, blurs it with a separable Gaussian, and
-// the tone map adds it back and rolls the highlights off into 0..1.
+// its blur's standard deviation is at most 4 texels, blurs it with a
+// separable Gaussian, and the tone map adds it back and rolls the
+// highlights off into 0..1.
 // Every pass is one full-screen triangle.
 
 @group(0) @binding(0) var source: texture_2d<f32>;

@@ -28,8 +28,11 @@ use crate::structs::Post as Uniform;
 pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 /// The bloom's blur is done at the first halving where its standard
-/// deviation is at most this many texels (so a pass reads at most 49 taps).
-pub const MAX_SIGMA: f32 = 8.0;
+/// deviation is at most this many texels (so a pass reads at most 25
+/// taps). A Gaussian of 2 to 4 texels upsampled bilinearly is still smooth;
+/// at 8 the fireworks' bloom cost about 29 ms a frame at 640x360 on
+/// lavapipe, at 4 about 7 ms.
+pub const MAX_SIGMA: f32 = 4.0;
 /// The most halvings (a picture 4096 times the blur's reach is blurred at
 /// 1/4096 of its size).
 const MAX_LEVELS: u32 = 12;
@@ -389,9 +392,9 @@ mod tests {
         let (l, s) = bloom_level(360, 0.02);
         assert_eq!(l, 1);
         assert!((s - 3.6).abs() < 1e-5);
-        // 0.25 of 2160 px: 540 px, 8.4 at 1/64, 4.2 at 1/128.
+        // 0.25 of 2160 px: 540 px, 4.2 at 1/128, 2.1 at 1/256.
         let (l, s) = bloom_level(2160, 0.25);
-        assert_eq!(l, 7);
+        assert_eq!(l, 8);
         assert!(s <= MAX_SIGMA && s > MAX_SIGMA / 2.0, "{s}");
         assert_eq!(halved((641, 1), 1), (321, 1));
     }
