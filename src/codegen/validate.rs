@@ -311,6 +311,7 @@ mod tests {
              x += textureSampleLevel(sprite_texture, sprite_sampler, vec2<f32>(0.5), 0.0).x;\n\
              x += depth_maps[0].a.x + bake.info.x + lookup_points[0].x;\n\
              lookup_out[0] = vec4<f32>(x);\n\
+             trail[0] = lookup_out[1];\n\
              x += textureLoad(dm_normal_table, vec2<u32>(0u), 0).x;\n\
              x += textureSampleLevel(depth_map_0, depth_sampler, vec2<f32>(0.5), 0, 0.0).x;\n",
         );
