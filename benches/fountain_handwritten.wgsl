@@ -22,16 +22,12 @@ struct Frame {
 // The bench sets this to the generated passes' workgroup size.
 override workgroup: u32 = 64u;
 
-@compute @workgroup_size(workgroup)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let i = gid.x + gid.y * groups.x * workgroup;
-    if (i >= frame.range) {
-        return;
-    }
-    let p = src[i];
+// Structured as the generated pass is: the step is a function whose every
+// exit returns the particle (dead ones with lifetime 0) and the entry point
+// stores it once, so the comparison measures the same memory traffic.
+fn step_particle(p: Particle) -> Particle {
     if (!(p.l1.w > 0.0)) {
-        dst[i].l1.w = 0.0;
-        return;
+        return p;
     }
     let dt = frame.dt;
     var v = (p.l1.xyz + frame.gravity * dt) * exp(-0.1 * dt);
@@ -47,8 +43,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     x += v * dt;
     let age = p.l0.w + dt;
     if (age > p.l1.w) {
-        dst[i].l1.w = 0.0;
+        return Particle(p.l0, vec4<f32>(p.l1.xyz, 0.0));
+    }
+    return Particle(vec4<f32>(x, age), vec4<f32>(v, p.l1.w));
+}
+
+@compute @workgroup_size(workgroup)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let i = gid.x + gid.y * groups.x * workgroup;
+    if (i >= frame.range) {
         return;
     }
-    dst[i] = Particle(vec4<f32>(x, age), vec4<f32>(v, p.l1.w));
+    dst[i] = step_particle(src[i]);
 }

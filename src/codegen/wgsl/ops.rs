@@ -183,17 +183,15 @@ impl Writer<'_> {
         }
     }
 
-    /// Marks the particle dead and leaves the pass. `known` deaths (by age,
-    /// with lifetimes the CPU computed) need no report.
+    /// Returns the particle dead from the update's `step_particle` (the
+    /// entry point's one store writes it). `known` deaths (by age, with
+    /// lifetimes the CPU computed) need no report.
     pub(crate) fn kill_now(&mut self, known: bool) {
-        let lane = self.lifetime_lane();
         if known {
-            self.line(format!("dst[slot].{lane} = 0.0;"));
-            self.line("return;");
+            self.line("return killed(p);");
         } else {
             self.open("if (report_death(slot)) {");
-            self.line(format!("dst[slot].{lane} = 0.0;"));
-            self.line("return;");
+            self.line("return killed(p);");
             self.close();
         }
     }

@@ -49,8 +49,24 @@ pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Modu
     {
         w.use_block(b);
     }
-    w.entry_point(entry, "slot", range_guard(fx));
-    w.skip_dead();
+    // One store per invocation: the step of a particle is a function whose
+    // every exit returns the particle, live or dead, and the entry point
+    // writes what it returns. On lavapipe every store site costs a loop
+    // over the SIMD lanes whether a lane takes it or not.
+    let lane = w.lifetime_lane();
+    w.line("// The particle `p` marked dead.");
+    w.open("fn killed(p: Particle) -> Particle {");
+    w.line("var d = p;");
+    w.line(format!("d.{lane} = 0.0;"));
+    w.line("return d;");
+    w.close();
+    w.blank();
+    w.line("// One step of the particle in `slot`: what the entry point stores.");
+    w.open("fn step_particle(slot: u32, p: Particle) -> Particle {");
+    w.line("// A dead slot stays dead in the buffer this step writes.");
+    w.open(format!("if (!(p.{lane} > 0.0)) {{"));
+    w.line("return p;");
+    w.close();
     let verlet = fx.integrator == Integrator::Verlet;
     let (vel_in, vel_out) = match (phase, verlet) {
         (_, false) => (VelLanes::Velocity, VelLanes::Velocity),
@@ -80,8 +96,6 @@ pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Modu
             w.kill_op(op);
         }
     }
-    let value = w.particle_value(vel_out, AgeStorage::Age);
-    w.line(format!("dst[slot] = {value};"));
     if trail.is_some() {
         w.line("// Every TRAIL_EVERY steps the new position enters the ring, over the");
         w.line("// oldest; the trail shader finds the newest from the step number.");
@@ -89,6 +103,12 @@ pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Modu
         w.line("trail[slot * TRAIL_LENGTH + (globals.step / TRAIL_EVERY) % TRAIL_LENGTH] = vec4<f32>(a_position, 1.0);");
         w.close();
     }
+    let value = w.particle_value(vel_out, AgeStorage::Age);
+    w.line(format!("return {value};"));
+    w.close();
+    w.blank();
+    w.entry_point(entry, "slot", range_guard(fx));
+    w.line("dst[slot] = step_particle(slot, src[slot]);");
     w.close();
     w.finish(pass, entry)
 }
