@@ -392,11 +392,15 @@ fn resizing_restarts_only_when_the_padded_size_changes() {
     assert_eq!(c.resize(1024), Resize::Kept);
     assert_eq!(c.next(), 7);
     assert_eq!(c.resize(1025), Resize::Grew { from: 1024 });
-    assert_eq!((c.size(), c.next()), (2048, 0));
+    assert_eq!(
+        (c.size(), c.next()),
+        (2048, 7),
+        "growing carries on with the next pass"
+    );
     assert_eq!(Resize::Grew { from: 1024 }.reset(2048), 1024..2048);
     assert_eq!(c.resize(1000), Resize::Kept, "shrinks only to a quarter");
     assert_eq!(c.resize(512), Resize::Shrank { from: 2048 });
-    assert_eq!(c.size(), 512);
+    assert_eq!((c.size(), c.next()), (512, 0), "shrinking starts over");
     assert_eq!(Resize::Shrank { from: 2048 }.reset(512), 0..512);
     assert_eq!(c.resize(0), Resize::Shrank { from: 512 });
     assert_eq!(c.next_passes(4), 0..0, "an empty range has no passes");
@@ -427,6 +431,75 @@ fn amortised_cycle_sorts_unchanged_keys() {
     }
     let got: Vec<u32> = pairs.iter().map(|p| p.0).collect();
     assert_eq!(sortedness(&got), 1.0);
+    keys.sort();
+    assert_eq!(got, keys);
+}
+
+/// The larger network's first passes are the smaller one's on each half:
+/// a run that grows mid-cycle and carries on from the same pass leaves the
+/// old half exactly as the smaller network would have, and the next cycle
+/// of the larger network sorts everything.
+#[test]
+fn growing_mid_cycle_carries_the_old_half_on() {
+    let mut rng = Rng::new(77);
+    let mode = Mode::Amortised {
+        passes_per_frame: 4,
+    };
+    let (small, grown) = (600u32, 1500u32);
+    let mut keys: Vec<u32> = (0..grown).map(|_| rng.next_u32() >> 1).collect();
+    let live = |range: u32, size: u32| -> Vec<u32> {
+        (0..size)
+            .map(|i| if i < range { keys[i as usize] } else { DEAD })
+            .collect()
+    };
+    let mut c = Cursor::new();
+    let mut pairs = with_slots(&live(small, padded(small)));
+    for _ in 0..5 {
+        let f = c.frame(small, mode, LOCAL);
+        for d in &f.dispatches {
+            run_dispatch(&mut pairs, LOCAL, *d);
+        }
+    }
+    let next = c.next();
+    assert!(
+        next > 0 && next < pass_count(1024),
+        "mid-cycle: pass {next}"
+    );
+    // Grow: the slots that entered the range get live keys, the new
+    // positions hold the new slots.
+    let grown_keys = live(grown, padded(grown));
+    for p in pairs.iter_mut() {
+        p.0 = grown_keys[p.1 as usize];
+    }
+    // What the small network would do with its next frame, alone.
+    let mut alone = pairs.clone();
+    let mut solo = c;
+    let f = solo.frame(small, mode, LOCAL);
+    for d in &f.dispatches {
+        run_dispatch(&mut alone, LOCAL, *d);
+    }
+    pairs.extend((1024..2048).map(|i| (grown_keys[i as usize], i)));
+    let f = c.frame(grown, mode, LOCAL);
+    assert_eq!(f.resize, Resize::Grew { from: 1024 });
+    assert_eq!(f.passes.start, next, "the cycle carries on");
+    for d in &f.dispatches {
+        run_dispatch(&mut pairs, LOCAL, *d);
+    }
+    assert!(
+        pairs[..1024] == alone[..],
+        "the old half is not as the small network left it"
+    );
+    // The rest of this cycle and one whole cycle sort all of it.
+    let mut cycles = u32::from(f.ends_cycle);
+    while cycles < 2 {
+        let f = c.frame(grown, mode, LOCAL);
+        for d in &f.dispatches {
+            run_dispatch(&mut pairs, LOCAL, *d);
+        }
+        cycles += u32::from(f.ends_cycle);
+    }
+    let got: Vec<u32> = pairs.iter().map(|p| p.0).collect();
+    keys = grown_keys;
     keys.sort();
     assert_eq!(got, keys);
 }

@@ -9,12 +9,19 @@
 //! the range become dead keys that drift to the end, slots that entered it
 //! get live keys and drift into place.
 //!
-//! When the size changes the pass list is a different one, so the cursor
-//! restarts at pass 0:
+//! When the size changes:
 //!
 //! - it grows at once when the range exceeds it; the order keeps its old
 //!   permutation of `0..from` and positions `from..size` start as the
-//!   identity (still a permutation of `0..size`);
+//!   identity (still a permutation of `0..size`: each new slot at its own
+//!   position), and **the cursor carries on where it was**. A pass
+//!   `(p, k)` acts within blocks of `2p` whatever the size, so the first
+//!   `pass_count(from)` passes of the larger network are the smaller
+//!   network's, run on each block of `from` at once: the old positions
+//!   keep their progress through the cycle and reach the merges that mix
+//!   them with the new ones sooner than a restart at pass 0 would let
+//!   them (snow at 2^17 to 2^18: the cycle's remaining passes instead of
+//!   all 171);
 //! - it shrinks only when the range fits in a quarter of it (`padded(range)
 //!   <= size / 4`), so a range moving back and forth across a power of two
 //!   does not restart the cycle every frame; the order starts over as the
@@ -122,20 +129,21 @@ impl Cursor {
         self.cycles
     }
 
-    /// Adapts the size to this frame's occupied range (see the module).
+    /// Adapts the size to this frame's occupied range (see the module):
+    /// growing keeps the next pass, shrinking starts over at pass 0.
     pub fn resize(&mut self, range: u32) -> Resize {
         let want = padded(range);
         let from = self.size;
-        let change = if want > from {
-            Resize::Grew { from }
+        let (change, next) = if want > from {
+            (Resize::Grew { from }, self.next)
         } else if want * 4 <= from {
-            Resize::Shrank { from }
+            (Resize::Shrank { from }, 0)
         } else {
             return Resize::Kept;
         };
         *self = Cursor {
             size: want,
-            next: 0,
+            next,
             cycles: 0,
         };
         change
