@@ -169,21 +169,14 @@ impl Renderer {
 
         // The HDR target drawn into and the 8-bit picture it is tone-mapped to.
         let post = Post::new(gpu, (w, h), compiled.ir.bloom)?;
-        let depth = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("render depth"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: DEPTH_FORMAT,
-            // Copied into a buffer for the compute splat's depth test.
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        // Copied into a buffer for the compute splat's depth test.
+        let depth = super::post::texture(
+            gpu,
+            "render depth",
+            (w, h),
+            DEPTH_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
         let camera = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("camera"),
             size: std::mem::size_of::<CameraUniform>() as u64,

@@ -17,6 +17,7 @@ use std::borrow::Cow;
 use wgpu::util::DeviceExt as _;
 
 use super::RenderError;
+use super::blit::fullscreen_pipeline;
 use super::gpu::COLOR_FORMAT;
 use crate::codegen::post as shader;
 use crate::ir::Bloom;
@@ -67,7 +68,8 @@ pub fn bloom_level(height: u32, radius: f32) -> (u32, f32) {
     (level, sigma / (1 << level) as f32)
 }
 
-fn texture(
+/// A 2D target texture of one mip level (the renderer's targets).
+pub(crate) fn texture(
     gpu: &Gpu,
     label: &str,
     (w, h): (u32, u32),
@@ -150,31 +152,14 @@ impl Post {
             immediate_size: 0,
         });
         let pipeline = |entry: &str, format: wgpu::TextureFormat| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some(shader::VERTEX),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: Default::default(),
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+            fullscreen_pipeline(
+                gpu,
+                entry,
+                &pipeline_layout,
+                &module,
+                (shader::VERTEX, entry),
+                format,
+            )
         };
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("post"),

@@ -36,17 +36,7 @@ fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Opti
             w.line(registry::declaration(Resource::SpriteSampler));
         }
     });
-    let start = w.out.len();
-    w.ensure_values(&[render.size, render.color]);
-    let size = w.expr(render.size);
-    let color = w.expr(render.color);
-    w.line(format!("let size = {size};"));
-    w.line(format!("let color = {color};"));
-    w.regions.push(Region {
-        range: start..w.out.len(),
-        node: "render".into(),
-        span: fx.exprs[render.size].span,
-    });
+    render_values(&mut w, render, "size");
     w.line("// Two triangles: corners (-1,-1) (1,-1) (-1,1) / (-1,1) (1,-1) (1,1).");
     w.line("let corner_index = array<u32, 6>(0u, 1u, 2u, 2u, 1u, 3u)[vertex % 6u];");
     w.line("let corner = vec2<f32>(f32(corner_index & 1u), f32(corner_index >> 1u)) * 2.0 - 1.0;");
@@ -93,6 +83,22 @@ fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Opti
     }
     w.close();
     Some(w.finish(pass, SPRITE_VS))
+}
+
+/// `let {size_name} = ..; let color = ..;`: the render's size (a trail's
+/// width) and colour, traced to the file's `render` for naga's errors.
+pub(super) fn render_values(w: &mut Writer, render: &crate::ir::Render, size_name: &str) {
+    let start = w.out.len();
+    w.ensure_values(&[render.size, render.color]);
+    let size = w.expr(render.size);
+    let color = w.expr(render.color);
+    w.line(format!("let {size_name} = {size};"));
+    w.line(format!("let color = {color};"));
+    w.regions.push(Region {
+        range: start..w.out.len(),
+        node: "render".into(),
+        span: w.fx.exprs[render.size].span,
+    });
 }
 
 /// What every sprite-like vertex shader begins with: the structs, the

@@ -11,7 +11,7 @@
 //! side, across the strip's direction and the view.
 
 use super::super::*;
-use super::render::vertex_start;
+use super::render::{render_values, vertex_start};
 use crate::codegen::desc::ParticleLayout;
 use crate::ir::Effect;
 
@@ -59,17 +59,7 @@ pub fn trail_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.close();
     w.line("side = normalize(side);");
     w.line("let trail_u = f32(j) / f32(TRAIL_LENGTH);");
-    let start = w.out.len();
-    w.ensure_values(&[render.size, render.color]);
-    let width = w.expr(render.size);
-    let color = w.expr(render.color);
-    w.line(format!("let width = {width};"));
-    w.line(format!("let color = {color};"));
-    w.regions.push(Region {
-        range: start..w.out.len(),
-        node: "render".into(),
-        span: fx.exprs[render.size].span,
-    });
+    render_values(&mut w, render, "width");
     w.line("let world = here + side * (0.5 * width * side_sign);");
     w.line("out.clip = camera.view_proj * vec4<f32>(world, 1.0);");
     w.line("out.uv = vec2<f32>(trail_u, side_sign);");
