@@ -17,7 +17,7 @@ use std::borrow::Cow;
 use wgpu::util::DeviceExt as _;
 
 use super::RenderError;
-use super::blit::fullscreen_pipeline;
+use super::blit::{draw_fullscreen, fullscreen_pipeline};
 use super::gpu::COLOR_FORMAT;
 use crate::codegen::post as shader;
 use crate::ir::Bloom;
@@ -331,25 +331,7 @@ impl Post {
     /// the HDR target to the picture; submits nothing.
     pub fn record(&self, encoder: &mut wgpu::CommandEncoder) {
         for p in &self.passes {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("post"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &p.target,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_pipeline(&p.pipeline);
-            pass.set_bind_group(0, &p.group, &[]);
-            pass.draw(0..3, 0..1);
+            draw_fullscreen(encoder, "post", &p.target, &p.pipeline, &p.group);
         }
     }
 }
