@@ -141,6 +141,47 @@ fn sort_init(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 }
 
+var<workgroup> compact_sum: array<u32, THREADS>;
+
+// After the network shrank from `first` positions to `n`: positions 0..n
+// take, in their old order, the slots below n that positions 0..first held
+// (each slot below n is there exactly once), so the order shrinks without
+// losing what the sort had done. A stable compaction in place by one
+// workgroup, a chunk of THREADS positions at a time: a kept slot never moves
+// to a later position, and a chunk is read before any of it is written.
+@compute @workgroup_size(256)
+fn sort_compact(@builtin(local_invocation_index) li: u32) {
+    var base = 0u;
+    for (var start = 0u; start < sort_pass.first; start += THREADS) {
+        let i = start + li;
+        var slot = 0u;
+        var keep = 0u;
+        if i < sort_pass.first {
+            slot = sort_order[i];
+            keep = select(0u, 1u, slot < sort_pass.n);
+        }
+        compact_sum[li] = keep;
+        workgroupBarrier();
+        // Inclusive prefix sum over the chunk (Hillis-Steele).
+        for (var d = 1u; d < THREADS; d = d << 1u) {
+            var add = 0u;
+            if li >= d {
+                add = compact_sum[li - d];
+            }
+            workgroupBarrier();
+            compact_sum[li] += add;
+            workgroupBarrier();
+        }
+        let before = compact_sum[li] - keep;
+        let total = compact_sum[THREADS - 1u];
+        workgroupBarrier();
+        if keep == 1u {
+            sort_order[base + before] = slot;
+        }
+        base += total;
+    }
+}
+
 // sort_keys[i] for i < n holds the bits of an f32; replace them by its sort key
 // (tests and benchmarks; a key pass calls sort_key itself).
 @compute @workgroup_size(256)

@@ -217,6 +217,34 @@ fn growing_the_range_extends_the_order_with_the_identity() {
 }
 
 #[test]
+fn shrinking_the_range_keeps_the_order_of_the_slots_that_stay() {
+    let mut sort = new_sort(4096);
+    let mut cursor = Cursor::new();
+    let mut encoder = gpu().device().create_command_encoder(&Default::default());
+    let f = sort
+        .begin(&mut encoder, 4000, Mode::Full, &mut cursor)
+        .unwrap();
+    gpu().queue().submit([encoder.finish()]);
+    assert_eq!(f.size, 4096);
+    // A scrambled order over 0..4096, then a shrink to 1024 (a quarter).
+    let mut rng = Rng::new(5);
+    let mut perm: Vec<u32> = (0..4096).collect();
+    for i in (1..perm.len()).rev() {
+        perm.swap(i, rng.below(i + 1));
+    }
+    sort.upload(&vec![DEAD; 4096], &perm).unwrap();
+    let mut encoder = gpu().device().create_command_encoder(&Default::default());
+    let f = sort
+        .begin(&mut encoder, 1000, Mode::Full, &mut cursor)
+        .unwrap();
+    gpu().queue().submit([encoder.finish()]);
+    assert_eq!(f.size, 1024);
+    let (_, order) = sort.read(1024).unwrap();
+    let want: Vec<u32> = perm.iter().copied().filter(|&s| s < 1024).collect();
+    assert_eq!(order, want, "the slots below 1024, in their old order");
+}
+
+#[test]
 fn gpu_sort_key_equals_cpu_sort_key() {
     use snowdrift::sort::{Direction, sort_key};
     let mut rng = Rng::new(77);

@@ -401,7 +401,8 @@ fn resizing_restarts_only_when_the_padded_size_changes() {
     assert_eq!(c.resize(1000), Resize::Kept, "shrinks only to a quarter");
     assert_eq!(c.resize(512), Resize::Shrank { from: 2048 });
     assert_eq!((c.size(), c.next()), (512, 0), "shrinking starts over");
-    assert_eq!(Resize::Shrank { from: 2048 }.reset(512), 0..512);
+    assert_eq!(Resize::Shrank { from: 2048 }.reset(512), 0..0);
+    assert_eq!(Resize::Shrank { from: 2048 }.compacted_from(), Some(2048));
     assert_eq!(c.resize(0), Resize::Shrank { from: 512 });
     assert_eq!(c.next_passes(4), 0..0, "an empty range has no passes");
 }

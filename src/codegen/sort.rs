@@ -30,9 +30,12 @@ pub const SORTEDNESS: &str = "sort_sortedness";
 /// f32 bits to sort keys in place (tests, benchmarks).
 pub const ENCODE_KEYS: &str = "sort_encode_keys";
 
+/// The order's stable compaction after a shrink (one workgroup).
+pub const COMPACT: &str = "sort_compact";
+
 /// Every entry point of `shaders/sort.wgsl` (checked to share one
 /// workgroup size).
-pub const ENTRY_POINTS: [&str; 5] = [GLOBAL, LOCAL, INIT, SORTEDNESS, ENCODE_KEYS];
+pub const ENTRY_POINTS: [&str; 6] = [GLOBAL, LOCAL, INIT, SORTEDNESS, ENCODE_KEYS, COMPACT];
 
 /// The registry's resources the network's module binds, all in group 0.
 pub const BINDINGS: [Resource; 4] = [

@@ -111,6 +111,13 @@ impl Simulation {
                         }
                     })?;
                 }
+                Command::SortCompact { from, size } => {
+                    self.span(&mut enc, "sort compact", |sim, enc| {
+                        if let Some(s) = &mut sim.buf.sort {
+                            s.encode_compact(enc, *from, *size);
+                        }
+                    })?;
+                }
                 Command::SortPasses { frame, .. } => {
                     self.span(&mut enc, "sort network", |sim, enc| {
                         if let Some(s) = &mut sim.buf.sort {

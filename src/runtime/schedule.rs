@@ -180,6 +180,14 @@ pub enum Command {
         /// The positions reset.
         positions: std::ops::Range<u32>,
     },
+    /// The sort order compacted after the network shrank: positions
+    /// `0..size` keep, in order, the slots below `size` of `0..from`.
+    SortCompact {
+        /// The old size.
+        from: u32,
+        /// The new size.
+        size: u32,
+    },
     /// This frame's part of the sort network.
     SortPasses {
         /// The frame's size, passes and dispatches ([`crate::sort`]'s plan).
@@ -320,6 +328,9 @@ pub fn plan_step(desc: &PipelineDesc, input: &StepInput, frame: &FrameState) -> 
         if !reset.is_empty() {
             out.push(Command::SortReset { positions: reset });
         }
+        if let Some(from) = f.resize.compacted_from() {
+            out.push(Command::SortCompact { from, size: f.size });
+        }
         out.push(Command::Dispatch {
             pass: index,
             role: PassRole::SortStage,
@@ -422,6 +433,10 @@ impl fmt::Display for Command {
                 f,
                 "sort order identity  positions {}..{}",
                 positions.start, positions.end
+            ),
+            Command::SortCompact { from, size } => write!(
+                f,
+                "sort order compact   slots below {size} of positions 0..{from}, in order"
             ),
             Command::SortPasses { frame, total } => {
                 let local = frame

@@ -5,8 +5,9 @@
 //! Per frame, with the frame's occupied range:
 //!
 //! 1. [`GpuSort::begin`]: adapts the cursor to the range and, when the
-//!    network's size changed, resets the order buffer's new positions to
-//!    the identity;
+//!    network's size changed, sets the order buffer's new positions to the
+//!    identity (growth) or compacts it to the slots below the new size
+//!    (shrink);
 //! 2. the key pass (the effect's, not here): for every position
 //!    `i < frame.size`, `slot = order[i]`, `keys[i] = sort_key(key of slot)`
 //!    or `DEAD_KEY` when `slot >= range` or the slot is dead;
@@ -74,6 +75,7 @@ pub struct GpuSort {
     global: wgpu::ComputePipeline,
     local: wgpu::ComputePipeline,
     init: wgpu::ComputePipeline,
+    compact: wgpu::ComputePipeline,
     count: wgpu::ComputePipeline,
     encode_keys: wgpu::ComputePipeline,
     entry_size: u64,
@@ -227,6 +229,7 @@ impl GpuSort {
             // read, so the zeroing WGSL asks for is skipped.
             local: pipeline_with(shader::LOCAL, false),
             init: pipeline(shader::INIT),
+            compact: pipeline(shader::COMPACT),
             count: pipeline(shader::SORTEDNESS),
             encode_keys: pipeline(shader::ENCODE_KEYS),
             shader,
@@ -308,7 +311,29 @@ impl GpuSort {
         }
         let frame = cursor.frame(range, mode, self.fusion);
         self.encode_reset(encoder, frame.resize.reset(frame.size));
+        if let Some(from) = frame.resize.compacted_from() {
+            self.encode_compact(encoder, from, frame.size);
+        }
         Ok(frame)
+    }
+
+    /// After a shrink from `from` positions to `size`: positions `0..size`
+    /// keep, in their order, the slots below `size` (one workgroup; a
+    /// shrink is rare, at most one per quarter of the range lost). Records
+    /// one dispatch (and writes any new uniform entry through the queue).
+    pub fn encode_compact(&mut self, encoder: &mut wgpu::CommandEncoder, from: u32, size: u32) {
+        let from = from.min(self.capacity);
+        if size >= from {
+            return;
+        }
+        let offset = self.entry(Params {
+            first: from,
+            ..params(size)
+        });
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&self.compact);
+        pass.set_bind_group(0, &self.group, &[offset]);
+        pass.dispatch_workgroups(1, 1, 1);
     }
 
     /// Sets positions `reset` of the order to the identity: records one

@@ -24,8 +24,9 @@
 //!   all 171);
 //! - it shrinks only when the range fits in a quarter of it (`padded(range)
 //!   <= size / 4`), so a range moving back and forth across a power of two
-//!   does not restart the cycle every frame; the order starts over as the
-//!   identity (old positions may hold slots beyond the new size).
+//!   does not restart the cycle every frame; the order is compacted (the
+//!   slots below the new size keep their order, those past it are dropped)
+//!   and the cursor starts over at pass 0.
 //!
 //! Amortised mode runs the next `P` passes each frame, continuing where the
 //! last frame stopped; a cycle ends with the network's last pass (that frame
@@ -67,7 +68,8 @@ pub enum Resize {
         /// The old size.
         from: u32,
     },
-    /// Shrunk from `from`: set positions `0..size` to the identity.
+    /// Shrunk from `from`: positions `0..size` keep, in their order, the
+    /// slots below `size` that positions `0..from` held (a compaction).
     Shrank {
         /// The old size.
         from: u32,
@@ -75,12 +77,20 @@ pub enum Resize {
 }
 
 impl Resize {
-    /// The positions of the order buffer to reset to the identity.
+    /// The positions of the order buffer to reset to the identity (the
+    /// new ones, on growth).
     pub fn reset(self, size: u32) -> Range<u32> {
         match self {
-            Resize::Kept => 0..0,
             Resize::Grew { from } => from.min(size)..size,
-            Resize::Shrank { .. } => 0..size,
+            Resize::Kept | Resize::Shrank { .. } => 0..0,
+        }
+    }
+
+    /// On a shrink, the old size whose order is compacted into the new.
+    pub fn compacted_from(self) -> Option<u32> {
+        match self {
+            Resize::Shrank { from } => Some(from),
+            _ => None,
         }
     }
 }
