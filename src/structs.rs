@@ -228,8 +228,10 @@ gpu_struct! {
         depth_stride: u32 = "u32",
         /// 0: nothing was drawn before the sprites, every depth is 1.
         depth_test: u32 = "u32",
-        /// Padding to 32 bytes.
-        pad0: u32 = "u32",
+        /// `order: Weighted`: the view depth at which a sample's weight
+        /// has fallen to its least (the renderer's: twice the camera's
+        /// distance to its target).
+        weight_depth: f32 = "f32",
         /// Padding to 32 bytes.
         pad1: u32 = "u32",
     }

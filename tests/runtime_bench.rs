@@ -121,7 +121,7 @@ fn the_frame_table_is_written_as_json_and_markdown() {
     let text = read_json(&json);
     assert!(text["adapter"].is_string(), "{text}");
     // One row per effect, size and path: fountain by both paths, snow
-    // (alpha) by the quads only.
+    // (alpha, sorted) by the quads only, weighted snow by both.
     let frames = rows(&text, "frames");
     let mut shown: Vec<(&str, &str, &str)> = frames
         .iter()
@@ -133,11 +133,13 @@ fn the_frame_table_is_written_as_json_and_markdown() {
         [
             ("fountain", "quads", "Additive"),
             ("fountain", "splat", "Additive"),
-            ("snow", "quads", "Alpha")
+            ("snow", "quads", "Alpha"),
+            ("snow_weighted", "quads", "Alpha"),
+            ("snow_weighted", "splat", "Alpha")
         ],
         "{text}"
     );
-    assert_eq!(field(&text, "frames", "particles"), [1024.0; 3], "{text}");
+    assert_eq!(field(&text, "frames", "particles"), [1024.0; 5], "{text}");
     for key in ["simulate_ms", "draw_ms", "total_ms", "copy_ms"] {
         let v = field(&text, "frames", key);
         assert!(
@@ -145,10 +147,11 @@ fn the_frame_table_is_written_as_json_and_markdown() {
             "{key}: {text}"
         );
     }
-    // The sort's own time: none for the unsorted fountain.
+    // The sort's own time: only for snow (the fountain and weighted snow
+    // have no sort).
     for r in frames {
         let sort = r["sort_ms"].as_f64().expect("sort_ms");
-        assert_eq!(sort == 0.0, string(r, "effect") == "fountain", "{r}");
+        assert_eq!(sort > 0.0, string(r, "effect") == "snow", "{r}");
     }
     let md = std::fs::read_to_string(&md).expect("the Markdown was written");
     assert!(md.contains("| fountain | 1024 |"), "{md}");

@@ -43,7 +43,8 @@ pub struct BenchArgs {
     backend: Backend,
     /// Effects of the frame table.
     #[arg(long, value_delimiter = ',',
-          default_values = ["pipelines/fountain.ron", "pipelines/snow.ron"])]
+          default_values = ["pipelines/fountain.ron", "pipelines/snow.ron",
+                            "benches/effects/snow_weighted.ron"])]
     frame_effects: Vec<PathBuf>,
     /// Capacities of the frame table as powers of two (each 0 to 30).
     #[arg(long, value_delimiter = ',', default_values_t = [16, 18, 20],

@@ -511,6 +511,11 @@ pub enum Render {
         /// sampled in place of the soft round mask.
         #[serde(default)]
         texture: Option<Spanned<String>>,
+        /// `order: Weighted`: with `blend: Alpha`, composite without an
+        /// order (weighted blended order-independent transparency, on the
+        /// compute splat) instead of back to front (`Sorted`, the default).
+        #[serde(default)]
+        order: Option<Spanned<AlphaOrder>>,
     },
     /// `Trails(length, every, width, color, blend)`: each live particle
     /// keeps its last `length` positions (a ring written every `every`
@@ -529,6 +534,15 @@ pub enum Render {
         /// How strips combine with what is behind them (default `Alpha`).
         blend: Option<Spanned<Blend>>,
     },
+}
+
+/// How `blend: Alpha` sprites are ordered (`order:`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
+pub enum AlphaOrder {
+    /// Back to front, through the sort when the effect has one.
+    Sorted,
+    /// No order: McGuire and Bavoil's weighted blended OIT.
+    Weighted,
 }
 
 /// How sprites are composited.

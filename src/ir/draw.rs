@@ -43,6 +43,9 @@ pub struct Render {
     pub texture: Option<SpriteTexture>,
     /// `Trails(..)`: the ring of past positions the strips are drawn along.
     pub trail: Option<Trail>,
+    /// `order: Weighted` (with `blend: Alpha`): weighted blended
+    /// order-independent transparency instead of back to front.
+    pub weighted: bool,
 }
 
 /// A trail's ring (checked: `length` 2 to [`Trail::MAX_LENGTH`], `every`

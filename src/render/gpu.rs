@@ -360,6 +360,7 @@ impl Renderer {
             }
         }
         if let Some(s) = &self.splat {
+            s.set_weight_depth(&self.gpu, camera);
             let targets = (self.post.hdr_view(), &self.depth_view);
             s.encode(&self.gpu, sim, &mut enc, sim.draw_range(), targets)?;
         }

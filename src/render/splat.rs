@@ -28,9 +28,10 @@ pub enum DrawPath {
     /// Instanced camera-facing quads through the rasteriser (every blend).
     Quads,
     /// Compute splat for sprites up to 8 px of radius, quads for larger
-    /// ones (additive effects only).
+    /// ones (additive effects, and alpha ones with `order: Weighted`).
     Splat,
-    /// `Splat` where the effect has it (additive), else `Quads`.
+    /// `Splat` where the effect has it (additive, or alpha with `order:
+    /// Weighted`), else `Quads`.
     #[default]
     Auto,
 }
@@ -45,8 +46,8 @@ impl DrawPath {
             DrawPath::Auto if has => Ok(DrawPath::Splat),
             DrawPath::Auto => Ok(DrawPath::Quads),
             DrawPath::Splat if !has => Err(RenderError::Gpu(format!(
-                "effect `{}` cannot be splatted: only additive sprites are (order matters for \
-                 alpha blending)",
+                "effect `{}` cannot be splatted: only additive sprites and `blend: Alpha` with \
+                 `order: Weighted` are (order matters for sorted alpha blending)",
                 compiled.desc.effect
             ))),
             p => Ok(p),
@@ -92,6 +93,8 @@ pub(crate) struct SplatPath {
     /// sprites (no solids), so no copy and no test.
     depth_copy: Option<(wgpu::Texture, wgpu::Buffer, u32)>,
     size: (u32, u32),
+    /// The `SplatTarget` uniform (its `weight_depth` is written per draw).
+    target: wgpu::Buffer,
 }
 
 impl SplatPath {
@@ -157,7 +160,8 @@ impl SplatPath {
             max_radius: wgsl::SPLAT_MAX_RADIUS_PX,
             depth_stride: depth_row / 4,
             depth_test: solids as u32,
-            pad0: 0,
+            // Set per draw from the camera (`order: Weighted` only).
+            weight_depth: 1.0,
             pad1: 0,
         };
         let large_list = device.create_buffer(&wgpu::BufferDescriptor {
@@ -178,7 +182,7 @@ impl SplatPath {
         let target = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("splat target"),
             contents: bytemuck::bytes_of(&target),
-            usage: wgpu::BufferUsages::UNIFORM,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         });
 
         // The compute splat.
@@ -272,7 +276,19 @@ impl SplatPath {
             large_draw,
             depth_copy: solids.then(|| (depth.1.clone(), depth_buffer, depth_row)),
             size: (width, height),
+            target,
         })
+    }
+
+    /// `order: Weighted`: the view depth where a sample's weight reaches
+    /// its least, for the next draw (twice the camera's distance to its
+    /// target, so the scene it looks at spans the weights). Writes 4 bytes
+    /// through the queue.
+    pub(crate) fn set_weight_depth(&self, gpu: &Gpu, camera: &super::Camera) {
+        let depth = (2.0 * camera.eye.distance(camera.target)).max(1e-3);
+        let offset = std::mem::offset_of!(SplatTargetUniform, weight_depth) as u64;
+        gpu.queue()
+            .write_buffer(&self.target, offset, bytemuck::bytes_of(&depth));
     }
 
     /// Group 0 of a pass that reads the simulation (globals, params, the

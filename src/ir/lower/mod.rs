@@ -288,6 +288,7 @@ impl<'a> Lowerer<'a> {
         let render = src.render.as_ref().and_then(|r| self.render(r));
         if let (Some(r), Some(fr), Sort::None) = (&render, &src.render, &sort)
             && r.blend == Blend::Alpha
+            && !r.weighted
         {
             let (fx::Render::Sprites { blend, .. } | fx::Render::Trails { blend, .. }) = &fr.value;
             let span = blend.as_ref().map_or(fr.span, |b| b.span);
@@ -298,6 +299,18 @@ impl<'a> Lowerer<'a> {
                 )
                 .with_label("drawn in slot order")
                 .with_help("add `sort: OddEvenMerge(passes_per_frame: 4)` or use `blend: Additive`"),
+            );
+        }
+        if let (Some(r), Some(s)) = (&render, &src.sort)
+            && r.weighted
+        {
+            self.diags.push(
+                Diagnostic::warning(
+                    s.span,
+                    "`order: Weighted` draws without an order, so the sort is not used",
+                )
+                .with_label("sorted every step for nothing")
+                .with_help("remove `sort:`, or `order: Weighted` to draw back to front"),
             );
         }
         let view = src.view.as_ref().map(|v| self.view(v));

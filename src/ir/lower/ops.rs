@@ -472,13 +472,14 @@ impl<'a> Lowerer<'a> {
     }
 
     pub(super) fn render(&mut self, r: &'a fx::Spanned<fx::Render>) -> Option<Render> {
-        let (size, color, blend, texture) = match &r.value {
+        let (size, color, blend, texture, order) = match &r.value {
             fx::Render::Sprites {
                 size,
                 color,
                 blend,
                 texture,
-            } => (size, color, blend, texture),
+                order,
+            } => (size, color, blend, texture, order),
             fx::Render::Trails { .. } => return self.trails(r),
         };
         let size = match size {
@@ -494,12 +495,39 @@ impl<'a> Lowerer<'a> {
             None => self.add(ExprKind::Const([1.0; 4]), Ty::Vec4, r.span),
         };
         let texture = texture.as_ref().and_then(|t| self.sprite_texture(t));
+        let blend = blend.as_ref().map_or(Blend::Alpha, |b| b.value);
+        let weighted = match order {
+            Some(o) if o.value == fx::AlphaOrder::Weighted => {
+                if blend != Blend::Alpha {
+                    self.error(
+                        Diagnostic::error(o.span, "`order: Weighted` is for `blend: Alpha`")
+                            .with_label("other blend modes need no order")
+                            .with_help("remove `order:`, or use `blend: Alpha`"),
+                    );
+                } else if let Some(t) = &texture {
+                    self.error(
+                        Diagnostic::error(
+                            o.span,
+                            "`order: Weighted` draws the soft round sprite only",
+                        )
+                        .with_label("weighted sprites are splatted")
+                        .with_related(t.span, "the texture")
+                        .with_help(
+                            "remove `texture:`, or `order:` to draw textured sprites back to front",
+                        ),
+                    );
+                }
+                true
+            }
+            _ => false,
+        };
         Some(Render {
             size,
             color,
-            blend: blend.as_ref().map_or(Blend::Alpha, |b| b.value),
+            blend,
             texture,
             trail: None,
+            weighted,
         })
     }
 
@@ -559,6 +587,7 @@ impl<'a> Lowerer<'a> {
             blend: blend.as_ref().map_or(Blend::Alpha, |b| b.value),
             texture: None,
             trail: Some(trail),
+            weighted: false,
         })
     }
 

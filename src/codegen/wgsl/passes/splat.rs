@@ -86,6 +86,10 @@ pub fn sample_bound(fx: &Effect) -> f32 {
     let Some(render) = fx.render.as_ref() else {
         return SAMPLE_MAX;
     };
+    if weighted(fx) {
+        // Colour and alpha times the weight; -ln(1 - a) <= -ln(0.001) < 7.
+        return WEIGHTED_COLOR_MAX * WEIGHT_MAX;
+    }
     if tint(fx).is_none() {
         return SAMPLE_MAX;
     }
@@ -96,12 +100,20 @@ pub fn sample_bound(fx: &Effect) -> f32 {
 }
 
 /// `u32`s per pixel in `SplatAccum` at most (see [`channels`]).
-pub const CHANNELS: u32 = 3;
+pub const CHANNELS: u32 = 5;
 
 /// `u32`s per pixel in `SplatAccum` for this effect: one when the colour's
-/// hue is constant ([`tint`]), else three.
+/// hue is constant ([`tint`]), three for an additive colour, five for
+/// `order: Weighted` (weighted red, green, blue and alpha, and the sum of
+/// `-ln(1 - alpha)`, the log of the transmittance).
 pub fn channels(fx: &Effect) -> u32 {
-    if tint(fx).is_some() { 1 } else { CHANNELS }
+    if weighted(fx) {
+        CHANNELS
+    } else if tint(fx).is_some() {
+        1
+    } else {
+        3
+    }
 }
 
 /// The sprites' red, green and blue when they are the same constants for
@@ -109,6 +121,9 @@ pub fn channels(fx: &Effect) -> u32 {
 /// colour): found structurally from the colour expression, never guessed.
 pub fn tint(fx: &Effect) -> Option<[f32; 3]> {
     let render = fx.render.as_ref()?;
+    if weighted(fx) {
+        return None;
+    }
     if fx.exprs[render.color].ty.width() != 4 {
         return None;
     }
@@ -217,11 +232,29 @@ fn unit(fx: &Effect, h: crate::ir::Handle<crate::ir::Expr>) -> bool {
 /// does not depend on order; alpha blending does).
 pub fn splats(fx: &Effect) -> bool {
     // Textured sprites are drawn as quads (the splat's kernel is the soft
-    // round mask only); trails are strips, drawn by the rasteriser.
+    // round mask only); trails are strips, drawn by the rasteriser. Alpha
+    // sprites are splatted only without an order (`order: Weighted`).
+    fx.render.as_ref().is_some_and(|r| {
+        (r.blend == Blend::Additive || weighted(fx)) && r.texture.is_none() && r.trail.is_none()
+    })
+}
+
+/// Whether the effect's sprites composite by weighted blended OIT
+/// (`blend: Alpha, order: Weighted`).
+pub fn weighted(fx: &Effect) -> bool {
     fx.render
         .as_ref()
-        .is_some_and(|r| r.blend == Blend::Additive && r.texture.is_none() && r.trail.is_none())
+        .is_some_and(|r| r.blend == Blend::Alpha && r.weighted && r.trail.is_none())
 }
+
+/// `order: Weighted`: a sample's depth weight runs from [`WEIGHT_MAX`] at
+/// the eye down to 1 at the target's `weight_depth`, so nearer sprites
+/// count for more in the average colour (McGuire and Bavoil 2013, with a
+/// bounded weight so the fixed-point sums cannot wrap).
+pub const WEIGHT_MAX: f32 = 8.0;
+/// `order: Weighted`: premultiplied colour per sample is clamped to this
+/// (HDR alpha sprites up to 4x white), and alpha to just under 1.
+pub const WEIGHTED_COLOR_MAX: f32 = 4.0;
 
 impl Writer<'_> {
     /// The camera uniform, as the sprite shader declares it.
@@ -362,7 +395,19 @@ pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.line("let first_row = max(i32(ceil(centre_px.y - radius_px.y - 0.5)), 0);");
     w.line("let last_row = min(i32(floor(centre_px.y + radius_px.y - 0.5)), i32(splat_target.height) - 1);");
     let tinted = tint(fx);
-    if tinted.is_some() {
+    let weighted = weighted(fx);
+    if weighted {
+        w.line("// Weighted blended OIT: the sample's weight falls with its view depth");
+        w.line("// from WEIGHT_MAX at the eye to 1 at splat_target.weight_depth.");
+        w.line(format!(
+            "let depth_weight = 1.0 + {} * pow(1.0 - clamp(centre_clip.w / splat_target.weight_depth, 0.0, 1.0), 3.0);",
+            crate::codegen::wgsl::lit(WEIGHT_MAX - 1.0)
+        ));
+        w.line(format!(
+            "let straight = min(color.rgb, vec3<f32>({}));",
+            crate::codegen::wgsl::lit(WEIGHTED_COLOR_MAX)
+        ));
+    } else if tinted.is_some() {
         w.line("// Premultiplied colour is tint * w (the tint is constant, see the resolve).");
         w.line("let w0 = color.a;");
     } else {
@@ -394,7 +439,15 @@ pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
         "let i = {};",
         pixel_index(fx, "row * splat_target.width + u32(x)")
     ));
-    if tinted.is_some() {
+    if weighted {
+        w.line("let a = clamp(color.a * weight, 0.0, 0.999);");
+        w.line("let c = straight * (a * depth_weight);");
+        w.line("splat_add(i, c.r);");
+        w.line("splat_add(i + 1u, c.g);");
+        w.line("splat_add(i + 2u, c.b);");
+        w.line("splat_add(i + 3u, a * depth_weight);");
+        w.line("splat_add(i + 4u, -log(1.0 - a));");
+    } else if tinted.is_some() {
         w.line("splat_add(i, w0 * weight);");
     } else {
         w.line("let c = rgb * weight;");
@@ -447,7 +500,20 @@ pub fn splat_resolve_module(fx: &Effect, layout: &ParticleLayout) -> Option<Modu
         pixel_index(fx, "px.y * splat_target.width + px.x")
     ));
     w.line("// Read and clear: the buffer is zero again for the next frame.");
-    if let Some(t) = tint(fx) {
+    if weighted(fx) {
+        w.line("let r = f32(atomicExchange(&splat_accum[i], 0u));");
+        w.line("let g = f32(atomicExchange(&splat_accum[i + 1u], 0u));");
+        w.line("let b = f32(atomicExchange(&splat_accum[i + 2u], 0u));");
+        w.line("let aw = f32(atomicExchange(&splat_accum[i + 3u], 0u));");
+        w.line("let log_t = f32(atomicExchange(&splat_accum[i + 4u], 0u)) / splat_target.scale;");
+        w.open("if (aw == 0.0) {");
+        w.line("return vec4<f32>(0.0);");
+        w.close();
+        w.line("// The weighted average colour, covering 1 - T of what is behind;");
+        w.line("// composited premultiplied \"over\" (the pipeline's blend).");
+        w.line("let coverage = 1.0 - exp(-log_t);");
+        w.line("return vec4<f32>(vec3<f32>(r, g, b) / aw * coverage, coverage);");
+    } else if let Some(t) = tint(fx) {
         w.line("let w = atomicExchange(&splat_accum[i], 0u);");
         w.line(format!(
             "return vec4<f32>({} * (f32(w) / splat_target.scale), 0.0);",
