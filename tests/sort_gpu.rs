@@ -177,28 +177,28 @@ fn amortised_and_full_reach_sortedness_1_on_unchanged_keys() {
     assert_eq!(read(&sort, n), want);
 }
 
+/// The sort's step 1 for `range` (identity or compaction), submitted.
+fn begin(sort: &mut GpuSort, range: u32, cursor: &mut Cursor) -> snowdrift::sort::Frame {
+    let mut encoder = gpu().device().create_command_encoder(&Default::default());
+    let f = sort.begin(&mut encoder, range, Mode::Full, cursor).unwrap();
+    gpu().queue().submit([encoder.finish()]);
+    f
+}
+
 #[test]
 fn growing_the_range_extends_the_order_with_the_identity() {
     let mut sort = new_sort(4096);
     let mut cursor = Cursor::new();
     run_frame(&mut sort, 0, Mode::Full, &mut cursor);
     // First frame: positions 0..1024 get the identity.
-    let mut encoder = gpu().device().create_command_encoder(&Default::default());
-    let f = sort
-        .begin(&mut encoder, 1000, Mode::Full, &mut cursor)
-        .unwrap();
-    gpu().queue().submit([encoder.finish()]);
+    let f = begin(&mut sort, 1000, &mut cursor);
     assert_eq!(f.size, 1024);
     let (_, order) = sort.read(1024).unwrap();
     assert!(order.iter().enumerate().all(|(i, &s)| s == i as u32));
     // A permuted order over 0..1024, then growth to 4096 keeps it.
     let perm: Vec<u32> = (0..1024).rev().collect();
     sort.upload(&vec![DEAD; 1024], &perm).unwrap();
-    let mut encoder = gpu().device().create_command_encoder(&Default::default());
-    let f = sort
-        .begin(&mut encoder, 3000, Mode::Full, &mut cursor)
-        .unwrap();
-    gpu().queue().submit([encoder.finish()]);
+    let f = begin(&mut sort, 3000, &mut cursor);
     assert_eq!(f.size, 4096);
     let (_, order) = sort.read(4096).unwrap();
     assert_eq!(&order[..1024], &perm[..]);
@@ -220,11 +220,7 @@ fn growing_the_range_extends_the_order_with_the_identity() {
 fn shrinking_the_range_keeps_the_order_of_the_slots_that_stay() {
     let mut sort = new_sort(4096);
     let mut cursor = Cursor::new();
-    let mut encoder = gpu().device().create_command_encoder(&Default::default());
-    let f = sort
-        .begin(&mut encoder, 4000, Mode::Full, &mut cursor)
-        .unwrap();
-    gpu().queue().submit([encoder.finish()]);
+    let f = begin(&mut sort, 4000, &mut cursor);
     assert_eq!(f.size, 4096);
     // A scrambled order over 0..4096, then a shrink to 1024 (a quarter).
     let mut rng = Rng::new(5);
@@ -233,11 +229,7 @@ fn shrinking_the_range_keeps_the_order_of_the_slots_that_stay() {
         perm.swap(i, rng.below(i + 1));
     }
     sort.upload(&vec![DEAD; 4096], &perm).unwrap();
-    let mut encoder = gpu().device().create_command_encoder(&Default::default());
-    let f = sort
-        .begin(&mut encoder, 1000, Mode::Full, &mut cursor)
-        .unwrap();
-    gpu().queue().submit([encoder.finish()]);
+    let f = begin(&mut sort, 1000, &mut cursor);
     assert_eq!(f.size, 1024);
     let (_, order) = sort.read(1024).unwrap();
     let want: Vec<u32> = perm.iter().copied().filter(|&s| s < 1024).collect();

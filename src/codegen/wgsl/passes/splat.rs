@@ -308,17 +308,7 @@ impl Writer<'_> {
         };
         self.line("let p = &src[slot];");
         self.load_live_particle(&[dead], None);
-        let start = self.out.len();
-        self.ensure_values(&[render.size, render.color]);
-        let size = self.expr(render.size);
-        let color = self.expr(render.color);
-        self.line(format!("let size = {size};"));
-        self.line(format!("let color = {color};"));
-        self.regions.push(Region {
-            range: start..self.out.len(),
-            node: "render".into(),
-            span: fx.exprs[render.size].span,
-        });
+        super::render::render_values(self, render, "size");
     }
 }
 
