@@ -12,6 +12,15 @@ use snowdrift::runtime::schedule::READBACK_DELAY;
 use snowdrift::runtime::{Backend, Gpu, Simulation};
 use snowdrift::{Compiled, SourceFile};
 
+/// The tests of this binary run one at a time: `particles_arrive_without_waiting`
+/// times the GPU against the CPU's next call, and the other tests' GPU work
+/// on these 2 cores could stall its thread for longer than a step takes.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn shipped(name: &str) -> Compiled {
     let file = SourceFile::read(format!("pipelines/{name}.ron").as_ref()).expect("readable");
     snowdrift::compile(&file)
@@ -21,6 +30,7 @@ fn shipped(name: &str) -> Compiled {
 
 #[test]
 fn every_render_pass_builds_a_render_pipeline() {
+    let _one = serial();
     for name in ["fountain", "snow", "fireworks", "sparks_stateless"] {
         let compiled = shipped(name);
         let render = compiled
@@ -52,6 +62,7 @@ fn every_render_pass_builds_a_render_pipeline() {
 
 #[test]
 fn try_step_makes_the_same_decisions_as_step() {
+    let _one = serial();
     let compiled = shipped("fireworks");
     let dt = compiled.desc.time_step;
     let mut blocking = sim(&compiled);
@@ -91,14 +102,15 @@ fn try_step_makes_the_same_decisions_as_step() {
 
 #[test]
 fn particles_arrive_without_waiting() {
+    let _one = serial();
     // Nothing here waits for the GPU: the steps are taken with `try_step`,
-    // the particles are asked for right after a step over 2^18 particles
-    // (milliseconds of update on lavapipe, far more than the microseconds
-    // until the first poll), and then only polled. A `try_particles` that
+    // the particles are asked for right after a step over 2^20 particles
+    // (over ten milliseconds of update and copy on lavapipe, far more than
+    // the microseconds until the first poll), and then only polled. A `try_particles` that
     // waited (or a `request_particles` that did) would hand them over at
     // the first try. The device is this test's own: on the shared one, a
     // concurrent test's blocking wait finishes this test's work too.
-    const CAPACITY: u32 = 1 << 18;
+    const CAPACITY: u32 = 1 << 20;
     let gpu = Gpu::headless(Backend::Vulkan).expect("a Vulkan adapter (lavapipe)");
     let compiled = common::compile_with(
         include_str!("../pipelines/fountain.ron"),
