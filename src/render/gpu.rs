@@ -138,8 +138,10 @@ impl Renderer {
     /// [`Self::new`] drawing sprites by `path` ([`DrawPath::Auto`]: the
     /// compute splat for additive effects, quads otherwise).
     ///
-    /// Allocates on the GPU: the colour and depth targets, a readback
-    /// buffer of the picture (4 bytes a pixel, rows padded), the camera
+    /// Allocates on the GPU: the HDR colour target, the 8-bit picture and
+    /// the bloom's halved targets ([`super::post::Post::new`]), the depth
+    /// target, a readback buffer of the picture (4 bytes a pixel, rows
+    /// padded), the camera
     /// uniform, the sprite pipeline and its group (with the sprite texture,
     /// decoded on the CPU and uploaded through the queue), the colliders'
     /// pipeline and meshes when drawn, and the splat path's pipelines and
