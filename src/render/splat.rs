@@ -95,6 +95,8 @@ pub(crate) struct SplatPath {
     size: (u32, u32),
     /// The `SplatTarget` uniform (its `weight_depth` is written per draw).
     target: wgpu::Buffer,
+    /// `order: Weighted`: the depth weight needs the camera each draw.
+    weighted: bool,
 }
 
 impl SplatPath {
@@ -277,6 +279,7 @@ impl SplatPath {
             depth_copy: solids.then(|| (depth.1.clone(), depth_buffer, depth_row)),
             size: (width, height),
             target,
+            weighted: wgsl::splat_weighted(&compiled.ir),
         })
     }
 
@@ -284,7 +287,11 @@ impl SplatPath {
     /// its least, for the next draw (twice the camera's distance to its
     /// target, so the scene it looks at spans the weights). Writes 4 bytes
     /// through the queue.
+    /// Does nothing for an additive effect.
     pub(crate) fn set_weight_depth(&self, gpu: &Gpu, camera: &super::Camera) {
+        if !self.weighted {
+            return;
+        }
         let depth = (2.0 * camera.eye.distance(camera.target)).max(1e-3);
         let offset = std::mem::offset_of!(SplatTargetUniform, weight_depth) as u64;
         gpu.queue()

@@ -29,7 +29,7 @@ pub use passes::{
     RESOLVE_FS, RESOLVE_VS, SPLAT_CHANNELS, SPLAT_ENTRY, SPLAT_MAX_RADIUS_PX, SPLAT_SAMPLE_MAX,
     SPLAT_SCALE, birth_module, evaluate_module, prepare_module, render_large_module, render_module,
     splat_channels, splat_module, splat_resolve_module, splat_sample_bound, splat_scale_for,
-    splat_tint, splats, update_module,
+    splat_tint, splat_weighted, splats, update_module,
 };
 pub(crate) use writer::{CachedValue, Writer};
 

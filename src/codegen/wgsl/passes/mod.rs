@@ -16,7 +16,7 @@ pub use splat::{
     CHANNELS as SPLAT_CHANNELS, MAX_RADIUS_PX as SPLAT_MAX_RADIUS_PX, RESOLVE_FS, RESOLVE_VS,
     SAMPLE_MAX as SPLAT_SAMPLE_MAX, SCALE as SPLAT_SCALE, SPLAT_ENTRY, channels as splat_channels,
     sample_bound as splat_sample_bound, scale_for as splat_scale_for, splat_module,
-    splat_resolve_module, splats, tint as splat_tint,
+    splat_resolve_module, splats, tint as splat_tint, weighted as splat_weighted,
 };
 pub use update::update_module;
 
