@@ -147,6 +147,27 @@ gpu_struct! {
         dropped: u32 = "atomic<u32>",
         /// Deaths the GPU counted (GPU free list).
         died: u32 = "atomic<u32>",
+        /// Events recorded for the effect's `SubEmitter`s.
+        events: u32 = "atomic<u32>",
+        /// Events past a sub-emitter's event capacity, not recorded.
+        events_dropped: u32 = "atomic<u32>",
+    }
+}
+
+gpu_struct! {
+    /// One `SubEmitter`'s events of a step (`struct EventHead`, in the
+    /// `Events` buffer before the records): the append counter and the
+    /// records the births read. Their dispatch is in `EventArgs`.
+    EventHead as "EventHead" {
+        /// Events appended this step (may pass the capacity: those past it
+        /// are counted dropped, not written).
+        count: u32 = "atomic<u32>",
+        /// Records the births read (the count, capped).
+        n: u32 = "u32",
+        /// Padding to 16 bytes.
+        pad0: u32 = "u32",
+        /// Padding to 16 bytes.
+        pad1: u32 = "u32",
     }
 }
 
@@ -377,6 +398,7 @@ mod tests {
         s.push_str(&Counters::wgsl());
         s.push_str(&FreeListHeader::wgsl());
         s.push_str(&DispatchArgs::wgsl());
+        s.push_str(&EventHead::wgsl());
         s.push_str(&DrawArgs::wgsl());
         s.push_str(&SortView::wgsl());
         s.push_str(&SplatTarget::wgsl());
@@ -394,10 +416,12 @@ mod tests {
              @group(0) @binding(7) var<uniform> bake: Bake;\n\
              @group(0) @binding(8) var<uniform> emitters: array<Emitter, 2>;\n\
              @group(0) @binding(9) var<uniform> colliders: array<Collider, 2>;\n\
+             @group(0) @binding(10) var<storage, read_write> heads: array<EventHead, 2>;\n\
              @compute @workgroup_size(1)\nfn main() {\n\
              atomicAdd(&counters.died, u32(camera.view_proj[0].x + view.eye.x + splat.scale + bake.info.x + emitters[1].transform[0].x + colliders[1].scale));\n\
              atomicAdd(&free_list.count, 1);\n\
-             args.x = free_list.slots[0];\n\
+             args.x = free_list.slots[0] + heads[1].n;\n\
+             atomicAdd(&heads[0].count, 1u);\n\
              atomicAdd(&draw.instance_count, 1u);\n}\n",
         );
         let v = validated("structs", s);
@@ -405,6 +429,7 @@ mod tests {
         same_layout::<Counters>(&v);
         same_layout::<FreeListHeader>(&v);
         same_layout::<DispatchArgs>(&v);
+        same_layout::<EventHead>(&v);
         same_layout::<DrawArgs>(&v);
         same_layout::<SortView>(&v);
         same_layout::<SplatTarget>(&v);

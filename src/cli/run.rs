@@ -188,8 +188,11 @@ fn simulate(
         let sorted = sim.is_sorted();
         // The last column: the fraction of adjacent draw positions in
         // back-to-front order after the frame's sort (sorted effects).
+        // Effects with sub-emitters: their events and those dropped.
+        let events = !sim.compiled().ir.sub_emitters.is_empty();
         println!(
-            "frame,live,spawned,died,dropped{}",
+            "frame,live,spawned,died,dropped{}{}",
+            if events { ",events,events_dropped" } else { "" },
             if sorted { ",sortedness" } else { "" }
         );
         if let Some(s) = stats
@@ -208,6 +211,9 @@ fn simulate(
                 "{},{},{},{},{}",
                 s.step, s.live, s.spawned, s.died, s.dropped
             );
+            if events {
+                print!(",{},{}", s.events, s.events_dropped);
+            }
             match sortedness.get(s.step as usize) {
                 Some(v) if sorted => println!(",{v:.6}"),
                 _ => println!(),

@@ -77,6 +77,13 @@ pub struct PipelineDesc {
     /// allocates `capacity x length` positions of 16 bytes.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub trail: Option<TrailDesc>,
+    /// Bytes of the sub-emitters' `Events` buffer (0: none).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub events_bytes: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// A trail's ring (`render: Trails(length, every, ..)`).
@@ -288,6 +295,11 @@ pub enum PassRole {
     Position,
     /// The GPU free list's indirect-dispatch arguments.
     Prepare,
+    /// After the update: the sub-emitters' event counts capped, counted
+    /// and turned into their births' dispatches.
+    EventPrepare,
+    /// One sub-emitter's births from the step's events.
+    EventBirth,
     /// Stateless effects: the state now, from birth records (on readback).
     Evaluate,
     /// One stage of the sort network.
@@ -317,6 +329,8 @@ impl PassRole {
                 | PassRole::Velocity
                 | PassRole::Position
                 | PassRole::Prepare
+                | PassRole::EventPrepare
+                | PassRole::EventBirth
                 | PassRole::SortStage
         )
     }
@@ -419,6 +433,9 @@ pub enum Dispatch {
     Indirect,
     /// One invocation.
     Single,
+    /// Sub-emitter `n`'s births: workgroup counts `event_prepare` wrote
+    /// into entry `n` of `EventArgs`.
+    Events(u32),
     /// The sort's key pass: one per position of the network (the occupied
     /// range padded to a power of two).
     SortPositions,

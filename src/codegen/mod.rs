@@ -194,6 +194,28 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
             }
         }
     }
+    if !fx.sub_emitters.is_empty() {
+        // Events become births after the simulation, into the buffer it
+        // wrote (the split layout's position pass writes back to current).
+        let io = match fx.layout {
+            PassLayout::Fused => StateIo::FORWARD,
+            PassLayout::Split => StateIo::BIRTH,
+        };
+        plan.push(compute(
+            wgsl::event_prepare_module(fx, &particle),
+            PassRole::EventPrepare,
+            Dispatch::Single,
+            io,
+        ));
+        for e in 0..fx.sub_emitters.len() {
+            plan.push(compute(
+                wgsl::event_birth_module(fx, &particle, e),
+                PassRole::EventBirth,
+                Dispatch::Events(e as u32),
+                io,
+            ));
+        }
+    }
     if fx.sort != ir::Sort::None {
         // The sort ends the step: keys of the state it wrote, then passes
         // of the network (run by the runtime's sort with dynamic offsets).
@@ -403,6 +425,7 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
                 length: t.length,
                 every: t.every,
             }),
+        events_bytes: wgsl::events_bytes(fx),
     };
     Ok(Compiled {
         ir: fx.clone(),

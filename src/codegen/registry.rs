@@ -99,6 +99,15 @@ pub enum Resource {
     /// xyz and 1), filled at birth and written every `every` steps by the
     /// update pass, read by the trail shader.
     Trail,
+    /// The sub-emitters' events (`struct Events`): per sub-emitter its
+    /// head (the births' indirect dispatch, the append counter), then the
+    /// records the update pass appends and the event births read.
+    Events,
+    /// The event births' indirect dispatches (`array<DispatchArgs>`, one
+    /// per sub-emitter), written by `event_prepare`; apart from `Events`
+    /// because a dispatch cannot read its arguments from a buffer it binds
+    /// for writing.
+    EventArgs,
 }
 
 /// One row of the table.
@@ -279,6 +288,18 @@ pub fn entry(r: Resource) -> Entry {
         // The bake and lookup modules bind these beside no step resource;
         // numbered after the sort's so every row has a binding of its own.
         Resource::Bake => row("bake", "var<uniform> bake: Bake;", 0, 31),
+        Resource::Events => row(
+            "events",
+            "var<storage, read_write> events: Events;",
+            0,
+            34,
+        ),
+        Resource::EventArgs => row(
+            "event_args",
+            "var<storage, read_write> event_args: array<DispatchArgs>;",
+            0,
+            35,
+        ),
         Resource::LookupPoints => row(
             "lookup_points",
             "var<storage, read> lookup_points: array<vec4<f32>>;",
@@ -327,6 +348,8 @@ pub fn all() -> Vec<Entry> {
         Resource::LookupPoints,
         Resource::LookupOut,
         Resource::Trail,
+        Resource::Events,
+        Resource::EventArgs,
     ]
     .into_iter()
     .chain((0..MAX_DEPTH_MAPS).map(Resource::DepthMap))

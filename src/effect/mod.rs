@@ -245,6 +245,9 @@ pub enum Node {
     Collide(Collide),
     /// A death rule.
     Kill(Spanned<KillRule>),
+    /// An emitter driven by the particles' own events (death, contact, or
+    /// continuously along their paths), on the GPU.
+    SubEmitter(SubEmitter),
 }
 
 impl Node {
@@ -264,6 +267,7 @@ impl Node {
             Node::Set(_) => "Set",
             Node::Collide(_) => "Collide",
             Node::Kill(_) => "Kill",
+            Node::SubEmitter(_) => "SubEmitter",
         }
     }
 }
@@ -283,6 +287,42 @@ pub struct Spawn {
     /// Initial values, by attribute name.
     #[serde(default)]
     pub init: Entries<Name, Input>,
+}
+
+/// `SubEmitter(on: .., count: .., init: {..})`: births caused by the
+/// particles themselves, decided on the GPU. Each event of a particle (the
+/// parent) gives `count` newborns; their `init` may read the parent as it
+/// was at the event (`parent.position`, `parent.velocity`, `parent.age`,
+/// `parent.lifetime`, `parent.NAME`), and a newborn starts at the parent's
+/// position unless `init` says otherwise.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SubEmitter {
+    /// When a parent causes births.
+    pub on: Spanned<Event>,
+    /// Newborns per event: a whole number (1 to 1024) or `Uniform(a, b)`
+    /// (default 1); a `Continuous` event's count is per event, its rate
+    /// says how many events.
+    pub count: Option<Input>,
+    /// `when`: a bool expression of the parent; only parents for which it
+    /// holds cause events (default: every parent).
+    pub when: Option<Input>,
+    /// Initial values, by attribute name (as a `Spawn`'s).
+    #[serde(default)]
+    pub init: Entries<Name, Input>,
+}
+
+/// What makes a parent cause births (`on:`).
+#[derive(Debug, Clone, Deserialize)]
+pub enum Event {
+    /// When it dies, by any death rule (a `Kill` contact included).
+    Death,
+    /// `Contact("collider")`: each time it hits the named `Collide` node
+    /// (moving into it).
+    Contact(Name),
+    /// `Continuous(rate)`: events per second per live particle, 0 or more
+    /// (for smoke and spark trails).
+    Continuous(Num),
 }
 
 /// `Burst(at: s, count: n, every: s, times: n)`: particles born at once.

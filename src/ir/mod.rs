@@ -130,6 +130,10 @@ pub enum AttrRole {
     RandomId,
     /// Hidden: 1.0 once a `Stick` collider caught the particle.
     Stuck,
+    /// Hidden: which colliders with contact events the particle touched in
+    /// its last step, one bit each (as an f32 of a small whole number), so
+    /// a contact fires once, not on every step it lasts.
+    Contacts,
 }
 
 /// A per-particle attribute: stored in the particle buffer, read by name in
@@ -219,6 +223,9 @@ pub enum Builtin {
     /// Where along a trail a vertex is: 0 at the particle, 1 at the oldest
     /// position kept (a trail's `width` and `color` only).
     TrailU,
+    /// `parent.NAME`: the attribute of the particle whose event caused
+    /// this birth, as it was at the event (a `SubEmitter`'s `init` only).
+    Parent(Handle<Attribute>),
 }
 
 /// A prefix operator of the expression language.
@@ -474,6 +481,9 @@ pub struct Effect {
     pub exprs: Arena<Expr>,
     /// The `Spawn` nodes, in file order.
     pub emitters: Vec<Emitter>,
+    /// The `SubEmitter` nodes, in file order: births the particles' own
+    /// events cause, on the GPU.
+    pub sub_emitters: Vec<SubEmitter>,
     /// Operations in `update` order (velocity operations and death rules as
     /// listed); [`Effect::velocity_ops`] and [`Effect::kill_ops`] give each
     /// phase of the step, in that order.
@@ -515,6 +525,31 @@ impl Effect {
     pub fn builtin_attr(&self, role: AttrRole) -> Handle<Attribute> {
         self.attr(role)
             .expect("position, velocity, age and lifetime always exist")
+    }
+
+    /// Every expression a simulation step evaluates: the operations' and
+    /// the sub-emitters' `when`.
+    pub fn step_roots(&self) -> Vec<Handle<Expr>> {
+        self.ops
+            .iter()
+            .flat_map(|o| self.op_exprs(o))
+            .chain(self.sub_emitters.iter().filter_map(|s| s.when))
+            .collect()
+    }
+
+    /// The bit of the `Collide` operation `name` in the hidden `contacts`
+    /// attribute: its place among the colliders `SubEmitter`s name, in
+    /// their order. `None` when no contact event names it.
+    pub fn contact_bit(&self, name: &str) -> Option<u32> {
+        let mut seen: Vec<&str> = Vec::new();
+        for s in &self.sub_emitters {
+            if let Trigger::Contact { collider } = &s.on
+                && !seen.contains(&collider.as_str())
+            {
+                seen.push(collider);
+            }
+        }
+        seen.iter().position(|c| *c == name).map(|i| i as u32)
     }
 
     /// The velocity operations (forces, `Set`, collisions), in `update`

@@ -91,6 +91,47 @@ pub struct Emitter {
     pub init: Vec<(Handle<Attribute>, Handle<Expr>)>,
 }
 
+/// What makes a particle cause a `SubEmitter`'s births.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Trigger {
+    /// Its death, by any rule.
+    Death,
+    /// Each contact with the `Collide` operation of this name.
+    Contact {
+        /// The operation's name in `update`.
+        collider: String,
+    },
+    /// Events per second per live particle (0 or more); each step's count
+    /// is `rate * dt` rounded up or down at random, so the mean is exact.
+    Continuous {
+        /// Events per second.
+        rate: f32,
+    },
+}
+
+/// Most newborns one event may cause (a `SubEmitter`'s `count`).
+pub const MAX_EVENT_COUNT: u32 = 1024;
+
+/// A `SubEmitter` node: births caused by the particles' own events, made
+/// on the GPU (the GPU free list).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SubEmitter {
+    /// The node's name in `nodes`.
+    pub name: String,
+    /// The node's name in `nodes`.
+    pub span: Span,
+    /// What causes an event.
+    pub on: Trigger,
+    /// Newborns per event: from `count.0` to `count.1` (inclusive), each
+    /// equally likely; at least 1, at most [`MAX_EVENT_COUNT`].
+    pub count: (u32, u32),
+    /// Only parents for which this bool holds cause events (update context).
+    pub when: Option<Handle<Expr>>,
+    /// Initial values in the order they must be computed; they may read
+    /// [`Builtin::Parent`]. The position is the parent's unless written.
+    pub init: Vec<(Handle<Attribute>, Handle<Expr>)>,
+}
+
 /// A collider or volume shape, in its own space.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {

@@ -128,7 +128,7 @@ impl Env for BirthEnv<'_> {
         match b {
             Builtin::Time => Some([self.time, 0.0, 0.0, 0.0]),
             Builtin::Dt => Some([self.dt, 0.0, 0.0, 0.0]),
-            Builtin::Direction | Builtin::TrailU => None,
+            Builtin::Direction | Builtin::TrailU | Builtin::Parent(_) => None,
         }
     }
     fn rand(&self, site: u32) -> Option<f32> {

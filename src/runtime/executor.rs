@@ -160,6 +160,11 @@ impl Simulation {
                 let args = self.buf.buffer(Resource::Indirect, current, "prepare")?;
                 pass.dispatch_workgroups_indirect(args, 0);
             }
+            Size::Events(n) => {
+                let args = self.buf.buffer(Resource::EventArgs, current, "event_prepare")?;
+                let one = std::mem::size_of::<crate::structs::DispatchArgs>() as u64;
+                pass.dispatch_workgroups_indirect(args, n as u64 * one);
+            }
         }
         Ok(())
     }

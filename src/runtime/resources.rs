@@ -56,6 +56,12 @@ pub struct Buffers {
     /// The trails' ring (capacity x length positions), when the effect
     /// draws trails.
     pub(crate) trail: Option<wgpu::Buffer>,
+    /// The sub-emitters' events: heads (each its births' indirect
+    /// dispatch), then records (effects with a `SubEmitter`).
+    pub(crate) events: Option<wgpu::Buffer>,
+    /// The event births' indirect dispatches, one `DispatchArgs` per
+    /// sub-emitter.
+    pub(crate) event_args: Option<wgpu::Buffer>,
 }
 
 /// Every depth map of an effect's mesh colliders, numbered as the update
@@ -238,6 +244,20 @@ impl Buffers {
                     wgpu::BufferUsages::COPY_SRC,
                 )
             }),
+            events: (desc.events_bytes > 0).then(|| {
+                storage(
+                    "events",
+                    desc.events_bytes,
+                    wgpu::BufferUsages::COPY_SRC,
+                )
+            }),
+            event_args: (desc.events_bytes > 0).then(|| {
+                storage(
+                    "event dispatches",
+                    crate::codegen::wgsl::MAX_SUB_EMITTERS as u64 * 12,
+                    wgpu::BufferUsages::INDIRECT,
+                )
+            }),
         };
         if let Some(fl) = &buf.free_list {
             // Every slot free, lowest on top of the stack.
@@ -274,6 +294,8 @@ impl Buffers {
             Resource::SortView => self.sort_view.as_ref(),
             Resource::DepthMapInfo => self.depth.as_ref().map(|d| &d.info),
             Resource::Trail => self.trail.as_ref(),
+            Resource::Events => self.events.as_ref(),
+            Resource::EventArgs => self.event_args.as_ref(),
             // The network's own uniform table and count, bound by the sort.
             Resource::SortPass | Resource::SortInOrder => None,
             Resource::Camera

@@ -51,6 +51,8 @@ pub enum Size {
     Invocations(u32),
     /// Workgroup counts the `prepare` pass wrote.
     Indirect,
+    /// Workgroup counts `event_prepare` wrote for sub-emitter `n`.
+    Events(u32),
 }
 
 /// State that lasts from one frame to the next, owned by the simulation
@@ -282,6 +284,7 @@ pub fn plan_step(desc: &PipelineDesc, input: &StepInput, frame: &FrameState) -> 
             Dispatch::LiveRange if input.range == 0 => continue,
             Dispatch::LiveRange => Size::Invocations(input.range),
             Dispatch::Indirect => Size::Indirect,
+            Dispatch::Events(n) => Size::Events(n),
             Dispatch::Single => Size::Invocations(1),
             // A renderer's pass, never part of a step.
             Dispatch::DrawRange => continue,
@@ -405,6 +408,7 @@ impl fmt::Display for Command {
                 let size = match size {
                     Size::Invocations(n) => format!("{n} invocations"),
                     Size::Indirect => "indirect (prepare's counts)".to_string(),
+                    Size::Events(n) => format!("indirect (sub-emitter {n}'s events)"),
                 };
                 write!(f, "dispatch {name:<12} {size}")?;
                 if let Some(r) = reads {

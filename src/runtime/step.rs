@@ -24,6 +24,11 @@ pub struct StepStats {
     pub died: u32,
     /// Live after the step.
     pub live: u32,
+    /// Events the sub-emitters recorded (their births are in `spawned`,
+    /// those without a free slot in `dropped`).
+    pub events: u32,
+    /// Events past a sub-emitter's capacity for one step, not recorded.
+    pub events_dropped: u32,
 }
 
 /// This step's births, decided on the CPU.
@@ -185,6 +190,8 @@ pub fn apply_readback(
             // records them there).
             stats.dropped = (counters.dropped as u64).saturating_add(stats.dropped);
             stats.died = counters.died;
+            stats.events = counters.events;
+            stats.events_dropped = counters.events_dropped;
             let free = read_struct::<FreeListHeader>(rest).count;
             stats.live = desc.capacity - (free.max(0) as u32).min(desc.capacity);
             *live = stats.live;

@@ -4,7 +4,7 @@
 use super::super::blocks::Block;
 use super::super::registry::{self, Resource};
 use super::*;
-use crate::ir::{AttrRole, Collide, Contact, MeshShape, Shape};
+use crate::ir::{AttrRole, Collide, Contact, MeshShape, Shape, Trigger};
 
 impl Writer<'_> {
     /// Signed distance and normal of a shape at `p` (world space).
@@ -101,14 +101,14 @@ impl Writer<'_> {
         self.close();
     }
 
-    pub(crate) fn collide(&mut self, c: &Collide) {
+    pub(crate) fn collide(&mut self, c: &Collide, name: &str) {
         let pos = self.attr_role(AttrRole::Position);
         let vel = self.attr_role(AttrRole::Velocity);
         self.line(format!("let pred = {pos} + {vel} * globals.dt;"));
         if let (None, Shape::Plane { normal, offset }) = (c.movable, &c.shape)
             && let Some((axis, sign)) = axis_of(*normal)
         {
-            return self.collide_axis_plane(c, axis, sign, *offset);
+            return self.collide_axis_plane(c, name, axis, sign, *offset);
         }
         // A container box keeps particles `radius` off its walls by colliding
         // with the box shrunk by the radius. Testing the nearest wall against
@@ -167,7 +167,9 @@ impl Writer<'_> {
             }
         }
         let radius = if shrink { lit(0.0) } else { lit(c.radius) };
+        let touch = self.touch_begin(name);
         self.open(format!("if (hit.w < {radius}) {{"));
+        self.touch_mark(touch);
         self.line("let n = hit.xyz;");
         self.line(format!("let depth = {radius} - hit.w;"));
         match c.contact {
@@ -176,6 +178,7 @@ impl Writer<'_> {
                 self.line(format!("let vn = dot({vel}, n);"));
                 self.line(format!("var v = {vel};"));
                 self.open("if (vn < 0.0) {");
+                self.contact_events(name);
                 let keep = if c.friction == 0.0 {
                     String::new()
                 } else {
@@ -192,14 +195,19 @@ impl Writer<'_> {
                 ));
             }
             Contact::Stick => {
+                self.stick_events(name);
                 self.line(format!("{vel} = vec3<f32>(0.0);"));
                 self.line(format!("{pos} = {at} + n * depth;"));
                 let stuck = self.attr_role(AttrRole::Stuck);
                 self.line(format!("{stuck} = 1.0;"));
             }
-            Contact::Kill => self.kill_now(false),
+            Contact::Kill => {
+                self.contact_events(name);
+                self.kill_now(false);
+            }
         }
         self.close();
+        self.touch_end(touch);
     }
 
     /// A fixed plane whose normal is an axis (the ground, a wall): the same
@@ -209,6 +217,7 @@ impl Writer<'_> {
     pub(crate) fn collide_axis_plane(
         &mut self,
         c: &Collide,
+        name: &str,
         axis: usize,
         positive: bool,
         offset: f32,
@@ -222,13 +231,16 @@ impl Writer<'_> {
             "// plane normal {neg}{k}: distance and normal speed are one component"
         ));
         self.line(format!("let dist = {neg}pred.{k} - {};", lit(offset)));
+        let touch = self.touch_begin(name);
         self.open(format!("if (dist < {radius}) {{"));
+        self.touch_mark(touch);
         self.line(format!("let depth = {radius} - dist;"));
         self.line("var q = pred;");
         match c.contact {
             Contact::Bounce => {
                 self.line(format!("var v = {vel};"));
                 self.open(format!("if ({neg}{vel}.{k} < 0.0) {{"));
+                self.contact_events(name);
                 if c.friction != 0.0 {
                     self.line(format!("v = {} * v;", lit(1.0 - c.friction)));
                 }
@@ -239,15 +251,68 @@ impl Writer<'_> {
                 self.line(format!("{pos} = q - v * globals.dt;"));
             }
             Contact::Stick => {
+                self.stick_events(name);
                 self.line(format!("q.{k} {add} depth;"));
                 self.line(format!("{vel} = vec3<f32>(0.0);"));
                 self.line(format!("{pos} = q;"));
                 let stuck = self.attr_role(AttrRole::Stuck);
                 self.line(format!("{stuck} = 1.0;"));
             }
-            Contact::Kill => self.kill_now(false),
+            Contact::Kill => {
+                self.contact_events(name);
+                self.kill_now(false);
+            }
         }
         self.close();
+        self.touch_end(touch);
+    }
+
+    /// The contact events of collider `name`, recorded where a particle
+    /// moves into it and did not touch it the step before (so a contact
+    /// fires once however many steps it lasts; see [`Self::touch_begin`]).
+    fn contact_events(&mut self, name: &str) {
+        let fires = |t: &Trigger| matches!(t, Trigger::Contact { collider } if collider == name);
+        if self.fx.sub_emitters.iter().any(|s| fires(&s.on)) {
+            self.open("if (!was_touching) {");
+            self.record_events(fires);
+            self.close();
+        }
+    }
+
+    /// A stuck particle skips its collisions, so it sticks once.
+    fn stick_events(&mut self, name: &str) {
+        self.contact_events(name);
+    }
+
+    /// Where collider `name` has contact events: its bit in the hidden
+    /// `contacts` attribute, and `was_touching` / `touching` declared.
+    fn touch_begin(&mut self, name: &str) -> Option<u32> {
+        let bit = self.fx.contact_bit(name)?;
+        let contacts = self.attr_role(AttrRole::Contacts);
+        self.line(format!(
+            "let was_touching = (u32({contacts}) & {}u) != 0u;",
+            1u32 << bit
+        ));
+        self.line("var touching = false;");
+        Some(bit)
+    }
+
+    fn touch_mark(&mut self, bit: Option<u32>) {
+        if bit.is_some() {
+            self.line("touching = true;");
+        }
+    }
+
+    /// The collider's bit set or cleared for the next step.
+    fn touch_end(&mut self, bit: Option<u32>) {
+        let Some(bit) = bit else { return };
+        let contacts = self.attr_role(AttrRole::Contacts);
+        let mask = 1u32 << bit;
+        self.line(format!(
+            "{contacts} = f32(select(u32({contacts}) & {}u, u32({contacts}) | {mask}u, touching));",
+            !mask
+        ));
+        self.wrote_role(AttrRole::Contacts);
     }
 }
 

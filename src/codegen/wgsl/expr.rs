@@ -20,6 +20,7 @@ impl Writer<'_> {
             ExprKind::Builtin(Builtin::Dt) => "globals.dt".into(),
             ExprKind::Builtin(Builtin::Direction) => "direction".into(),
             ExprKind::Builtin(Builtin::TrailU) => "trail_u".into(),
+            ExprKind::Builtin(Builtin::Parent(a)) => format!("parent_{}", self.attr_name(*a)),
             ExprKind::Rand { site } => {
                 self.use_block(Block::Random);
                 format!("rand01(rng, {site}u)")

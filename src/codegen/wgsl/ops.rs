@@ -3,7 +3,7 @@
 
 use super::super::blocks::Block;
 use super::*;
-use crate::ir::{AttrRole, Falloff, Integrator, KillRule, NoiseKind, Op, OpKind};
+use crate::ir::{AttrRole, Falloff, Integrator, KillRule, NoiseKind, Op, OpKind, Trigger};
 
 impl Writer<'_> {
     pub(crate) fn region<T>(&mut self, op: &Op, body: impl FnOnce(&mut Self) -> T) -> T {
@@ -129,7 +129,15 @@ impl Writer<'_> {
 
     /// One velocity-phase op, with its value lets first.
     pub(crate) fn velocity_op(&mut self, op: &Op) {
-        let roots = self.fx.op_exprs(op);
+        let mut roots = self.fx.op_exprs(op);
+        if matches!(op.kind, OpKind::Collide(_)) {
+            // The `when` of the events a contact may record.
+            roots.extend(self.event_roots(|t| match t {
+                Trigger::Death => true,
+                Trigger::Contact { collider } => *collider == op.name,
+                Trigger::Continuous { .. } => false,
+            }));
+        }
         self.region(op, |w| {
             w.line(format!(
                 "// {} ({})",
@@ -162,7 +170,7 @@ impl Writer<'_> {
                 self.line(format!("{name} = {v};"));
                 self.wrote(*attr);
             }
-            OpKind::Collide(c) => self.collide(c),
+            OpKind::Collide(c) => self.collide(c, &op.name),
             k if k.is_acceleration() => {
                 if let OpKind::Attractor { falloff, .. } | OpKind::Vortex { falloff, .. } = k
                     && *falloff != Falloff::Constant
@@ -188,9 +196,11 @@ impl Writer<'_> {
     /// lifetimes the CPU computed) need no report.
     pub(crate) fn kill_now(&mut self, known: bool) {
         if known {
+            self.record_events(|t| *t == Trigger::Death);
             self.line("return killed(p);");
         } else {
             self.open("if (report_death(slot)) {");
+            self.record_events(|t| *t == Trigger::Death);
             self.line("return killed(p);");
             self.close();
         }
@@ -200,7 +210,8 @@ impl Writer<'_> {
         let OpKind::Kill(rule) = &op.kind else {
             unreachable!("kill ops only")
         };
-        let roots = self.fx.op_exprs(op);
+        let mut roots = self.fx.op_exprs(op);
+        roots.extend(self.event_roots(|t| *t == Trigger::Death));
         self.region(op, |w| {
             w.line(format!(
                 "// {} ({})",

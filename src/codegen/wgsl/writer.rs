@@ -199,8 +199,11 @@ impl<'a> Writer<'a> {
             self.line("// A stack of free slot indices; `count` of them are free.");
             self.gpu_struct::<crate::structs::FreeListHeader>();
         }
-        if list.contains(&Resource::Indirect) {
+        if list.contains(&Resource::Indirect) || list.contains(&Resource::EventArgs) {
             self.gpu_struct::<crate::structs::DispatchArgs>();
+        }
+        if list.contains(&Resource::Events) {
+            self.events_struct();
         }
     }
 

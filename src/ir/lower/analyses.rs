@@ -34,6 +34,12 @@ pub(super) fn analyze(effect: &mut Effect) {
 
 pub(super) fn stateless(effect: &Effect) -> Statefulness {
     let stateful = |reason: String| Statefulness::Stateful { reason };
+    if let Some(s) = effect.sub_emitters.first() {
+        return stateful(format!(
+            "node `{}` (SubEmitter) needs each particle's events found step by step",
+            s.name
+        ));
+    }
     if effect.allocator != Allocator::CpuHeap {
         return stateful("the GPU free list frees slots on the GPU, which takes a pass".into());
     }
@@ -101,7 +107,7 @@ pub(super) fn closed_form_is_finite(form: &ClosedForm) -> bool {
 pub(super) fn add_hidden_attributes(effect: &mut Effect) {
     // A per-particle stream id, when a step draws random numbers (render
     // expressions cannot: lowering refuses random numbers there).
-    let roots: Vec<Handle<Expr>> = effect.ops.iter().flat_map(|o| effect.op_exprs(o)).collect();
+    let roots = effect.step_roots();
     if !effect.is_stateless() && effect.reads(&roots).random {
         effect.attributes.append(Attribute {
             name: "random_id".into(),
@@ -119,6 +125,18 @@ pub(super) fn add_hidden_attributes(effect: &mut Effect) {
             name: "stuck".into(),
             ty: Ty::F32,
             role: AttrRole::Stuck,
+            span: Span::default(),
+        });
+    }
+    if effect
+        .sub_emitters
+        .iter()
+        .any(|s| matches!(s.on, Trigger::Contact { .. }))
+    {
+        effect.attributes.append(Attribute {
+            name: "contacts".into(),
+            ty: Ty::F32,
+            role: AttrRole::Contacts,
             span: Span::default(),
         });
     }

@@ -43,11 +43,28 @@ impl<'a> Lowerer<'a> {
             );
         }
         let shape = self.spawn_shape(&s.shape);
+        let init = self.inits(name, &s.init)?;
+        Some(Emitter {
+            name: name.to_string(),
+            span,
+            rate,
+            bursts,
+            shape,
+            init,
+        })
+    }
 
+    /// An emitter's `init`: each attribute's initial value, in the order
+    /// they must be computed in.
+    pub(super) fn inits(
+        &mut self,
+        name: &str,
+        init: &'a fx::Entries<fx::Name, fx::Input>,
+    ) -> Option<Vec<(Handle<Attribute>, Handle<Expr>)>> {
         // Initial values, then the order they must be computed in.
         let mut inits: Vec<(Handle<Attribute>, Span, Handle<Expr>)> = Vec::new();
         let mut seen: HashMap<Handle<Attribute>, Span> = HashMap::new();
-        for (attr_name, input) in s.init.iter() {
+        for (attr_name, input) in init.iter() {
             let Some(attr) = self.attr_named(&attr_name.value) else {
                 self.unknown_attribute(&attr_name.value, attr_name.span);
                 continue;
@@ -97,15 +114,7 @@ impl<'a> Lowerer<'a> {
                 inits.push((attr, attr_name.span, h));
             }
         }
-        let init = self.order_inits(name, inits)?;
-        Some(Emitter {
-            name: name.to_string(),
-            span,
-            rate,
-            bursts,
-            shape,
-            init,
-        })
+        self.order_inits(name, inits)
     }
 
     pub(super) fn rate(&mut self, r: &fx::Input, emitter: &str) -> Option<Rate> {

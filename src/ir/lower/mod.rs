@@ -20,6 +20,7 @@
 
 mod analyses;
 mod emitters;
+mod events;
 mod fold;
 mod inputs;
 mod names;
@@ -99,6 +100,7 @@ const RESERVED: &[&str] = &[
     "pi",
     "tau",
     "params",
+    "parent",
     "true",
     "false",
 ];
@@ -141,6 +143,8 @@ pub(super) struct Lowerer<'a> {
     depth_maps: u32,
     /// Lowering a trail's `width` or `color`: `u` is the place along it.
     trail_inputs: bool,
+    /// Lowering a `SubEmitter`'s `init`: `parent.NAME` reads the parent.
+    parent_inputs: bool,
     /// The effect's capacity once checked (what a trail's ring is sized by).
     capacity: Option<u32>,
 }
@@ -171,6 +175,7 @@ impl<'a> Lowerer<'a> {
             used_values: HashSet::new(),
             depth_maps: 0,
             trail_inputs: false,
+            parent_inputs: false,
             capacity: None,
         }
     }
@@ -224,7 +229,10 @@ impl<'a> Lowerer<'a> {
 
         self.declare_attributes(src);
         self.declare_params(src);
-        let (emitter_nodes, op_nodes) = self.classify_nodes(src);
+        let (emitter_nodes, nodes) = self.classify_nodes(src);
+        let (sub_nodes, op_nodes): (Vec<_>, Vec<_>) = nodes
+            .into_iter()
+            .partition(|(_, _, n)| matches!(n, fx::Node::SubEmitter(_)));
         let update = self.resolve_update(src, &op_nodes);
 
         // Emitters first, so rand sites of births come before updates.
@@ -234,6 +242,15 @@ impl<'a> Lowerer<'a> {
                 emitters.push(e);
             }
         }
+        let mut sub_emitters = Vec::new();
+        for &(name, span, node) in &sub_nodes {
+            if let fx::Node::SubEmitter(sub) = node
+                && let Some(e) = self.sub_emitter(name, span, sub, &update)
+            {
+                sub_emitters.push(e);
+            }
+        }
+        self.check_event_allocator(src, &sub_emitters);
         if emitter_nodes.is_empty() {
             self.error(
                 Diagnostic::error(src.nodes_span(), "this effect has no `Spawn` node")
@@ -351,6 +368,7 @@ impl<'a> Lowerer<'a> {
             values: std::mem::take(&mut self.values),
             exprs: std::mem::take(&mut self.exprs),
             emitters,
+            sub_emitters,
             ops,
             sort,
             sort_key,

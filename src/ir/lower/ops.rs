@@ -152,8 +152,8 @@ impl<'a> Lowerer<'a> {
                     KillRule::When(self.input(i, Some(Ty::Bool), u, &of("When"))?)
                 }
             }),
-            fx::Node::Spawn(_) | fx::Node::Value(_) => {
-                unreachable!("classified as emitters and values")
+            fx::Node::Spawn(_) | fx::Node::Value(_) | fx::Node::SubEmitter(_) => {
+                unreachable!("classified as emitters, values and sub-emitters")
             }
         };
         Some(Op {

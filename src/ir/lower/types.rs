@@ -40,6 +40,11 @@ impl<'a> Lowerer<'a> {
                     let ty = self.params[h].ty;
                     return Some(self.add(ExprKind::Param(h), ty, span));
                 }
+                if let AstKind::Name(b) = &base.kind
+                    && b == "parent"
+                {
+                    return self.parent_ref(field, fspan, span);
+                }
                 let b = self.check(base, ctx, map)?;
                 self.swizzle(b, field, fspan, span)
             }
@@ -161,6 +166,13 @@ impl<'a> Lowerer<'a> {
                     return None;
                 }
                 return Some(self.add(ExprKind::Builtin(Builtin::TrailU), Ty::F32, span));
+            }
+            "parent" => {
+                self.error(
+                    Diagnostic::error(span, "`parent` needs an attribute name")
+                        .with_label("write `parent.NAME`, as `parent.velocity`"),
+                );
+                return None;
             }
             "params" => {
                 self.error(

@@ -4,7 +4,9 @@ use super::super::*;
 use crate::codegen::blocks::Block;
 use crate::codegen::desc::{AgeStorage, ParticleLayout};
 use crate::codegen::registry::Resource;
-use crate::ir::{AttrRole, Effect, Emitter, Falloff, Integrator, Op, OpKind, SpawnShape};
+use crate::ir::{
+    AttrRole, Attribute, Effect, Emitter, Expr, Falloff, Handle, Integrator, Op, OpKind, SpawnShape,
+};
 
 /// The birth pass: one invocation per newborn, each running its emitter.
 pub fn birth_module(fx: &Effect, layout: &ParticleLayout) -> Module {
@@ -155,19 +157,7 @@ impl Writer<'_> {
             node: e.name.clone(),
             span: e.span,
         });
-        for (attr, value) in &e.init {
-            let start = self.out.len();
-            self.ensure_values(&[*value]);
-            let v = self.expr(*value);
-            let name = self.attr_name(*attr);
-            self.line(format!("{name} = {v};"));
-            self.wrote(*attr);
-            self.regions.push(Region {
-                range: start..self.out.len(),
-                node: e.name.clone(),
-                span: e.span,
-            });
-        }
+        self.spawn_inits(&e.name, e.span, &e.init);
         let lifetime = self.attr_role(AttrRole::Lifetime);
         self.line("// A lifetime that is not positive would read as a dead slot.");
         self.line(format!("{lifetime} = max({lifetime}, 1e-6);"));
@@ -193,6 +183,29 @@ impl Writer<'_> {
         self.line(format!("return {value};"));
         self.close();
         self.blank();
+    }
+
+    /// An emitter's `init` written over the newborn's defaults, each line
+    /// traced to the emitter `name`.
+    pub(crate) fn spawn_inits(
+        &mut self,
+        name: &str,
+        span: crate::diag::Span,
+        init: &[(Handle<Attribute>, Handle<Expr>)],
+    ) {
+        for (attr, value) in init {
+            let start = self.out.len();
+            self.ensure_values(&[*value]);
+            let v = self.expr(*value);
+            let attr_name = self.attr_name(*attr);
+            self.line(format!("{attr_name} = {v};"));
+            self.wrote(*attr);
+            self.regions.push(Region {
+                range: start..self.out.len(),
+                node: name.to_string(),
+                span,
+            });
+        }
     }
 
     /// `accel`: the acceleration forces give a newborn, for the Verlet start.

@@ -2,6 +2,7 @@
 
 mod birth;
 mod evaluate;
+pub(crate) mod events;
 mod prepare;
 mod render;
 mod splat;
@@ -10,6 +11,10 @@ mod update;
 
 pub use birth::birth_module;
 pub use evaluate::evaluate_module;
+pub use events::{
+    EVENT_BIRTH_ENTRY, EVENT_PREPARE_ENTRY, MAX_EVENTS_PER_STEP, MAX_SUB_EMITTERS, event_birth_module,
+    event_capacity, event_prepare_module, events_bytes, max_newborns, record_vec4s,
+};
 pub use prepare::prepare_module;
 pub use render::{render_large_module, render_module};
 pub use splat::{

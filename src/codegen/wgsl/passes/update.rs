@@ -5,7 +5,7 @@ use super::*;
 use crate::codegen::blocks::Block;
 use crate::codegen::desc::{AgeStorage, ParticleLayout};
 use crate::codegen::registry::Resource;
-use crate::ir::{AttrRole, Contact, Effect, Integrator, OpKind};
+use crate::ir::{AttrRole, Contact, Effect, Integrator, OpKind, Trigger};
 
 /// The simulation pass (or one half of it, for the split layout).
 pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Module {
@@ -28,6 +28,9 @@ pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Modu
             .any(|o| matches!(&o.kind, OpKind::Collide(c) if c.contact == Contact::Kill));
     if kills_here {
         binds.extend(death_binds(fx));
+    }
+    if !fx.sub_emitters.is_empty() {
+        binds.push(Resource::Events);
     }
     w.header(pass);
     w.particle_struct();
@@ -75,12 +78,7 @@ pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Modu
         (Phase::Position, true) => (VelLanes::Velocity, VelLanes::PreviousPosition),
     };
     w.load_particle(vel_in, AgeStorage::Age);
-    if fx
-        .ops
-        .iter()
-        .flat_map(|o| fx.op_exprs(o))
-        .any(|h| fx.uses_random(h))
-    {
+    if fx.step_roots().into_iter().any(|h| fx.uses_random(h)) {
         w.use_block(Block::Random);
         let id = w.attr_role(AttrRole::RandomId);
         w.line(format!(
@@ -96,6 +94,12 @@ pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Modu
             w.kill_op(op);
         }
     }
+    if phase != Phase::Velocity {
+        let continuous = |t: &Trigger| matches!(t, Trigger::Continuous { .. });
+        let roots = w.event_roots(continuous);
+        w.ensure_values(&roots);
+        w.record_events(continuous);
+    }
     if trail.is_some() {
         w.line("// Every TRAIL_EVERY steps the new position enters the ring, over the");
         w.line("// oldest; the trail shader finds the newest from the step number.");
@@ -107,6 +111,9 @@ pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Modu
     w.line(format!("return {value};"));
     w.close();
     w.blank();
+    if !fx.sub_emitters.is_empty() {
+        w.record_event_fns();
+    }
     w.entry_point(entry, "slot", range_guard(fx));
     w.line("dst[slot] = step_particle(slot, src[slot]);");
     w.close();

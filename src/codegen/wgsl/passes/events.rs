@@ -1,0 +1,379 @@
+//! Events and sub-emitters on the GPU: where the update pass records a
+//! parent's events, and the two passes that turn them into births.
+//!
+//! Each `SubEmitter` owns one [`EventHead`](crate::structs::EventHead) of
+//! the registry's `Events` buffer and a range of its records (at most
+//! [`event_capacity`] a step). The update pass appends a record where the
+//! event happens: the parent's slot, how many newborns it gives (drawn
+//! there, keyed by seed, step and slot), and the parent's position and
+//! age, velocity and lifetime, and author attributes, one `vec4` each.
+//! After the update, `event_prepare` (one invocation) caps each count at
+//! the capacity, counts the events and those dropped, writes the births'
+//! indirect dispatch (in `EventArgs`) and clears the count for the next
+//! step; then each
+//! sub-emitter's `event_birth_N` runs one invocation per (record, newborn
+//! index), pops a slot off the GPU free list (an empty list counts the
+//! birth dropped) and runs the node's `init`. No CPU round trip.
+//!
+//! A newborn's random numbers are keyed by (seed, step, parent slot, index
+//! within the event), never by where its record landed, so one seed gives
+//! one set of particles whatever order the events were appended in.
+
+use super::super::*;
+use crate::codegen::blocks::Block;
+use crate::codegen::desc::{AgeStorage, ParticleLayout};
+use crate::codegen::registry::Resource;
+use crate::ir::{AttrRole, Attribute, Effect, Handle, Integrator, SubEmitter, Trigger};
+
+/// Most `SubEmitter` nodes in one effect (the `Events` buffer's heads).
+pub const MAX_SUB_EMITTERS: usize = 4;
+/// Most events one sub-emitter records a step, at most the capacity.
+pub const MAX_EVENTS_PER_STEP: u32 = 1 << 16;
+/// The event-prepare pass's entry point.
+pub const EVENT_PREPARE_ENTRY: &str = "event_prepare";
+/// The event-birth passes' entry point.
+pub const EVENT_BIRTH_ENTRY: &str = "event_birth";
+/// Bytes of the heads before the records.
+const HEADS_BYTES: u64 = MAX_SUB_EMITTERS as u64 * 16;
+
+/// Events one sub-emitter records per step at most (the rest are counted
+/// dropped).
+pub fn event_capacity(fx: &Effect) -> u32 {
+    fx.capacity.min(MAX_EVENTS_PER_STEP)
+}
+
+/// The author attributes a record carries, in order (after the position
+/// and age, velocity and lifetime `vec4`s).
+pub fn record_attributes(fx: &Effect) -> Vec<Handle<Attribute>> {
+    fx.attributes
+        .iter()
+        .filter(|(_, a)| a.role == AttrRole::Author)
+        .map(|(h, _)| h)
+        .collect()
+}
+
+/// `vec4`s per record: the slot and count, position and age, velocity and
+/// lifetime, then one per author attribute.
+pub fn record_vec4s(fx: &Effect) -> u32 {
+    3 + record_attributes(fx).len() as u32
+}
+
+/// Bytes of the `Events` buffer (0: the effect has no sub-emitter).
+pub fn events_bytes(fx: &Effect) -> u64 {
+    if fx.sub_emitters.is_empty() {
+        return 0;
+    }
+    HEADS_BYTES
+        + fx.sub_emitters.len() as u64
+            * event_capacity(fx) as u64
+            * record_vec4s(fx) as u64
+            * 16
+}
+
+/// Most newborns one record asks for: the count's high end, times the
+/// events a `Continuous` trigger may fire in one step.
+pub fn max_newborns(fx: &Effect, s: &SubEmitter) -> u32 {
+    match s.on {
+        Trigger::Continuous { rate } => continuous_max(fx, rate) * s.count.1,
+        _ => s.count.1,
+    }
+}
+
+/// Events a `Continuous` trigger may fire in one step of the file's
+/// `time_step` (`rate * dt` rounded up, at least 1).
+fn continuous_max(fx: &Effect, rate: f32) -> u32 {
+    ((rate * fx.time_step).ceil() as u32).clamp(1, crate::ir::MAX_EVENT_COUNT)
+}
+
+impl Writer<'_> {
+    /// The `Events` buffer's struct and constants (after `EventHead`).
+    pub(crate) fn events_struct(&mut self) {
+        self.gpu_struct::<crate::structs::EventHead>();
+        self.line("// Heads of the sub-emitters, then their records (`EVENT_VEC4S` each).");
+        self.open("struct Events {");
+        self.line(format!("heads: array<EventHead, {MAX_SUB_EMITTERS}>,"));
+        self.line("records: array<vec4<f32>>,");
+        self.close();
+        self.line(format!("const EVENT_CAPACITY: u32 = {}u;", event_capacity(self.fx)));
+        self.line(format!("const EVENT_VEC4S: u32 = {}u;", record_vec4s(self.fx)));
+        self.blank();
+    }
+
+    /// The functions the update pass records events with, one per
+    /// sub-emitter (the pass's step calls them where events happen).
+    pub(crate) fn record_event_fns(&mut self) {
+        let attrs = record_attributes(self.fx);
+        for (e, s) in self.fx.sub_emitters.iter().enumerate() {
+            self.line(format!("// SubEmitter `{}`: one event of the particle in `slot`.", s.name.escape_default()));
+            let mut params = vec!["slot: u32".to_string(), "count: u32".to_string(), "r1: vec4<f32>".into(), "r2: vec4<f32>".into()];
+            params.extend((0..attrs.len()).map(|i| format!("x{i}: vec4<f32>")));
+            self.open(format!("fn record_event_{e}({}) {{", params.join(", ")));
+            self.line(format!("let i = atomicAdd(&events.heads[{e}u].count, 1u);"));
+            self.line("// Past the capacity: counted dropped by `event_prepare`.");
+            self.open("if (i >= EVENT_CAPACITY) {");
+            self.line("return;");
+            self.close();
+            self.line(format!("let r = ({e}u * EVENT_CAPACITY + i) * EVENT_VEC4S;"));
+            self.line("events.records[r] = vec4<f32>(bitcast<f32>(slot), bitcast<f32>(count), 0.0, 0.0);");
+            self.line("events.records[r + 1u] = r1;");
+            self.line("events.records[r + 2u] = r2;");
+            for i in 0..attrs.len() {
+                self.line(format!("events.records[r + {}u] = x{i};", i + 3));
+            }
+            self.close();
+            self.blank();
+        }
+    }
+
+    /// Records the events `fires` selects at this point of the step, from
+    /// the particle's locals. The sub-emitters' `when` values must have
+    /// been written at an enclosing scope ([`Self::event_roots`]).
+    pub(crate) fn record_events(&mut self, fires: impl Fn(&Trigger) -> bool) {
+        let subs: Vec<(usize, SubEmitter)> = self
+            .fx
+            .sub_emitters
+            .iter()
+            .cloned()
+            .enumerate()
+            .filter(|(_, s)| fires(&s.on))
+            .collect();
+        if subs.is_empty() {
+            return;
+        }
+        self.use_block(Block::Random);
+        let [pos, age, vel, life] = [
+            AttrRole::Position,
+            AttrRole::Age,
+            AttrRole::Velocity,
+            AttrRole::Lifetime,
+        ]
+        .map(|r| self.attr_role(r));
+        let mut args = vec![format!("vec4<f32>({pos}, {age})"), format!("vec4<f32>({vel}, {life})")];
+        for h in record_attributes(self.fx) {
+            let name = self.attr_name(h);
+            args.push(match self.fx.attributes[h].ty.width() {
+                1 => format!("vec4<f32>({name}, 0.0, 0.0, 0.0)"),
+                2 => format!("vec4<f32>({name}, 0.0, 0.0)"),
+                3 => format!("vec4<f32>({name}, 0.0)"),
+                _ => name,
+            });
+        }
+        let args = args.join(", ");
+        for (e, s) in subs {
+            self.line(format!("// SubEmitter `{}`", s.name.escape_default()));
+            self.open("{");
+            // Keyed by slot: the count does not depend on thread order.
+            self.line(format!(
+                "let ev_key = stream_key(globals.seed ^ {}u, globals.step, slot);",
+                event_salt(e)
+            ));
+            let (lo, hi) = s.count;
+            let count = if lo == hi {
+                format!("{lo}u")
+            } else {
+                format!("{lo}u + min(u32(rand01(ev_key, 0u) * {}.0), {}u)", hi - lo + 1, hi - lo)
+            };
+            let mut cond = match &s.on {
+                Trigger::Continuous { rate } => {
+                    // rate * dt events on average: rounded down, plus one
+                    // with the fraction's probability.
+                    self.line(format!(
+                        "let ev_n = min(u32(floor({} * globals.dt + rand01(ev_key, 1u))), {}u);",
+                        lit(*rate),
+                        continuous_max(self.fx, *rate)
+                    ));
+                    self.line(format!("let ev_count = ev_n * ({count});"));
+                    "ev_count > 0u".to_string()
+                }
+                _ => {
+                    self.line(format!("let ev_count = {count};"));
+                    String::new()
+                }
+            };
+            if let Some(w) = s.when {
+                let w = self.expr(w);
+                cond = if cond.is_empty() { w } else { format!("{cond} && ({w})") };
+            }
+            if cond.is_empty() {
+                self.line(format!("record_event_{e}(slot, ev_count, {args});"));
+            } else {
+                self.open(format!("if ({cond}) {{"));
+                self.line(format!("record_event_{e}(slot, ev_count, {args});"));
+                self.close();
+            }
+            self.close();
+        }
+    }
+
+    /// The expressions the events recorded at a site read (their `when`),
+    /// to be written at the site's enclosing scope.
+    pub(crate) fn event_roots(&self, fires: impl Fn(&Trigger) -> bool) -> Vec<Handle<crate::ir::Expr>> {
+        self.fx
+            .sub_emitters
+            .iter()
+            .filter(|s| fires(&s.on))
+            .filter_map(|s| s.when)
+            .collect()
+    }
+}
+
+/// Salt of sub-emitter `e`'s random streams, apart from the particles'.
+fn event_salt(e: usize) -> u32 {
+    0x6a09_e667u32.wrapping_add((e as u32).wrapping_mul(0x9e37_79b9))
+}
+
+/// After the update: caps each sub-emitter's count, counts events and
+/// those dropped, writes the births' dispatches and clears the counts.
+pub fn event_prepare_module(fx: &Effect, layout: &ParticleLayout) -> Module {
+    let mut w = Writer::new(fx, layout);
+    let binds = [Resource::Counters, Resource::Events, Resource::EventArgs];
+    w.header("event_prepare");
+    w.alloc_structs(&binds);
+    w.bindings(&binds);
+    w.line(format!("const WORKGROUP: u32 = {WORKGROUP}u;"));
+    w.blank();
+    w.line("@compute @workgroup_size(1)");
+    w.open(format!("fn {EVENT_PREPARE_ENTRY}() {{"));
+    for (e, s) in fx.sub_emitters.iter().enumerate() {
+        w.line(format!("// SubEmitter `{}`", s.name.escape_default()));
+        w.open("{");
+        w.line(format!("let total = atomicLoad(&events.heads[{e}u].count);"));
+        w.line("let n = min(total, EVENT_CAPACITY);");
+        w.line(format!("atomicStore(&events.heads[{e}u].count, 0u);"));
+        w.line(format!("events.heads[{e}u].n = n;"));
+        w.line("atomicAdd(&counters.events, n);");
+        w.line("atomicAdd(&counters.events_dropped, total - n);");
+        w.line(format!("let groups = (n * {}u + WORKGROUP - 1u) / WORKGROUP;", max_newborns(fx, s)));
+        w.line(format!("event_args[{e}u].x = min(groups, 65535u);"));
+        w.line(format!("event_args[{e}u].y = select(1u, (groups + 65534u) / 65535u, groups > 65535u);"));
+        w.line(format!("event_args[{e}u].z = 1u;"));
+        w.close();
+    }
+    w.close();
+    w.finish("event_prepare", EVENT_PREPARE_ENTRY)
+}
+
+/// Sub-emitter `e`'s births: one invocation per (record, newborn index),
+/// into the buffer the step's simulation wrote.
+pub fn event_birth_module(fx: &Effect, layout: &ParticleLayout, e: usize) -> Module {
+    let s = &fx.sub_emitters[e];
+    let mut w = Writer::new(fx, layout);
+    let binds = vec![
+        Resource::Globals,
+        Resource::Params,
+        Resource::StateNext,
+        Resource::Counters,
+        Resource::FreeList,
+        Resource::Events,
+    ];
+    w.use_block(Block::FreeListBirth);
+    w.use_block(Block::Random);
+    w.use_block(Block::Spawn);
+    let pass = format!("event_birth_{e}");
+    w.header(&pass);
+    w.particle_struct();
+    w.globals_struct();
+    w.params_struct();
+    w.alloc_structs(&binds);
+    w.bindings(&binds);
+    let trail = w.trail_binding(false);
+    let per = max_newborns(fx, s);
+    w.entry_point(EVENT_BIRTH_ENTRY, "index", &format!("events.heads[{e}u].n * {per}u"));
+    w.line(format!("let record = index / {per}u;"));
+    w.line(format!("let k = index % {per}u;"));
+    w.line(format!("let r = ({e}u * EVENT_CAPACITY + record) * EVENT_VEC4S;"));
+    w.line("let head = events.records[r];");
+    w.line("let parent_slot = bitcast<u32>(head.x);");
+    w.open("if (k >= bitcast<u32>(head.y)) {");
+    w.line("return;");
+    w.close();
+    w.line("let target_slot = acquire_slot(index);");
+    w.open("if (target_slot == NO_SLOT) {");
+    w.line("return;");
+    w.close();
+    w.line("// Keyed by the parent and the newborn's index within its event.");
+    w.line(format!(
+        "let rng = stream_key(globals.seed ^ {}u, globals.step, pcg(parent_slot) ^ k);",
+        event_salt(e)
+    ));
+    w.line("dst[target_slot] = sub_spawn(rng, r);");
+    if trail.is_some() {
+        w.line(format!(
+            "let born_at = vec4<f32>(dst[target_slot].{}, 1.0);",
+            w.position_lane()
+        ));
+        w.open("for (var t = 0u; t < TRAIL_LENGTH; t++) {");
+        w.line("trail[target_slot * TRAIL_LENGTH + t] = born_at;");
+        w.close();
+    }
+    w.close();
+    w.blank();
+    w.sub_spawn_fn(s);
+    w.finish(&pass, EVENT_BIRTH_ENTRY)
+}
+
+impl Writer<'_> {
+    /// `sub_spawn(rng, r)`: a newborn of `s` from the record at `r`.
+    fn sub_spawn_fn(&mut self, s: &SubEmitter) {
+        self.reset_values();
+        let start = self.out.len();
+        self.line(format!("// SubEmitter `{}`", s.name.escape_default()));
+        self.open("fn sub_spawn(rng: u32, r: u32) -> Particle {");
+        // The parent as recorded: `parent_a_NAME`.
+        let [pos, age, vel, life] = [
+            AttrRole::Position,
+            AttrRole::Age,
+            AttrRole::Velocity,
+            AttrRole::Lifetime,
+        ]
+        .map(|role| self.attr_role(role));
+        self.line(format!("let parent_{pos} = events.records[r + 1u].xyz;"));
+        self.line(format!("let parent_{age} = events.records[r + 1u].w;"));
+        self.line(format!("let parent_{vel} = events.records[r + 2u].xyz;"));
+        self.line(format!("let parent_{life} = events.records[r + 2u].w;"));
+        for (i, h) in record_attributes(self.fx).into_iter().enumerate() {
+            let read = match self.fx.attributes[h].ty.width() {
+                1 => ".x",
+                2 => ".xy",
+                3 => ".xyz",
+                _ => "",
+            };
+            let name = self.attr_name(h);
+            self.line(format!("let parent_{name} = events.records[r + {}u]{read};", i + 3));
+        }
+        // A random direction, as a `Point` shape's.
+        let r = |k: u32| format!("rand01(rng, {}u)", 0x10000 + k);
+        self.line(format!("let direction = spawn_point(vec3<f32>(0.0), {}, {}).direction;", r(0), r(1)));
+        let fields = self.layout.fields.clone();
+        for f in &fields {
+            let name = particle_wgsl_name(f);
+            let init = match f.role {
+                AttrRole::Position => format!("parent_{pos}"),
+                AttrRole::Lifetime => "3.4028235e38".to_string(),
+                AttrRole::RandomId => "f32(pcg(rng ^ 0x5bd1e995u) >> 8u)".to_string(),
+                _ => konst([0.0; 4], f.ty),
+            };
+            self.line(format!("var {name} = {init};"));
+        }
+        self.regions.push(Region {
+            range: start..self.out.len(),
+            node: s.name.clone(),
+            span: s.span,
+        });
+        self.spawn_inits(&s.name, s.span, &s.init);
+        let lifetime = self.attr_role(AttrRole::Lifetime);
+        self.line("// A lifetime that is not positive would read as a dead slot.");
+        self.line(format!("{lifetime} = max({lifetime}, 1e-6);"));
+        if self.fx.integrator == Integrator::Verlet {
+            self.verlet_start();
+            let v = self.attr_role(AttrRole::Velocity);
+            self.line(format!(
+                "{v} = a_position - ({v} - 0.5 * accel * globals.dt) * globals.dt_prev;"
+            ));
+        }
+        let value = self.particle_value(VelLanes::Velocity, AgeStorage::Age);
+        self.line(format!("return {value};"));
+        self.close();
+        self.blank();
+    }
+}

@@ -1,0 +1,227 @@
+//! Sub-emitters on the GPU: counts per event, what a newborn inherits,
+//! contacts that fire once, chains and cycles, and reproducible sets.
+//!
+//! Every parent here dies at a known step: born in step 0 with a lifetime
+//! of 0.09 s, its age passes the lifetime in step 5 (age 6/60), so the
+//! events of a level all land in one step and the counts can be exact.
+
+mod common;
+
+use common::*;
+use snowdrift::runtime::StepStats;
+
+const DT: f32 = 1.0 / 60.0;
+/// The step in which a particle born with lifetime 0.09 s dies (age 6/60).
+const DEATH_STEP: usize = 5;
+
+/// An effect of `n` parents (kind 0) born at once in a small sphere, and
+/// `nodes` besides (sub-emitters, forces).
+fn effect(capacity: u32, n: u32, nodes: &str, update: &str) -> String {
+    format!(
+        r#"Effect(
+    name: "events",
+    capacity: {capacity},
+    seed: 7,
+    allocator: GpuFreeList,
+    attributes: {{ "kind": F32, "tag": F32 }},
+    nodes: {{
+        "parents": Spawn(
+            bursts: [Burst(at: 0.0, count: {n})],
+            shape: Sphere(center: (0.0, 1.0, 0.0), radius: 0.5),
+            init: {{
+                "velocity": "direction * uniform(0.5, 2.0)",
+                "lifetime": 0.09,
+                "kind": 0.0,
+                "tag": "rand()",
+            }},
+        ),
+        "expire": Kill(Age),
+        {nodes}
+    }},
+    update: [{update}"expire"],
+)"#
+    )
+}
+
+fn run(text: &str, steps: u32) -> Vec<StepStats> {
+    let mut s = sim(&compile(text));
+    common::steps(&mut s, steps, DT);
+    stats(&mut s)
+}
+
+#[test]
+fn each_death_gives_count_children_and_the_rest_are_dropped() {
+    let child = r#""burst": SubEmitter(on: Death, when: "kind < 0.5", count: 8,
+        init: { "lifetime": 100.0, "kind": 1.0 }),"#;
+    // Room for every child: 64 deaths give 512 births in the death step.
+    let roomy = run(&effect(1024, 64, child, ""), 8);
+    let s = &roomy[DEATH_STEP];
+    assert_eq!((s.events, s.died, s.spawned, s.dropped), (64, 64, 512, 0), "{s:?}");
+    assert_eq!(roomy[DEATH_STEP + 1].live, 512);
+    assert!(
+        roomy.iter().enumerate().all(|(i, s)| i == DEATH_STEP || s.events == 0),
+        "events only where the parents die: {roomy:?}"
+    );
+    // 300 slots: the dead parents' 64 and the 236 never used are all the
+    // children get; the other 212 are counted dropped.
+    let tight = run(&effect(300, 64, child, ""), 8);
+    let s = &tight[DEATH_STEP];
+    assert_eq!((s.events, s.spawned, s.dropped), (64, 300, 212), "{s:?}");
+    assert_eq!(tight[DEATH_STEP + 1].live, 300);
+}
+
+#[test]
+fn events_past_the_event_capacity_are_counted_dropped() {
+    // 2^16 events a step at most: 70000 deaths in one step record 65536.
+    let child = r#""burst": SubEmitter(on: Death, when: "kind < 0.5",
+        init: { "lifetime": 100.0, "kind": 1.0 }),"#;
+    let st = run(&effect(1 << 17, 70_000, child, ""), DEATH_STEP as u32 + 1);
+    let s = &st[DEATH_STEP];
+    assert_eq!((s.events, s.events_dropped), (65_536, 70_000 - 65_536), "{s:?}");
+    assert_eq!((s.spawned, s.dropped), (65_536, 0), "{s:?}");
+}
+
+#[test]
+fn a_newborn_starts_as_its_parent_was_at_the_event() {
+    let child = r#""burst": SubEmitter(on: Death, when: "kind < 0.5", count: 3,
+        init: { "velocity": "parent.velocity", "tag": "parent.tag", "lifetime": 100.0, "kind": 1.0 }),"#;
+    let mut s = sim(&compile(&effect(1024, 50, child, "")));
+    common::steps(&mut s, DEATH_STEP as u32, DT);
+    let before = particles(&mut s);
+    assert_eq!(before.len(), 50);
+    common::step(&mut s, DT);
+    let after = particles(&mut s);
+    assert_eq!(after.len(), 150, "3 children of each of the 50 parents");
+    let tag = before.column("tag").unwrap();
+    let kind = after.column("kind").unwrap();
+    for i in 0..after.len() {
+        assert_eq!(after.row(i)[kind], 1.0, "only children are left");
+        let t = after.row(i)[tag];
+        let parents: Vec<usize> = (0..before.len())
+            .filter(|&j| before.row(j)[tag] == t)
+            .collect();
+        assert_eq!(parents.len(), 1, "child {i}'s tag {t} names one parent");
+        let p = parents[0];
+        let (pp, pv) = (before.position(p), before.velocity(p));
+        // The parent moved once more in the step it died: x += v dt.
+        let at_death = [0, 1, 2].map(|k| pp[k] + pv[k] * DT);
+        let (cp, cv) = (after.position(i), after.velocity(i));
+        for k in 0..3 {
+            assert!(
+                (cp[k] - at_death[k]).abs() <= 1e-5,
+                "child {i} at {cp:?}, parent at death {at_death:?}"
+            );
+        }
+        assert_eq!(cv, pv, "the velocity is inherited exactly");
+        assert_eq!(after.age(i), 0.0, "born after the step's update");
+    }
+    let mut per_tag: Vec<u32> = (0..before.len())
+        .map(|j| {
+            let t = before.row(j)[tag];
+            (0..after.len()).filter(|&i| after.row(i)[tag] == t).count() as u32
+        })
+        .collect();
+    per_tag.dedup();
+    assert_eq!(per_tag, vec![3], "every parent has exactly 3 children");
+}
+
+#[test]
+fn a_contact_fires_once_however_long_it_lasts() {
+    // Parents fall onto the ground and rest there (no bounce): one
+    // contact each over two seconds, though they touch it every step.
+    let text = r#"Effect(
+    name: "landing",
+    capacity: 256,
+    allocator: GpuFreeList,
+    attributes: { "kind": F32 },
+    nodes: {
+        "drops": Spawn(
+            bursts: [Burst(at: 0.0, count: 32)],
+            shape: Box(center: (0.0, 1.0, 0.0), half: (1.0, 0.5, 1.0)),
+            init: { "kind": 0.0 },
+        ),
+        "gravity": Gravity((0.0, -9.8, 0.0)),
+        "ground": Collide(shape: Plane(normal: (0.0, 1.0, 0.0), offset: 0.0), restitution: 0.0),
+        "splash": SubEmitter(on: Contact("ground"), when: "kind < 0.5", count: 2, init: { "kind": 1.0 }),
+    },
+    update: ["gravity", "ground"],
+)"#;
+    let st = run(text, 120);
+    let events: u32 = st.iter().map(|s| s.events).sum();
+    assert_eq!(events, 32, "one contact per particle");
+    assert_eq!(st.last().unwrap().live, 32 + 64);
+    // With a bounce each landing is a contact of its own.
+    let bouncy = common::replace_once(text, "restitution: 0.0", "restitution: 0.7");
+    let st = run(&bouncy, 120);
+    let events: u32 = st.iter().map(|s| s.events).sum();
+    assert!(events > 2 * 32, "bounces land several times: {events} contacts");
+}
+
+#[test]
+fn a_three_level_chain_adds_up() {
+    let nodes = r#"
+        "l1": SubEmitter(on: Death, when: "kind < 0.5", count: 4,
+            init: { "lifetime": 0.09, "kind": 1.0 }),
+        "l2": SubEmitter(on: Death, when: "kind > 0.5 && kind < 1.5", count: 3,
+            init: { "lifetime": 0.09, "kind": 2.0 }),
+        "l3": SubEmitter(on: Death, when: "kind > 1.5 && kind < 2.5", count: 2,
+            init: { "lifetime": 100.0, "kind": 3.0 }),"#;
+    let n = 20;
+    let st = run(&effect(4096, n, nodes, ""), 20);
+    // Children are born after the update of their parents' death step:
+    // they first age in the next one, so each level dies 6 steps later.
+    for (step, events, born) in [
+        (DEATH_STEP, n, 4 * n),
+        (DEATH_STEP + 6, 4 * n, 12 * n),
+        (DEATH_STEP + 12, 12 * n, 24 * n),
+    ] {
+        let s = &st[step];
+        assert_eq!((s.events, s.spawned), (events, born), "step {step}: {s:?}");
+    }
+    let total: u32 = st.iter().map(|s| s.events).sum();
+    assert_eq!(total, n + 4 * n + 12 * n);
+    assert_eq!(st.last().unwrap().live, 24 * n);
+}
+
+#[test]
+fn a_cycle_is_bounded_by_the_capacity() {
+    // Every death gives two of the same kind: the population doubles
+    // until the capacity stops it; the excess is counted, nothing hangs.
+    let nodes = r#""again": SubEmitter(on: Death, count: 2, init: { "lifetime": 0.05 }),"#;
+    let st = run(&effect(1000, 10, nodes, ""), 120);
+    assert!(st.iter().all(|s| s.live <= 1000), "never past the capacity");
+    assert!(st.iter().any(|s| s.dropped > 0), "the excess is counted");
+    assert!(st[100..].iter().all(|s| s.live > 400), "it keeps going: {:?}", &st[100..]);
+}
+
+/// The live particles as a sorted list of their values' bits (slots left
+/// out: the GPU free list may place them differently).
+fn particle_set(text: &str, steps: u32) -> Vec<Vec<u32>> {
+    let mut s = sim(&compile(text));
+    common::steps(&mut s, steps, DT);
+    let p = particles(&mut s);
+    let mut rows: Vec<Vec<u32>> = (0..p.len())
+        .map(|i| p.row(i).iter().map(|v| v.to_bits()).collect())
+        .collect();
+    rows.sort();
+    rows
+}
+
+#[test]
+fn one_seed_gives_one_set_of_particles() {
+    let nodes = r#"
+        "stars": SubEmitter(on: Death, when: "kind < 0.5", count: Uniform(5, 12),
+            init: { "velocity": "parent.velocity + direction * uniform(1.0, 3.0)", "lifetime": Uniform(0.05, 0.2), "kind": 1.0 }),
+        "crackle": SubEmitter(on: Death, when: "kind > 0.5 && kind < 1.5 && rand() < 0.5", count: 3,
+            init: { "velocity": "direction", "lifetime": 1.0, "kind": 2.0 }),
+        "trail": SubEmitter(on: Continuous(20.0), when: "kind > 0.5 && kind < 1.5",
+            init: { "lifetime": 1.0, "kind": 3.0 }),
+        "gravity": Gravity((0.0, -9.8, 0.0)),"#;
+    let text = effect(8192, 200, nodes, r#""gravity", "#);
+    let runs: Vec<_> = (0..3).map(|_| particle_set(&text, 24)).collect();
+    assert!(runs[0].len() > 1000, "{} particles", runs[0].len());
+    assert_eq!(runs[0], runs[1]);
+    assert_eq!(runs[0], runs[2]);
+    let other = common::replace_once(&text, "seed: 7", "seed: 8");
+    assert_ne!(particle_set(&other, 24), runs[0], "another seed, other particles");
+}
