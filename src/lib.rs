@@ -43,7 +43,9 @@ pub use diag::{Diagnostic, SourceFile};
 /// A compiled effect and the warnings found on the way.
 #[derive(Debug)]
 pub struct Compilation {
-    /// The validated modules, their description and the IR.
+    /// The validated modules, their description and the IR (an effect
+    /// with `systems`: its first system, the others in
+    /// [`Compiled::others`]).
     pub compiled: Compiled,
     /// Warnings (the effect compiled anyway).
     pub warnings: Vec<Diagnostic>,
@@ -74,7 +76,7 @@ pub struct Overrides {
 
 impl Overrides {
     fn apply(&self, e: &mut effect::Effect) {
-        let fallback = e.capacity.span;
+        let fallback = e.capacity.as_ref().map_or(e.name.span, |c| c.span);
         fn replace<T, U>(old: &mut Option<effect::Spanned<T>>, new: Option<U>, fallback: diag::Span)
         where
             U: Into<T>,
@@ -85,7 +87,7 @@ impl Overrides {
             }
         }
         if let Some(c) = self.capacity {
-            e.capacity = effect::Spanned::new(c.into(), e.capacity.span);
+            e.capacity = Some(effect::Spanned::new(c.into(), fallback));
         }
         replace(&mut e.seed, self.seed, fallback);
         replace(&mut e.allocator, self.allocator, fallback);
@@ -121,12 +123,44 @@ pub fn compile_with_assets(
     overrides: &Overrides,
     assets: &dyn assets::AssetSource,
 ) -> Result<Compilation, Vec<Diagnostic>> {
-    let mut effect = effect::parse(file).map_err(|d| vec![d])?;
-    overrides.apply(&mut effect);
+    let effect = effect::parse(file).map_err(|d| vec![d])?;
+    let mut sources = effect.systems().map_err(|d| vec![d])?;
+    for s in &mut sources {
+        overrides.apply(&mut s.effect);
+    }
+    let systems = ir::Systems::new(&sources)?;
     let recorder = assets::Recorder::new(assets);
-    let (ir, warnings) = ir::lower(&effect, file, &recorder)?;
-    let compiled = codegen::generate(&ir)?;
+    // Every system's problems, in file order.
+    let mut irs = Vec::new();
+    let mut warnings = Vec::new();
+    let mut errors = Vec::new();
+    for (i, s) in sources.iter().enumerate() {
+        match ir::lower_system(s, &systems, i, file, &recorder) {
+            Ok((ir, w)) => {
+                irs.push(ir);
+                warnings.extend(w);
+            }
+            Err(d) => errors.extend(d),
+        }
+    }
+    if !errors.is_empty() {
+        errors.sort_by_key(|d| d.span.start);
+        return Err(errors);
+    }
+    ir::link(&mut irs);
+    let mut systems = Vec::new();
+    for ir in &irs {
+        match codegen::generate(ir) {
+            Ok(c) => systems.push(c),
+            Err(d) => errors.extend(d),
+        }
+    }
+    if !errors.is_empty() {
+        return Err(errors);
+    }
     let assets = recorder.into_read().into_iter().map(|(n, _)| n).collect();
+    let mut compiled = systems.remove(0);
+    compiled.others = systems;
     Ok(Compilation {
         compiled,
         warnings,
@@ -174,7 +208,10 @@ pub fn summary(c: &Compiled) -> String {
     });
     format!(
         "{}: {} pass{} ({}), {} attributes ({} declared), {} bytes per particle, capacity {}, {}{}{}",
-        d.effect,
+        match &c.ir.system {
+            Some(s) => format!("{}/{s}", d.effect),
+            None => d.effect.clone(),
+        },
         passes.len(),
         if passes.len() == 1 { "" } else { "es" },
         passes.join(", "),

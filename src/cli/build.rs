@@ -10,7 +10,6 @@ pub fn run(path: &Path, out: &Path, targets: &[Target]) -> bool {
     let Some((_, c)) = super::compile_file(path) else {
         return false;
     };
-    let compiled = &c.compiled;
     let mut targets = targets.to_vec();
     if targets.is_empty() {
         targets.push(Target::Wgsl);
@@ -18,10 +17,42 @@ pub fn run(path: &Path, out: &Path, targets: &[Target]) -> bool {
     targets.sort();
     targets.dedup();
     // Translate everything first, so a failing target writes nothing.
-    let stem = file_stem(&compiled.desc.effect);
     let mut files: Vec<(String, Vec<u8>)> = Vec::new();
+    for compiled in c.compiled.systems() {
+        if !system_files(path, compiled, &targets, &mut files) {
+            return false;
+        }
+    }
+    if let Err(e) = std::fs::create_dir_all(out) {
+        eprintln!("{}: error: cannot create the directory: {e}", out.display());
+        return false;
+    }
+    for (name, bytes) in &files {
+        let p = out.join(name);
+        if let Err(e) = write_atomic(&p, bytes) {
+            eprintln!("{}: error: cannot write: {e}", p.display());
+            return false;
+        }
+        println!("wrote {}", p.display());
+    }
+    true
+}
+
+/// One system's files: each pass in each target, and its description
+/// (`EFFECT.PASS.EXT`; `EFFECT.SYSTEM.PASS.EXT` in an effect with
+/// `systems`).
+fn system_files(
+    path: &Path,
+    compiled: &snowdrift::Compiled,
+    targets: &[Target],
+    files: &mut Vec<(String, Vec<u8>)>,
+) -> bool {
+    let stem = match &compiled.ir.system {
+        Some(s) => format!("{}.{}", file_stem(&compiled.ir.name), file_stem(s)),
+        None => file_stem(&compiled.desc.effect),
+    };
     for pass in &compiled.passes {
-        for t in &targets {
+        for t in targets {
             let outputs = match t {
                 // The WGSL naga validated, byte for byte.
                 Target::Wgsl => vec![(String::new(), pass.wgsl.clone().into_bytes())],
@@ -62,17 +93,5 @@ pub fn run(path: &Path, out: &Path, targets: &[Target]) -> bool {
         }
     };
     files.push((format!("{stem}.pipeline.ron"), (desc + "\n").into_bytes()));
-    if let Err(e) = std::fs::create_dir_all(out) {
-        eprintln!("{}: error: cannot create the directory: {e}", out.display());
-        return false;
-    }
-    for (name, bytes) in &files {
-        let p = out.join(name);
-        if let Err(e) = write_atomic(&p, bytes) {
-            eprintln!("{}: error: cannot write: {e}", p.display());
-            return false;
-        }
-        println!("wrote {}", p.display());
-    }
     true
 }

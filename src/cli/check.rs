@@ -6,7 +6,11 @@ pub fn run(files: &[PathBuf]) -> bool {
     let mut ok = true;
     for path in files {
         match super::compile_file(path) {
-            Some((_, c)) => println!("{}", snowdrift::summary(&c.compiled)),
+            // One line per system.
+            Some((_, c)) => c
+                .compiled
+                .systems()
+                .for_each(|s| println!("{}", snowdrift::summary(s))),
             None => ok = false,
         }
     }

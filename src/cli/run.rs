@@ -185,50 +185,30 @@ fn simulate(
         r.finish()?;
     }
     if args.stats {
-        let sorted = sim.is_sorted();
-        // The last column: the fraction of adjacent draw positions in
-        // back-to-front order after the frame's sort (sorted effects).
-        // Effects with sub-emitters: their events and those dropped.
-        let events = !sim.compiled().ir.sub_emitters.is_empty();
-        println!(
-            "frame,live,spawned,died,dropped{}{}",
-            if events { ",events,events_dropped" } else { "" },
-            if sorted { ",sortedness" } else { "" }
-        );
-        if let Some(s) = stats
-            .iter()
-            .find(|s| s.dropped == snowdrift::runtime::step::COUNT_PAST_RANGE)
-        {
-            eprintln!(
-                "warning: from frame {}, more births were dropped a frame than a 64-bit \
-                 counter holds: `dropped` reads {} there, meaning at least that many \
-                 (lower the rate)",
-                s.step, s.dropped
-            );
-        }
-        for s in &stats {
-            print!(
-                "{},{},{},{},{}",
-                s.step, s.live, s.spawned, s.died, s.dropped
-            );
-            if events {
-                print!(",{},{}", s.events, s.events_dropped);
-            }
-            match sortedness.get(s.step as usize) {
-                Some(v) if sorted => println!(",{v:.6}"),
-                _ => println!(),
-            }
-        }
+        print_stats(&sim, &sortedness);
     }
     if let Some(path) = &args.dump {
-        let particles = sim.particles().map_err(|e| e.to_string())?;
-        let mut csv = particles.to_csv();
-        if let Some(ranks) = sim.ranks(sim.draw_range()).map_err(|e| e.to_string())? {
-            csv = with_rank_column(&csv, &ranks);
+        // One file per system: the first at `path`, the others beside it
+        // with the system's name before the extension.
+        let names: Vec<Option<String>> =
+            sim.systems().map(|s| s.compiled().ir.system.clone()).collect();
+        for (i, name) in names.iter().enumerate() {
+            let Some(sys) = sim.system_mut(name.as_deref()) else {
+                continue;
+            };
+            let particles = sys.particles().map_err(|e| e.to_string())?;
+            let mut csv = particles.to_csv();
+            if let Some(ranks) = sys.ranks(sys.draw_range()).map_err(|e| e.to_string())? {
+                csv = with_rank_column(&csv, &ranks);
+            }
+            let file = match name {
+                Some(n) if i > 0 => system_path(path, n),
+                _ => path.clone(),
+            };
+            write_atomic(&file, csv.as_bytes())
+                .map_err(|e| format!("cannot write {}: {e}", file.display()))?;
+            eprintln!("wrote {} particles to {}", particles.len(), file.display());
         }
-        write_atomic(path, csv.as_bytes())
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-        eprintln!("wrote {} particles to {}", particles.len(), path.display());
     }
     let last = stats.last().copied().unwrap_or_default();
     eprintln!(
@@ -241,6 +221,66 @@ fn simulate(
         last.live
     );
     Ok(())
+}
+
+/// `--stats`: a row per frame (per system and frame, with the system's
+/// name first, for an effect with `systems`).
+fn print_stats(sim: &Simulation, sortedness: &[f64]) {
+    let multi = sim.systems().count() > 1;
+    let sorted = sim.is_sorted();
+    // Effects with sub-emitters: their events and those dropped.
+    let events = sim
+        .systems()
+        .any(|s| !s.compiled().ir.sub_emitters.is_empty());
+    // The last column: the fraction of adjacent draw positions in
+    // back-to-front order after the frame's sort (the first system's).
+    println!(
+        "{}frame,live,spawned,died,dropped{}{}",
+        if multi { "system," } else { "" },
+        if events { ",events,events_dropped" } else { "" },
+        if sorted { ",sortedness" } else { "" }
+    );
+    for (i, sys) in sim.systems().enumerate() {
+        let stats = sys.stats();
+        if let Some(s) = stats
+            .iter()
+            .find(|s| s.dropped == snowdrift::runtime::step::COUNT_PAST_RANGE)
+        {
+            eprintln!(
+                "warning: from frame {}, more births were dropped a frame than a 64-bit \
+                 counter holds: `dropped` reads {} there, meaning at least that many \
+                 (lower the rate)",
+                s.step, s.dropped
+            );
+        }
+        for s in stats {
+            if multi {
+                print!("{},", sys.compiled().ir.system.as_deref().unwrap_or(""));
+            }
+            print!(
+                "{},{},{},{},{}",
+                s.step, s.live, s.spawned, s.died, s.dropped
+            );
+            if events {
+                print!(",{},{}", s.events, s.events_dropped);
+            }
+            match sortedness.get(s.step as usize) {
+                Some(v) if sorted && i == 0 => println!(",{v:.6}"),
+                _ if sorted => println!(","),
+                _ => println!(),
+            }
+        }
+    }
+}
+
+/// `dir/name.ext` as `dir/name.system.ext`.
+fn system_path(path: &std::path::Path, system: &str) -> PathBuf {
+    let stem = path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let name = match path.extension() {
+        Some(ext) => format!("{stem}.{system}.{}", ext.to_string_lossy()),
+        None => format!("{stem}.{system}"),
+    };
+    path.with_file_name(name)
 }
 
 /// The dump with a last column `rank`: the particle's place in draw order

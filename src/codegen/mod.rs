@@ -59,6 +59,10 @@ pub struct CompiledPass {
 
 /// Everything the runtime needs: the description, the validated passes and
 /// the IR (for the CPU side of births: rates and lifetimes).
+///
+/// One particle system. An effect with `systems` compiles to its first
+/// system, holding the others in [`Compiled::others`]: the runtime and the
+/// renderer run and draw them all ([`Compiled::systems`]).
 #[derive(Clone, Debug)]
 pub struct Compiled {
     /// The checked effect the passes were generated from.
@@ -70,15 +74,27 @@ pub struct Compiled {
     /// compute splat, its resolve and the large-sprite quads (found by role;
     /// not in the pipeline description).
     pub passes: Vec<CompiledPass>,
+    /// The effect's other systems, in file order (empty in the one-system
+    /// form); each has no `others` of its own.
+    pub others: Vec<Compiled>,
 }
 
 impl Compiled {
     /// The same effect with another random seed (the seed is a uniform, so
-    /// no shader changes).
+    /// no shader changes), in every system.
     pub fn with_seed(mut self, seed: u32) -> Compiled {
         self.ir.seed = seed;
         self.desc.seed = seed;
+        self.others = std::mem::take(&mut self.others)
+            .into_iter()
+            .map(|o| o.with_seed(seed))
+            .collect();
         self
+    }
+
+    /// Every system: this one, then [`Compiled::others`].
+    pub fn systems(&self) -> impl Iterator<Item = &Compiled> {
+        std::iter::once(self).chain(&self.others)
     }
 
     /// The pass called `name` ([`PassDesc::name`]), if there is one.
@@ -194,7 +210,7 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
             }
         }
     }
-    if !fx.sub_emitters.is_empty() {
+    if !fx.event_births.is_empty() {
         // Events become births after the simulation, into the buffer it
         // wrote (the split layout's position pass writes back to current).
         let io = match fx.layout {
@@ -207,11 +223,11 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
             Dispatch::Single,
             io,
         ));
-        for e in 0..fx.sub_emitters.len() {
+        for (i, b) in fx.event_births.iter().enumerate() {
             plan.push(compute(
-                wgsl::event_birth_module(fx, &particle, e),
+                wgsl::event_birth_module(fx, &particle, i),
                 PassRole::EventBirth,
-                Dispatch::Events(e as u32),
+                Dispatch::Events(b.edge),
                 io,
             ));
         }
@@ -428,6 +444,7 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
         events_bytes: wgsl::events_bytes(fx),
     };
     Ok(Compiled {
+        others: Vec::new(),
         ir: fx.clone(),
         desc,
         passes,

@@ -93,7 +93,8 @@ pub struct Effect {
     /// not be empty.
     pub name: Name,
     /// Most particles alive at once, 1 to 2^26 (the device may allow fewer).
-    pub capacity: Spanned<i64>,
+    /// Required in the one-system form; with `systems`, each has its own.
+    pub capacity: Option<Spanned<i64>>,
     /// `seed`: the random seed, 0 to 2^32-1 (default 0).
     pub seed: Option<Spanned<i64>>,
     /// Fixed simulation step in seconds, more than 0 and at most 1
@@ -114,6 +115,7 @@ pub struct Effect {
     #[serde(default)]
     pub params: Entries<Name, Spanned<ParamValue>>,
     /// `nodes`: the graph, by node name.
+    #[serde(default)]
     pub nodes: Entries<Name, Spanned<Node>>,
     /// `update`: the operation nodes each step runs, by name, in order
     /// (emitters and values are not listed).
@@ -128,6 +130,135 @@ pub struct Effect {
     /// `bloom`: bright light blurred and added back before the tone map
     /// (default: none).
     pub bloom: Option<Spanned<Bloom>>,
+    /// `systems`: several particle systems in one effect, by name, each
+    /// with its own capacity, attributes, nodes, update, sort and render
+    /// (the seed, time step, parameters, view and bloom are the effect's).
+    /// Without it the effect is one system, written at the top level.
+    pub systems: Option<Spanned<Entries<Name, Spanned<System>>>>,
+}
+
+/// `System(capacity: .., nodes: {..}, update: [..], render: ..)`: one
+/// particle system of an effect with `systems`; its fields mean what the
+/// same fields of a one-system effect mean.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct System {
+    /// Most particles of this system alive at once, 1 to 2^26.
+    pub capacity: Spanned<i64>,
+    /// How dead slots are found for births (default `CpuHeap`).
+    pub allocator: Option<Spanned<Allocator>>,
+    /// One update pass or the paper's two (default `Fused`).
+    pub passes: Option<Spanned<PassLayout>>,
+    /// The integration scheme (default `SemiImplicitEuler`).
+    pub integrate: Option<Spanned<Integrator>>,
+    /// The system's per-particle attributes besides the built-ins.
+    #[serde(default)]
+    pub attributes: Entries<Name, Spanned<AttrType>>,
+    /// The system's nodes, by name (names are unique in the whole effect).
+    #[serde(default)]
+    pub nodes: Entries<Name, Spanned<Node>>,
+    /// The operation nodes each step runs, in order.
+    #[serde(default)]
+    pub update: Vec<Name>,
+    /// Back-to-front ordering for drawing (default none).
+    pub sort: Option<Spanned<Sort>>,
+    /// How the system's particles are drawn (default: not drawn).
+    pub render: Option<Spanned<Render>>,
+}
+
+/// One system of an effect, as the rest of the compiler lowers it: an
+/// [`Effect`] in the one-system form (the effect's shared fields with the
+/// system's own), and its name where the file has `systems`.
+#[derive(Debug, Clone)]
+pub struct SystemSource {
+    /// The system's name in `systems`; `None` for a one-system effect.
+    pub name: Option<Name>,
+    /// The system as a one-system effect.
+    pub effect: Effect,
+}
+
+impl Effect {
+    /// The effect's systems, in file order: itself in the one-system
+    /// form, else one per entry of `systems`. Fails at the field that a
+    /// file with `systems` has at its top level although it belongs in a
+    /// system, at an empty `systems`, and at a system or node name used
+    /// twice.
+    pub fn systems(&self) -> Result<Vec<SystemSource>, Diagnostic> {
+        let Some(systems) = &self.systems else {
+            return Ok(vec![SystemSource {
+                name: None,
+                effect: self.clone(),
+            }]);
+        };
+        let misplaced = [
+            ("capacity", self.capacity.as_ref().map(|c| c.span)),
+            ("allocator", self.allocator.as_ref().map(|c| c.span)),
+            ("passes", self.passes.as_ref().map(|c| c.span)),
+            ("integrate", self.integrate.as_ref().map(|c| c.span)),
+            ("attributes", self.attributes.0.first().map(|(n, _)| n.span)),
+            ("nodes", self.nodes.0.first().map(|(n, _)| n.span)),
+            ("update", self.update.first().map(|n| n.span)),
+            ("sort", self.sort.as_ref().map(|c| c.span)),
+            ("render", self.render.as_ref().map(|c| c.span)),
+        ];
+        if let Some((field, Some(span))) = misplaced.iter().find(|(_, s)| s.is_some()) {
+            return Err(Diagnostic::error(
+                *span,
+                format!("`{field}` belongs in each system when the effect has `systems`"),
+            )
+            .with_label("at the effect's top level")
+            .with_help(format!("move `{field}` into the `System(..)` it is for")));
+        }
+        if systems.value.0.is_empty() {
+            return Err(Diagnostic::error(systems.span, "`systems` is empty")
+                .with_label("no particle system")
+                .with_help("add one: `systems: { \"sparks\": System(capacity: 1000, nodes: {..}) }`"));
+        }
+        let mut out: Vec<SystemSource> = Vec::new();
+        let mut nodes: Vec<(&Name, &Name)> = Vec::new();
+        for (name, sys) in systems.value.iter() {
+            if let Some(first) = out.iter().find_map(|s| s.name.as_ref().filter(|n| n.value == name.value)) {
+                return Err(Diagnostic::error(name.span, format!("system `{}` is defined twice", name.value))
+                    .with_related(first.span, "first defined here"));
+            }
+            for (node, _) in sys.value.nodes.iter() {
+                if let Some((other, _)) = nodes.iter().find(|(_, n)| n.value == node.value)
+                    && other.value != name.value
+                {
+                    return Err(Diagnostic::error(
+                        node.span,
+                        format!("node `{}` is also defined in system `{}`", node.value, other.value),
+                    )
+                    .with_label("node names are unique in the whole effect")
+                    .with_help("an app moves emitters and colliders by name: rename one of them"));
+                }
+                nodes.push((name, node));
+            }
+            let s = &sys.value;
+            out.push(SystemSource {
+                name: Some(name.clone()),
+                effect: Effect {
+                    name: self.name.clone(),
+                    capacity: Some(s.capacity.clone()),
+                    seed: self.seed.clone(),
+                    time_step: self.time_step.clone(),
+                    allocator: s.allocator.clone(),
+                    passes: s.passes.clone(),
+                    integrate: s.integrate.clone(),
+                    attributes: s.attributes.clone(),
+                    params: self.params.clone(),
+                    nodes: s.nodes.clone(),
+                    update: s.update.clone(),
+                    sort: s.sort.clone(),
+                    render: s.render.clone(),
+                    view: self.view.clone(),
+                    bloom: self.bloom.clone(),
+                    systems: None,
+                },
+            });
+        }
+        Ok(out)
+    }
 }
 
 /// `Bloom(threshold: .., strength: .., radius: ..)`: the light of the HDR
@@ -298,6 +429,9 @@ pub struct Spawn {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SubEmitter {
+    /// `parent`: the system whose particles cause the births (default:
+    /// this node's own system).
+    pub parent: Option<Name>,
     /// When a parent causes births.
     pub on: Spanned<Event>,
     /// Newborns per event: a whole number (1 to 1024) or `Uniform(a, b)`

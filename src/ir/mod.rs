@@ -33,7 +33,7 @@ pub mod walk;
 
 pub use arena::{Arena, Handle};
 pub use draw::*;
-pub use lower::lower;
+pub use lower::{EdgeSource, Systems, lower, lower_system};
 pub use ops::*;
 
 use crate::diag::Span;
@@ -225,7 +225,7 @@ pub enum Builtin {
     TrailU,
     /// `parent.NAME`: the attribute of the particle whose event caused
     /// this birth, as it was at the event (a `SubEmitter`'s `init` only).
-    Parent(Handle<Attribute>),
+    Parent(ParentRead),
 }
 
 /// A prefix operator of the expression language.
@@ -481,9 +481,18 @@ pub struct Effect {
     pub exprs: Arena<Expr>,
     /// The `Spawn` nodes, in file order.
     pub emitters: Vec<Emitter>,
-    /// The `SubEmitter` nodes, in file order: births the particles' own
-    /// events cause, on the GPU.
+    /// The events this system's particles record: every `SubEmitter` of
+    /// the effect whose parent this system is, in edge order.
     pub sub_emitters: Vec<SubEmitter>,
+    /// This system's `SubEmitter` nodes: its births from events, in file
+    /// order.
+    pub event_births: Vec<EventBirth>,
+    /// Every `SubEmitter` of the effect ([`link`]), the same in each of
+    /// its systems; indexed by [`SubEmitter::edge`] and
+    /// [`EventBirth::edge`].
+    pub edges: Vec<EventEdge>,
+    /// The system's name, when the effect has `systems`.
+    pub system: Option<String>,
     /// Operations in `update` order (velocity operations and death rules as
     /// listed); [`Effect::velocity_ops`] and [`Effect::kill_ops`] give each
     /// phase of the step, in that order.

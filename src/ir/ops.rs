@@ -112,14 +112,16 @@ pub enum Trigger {
 /// Most newborns one event may cause (a `SubEmitter`'s `count`).
 pub const MAX_EVENT_COUNT: u32 = 1024;
 
-/// A `SubEmitter` node: births caused by the particles' own events, made
-/// on the GPU (the GPU free list).
+/// A `SubEmitter` as its parent system sees it: the events its particles
+/// record, in the parent's update pass.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SubEmitter {
-    /// The node's name in `nodes`.
+    /// The node's name in `nodes` (of the system that is born).
     pub name: String,
     /// The node's name in `nodes`.
     pub span: Span,
+    /// Its index in [`Effect::edges`].
+    pub edge: u32,
     /// What causes an event.
     pub on: Trigger,
     /// Newborns per event: from `count.0` to `count.1` (inclusive), each
@@ -127,9 +129,125 @@ pub struct SubEmitter {
     pub count: (u32, u32),
     /// Only parents for which this bool holds cause events (update context).
     pub when: Option<Handle<Expr>>,
+}
+
+/// A `SubEmitter` as the system it gives birth to sees it: the births its
+/// events cause, made on the GPU (the GPU free list).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EventBirth {
+    /// The node's name in `nodes`.
+    pub name: String,
+    /// The node's name in `nodes`.
+    pub span: Span,
+    /// Its index in [`Effect::edges`].
+    pub edge: u32,
     /// Initial values in the order they must be computed; they may read
     /// [`Builtin::Parent`]. The position is the parent's unless written.
     pub init: Vec<(Handle<Attribute>, Handle<Expr>)>,
+}
+
+/// One `SubEmitter` of the whole effect: which system records its events
+/// and which is born, and where its records are. The same table in every
+/// system of an effect (filled in by [`link`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct EventEdge {
+    /// The recording system's index in the effect.
+    pub parent: u32,
+    /// The index of the system that is born.
+    pub child: u32,
+    /// Records per step at most (the parent's capacity, at most
+    /// [`MAX_EVENTS_PER_STEP`]); the rest are counted dropped.
+    pub capacity: u32,
+    /// Where its records start in the `Events` buffer, in `vec4`s after
+    /// the heads.
+    pub base: u32,
+    /// `vec4`s per record (the parent's [`record_vec4s`]).
+    pub vec4s: u32,
+    /// Newborns one record may ask for at most.
+    pub per: u32,
+}
+
+/// Most `SubEmitter` nodes in one effect (the `Events` buffer's heads).
+pub const MAX_SUB_EMITTERS: usize = 8;
+/// Most events one sub-emitter records a step.
+pub const MAX_EVENTS_PER_STEP: u32 = 1 << 16;
+
+/// The author attributes an event record of `fx` carries, in order (after
+/// the slot and count, the position and age, the velocity and lifetime).
+pub fn record_attributes(fx: &Effect) -> Vec<Handle<Attribute>> {
+    fx.attributes
+        .iter()
+        .filter(|(_, a)| a.role == AttrRole::Author)
+        .map(|(h, _)| h)
+        .collect()
+}
+
+/// `vec4`s per event record of `fx`: slot and count, position and age,
+/// velocity and lifetime, then one per author attribute.
+pub fn record_vec4s(fx: &Effect) -> u32 {
+    3 + record_attributes(fx).len() as u32
+}
+
+/// Where `parent.NAME` is in a record: `vec4` `vec4`, from component
+/// `first` (the expression's type gives the width).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ParentRead {
+    /// The `vec4` of the record (1: position and age, 2: velocity and
+    /// lifetime, 3 on: author attributes).
+    pub vec4: u32,
+    /// Its first component.
+    pub first: u8,
+}
+
+/// Fills every system's [`Effect::edges`] once all are lowered: each
+/// sub-emitter's capacity, record size, place and newborns per record.
+pub fn link(systems: &mut [Effect]) {
+    let mut edges: Vec<(u32, EventEdge)> = Vec::new();
+    for (p, fx) in systems.iter().enumerate() {
+        for s in &fx.sub_emitters {
+            let per = match s.on {
+                Trigger::Continuous { rate } => continuous_max(fx.time_step, rate) * s.count.1,
+                _ => s.count.1,
+            };
+            edges.push((
+                s.edge,
+                EventEdge {
+                    parent: p as u32,
+                    child: 0,
+                    capacity: fx.capacity.min(MAX_EVENTS_PER_STEP),
+                    base: 0,
+                    vec4s: record_vec4s(fx),
+                    per,
+                },
+            ));
+        }
+    }
+    for (c, fx) in systems.iter().enumerate() {
+        for b in &fx.event_births {
+            if let Some((_, e)) = edges.iter_mut().find(|(i, _)| *i == b.edge) {
+                e.child = c as u32;
+            }
+        }
+    }
+    edges.sort_by_key(|(i, _)| *i);
+    let mut base = 0;
+    let table: Vec<EventEdge> = edges
+        .into_iter()
+        .map(|(_, mut e)| {
+            e.base = base;
+            base += e.capacity * e.vec4s;
+            e
+        })
+        .collect();
+    for fx in systems {
+        fx.edges = table.clone();
+    }
+}
+
+/// Events a `Continuous` trigger may fire in one step of `time_step`
+/// (`rate * dt` rounded up, at least 1).
+pub fn continuous_max(time_step: f32, rate: f32) -> u32 {
+    ((rate * time_step).ceil() as u32).clamp(1, MAX_EVENT_COUNT)
 }
 
 /// A collider or volume shape, in its own space.

@@ -103,90 +103,110 @@ impl CameraMatrices {
 
 /// One effect's sprites, ready to be recorded into an app's render pass
 /// whose colour target has `color_format` and whose depth attachment, if
-/// any, has `depth_format`.
+/// any, has `depth_format`. An effect with several systems draws each
+/// system that renders, in file order.
 pub struct EffectRenderer {
     gpu: Gpu,
-    pipeline: RenderPipeline,
     camera: wgpu::Buffer,
-    camera_group: wgpu::BindGroup,
+    /// Per system that renders: its index in the effect, its sprite
+    /// pipeline and camera group.
+    systems: Vec<(usize, RenderPipeline, wgpu::BindGroup)>,
 }
 
 impl EffectRenderer {
-    /// The sprite pipeline for the app's formats. Fails when the effect has
-    /// no `render: Sprites(..)`. `gpu` is the app's device
+    /// The sprite pipelines for the app's formats. Fails when no system of
+    /// the effect has a `render`. `gpu` is the app's device
     /// ([`Gpu::from_device`]) or one snowdrift opened; the simulations drawn
-    /// must live on the same device. Allocates the render pipeline (shader
-    /// module and layouts), a camera uniform and its bind group, and the
-    /// sprite texture when the effect has one (decoded on the CPU, uploaded
-    /// through the queue); submits nothing, never waits.
+    /// must live on the same device. Allocates per system that renders a
+    /// render pipeline (shader module and layouts) and the bind group of
+    /// the camera uniform (one for all) and the sprite texture when it has
+    /// one (decoded on the CPU, uploaded through the queue); submits
+    /// nothing, never waits.
     pub fn new(
         gpu: &Gpu,
         compiled: &Compiled,
         color_format: wgpu::TextureFormat,
         depth_format: Option<wgpu::TextureFormat>,
     ) -> Result<EffectRenderer, RenderError> {
-        let pass = compiled
-            .desc
-            .pass_with_role(PassRole::Render)
-            .and_then(|d| compiled.pass(&d.name))
-            .ok_or(RenderError::NoSprites)?;
-        let pipeline = pipelines::render_pipeline(gpu, pass, color_format, depth_format)
-            .map_err(|e| RenderError::Gpu(e.to_string()))?;
         let camera = gpu.device().create_buffer(&wgpu::BufferDescriptor {
             label: Some("embedded sprites camera"),
             size: std::mem::size_of::<CameraUniform>() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let layout = pipeline.layouts.get(1).ok_or_else(|| {
-            RenderError::Gpu("internal error: the sprite shader binds no camera (group 1)".into())
-        })?;
-        let texture = compiled.ir.render.as_ref().and_then(|r| r.texture.as_ref());
-        let camera_group = super::texture::sprite_group(gpu, texture, layout, &camera)?;
+        let mut systems = Vec::new();
+        for (i, c) in compiled.systems().enumerate() {
+            let Some(pass) = c
+                .desc
+                .pass_with_role(PassRole::Render)
+                .and_then(|d| c.pass(&d.name))
+            else {
+                continue;
+            };
+            let pipeline = pipelines::render_pipeline(gpu, pass, color_format, depth_format)
+                .map_err(|e| RenderError::Gpu(e.to_string()))?;
+            let layout = pipeline.layouts.get(1).ok_or_else(|| {
+                RenderError::Gpu(
+                    "internal error: the sprite shader binds no camera (group 1)".into(),
+                )
+            })?;
+            let texture = c.ir.render.as_ref().and_then(|r| r.texture.as_ref());
+            let group = super::texture::sprite_group(gpu, texture, layout, &camera)?;
+            systems.push((i, pipeline, group));
+        }
+        if systems.is_empty() {
+            return Err(RenderError::NoSprites);
+        }
         gpu.check().map_err(|e| RenderError::Gpu(e.to_string()))?;
         Ok(EffectRenderer {
             gpu: gpu.clone(),
-            pipeline,
             camera,
-            camera_group,
+            systems,
         })
     }
 
     /// Whether the sprites write depth (only opaque ones do).
     pub fn writes_depth(&self) -> bool {
-        self.pipeline.state.depth_write
+        self.systems.iter().any(|(_, p, _)| p.state.depth_write)
     }
 
     /// Records the simulation's current sprites into `pass` with the app's
     /// camera. Sets the pass's pipeline and bind groups 0 and 1: the app
     /// sets its own again for draws after this one. Writes the globals and
     /// the camera through the queue (applied at the app's next submit) and
-    /// creates a bind group per call; submits nothing, never waits.
+    /// creates a bind group per system and call; submits nothing, never
+    /// waits.
     pub fn draw(
         &self,
         pass: &mut wgpu::RenderPass<'_>,
         sim: &Simulation,
         camera: &CameraMatrices,
     ) -> Result<(), RenderError> {
-        sim.prepare_draw()
-            .map_err(|e| RenderError::Gpu(e.to_string()))?;
         self.gpu
             .queue()
             .write_buffer(&self.camera, 0, bytemuck::bytes_of(&camera.uniform()));
-        let instances = sim.draw_instances();
-        if instances == 0 {
-            return Ok(());
+        for (i, sys) in sim.systems().enumerate() {
+            let Some((_, pipeline, camera_group)) = self.systems.iter().find(|(k, ..)| *k == i)
+            else {
+                continue;
+            };
+            sys.prepare_draw()
+                .map_err(|e| RenderError::Gpu(e.to_string()))?;
+            let instances = sys.draw_instances();
+            if instances == 0 {
+                continue;
+            }
+            // Group 0 over the buffer the last step wrote; the pass keeps
+            // it alive until it has run.
+            let group = sys
+                .render_bind_group(pipeline)
+                .map_err(|e| RenderError::Gpu(e.to_string()))?
+                .ok_or(RenderError::NoSprites)?;
+            pass.set_pipeline(&pipeline.pipeline);
+            pass.set_bind_group(0, &group, &[]);
+            pass.set_bind_group(1, camera_group, &[]);
+            pass.draw(0..pipeline.state.vertices_per_instance, 0..instances);
         }
-        // Group 0 over the buffer the last step wrote; the pass keeps it
-        // alive until it has run.
-        let group = sim
-            .render_bind_group(&self.pipeline)
-            .map_err(|e| RenderError::Gpu(e.to_string()))?
-            .ok_or(RenderError::NoSprites)?;
-        pass.set_pipeline(&self.pipeline.pipeline);
-        pass.set_bind_group(0, &group, &[]);
-        pass.set_bind_group(1, &self.camera_group, &[]);
-        pass.draw(0..self.pipeline.state.vertices_per_instance, 0..instances);
         Ok(())
     }
 }

@@ -62,6 +62,15 @@ struct Sprites {
     camera_group: wgpu::BindGroup,
 }
 
+/// How one system of the effect is drawn.
+struct SystemDraw {
+    /// Its index among the simulation's systems.
+    system: usize,
+    sprites: Sprites,
+    /// The compute splat, when this system is drawn by [`DrawPath::Splat`].
+    splat: Option<SplatPath>,
+}
+
 struct Solids {
     pipeline: wgpu::RenderPipeline,
     group: wgpu::BindGroup,
@@ -115,12 +124,12 @@ pub struct Renderer {
     post: Post,
     depth_view: wgpu::TextureView,
     camera: wgpu::Buffer,
-    sprites: Sprites,
-    solids: Option<Solids>,
+    /// Every system that renders, in file order.
+    draws: Vec<SystemDraw>,
+    /// The colliders drawn, and the index of the system they are of.
+    solids: Option<(Solids, usize)>,
     readback: wgpu::Buffer,
     padded_row: u32,
-    /// The compute splat, when the path drawn is [`DrawPath::Splat`].
-    splat: Option<SplatPath>,
 }
 
 impl Renderer {
@@ -153,7 +162,6 @@ impl Renderer {
         options: RenderOptions,
         path: DrawPath,
     ) -> Result<Renderer, RenderError> {
-        let path = path.resolve(compiled)?;
         let device = &gpu.device();
         let (w, h) = (options.width, options.height);
         if w == 0 || h == 0 {
@@ -163,12 +171,6 @@ impl Renderer {
         }
         check_size_for_device((w, h), device.limits().max_texture_dimension_2d)
             .map_err(RenderError::Size)?;
-        let pass = compiled
-            .desc
-            .pass_with_role(PassRole::Render)
-            .and_then(|d| compiled.pass(&d.name))
-            .ok_or(RenderError::NoSprites)?;
-
         // The HDR target drawn into and the 8-bit picture it is tone-mapped to.
         let post = Post::new(gpu, (w, h), compiled.ir.bloom)?;
         // Copied into a buffer for the compute splat's depth test.
@@ -185,37 +187,77 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        // Sprites: the render pass's validated module and the pipeline state
-        // codegen described (blend, depth), built by the runtime.
-        let rp = pipelines::render_pipeline(gpu, pass, HDR_FORMAT, Some(DEPTH_FORMAT))
-            .map_err(|e| RenderError::Gpu(e.to_string()))?;
-        let camera_layout = rp.layouts.get(1).ok_or_else(|| {
-            RenderError::Gpu("internal error: the sprite shader binds no camera (group 1)".into())
-        })?;
-        let texture = compiled.ir.render.as_ref().and_then(|r| r.texture.as_ref());
-        let camera_group = super::texture::sprite_group(gpu, texture, camera_layout, &camera)?;
-        let sprites = Sprites {
-            pipeline: rp,
-            camera_group,
-        };
 
-        // Colliders: a fixed shader naga validated (solids.rs).
-        let solids = if options.colliders {
-            let mut bounds = scene::scene_bounds(&compiled.ir);
-            scene::drop_onto_planes(&compiled.ir, &mut bounds);
-            let extent = (bounds.size().max_element() * 3.0).max(4.0);
-            let mesh = scene::collider_mesh(&compiled.ir, bounds.center(), extent);
-            if mesh.indices.is_empty() {
-                None
-            } else {
-                let module = solids::module().map_err(RenderError::Shader)?;
-                let mut s = make_solids(gpu, &camera, module, &mesh);
-                (s.around, s.extent) = (bounds.center(), extent);
-                Some(s)
+        // Colliders: a fixed shader naga validated (solids.rs), of the
+        // first system that has any.
+        let mut solids = None;
+        if options.colliders {
+            for (i, c) in compiled.systems().enumerate() {
+                let mut bounds = scene::scene_bounds(&c.ir);
+                scene::drop_onto_planes(&c.ir, &mut bounds);
+                let extent = (bounds.size().max_element() * 3.0).max(4.0);
+                let mesh = scene::collider_mesh(&c.ir, bounds.center(), extent);
+                if !mesh.indices.is_empty() {
+                    let module = solids::module().map_err(RenderError::Shader)?;
+                    let mut s = make_solids(gpu, &camera, module, &mesh);
+                    (s.around, s.extent) = (bounds.center(), extent);
+                    solids = Some((s, i));
+                    break;
+                }
             }
-        } else {
-            None
-        };
+        }
+
+        // Each system that renders: its sprite pipeline (the render pass's
+        // validated module and the state codegen described, built by the
+        // runtime) and its splat where it is drawn so. `path` is the first
+        // system's; the others are splatted where they can be, unless
+        // `path` asks for quads.
+        let mut draws = Vec::new();
+        for (i, c) in compiled.systems().enumerate() {
+            let Some(pass) = c
+                .desc
+                .pass_with_role(PassRole::Render)
+                .and_then(|d| c.pass(&d.name))
+            else {
+                continue;
+            };
+            let path = match (i, path) {
+                (0, p) | (_, p @ DrawPath::Quads) => p.resolve(c)?,
+                _ => DrawPath::Auto.resolve(c)?,
+            };
+            let rp = pipelines::render_pipeline(gpu, pass, HDR_FORMAT, Some(DEPTH_FORMAT))
+                .map_err(|e| RenderError::Gpu(e.to_string()))?;
+            let camera_layout = rp.layouts.get(1).ok_or_else(|| {
+                RenderError::Gpu(
+                    "internal error: the sprite shader binds no camera (group 1)".into(),
+                )
+            })?;
+            let texture = c.ir.render.as_ref().and_then(|r| r.texture.as_ref());
+            let camera_group = super::texture::sprite_group(gpu, texture, camera_layout, &camera)?;
+            let splat = match path {
+                DrawPath::Splat => Some(SplatPath::new(
+                    gpu,
+                    c,
+                    (w, h),
+                    HDR_FORMAT,
+                    (DEPTH_FORMAT, &depth),
+                    solids.is_some(),
+                    &camera,
+                )?),
+                _ => None,
+            };
+            draws.push(SystemDraw {
+                system: i,
+                sprites: Sprites {
+                    pipeline: rp,
+                    camera_group,
+                },
+                splat,
+            });
+        }
+        if draws.is_empty() {
+            return Err(RenderError::NoSprites);
+        }
 
         let padded_row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
             * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
@@ -226,18 +268,6 @@ impl Renderer {
             mapped_at_creation: false,
         });
         let depth_view = depth.create_view(&Default::default());
-        let splat = match path {
-            DrawPath::Splat => Some(SplatPath::new(
-                gpu,
-                compiled,
-                (w, h),
-                HDR_FORMAT,
-                (DEPTH_FORMAT, &depth),
-                solids.is_some(),
-                &camera,
-            )?),
-            _ => None,
-        };
         gpu.check().map_err(|e| RenderError::Gpu(e.to_string()))?;
         Ok(Renderer {
             gpu: gpu.clone(),
@@ -245,17 +275,16 @@ impl Renderer {
             post,
             depth_view,
             camera,
-            sprites,
+            draws,
             solids,
             readback,
             padded_row,
-            splat,
         })
     }
 
     /// How this renderer draws sprites.
     pub fn path(&self) -> DrawPath {
-        if self.splat.is_some() {
+        if self.draws[0].splat.is_some() {
             DrawPath::Splat
         } else {
             DrawPath::Quads
@@ -281,36 +310,53 @@ impl Renderer {
     /// meshes again (new vertex and index buffers). One submission.
     pub fn draw(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<(), RenderError> {
         let device = &self.gpu.device();
+        let systems: Vec<&Simulation> = sim.systems().collect();
         // Globals for now (a stateless effect's closed form reads the time).
-        sim.prepare_draw()
-            .map_err(|e| RenderError::Gpu(e.to_string()))?;
+        for sys in &systems {
+            sys.prepare_draw()
+                .map_err(|e| RenderError::Gpu(e.to_string()))?;
+        }
         self.gpu
             .queue()
             .write_buffer(&self.camera, 0, bytemuck::bytes_of(&camera.uniform()));
-        if let Some(s) = &mut self.solids {
+        if let Some((s, i)) = &mut self.solids
+            && let Some(sys) = systems.get(*i)
+        {
             // A rebaked mesh collider with its new vertices.
-            if s.rebakes != sim.rebakes() {
+            if s.rebakes != sys.rebakes() {
                 let mesh =
-                    scene::collider_mesh_with(&sim.compiled().ir, s.around, s.extent, &|k| {
-                        sim.rebaked_mesh(k).cloned()
+                    scene::collider_mesh_with(&sys.compiled().ir, s.around, s.extent, &|k| {
+                        sys.rebaked_mesh(k).cloned()
                     });
                 s.set_mesh(&self.gpu, &mesh);
-                s.rebakes = sim.rebakes();
+                s.rebakes = sys.rebakes();
             }
             // Movable colliders where the app last placed them.
             let placements: Vec<glam::Mat4> = std::iter::once(glam::Mat4::IDENTITY)
-                .chain(sim.collider_transforms().iter().copied())
+                .chain(sys.collider_transforms().iter().copied())
                 .take((s.placements.size() / 64) as usize)
                 .collect();
             self.gpu
                 .queue()
                 .write_buffer(&s.placements, 0, bytemuck::cast_slice(&placements));
         }
-        // Group 0 over the buffer the last step wrote (the registry's roles).
-        let group = sim
-            .render_bind_group(&self.sprites.pipeline)
-            .map_err(|e| RenderError::Gpu(e.to_string()))?
-            .ok_or(RenderError::NoSprites)?;
+        // Group 0 of each system's quads over the buffer its last step
+        // wrote (the registry's roles).
+        let mut groups = Vec::new();
+        for d in &self.draws {
+            let sys = systems.get(d.system).ok_or_else(|| {
+                RenderError::Gpu(format!(
+                    "the simulation has {} systems; this renderer draws {}",
+                    systems.len(),
+                    d.system + 1
+                ))
+            })?;
+            let group = sys
+                .render_bind_group(&d.sprites.pipeline)
+                .map_err(|e| RenderError::Gpu(e.to_string()))?
+                .ok_or(RenderError::NoSprites)?;
+            groups.push((group, sys.draw_instances()));
+        }
         let [r, g, b] = self.options.background;
         let mut enc = device.create_command_encoder(&Default::default());
         {
@@ -342,7 +388,7 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            if let Some(s) = &self.solids {
+            if let Some((s, _)) = &self.solids {
                 pass.set_pipeline(&s.pipeline);
                 pass.set_bind_group(0, &s.group, &[]);
                 pass.set_vertex_buffer(0, s.vertices.slice(..));
@@ -351,20 +397,23 @@ impl Renderer {
                     pass.draw_indexed(indices.clone(), 0, *placement..*placement + 1);
                 }
             }
-            let instances = sim.draw_instances();
-            // The splat path draws sprites after this pass (render/splat.rs).
-            if self.splat.is_none() && instances > 0 {
-                pass.set_pipeline(&self.sprites.pipeline.pipeline);
-                pass.set_bind_group(0, &group, &[]);
-                pass.set_bind_group(1, &self.sprites.camera_group, &[]);
-                let per_instance = self.sprites.pipeline.state.vertices_per_instance;
-                pass.draw(0..per_instance, 0..instances);
+            for (d, (group, instances)) in self.draws.iter().zip(&groups) {
+                // The splat path draws sprites after this pass (render/splat.rs).
+                if d.splat.is_none() && *instances > 0 {
+                    pass.set_pipeline(&d.sprites.pipeline.pipeline);
+                    pass.set_bind_group(0, group, &[]);
+                    pass.set_bind_group(1, &d.sprites.camera_group, &[]);
+                    let per_instance = d.sprites.pipeline.state.vertices_per_instance;
+                    pass.draw(0..per_instance, 0..*instances);
+                }
             }
         }
-        if let Some(s) = &self.splat {
-            s.set_weight_depth(&self.gpu, camera);
-            let targets = (self.post.hdr_view(), &self.depth_view);
-            s.encode(&self.gpu, sim, &mut enc, sim.draw_range(), targets)?;
+        for d in &self.draws {
+            if let (Some(s), Some(sys)) = (&d.splat, systems.get(d.system)) {
+                s.set_weight_depth(&self.gpu, camera);
+                let targets = (self.post.hdr_view(), &self.depth_view);
+                s.encode(&self.gpu, sys, &mut enc, sys.draw_range(), targets)?;
+            }
         }
         self.post.record(&mut enc);
         self.gpu.queue().submit([enc.finish()]);

@@ -83,9 +83,12 @@ impl Simulation {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(RuntimeError::BadStep(dt));
         }
-        while !self.ready_to_step() {
-            self.wait_front()?;
-        }
+        self.each_mut(|sys| {
+            while !sys.ready_one() {
+                sys.wait_front()?;
+            }
+            Ok(())
+        })?;
         if self.try_step(dt)? {
             Ok(())
         } else {
@@ -98,9 +101,12 @@ impl Simulation {
     /// Waits for every step in flight and collects its stats (all steps'
     /// so far). Blocks; submits nothing.
     pub fn finish(&mut self) -> Result<&[StepStats], RuntimeError> {
-        while !self.in_flight.is_empty() {
-            self.wait_front()?;
-        }
+        self.each_mut(|sys| {
+            while !sys.in_flight.is_empty() {
+                sys.wait_front()?;
+            }
+            Ok(())
+        })?;
         Ok(self.stats())
     }
 

@@ -42,6 +42,7 @@ pub mod schedule;
 pub mod simulation;
 pub mod sort;
 pub mod step;
+mod systems;
 #[cfg(feature = "bench")]
 pub mod timing;
 pub mod uniforms;

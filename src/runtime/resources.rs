@@ -254,7 +254,7 @@ impl Buffers {
             event_args: (desc.events_bytes > 0).then(|| {
                 storage(
                     "event dispatches",
-                    crate::codegen::wgsl::MAX_SUB_EMITTERS as u64 * 12,
+                    crate::ir::MAX_SUB_EMITTERS as u64 * 12,
                     wgpu::BufferUsages::INDIRECT,
                 )
             }),

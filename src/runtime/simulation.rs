@@ -73,6 +73,9 @@ pub struct Simulation {
     /// the passes as usual.
     #[cfg(feature = "bench")]
     pub(super) timestamps: Option<super::timing::PassTimestamps>,
+    /// The effect's other systems ([`Compiled::others`]), stepped after
+    /// this one in every step; they share this one's events buffers.
+    pub(super) others: Vec<Simulation>,
 }
 
 impl Simulation {
@@ -85,10 +88,35 @@ impl Simulation {
     /// sort's buffers, a compute pipeline and two bind groups per pass, and
     /// the mesh colliders' depth maps, which it bakes now (one submission
     /// per mesh collider). Does not wait for the GPU.
+    ///
+    /// An effect with several systems gets them all, each with its own
+    /// buffers and passes, sharing one `Events` buffer (and its dispatch
+    /// arguments) for their sub-emitters.
     pub fn new(gpu: &Gpu, compiled: &Compiled) -> Result<Simulation, RuntimeError> {
+        let mut root = Self::one(gpu, compiled, None)?;
+        let shared = root.buf.events.clone().zip(root.buf.event_args.clone());
+        for other in &compiled.others {
+            let mut other = other.clone();
+            other.others.clear();
+            let sim = Self::one(gpu, &other, shared.clone())?;
+            root.others.push(sim);
+        }
+        Ok(root)
+    }
+
+    /// One system: its buffers (the events buffers `shared` when given)
+    /// and passes.
+    fn one(
+        gpu: &Gpu,
+        compiled: &Compiled,
+        shared: Option<(wgpu::Buffer, wgpu::Buffer)>,
+    ) -> Result<Simulation, RuntimeError> {
         let desc = &compiled.desc;
         check_limits(gpu, desc)?;
         let mut buf = Buffers::new(gpu, desc);
+        if let Some((events, args)) = shared {
+            (buf.events, buf.event_args) = (Some(events), Some(args));
+        }
         buf.depth = super::resources::DepthMaps::bake(gpu, &compiled.ir)?;
         let sorted = super::schedule::sort_mode(desc).is_some();
         if sorted {
@@ -159,6 +187,7 @@ impl Simulation {
             pending_particles: None,
             #[cfg(feature = "bench")]
             timestamps: None,
+            others: Vec::new(),
         };
         gpu.check()?;
         Ok(sim)
@@ -201,6 +230,9 @@ impl Simulation {
     /// from the front, a little above ([`crate::scene::default_eye`]).
     /// CPU only: the eye goes up with the next step's sort uniform.
     pub fn set_camera(&mut self, eye: glam::Vec3) {
+        for o in &mut self.others {
+            o.set_camera(eye);
+        }
         self.frame.eye = eye.to_array();
     }
 
@@ -344,6 +376,14 @@ impl Simulation {
     /// [`RuntimeError::UnknownParam`] or [`RuntimeError::ParamValue`]. CPU
     /// only: the params uniform is uploaded with the next step.
     pub fn set_param(&mut self, name: &str, value: &[f32]) -> Result<(), RuntimeError> {
+        // The parameters are the effect's: every system has them all.
+        for o in &mut self.others {
+            o.set_param_one(name, value)?;
+        }
+        self.set_param_one(name, value)
+    }
+
+    fn set_param_one(&mut self, name: &str, value: &[f32]) -> Result<(), RuntimeError> {
         let desc = &self.compiled.desc;
         let Some(i) = desc.params.iter().position(|p| p.name == name) else {
             return Err(RuntimeError::UnknownParam {
@@ -388,6 +428,14 @@ impl Simulation {
     /// Moves an emitter: its shape is transformed by `m` from the next step.
     /// CPU only: the transform goes up with the next step's globals.
     pub fn set_emitter_transform(&mut self, name: &str, m: Mat4) -> Result<(), RuntimeError> {
+        // Node names are unique in an effect: the system that has it.
+        if let Some(o) = self
+            .others
+            .iter_mut()
+            .find(|o| o.compiled.desc.emitters.iter().any(|e| e.name == name))
+        {
+            return o.set_emitter_transform(name, m);
+        }
         let desc = &self.compiled.desc;
         let i = desc
             .emitters
@@ -411,6 +459,13 @@ impl Simulation {
     /// from the next step. CPU only: the transform goes up with the next
     /// step's globals; no rebake.
     pub fn set_collider_transform(&mut self, name: &str, m: Mat4) -> Result<(), RuntimeError> {
+        if let Some(o) = self
+            .others
+            .iter_mut()
+            .find(|o| o.compiled.desc.movable_colliders.iter().any(|c| c == name))
+        {
+            return o.set_collider_transform(name, m);
+        }
         let desc = &self.compiled.desc;
         let i = desc
             .movable_colliders
@@ -452,6 +507,11 @@ impl Simulation {
     /// Whether the readback the next step decides with has been taken in
     /// (the one of step `steps() - READBACK_DELAY`). Does not poll.
     pub fn ready_to_step(&self) -> bool {
+        self.systems().all(Simulation::ready_one)
+    }
+
+    /// [`Self::ready_to_step`] for this system alone.
+    pub(super) fn ready_one(&self) -> bool {
         self.in_flight
             .front()
             .is_none_or(|f| f.step + READBACK_DELAY > self.step)
@@ -466,6 +526,14 @@ impl Simulation {
     /// last steps arrive with `Simulation::finish` (native only). Polls the
     /// device once without blocking; submits and allocates nothing.
     pub fn poll_readbacks(&mut self) -> Result<usize, RuntimeError> {
+        let mut taken = self.poll_one()?;
+        for o in &mut self.others {
+            taken += o.poll_one()?;
+        }
+        Ok(taken)
+    }
+
+    fn poll_one(&mut self) -> Result<usize, RuntimeError> {
         self.gpu
             .device()
             .poll(wgpu::PollType::Poll)
@@ -507,7 +575,13 @@ impl Simulation {
         if !self.ready_to_step() {
             return Ok(false);
         }
+        // Every system, in file order: a parent's events of this step
+        // reach the systems after it in this step, those before it in the
+        // next.
         self.step_now(dt)?;
+        for o in &mut self.others {
+            o.step_now(dt)?;
+        }
         Ok(true)
     }
 

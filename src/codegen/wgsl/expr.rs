@@ -20,7 +20,10 @@ impl Writer<'_> {
             ExprKind::Builtin(Builtin::Dt) => "globals.dt".into(),
             ExprKind::Builtin(Builtin::Direction) => "direction".into(),
             ExprKind::Builtin(Builtin::TrailU) => "trail_u".into(),
-            ExprKind::Builtin(Builtin::Parent(a)) => format!("parent_{}", self.attr_name(*a)),
+            ExprKind::Builtin(Builtin::Parent(p)) => {
+                let comps = &"xyzw"[p.first as usize..p.first as usize + e.ty.width()];
+                format!("parent_rec{}.{comps}", p.vec4)
+            }
             ExprKind::Rand { site } => {
                 self.use_block(Block::Random);
                 format!("rand01(rng, {site}u)")

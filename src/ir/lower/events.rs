@@ -1,50 +1,195 @@
-//! `SubEmitter` nodes: what causes an event, how many newborns each gives,
-//! the parent filter, and `parent.NAME` in their `init`. Must not know how
-//! the GPU records events (that is codegen's).
+//! `SubEmitter` nodes, from both sides: the system they give birth to
+//! lowers their `init` (where `parent.NAME` reads the parent's record),
+//! the parent system lowers what causes an event, how many newborns each
+//! gives and the `when` filter (expressions of the parent). [`Systems`]
+//! holds what one system's lowering needs of the others. Must not know
+//! how the GPU records events (that is codegen's).
 
 use super::*;
 use crate::effect::InputKind;
-use crate::ir::{MAX_EVENT_COUNT, SubEmitter, Trigger};
+use crate::ir::{
+    EventBirth, MAX_EVENT_COUNT, MAX_SUB_EMITTERS, ParentRead, SubEmitter, Trigger,
+};
+
+/// One `SubEmitter` node of the effect.
+pub struct EdgeSource<'a> {
+    /// The index of the system whose particles cause the events.
+    pub parent: usize,
+    /// The index of the system the node is in (the one born).
+    pub child: usize,
+    /// The node's name.
+    pub name: &'a str,
+    /// The node's name in the file.
+    pub span: Span,
+    /// The node.
+    pub node: &'a fx::SubEmitter,
+}
+
+/// The effect-wide facts one system's lowering needs: the systems' names
+/// and declared attributes, and every `SubEmitter` (an edge), in file
+/// order.
+pub struct Systems<'a> {
+    /// Each system's name (`None` for a one-system effect).
+    pub names: Vec<Option<&'a str>>,
+    /// Each system's declared attributes, for `parent.NAME`.
+    pub attributes: Vec<Vec<(&'a str, Ty)>>,
+    /// Every `SubEmitter`; its index is its edge.
+    pub edges: Vec<EdgeSource<'a>>,
+}
+
+impl<'a> Systems<'a> {
+    /// The systems of `sources`: `parent` names resolved (an unknown one
+    /// is an error at it, with the names there are), at most
+    /// [`MAX_SUB_EMITTERS`] sub-emitters in all.
+    pub fn new(sources: &'a [fx::SystemSource]) -> Result<Systems<'a>, Vec<Diagnostic>> {
+        let names: Vec<Option<&str>> = sources
+            .iter()
+            .map(|s| s.name.as_ref().map(|n| n.value.as_str()))
+            .collect();
+        let mut errors = Vec::new();
+        let mut edges = Vec::new();
+        for (child, src) in sources.iter().enumerate() {
+            for (name, node) in src.effect.nodes.iter() {
+                let fx::Node::SubEmitter(sub) = &node.value else {
+                    continue;
+                };
+                let parent = match &sub.parent {
+                    None => child,
+                    Some(p) => match names.iter().position(|n| *n == Some(p.value.as_str())) {
+                        Some(i) => i,
+                        None => {
+                            let known = names.iter().flatten().copied();
+                            let mut d = Diagnostic::error(
+                                p.span,
+                                format!("unknown system `{}`", p.value),
+                            )
+                            .with_label("the parent is a system of this effect");
+                            d = if names[0].is_none() {
+                                d.with_help(
+                                    "this effect is one system: leave `parent` out, or declare `systems: {..}`",
+                                )
+                            } else {
+                                d.with_help(crate::diag::name_help("systems", &p.value, known))
+                            };
+                            errors.push(d);
+                            continue;
+                        }
+                    },
+                };
+                if edges.len() == MAX_SUB_EMITTERS {
+                    errors.push(
+                        Diagnostic::error(name.span, format!("more than {MAX_SUB_EMITTERS} SubEmitter nodes in one effect"))
+                            .with_label("one too many")
+                            .with_help("merge sub-emitters that share a parent and a trigger: `when` and the init's expressions can tell the cases apart"),
+                    );
+                    continue;
+                }
+                edges.push(EdgeSource {
+                    parent,
+                    child,
+                    name: &name.value,
+                    span: name.span,
+                    node: sub,
+                });
+            }
+        }
+        if !errors.is_empty() {
+            return Err(errors);
+        }
+        let attributes = sources
+            .iter()
+            .map(|s| {
+                s.effect
+                    .attributes
+                    .iter()
+                    .map(|(n, t)| (n.value.as_str(), attr_ty(t.value)))
+                    .collect()
+            })
+            .collect();
+        Ok(Systems {
+            names,
+            attributes,
+            edges,
+        })
+    }
+}
+
+fn attr_ty(t: fx::AttrType) -> Ty {
+    match t {
+        fx::AttrType::F32 => Ty::F32,
+        fx::AttrType::Vec2 => Ty::Vec2,
+        fx::AttrType::Vec3 => Ty::Vec3,
+        fx::AttrType::Vec4 => Ty::Vec4,
+    }
+}
 
 impl<'a> Lowerer<'a> {
-    /// A `SubEmitter` node. `update` is the effect's update list (a
-    /// `Contact` names one of its `Collide` nodes).
-    pub(super) fn sub_emitter(
+    /// This system's `SubEmitter` node `name`: the births its events cause.
+    pub(super) fn event_birth(
         &mut self,
         name: &str,
         span: Span,
         s: &'a fx::SubEmitter,
-        update: &[(&'a str, Span, &'a fx::Node)],
-    ) -> Option<SubEmitter> {
-        let on = match &s.on.value {
-            fx::Event::Death => Some(Trigger::Death),
-            fx::Event::Continuous(rate) => Some(Trigger::Continuous {
-                rate: self.non_negative(rate, "a continuous event's rate"),
-            }),
-            fx::Event::Contact(collider) => self.contact_collider(collider, update),
-        };
-        let count = match &s.count {
-            None => Some((1, 1)),
-            Some(c) => self.event_count(c),
-        };
-        let when = s
-            .when
-            .as_ref()
-            .and_then(|w| self.input(w, Some(Ty::Bool), Ctx::Update, "the `when` of a SubEmitter"));
-        self.parent_inputs = true;
+    ) -> Option<EventBirth> {
+        let edge = self
+            .systems
+            .edges
+            .iter()
+            .position(|e| e.child == self.this && e.name == name)?;
+        self.parent_inputs = Some(self.systems.edges[edge].parent);
         let init = self.inits(name, &s.init);
-        self.parent_inputs = false;
-        Some(SubEmitter {
+        self.parent_inputs = None;
+        Some(EventBirth {
             name: name.to_string(),
             span,
-            on: on?,
-            count: count?,
-            when: match (&s.when, when) {
-                (Some(_), None) => return None,
-                (_, w) => w,
-            },
+            edge: edge as u32,
             init: init?,
         })
+    }
+
+    /// The events this system records: every `SubEmitter` of the effect
+    /// whose parent it is. `update` is this system's update list (a
+    /// `Contact` names one of its `Collide` nodes).
+    pub(super) fn recorded_events(
+        &mut self,
+        update: &[(&'a str, Span, &'a fx::Node)],
+    ) -> Vec<SubEmitter> {
+        let systems = self.systems;
+        let mut out = Vec::new();
+        for (edge, e) in systems.edges.iter().enumerate() {
+            if e.parent != self.this {
+                continue;
+            }
+            let s = e.node;
+            let on = match &s.on.value {
+                fx::Event::Death => Some(Trigger::Death),
+                fx::Event::Continuous(rate) => Some(Trigger::Continuous {
+                    rate: self.non_negative(rate, "a continuous event's rate"),
+                }),
+                fx::Event::Contact(collider) => self.contact_collider(collider, update),
+            };
+            let count = match &s.count {
+                None => Some((1, 1)),
+                Some(c) => self.event_count(c),
+            };
+            let when = match &s.when {
+                None => Some(None),
+                Some(w) => self
+                    .input(w, Some(Ty::Bool), Ctx::Update, "the `when` of a SubEmitter")
+                    .map(Some),
+            };
+            if let (Some(on), Some(count), Some(when)) = (on, count, when) {
+                out.push(SubEmitter {
+                    name: e.name.to_string(),
+                    span: e.span,
+                    edge: edge as u32,
+                    on,
+                    count,
+                    when,
+                });
+            }
+        }
+        out
     }
 
     /// The `Collide` node a `Contact(..)` names: it must be in `update`.
@@ -62,7 +207,7 @@ impl<'a> Lowerer<'a> {
                 collider: name.to_string(),
             });
         }
-        let mut d = match self.node_kinds.get(name) {
+        let d = match self.node_kinds.get(name) {
             Some(("Collide", at)) => {
                 Diagnostic::error(collider.span, format!("collider `{name}` is not in `update`"))
                     .with_label("it never collides, so no contact happens")
@@ -75,18 +220,19 @@ impl<'a> Lowerer<'a> {
             )
             .with_label("a contact event names a `Collide` node")
             .with_related(*at, "defined here"),
-            None => Diagnostic::error(collider.span, format!("unknown collider `{name}`"))
-                .with_label("no `Collide` node has this name"),
+            None => {
+                let mut colliders: Vec<&str> = self
+                    .node_kinds
+                    .iter()
+                    .filter(|(_, (k, _))| *k == "Collide")
+                    .map(|(n, _)| *n)
+                    .collect();
+                colliders.sort_unstable();
+                Diagnostic::error(collider.span, format!("unknown collider `{name}`"))
+                    .with_label("no `Collide` node of the parent system has this name")
+                    .with_help(crate::diag::name_help("colliders", name, colliders))
+            }
         };
-        let colliders: Vec<&str> = self
-            .node_kinds
-            .iter()
-            .filter(|(_, (k, _))| *k == "Collide")
-            .map(|(n, _)| *n)
-            .collect();
-        if !self.node_kinds.contains_key(name) {
-            d = d.with_help(name_help_sorted("colliders", name, colliders));
-        }
         self.error(d);
         None
     }
@@ -103,8 +249,11 @@ impl<'a> Lowerer<'a> {
                 }
                 InputKind::Number(x) => {
                     this.error(
-                        Diagnostic::error(i.span, format!("an event's count must be a whole number from 1 to {MAX_EVENT_COUNT}, found {x}"))
-                            .with_label("newborns per event"),
+                        Diagnostic::error(
+                            i.span,
+                            format!("an event's count must be a whole number from 1 to {MAX_EVENT_COUNT}, found {x}"),
+                        )
+                        .with_label("newborns per event"),
                     );
                     None
                 }
@@ -112,7 +261,7 @@ impl<'a> Lowerer<'a> {
                     this.error(
                         Diagnostic::error(i.span, "an event's count is a number or `Uniform(a, b)`")
                             .with_label("not a number")
-                            .with_help("newborns per event are decided when the event happens: write `count: 8` or `count: Uniform(4, 12)`"),
+                            .with_help("newborns per event are drawn when the event happens: write `count: 8` or `count: Uniform(4, 12)`"),
                     );
                     None
                 }
@@ -135,40 +284,64 @@ impl<'a> Lowerer<'a> {
         }
     }
 
-    /// `parent.NAME` in a `SubEmitter`'s `init`: the parent's attribute.
+    /// `parent.NAME` in a `SubEmitter`'s `init`: where the parent's
+    /// attribute is in the event's record.
     pub(super) fn parent_ref(
         &mut self,
         field: &str,
         fspan: Span,
         span: Span,
     ) -> Option<Handle<Expr>> {
-        if !self.parent_inputs || !self.value_stack.is_empty() {
-            let mut d = Diagnostic::error(span, "`parent` exists only in a SubEmitter's `init`")
-                .with_label(if self.value_stack.is_empty() {
-                    "no parent here"
-                } else {
-                    "read in a value node"
-                });
-            d = d.with_help(if self.value_stack.is_empty() {
-                "only births caused by an event have a parent: read it in the `init` of a `SubEmitter` node"
-            } else {
-                "write the expression that reads `parent` in the SubEmitter's `init` itself"
-            });
-            self.error(d);
-            return None;
-        }
-        let Some(h) = self.attr_named(field) else {
-            self.unknown_attribute(field, fspan);
+        let parent = match self.parent_inputs {
+            Some(p) if self.value_stack.is_empty() => p,
+            _ => {
+                let in_value = !self.value_stack.is_empty();
+                self.error(
+                    Diagnostic::error(span, "`parent` exists only in a SubEmitter's `init`")
+                        .with_label(if in_value { "read in a value node" } else { "no parent here" })
+                        .with_help(if in_value {
+                            "write the expression that reads `parent` in the SubEmitter's `init` itself"
+                        } else {
+                            "only births caused by an event have a parent: read it in the `init` of a `SubEmitter` node"
+                        }),
+                );
+                return None;
+            }
+        };
+        let builtin = |vec4, first, ty| Some((ParentRead { vec4, first }, ty));
+        let found = match field {
+            "position" => builtin(1, 0, Ty::Vec3),
+            "age" => builtin(1, 3, Ty::F32),
+            "velocity" => builtin(2, 0, Ty::Vec3),
+            "lifetime" => builtin(2, 3, Ty::F32),
+            _ => self.systems.attributes[parent]
+                .iter()
+                .position(|(n, _)| *n == field)
+                .and_then(|i| builtin(3 + i as u32, 0, self.systems.attributes[parent][i].1)),
+        };
+        let Some((read, ty)) = found else {
+            let names: Vec<&str> = ["position", "velocity", "age", "lifetime"]
+                .into_iter()
+                .chain(self.systems.attributes[parent].iter().map(|(n, _)| *n))
+                .collect();
+            let of = match self.systems.names[parent] {
+                Some(n) => format!("system `{n}`"),
+                None => "the effect".to_string(),
+            };
+            self.error(
+                Diagnostic::error(fspan, format!("the parent has no attribute `{field}`"))
+                    .with_label(format!("not an attribute of {of}"))
+                    .with_help(crate::diag::name_help("attributes", field, names)),
+            );
             return None;
         };
-        let ty = self.attrs[h].ty;
-        Some(self.add(ExprKind::Builtin(Builtin::Parent(h)), ty, span))
+        Some(self.add(ExprKind::Builtin(Builtin::Parent(read)), ty, span))
     }
 
-    /// Sub-emitters' births are made on the GPU: the effect must allocate
-    /// there.
-    pub(super) fn check_event_allocator(&mut self, src: &fx::Effect, subs: &[SubEmitter]) {
-        let Some(first) = subs.first() else {
+    /// A system born from events makes its births on the GPU: it must
+    /// allocate there.
+    pub(super) fn check_event_allocator(&mut self, src: &fx::Effect, births: &[EventBirth]) {
+        let Some(first) = births.first() else {
             return;
         };
         if src
@@ -192,13 +365,7 @@ impl<'a> Lowerer<'a> {
             } else {
                 "the default allocator is `CpuHeap`"
             })
-            .with_help("write `allocator: GpuFreeList` in the effect"),
+            .with_help("write `allocator: GpuFreeList` in the system born from the events"),
         );
     }
-}
-
-/// "did you mean" over names listed in a stable order.
-fn name_help_sorted(what: &str, name: &str, mut names: Vec<&str>) -> String {
-    names.sort_unstable();
-    crate::diag::name_help(what, name, names.into_iter())
 }

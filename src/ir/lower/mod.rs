@@ -36,15 +36,40 @@ use super::*;
 use crate::diag::{Diagnostic, SourceFile, Span};
 use crate::effect as fx;
 
-/// Lowers a parsed effect. On success returns the IR and any warnings; on
-/// failure every error (and warning) found, in file order.
+pub use events::{EdgeSource, Systems};
+
+/// Lowers a parsed effect in the one-system form (an effect with
+/// `systems` is an error here: lower each with [`lower_system`]). On
+/// success returns the IR and any warnings; on failure every error (and
+/// warning) found, in file order.
 pub fn lower(
     src: &fx::Effect,
     file: &SourceFile,
     assets: &dyn crate::assets::AssetSource,
 ) -> Result<(Effect, Vec<Diagnostic>), Vec<Diagnostic>> {
-    let mut l = Lowerer::new(file, assets);
-    let effect = l.effect(src);
+    let sources = src.systems().map_err(|d| vec![d])?;
+    let systems = Systems::new(&sources)?;
+    let mut fx = lower_system(&sources[0], &systems, 0, file, assets)?;
+    link(std::slice::from_mut(&mut fx.0));
+    Ok(fx)
+}
+
+/// Lowers system `this` of an effect whose systems are `systems` (the
+/// effect-wide facts one system's lowering needs: every `SubEmitter` and
+/// each system's attributes). Call [`crate::ir::link`] on all of them
+/// afterwards.
+pub fn lower_system(
+    src: &fx::SystemSource,
+    systems: &Systems<'_>,
+    this: usize,
+    file: &SourceFile,
+    assets: &dyn crate::assets::AssetSource,
+) -> Result<(Effect, Vec<Diagnostic>), Vec<Diagnostic>> {
+    let mut l = Lowerer::new(file, assets, systems, this);
+    let effect = l.effect(&src.effect).map(|mut e| {
+        e.system = src.name.as_ref().map(|n| n.value.clone());
+        e
+    });
     let mut diags = l.diags;
     // With errors present, "not used" warnings are mostly their echoes
     // (a misspelt reference leaves its target unused): keep errors only.
@@ -107,6 +132,10 @@ const RESERVED: &[&str] = &[
 
 pub(super) struct Lowerer<'a> {
     file: &'a SourceFile,
+    /// The effect's systems as this one's lowering sees them.
+    systems: &'a Systems<'a>,
+    /// This system's index among them.
+    this: usize,
     /// Where named files come from (the compiler opens none itself).
     assets: &'a dyn crate::assets::AssetSource,
     diags: Vec<Diagnostic>,
@@ -143,16 +172,23 @@ pub(super) struct Lowerer<'a> {
     depth_maps: u32,
     /// Lowering a trail's `width` or `color`: `u` is the place along it.
     trail_inputs: bool,
-    /// Lowering a `SubEmitter`'s `init`: `parent.NAME` reads the parent.
-    parent_inputs: bool,
+    /// Lowering a `SubEmitter`'s `init`: the system `parent.NAME` reads.
+    parent_inputs: Option<usize>,
     /// The effect's capacity once checked (what a trail's ring is sized by).
     capacity: Option<u32>,
 }
 
 impl<'a> Lowerer<'a> {
-    pub(super) fn new(file: &'a SourceFile, assets: &'a dyn crate::assets::AssetSource) -> Self {
+    pub(super) fn new(
+        file: &'a SourceFile,
+        assets: &'a dyn crate::assets::AssetSource,
+        systems: &'a Systems<'a>,
+        this: usize,
+    ) -> Self {
         Lowerer {
             file,
+            systems,
+            this,
             assets,
             diags: Vec::new(),
             attrs: Arena::new(),
@@ -175,7 +211,7 @@ impl<'a> Lowerer<'a> {
             used_values: HashSet::new(),
             depth_maps: 0,
             trail_inputs: false,
-            parent_inputs: false,
+            parent_inputs: None,
             capacity: None,
         }
     }
@@ -194,7 +230,17 @@ impl<'a> Lowerer<'a> {
         if src.name.value.trim().is_empty() {
             self.err(src.name.span, "the effect's name must not be empty");
         }
-        let capacity = self.count(&src.capacity, "capacity", 1, 1 << 26);
+        let capacity = match &src.capacity {
+            Some(c) => self.count(c, "capacity", 1, 1 << 26),
+            None => {
+                self.error(
+                    Diagnostic::error(src.name.span, "the effect has no `capacity`")
+                        .with_label("most particles alive at once")
+                        .with_help("add one: `capacity: 10000`"),
+                );
+                1
+            }
+        };
         self.capacity = Some(capacity);
         let seed = src
             .seed
@@ -242,18 +288,21 @@ impl<'a> Lowerer<'a> {
                 emitters.push(e);
             }
         }
-        let mut sub_emitters = Vec::new();
+        // This system's births from events, then the events it records
+        // for any system's `SubEmitter` whose parent it is.
+        let mut event_births = Vec::new();
         for &(name, span, node) in &sub_nodes {
             if let fx::Node::SubEmitter(sub) = node
-                && let Some(e) = self.sub_emitter(name, span, sub, &update)
+                && let Some(e) = self.event_birth(name, span, sub)
             {
-                sub_emitters.push(e);
+                event_births.push(e);
             }
         }
-        self.check_event_allocator(src, &sub_emitters);
-        if emitter_nodes.is_empty() {
+        self.check_event_allocator(src, &event_births);
+        let sub_emitters = self.recorded_events(&update);
+        if emitter_nodes.is_empty() && sub_nodes.is_empty() {
             self.error(
-                Diagnostic::error(src.nodes_span(), "this effect has no `Spawn` node")
+                Diagnostic::error(src.nodes_span(), "this effect has no `Spawn` or `SubEmitter` node")
                     .with_label("no particle is ever born")
                     .with_help(
                         "add an emitter: `\"emit\": Spawn(rate: 100.0, shape: Point((0, 0, 0)))`",
@@ -369,6 +418,9 @@ impl<'a> Lowerer<'a> {
             exprs: std::mem::take(&mut self.exprs),
             emitters,
             sub_emitters,
+            event_births,
+            edges: Vec::new(),
+            system: None,
             ops,
             sort,
             sort_key,

@@ -32,6 +32,13 @@ pub fn birth_module(fx: &Effect, layout: &ParticleLayout) -> Module {
     w.bindings(&binds);
     let trail = w.trail_binding(false);
     w.entry_point("birth", "index", "globals.spawn_total");
+    if fx.emitters.is_empty() {
+        // Never dispatched (no births are ever counted on the CPU); kept
+        // for the uniform layouts naga reports of it.
+        w.line("// No Spawn node: this system is born only from events.");
+        w.close();
+        return w.finish("birth", "birth");
+    }
     w.line("let target_slot = acquire_slot(index);");
     w.line("if (target_slot == NO_SLOT) {");
     w.line("    return;");

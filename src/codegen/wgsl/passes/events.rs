@@ -23,12 +23,11 @@ use super::super::*;
 use crate::codegen::blocks::Block;
 use crate::codegen::desc::{AgeStorage, ParticleLayout};
 use crate::codegen::registry::Resource;
-use crate::ir::{AttrRole, Attribute, Effect, Handle, Integrator, SubEmitter, Trigger};
+use crate::ir::{
+    AttrRole, Effect, EventBirth, Integrator, MAX_SUB_EMITTERS, SubEmitter, Trigger,
+    record_attributes,
+};
 
-/// Most `SubEmitter` nodes in one effect (the `Events` buffer's heads).
-pub const MAX_SUB_EMITTERS: usize = 4;
-/// Most events one sub-emitter records a step, at most the capacity.
-pub const MAX_EVENTS_PER_STEP: u32 = 1 << 16;
 /// The event-prepare pass's entry point.
 pub const EVENT_PREPARE_ENTRY: &str = "event_prepare";
 /// The event-birth passes' entry point.
@@ -36,66 +35,28 @@ pub const EVENT_BIRTH_ENTRY: &str = "event_birth";
 /// Bytes of the heads before the records.
 const HEADS_BYTES: u64 = MAX_SUB_EMITTERS as u64 * 16;
 
-/// Events one sub-emitter records per step at most (the rest are counted
-/// dropped).
-pub fn event_capacity(fx: &Effect) -> u32 {
-    fx.capacity.min(MAX_EVENTS_PER_STEP)
-}
-
-/// The author attributes a record carries, in order (after the position
-/// and age, velocity and lifetime `vec4`s).
-pub fn record_attributes(fx: &Effect) -> Vec<Handle<Attribute>> {
-    fx.attributes
-        .iter()
-        .filter(|(_, a)| a.role == AttrRole::Author)
-        .map(|(h, _)| h)
-        .collect()
-}
-
-/// `vec4`s per record: the slot and count, position and age, velocity and
-/// lifetime, then one per author attribute.
-pub fn record_vec4s(fx: &Effect) -> u32 {
-    3 + record_attributes(fx).len() as u32
-}
-
-/// Bytes of the `Events` buffer (0: the effect has no sub-emitter).
+/// Bytes of the effect's `Events` buffer, which all its systems share (0:
+/// the effect has no sub-emitter).
 pub fn events_bytes(fx: &Effect) -> u64 {
-    if fx.sub_emitters.is_empty() {
+    if fx.edges.is_empty() {
         return 0;
     }
     HEADS_BYTES
-        + fx.sub_emitters.len() as u64
-            * event_capacity(fx) as u64
-            * record_vec4s(fx) as u64
-            * 16
-}
-
-/// Most newborns one record asks for: the count's high end, times the
-/// events a `Continuous` trigger may fire in one step.
-pub fn max_newborns(fx: &Effect, s: &SubEmitter) -> u32 {
-    match s.on {
-        Trigger::Continuous { rate } => continuous_max(fx, rate) * s.count.1,
-        _ => s.count.1,
-    }
-}
-
-/// Events a `Continuous` trigger may fire in one step of the file's
-/// `time_step` (`rate * dt` rounded up, at least 1).
-fn continuous_max(fx: &Effect, rate: f32) -> u32 {
-    ((rate * fx.time_step).ceil() as u32).clamp(1, crate::ir::MAX_EVENT_COUNT)
+        + fx.edges
+            .iter()
+            .map(|e| e.capacity as u64 * e.vec4s as u64 * 16)
+            .sum::<u64>()
 }
 
 impl Writer<'_> {
     /// The `Events` buffer's struct and constants (after `EventHead`).
     pub(crate) fn events_struct(&mut self) {
         self.gpu_struct::<crate::structs::EventHead>();
-        self.line("// Heads of the sub-emitters, then their records (`EVENT_VEC4S` each).");
+        self.line("// Heads of the effect's sub-emitters, then their records.");
         self.open("struct Events {");
         self.line(format!("heads: array<EventHead, {MAX_SUB_EMITTERS}>,"));
         self.line("records: array<vec4<f32>>,");
         self.close();
-        self.line(format!("const EVENT_CAPACITY: u32 = {}u;", event_capacity(self.fx)));
-        self.line(format!("const EVENT_VEC4S: u32 = {}u;", record_vec4s(self.fx)));
         self.blank();
     }
 
@@ -103,18 +64,31 @@ impl Writer<'_> {
     /// sub-emitter (the pass's step calls them where events happen).
     pub(crate) fn record_event_fns(&mut self) {
         let attrs = record_attributes(self.fx);
-        for (e, s) in self.fx.sub_emitters.iter().enumerate() {
-            self.line(format!("// SubEmitter `{}`: one event of the particle in `slot`.", s.name.escape_default()));
-            let mut params = vec!["slot: u32".to_string(), "count: u32".to_string(), "r1: vec4<f32>".into(), "r2: vec4<f32>".into()];
+        for s in &self.fx.sub_emitters {
+            self.line(format!(
+                "// SubEmitter `{}`: one event of the particle in `slot`.",
+                s.name.escape_default()
+            ));
+            let edge = &self.fx.edges[s.edge as usize];
+            let (cap, base, n) = (edge.capacity, edge.base, edge.vec4s);
+            let e = s.edge;
+            let mut params = vec![
+                "slot: u32".to_string(),
+                "count: u32".to_string(),
+                "r1: vec4<f32>".into(),
+                "r2: vec4<f32>".into(),
+            ];
             params.extend((0..attrs.len()).map(|i| format!("x{i}: vec4<f32>")));
             self.open(format!("fn record_event_{e}({}) {{", params.join(", ")));
             self.line(format!("let i = atomicAdd(&events.heads[{e}u].count, 1u);"));
             self.line("// Past the capacity: counted dropped by `event_prepare`.");
-            self.open("if (i >= EVENT_CAPACITY) {");
+            self.open(format!("if (i >= {cap}u) {{"));
             self.line("return;");
             self.close();
-            self.line(format!("let r = ({e}u * EVENT_CAPACITY + i) * EVENT_VEC4S;"));
-            self.line("events.records[r] = vec4<f32>(bitcast<f32>(slot), bitcast<f32>(count), 0.0, 0.0);");
+            self.line(format!("let r = {base}u + i * {n}u;"));
+            self.line(
+                "events.records[r] = vec4<f32>(bitcast<f32>(slot), bitcast<f32>(count), 0.0, 0.0);",
+            );
             self.line("events.records[r + 1u] = r1;");
             self.line("events.records[r + 2u] = r2;");
             for i in 0..attrs.len() {
@@ -129,13 +103,12 @@ impl Writer<'_> {
     /// the particle's locals. The sub-emitters' `when` values must have
     /// been written at an enclosing scope ([`Self::event_roots`]).
     pub(crate) fn record_events(&mut self, fires: impl Fn(&Trigger) -> bool) {
-        let subs: Vec<(usize, SubEmitter)> = self
+        let subs: Vec<SubEmitter> = self
             .fx
             .sub_emitters
             .iter()
+            .filter(|s| fires(&s.on))
             .cloned()
-            .enumerate()
-            .filter(|(_, s)| fires(&s.on))
             .collect();
         if subs.is_empty() {
             return;
@@ -159,13 +132,14 @@ impl Writer<'_> {
             });
         }
         let args = args.join(", ");
-        for (e, s) in subs {
+        for s in subs {
+            let e = s.edge;
             self.line(format!("// SubEmitter `{}`", s.name.escape_default()));
             self.open("{");
             // Keyed by slot: the count does not depend on thread order.
             self.line(format!(
                 "let ev_key = stream_key(globals.seed ^ {}u, globals.step, slot);",
-                event_salt(e)
+                event_salt(e as usize)
             ));
             let (lo, hi) = s.count;
             let count = if lo == hi {
@@ -180,7 +154,7 @@ impl Writer<'_> {
                     self.line(format!(
                         "let ev_n = min(u32(floor({} * globals.dt + rand01(ev_key, 1u))), {}u);",
                         lit(*rate),
-                        continuous_max(self.fx, *rate)
+                        crate::ir::continuous_max(self.fx.time_step, *rate)
                     ));
                     self.line(format!("let ev_count = ev_n * ({count});"));
                     "ev_count > 0u".to_string()
@@ -207,7 +181,7 @@ impl Writer<'_> {
 
     /// The expressions the events recorded at a site read (their `when`),
     /// to be written at the site's enclosing scope.
-    pub(crate) fn event_roots(&self, fires: impl Fn(&Trigger) -> bool) -> Vec<Handle<crate::ir::Expr>> {
+    pub(crate) fn event_roots(&self, fires: impl Fn(&Trigger) -> bool) -> Vec<crate::ir::Handle<crate::ir::Expr>> {
         self.fx
             .sub_emitters
             .iter()
@@ -222,8 +196,9 @@ fn event_salt(e: usize) -> u32 {
     0x6a09_e667u32.wrapping_add((e as u32).wrapping_mul(0x9e37_79b9))
 }
 
-/// After the update: caps each sub-emitter's count, counts events and
-/// those dropped, writes the births' dispatches and clears the counts.
+/// Before this system's event births: caps each of its sub-emitters'
+/// counts, counts events and those dropped, writes the births' dispatches
+/// and clears the counts for the parents' next records.
 pub fn event_prepare_module(fx: &Effect, layout: &ParticleLayout) -> Module {
     let mut w = Writer::new(fx, layout);
     let binds = [Resource::Counters, Resource::Events, Resource::EventArgs];
@@ -234,18 +209,24 @@ pub fn event_prepare_module(fx: &Effect, layout: &ParticleLayout) -> Module {
     w.blank();
     w.line("@compute @workgroup_size(1)");
     w.open(format!("fn {EVENT_PREPARE_ENTRY}() {{"));
-    for (e, s) in fx.sub_emitters.iter().enumerate() {
-        w.line(format!("// SubEmitter `{}`", s.name.escape_default()));
+    for b in &fx.event_births {
+        let (e, edge) = (b.edge, &fx.edges[b.edge as usize]);
+        w.line(format!("// SubEmitter `{}`", b.name.escape_default()));
         w.open("{");
         w.line(format!("let total = atomicLoad(&events.heads[{e}u].count);"));
-        w.line("let n = min(total, EVENT_CAPACITY);");
+        w.line(format!("let n = min(total, {}u);", edge.capacity));
         w.line(format!("atomicStore(&events.heads[{e}u].count, 0u);"));
         w.line(format!("events.heads[{e}u].n = n;"));
         w.line("atomicAdd(&counters.events, n);");
         w.line("atomicAdd(&counters.events_dropped, total - n);");
-        w.line(format!("let groups = (n * {}u + WORKGROUP - 1u) / WORKGROUP;", max_newborns(fx, s)));
+        w.line(format!(
+            "let groups = (n * {}u + WORKGROUP - 1u) / WORKGROUP;",
+            edge.per
+        ));
         w.line(format!("event_args[{e}u].x = min(groups, 65535u);"));
-        w.line(format!("event_args[{e}u].y = select(1u, (groups + 65534u) / 65535u, groups > 65535u);"));
+        w.line(format!(
+            "event_args[{e}u].y = select(1u, (groups + 65534u) / 65535u, groups > 65535u);"
+        ));
         w.line(format!("event_args[{e}u].z = 1u;"));
         w.close();
     }
@@ -253,10 +234,12 @@ pub fn event_prepare_module(fx: &Effect, layout: &ParticleLayout) -> Module {
     w.finish("event_prepare", EVENT_PREPARE_ENTRY)
 }
 
-/// Sub-emitter `e`'s births: one invocation per (record, newborn index),
+/// The births of this system's `SubEmitter` number `i` (in
+/// [`Effect::event_births`]): one invocation per (record, newborn index),
 /// into the buffer the step's simulation wrote.
-pub fn event_birth_module(fx: &Effect, layout: &ParticleLayout, e: usize) -> Module {
-    let s = &fx.sub_emitters[e];
+pub fn event_birth_module(fx: &Effect, layout: &ParticleLayout, i: usize) -> Module {
+    let b = &fx.event_births[i];
+    let edge = &fx.edges[b.edge as usize];
     let mut w = Writer::new(fx, layout);
     let binds = vec![
         Resource::Globals,
@@ -269,7 +252,7 @@ pub fn event_birth_module(fx: &Effect, layout: &ParticleLayout, e: usize) -> Mod
     w.use_block(Block::FreeListBirth);
     w.use_block(Block::Random);
     w.use_block(Block::Spawn);
-    let pass = format!("event_birth_{e}");
+    let pass = format!("event_birth_{i}");
     w.header(&pass);
     w.particle_struct();
     w.globals_struct();
@@ -277,11 +260,15 @@ pub fn event_birth_module(fx: &Effect, layout: &ParticleLayout, e: usize) -> Mod
     w.alloc_structs(&binds);
     w.bindings(&binds);
     let trail = w.trail_binding(false);
-    let per = max_newborns(fx, s);
-    w.entry_point(EVENT_BIRTH_ENTRY, "index", &format!("events.heads[{e}u].n * {per}u"));
+    let (e, per) = (b.edge, edge.per);
+    w.entry_point(
+        EVENT_BIRTH_ENTRY,
+        "index",
+        &format!("events.heads[{e}u].n * {per}u"),
+    );
     w.line(format!("let record = index / {per}u;"));
     w.line(format!("let k = index % {per}u;"));
-    w.line(format!("let r = ({e}u * EVENT_CAPACITY + record) * EVENT_VEC4S;"));
+    w.line(format!("let r = {}u + record * {}u;", edge.base, edge.vec4s));
     w.line("let head = events.records[r];");
     w.line("let parent_slot = bitcast<u32>(head.x);");
     w.open("if (k >= bitcast<u32>(head.y)) {");
@@ -294,7 +281,7 @@ pub fn event_birth_module(fx: &Effect, layout: &ParticleLayout, e: usize) -> Mod
     w.line("// Keyed by the parent and the newborn's index within its event.");
     w.line(format!(
         "let rng = stream_key(globals.seed ^ {}u, globals.step, pcg(parent_slot) ^ k);",
-        event_salt(e)
+        event_salt(e as usize)
     ));
     w.line("dst[target_slot] = sub_spawn(rng, r);");
     if trail.is_some() {
@@ -308,38 +295,20 @@ pub fn event_birth_module(fx: &Effect, layout: &ParticleLayout, e: usize) -> Mod
     }
     w.close();
     w.blank();
-    w.sub_spawn_fn(s);
+    w.sub_spawn_fn(b, edge.vec4s);
     w.finish(&pass, EVENT_BIRTH_ENTRY)
 }
 
 impl Writer<'_> {
-    /// `sub_spawn(rng, r)`: a newborn of `s` from the record at `r`.
-    fn sub_spawn_fn(&mut self, s: &SubEmitter) {
+    /// `sub_spawn(rng, r)`: a newborn of `s` from the record at `r`
+    /// (`parent.NAME` reads `parent_recN`, the record's `vec4`s).
+    fn sub_spawn_fn(&mut self, s: &EventBirth, vec4s: u32) {
         self.reset_values();
         let start = self.out.len();
         self.line(format!("// SubEmitter `{}`", s.name.escape_default()));
         self.open("fn sub_spawn(rng: u32, r: u32) -> Particle {");
-        // The parent as recorded: `parent_a_NAME`.
-        let [pos, age, vel, life] = [
-            AttrRole::Position,
-            AttrRole::Age,
-            AttrRole::Velocity,
-            AttrRole::Lifetime,
-        ]
-        .map(|role| self.attr_role(role));
-        self.line(format!("let parent_{pos} = events.records[r + 1u].xyz;"));
-        self.line(format!("let parent_{age} = events.records[r + 1u].w;"));
-        self.line(format!("let parent_{vel} = events.records[r + 2u].xyz;"));
-        self.line(format!("let parent_{life} = events.records[r + 2u].w;"));
-        for (i, h) in record_attributes(self.fx).into_iter().enumerate() {
-            let read = match self.fx.attributes[h].ty.width() {
-                1 => ".x",
-                2 => ".xy",
-                3 => ".xyz",
-                _ => "",
-            };
-            let name = self.attr_name(h);
-            self.line(format!("let parent_{name} = events.records[r + {}u]{read};", i + 3));
+        for k in 1..vec4s {
+            self.line(format!("let parent_rec{k} = events.records[r + {k}u];"));
         }
         // A random direction, as a `Point` shape's.
         let r = |k: u32| format!("rand01(rng, {}u)", 0x10000 + k);
@@ -348,7 +317,7 @@ impl Writer<'_> {
         for f in &fields {
             let name = particle_wgsl_name(f);
             let init = match f.role {
-                AttrRole::Position => format!("parent_{pos}"),
+                AttrRole::Position => "parent_rec1.xyz".to_string(),
                 AttrRole::Lifetime => "3.4028235e38".to_string(),
                 AttrRole::RandomId => "f32(pcg(rng ^ 0x5bd1e995u) >> 8u)".to_string(),
                 _ => konst([0.0; 4], f.ty),

@@ -12,8 +12,7 @@ mod update;
 pub use birth::birth_module;
 pub use evaluate::evaluate_module;
 pub use events::{
-    EVENT_BIRTH_ENTRY, EVENT_PREPARE_ENTRY, MAX_EVENTS_PER_STEP, MAX_SUB_EMITTERS, event_birth_module,
-    event_capacity, event_prepare_module, events_bytes, max_newborns, record_vec4s,
+    EVENT_BIRTH_ENTRY, EVENT_PREPARE_ENTRY, event_birth_module, event_prepare_module, events_bytes,
 };
 pub use prepare::prepare_module;
 pub use render::{render_large_module, render_module};
