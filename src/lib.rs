@@ -234,7 +234,8 @@ mod tests {
         let text = "Effect(name: \"x\", capacity: 8, seed: 5, nodes: {})";
         let file = SourceFile::new("x.ron", text);
         let mut e = effect::parse(&file).expect("parses");
-        let (cap, seed) = (e.capacity.span, e.seed.as_ref().expect("seed").span);
+        let cap = e.capacity.as_ref().expect("capacity").span;
+        let seed = e.seed.as_ref().expect("seed").span;
         Overrides {
             capacity: Some(16),
             seed: Some(9),
@@ -242,7 +243,8 @@ mod tests {
             ..Overrides::default()
         }
         .apply(&mut e);
-        assert_eq!((e.capacity.value, e.capacity.span), (16, cap));
+        let c = e.capacity.as_ref().expect("capacity");
+        assert_eq!((c.value, c.span), (16, cap));
         let s = e.seed.expect("seed");
         assert_eq!((s.value, s.span), (9, seed));
         assert_ne!(seed, cap);

@@ -258,10 +258,14 @@ fn the_binary_accepts_every_shipped_pipeline() {
         assert_eq!(out.code, Some(0), "{p} failed:\n{stderr}");
         assert!(!stderr.contains("error"), "{p} printed errors:\n{stderr}");
         let stdout = &out.stdout;
+        // One line per system: an effect with `systems` has one `System(`
+        // per system.
+        let text = std::fs::read_to_string(root().join(p)).unwrap();
+        let systems = text.matches("System(").count().max(1);
         assert_eq!(
             stdout.lines().count(),
-            1,
-            "{p}: one summary line, got {stdout:?}"
+            systems,
+            "{p}: one summary line per system, got {stdout:?}"
         );
     }
 }

@@ -15,9 +15,12 @@
 //! index), pops a slot off the GPU free list (an empty list counts the
 //! birth dropped) and runs the node's `init`. No CPU round trip.
 //!
-//! A newborn's random numbers are keyed by (seed, step, parent slot, index
+//! A newborn's random numbers are keyed by (seed, step, parent, index
 //! within the event), never by where its record landed, so one seed gives
-//! one set of particles whatever order the events were appended in.
+//! one set of particles whatever order the events were appended in. The
+//! parent is known by a hash of its state (position, age, velocity,
+//! lifetime), not by its slot: the GPU free list hands slots out in thread
+//! order, so a slot differs from run to run where the state does not.
 
 use super::super::*;
 use crate::codegen::blocks::Block;
@@ -63,6 +66,18 @@ impl Writer<'_> {
     /// The functions the update pass records events with, one per
     /// sub-emitter (the pass's step calls them where events happen).
     pub(crate) fn record_event_fns(&mut self) {
+        self.use_block(Block::Random);
+        self.line("// A particle's identity for its events' random numbers: a hash of");
+        self.line("// its position, age, velocity and lifetime bits. Two runs give a");
+        self.line("// particle the same state but maybe not the same slot.");
+        self.open("fn particle_key(r1: vec4<f32>, r2: vec4<f32>) -> u32 {");
+        self.line("var h = pcg(bitcast<u32>(r1.x));");
+        for c in ["r1.y", "r1.z", "r1.w", "r2.x", "r2.y", "r2.z", "r2.w"] {
+            self.line(format!("h = pcg(h ^ bitcast<u32>({c}));"));
+        }
+        self.line("return h;");
+        self.close();
+        self.blank();
         let attrs = record_attributes(self.fx);
         for s in &self.fx.sub_emitters {
             self.line(format!(
@@ -74,6 +89,7 @@ impl Writer<'_> {
             let e = s.edge;
             let mut params = vec![
                 "slot: u32".to_string(),
+                "key: u32".to_string(),
                 "count: u32".to_string(),
                 "r1: vec4<f32>".into(),
                 "r2: vec4<f32>".into(),
@@ -87,7 +103,7 @@ impl Writer<'_> {
             self.close();
             self.line(format!("let r = {base}u + i * {n}u;"));
             self.line(
-                "events.records[r] = vec4<f32>(bitcast<f32>(slot), bitcast<f32>(count), 0.0, 0.0);",
+                "events.records[r] = vec4<f32>(bitcast<f32>(slot), bitcast<f32>(count), bitcast<f32>(key), 0.0);",
             );
             self.line("events.records[r + 1u] = r1;");
             self.line("events.records[r + 2u] = r2;");
@@ -131,14 +147,19 @@ impl Writer<'_> {
                 _ => name,
             });
         }
+        // The parent's identity for random numbers: its state's bits, not
+        // its slot (the GPU free list hands slots out in thread order).
+        self.line(format!(
+            "let ev_parent = particle_key({}, {});",
+            args[0], args[1]
+        ));
         let args = args.join(", ");
         for s in subs {
             let e = s.edge;
             self.line(format!("// SubEmitter `{}`", s.name.escape_default()));
             self.open("{");
-            // Keyed by slot: the count does not depend on thread order.
             self.line(format!(
-                "let ev_key = stream_key(globals.seed ^ {}u, globals.step, slot);",
+                "let ev_key = stream_key(globals.seed ^ {}u, globals.step, ev_parent);",
                 event_salt(e as usize)
             ));
             let (lo, hi) = s.count;
@@ -169,10 +190,10 @@ impl Writer<'_> {
                 cond = if cond.is_empty() { w } else { format!("{cond} && ({w})") };
             }
             if cond.is_empty() {
-                self.line(format!("record_event_{e}(slot, ev_count, {args});"));
+                self.line(format!("record_event_{e}(slot, ev_parent, ev_count, {args});"));
             } else {
                 self.open(format!("if ({cond}) {{"));
-                self.line(format!("record_event_{e}(slot, ev_count, {args});"));
+                self.line(format!("record_event_{e}(slot, ev_parent, ev_count, {args});"));
                 self.close();
             }
             self.close();
@@ -270,7 +291,7 @@ pub fn event_birth_module(fx: &Effect, layout: &ParticleLayout, i: usize) -> Mod
     w.line(format!("let k = index % {per}u;"));
     w.line(format!("let r = {}u + record * {}u;", edge.base, edge.vec4s));
     w.line("let head = events.records[r];");
-    w.line("let parent_slot = bitcast<u32>(head.x);");
+    w.line("let parent_key = bitcast<u32>(head.z);");
     w.open("if (k >= bitcast<u32>(head.y)) {");
     w.line("return;");
     w.close();
@@ -280,7 +301,7 @@ pub fn event_birth_module(fx: &Effect, layout: &ParticleLayout, i: usize) -> Mod
     w.close();
     w.line("// Keyed by the parent and the newborn's index within its event.");
     w.line(format!(
-        "let rng = stream_key(globals.seed ^ {}u, globals.step, pcg(parent_slot) ^ k);",
+        "let rng = stream_key(globals.seed ^ {}u, globals.step, pcg(parent_key) ^ k);",
         event_salt(e as usize)
     ));
     w.line("dst[target_slot] = sub_spawn(rng, r);");
