@@ -225,3 +225,124 @@ fn one_seed_gives_one_set_of_particles() {
     let other = common::replace_once(&text, "seed: 7", "seed: 8");
     assert_ne!(particle_set(&other, 24), runs[0], "another seed, other particles");
 }
+
+/// Rockets (CPU heap, one attribute) that die at a known step; stars of
+/// another system, with attributes of their own, burst from them; sparks
+/// of a third crackle from the stars.
+const SHELLS: &str = r#"Effect(
+    name: "shells",
+    seed: 3,
+    params: { "spread": F32(2.0) },
+    systems: {
+        "rockets": System(
+            capacity: 64,
+            attributes: { "hue": F32 },
+            nodes: {
+                "launch": Spawn(
+                    bursts: [Burst(at: 0.0, count: 10)],
+                    shape: Box(center: (0.0, 0.0, 0.0), half: (3.0, 0.0, 3.0)),
+                    init: { "velocity": "vec3(0.0, uniform(5.0, 6.0), 0.0)", "lifetime": 0.09, "hue": "rand()" },
+                ),
+                "expire": Kill(Age),
+            },
+            update: ["expire"],
+        ),
+        "stars": System(
+            capacity: 4096,
+            allocator: GpuFreeList,
+            attributes: { "tint": Vec2, "from": F32 },
+            nodes: {
+                "burst": SubEmitter(parent: "rockets", on: Death, count: 12, init: {
+                    "velocity": "parent.velocity + direction * params.spread",
+                    "tint": "vec2(parent.hue, 1.0 - parent.hue)",
+                    "from": "parent.age",
+                    "lifetime": 0.09,
+                }),
+                "fade": Kill(Age),
+            },
+            update: ["fade"],
+        ),
+        "sparks": System(
+            capacity: 4096,
+            allocator: GpuFreeList,
+            nodes: {
+                "pop": SubEmitter(parent: "stars", on: Death, when: "tint.x < 0.5", count: 2, init: { "lifetime": 100.0 }),
+                "mover": Spawn(rate: 0.0, shape: Point((0.0, 0.0, 0.0))),
+            },
+        ),
+    },
+)"#;
+
+#[test]
+fn systems_give_birth_to_each_other_with_their_own_attributes() {
+    let compiled = compile(SHELLS);
+    assert_eq!(compiled.systems().count(), 3);
+    let mut s = sim(&compiled);
+    common::steps(&mut s, DEATH_STEP as u32, DT);
+    let rockets = particles(s.system_mut(Some("rockets")).unwrap());
+    assert_eq!(rockets.len(), 10);
+    common::step(&mut s, DT);
+    let stars_sim = s.system_mut(Some("stars")).unwrap();
+    let stars = particles(stars_sim);
+    assert_eq!(stars.len(), 120, "12 stars from each of 10 rockets");
+    let hue = rockets.column("hue").unwrap();
+    let (tx, ty, from) = (
+        stars.column("tint.x").unwrap(),
+        stars.column("tint.y").unwrap(),
+        stars.column("from").unwrap(),
+    );
+    for i in 0..stars.len() {
+        let row = stars.row(i);
+        let parent = (0..rockets.len())
+            .find(|&j| rockets.row(j)[hue] == row[tx])
+            .unwrap_or_else(|| panic!("star {i}'s tint {} is no rocket's hue", row[tx]));
+        assert_eq!(row[ty], 1.0 - rockets.row(parent)[hue]);
+        // The rocket aged once more in the step it died.
+        assert!((row[from] - (rockets.age(parent) + DT)).abs() < 1e-6);
+        let (pv, cv) = (rockets.velocity(parent), stars.velocity(i));
+        let d: f32 = (0..3).map(|k| (cv[k] - pv[k]).powi(2)).sum::<f32>().sqrt();
+        assert!((d - 2.0).abs() < 1e-4, "spread by params.spread: {d}");
+    }
+    // The stars die 6 steps later; those of hues under 0.5 pop twice.
+    common::steps(&mut s, 6, DT);
+    let low = (0..rockets.len())
+        .filter(|&j| rockets.row(j)[hue] < 0.5)
+        .count() as u32;
+    assert!(low > 0 && low < 10, "both kinds of star at seed 3: {low} low hues");
+    let first = stats(&mut s);
+    assert_eq!(first.len(), 12, "the first system's stats, one per step");
+    let sparks = s.system(Some("sparks")).unwrap().stats();
+    let born: u32 = sparks.iter().map(|x| x.spawned).sum();
+    assert_eq!(born, low * 12 * 2, "{sparks:?}");
+}
+
+#[test]
+fn parameters_and_transforms_reach_the_system_that_has_them() {
+    let mut s = sim(&compile(SHELLS));
+    s.set_param("spread", &[4.0]).expect("every system has the effect's parameters");
+    assert!(
+        s.set_emitter_transform("mover", glam::Mat4::IDENTITY).is_ok(),
+        "an emitter of the third system, by name"
+    );
+    let e = s
+        .set_emitter_transform("nowhere", glam::Mat4::IDENTITY)
+        .expect_err("no system has it");
+    assert!(e.to_string().contains("nowhere"), "{e}");
+    common::steps(&mut s, DEATH_STEP as u32 + 1, DT);
+    let rockets_v: Vec<[f32; 3]> = {
+        let r = particles(s.system_mut(Some("rockets")).unwrap());
+        (0..r.len()).map(|i| r.velocity(i)).collect()
+    };
+    assert!(rockets_v.is_empty(), "the rockets have died");
+    let stars = particles(s.system_mut(Some("stars")).unwrap());
+    let speeds: Vec<f32> = (0..stars.len())
+        .map(|i| {
+            let v = stars.velocity(i);
+            (v[0] * v[0] + v[2] * v[2]).sqrt()
+        })
+        .collect();
+    assert!(
+        speeds.iter().any(|&v| v > 2.5),
+        "spread 4 reached the stars: {speeds:?}"
+    );
+}

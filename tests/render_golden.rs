@@ -69,8 +69,8 @@ fn scenes() -> Vec<(&'static str, u32, Vec3, Vec3)> {
         (
             "fireworks",
             150,
-            Vec3::new(0.0, 9.0, 30.0),
-            Vec3::new(0.0, 9.0, 0.0),
+            Vec3::new(0.0, 5.0, 36.0),
+            Vec3::new(0.0, 12.0, 0.0),
         ),
         (
             "sparks_stateless",
