@@ -687,12 +687,14 @@ fn time_state_copy(
 
 mod compile;
 mod cpu;
+pub mod events;
 mod paper;
 mod passes;
 mod sort;
 
 pub use compile::*;
 pub use cpu::*;
+pub use events::{EventRow, table as events_table};
 pub use paper::*;
 pub use passes::*;
 pub use sort::*;

@@ -108,7 +108,7 @@ pub struct BenchArgs {
     /// Tables to run.
     #[arg(long, value_enum, value_delimiter = ',',
           default_values = ["throughput", "cpu", "allocators", "frames", "sort", "compile",
-                            "passes", "paper", "scaling"])]
+                            "passes", "paper", "scaling", "events"])]
     tables: Vec<Table>,
     /// A line the Markdown report says about the machine (e.g. that its
     /// cores were shared with other work while it ran).
@@ -145,6 +145,9 @@ enum Table {
     Paper,
     /// Cost per frame against particle count and depth maps, and a plot.
     Scaling,
+    /// A step whose 2^16 deaths each give 8 children on the GPU, beside
+    /// the same births from a CPU emitter.
+    Events,
 }
 
 /// Everything measured, for the JSON and Markdown reports.
@@ -160,6 +163,7 @@ struct Report {
     passes: Vec<PassRow>,
     paper: Vec<PaperRow>,
     scaling: Vec<ScalingRow>,
+    events: Vec<snowdrift::bench::EventRow>,
     /// The largest capacity the adapter allows the fountain, and the limit.
     largest: Option<(u64, &'static str)>,
 }
@@ -289,6 +293,17 @@ fn run_inner(args: &BenchArgs) -> Result<(), String> {
     }
     if args.tables.contains(&Table::Paper) {
         report.paper = tables::paper_table(&gpu, args, (width, height))?;
+    }
+    if args.tables.contains(&Table::Events) {
+        report.events = snowdrift::bench::events_table(&gpu)?;
+        println!(
+            "\nevents: {} deaths a step, {} children each; median ms per step of both systems:",
+            snowdrift::bench::events::DEATHS,
+            snowdrift::bench::events::CHILDREN
+        );
+        for r in &report.events {
+            println!("{:>32}: {:8.3} ms per step", r.case, r.ms);
+        }
     }
     if args.tables.contains(&Table::Scaling) {
         let (rows, largest) = tables::scaling_table(&gpu, args, (width, height))?;

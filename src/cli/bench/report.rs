@@ -122,6 +122,7 @@ struct ReportJson<'a> {
     #[serde(flatten)]
     tables: super::tables::JsonSections<'a>,
     compile: Vec<CompileJson<'a>>,
+    events: &'a [snowdrift::bench::EventRow],
 }
 
 pub(super) fn json(r: &Report) -> String {
@@ -209,6 +210,7 @@ pub(super) fn json(r: &Report) -> String {
                 },
             })
             .collect(),
+        events: &r.events,
         tables: super::tables::json_sections(&r.passes, &r.paper, &r.scaling, r.largest),
         compile: r
             .compile
@@ -348,6 +350,25 @@ pub(super) fn markdown(r: &Report, args: &BenchArgs) -> String {
     super::tables::markdown_sections(
         &mut o, &r.passes, &r.paper, &r.scaling, r.largest, &args.plot,
     );
+    if !r.events.is_empty() {
+        let _ = writeln!(
+            o,
+            "## Events
+
+A step of two systems: {} parents born and dead every step, each \
+             death giving {} children of another system (lifetime 3 steps), from GPU events \
+             (`SubEmitter`) or from a CPU emitter at the same rate; median of 7 batches of 10 \
+             steps, each to the GPU's end.
+
+| children | births per step | ms per step |\n|---|---:|---:|",
+            snowdrift::bench::events::DEATHS,
+            snowdrift::bench::events::CHILDREN
+        );
+        for e in &r.events {
+            let _ = writeln!(o, "| {} | {} | {:.2} |", e.case, e.births_per_step, e.ms);
+        }
+        let _ = writeln!(o);
+    }
     if !r.frames.is_empty() {
         let _ = writeln!(
             o,
