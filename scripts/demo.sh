@@ -18,3 +18,5 @@ tail -n 3 out/fountain-stats.csv
 echo "per-frame stats in out/fountain-stats.csv, the live particles in out/fountain.csv"
 $bin run pipelines/fountain.ron --frames 300 --frame-every 5 --png out/fountain-frames --gif out/fountain.gif
 echo "the fountain drawn: PNG frames in out/fountain-frames/ (frame-00000.png ...), the animation in out/fountain.gif"
+$bin run pipelines/fireworks.ron --frames 360 --frame-every 3 --gif out/fireworks.gif
+echo "the fireworks (rockets, bursts, trails, crackle, bloom) in out/fireworks.gif"

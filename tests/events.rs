@@ -56,10 +56,17 @@ fn each_death_gives_count_children_and_the_rest_are_dropped() {
     // Room for every child: 64 deaths give 512 births in the death step.
     let roomy = run(&effect(1024, 64, child, ""), 8);
     let s = &roomy[DEATH_STEP];
-    assert_eq!((s.events, s.died, s.spawned, s.dropped), (64, 64, 512, 0), "{s:?}");
+    assert_eq!(
+        (s.events, s.died, s.spawned, s.dropped),
+        (64, 64, 512, 0),
+        "{s:?}"
+    );
     assert_eq!(roomy[DEATH_STEP + 1].live, 512);
     assert!(
-        roomy.iter().enumerate().all(|(i, s)| i == DEATH_STEP || s.events == 0),
+        roomy
+            .iter()
+            .enumerate()
+            .all(|(i, s)| i == DEATH_STEP || s.events == 0),
         "events only where the parents die: {roomy:?}"
     );
     // 300 slots: the dead parents' 64 and the 236 never used are all the
@@ -77,7 +84,11 @@ fn events_past_the_event_capacity_are_counted_dropped() {
         init: { "lifetime": 100.0, "kind": 1.0 }),"#;
     let st = run(&effect(1 << 17, 70_000, child, ""), DEATH_STEP as u32 + 1);
     let s = &st[DEATH_STEP];
-    assert_eq!((s.events, s.events_dropped), (65_536, 70_000 - 65_536), "{s:?}");
+    assert_eq!(
+        (s.events, s.events_dropped),
+        (65_536, 70_000 - 65_536),
+        "{s:?}"
+    );
     assert_eq!((s.spawned, s.dropped), (65_536, 0), "{s:?}");
 }
 
@@ -154,7 +165,10 @@ fn a_contact_fires_once_however_long_it_lasts() {
     let bouncy = common::replace_once(text, "restitution: 0.0", "restitution: 0.7");
     let st = run(&bouncy, 120);
     let events: u32 = st.iter().map(|s| s.events).sum();
-    assert!(events > 2 * 32, "bounces land several times: {events} contacts");
+    assert!(
+        events > 2 * 32,
+        "bounces land several times: {events} contacts"
+    );
 }
 
 #[test]
@@ -191,7 +205,11 @@ fn a_cycle_is_bounded_by_the_capacity() {
     let st = run(&effect(1000, 10, nodes, ""), 120);
     assert!(st.iter().all(|s| s.live <= 1000), "never past the capacity");
     assert!(st.iter().any(|s| s.dropped > 0), "the excess is counted");
-    assert!(st[100..].iter().all(|s| s.live > 400), "it keeps going: {:?}", &st[100..]);
+    assert!(
+        st[100..].iter().all(|s| s.live > 400),
+        "it keeps going: {:?}",
+        &st[100..]
+    );
 }
 
 /// The live particles as a sorted list of their values' bits (slots left
@@ -223,7 +241,11 @@ fn one_seed_gives_one_set_of_particles() {
     assert_eq!(runs[0], runs[1]);
     assert_eq!(runs[0], runs[2]);
     let other = common::replace_once(&text, "seed: 7", "seed: 8");
-    assert_ne!(particle_set(&other, 24), runs[0], "another seed, other particles");
+    assert_ne!(
+        particle_set(&other, 24),
+        runs[0],
+        "another seed, other particles"
+    );
 }
 
 /// Rockets (CPU heap, one attribute) that die at a known step; stars of
@@ -308,7 +330,10 @@ fn systems_give_birth_to_each_other_with_their_own_attributes() {
     let low = (0..rockets.len())
         .filter(|&j| rockets.row(j)[hue] < 0.5)
         .count() as u32;
-    assert!(low > 0 && low < 10, "both kinds of star at seed 3: {low} low hues");
+    assert!(
+        low > 0 && low < 10,
+        "both kinds of star at seed 3: {low} low hues"
+    );
     let first = stats(&mut s);
     assert_eq!(first.len(), 12, "the first system's stats, one per step");
     let sparks = s.system(Some("sparks")).unwrap().stats();
@@ -319,9 +344,11 @@ fn systems_give_birth_to_each_other_with_their_own_attributes() {
 #[test]
 fn parameters_and_transforms_reach_the_system_that_has_them() {
     let mut s = sim(&compile(SHELLS));
-    s.set_param("spread", &[4.0]).expect("every system has the effect's parameters");
+    s.set_param("spread", &[4.0])
+        .expect("every system has the effect's parameters");
     assert!(
-        s.set_emitter_transform("mover", glam::Mat4::IDENTITY).is_ok(),
+        s.set_emitter_transform("mover", glam::Mat4::IDENTITY)
+            .is_ok(),
         "an emitter of the third system, by name"
     );
     let e = s

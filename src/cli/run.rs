@@ -190,8 +190,10 @@ fn simulate(
     if let Some(path) = &args.dump {
         // One file per system: the first at `path`, the others beside it
         // with the system's name before the extension.
-        let names: Vec<Option<String>> =
-            sim.systems().map(|s| s.compiled().ir.system.clone()).collect();
+        let names: Vec<Option<String>> = sim
+            .systems()
+            .map(|s| s.compiled().ir.system.clone())
+            .collect();
         for (i, name) in names.iter().enumerate() {
             let Some(sys) = sim.system_mut(name.as_deref()) else {
                 continue;
@@ -275,7 +277,9 @@ fn print_stats(sim: &Simulation, sortedness: &[f64]) {
 
 /// `dir/name.ext` as `dir/name.system.ext`.
 fn system_path(path: &std::path::Path, system: &str) -> PathBuf {
-    let stem = path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let stem = path
+        .file_stem()
+        .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
     let name = match path.extension() {
         Some(ext) => format!("{stem}.{system}.{}", ext.to_string_lossy()),
         None => format!("{stem}.{system}"),

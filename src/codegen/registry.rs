@@ -288,12 +288,7 @@ pub fn entry(r: Resource) -> Entry {
         // The bake and lookup modules bind these beside no step resource;
         // numbered after the sort's so every row has a binding of its own.
         Resource::Bake => row("bake", "var<uniform> bake: Bake;", 0, 31),
-        Resource::Events => row(
-            "events",
-            "var<storage, read_write> events: Events;",
-            0,
-            34,
-        ),
+        Resource::Events => row("events", "var<storage, read_write> events: Events;", 0, 34),
         Resource::EventArgs => row(
             "event_args",
             "var<storage, read_write> event_args: array<DispatchArgs>;",

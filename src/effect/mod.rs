@@ -212,14 +212,22 @@ impl Effect {
         if systems.value.0.is_empty() {
             return Err(Diagnostic::error(systems.span, "`systems` is empty")
                 .with_label("no particle system")
-                .with_help("add one: `systems: { \"sparks\": System(capacity: 1000, nodes: {..}) }`"));
+                .with_help(
+                    "add one: `systems: { \"sparks\": System(capacity: 1000, nodes: {..}) }`",
+                ));
         }
         let mut out: Vec<SystemSource> = Vec::new();
         let mut nodes: Vec<(&Name, &Name)> = Vec::new();
         for (name, sys) in systems.value.iter() {
-            if let Some(first) = out.iter().find_map(|s| s.name.as_ref().filter(|n| n.value == name.value)) {
-                return Err(Diagnostic::error(name.span, format!("system `{}` is defined twice", name.value))
-                    .with_related(first.span, "first defined here"));
+            if let Some(first) = out
+                .iter()
+                .find_map(|s| s.name.as_ref().filter(|n| n.value == name.value))
+            {
+                return Err(Diagnostic::error(
+                    name.span,
+                    format!("system `{}` is defined twice", name.value),
+                )
+                .with_related(first.span, "first defined here"));
             }
             for (node, _) in sys.value.nodes.iter() {
                 if let Some((other, _)) = nodes.iter().find(|(_, n)| n.value == node.value)
@@ -227,7 +235,10 @@ impl Effect {
                 {
                     return Err(Diagnostic::error(
                         node.span,
-                        format!("node `{}` is also defined in system `{}`", node.value, other.value),
+                        format!(
+                            "node `{}` is also defined in system `{}`",
+                            node.value, other.value
+                        ),
                     )
                     .with_label("node names are unique in the whole effect")
                     .with_help("an app moves emitters and colliders by name: rename one of them"));

@@ -161,7 +161,9 @@ impl Simulation {
                 pass.dispatch_workgroups_indirect(args, 0);
             }
             Size::Events(n) => {
-                let args = self.buf.buffer(Resource::EventArgs, current, "event_prepare")?;
+                let args = self
+                    .buf
+                    .buffer(Resource::EventArgs, current, "event_prepare")?;
                 let one = std::mem::size_of::<crate::structs::DispatchArgs>() as u64;
                 pass.dispatch_workgroups_indirect(args, n as u64 * one);
             }

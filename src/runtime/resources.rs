@@ -244,13 +244,8 @@ impl Buffers {
                     wgpu::BufferUsages::COPY_SRC,
                 )
             }),
-            events: (desc.events_bytes > 0).then(|| {
-                storage(
-                    "events",
-                    desc.events_bytes,
-                    wgpu::BufferUsages::COPY_SRC,
-                )
-            }),
+            events: (desc.events_bytes > 0)
+                .then(|| storage("events", desc.events_bytes, wgpu::BufferUsages::COPY_SRC)),
             event_args: (desc.events_bytes > 0).then(|| {
                 storage(
                     "event dispatches",

@@ -26,11 +26,11 @@ use crate::diag::Span;
 pub use expr::lit;
 pub(crate) use expr::{konst, konst3};
 pub use passes::{
-    EVENT_BIRTH_ENTRY, EVENT_PREPARE_ENTRY, RESOLVE_FS, RESOLVE_VS, SPLAT_CHANNELS, SPLAT_ENTRY, SPLAT_MAX_RADIUS_PX, SPLAT_SAMPLE_MAX,
-    SPLAT_SCALE, birth_module, evaluate_module, event_birth_module, event_prepare_module,
-    events_bytes, prepare_module, render_large_module, render_module,
-    splat_channels, splat_module, splat_resolve_module, splat_sample_bound, splat_scale_for,
-    splat_tint, splat_weighted, splats, update_module,
+    EVENT_BIRTH_ENTRY, EVENT_PREPARE_ENTRY, RESOLVE_FS, RESOLVE_VS, SPLAT_CHANNELS, SPLAT_ENTRY,
+    SPLAT_MAX_RADIUS_PX, SPLAT_SAMPLE_MAX, SPLAT_SCALE, birth_module, evaluate_module,
+    event_birth_module, event_prepare_module, events_bytes, prepare_module, render_large_module,
+    render_module, splat_channels, splat_module, splat_resolve_module, splat_sample_bound,
+    splat_scale_for, splat_tint, splat_weighted, splats, update_module,
 };
 pub(crate) use writer::{CachedValue, Writer};
 

@@ -7,9 +7,7 @@
 
 use super::*;
 use crate::effect::InputKind;
-use crate::ir::{
-    EventBirth, MAX_EVENT_COUNT, MAX_SUB_EMITTERS, ParentRead, SubEmitter, Trigger,
-};
+use crate::ir::{EventBirth, MAX_EVENT_COUNT, MAX_SUB_EMITTERS, ParentRead, SubEmitter, Trigger};
 
 /// One `SubEmitter` node of the effect.
 pub struct EdgeSource<'a> {
@@ -59,11 +57,9 @@ impl<'a> Systems<'a> {
                         Some(i) => i,
                         None => {
                             let known = names.iter().flatten().copied();
-                            let mut d = Diagnostic::error(
-                                p.span,
-                                format!("unknown system `{}`", p.value),
-                            )
-                            .with_label("the parent is a system of this effect");
+                            let mut d =
+                                Diagnostic::error(p.span, format!("unknown system `{}`", p.value))
+                                    .with_label("the parent is a system of this effect");
                             d = if names[0].is_none() {
                                 d.with_help(
                                     "this effect is one system: leave `parent` out, or declare `systems: {..}`",
@@ -208,12 +204,13 @@ impl<'a> Lowerer<'a> {
             });
         }
         let d = match self.node_kinds.get(name) {
-            Some(("Collide", at)) => {
-                Diagnostic::error(collider.span, format!("collider `{name}` is not in `update`"))
-                    .with_label("it never collides, so no contact happens")
-                    .with_related(*at, "defined here")
-                    .with_help(format!("add \"{name}\" to `update`"))
-            }
+            Some(("Collide", at)) => Diagnostic::error(
+                collider.span,
+                format!("collider `{name}` is not in `update`"),
+            )
+            .with_label("it never collides, so no contact happens")
+            .with_related(*at, "defined here")
+            .with_help(format!("add \"{name}\" to `update`")),
             Some((kind, at)) => Diagnostic::error(
                 collider.span,
                 format!("`{name}` is a {kind} node, not a collider"),

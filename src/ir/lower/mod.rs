@@ -302,11 +302,14 @@ impl<'a> Lowerer<'a> {
         let sub_emitters = self.recorded_events(&update);
         if emitter_nodes.is_empty() && sub_nodes.is_empty() {
             self.error(
-                Diagnostic::error(src.nodes_span(), "this effect has no `Spawn` or `SubEmitter` node")
-                    .with_label("no particle is ever born")
-                    .with_help(
-                        "add an emitter: `\"emit\": Spawn(rate: 100.0, shape: Point((0, 0, 0)))`",
-                    ),
+                Diagnostic::error(
+                    src.nodes_span(),
+                    "this effect has no `Spawn` or `SubEmitter` node",
+                )
+                .with_label("no particle is ever born")
+                .with_help(
+                    "add an emitter: `\"emit\": Spawn(rate: 100.0, shape: Point((0, 0, 0)))`",
+                ),
             );
         }
 

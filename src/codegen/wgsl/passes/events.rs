@@ -137,7 +137,10 @@ impl Writer<'_> {
             AttrRole::Lifetime,
         ]
         .map(|r| self.attr_role(r));
-        let mut args = vec![format!("vec4<f32>({pos}, {age})"), format!("vec4<f32>({vel}, {life})")];
+        let mut args = vec![
+            format!("vec4<f32>({pos}, {age})"),
+            format!("vec4<f32>({vel}, {life})"),
+        ];
         for h in record_attributes(self.fx) {
             let name = self.attr_name(h);
             args.push(match self.fx.attributes[h].ty.width() {
@@ -166,7 +169,11 @@ impl Writer<'_> {
             let count = if lo == hi {
                 format!("{lo}u")
             } else {
-                format!("{lo}u + min(u32(rand01(ev_key, 0u) * {}.0), {}u)", hi - lo + 1, hi - lo)
+                format!(
+                    "{lo}u + min(u32(rand01(ev_key, 0u) * {}.0), {}u)",
+                    hi - lo + 1,
+                    hi - lo
+                )
             };
             let mut cond = match &s.on {
                 Trigger::Continuous { rate } => {
@@ -187,13 +194,21 @@ impl Writer<'_> {
             };
             if let Some(w) = s.when {
                 let w = self.expr(w);
-                cond = if cond.is_empty() { w } else { format!("{cond} && ({w})") };
+                cond = if cond.is_empty() {
+                    w
+                } else {
+                    format!("{cond} && ({w})")
+                };
             }
             if cond.is_empty() {
-                self.line(format!("record_event_{e}(slot, ev_parent, ev_count, {args});"));
+                self.line(format!(
+                    "record_event_{e}(slot, ev_parent, ev_count, {args});"
+                ));
             } else {
                 self.open(format!("if ({cond}) {{"));
-                self.line(format!("record_event_{e}(slot, ev_parent, ev_count, {args});"));
+                self.line(format!(
+                    "record_event_{e}(slot, ev_parent, ev_count, {args});"
+                ));
                 self.close();
             }
             self.close();
@@ -202,7 +217,10 @@ impl Writer<'_> {
 
     /// The expressions the events recorded at a site read (their `when`),
     /// to be written at the site's enclosing scope.
-    pub(crate) fn event_roots(&self, fires: impl Fn(&Trigger) -> bool) -> Vec<crate::ir::Handle<crate::ir::Expr>> {
+    pub(crate) fn event_roots(
+        &self,
+        fires: impl Fn(&Trigger) -> bool,
+    ) -> Vec<crate::ir::Handle<crate::ir::Expr>> {
         self.fx
             .sub_emitters
             .iter()
@@ -234,7 +252,9 @@ pub fn event_prepare_module(fx: &Effect, layout: &ParticleLayout) -> Module {
         let (e, edge) = (b.edge, &fx.edges[b.edge as usize]);
         w.line(format!("// SubEmitter `{}`", b.name.escape_default()));
         w.open("{");
-        w.line(format!("let total = atomicLoad(&events.heads[{e}u].count);"));
+        w.line(format!(
+            "let total = atomicLoad(&events.heads[{e}u].count);"
+        ));
         w.line(format!("let n = min(total, {}u);", edge.capacity));
         w.line(format!("atomicStore(&events.heads[{e}u].count, 0u);"));
         w.line(format!("events.heads[{e}u].n = n;"));
@@ -289,7 +309,10 @@ pub fn event_birth_module(fx: &Effect, layout: &ParticleLayout, i: usize) -> Mod
     );
     w.line(format!("let record = index / {per}u;"));
     w.line(format!("let k = index % {per}u;"));
-    w.line(format!("let r = {}u + record * {}u;", edge.base, edge.vec4s));
+    w.line(format!(
+        "let r = {}u + record * {}u;",
+        edge.base, edge.vec4s
+    ));
     w.line("let head = events.records[r];");
     w.line("let parent_key = bitcast<u32>(head.z);");
     w.open("if (k >= bitcast<u32>(head.y)) {");
@@ -333,7 +356,11 @@ impl Writer<'_> {
         }
         // A random direction, as a `Point` shape's.
         let r = |k: u32| format!("rand01(rng, {}u)", 0x10000 + k);
-        self.line(format!("let direction = spawn_point(vec3<f32>(0.0), {}, {}).direction;", r(0), r(1)));
+        self.line(format!(
+            "let direction = spawn_point(vec3<f32>(0.0), {}, {}).direction;",
+            r(0),
+            r(1)
+        ));
         let fields = self.layout.fields.clone();
         for f in &fields {
             let name = particle_wgsl_name(f);
