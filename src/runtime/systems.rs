@@ -33,7 +33,9 @@ impl Simulation {
             .find(|s| s.compiled().ir.system.as_deref() == name)
     }
 
-    /// Runs `f` on every system in turn, this one first.
+    /// Runs `f` on every system in turn, this one first (the blocking
+    /// forms' waits).
+    #[cfg(not(target_arch = "wasm32"))]
     pub(super) fn each_mut<E>(
         &mut self,
         mut f: impl FnMut(&mut Simulation) -> Result<(), E>,
