@@ -238,6 +238,48 @@ gpu_struct! {
 }
 
 gpu_struct! {
+    /// The tile compositor's grid (`struct TileGrid`), set by the renderer
+    /// per view (`tiles_x`, `tiles_y`, `runs`) and per draw (`positions`,
+    /// `run_len`).
+    TileGrid as "TileGrid" {
+        /// Tiles across the target.
+        tiles_x: u32 = "u32",
+        /// Tiles down the target.
+        tiles_y: u32 = "u32",
+        /// Runs of draw positions the binning passes walk, one invocation
+        /// each (the histogram has `runs` counters per tile).
+        runs: u32 = "u32",
+        /// Draw positions per run (the last run may be shorter).
+        run_len: u32 = "u32",
+        /// Draw positions this draw (the sort's size, else the slot range).
+        positions: u32 = "u32",
+        /// Padding to 32 bytes.
+        pad0: u32 = "u32",
+        /// Padding to 32 bytes.
+        pad1: u32 = "u32",
+        /// Padding to 32 bytes.
+        pad2: u32 = "u32",
+    }
+}
+
+gpu_struct! {
+    /// The tile compositor's counts of one draw (`struct TileState`),
+    /// cleared before it: sprites too large to composite (any: the frame is
+    /// drawn by the quads), (tile, sprite) pairs listed and the longest
+    /// tile's list.
+    TileState as "TileState" {
+        /// Visible sprites larger than the compositor's radius.
+        large: u32 = "atomic<u32>",
+        /// (tile, sprite) pairs listed.
+        pairs: u32 = "u32",
+        /// The longest tile list.
+        longest: u32 = "u32",
+        /// Padding to 16 bytes.
+        pad0: u32 = "u32",
+    }
+}
+
+gpu_struct! {
     /// One pass of the sort network (`struct SortPass` of
     /// `shaders/sort.wgsl`), bound at a dynamic offset.
     SortPass as "SortPass" {
@@ -380,6 +422,8 @@ mod tests {
         s.push_str(&DrawArgs::wgsl());
         s.push_str(&SortView::wgsl());
         s.push_str(&SplatTarget::wgsl());
+        s.push_str(&TileGrid::wgsl());
+        s.push_str(&TileState::wgsl());
         s.push_str(&Bake::wgsl());
         s.push_str(&Emitter::wgsl());
         s.push_str(&Collider::wgsl());
@@ -394,11 +438,14 @@ mod tests {
              @group(0) @binding(7) var<uniform> bake: Bake;\n\
              @group(0) @binding(8) var<uniform> emitters: array<Emitter, 2>;\n\
              @group(0) @binding(9) var<uniform> colliders: array<Collider, 2>;\n\
+             @group(0) @binding(10) var<uniform> grid: TileGrid;\n\
+             @group(0) @binding(11) var<storage, read_write> tiles: TileState;\n\
              @compute @workgroup_size(1)\nfn main() {\n\
              atomicAdd(&counters.died, u32(camera.view_proj[0].x + view.eye.x + splat.scale + bake.info.x + emitters[1].transform[0].x + colliders[1].scale));\n\
              atomicAdd(&free_list.count, 1);\n\
              args.x = free_list.slots[0];\n\
-             atomicAdd(&draw.instance_count, 1u);\n}\n",
+             atomicAdd(&draw.instance_count, 1u);\n\
+             atomicAdd(&tiles.large, grid.positions);\n}\n",
         );
         let v = validated("structs", s);
         same_layout::<CameraUniform>(&v);
@@ -408,6 +455,8 @@ mod tests {
         same_layout::<DrawArgs>(&v);
         same_layout::<SortView>(&v);
         same_layout::<SplatTarget>(&v);
+        same_layout::<TileGrid>(&v);
+        same_layout::<TileState>(&v);
         same_layout::<Bake>(&v);
         same_layout::<Emitter>(&v);
         same_layout::<Collider>(&v);

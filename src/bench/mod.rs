@@ -531,7 +531,7 @@ pub fn frames(
     frames: u32,
     paths: &[crate::render::DrawPath],
 ) -> Result<Vec<FrameRow>, String> {
-    use crate::render::{Camera, DrawPath, RenderOptions, Renderer};
+    use crate::render::{Camera, RenderOptions, Renderer};
     let e = |e: RuntimeError| e.to_string();
     let r = |e: crate::render::RenderError| e.to_string();
     if frames == 0 {
@@ -569,10 +569,12 @@ pub fn frames(
             .render
             .as_ref()
             .map_or("None".to_string(), |r| format!("{:?}", r.blend));
-        for &path in paths {
-            if path == DrawPath::Auto || path.resolve(&compiled).is_err() {
+        for &asked in paths {
+            // `Auto`: the path `run` would choose; a path the effect lacks
+            // is skipped.
+            let Ok(path) = asked.resolve(&compiled) else {
                 continue;
-            }
+            };
             let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
             if has_rate_param {
                 sim.set_param("rate", &[target_rate as f32]).map_err(e)?;

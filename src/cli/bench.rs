@@ -57,7 +57,7 @@ pub struct BenchArgs {
     #[arg(long, default_value = "640x360")]
     size: String,
     /// Draw paths of the frame table (each effect gets those it has).
-    #[arg(long, value_enum, value_delimiter = ',', default_values = ["quads", "splat"])]
+    #[arg(long, value_enum, value_delimiter = ',', default_values = ["quads", "splat", "tiles"])]
     paths: Vec<PathArg>,
     /// The sorted effect of the sort table (its capacity is overridden).
     #[arg(long, default_value = "pipelines/snow.ron")]
@@ -126,6 +126,7 @@ pub struct BenchArgs {
 enum PathArg {
     Quads,
     Splat,
+    Tiles,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -369,6 +370,7 @@ fn frame_table(gpu: &Gpu, args: &BenchArgs, size: (u32, u32)) -> Result<Vec<Fram
         .map(|p| match p {
             PathArg::Quads => DrawPath::Quads,
             PathArg::Splat => DrawPath::Splat,
+            PathArg::Tiles => DrawPath::Tiles,
         })
         .collect();
     let mut rows = Vec::new();

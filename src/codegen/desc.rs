@@ -305,6 +305,20 @@ pub enum PassRole {
     /// The sprite quads for sprites too large to splat (drawn beside
     /// `Splat`; `Render` draws every sprite).
     RenderLarge,
+    /// The tile compositor (`blend: Alpha` with an order): project each
+    /// sprite once and count the tiles it covers, per run of draw positions.
+    TileBin,
+    /// Per tile: each run's first index within the tile's list.
+    TileScan,
+    /// Each tile's list in the pair buffer (one invocation over the tiles).
+    TileOffsets,
+    /// The (tile, sprite) pairs, each tile's list in draw order.
+    TileEmit,
+    /// One workgroup per tile: its list front to back, one invocation per
+    /// pixel.
+    TileComposite,
+    /// A full-screen triangle compositing the tiles over the target.
+    TileResolve,
 }
 
 impl PassRole {
@@ -430,6 +444,9 @@ pub enum Dispatch {
     SortBlocks,
     /// One per slot a renderer covers (`Simulation::draw_range()`).
     DrawRange,
+    /// The tile compositor's grid, sized by the renderer: one invocation
+    /// per run of draw positions, per tile, or one workgroup per tile.
+    Tiles,
 }
 
 /// One binding a pass uses, as naga's module declares it.

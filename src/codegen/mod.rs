@@ -281,6 +281,58 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
         });
     }
 
+    // Ordered alpha: the tile compositor's passes and its resolve (the
+    // renderer picks these or `Render`; `Render` is its fallback).
+    let tiles = [
+        (
+            wgsl::tiles_bin_module(fx, &particle),
+            PassRole::TileBin,
+            Dispatch::Tiles,
+        ),
+        (
+            wgsl::tiles_scan_module(fx, &particle),
+            PassRole::TileScan,
+            Dispatch::Tiles,
+        ),
+        (
+            wgsl::tiles_offsets_module(fx, &particle),
+            PassRole::TileOffsets,
+            Dispatch::Tiles,
+        ),
+        (
+            wgsl::tiles_emit_module(fx, &particle),
+            PassRole::TileEmit,
+            Dispatch::Tiles,
+        ),
+        (
+            wgsl::tiles_composite_module(fx, &particle),
+            PassRole::TileComposite,
+            Dispatch::Tiles,
+        ),
+    ];
+    for (module, role, dispatch) in tiles {
+        if let Some(module) = module {
+            plan.push(compute(module, role, dispatch, StateIo::FORWARD));
+        }
+    }
+    if let (Some(resolve), Some(r)) = (wgsl::tiles_resolve_module(fx, &particle), &fx.render) {
+        plan.push(Planned {
+            module: resolve,
+            role: PassRole::TileResolve,
+            kind: PlannedKind::Render(RenderState {
+                vertex_entry: wgsl::TILE_RESOLVE_VS.into(),
+                fragment_entry: wgsl::TILE_RESOLVE_FS.into(),
+                blend: r.blend,
+                depth_test: false,
+                depth_write: false,
+                topology: Topology::TriangleList,
+                vertices_per_instance: 3,
+                premultiplied: true,
+            }),
+            io: StateIo::FORWARD,
+        });
+    }
+
     // Validate all modules, collecting every failure.
     let mut errors = Vec::new();
     let mut passes = Vec::new();

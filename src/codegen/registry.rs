@@ -88,6 +88,30 @@ pub enum Resource {
     /// The large quads' indirect draw arguments; the splat counts the
     /// instances (per view, group 1).
     LargeDraw,
+    /// The tile compositor's grid (`TileGrid`, per view, group 1).
+    TileGrid,
+    /// The tile compositor's projected sprites, three `vec4<u32>` (f32
+    /// bits) per draw position: centre and radius in pixels (a negative
+    /// radius: nothing to composite), colour, depth (per view).
+    TileRecords,
+    /// Per tile, per run of draw positions: how many of the run's sprites
+    /// the tile lists, then the run's first index within the tile's list
+    /// (per view).
+    TileHist,
+    /// Per tile: the first index of its list in `TilePairs` and its length
+    /// (per view).
+    TileLists,
+    /// The tiles' lists of draw positions, each tile's in draw order (per
+    /// view).
+    TilePairs,
+    /// The draw's counts (`TileState`, per view).
+    TileState,
+    /// The quads' indirect draw arguments when the frame falls back to
+    /// them (per view).
+    TileDraw,
+    /// The composited tiles: premultiplied colour and coverage per pixel,
+    /// read by the resolve (per view).
+    TileOut,
     /// The bake's uniform (`Bake`): one layer's transforms (the depth-map
     /// bake, `codegen::bake`).
     Bake,
@@ -276,6 +300,49 @@ pub fn entry(r: Resource) -> Entry {
             1,
             5,
         ),
+        Resource::TileGrid => row("tile_grid", "var<uniform> tile_grid: TileGrid;", 1, 8),
+        Resource::TileRecords => row(
+            "tile_records",
+            "var<storage, read_write> tile_records: array<vec4<u32>>;",
+            1,
+            9,
+        ),
+        Resource::TileHist => row(
+            "tile_hist",
+            "var<storage, read_write> tile_hist: array<u32>;",
+            1,
+            10,
+        ),
+        Resource::TileLists => row(
+            "tile_lists",
+            "var<storage, read_write> tile_lists: array<vec2<u32>>;",
+            1,
+            11,
+        ),
+        Resource::TilePairs => row(
+            "tile_pairs",
+            "var<storage, read_write> tile_pairs: array<u32>;",
+            1,
+            12,
+        ),
+        Resource::TileState => row(
+            "tile_state",
+            "var<storage, read_write> tile_state: TileState;",
+            1,
+            13,
+        ),
+        Resource::TileDraw => row(
+            "tile_draw",
+            "var<storage, read_write> tile_draw: DrawArgs;",
+            1,
+            14,
+        ),
+        Resource::TileOut => row(
+            "tile_out",
+            "var<storage, read_write> tile_out: array<vec4<f32>>;",
+            1,
+            15,
+        ),
         // The bake and lookup modules bind these beside no step resource;
         // numbered after the sort's so every row has a binding of its own.
         Resource::Bake => row("bake", "var<uniform> bake: Bake;", 0, 31),
@@ -323,6 +390,14 @@ pub fn all() -> Vec<Entry> {
         Resource::LargeList,
         Resource::LargeListRead,
         Resource::LargeDraw,
+        Resource::TileGrid,
+        Resource::TileRecords,
+        Resource::TileHist,
+        Resource::TileLists,
+        Resource::TilePairs,
+        Resource::TileState,
+        Resource::TileDraw,
+        Resource::TileOut,
         Resource::Bake,
         Resource::LookupPoints,
         Resource::LookupOut,

@@ -20,6 +20,7 @@ use super::image::Image;
 use super::post::{HDR_FORMAT, Post};
 use super::scene;
 use super::splat::{DrawPath, SplatPath};
+use super::tiles::{TileStats, TilesPath};
 use crate::codegen::Compiled;
 use crate::codegen::desc::PassRole;
 use crate::codegen::solids;
@@ -121,6 +122,8 @@ pub struct Renderer {
     padded_row: u32,
     /// The compute splat, when the path drawn is [`DrawPath::Splat`].
     splat: Option<SplatPath>,
+    /// The tile compositor, when the path drawn is [`DrawPath::Tiles`].
+    tiles: Option<TilesPath>,
 }
 
 impl Renderer {
@@ -238,6 +241,18 @@ impl Renderer {
             )?),
             _ => None,
         };
+        let tiles = match path {
+            DrawPath::Tiles => Some(TilesPath::new(
+                gpu,
+                compiled,
+                (w, h),
+                HDR_FORMAT,
+                (DEPTH_FORMAT, &depth),
+                solids.is_some(),
+                &camera,
+            )?),
+            _ => None,
+        };
         gpu.check().map_err(|e| RenderError::Gpu(e.to_string()))?;
         Ok(Renderer {
             gpu: gpu.clone(),
@@ -250,6 +265,7 @@ impl Renderer {
             readback,
             padded_row,
             splat,
+            tiles,
         })
     }
 
@@ -257,9 +273,19 @@ impl Renderer {
     pub fn path(&self) -> DrawPath {
         if self.splat.is_some() {
             DrawPath::Splat
+        } else if self.tiles.is_some() {
+            DrawPath::Tiles
         } else {
             DrawPath::Quads
         }
+    }
+
+    /// What the tile compositor counted in the last draw (whether it fell
+    /// back to the quads, its pairs and longest list); `None` on another
+    /// path. Blocks until the GPU is done with the draw.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn tile_stats(&self) -> Option<Result<TileStats, RenderError>> {
+        self.tiles.as_ref().map(|t| t.stats(&self.gpu))
     }
 
     /// The size and background it draws with.
@@ -353,7 +379,7 @@ impl Renderer {
             }
             let instances = sim.draw_instances();
             // The splat path draws sprites after this pass (render/splat.rs).
-            if self.splat.is_none() && instances > 0 {
+            if self.splat.is_none() && self.tiles.is_none() && instances > 0 {
                 pass.set_pipeline(&self.sprites.pipeline.pipeline);
                 pass.set_bind_group(0, &group, &[]);
                 pass.set_bind_group(1, &self.sprites.camera_group, &[]);
@@ -365,6 +391,11 @@ impl Renderer {
             s.set_weight_depth(&self.gpu, camera);
             let targets = (self.post.hdr_view(), &self.depth_view);
             s.encode(&self.gpu, sim, &mut enc, sim.draw_range(), targets)?;
+        }
+        if let Some(t) = &self.tiles {
+            let targets = (self.post.hdr_view(), &self.depth_view);
+            let quads = (&self.sprites.pipeline, &group, &self.sprites.camera_group);
+            t.encode(&self.gpu, sim, &mut enc, targets, quads)?;
         }
         self.post.record(&mut enc);
         self.gpu.queue().submit([enc.finish()]);

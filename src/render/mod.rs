@@ -46,6 +46,7 @@ pub mod reload;
 pub mod scene;
 pub mod splat;
 pub mod texture;
+pub mod tiles;
 pub mod view;
 #[cfg(feature = "window")]
 pub mod window;
@@ -55,6 +56,7 @@ pub use embed::{CameraMatrices, EffectRenderer};
 pub use gpu::{RenderOptions, Renderer};
 pub use image::Image;
 pub use splat::DrawPath;
+pub use tiles::TileStats;
 
 /// What can go wrong drawing.
 #[derive(Debug, thiserror::Error)]
@@ -73,7 +75,8 @@ pub enum RenderError {
     Shader(String),
     /// The runtime or wgpu failed (a [`crate::runtime::RuntimeError`]'s
     /// message: a GPU error, a lost device, a readback that did not map),
-    /// or [`DrawPath::Splat`] was asked of an effect that is not additive.
+    /// or [`DrawPath::Splat`] (or [`DrawPath::Tiles`]) was asked of an
+    /// effect that has no such passes.
     #[error("GPU error: {0}")]
     Gpu(String),
     /// The sprite's `texture:` could not be loaded (names the file).

@@ -30,24 +30,37 @@ pub enum DrawPath {
     /// Compute splat for sprites up to 8 px of radius, quads for larger
     /// ones (additive effects, and alpha ones with `order: Weighted`).
     Splat,
+    /// The tile compositor for ordered `blend: Alpha` (render/tiles.rs):
+    /// sprites up to 8 px of radius binned into 16x16 tiles in draw order
+    /// and composited front to back per tile; a frame with a larger
+    /// visible sprite is drawn by the quads.
+    Tiles,
     /// `Splat` where the effect has it (additive, or alpha with `order:
-    /// Weighted`), else `Quads`.
+    /// Weighted`), `Tiles` for other untextured alpha sprites, else
+    /// `Quads`.
     #[default]
     Auto,
 }
 
 impl DrawPath {
-    /// The path used for `compiled`: `Auto` resolved; `Splat` on an effect
-    /// without the splat passes (alpha blending) is an error
+    /// The path used for `compiled`: `Auto` resolved; `Splat` or `Tiles`
+    /// on an effect without those passes is an error
     /// ([`RenderError::Gpu`]). Pure.
     pub fn resolve(self, compiled: &Compiled) -> Result<DrawPath, RenderError> {
-        let has = find(compiled, PassRole::Splat).is_some();
+        let splat = find(compiled, PassRole::Splat).is_some();
+        let tiles = find(compiled, PassRole::TileBin).is_some();
         match self {
-            DrawPath::Auto if has => Ok(DrawPath::Splat),
+            DrawPath::Auto if splat => Ok(DrawPath::Splat),
+            DrawPath::Auto if tiles => Ok(DrawPath::Tiles),
             DrawPath::Auto => Ok(DrawPath::Quads),
-            DrawPath::Splat if !has => Err(RenderError::Gpu(format!(
+            DrawPath::Splat if !splat => Err(RenderError::Gpu(format!(
                 "effect `{}` cannot be splatted: only additive sprites and `blend: Alpha` with \
                  `order: Weighted` are (order matters for sorted alpha blending)",
+                compiled.desc.effect
+            ))),
+            DrawPath::Tiles if !tiles => Err(RenderError::Gpu(format!(
+                "effect `{}` has no tile compositor: only untextured `blend: Alpha` sprites \
+                 without `order: Weighted` do",
                 compiled.desc.effect
             ))),
             p => Ok(p),
@@ -59,6 +72,7 @@ impl DrawPath {
         match self {
             DrawPath::Quads => "quads",
             DrawPath::Splat => "splat",
+            DrawPath::Tiles => "tiles",
             DrawPath::Auto => "auto",
         }
     }

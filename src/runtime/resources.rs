@@ -288,6 +288,14 @@ impl Buffers {
             | Resource::LargeList
             | Resource::LargeListRead
             | Resource::LargeDraw
+            | Resource::TileGrid
+            | Resource::TileRecords
+            | Resource::TileHist
+            | Resource::TileLists
+            | Resource::TilePairs
+            | Resource::TileState
+            | Resource::TileDraw
+            | Resource::TileOut
             | Resource::Bake
             | Resource::LookupPoints
             | Resource::LookupOut => None,

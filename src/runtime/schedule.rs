@@ -284,7 +284,7 @@ pub fn plan_step(desc: &PipelineDesc, input: &StepInput, frame: &FrameState) -> 
             Dispatch::Indirect => Size::Indirect,
             Dispatch::Single => Size::Invocations(1),
             // A renderer's pass, never part of a step.
-            Dispatch::DrawRange => continue,
+            Dispatch::DrawRange | Dispatch::Tiles => continue,
         };
         let bound = |name: &str| {
             p.bindings

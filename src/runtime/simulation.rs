@@ -273,6 +273,14 @@ impl Simulation {
         &self.buf.state[self.frame.current.index()]
     }
 
+    /// The sort's order buffer (slots by draw position, back to front: 0
+    /// is drawn first), what a renderer drawing in sorted order reads;
+    /// `None` for an unsorted effect. `draw_instances()` positions are
+    /// meaningful (later ones are padding past the occupied range).
+    pub fn sort_order_buffer(&self) -> Option<&wgpu::Buffer> {
+        self.buf.sort.as_ref().map(|s| s.order())
+    }
+
     /// The trails' ring (`render: Trails(..)`; `None` without trails):
     /// `length` positions per slot, slot-major, each `vec4<f32>` (xyz, 1),
     /// entry `(step / every) % length` written by step `step`. Usage

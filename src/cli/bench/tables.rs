@@ -85,14 +85,16 @@ pub(super) fn pass_table(
     Ok(rows)
 }
 
-/// The paper's configurations: file, name, the paper's figure, draw paths.
+/// The paper's configurations: file, name, the paper's figure, draw paths
+/// (`Auto`: the one `run` chooses).
 const PAPER: [(&str, &str, f64, &[DrawPath]); 3] = [
     ("paper_a.ron", "A: 1024^2, simulation only", 10.0, &[]),
     (
         "paper_b.ron",
         "B: 512^2, depth sort, one depth cube, 640x360",
         15.0,
-        &[DrawPath::Quads],
+        // The path `snowdrift run` draws it by (`DrawPath::Auto`: tiles).
+        &[DrawPath::Auto],
     ),
     (
         "paper_fountain.ron",

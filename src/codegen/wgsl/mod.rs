@@ -31,6 +31,12 @@ pub use passes::{
     splat_channels, splat_module, splat_resolve_module, splat_sample_bound, splat_scale_for,
     splat_tint, splat_weighted, splats, update_module,
 };
+pub use passes::{
+    TILE_PX, TILE_RESOLVE_FS, TILE_RESOLVE_VS, TILES_BIN_ENTRY, TILES_COMPOSITE_ENTRY,
+    TILES_EMIT_ENTRY, TILES_MIN_TRANSMITTANCE, TILES_OFFSETS_ENTRY, TILES_SCAN_ENTRY,
+    tiles_bin_module, tiles_composite, tiles_composite_module, tiles_emit_module,
+    tiles_max_per_sprite, tiles_offsets_module, tiles_resolve_module, tiles_scan_module,
+};
 pub(crate) use writer::{CachedValue, Writer};
 
 /// Threads per workgroup of the per-particle passes. 256 rather than 64:

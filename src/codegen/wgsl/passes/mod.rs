@@ -5,6 +5,7 @@ mod evaluate;
 mod prepare;
 mod render;
 mod splat;
+mod tiles;
 mod trail;
 mod update;
 
@@ -17,6 +18,14 @@ pub use splat::{
     SAMPLE_MAX as SPLAT_SAMPLE_MAX, SCALE as SPLAT_SCALE, SPLAT_ENTRY, channels as splat_channels,
     sample_bound as splat_sample_bound, scale_for as splat_scale_for, splat_module,
     splat_resolve_module, splats, tint as splat_tint, weighted as splat_weighted,
+};
+pub use tiles::{
+    BIN_ENTRY as TILES_BIN_ENTRY, COMPOSITE_ENTRY as TILES_COMPOSITE_ENTRY,
+    EMIT_ENTRY as TILES_EMIT_ENTRY, MIN_TRANSMITTANCE as TILES_MIN_TRANSMITTANCE,
+    OFFSETS_ENTRY as TILES_OFFSETS_ENTRY, SCAN_ENTRY as TILES_SCAN_ENTRY, TILE_PX, TILE_RESOLVE_FS,
+    TILE_RESOLVE_VS, composites as tiles_composite, max_tiles_per_sprite as tiles_max_per_sprite,
+    tiles_bin_module, tiles_composite_module, tiles_emit_module, tiles_offsets_module,
+    tiles_resolve_module, tiles_scan_module,
 };
 pub use update::update_module;
 

@@ -280,7 +280,7 @@ impl Writer<'_> {
     /// The sprite's projected half-extent in pixels (`radius_px`, exact for
     /// the camera-facing quad) and `small`: whether the splat draws it.
     /// Needs `a_position`, `size`, `camera` and `splat_target`.
-    fn sprite_extent(&mut self) {
+    pub(super) fn sprite_extent(&mut self) {
         self.line("let centre_clip = camera.view_proj * vec4<f32>(a_position, 1.0);");
         self.line(
             "let right_clip = camera.view_proj * vec4<f32>(a_position + camera.right.xyz * size, 1.0);",
@@ -301,7 +301,7 @@ impl Writer<'_> {
 
     /// Loads the particle (leaving with `dead` for a dead one), evaluates a
     /// stateless effect's closed form and binds `size` and `color`.
-    fn sprite_values(&mut self, dead: &str) {
+    pub(super) fn sprite_values(&mut self, dead: &str) {
         let fx = self.fx;
         let Some(render) = fx.render.as_ref() else {
             return;

@@ -1,0 +1,486 @@
+//! The tile compositor: small `blend: Alpha` sprites composited in depth
+//! order by compute, one workgroup per screen tile, instead of drawn as
+//! quads.
+//!
+//! Five compute passes and a resolve, all over the renderer's per-view
+//! resources (group 1) and the simulation's state (group 0):
+//!
+//! 1. `tiles_bin`: the draw positions (the sort's order buffer, back to
+//!    front, when the effect is sorted; else the slots, the quads' order)
+//!    are cut into `tile_grid.runs` runs of consecutive positions, one
+//!    invocation per run walking its run in order. Each sprite is
+//!    projected once, by the splat's own writer of the sprite's size,
+//!    colour and projected radius (`sprite_values`, `sprite_extent`), and
+//!    kept in `tile_records` (three `vec4` per position: centre and radius,
+//!    colour, depth); a run counts, per tile, the sprites of the
+//!    run that cover the tile (`tile_hist[tile * runs + run]`, written by
+//!    that run's invocation only, so no atomics). A visible sprite larger
+//!    than the splat's radius is counted in `tile_state.large`.
+//! 2. `tiles_scan`: per tile, the runs' counts become each run's first
+//!    index within the tile's list (an exclusive scan over the runs, in
+//!    place), and the total is the tile's list length.
+//! 3. `tiles_offsets`: one invocation places the tiles' lists one after
+//!    another in `tile_pairs` and records the longest; with a large sprite
+//!    it leaves the quads' indirect draw as the renderer wrote it (every
+//!    sprite), else sets its instance count to 0.
+//! 4. `tiles_emit`: each run walks its positions in order again and writes
+//!    each position into the lists of the tiles it covers, at the run's
+//!    index. So each tile's list holds its sprites in draw order (back to
+//!    front), whatever order the invocations ran in: a counting sort by
+//!    tile, stable because a run is walked by one invocation and the runs'
+//!    places follow their order.
+//! 5. `tiles_composite`: one workgroup per tile, one invocation per pixel,
+//!    walks the tile's list from its end (front to back), staging batches
+//!    of sprites in workgroup memory; each pixel composites premultiplied
+//!    "under" (`c += t * a * rgb; t *= 1 - a`) with the quads' kernel
+//!    (`a = color.a (1 - r^2)`) and their depth test (`LessEqual` against
+//!    the solids' depth), and stops when `t < 1e-4`; the workgroup stops
+//!    when every pixel has. It writes `(c, 1 - t)` per pixel into
+//!    `tile_out`, or zero when the frame falls back to the quads.
+//!
+//! The resolve (a full-screen triangle) composites `tile_out` "over" the
+//! target with the premultiplied alpha blend.
+//!
+//! A sprite covers at most [`max_tiles_per_sprite`] tiles (its radius is
+//! at most the splat's), so the pair buffer, sized for that many per
+//! draw position, cannot overflow, and a tile's list has no budget: a list
+//! of any length is walked in batches. Sprites larger than the radius are
+//! the one fallback: when any is visible, the whole frame's sprites are
+//! drawn by the sorted quads (decided on the GPU, by the indirect draw),
+//! so the picture is always the quads' order.
+
+use super::super::*;
+use crate::codegen::desc::ParticleLayout;
+use crate::codegen::registry::{self, Resource};
+use crate::ir::{Blend, Effect, Sort};
+
+/// Pixels a tile is wide and high (a tile is one workgroup, one invocation
+/// per pixel).
+pub const TILE_PX: u32 = 16;
+/// The binning passes' workgroup size (invocations are runs or tiles).
+const WORKGROUP: u32 = 64;
+/// A pixel whose transmittance falls below this is done (3DGS's 1e-4).
+pub const MIN_TRANSMITTANCE: f32 = 1e-4;
+
+/// The entry points, in dispatch order.
+pub const BIN_ENTRY: &str = "tiles_bin";
+/// Per tile: the runs' places within its list.
+pub const SCAN_ENTRY: &str = "tiles_scan";
+/// The lists' places in the pair buffer.
+pub const OFFSETS_ENTRY: &str = "tiles_offsets";
+/// The pairs.
+pub const EMIT_ENTRY: &str = "tiles_emit";
+/// The compositing, one workgroup per tile.
+pub const COMPOSITE_ENTRY: &str = "tiles_composite";
+/// The resolve's vertex entry point.
+pub const TILE_RESOLVE_VS: &str = "tiles_resolve_vs";
+/// The resolve's fragment entry point.
+pub const TILE_RESOLVE_FS: &str = "tiles_resolve_fs";
+
+/// Whether an effect gets the tile compositor's passes: alpha-blended
+/// round sprites composited in order (not `order: Weighted`), untextured,
+/// not trails.
+pub fn composites(fx: &Effect) -> bool {
+    fx.render.as_ref().is_some_and(|r| {
+        r.blend == Blend::Alpha && !r.weighted && r.texture.is_none() && r.trail.is_none()
+    })
+}
+
+/// The most tiles a sprite of projected radius at most the splat's
+/// [`super::splat::MAX_RADIUS_PX`] covers: its pixels span at most
+/// `floor(2 r) + 1` columns (and rows), so that many pixels touch at most
+/// `ceil(floor(2 r) / TILE_PX) + 1` tiles a side.
+pub fn max_tiles_per_sprite() -> u32 {
+    let span = (2.0 * super::splat::MAX_RADIUS_PX).floor() as u32;
+    let side = span.div_ceil(TILE_PX) + 1;
+    side * side
+}
+
+impl Writer<'_> {
+    fn tile_structs(&mut self) {
+        self.line("// The tile grid (set by the renderer per view and per draw).");
+        self.gpu_struct::<crate::structs::TileGrid>();
+        self.line("// The draw's counts, cleared before it.");
+        self.gpu_struct::<crate::structs::TileState>();
+    }
+
+    /// `tile_rect`: the tiles (first x, first y, last x, last y) whose
+    /// pixels' centres a disc may cover; empty (x > z) when none.
+    fn tile_rect_fn(&mut self) {
+        self.line(format!("const TILE: u32 = {TILE_PX}u;"));
+        self.blank();
+        self.line("// The tiles holding the pixels of the sprite's box (pixel centres within");
+        self.line("// the radius of the centre, clipped to the target); x > z when none.");
+        self.open("fn tile_rect(centre_px: vec2<f32>, radius_px: vec2<f32>) -> vec4<i32> {");
+        self.line(
+            "let lo = clamp(ceil(centre_px - radius_px - 0.5), vec2<f32>(-1.0), vec2<f32>(1e6));",
+        );
+        self.line(
+            "let hi = clamp(floor(centre_px + radius_px - 0.5), vec2<f32>(-1.0), vec2<f32>(1e6));",
+        );
+        self.line("let first = max(vec2<i32>(lo), vec2<i32>(0));");
+        self.line("let last = min(vec2<i32>(hi), vec2<i32>(i32(splat_target.width), i32(splat_target.height)) - 1);");
+        self.open("if (first.x > last.x || first.y > last.y) {");
+        self.line("return vec4<i32>(1, 1, 0, 0);");
+        self.close();
+        self.line("return vec4<i32>(first / i32(TILE), last / i32(TILE));");
+        self.close();
+        self.blank();
+    }
+
+    /// A compute entry point over `what` (`let {var}`), leaving past `guard`.
+    fn linear_entry(&mut self, name: &str, var: &str, guard: &str) {
+        self.line(format!("@compute @workgroup_size({WORKGROUP})"));
+        self.open(format!(
+            "fn {name}(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {{"
+        ));
+        self.line(format!(
+            "let {var} = gid.x + gid.y * groups.x * {WORKGROUP}u;"
+        ));
+        self.open(format!("if ({var} >= {guard}) {{"));
+        self.line("return;");
+        self.close();
+    }
+}
+
+fn sorted(fx: &Effect) -> bool {
+    fx.sort != Sort::None
+}
+
+/// Pass 1: project every sprite once, count each run's sprites per tile.
+pub fn tiles_bin_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+    if !composites(fx) {
+        return None;
+    }
+    let mut w = Writer::new(fx, layout);
+    w.header("tiles_bin");
+    w.particle_struct();
+    w.globals_struct();
+    w.params_struct();
+    w.camera_struct();
+    w.splat_target_struct();
+    w.tile_structs();
+    w.bindings(&[Resource::Globals, Resource::Params, Resource::StateCurrent]);
+    if sorted(fx) {
+        w.line("// Draw order from the sort (back to front; the network writes it).");
+        w.line(registry::read_only_declaration(Resource::SortOrder).unwrap_or_default());
+    }
+    for r in [
+        Resource::Camera,
+        Resource::SplatTarget,
+        Resource::TileGrid,
+        Resource::TileRecords,
+        Resource::TileHist,
+        Resource::TileState,
+    ] {
+        w.line(registry::declaration(r));
+    }
+    w.blank();
+    w.tile_rect_fn();
+    w.line("// Nothing to composite at this position.");
+    w.open("fn no_sprite(pos: u32) {");
+    w.line("tile_records[3u * pos] = vec4<u32>(0u, 0u, bitcast<u32>(-1.0), bitcast<u32>(-1.0));");
+    w.close();
+    w.blank();
+    w.linear_entry(BIN_ENTRY, "run", "tile_grid.runs");
+    w.line("let first = run * tile_grid.run_len;");
+    w.line("let end = min(first + tile_grid.run_len, tile_grid.positions);");
+    w.line("// The run's positions in draw order, by this invocation alone.");
+    w.open("for (var pos = first; pos < end; pos = pos + 1u) {");
+    if sorted(fx) {
+        w.line("let slot = sort_order[pos];");
+    } else {
+        w.line("let slot = pos;");
+    }
+    w.open(format!("if (slot >= {}) {{", super::range_guard(fx)));
+    w.line("no_sprite(pos);");
+    w.line("continue;");
+    w.close();
+    w.sprite_values("no_sprite(pos); continue;");
+    w.sprite_extent();
+    w.line("let ndc = centre_clip.xyz / centre_clip.w;");
+    w.line("// Behind the eye, before the near or past the far plane: the quad");
+    w.line("// (all of it at the centre's view depth) is clipped away.");
+    w.open("if (!(centre_clip.w > 0.0) || ndc.z < 0.0 || ndc.z > 1.0) {");
+    w.line("no_sprite(pos);");
+    w.line("continue;");
+    w.close();
+    w.line("// Pixel coordinates, y down, as the rasteriser's framebuffer.");
+    w.line("let centre_px = vec2<f32>(ndc.x + 1.0, 1.0 - ndc.y) * half_px;");
+    w.line("let rect = tile_rect(centre_px, radius_px);");
+    w.open("if (!small) {");
+    w.open("if (rect.x <= rect.z) {");
+    w.line("// Visible and too large: the frame is drawn by the quads.");
+    w.line("atomicAdd(&tile_state.large, 1u);");
+    w.close();
+    w.line("no_sprite(pos);");
+    w.line("continue;");
+    w.close();
+    w.open("if (!(min(radius_px.x, radius_px.y) > 0.0) || rect.x > rect.z) {");
+    w.line("no_sprite(pos);");
+    w.line("continue;");
+    w.close();
+    w.line("tile_records[3u * pos] = bitcast<vec4<u32>>(vec4<f32>(centre_px, radius_px));");
+    w.line("tile_records[3u * pos + 1u] = bitcast<vec4<u32>>(color);");
+    w.line("tile_records[3u * pos + 2u] = vec4<u32>(bitcast<u32>(ndc.z), 0u, 0u, 0u);");
+    w.open("for (var ty = rect.y; ty <= rect.w; ty = ty + 1) {");
+    w.open("for (var tx = rect.x; tx <= rect.z; tx = tx + 1) {");
+    w.line("let h = (u32(ty) * tile_grid.tiles_x + u32(tx)) * tile_grid.runs + run;");
+    w.line("tile_hist[h] = tile_hist[h] + 1u;");
+    w.close();
+    w.close();
+    w.close();
+    w.close();
+    Some(w.finish("tiles_bin", BIN_ENTRY))
+}
+
+/// Pass 2: per tile, the runs' first indices within its list.
+pub fn tiles_scan_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+    if !composites(fx) {
+        return None;
+    }
+    let mut w = Writer::new(fx, layout);
+    w.header("tiles_scan");
+    w.tile_structs();
+    for r in [Resource::TileGrid, Resource::TileHist, Resource::TileLists] {
+        w.line(registry::declaration(r));
+    }
+    w.blank();
+    w.linear_entry(SCAN_ENTRY, "tile", "tile_grid.tiles_x * tile_grid.tiles_y");
+    w.line("var total = 0u;");
+    w.line("let row = tile * tile_grid.runs;");
+    w.open("for (var run = 0u; run < tile_grid.runs; run = run + 1u) {");
+    w.line("let n = tile_hist[row + run];");
+    w.line("tile_hist[row + run] = total;");
+    w.line("total = total + n;");
+    w.close();
+    w.line("tile_lists[tile] = vec2<u32>(0u, total);");
+    w.close();
+    Some(w.finish("tiles_scan", SCAN_ENTRY))
+}
+
+/// Pass 3: the lists' places, one after another; the fallback's draw.
+pub fn tiles_offsets_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+    if !composites(fx) {
+        return None;
+    }
+    let mut w = Writer::new(fx, layout);
+    w.header("tiles_offsets");
+    w.tile_structs();
+    w.draw_args_struct();
+    for r in [
+        Resource::TileGrid,
+        Resource::TileLists,
+        Resource::TileState,
+        Resource::TileDraw,
+    ] {
+        w.line(registry::declaration(r));
+    }
+    w.blank();
+    w.line("// One invocation: the tiles' lists one after another.");
+    w.line("@compute @workgroup_size(1)");
+    w.open(format!("fn {OFFSETS_ENTRY}() {{"));
+    w.line("var start = 0u;");
+    w.line("var longest = 0u;");
+    w.line("let tiles = tile_grid.tiles_x * tile_grid.tiles_y;");
+    w.open("for (var tile = 0u; tile < tiles; tile = tile + 1u) {");
+    w.line("let n = tile_lists[tile].y;");
+    w.line("tile_lists[tile].x = start;");
+    w.line("start = start + n;");
+    w.line("longest = max(longest, n);");
+    w.close();
+    w.line("tile_state.pairs = start;");
+    w.line("tile_state.longest = longest;");
+    w.open("if (atomicLoad(&tile_state.large) == 0u) {");
+    w.line("// Every sprite is composited: the quads draw none.");
+    w.line("tile_draw.instance_count = 0u;");
+    w.close();
+    w.close();
+    Some(w.finish("tiles_offsets", OFFSETS_ENTRY))
+}
+
+/// Pass 4: the pairs, each tile's list in draw order.
+pub fn tiles_emit_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+    if !composites(fx) {
+        return None;
+    }
+    let mut w = Writer::new(fx, layout);
+    w.header("tiles_emit");
+    w.splat_target_struct();
+    w.tile_structs();
+    for r in [
+        Resource::SplatTarget,
+        Resource::TileGrid,
+        Resource::TileRecords,
+        Resource::TileHist,
+        Resource::TileLists,
+        Resource::TilePairs,
+    ] {
+        w.line(registry::declaration(r));
+    }
+    w.blank();
+    w.tile_rect_fn();
+    w.linear_entry(EMIT_ENTRY, "run", "tile_grid.runs");
+    w.line("let first = run * tile_grid.run_len;");
+    w.line("let end = min(first + tile_grid.run_len, tile_grid.positions);");
+    w.open("for (var pos = first; pos < end; pos = pos + 1u) {");
+    w.line("let s = bitcast<vec4<f32>>(tile_records[3u * pos]);");
+    w.open("if (!(s.z > 0.0)) {");
+    w.line("continue;");
+    w.close();
+    w.line("let rect = tile_rect(s.xy, s.zw);");
+    w.open("for (var ty = rect.y; ty <= rect.w; ty = ty + 1) {");
+    w.open("for (var tx = rect.x; tx <= rect.z; tx = tx + 1) {");
+    w.line("let tile = u32(ty) * tile_grid.tiles_x + u32(tx);");
+    w.line("let h = tile * tile_grid.runs + run;");
+    w.line("let at = tile_hist[h];");
+    w.line("tile_hist[h] = at + 1u;");
+    w.line("tile_pairs[tile_lists[tile].x + at] = pos;");
+    w.close();
+    w.close();
+    w.close();
+    w.close();
+    Some(w.finish("tiles_emit", EMIT_ENTRY))
+}
+
+/// Pass 5: one workgroup per tile composites its list front to back.
+pub fn tiles_composite_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+    if !composites(fx) {
+        return None;
+    }
+    let mut w = Writer::new(fx, layout);
+    w.header("tiles_composite");
+    w.splat_target_struct();
+    w.tile_structs();
+    for r in [
+        Resource::SplatTarget,
+        Resource::SceneDepth,
+        Resource::TileGrid,
+        Resource::TileRecords,
+        Resource::TileLists,
+        Resource::TilePairs,
+        Resource::TileState,
+        Resource::TileOut,
+    ] {
+        w.line(registry::declaration(r));
+    }
+    w.blank();
+    w.line(format!("const TILE: u32 = {TILE_PX}u;"));
+    w.line("// Sprites staged per batch: one per invocation.");
+    w.line("const BATCH: u32 = TILE * TILE;");
+    w.line(format!(
+        "const MIN_TRANSMITTANCE: f32 = {};",
+        crate::codegen::wgsl::lit(MIN_TRANSMITTANCE)
+    ));
+    w.blank();
+    w.line("// A batch of the tile's sprites: centre and 1 / radius in pixels,");
+    w.line("// straight colour and alpha, depth.");
+    w.line("var<workgroup> batch_shape: array<vec4<f32>, BATCH>;");
+    w.line("var<workgroup> batch_color: array<vec4<f32>, BATCH>;");
+    w.line("var<workgroup> batch_depth: array<f32, BATCH>;");
+    w.line("// The tile's list (first index, length), read by one invocation.");
+    w.line("var<workgroup> list: vec2<u32>;");
+    w.line("// Pixels done (transmittance below MIN_TRANSMITTANCE, or off the target).");
+    w.line("var<workgroup> done_count: atomic<u32>;");
+    w.line("var<workgroup> all_done: u32;");
+    w.blank();
+    w.line("@compute @workgroup_size(TILE, TILE)");
+    w.open(format!("fn {COMPOSITE_ENTRY}(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>, @builtin(local_invocation_index) li: u32) {{"));
+    w.line("let tile = wg.y * tile_grid.tiles_x + wg.x;");
+    w.line("let px = wg.xy * TILE + lid.xy;");
+    w.line("let inside = px.x < splat_target.width && px.y < splat_target.height;");
+    w.open("if (li == 0u) {");
+    w.line("// A visible sprite too large for the tiles: the quads draw the frame.");
+    w.line("let fallback = atomicLoad(&tile_state.large) != 0u;");
+    w.line("list = select(tile_lists[tile], vec2<u32>(0u), fallback);");
+    w.line("atomicStore(&done_count, 0u);");
+    w.close();
+    w.line("let l = workgroupUniformLoad(&list);");
+    w.line("// The solids' depth (the quads' LessEqual test); 1.0 without solids.");
+    w.line("var scene_z = 1.0;");
+    w.open("if (inside && splat_target.depth_test != 0u) {");
+    w.line("scene_z = scene_depth[px.y * splat_target.depth_stride + px.x];");
+    w.close();
+    w.line("let centre = vec2<f32>(px) + 0.5;");
+    w.line("var c = vec3<f32>(0.0);");
+    w.line("var t = 1.0;");
+    w.line("var done = !inside;");
+    w.line("var counted = false;");
+    w.open("for (var base = 0u; base < l.y; base = base + BATCH) {");
+    w.line("// Stage the next batch, front to back: the list is back to front.");
+    w.open("if (base + li < l.y) {");
+    w.line("let pos = tile_pairs[l.x + l.y - 1u - (base + li)];");
+    w.line("let s = bitcast<vec4<f32>>(tile_records[3u * pos]);");
+    w.line("batch_shape[li] = vec4<f32>(s.xy, 1.0 / s.zw);");
+    w.line("batch_color[li] = bitcast<vec4<f32>>(tile_records[3u * pos + 1u]);");
+    w.line("batch_depth[li] = bitcast<f32>(tile_records[3u * pos + 2u].x);");
+    w.close();
+    w.line("workgroupBarrier();");
+    w.line("let n = min(BATCH, l.y - base);");
+    w.open("if (!done) {");
+    w.open("for (var j = 0u; j < n; j = j + 1u) {");
+    w.line("let s = batch_shape[j];");
+    w.line("let d = (centre - s.xy) * s.zw;");
+    w.line("let r2 = dot(d, d);");
+    w.open("if (r2 < 1.0 && batch_depth[j] <= scene_z) {");
+    w.line("// The quads' kernel, premultiplied, composited under what is in front.");
+    w.line("let k = batch_color[j];");
+    w.line("let a = clamp(k.a * (1.0 - r2), 0.0, 1.0);");
+    w.line("c = c + (t * a) * k.rgb;");
+    w.line("t = t * (1.0 - a);");
+    w.open("if (t < MIN_TRANSMITTANCE) {");
+    w.line("done = true;");
+    w.line("break;");
+    w.close();
+    w.close();
+    w.close();
+    w.close();
+    w.open("if (done && !counted) {");
+    w.line("counted = true;");
+    w.line("atomicAdd(&done_count, 1u);");
+    w.close();
+    w.line("workgroupBarrier();");
+    w.open("if (li == 0u) {");
+    w.line("all_done = atomicLoad(&done_count);");
+    w.close();
+    w.open("if (workgroupUniformLoad(&all_done) == BATCH) {");
+    w.line("break;");
+    w.close();
+    w.close();
+    w.open("if (inside) {");
+    w.line("tile_out[px.y * splat_target.width + px.x] = vec4<f32>(c, 1.0 - t);");
+    w.close();
+    w.close();
+    Some(w.finish("tiles_composite", COMPOSITE_ENTRY))
+}
+
+/// The resolve: the composited tiles "over" the target.
+pub fn tiles_resolve_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+    if !composites(fx) {
+        return None;
+    }
+    let mut w = Writer::new(fx, layout);
+    w.header("tiles_resolve");
+    w.splat_target_struct();
+    w.line(registry::declaration(Resource::SplatTarget));
+    w.line(registry::read_only_declaration(Resource::TileOut).unwrap_or_default());
+    w.blank();
+    w.line("// One triangle covering the target.");
+    w.line("@vertex");
+    w.open(format!(
+        "fn {TILE_RESOLVE_VS}(@builtin(vertex_index) v: u32) -> @builtin(position) vec4<f32> {{"
+    ));
+    w.line("let uv = vec2<f32>(f32((v << 1u) & 2u), f32(v & 2u));");
+    w.line("return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);");
+    w.close();
+    w.blank();
+    w.line("@fragment");
+    w.open(format!(
+        "fn {TILE_RESOLVE_FS}(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {{"
+    ));
+    w.line("let px = vec2<u32>(frag.xy);");
+    w.line("// Premultiplied colour and coverage; the blend composites it \"over\".");
+    w.line("return tile_out[px.y * splat_target.width + px.x];");
+    w.close();
+    Some(w.finish("tiles_resolve", TILE_RESOLVE_VS))
+}

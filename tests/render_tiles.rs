@@ -1,0 +1,278 @@
+//! The tile compositor (`DrawPath::Tiles`, ordered `blend: Alpha`): each
+//! picture is held against the sorted quads' picture of the same
+//! simulation state, and the compositor's own counts (`tile_stats`) say the
+//! tiles drew it (or, for a large sprite, that the frame fell back to the
+//! quads).
+//!
+//! - Exact order: with `sort: Full`, overlapping coloured layers whose
+//!   composite is right only back to front (drawn in slot order it is far
+//!   off); front to back with early termination is the quads' back to
+//!   front "over" to within one 8-bit step.
+//! - A list far longer than a batch (one tile holding thousands of
+//!   sprites) still draws the quads' picture.
+//! - A visible sprite larger than the compositor's radius: the frame is the
+//!   quads' own, byte for byte.
+//! - Snow and the paper's configuration B at their golden frame and camera:
+//!   within the golden tolerance over the lit pixels.
+//!
+//! Pictures are written to `target/render-tiles/` to look at.
+
+mod common;
+
+use common::{compile, gpu};
+use glam::Vec3;
+use snowdrift::render::{Camera, DrawPath, Image, RenderOptions, Renderer, TileStats};
+use snowdrift::runtime::Simulation;
+use snowdrift::{Compiled, SourceFile};
+
+fn write(name: &str, img: &Image) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/render-tiles");
+    std::fs::create_dir_all(&dir).expect("dir");
+    snowdrift::io::write_atomic(&dir.join(name), &img.to_png().expect("png")).expect("write");
+}
+
+/// The simulation after `steps` steps, seen from `eye`.
+fn simulate(c: &Compiled, steps: u32, eye: Vec3) -> Simulation {
+    let mut sim = common::sim(c);
+    sim.set_camera(eye);
+    common::steps(&mut sim, steps, c.desc.time_step);
+    sim
+}
+
+/// The same state drawn by `path`; with the tiles, their counts.
+fn draw(
+    c: &Compiled,
+    sim: &mut Simulation,
+    (eye, target): (Vec3, Vec3),
+    size: (u32, u32),
+    colliders: bool,
+    path: DrawPath,
+) -> (Image, Option<TileStats>) {
+    let options = RenderOptions {
+        width: size.0,
+        height: size.1,
+        background: [0.02, 0.02, 0.04],
+        colliders,
+    };
+    let mut r = Renderer::with_path(gpu(), c, options, path).expect("renderer");
+    assert_eq!(r.path(), path, "drawn by the path asked for");
+    let cam = Camera::look_at(eye, target, size.0 as f32 / size.1 as f32);
+    let img = r.render(sim, &cam).expect("render");
+    let stats = r.tile_stats().map(|s| s.expect("tile stats"));
+    (img, stats)
+}
+
+/// Six overlapping sprites, one per layer from z = 1 (near, born first)
+/// to z = -1 (far, born last), each its own colour, `sort` as given.
+fn layers(sort: &str, size: f32) -> Compiled {
+    let colours = [
+        (1.0, 0.1, 0.1),
+        (0.1, 1.0, 0.1),
+        (0.1, 0.2, 1.0),
+        (1.0, 1.0, 0.1),
+        (0.1, 1.0, 1.0),
+        (1.0, 0.2, 1.0),
+    ];
+    let nodes: String = colours
+        .iter()
+        .enumerate()
+        .map(|(i, (r, g, b))| {
+            let z = 1.0 - 0.4 * i as f32;
+            let x = -0.25 + 0.1 * i as f32;
+            format!(
+                r#"        "layer{i}": Spawn(
+            bursts: [Burst(at: 0.0, count: 1)],
+            shape: Point(({x}, 0.0, {z})),
+            init: {{ "velocity": (0.0, 0.0, 0.0), "lifetime": 100.0, "tint": ({r}, {g}, {b}, 0.7) }},
+        ),
+"#
+            )
+        })
+        .collect();
+    compile(&format!(
+        r#"Effect(
+    name: "layers",
+    capacity: 64,
+    seed: 1,
+    attributes: {{ "tint": Vec4 }},
+    nodes: {{
+{nodes}    }},
+    update: [],
+    {sort}
+    render: Sprites(size: {size}, color: Attr("tint"), blend: Alpha),
+)"#
+    ))
+}
+
+const EYE: Vec3 = Vec3::new(0.0, 0.0, 5.0);
+
+#[test]
+fn sorted_layers_are_the_quads_picture_within_one_step() {
+    let c = layers("sort: Full,", 0.25);
+    let mut sim = simulate(&c, 3, EYE);
+    let view = (EYE, Vec3::ZERO);
+    let (quads, _) = draw(&c, &mut sim, view, (96, 96), false, DrawPath::Quads);
+    let (tiles, stats) = draw(&c, &mut sim, view, (96, 96), false, DrawPath::Tiles);
+    write("layers.quads.png", &quads);
+    write("layers.tiles.png", &tiles);
+    let stats = stats.expect("the tiles' counts");
+    assert!(!stats.fell_back(), "the tiles drew it: {stats:?}");
+    assert!(
+        stats.longest >= 4,
+        "the layers overlap in a tile: {stats:?}"
+    );
+    assert!(quads.lit_pixels(8) > 200, "the layers are drawn");
+    let d = tiles.compare(&quads, 1).expect("same size");
+    assert_eq!(d.pixels, 0, "within one 8-bit step of the quads: {d:?}");
+
+    // The test can fail: the same layers in slot order (near first) are a
+    // different picture.
+    let unsorted = layers("", 0.25);
+    let mut sim = simulate(&unsorted, 3, EYE);
+    let (slot_order, _) = draw(&unsorted, &mut sim, view, (96, 96), false, DrawPath::Quads);
+    write("layers.slot_order.png", &slot_order);
+    let d = slot_order.compare(&quads, 24).expect("same size");
+    assert!(d.fraction > 0.2, "order matters in this scene: {d:?}");
+}
+
+#[test]
+fn unsorted_layers_follow_the_slots_as_the_quads_do() {
+    // No sort: the tiles composite in slot order (a later slot in front),
+    // as the quads draw.
+    let c = layers("", 0.25);
+    let mut sim = simulate(&c, 3, EYE);
+    let view = (EYE, Vec3::ZERO);
+    let (quads, _) = draw(&c, &mut sim, view, (96, 96), false, DrawPath::Quads);
+    let (tiles, stats) = draw(&c, &mut sim, view, (96, 96), false, DrawPath::Tiles);
+    assert!(!stats.expect("counts").fell_back());
+    let d = tiles.compare(&quads, 1).expect("same size");
+    assert_eq!(d.pixels, 0, "{d:?}");
+}
+
+#[test]
+fn a_tile_listing_thousands_of_sprites_draws_the_quads_picture() {
+    // 20000 faint sprites in a small box: a few tiles list thousands each,
+    // far more than one batch of the workgroup, and early termination stops
+    // the pixels the cloud covers fully.
+    let c = compile(
+        r#"Effect(
+    name: "cloud",
+    capacity: 32768,
+    seed: 3,
+    attributes: { "tint": Vec4 },
+    nodes: {
+        "emit": Spawn(
+            bursts: [Burst(at: 0.0, count: 20000)],
+            shape: Box(center: (0.0, 0.0, 0.0), half: (0.15, 0.15, 0.3)),
+            init: { "lifetime": 100.0,
+                    "tint": "vec4(0.4 + 0.6 * rand(), 0.3 + 0.5 * rand(), 0.2 + 0.8 * rand(), 0.05 + 0.3 * rand())" },
+        ),
+    },
+    sort: Full,
+    render: Sprites(size: 0.02, color: Attr("tint"), blend: Alpha),
+)"#,
+    );
+    let mut sim = simulate(&c, 2, EYE);
+    let view = (EYE, Vec3::ZERO);
+    let (quads, _) = draw(&c, &mut sim, view, (128, 128), false, DrawPath::Quads);
+    let (tiles, stats) = draw(&c, &mut sim, view, (128, 128), false, DrawPath::Tiles);
+    write("cloud.quads.png", &quads);
+    write("cloud.tiles.png", &tiles);
+    let stats = stats.expect("counts");
+    assert!(!stats.fell_back(), "{stats:?}");
+    assert!(stats.longest > 2000, "a tile lists thousands: {stats:?}");
+    assert!(stats.pairs >= 20000, "{stats:?}");
+    let d = tiles.compare(&quads, 1).expect("same size");
+    eprintln!("cloud: {stats:?}, {d:?}");
+    assert!(d.fraction < 0.01 && d.max <= 3, "{d:?}");
+}
+
+#[test]
+fn a_sprite_too_large_for_the_tiles_draws_the_frame_by_the_quads() {
+    // The layers close up: their radius is far over the compositor's 8 px,
+    // so the frame is the sorted quads' own.
+    let c = layers("sort: Full,", 1.5);
+    let mut sim = simulate(&c, 3, EYE);
+    let view = (EYE, Vec3::ZERO);
+    let (quads, _) = draw(&c, &mut sim, view, (96, 96), false, DrawPath::Quads);
+    let (tiles, stats) = draw(&c, &mut sim, view, (96, 96), false, DrawPath::Tiles);
+    let stats = stats.expect("counts");
+    assert!(stats.fell_back(), "{stats:?}");
+    let d = tiles.compare(&quads, 0).expect("same size");
+    assert_eq!(d.max, 0, "{d:?}");
+}
+
+/// Golden tolerance (`tests/render_golden.rs`): per channel, of 255, and
+/// the fraction of the lit pixels that may differ by more.
+const TOLERANCE: u8 = 24;
+const MAX_FRACTION: f64 = 0.01;
+
+fn effect_file(rel: &str) -> Compiled {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join(rel)).expect(rel);
+    let file = SourceFile::new(rel, text);
+    match snowdrift::compile(&file) {
+        Ok(c) => c.compiled,
+        Err(d) => panic!("{}", snowdrift::diag::render_all(&d, &file)),
+    }
+}
+
+fn golden_pair(rel: &str, name: &str, steps: u32, eye: Vec3, target: Vec3) {
+    let c = effect_file(rel);
+    assert_eq!(
+        DrawPath::Auto.resolve(&c).expect("a path"),
+        DrawPath::Tiles,
+        "`run` draws {name} by the tiles"
+    );
+    let mut sim = simulate(&c, steps, eye);
+    let (quads, _) = draw(
+        &c,
+        &mut sim,
+        (eye, target),
+        (160, 90),
+        true,
+        DrawPath::Quads,
+    );
+    let (tiles, stats) = draw(
+        &c,
+        &mut sim,
+        (eye, target),
+        (160, 90),
+        true,
+        DrawPath::Tiles,
+    );
+    write(&format!("{name}.quads.png"), &quads);
+    write(&format!("{name}.tiles.png"), &tiles);
+    let stats = stats.expect("counts");
+    assert!(!stats.fell_back(), "{name}: {stats:?}");
+    assert!(
+        quads.lit_pixels(8) > 40,
+        "{name}: the picture is almost blank"
+    );
+    let d = tiles.compare(&quads, TOLERANCE).expect("same size");
+    let exact = tiles.compare(&quads, 1).expect("same size");
+    eprintln!("{name}: {stats:?}; tolerance {TOLERANCE}: {d:?}; one step: {exact:?}");
+    assert!(d.fraction <= MAX_FRACTION, "{name}: {d:?}");
+}
+
+#[test]
+fn snow_by_the_tiles_is_the_quads_picture() {
+    golden_pair(
+        "pipelines/snow.ron",
+        "snow",
+        150,
+        Vec3::new(0.0, 4.5, 9.0),
+        Vec3::new(0.0, 1.8, 0.0),
+    );
+}
+
+#[test]
+fn paper_b_by_the_tiles_is_the_quads_picture() {
+    golden_pair(
+        "benches/effects/paper_b.ron",
+        "paper_b",
+        120,
+        Vec3::new(0.0, 2.0, 5.0),
+        Vec3::new(0.0, 1.0, 0.0),
+    );
+}
