@@ -134,13 +134,16 @@ fn write(path: &Path, img: &Image) {
 fn every_shipped_effect_matches_its_golden_image() {
     let out = root().join("target/render-golden");
     let mut failures = Vec::new();
-    for ((name, steps, eye, target), path) in scenes()
-        .into_iter()
-        .flat_map(|s| [(s, DrawPath::Quads), (s, DrawPath::Splat)])
-    {
+    for ((name, steps, eye, target), path) in scenes().into_iter().flat_map(|s| {
+        [
+            (s, DrawPath::Quads),
+            (s, DrawPath::Splat),
+            (s, DrawPath::Tiles),
+        ]
+    }) {
         let compiled = compile(name, &Overrides::default());
         if path.resolve(&compiled).is_err() {
-            // Alpha blending has no splat path.
+            // Alpha blending has no splat path, additive blending no tiles.
             continue;
         }
         // Every draw path must match the same golden image (blessed from

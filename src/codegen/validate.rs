@@ -287,7 +287,9 @@ mod tests {
              struct SplatTarget { width: u32 }\n\
              struct DrawArgs { instances: atomic<u32> }\n\
              struct DmMap { a: vec4<f32> }\n\
-             struct Bake { info: vec4<f32> }\n",
+             struct Bake { info: vec4<f32> }\n\
+             struct TileGrid { runs: u32 }\n\
+             struct TileState { large: atomic<u32> }\n",
         );
         for e in all() {
             s.push_str(&declaration(e.resource));
@@ -312,6 +314,9 @@ mod tests {
              x += depth_maps[0].a.x + bake.info.x + lookup_points[0].x;\n\
              lookup_out[0] = vec4<f32>(x);\n\
              trail[0] = lookup_out[1];\n\
+             tile_hist[0] = tile_grid.runs + tile_records[0].x + tile_lists[0].x;\n\
+             tile_pairs[0] = atomicAdd(&tile_state.large, atomicLoad(&tile_draw.instances));\n\
+             tile_out[0] = vec4<f32>(x);\n\
              x += textureLoad(dm_normal_table, vec2<u32>(0u), 0).x;\n\
              x += textureSampleLevel(depth_map_0, depth_sampler, vec2<f32>(0.5), 0, 0.0).x;\n",
         );
