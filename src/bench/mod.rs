@@ -518,8 +518,9 @@ fn scale_constant_rates(text: &str, factor: f64) -> String {
 /// reaches 98% of the capacity and births run again after the first deaths
 /// (a steady state), or `max_warmup` steps have run.
 /// The draw paths tried are those of `paths` the effect has (`quads`
-/// always, `splat` for additive effects). Blocks: every timed part is
-/// waited for.
+/// always, `splat` for additive effects, `tiles` for ordered alpha ones;
+/// `Auto` is the one `run` chooses). Blocks: every timed part is waited
+/// for.
 #[allow(clippy::too_many_arguments)]
 pub fn frames(
     gpu: &Gpu,

@@ -30,12 +30,16 @@
 //!    tile, stable because a run is walked by one invocation and the runs'
 //!    places follow their order.
 //! 5. `tiles_composite`: one workgroup per tile, one invocation per pixel,
-//!    walks the tile's list from its end (front to back), staging batches
-//!    of sprites in workgroup memory; each pixel composites premultiplied
-//!    "under" (`c += t * a * rgb; t *= 1 - a`) with the quads' kernel
-//!    (`a = color.a (1 - r^2)`) and their depth test (`LessEqual` against
-//!    the solids' depth), and stops when `t < 1e-4`; the workgroup stops
-//!    when every pixel has. It writes `(c, 1 - t)` per pixel into
+//!    walks the tile's list from its end (front to back) in batches of
+//!    [`BATCH`] sprites staged in workgroup memory. Each staged sprite marks
+//!    the pixels of the tile its disc covers in a per-pixel bit mask of the
+//!    batch (`atomicOr`); each pixel then takes its mask (clearing it) and
+//!    visits only its own sprites, in order, so a pixel's work is the
+//!    sprites that cover it, not the tile's whole list. Each composites
+//!    premultiplied "under" (`c += t * a * rgb; t *= 1 - a`) with the quads'
+//!    kernel (`a = color.a (1 - r^2)`) and their depth test (`LessEqual`
+//!    against the solids' depth), and stops when `t < 1e-4`; the workgroup
+//!    stops when every pixel has. It writes `(c, 1 - t)` per pixel into
 //!    `tile_out`, or zero when the frame falls back to the quads.
 //!
 //! The resolve (a full-screen triangle) composites `tile_out` "over" the
@@ -59,6 +63,8 @@ use crate::ir::{Blend, Effect, Sort};
 pub const TILE_PX: u32 = 16;
 /// The binning passes' workgroup size (invocations are runs or tiles).
 const WORKGROUP: u32 = 64;
+/// Sprites staged in workgroup memory per batch of the composite.
+const BATCH: u32 = 128;
 /// A pixel whose transmittance falls below this is done (3DGS's 1e-4).
 pub const MIN_TRANSMITTANCE: f32 = 1e-4;
 
@@ -366,8 +372,10 @@ pub fn tiles_composite_module(fx: &Effect, layout: &ParticleLayout) -> Option<Mo
     }
     w.blank();
     w.line(format!("const TILE: u32 = {TILE_PX}u;"));
-    w.line("// Sprites staged per batch: one per invocation.");
-    w.line("const BATCH: u32 = TILE * TILE;");
+    w.line("// Sprites staged per batch, and the 32-bit words of a pixel's coverage");
+    w.line("// mask of the batch.");
+    w.line(format!("const BATCH: u32 = {BATCH}u;"));
+    w.line("const WORDS: u32 = BATCH / 32u;");
     w.line(format!(
         "const MIN_TRANSMITTANCE: f32 = {};",
         crate::codegen::wgsl::lit(MIN_TRANSMITTANCE)
@@ -378,6 +386,9 @@ pub fn tiles_composite_module(fx: &Effect, layout: &ParticleLayout) -> Option<Mo
     w.line("var<workgroup> batch_shape: array<vec4<f32>, BATCH>;");
     w.line("var<workgroup> batch_color: array<vec4<f32>, BATCH>;");
     w.line("var<workgroup> batch_depth: array<f32, BATCH>;");
+    w.line("// Per pixel of the tile, which of the batch's sprites cover it (bit j:");
+    w.line("// sprite j), set by the sprites, taken (and cleared) by the pixel.");
+    w.line("var<workgroup> cover: array<atomic<u32>, TILE * TILE * WORDS>;");
     w.line("// The tile's list (first index, length), read by one invocation.");
     w.line("var<workgroup> list: vec2<u32>;");
     w.line("// Pixels done (transmittance below MIN_TRANSMITTANCE, or off the target).");
@@ -406,27 +417,51 @@ pub fn tiles_composite_module(fx: &Effect, layout: &ParticleLayout) -> Option<Mo
     w.line("var t = 1.0;");
     w.line("var done = !inside;");
     w.line("var counted = false;");
+    w.line("let origin = vec2<i32>(wg.xy * TILE);");
     w.open("for (var base = 0u; base < l.y; base = base + BATCH) {");
-    w.line("// Stage the next batch, front to back: the list is back to front.");
-    w.open("if (base + li < l.y) {");
+    w.line("// Stage the next batch, front to back (the list is back to front), and");
+    w.line("// mark the pixels of the tile each sprite covers.");
+    w.open("if (li < BATCH && base + li < l.y) {");
     w.line("let pos = tile_pairs[l.x + l.y - 1u - (base + li)];");
     w.line("let s = bitcast<vec4<f32>>(tile_records[3u * pos]);");
-    w.line("batch_shape[li] = vec4<f32>(s.xy, 1.0 / s.zw);");
+    w.line("let inv = 1.0 / s.zw;");
+    w.line("batch_shape[li] = vec4<f32>(s.xy, inv);");
     w.line("batch_color[li] = bitcast<vec4<f32>>(tile_records[3u * pos + 1u]);");
     w.line("batch_depth[li] = bitcast<f32>(tile_records[3u * pos + 2u].x);");
+    w.line("let lo = max(vec2<i32>(ceil(s.xy - s.zw - 0.5)) - origin, vec2<i32>(0));");
+    w.line("let hi = min(vec2<i32>(floor(s.xy + s.zw - 0.5)) - origin, vec2<i32>(i32(TILE) - 1));");
+    w.line("let bit = 1u << (li & 31u);");
+    w.line("let word = li >> 5u;");
+    w.open("for (var y = lo.y; y <= hi.y; y = y + 1) {");
+    w.open("for (var x = lo.x; x <= hi.x; x = x + 1) {");
+    w.line("let d = (vec2<f32>(origin + vec2<i32>(x, y)) + 0.5 - s.xy) * inv;");
+    w.open("if (dot(d, d) < 1.0) {");
+    w.line("atomicOr(&cover[(u32(y) * TILE + u32(x)) * WORDS + word], bit);");
+    w.close();
+    w.close();
+    w.close();
     w.close();
     w.line("workgroupBarrier();");
-    w.line("let n = min(BATCH, l.y - base);");
-    w.open("if (!done) {");
-    w.open("for (var j = 0u; j < n; j = j + 1u) {");
+    w.line("// This pixel's sprites of the batch in order, each word taken and cleared.");
+    w.open("for (var k = 0u; k < WORDS; k = k + 1u) {");
+    w.line("var bits = atomicExchange(&cover[li * WORDS + k], 0u);");
+    w.open("if (done) {");
+    w.line("continue;");
+    w.close();
+    w.open("loop {");
+    w.open("if (bits == 0u) {");
+    w.line("break;");
+    w.close();
+    w.line("let j = k * 32u + firstTrailingBit(bits);");
+    w.line("bits = bits & (bits - 1u);");
     w.line("let s = batch_shape[j];");
     w.line("let d = (centre - s.xy) * s.zw;");
     w.line("let r2 = dot(d, d);");
-    w.open("if (r2 < 1.0 && batch_depth[j] <= scene_z) {");
+    w.open("if (batch_depth[j] <= scene_z) {");
     w.line("// The quads' kernel, premultiplied, composited under what is in front.");
-    w.line("let k = batch_color[j];");
-    w.line("let a = clamp(k.a * (1.0 - r2), 0.0, 1.0);");
-    w.line("c = c + (t * a) * k.rgb;");
+    w.line("let q = batch_color[j];");
+    w.line("let a = clamp(q.a * (1.0 - r2), 0.0, 1.0);");
+    w.line("c = c + (t * a) * q.rgb;");
     w.line("t = t * (1.0 - a);");
     w.open("if (t < MIN_TRANSMITTANCE) {");
     w.line("done = true;");
@@ -443,7 +478,7 @@ pub fn tiles_composite_module(fx: &Effect, layout: &ParticleLayout) -> Option<Mo
     w.open("if (li == 0u) {");
     w.line("all_done = atomicLoad(&done_count);");
     w.close();
-    w.open("if (workgroupUniformLoad(&all_done) == BATCH) {");
+    w.open("if (workgroupUniformLoad(&all_done) == TILE * TILE) {");
     w.line("break;");
     w.close();
     w.close();
