@@ -120,8 +120,9 @@ fn the_frame_table_is_written_as_json_and_markdown() {
     assert!(run.ok(), "{}{}", run.stdout, run.stderr);
     let text = read_json(&json);
     assert!(text["adapter"].is_string(), "{text}");
-    // One row per effect, size and path: fountain by both paths, snow
-    // (alpha, sorted) by the quads only, weighted snow by both.
+    // One row per effect, size and path: fountain by the quads and the
+    // splat, snow (alpha, sorted) by the quads and the tiles, weighted snow
+    // by the quads and the splat.
     let frames = rows(&text, "frames");
     let mut shown: Vec<(&str, &str, &str)> = frames
         .iter()
@@ -134,12 +135,13 @@ fn the_frame_table_is_written_as_json_and_markdown() {
             ("fountain", "quads", "Additive"),
             ("fountain", "splat", "Additive"),
             ("snow", "quads", "Alpha"),
+            ("snow", "tiles", "Alpha"),
             ("snow_weighted", "quads", "Alpha"),
             ("snow_weighted", "splat", "Alpha")
         ],
         "{text}"
     );
-    assert_eq!(field(&text, "frames", "particles"), [1024.0; 5], "{text}");
+    assert_eq!(field(&text, "frames", "particles"), [1024.0; 6], "{text}");
     for key in ["simulate_ms", "draw_ms", "total_ms", "copy_ms"] {
         let v = field(&text, "frames", key);
         assert!(
