@@ -61,15 +61,31 @@ fn description(c: &Compiled) -> String {
         .expect("the description serializes")
 }
 
+/// Every system of the effect with its snapshot name: `effect` for the
+/// one-system form's, `effect.system` in an effect with `systems`.
+fn systems(effect: &str, compiled: &Compiled) -> Vec<(String, Compiled)> {
+    compiled
+        .systems()
+        .map(|c| {
+            let name = match &c.ir.system {
+                Some(s) => format!("{effect}.{s}"),
+                None => effect.to_string(),
+            };
+            (name, c.clone())
+        })
+        .collect()
+}
+
 #[test]
 fn wgsl_of_every_pass() {
     for path in pipelines() {
         let effect = stem(&path);
-        let compiled = compile(&path);
-        assert!(!compiled.passes.is_empty(), "{effect} has no passes");
-        for pass in &compiled.passes {
-            let name = format!("{effect}__{}", pass.desc.name);
-            insta::assert_snapshot!(name, pass.wgsl);
+        for (system, compiled) in systems(&effect, &compile(&path)) {
+            assert!(!compiled.passes.is_empty(), "{system} has no passes");
+            for pass in &compiled.passes {
+                let name = format!("{system}__{}", pass.desc.name);
+                insta::assert_snapshot!(name, pass.wgsl);
+            }
         }
     }
 }
@@ -100,8 +116,9 @@ fn wgsl_of_every_pass_of_the_test_inputs() {
 fn pass_descriptions() {
     for path in pipelines() {
         let effect = stem(&path);
-        let compiled = compile(&path);
-        insta::assert_snapshot!(format!("{effect}__desc"), description(&compiled));
+        for (system, compiled) in systems(&effect, &compile(&path)) {
+            insta::assert_snapshot!(format!("{system}__desc"), description(&compiled));
+        }
     }
 }
 

@@ -71,7 +71,7 @@ fn a_hue_that_varies_is_not_a_tint() {
     assert_eq!(splat_tint(&c.ir), None);
     assert_eq!(splat_channels(&c.ir), 3);
     // The shipped effects whose colour depends on the particle.
-    for name in ["sparks_stateless", "fireworks"] {
+    for name in ["sparks_stateless", "welding"] {
         let c = compile_text(&format!("{name}.ron"), shipped(name));
         assert_eq!(splat_tint(&c.ir), None, "{name}");
         assert_eq!(splat_channels(&c.ir), 3, "{name}");

@@ -518,8 +518,9 @@ fn scale_constant_rates(text: &str, factor: f64) -> String {
 /// reaches 98% of the capacity and births run again after the first deaths
 /// (a steady state), or `max_warmup` steps have run.
 /// The draw paths tried are those of `paths` the effect has (`quads`
-/// always, `splat` for additive effects). Blocks: every timed part is
-/// waited for.
+/// always, `splat` for additive effects, `tiles` for ordered alpha ones;
+/// `Auto` is the one `run` chooses). Blocks: every timed part is waited
+/// for.
 #[allow(clippy::too_many_arguments)]
 pub fn frames(
     gpu: &Gpu,
@@ -531,7 +532,7 @@ pub fn frames(
     frames: u32,
     paths: &[crate::render::DrawPath],
 ) -> Result<Vec<FrameRow>, String> {
-    use crate::render::{Camera, DrawPath, RenderOptions, Renderer};
+    use crate::render::{Camera, RenderOptions, Renderer};
     let e = |e: RuntimeError| e.to_string();
     let r = |e: crate::render::RenderError| e.to_string();
     if frames == 0 {
@@ -569,10 +570,12 @@ pub fn frames(
             .render
             .as_ref()
             .map_or("None".to_string(), |r| format!("{:?}", r.blend));
-        for &path in paths {
-            if path == DrawPath::Auto || path.resolve(&compiled).is_err() {
+        for &asked in paths {
+            // `Auto`: the path `run` would choose; a path the effect lacks
+            // is skipped.
+            let Ok(path) = asked.resolve(&compiled) else {
                 continue;
-            }
+            };
             let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
             if has_rate_param {
                 sim.set_param("rate", &[target_rate as f32]).map_err(e)?;

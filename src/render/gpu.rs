@@ -20,6 +20,7 @@ use super::image::Image;
 use super::post::{HDR_FORMAT, Post};
 use super::scene;
 use super::splat::{DrawPath, SplatPath};
+use super::tiles::{TileStats, TilesPath};
 use crate::codegen::Compiled;
 use crate::codegen::desc::PassRole;
 use crate::codegen::solids;
@@ -69,6 +70,8 @@ struct SystemDraw {
     sprites: Sprites,
     /// The compute splat, when this system is drawn by [`DrawPath::Splat`].
     splat: Option<SplatPath>,
+    /// The tile compositor, when this system is drawn by [`DrawPath::Tiles`].
+    tiles: Option<TilesPath>,
 }
 
 struct Solids {
@@ -246,6 +249,18 @@ impl Renderer {
                 )?),
                 _ => None,
             };
+            let tiles = match path {
+                DrawPath::Tiles => Some(TilesPath::new(
+                    gpu,
+                    c,
+                    (w, h),
+                    HDR_FORMAT,
+                    (DEPTH_FORMAT, &depth),
+                    solids.is_some(),
+                    &camera,
+                )?),
+                _ => None,
+            };
             draws.push(SystemDraw {
                 system: i,
                 sprites: Sprites {
@@ -253,6 +268,7 @@ impl Renderer {
                     camera_group,
                 },
                 splat,
+                tiles,
             });
         }
         if draws.is_empty() {
@@ -286,9 +302,20 @@ impl Renderer {
     pub fn path(&self) -> DrawPath {
         if self.draws[0].splat.is_some() {
             DrawPath::Splat
+        } else if self.draws[0].tiles.is_some() {
+            DrawPath::Tiles
         } else {
             DrawPath::Quads
         }
+    }
+
+    /// What the tile compositor counted in the last draw of the first
+    /// system (whether it fell back to the quads, its pairs and longest
+    /// list); `None` on another path. Blocks until the GPU is done with
+    /// the draw.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn tile_stats(&self) -> Option<Result<TileStats, RenderError>> {
+        self.draws[0].tiles.as_ref().map(|t| t.stats(&self.gpu))
     }
 
     /// The size and background it draws with.
@@ -398,8 +425,9 @@ impl Renderer {
                 }
             }
             for (d, (group, instances)) in self.draws.iter().zip(&groups) {
-                // The splat path draws sprites after this pass (render/splat.rs).
-                if d.splat.is_none() && *instances > 0 {
+                // The splat and tile paths draw sprites after this pass
+                // (render/splat.rs, render/tiles.rs).
+                if d.splat.is_none() && d.tiles.is_none() && *instances > 0 {
                     pass.set_pipeline(&d.sprites.pipeline.pipeline);
                     pass.set_bind_group(0, group, &[]);
                     pass.set_bind_group(1, &d.sprites.camera_group, &[]);
@@ -413,6 +441,13 @@ impl Renderer {
                 s.set_weight_depth(&self.gpu, camera);
                 let targets = (self.post.hdr_view(), &self.depth_view);
                 s.encode(&self.gpu, sys, &mut enc, sys.draw_range(), targets)?;
+            }
+        }
+        for (d, (group, _)) in self.draws.iter().zip(&groups) {
+            if let (Some(t), Some(sys)) = (&d.tiles, systems.get(d.system)) {
+                let targets = (self.post.hdr_view(), &self.depth_view);
+                let quads = (&d.sprites.pipeline, group, &d.sprites.camera_group);
+                t.encode(&self.gpu, sys, &mut enc, targets, quads)?;
             }
         }
         self.post.record(&mut enc);
