@@ -40,6 +40,12 @@ pub(super) fn stateless(effect: &Effect) -> Statefulness {
             s.name
         ));
     }
+    if let Some(b) = effect.event_births.first() {
+        return stateful(format!(
+            "node `{}` (SubEmitter) gives it births from events, made on the GPU",
+            b.name
+        ));
+    }
     if effect.allocator != Allocator::CpuHeap {
         return stateful("the GPU free list frees slots on the GPU, which takes a pass".into());
     }
