@@ -62,8 +62,7 @@ use glam::{Mat4, Vec3};
 use super::RenderError;
 use super::camera::{Camera, CameraUniform};
 use crate::codegen::Compiled;
-use crate::codegen::desc::PassRole;
-use crate::runtime::pipelines::{self, RenderPipeline};
+use crate::runtime::pipelines::RenderPipeline;
 use crate::runtime::{Gpu, Simulation};
 
 /// The app's camera, as matrices.
@@ -136,23 +135,11 @@ impl EffectRenderer {
         });
         let mut systems = Vec::new();
         for (i, c) in compiled.systems().enumerate() {
-            let Some(pass) = c
-                .desc
-                .pass_with_role(PassRole::Render)
-                .and_then(|d| c.pass(&d.name))
-            else {
-                continue;
-            };
-            let pipeline = pipelines::render_pipeline(gpu, pass, color_format, depth_format)
-                .map_err(|e| RenderError::Gpu(e.to_string()))?;
-            let layout = pipeline.layouts.get(1).ok_or_else(|| {
-                RenderError::Gpu(
-                    "internal error: the sprite shader binds no camera (group 1)".into(),
-                )
-            })?;
-            let texture = c.ir.render.as_ref().and_then(|r| r.texture.as_ref());
-            let group = super::texture::sprite_group(gpu, texture, layout, &camera)?;
-            systems.push((i, pipeline, group));
+            let sprites =
+                super::texture::sprite_pipeline(gpu, c, color_format, depth_format, &camera)?;
+            if let Some((pipeline, group)) = sprites {
+                systems.push((i, pipeline, group));
+            }
         }
         if systems.is_empty() {
             return Err(RenderError::NoSprites);

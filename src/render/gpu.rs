@@ -22,9 +22,8 @@ use super::scene;
 use super::splat::{DrawPath, SplatPath};
 use super::tiles::{TileStats, TilesPath};
 use crate::codegen::Compiled;
-use crate::codegen::desc::PassRole;
 use crate::codegen::solids;
-use crate::runtime::pipelines::{self, RenderPipeline};
+use crate::runtime::pipelines::RenderPipeline;
 use crate::runtime::readback::Readback;
 use crate::runtime::{Gpu, Simulation};
 
@@ -217,10 +216,8 @@ impl Renderer {
         // `path` asks for quads.
         let mut draws = Vec::new();
         for (i, c) in compiled.systems().enumerate() {
-            let Some(pass) = c
-                .desc
-                .pass_with_role(PassRole::Render)
-                .and_then(|d| c.pass(&d.name))
+            let Some((rp, camera_group)) =
+                super::texture::sprite_pipeline(gpu, c, HDR_FORMAT, Some(DEPTH_FORMAT), &camera)?
             else {
                 continue;
             };
@@ -228,15 +225,6 @@ impl Renderer {
                 (0, p) | (_, p @ DrawPath::Quads) => p.resolve(c)?,
                 _ => DrawPath::Auto.resolve(c)?,
             };
-            let rp = pipelines::render_pipeline(gpu, pass, HDR_FORMAT, Some(DEPTH_FORMAT))
-                .map_err(|e| RenderError::Gpu(e.to_string()))?;
-            let camera_layout = rp.layouts.get(1).ok_or_else(|| {
-                RenderError::Gpu(
-                    "internal error: the sprite shader binds no camera (group 1)".into(),
-                )
-            })?;
-            let texture = c.ir.render.as_ref().and_then(|r| r.texture.as_ref());
-            let camera_group = super::texture::sprite_group(gpu, texture, camera_layout, &camera)?;
             let splat = match path {
                 DrawPath::Splat => Some(SplatPath::new(
                     gpu,

@@ -39,6 +39,34 @@ pub fn decode(texture: &SpriteTexture) -> Result<(u32, u32, Vec<u8>), RenderErro
     )))
 }
 
+/// A system's sprite pipeline for a target of `color` (and `depth`) format
+/// and its group 1 over `camera` ([`sprite_group`]); `None` when the
+/// system does not render. Builds the render pipeline the runtime makes
+/// from the `Render` pass (shader module, layouts) and the group.
+pub fn sprite_pipeline(
+    gpu: &Gpu,
+    compiled: &crate::codegen::Compiled,
+    color: wgpu::TextureFormat,
+    depth: Option<wgpu::TextureFormat>,
+    camera: &wgpu::Buffer,
+) -> Result<Option<(crate::runtime::pipelines::RenderPipeline, wgpu::BindGroup)>, RenderError> {
+    let Some(pass) = compiled
+        .desc
+        .pass_with_role(crate::codegen::desc::PassRole::Render)
+        .and_then(|d| compiled.pass(&d.name))
+    else {
+        return Ok(None);
+    };
+    let pipeline = crate::runtime::pipelines::render_pipeline(gpu, pass, color, depth)
+        .map_err(|e| RenderError::Gpu(e.to_string()))?;
+    let layout = pipeline.layouts.get(1).ok_or_else(|| {
+        RenderError::Gpu("internal error: the sprite shader binds no camera (group 1)".into())
+    })?;
+    let texture = compiled.ir.render.as_ref().and_then(|r| r.texture.as_ref());
+    let group = sprite_group(gpu, texture, layout, camera)?;
+    Ok(Some((pipeline, group)))
+}
+
 /// The sprite group (group 1): the camera, and the texture with its sampler
 /// when the effect has one. Creates the bind group; with a texture, also
 /// decodes it, allocates the texture and a sampler, and uploads the pixels

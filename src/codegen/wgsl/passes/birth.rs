@@ -148,23 +148,45 @@ impl Writer<'_> {
         };
         self.line(format!("let s = {sample};"));
         self.line("let direction = normalize((xf * vec4<f32>(s.direction, 0.0)).xyz);");
+        self.newborn(
+            "(xf * vec4<f32>(s.position, 1.0)).xyz",
+            &e.name,
+            e.span,
+            start,
+            &e.init,
+        );
+    }
+
+    /// The rest of a spawn function, after its shape (or its parent's
+    /// record) gave `direction`: the newborn's locals at their defaults
+    /// (`position` from `position`; the lines since `start` traced to the
+    /// emitter `name`), its `init`, a positive lifetime, the Verlet start,
+    /// and the particle returned.
+    pub(crate) fn newborn(
+        &mut self,
+        position: &str,
+        name: &str,
+        span: crate::diag::Span,
+        start: usize,
+        init: &[(Handle<Attribute>, Handle<Expr>)],
+    ) {
         let fields = self.layout.fields.clone();
         for f in &fields {
-            let name = particle_wgsl_name(f);
-            let init = match f.role {
-                AttrRole::Position => "(xf * vec4<f32>(s.position, 1.0)).xyz".to_string(),
+            let local = particle_wgsl_name(f);
+            let value = match f.role {
+                AttrRole::Position => position.to_string(),
                 AttrRole::Lifetime => "3.4028235e38".to_string(),
                 AttrRole::RandomId => "f32(pcg(rng ^ 0x5bd1e995u) >> 8u)".to_string(),
                 _ => konst([0.0; 4], f.ty),
             };
-            self.line(format!("var {name} = {init};"));
+            self.line(format!("var {local} = {value};"));
         }
         self.regions.push(Region {
             range: start..self.out.len(),
-            node: e.name.clone(),
-            span: e.span,
+            node: name.to_string(),
+            span,
         });
-        self.spawn_inits(&e.name, e.span, &e.init);
+        self.spawn_inits(name, span, init);
         let lifetime = self.attr_role(AttrRole::Lifetime);
         self.line("// A lifetime that is not positive would read as a dead slot.");
         self.line(format!("{lifetime} = max({lifetime}, 1e-6);"));

@@ -24,11 +24,10 @@
 
 use super::super::*;
 use crate::codegen::blocks::Block;
-use crate::codegen::desc::{AgeStorage, ParticleLayout};
+use crate::codegen::desc::ParticleLayout;
 use crate::codegen::registry::Resource;
 use crate::ir::{
-    AttrRole, Effect, EventBirth, Integrator, MAX_SUB_EMITTERS, SubEmitter, Trigger,
-    record_attributes,
+    AttrRole, Effect, EventBirth, MAX_SUB_EMITTERS, SubEmitter, Trigger, record_attributes,
 };
 
 /// The event-prepare pass's entry point.
@@ -361,36 +360,7 @@ impl Writer<'_> {
             r(0),
             r(1)
         ));
-        let fields = self.layout.fields.clone();
-        for f in &fields {
-            let name = particle_wgsl_name(f);
-            let init = match f.role {
-                AttrRole::Position => "parent_rec1.xyz".to_string(),
-                AttrRole::Lifetime => "3.4028235e38".to_string(),
-                AttrRole::RandomId => "f32(pcg(rng ^ 0x5bd1e995u) >> 8u)".to_string(),
-                _ => konst([0.0; 4], f.ty),
-            };
-            self.line(format!("var {name} = {init};"));
-        }
-        self.regions.push(Region {
-            range: start..self.out.len(),
-            node: s.name.clone(),
-            span: s.span,
-        });
-        self.spawn_inits(&s.name, s.span, &s.init);
-        let lifetime = self.attr_role(AttrRole::Lifetime);
-        self.line("// A lifetime that is not positive would read as a dead slot.");
-        self.line(format!("{lifetime} = max({lifetime}, 1e-6);"));
-        if self.fx.integrator == Integrator::Verlet {
-            self.verlet_start();
-            let v = self.attr_role(AttrRole::Velocity);
-            self.line(format!(
-                "{v} = a_position - ({v} - 0.5 * accel * globals.dt) * globals.dt_prev;"
-            ));
-        }
-        let value = self.particle_value(VelLanes::Velocity, AgeStorage::Age);
-        self.line(format!("return {value};"));
-        self.close();
-        self.blank();
+        // A newborn starts at its parent's position.
+        self.newborn("parent_rec1.xyz", &s.name, s.span, start, &s.init);
     }
 }
