@@ -306,6 +306,15 @@ impl Renderer {
         self.draws[0].tiles.as_ref().map(|t| t.stats(&self.gpu))
     }
 
+    /// [`Self::tile_stats`] without waiting: take it with
+    /// [`Readback::try_take`] (before the next request).
+    pub fn request_tile_stats(&self) -> Option<Readback<TileStats>> {
+        self.draws[0]
+            .tiles
+            .as_ref()
+            .map(|t| t.request_stats(&self.gpu))
+    }
+
     /// The size and background it draws with.
     pub fn options(&self) -> &RenderOptions {
         &self.options

@@ -473,11 +473,19 @@ impl TilesPath {
     /// What the last draw counted; blocks until the GPU is done with it.
     #[cfg(not(target_arch = "wasm32"))]
     pub(crate) fn stats(&self, gpu: &Gpu) -> Result<TileStats, RenderError> {
+        let mut readback = self.request_stats(gpu);
+        crate::runtime::blocking::wait(gpu, &mut readback).map_err(gpu_err)
+    }
+
+    /// Asks for what the last draw counted; never waits (take it with
+    /// `Readback::try_take`). Submits a copy into this path's staging
+    /// buffer, which must be taken before the next request.
+    pub(crate) fn request_stats(&self, gpu: &Gpu) -> crate::runtime::readback::Readback<TileStats> {
         let mut enc = gpu.device().create_command_encoder(&Default::default());
         let bytes = std::mem::size_of::<TileState>() as u64;
         enc.copy_buffer_to_buffer(&self.state, 0, &self.stats_staging, 0, bytes);
         let tiles = self.tiles;
-        let mut readback = crate::runtime::readback::Readback::submit(
+        crate::runtime::readback::Readback::submit(
             gpu,
             enc,
             &self.stats_staging,
@@ -491,7 +499,6 @@ impl TilesPath {
                     tiles,
                 }
             },
-        );
-        crate::runtime::blocking::wait(gpu, &mut readback).map_err(gpu_err)
+        )
     }
 }
