@@ -85,6 +85,12 @@ fn scenes() -> Vec<(&'static str, u32, Vec3, Vec3)> {
             Vec3::new(0.0, 2.5, 0.0),
         ),
         (
+            "welding",
+            120,
+            Vec3::new(2.2, 1.8, 3.4),
+            Vec3::new(0.0, 0.6, 0.0),
+        ),
+        (
             "statue_fountain",
             150,
             Vec3::new(2.4, 2.6, 4.6),
