@@ -449,6 +449,13 @@ pub fn read_only_declaration(r: Resource) -> Option<String> {
         .then(|| d.replace("var<storage, read_write>", "var<storage, read>"))
 }
 
+/// The parameters declared as read-only storage (the compute splat's; see
+/// `codegen::wgsl::passes::splat`): the `Params` row's group, binding and
+/// name, so validation maps it to [`Resource::Params`] as usual.
+pub fn params_storage_declaration() -> String {
+    declaration(Resource::Params).replace("var<uniform>", "var<storage, read>")
+}
+
 /// The declaration of depth map `n`, with `u32` texels for the fixed-point
 /// formats.
 pub fn depth_map_declaration(n: u32, uint_texels: bool) -> String {

@@ -212,7 +212,18 @@ impl Buffers {
                 storage("state B", state_size, copy_src),
             ],
             globals: uniform("globals", desc.globals.size as u64),
-            params: (desc.params_size > 0).then(|| uniform("params", desc.params_size as u64)),
+            // A uniform for every pass but the compute splat, which reads
+            // it as read-only storage (a lavapipe crash).
+            params: (desc.params_size > 0).then(|| {
+                device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("params"),
+                    size: (desc.params_size as u64).max(16),
+                    usage: wgpu::BufferUsages::UNIFORM
+                        | wgpu::BufferUsages::STORAGE
+                        | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                })
+            }),
             spawn_slots: heap_alloc
                 .then(|| storage("spawn slots", capacity * 4, wgpu::BufferUsages::empty())),
             counters: storage("counters", COUNTERS, copy_src),

@@ -325,12 +325,14 @@ pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
     w.camera_struct();
     w.splat_target_struct();
     w.draw_args_struct();
-    w.bindings(&[
-        Resource::Globals,
-        Resource::Params,
-        Resource::StateCurrent,
-        Resource::SplatAccum,
-    ]);
+    w.line(registry::declaration(Resource::Globals));
+    if !fx.params.is_empty() {
+        // Read-only storage, not a uniform: lavapipe (Mesa 22.3) crashes
+        // running this pass with the parameters bound as a uniform buffer
+        // (the same buffer; both layouts of `Params` are the same).
+        w.line(registry::params_storage_declaration());
+    }
+    w.bindings(&[Resource::StateCurrent, Resource::SplatAccum]);
     w.line(registry::declaration(Resource::Camera));
     w.line(registry::declaration(Resource::SplatTarget));
     w.line(registry::declaration(Resource::SceneDepth));
