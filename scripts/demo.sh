@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job: check and build every shipped effect, simulate the default
 # effect (the fountain) for ten seconds and dump its particles, then draw
-# it: PNG frames and an animated GIF. Outputs go to out/.
+# it: PNG frames and an animated GIF, and the fireworks as a GIF. Outputs go
+# to out/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/setup.sh
