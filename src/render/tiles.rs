@@ -21,6 +21,7 @@ use crate::runtime::{Gpu, Simulation};
 use crate::structs::{SplatTarget, TileGrid, TileState};
 
 use super::RenderError;
+use super::splat::{copy_scene_depth, overlay_pass};
 
 /// The histogram's counters at most (tiles x runs): the runs per tile are
 /// as many as fit, up to [`MAX_RUNS`].
@@ -383,27 +384,7 @@ impl TilesPath {
         enc.clear_buffer(&self.hist, 0, None);
         enc.clear_buffer(&self.state, 0, None);
         if let Some((texture, buffer, row)) = &self.depth_copy {
-            enc.copy_texture_to_buffer(
-                wgpu::TexelCopyTextureInfo {
-                    texture,
-                    mip_level: 0,
-                    origin: wgpu::Origin3d::ZERO,
-                    aspect: wgpu::TextureAspect::DepthOnly,
-                },
-                wgpu::TexelCopyBufferInfo {
-                    buffer,
-                    layout: wgpu::TexelCopyBufferLayout {
-                        offset: 0,
-                        bytes_per_row: Some(*row),
-                        rows_per_image: Some(self.size.1),
-                    },
-                },
-                wgpu::Extent3d {
-                    width: self.size.0,
-                    height: self.size.1,
-                    depth_or_array_layers: 1,
-                },
-            );
+            copy_scene_depth(enc, texture, buffer, *row, self.size);
         }
         let groups: Vec<Option<wgpu::BindGroup>> = self
             .stages
@@ -434,29 +415,7 @@ impl TilesPath {
                 pass.dispatch_workgroups(x, y, 1);
             }
         }
-        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("tiles resolve"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: color,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Load,
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: depth,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Load,
-                    store: wgpu::StoreOp::Store,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = overlay_pass(enc, "tiles resolve", color, depth);
         pass.set_pipeline(&self.resolve.pipeline);
         for (g, group) in self.resolve_groups.iter().enumerate() {
             pass.set_bind_group(g as u32, group, &[]);
