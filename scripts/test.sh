@@ -1,14 +1,19 @@
 #!/usr/bin/env bash
 # Every test: unit, compiler (snapshots, diagnostics, fuzz) and GPU tests on
-# the Vulkan adapter (lavapipe without a GPU). Unreviewed snapshot changes fail.
+# the Vulkan adapter (lavapipe without a GPU), and the browser playground in
+# headless chromium. Unreviewed snapshot changes fail.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/setup.sh
 
 export INSTA_UPDATE=no
 cargo test --all-targets
+# The playground's Rust side, natively (its pure parts).
+cargo test --quiet -p snowdrift-web
 cargo run --quiet --example headless >/dev/null
 # The embedding example in a virtual display (tests/view_window.rs runs
 # `snowdrift view --frames --screenshot` the same way).
 xvfb-run -a cargo run --quiet --example embed_winit -- --frames 10 >/dev/null
+# The browser playground in a real browser.
+./scripts/test-browser.sh
 echo "all tests passed"

@@ -70,14 +70,14 @@ fn fs_float(in: VsOut) -> @location(0) vec4<f32> {
 }
 
 @fragment
-fn fs_fixed8(in: VsOut) -> @location(0) vec4<u32> {
+fn fs_fixed_bytes(in: VsOut) -> @location(0) vec4<u32> {
     let n = oct_encode_precise(oriented_normal(in), 8u);
     let d = depth_code(stored_depth(in));
     return vec4<u32>(n & 255u, n >> 8u, d & 255u, d >> 8u);
 }
 
 @fragment
-fn fs_fixed16(in: VsOut) -> @location(0) vec4<u32> {
+fn fs_fixed_shorts(in: VsOut) -> @location(0) vec4<u32> {
     let n = oct_encode_precise(oriented_normal(in), 8u);
     let d = depth_code(stored_depth(in));
     return vec4<u32>(d, n, d, n);

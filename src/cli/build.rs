@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use snowdrift::codegen::file_stem;
+use snowdrift::codegen::output_stem;
 use snowdrift::codegen::targets::{self, Target};
 use snowdrift::io::write_atomic;
 
@@ -47,10 +47,7 @@ fn system_files(
     targets: &[Target],
     files: &mut Vec<(String, Vec<u8>)>,
 ) -> bool {
-    let stem = match &compiled.ir.system {
-        Some(s) => format!("{}.{}", file_stem(&compiled.ir.name), file_stem(s)),
-        None => file_stem(&compiled.desc.effect),
-    };
+    let stem = output_stem(compiled);
     for pass in &compiled.passes {
         for t in targets {
             let outputs = match t {

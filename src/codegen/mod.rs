@@ -538,6 +538,33 @@ fn describe(fx: &ir::Effect, p: Planned) -> Result<CompiledPass, Diagnostic> {
     })
 }
 
+/// The stem of the files `snowdrift build` writes for one system:
+/// `EFFECT` (`EFFECT.SYSTEM` in an effect with `systems`), each part
+/// [`file_stem`]-safe. A pass's WGSL is `STEM.PASS.wgsl`
+/// ([`wgsl_files`]).
+pub fn output_stem(compiled: &Compiled) -> String {
+    match &compiled.ir.system {
+        Some(s) => format!("{}.{}", file_stem(&compiled.ir.name), file_stem(s)),
+        None => file_stem(&compiled.desc.effect),
+    }
+}
+
+/// Every system's passes as `snowdrift build` writes their WGSL: the file
+/// name and the text naga validated, byte for byte, in build's order
+/// (systems in file order, passes in schedule order). The browser
+/// playground's WGSL tab shows these.
+pub fn wgsl_files(compiled: &Compiled) -> Vec<(String, &str)> {
+    compiled
+        .systems()
+        .flat_map(|c| {
+            let stem = output_stem(c);
+            c.passes
+                .iter()
+                .map(move |p| (format!("{stem}.{}.wgsl", p.desc.name), p.wgsl.as_str()))
+        })
+        .collect()
+}
+
 /// A file-name-safe form of an effect name.
 pub fn file_stem(name: &str) -> String {
     let s: String = name

@@ -16,7 +16,7 @@ use super::RenderError;
 
 /// Straight-alpha RGBA8 pixels of `texture`'s bytes (decoded on the CPU).
 /// Returns width, height and the pixels.
-#[cfg(feature = "images")]
+#[cfg(feature = "textures")]
 pub fn decode(texture: &SpriteTexture) -> Result<(u32, u32, Vec<u8>), RenderError> {
     let shown = &texture.name;
     let img = image::load_from_memory_with_format(&texture.bytes, image::ImageFormat::Png)
@@ -30,11 +30,11 @@ pub fn decode(texture: &SpriteTexture) -> Result<(u32, u32, Vec<u8>), RenderErro
     Ok((w, h, img.into_raw()))
 }
 
-/// Without the `images` feature there is no decoder: a clear error.
-#[cfg(not(feature = "images"))]
+/// Without the `textures` feature there is no decoder: a clear error.
+#[cfg(not(feature = "textures"))]
 pub fn decode(texture: &SpriteTexture) -> Result<(u32, u32, Vec<u8>), RenderError> {
     Err(RenderError::Texture(format!(
-        "the sprite texture `{}` cannot be loaded: snowdrift was built without the `images` feature",
+        "the sprite texture `{}` cannot be loaded: snowdrift was built without the `textures` feature",
         texture.name
     )))
 }

@@ -120,6 +120,9 @@ pub struct Orbit {
     pub pitch: f32,
     /// Distance from the target to the eye.
     pub distance: f32,
+    /// The vertical field of view, radians: the camera's it started from
+    /// (an effect's `view: View(fov: ..)`), kept as it orbits.
+    pub fov_y: f32,
     home: (Vec3, f32, f32, f32),
 }
 
@@ -138,6 +141,7 @@ impl Orbit {
             yaw,
             pitch: pitch.clamp(-MAX_PITCH, MAX_PITCH),
             distance,
+            fov_y: camera.fov_y,
             home: (
                 camera.target,
                 yaw,
@@ -172,9 +176,12 @@ impl Orbit {
         (self.target, self.yaw, self.pitch, self.distance) = self.home;
     }
 
-    /// The camera at [`Self::eye`] looking at the target ([`Camera::look_at`]).
+    /// The camera at [`Self::eye`] looking at the target ([`Camera::look_at`])
+    /// with the field of view it started with.
     pub fn camera(&self, aspect: f32) -> Camera {
-        Camera::look_at(self.eye(), self.target, aspect)
+        let mut c = Camera::look_at(self.eye(), self.target, aspect);
+        c.fov_y = self.fov_y;
+        c
     }
 }
 
@@ -203,6 +210,23 @@ mod tests {
         // Right is to the right on screen, up is up.
         assert!(clip(&c, c.target + r * 0.1).x > 0.0);
         assert!(clip(&c, c.target + u * 0.1).y > 0.0);
+    }
+
+    #[test]
+    fn an_orbit_keeps_the_field_of_view_it_started_with() {
+        let mut c = Camera::look_at(Vec3::new(0.0, 5.0, 36.0), Vec3::new(0.0, 12.0, 0.0), 1.5);
+        c.fov_y = 50f32.to_radians();
+        let mut o = Orbit::from_camera(&c);
+        let same = o.camera(1.5);
+        assert!(
+            (same.eye - c.eye).length() < 1e-3,
+            "{} vs {}",
+            same.eye,
+            c.eye
+        );
+        assert_eq!(same.fov_y, c.fov_y);
+        o.drag(40.0, -10.0, 300.0);
+        assert_eq!(o.camera(1.5).fov_y, c.fov_y);
     }
 
     #[test]

@@ -106,10 +106,12 @@ impl Baker {
                 multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
                     module: &self.module,
+                    // No entry point name ends in a digit: naga's WGSL
+                    // writer (what wgpu hands a browser) would rename it.
                     entry_point: Some(match format {
                         Format::Float => "fs_float",
-                        Format::Fixed8 => "fs_fixed8",
-                        Format::Fixed16 => "fs_fixed16",
+                        Format::Fixed8 => "fs_fixed_bytes",
+                        Format::Fixed16 => "fs_fixed_shorts",
                     }),
                     compilation_options: Default::default(),
                     targets: &[Some(wgpu::ColorTargetState {

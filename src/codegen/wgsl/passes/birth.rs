@@ -175,7 +175,10 @@ impl Writer<'_> {
             let local = particle_wgsl_name(f);
             let value = match f.role {
                 AttrRole::Position => position.to_string(),
-                AttrRole::Lifetime => "3.4028235e38".to_string(),
+                // "Never dies of age": 1e30 s, not f32::MAX, which naga's
+                // WGSL writer prints as a decimal past f32::MAX that
+                // browsers' WGSL compilers (Tint) refuse.
+                AttrRole::Lifetime => "1e30".to_string(),
                 AttrRole::RandomId => "f32(pcg(rng ^ 0x5bd1e995u) >> 8u)".to_string(),
                 _ => konst([0.0; 4], f.ty),
             };

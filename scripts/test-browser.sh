@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# The browser playground's tests (web/tests) in Debian's chromium, headless,
+# on SwiftShader's WebGPU under a virtual display: builds the page
+# (./scripts/playground.sh --out target/playground), then runs them.
+# Called by ./scripts/test.sh; runs alone too.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/setup.sh
+
+if ! command -v chromium >/dev/null 2>&1; then
+    apt_install "the browser the playground's tests drive" chromium
+fi
+./scripts/playground.sh --out target/playground
+# The native command line the page is compared with.
+cargo build --quiet --bin snowdrift
+cd web
+SNOWDRIFT=target/debug/snowdrift PLAYGROUND_DIR=target/playground \
+    xvfb-run -a node --test --test-concurrency=1 tests/
