@@ -12,7 +12,7 @@
 // - frames: the interval between drawn frames and the time from a frame's
 //   submission to the GPU finishing it, median over FRAMES frames, for
 //   the fountain (splat) and snow (tiles, and quads) at 2^16 and 2^18
-//   live particles.
+//   live particles (BENCH_FRAMES=0 leaves them out).
 import { writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { open, newPage, frames, ROOT } from "./tests/browser.mjs";
@@ -29,9 +29,32 @@ const env = await open({ protocolTimeout: 1_800_000 });
 const out = { adapter: null, canvas: null, compile: [], frames: [] };
 try {
   const page = await newPage(env.browser, env.url);
-  out.adapter = await page.evaluate(() => window.playground.player.adapter());
+  out.adapter = await page.evaluate(() => window.playground.adapter);
   out.canvas = await page.evaluate(() => { const c = document.getElementById("canvas"); return [c.width, c.height]; });
   const files = await page.$$eval("#examples option", (os) => os.map((o) => o.value));
+  // The compiler alone, in a page that draws nothing (no WebGPU): wasm's
+  // speed without the GPU process's threads on the same cores.
+  const quiet = await newPage(env.browser, env.url, { beforeLoad: () => delete Navigator.prototype.gpu });
+  out.alone = await quiet.evaluate((files, n) => {
+    const rows = [];
+    const text = (file) => JSON.parse(window.playground.examplesJson).find((e) => e.file === file).text;
+    // Warm: the engine's optimising tier takes over after the first calls.
+    for (let k = 0; k < 3; k++) for (const file of files) window.playground.check(file, text(file));
+    for (const file of files) {
+      const ms = [];
+      for (let k = 0; k < n; k++) {
+        const t0 = performance.now();
+        const r = window.playground.check(file, `${text(file)}\n// ${k}`);
+        ms.push(performance.now() - t0);
+        if (!r.ok) throw new Error(`${file} does not compile`);
+      }
+      ms.sort((a, b) => a - b);
+      rows.push({ file, compile_ms: ms[ms.length >> 1] });
+    }
+    return rows;
+  }, files, EDITS);
+  await quiet.close();
+  for (const r of out.alone) console.error(`${r.file}: compile alone ${r.compile_ms.toFixed(2)} ms`);
   for (const file of files) {
     await page.select("#examples", file);
     await page.waitForFunction((f) => window.playground.running?.file === f, { timeout: 60_000 }, file);
@@ -64,7 +87,8 @@ try {
     ["pipelines/snow.ron", "auto", String.raw`rate: [0-9.]+,`, (c) => `rate: ${c}.0,`],
     ["pipelines/snow.ron", "quads", String.raw`rate: [0-9.]+,`, (c) => `rate: ${c}.0,`],
   ];
-  for (const [file, path, from, to] of rows) {
+  // BENCH_FRAMES=0: the compile tables alone.
+  for (const [file, path, from, to] of process.env.BENCH_FRAMES === "0" ? [] : rows) {
     await page.select("#path", path);
     await page.select("#examples", file);
     for (const capacity of [65536, 262144]) {
@@ -102,9 +126,12 @@ try {
 
 writeFileSync(join(ROOT, "target/playground-bench.json"), JSON.stringify(out, null, 2) + "\n");
 console.log(`adapter: ${out.adapter}; canvas ${out.canvas.join("x")}\n`);
-console.log("| effect | capacity | compile ms (wasm) | edit to first frame ms |");
-console.log("|---|---:|---:|---:|");
-for (const r of out.compile) console.log(`| ${r.file} | ${r.capacity} | ${r.compile_ms.toFixed(2)} | ${r.first_frame_ms.toFixed(1)} |`);
+console.log("| effect | capacity | compile ms (wasm, page drawing nothing) | compile ms (wasm, effect running) | edit to first frame ms |");
+console.log("|---|---:|---:|---:|---:|");
+for (const r of out.compile) {
+  const alone = out.alone.find((a) => a.file === r.file).compile_ms;
+  console.log(`| ${r.file} | ${r.capacity} | ${alone.toFixed(2)} | ${r.compile_ms.toFixed(2)} | ${r.first_frame_ms.toFixed(1)} |`);
+}
 console.log("\n| effect | draw | capacity | live | frame interval ms | submit to done ms |");
 console.log("|---|---|---:|---:|---:|---:|");
 for (const r of out.frames) console.log(`| ${r.file} | ${r.path} | ${r.capacity} | ${r.live} | ${r.frame_ms.toFixed(1)} | ${r.gpu_ms.toFixed(1)} |`);

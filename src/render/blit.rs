@@ -99,6 +99,46 @@ pub(crate) fn draw_fullscreen(
     pass.draw(0..3, 0..1);
 }
 
+/// The configuration of a surface (a window's, a canvas's) of `width` x
+/// `height` that shows the picture as `snowdrift run --png` writes it: a
+/// format without sRGB encoding (the picture is linear RGBA8 written as is;
+/// BGRA8 or RGBA8 first), opaque, FIFO, two frames of latency. Fails when
+/// the surface offers no format (`caps` empty). Pure.
+pub fn surface_config(
+    caps: &wgpu::SurfaceCapabilities,
+    width: u32,
+    height: u32,
+) -> Result<wgpu::SurfaceConfiguration, String> {
+    let format = [
+        wgpu::TextureFormat::Bgra8Unorm,
+        wgpu::TextureFormat::Rgba8Unorm,
+    ]
+    .into_iter()
+    .find(|f| caps.formats.contains(f))
+    .or_else(|| caps.formats.iter().copied().find(|f| !f.is_srgb()))
+    .or_else(|| caps.formats.first().copied())
+    .ok_or("the surface offers no format to draw with")?;
+    let alpha_mode = if caps.alpha_modes.contains(&wgpu::CompositeAlphaMode::Opaque) {
+        wgpu::CompositeAlphaMode::Opaque
+    } else {
+        caps.alpha_modes
+            .first()
+            .copied()
+            .unwrap_or(wgpu::CompositeAlphaMode::Auto)
+    };
+    Ok(wgpu::SurfaceConfiguration {
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        format,
+        color_space: wgpu::SurfaceColorSpace::Auto,
+        width: width.max(1),
+        height: height.max(1),
+        desired_maximum_frame_latency: 2,
+        present_mode: wgpu::PresentMode::Fifo,
+        alpha_mode,
+        view_formats: vec![],
+    })
+}
+
 /// The copy's pipeline for one target format.
 pub struct Blit {
     pipeline: wgpu::RenderPipeline,

@@ -223,40 +223,14 @@ impl App {
             .map_err(|e| format!("cannot draw into the window: {e}"))?;
         let (gpu, adapter) = pollster::block_on(Gpu::request_for_surface(&instance, &surface))
             .map_err(|e| e.to_string())?;
-        let caps = surface.get_capabilities(&adapter);
-        // The picture is linear RGBA8 written as is (like the PNGs): a
-        // surface format without sRGB encoding shows the same colours.
-        let format = [
-            wgpu::TextureFormat::Bgra8Unorm,
-            wgpu::TextureFormat::Rgba8Unorm,
-        ]
-        .into_iter()
-        .find(|f| caps.formats.contains(f))
-        .or_else(|| caps.formats.iter().copied().find(|f| !f.is_srgb()))
-        .or_else(|| caps.formats.first().copied())
-        .ok_or("the window's surface offers no format")?;
-        let alpha_mode = if caps.alpha_modes.contains(&wgpu::CompositeAlphaMode::Opaque) {
-            wgpu::CompositeAlphaMode::Opaque
-        } else {
-            caps.alpha_modes
-                .first()
-                .copied()
-                .unwrap_or(wgpu::CompositeAlphaMode::Auto)
-        };
         let size = window.inner_size();
-        let config = wgpu::SurfaceConfiguration {
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            format,
-            color_space: wgpu::SurfaceColorSpace::Auto,
-            width: size.width.max(1),
-            height: size.height.max(1),
-            desired_maximum_frame_latency: 2,
-            present_mode: wgpu::PresentMode::Fifo,
-            alpha_mode,
-            view_formats: vec![],
-        };
+        let config = super::blit::surface_config(
+            &surface.get_capabilities(&adapter),
+            size.width,
+            size.height,
+        )?;
         surface.configure(gpu.device(), &config);
-        let blit = Blit::new(&gpu, format)?;
+        let blit = Blit::new(&gpu, config.format)?;
         let compiled = self
             .reloader
             .current()

@@ -207,7 +207,7 @@ function showTiming() {
     ["frame interval, median of last 120", `${median(state.frameMs).toFixed(1)} ms`],
     ["frame submitted to done on the GPU, median of last 120", `${median(state.gpuMs).toFixed(1)} ms`],
     ["capacity", `${state.running?.report.capacity ?? "-"}`],
-    ["adapter", state.player ? state.player.adapter() : "none"],
+    ["adapter", state.adapter],
   ];
   $("timing").replaceChildren(
     ...rows.map(([k, v]) => {
@@ -349,11 +349,17 @@ function wireControls(list) {
 /// The Player, or null with the reason shown where the browser has no
 /// WebGPU (or no adapter for it).
 async function openGpu() {
+  const adapter = navigator.gpu ? await navigator.gpu.requestAdapter().catch(() => null) : null;
   const why = !navigator.gpu
     ? "navigator.gpu is not defined: WebGPU is off or not supported."
-    : (await navigator.gpu.requestAdapter().catch(() => null)) === null
+    : adapter === null
       ? "navigator.gpu.requestAdapter() gave no adapter."
       : null;
+  // What the browser says of its adapter (wgpu's name for it is empty).
+  const info = adapter?.info;
+  state.adapter = info
+    ? [info.vendor, info.architecture, info.device, info.description].filter(Boolean).join(" ") || "unnamed"
+    : "none";
   if (why === null) {
     try {
       resize();
@@ -371,6 +377,7 @@ async function openGpu() {
 async function main() {
   await init({ module_or_path: new URL("snowdrift_web_bg.wasm", import.meta.url) });
   const list = JSON.parse(examples());
+  state.examplesJson = examples();
   const shared = await decodeShare(location.hash).catch(() => null);
   const first = shared ?? { file: list[0].file, text: list[0].text };
   state.file = first.file;
@@ -399,6 +406,8 @@ async function main() {
 }
 
 state.setText = (file, text) => setText(file, text);
+// The compiler alone (no GPU), for the tests and the benchmark.
+state.check = (file, text, capacity = 0) => JSON.parse(check(file, text, capacity));
 state.editor = () => editor;
 main().catch((e) => {
   state.fatal = String(e);

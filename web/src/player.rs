@@ -148,30 +148,14 @@ impl Player {
         let (gpu, adapter) = Gpu::request_for_surface(&instance, &surface)
             .await
             .map_err(js_err)?;
-        let caps = surface.get_capabilities(&adapter);
-        // The picture is linear RGBA8 written as is (like the PNGs and the
-        // window): a format without sRGB encoding shows the same colours.
-        let format = [
-            wgpu::TextureFormat::Bgra8Unorm,
-            wgpu::TextureFormat::Rgba8Unorm,
-        ]
-        .into_iter()
-        .find(|f| caps.formats.contains(f))
-        .or_else(|| caps.formats.iter().copied().find(|f| !f.is_srgb()))
-        .ok_or_else(|| js_err("the canvas offers no format to draw with"))?;
-        let config = wgpu::SurfaceConfiguration {
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            format,
-            color_space: wgpu::SurfaceColorSpace::Auto,
+        let config = snowdrift::render::blit::surface_config(
+            &surface.get_capabilities(&adapter),
             width,
             height,
-            desired_maximum_frame_latency: 2,
-            present_mode: wgpu::PresentMode::Fifo,
-            alpha_mode: wgpu::CompositeAlphaMode::Opaque,
-            view_formats: vec![],
-        };
+        )
+        .map_err(js_err)?;
         surface.configure(gpu.device(), &config);
-        let blit = Blit::new(&gpu, format).map_err(js_err)?;
+        let blit = Blit::new(&gpu, config.format).map_err(js_err)?;
         Ok(Player {
             gpu,
             surface,
