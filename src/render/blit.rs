@@ -216,4 +216,32 @@ mod tests {
             assert!(m.entry_points.iter().any(|e| e.name == ep), "{ep}");
         }
     }
+
+    #[test]
+    fn a_surface_gets_a_linear_format_and_opaque_alpha() {
+        use wgpu::TextureFormat as F;
+        let caps =
+            |formats: Vec<F>, alpha: Vec<wgpu::CompositeAlphaMode>| wgpu::SurfaceCapabilities {
+                formats,
+                alpha_modes: alpha,
+                ..Default::default()
+            };
+        let opaque = vec![wgpu::CompositeAlphaMode::Opaque];
+        let c = super::surface_config(&caps(vec![F::Bgra8UnormSrgb, F::Rgba8Unorm], opaque), 0, 7)
+            .unwrap();
+        assert_eq!((c.format, c.width, c.height), (F::Rgba8Unorm, 1, 7));
+        assert_eq!(c.alpha_mode, wgpu::CompositeAlphaMode::Opaque);
+        // No RGBA8/BGRA8: the first without sRGB encoding, else the first.
+        let premultiplied = vec![wgpu::CompositeAlphaMode::PreMultiplied];
+        let c = super::surface_config(&caps(vec![F::Rgba16Float], premultiplied.clone()), 4, 4)
+            .unwrap();
+        assert_eq!((c.format, c.alpha_mode), (F::Rgba16Float, premultiplied[0]));
+        let c = super::surface_config(&caps(vec![F::Bgra8UnormSrgb], vec![]), 4, 4).unwrap();
+        assert_eq!(
+            (c.format, c.alpha_mode),
+            (F::Bgra8UnormSrgb, wgpu::CompositeAlphaMode::Auto)
+        );
+        let e = super::surface_config(&caps(vec![], vec![]), 4, 4).unwrap_err();
+        assert!(e.contains("no format"), "{e}");
+    }
 }
