@@ -37,7 +37,7 @@ try {
   const quiet = await newPage(env.browser, env.url, { beforeLoad: () => delete Navigator.prototype.gpu });
   out.alone = await quiet.evaluate((files, n) => {
     const rows = [];
-    const text = (file) => JSON.parse(window.playground.examplesJson).find((e) => e.file === file).text;
+    const text = (file) => window.playground.examples.find((e) => e.file === file).text;
     // Warm: the engine's optimising tier takes over after the first calls.
     for (let k = 0; k < 3; k++) for (const file of files) window.playground.check(file, text(file));
     for (const file of files) {

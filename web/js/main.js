@@ -377,7 +377,7 @@ async function openGpu() {
 async function main() {
   await init({ module_or_path: new URL("snowdrift_web_bg.wasm", import.meta.url) });
   const list = JSON.parse(examples());
-  state.examplesJson = examples();
+  state.examples = list;
   const shared = await decodeShare(location.hash).catch(() => null);
   const first = shared ?? { file: list[0].file, text: list[0].text };
   state.file = first.file;

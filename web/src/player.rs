@@ -63,9 +63,6 @@ pub struct Player {
     running: Option<Running>,
     orbit: Option<Orbit>,
     paused: bool,
-    background: [f32; 3],
-    /// Frames presented of the running effect.
-    frames: u64,
     /// When the running effect was loaded (ms, the page's clock), until
     /// its first frame is submitted.
     loaded_at: Option<f64>,
@@ -164,8 +161,6 @@ impl Player {
             running: None,
             orbit: None,
             paused: false,
-            background: RenderOptions::default().background,
-            frames: 0,
             loaded_at: None,
             first_frame_ms: Arc::new(AtomicU64::new(0)),
             gpu_ms: Arc::new(AtomicU64::new(0)),
@@ -212,7 +207,6 @@ impl Player {
         let options = RenderOptions {
             width: self.config.width,
             height: self.config.height,
-            background: self.background,
             ..Default::default()
         };
         let sim = Simulation::new(&self.gpu, &compiled).map_err(|e| e.to_string())?;
@@ -236,7 +230,6 @@ impl Player {
             params: Vec::new(),
             path,
         });
-        self.frames = 0;
         self.first_frame_ms.store(0, Ordering::Relaxed);
         Ok(())
     }
@@ -375,7 +368,6 @@ impl Player {
         }
         self.gpu.queue().present(texture);
         self.gpu.check().map_err(js_err)?;
-        self.frames += 1;
         let live = r
             .sim
             .systems()
