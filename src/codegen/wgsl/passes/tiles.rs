@@ -63,8 +63,20 @@ use crate::ir::{Blend, Effect, Sort};
 pub const TILE_PX: u32 = 16;
 /// The binning passes' workgroup size (invocations are runs or tiles).
 const WORKGROUP: u32 = 64;
-/// Sprites staged in workgroup memory per batch of the composite.
-const BATCH: u32 = 128;
+/// Sprites staged in workgroup memory per batch of the composite: as many
+/// whole 32-sprite mask words as WebGPU's 16 KB of workgroup memory holds,
+/// so a tile's list takes the fewest batches (each batch costs barriers,
+/// and on a CPU adapter a barrier switches between every SIMD group of the
+/// workgroup). A sprite takes 36 bytes (shape, colour, depth) and one bit
+/// of each of the tile's pixels' masks: 224 sprites, 15.2 KB.
+const BATCH: u32 = {
+    let per_sprite = 16 + 16 + 4 + TILE_PX * TILE_PX / 8;
+    let scalars = 16; // the list, the done count and flag
+    (WORKGROUP_MEMORY - scalars) / per_sprite / 32 * 32
+};
+/// WebGPU's least `maxComputeWorkgroupStorageSize`.
+const WORKGROUP_MEMORY: u32 = 16384;
+const _: () = assert!(BATCH >= 32 && BATCH <= TILE_PX * TILE_PX);
 /// A pixel whose transmittance falls below this is done (3DGS's 1e-4).
 pub const MIN_TRANSMITTANCE: f32 = 1e-4;
 
@@ -442,9 +454,14 @@ pub fn tiles_composite_module(fx: &Effect, layout: &ParticleLayout) -> Option<Mo
     w.close();
     w.close();
     w.line("workgroupBarrier();");
-    w.line("// This pixel's sprites of the batch in order, each word taken and cleared.");
+    w.line("// This pixel's sprites of the batch in order, each word read and");
+    w.line("// cleared for the next batch (a load and a store: unlike an exchange,");
+    w.line("// neither is a locked instruction on a CPU adapter).");
     w.open("for (var k = 0u; k < WORDS; k = k + 1u) {");
-    w.line("var bits = atomicExchange(&cover[li * WORDS + k], 0u);");
+    w.line("var bits = atomicLoad(&cover[li * WORDS + k]);");
+    w.open("if (bits != 0u) {");
+    w.line("atomicStore(&cover[li * WORDS + k], 0u);");
+    w.close();
     w.open("if (done) {");
     w.line("continue;");
     w.close();
