@@ -299,7 +299,7 @@ impl Scene {
             cube,
             sim,
             sprites,
-            dt: compiled.desc.time_step,
+            dt: compiled.time_step,
             start: Instant::now(),
             frames: 0,
         })

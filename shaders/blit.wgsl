@@ -1,7 +1,8 @@
 // Copies a drawn picture (the renderer's offscreen target) onto a window's
 // surface, pixel for pixel: one triangle that covers the screen.
 
-@group(0) @binding(0) var picture: texture_2d<f32>;
+// Its one binding, `picture`, is declared from the registry by
+// src/codegen/blit.rs.
 
 @vertex
 fn blit_vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {

@@ -6,12 +6,10 @@
 // highlights off into 0..1.
 // Every pass is one full-screen triangle.
 
-@group(0) @binding(0) var source: texture_2d<f32>;
-@group(0) @binding(1) var linear_clamp: sampler;
-@group(0) @binding(2) var<uniform> post: Post;
-// The blurred light (the tone map with bloom); the other passes bind the HDR
-// picture here and do not read it.
-@group(0) @binding(3) var glow: texture_2d<f32>;
+// Its bindings (`source`, `linear_clamp`, `post` and `glow`: the blurred
+// light of the tone map with bloom, which the other passes bind to the HDR
+// picture and do not read) are declared from the registry by
+// src/codegen/post.rs, after the shared `Post` struct.
 
 @vertex
 fn post_vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {

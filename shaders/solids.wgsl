@@ -5,13 +5,12 @@
 // `struct Camera` and `struct Solid` (src/structs.rs) are prepended by
 // src/codegen/solids.rs.
 
-@group(0) @binding(0) var<uniform> camera: Camera;
-@group(0) @binding(1) var<uniform> solid: Solid;
-// Where each collider is: 0 the identity (colliders that stay where the
-// file puts them), 1 + i movable collider i as the app last placed it
-// (world from local: rigid motion and uniform scale). A collider is drawn
-// as one instance whose index picks its placement.
-@group(0) @binding(2) var<storage, read> placements: array<mat4x4<f32>>;
+// Its bindings are declared from the registry by src/codegen/solids.rs:
+// `camera` (group 1, as in every pass), `solid`, and `placements`: where
+// each collider is, 0 the identity (colliders that stay where the file
+// puts them), 1 + i movable collider i as the app last placed it (world
+// from local: rigid motion and uniform scale). A collider is drawn as one
+// instance whose index picks its placement.
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,

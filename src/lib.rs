@@ -43,9 +43,8 @@ pub use diag::{Diagnostic, SourceFile};
 /// A compiled effect and the warnings found on the way.
 #[derive(Debug)]
 pub struct Compilation {
-    /// The validated modules, their description and the IR (an effect
-    /// with `systems`: its first system, the others in
-    /// [`Compiled::others`]).
+    /// The effect: its systems' validated modules, their descriptions and
+    /// IR.
     pub compiled: Compiled,
     /// Warnings (the effect compiled anyway).
     pub warnings: Vec<Diagnostic>,
@@ -75,8 +74,9 @@ pub struct Overrides {
 }
 
 impl Overrides {
+    /// Applies the overrides: the seed to the effect, the rest to each of
+    /// its systems.
     fn apply(&self, e: &mut effect::Effect) {
-        let fallback = e.capacity.as_ref().map_or(e.name.span, |c| c.span);
         fn replace<T, U>(old: &mut Option<effect::Spanned<T>>, new: Option<U>, fallback: diag::Span)
         where
             U: Into<T>,
@@ -86,13 +86,18 @@ impl Overrides {
                 *old = Some(effect::Spanned::new(v.into(), at));
             }
         }
-        if let Some(c) = self.capacity {
-            e.capacity = Some(effect::Spanned::new(c.into(), fallback));
+        for s in &mut e.systems {
+            let sys = &mut s.system;
+            let fallback = sys.capacity.span;
+            if let Some(c) = self.capacity {
+                sys.capacity = effect::Spanned::new(c.into(), fallback);
+            }
+            replace(&mut sys.allocator, self.allocator, fallback);
+            replace(&mut sys.passes, self.passes, fallback);
+            replace(&mut sys.integrate, self.integrate, fallback);
         }
-        replace(&mut e.seed, self.seed, fallback);
-        replace(&mut e.allocator, self.allocator, fallback);
-        replace(&mut e.passes, self.passes, fallback);
-        replace(&mut e.integrate, self.integrate, fallback);
+        let fallback = e.systems.first().map_or(e.shared.name.span, |s| s.system.capacity.span);
+        replace(&mut e.shared.seed, self.seed, fallback);
     }
 }
 
@@ -123,44 +128,12 @@ pub fn compile_with_assets(
     overrides: &Overrides,
     assets: &dyn assets::AssetSource,
 ) -> Result<Compilation, Vec<Diagnostic>> {
-    let effect = effect::parse(file).map_err(|d| vec![d])?;
-    let mut sources = effect.systems().map_err(|d| vec![d])?;
-    for s in &mut sources {
-        overrides.apply(&mut s.effect);
-    }
-    let systems = ir::Systems::new(&sources)?;
+    let mut effect = effect::parse(file).map_err(|d| vec![d])?;
+    overrides.apply(&mut effect);
     let recorder = assets::Recorder::new(assets);
-    // Every system's problems, in file order.
-    let mut irs = Vec::new();
-    let mut warnings = Vec::new();
-    let mut errors = Vec::new();
-    for (i, s) in sources.iter().enumerate() {
-        match ir::lower_system(s, &systems, i, file, &recorder) {
-            Ok((ir, w)) => {
-                irs.push(ir);
-                warnings.extend(w);
-            }
-            Err(d) => errors.extend(d),
-        }
-    }
-    if !errors.is_empty() {
-        errors.sort_by_key(|d| d.span.start);
-        return Err(errors);
-    }
-    ir::link(&mut irs);
-    let mut systems = Vec::new();
-    for ir in &irs {
-        match codegen::generate(ir) {
-            Ok(c) => systems.push(c),
-            Err(d) => errors.extend(d),
-        }
-    }
-    if !errors.is_empty() {
-        return Err(errors);
-    }
+    let (ir, warnings) = ir::lower(&effect, file, &recorder)?;
+    let compiled = codegen::generate(ir)?;
     let assets = recorder.into_read().into_iter().map(|(n, _)| n).collect();
-    let mut compiled = systems.remove(0);
-    compiled.others = systems;
     Ok(Compilation {
         compiled,
         warnings,
@@ -174,15 +147,26 @@ pub fn compile_str(name: &str, text: &str) -> Result<Compilation, (SourceFile, V
     compile(&file).map_err(|d| (file, d))
 }
 
-/// The one-line summary `snowdrift check` prints for an effect.
+/// The summary lines `snowdrift check` prints for an effect: one per
+/// system ([`system_summary`]).
 pub fn summary(c: &Compiled) -> String {
-    let d = &c.desc;
+    c.systems
+        .iter()
+        .map(|s| system_summary(c, s) + "\n")
+        .collect()
+}
+
+/// The summary line of one system of `c`: its passes, attributes, bytes
+/// per particle, capacity, why it is stateful, its sort and trails.
+pub fn system_summary(c: &Compiled, sys: &codegen::CompiledSystem) -> String {
+    let d = &sys.desc;
     let passes: Vec<&str> = d.passes.iter().map(|p| p.name.as_str()).collect();
-    let authored =
-        c.ir.attributes
-            .iter()
-            .filter(|(_, a)| a.role == ir::AttrRole::Author)
-            .count();
+    let authored = sys
+        .ir
+        .attributes
+        .iter()
+        .filter(|(_, a)| a.role == ir::AttrRole::Author)
+        .count();
     let state = match &d.stateful_because {
         None => "stateless (closed form, no simulation pass)".to_string(),
         Some(why) => format!("stateful: {why}"),
@@ -208,9 +192,9 @@ pub fn summary(c: &Compiled) -> String {
     });
     format!(
         "{}: {} pass{} ({}), {} attributes ({} declared), {} bytes per particle, capacity {}, {}{}{}",
-        match &c.ir.system {
-            Some(s) => format!("{}/{s}", d.effect),
-            None => d.effect.clone(),
+        match c.form {
+            ir::Form::OneSystem => c.name.clone(),
+            ir::Form::Systems => format!("{}/{}", c.name, sys.name()),
         },
         passes.len(),
         if passes.len() == 1 { "" } else { "es" },
@@ -234,8 +218,8 @@ mod tests {
         let text = "Effect(name: \"x\", capacity: 8, seed: 5, nodes: {})";
         let file = SourceFile::new("x.ron", text);
         let mut e = effect::parse(&file).expect("parses");
-        let cap = e.capacity.as_ref().expect("capacity").span;
-        let seed = e.seed.as_ref().expect("seed").span;
+        let cap = e.systems[0].system.capacity.span;
+        let seed = e.shared.seed.as_ref().expect("seed").span;
         Overrides {
             capacity: Some(16),
             seed: Some(9),
@@ -243,13 +227,33 @@ mod tests {
             ..Overrides::default()
         }
         .apply(&mut e);
-        let c = e.capacity.as_ref().expect("capacity");
+        let c = &e.systems[0].system.capacity;
         assert_eq!((c.value, c.span), (16, cap));
-        let s = e.seed.expect("seed");
+        let s = e.shared.seed.expect("seed");
         assert_eq!((s.value, s.span), (9, seed));
         assert_ne!(seed, cap);
         // Not in the file: at the capacity.
-        let p = e.passes.expect("passes");
+        let p = e.systems[0].system.passes.as_ref().expect("passes");
         assert_eq!((p.value, p.span), (effect::PassLayout::Split, cap));
+    }
+
+    #[test]
+    fn overrides_reach_every_system() {
+        let text = r#"Effect(name: "x", systems: {
+            "a": System(capacity: 8, nodes: {}),
+            "b": System(capacity: 4, nodes: {}),
+        })"#;
+        let mut e = effect::parse(&SourceFile::new("x.ron", text)).expect("parses");
+        Overrides {
+            capacity: Some(32),
+            allocator: Some(effect::Allocator::GpuFreeList),
+            ..Overrides::default()
+        }
+        .apply(&mut e);
+        for s in &e.systems {
+            assert_eq!(s.system.capacity.value, 32, "{}", s.name.value);
+            let a = s.system.allocator.as_ref().map(|a| a.value);
+            assert_eq!(a, Some(effect::Allocator::GpuFreeList));
+        }
     }
 }

@@ -52,44 +52,83 @@ pub trait GpuStruct: bytemuck::Pod {
     }
 }
 
-/// Declares a [`GpuStruct`]: `Name as "WgslName" { field: RustType =
-/// "wgsl type", .. }`, optionally followed by `tail "..."` for WGSL lines
-/// with no Rust counterpart (a trailing runtime-sized array).
-macro_rules! gpu_struct {
-    (
+/// A shared struct as data: what the layout test holds against naga's
+/// layout of a module that declares it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StructInfo {
+    /// Its WGSL name.
+    pub name: &'static str,
+    /// Its members in order, with their WGSL types and Rust offsets.
+    pub members: Vec<Member>,
+    /// Its Rust size in bytes.
+    pub size: u32,
+    /// WGSL lines after the members (a runtime-sized array), or nothing.
+    pub tail: &'static str,
+    /// The `struct` declaration [`GpuStruct::wgsl`] writes.
+    pub wgsl: String,
+}
+
+impl StructInfo {
+    /// The description of `T`.
+    pub fn of<T: GpuStruct>() -> StructInfo {
+        StructInfo {
+            name: T::NAME,
+            members: T::members(),
+            size: T::size(),
+            tail: T::tail(),
+            wgsl: T::wgsl(),
+        }
+    }
+}
+
+/// Declares every [`GpuStruct`] at once: `struct Name as "WgslName" {
+/// field: RustType = "wgsl type", .. }`, each optionally followed by
+/// `tail "..."` for WGSL lines with no Rust counterpart (a trailing
+/// runtime-sized array); and [`all`], the list of them.
+macro_rules! gpu_structs {
+    ($(
         $(#[$meta:meta])*
-        $name:ident as $wgsl_name:literal {
+        struct $name:ident as $wgsl_name:literal {
             $( $(#[$fmeta:meta])* $field:ident : $ty:ty = $wgsl:literal ),* $(,)?
         }
         $(tail $tail:literal)?
-    ) => {
-        $(#[$meta])*
-        #[repr(C)]
-        #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-        pub struct $name {
-            $( $(#[$fmeta])* pub $field: $ty, )*
-        }
-
-        impl GpuStruct for $name {
-            const NAME: &'static str = $wgsl_name;
-            fn members() -> Vec<Member> {
-                vec![$(Member {
-                    name: stringify!($field),
-                    wgsl: $wgsl,
-                    offset: std::mem::offset_of!($name, $field) as u32,
-                }),*]
+    )*) => {
+        $(
+            $(#[$meta])*
+            #[repr(C)]
+            #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+            pub struct $name {
+                $( $(#[$fmeta])* pub $field: $ty, )*
             }
-            $(fn tail() -> &'static str {
-                $tail
-            })?
+
+            impl GpuStruct for $name {
+                const NAME: &'static str = $wgsl_name;
+                fn members() -> Vec<Member> {
+                    vec![$(Member {
+                        name: stringify!($field),
+                        wgsl: $wgsl,
+                        offset: std::mem::offset_of!($name, $field) as u32,
+                    }),*]
+                }
+                $(fn tail() -> &'static str {
+                    $tail
+                })?
+            }
+        )*
+
+        /// Every shared struct, in declaration order: the list the layout
+        /// test walks (made by the same macro that declares them, so none
+        /// can be left out).
+        pub fn all() -> Vec<StructInfo> {
+            vec![$(StructInfo::of::<$name>()),*]
         }
     };
 }
 
-gpu_struct! {
+gpu_structs! {
     /// The camera uniform the sprite, splat and solid shaders read
     /// (`struct Camera`), 96 bytes: `right` and `up` span the sprite plane.
-    CameraUniform as "Camera" {
+    struct CameraUniform as "Camera" {
         /// Clip from world.
         view_proj: [[f32; 4]; 4] = "mat4x4<f32>",
         /// The camera's right vector (xyz).
@@ -97,12 +136,10 @@ gpu_struct! {
         /// The camera's up vector (xyz).
         up: [f32; 4] = "vec4<f32>",
     }
-}
 
-gpu_struct! {
     /// One emitter's entry in the globals (`struct Emitter`): where it is
     /// and which of the step's births are its.
-    Emitter as "Emitter" {
+    struct Emitter as "Emitter" {
         /// World from emitter.
         transform: [[f32; 4]; 4] = "mat4x4<f32>",
         /// Its first birth this step (an index into the step's births).
@@ -114,12 +151,10 @@ gpu_struct! {
         /// Padding to 80 bytes.
         pad1: u32 = "u32",
     }
-}
 
-gpu_struct! {
     /// A movable collider's entry in the globals (`struct Collider`): where
     /// the app last placed it.
-    Collider as "Collider" {
+    struct Collider as "Collider" {
         /// World from the collider's own coordinates.
         world_from_local: [[f32; 4]; 4] = "mat4x4<f32>",
         /// Its inverse.
@@ -133,12 +168,10 @@ gpu_struct! {
         /// Padding to 144 bytes.
         pad2: u32 = "u32",
     }
-}
 
-gpu_struct! {
     /// Per-step counts (`struct Counters`), cleared before each step and
     /// read back by the CPU at the start of the step's readback.
-    Counters as "Counters" {
+    struct Counters as "Counters" {
         /// Slots the GPU killed (CPU heap: how many of `dead_list` are set).
         dead_count: u32 = "atomic<u32>",
         /// Births the GPU made (GPU free list).
@@ -152,13 +185,11 @@ gpu_struct! {
         /// Events past a sub-emitter's event capacity, not recorded.
         events_dropped: u32 = "atomic<u32>",
     }
-}
 
-gpu_struct! {
     /// One `SubEmitter`'s events of a step (`struct EventHead`, in the
     /// `Events` buffer before the records): the append counter and the
     /// records the births read. Their dispatch is in `EventArgs`.
-    EventHead as "EventHead" {
+    struct EventHead as "EventHead" {
         /// Events appended this step (may pass the capacity: those past it
         /// are counted dropped, not written).
         count: u32 = "atomic<u32>",
@@ -169,12 +200,10 @@ gpu_struct! {
         /// Padding to 16 bytes.
         pad1: u32 = "u32",
     }
-}
 
-gpu_struct! {
     /// The GPU free list's header (`struct FreeList`, whose `slots` array
     /// follows): `count` free slots are `slots[0..count]`.
-    FreeListHeader as "FreeList" {
+    struct FreeListHeader as "FreeList" {
         /// Free slots on the stack (signed: a pop may take it below 0, and
         /// undoes that).
         count: i32 = "atomic<i32>",
@@ -186,12 +215,10 @@ gpu_struct! {
         pad1: u32 = "u32",
     }
     tail "    slots: array<u32>,\n"
-}
 
-gpu_struct! {
     /// Indirect dispatch arguments written by `prepare` (wgpu's
     /// `DispatchIndirectArgs`).
-    DispatchArgs as "DispatchArgs" {
+    struct DispatchArgs as "DispatchArgs" {
         /// Workgroups in x.
         x: u32 = "u32",
         /// Workgroups in y.
@@ -199,12 +226,10 @@ gpu_struct! {
         /// Workgroups in z.
         z: u32 = "u32",
     }
-}
 
-gpu_struct! {
     /// Indirect draw arguments the splat's large-sprite list counts into
     /// (wgpu's `DrawIndirectArgs`).
-    DrawArgs as "DrawArgs" {
+    struct DrawArgs as "DrawArgs" {
         /// Vertices per instance (a quad: 6).
         vertex_count: u32 = "u32",
         /// Instances, counted by the splat.
@@ -214,12 +239,10 @@ gpu_struct! {
         /// Always 0.
         first_instance: u32 = "u32",
     }
-}
 
-gpu_struct! {
     /// The key pass's uniform (`struct SortView`): the camera's eye for
     /// distance keys and the network's size.
-    SortView as "SortView" {
+    struct SortView as "SortView" {
         /// The eye (xyz; w unused).
         eye: [f32; 4] = "vec4<f32>",
         /// Positions of the network this frame (a power of two).
@@ -231,12 +254,10 @@ gpu_struct! {
         /// Padding to 32 bytes.
         pad2: u32 = "u32",
     }
-}
 
-gpu_struct! {
     /// The splat's target (`struct SplatTarget`), set by the renderer per
     /// view.
-    SplatTarget as "SplatTarget" {
+    struct SplatTarget as "SplatTarget" {
         /// Target width in pixels.
         width: u32 = "u32",
         /// Target height in pixels.
@@ -256,13 +277,11 @@ gpu_struct! {
         /// Padding to 32 bytes.
         pad1: u32 = "u32",
     }
-}
 
-gpu_struct! {
     /// The tile compositor's grid (`struct TileGrid`), set by the renderer
     /// per view (`tiles_x`, `tiles_y`, `runs`) and per draw (`positions`,
     /// `run_len`).
-    TileGrid as "TileGrid" {
+    struct TileGrid as "TileGrid" {
         /// Tiles across the target.
         tiles_x: u32 = "u32",
         /// Tiles down the target.
@@ -281,14 +300,12 @@ gpu_struct! {
         /// Padding to 32 bytes.
         pad2: u32 = "u32",
     }
-}
 
-gpu_struct! {
     /// The tile compositor's counts of one draw (`struct TileState`),
     /// cleared before it: sprites too large to composite (any: the frame is
     /// drawn by the quads), (tile, sprite) pairs listed and the longest
     /// tile's list.
-    TileState as "TileState" {
+    struct TileState as "TileState" {
         /// Visible sprites larger than the compositor's radius.
         large: u32 = "atomic<u32>",
         /// (tile, sprite) pairs listed.
@@ -298,12 +315,10 @@ gpu_struct! {
         /// Padding to 16 bytes.
         pad0: u32 = "u32",
     }
-}
 
-gpu_struct! {
     /// One pass of the sort network (`struct SortPass` of
     /// `shaders/sort.wgsl`), bound at a dynamic offset.
-    SortPass as "SortPass" {
+    struct SortPass as "SortPass" {
         /// Global pass: its stage; local dispatch: the first pass's stage
         /// in the workgroup's coordinates.
         p: u32 = "u32",
@@ -322,12 +337,10 @@ gpu_struct! {
         /// Padding to 32 bytes.
         pad: u32 = "u32",
     }
-}
 
-gpu_struct! {
     /// One baked depth map as the lookup reads it (`struct DmMap` of
     /// `shaders/depthmap_lookup.wgsl`).
-    DmMap as "DmMap" {
+    struct DmMap as "DmMap" {
         /// Orthographic: T (object to map coordinates). Cube: unused.
         t: [[f32; 4]; 4] = "mat4x4<f32>",
         /// Orthographic: direction xyz, z_scale. Cube: centre xyz, 0.
@@ -338,23 +351,19 @@ gpu_struct! {
         /// The silhouette thresholds, the texel size, 0 ortho or 1 cube.
         c: [f32; 4] = "vec4<f32>",
     }
-}
 
-gpu_struct! {
     /// A collider's shading (`struct Solid`, generated in front of
     /// `shaders/solids.wgsl`).
-    Solid as "Solid" {
+    struct Solid as "Solid" {
         /// rgb: the surface colour; a: ambient light.
         color: [f32; 4] = "vec4<f32>",
         /// xyz: direction towards the light (world space, unit length).
         light: [f32; 4] = "vec4<f32>",
     }
-}
 
-gpu_struct! {
     /// One layer of a depth-map bake (`struct Bake`, generated in front of
     /// `shaders/depthmap.wgsl`).
-    Bake as "Bake" {
+    struct Bake as "Bake" {
         /// Object to clip space of this layer (T for orthographic maps, the
         /// face's perspective times the cube's scale for cube faces).
         clip_from_object: [[f32; 4]; 4] = "mat4x4<f32>",
@@ -364,13 +373,11 @@ gpu_struct! {
         /// (cube); w: 0 front layer, 1 back layer, 2 cube face.
         info: [f32; 4] = "vec4<f32>",
     }
-}
 
-gpu_struct! {
     /// One post-processing pass's uniform (`struct Post`, generated in
     /// front of `shaders/post.wgsl`): the bloom's bright pass, downsamples
     /// and blurs, and the tone map.
-    Post as "Post" {
+    struct Post as "Post" {
         /// The size of one texel of the pass's target in UV units.
         target_texel: [f32; 2] = "vec2<f32>",
         /// The size of one texel of the pass's source in UV units.
@@ -395,144 +402,206 @@ gpu_struct! {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::codegen::validate::{Validated, struct_layout};
+    use crate::codegen::validate::Validated;
 
-    /// `T`'s Rust layout is naga's layout of its namesake in `v`.
-    fn same_layout<T: GpuStruct>(v: &Validated) {
-        let Some(naga) = struct_layout(v, T::NAME) else {
-            panic!("no struct {} in the module", T::NAME);
+    /// A type of naga's module as WGSL writes it (`vec4<f32>`,
+    /// `atomic<u32>`, `array<u32>`, a struct's name).
+    fn type_text(module: &naga::Module, ty: naga::Handle<naga::Type>) -> String {
+        use naga::{ArraySize, ScalarKind, TypeInner, VectorSize};
+        let scalar = |s: naga::Scalar| match (s.kind, s.width) {
+            (ScalarKind::Float, 4) => "f32".to_string(),
+            (ScalarKind::Uint, 4) => "u32".to_string(),
+            (ScalarKind::Sint, 4) => "i32".to_string(),
+            (ScalarKind::Bool, _) => "bool".to_string(),
+            other => format!("{other:?}"),
         };
-        let rust: Vec<(String, u32)> = T::members()
-            .iter()
-            .map(|m| (m.name.to_string(), m.offset))
-            .collect();
-        let tail = T::tail().matches(':').count();
-        assert_eq!(
-            &naga.members[..naga.members.len() - tail],
-            &rust[..],
-            "{} members",
-            T::NAME
-        );
-        if tail == 0 {
-            assert_eq!(naga.size, T::size(), "{} size", T::NAME);
-        } else {
-            // The runtime-sized array starts where the header ends.
-            assert_eq!(naga.members[rust.len()].1, T::size(), "{} header", T::NAME);
+        let n = |v: VectorSize| v as u8;
+        let t = &module.types[ty];
+        match &t.inner {
+            TypeInner::Scalar(s) => scalar(*s),
+            TypeInner::Vector { size, scalar: s } => format!("vec{}<{}>", n(*size), scalar(*s)),
+            TypeInner::Matrix {
+                columns,
+                rows,
+                scalar: s,
+            } => format!("mat{}x{}<{}>", n(*columns), n(*rows), scalar(*s)),
+            TypeInner::Atomic(s) => format!("atomic<{}>", scalar(*s)),
+            TypeInner::Array { base, size, .. } => match size {
+                ArraySize::Constant(k) => format!("array<{}, {k}>", type_text(module, *base)),
+                _ => format!("array<{}>", type_text(module, *base)),
+            },
+            TypeInner::Struct { .. } => t.name.clone().unwrap_or_default(),
+            other => format!("{other:?}"),
         }
     }
 
-    fn validated(name: &str, source: String) -> Validated {
-        crate::codegen::validate::validate(&crate::codegen::wgsl::Module {
-            pass: name.into(),
-            entry_point: "main".into(),
-            source,
-            regions: Vec::new(),
-        })
-        .unwrap_or_else(|d| panic!("{name}: {d:?}"))
+    /// Each declaration of `info`'s struct in `v` (by name): its members'
+    /// names, types and offsets and its size against the Rust struct's.
+    /// Whether `v` declares it.
+    fn check(info: &StructInfo, what: &str, v: &Validated) -> bool {
+        let module = &v.module;
+        let mut found = false;
+        for (_, ty) in module.types.iter() {
+            if ty.name.as_deref() != Some(info.name) {
+                continue;
+            }
+            let naga::TypeInner::Struct { members, span } = &ty.inner else {
+                panic!("{what}: `{}` is not a struct", info.name);
+            };
+            found = true;
+            let tail = info.tail.matches(':').count();
+            assert_eq!(
+                members.len(),
+                info.members.len() + tail,
+                "{what}: `{}` has {} members in WGSL, {} in Rust (+{tail} tail)",
+                info.name,
+                members.len(),
+                info.members.len()
+            );
+            for (m, r) in members.iter().zip(&info.members) {
+                let name = m.name.as_deref().unwrap_or_default();
+                assert_eq!(name, r.name, "{what}: a member of `{}`", info.name);
+                assert_eq!(
+                    m.offset, r.offset,
+                    "{what}: `{}.{name}` at {} in WGSL, {} in Rust",
+                    info.name, m.offset, r.offset
+                );
+                let wgsl = type_text(module, m.ty);
+                assert_eq!(
+                    wgsl.replace(' ', ""),
+                    r.wgsl.replace(' ', ""),
+                    "{what}: `{}.{name}` is {wgsl} in WGSL, declared {}",
+                    info.name,
+                    r.wgsl
+                );
+            }
+            if tail == 0 {
+                assert_eq!(*span, info.size, "{what}: the size of `{}`", info.name);
+            } else {
+                // The runtime-sized array starts where the header ends.
+                let at = members[info.members.len()].offset;
+                assert_eq!(at, info.size, "{what}: the header of `{}`", info.name);
+            }
+        }
+        found
     }
 
-    /// Every generated struct, used in one module: what naga makes of the
-    /// text [`GpuStruct::wgsl`] writes is the Rust layout.
-    #[test]
-    fn generated_structs_match_their_rust_layout() {
-        let mut s = String::new();
-        s.push_str(&CameraUniform::wgsl());
-        s.push_str(&Counters::wgsl());
-        s.push_str(&FreeListHeader::wgsl());
-        s.push_str(&DispatchArgs::wgsl());
-        s.push_str(&EventHead::wgsl());
-        s.push_str(&DrawArgs::wgsl());
-        s.push_str(&SortView::wgsl());
-        s.push_str(&SplatTarget::wgsl());
-        s.push_str(&TileGrid::wgsl());
-        s.push_str(&TileState::wgsl());
-        s.push_str(&Bake::wgsl());
-        s.push_str(&Emitter::wgsl());
-        s.push_str(&Collider::wgsl());
-        s.push_str(
-            "@group(0) @binding(0) var<uniform> camera: Camera;\n\
-             @group(0) @binding(1) var<storage, read_write> counters: Counters;\n\
-             @group(0) @binding(2) var<storage, read_write> free_list: FreeList;\n\
-             @group(0) @binding(3) var<storage, read_write> args: DispatchArgs;\n\
-             @group(0) @binding(4) var<storage, read_write> draw: DrawArgs;\n\
-             @group(0) @binding(5) var<uniform> view: SortView;\n\
-             @group(0) @binding(6) var<uniform> splat: SplatTarget;\n\
-             @group(0) @binding(7) var<uniform> bake: Bake;\n\
-             @group(0) @binding(8) var<uniform> emitters: array<Emitter, 2>;\n\
-             @group(0) @binding(9) var<uniform> colliders: array<Collider, 2>;\n\
-             @group(0) @binding(10) var<storage, read_write> heads: array<EventHead, 2>;\n\
-             @group(0) @binding(11) var<uniform> grid: TileGrid;\n\
-             @group(0) @binding(12) var<storage, read_write> tiles: TileState;\n\
-             @compute @workgroup_size(1)\nfn main() {\n\
-             atomicAdd(&counters.died, u32(camera.view_proj[0].x + view.eye.x + splat.scale + bake.info.x + emitters[1].transform[0].x + colliders[1].scale));\n\
-             atomicAdd(&free_list.count, 1);\n\
-             args.x = free_list.slots[0] + heads[1].n;\n\
-             atomicAdd(&heads[0].count, 1u);\n\
-             atomicAdd(&draw.instance_count, 1u);\n\
-             atomicAdd(&tiles.large, grid.positions);\n}\n",
-        );
-        let v = validated("structs", s);
-        same_layout::<CameraUniform>(&v);
-        same_layout::<Counters>(&v);
-        same_layout::<FreeListHeader>(&v);
-        same_layout::<DispatchArgs>(&v);
-        same_layout::<EventHead>(&v);
-        same_layout::<DrawArgs>(&v);
-        same_layout::<SortView>(&v);
-        same_layout::<SplatTarget>(&v);
-        same_layout::<TileGrid>(&v);
-        same_layout::<TileState>(&v);
-        same_layout::<Bake>(&v);
-        same_layout::<Emitter>(&v);
-        same_layout::<Collider>(&v);
-    }
-
-    #[test]
-    fn sort_pass_matches_sort_wgsl() {
-        let m = crate::codegen::sort::module().unwrap_or_else(|d| panic!("{}", d.message));
-        same_layout::<SortPass>(&m.validated);
-    }
-
-    #[test]
-    fn dm_map_matches_the_lookup() {
+    /// Every module snowdrift hands a device, as validated: every pass of
+    /// every shipped effect, the hand-written modules, the sort's, the
+    /// bake's and the lookup kernel's, and one module of every generated
+    /// struct's text.
+    fn corpus() -> Vec<(String, Validated)> {
+        let mut out = Vec::new();
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines");
+        let mut files: Vec<_> = std::fs::read_dir(dir)
+            .expect("pipelines/")
+            .map(|e| e.expect("entry").path())
+            .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+            .collect();
+        files.sort();
+        assert!(files.len() >= 5, "the shipped effects: {files:?}");
+        for path in files {
+            let file = crate::SourceFile::read(&path).expect("effect");
+            let c = crate::compile(&file).unwrap_or_else(|d| panic!("{path:?}: {d:?}"));
+            for sys in &c.compiled.systems {
+                for p in &sys.passes {
+                    out.push((p.desc.file.clone(), p.validated.clone()));
+                }
+            }
+        }
+        for (name, m) in [
+            ("post", crate::codegen::post::module()),
+            ("solids", crate::codegen::solids::module()),
+            ("blit", crate::codegen::blit::module()),
+        ] {
+            out.push((name.into(), m.unwrap_or_else(|e| panic!("{e}")).validated));
+        }
+        let sort = crate::codegen::sort::module().unwrap_or_else(|d| panic!("{}", d.message));
+        out.push(("sort".into(), sort.validated));
+        let bake = crate::codegen::bake::bake_module().unwrap_or_else(|d| panic!("{}", d.message));
+        out.push(("bake".into(), bake));
         let specs = [crate::depthmap::MapSpec::Cube {
             resolution: 16,
             format: crate::depthmap::Format::Float,
         }];
-        let v = crate::codegen::bake::lookup_module(
+        let lookup = crate::codegen::bake::lookup_module(
             &specs,
             crate::depthmap::lookup::DEFAULT_DISTANCE,
             crate::depthmap::Normals::Alu,
         )
         .unwrap_or_else(|d| panic!("{}", d.message));
-        same_layout::<DmMap>(&v);
-    }
-
-    #[test]
-    fn solid_and_camera_match_solids_wgsl() {
-        let source = crate::codegen::solids::source();
-        let module = naga::front::wgsl::parse_str(&source).unwrap_or_else(|e| panic!("{e}"));
-        let info = naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
+        out.push(("lookup".into(), lookup));
+        // Every struct's generated text, also of the two `shaders/`
+        // declares itself (held against the modules above).
+        let text: String = all().iter().map(|i| i.wgsl.as_str()).collect::<String>()
+            + "@compute @workgroup_size(1)\nfn main() {}\n";
+        let v = crate::codegen::validate::parse_and_validate(
+            &text,
+            "structs.wgsl",
             naga::valid::Capabilities::default(),
         )
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{e}"));
-        let v = Validated { module, info };
-        same_layout::<Solid>(&v);
-        same_layout::<CameraUniform>(&v);
+        .unwrap_or_else(|e| panic!("{}", e.message));
+        out.push(("the generated structs".into(), v));
+        out
     }
 
+    /// Every shared struct ([`all`], made by the macro that declares them)
+    /// is declared by some module snowdrift validates, and every
+    /// declaration of it has the Rust layout: the same members, in order,
+    /// of the same WGSL types at the same offsets, and the same size.
     #[test]
-    fn post_matches_post_wgsl() {
-        let module = crate::codegen::post::module().unwrap_or_else(|e| panic!("{e}"));
-        let info = naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            naga::valid::Capabilities::default(),
-        )
-        .validate(&module)
-        .unwrap_or_else(|e| panic!("{e}"));
-        same_layout::<Post>(&Validated { module, info });
+    fn every_shared_struct_has_its_rust_layout_wherever_it_is_declared() {
+        let corpus = corpus();
+        for info in all() {
+            let seen: Vec<&str> = corpus
+                .iter()
+                .filter(|(what, v)| check(&info, what, v))
+                .map(|(what, _)| what.as_str())
+                .collect();
+            assert!(!seen.is_empty(), "no module declares `{}`", info.name);
+        }
+    }
+
+    /// The check fails where a layout differs: a member of another type or
+    /// at another offset.
+    #[test]
+    fn the_layout_check_sees_a_wrong_type_and_a_wrong_offset() {
+        let v = |text: &str| {
+            crate::codegen::validate::parse_and_validate(
+                &(text.to_string() + "@compute @workgroup_size(1)\nfn main() {}\n"),
+                "t.wgsl",
+                naga::valid::Capabilities::default(),
+            )
+            .unwrap_or_else(|e| panic!("{}", e.message))
+        };
+        let info = StructInfo::of::<DispatchArgs>();
+        assert!(check(&info, "right", &v(&DispatchArgs::wgsl())));
+        for wrong in [
+            "struct DispatchArgs {\n    x: u32,\n    y: i32,\n    z: u32,\n}\n",
+            "struct DispatchArgs {\n    x: u32,\n    y: vec2<u32>,\n    z: u32,\n}\n",
+        ] {
+            let m = v(wrong);
+            let failed = std::panic::catch_unwind(|| check(&info, "wrong", &m));
+            assert!(failed.is_err(), "not caught: {wrong}");
+        }
+    }
+
+    /// The `Events` buffer's records start where codegen's heads end.
+    #[test]
+    fn the_events_records_start_after_the_heads() {
+        let corpus = corpus();
+        let mut seen = 0;
+        for (what, v) in &corpus {
+            if let Some(l) = crate::codegen::validate::struct_layout(v, "Events") {
+                assert_eq!(
+                    l.offset("records").map(u64::from),
+                    Some(crate::codegen::wgsl::HEADS_BYTES),
+                    "{what}"
+                );
+                seen += 1;
+            }
+        }
+        assert!(seen > 0, "no shipped effect binds the events");
     }
 
     #[test]

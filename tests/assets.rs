@@ -41,22 +41,29 @@ fn memory_and_files_give_the_same_modules() {
     assert_eq!(from_files.assets, [MESH, TEXTURE]);
     assert_eq!(from_memory.assets, from_files.assets);
     let (a, b) = (&from_files.compiled, &from_memory.compiled);
-    assert_eq!(a.passes.len(), b.passes.len());
-    for (x, y) in a.passes.iter().zip(&b.passes) {
-        assert_eq!(x.desc.name, y.desc.name);
-        assert_eq!(x.wgsl, y.wgsl, "pass {}", x.desc.name);
+    assert_eq!(a.systems.len(), b.systems.len());
+    for (a, b) in a.systems.iter().zip(&b.systems) {
+        assert_eq!(a.passes.len(), b.passes.len());
+        for (x, y) in a.passes.iter().zip(&b.passes) {
+            assert_eq!(x.desc.name, y.desc.name);
+            assert_eq!(x.wgsl, y.wgsl, "pass {}", x.desc.name);
+        }
+        assert_eq!(format!("{:?}", a.desc), format!("{:?}", b.desc));
     }
-    assert_eq!(format!("{:?}", a.desc), format!("{:?}", b.desc));
     // The mesh's collider and the texture's bytes came through.
     let texture = |c: &snowdrift::Compiled| {
-        c.ir.render
+        c.system("statue_fountain")
+            .expect("the one system")
+            .ir
+            .render
             .as_ref()
             .and_then(|r| r.texture.clone())
             .expect("a textured effect")
     };
     assert_eq!(texture(a).name, TEXTURE);
     assert_eq!(&*texture(b).bytes, &std::fs::read(TEXTURE).unwrap()[..]);
-    assert!(a.passes.iter().any(|p| p.wgsl.contains("depth_map_0")));
+    let passes = || a.systems.iter().flat_map(|s| &s.passes);
+    assert!(passes().any(|p| p.wgsl.contains("depth_map_0")));
 }
 
 #[test]

@@ -54,9 +54,9 @@ fn every_code_decodes_the_same_from_the_table_as_with_alu() {
         snowdrift::depthmap::lookup::LOOKUP_WGSL,
         normals::TABLE_WGSL
     );
-    let module = snowdrift::codegen::bake::validate_wgsl(&src)
+    let module = snowdrift::codegen::hand::validate_library(&src)
         .unwrap_or_else(|e| panic!("the table's WGSL does not validate: {e}"));
-    let module = bake::shader_module(gpu, "normal table test", &module);
+    let module = snowdrift::runtime::pipelines::shader_module(gpu, "normal table test", &module);
     let table = bake::NormalTable::new(gpu);
     let dev = &gpu.device();
     let n = (TABLE_SIZE * TABLE_SIZE) as usize;
@@ -265,7 +265,7 @@ fn rain_with_the_table_settles_where_alu_does() {
     for (contact, bound) in bounds {
         let compiled = |n| compile(&rain(n, contact));
         let table = compiled("Table");
-        let update = table
+        let update = common::one(&table)
             .passes
             .iter()
             .find(|p| p.wgsl.contains("dm_normal_table"))
@@ -277,7 +277,8 @@ fn rain_with_the_table_settles_where_alu_does() {
         );
         let alu = compiled("Alu");
         assert!(
-            alu.passes
+            common::one(&alu)
+                .passes
                 .iter()
                 .all(|p| !p.wgsl.contains("dm_normal_table"))
         );

@@ -118,9 +118,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 fn wgsl_matches_cpu_on_the_gpu() {
     let src = format!("{}\n{KERNEL}", octahedral::WGSL);
     let gpu = common::gpu();
-    let module = snowdrift::codegen::bake::validate_wgsl(&src)
+    let module = snowdrift::codegen::hand::validate_library(&src)
         .unwrap_or_else(|e| panic!("octahedral.wgsl does not validate: {e}"));
-    let module = snowdrift::runtime::bake::shader_module(gpu, "octahedral test", &module);
+    let module = snowdrift::runtime::pipelines::shader_module(gpu, "octahedral test", &module);
     let n = 1 << 16;
     let dirs = directions(n, 4242);
     let dev = &gpu.device();

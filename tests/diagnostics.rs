@@ -302,13 +302,13 @@ fn values_that_share_inputs_are_lowered_once_each() {
     let start = std::time::Instant::now();
     let c = snowdrift::compile_str("shared.ron", &text)
         .unwrap_or_else(|(f, d)| panic!("{}", snowdrift::diag::render_all(&d, &f)));
-    assert_eq!(c.compiled.ir.values.len(), 40);
+    let ir = &common::one(&c.compiled).ir;
+    assert_eq!(ir.values.len(), 40);
     assert!(
-        c.compiled.ir.cpu_lifetimes,
+        ir.cpu_lifetimes,
         "the lifetime is computable at birth"
     );
     // The CPU evaluates each value once too: (0.5 + 0.5) forty times over.
-    let ir = &c.compiled.ir;
     let lifetime = ir.emitters[0].init[0].1;
     let v = snowdrift::ir::eval::eval(ir, lifetime, &snowdrift::ir::eval::Constants);
     assert_eq!(v.map(|v| v[0]), Some(1.0));
@@ -331,7 +331,7 @@ fn a_chain_of_250_values_compiles() {
     let text = effect_with_values(&values, "abs(v249) + 1.0");
     let c = snowdrift::compile_str("chain250.ron", &text)
         .unwrap_or_else(|(f, d)| panic!("{}", snowdrift::diag::render_all(&d, &f)));
-    assert_eq!(c.compiled.ir.values.len(), 250);
+    assert_eq!(common::one(&c.compiled).ir.values.len(), 250);
 }
 
 #[test]
@@ -387,7 +387,10 @@ fn nested_random_ranges_stay_small() {
     let text = effect_with_values(&values, "2.0");
     let c = snowdrift::compile_str("ranges.ron", &text)
         .unwrap_or_else(|(f, d)| panic!("{}", snowdrift::diag::render_all(&d, &f)));
-    let birth = &c.compiled.passes[0].wgsl;
+    let birth = &common::one(&c.compiled)
+        .pass("birth")
+        .expect("a birth pass")
+        .wgsl;
     assert!(
         birth.len() < 100_000,
         "birth shader is {} bytes",

@@ -203,7 +203,20 @@ fn a_cycle_is_bounded_by_the_capacity() {
     // until the capacity stops it; the excess is counted, nothing hangs.
     let nodes = r#""again": SubEmitter(on: Death, count: 2, init: { "lifetime": 0.05 }),"#;
     let st = run(&effect(1000, 10, nodes, ""), 120);
-    assert!(st.iter().all(|s| s.live <= 1000), "never past the capacity");
+    assert_eq!((st[0].spawned, st[0].events), (10, 0), "the burst: {:?}", st[0]);
+    for s in &st[1..] {
+        // Every death is an event, and each event asks for two births:
+        // each is born or counted dropped, none lost or made up.
+        assert_eq!(s.events, s.died, "step {}: {s:?}", s.step);
+        assert_eq!(
+            s.spawned as u64 + s.dropped,
+            2 * s.events as u64,
+            "step {}: {s:?}",
+            s.step
+        );
+    }
+    // The births that fit fill the pool to the last slot.
+    assert!(st.iter().any(|s| s.live == 1000), "filled: {st:?}");
     assert!(st.iter().any(|s| s.dropped > 0), "the excess is counted");
     assert!(
         st[100..].iter().all(|s| s.live > 400),
@@ -298,14 +311,13 @@ const SHELLS: &str = r#"Effect(
 #[test]
 fn systems_give_birth_to_each_other_with_their_own_attributes() {
     let compiled = compile(SHELLS);
-    assert_eq!(compiled.systems().count(), 3);
+    assert_eq!(compiled.systems.len(), 3);
     let mut s = sim(&compiled);
     common::steps(&mut s, DEATH_STEP as u32, DT);
-    let rockets = particles(s.system_mut(Some("rockets")).unwrap());
+    let rockets = particles_of(&mut s, "rockets");
     assert_eq!(rockets.len(), 10);
     common::step(&mut s, DT);
-    let stars_sim = s.system_mut(Some("stars")).unwrap();
-    let stars = particles(stars_sim);
+    let stars = particles_of(&mut s, "stars");
     assert_eq!(stars.len(), 120, "12 stars from each of 10 rockets");
     let hue = rockets.column("hue").unwrap();
     let (tx, ty, from) = (
@@ -334,34 +346,60 @@ fn systems_give_birth_to_each_other_with_their_own_attributes() {
         low > 0 && low < 10,
         "both kinds of star at seed 3: {low} low hues"
     );
-    let first = stats(&mut s);
-    assert_eq!(first.len(), 12, "the first system's stats, one per step");
-    let sparks = s.system(Some("sparks")).unwrap().stats();
+    s.finish().expect("finish");
+    let rockets_stats = s.system("rockets").expect("rockets").stats();
+    assert_eq!(rockets_stats.len(), 12, "each system's stats, one per step");
+    let sparks = s.system("sparks").expect("sparks").stats();
     let born: u32 = sparks.iter().map(|x| x.spawned).sum();
     assert_eq!(born, low * 12 * 2, "{sparks:?}");
 }
 
 #[test]
 fn parameters_and_transforms_reach_the_system_that_has_them() {
+    // The rockets as born where the file puts them, and with their
+    // emitter moved 10 along x: the same rockets, 10 further along.
+    let born = |moved: bool| {
+        let mut s = sim(&compile(SHELLS));
+        if moved {
+            s.set_emitter_transform(
+                "launch",
+                glam::Mat4::from_translation(glam::Vec3::new(10.0, 0.0, 0.0)),
+            )
+            .expect("the first system's emitter, by name");
+        }
+        common::step(&mut s, DT);
+        let r = particles_of(&mut s, "rockets");
+        let mut xs: Vec<f32> = (0..r.len()).map(|i| r.position(i)[0]).collect();
+        xs.sort_by(f32::total_cmp);
+        xs
+    };
+    let (here, there) = (born(false), born(true));
+    assert_eq!(here.len(), 10);
+    for (a, b) in here.iter().zip(&there) {
+        assert!((b - a - 10.0).abs() < 1e-4, "moved by 10: {a} -> {b}");
+    }
     let mut s = sim(&compile(SHELLS));
     s.set_param("spread", &[4.0])
         .expect("every system has the effect's parameters");
-    assert!(
-        s.set_emitter_transform("mover", glam::Mat4::IDENTITY)
-            .is_ok(),
-        "an emitter of the third system, by name"
-    );
+    let e = s
+        .set_param("spread", &[f32::NAN])
+        .expect_err("checked once for the effect");
+    assert!(e.to_string().contains("spread"), "{e}");
+    // An emitter of the third system is found by name too; one no system
+    // has is an error naming what each has.
+    s.set_emitter_transform("mover", glam::Mat4::IDENTITY)
+        .expect("an emitter of the third system, by name");
     let e = s
         .set_emitter_transform("nowhere", glam::Mat4::IDENTITY)
         .expect_err("no system has it");
-    assert!(e.to_string().contains("nowhere"), "{e}");
+    let text = e.to_string();
+    for name in ["nowhere", "launch", "mover"] {
+        assert!(text.contains(name), "{name} in: {text}");
+    }
     common::steps(&mut s, DEATH_STEP as u32 + 1, DT);
-    let rockets_v: Vec<[f32; 3]> = {
-        let r = particles(s.system_mut(Some("rockets")).unwrap());
-        (0..r.len()).map(|i| r.velocity(i)).collect()
-    };
-    assert!(rockets_v.is_empty(), "the rockets have died");
-    let stars = particles(s.system_mut(Some("stars")).unwrap());
+    let rockets = particles_of(&mut s, "rockets");
+    assert_eq!(rockets.len(), 0, "the rockets have died");
+    let stars = particles_of(&mut s, "stars");
     let speeds: Vec<f32> = (0..stars.len())
         .map(|i| {
             let v = stars.velocity(i);

@@ -789,10 +789,11 @@ fn judge(name: &str, text: &str) -> Result<bool, String> {
         Err(_) => return Err("failed without an error diagnostic".into()),
         Ok(c) => c,
     };
-    if compiled.passes.is_empty() {
+    let passes: Vec<_> = compiled.systems.iter().flat_map(|s| &s.passes).collect();
+    if passes.is_empty() {
         return Err("compiled to no passes".into());
     }
-    for p in &compiled.passes {
+    for p in passes {
         let module = naga::front::wgsl::parse_str(&p.wgsl).map_err(|e| {
             let e = e.emit_to_string(&p.wgsl);
             format!("pass `{}` does not parse:\n{e}", p.desc.name)

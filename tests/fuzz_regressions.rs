@@ -99,7 +99,7 @@ fn compile_outcome(text: &str) -> Result<String, String> {
         None if !diags.iter().any(|d| d.is_error()) => Err("failed without an error".into()),
         None => Ok(rendered),
         Some(c) => {
-            for p in &c.passes {
+            for p in c.systems.iter().flat_map(|s| &s.passes) {
                 let m = naga::front::wgsl::parse_str(&p.wgsl).map_err(|e| {
                     format!("pass `{}`: {}", p.desc.name, e.emit_to_string(&p.wgsl))
                 })?;

@@ -70,7 +70,7 @@ fn capacity_beyond_the_devices_buffers_is_an_error_naming_what_fits() {
     ];
     for (name, lower) in lowered {
         let gpu = device_with(|l| lower(l, max));
-        let stride = fountain(64).desc.particle.stride as u64;
+        let stride = common::one(&fountain(64)).desc.particle.stride as u64;
         let fits = (max / stride) as u32;
         let err = match Simulation::new(&gpu, &fountain(fits + 1)) {
             Err(RuntimeError::Limit(e)) => e,
@@ -198,13 +198,15 @@ fn a_full_heap_counts_what_it_drops_at_once() {
     let compiled = fountain(CAPACITY);
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
-        let (desc, fx) = (&compiled.desc, &compiled.ir);
+        let sys = common::one(&compiled);
+        let (desc, fx) = (&sys.desc, &sys.ir);
         let params: Vec<[f32; 4]> = fx.params.iter().map(|(_, p)| p.default).collect();
         let mut heap = CpuHeap::new(CAPACITY);
-        let dt = desc.time_step;
+        let dt = compiled.time_step;
         let mut dropped = Vec::new();
         for step in 0..STEPS {
             let t = StepTime {
+                seed: compiled.seed,
                 step,
                 time: step as f32 * dt,
                 dt,
@@ -246,13 +248,13 @@ fn huge_spawn_rates_on_the_gpu_free_list_ask_the_gpu_for_capacity_at_most() {
     use snowdrift::runtime::schedule::{Command, Size};
     use snowdrift::runtime::step::GPU_BIRTHS_OVER_CAPACITY;
     let compiled = compile("free_list.ron", &free_list_at("1e30"));
-    let capacity = compiled.desc.capacity;
+    let capacity = compiled.capacity() as u32;
     assert_eq!(capacity, 8192);
     let most = capacity + GPU_BIRTHS_OVER_CAPACITY;
     let mut sim = Simulation::new(common::gpu(), &compiled).expect("a simulation");
     for step in 0..3 {
-        sim.step(compiled.desc.time_step).expect("a step");
-        let sizes: Vec<(PassRole, u32)> = sim
+        sim.step(compiled.time_step).expect("a step");
+        let sizes: Vec<(PassRole, u32)> = common::one_running(&sim)
             .last_plan()
             .iter()
             .filter_map(|c| match c {

@@ -48,7 +48,7 @@ fn fountain_runs_long_with_both_allocators_and_they_agree() {
         let r = check::run(
             &mut sim,
             STEPS,
-            compiled.desc.time_step,
+            compiled.time_step,
             1000,
             bound,
             |_, _| {},

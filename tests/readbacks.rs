@@ -47,10 +47,10 @@ fn requesting_particles_every_frame_is_safe_and_never_waits() {
         if sim.try_step(1.0 / 60.0).expect("try_step") {
             frames += 1;
         }
-        if sim.request_particles().expect("request_particles") {
+        if common::only(&mut sim).request_particles().expect("request_particles") {
             asked += 1;
         }
-        if let Some(p) = sim.try_particles().expect("try_particles") {
+        if let Some(p) = common::only(&mut sim).try_particles().expect("try_particles") {
             arrived += 1;
             assert!(p.len() <= 256);
         }
@@ -74,23 +74,23 @@ fn request_forms_give_what_the_blocking_forms_give() {
     common::steps(&mut sim, 20, 1.0 / 60.0);
     common::stats(&mut sim);
 
-    let mut s = sim.request_sortedness().expect("a sorted effect");
+    let mut s = common::only(&mut sim).request_sortedness().expect("a sorted effect");
     let sortedness = poll(&sim, || s.try_take(gpu).expect("sortedness"));
-    assert_eq!(Some(sortedness), sim.sortedness().expect("sortedness"));
+    assert_eq!(Some(sortedness), common::only(&mut sim).sortedness().expect("sortedness"));
     assert_eq!(sortedness, 1.0, "a full sort is sorted");
 
-    let mut st = sim.request_sort_state().expect("a sorted effect");
+    let mut st = common::one_running(&sim).request_sort_state().expect("a sorted effect");
     let (keys, order) = poll(&sim, || st.try_take(gpu).expect("sort state"));
     assert_eq!(
         Some((keys.clone(), order.clone())),
-        sim.sort_state().expect("state")
+        common::one_running(&sim).sort_state().expect("state")
     );
     assert!(keys.windows(2).all(|w| w[0] <= w[1]) || keys.windows(2).all(|w| w[0] >= w[1]));
 
-    let range = sim.draw_range();
-    let mut r = sim.request_ranks(range).expect("a sorted effect");
+    let range = common::one_running(&sim).draw_range();
+    let mut r = common::one_running(&sim).request_ranks(range).expect("a sorted effect");
     let ranks = poll(&sim, || r.try_take(gpu).expect("ranks"));
-    assert_eq!(Some(ranks.clone()), sim.ranks(range).expect("ranks"));
+    assert_eq!(Some(ranks.clone()), common::one_running(&sim).ranks(range).expect("ranks"));
     // Each slot's rank is its position in the order.
     for (pos, &slot) in order.iter().enumerate() {
         if (slot as usize) < ranks.len() {

@@ -119,7 +119,7 @@ fn draw_by(
     let mut sim = Simulation::new(gpu, compiled).expect("simulation");
     sim.set_camera(eye);
     for _ in 0..steps {
-        sim.step(compiled.desc.time_step).expect("step");
+        sim.step(compiled.time_step).expect("step");
     }
     let options = RenderOptions {
         width: size.0,
@@ -148,7 +148,7 @@ fn every_shipped_effect_matches_its_golden_image() {
         ]
     }) {
         let compiled = compile(name, &Overrides::default());
-        if path.resolve(&compiled).is_err() {
+        if compiled.systems.iter().any(|s| path.resolve(s).is_err()) {
             // Alpha blending has no splat path, additive blending no tiles.
             continue;
         }
@@ -279,7 +279,7 @@ fn relative_l1(a: &Image, b: &Image) -> f64 {
 fn a_stateless_effect_and_the_same_forced_stateful_draw_the_same_picture() {
     let (name, steps, eye, target) = scenes()[3];
     let stateless = compile(name, &Overrides::default());
-    assert!(stateless.desc.is_stateless());
+    assert!(common::one(&stateless).desc.is_stateless());
     // The GPU free list needs a pass of its own, so the effect is stepped.
     let stateful = compile(
         name,
@@ -288,7 +288,7 @@ fn a_stateless_effect_and_the_same_forced_stateful_draw_the_same_picture() {
             ..Default::default()
         },
     );
-    assert!(!stateful.desc.is_stateless());
+    assert!(!common::one(&stateful).desc.is_stateless());
     // Sprites a few pixels wide (at 160x90 they are under a pixel, and
     // which pixel centres they cover is noise), compared in 8x8 blocks.
     let size = (640, 360);

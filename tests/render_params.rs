@@ -37,7 +37,7 @@ fn draw(c: &Compiled, path: DrawPath, params: &[(&str, f32)]) -> Image {
         sim.set_param(name, &[*v])
             .expect("a parameter of the effect");
     }
-    common::steps(&mut sim, 2, c.desc.time_step);
+    common::steps(&mut sim, 2, c.time_step);
     let options = RenderOptions {
         width: 160,
         height: 90,
@@ -45,7 +45,11 @@ fn draw(c: &Compiled, path: DrawPath, params: &[(&str, f32)]) -> Image {
         ..Default::default()
     };
     let mut r = Renderer::with_path(gpu(), c, options, path).expect("renderer");
-    assert_eq!(r.path(), path, "drawn by the path asked for");
+    assert_eq!(
+        r.path(common::one(c).name()),
+        Some(path),
+        "drawn by the path asked for"
+    );
     let eye = Vec3::new(0.0, 0.0, 3.0);
     let cam = Camera::look_at(eye, Vec3::ZERO, 160.0 / 90.0);
     r.render(&mut sim, &cam).expect("render")

@@ -64,7 +64,7 @@ fn the_scale_leaves_room_for_every_sample() {
 fn a_pixel_under_every_sprite_is_white() {
     let c = pile();
     assert_eq!(
-        splat_sample_bound(&c.ir),
+        splat_sample_bound(&common::one(&c).ir),
         1.0,
         "a white tint adds at most 1.0"
     );
@@ -77,9 +77,10 @@ fn a_pixel_under_every_sprite_is_white() {
     let gpu = gpu();
     let mut sim = Simulation::new(gpu, &c).expect("simulation");
     for _ in 0..3 {
-        sim.step(c.desc.time_step).expect("step");
+        sim.step(c.time_step).expect("step");
     }
-    let live = sim.finish().expect("finish").last().expect("a step").live;
+    sim.finish().expect("finish");
+    let live = common::one_running(&sim).live();
     assert_eq!(live, CAPACITY, "every slot is born in the first step");
 
     let (width, height) = (65, 65);

@@ -41,7 +41,7 @@ fn draw(compiled: &Compiled, path: DrawPath) -> Image {
     let (eye, target) = (Vec3::new(0.0, 1.0, 4.0), Vec3::new(0.0, 1.0, 0.0));
     sim.set_camera(eye);
     for _ in 0..60 {
-        sim.step(compiled.desc.time_step).expect("step");
+        sim.step(compiled.time_step).expect("step");
     }
     let options = RenderOptions {
         width: 160,
@@ -50,8 +50,8 @@ fn draw(compiled: &Compiled, path: DrawPath) -> Image {
     };
     let mut r = Renderer::with_path(gpu, compiled, options, path).expect("renderer");
     assert_eq!(
-        r.path(),
-        DrawPath::Quads,
+        r.path(common::one(compiled).name()),
+        Some(DrawPath::Quads),
         "textured sprites are drawn as quads"
     );
     r.render(&mut sim, &Camera::look_at(eye, target, 160.0 / 90.0))
@@ -61,10 +61,10 @@ fn draw(compiled: &Compiled, path: DrawPath) -> Image {
 #[test]
 fn a_textured_effect_matches_its_golden_image() {
     let compiled = compile_file("tests/in/textured_sprites.ron");
-    let tex = compiled.ir.render.as_ref().and_then(|r| r.texture.as_ref());
+    let tex = common::one(&compiled).ir.render.as_ref().and_then(|r| r.texture.as_ref());
     assert!(tex.is_some_and(|t| t.name.ends_with("/pipelines/textures/flake.png")));
     // Additive, but textured: no splat path.
-    assert!(DrawPath::Splat.resolve(&compiled).is_err());
+    assert!(DrawPath::Splat.resolve(common::one(&compiled)).is_err());
     let img = draw(&compiled, DrawPath::Auto);
     assert!(img.lit_pixels(8) > 200, "the picture is almost blank");
     let golden = root().join("tests/golden/textured_sprites.png");

@@ -35,7 +35,7 @@ fn write(name: &str, img: &Image) {
 fn simulate(c: &Compiled, steps: u32, eye: Vec3) -> Simulation {
     let mut sim = common::sim(c);
     sim.set_camera(eye);
-    common::steps(&mut sim, steps, c.desc.time_step);
+    common::steps(&mut sim, steps, c.time_step);
     sim
 }
 
@@ -55,10 +55,16 @@ fn draw(
         colliders,
     };
     let mut r = Renderer::with_path(gpu(), c, options, path).expect("renderer");
-    assert_eq!(r.path(), path, "drawn by the path asked for");
+    assert_eq!(
+        r.path(common::one(c).name()),
+        Some(path),
+        "drawn by the path asked for"
+    );
     let cam = Camera::look_at(eye, target, size.0 as f32 / size.1 as f32);
     let img = r.render(sim, &cam).expect("render");
-    let stats = r.tile_stats().map(|s| s.expect("tile stats"));
+    let stats = r
+        .tile_stats(common::one(c).name())
+        .map(|s| s.expect("tile stats"));
     (img, stats)
 }
 
@@ -220,7 +226,7 @@ fn effect_file(rel: &str) -> Compiled {
 fn golden_pair(rel: &str, name: &str, steps: u32, eye: Vec3, target: Vec3) {
     let c = effect_file(rel);
     assert_eq!(
-        DrawPath::Auto.resolve(&c).expect("a path"),
+        DrawPath::Auto.resolve(common::one(&c)).expect("a path"),
         DrawPath::Tiles,
         "`run` draws {name} by the tiles"
     );

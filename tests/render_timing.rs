@@ -35,11 +35,12 @@ fn fountain_draw_time() {
         let mut sim = Simulation::new(&gpu, &compiled).expect("sim");
         // Lifetimes are 3-4 s: births at n / 2.5 per second fill every slot.
         sim.set_param("rate", &[n as f32 / 2.5]).expect("rate");
-        let dt = compiled.desc.time_step;
+        let dt = compiled.time_step;
         for _ in 0..300 {
             sim.step(dt).expect("step");
         }
-        let live = sim.finish().expect("finish").last().map_or(0, |s| s.live);
+        sim.finish().expect("finish");
+        let live = sim.live();
         let mut r = Renderer::new(&gpu, &compiled, RenderOptions::default()).expect("renderer");
         let camera = Camera::look_at(
             Vec3::new(0.0, 2.5, 7.0),

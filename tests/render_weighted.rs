@@ -15,7 +15,7 @@ use snowdrift::render::{Camera, DrawPath, Image, RenderOptions, Renderer};
 fn draw(c: &Compiled, steps: u32, eye: Vec3, target: Vec3, path: DrawPath) -> Image {
     let mut sim = common::sim(c);
     sim.set_camera(eye);
-    common::steps(&mut sim, steps, c.desc.time_step);
+    common::steps(&mut sim, steps, c.time_step);
     let options = RenderOptions {
         width: 160,
         height: 90,
@@ -23,7 +23,11 @@ fn draw(c: &Compiled, steps: u32, eye: Vec3, target: Vec3, path: DrawPath) -> Im
         ..Default::default()
     };
     let mut r = Renderer::with_path(gpu(), c, options, path).expect("renderer");
-    assert_eq!(r.path(), path, "drawn by the path asked for");
+    assert_eq!(
+        r.path(common::one(c).name()),
+        Some(path),
+        "drawn by the path asked for"
+    );
     let cam = Camera::look_at(eye, target, 160.0 / 90.0);
     r.render(&mut sim, &cam).expect("render")
 }

@@ -72,14 +72,14 @@ fn cpu_heap_keeps_live_slots_packed() {
             text.to_string()
         };
         let compiled = with(&text, Allocator::CpuHeap, None);
-        assert_eq!(compiled.desc.is_stateless(), !gpu_deaths);
+        assert_eq!(common::one(&compiled).desc.is_stateless(), !gpu_deaths);
         let mut s = sim(&compiled);
         let dt = 1.0f32 / 60.0;
         let per_step = (3000.0 * dt as f64).ceil() as u32;
         let mut peak = 0;
         for k in 0..300 {
             step(&mut s, dt);
-            let h = s.heap().expect("CPU heap");
+            let h = common::one_running(&s).heap().expect("CPU heap");
             peak = peak.max(h.live());
             assert!(
                 h.range() <= peak + per_step,
@@ -88,7 +88,7 @@ fn cpu_heap_keeps_live_slots_packed() {
             );
             if k % 50 == 49 {
                 let p = particles(&mut s);
-                let h = s.heap().unwrap();
+                let h = common::one_running(&s).heap().unwrap();
                 assert_eq!(p.len() as u32, h.live());
                 // Every particle is inside the range the passes cover.
                 assert!(p.slots.iter().all(|&slot| slot < h.range()));
@@ -115,7 +115,7 @@ fn cpu_heap_agrees_with_the_gpu_under_churn() {
         step(&mut s, dt);
         if k % 200 == 199 {
             let p = particles(&mut s);
-            let h = s.heap().unwrap();
+            let h = common::one_running(&s).heap().unwrap();
             let gpu: Vec<u32> = p.slots.clone();
             let cpu: Vec<u32> = (0..512).filter(|&slot| h.is_live(slot)).collect();
             assert_eq!(gpu, cpu, "step {k}: live slots differ between GPU and heap");
@@ -401,7 +401,7 @@ fn cpu_heap_dead_list_overflow_defers_deaths_without_leaks() {
     update: ["doom"],
 )"#;
     let compiled = with(text, Allocator::CpuHeap, None);
-    assert!(compiled.desc.deaths.gpu_decided);
+    assert!(common::one(&compiled).desc.deaths.gpu_decided);
     let mut s = sim(&compiled);
     let dt = 1.0f32 / 60.0;
     steps(&mut s, 2, dt);
@@ -413,14 +413,14 @@ fn cpu_heap_dead_list_overflow_defers_deaths_without_leaks() {
         n += 1;
         assert!(n < 20, "particles still alive after {n} steps");
         let p = particles(&mut s);
-        let h = s.heap().unwrap();
+        let h = common::one_running(&s).heap().unwrap();
         assert_eq!(h.live() as usize, p.len(), "step {n}");
         assert!(p.slots.iter().all(|&slot| h.is_live(slot)));
     }
     let st = stats(&mut s);
     assert_eq!(st.iter().map(|x| x.died).sum::<u32>(), 20000);
     assert_eq!(st.last().unwrap().live, 0);
-    let h = s.heap().unwrap();
+    let h = common::one_running(&s).heap().unwrap();
     assert_eq!((h.live(), h.range(), h.free_slots()), (0, 0, 65536));
     // The overflow happened: the deaths were spread over several steps.
     let steps_with_deaths = st.iter().filter(|x| x.died > 0).count();

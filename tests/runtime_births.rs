@@ -180,10 +180,10 @@ fn lifetimes_are_honoured() {
         );
         let compiled = with_allocator(&text, allocator);
         if what == "GPU-known" {
-            assert!(compiled.desc.deaths.gpu_decided && !compiled.desc.deaths.cpu_lifetimes);
+            assert!(common::one(&compiled).desc.deaths.gpu_decided && !common::one(&compiled).desc.deaths.cpu_lifetimes);
         }
         if what == "CPU-known" {
-            assert!(compiled.desc.deaths.cpu_lifetimes && !compiled.desc.deaths.gpu_decided);
+            assert!(common::one(&compiled).desc.deaths.cpu_lifetimes && !common::one(&compiled).desc.deaths.gpu_decided);
         }
         let mut s = sim(&compiled);
         for _ in 0..12 {
@@ -223,7 +223,7 @@ fn lifetimes_are_honoured() {
                 "{what}, step {}: stats.live",
                 s.steps()
             );
-            if let Some(h) = s.heap() {
+            if let Some(h) = common::one_running(&s).heap() {
                 assert_eq!(h.live() as usize, p.len(), "{what}: heap live");
                 assert!(p.slots.iter().all(|&slot| h.is_live(slot)));
             }
@@ -412,7 +412,7 @@ fn kill_rules_fire_in_the_step_the_motion_predicts() {
             let st = stats(&mut s);
             assert_eq!(st.iter().map(|x| x.died).sum::<u32>(), 1, "{rule}");
             assert_eq!(st.last().unwrap().live, 0);
-            if let Some(h) = s.heap() {
+            if let Some(h) = common::one_running(&s).heap() {
                 assert_eq!((h.live(), h.range()), (0, 0), "{rule}: heap slot not freed");
             }
         }

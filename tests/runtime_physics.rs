@@ -92,8 +92,8 @@ fn gravity_trajectories_match_each_integrators_closed_form() {
                 ..Default::default()
             },
         );
-        assert!(!compiled.desc.is_stateless());
-        let names: Vec<&str> = compiled.desc.passes.iter().map(|p| &*p.name).collect();
+        assert!(!common::one(&compiled).desc.is_stateless());
+        let names: Vec<&str> = common::one(&compiled).desc.passes.iter().map(|p| &*p.name).collect();
         match passes {
             PassLayout::Fused => assert!(names.contains(&"update"), "{names:?}"),
             PassLayout::Split => assert!(
@@ -753,7 +753,7 @@ fn killing_colliders_kill_on_contact() {
             let died: u32 = st.iter().map(|x| x.died).sum();
             assert_eq!((spawned, died), (COUNT, COUNT), "{allocator:?} {passes:?}");
             assert_eq!(st.last().unwrap().live, 0);
-            if let Some(h) = s.heap() {
+            if let Some(h) = common::one_running(&s).heap() {
                 assert_eq!((h.live(), h.range()), (0, 0));
             }
         }
@@ -849,9 +849,9 @@ fn stateless_particles_follow_the_closed_form() {
     );
     let compiled = compile(&text);
     assert!(
-        compiled.desc.is_stateless(),
+        common::one(&compiled).desc.is_stateless(),
         "expected a stateless effect: {:?}",
-        compiled.desc.stateful_because
+        common::one(&compiled).desc.stateful_because
     );
     let dt = 1.0f32 / 60.0;
     let mut s = sim(&compiled);
@@ -906,7 +906,7 @@ fn shipped_stateless_effect_is_consistent_over_time() {
             ..Default::default()
         },
     );
-    assert!(compiled.desc.is_stateless());
+    assert!(common::one(&compiled).desc.is_stateless());
     let (g, k) = (-9.81f32 as f64, 0.6f32 as f64);
     let dt = 1.0f32 / 60.0;
     let mut s = sim(&compiled);

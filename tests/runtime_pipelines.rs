@@ -33,29 +33,35 @@ fn every_render_pass_builds_a_render_pipeline() {
     let _one = serial();
     for name in ["fountain", "snow", "fireworks", "sparks_stateless"] {
         let compiled = shipped(name);
-        let render = compiled
-            .desc
-            .pass_with_role(PassRole::Render)
-            .unwrap_or_else(|| panic!("{name} renders"));
-        assert!(matches!(render.kind, PassKind::Render(_)), "{name}");
-        assert!(
-            render
-                .bindings
-                .iter()
-                .any(|b| b.name == "camera" && b.group == 1),
-            "{name}: the camera is described, not dropped"
-        );
         let s = sim(&compiled);
-        for depth in [None, Some(wgpu::TextureFormat::Depth32Float)] {
-            let p = s
-                .render_pipeline(wgpu::TextureFormat::Rgba8UnormSrgb, depth)
-                .unwrap_or_else(|e| panic!("{name}: {e}"))
-                .unwrap_or_else(|| panic!("{name}: no render pipeline"));
-            assert_eq!(p.layouts.len(), 2, "{name}: groups 0 and 1");
-            s.render_bind_group(&p)
-                .unwrap_or_else(|e| panic!("{name}: group 0: {e}"))
-                .unwrap_or_else(|| panic!("{name}: no group 0"));
+        // Every system that renders (the fireworks' three).
+        let mut rendering = 0;
+        for sys in s.systems() {
+            let name = format!("{name}/{}", sys.name());
+            let Some(render) = sys.desc().pass_with_role(PassRole::Render) else {
+                continue;
+            };
+            rendering += 1;
+            assert!(matches!(render.kind, PassKind::Render(_)), "{name}");
+            assert!(
+                render
+                    .bindings
+                    .iter()
+                    .any(|b| b.name == "camera" && b.group == 1),
+                "{name}: the camera is described, not dropped"
+            );
+            for depth in [None, Some(wgpu::TextureFormat::Depth32Float)] {
+                let p = sys
+                    .render_pipeline(wgpu::TextureFormat::Rgba8UnormSrgb, depth)
+                    .unwrap_or_else(|e| panic!("{name}: {e}"))
+                    .unwrap_or_else(|| panic!("{name}: no render pipeline"));
+                assert_eq!(p.layouts.len(), 2, "{name}: groups 0 and 1");
+                sys.render_bind_group(&p)
+                    .unwrap_or_else(|e| panic!("{name}: group 0: {e}"))
+                    .unwrap_or_else(|| panic!("{name}: no group 0"));
+            }
         }
+        assert!(rendering > 0, "{name} renders");
         gpu().check().unwrap_or_else(|e| panic!("{name}: {e}"));
     }
 }
@@ -64,7 +70,7 @@ fn every_render_pass_builds_a_render_pipeline() {
 fn try_step_makes_the_same_decisions_as_step() {
     let _one = serial();
     let compiled = shipped("fireworks");
-    let dt = compiled.desc.time_step;
+    let dt = compiled.time_step;
     let mut blocking = sim(&compiled);
     let mut polled = sim(&compiled);
     let mut refused = 0;
@@ -79,7 +85,7 @@ fn try_step_makes_the_same_decisions_as_step() {
         // step s, those of steps 0..s - READBACK_DELAY.
         for s in [&blocking, &polled] {
             assert_eq!(
-                s.stats().len() as u32,
+                common::one_running(s).stats().len() as u32,
                 s.steps().saturating_sub(READBACK_DELAY),
                 "after {} steps",
                 s.steps()
@@ -87,15 +93,19 @@ fn try_step_makes_the_same_decisions_as_step() {
         }
     }
     assert_eq!(polled.steps(), 40);
-    let a = blocking.finish().expect("finish").to_vec();
-    let b = polled.finish().expect("finish").to_vec();
+    blocking.finish().expect("finish");
+    polled.finish().expect("finish");
+    let (a, b) = (
+        common::one_running(&blocking).stats().to_vec(),
+        common::one_running(&polled).stats().to_vec(),
+    );
     assert_eq!(
         a, b,
         "same stats whatever the GPU's timing ({refused} refusals)"
     );
     let (pa, pb) = (
-        blocking.particles().expect("particles"),
-        polled.particles().expect("particles"),
+        common::only(&mut blocking).particles().expect("particles"),
+        common::only(&mut polled).particles().expect("particles"),
     );
     assert_eq!(pa.to_csv(), pb.to_csv());
 }
@@ -119,11 +129,11 @@ fn particles_arrive_without_waiting() {
             ..Default::default()
         },
     );
-    let dt = compiled.desc.time_step;
+    let dt = compiled.time_step;
     let mut s = Simulation::new(&gpu, &compiled).expect("a simulation");
     // Full from the first step (lifetimes of 3 to 4 s: none die here).
     s.set_param("rate", &[1e9]).expect("the fountain's rate");
-    assert!(s.try_particles().expect("nothing asked").is_none());
+    assert!(common::only(&mut s).try_particles().expect("nothing asked").is_none());
     let mut stepped = 0;
     while stepped < READBACK_DELAY + 2 {
         if s.try_step(dt).expect("try_step") {
@@ -132,10 +142,10 @@ fn particles_arrive_without_waiting() {
             std::thread::yield_now();
         }
     }
-    s.request_particles().expect("request");
+    common::only(&mut s).request_particles().expect("request");
     let mut pending = 0u64;
     let p = loop {
-        match s.try_particles().expect("try_particles") {
+        match common::only(&mut s).try_particles().expect("try_particles") {
             Some(p) => break p,
             None => pending += 1,
         }
@@ -149,5 +159,5 @@ fn particles_arrive_without_waiting() {
     );
     assert_eq!(p.len(), CAPACITY as usize, "the particles of the last step");
     // Taken once: nothing is pending any more.
-    assert!(s.try_particles().expect("taken").is_none());
+    assert!(common::only(&mut s).try_particles().expect("taken").is_none());
 }

@@ -12,7 +12,7 @@ fn plan_text(path: &str, overrides: &Overrides) -> String {
     let compiled = compile_with(&file, overrides)
         .unwrap_or_else(|d| panic!("{}", snowdrift::diag::render_all(&d, &file)))
         .compiled;
-    let desc = &compiled.desc;
+    let desc = &common::one(&compiled).desc;
     let mut out = String::new();
     // Step 0 births and reads A; step 1 runs from wherever step 0 left off.
     let mut frame = FrameState::default();
@@ -20,8 +20,8 @@ fn plan_text(path: &str, overrides: &Overrides) -> String {
         let heap = desc.allocator == AllocatorDesc::CpuHeap;
         let input = StepInput {
             step,
-            time: step as f32 * desc.time_step,
-            dt: desc.time_step,
+            time: step as f32 * compiled.time_step,
+            dt: compiled.time_step,
             range: 200 * (step + 1),
             spawn_total: 200,
             globals: vec![0; desc.globals.size as usize],
@@ -98,11 +98,11 @@ fn commands_carry_their_data() {
     let compiled = compile_with(&file, &Overrides::default())
         .unwrap_or_else(|d| panic!("{}", snowdrift::diag::render_all(&d, &file)))
         .compiled;
-    let desc = &compiled.desc;
+    let desc = &common::one(&compiled).desc;
     let input = StepInput {
         step: 3,
         time: 0.05,
-        dt: desc.time_step,
+        dt: compiled.time_step,
         range: 10,
         spawn_total: 3,
         globals: vec![7; desc.globals.size as usize],
@@ -146,14 +146,14 @@ fn sorted_steps_continue_the_network() {
         let compiled = compile_with(&file, overrides)
             .unwrap_or_else(|d| panic!("{}", snowdrift::diag::render_all(&d, &file)))
             .compiled;
-        let desc = compiled.desc.clone();
+        let desc = common::one(&compiled).desc.clone();
         let mut frame = FrameState::default();
         let mut ran = Vec::new();
         for step in 0..frames {
             let input = StepInput {
                 step,
-                time: step as f32 * desc.time_step,
-                dt: desc.time_step,
+                time: step as f32 * compiled.time_step,
+                dt: compiled.time_step,
                 range: 1000,
                 spawn_total: 0,
                 globals: vec![0; desc.globals.size as usize],
@@ -199,14 +199,14 @@ fn sorted_steps_continue_the_network() {
     let input = StepInput {
         step: 0,
         time: 0.0,
-        dt: compiled.desc.time_step,
+        dt: compiled.time_step,
         range: 1000,
         spawn_total: 0,
-        globals: vec![0; compiled.desc.globals.size as usize],
+        globals: vec![0; common::one(&compiled).desc.globals.size as usize],
         params: None,
         spawn_slots: Vec::new(),
     };
-    let plan = plan_step(&compiled.desc, &input, &FrameState::default());
+    let plan = plan_step(&common::one(&compiled).desc, &input, &FrameState::default());
     assert!(
         plan.iter()
             .any(|c| matches!(c, Command::SortPasses { frame, .. } if frame.passes == (0..55))),

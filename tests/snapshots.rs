@@ -13,6 +13,7 @@
 use std::path::PathBuf;
 
 use ron::ser::PrettyConfig;
+use snowdrift::codegen::CompiledSystem;
 use snowdrift::{Compiled, SourceFile};
 
 fn pipelines() -> Vec<PathBuf> {
@@ -56,24 +57,30 @@ fn compile(path: &std::path::Path) -> Compiled {
     }
 }
 
-fn description(c: &Compiled) -> String {
+fn description(c: &CompiledSystem) -> String {
     ron::ser::to_string_pretty(&c.desc, PrettyConfig::new().struct_names(true))
         .expect("the description serializes")
 }
 
 /// Every system of the effect with its snapshot name: `effect` for the
 /// one-system form's, `effect.system` in an effect with `systems`.
-fn systems(effect: &str, compiled: &Compiled) -> Vec<(String, Compiled)> {
+fn systems(effect: &str, compiled: &Compiled) -> Vec<(String, CompiledSystem)> {
     compiled
-        .systems()
+        .systems
+        .iter()
         .map(|c| {
-            let name = match &c.ir.system {
-                Some(s) => format!("{effect}.{s}"),
-                None => effect.to_string(),
+            let name = match compiled.form {
+                snowdrift::ir::Form::Systems => format!("{effect}.{}", c.name()),
+                snowdrift::ir::Form::OneSystem => effect.to_string(),
             };
             (name, c.clone())
         })
         .collect()
+}
+
+/// Every pass of every system, in order.
+fn passes(c: &Compiled) -> Vec<&snowdrift::codegen::CompiledPass> {
+    c.systems.iter().flat_map(|s| &s.passes).collect()
 }
 
 #[test]
@@ -92,13 +99,14 @@ fn wgsl_of_every_pass() {
 
 #[test]
 fn wgsl_of_every_pass_of_the_test_inputs() {
-    let mut passes = Vec::new();
+    let mut names = Vec::new();
     for path in inputs() {
         let effect = format!("in_{}", stem(&path));
         let compiled = compile(&path);
-        assert!(!compiled.passes.is_empty(), "{effect} has no passes");
-        for pass in &compiled.passes {
-            passes.push(pass.desc.name.clone());
+        let all = passes(&compiled);
+        assert!(!all.is_empty(), "{effect} has no passes");
+        for pass in all {
+            names.push(pass.desc.name.clone());
             let name = format!("{effect}__{}", pass.desc.name);
             insta::assert_snapshot!(name, pass.wgsl);
         }
@@ -106,7 +114,7 @@ fn wgsl_of_every_pass_of_the_test_inputs() {
     // What the inputs are for: each of these passes appears somewhere.
     for needed in ["velocity", "position", "prepare"] {
         assert!(
-            passes.iter().any(|p| p == needed),
+            names.iter().any(|p| p == needed),
             "no test input has a `{needed}` pass"
         );
     }
@@ -127,8 +135,9 @@ fn compiling_twice_gives_the_same_bytes() {
     for path in pipelines() {
         let effect = stem(&path);
         let (a, b) = (compile(&path), compile(&path));
-        assert_eq!(a.passes.len(), b.passes.len(), "{effect}: pass count");
-        for (x, y) in a.passes.iter().zip(&b.passes) {
+        let (pa, pb) = (passes(&a), passes(&b));
+        assert_eq!(pa.len(), pb.len(), "{effect}: pass count");
+        for (x, y) in pa.iter().zip(&pb) {
             assert_eq!(x.desc.name, y.desc.name, "{effect}: pass order");
             assert!(
                 x.wgsl == y.wgsl,
@@ -136,16 +145,14 @@ fn compiling_twice_gives_the_same_bytes() {
                 x.desc.name
             );
         }
-        assert_eq!(description(&a), description(&b), "{effect}: description");
+        let descriptions = |c: &Compiled| c.systems.iter().map(description).collect::<Vec<_>>();
+        assert_eq!(descriptions(&a), descriptions(&b), "{effect}: description");
         // And on another thread, whose hash maps are seeded differently.
         let p = path.clone();
         let c = std::thread::spawn(move || compile(&p)).join().unwrap();
-        let same = a
-            .passes
-            .iter()
-            .zip(&c.passes)
-            .all(|(x, y)| x.wgsl == y.wgsl);
-        assert!(same && a.passes.len() == c.passes.len(), "{effect}: thread");
-        assert_eq!(description(&a), description(&c), "{effect}: description");
+        let pc = passes(&c);
+        let same = pa.iter().zip(&pc).all(|(x, y)| x.wgsl == y.wgsl);
+        assert!(same && pa.len() == pc.len(), "{effect}: thread");
+        assert_eq!(descriptions(&a), descriptions(&c), "{effect}: description");
     }
 }

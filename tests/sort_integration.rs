@@ -64,10 +64,10 @@ fn full_sort_in_a_running_effect_equals_the_cpu_sort() {
     for _ in 0..12 {
         step(&mut s, 1.0 / 60.0);
     }
-    let particles = s.particles().expect("particles");
-    let (keys, order) = s.sort_state().expect("readback").expect("sorted");
+    let particles = common::only(&mut s).particles().expect("particles");
+    let (keys, order) = common::one_running(&s).sort_state().expect("readback").expect("sorted");
     let n = keys.len();
-    assert!(n.is_power_of_two() && n >= s.draw_range() as usize, "{n}");
+    assert!(n.is_power_of_two() && n >= common::one_running(&s).draw_range() as usize, "{n}");
     // The CPU's keys of every position's slot.
     let mut cpu_key = vec![DEAD; n];
     for i in 0..particles.len() {
@@ -96,9 +96,9 @@ fn full_sort_in_a_running_effect_equals_the_cpu_sort() {
         assert!(close(g, own), "position {i}: slot {} key", order[i]);
         assert!(i == 0 || keys[i - 1] <= g, "position {i} out of order");
     }
-    assert_eq!(s.sortedness().expect("sortedness"), Some(1.0));
+    assert_eq!(common::only(&mut s).sortedness().expect("sortedness"), Some(1.0));
     // Ranks: the first drawn is the farthest.
-    let ranks = s.ranks(s.draw_range()).expect("ranks").expect("sorted");
+    let ranks = common::one_running(&s).ranks(common::one_running(&s).draw_range()).expect("ranks").expect("sorted");
     assert_eq!(ranks[order[0] as usize], 0);
 }
 
@@ -129,15 +129,15 @@ fn amortised_cycle_over_unchanged_keys_sorts_completely() {
     let mut before = Vec::new();
     for _ in 0..19 {
         step(&mut s, 1.0 / 60.0);
-        before.push(s.sortedness().expect("sortedness").expect("sorted"));
+        before.push(common::only(&mut s).sortedness().expect("sortedness").expect("sorted"));
     }
     assert!(before[0] < 0.9, "{before:?}");
     step(&mut s, 1.0 / 60.0);
-    assert_eq!(s.frame_state().sort_cursor.cycles(), 1);
-    assert_eq!(s.sortedness().expect("sortedness"), Some(1.0));
+    assert_eq!(common::one_running(&s).frame_state().sort_cursor.cycles(), 1);
+    assert_eq!(common::only(&mut s).sortedness().expect("sortedness"), Some(1.0));
     for _ in 0..25 {
         step(&mut s, 1.0 / 60.0);
-        assert_eq!(s.sortedness().expect("sortedness"), Some(1.0));
+        assert_eq!(common::only(&mut s).sortedness().expect("sortedness"), Some(1.0));
     }
 }
 
@@ -150,7 +150,7 @@ fn orbiting(mode: &str, capacity: u32, frames: u32, speed: f32) -> Vec<f64> {
         .map(|k| {
             s.set_camera(orbit(k as f32 * speed));
             step(&mut s, 1.0 / 60.0);
-            s.sortedness().expect("sortedness").expect("sorted")
+            common::only(&mut s).sortedness().expect("sortedness").expect("sorted")
         })
         .collect()
 }
@@ -249,8 +249,8 @@ fn author_key_orders_by_age_oldest_first() {
     for _ in 0..6 {
         step(&mut s, 1.0 / 60.0);
     }
-    let p = s.particles().expect("particles");
-    let ranks = s.ranks(s.draw_range()).expect("ranks").expect("sorted");
+    let p = common::only(&mut s).particles().expect("particles");
+    let ranks = common::one_running(&s).ranks(common::one_running(&s).draw_range()).expect("ranks").expect("sorted");
     let age = p
         .columns
         .iter()

@@ -42,10 +42,10 @@ fn fountain_with_color(color: &str) -> Compiled {
 #[test]
 fn a_gradient_whose_keys_share_one_colour_is_a_tint() {
     let c = fountain_with_color(FOUNTAIN_COLOR);
-    assert_eq!(splat_tint(&c.ir), Some([0.6, 0.8, 1.0]));
-    assert_eq!(splat_channels(&c.ir), 1);
+    assert_eq!(splat_tint(&common::one(&c).ir), Some([0.6, 0.8, 1.0]));
+    assert_eq!(splat_channels(&common::one(&c).ir), 1);
     // The resolve multiplies the one channel by the tint.
-    let resolve = c
+    let resolve = common::one(&c)
         .passes
         .iter()
         .find(|p| p.desc.name == "splat_resolve")
@@ -60,7 +60,7 @@ fn a_gradient_whose_keys_share_one_colour_is_a_tint() {
 #[test]
 fn a_constant_colour_is_a_tint() {
     let c = fountain_with_color("(1.0, 0.5, 0.25, 0.7)");
-    assert_eq!(splat_tint(&c.ir), Some([1.0, 0.5, 0.25]));
+    assert_eq!(splat_tint(&common::one(&c).ir), Some([1.0, 0.5, 0.25]));
 }
 
 #[test]
@@ -68,19 +68,19 @@ fn a_hue_that_varies_is_not_a_tint() {
     // Keys of different colours.
     let c =
         fountain_with_color("Gradient([(0.0, (0.6, 0.8, 1.0, 0.9)), (1.0, (1.0, 0.8, 1.0, 0.0))])");
-    assert_eq!(splat_tint(&c.ir), None);
-    assert_eq!(splat_channels(&c.ir), 3);
+    assert_eq!(splat_tint(&common::one(&c).ir), None);
+    assert_eq!(splat_channels(&common::one(&c).ir), 3);
     // The shipped effects whose colour depends on the particle.
     for name in ["sparks_stateless", "welding"] {
         let c = compile_text(&format!("{name}.ron"), shipped(name));
-        assert_eq!(splat_tint(&c.ir), None, "{name}");
-        assert_eq!(splat_channels(&c.ir), 3, "{name}");
+        assert_eq!(splat_tint(&common::one(&c).ir), None, "{name}");
+        assert_eq!(splat_channels(&common::one(&c).ir), 3, "{name}");
     }
 }
 
 #[test]
 fn a_sample_adds_at_most_the_tints_largest_alpha() {
-    let bound = |color: &str| splat_sample_bound(&fountain_with_color(color).ir);
+    let bound = |color: &str| splat_sample_bound(&common::one(&fountain_with_color(color)).ir);
     // The fountain's gradient fades from 0.9 to 0.
     assert_eq!(bound(FOUNTAIN_COLOR), 0.9);
     assert_eq!(bound("(1.0, 0.5, 0.25, 0.7)"), 0.7);

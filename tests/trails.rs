@@ -40,7 +40,7 @@ fn effect(extra: &str, lifetime: f32, bursts: &str) -> String {
 /// Slot `slot`'s ring as the GPU holds it.
 fn ring(sim: &Simulation, slot: u32) -> Vec<[f32; 3]> {
     let g = gpu();
-    let trail = sim.trail_buffer().expect("a trail effect has a ring");
+    let trail = common::one_running(sim).trail_buffer().expect("a trail effect has a ring");
     let bytes = (LENGTH * 16) as u64;
     let staging = g.device().create_buffer(&wgpu::BufferDescriptor {
         label: Some("ring readback"),
@@ -84,7 +84,7 @@ fn run(text: &str, steps: usize, check_at: &[usize]) {
     let mut sim = common::sim(&c);
     let mut positions = Vec::new();
     for s in 0..steps {
-        common::step(&mut sim, c.desc.time_step);
+        common::step(&mut sim, c.time_step);
         let p = common::particles(&mut sim);
         assert_eq!(p.slots, vec![0], "one particle, in slot 0, after step {s}");
         positions.push(p.position(0));
@@ -141,7 +141,7 @@ fn a_newborn_in_a_used_slot_starts_with_a_ring_of_its_birth_point() {
     let mut positions = Vec::new();
     let mut old = None;
     for s in 0..20 {
-        common::step(&mut sim, c.desc.time_step);
+        common::step(&mut sim, c.time_step);
         let p = common::particles(&mut sim);
         if p.is_empty() {
             positions.push(BIRTH);
@@ -170,10 +170,10 @@ fn a_newborn_in_a_used_slot_starts_with_a_ring_of_its_birth_point() {
 #[test]
 fn check_reports_the_ring_and_a_trail_effect_is_stateful() {
     let c = compile(&effect("", 100.0, "Burst(at: 0.0, count: 1)"));
-    let t = c.desc.trail.expect("trail");
+    let t = common::one(&c).desc.trail.expect("trail");
     assert_eq!((t.length, t.every), (LENGTH as u32, EVERY));
     assert_eq!(t.bytes(8), 8 * LENGTH as u64 * 16);
-    let why = c.desc.stateful_because.as_deref().unwrap_or("");
+    let why = common::one(&c).desc.stateful_because.as_deref().unwrap_or("");
     assert!(why.contains("trails"), "{why}");
     let line = snowdrift::summary(&c);
     assert!(
@@ -181,7 +181,7 @@ fn check_reports_the_ring_and_a_trail_effect_is_stateful() {
         "{line}"
     );
     // The strip: two triangles a segment.
-    let r = c.desc.render.as_ref().expect("render pass");
+    let r = common::one(&c).desc.render.as_ref().expect("render pass");
     let state = match &r.kind {
         snowdrift::codegen::desc::PassKind::Render(s) => s,
         other => panic!("{other:?}"),

@@ -165,7 +165,7 @@ fn an_app_pass_draws_what_the_renderer_draws_and_tests_its_depth() {
     .expect("fountain.ron");
     let compiled = common::compile(&text);
     let mut sim = common::sim(&compiled);
-    common::steps(&mut sim, 40, compiled.desc.time_step);
+    common::steps(&mut sim, 40, compiled.time_step);
     sim.finish().expect("finish");
     let camera = Camera::look_at(
         Vec3::new(0.0, 1.2, 4.0),

@@ -17,7 +17,7 @@
 #![allow(dead_code)] // the test and the example use different parts
 
 use snowdrift::runtime::alloc::CpuHeap;
-use snowdrift::runtime::{Particles, Simulation, StepStats};
+use snowdrift::runtime::{Particles, RunningSystem, Simulation, StepStats};
 
 /// What one run measured.
 #[derive(Clone, Debug)]
@@ -37,8 +37,21 @@ pub struct Run {
     pub particles: Particles,
 }
 
-/// Runs `steps` steps of `dt`, checking every `check_every` steps and at
-/// the end. `Err` says which property failed, and when.
+/// The one system of `sim`: the long run checks an allocator, which is a
+/// system's.
+fn system(sim: &mut Simulation) -> Result<&mut RunningSystem, String> {
+    match sim.systems_mut() {
+        [one] => Ok(one),
+        many => Err(format!(
+            "the long run checks one system's allocator; this effect has {}",
+            many.len()
+        )),
+    }
+}
+
+/// Runs `steps` steps of `dt` of an effect of one system, checking every
+/// `check_every` steps and at the end. `Err` says which property failed,
+/// and when.
 pub fn run(
     sim: &mut Simulation,
     steps: u32,
@@ -47,7 +60,7 @@ pub fn run(
     live_bound: u32,
     mut progress: impl FnMut(u32, &Run),
 ) -> Result<Run, String> {
-    let desc = sim.desc().clone();
+    let desc = system(sim)?.desc().clone();
     let allocator = format!("{:?}", desc.allocator);
     let capacity = desc.capacity;
     let start = std::time::Instant::now();
@@ -55,12 +68,14 @@ pub fn run(
     for k in 1..=steps {
         sim.step(dt).map_err(|e| format!("step {k}: {e}"))?;
         if k % check_every == 0 || k == steps {
-            let particles = sim
+            sim.finish().map_err(|e| format!("finish: {e}"))?;
+            let sys = system(sim)?;
+            let particles = sys
                 .particles()
                 .map_err(|e| format!("particles at step {k}: {e}"))?;
             checkpoints += 1;
-            let run = summarise(sim, &allocator, k, capacity, start, checkpoints, particles)?;
-            check(sim.heap(), &run, live_bound).map_err(|e| format!("step {k}: {e}"))?;
+            let run = summarise(sys, &allocator, k, capacity, start, checkpoints, particles)?;
+            check(sys.heap(), &run, live_bound).map_err(|e| format!("step {k}: {e}"))?;
             progress(k, &run);
             if k == steps {
                 return Ok(run);
@@ -71,7 +86,7 @@ pub fn run(
 }
 
 fn summarise(
-    sim: &mut Simulation,
+    sim: &RunningSystem,
     allocator: &str,
     steps: u32,
     capacity: u32,
@@ -79,7 +94,7 @@ fn summarise(
     checkpoints: u32,
     particles: Particles,
 ) -> Result<Run, String> {
-    let stats: Vec<StepStats> = sim.finish().map_err(|e| format!("finish: {e}"))?.to_vec();
+    let stats: Vec<StepStats> = sim.stats().to_vec();
     let sum = |f: fn(&StepStats) -> u32| stats.iter().map(|s| f(s) as u64).sum::<u64>();
     let last = stats.last().copied().unwrap_or_default();
     let free = match sim.heap() {
@@ -225,7 +240,10 @@ pub fn live_bound(
     max_lifetime: f32,
 ) -> Result<u32, String> {
     use snowdrift::codegen::desc::RateDesc;
-    let d = &c.desc;
+    let [one] = c.systems.as_slice() else {
+        return Err("the long run's live bound is of an effect of one system".into());
+    };
+    let d = &one.desc;
     let mut bound = 0f64;
     for e in &d.emitters {
         let rate = match &e.rate {
@@ -234,7 +252,7 @@ pub fn live_bound(
             RateDesc::Param(p) => match set.iter().find(|(n, _)| n == p) {
                 Some((_, v)) => v[0],
                 None => {
-                    d.params
+                    c.params
                         .iter()
                         .find(|q| &q.name == p)
                         .ok_or(format!("no parameter `{p}`"))?
@@ -242,7 +260,7 @@ pub fn live_bound(
                 }
             },
         } as f64;
-        bound += rate * max_lifetime as f64 + (rate * d.time_step as f64).ceil() + 1.0;
+        bound += rate * max_lifetime as f64 + (rate * c.time_step as f64).ceil() + 1.0;
         for b in &e.bursts {
             let times = if b.every.is_some() {
                 b.times.unwrap_or(u32::MAX)

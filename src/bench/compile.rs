@@ -16,7 +16,7 @@ pub struct CompileRow {
     pub naga_ms: Spread,
     /// Median over batches of each compile's naga time over its total.
     pub naga_share: f64,
-    /// Validated modules (passes) the effect compiles to.
+    /// Validated modules (passes) the effect compiles to, every system's.
     pub modules: usize,
 }
 
@@ -42,7 +42,8 @@ pub fn compile_table(files: &[SourceFile], batches: u32) -> Result<Vec<CompileRo
             totals[i].push(total);
             nagas[i].push(naga);
             shares[i].push(naga.as_secs_f64() / total.as_secs_f64().max(1e-12));
-            names[i] = (c.desc.effect.clone(), c.passes.len());
+            let modules = c.systems.iter().map(|s| s.passes.len()).sum();
+            names[i] = (c.name.clone(), modules);
         }
     }
     let mut rows = Vec::new();
@@ -61,18 +62,17 @@ pub fn compile_table(files: &[SourceFile], batches: u32) -> Result<Vec<CompileRo
     Ok(rows)
 }
 
-/// naga's parse and validation of every module of `c`, timed.
+/// naga's parse and validation of every module of every system of `c`,
+/// timed (through the one function every source is validated by).
 fn naga_alone(c: &crate::Compiled) -> Result<Duration, String> {
     let t = Instant::now();
-    for p in &c.passes {
-        let module = naga::front::wgsl::parse_str(&p.wgsl)
-            .map_err(|e| format!("{}: {}", p.desc.name, e.emit_to_string(&p.wgsl)))?;
-        naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
+    for p in c.systems.iter().flat_map(|s| &s.passes) {
+        crate::codegen::validate::parse_and_validate(
+            &p.wgsl,
+            &p.desc.file,
             naga::valid::Capabilities::default(),
         )
-        .validate(&module)
-        .map_err(|e| format!("{}: {}", p.desc.name, e.emit_to_string(&p.wgsl)))?;
+        .map_err(|e| format!("{}: {}", p.desc.name, e.message))?;
     }
     Ok(t.elapsed())
 }

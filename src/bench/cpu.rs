@@ -84,7 +84,7 @@ fn filled_fountain(
         },
     )?;
     check_mirrors_fountain(&compiled, n)?;
-    let dt = compiled.desc.time_step;
+    let dt = compiled.time_step;
     let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
     sim.set_param("rate", &[n as f32 / dt]).map_err(e)?;
     sim.step(dt).map_err(e)?;
@@ -94,8 +94,9 @@ fn filled_fountain(
     Ok((sim, compiled))
 }
 
-fn read_particles(gpu: &Gpu, sim: &Simulation, n: u32) -> Result<Vec<CpuParticle>, String> {
-    let words = read(gpu, sim.state_buffer(), n as u64 * 32)?;
+fn read_particles(gpu: &Gpu, sim: &mut Simulation, n: u32) -> Result<Vec<CpuParticle>, String> {
+    let sys = one_running(sim, "CPU baseline")?;
+    let words = read(gpu, sys.state_buffer(), n as u64 * 32)?;
     Ok(bytemuck::pod_collect_to_vec::<f32, CpuParticle>(&words))
 }
 
@@ -107,10 +108,11 @@ const GRAVITY: glam::Vec3 = glam::Vec3::new(0.0, -9.81, 0.0);
 /// (slots dead on both sides are skipped: the GPU leaves their other lanes).
 pub fn cpu_matches_gpu(gpu: &Gpu, file: &SourceFile, n: u32, steps: u32) -> Result<f32, String> {
     let (mut sim, compiled) = filled_fountain(gpu, file, n)?;
-    let mut cpu = read_particles(gpu, &sim, n)?;
-    fountain_cpu(&mut cpu, GRAVITY, compiled.desc.time_step, steps);
-    time_updates(gpu, &mut sim, steps).map_err(|e| e.to_string())?;
-    let ours = read_particles(gpu, &sim, n)?;
+    let mut cpu = read_particles(gpu, &mut sim, n)?;
+    fountain_cpu(&mut cpu, GRAVITY, compiled.time_step, steps);
+    let sys = one_running(&mut sim, "CPU baseline")?;
+    time_updates(gpu, sys, steps).map_err(|e| e.to_string())?;
+    let ours = read_particles(gpu, &mut sim, n)?;
     let rel = |a: f32, b: f32| (a - b).abs() / a.abs().max(1.0);
     Ok(ours
         .iter()
@@ -157,8 +159,9 @@ pub fn cpu_baseline(
     for &n in sizes {
         let max_difference = cpu_matches_gpu(gpu, file, n, steps)?;
         let (mut sim, compiled) = filled_fountain(gpu, file, n)?;
-        let dt = compiled.desc.time_step;
-        let mut cpu = read_particles(gpu, &sim, n)?;
+        let dt = compiled.time_step;
+        let mut cpu = read_particles(gpu, &mut sim, n)?;
+        let sys = one_running(&mut sim, "CPU baseline")?;
         let (mut cpu_t, mut gpu_t) = (Vec::new(), Vec::new());
         let rate = |d: Duration| n as f64 * steps as f64 / d.as_secs_f64();
         for _ in 0..batches {
@@ -166,7 +169,7 @@ pub fn cpu_baseline(
             fountain_cpu(&mut cpu, GRAVITY, dt, steps);
             cpu_t.push(rate(t.elapsed()));
             gpu_t.push(rate(
-                time_updates(gpu, &mut sim, steps).map_err(|e| e.to_string())?,
+                time_updates(gpu, sys, steps).map_err(|e| e.to_string())?,
             ));
         }
         rows.push(CpuRow {

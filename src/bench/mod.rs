@@ -108,9 +108,39 @@ impl Spread {
     }
 }
 
+/// The one system of `c`, for a table that measures one system's passes
+/// (`table` names it in the message); an effect of several is refused,
+/// naming them.
+pub fn one_system<'a>(
+    c: &'a crate::Compiled,
+    table: &str,
+) -> Result<&'a crate::codegen::CompiledSystem, String> {
+    match c.systems.as_slice() {
+        [one] => Ok(one),
+        many => Err(format!(
+            "the {table} measures one system, and effect `{}` has {} ({}); give it an effect \
+             written in the one-system form",
+            c.name,
+            many.len(),
+            many.iter().map(|s| s.name()).collect::<Vec<_>>().join(", ")
+        )),
+    }
+}
+
+/// The one running system of `sim` (see [`one_system`]).
+pub fn one_running<'a>(
+    sim: &'a mut Simulation,
+    table: &str,
+) -> Result<&'a mut crate::runtime::RunningSystem, String> {
+    one_system(sim.compiled(), table)?;
+    sim.systems_mut()
+        .first_mut()
+        .ok_or_else(|| format!("the {table} found no system"))
+}
+
 /// The update pass's WGSL without its first line (which names the effect).
 fn update_body(c: &crate::Compiled) -> Option<&str> {
-    let wgsl = &c.pass("update")?.wgsl;
+    let wgsl = &one_system(c, "throughput table").ok()?.pass("update")?.wgsl;
     Some(wgsl.split_once('\n').map_or("", |(_, rest)| rest))
 }
 
@@ -132,7 +162,7 @@ fn check_mirrors_fountain(compiled: &crate::Compiled, capacity: u32) -> Result<(
             "the hand-written kernel mirrors pipelines/fountain.ron, and effect `{}` has another \
              update pass, so the comparison would not be of equal work; run the throughput table \
              on pipelines/fountain.ron (or a file whose update is the same)",
-            compiled.desc.effect
+            compiled.name
         )),
     }
 }
@@ -160,8 +190,8 @@ pub fn throughput(
             },
         )?;
         check_mirrors_fountain(&compiled, n)?;
-        let dt = compiled.desc.time_step;
-        let stride = compiled.desc.particle.stride as u64;
+        let dt = compiled.time_step;
+        let stride = one_system(&compiled, "throughput table")?.desc.particle.stride as u64;
         let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
         // Fill every slot in the first step, then stop births.
         sim.set_param("rate", &[n as f32 / dt]).map_err(e)?;
@@ -170,13 +200,14 @@ pub fn throughput(
         sim.step(dt).map_err(e)?;
         sim.finish().map_err(e)?;
 
-        let hand = Handwritten::new(gpu, n as u64 * stride);
-        let max_difference = hand.check(gpu, &mut sim, n, dt)?;
+        let hand = Handwritten::new(gpu, n as u64 * stride)?;
+        let sys = one_running(&mut sim, "throughput table")?;
+        let max_difference = hand.check(gpu, sys, n, dt)?;
 
         // Interleaved, so a slow spell of a shared machine hits all three.
         let (mut gen_times, mut hand_times, mut copy_times) = (Vec::new(), Vec::new(), Vec::new());
         for _ in 0..batches {
-            gen_times.push(time_updates(gpu, &mut sim, steps).map_err(e)?);
+            gen_times.push(time_updates(gpu, sys, steps).map_err(e)?);
             hand_times.push(hand.time(gpu, n, dt, steps)?);
             copy_times.push(hand.time_copy(gpu, steps)?);
         }
@@ -231,7 +262,7 @@ pub fn allocators(
                 ..Default::default()
             },
         )?;
-        let dt = compiled.desc.time_step;
+        let dt = compiled.time_step;
         let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
         sim.set_param("rate", &[births_per_second]).map_err(e)?;
         for _ in 0..warmup {
@@ -242,7 +273,8 @@ pub fn allocators(
         for _ in 0..frames {
             sim.step(dt).map_err(e)?;
         }
-        let live = sim.finish().map_err(e)?.last().map_or(0, |s| s.live);
+        sim.finish().map_err(e)?;
+        let live = sim.live() as u32;
         rows.push(FrameCost {
             allocator: name,
             births_per_second,
@@ -265,12 +297,21 @@ struct Handwritten {
 }
 
 impl Handwritten {
-    fn new(gpu: &Gpu, bytes: u64) -> Self {
+    /// The kernel (validated by naga like every module handed to wgpu) and
+    /// its buffers of `bytes` each.
+    fn new(gpu: &Gpu, bytes: u64) -> Result<Self, String> {
         let d = &gpu.device();
-        let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("hand-written fountain"),
-            source: wgpu::ShaderSource::Wgsl(HANDWRITTEN.into()),
-        });
+        let validated = crate::codegen::validate::parse_and_validate(
+            HANDWRITTEN,
+            "benches/fountain_handwritten.wgsl",
+            naga::valid::Capabilities::default(),
+        )
+        .map_err(|e| e.message)?;
+        let module = crate::runtime::pipelines::shader_module(
+            gpu,
+            "hand-written fountain",
+            &validated.module,
+        );
         let pipeline = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("hand-written fountain"),
             layout: None,
@@ -293,7 +334,7 @@ impl Handwritten {
                 mapped_at_creation: false,
             })
         };
-        Handwritten {
+        Ok(Handwritten {
             frame: d.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("frame"),
                 size: 32,
@@ -305,7 +346,7 @@ impl Handwritten {
             pipeline,
             layout,
             bytes,
-        }
+        })
     }
 
     fn write_frame(&self, gpu: &Gpu, n: u32, dt: f32) {
@@ -353,7 +394,13 @@ impl Handwritten {
 
     /// Runs one update of each kernel on the simulation's current state and
     /// returns the largest difference between the results.
-    fn check(&self, gpu: &Gpu, sim: &mut Simulation, n: u32, dt: f32) -> Result<f32, String> {
+    fn check(
+        &self,
+        gpu: &Gpu,
+        sim: &mut crate::runtime::RunningSystem,
+        n: u32,
+        dt: f32,
+    ) -> Result<f32, String> {
         let mut enc = gpu.device().create_command_encoder(&Default::default());
         enc.copy_buffer_to_buffer(sim.state_buffer(), 0, &self.a, 0, self.bytes);
         gpu.queue().submit([enc.finish()]);
@@ -405,12 +452,16 @@ impl Handwritten {
     }
 }
 
-/// The generated kernel: the per-particle passes run `steps` times over the
-/// live range in one submission, without births or readbacks; the wall
-/// time from submit to completion.
-pub fn time_updates(gpu: &Gpu, sim: &mut Simulation, steps: u32) -> Result<Duration, RuntimeError> {
-    sim.finish()?;
-    let commands = sim.encode_updates(steps)?;
+/// The generated kernel: a system's per-particle passes run `steps` times
+/// over its live range in one submission, without births or readbacks (no
+/// step may be in flight: `Simulation::finish` first); the wall time from
+/// submit to completion.
+pub fn time_updates(
+    gpu: &Gpu,
+    sys: &mut crate::runtime::RunningSystem,
+    steps: u32,
+) -> Result<Duration, RuntimeError> {
+    let commands = sys.encode_updates(steps)?;
     gpu.wait()?;
     let start = Instant::now();
     gpu.queue().submit([commands]);
@@ -546,11 +597,11 @@ pub fn frames(
         };
         // First compile as written, to learn the emitters' rates.
         let plain = fountain(fx.file, &overrides)?;
-        let has_rate_param = plain.desc.params.iter().any(|p| p.name == "rate");
+        let has_rate_param = plain.params.iter().any(|p| p.name == "rate");
         let constant: f64 = plain
-            .desc
-            .emitters
+            .systems
             .iter()
+            .flat_map(|s| &s.desc.emitters)
             .map(|e| match e.rate {
                 crate::codegen::desc::RateDesc::Const(r) => r as f64,
                 _ => 0.0,
@@ -564,17 +615,35 @@ pub fn frames(
         } else {
             plain
         };
-        let dt = compiled.desc.time_step;
+        let dt = compiled.time_step;
         let blend = compiled
-            .ir
-            .render
-            .as_ref()
-            .map_or("None".to_string(), |r| format!("{:?}", r.blend));
+            .systems
+            .iter()
+            .filter_map(|s| s.ir.render.as_ref())
+            .map(|r| format!("{:?}", r.blend))
+            .collect::<Vec<_>>();
+        let blend = if blend.is_empty() {
+            "None".to_string()
+        } else {
+            blend.join("+")
+        };
+        let capacity = compiled.capacity();
         for &asked in paths {
-            // `Auto`: the path `run` would choose; a path the effect lacks
+            // `Auto`: the path `run` would choose; a path a system lacks
             // is skipped.
-            let Ok(path) = asked.resolve(&compiled) else {
+            if compiled.systems.iter().any(|s| asked.resolve(s).is_err()) {
                 continue;
+            }
+            let path = match asked {
+                crate::render::DrawPath::Auto => compiled
+                    .systems
+                    .iter()
+                    .filter_map(|s| s.ir.render.as_ref().map(|_| asked.resolve(s)))
+                    .filter_map(Result::ok)
+                    .map(|p| p.name())
+                    .collect::<Vec<_>>()
+                    .join("+"),
+                p => p.name().to_string(),
             };
             let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
             if has_rate_param {
@@ -585,10 +654,12 @@ pub fn frames(
             while warmup < max_warmup {
                 sim.step(dt).map_err(e)?;
                 warmup += 1;
-                if warmup % 30 == 0 || live as f64 >= 0.98 * n as f64 {
-                    let last = sim.finish().map_err(e)?.last().copied().unwrap_or_default();
-                    live = last.live;
-                    if sort::steady(&last, n) {
+                if warmup % 30 == 0 || live as f64 >= 0.98 * capacity as f64 {
+                    sim.finish().map_err(e)?;
+                    live = sim.live();
+                    let totals = sim.totals();
+                    let last = totals.last().copied().unwrap_or_default();
+                    if sort::steady(&last, capacity.min(u32::MAX as u64) as u32) {
                         break;
                     }
                 }
@@ -598,25 +669,31 @@ pub fn frames(
                 height,
                 ..Default::default()
             };
-            let mut renderer = Renderer::with_path(gpu, &compiled, options, path).map_err(r)?;
+            let mut renderer = Renderer::with_path(gpu, &compiled, options, asked).map_err(r)?;
             let aspect = width as f32 / height as f32;
             let camera = match fx.view {
                 Some((eye, target)) => Camera::look_at(eye, target, aspect),
-                None => Camera::framing(&crate::render::scene::scene_bounds(&compiled.ir), aspect),
+                None => Camera::framing(&crate::scene::scene_bounds(compiled.irs()), aspect),
             };
             // One untimed frame (pipelines, first use).
             renderer.draw(&mut sim, &camera).map_err(r)?;
             renderer.wait().map_err(r)?;
-            // A sorted effect's sort alone, as in the sort table.
-            let mut sorter = match crate::runtime::schedule::sort_mode(&compiled.desc) {
-                Some(mode) => Some(SortBench::new(gpu, n, mode)?),
-                None => None,
-            };
+            // Each sorted system's sort alone, as in the sort table.
+            let mut sorters = Vec::new();
+            for s in &compiled.systems {
+                if let Some(mode) = crate::runtime::schedule::sort_mode(&s.desc) {
+                    sorters.push(SortBench::new(gpu, s.desc.capacity, mode)?);
+                }
+            }
             let mut sort_t = Vec::new();
             let (mut sim_t, mut draw_t, mut total_t) = (Vec::new(), Vec::new(), Vec::new());
             for _ in 0..frames {
-                if let Some(s) = &mut sorter {
-                    sort_t.push(s.batch()?);
+                if !sorters.is_empty() {
+                    let mut sum = 0.0;
+                    for s in &mut sorters {
+                        sum += s.batch()?;
+                    }
+                    sort_t.push(sum);
                 }
                 sim.finish().map_err(e)?;
                 let t = Instant::now();
@@ -636,17 +713,18 @@ pub fn frames(
                 renderer.wait().map_err(r)?;
                 total_t.push(t.elapsed());
             }
-            live = sim.finish().map_err(e)?.last().map_or(live, |s| s.live);
-            let copy = time_state_copy(gpu, &sim, compiled.desc.particle.stride, n, frames)?;
+            sim.finish().map_err(e)?;
+            live = sim.live();
+            let copy = time_state_copy(gpu, &sim, frames)?;
             let ms = |v: Vec<Duration>| median(v).map(|d| d.as_secs_f64() * 1e3);
             rows.push(FrameRow {
-                effect: compiled.desc.effect.clone(),
+                effect: compiled.name.clone(),
                 particles: n,
-                live,
+                live: live.min(u32::MAX as u64) as u32,
                 width,
                 height,
                 blend: blend.clone(),
-                path: path.name().to_string(),
+                path,
                 simulate_ms: ms(sim_t)?,
                 sort_ms: if sort_t.is_empty() {
                     0.0
@@ -664,25 +742,29 @@ pub fn frames(
     Ok(rows)
 }
 
-/// The median time of a plain copy of the simulation's state buffer.
-fn time_state_copy(
-    gpu: &Gpu,
-    sim: &Simulation,
-    stride: u32,
-    n: u32,
-    times: u32,
-) -> Result<Duration, String> {
-    let bytes = stride as u64 * n as u64;
-    let dst = gpu.device().create_buffer(&wgpu::BufferDescriptor {
-        label: Some("bench copy"),
-        size: bytes,
-        usage: wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
+/// The median time of a plain copy of every system's state buffer (the
+/// whole capacity of each), all in one submission.
+fn time_state_copy(gpu: &Gpu, sim: &Simulation, times: u32) -> Result<Duration, String> {
+    let dsts: Vec<(wgpu::Buffer, u64)> = sim
+        .systems()
+        .iter()
+        .map(|s| {
+            let bytes = s.desc().particle.stride as u64 * s.desc().capacity as u64;
+            let dst = gpu.device().create_buffer(&wgpu::BufferDescriptor {
+                label: Some("bench copy"),
+                size: bytes,
+                usage: wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            (dst, bytes)
+        })
+        .collect();
     let mut v = Vec::new();
     for _ in 0..times.max(1) {
         let mut enc = gpu.device().create_command_encoder(&Default::default());
-        enc.copy_buffer_to_buffer(sim.state_buffer(), 0, &dst, 0, bytes);
+        for (s, (dst, bytes)) in sim.systems().iter().zip(&dsts) {
+            enc.copy_buffer_to_buffer(s.state_buffer(), 0, dst, 0, *bytes);
+        }
         v.push(submit_timed(gpu, enc)?);
     }
     median(v)

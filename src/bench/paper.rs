@@ -43,7 +43,6 @@ pub struct PaperConfig<'a> {
 /// The eye and target of the effect's `view`, if it has one.
 pub fn view_of(compiled: &crate::Compiled) -> Option<(glam::Vec3, glam::Vec3)> {
     compiled
-        .ir
         .view
         .as_ref()
         .map(|v| (glam::Vec3::from(v.eye), glam::Vec3::from(v.target)))
@@ -66,7 +65,7 @@ pub fn paper_table(
     let mut rows = Vec::new();
     for c in configs {
         let plain = fountain(c.file, &Default::default())?;
-        let n = plain.desc.capacity;
+        let n = plain.capacity().min(u32::MAX as u64) as u32;
         let mut push = |frame: String, ms: Spread, live: u32| {
             rows.push(PaperRow {
                 config: c.config.to_string(),
@@ -81,7 +80,7 @@ pub fn paper_table(
         };
         if c.paths.is_empty() {
             let (compiled, rate) = filling(c.file, n, filling_rule.0)?;
-            let dt = compiled.desc.time_step;
+            let dt = compiled.time_step;
             let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
             if let Some(r) = rate {
                 sim.set_param("rate", &[r]).map_err(e)?;
@@ -91,7 +90,8 @@ pub fn paper_table(
             for _ in 0..frames {
                 v.push(time_step(&mut sim, dt)?);
             }
-            let live = sim.finish().map_err(e)?.last().map_or(0, |s| s.live);
+            sim.finish().map_err(e)?;
+            let live = sim.live() as u32;
             push("simulation only".into(), Spread::ms(v)?, live);
             continue;
         }
@@ -240,7 +240,7 @@ pub fn scaling_depth_maps(
         };
         let variant = SourceFile::new(file.name().to_string(), variant);
         let (ms, maps, live) = update_ms(gpu, &variant, n, steps, filling_rule)?;
-        let effect = fountain(&variant, &Default::default())?.desc.effect;
+        let effect = fountain(&variant, &Default::default())?.name;
         rows.push(ScalingRow {
             against: "depth maps".into(),
             effect,

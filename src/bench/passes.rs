@@ -126,12 +126,12 @@ fn filled(
     if let Some(r) = rate {
         sim.set_param("rate", &[r]).map_err(e)?;
     }
-    fill(&mut sim, n, compiled.desc.time_step, max_warmup)?;
+    fill(&mut sim, n, compiled.time_step, max_warmup)?;
     // Enough spans for a step of every pass and the sort's two.
-    let spans = compiled.desc.passes.len() as u32 + 4;
+    let spans = super::one_system(&compiled, "per-pass table")?.desc.passes.len() as u32 + 4;
     let mut t = PassTimestamps::new(gpu, spans);
     t.wall_clock = true;
-    sim.set_timestamps(Some(t));
+    super::one_running(&mut sim, "per-pass table")?.set_timestamps(Some(t));
     Ok((compiled, sim))
 }
 
@@ -159,13 +159,13 @@ struct TimedStep {
 fn timed_step(gpu: &Gpu, sim: &mut Simulation, dt: f32) -> Result<TimedStep, String> {
     let e = |e: RuntimeError| e.to_string();
     sim.finish().map_err(e)?;
-    if let Some(t) = sim.timestamps_mut() {
+    if let Some(t) = super::one_running(sim, "per-pass table")?.timestamps_mut() {
         t.spans.clear();
         t.walls.clear();
     }
     sim.step(dt).map_err(e)?;
     sim.finish().map_err(e)?;
-    let t = sim
+    let t = super::one_running(sim, "per-pass table")?
         .timestamps_mut()
         .ok_or("the simulation lost its timestamps")?;
     Ok(TimedStep {
@@ -224,8 +224,8 @@ pub fn pass_table(
         return Err("the per-pass table needs at least one frame".into());
     }
     let (compiled, mut sim) = filled(gpu, fx.file, n, filling_rule)?;
-    let dt = compiled.desc.time_step;
-    let colliders: Vec<String> = compiled
+    let dt = compiled.time_step;
+    let colliders: Vec<String> = super::one_system(&compiled, "per-pass table")?
         .ir
         .ops
         .iter()
@@ -247,7 +247,7 @@ pub fn pass_table(
     let aspect = size.0 as f32 / size.1 as f32;
     let camera = match fx.view {
         Some((eye, target)) => Camera::look_at(eye, target, aspect),
-        None => Camera::framing(&crate::render::scene::scene_bounds(&compiled.ir), aspect),
+        None => Camera::framing(&crate::scene::scene_bounds(compiled.irs()), aspect),
     };
     renderer.draw(&mut sim, &camera).map_err(r)?;
     renderer.wait().map_err(r)?;
@@ -296,11 +296,12 @@ pub fn pass_table(
         pad(&mut acc, frame + 1);
         pad(&mut acc_wall, frame + 1);
     }
-    let live = sim.finish().map_err(e)?.last().map_or(0, |s| s.live);
+    sim.finish().map_err(e)?;
+    let live = sim.live() as u32;
     let mut rows = Vec::new();
     let row = |pass: String, v: Vec<f64>, w: Vec<f64>| -> Result<PassRow, String> {
         Ok(PassRow {
-            effect: compiled.desc.effect.clone(),
+            effect: compiled.name.clone(),
             particles: n,
             live,
             pass,
@@ -335,18 +336,15 @@ pub fn update_ms(
     filling_rule: (f32, u32),
 ) -> Result<(Spread, u32, u32), String> {
     let (compiled, mut sim) = filled(gpu, file, n, filling_rule)?;
-    sim.set_timestamps(None);
+    super::one_running(&mut sim, "depth-map scaling")?.set_timestamps(None);
     let mut v = Vec::new();
     for _ in 0..steps.max(1) {
-        let d = super::sort::time_step(&mut sim, compiled.desc.time_step)?;
+        let d = super::sort::time_step(&mut sim, compiled.time_step)?;
         v.push(d.as_secs_f64() * 1e3);
     }
-    let live = sim
-        .finish()
-        .map_err(|e| e.to_string())?
-        .last()
-        .map_or(0, |s| s.live);
-    Ok((Spread::of(v)?, compiled.ir.depth_maps().len() as u32, live))
+    sim.finish().map_err(|e| e.to_string())?;
+    let maps = compiled.irs().map(|s| s.depth_maps().len() as u32).sum();
+    Ok((Spread::of(v)?, maps, sim.live() as u32))
 }
 
 #[cfg(test)]

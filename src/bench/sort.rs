@@ -208,11 +208,11 @@ pub(super) fn filling(
         ..Default::default()
     };
     let plain = fountain(file, &overrides)?;
-    let has_rate_param = plain.desc.params.iter().any(|p| p.name == "rate");
+    let has_rate_param = plain.params.iter().any(|p| p.name == "rate");
     let constant: f64 = plain
-        .desc
-        .emitters
+        .systems
         .iter()
+        .flat_map(|s| &s.desc.emitters)
         .map(|e| match e.rate {
             crate::codegen::desc::RateDesc::Const(r) => r as f64,
             _ => 0.0,
@@ -233,7 +233,7 @@ pub(super) fn filling(
 /// Steps `sim` until 98% of `n` is live and births run again (the first
 /// deaths freed slots, so the frames timed after it have births and deaths
 /// as a running effect has), or `max_warmup` steps ran; the steps run and
-/// the live count.
+/// the live count (every system's together).
 pub(super) fn fill(
     sim: &mut Simulation,
     n: u32,
@@ -246,7 +246,8 @@ pub(super) fn fill(
         sim.step(dt).map_err(e)?;
         warmup += 1;
         if warmup % 30 == 0 || warmup == max_warmup || live as f64 >= 0.98 * n as f64 {
-            let last = sim.finish().map_err(e)?.last().copied().unwrap_or_default();
+            sim.finish().map_err(e)?;
+            let last = sim.totals().last().copied().unwrap_or_default();
             live = last.live;
             if steady(&last, n) {
                 break;
@@ -292,7 +293,7 @@ pub fn sort_table(
     let mut rows = Vec::new();
     for &n in sizes {
         let (compiled, rate) = filling(&unsorted, n, fill_seconds)?;
-        let dt = compiled.desc.time_step;
+        let dt = compiled.time_step;
         let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
         if let Some(r) = rate {
             sim.set_param("rate", &[r]).map_err(e)?;
@@ -310,7 +311,8 @@ pub fn sort_table(
             }
             sim_t.push(time_step(&mut sim, dt)?);
         }
-        let live = sim.finish().map_err(e)?.last().map_or(0, |s| s.live);
+        sim.finish().map_err(e)?;
+        let live = sim.live() as u32;
         let simulate_ms = Spread::ms(sim_t)?;
         for (s, t) in sorts.iter().zip(sort_t) {
             rows.push(SortRow {

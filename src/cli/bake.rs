@@ -77,10 +77,11 @@ fn bake(file: &Path, out: &Path, backend: Backend) -> Result<(), String> {
     let Some((_, compilation)) = super::compile_file(file) else {
         return Err("the effect has errors (see above)".into());
     };
-    let ir = &compilation.compiled.ir;
-    let colliders: Vec<_> = ir
-        .ops
-        .iter()
+    // Every system's mesh colliders (node names are unique in the effect).
+    let colliders: Vec<_> = compilation
+        .compiled
+        .irs()
+        .flat_map(|ir| &ir.ops)
         .filter_map(|o| match &o.kind {
             OpKind::Collide(c) => match &c.shape {
                 Shape::Mesh(m) => Some((o.name.as_str(), &**m)),

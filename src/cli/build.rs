@@ -18,8 +18,8 @@ pub fn run(path: &Path, out: &Path, targets: &[Target]) -> bool {
     targets.dedup();
     // Translate everything first, so a failing target writes nothing.
     let mut files: Vec<(String, Vec<u8>)> = Vec::new();
-    for compiled in c.compiled.systems() {
-        if !system_files(path, compiled, &targets, &mut files) {
+    for system in &c.compiled.systems {
+        if !system_files(path, &c.compiled, system, &targets, &mut files) {
             return false;
         }
     }
@@ -43,11 +43,12 @@ pub fn run(path: &Path, out: &Path, targets: &[Target]) -> bool {
 /// `systems`).
 fn system_files(
     path: &Path,
-    compiled: &snowdrift::Compiled,
+    effect: &snowdrift::Compiled,
+    compiled: &snowdrift::codegen::CompiledSystem,
     targets: &[Target],
     files: &mut Vec<(String, Vec<u8>)>,
 ) -> bool {
-    let stem = output_stem(compiled);
+    let stem = output_stem(effect, compiled);
     for pass in &compiled.passes {
         for t in targets {
             let outputs = match t {

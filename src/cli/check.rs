@@ -7,10 +7,7 @@ pub fn run(files: &[PathBuf]) -> bool {
     for path in files {
         match super::compile_file(path) {
             // One line per system.
-            Some((_, c)) => c
-                .compiled
-                .systems()
-                .for_each(|s| println!("{}", snowdrift::summary(s))),
+            Some((_, c)) => print!("{}", snowdrift::summary(&c.compiled)),
             None => ok = false,
         }
     }

@@ -79,7 +79,7 @@ fn run_inner(args: &RunArgs) -> Result<(), String> {
     if let Some(seed) = args.seed {
         compiled = compiled.with_seed(seed);
     }
-    let dt = args.dt.unwrap_or(compiled.desc.time_step);
+    let dt = args.dt.unwrap_or(compiled.time_step);
     // The same range as the file's `time_step`: a longer step is not a
     // simulation any more (and 1e30 s would turn positions into infinity).
     if !(dt.is_finite() && dt > 0.0 && dt <= 1.0) {
@@ -131,7 +131,8 @@ fn simulate(
     } else if let Some(r) = &recorder {
         sim.set_camera(r.eye());
     }
-    let mut sortedness = Vec::new();
+    // Per system: the sortedness after each frame (sorted systems only).
+    let mut sortedness: Vec<Vec<f64>> = vec![Vec::new(); sim.systems().len()];
     let bar = (std::io::stderr().is_terminal() && args.frames > 1).then(|| {
         let b = indicatif::ProgressBar::new(args.frames as u64);
         b.set_style(
@@ -146,14 +147,21 @@ fn simulate(
         if let Some(r) = &mut recorder {
             r.after_step(frame, &mut sim)?;
         }
-        if args.stats
-            && let Some(v) = sim.sortedness().map_err(|e| e.to_string())?
-        {
-            sortedness.push(v);
+        if args.stats {
+            for (sys, out) in sim.systems_mut().iter_mut().zip(&mut sortedness) {
+                if let Some(v) = sys.sortedness().map_err(|e| e.to_string())? {
+                    out.push(v);
+                }
+            }
         }
         if args.print_schedule && frame < 2 {
             println!("frame {frame}:");
-            print!("{}", schedule::render(sim.last_plan()));
+            for sys in sim.systems() {
+                if sim.systems().len() > 1 {
+                    println!("system {}:", sys.name());
+                }
+                print!("{}", schedule::render(sys.last_plan()));
+            }
             if frame == 1 {
                 println!("(later frames repeat this shape)");
             }
@@ -176,7 +184,7 @@ fn simulate(
             ));
         }
     }
-    let stats = sim.finish().map_err(|e| e.to_string())?.to_vec();
+    sim.finish().map_err(|e| e.to_string())?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -188,89 +196,94 @@ fn simulate(
         print_stats(&sim, &sortedness);
     }
     if let Some(path) = &args.dump {
-        // One file per system: the first at `path`, the others beside it
-        // with the system's name before the extension.
-        let names: Vec<Option<String>> = sim
-            .systems()
-            .map(|s| s.compiled().ir.system.clone())
-            .collect();
-        for (i, name) in names.iter().enumerate() {
-            let Some(sys) = sim.system_mut(name.as_deref()) else {
-                continue;
-            };
+        // One file per system: at `path` in the one-system form, else
+        // beside it with the system's name before the extension.
+        let one = compiled.form == snowdrift::ir::Form::OneSystem;
+        for sys in sim.systems_mut() {
             let particles = sys.particles().map_err(|e| e.to_string())?;
             let mut csv = particles.to_csv();
             if let Some(ranks) = sys.ranks(sys.draw_range()).map_err(|e| e.to_string())? {
                 csv = with_rank_column(&csv, &ranks);
             }
-            let file = match name {
-                Some(n) if i > 0 => system_path(path, n),
-                _ => path.clone(),
+            let file = if one {
+                path.clone()
+            } else {
+                system_path(path, sys.name())
             };
             write_atomic(&file, csv.as_bytes())
                 .map_err(|e| format!("cannot write {}: {e}", file.display()))?;
             eprintln!("wrote {} particles to {}", particles.len(), file.display());
         }
     }
-    let last = stats.last().copied().unwrap_or_default();
     eprintln!(
         "{}: {} frames of {:.4} s in {:.2} s on {}; {} live",
-        compiled.desc.effect,
+        compiled.name,
         args.frames,
         dt,
         elapsed.as_secs_f64(),
         gpu.adapter_name(),
-        last.live
+        sim.live()
     );
     Ok(())
 }
 
-/// `--stats`: a row per frame (per system and frame, with the system's
-/// name first, for an effect with `systems`).
-fn print_stats(sim: &Simulation, sortedness: &[f64]) {
-    let multi = sim.systems().count() > 1;
-    let sorted = sim.is_sorted();
+/// `--stats`: a row per frame; in an effect with `systems`, a row per
+/// system and frame with the system's name first, then a row per frame of
+/// every system summed (`all`). `sortedness[i]` is system `i`'s after each
+/// frame (empty when it is not sorted).
+fn print_stats(sim: &Simulation, sortedness: &[Vec<f64>]) {
+    let multi = sim.compiled().form == snowdrift::ir::Form::Systems;
+    let sorted = sim.systems().iter().any(|s| s.is_sorted());
     // Effects with sub-emitters: their events and those dropped.
-    let events = sim
-        .systems()
-        .any(|s| !s.compiled().ir.sub_emitters.is_empty());
+    let events = !sim.compiled().events.edges.is_empty();
     // The last column: the fraction of adjacent draw positions in
-    // back-to-front order after the frame's sort (the first system's).
+    // back-to-front order after the frame's sort (the row's system's).
     println!(
         "{}frame,live,spawned,died,dropped{}{}",
         if multi { "system," } else { "" },
         if events { ",events,events_dropped" } else { "" },
         if sorted { ",sortedness" } else { "" }
     );
-    for (i, sys) in sim.systems().enumerate() {
+    let row = |name: Option<&str>, s: &snowdrift::runtime::StepStats, sorted_v: Option<f64>| {
+        if let Some(n) = name {
+            print!("{n},");
+        }
+        print!(
+            "{},{},{},{},{}",
+            s.step, s.live, s.spawned, s.died, s.dropped
+        );
+        if events {
+            print!(",{},{}", s.events, s.events_dropped);
+        }
+        match sorted_v {
+            Some(v) => println!(",{v:.6}"),
+            None if sorted => println!(","),
+            None => println!(),
+        }
+    };
+    for (sys, sort) in sim.systems().iter().zip(sortedness) {
         let stats = sys.stats();
         if let Some(s) = stats
             .iter()
             .find(|s| s.dropped == snowdrift::runtime::step::COUNT_PAST_RANGE)
         {
             eprintln!(
-                "warning: from frame {}, more births were dropped a frame than a 64-bit \
-                 counter holds: `dropped` reads {} there, meaning at least that many \
+                "warning: system `{}`, from frame {}: more births were dropped a frame than a \
+                 64-bit counter holds: `dropped` reads {} there, meaning at least that many \
                  (lower the rate)",
-                s.step, s.dropped
+                sys.name(),
+                s.step,
+                s.dropped
             );
         }
         for s in stats {
-            if multi {
-                print!("{},", sys.compiled().ir.system.as_deref().unwrap_or(""));
-            }
-            print!(
-                "{},{},{},{},{}",
-                s.step, s.live, s.spawned, s.died, s.dropped
-            );
-            if events {
-                print!(",{},{}", s.events, s.events_dropped);
-            }
-            match sortedness.get(s.step as usize) {
-                Some(v) if sorted && i == 0 => println!(",{v:.6}"),
-                _ if sorted => println!(","),
-                _ => println!(),
-            }
+            let name = multi.then(|| sys.name());
+            row(name, s, sort.get(s.step as usize).copied());
+        }
+    }
+    if multi {
+        for s in &sim.totals() {
+            row(Some("all"), s, None);
         }
     }
 }

@@ -98,20 +98,6 @@ pub fn lookup_module(
     })
 }
 
-/// naga's parse and validation of WGSL written by hand (tests of the
-/// shader libraries: octahedral encoding, the normal table), errors
-/// rendered as text.
-pub fn validate_wgsl(wgsl: &str) -> Result<naga::Module, String> {
-    let module = naga::front::wgsl::parse_str(wgsl).map_err(|e| e.emit_to_string(wgsl))?;
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::all(),
-    )
-    .validate(&module)
-    .map_err(|e| e.emit_to_string(wgsl))?;
-    Ok(module)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

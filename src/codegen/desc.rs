@@ -10,25 +10,19 @@ use serde::Serialize;
 pub use super::registry::Resource;
 use crate::ir::{AttrRole, Integrator, Ty};
 
-/// An effect's description: its settings, the layouts of its particle and
+/// A system's description: its settings, the layouts of its particle and
 /// uniforms, its emitters, and the passes one step runs. Built by
 /// [`super::generate`]; the runtime creates its buffers and pipelines
 /// from it and plans each step by it.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct PipelineDesc {
-    /// The effect's name, as the file gives it: what the runtime's errors
-    /// name, and (through [`super::file_stem`]) the stem of the files
-    /// `snowdrift build` writes.
-    pub effect: String,
+    /// The system's name (in the one-system form, the effect's): what the
+    /// runtime's errors name.
+    pub system: String,
     /// Particle slots. The runtime sizes each particle buffer at
     /// `capacity * particle.stride` bytes, gives the allocator this many
     /// slots and writes it into `globals.capacity`.
     pub capacity: u32,
-    /// The random seed, written into `globals.seed` every step (and used by
-    /// the CPU to repeat the GPU's random lifetimes).
-    pub seed: u32,
-    /// Seconds per step unless the caller picks another.
-    pub time_step: f32,
     /// Which slot allocator the runtime runs.
     pub allocator: AllocatorDesc,
     /// The integrator the simulation passes were generated for (for
@@ -77,13 +71,51 @@ pub struct PipelineDesc {
     /// allocates `capacity x length` positions of 16 bytes.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub trail: Option<TrailDesc>,
-    /// Bytes of the sub-emitters' `Events` buffer (0: none).
-    #[serde(skip_serializing_if = "is_zero")]
-    pub events_bytes: u64,
+    /// What a renderer sizes its compute draw paths' buffers and uniforms
+    /// by, when the system has them.
+    pub draw: DrawDesc,
 }
 
-fn is_zero(n: &u64) -> bool {
-    *n == 0
+/// The numbers of a system's compute draw paths, as the writer wrote the
+/// passes: what the renderer allocates and writes into their uniforms.
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct DrawDesc {
+    /// The compute splat (additive, or `order: Weighted`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub splat: Option<SplatDesc>,
+    /// The tile compositor (ordered alpha).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tiles: Option<TilesDesc>,
+}
+
+/// The compute splat's numbers.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct SplatDesc {
+    /// `u32`s per pixel of the accumulation buffer (`SplatAccum`).
+    pub channels: u32,
+    /// Fixed-point units per 1.0 of colour (`SplatTarget::scale`): no sum
+    /// of the capacity's samples can wrap.
+    pub scale: f32,
+    /// Sprites up to this projected radius in pixels are splatted
+    /// (`SplatTarget::max_radius`); larger ones are drawn as quads.
+    pub max_radius_px: f32,
+    /// `order: Weighted`: the depth weight needs the camera each draw.
+    pub weighted: bool,
+}
+
+/// The tile compositor's numbers.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct TilesDesc {
+    /// Pixels a tile is wide and high.
+    pub tile_px: u32,
+    /// Sprites up to this projected radius in pixels are composited; a
+    /// frame with a larger visible one falls back to the quads.
+    pub max_radius_px: f32,
+    /// The most tiles one composited sprite covers: the pair list holds
+    /// this many per slot of the capacity.
+    pub max_tiles_per_sprite: u32,
+    /// Bytes of one projected sprite (`TileRecords`), per draw position.
+    pub record_bytes: u32,
 }
 
 /// A trail's ring (`render: Trails(length, every, ..)`).
@@ -377,6 +409,15 @@ impl PassDesc {
         }
     }
 
+    /// How many invocations a compute pass asks for (`None`: a render
+    /// pass).
+    pub fn dispatch(&self) -> Option<Dispatch> {
+        match &self.kind {
+            PassKind::Compute { dispatch, .. } => Some(*dispatch),
+            PassKind::Render(_) => None,
+        }
+    }
+
     /// The bindings of one group, in binding order.
     pub fn group(&self, group: u32) -> impl Iterator<Item = &BindingDesc> {
         self.bindings.iter().filter(move |b| b.group == group)
@@ -459,11 +500,15 @@ pub enum Dispatch {
     /// Fused passes of the sort network: one workgroup per block of
     /// `min(size, local)` positions held in workgroup memory.
     SortBlocks,
-    /// One per slot a renderer covers (`Simulation::draw_range()`).
+    /// One per slot a renderer covers (`RunningSystem::draw_range()`).
     DrawRange,
-    /// The tile compositor's grid, sized by the renderer: one invocation
-    /// per run of draw positions, per tile, or one workgroup per tile.
-    Tiles,
+    /// The tile compositor: one per run of draw positions (the renderer
+    /// sizes the runs, [`crate::structs::TileGrid::runs`]).
+    TileRuns,
+    /// The tile compositor: one per tile of the target.
+    PerTile,
+    /// The tile compositor: one workgroup per tile, across and down.
+    TileGrid,
 }
 
 /// One binding a pass uses, as naga's module declares it.

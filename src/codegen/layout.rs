@@ -8,10 +8,10 @@
 //! function of the IR, so generated code is stable.
 
 use super::desc::{AgeStorage, FieldDesc, ParticleLayout, VelocityStorage};
-use crate::ir::{AttrRole, Attribute, Effect, Handle, Integrator};
+use crate::ir::{AttrRole, Attribute, System, Handle, Integrator};
 
 /// Lays out the attributes of an effect.
-pub fn particle_layout(effect: &Effect) -> ParticleLayout {
+pub fn particle_layout(effect: &System) -> ParticleLayout {
     let mut fields = Vec::new();
     let mut lane_fill: Vec<u32> = vec![4, 4];
     let fixed = |role| match role {

@@ -1,11 +1,11 @@
 //! IR to validated WGSL, one module per pass, plus the pass description.
 //!
-//! Which passes an effect gets is decided here from the IR: stateless
-//! effects get a birth pass and an evaluation pass and no simulation at all;
-//! stateful ones get birth and either one fused update pass or the paper's
-//! separate velocity and position passes; the GPU free list adds a one-thread
-//! `prepare` pass for its indirect dispatch; an effect that renders gets
-//! the sprite shader. Each pass is described by its role ([`PassRole`]) and
+//! [`generate`] turns a checked effect into a [`Compiled`] effect of
+//! [`CompiledSystem`]s in three steps: the role table of `plan` says which
+//! passes each system gets and writes their modules; every module is
+//! validated by naga (all failures of all systems reported at once); and
+//! each system is described from naga's view of its modules
+//! ([`desc::PipelineDesc`]). Each pass has its role ([`PassRole`]) and
 //! kind ([`PassKind`]: a compute dispatch, or a render pipeline's state),
 //! so the runtime finds passes by role, never by position.
 //!
@@ -22,11 +22,14 @@
 //! before it leaves this module, and all failing modules are reported at
 //! once; bindings (with their kinds), workgroup sizes and uniform offsets in
 //! the description come from naga's view of the module, and a global the
-//! registry does not know is an internal error.
+//! registry does not know, or a uniform member the description needs and
+//! the module lacks, is an internal error.
 
 pub mod bake;
+pub mod blit;
 pub mod blocks;
 pub mod desc;
+pub mod hand;
 pub mod layout;
 pub mod post;
 pub mod registry;
@@ -36,15 +39,18 @@ pub mod targets;
 pub mod validate;
 pub mod wgsl;
 
+mod plan;
+
 use desc::{
-    AllocatorDesc, BurstDesc, DeathsDesc, Dispatch, EmitterDesc, ParamDesc, PassDesc, PassKind,
-    PassRole, PipelineDesc, RateDesc, RenderState, Resource, SortDesc, Stage, Topology,
+    AllocatorDesc, BurstDesc, DeathsDesc, EmitterDesc, ParamDesc, PassDesc, PassKind, PassRole,
+    PipelineDesc, RateDesc, Resource, SortDesc, Stage,
 };
+use plan::{Planned, PlannedKind};
 use validate::Validated;
-use wgsl::{Module, Phase};
+use wgsl::SystemRef;
 
 use crate::diag::Diagnostic;
-use crate::ir::{self, Allocator, PassLayout, Rate, Statefulness};
+use crate::ir::{self, Allocator, Rate, Statefulness};
 
 /// One pass: its description, the WGSL text and naga's module of it.
 #[derive(Clone, Debug)]
@@ -57,49 +63,93 @@ pub struct CompiledPass {
     pub validated: Validated,
 }
 
-/// Everything the runtime needs: the description, the validated passes and
-/// the IR (for the CPU side of births: rates and lifetimes).
-///
-/// One particle system. An effect with `systems` compiles to its first
-/// system, holding the others in [`Compiled::others`]: the runtime and the
-/// renderer run and draw them all ([`Compiled::systems`]).
+/// A compiled effect: what its systems share, and the systems, each with
+/// its validated passes and their description.
 #[derive(Clone, Debug)]
 pub struct Compiled {
-    /// The checked effect the passes were generated from.
-    pub ir: ir::Effect,
+    /// The effect's `name`.
+    pub name: String,
+    /// Which form the file is written in (it decides the names of the
+    /// files `build` writes, [`output_stem`]).
+    pub form: ir::Form,
+    /// The random seed, written into every system's `globals.seed` each
+    /// step (and used by the CPU to repeat the GPU's random lifetimes).
+    pub seed: u32,
+    /// Seconds per step unless the caller picks another.
+    pub time_step: f32,
+    /// The parameters, in file order, each with the ranges of every place
+    /// that reads it (what `set_param` checks a value against); each
+    /// system's description has their offsets in its uniform.
+    pub params: Vec<ir::Param>,
+    /// The systems, in file order.
+    pub systems: Vec<CompiledSystem>,
+    /// Where the systems' events go: the sub-emitters and their records
+    /// in the one `Events` buffer they share.
+    pub events: ir::EventLayout,
+    /// The default camera, when the file gives one.
+    pub view: Option<ir::View>,
+    /// The picture's bloom, when the file asks for one.
+    pub bloom: Option<ir::Bloom>,
+}
+
+/// One system of a compiled effect: its IR (for the CPU side of births:
+/// rates and lifetimes), its description and its passes.
+#[derive(Clone, Debug)]
+pub struct CompiledSystem {
+    /// The checked system the passes were generated from.
+    pub ir: ir::System,
     /// The pass description the runtime consumes.
     pub desc: PipelineDesc,
-    /// Passes in step order, then the evaluation pass if any, then the
-    /// sprite shader if the effect renders, then (additive effects) the
-    /// compute splat, its resolve and the large-sprite quads (found by role;
-    /// not in the pipeline description).
+    /// Passes in [`plan::ROLES`] order: the step's, then the evaluation
+    /// pass if any, then the draw paths' (found by role; only the step's
+    /// and evaluation are in the description's lists).
     pub passes: Vec<CompiledPass>,
-    /// The effect's other systems, in file order (empty in the one-system
-    /// form); each has no `others` of its own.
-    pub others: Vec<Compiled>,
 }
 
 impl Compiled {
     /// The same effect with another random seed (the seed is a uniform, so
-    /// no shader changes), in every system.
+    /// no shader changes).
     pub fn with_seed(mut self, seed: u32) -> Compiled {
-        self.ir.seed = seed;
-        self.desc.seed = seed;
-        self.others = std::mem::take(&mut self.others)
-            .into_iter()
-            .map(|o| o.with_seed(seed))
-            .collect();
+        self.seed = seed;
         self
     }
 
-    /// Every system: this one, then [`Compiled::others`].
-    pub fn systems(&self) -> impl Iterator<Item = &Compiled> {
-        std::iter::once(self).chain(&self.others)
+    /// The system called `name`.
+    pub fn system(&self, name: &str) -> Option<&CompiledSystem> {
+        self.systems.iter().find(|s| s.name() == name)
+    }
+
+    /// Every system's IR, in file order.
+    pub fn irs(&self) -> impl Iterator<Item = &ir::System> + Clone {
+        self.systems.iter().map(|s| &s.ir)
+    }
+
+    /// Bytes of the `Events` buffer the systems share (0: no sub-emitter).
+    pub fn events_bytes(&self) -> u64 {
+        wgsl::events_bytes(&self.events)
+    }
+
+    /// The particles of every system together at most.
+    pub fn capacity(&self) -> u64 {
+        self.systems.iter().map(|s| s.desc.capacity as u64).sum()
+    }
+}
+
+impl CompiledSystem {
+    /// The system's name (in the one-system form, the effect's).
+    pub fn name(&self) -> &str {
+        &self.ir.name
     }
 
     /// The pass called `name` ([`PassDesc::name`]), if there is one.
     pub fn pass(&self, name: &str) -> Option<&CompiledPass> {
         self.passes.iter().find(|p| p.desc.name == name)
+    }
+
+    /// The first pass of `role`, if there is one (a draw path's passes
+    /// included).
+    pub fn pass_with_role(&self, role: PassRole) -> Option<&CompiledPass> {
+        self.passes.iter().find(|p| p.desc.role == role)
     }
 }
 
@@ -139,243 +189,45 @@ impl StateIo {
     }
 }
 
-/// A pass before validation: its module and what the description needs.
-struct Planned {
-    module: Module,
-    role: PassRole,
-    kind: PlannedKind,
-    io: StateIo,
-}
-
-enum PlannedKind {
-    Compute(Dispatch),
-    Render(RenderState),
-}
-
-/// Generates and validates every pass of an effect.
-pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
-    let particle = layout::particle_layout(fx);
-    let per_slot = match fx.allocator {
-        Allocator::CpuHeap => Dispatch::LiveRange,
-        Allocator::GpuFreeList => Dispatch::Indirect,
-    };
-    let compute = |module, role, dispatch, io| Planned {
-        module,
-        role,
-        kind: PlannedKind::Compute(dispatch),
-        io,
-    };
-    let mut plan = vec![compute(
-        wgsl::birth_module(fx, &particle),
-        PassRole::Birth,
-        Dispatch::Births,
-        StateIo::BIRTH,
-    )];
-    if fx.is_stateless() {
-        plan.push(compute(
-            wgsl::evaluate_module(fx, &particle),
-            PassRole::Evaluate,
-            Dispatch::LiveRange,
-            StateIo::FORWARD,
-        ));
-    } else {
-        if fx.allocator == Allocator::GpuFreeList {
-            plan.push(compute(
-                wgsl::prepare_module(fx, &particle),
-                PassRole::Prepare,
-                Dispatch::Single,
-                StateIo::FORWARD,
-            ));
-        }
-        match fx.layout {
-            PassLayout::Fused => plan.push(compute(
-                wgsl::update_module(fx, &particle, Phase::Fused),
-                PassRole::Update,
-                per_slot,
-                StateIo::FORWARD,
-            )),
-            PassLayout::Split => {
-                plan.push(compute(
-                    wgsl::update_module(fx, &particle, Phase::Velocity),
-                    PassRole::Velocity,
-                    per_slot,
-                    StateIo::FORWARD,
-                ));
-                plan.push(compute(
-                    wgsl::update_module(fx, &particle, Phase::Position),
-                    PassRole::Position,
-                    per_slot,
-                    StateIo::BACK,
-                ));
-            }
-        }
-    }
-    if !fx.event_births.is_empty() {
-        // Events become births after the simulation, into the buffer it
-        // wrote (the split layout's position pass writes back to current).
-        let io = match fx.layout {
-            PassLayout::Fused => StateIo::FORWARD,
-            PassLayout::Split => StateIo::BIRTH,
+/// Generates and validates every pass of every system of an effect.
+pub fn generate(effect: ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
+    let mut systems = Vec::new();
+    let mut errors = Vec::new();
+    for fx in &effect.systems {
+        let s = SystemRef {
+            effect: &effect.name,
+            form: effect.form,
+            fx,
+            events: &effect.events,
         };
-        plan.push(compute(
-            wgsl::event_prepare_module(fx, &particle),
-            PassRole::EventPrepare,
-            Dispatch::Single,
-            io,
-        ));
-        for (i, b) in fx.event_births.iter().enumerate() {
-            plan.push(compute(
-                wgsl::event_birth_module(fx, &particle, i),
-                PassRole::EventBirth,
-                Dispatch::Events(b.edge),
-                io,
-            ));
+        match generate_system(s) {
+            Ok(c) => systems.push(c),
+            Err(d) => errors.extend(d),
         }
     }
-    if fx.sort != ir::Sort::None {
-        // The sort ends the step: keys of the state it wrote, then passes
-        // of the network (run by the runtime's sort with dynamic offsets).
-        plan.push(compute(
-            sort::key_module(fx, &particle),
-            PassRole::SortStage,
-            Dispatch::SortPositions,
-            StateIo::FORWARD,
-        ));
-        for (entry, dispatch) in [
-            (sort::GLOBAL, Dispatch::SortPairs),
-            (sort::LOCAL, Dispatch::SortBlocks),
-        ] {
-            plan.push(compute(
-                sort::entry_module(entry),
-                PassRole::SortStage,
-                dispatch,
-                StateIo::FORWARD,
-            ));
-        }
+    if !errors.is_empty() {
+        return Err(errors);
     }
-    if let (Some(module), Some(r)) = (wgsl::render_module(fx, &particle), &fx.render) {
-        plan.push(Planned {
-            module,
-            role: PassRole::Render,
-            kind: PlannedKind::Render(RenderState {
-                vertex_entry: wgsl::SPRITE_VS.into(),
-                fragment_entry: wgsl::SPRITE_FS.into(),
-                blend: r.blend,
-                // Sprites are tested against the scene's depth; only opaque
-                // ones write it (blended ones are translucent).
-                depth_test: true,
-                depth_write: r.blend == crate::ir::Blend::Opaque,
-                topology: Topology::TriangleList,
-                // A trail: two triangles per segment between its points.
-                vertices_per_instance: r.trail.map_or(6, |t| 6 * t.length),
-                premultiplied: true,
-            }),
-            io: StateIo::FORWARD,
-        });
-    }
-    // Additive effects: the compute splat for small sprites, its resolve,
-    // and the quads for the rest (the renderer picks this or `Render`).
-    if let (Some(splat), Some(resolve), Some(large), Some(r)) = (
-        wgsl::splat_module(fx, &particle),
-        wgsl::splat_resolve_module(fx, &particle),
-        wgsl::render_large_module(fx, &particle),
-        &fx.render,
-    ) {
-        plan.push(compute(
-            splat,
-            PassRole::Splat,
-            Dispatch::DrawRange,
-            StateIo::FORWARD,
-        ));
-        plan.push(Planned {
-            module: resolve,
-            role: PassRole::SplatResolve,
-            kind: PlannedKind::Render(RenderState {
-                vertex_entry: wgsl::RESOLVE_VS.into(),
-                fragment_entry: wgsl::RESOLVE_FS.into(),
-                blend: r.blend,
-                depth_test: false,
-                depth_write: false,
-                topology: Topology::TriangleList,
-                vertices_per_instance: 3,
-                premultiplied: true,
-            }),
-            io: StateIo::FORWARD,
-        });
-        plan.push(Planned {
-            module: large,
-            role: PassRole::RenderLarge,
-            kind: PlannedKind::Render(RenderState {
-                vertex_entry: wgsl::SPRITE_VS.into(),
-                fragment_entry: wgsl::SPRITE_FS.into(),
-                blend: r.blend,
-                depth_test: true,
-                depth_write: false,
-                topology: Topology::TriangleList,
-                vertices_per_instance: 6,
-                premultiplied: true,
-            }),
-            io: StateIo::FORWARD,
-        });
-    }
+    Ok(Compiled {
+        name: effect.name,
+        form: effect.form,
+        seed: effect.seed,
+        time_step: effect.time_step,
+        params: effect.params,
+        systems,
+        events: effect.events,
+        view: effect.view,
+        bloom: effect.bloom,
+    })
+}
 
-    // Ordered alpha: the tile compositor's passes and its resolve (the
-    // renderer picks these or `Render`; `Render` is its fallback).
-    let tiles = [
-        (
-            wgsl::tiles_bin_module(fx, &particle),
-            PassRole::TileBin,
-            Dispatch::Tiles,
-        ),
-        (
-            wgsl::tiles_scan_module(fx, &particle),
-            PassRole::TileScan,
-            Dispatch::Tiles,
-        ),
-        (
-            wgsl::tiles_offsets_module(fx, &particle),
-            PassRole::TileOffsets,
-            Dispatch::Tiles,
-        ),
-        (
-            wgsl::tiles_emit_module(fx, &particle),
-            PassRole::TileEmit,
-            Dispatch::Tiles,
-        ),
-        (
-            wgsl::tiles_composite_module(fx, &particle),
-            PassRole::TileComposite,
-            Dispatch::Tiles,
-        ),
-    ];
-    for (module, role, dispatch) in tiles {
-        if let Some(module) = module {
-            plan.push(compute(module, role, dispatch, StateIo::FORWARD));
-        }
-    }
-    if let (Some(resolve), Some(r)) = (wgsl::tiles_resolve_module(fx, &particle), &fx.render) {
-        plan.push(Planned {
-            module: resolve,
-            role: PassRole::TileResolve,
-            kind: PlannedKind::Render(RenderState {
-                vertex_entry: wgsl::TILE_RESOLVE_VS.into(),
-                fragment_entry: wgsl::TILE_RESOLVE_FS.into(),
-                blend: r.blend,
-                depth_test: false,
-                depth_write: false,
-                topology: Topology::TriangleList,
-                vertices_per_instance: 3,
-                premultiplied: true,
-            }),
-            io: StateIo::FORWARD,
-        });
-    }
-
-    // Validate all modules, collecting every failure.
+/// One system: its passes planned by role, validated, and described.
+fn generate_system(s: SystemRef<'_>) -> Result<CompiledSystem, Vec<Diagnostic>> {
+    let particle = layout::particle_layout(s.fx);
     let mut errors = Vec::new();
     let mut passes = Vec::new();
-    for p in plan {
-        match describe(fx, p) {
+    for p in plan::plan(s, &particle) {
+        match validate_pass(s, p) {
             Ok(c) => passes.push(c),
             Err(d) => errors.push(d),
         }
@@ -383,39 +235,61 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
     if !errors.is_empty() {
         return Err(errors);
     }
+    let desc = describe_system(s, particle, &passes).map_err(|d| vec![d])?;
+    Ok(CompiledSystem {
+        ir: s.fx.clone(),
+        desc,
+        passes,
+    })
+}
 
-    // Uniform layouts, as naga computed them for the birth pass.
-    let missing = |what: &str| {
-        vec![Diagnostic::error(
+/// The system's description from its validated passes: the uniform
+/// layouts as naga computed them for the birth pass, and the CPU's side
+/// of births and deaths from the IR.
+fn describe_system(
+    s: SystemRef<'_>,
+    particle: desc::ParticleLayout,
+    passes: &[CompiledPass],
+) -> Result<PipelineDesc, Diagnostic> {
+    let fx = s.fx;
+    let internal = |what: String| {
+        Diagnostic::error(
             Default::default(),
-            format!("internal error: no `{what}` struct in the birth pass"),
-        )]
+            format!("internal error: {what} (system `{}`)", fx.name),
+        )
     };
     let birth = &passes
         .iter()
-        .find(|p: &&CompiledPass| p.desc.role == PassRole::Birth)
-        .ok_or_else(|| missing("birth pass"))?
+        .find(|p| p.desc.role == PassRole::Birth)
+        .ok_or_else(|| internal("no birth pass".into()))?
         .validated;
-    let globals = validate::struct_layout(birth, "Globals").ok_or_else(|| missing("Globals"))?;
-    let emitter = validate::struct_layout(birth, "Emitter").ok_or_else(|| missing("Emitter"))?;
+    let layout_of = |name: &str| {
+        validate::struct_layout(birth, name)
+            .ok_or_else(|| internal(format!("no `{name}` struct in the birth pass")))
+    };
+    let globals = layout_of("Globals")?;
+    let emitter = layout_of("Emitter")?;
     let collider = validate::struct_layout(birth, "Collider");
     let params_layout = validate::struct_layout(birth, "Params");
     let params = fx
         .params
         .iter()
-        .map(|(_, p)| ParamDesc {
-            name: p.name.clone(),
-            ty: p.ty,
-            offset: params_layout
+        .map(|(_, p)| {
+            let member = format!("p_{}", p.name);
+            let offset = params_layout
                 .as_ref()
-                .and_then(|l| l.offset(&format!("p_{}", p.name)))
-                .unwrap_or(0),
-            default: p.default[..p.ty.width()].to_vec(),
-            color: p.color,
-            ranges: p.ranges.clone(),
+                .and_then(|l| l.offset(&member))
+                .ok_or_else(|| internal(format!("the `Params` struct has no `{member}`")))?;
+            Ok(ParamDesc {
+                name: p.name.clone(),
+                ty: p.ty,
+                offset,
+                default: p.default[..p.ty.width()].to_vec(),
+                color: p.color,
+                ranges: p.ranges.clone(),
+            })
         })
-        .collect();
-
+        .collect::<Result<_, Diagnostic>>()?;
     let emitters = fx
         .emitters
         .iter()
@@ -438,18 +312,15 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
                 .collect(),
         })
         .collect();
-
     let with_role = |role: PassRole| {
         passes
             .iter()
             .find(|p| p.desc.role == role)
             .map(|p| p.desc.clone())
     };
-    let desc = PipelineDesc {
-        effect: fx.name.clone(),
+    Ok(PipelineDesc {
+        system: fx.name.clone(),
         capacity: fx.capacity,
-        seed: fx.seed,
-        time_step: fx.time_step,
         allocator: match fx.allocator {
             Allocator::CpuHeap => AllocatorDesc::CpuHeap,
             Allocator::GpuFreeList => AllocatorDesc::GpuFreeList,
@@ -493,18 +364,25 @@ pub fn generate(fx: &ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
                 length: t.length,
                 every: t.every,
             }),
-        events_bytes: wgsl::events_bytes(fx),
-    };
-    Ok(Compiled {
-        others: Vec::new(),
-        ir: fx.clone(),
-        desc,
-        passes,
+        draw: desc::DrawDesc {
+            splat: with_role(PassRole::Splat).map(|_| desc::SplatDesc {
+                channels: wgsl::splat_channels(fx),
+                scale: wgsl::splat_scale_for(fx.capacity, wgsl::splat_sample_bound(fx)),
+                max_radius_px: wgsl::SPLAT_MAX_RADIUS_PX,
+                weighted: wgsl::splat_weighted(fx),
+            }),
+            tiles: with_role(PassRole::TileBin).map(|_| desc::TilesDesc {
+                tile_px: wgsl::TILE_PX,
+                max_radius_px: wgsl::SPLAT_MAX_RADIUS_PX,
+                max_tiles_per_sprite: wgsl::tiles_max_per_sprite(),
+                record_bytes: wgsl::TILE_RECORD_VEC4S * 16,
+            }),
+        },
     })
 }
 
 /// Validates one pass and describes it from naga's module.
-fn describe(fx: &ir::Effect, p: Planned) -> Result<CompiledPass, Diagnostic> {
+fn validate_pass(s: SystemRef<'_>, p: Planned) -> Result<CompiledPass, Diagnostic> {
     let v = validate::validate(&p.module)?;
     let (kind, entries) = match p.kind {
         PlannedKind::Compute(dispatch) => {
@@ -529,7 +407,7 @@ fn describe(fx: &ir::Effect, p: Planned) -> Result<CompiledPass, Diagnostic> {
         desc: PassDesc {
             name: p.module.pass.clone(),
             role: p.role,
-            file: format!("{}.{}.wgsl", file_stem(&fx.name), p.module.pass),
+            file: format!("{}.{}.wgsl", system_stem(s), p.module.pass),
             kind,
             bindings,
         },
@@ -538,14 +416,22 @@ fn describe(fx: &ir::Effect, p: Planned) -> Result<CompiledPass, Diagnostic> {
     })
 }
 
-/// The stem of the files `snowdrift build` writes for one system:
-/// `EFFECT` (`EFFECT.SYSTEM` in an effect with `systems`), each part
-/// [`file_stem`]-safe. A pass's WGSL is `STEM.PASS.wgsl`
+/// The stem of the files `snowdrift build` writes for one system: `EFFECT`
+/// in the one-system form, `EFFECT.SYSTEM` in an effect with `systems`,
+/// each part [`file_stem`]-safe. A pass's WGSL is `STEM.PASS.wgsl`
 /// ([`wgsl_files`]).
-pub fn output_stem(compiled: &Compiled) -> String {
-    match &compiled.ir.system {
-        Some(s) => format!("{}.{}", file_stem(&compiled.ir.name), file_stem(s)),
-        None => file_stem(&compiled.desc.effect),
+pub fn output_stem(compiled: &Compiled, system: &CompiledSystem) -> String {
+    stem(&compiled.name, compiled.form, system.name())
+}
+
+fn system_stem(s: SystemRef<'_>) -> String {
+    stem(s.effect, s.form, &s.fx.name)
+}
+
+fn stem(effect: &str, form: ir::Form, system: &str) -> String {
+    match form {
+        ir::Form::OneSystem => file_stem(effect),
+        ir::Form::Systems => format!("{}.{}", file_stem(effect), file_stem(system)),
     }
 }
 
@@ -555,9 +441,10 @@ pub fn output_stem(compiled: &Compiled) -> String {
 /// playground's WGSL tab shows these.
 pub fn wgsl_files(compiled: &Compiled) -> Vec<(String, &str)> {
     compiled
-        .systems()
+        .systems
+        .iter()
         .flat_map(|c| {
-            let stem = output_stem(c);
+            let stem = output_stem(compiled, c);
             c.passes
                 .iter()
                 .map(move |p| (format!("{stem}.{}.wgsl", p.desc.name), p.wgsl.as_str()))

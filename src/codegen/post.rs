@@ -1,10 +1,12 @@
 //! The picture's post-processing shader (`shaders/post.wgsl`, after the
-//! shared `Post` struct of [`crate::structs`]): the bloom's passes and the
-//! tone map from the HDR target to the 8-bit picture. Parsed and validated
-//! by naga here, like every shader handed to wgpu.
+//! shared `Post` struct of [`crate::structs`] and its bindings from the
+//! registry): the bloom's passes and the tone map from the HDR target to
+//! the 8-bit picture. Validated by naga through [`super::hand`], like
+//! every shader handed to wgpu.
 
-use naga::valid::{Capabilities, ValidationFlags, Validator};
-
+use super::desc::Stage;
+use super::hand::{self, HandModule};
+use super::registry::Resource;
 use crate::structs::{GpuStruct, Post};
 
 /// The hand-written part of the source, compiled into the binary.
@@ -39,20 +41,28 @@ pub fn tone(x: f32) -> f32 {
     }
 }
 
-/// The whole source: the shared struct, then `shaders/post.wgsl`.
+/// What the passes bind, in the registry's terms.
+pub const BINDINGS: [Resource; 4] = [
+    Resource::PostSource,
+    Resource::PostSampler,
+    Resource::PostUniform,
+    Resource::PostGlow,
+];
+
+/// The whole source: the shared struct, the bindings, then
+/// `shaders/post.wgsl`.
 pub fn source() -> String {
-    format!("{}\n{SOURCE}", Post::wgsl())
+    format!("{}\n{}\n{SOURCE}", Post::wgsl(), hand::declarations(&BINDINGS))
 }
 
-/// The validated module, or naga's message.
-pub fn module() -> Result<naga::Module, String> {
-    let source = source();
-    let module = naga::front::wgsl::parse_str(&source)
-        .map_err(|e| e.emit_to_string_with_path(&source, "shaders/post.wgsl"))?;
-    Validator::new(ValidationFlags::all(), Capabilities::default())
-        .validate(&module)
-        .map_err(|e| e.emit_to_string_with_path(&source, "shaders/post.wgsl"))?;
-    Ok(module)
+/// The validated module and the bindings of every pass (one layout serves
+/// them all), or naga's message.
+pub fn module() -> Result<HandModule, String> {
+    let mut entries = vec![(VERTEX, Stage::Vertex)];
+    for fs in [BRIGHT, DOWN, BLUR, TONE_MAP, BLOOM_TONE_MAP] {
+        entries.push((fs, Stage::Fragment));
+    }
+    hand::compile("post", source(), &entries)
 }
 
 #[cfg(test)]
@@ -63,8 +73,11 @@ mod tests {
     fn the_post_shader_validates_with_its_entry_points() {
         let m = module().expect("post.wgsl validates");
         for ep in [VERTEX, BRIGHT, DOWN, BLUR, TONE_MAP, BLOOM_TONE_MAP] {
-            assert!(m.entry_points.iter().any(|e| e.name == ep), "{ep}");
+            let eps = &m.validated.module.entry_points;
+            assert!(eps.iter().any(|e| e.name == ep), "{ep}");
         }
+        let bound: Vec<Resource> = m.bindings.iter().map(|b| b.resource).collect();
+        assert_eq!(bound, BINDINGS);
     }
 
     #[test]

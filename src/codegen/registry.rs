@@ -132,6 +132,22 @@ pub enum Resource {
     /// because a dispatch cannot read its arguments from a buffer it binds
     /// for writing.
     EventArgs,
+    /// The colliders' shading (`Solid`: colour and light; `shaders/solids.wgsl`).
+    SolidUniform,
+    /// Where each collider is drawn: the identity, then each movable
+    /// collider's placement (`array<mat4x4<f32>>`).
+    SolidPlacements,
+    /// The picture a post-processing pass reads (`shaders/post.wgsl`).
+    PostSource,
+    /// The post-processing passes' linear, clamped sampler.
+    PostSampler,
+    /// One post-processing pass's `Post` uniform.
+    PostUniform,
+    /// The blurred light the tone map with bloom adds back.
+    PostGlow,
+    /// The picture the window's blit copies onto its surface
+    /// (`shaders/blit.wgsl`).
+    BlitPicture,
 }
 
 /// One row of the table.
@@ -374,6 +390,20 @@ pub fn entry(r: Resource) -> Entry {
             0,
             33,
         ),
+        // The hand-written modules' rows (`codegen::hand`), after the
+        // passes' own; the camera is the solids' group 1, as every pass's.
+        Resource::SolidUniform => row("solid", "var<uniform> solid: Solid;", 0, 36),
+        Resource::SolidPlacements => row(
+            "placements",
+            "var<storage, read> placements: array<mat4x4<f32>>;",
+            0,
+            37,
+        ),
+        Resource::PostSource => row("source", "var source: texture_2d<f32>;", 0, 38),
+        Resource::PostSampler => row("linear_clamp", "var linear_clamp: sampler;", 0, 39),
+        Resource::PostUniform => row("post", "var<uniform> post: Post;", 0, 40),
+        Resource::PostGlow => row("glow", "var glow: texture_2d<f32>;", 0, 41),
+        Resource::BlitPicture => row("picture", "var picture: texture_2d<f32>;", 0, 42),
     }
 }
 
@@ -420,6 +450,13 @@ pub fn all() -> Vec<Entry> {
         Resource::Trail,
         Resource::Events,
         Resource::EventArgs,
+        Resource::SolidUniform,
+        Resource::SolidPlacements,
+        Resource::PostSource,
+        Resource::PostSampler,
+        Resource::PostUniform,
+        Resource::PostGlow,
+        Resource::BlitPicture,
     ]
     .into_iter()
     .chain((0..MAX_DEPTH_MAPS).map(Resource::DepthMap))

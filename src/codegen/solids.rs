@@ -1,10 +1,12 @@
 //! The collider shader (`shaders/solids.wgsl`, after the shared `Camera`
-//! and `Solid` structs of [`crate::structs`]), parsed and validated by
-//! naga here so that the module handed to wgpu is one naga accepted, like
-//! every shader codegen writes.
+//! and `Solid` structs of [`crate::structs`] and its bindings from the
+//! registry), validated by naga through [`super::hand`] so that the
+//! module handed to wgpu is one naga accepted, like every shader codegen
+//! writes.
 
-use naga::valid::{Capabilities, ValidationFlags, Validator};
-
+use super::desc::Stage;
+use super::hand::{self, HandModule};
+use super::registry::Resource;
 use crate::structs::{CameraUniform, GpuStruct, Solid};
 
 /// The hand-written part of the source, compiled into the binary.
@@ -15,20 +17,31 @@ pub const VERTEX: &str = "solid_vs";
 /// The fragment entry point.
 pub const FRAGMENT: &str = "solid_fs";
 
-/// The whole source: the shared structs, then `shaders/solids.wgsl`.
+/// What the shader binds, in the registry's terms.
+pub const BINDINGS: [Resource; 3] = [
+    Resource::SolidUniform,
+    Resource::SolidPlacements,
+    Resource::Camera,
+];
+
+/// The whole source: the shared structs, the bindings, then
+/// `shaders/solids.wgsl`.
 pub fn source() -> String {
-    format!("{}\n{}\n{SOURCE}", CameraUniform::wgsl(), Solid::wgsl())
+    format!(
+        "{}\n{}\n{}\n{SOURCE}",
+        CameraUniform::wgsl(),
+        Solid::wgsl(),
+        hand::declarations(&BINDINGS)
+    )
 }
 
-/// The validated module, or naga's message.
-pub fn module() -> Result<naga::Module, String> {
-    let source = source();
-    let module = naga::front::wgsl::parse_str(&source)
-        .map_err(|e| e.emit_to_string_with_path(&source, "shaders/solids.wgsl"))?;
-    Validator::new(ValidationFlags::all(), Capabilities::default())
-        .validate(&module)
-        .map_err(|e| e.emit_to_string_with_path(&source, "shaders/solids.wgsl"))?;
-    Ok(module)
+/// The validated module and its bindings, or naga's message.
+pub fn module() -> Result<HandModule, String> {
+    hand::compile(
+        "solids",
+        source(),
+        &[(VERTEX, Stage::Vertex), (FRAGMENT, Stage::Fragment)],
+    )
 }
 
 #[cfg(test)]
@@ -39,7 +52,11 @@ mod tests {
     fn the_solid_shader_validates_with_its_entry_points() {
         let m = module().expect("solids.wgsl validates");
         for ep in [VERTEX, FRAGMENT] {
-            assert!(m.entry_points.iter().any(|e| e.name == ep), "{ep}");
+            let eps = &m.validated.module.entry_points;
+            assert!(eps.iter().any(|e| e.name == ep), "{ep}");
         }
+        // The camera where every pass has it: the registry's group 1.
+        let camera = m.bindings.iter().find(|b| b.resource == Resource::Camera);
+        assert_eq!(camera.map(|b| (b.group, b.binding)), Some((1, 0)));
     }
 }

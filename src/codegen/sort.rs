@@ -11,10 +11,10 @@
 
 use super::registry::{self, Resource};
 use super::validate::{Validated, struct_layout, validate, workgroup_size};
-use super::wgsl::{Module, Writer};
+use super::wgsl::{Module, SystemRef, Writer};
 use crate::codegen::desc::ParticleLayout;
 use crate::diag::Diagnostic;
-use crate::ir::{Allocator, Effect, SortKey};
+use crate::ir::{Allocator, SortKey};
 
 /// The shader text.
 pub const SOURCE: &str = include_str!("../../shaders/sort.wgsl");
@@ -158,8 +158,9 @@ fn local_size(m: &naga::Module) -> Option<u32> {
 
 /// The effect's key pass (role `SortStage`): one invocation per position of
 /// the network, reading the state the step wrote.
-pub fn key_module(fx: &Effect, layout: &ParticleLayout) -> Module {
-    let mut w = Writer::new(fx, layout);
+pub fn key_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+    let fx = s.fx;
+    let mut w = Writer::new(s, layout);
     w.header(KEY_PASS);
     w.particle_struct();
     w.globals_struct();

@@ -24,21 +24,44 @@ pub struct Validated {
     pub info: ModuleInfo,
 }
 
+/// naga's refusal of a source: where (a byte range of the source, when
+/// naga gives one) and its message, rendered against the source.
+#[derive(Clone, Debug)]
+pub struct NagaError {
+    /// The first span naga's error names.
+    pub at: Option<std::ops::Range<usize>>,
+    /// naga's message with the source excerpt, the source named `path`.
+    pub message: String,
+}
+
+/// Parses and validates WGSL text: the one place naga reads a source,
+/// for every module (generated or written by hand). `path` names the
+/// source in the message; `capabilities` are what the validator allows
+/// (`Capabilities::default()` for everything handed to a device).
+pub fn parse_and_validate(
+    source: &str,
+    path: &str,
+    capabilities: Capabilities,
+) -> Result<Validated, NagaError> {
+    let module = naga::front::wgsl::parse_str(source).map_err(|e| NagaError {
+        at: e.labels().next().and_then(|(s, _)| s.to_range()),
+        message: e.emit_to_string_with_path(source, path),
+    })?;
+    let info = Validator::new(ValidationFlags::all(), capabilities)
+        .validate(&module)
+        .map_err(|e| NagaError {
+            at: e.spans().next().and_then(|(s, _)| s.to_range()),
+            message: e.emit_to_string_with_path(source, path),
+        })?;
+    Ok(Validated { module, info })
+}
+
 /// Parses and validates one generated module. A failure is a bug in
 /// snowdrift; the diagnostic names the node whose code failed.
 pub fn validate(m: &Module) -> Result<Validated, Diagnostic> {
     let path = format!("{}.wgsl", m.pass);
-    let module = naga::front::wgsl::parse_str(&m.source).map_err(|e| {
-        let at = e.labels().next().and_then(|(s, _)| s.to_range());
-        internal(m, at, e.emit_to_string_with_path(&m.source, &path))
-    })?;
-    let info = Validator::new(ValidationFlags::all(), Capabilities::default())
-        .validate(&module)
-        .map_err(|e| {
-            let at = e.spans().next().and_then(|(s, _)| s.to_range());
-            internal(m, at, e.emit_to_string_with_path(&m.source, &path))
-        })?;
-    Ok(Validated { module, info })
+    parse_and_validate(&m.source, &path, Capabilities::default())
+        .map_err(|e| internal(m, e.at, e.message))
 }
 
 fn internal(m: &Module, at: Option<std::ops::Range<usize>>, naga_text: String) -> Diagnostic {
@@ -290,7 +313,9 @@ mod tests {
              struct Bake { info: vec4<f32> }\n\
              struct Events { count: atomic<u32>, records: array<vec4<f32>> }\n\
              struct TileGrid { runs: u32 }\n\
-             struct TileState { large: atomic<u32> }\n",
+             struct TileState { large: atomic<u32> }\n\
+             struct Solid { color: vec4<f32> }\n\
+             struct Post { sigma: f32 }\n",
         );
         for e in all() {
             s.push_str(&declaration(e.resource));
@@ -321,7 +346,10 @@ mod tests {
              tile_pairs[0] = atomicAdd(&tile_state.large, atomicLoad(&tile_draw.instances));\n\
              tile_out[0] = vec4<f32>(x);\n\
              x += textureLoad(dm_normal_table, vec2<u32>(0u), 0).x;\n\
-             x += textureSampleLevel(depth_map_0, depth_sampler, vec2<f32>(0.5), 0, 0.0).x;\n",
+             x += textureSampleLevel(depth_map_0, depth_sampler, vec2<f32>(0.5), 0, 0.0).x;\n\
+             x += solid.color.x + placements[0][0].x + post.sigma;\n\
+             x += textureSampleLevel(source, linear_clamp, vec2<f32>(0.5), 0.0).x;\n\
+             x += textureLoad(glow, vec2<u32>(0u), 0).x + textureLoad(picture, vec2<u32>(0u), 0).x;\n",
         );
         for n in 1..MAX_DEPTH_MAPS {
             s.push_str(&format!(

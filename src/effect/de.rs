@@ -136,19 +136,7 @@ impl de::Error for DeError {
     }
 
     fn unknown_field(field: &str, expected: &'static [&'static str]) -> Self {
-        DeError {
-            message: format!("unknown field `{field}`"),
-            help: Some(if expected.is_empty() {
-                "this takes no fields".into()
-            } else {
-                with_all(
-                    name_help("fields", field, expected.iter().copied()),
-                    expected,
-                )
-            }),
-            span: None,
-            unknown_variant: None,
-        }
+        unknown_field(field, expected)
     }
 
     fn missing_field(field: &'static str) -> Self {
@@ -196,6 +184,54 @@ fn with_all(help: String, all: &[&str]) -> String {
     } else {
         help
     }
+}
+
+/// "unknown field `field`", with the closest of `expected` and the whole
+/// list as help (no span yet).
+pub fn unknown_field(field: &str, expected: &[&str]) -> DeError {
+    DeError {
+        message: format!("unknown field `{field}`"),
+        help: Some(if expected.is_empty() {
+            "this takes no fields".into()
+        } else {
+            with_all(
+                name_help("fields", field, expected.iter().copied()),
+                expected,
+            )
+        }),
+        span: None,
+        unknown_variant: None,
+    }
+}
+
+/// The field names of struct `T`, as its derived `Deserialize` asks for
+/// them: the one list of a struct's fields, so code that sorts a tree's
+/// fields between two structs writes neither list again.
+pub fn struct_fields<T: de::DeserializeOwned>() -> &'static [&'static str] {
+    struct Probe<'a>(&'a mut &'static [&'static str]);
+    impl<'de> de::Deserializer<'de> for Probe<'_> {
+        type Error = DeError;
+        fn deserialize_any<V: Visitor<'de>>(self, _: V) -> R<V::Value> {
+            Err(DeError::custom("not a struct"))
+        }
+        fn deserialize_struct<V: Visitor<'de>>(
+            self,
+            _name: &'static str,
+            fields: &'static [&'static str],
+            _: V,
+        ) -> R<V::Value> {
+            *self.0 = fields;
+            Err(DeError::custom("probed"))
+        }
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string
+            bytes byte_buf option unit unit_struct newtype_struct seq tuple
+            tuple_struct map enum identifier ignored_any
+        }
+    }
+    let mut fields: &'static [&'static str] = &[];
+    let _ = T::deserialize(Probe(&mut fields));
+    fields
 }
 
 /// Deserializes any file-format type from a parsed tree.

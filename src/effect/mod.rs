@@ -13,6 +13,7 @@
 
 mod collide;
 pub mod de;
+mod form;
 mod input;
 pub mod spanned;
 pub mod tree;
@@ -35,12 +36,14 @@ pub use spanned::Spanned;
 ///
 /// Fails with the first problem found, at its place in `file`: a syntax
 /// error, a NaN, an infinity or a number too large for an f32 anywhere in
-/// the file, or a value of the wrong shape (an unknown node kind or field,
-/// a missing required field). Nothing is resolved or range-checked here.
+/// the file, a value of the wrong shape (an unknown node kind or field,
+/// a missing required field), a system's field at the top level of a
+/// file with `systems`, an empty `systems`, or a system or node name used
+/// twice. Nothing is resolved or range-checked here.
 pub fn parse(file: &SourceFile) -> Result<Effect, Diagnostic> {
     let tree = tree::parse(file.text())?;
     reject_non_finite(&tree)?;
-    de::from_value::<Effect>(&tree).map_err(de::DeError::into_diagnostic)
+    form::effect(&tree)
 }
 
 /// NaN and infinities are never meaningful in an effect; catching them on
@@ -85,22 +88,65 @@ pub type Num = Spanned<f64>;
 /// A constant vector `(x, y, z)` as written in the file, with its span.
 pub type V3 = Spanned<[f64; 3]>;
 
-/// A whole effect: `Effect(name: .., capacity: .., ..)`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// A whole effect: what its systems share and the systems, in file
+/// order. The file writes it in one of two forms ([`Form`]); both parse to
+/// this, so [`System`] is the only per-system type.
+#[derive(Debug, Clone)]
 pub struct Effect {
+    /// The settings every system shares (name, seed, time step,
+    /// parameters, view, bloom).
+    pub shared: Shared,
+    /// The systems in file order: one in the one-system form.
+    pub systems: Vec<NamedSystem>,
+    /// Which form the file is written in.
+    pub form: Form,
+}
+
+/// The two ways a file writes an effect.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Form {
+    /// The system's fields at the top level, beside the shared ones:
+    /// sugar for `systems` with one entry named after the effect.
+    OneSystem,
+    /// `systems: { "name": System(..), .. }`.
+    Systems,
+}
+
+/// `Effect(name: .., seed: .., params: {..}, ..)`: the fields of an effect
+/// file that belong to the effect as a whole, whichever its form.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(rename = "Effect", deny_unknown_fields)]
+pub struct Shared {
     /// `name`: the effect's name (`build` names its files after it); must
     /// not be empty.
     pub name: Name,
-    /// Most particles alive at once, 1 to 2^26 (the device may allow fewer).
-    /// Required in the one-system form; with `systems`, each has its own.
-    pub capacity: Option<Spanned<i64>>,
     /// `seed`: the random seed, 0 to 2^32-1 (default 0).
     pub seed: Option<Spanned<i64>>,
     /// Fixed simulation step in seconds, more than 0 and at most 1
     /// (default 1/60).
     pub time_step: Option<Num>,
-    /// `allocator`: how dead slots are found for births (default `CpuHeap`).
+    /// `params`: uniforms an app or `--set` changes without recompiling,
+    /// each with its type and default value.
+    #[serde(default)]
+    pub params: Entries<Name, Spanned<ParamValue>>,
+    /// The default camera for pictures and the window.
+    pub view: Option<Spanned<View>>,
+    /// `bloom`: bright light blurred and added back before the tone map
+    /// (default: none).
+    pub bloom: Option<Spanned<Bloom>>,
+}
+
+/// `System(capacity: .., nodes: {..}, update: [..], render: ..)`: one
+/// particle system, an entry of `systems` or, in the one-system form, the
+/// effect's own top-level fields.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct System {
+    /// Most particles of this system alive at once, 1 to 2^26 (the device
+    /// may allow fewer).
+    pub capacity: Spanned<i64>,
+    /// `allocator`: how dead slots are found for births (default
+    /// `CpuHeap`).
     pub allocator: Option<Spanned<Allocator>>,
     /// `passes`: one update pass or the paper's two (default `Fused`).
     pub passes: Option<Spanned<PassLayout>>,
@@ -110,11 +156,8 @@ pub struct Effect {
     /// besides the built-in `position`, `velocity`, `age` and `lifetime`.
     #[serde(default)]
     pub attributes: Entries<Name, Spanned<AttrType>>,
-    /// `params`: uniforms an app or `--set` changes without recompiling,
-    /// each with its type and default value.
-    #[serde(default)]
-    pub params: Entries<Name, Spanned<ParamValue>>,
-    /// `nodes`: the graph, by node name.
+    /// `nodes`: the graph, by node name (names are unique in the whole
+    /// effect).
     #[serde(default)]
     pub nodes: Entries<Name, Spanned<Node>>,
     /// `update`: the operation nodes each step runs, by name, in order
@@ -125,150 +168,22 @@ pub struct Effect {
     pub sort: Option<Spanned<Sort>>,
     /// `render`: how particles are drawn (default: not drawn).
     pub render: Option<Spanned<Render>>,
-    /// The default camera for pictures and the window.
-    pub view: Option<Spanned<View>>,
-    /// `bloom`: bright light blurred and added back before the tone map
-    /// (default: none).
-    pub bloom: Option<Spanned<Bloom>>,
-    /// `systems`: several particle systems in one effect, by name, each
-    /// with its own capacity, attributes, nodes, update, sort and render
-    /// (the seed, time step, parameters, view and bloom are the effect's).
-    /// Without it the effect is one system, written at the top level.
-    pub systems: Option<Spanned<Entries<Name, Spanned<System>>>>,
 }
 
-/// `System(capacity: .., nodes: {..}, update: [..], render: ..)`: one
-/// particle system of an effect with `systems`; its fields mean what the
-/// same fields of a one-system effect mean.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct System {
-    /// Most particles of this system alive at once, 1 to 2^26.
-    pub capacity: Spanned<i64>,
-    /// How dead slots are found for births (default `CpuHeap`).
-    pub allocator: Option<Spanned<Allocator>>,
-    /// One update pass or the paper's two (default `Fused`).
-    pub passes: Option<Spanned<PassLayout>>,
-    /// The integration scheme (default `SemiImplicitEuler`).
-    pub integrate: Option<Spanned<Integrator>>,
-    /// The system's per-particle attributes besides the built-ins.
-    #[serde(default)]
-    pub attributes: Entries<Name, Spanned<AttrType>>,
-    /// The system's nodes, by name (names are unique in the whole effect).
-    #[serde(default)]
-    pub nodes: Entries<Name, Spanned<Node>>,
-    /// The operation nodes each step runs, in order.
-    #[serde(default)]
-    pub update: Vec<Name>,
-    /// Back-to-front ordering for drawing (default none).
-    pub sort: Option<Spanned<Sort>>,
-    /// How the system's particles are drawn (default: not drawn).
-    pub render: Option<Spanned<Render>>,
-}
-
-/// One system of an effect, as the rest of the compiler lowers it: an
-/// [`Effect`] in the one-system form (the effect's shared fields with the
-/// system's own), and its name where the file has `systems`.
+/// One system of an effect and its name: its key in `systems`, or in the
+/// one-system form the effect's `name`.
 #[derive(Debug, Clone)]
-pub struct SystemSource {
-    /// The system's name in `systems`; `None` for a one-system effect.
-    pub name: Option<Name>,
-    /// The system as a one-system effect.
-    pub effect: Effect,
+pub struct NamedSystem {
+    /// The name, where it is written.
+    pub name: Name,
+    /// The system's fields.
+    pub system: System,
 }
 
 impl Effect {
-    /// The effect's systems, in file order: itself in the one-system
-    /// form, else one per entry of `systems`. Fails at the field that a
-    /// file with `systems` has at its top level although it belongs in a
-    /// system, at an empty `systems`, and at a system or node name used
-    /// twice.
-    pub fn systems(&self) -> Result<Vec<SystemSource>, Diagnostic> {
-        let Some(systems) = &self.systems else {
-            return Ok(vec![SystemSource {
-                name: None,
-                effect: self.clone(),
-            }]);
-        };
-        let misplaced = [
-            ("capacity", self.capacity.as_ref().map(|c| c.span)),
-            ("allocator", self.allocator.as_ref().map(|c| c.span)),
-            ("passes", self.passes.as_ref().map(|c| c.span)),
-            ("integrate", self.integrate.as_ref().map(|c| c.span)),
-            ("attributes", self.attributes.0.first().map(|(n, _)| n.span)),
-            ("nodes", self.nodes.0.first().map(|(n, _)| n.span)),
-            ("update", self.update.first().map(|n| n.span)),
-            ("sort", self.sort.as_ref().map(|c| c.span)),
-            ("render", self.render.as_ref().map(|c| c.span)),
-        ];
-        if let Some((field, Some(span))) = misplaced.iter().find(|(_, s)| s.is_some()) {
-            return Err(Diagnostic::error(
-                *span,
-                format!("`{field}` belongs in each system when the effect has `systems`"),
-            )
-            .with_label("at the effect's top level")
-            .with_help(format!("move `{field}` into the `System(..)` it is for")));
-        }
-        if systems.value.0.is_empty() {
-            return Err(Diagnostic::error(systems.span, "`systems` is empty")
-                .with_label("no particle system")
-                .with_help(
-                    "add one: `systems: { \"sparks\": System(capacity: 1000, nodes: {..}) }`",
-                ));
-        }
-        let mut out: Vec<SystemSource> = Vec::new();
-        let mut nodes: Vec<(&Name, &Name)> = Vec::new();
-        for (name, sys) in systems.value.iter() {
-            if let Some(first) = out
-                .iter()
-                .find_map(|s| s.name.as_ref().filter(|n| n.value == name.value))
-            {
-                return Err(Diagnostic::error(
-                    name.span,
-                    format!("system `{}` is defined twice", name.value),
-                )
-                .with_related(first.span, "first defined here"));
-            }
-            for (node, _) in sys.value.nodes.iter() {
-                if let Some((other, _)) = nodes.iter().find(|(_, n)| n.value == node.value)
-                    && other.value != name.value
-                {
-                    return Err(Diagnostic::error(
-                        node.span,
-                        format!(
-                            "node `{}` is also defined in system `{}`",
-                            node.value, other.value
-                        ),
-                    )
-                    .with_label("node names are unique in the whole effect")
-                    .with_help("an app moves emitters and colliders by name: rename one of them"));
-                }
-                nodes.push((name, node));
-            }
-            let s = &sys.value;
-            out.push(SystemSource {
-                name: Some(name.clone()),
-                effect: Effect {
-                    name: self.name.clone(),
-                    capacity: Some(s.capacity.clone()),
-                    seed: self.seed.clone(),
-                    time_step: self.time_step.clone(),
-                    allocator: s.allocator.clone(),
-                    passes: s.passes.clone(),
-                    integrate: s.integrate.clone(),
-                    attributes: s.attributes.clone(),
-                    params: self.params.clone(),
-                    nodes: s.nodes.clone(),
-                    update: s.update.clone(),
-                    sort: s.sort.clone(),
-                    render: s.render.clone(),
-                    view: self.view.clone(),
-                    bloom: self.bloom.clone(),
-                    systems: None,
-                },
-            });
-        }
-        Ok(out)
+    /// The system called `name`, if there is one.
+    pub fn system(&self, name: &str) -> Option<&NamedSystem> {
+        self.systems.iter().find(|s| s.name.value == name)
     }
 }
 

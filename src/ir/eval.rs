@@ -7,7 +7,7 @@
 
 use std::collections::HashMap;
 
-use super::{BinOp, Builtin, Effect, Expr, ExprKind, Func, Handle, UnOp};
+use super::{BinOp, Builtin, Expr, ExprKind, Func, Handle, System, UnOp};
 
 /// PCG hash (Jarkko and Olano, "Hash Functions for GPU Rendering", 2020).
 pub fn pcg(v: u32) -> u32 {
@@ -57,7 +57,7 @@ pub struct Constants;
 impl Env for Constants {}
 
 /// Evaluates `h`; `None` when it reads something the environment lacks.
-pub fn eval(effect: &Effect, h: Handle<Expr>, env: &dyn Env) -> Option<[f32; 4]> {
+pub fn eval(effect: &System, h: Handle<Expr>, env: &dyn Env) -> Option<[f32; 4]> {
     eval_in(&effect.exprs, &|v| effect.values[v].expr, h, env)
 }
 

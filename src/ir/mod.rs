@@ -2,13 +2,14 @@
 //! made explicit.
 //!
 //! [`lower`] turns the file-format types of [`crate::effect`] into an
-//! [`Effect`]: names are resolved to typed [`Handle`]s, expressions are
+//! [`Effect`] of [`System`]s: names are resolved to typed [`Handle`]s, expressions are
 //! parsed and type-checked, value nodes are checked for cycles, nodes nothing
 //! uses are reported (with a warning), constants are folded, and every
 //! update operation has its place in the step. The IR takes the format's
-//! types as its input and keeps only their plain enums (re-exported below);
-//! it never produces text: [`crate::codegen`] reads it to write WGSL. The
-//! types are split by concern: this file the effect, attributes,
+//! types as its input and keeps only their plain enums (re-exported below:
+//! allocator, blend, contact, falloff, form, integrator, noise, pass
+//! layout); it never produces text: [`crate::codegen`] reads it to write WGSL. The
+//! types are split by concern: this file the effect and its systems, attributes,
 //! parameters, values and expressions; `ops.rs` emitters, colliders and
 //! update operations; `draw.rs` sorting, sprites and the default view.
 //!
@@ -18,7 +19,7 @@
 //! 3. integration (`integrate`), age += dt,
 //! 4. death rules (`Kill`) in `update` order.
 //!
-//! Value nodes only read value nodes before them in [`Effect::values`], and
+//! Value nodes only read value nodes before them in [`System::values`], and
 //! none nests deeper than [`MAX_NESTING`] levels counting the values it
 //! reads, which bounds every recursive walk over the IR. What expressions
 //! read is answered by [`walk`], once per node.
@@ -33,11 +34,13 @@ pub mod walk;
 
 pub use arena::{Arena, Handle};
 pub use draw::*;
-pub use lower::{EdgeSource, Systems, lower, lower_system};
+pub use lower::lower;
 pub use ops::*;
 
 use crate::diag::Span;
-pub use crate::effect::{Allocator, Blend, Contact, Falloff, Integrator, NoiseKind, PassLayout};
+pub use crate::effect::{
+    Allocator, Blend, Contact, Falloff, Form, Integrator, NoiseKind, PassLayout,
+};
 
 /// The most levels a value node may nest: its inputs and expression
 /// operators, counting through the value nodes it reads (a chain of plain
@@ -375,7 +378,7 @@ pub enum Func {
 }
 
 /// What an expression node computes. Operands are handles into
-/// [`Effect::exprs`].
+/// [`System::exprs`].
 #[derive(Clone, Debug, PartialEq)]
 pub enum ExprKind {
     /// A constant of the expression's type (unused components are zero).
@@ -452,17 +455,49 @@ pub struct ClosedForm {
     pub wind_term: [f32; 3],
 }
 
-/// A checked effect.
+/// A checked effect: what its systems share, the systems, and where their
+/// events go.
 #[derive(Clone, Debug)]
 pub struct Effect {
     /// The effect's `name`.
     pub name: String,
-    /// Most particles alive at once, 1 to 2^26.
-    pub capacity: u32,
+    /// Which form the file is written in (the one-system form's only
+    /// system is named after the effect).
+    pub form: Form,
     /// The random seed (default 0).
     pub seed: u32,
     /// Seconds per step, more than 0 and at most 1 (default 1/60).
     pub time_step: f32,
+    /// The parameters, in file order, each with the ranges of the places
+    /// in every system that read it (each system has them all too, with
+    /// its own places' ranges).
+    pub params: Vec<Param>,
+    /// The systems, in file order.
+    pub systems: Vec<System>,
+    /// Every `SubEmitter` of the effect and where its records are in the
+    /// `Events` buffer the systems share ([`link`]).
+    pub events: EventLayout,
+    /// The default camera, when the file gives one (`view: View(..)`).
+    pub view: Option<View>,
+    /// The picture's bloom, when the file asks for one.
+    pub bloom: Option<Bloom>,
+}
+
+impl Effect {
+    /// The system called `name`, if there is one.
+    pub fn system(&self, name: &str) -> Option<&System> {
+        self.systems.iter().find(|s| s.name == name)
+    }
+}
+
+/// One checked particle system of an effect.
+#[derive(Clone, Debug)]
+pub struct System {
+    /// The system's name: its key in `systems`, or in the one-system form
+    /// the effect's `name`.
+    pub name: String,
+    /// Most particles alive at once, 1 to 2^26.
+    pub capacity: u32,
     /// How births find free slots (default `CpuHeap`).
     pub allocator: Allocator,
     /// One update pass or two (`passes`; default `Fused`).
@@ -470,44 +505,38 @@ pub struct Effect {
     /// The integration scheme (`integrate`; default `SemiImplicitEuler`).
     pub integrator: Integrator,
     /// The four built-ins (position, velocity, age, lifetime), then the
-    /// author's in file order, then the hidden ones the effect needs.
+    /// author's in file order, then the hidden ones the system needs.
     pub attributes: Arena<Attribute>,
-    /// The parameters, in file order.
+    /// The effect's parameters, in file order (every system has them all,
+    /// each with the ranges of the places in this system that read it).
     pub params: Arena<Param>,
     /// The value nodes, each after the values it reads (unused ones too:
     /// lowered for their errors, then read by nothing).
     pub values: Arena<ValueNode>,
-    /// Every expression node of the effect.
+    /// Every expression node of the system.
     pub exprs: Arena<Expr>,
     /// The `Spawn` nodes, in file order.
     pub emitters: Vec<Emitter>,
     /// The events this system's particles record: every `SubEmitter` of
     /// the effect whose parent this system is, in edge order.
     pub sub_emitters: Vec<SubEmitter>,
+    /// What one of this system's event records holds, where (the parent's
+    /// side of every `SubEmitter` whose parent it is).
+    pub record: RecordLayout,
     /// This system's `SubEmitter` nodes: its births from events, in file
     /// order.
     pub event_births: Vec<EventBirth>,
-    /// Every `SubEmitter` of the effect ([`link`]), the same in each of
-    /// its systems; indexed by [`SubEmitter::edge`] and
-    /// [`EventBirth::edge`].
-    pub edges: Vec<EventEdge>,
-    /// The system's name, when the effect has `systems`.
-    pub system: Option<String>,
     /// Operations in `update` order (velocity operations and death rules as
-    /// listed); [`Effect::velocity_ops`] and [`Effect::kill_ops`] give each
+    /// listed); [`System::velocity_ops`] and [`System::kill_ops`] give each
     /// phase of the step, in that order.
     pub ops: Vec<Op>,
     /// How particles are ordered for drawing.
     pub sort: Sort,
     /// What the sort orders by (when `sort` is not `None`).
     pub sort_key: SortKey,
-    /// How particles are drawn; `None`: the effect only simulates.
+    /// How particles are drawn; `None`: the system only simulates.
     pub render: Option<Render>,
-    /// The default camera, when the file gives one (`view: View(..)`).
-    pub view: Option<View>,
-    /// The picture's bloom, when the file asks for one.
-    pub bloom: Option<Bloom>,
-    /// Whether the effect runs stateless, in closed form, and if not why.
+    /// Whether the system runs stateless, in closed form, and if not why.
     pub statefulness: Statefulness,
     /// Every emitter's lifetime can be computed on the CPU at birth and no
     /// operation changes age or lifetime: the CPU heap frees those slots on
@@ -521,8 +550,8 @@ pub struct Effect {
     pub summaries: walk::Summaries,
 }
 
-impl Effect {
-    /// The first attribute with this role, if the effect has one.
+impl System {
+    /// The first attribute with this role, if the system has one.
     pub fn attr(&self, role: AttrRole) -> Option<Handle<Attribute>> {
         self.attributes.find(|a| a.role == role)
     }
@@ -585,7 +614,7 @@ impl Effect {
         self.mesh_colliders().any(MeshShape::reads_normal_table)
     }
 
-    /// Every depth map of the effect, numbered as the update pass binds them.
+    /// Every depth map of the system, numbered as the update pass binds them.
     pub fn depth_maps(&self) -> Vec<crate::depthmap::MapSpec> {
         self.mesh_colliders()
             .flat_map(|m| m.maps.iter().copied())
@@ -604,7 +633,7 @@ impl Effect {
             .any(|o| matches!(o.kind, OpKind::Kill(KillRule::Age)))
     }
 
-    /// Whether the effect runs in closed form, without a simulation pass.
+    /// Whether the system runs in closed form, without a simulation pass.
     pub fn is_stateless(&self) -> bool {
         matches!(self.statefulness, Statefulness::Stateless(_))
     }

@@ -106,6 +106,9 @@ pub enum Trigger {
     Continuous {
         /// Events per second.
         rate: f32,
+        /// Events one step of the effect's `time_step` may fire at most
+        /// ([`continuous_max`]).
+        most: u32,
     },
 }
 
@@ -120,7 +123,7 @@ pub struct SubEmitter {
     pub name: String,
     /// The node's name in `nodes`.
     pub span: Span,
-    /// Its index in [`Effect::edges`].
+    /// Its index in [`EventLayout::edges`].
     pub edge: u32,
     /// What causes an event.
     pub on: Trigger,
@@ -139,7 +142,7 @@ pub struct EventBirth {
     pub name: String,
     /// The node's name in `nodes`.
     pub span: Span,
-    /// Its index in [`Effect::edges`].
+    /// Its index in [`EventLayout::edges`].
     pub edge: u32,
     /// Initial values in the order they must be computed; they may read
     /// [`Builtin::Parent`]. The position is the parent's unless written.
@@ -147,66 +150,134 @@ pub struct EventBirth {
 }
 
 /// One `SubEmitter` of the whole effect: which system records its events
-/// and which is born, and where its records are. The same table in every
-/// system of an effect (filled in by [`link`]).
+/// and which is born, and where its records are ([`link`]).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct EventEdge {
     /// The recording system's index in the effect.
     pub parent: u32,
     /// The index of the system that is born.
     pub child: u32,
-    /// Records per step at most (the parent's capacity, at most
-    /// [`MAX_EVENTS_PER_STEP`]); the rest are counted dropped.
+    /// Records a step holds: the parent's capacity, since a parent records
+    /// at most one event of a sub-emitter a step (it dies once, a contact
+    /// fires once, a continuous trigger records one count), so none is
+    /// ever dropped for want of room.
     pub capacity: u32,
     /// Where its records start in the `Events` buffer, in `vec4`s after
     /// the heads.
     pub base: u32,
-    /// `vec4`s per record (the parent's [`record_vec4s`]).
+    /// `vec4`s per record (the parent's [`RecordLayout::vec4s`]).
     pub vec4s: u32,
     /// Newborns one record may ask for at most.
     pub per: u32,
 }
 
-/// Most `SubEmitter` nodes in one effect (the `Events` buffer's heads).
-pub const MAX_SUB_EMITTERS: usize = 8;
-/// Most events one sub-emitter records a step.
-pub const MAX_EVENTS_PER_STEP: u32 = 1 << 16;
-
-/// The author attributes an event record of `fx` carries, in order (after
-/// the slot and count, the position and age, the velocity and lifetime).
-pub fn record_attributes(fx: &Effect) -> Vec<Handle<Attribute>> {
-    fx.attributes
-        .iter()
-        .filter(|(_, a)| a.role == AttrRole::Author)
-        .map(|(h, _)| h)
-        .collect()
+/// The effect's `SubEmitter`s, by edge (the index [`SubEmitter::edge`] and
+/// [`EventBirth::edge`] give), and where each one's records are.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct EventLayout {
+    /// One per `SubEmitter` node of the effect, in file order.
+    pub edges: Vec<EventEdge>,
 }
 
-/// `vec4`s per event record of `fx`: slot and count, position and age,
-/// velocity and lifetime, then one per author attribute.
-pub fn record_vec4s(fx: &Effect) -> u32 {
-    3 + record_attributes(fx).len() as u32
+impl EventLayout {
+    /// `vec4`s of records after the heads, every edge's together.
+    pub fn record_vec4s(&self) -> u64 {
+        self.edges
+            .iter()
+            .map(|e| e.capacity as u64 * e.vec4s as u64)
+            .sum()
+    }
+}
+
+/// Most `SubEmitter` nodes in one effect (the `Events` buffer's heads).
+pub const MAX_SUB_EMITTERS: usize = 8;
+
+/// What one event record of a system holds, and where: `vec4`
+/// [`RecordLayout::HEADER`] the parent's slot, its newborns and its key
+/// (as bits), then the fields ([`RecordField`]): the position and age,
+/// the velocity and lifetime, then each author attribute in a `vec4` of
+/// its own, in declaration order. Computed once per system from its
+/// declared attributes; lowering finds `parent.NAME` in it, codegen packs
+/// and reads records by it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordLayout {
+    /// Every field: the built-ins (position, velocity, age, lifetime),
+    /// then the author's in declaration order.
+    pub fields: Vec<RecordField>,
+}
+
+/// One attribute of the parent in an event record.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordField {
+    /// The attribute's name (`position`, `age`, .., or the author's).
+    pub name: String,
+    /// Its type (its width: components from `at.first`).
+    pub ty: Ty,
+    /// Where it is.
+    pub at: ParentRead,
+}
+
+impl RecordLayout {
+    /// The `vec4` of the slot, the count and the key.
+    pub const HEADER: u32 = 0;
+
+    /// The record of a system whose author attributes are `author`, in
+    /// declaration order.
+    pub fn of<'a>(author: impl IntoIterator<Item = (&'a str, Ty)>) -> RecordLayout {
+        let field = |name: &str, ty, vec4, first| RecordField {
+            name: name.into(),
+            ty,
+            at: ParentRead { vec4, first },
+        };
+        let mut fields = vec![
+            field("position", Ty::Vec3, 1, 0),
+            field("velocity", Ty::Vec3, 2, 0),
+            field("age", Ty::F32, 1, 3),
+            field("lifetime", Ty::F32, 2, 3),
+        ];
+        for (i, (name, ty)) in author.into_iter().enumerate() {
+            fields.push(field(name, ty, 3 + i as u32, 0));
+        }
+        RecordLayout { fields }
+    }
+
+    /// `vec4`s per record, the header included.
+    pub fn vec4s(&self) -> u32 {
+        self.fields.iter().map(|f| f.at.vec4 + 1).max().unwrap_or(1)
+    }
+
+    /// The field called `name`.
+    pub fn find(&self, name: &str) -> Option<&RecordField> {
+        self.fields.iter().find(|f| f.name == name)
+    }
+
+    /// The fields packed in `vec4` `k`, by first component.
+    pub fn in_vec4(&self, k: u32) -> Vec<&RecordField> {
+        let mut v: Vec<&RecordField> = self.fields.iter().filter(|f| f.at.vec4 == k).collect();
+        v.sort_by_key(|f| f.at.first);
+        v
+    }
 }
 
 /// Where `parent.NAME` is in a record: `vec4` `vec4`, from component
 /// `first` (the expression's type gives the width).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct ParentRead {
-    /// The `vec4` of the record (1: position and age, 2: velocity and
-    /// lifetime, 3 on: author attributes).
+    /// The `vec4` of the record ([`RecordLayout`]).
     pub vec4: u32,
     /// Its first component.
     pub first: u8,
 }
 
-/// Fills every system's [`Effect::edges`] once all are lowered: each
-/// sub-emitter's capacity, record size, place and newborns per record.
-pub fn link(systems: &mut [Effect]) {
+/// The event layout of an effect's systems, once all are lowered: each
+/// sub-emitter's parent and child, capacity, record size, place and
+/// newborns per record.
+pub fn link(systems: &[System]) -> EventLayout {
     let mut edges: Vec<(u32, EventEdge)> = Vec::new();
     for (p, fx) in systems.iter().enumerate() {
         for s in &fx.sub_emitters {
             let per = match s.on {
-                Trigger::Continuous { rate } => continuous_max(fx.time_step, rate) * s.count.1,
+                Trigger::Continuous { most, .. } => most * s.count.1,
                 _ => s.count.1,
             };
             edges.push((
@@ -214,9 +285,9 @@ pub fn link(systems: &mut [Effect]) {
                 EventEdge {
                     parent: p as u32,
                     child: 0,
-                    capacity: fx.capacity.min(MAX_EVENTS_PER_STEP),
+                    capacity: fx.capacity,
                     base: 0,
-                    vec4s: record_vec4s(fx),
+                    vec4s: fx.record.vec4s(),
                     per,
                 },
             ));
@@ -231,7 +302,7 @@ pub fn link(systems: &mut [Effect]) {
     }
     edges.sort_by_key(|(i, _)| *i);
     let mut base = 0;
-    let table: Vec<EventEdge> = edges
+    let edges = edges
         .into_iter()
         .map(|(_, mut e)| {
             e.base = base;
@@ -239,9 +310,7 @@ pub fn link(systems: &mut [Effect]) {
             e
         })
         .collect();
-    for fx in systems {
-        fx.edges = table.clone();
-    }
+    EventLayout { edges }
 }
 
 /// Events a `Continuous` trigger may fire in one step of `time_step`

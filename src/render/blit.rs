@@ -1,34 +1,14 @@
-//! Copies a drawn picture onto a window's surface (`shaders/blit.wgsl`),
-//! pixel for pixel, whatever the surface's format: the live window shows
-//! exactly the picture the headless renderer draws, so a screenshot is
-//! that picture read back.
-//!
-//! The shader is parsed and validated by naga here, like every shader the
-//! renderer hands to wgpu.
+//! Copies a drawn picture onto a window's surface (`shaders/blit.wgsl`,
+//! through [`crate::codegen::blit`]), pixel for pixel, whatever the
+//! surface's format: the live window shows exactly the picture the
+//! headless renderer draws, so a screenshot is that picture read back.
+//! Also the surface's configuration and the acquiring of its frames, which
+//! the window and the browser page share.
 
-use std::borrow::Cow;
-
-use naga::valid::{Capabilities, ValidationFlags, Validator};
-
+use crate::codegen::blit::{FRAGMENT, VERTEX};
+use crate::codegen::registry::Resource;
 use crate::runtime::Gpu;
-
-/// The WGSL source, compiled into the binary.
-pub const SOURCE: &str = include_str!("../../shaders/blit.wgsl");
-/// The vertex entry point (a full-screen triangle).
-pub const VERTEX: &str = "blit_vs";
-/// The fragment entry point (one texel per pixel).
-pub const FRAGMENT: &str = "blit_fs";
-
-/// The validated module, or naga's message. Parses and validates on the
-/// CPU on every call.
-pub fn module() -> Result<naga::Module, String> {
-    let module = naga::front::wgsl::parse_str(SOURCE)
-        .map_err(|e| e.emit_to_string_with_path(SOURCE, "shaders/blit.wgsl"))?;
-    Validator::new(ValidationFlags::all(), Capabilities::default())
-        .validate(&module)
-        .map_err(|e| e.emit_to_string_with_path(SOURCE, "shaders/blit.wgsl"))?;
-    Ok(module)
-}
+use crate::runtime::pipelines;
 
 /// A pipeline of one full-screen triangle (`entries`: the vertex and
 /// fragment entry points of `module`) writing `format` without blending or
@@ -139,9 +119,35 @@ pub fn surface_config(
     })
 }
 
+/// The next frame of `surface` to draw into: `Ok(None)` when there is
+/// none this time (it timed out, the window is hidden, or the surface was
+/// outdated or lost and has been configured again with `config`: draw on
+/// the next frame), an error when the surface failed validation.
+pub fn acquire(
+    gpu: &Gpu,
+    surface: &wgpu::Surface<'_>,
+    config: &wgpu::SurfaceConfiguration,
+) -> Result<Option<wgpu::SurfaceTexture>, String> {
+    match surface.get_current_texture() {
+        wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
+            Ok(Some(t))
+        }
+        wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => Ok(None),
+        wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+            surface.configure(gpu.device(), config);
+            Ok(None)
+        }
+        wgpu::CurrentSurfaceTexture::Validation => Err(gpu
+            .check()
+            .err()
+            .map_or("the surface failed validation".into(), |e| e.to_string())),
+    }
+}
+
 /// The copy's pipeline for one target format.
 pub struct Blit {
     pipeline: wgpu::RenderPipeline,
+    module: crate::codegen::hand::HandModule,
     layout: wgpu::BindGroupLayout,
 }
 
@@ -150,29 +156,14 @@ impl Blit {
     /// `target` format; submits nothing. Fails with naga's or wgpu's
     /// message.
     pub fn new(gpu: &Gpu, target: wgpu::TextureFormat) -> Result<Blit, String> {
-        let device = &gpu.device();
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("blit"),
-            source: wgpu::ShaderSource::Naga(Cow::Owned(module()?)),
-        });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("blit"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Texture {
-                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                    view_dimension: wgpu::TextureViewDimension::D2,
-                    multisampled: false,
-                },
-                count: None,
-            }],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("blit"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
+        let hand = crate::codegen::blit::module()?;
+        let module = pipelines::shader_module(gpu, hand.name, &hand.validated.module);
+        let layouts = pipelines::bind_group_layouts(gpu, hand.name, &hand.bindings);
+        let pipeline_layout = pipelines::pipeline_layout(gpu, hand.name, &layouts);
+        let layout = layouts
+            .into_iter()
+            .next()
+            .ok_or("the blit shader binds nothing")?;
         let pipeline = fullscreen_pipeline(
             gpu,
             "blit",
@@ -182,7 +173,11 @@ impl Blit {
             target,
         );
         gpu.check().map_err(|e| e.to_string())?;
-        Ok(Blit { pipeline, layout })
+        Ok(Blit {
+            pipeline,
+            module: hand,
+            layout,
+        })
     }
 
     /// Records the copy of `picture` onto `target` (same size) as a render
@@ -194,29 +189,19 @@ impl Blit {
         encoder: &mut wgpu::CommandEncoder,
         picture: &wgpu::TextureView,
         target: &wgpu::TextureView,
-    ) {
-        let group = gpu.device().create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("blit"),
-            layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(picture),
-            }],
-        });
+    ) -> Result<(), String> {
+        let m = &self.module;
+        let group = pipelines::bind_group_of(gpu, m.name, &m.bindings, 0, &self.layout, |r| {
+            (r == Resource::BlitPicture).then(|| wgpu::BindingResource::TextureView(picture))
+        })
+        .map_err(|e| e.to_string())?;
         draw_fullscreen(encoder, "blit", target, &self.pipeline, &group);
+        Ok(())
     }
 }
 
 #[cfg(test)]
 mod tests {
-    #[test]
-    fn the_blit_shader_validates_with_its_entry_points() {
-        let m = super::module().expect("blit.wgsl validates");
-        for ep in [super::VERTEX, super::FRAGMENT] {
-            assert!(m.entry_points.iter().any(|e| e.name == ep), "{ep}");
-        }
-    }
-
     #[test]
     fn a_surface_gets_a_linear_format_and_opaque_alpha() {
         use wgpu::TextureFormat as F;

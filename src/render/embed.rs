@@ -19,7 +19,7 @@
 //!     Some(wgpu::TextureFormat::Depth32Float),
 //! )?;
 //! // Each frame: step, then draw inside the app's pass.
-//! sim.step(compiled.desc.time_step).map_err(|e| snowdrift::render::RenderError::Gpu(e.to_string()))?;
+//! sim.step(compiled.time_step).map_err(snowdrift::render::RenderError::runtime)?;
 //! let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
 //!     label: Some("app"),
 //!     color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -134,7 +134,7 @@ impl EffectRenderer {
             mapped_at_creation: false,
         });
         let mut systems = Vec::new();
-        for (i, c) in compiled.systems().enumerate() {
+        for (i, c) in compiled.systems.iter().enumerate() {
             let sprites =
                 super::texture::sprite_pipeline(gpu, c, color_format, depth_format, &camera)?;
             if let Some((pipeline, group)) = sprites {
@@ -144,7 +144,7 @@ impl EffectRenderer {
         if systems.is_empty() {
             return Err(RenderError::NoSprites);
         }
-        gpu.check().map_err(|e| RenderError::Gpu(e.to_string()))?;
+        gpu.check().map_err(RenderError::runtime)?;
         Ok(EffectRenderer {
             gpu: gpu.clone(),
             camera,
@@ -172,13 +172,12 @@ impl EffectRenderer {
         self.gpu
             .queue()
             .write_buffer(&self.camera, 0, bytemuck::bytes_of(&camera.uniform()));
-        for (i, sys) in sim.systems().enumerate() {
+        sim.prepare_draw().map_err(RenderError::runtime)?;
+        for (i, sys) in sim.systems().iter().enumerate() {
             let Some((_, pipeline, camera_group)) = self.systems.iter().find(|(k, ..)| *k == i)
             else {
                 continue;
             };
-            sys.prepare_draw()
-                .map_err(|e| RenderError::Gpu(e.to_string()))?;
             let instances = sys.draw_instances();
             if instances == 0 {
                 continue;
@@ -187,7 +186,7 @@ impl EffectRenderer {
             // it alive until it has run.
             let group = sys
                 .render_bind_group(pipeline)
-                .map_err(|e| RenderError::Gpu(e.to_string()))?
+                .map_err(RenderError::runtime)?
                 .ok_or(RenderError::NoSprites)?;
             pass.set_pipeline(&pipeline.pipeline);
             pass.set_bind_group(0, &group, &[]);

@@ -1,28 +1,27 @@
 //! The offscreen renderer ([`Renderer`]): targets, pipelines, the draw
-//! and the picture's readback. The other wgpu-facing files of `render` are
-//! `splat.rs` (the compute splat), `embed.rs` (drawing into an app's pass),
-//! `texture.rs`, `blit.rs` and `window.rs`; `camera.rs`, `view.rs`,
+//! and the picture's readback. The other wgpu-facing files of `render`
+//! are `draw_path.rs` (the paths and what the compute paths share),
+//! `splat.rs` and `tiles.rs` (the compute paths), `solids.rs` (the
+//! colliders), `embed.rs` (drawing into an app's pass), `texture.rs`,
+//! `post.rs`, `blit.rs` and `window.rs`; `camera.rs`, `view.rs`,
 //! `scene.rs`, `image.rs` and `reload.rs` are pure Rust.
 //!
 //! What it uses of the runtime: the render pipeline built from the
-//! description of the `Render` pass (`runtime::pipelines`), its group 0
-//! over the simulation's buffers (`Simulation::render_bind_group`),
-//! `draw_instances()` and `prepare_draw()`. Group 1 (the registry's `Camera`)
-//! is the renderer's own.
+//! description of each system's `Render` pass (`runtime::pipelines`), its
+//! group 0 over the system's buffers (`RunningSystem::render_bind_group`),
+//! `draw_instances()` and `prepare_draw()`. Group 1 (the registry's
+//! `Camera`) is the renderer's own.
 
-use std::borrow::Cow;
-
-use glam::Vec3;
 
 use super::RenderError;
 use super::camera::{Camera, CameraUniform, check_size_for_device};
+use super::draw_path::DrawPath;
 use super::image::Image;
 use super::post::{HDR_FORMAT, Post};
-use super::scene;
-use super::splat::{DrawPath, SplatPath};
+use super::solids::Solids;
+use super::splat::SplatPath;
 use super::tiles::{TileStats, TilesPath};
 use crate::codegen::Compiled;
-use crate::codegen::solids;
 use crate::runtime::pipelines::RenderPipeline;
 use crate::runtime::readback::Readback;
 use crate::runtime::{Gpu, Simulation};
@@ -57,6 +56,42 @@ impl Default for RenderOptions {
     }
 }
 
+/// Which path each system is drawn by: one for every system, or one
+/// by system's name where it is given.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct DrawPaths {
+    /// The path of every system not named in `systems`.
+    pub all: DrawPath,
+    /// Paths by system name.
+    pub systems: Vec<(String, DrawPath)>,
+}
+
+impl DrawPaths {
+    /// `path` for system `name`, `self.all` for the others.
+    pub fn with(mut self, name: &str, path: DrawPath) -> DrawPaths {
+        self.systems.retain(|(n, _)| n != name);
+        self.systems.push((name.to_string(), path));
+        self
+    }
+
+    /// The path asked for system `name`.
+    pub fn of(&self, name: &str) -> DrawPath {
+        self.systems
+            .iter()
+            .find(|(n, _)| n == name)
+            .map_or(self.all, |(_, p)| *p)
+    }
+}
+
+impl From<DrawPath> for DrawPaths {
+    fn from(all: DrawPath) -> DrawPaths {
+        DrawPaths {
+            all,
+            systems: Vec::new(),
+        }
+    }
+}
+
 struct Sprites {
     pipeline: RenderPipeline,
     camera_group: wgpu::BindGroup,
@@ -66,55 +101,15 @@ struct Sprites {
 struct SystemDraw {
     /// Its index among the simulation's systems.
     system: usize,
+    /// Its name.
+    name: String,
+    /// The path it is drawn by (resolved).
+    path: DrawPath,
     sprites: Sprites,
     /// The compute splat, when this system is drawn by [`DrawPath::Splat`].
     splat: Option<SplatPath>,
     /// The tile compositor, when this system is drawn by [`DrawPath::Tiles`].
     tiles: Option<TilesPath>,
-}
-
-struct Solids {
-    pipeline: wgpu::RenderPipeline,
-    group: wgpu::BindGroup,
-    vertices: wgpu::Buffer,
-    indices: wgpu::Buffer,
-    /// Each collider's indices and its placement (0: the identity, 1 + i:
-    /// movable collider i), drawn as that instance.
-    parts: Vec<(std::ops::Range<u32>, u32)>,
-    /// The placements (`shaders/solids.wgsl`), rewritten each draw from
-    /// the simulation's collider transforms.
-    placements: wgpu::Buffer,
-    /// Where the plane patches are centred and how large (the scene's).
-    around: Vec3,
-    extent: f32,
-    /// The simulation's rebake count the buffers were made for.
-    rebakes: u64,
-}
-
-impl Solids {
-    /// The colliders' vertices, indices and parts, made again from `mesh`.
-    fn set_mesh(&mut self, gpu: &Gpu, mesh: &scene::Mesh) {
-        use wgpu::util::DeviceExt as _;
-        self.vertices = gpu
-            .device()
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("solid vertices"),
-                contents: bytemuck::cast_slice(&mesh.vertices),
-                usage: wgpu::BufferUsages::VERTEX,
-            });
-        self.indices = gpu
-            .device()
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("solid indices"),
-                contents: bytemuck::cast_slice(&mesh.indices),
-                usage: wgpu::BufferUsages::INDEX,
-            });
-        self.parts = mesh
-            .parts
-            .iter()
-            .map(|p| (p.indices.clone(), p.movable.map_or(0, |m| m + 1)))
-            .collect();
-    }
 }
 
 /// Draws one effect's sprites (and its colliders) offscreen and reads the
@@ -128,8 +123,8 @@ pub struct Renderer {
     camera: wgpu::Buffer,
     /// Every system that renders, in file order.
     draws: Vec<SystemDraw>,
-    /// The colliders drawn, and the index of the system they are of.
-    solids: Option<(Solids, usize)>,
+    /// Every system's colliders, when drawn and there are any.
+    solids: Option<Solids>,
     readback: wgpu::Buffer,
     padded_row: u32,
 }
@@ -146,24 +141,27 @@ impl Renderer {
         Self::with_path(gpu, compiled, options, DrawPath::Auto)
     }
 
-    /// [`Self::new`] drawing sprites by `path` ([`DrawPath::Auto`]: the
-    /// compute splat for additive effects, quads otherwise).
+    /// [`Self::new`] drawing each system by the path `paths` asks for it
+    /// (a [`DrawPath`] for every system, or [`DrawPaths`] by name;
+    /// [`DrawPath::Auto`]: the compute splat for additive systems, the tile
+    /// compositor for ordered alpha, quads otherwise). A path a system
+    /// does not have is an error naming the system ([`RenderError::Path`]).
     ///
     /// Allocates on the GPU: the HDR colour target, the 8-bit picture and
     /// the bloom's halved targets ([`super::post::Post::new`]), the depth
     /// target, a readback buffer of the picture (4 bytes a pixel, rows
-    /// padded), the camera
-    /// uniform, the sprite pipeline and its group (with the sprite texture,
-    /// decoded on the CPU and uploaded through the queue), the colliders'
-    /// pipeline and meshes when drawn, and the splat path's pipelines and
-    /// buffers (an accumulation buffer per pixel, a list of the capacity's
-    /// slots). Submits nothing; never waits.
+    /// padded), the camera uniform, each system's sprite pipeline and
+    /// group (with its sprite texture, decoded on the CPU and uploaded
+    /// through the queue) and its compute path's pipelines and buffers, and
+    /// the colliders' pipeline and meshes when drawn. Submits nothing;
+    /// never waits.
     pub fn with_path(
         gpu: &Gpu,
         compiled: &Compiled,
         options: RenderOptions,
-        path: DrawPath,
+        paths: impl Into<DrawPaths>,
     ) -> Result<Renderer, RenderError> {
+        let paths = paths.into();
         let device = &gpu.device();
         let (w, h) = (options.width, options.height);
         if w == 0 || h == 0 {
@@ -173,9 +171,20 @@ impl Renderer {
         }
         check_size_for_device((w, h), device.limits().max_texture_dimension_2d)
             .map_err(RenderError::Size)?;
+        if let Some((name, _)) = paths
+            .systems
+            .iter()
+            .find(|(n, _)| compiled.system(n).is_none())
+        {
+            let known: Vec<&str> = compiled.systems.iter().map(|s| s.name()).collect();
+            return Err(RenderError::Path(format!(
+                "no system `{name}` to draw; this effect has: {}",
+                known.join(", ")
+            )));
+        }
         // The HDR target drawn into and the 8-bit picture it is tone-mapped to.
-        let post = Post::new(gpu, (w, h), compiled.ir.bloom)?;
-        // Copied into a buffer for the compute splat's depth test.
+        let post = Post::new(gpu, (w, h), compiled.bloom)?;
+        // Copied into a buffer for the compute paths' depth test.
         let depth = super::post::texture(
             gpu,
             "render depth",
@@ -189,68 +198,37 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-
-        // Colliders: a fixed shader naga validated (solids.rs), of the
-        // first system that has any.
-        let mut solids = None;
-        if options.colliders {
-            for (i, c) in compiled.systems().enumerate() {
-                let mut bounds = scene::scene_bounds(&c.ir);
-                scene::drop_onto_planes(&c.ir, &mut bounds);
-                let extent = (bounds.size().max_element() * 3.0).max(4.0);
-                let mesh = scene::collider_mesh(&c.ir, bounds.center(), extent);
-                if !mesh.indices.is_empty() {
-                    let module = solids::module().map_err(RenderError::Shader)?;
-                    let mut s = make_solids(gpu, &camera, module, &mesh);
-                    (s.around, s.extent) = (bounds.center(), extent);
-                    solids = Some((s, i));
-                    break;
-                }
-            }
-        }
+        let solids = if options.colliders {
+            Solids::new(gpu, compiled, &camera, HDR_FORMAT, DEPTH_FORMAT)?
+        } else {
+            None
+        };
+        let drawn_first = solids.is_some().then_some(&depth);
 
         // Each system that renders: its sprite pipeline (the render pass's
         // validated module and the state codegen described, built by the
-        // runtime) and its splat where it is drawn so. `path` is the first
-        // system's; the others are splatted where they can be, unless
-        // `path` asks for quads.
+        // runtime) and its compute path where it is drawn so.
         let mut draws = Vec::new();
-        for (i, c) in compiled.systems().enumerate() {
+        for (i, c) in compiled.systems.iter().enumerate() {
             let Some((rp, camera_group)) =
                 super::texture::sprite_pipeline(gpu, c, HDR_FORMAT, Some(DEPTH_FORMAT), &camera)?
             else {
                 continue;
             };
-            let path = match (i, path) {
-                (0, p) | (_, p @ DrawPath::Quads) => p.resolve(c)?,
-                _ => DrawPath::Auto.resolve(c)?,
-            };
+            let path = paths.of(c.name()).resolve(c)?;
+            let target = (DEPTH_FORMAT, drawn_first);
             let splat = match path {
-                DrawPath::Splat => Some(SplatPath::new(
-                    gpu,
-                    c,
-                    (w, h),
-                    HDR_FORMAT,
-                    (DEPTH_FORMAT, &depth),
-                    solids.is_some(),
-                    &camera,
-                )?),
+                DrawPath::Splat => Some(SplatPath::new(gpu, c, (w, h), HDR_FORMAT, target, &camera)?),
                 _ => None,
             };
             let tiles = match path {
-                DrawPath::Tiles => Some(TilesPath::new(
-                    gpu,
-                    c,
-                    (w, h),
-                    HDR_FORMAT,
-                    (DEPTH_FORMAT, &depth),
-                    solids.is_some(),
-                    &camera,
-                )?),
+                DrawPath::Tiles => Some(TilesPath::new(gpu, c, (w, h), HDR_FORMAT, target, &camera)?),
                 _ => None,
             };
             draws.push(SystemDraw {
                 system: i,
+                name: c.name().to_string(),
+                path,
                 sprites: Sprites {
                     pipeline: rp,
                     camera_group,
@@ -272,7 +250,7 @@ impl Renderer {
             mapped_at_creation: false,
         });
         let depth_view = depth.create_view(&Default::default());
-        gpu.check().map_err(|e| RenderError::Gpu(e.to_string()))?;
+        gpu.check().map_err(RenderError::runtime)?;
         Ok(Renderer {
             gpu: gpu.clone(),
             options,
@@ -286,33 +264,40 @@ impl Renderer {
         })
     }
 
-    /// How this renderer draws sprites.
-    pub fn path(&self) -> DrawPath {
-        if self.draws[0].splat.is_some() {
-            DrawPath::Splat
-        } else if self.draws[0].tiles.is_some() {
-            DrawPath::Tiles
-        } else {
-            DrawPath::Quads
-        }
+    /// How each system that renders is drawn, by name, in file order.
+    pub fn paths(&self) -> Vec<(&str, DrawPath)> {
+        self.draws
+            .iter()
+            .map(|d| (d.name.as_str(), d.path))
+            .collect()
     }
 
-    /// What the tile compositor counted in the last draw of the first
-    /// system (whether it fell back to the quads, its pairs and longest
-    /// list); `None` on another path. Blocks until the GPU is done with
-    /// the draw.
+    /// How system `name` is drawn; `None` when it does not render (or the
+    /// effect has no such system).
+    pub fn path(&self, name: &str) -> Option<DrawPath> {
+        self.draws.iter().find(|d| d.name == name).map(|d| d.path)
+    }
+
+    /// What the tile compositor counted in the last draw of system `name`
+    /// (whether it fell back to the quads, its pairs and longest list);
+    /// `None` where that system is drawn by another path. Blocks until the
+    /// GPU is done with the draw.
     #[cfg(not(target_arch = "wasm32"))]
-    pub fn tile_stats(&self) -> Option<Result<TileStats, RenderError>> {
-        self.draws[0].tiles.as_ref().map(|t| t.stats(&self.gpu))
+    pub fn tile_stats(&self, name: &str) -> Option<Result<TileStats, RenderError>> {
+        self.tiles_of(name).map(|t| t.stats(&self.gpu))
     }
 
     /// [`Self::tile_stats`] without waiting: take it with
     /// [`Readback::try_take`] (before the next request).
-    pub fn request_tile_stats(&self) -> Option<Readback<TileStats>> {
-        self.draws[0]
-            .tiles
-            .as_ref()
-            .map(|t| t.request_stats(&self.gpu))
+    pub fn request_tile_stats(&self, name: &str) -> Option<Readback<TileStats>> {
+        self.tiles_of(name).map(|t| t.request_stats(&self.gpu))
+    }
+
+    fn tiles_of(&self, name: &str) -> Option<&TilesPath> {
+        self.draws
+            .iter()
+            .find(|d| d.name == name)
+            .and_then(|d| d.tiles.as_ref())
     }
 
     /// The size and background it draws with.
@@ -326,43 +311,22 @@ impl Renderer {
         self.post.picture_view()
     }
 
-    /// Draws the simulation's current state (colliders, then sprites) into
-    /// the offscreen target and submits the work; no readback, never waits.
-    /// Writes the globals, camera and collider placements through the
-    /// queue, creates the frame's bind groups over the simulation's
-    /// buffers, and after a [`Simulation::rebake`] uploads the colliders'
+    /// Draws the simulation's current state (colliders, then each system's
+    /// sprites) into the offscreen target and submits the work; no
+    /// readback, never waits. Writes the globals, camera and collider
+    /// placements through the queue, creates the frame's bind groups over
+    /// the systems' buffers, and after a rebake uploads the colliders'
     /// meshes again (new vertex and index buffers). One submission.
     pub fn draw(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<(), RenderError> {
         let device = &self.gpu.device();
-        let systems: Vec<&Simulation> = sim.systems().collect();
-        // Globals for now (a stateless effect's closed form reads the time).
-        for sys in &systems {
-            sys.prepare_draw()
-                .map_err(|e| RenderError::Gpu(e.to_string()))?;
-        }
+        let systems = sim.systems();
+        // Globals for now (a stateless system's closed form reads the time).
+        sim.prepare_draw().map_err(RenderError::runtime)?;
         self.gpu
             .queue()
             .write_buffer(&self.camera, 0, bytemuck::bytes_of(&camera.uniform()));
-        if let Some((s, i)) = &mut self.solids
-            && let Some(sys) = systems.get(*i)
-        {
-            // A rebaked mesh collider with its new vertices.
-            if s.rebakes != sys.rebakes() {
-                let mesh =
-                    scene::collider_mesh_with(&sys.compiled().ir, s.around, s.extent, &|k| {
-                        sys.rebaked_mesh(k).cloned()
-                    });
-                s.set_mesh(&self.gpu, &mesh);
-                s.rebakes = sys.rebakes();
-            }
-            // Movable colliders where the app last placed them.
-            let placements: Vec<glam::Mat4> = std::iter::once(glam::Mat4::IDENTITY)
-                .chain(sys.collider_transforms().iter().copied())
-                .take((s.placements.size() / 64) as usize)
-                .collect();
-            self.gpu
-                .queue()
-                .write_buffer(&s.placements, 0, bytemuck::cast_slice(&placements));
+        if let Some(s) = &mut self.solids {
+            s.update(&self.gpu, systems);
         }
         // Group 0 of each system's quads over the buffer its last step
         // wrote (the registry's roles).
@@ -377,7 +341,7 @@ impl Renderer {
             })?;
             let group = sys
                 .render_bind_group(&d.sprites.pipeline)
-                .map_err(|e| RenderError::Gpu(e.to_string()))?
+                .map_err(RenderError::runtime)?
                 .ok_or(RenderError::NoSprites)?;
             groups.push((group, sys.draw_instances()));
         }
@@ -412,14 +376,8 @@ impl Renderer {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            if let Some((s, _)) = &self.solids {
-                pass.set_pipeline(&s.pipeline);
-                pass.set_bind_group(0, &s.group, &[]);
-                pass.set_vertex_buffer(0, s.vertices.slice(..));
-                pass.set_index_buffer(s.indices.slice(..), wgpu::IndexFormat::Uint32);
-                for (indices, placement) in &s.parts {
-                    pass.draw_indexed(indices.clone(), 0, *placement..*placement + 1);
-                }
+            if let Some(s) = &self.solids {
+                s.draw(&mut pass);
             }
             for (d, (group, instances)) in self.draws.iter().zip(&groups) {
                 // The splat and tile paths draw sprites after this pass
@@ -433,25 +391,23 @@ impl Renderer {
                 }
             }
         }
-        for d in &self.draws {
-            if let (Some(s), Some(sys)) = (&d.splat, systems.get(d.system)) {
-                s.set_weight_depth(&self.gpu, camera);
-                let targets = (self.post.hdr_view(), &self.depth_view);
-                s.encode(&self.gpu, sys, &mut enc, sys.draw_range(), targets)?;
-            }
-        }
+        let targets = (self.post.hdr_view(), &self.depth_view);
         for (d, (group, _)) in self.draws.iter().zip(&groups) {
-            if let (Some(t), Some(sys)) = (&d.tiles, systems.get(d.system)) {
-                let targets = (self.post.hdr_view(), &self.depth_view);
+            let Some(sys) = systems.get(d.system) else {
+                continue;
+            };
+            if let Some(s) = &d.splat {
+                s.set_weight_depth(&self.gpu, camera);
+                s.encode(&self.gpu, sys, &mut enc, targets)?;
+            }
+            if let Some(t) = &d.tiles {
                 let quads = (&d.sprites.pipeline, group, &d.sprites.camera_group);
                 t.encode(&self.gpu, sys, &mut enc, targets, quads)?;
             }
         }
         self.post.record(&mut enc);
         self.gpu.queue().submit([enc.finish()]);
-        self.gpu
-            .check()
-            .map_err(|e| RenderError::Gpu(e.to_string()))
+        self.gpu.check().map_err(RenderError::runtime)
     }
 
     /// Blocks until the GPU is done with everything submitted (`Gpu::wait`),
@@ -513,7 +469,7 @@ impl Renderer {
     pub fn read_image(&mut self) -> Result<Image, RenderError> {
         let gpu = self.gpu.clone();
         crate::runtime::blocking::wait(&gpu, &mut self.request_image())
-            .map_err(|e| RenderError::Gpu(e.to_string()))?
+            .map_err(RenderError::runtime)?
             .ok_or_else(|| RenderError::Gpu("a readback of the wrong size".into()))
     }
 
@@ -524,146 +480,4 @@ impl Renderer {
         self.draw(sim, camera)?;
         self.read_image()
     }
-}
-
-fn make_solids(
-    gpu: &Gpu,
-    camera: &wgpu::Buffer,
-    module: naga::Module,
-    mesh: &scene::Mesh,
-) -> Solids {
-    use wgpu::util::DeviceExt as _;
-    let device = &gpu.device();
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("solids"),
-        source: wgpu::ShaderSource::Naga(Cow::Owned(module)),
-    });
-    let light = Vec3::new(0.4, 1.0, 0.6).normalize();
-    let uniform = crate::structs::Solid {
-        color: [0.55, 0.56, 0.6, 0.35],
-        light: [light.x, light.y, light.z, 0.0],
-    };
-    let solid = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("solid"),
-        contents: bytemuck::bytes_of(&uniform),
-        usage: wgpu::BufferUsages::UNIFORM,
-    });
-    let entry = |binding: u32, visibility| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    };
-    // The identity, then one placement per movable collider.
-    let movable = mesh.parts.iter().filter_map(|p| p.movable).max();
-    let placements = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("solid placements"),
-        size: (movable.map_or(1, |m| m as u64 + 2)) * 64,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("solids"),
-        entries: &[
-            entry(0, wgpu::ShaderStages::VERTEX),
-            entry(1, wgpu::ShaderStages::FRAGMENT),
-            wgpu::BindGroupLayoutEntry {
-                binding: 2,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Storage { read_only: true },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            },
-        ],
-    });
-    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("solids"),
-        layout: &layout,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: camera.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: solid.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: placements.as_entire_binding(),
-            },
-        ],
-    });
-    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-        label: Some("solids"),
-        bind_group_layouts: &[Some(&layout)],
-        immediate_size: 0,
-    });
-    let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
-    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("solids"),
-        layout: Some(&pipeline_layout),
-        vertex: wgpu::VertexState {
-            module: &module,
-            entry_point: Some(solids::VERTEX),
-            compilation_options: Default::default(),
-            buffers: &[Some(wgpu::VertexBufferLayout {
-                array_stride: 24,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &attributes,
-            })],
-        },
-        primitive: wgpu::PrimitiveState {
-            cull_mode: Some(wgpu::Face::Back),
-            ..Default::default()
-        },
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(true),
-            depth_compare: Some(wgpu::CompareFunction::Less),
-            stencil: Default::default(),
-            bias: Default::default(),
-        }),
-        multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: &module,
-            entry_point: Some(solids::FRAGMENT),
-            compilation_options: Default::default(),
-            targets: &[Some(wgpu::ColorTargetState {
-                format: HDR_FORMAT,
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
-        }),
-        multiview_mask: None,
-        cache: None,
-    });
-    let empty = |usage| {
-        device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("solids"),
-            size: 4,
-            usage,
-            mapped_at_creation: false,
-        })
-    };
-    let mut solids = Solids {
-        pipeline,
-        group,
-        vertices: empty(wgpu::BufferUsages::VERTEX),
-        indices: empty(wgpu::BufferUsages::INDEX),
-        parts: Vec::new(),
-        placements,
-        around: Vec3::ZERO,
-        extent: 0.0,
-        rebakes: 0,
-    };
-    solids.set_mesh(gpu, mesh);
-    solids
 }

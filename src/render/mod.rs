@@ -38,12 +38,15 @@
 
 pub mod blit;
 pub mod camera;
+pub mod draw_path;
 pub mod embed;
 pub mod gpu;
 pub mod image;
+pub mod playback;
 pub mod post;
 pub mod reload;
 pub mod scene;
+mod solids;
 pub mod splat;
 pub mod texture;
 pub mod tiles;
@@ -53,9 +56,9 @@ pub mod window;
 
 pub use camera::{Aabb, Camera, Orbit};
 pub use embed::{CameraMatrices, EffectRenderer};
-pub use gpu::{RenderOptions, Renderer};
+pub use gpu::{DrawPaths, RenderOptions, Renderer};
 pub use image::Image;
-pub use splat::DrawPath;
+pub use draw_path::DrawPath;
 pub use tiles::TileStats;
 
 /// What can go wrong drawing.
@@ -74,12 +77,21 @@ pub enum RenderError {
     #[error("internal error: a renderer shader failed naga validation: {0}")]
     Shader(String),
     /// The runtime or wgpu failed (a [`crate::runtime::RuntimeError`]'s
-    /// message: a GPU error, a lost device, a readback that did not map),
-    /// or [`DrawPath::Splat`] (or [`DrawPath::Tiles`]) was asked of an
-    /// effect that has no such passes.
+    /// message: a GPU error, a lost device, a readback that did not map).
     #[error("GPU error: {0}")]
     Gpu(String),
     /// The sprite's `texture:` could not be loaded (names the file).
     #[error("{0}")]
     Texture(String),
+    /// [`DrawPath::Splat`] (or [`DrawPath::Tiles`]) was asked of a system
+    /// that has no such passes (names the system and why).
+    #[error("{0}")]
+    Path(String),
+}
+
+impl RenderError {
+    /// A runtime failure, as the renderer reports it.
+    pub fn runtime(e: crate::runtime::RuntimeError) -> RenderError {
+        RenderError::Gpu(e.to_string())
+    }
 }

@@ -12,16 +12,16 @@
 //! [`crate::codegen::post`]); each has its own uniform and bind group,
 //! made once with the targets, so a frame allocates nothing.
 
-use std::borrow::Cow;
-
 use wgpu::util::DeviceExt as _;
 
 use super::RenderError;
 use super::blit::{draw_fullscreen, fullscreen_pipeline};
 use super::gpu::COLOR_FORMAT;
 use crate::codegen::post as shader;
+use crate::codegen::registry::Resource;
 use crate::ir::Bloom;
 use crate::runtime::Gpu;
+use crate::runtime::pipelines;
 use crate::structs::Post as Uniform;
 
 /// The format the sprites and colliders are drawn in: linear, half float,
@@ -104,12 +104,8 @@ impl Post {
     /// nothing.
     pub fn new(gpu: &Gpu, size: (u32, u32), bloom: Option<Bloom>) -> Result<Post, RenderError> {
         let device = gpu.device();
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("post"),
-            source: wgpu::ShaderSource::Naga(Cow::Owned(
-                shader::module().map_err(RenderError::Shader)?,
-            )),
-        });
+        let hand = shader::module().map_err(RenderError::Shader)?;
+        let module = pipelines::shader_module(gpu, hand.name, &hand.validated.module);
         let sampled = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
         let hdr = texture(gpu, "hdr", size, HDR_FORMAT, sampled);
         // COPY_SRC: read back; TEXTURE_BINDING: the window copies it.
@@ -123,34 +119,12 @@ impl Post {
         let hdr_view = hdr.create_view(&Default::default());
         let picture_view = picture.create_view(&Default::default());
 
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("post"),
-            entries: &[
-                tex_entry(0),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                tex_entry(3),
-            ],
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("post"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
+        // One layout for every pass, from the bindings naga read back.
+        let layouts = pipelines::bind_group_layouts(gpu, hand.name, &hand.bindings);
+        let layout = layouts
+            .first()
+            .ok_or_else(|| RenderError::Shader("the post shader binds nothing".into()))?;
+        let pipeline_layout = pipelines::pipeline_layout(gpu, hand.name, &layouts);
         let pipeline = |entry: &str, format: wgpu::TextureFormat| {
             fullscreen_pipeline(
                 gpu,
@@ -183,33 +157,21 @@ impl Post {
                 contents: bytemuck::bytes_of(&uniform),
                 usage: wgpu::BufferUsages::UNIFORM,
             });
-            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("post"),
-                layout: &layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(source.0),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::Sampler(&sampler),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: buffer.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: wgpu::BindingResource::TextureView(glow),
-                    },
-                ],
-            });
-            Pass {
+            let group = pipelines::bind_group_of(gpu, hand.name, &hand.bindings, 0, layout, |r| {
+                match r {
+                    Resource::PostSource => Some(wgpu::BindingResource::TextureView(source.0)),
+                    Resource::PostSampler => Some(wgpu::BindingResource::Sampler(&sampler)),
+                    Resource::PostUniform => Some(buffer.as_entire_binding()),
+                    Resource::PostGlow => Some(wgpu::BindingResource::TextureView(glow)),
+                    _ => None,
+                }
+            })
+            .map_err(RenderError::runtime)?;
+            Ok::<_, RenderError>(Pass {
                 pipeline: pipeline.clone(),
                 group,
                 target: target.0,
-            }
+            })
         };
         let base = Uniform {
             target_texel: [0.0; 2],
@@ -233,7 +195,7 @@ impl Post {
                     &hdr_view,
                     (picture_view.clone(), size),
                     base,
-                ));
+                )?);
             }
             Some(b) => {
                 let (levels, sigma) = bloom_level(size.1, b.radius);
@@ -262,10 +224,10 @@ impl Post {
                     &hdr_view,
                     views[0].clone(),
                     bright_u,
-                ));
+                )?);
                 for l in 1..views.len() {
                     let source = (&views[l - 1].0, views[l - 1].1);
-                    passes.push(pass(&down, source, &hdr_view, views[l].clone(), base));
+                    passes.push(pass(&down, source, &hdr_view, views[l].clone(), base)?);
                 }
                 let (last, last_size) = views.last().expect("at least one level").clone();
                 let across = texture(gpu, "bloom blur", last_size, HDR_FORMAT, sampled)
@@ -281,14 +243,14 @@ impl Post {
                     &hdr_view,
                     (across.clone(), last_size),
                     blur_u([1.0, 0.0]),
-                ));
+                )?);
                 passes.push(pass(
                     &blur,
                     (&across, last_size),
                     &hdr_view,
                     (last.clone(), last_size),
                     blur_u([0.0, 1.0]),
-                ));
+                )?);
                 let tone = pipeline(shader::BLOOM_TONE_MAP, COLOR_FORMAT);
                 let tone_u = Uniform {
                     strength: b.strength,
@@ -300,7 +262,7 @@ impl Post {
                     &last,
                     (picture_view.clone(), size),
                     tone_u,
-                ));
+                )?);
             }
         }
         gpu.check().map_err(|e| RenderError::Gpu(e.to_string()))?;
@@ -333,19 +295,6 @@ impl Post {
         for p in &self.passes {
             draw_fullscreen(encoder, "post", &p.target, &p.pipeline, &p.group);
         }
-    }
-}
-
-fn tex_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: true },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
     }
 }
 

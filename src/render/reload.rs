@@ -171,7 +171,7 @@ mod tests {
         let Reload::Compiled { compiled, .. } = r.load(&good) else {
             panic!("the shipped fountain compiles");
         };
-        assert_eq!(compiled.desc.effect, "fountain");
+        assert_eq!(compiled.name, "fountain");
         assert_eq!(r.load(&good).kind(), "unchanged");
 
         // A typo in a node name: the diagnostics say where, the last good
@@ -187,8 +187,8 @@ mod tests {
         );
         assert!(diagnostics.contains("gravty"), "{diagnostics}");
         let kept = r.current().expect("the last good effect is kept");
-        assert_eq!(kept.desc.effect, "fountain");
-        assert_eq!(kept.desc.capacity, 65536);
+        assert_eq!(kept.name, "fountain");
+        assert_eq!(kept.capacity(), 65536);
 
         // Fixed, with a change: the new effect replaces the old one.
         let fixed = good.replace("capacity: 65536", "capacity: 4096");
@@ -196,8 +196,8 @@ mod tests {
             panic!("the fixed file compiles");
         };
         assert!(warnings.is_empty(), "{warnings}");
-        assert_eq!(compiled.desc.capacity, 4096);
-        assert_eq!(r.current().map(|c| c.desc.capacity), Some(4096));
+        assert_eq!(compiled.capacity(), 4096);
+        assert_eq!(r.current().map(|c| c.capacity()), Some(4096));
     }
 
     #[test]
@@ -210,9 +210,9 @@ mod tests {
         // running effect back.
         let bigger = good.replace("capacity: 65536", "capacity: 67108864");
         assert_eq!(r.load(&bigger).kind(), "compiled");
-        assert_eq!(r.current().map(|c| c.desc.capacity), Some(67108864));
+        assert_eq!(r.current().map(|c| c.capacity()), Some(67108864));
         r.restore(running);
-        assert_eq!(r.current().map(|c| c.desc.capacity), Some(65536));
+        assert_eq!(r.current().map(|c| c.capacity()), Some(65536));
         // Saving the same text again tries it again.
         assert_eq!(r.load(&bigger).kind(), "compiled");
     }
@@ -275,8 +275,8 @@ mod tests {
             assert!(diagnostics.contains(says), "{what}: {diagnostics}");
             assert!(diagnostics.contains("effect.ron"), "{what}: {diagnostics}");
             let kept = r.current().expect("the last good effect is kept");
-            assert_eq!(kept.desc.effect, "fountain", "{what}");
-            assert_eq!(kept.desc.capacity, 65536, "{what}");
+            assert_eq!(kept.name, "fountain", "{what}");
+            assert_eq!(kept.capacity(), 65536, "{what}");
         }
         // The good text again: a reload, not `Unchanged` (the text changed).
         std::fs::write(&path, &good).expect("write");

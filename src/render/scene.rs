@@ -62,9 +62,36 @@ impl Mesh {
     }
 }
 
+/// Every collider of every system as one mesh, systems in order: system
+/// `i`'s movable collider `m` is movable `m` plus the movable colliders of
+/// the systems before it, and its mesh collider `k` is drawn from
+/// `rebaked(i, k)` where that gives vertices (see [`collider_mesh_with`]).
+pub fn effect_collider_mesh(
+    systems: &[&ir::System],
+    around: Vec3,
+    extent: f32,
+    rebaked: &dyn Fn(usize, usize) -> Option<crate::mesh::Mesh>,
+) -> Mesh {
+    let mut all = Mesh::default();
+    let mut movable_before = 0;
+    for (i, fx) in systems.iter().enumerate() {
+        let mut m = collider_mesh_with(fx, around, extent, &|k| rebaked(i, k));
+        let start = all.indices.len() as u32;
+        for p in &mut m.parts {
+            p.indices = p.indices.start + start..p.indices.end + start;
+            p.movable = p.movable.map(|k| k + movable_before);
+        }
+        let parts = std::mem::take(&mut m.parts);
+        all.append(m);
+        all.parts.extend(parts);
+        movable_before += fx.movable_colliders.len() as u32;
+    }
+    all
+}
+
 /// Every analytic collider as one mesh. A plane becomes a square patch
 /// under `around`, `extent` to a side.
-pub fn collider_mesh(fx: &ir::Effect, around: Vec3, extent: f32) -> Mesh {
+pub fn collider_mesh(fx: &ir::System, around: Vec3, extent: f32) -> Mesh {
     collider_mesh_with(fx, around, extent, &|_| None)
 }
 
@@ -72,7 +99,7 @@ pub fn collider_mesh(fx: &ir::Effect, around: Vec3, extent: f32) -> Mesh {
 /// mesh colliders) drawn from `rebaked(k)` where that gives vertices (a
 /// rebake's, placed), else from its file.
 pub fn collider_mesh_with(
-    fx: &ir::Effect,
+    fx: &ir::System,
     around: Vec3,
     extent: f32,
     rebaked: &dyn Fn(usize) -> Option<crate::mesh::Mesh>,
@@ -288,16 +315,16 @@ mod tests {
         let c = crate::compile_str("snow.ron", &text)
             .expect("snow compiles")
             .compiled;
-        let mut b = scene_bounds(&c.ir);
+        let mut b = scene_bounds(c.irs());
         // The spawn box (y = 4, 3 to a side) and the rock (r 0.8 at y 0.8).
         assert!(
             (b.min.x + 3.0).abs() < 1e-5 && (b.max.y - 4.1).abs() < 1e-5,
             "{b:?}"
         );
         assert!(b.min.y.abs() < 1e-5, "{b:?}");
-        drop_onto_planes(&c.ir, &mut b);
+        drop_onto_planes(c.irs(), &mut b);
         assert!(b.min.y.abs() < 1e-5);
-        let mesh = collider_mesh(&c.ir, b.center(), 8.0);
+        let mesh = collider_mesh(&c.system("snow").expect("its system").ir, b.center(), 8.0);
         assert!(mesh.indices.len() > 6, "a plane and a sphere");
     }
 }

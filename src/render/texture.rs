@@ -8,9 +8,10 @@
 //! build without `images`) is a [`RenderError::Texture`] that names the
 //! file.
 
-use crate::codegen::registry::{self, Resource};
+use crate::codegen::registry::Resource;
 use crate::ir::SpriteTexture;
 use crate::runtime::Gpu;
+use crate::runtime::pipelines::RenderPipeline;
 
 use super::RenderError;
 
@@ -45,30 +46,23 @@ pub fn decode(texture: &SpriteTexture) -> Result<(u32, u32, Vec<u8>), RenderErro
 /// from the `Render` pass (shader module, layouts) and the group.
 pub fn sprite_pipeline(
     gpu: &Gpu,
-    compiled: &crate::codegen::Compiled,
+    system: &crate::codegen::CompiledSystem,
     color: wgpu::TextureFormat,
     depth: Option<wgpu::TextureFormat>,
     camera: &wgpu::Buffer,
-) -> Result<Option<(crate::runtime::pipelines::RenderPipeline, wgpu::BindGroup)>, RenderError> {
-    let Some(pass) = compiled
-        .desc
-        .pass_with_role(crate::codegen::desc::PassRole::Render)
-        .and_then(|d| compiled.pass(&d.name))
-    else {
+) -> Result<Option<(RenderPipeline, wgpu::BindGroup)>, RenderError> {
+    let Some(pass) = system.pass_with_role(crate::codegen::desc::PassRole::Render) else {
         return Ok(None);
     };
     let pipeline = crate::runtime::pipelines::render_pipeline(gpu, pass, color, depth)
-        .map_err(|e| RenderError::Gpu(e.to_string()))?;
-    let layout = pipeline.layouts.get(1).ok_or_else(|| {
-        RenderError::Gpu("internal error: the sprite shader binds no camera (group 1)".into())
-    })?;
-    let texture = compiled.ir.render.as_ref().and_then(|r| r.texture.as_ref());
-    let group = sprite_group(gpu, texture, layout, camera)?;
+        .map_err(RenderError::runtime)?;
+    let texture = system.ir.render.as_ref().and_then(|r| r.texture.as_ref());
+    let group = sprite_group(gpu, texture, &pipeline, camera)?;
     Ok(Some((pipeline, group)))
 }
 
 /// The sprite group (group 1): the camera, and the texture with its sampler
-/// when the effect has one. Creates the bind group; with a texture, also
+/// when the system has one. Creates the bind group; with a texture, also
 /// decodes it, allocates the texture and a sampler, and uploads the pixels
 /// through the queue (at the next submission). Fails with
 /// [`RenderError::Texture`] when it cannot be decoded or is larger than the
@@ -76,20 +70,19 @@ pub fn sprite_pipeline(
 pub fn sprite_group(
     gpu: &Gpu,
     texture: Option<&SpriteTexture>,
-    layout: &wgpu::BindGroupLayout,
+    pipeline: &RenderPipeline,
     camera: &wgpu::Buffer,
 ) -> Result<wgpu::BindGroup, RenderError> {
     let device = &gpu.device();
-    let camera_binding = registry::entry(Resource::Camera).binding;
+    let no_camera =
+        || RenderError::Gpu("internal error: the sprite shader binds no camera (group 1)".into());
     let Some(texture) = texture else {
-        return Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sprites camera"),
-            layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: camera_binding,
-                resource: camera.as_entire_binding(),
-            }],
-        }));
+        return pipeline
+            .group(gpu, 1, |r| {
+                (r == Resource::Camera).then(|| camera.as_entire_binding())
+            })
+            .map_err(RenderError::runtime)?
+            .ok_or_else(no_camera);
     };
     let (w, h, rgba) = decode(texture)?;
     let max = device.limits().max_texture_dimension_2d;
@@ -129,22 +122,13 @@ pub fn sprite_group(
         min_filter: wgpu::FilterMode::Linear,
         ..Default::default()
     });
-    Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("sprites camera and texture"),
-        layout,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: camera_binding,
-                resource: camera.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: registry::entry(Resource::SpriteTexture).binding,
-                resource: wgpu::BindingResource::TextureView(&view),
-            },
-            wgpu::BindGroupEntry {
-                binding: registry::entry(Resource::SpriteSampler).binding,
-                resource: wgpu::BindingResource::Sampler(&sampler),
-            },
-        ],
-    }))
+    pipeline
+        .group(gpu, 1, |r| match r {
+            Resource::Camera => Some(camera.as_entire_binding()),
+            Resource::SpriteTexture => Some(wgpu::BindingResource::TextureView(&view)),
+            Resource::SpriteSampler => Some(wgpu::BindingResource::Sampler(&sampler)),
+            _ => None,
+        })
+        .map_err(RenderError::runtime)?
+        .ok_or_else(no_camera)
 }

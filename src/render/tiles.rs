@@ -12,24 +12,28 @@
 //! histogram and the counts cleared; the five dispatches in one compute
 //! pass; then a render pass: the resolve and the fallback quads.
 
-use std::borrow::Cow;
-
-use crate::codegen::desc::{PassDesc, PassKind, PassRole, Resource};
-use crate::codegen::{Compiled, CompiledPass, wgsl};
+use crate::codegen::CompiledSystem;
+use crate::codegen::desc::{PassRole, Resource};
 use crate::runtime::pipelines::{self, RenderPipeline};
-use crate::runtime::{Gpu, Simulation};
-use crate::structs::{SplatTarget, TileGrid, TileState};
+use crate::runtime::{Gpu, RunningSystem};
+use crate::structs::{DrawArgs, SplatTarget, TileGrid, TileState};
 
 use super::RenderError;
-use super::splat::{copy_scene_depth, overlay_pass};
+use super::draw_path::{DrawSize, SceneDepth, Stage, ViewBuffers, overlay_pass};
 
 /// The histogram's counters at most (tiles x runs): the runs per tile are
 /// as many as fit, up to [`MAX_RUNS`].
 const HIST_COUNTERS: u32 = 1 << 20;
 /// Runs of draw positions at most (invocations of the bin and emit passes).
 const MAX_RUNS: u32 = 1024;
-/// The bin, scan and emit passes' workgroup size.
-const WORKGROUP: u32 = 64;
+/// The compositor's stages, in dispatch order.
+const STAGES: [PassRole; 5] = [
+    PassRole::TileBin,
+    PassRole::TileScan,
+    PassRole::TileOffsets,
+    PassRole::TileEmit,
+    PassRole::TileComposite,
+];
 
 /// What the last draw counted (read back for tests and benchmarks).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,70 +56,52 @@ impl TileStats {
     }
 }
 
-struct Stage {
-    pipeline: wgpu::ComputePipeline,
-    desc: PassDesc,
-    layouts: Vec<wgpu::BindGroupLayout>,
-    /// Group 1 (this renderer's buffers), made once.
-    view_group: Option<wgpu::BindGroup>,
-}
-
 pub(crate) struct TilesPath {
     stages: Vec<Stage>,
     resolve: RenderPipeline,
     resolve_groups: Vec<wgpu::BindGroup>,
-    grid: wgpu::Buffer,
-    state: wgpu::Buffer,
-    draw: wgpu::Buffer,
-    hist: wgpu::Buffer,
+    view: ViewBuffers,
     stats_staging: wgpu::Buffer,
-    depth_copy: Option<(wgpu::Texture, wgpu::Buffer, u32)>,
-    size: (u32, u32),
+    depth: SceneDepth,
     tiles: (u32, u32),
     runs: u32,
 }
 
-fn gpu_err(e: impl std::fmt::Display) -> RenderError {
-    RenderError::Gpu(e.to_string())
-}
-
-fn find(compiled: &Compiled, role: PassRole) -> Option<&CompiledPass> {
-    compiled.passes.iter().find(|p| p.desc.role == role)
-}
-
 impl TilesPath {
-    /// Pipelines and buffers for a `width` x `height` target whose depth
-    /// (the solids') is `depth`, drawing with `camera`; `solids`: whether
-    /// anything is drawn into the depth before the sprites.
+    /// Pipelines and buffers for a target of `size` whose depth (what is
+    /// drawn before the sprites, `None`: nothing) is `depth`, drawing with
+    /// `camera`.
     ///
     /// Allocates: per draw position (the capacity rounded up to a power of
-    /// two, the sort's largest size) 48 bytes of projected sprite; per slot
-    /// of the capacity [`wgsl::tiles_max_per_sprite`] pair indices; per
-    /// tile 8 bytes and a histogram row; 16 bytes per pixel of composited
-    /// colour and 4 of copied depth.
+    /// two, the sort's largest size) the description's record of projected
+    /// sprite; per slot of the capacity its most tiles a sprite covers of
+    /// pair indices; per tile 8 bytes and a histogram row; 16 bytes per
+    /// pixel of composited colour and 4 of copied depth.
     pub(crate) fn new(
         gpu: &Gpu,
-        compiled: &Compiled,
-        (width, height): (u32, u32),
+        system: &CompiledSystem,
+        size: (u32, u32),
         color: wgpu::TextureFormat,
-        depth: (wgpu::TextureFormat, &wgpu::Texture),
-        solids: bool,
+        depth: (wgpu::TextureFormat, Option<&wgpu::Texture>),
         camera: &wgpu::Buffer,
     ) -> Result<TilesPath, RenderError> {
-        let device = &gpu.device();
-        let missing = |what: &str| {
+        let missing = |what: String| {
             RenderError::Gpu(format!(
-                "internal error: effect `{}` has no `{what}` pass",
-                compiled.desc.effect
+                "internal error: system `{}` has no `{what}` pass",
+                system.name()
             ))
         };
-        let tiles = (
-            width.div_ceil(wgsl::TILE_PX),
-            height.div_ceil(wgsl::TILE_PX),
-        );
+        let desc = system
+            .desc
+            .draw
+            .tiles
+            .ok_or_else(|| missing("tiles".into()))?;
+        let tiles = (size.0.div_ceil(desc.tile_px), size.1.div_ceil(desc.tile_px));
         let tile_count = tiles.0 * tiles.1;
         let runs = (HIST_COUNTERS / tile_count).clamp(1, MAX_RUNS);
-        let positions = compiled.desc.capacity.max(1).next_power_of_two() as u64;
+        let positions = system.desc.capacity.max(1).next_power_of_two() as u64;
+        let capacity = system.desc.capacity.max(1) as u64;
+        let device = gpu.device();
         let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -125,10 +111,15 @@ impl TilesPath {
             })
         };
         use wgpu::BufferUsages as U;
-        let records = buffer("tile records", positions * 48, U::STORAGE);
+        let state_bytes = std::mem::size_of::<TileState>() as u64;
+        let records = buffer(
+            "tile records",
+            positions * desc.record_bytes as u64,
+            U::STORAGE,
+        );
         let pairs = buffer(
             "tile pairs",
-            compiled.desc.capacity.max(1) as u64 * wgsl::tiles_max_per_sprite() as u64 * 4,
+            capacity * desc.max_tiles_per_sprite as u64 * 4,
             U::STORAGE,
         );
         let hist = buffer(
@@ -137,232 +128,105 @@ impl TilesPath {
             U::STORAGE | U::COPY_DST,
         );
         let lists = buffer("tile lists", tile_count as u64 * 8, U::STORAGE);
-        let out = buffer("tile colour", width as u64 * height as u64 * 16, U::STORAGE);
-        let state = buffer(
-            "tile state",
-            std::mem::size_of::<TileState>() as u64,
-            U::STORAGE | U::COPY_DST | U::COPY_SRC,
+        let out = buffer(
+            "tile colour",
+            size.0 as u64 * size.1 as u64 * 16,
+            U::STORAGE,
         );
+        let state = buffer("tile state", state_bytes, U::STORAGE | U::COPY_DST | U::COPY_SRC);
         let draw = buffer(
             "tile fallback draw",
-            16,
+            std::mem::size_of::<DrawArgs>() as u64,
             U::STORAGE | U::INDIRECT | U::COPY_DST,
         );
-        let stats_staging = buffer(
-            "tile stats readback",
-            std::mem::size_of::<TileState>() as u64,
-            U::MAP_READ | U::COPY_DST,
-        );
+        let stats_staging = buffer("tile stats readback", state_bytes, U::MAP_READ | U::COPY_DST);
         let grid = buffer(
             "tile grid",
             std::mem::size_of::<TileGrid>() as u64,
             U::UNIFORM | U::COPY_DST,
         );
-        let depth_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let depth_buffer = buffer(
-            "tile scene depth",
-            if solids {
-                depth_row as u64 * height as u64
-            } else {
-                16
-            },
-            U::STORAGE | U::COPY_DST,
+        let scene = SceneDepth::new(gpu, size, depth.1);
+        let target = buffer(
+            "tile target",
+            std::mem::size_of::<SplatTarget>() as u64,
+            U::UNIFORM | U::COPY_DST,
         );
-        use wgpu::util::DeviceExt as _;
-        let target = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("tile target"),
-            contents: bytemuck::bytes_of(&SplatTarget {
-                width,
-                height,
-                scale: 1.0,
-                max_radius: wgsl::SPLAT_MAX_RADIUS_PX,
-                depth_stride: depth_row / 4,
-                depth_test: solids as u32,
-                weight_depth: 1.0,
-                pad1: 0,
-            }),
-            usage: U::UNIFORM,
-        });
-
-        let view_group = |desc: &PassDesc, layout: &wgpu::BindGroupLayout| {
-            let entries = desc
-                .group(1)
-                .map(|b| {
-                    let resource = match b.resource {
-                        Resource::Camera => camera,
-                        Resource::SplatTarget => &target,
-                        Resource::SceneDepth => &depth_buffer,
-                        Resource::TileGrid => &grid,
-                        Resource::TileRecords => &records,
-                        Resource::TileHist => &hist,
-                        Resource::TileLists => &lists,
-                        Resource::TilePairs => &pairs,
-                        Resource::TileState => &state,
-                        Resource::TileDraw => &draw,
-                        Resource::TileOut => &out,
-                        other => {
-                            return Err(RenderError::Gpu(format!(
-                                "internal error: pass `{}` binds {other:?} in a per-view group",
-                                desc.name
-                            )));
-                        }
-                    };
-                    Ok(wgpu::BindGroupEntry {
-                        binding: b.binding,
-                        resource: resource.as_entire_binding(),
-                    })
-                })
-                .collect::<Result<Vec<_>, RenderError>>()?;
-            Ok::<_, RenderError>(device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(&desc.name),
-                layout,
-                entries: &entries,
-            }))
+        let uniform = SplatTarget {
+            width: size.0,
+            height: size.1,
+            scale: 1.0,
+            max_radius: desc.max_radius_px,
+            depth_stride: scene.stride(),
+            depth_test: scene.tested() as u32,
+            weight_depth: 1.0,
+            pad1: 0,
         };
-
-        let mut stages = Vec::new();
-        for (role, name) in [
-            (PassRole::TileBin, "tiles_bin"),
-            (PassRole::TileScan, "tiles_scan"),
-            (PassRole::TileOffsets, "tiles_offsets"),
-            (PassRole::TileEmit, "tiles_emit"),
-            (PassRole::TileComposite, "tiles_composite"),
-        ] {
-            let pass = find(compiled, role).ok_or_else(|| missing(name))?;
-            let PassKind::Compute { entry_point, .. } = &pass.desc.kind else {
-                return Err(missing(name));
-            };
-            let layouts = pipelines::bind_group_layouts(gpu, &pass.desc);
-            let refs: Vec<Option<&wgpu::BindGroupLayout>> = layouts.iter().map(Some).collect();
-            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some(name),
-                bind_group_layouts: &refs,
-                immediate_size: 0,
-            });
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(name),
-                source: wgpu::ShaderSource::Naga(Cow::Owned(pass.validated.module.clone())),
-            });
-            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(name),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some(entry_point),
-                compilation_options: Default::default(),
-                cache: None,
-            });
-            let view_group = match layouts.get(1) {
-                Some(l) => Some(view_group(&pass.desc, l)?),
-                None => None,
-            };
-            stages.push(Stage {
-                pipeline,
-                desc: pass.desc.clone(),
-                layouts,
-                view_group,
-            });
-        }
-
-        let resolve = find(compiled, PassRole::TileResolve).ok_or_else(|| missing("resolve"))?;
-        let resolve_pipeline =
-            pipelines::render_pipeline(gpu, resolve, color, Some(depth.0)).map_err(gpu_err)?;
-        let resolve_groups = resolve_pipeline
-            .layouts
+        gpu.queue().write_buffer(&target, 0, bytemuck::bytes_of(&uniform));
+        let view = ViewBuffers::default()
+            .with(Resource::Camera, camera)
+            .with(Resource::SplatTarget, &target)
+            .with(Resource::SceneDepth, &scene.buffer)
+            .with(Resource::TileGrid, &grid)
+            .with(Resource::TileRecords, &records)
+            .with(Resource::TileHist, &hist)
+            .with(Resource::TileLists, &lists)
+            .with(Resource::TilePairs, &pairs)
+            .with(Resource::TileState, &state)
+            .with(Resource::TileDraw, &draw)
+            .with(Resource::TileOut, &out);
+        let stages = STAGES
             .iter()
-            .enumerate()
-            .map(|(g, l)| {
-                if g == 1 {
-                    view_group(&resolve.desc, l)
-                } else {
-                    Ok(device.create_bind_group(&wgpu::BindGroupDescriptor {
-                        label: Some("tiles resolve group 0"),
-                        layout: l,
-                        entries: &[],
-                    }))
-                }
+            .map(|role| {
+                let pass = system
+                    .pass_with_role(*role)
+                    .ok_or_else(|| missing(format!("{role:?}")))?;
+                Stage::new(gpu, pass, &view)
             })
             .collect::<Result<Vec<_>, _>>()?;
-
+        let resolve = system
+            .pass_with_role(PassRole::TileResolve)
+            .ok_or_else(|| missing("tiles resolve".into()))?;
+        let resolve_pipeline = pipelines::render_pipeline(gpu, resolve, color, Some(depth.0))
+            .map_err(RenderError::runtime)?;
+        let resolve_groups = resolve_pipeline
+            .groups(gpu, |r| view.binding(r))
+            .map_err(RenderError::runtime)?;
         Ok(TilesPath {
             stages,
             resolve: resolve_pipeline,
             resolve_groups,
-            grid,
-            state,
-            draw,
-            hist,
+            view,
             stats_staging,
-            depth_copy: solids.then(|| (depth.1.clone(), depth_buffer, depth_row)),
-            size: (width, height),
+            depth: scene,
             tiles,
             runs,
         })
     }
 
-    /// Group 0 of a stage: the simulation's globals, params, the state the
-    /// last step wrote and the sort's order (empty for the stages that bind
-    /// none of them).
-    fn sim_group(
-        &self,
-        gpu: &Gpu,
-        sim: &Simulation,
-        stage: &Stage,
-    ) -> Result<Option<wgpu::BindGroup>, RenderError> {
-        let Some(layout) = stage.layouts.first() else {
-            return Ok(None);
-        };
-        let (globals, params) = sim.uniform_buffers();
-        let entries = stage
-            .desc
-            .group(0)
-            .map(|b| {
-                let buffer = match b.resource {
-                    Resource::Globals => Some(globals),
-                    Resource::Params => params,
-                    Resource::StateCurrent => Some(sim.state_buffer()),
-                    Resource::SortOrder => sim.sort_order_buffer(),
-                    _ => None,
-                }
-                .ok_or_else(|| {
-                    RenderError::Gpu(format!(
-                        "internal error: pass `{}` binds {:?}, which the renderer lacks",
-                        stage.desc.name, b.resource
-                    ))
-                })?;
-                Ok(wgpu::BindGroupEntry {
-                    binding: b.binding,
-                    resource: buffer.as_entire_binding(),
-                })
-            })
-            .collect::<Result<Vec<_>, RenderError>>()?;
-        Ok(Some(gpu.device().create_bind_group(
-            &wgpu::BindGroupDescriptor {
-                label: Some(&stage.desc.name),
-                layout,
-                entries: &entries,
-            },
-        )))
-    }
-
-    /// Records the tiles over the simulation's `sim.draw_instances()` draw
-    /// positions into `color` (after the frame's render pass of the solids,
-    /// whose depth is `depth`), then the fallback quads: `quads` is the
-    /// effect's sprite pipeline with its groups 0 and 1, drawn indirect
-    /// (every sprite when the frame falls back, else none). Writes the grid
-    /// and the fallback's arguments through the queue.
+    /// Records the tiles over the system's `draw_instances()` draw
+    /// positions into `color` (after the frame's render pass of what is
+    /// drawn before the sprites, whose depth is `depth`), then the
+    /// fallback quads: `quads` is the system's sprite pipeline with its
+    /// groups 0 and 1, drawn indirect (every sprite when the frame falls
+    /// back, else none). Writes the grid and the fallback's arguments
+    /// through the queue.
     pub(crate) fn encode(
         &self,
         gpu: &Gpu,
-        sim: &Simulation,
+        sys: &RunningSystem,
         enc: &mut wgpu::CommandEncoder,
         (color, depth): (&wgpu::TextureView, &wgpu::TextureView),
         quads: (&RenderPipeline, &wgpu::BindGroup, &wgpu::BindGroup),
     ) -> Result<(), RenderError> {
-        let positions = sim.draw_instances();
+        let positions = sys.draw_instances();
         if positions == 0 {
             return Ok(());
         }
+        let buffer = |r: Resource| {
+            self.view.get(r).ok_or_else(|| {
+                RenderError::Gpu(format!("internal error: the tiles have no {r:?}"))
+            })
+        };
         let grid = TileGrid {
             tiles_x: self.tiles.0,
             tiles_y: self.tiles.1,
@@ -374,45 +238,36 @@ impl TilesPath {
             pad2: 0,
         };
         let queue = gpu.queue();
-        queue.write_buffer(&self.grid, 0, bytemuck::bytes_of(&grid));
-        let per_instance = quads.0.state.vertices_per_instance;
-        queue.write_buffer(
-            &self.draw,
-            0,
-            bytemuck::cast_slice(&[per_instance, positions, 0, 0]),
-        );
-        enc.clear_buffer(&self.hist, 0, None);
-        enc.clear_buffer(&self.state, 0, None);
-        if let Some((texture, buffer, row)) = &self.depth_copy {
-            copy_scene_depth(enc, texture, buffer, *row, self.size);
-        }
+        queue.write_buffer(buffer(Resource::TileGrid)?, 0, bytemuck::bytes_of(&grid));
+        // Every sprite, should the offsets pass find one too large (it
+        // sets the count to 0 otherwise).
+        let fallback = DrawArgs {
+            vertex_count: quads.0.state.vertices_per_instance,
+            instance_count: positions,
+            first_vertex: 0,
+            first_instance: 0,
+        };
+        queue.write_buffer(buffer(Resource::TileDraw)?, 0, bytemuck::bytes_of(&fallback));
+        enc.clear_buffer(buffer(Resource::TileHist)?, 0, None);
+        enc.clear_buffer(buffer(Resource::TileState)?, 0, None);
+        self.depth.copy(enc);
         let groups: Vec<Option<wgpu::BindGroup>> = self
             .stages
             .iter()
-            .map(|s| self.sim_group(gpu, sim, s))
+            .map(|s| s.system_group(gpu, sys, &self.view))
             .collect::<Result<_, _>>()?;
-        let tile_count = self.tiles.0 * self.tiles.1;
-        let sizes = [
-            (self.runs.div_ceil(WORKGROUP), 1),
-            (tile_count.div_ceil(WORKGROUP), 1),
-            (1, 1),
-            (self.runs.div_ceil(WORKGROUP), 1),
-            self.tiles,
-        ];
+        let size = DrawSize {
+            slots: sys.draw_range(),
+            tiles: self.tiles,
+            runs: self.runs,
+        };
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("tiles"),
                 timestamp_writes: None,
             });
-            for ((stage, group0), (x, y)) in self.stages.iter().zip(&groups).zip(sizes) {
-                pass.set_pipeline(&stage.pipeline);
-                if let Some(g) = group0 {
-                    pass.set_bind_group(0, g, &[]);
-                }
-                if let Some(g) = &stage.view_group {
-                    pass.set_bind_group(1, g, &[]);
-                }
-                pass.dispatch_workgroups(x, y, 1);
+            for (stage, group0) in self.stages.iter().zip(&groups) {
+                stage.record(&mut pass, group0.as_ref(), size)?;
             }
         }
         let mut pass = overlay_pass(enc, "tiles resolve", color, depth);
@@ -425,7 +280,7 @@ impl TilesPath {
         pass.set_pipeline(&quads.0.pipeline);
         pass.set_bind_group(0, quads.1, &[]);
         pass.set_bind_group(1, quads.2, &[]);
-        pass.draw_indirect(&self.draw, 0);
+        pass.draw_indirect(buffer(Resource::TileDraw)?, 0);
         Ok(())
     }
 
@@ -433,7 +288,7 @@ impl TilesPath {
     #[cfg(not(target_arch = "wasm32"))]
     pub(crate) fn stats(&self, gpu: &Gpu) -> Result<TileStats, RenderError> {
         let mut readback = self.request_stats(gpu);
-        crate::runtime::blocking::wait(gpu, &mut readback).map_err(gpu_err)
+        crate::runtime::blocking::wait(gpu, &mut readback).map_err(RenderError::runtime)
     }
 
     /// Asks for what the last draw counted; never waits (take it with
@@ -442,7 +297,9 @@ impl TilesPath {
     pub(crate) fn request_stats(&self, gpu: &Gpu) -> crate::runtime::readback::Readback<TileStats> {
         let mut enc = gpu.device().create_command_encoder(&Default::default());
         let bytes = std::mem::size_of::<TileState>() as u64;
-        enc.copy_buffer_to_buffer(&self.state, 0, &self.stats_staging, 0, bytes);
+        if let Some(state) = self.view.get(Resource::TileState) {
+            enc.copy_buffer_to_buffer(state, 0, &self.stats_staging, 0, bytes);
+        }
         let tiles = self.tiles;
         crate::runtime::readback::Readback::submit(
             gpu,

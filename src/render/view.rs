@@ -20,7 +20,7 @@ pub const PROBE_STEPS: u32 = 300;
 
 /// The effect's own `view`, if it has one (pure).
 pub fn authored_camera(compiled: &Compiled, aspect: f32) -> Option<Camera> {
-    compiled.ir.view.as_ref().map(|v| {
+    compiled.view.as_ref().map(|v| {
         let mut c = Camera::look_at(Vec3::from(v.eye), Vec3::from(v.target), aspect);
         c.fov_y = v.fov_degrees.to_radians();
         c
@@ -30,7 +30,8 @@ pub fn authored_camera(compiled: &Compiled, aspect: f32) -> Option<Camera> {
 /// A camera that shows the effect over its first `steps` steps of `dt`
 /// with the given parameter values: the author's `view` when the file has
 /// one (no probe run); otherwise the scene's box from the IR, grown by
-/// where 98% of the particles are at a few moments of a probe simulation
+/// where 98% of the particles (of every system) are at a few moments of a
+/// probe simulation
 /// (at most [`PROBE_STEPS`] steps), then dropped onto any ground plane.
 /// Waits for the probe run (natively only; a browser app frames
 /// [`crate::scene::framed_bounds`] or steps a probe itself): the probe is
@@ -49,7 +50,7 @@ pub fn default_camera(
         return Ok(c);
     }
     let gpu_err = |e: crate::runtime::RuntimeError| RenderError::Gpu(e.to_string());
-    let mut bounds = scene::scene_bounds(&compiled.ir);
+    let mut bounds = scene::scene_bounds(compiled.irs());
     let mut sim = Simulation::new(gpu, compiled).map_err(gpu_err)?;
     for (name, value) in params {
         sim.set_param(name, value).map_err(gpu_err)?;
@@ -60,14 +61,16 @@ pub fn default_camera(
     for k in 1..=steps {
         sim.step(dt).map_err(gpu_err)?;
         if k.is_multiple_of(every) || k == steps {
-            let p = sim.particles().map_err(gpu_err)?;
-            points.extend((0..p.len()).map(|i| Vec3::from_array(p.position(i))));
+            for sys in sim.systems_mut() {
+                let p = sys.particles().map_err(gpu_err)?;
+                points.extend((0..p.len()).map(|i| Vec3::from_array(p.position(i))));
+            }
         }
     }
     bounds.union(&Aabb::robust(&points, 0.98));
-    scene::drop_onto_planes(&compiled.ir, &mut bounds);
+    scene::drop_onto_planes(compiled.irs(), &mut bounds);
     if bounds.is_empty() {
-        bounds = scene::framed_bounds(&compiled.ir);
+        bounds = scene::framed_bounds(compiled.irs());
     }
     Ok(Camera::framing(&bounds, aspect))
 }

@@ -25,11 +25,12 @@ use winit::window::{Window, WindowId};
 
 use super::blit::Blit;
 use super::camera::Orbit;
+use super::playback::{Pacing, Playback};
 use super::reload::{Reload, Reloader};
-use super::{Camera, RenderOptions, Renderer, view};
+use super::{Camera, DrawPath, RenderOptions, view};
 use crate::codegen::Compiled;
 use crate::io::write_atomic;
-use crate::runtime::{Gpu, Simulation};
+use crate::runtime::Gpu;
 
 /// What `snowdrift view` was asked for.
 #[derive(Clone, Debug)]
@@ -154,14 +155,6 @@ struct App {
     proxy: EventLoopProxy<Event>,
 }
 
-/// The running effect.
-struct Running {
-    compiled: Compiled,
-    sim: Simulation,
-    renderer: Renderer,
-    dt: f32,
-}
-
 /// The window and everything drawn into it.
 struct Live {
     surface: wgpu::Surface<'static>,
@@ -169,9 +162,7 @@ struct Live {
     window: Arc<Window>,
     gpu: Gpu,
     blit: Blit,
-    effect: Running,
-    orbit: Orbit,
-    paused: bool,
+    effect: Playback,
     frames: u32,
     cursor: Option<PhysicalPosition<f64>>,
     dragging: bool,
@@ -179,20 +170,8 @@ struct Live {
     last_frame: Option<Instant>,
     frame_ms: f64,
     title_at: Instant,
-}
-
-impl Running {
-    fn new(gpu: &Gpu, compiled: Compiled, options: RenderOptions) -> Result<Running, String> {
-        let sim = Simulation::new(gpu, &compiled).map_err(|e| e.to_string())?;
-        let renderer = Renderer::new(gpu, &compiled, options).map_err(|e| e.to_string())?;
-        let dt = compiled.desc.time_step;
-        Ok(Running {
-            compiled,
-            sim,
-            renderer,
-            dt,
-        })
-    }
+    /// Live particles of every system after the last frame.
+    live: u64,
 }
 
 impl App {
@@ -238,7 +217,13 @@ impl App {
             .ok_or("internal error: no effect to show")?;
         let aspect = config.width as f32 / config.height as f32;
         let camera = self.initial_camera(&gpu, &compiled, aspect)?;
-        let effect = Running::new(&gpu, compiled, self.render_options(size))?;
+        let effect = Playback::new(
+            &gpu,
+            compiled,
+            self.render_options(size),
+            DrawPath::Auto.into(),
+            Orbit::from_camera(&camera),
+        )?;
         eprintln!("adapter: {}", gpu.adapter_name());
         Ok(Live {
             surface,
@@ -247,9 +232,8 @@ impl App {
             gpu,
             blit,
             effect,
-            orbit: Orbit::from_camera(&camera),
-            paused: false,
             frames: 0,
+            live: 0,
             cursor: None,
             dragging: false,
             last_click: None,
@@ -265,7 +249,7 @@ impl App {
         compiled: &Compiled,
         aspect: f32,
     ) -> Result<Camera, String> {
-        let dt = compiled.desc.time_step;
+        let dt = compiled.time_step;
         let steps = self.options.frames.unwrap_or(view::PROBE_STEPS);
         let default = || {
             view::default_camera(gpu, compiled, &[], steps, dt, aspect).map_err(|e| e.to_string())
@@ -312,10 +296,14 @@ impl App {
         match outcome {
             Reload::Compiled { compiled, warnings } => {
                 eprint!("{warnings}");
-                let options = *live.effect.renderer.options();
-                match Running::new(&live.gpu, *compiled, options) {
+                let options = *live.effect.renderer().options();
+                let paths = live.effect.paths().clone();
+                let orbit = live.effect.orbit.clone();
+                match Playback::new(&live.gpu, *compiled, options, paths, orbit) {
                     Ok(r) => {
+                        let paused = live.effect.paused;
                         live.effect = r;
+                        live.effect.paused = paused;
                         eprintln!("reloaded {}", self.options.path.display());
                     }
                     Err(e) => {
@@ -346,12 +334,7 @@ impl App {
 }
 
 impl Live {
-    fn camera(&self) -> Camera {
-        self.orbit
-            .camera(self.config.width as f32 / self.config.height as f32)
-    }
-
-    fn resize(&mut self, size: PhysicalSize<u32>, background: [f32; 3]) -> Result<(), String> {
+    fn resize(&mut self, size: PhysicalSize<u32>) -> Result<(), String> {
         let (w, h) = (size.width.max(1), size.height.max(1));
         if (w, h) == (self.config.width, self.config.height) {
             return Ok(());
@@ -359,70 +342,25 @@ impl Live {
         self.config.width = w;
         self.config.height = h;
         self.surface.configure(self.gpu.device(), &self.config);
-        let options = RenderOptions {
-            width: w,
-            height: h,
-            background,
-            ..Default::default()
-        };
-        self.effect.renderer =
-            Renderer::new(&self.gpu, &self.effect.compiled, options).map_err(|e| e.to_string())?;
-        Ok(())
+        self.effect.resize(&self.gpu, w, h)
     }
 
     fn restart(&mut self) -> Result<(), String> {
-        self.effect.sim =
-            Simulation::new(&self.gpu, &self.effect.compiled).map_err(|e| e.to_string())?;
-        Ok(())
+        self.effect.restart(&self.gpu)
     }
 
-    /// Steps (unless paused), draws and presents one frame. Whether a
-    /// frame was presented.
+    /// Steps (unless paused), draws and presents one frame
+    /// ([`Playback::frame`], waiting for each step's readback as `run`
+    /// does). Whether a frame was presented.
     fn frame(&mut self) -> Result<bool, String> {
-        let texture = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) => t,
-            wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
-            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
-                return Ok(false);
-            }
-            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                self.surface.configure(self.gpu.device(), &self.config);
-                return Ok(false);
-            }
-            wgpu::CurrentSurfaceTexture::Validation => {
-                return Err(self
-                    .gpu
-                    .check()
-                    .err()
-                    .map_or("the window's surface failed validation".into(), |e| {
-                        e.to_string()
-                    }));
-            }
+        let Some(texture) = super::blit::acquire(&self.gpu, &self.surface, &self.config)? else {
+            return Ok(false);
         };
-        if !self.paused {
-            let dt = self.effect.dt;
-            self.effect.sim.step(dt).map_err(|e| e.to_string())?;
-        }
-        let camera = self.camera();
-        self.effect
-            .renderer
-            .draw(&mut self.effect.sim, &camera)
-            .map_err(|e| e.to_string())?;
-        let view = texture.texture.create_view(&Default::default());
-        let mut enc = self
-            .gpu
-            .device()
-            .create_command_encoder(&Default::default());
-        self.blit.record(
-            &self.gpu,
-            &mut enc,
-            self.effect.renderer.color_view(),
-            &view,
-        );
-        self.gpu.queue().submit([enc.finish()]);
-        self.window.pre_present_notify();
-        self.gpu.queue().present(texture);
-        self.gpu.check().map_err(|e| e.to_string())?;
+        let window = self.window.clone();
+        let report = self.effect.frame(&self.gpu, &self.blit, texture, Pacing::Wait, || {
+            window.pre_present_notify()
+        })?;
+        self.live = report.live;
         self.frames += 1;
         let now = Instant::now();
         if let Some(prev) = self.last_frame {
@@ -441,13 +379,14 @@ impl Live {
         Ok(true)
     }
 
+    /// The window's title: the effect, the live particles of every system
+    /// together ([`crate::runtime::Simulation::live`]), the frame time.
     fn title(&self) -> String {
-        let live = self.effect.sim.stats().last().map_or(0, |s| s.live);
-        format!(
-            "snowdrift view: {} | {live} live | {:.1} ms/frame{}",
-            self.effect.compiled.desc.effect,
+        title(
+            &self.effect.compiled().name,
+            self.live,
             self.frame_ms,
-            if self.paused { " | paused" } else { "" }
+            self.effect.paused,
         )
     }
 
@@ -455,7 +394,7 @@ impl Live {
     fn screenshot(&mut self, path: &Path) -> Result<(), String> {
         let image = self
             .effect
-            .renderer
+            .renderer()
             .read_image()
             .map_err(|e| e.to_string())?;
         write_atomic(path, &image.to_png()?)
@@ -486,7 +425,6 @@ impl ApplicationHandler<Event> for App {
     }
 
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _: WindowId, event: WindowEvent) {
-        let background = self.options.background;
         let Some(live) = &mut self.live else {
             return;
         };
@@ -501,7 +439,7 @@ impl ApplicationHandler<Event> for App {
         );
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
-            WindowEvent::Resized(size) => result = live.resize(size, background),
+            WindowEvent::Resized(size) => result = live.resize(size),
             WindowEvent::RedrawRequested => match live.frame() {
                 Ok(true) => {
                     if let Some(n) = self.options.frames
@@ -527,7 +465,7 @@ impl ApplicationHandler<Event> for App {
                 ..
             } => match logical_key.as_ref() {
                 Key::Named(NamedKey::Space) => {
-                    live.paused = !live.paused;
+                    live.effect.paused = !live.effect.paused;
                     live.window.set_title(&live.title());
                 }
                 Key::Named(NamedKey::Escape) => event_loop.exit(),
@@ -536,8 +474,8 @@ impl ApplicationHandler<Event> for App {
                 Key::Character(c) if c.eq_ignore_ascii_case("s") => {
                     let path = PathBuf::from(format!(
                         "{}-{:05}.png",
-                        live.effect.compiled.desc.effect,
-                        live.effect.sim.steps()
+                        crate::codegen::file_stem(&live.effect.compiled().name),
+                        live.effect.sim().steps()
                     ));
                     result = live.screenshot(&path);
                 }
@@ -552,7 +490,7 @@ impl ApplicationHandler<Event> for App {
                 if state == ElementState::Pressed {
                     let now = Instant::now();
                     if live.last_click.is_some_and(|t| now - t < DOUBLE_CLICK) {
-                        live.orbit.reset();
+                        live.effect.orbit.reset();
                         live.last_click = None;
                     } else {
                         live.last_click = Some(now);
@@ -562,7 +500,7 @@ impl ApplicationHandler<Event> for App {
             WindowEvent::CursorMoved { position, .. } => {
                 if let (true, Some(prev)) = (live.dragging, live.cursor) {
                     let height = live.config.height as f32;
-                    live.orbit.drag(
+                    live.effect.orbit.drag(
                         (position.x - prev.x) as f32,
                         (position.y - prev.y) as f32,
                         height,
@@ -577,7 +515,7 @@ impl ApplicationHandler<Event> for App {
                     MouseScrollDelta::LineDelta(_, y) => y,
                     MouseScrollDelta::PixelDelta(p) => (p.y / 40.0) as f32,
                 };
-                live.orbit.scroll(lines);
+                live.effect.orbit.scroll(lines);
             }
             _ => {}
         }
@@ -601,10 +539,11 @@ impl ApplicationHandler<Event> for App {
         }
         if let Some(live) = &self.live {
             // Paused, a frame is drawn only for input (the camera moves).
-            if !live.paused {
+            let paused = live.effect.paused;
+            if !paused {
                 live.window.request_redraw();
             }
-            if live.paused {
+            if paused {
                 event_loop.set_control_flow(match self.reload_at {
                     Some(at) => ControlFlow::WaitUntil(at),
                     None => ControlFlow::Wait,
@@ -614,4 +553,13 @@ impl ApplicationHandler<Event> for App {
             }
         }
     }
+}
+
+/// `snowdrift view`'s title for an effect with `live` particles in all its
+/// systems, drawn at `frame_ms` a frame (pure).
+fn title(effect: &str, live: u64, frame_ms: f64, paused: bool) -> String {
+    format!(
+        "snowdrift view: {effect} | {live} live | {frame_ms:.1} ms/frame{}",
+        if paused { " | paused" } else { "" }
+    )
 }

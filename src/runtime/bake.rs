@@ -36,16 +36,6 @@ pub use lookup::GpuLookup;
 pub use normal_table::NormalTable;
 pub use pipelines::Baker;
 
-/// Hands a module naga validated (in [`crate::codegen`]) to wgpu: creates
-/// a shader module on the device.
-pub fn shader_module(gpu: &Gpu, label: &str, module: &naga::Module) -> wgpu::ShaderModule {
-    gpu.device()
-        .create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(label),
-            source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(module.clone())),
-        })
-}
-
 /// A diagnostic of a module snowdrift generated: always a bug here.
 pub(crate) fn internal(d: crate::diag::Diagnostic) -> RuntimeError {
     RuntimeError::Internal(d.message)

@@ -141,7 +141,7 @@ impl Env for BirthEnv<'_> {
 /// the lifetime reads something only the GPU knows.
 #[allow(clippy::too_many_arguments)] // one value per input of the birth rule
 pub fn cpu_lifetime(
-    fx: &ir::Effect,
+    fx: &ir::System,
     emitter: usize,
     params: &[[f32; 4]],
     seed: u32,

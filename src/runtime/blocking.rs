@@ -3,8 +3,8 @@
 //! is here (`pollster::block_on`, `PollType::Wait`, polling until a map
 //! callback has run). A browser build uses the core instead:
 //! [`Simulation::try_step`], [`Simulation::poll_readbacks`],
-//! [`Simulation::request_particles`] / [`Simulation::try_particles`], and
-//! [`Gpu::request`] awaited by the app.
+//! [`RunningSystem::request_particles`] / [`RunningSystem::try_particles`],
+//! and [`Gpu::request`] awaited by the app.
 
 use std::time::{Duration, Instant};
 
@@ -13,8 +13,8 @@ use super::device::{Backend, Gpu};
 use super::particles::Particles;
 use super::readback::{MapState, Readback};
 use super::simulation::{Simulation, SortState};
+use super::system::RunningSystem;
 use super::sort::GpuSort;
-use super::step::StepStats;
 
 /// How long a readback may take before the run fails instead of hanging.
 const MAP_TIMEOUT: Duration = Duration::from_secs(30);
@@ -74,21 +74,21 @@ pub fn wait<T>(gpu: &Gpu, readback: &mut Readback<T>) -> Result<T, RuntimeError>
 }
 
 impl Simulation {
-    /// Advances by one step of `dt` seconds, first waiting for the readback
-    /// the step decides with (that of step `steps() - READBACK_DELAY`) if
-    /// it has not arrived. Same decisions as [`Self::try_step`]: writes
-    /// the step's uniforms through the queue and submits one command
-    /// buffer; allocates nothing on the GPU.
+    /// Advances every system by one step of `dt` seconds, first waiting
+    /// for the readbacks the step decides with (those of step
+    /// `steps() - READBACK_DELAY`) if they have not arrived. Same decisions
+    /// as [`Self::try_step`]: writes each system's uniforms through the
+    /// queue and submits one command buffer per system; allocates nothing
+    /// on the GPU.
     pub fn step(&mut self, dt: f32) -> Result<(), RuntimeError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(RuntimeError::BadStep(dt));
         }
-        self.each_mut(|sys| {
-            while !sys.ready_one() {
+        for sys in &mut self.systems {
+            while !sys.ready() {
                 sys.wait_front()?;
             }
-            Ok(())
-        })?;
+        }
         if self.try_step(dt)? {
             Ok(())
         } else {
@@ -98,25 +98,30 @@ impl Simulation {
         }
     }
 
-    /// Waits for every step in flight and collects its stats (all steps'
-    /// so far). Blocks; submits nothing.
-    pub fn finish(&mut self) -> Result<&[StepStats], RuntimeError> {
-        self.each_mut(|sys| {
+    /// Waits for every step in flight of every system and collects its
+    /// stats: afterwards each system's [`RunningSystem::stats`] has a row
+    /// per step run, and [`Self::live`] and [`Self::totals`] are final.
+    /// Blocks; submits nothing.
+    pub fn finish(&mut self) -> Result<(), RuntimeError> {
+        for sys in &mut self.systems {
             while !sys.in_flight.is_empty() {
                 sys.wait_front()?;
             }
-            Ok(())
-        })?;
-        Ok(self.stats())
+        }
+        Ok(())
     }
+}
 
+impl RunningSystem {
     /// Reads the live particles back: waits for every step in flight, then
     /// for the copy (a request already pending is the one waited for).
-    /// Submits the copy (and a stateless effect's evaluation pass); the
+    /// Submits the copy (and a stateless system's evaluation pass); the
     /// first readback allocates a staging buffer of the whole capacity,
     /// kept for the next ones ([`Self::request_particles`]).
     pub fn particles(&mut self) -> Result<Particles, RuntimeError> {
-        self.finish()?;
+        while !self.in_flight.is_empty() {
+            self.wait_front()?;
+        }
         self.request_particles()?;
         let gpu = self.gpu.clone();
         let Some(p) = self.pending_particles.as_mut() else {
@@ -143,7 +148,7 @@ impl Simulation {
 
     /// The fraction of adjacent positions of the sort whose keys are in
     /// order after the last step, counted on the GPU (waits for it);
-    /// `None` for an unsorted effect. Submits one dispatch and a copy into
+    /// `None` for an unsorted system. Submits one dispatch and a copy into
     /// a fresh 4-byte staging buffer ([`Self::request_sortedness`]).
     pub fn sortedness(&mut self) -> Result<Option<f64>, RuntimeError> {
         let gpu = self.gpu.clone();

@@ -7,10 +7,10 @@ use super::device::Gpu;
 use super::readback::Readback;
 use super::resources::{COUNTERS, FREE_LIST_HEADER};
 use super::schedule::{Command, Size, State};
-use super::simulation::Simulation;
+use super::system::RunningSystem;
 use crate::codegen::desc::Resource;
 
-impl Simulation {
+impl RunningSystem {
     /// Runs a plan. Returns its step's readback (the counters' words).
     pub(super) fn execute(&mut self, plan: &[Command]) -> Result<Readback<Vec<u32>>, RuntimeError> {
         let gpu = self.gpu.clone();

@@ -2,8 +2,12 @@
 //!
 //! - [`device`]: a headless context (best adapter; lavapipe without a GPU)
 //!   or an app's own `Device`/`Queue`.
-//! - [`simulation`]: one [`Simulation`] per effect instance, and its
-//!   non-blocking core (`try_step`, `poll_readbacks`, `try_particles`).
+//! - [`simulation`]: one [`Simulation`] per effect instance: its systems,
+//!   the clock, parameters and camera they share, and the non-blocking
+//!   core (`try_step`, `poll_readbacks`).
+//! - [`system`]: one [`RunningSystem`] per system of the effect: its
+//!   buffers, passes and allocator, and what is read of it (particles,
+//!   stats, the sort, the buffers a renderer binds).
 //! - [`step`]: the CPU's decisions of a step (births, slots, lifetimes,
 //!   what a readback reports), pure Rust.
 //! - [`schedule`]: a step as a list of commands that carry their data,
@@ -42,7 +46,7 @@ pub mod schedule;
 pub mod simulation;
 pub mod sort;
 pub mod step;
-mod systems;
+pub mod system;
 #[cfg(feature = "bench")]
 pub mod timing;
 pub mod uniforms;
@@ -50,6 +54,7 @@ pub mod uniforms;
 pub use device::{Backend, Gpu};
 pub use particles::Particles;
 pub use simulation::Simulation;
+pub use system::RunningSystem;
 pub use step::StepStats;
 
 /// Everything that can go wrong at run time, each with what to do about it.

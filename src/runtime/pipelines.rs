@@ -1,8 +1,11 @@
-//! Pipelines from the pass description: compute pipelines for the
-//! simulation's passes and render pipelines for `Render` passes, with bind
-//! group layouts built from each binding's kind (buffer, texture, storage
-//! texture, sampler) and stages. The module handed to wgpu is the one naga
-//! validated, not text parsed again.
+//! The toolkit every wgpu object of a compiled pass is made with: the one
+//! shader module ([`shader_module`]: a module naga validated, never text
+//! parsed again), compute pipelines ([`ComputePipeline`]) and render
+//! pipelines ([`render_pipeline`]) of a compiled pass, bind group layouts
+//! from each binding's kind (buffer, texture, storage texture, sampler)
+//! and stages, and bind groups over whatever resolves the registry's
+//! roles ([`bind_group`]). The simulation, the renderer's draw paths, the
+//! bake and the benchmark all make theirs here.
 
 use std::borrow::Cow;
 
@@ -12,12 +15,77 @@ use super::resources::Buffers;
 use super::schedule::State;
 use crate::codegen::CompiledPass;
 use crate::codegen::desc::{
-    Access, BindingDesc, BindingKind, PassDesc, PassKind, RenderState, SampleType, Stage,
-    StorageFormat, TextureAccess, TextureDimension, Topology,
+    Access, BindingDesc, BindingKind, PassDesc, PassKind, RenderState, Resource, SampleType,
+    Stage, StorageFormat, TextureAccess, TextureDimension, Topology,
 };
 use crate::ir::Blend;
 
-/// A compute pass ready to dispatch.
+/// A compute pipeline of a compiled pass, with its bind group layouts.
+pub struct ComputePipeline {
+    /// The pipeline.
+    pub pipeline: wgpu::ComputePipeline,
+    /// Its bind group layouts, by group number.
+    pub layouts: Vec<wgpu::BindGroupLayout>,
+    /// Threads per workgroup along x (naga's `@workgroup_size`).
+    pub workgroup: u32,
+    /// The pass it runs.
+    pub desc: PassDesc,
+}
+
+impl ComputePipeline {
+    /// The pipeline of `pass`, a compute pass. Creates a shader module,
+    /// layouts and the pipeline; submits nothing.
+    pub fn new(gpu: &Gpu, pass: &CompiledPass) -> Result<ComputePipeline, RuntimeError> {
+        let d = &pass.desc;
+        let PassKind::Compute {
+            entry_point,
+            workgroup_size,
+            ..
+        } = &d.kind
+        else {
+            return Err(RuntimeError::Internal(format!(
+                "pass `{}` is not a compute pass",
+                d.name
+            )));
+        };
+        let module = shader_module(gpu, &d.name, &pass.validated.module);
+        let layouts = bind_group_layouts(gpu, &d.name, &d.bindings);
+        let layout = pipeline_layout(gpu, &d.name, &layouts);
+        let pipeline = gpu
+            .device()
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(&d.name),
+                layout: Some(&layout),
+                module: &module,
+                entry_point: Some(entry_point),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+        Ok(ComputePipeline {
+            pipeline,
+            layouts,
+            workgroup: workgroup_size[0].max(1),
+            desc: d.clone(),
+        })
+    }
+
+    /// Bind group `group` over what `resolve` gives for each binding's
+    /// role ([`bind_group`]); `None` when the pass binds nothing there.
+    pub fn group<'a>(
+        &self,
+        gpu: &Gpu,
+        group: u32,
+        resolve: impl Fn(Resource) -> Option<wgpu::BindingResource<'a>>,
+    ) -> Result<Option<wgpu::BindGroup>, RuntimeError> {
+        match self.layouts.get(group as usize) {
+            Some(layout) => bind_group(gpu, &self.desc, group, layout, resolve).map(Some),
+            None => Ok(None),
+        }
+    }
+}
+
+/// A simulation's compute pass ready to dispatch: its pipeline and group 0
+/// over the system's buffers for either current state.
 pub struct ComputePass {
     /// The pass's pipeline.
     pub pipeline: wgpu::ComputePipeline,
@@ -37,6 +105,36 @@ pub struct RenderPipeline {
     /// The draw state codegen described (blend, depth, vertices per
     /// instance).
     pub state: RenderState,
+    /// The pass it draws.
+    pub desc: PassDesc,
+}
+
+impl RenderPipeline {
+    /// Bind group `group` over what `resolve` gives for each binding's
+    /// role ([`bind_group`]); `None` when the pass binds nothing there.
+    pub fn group<'a>(
+        &self,
+        gpu: &Gpu,
+        group: u32,
+        resolve: impl Fn(Resource) -> Option<wgpu::BindingResource<'a>>,
+    ) -> Result<Option<wgpu::BindGroup>, RuntimeError> {
+        match self.layouts.get(group as usize) {
+            Some(layout) => bind_group(gpu, &self.desc, group, layout, resolve).map(Some),
+            None => Ok(None),
+        }
+    }
+
+    /// Every group `0..layouts.len()` over `resolve` (a group the pass
+    /// declares but does not use is empty).
+    pub fn groups<'a>(
+        &self,
+        gpu: &Gpu,
+        resolve: impl Fn(Resource) -> Option<wgpu::BindingResource<'a>>,
+    ) -> Result<Vec<wgpu::BindGroup>, RuntimeError> {
+        (0..self.layouts.len() as u32)
+            .map(|g| bind_group(gpu, &self.desc, g, &self.layouts[g as usize], &resolve))
+            .collect()
+    }
 }
 
 fn view_dimension(d: TextureDimension) -> wgpu::TextureViewDimension {
@@ -121,30 +219,43 @@ pub fn layout_entry(b: &BindingDesc) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-/// One layout per group `0..pass.group_count()` (empty groups included).
-/// Creates the layouts on the device; submits nothing.
-pub fn bind_group_layouts(gpu: &Gpu, d: &PassDesc) -> Vec<wgpu::BindGroupLayout> {
-    (0..d.group_count())
+/// One layout per group `0..=max` of `bindings` (empty groups included),
+/// labelled after `name`. Creates the layouts on the device; submits
+/// nothing.
+pub fn bind_group_layouts(
+    gpu: &Gpu,
+    name: &str,
+    bindings: &[BindingDesc],
+) -> Vec<wgpu::BindGroupLayout> {
+    let groups = bindings.iter().map(|b| b.group + 1).max().unwrap_or(0);
+    (0..groups)
         .map(|g| {
-            let entries: Vec<_> = d.group(g).map(layout_entry).collect();
+            let entries: Vec<_> = bindings
+                .iter()
+                .filter(|b| b.group == g)
+                .map(layout_entry)
+                .collect();
             gpu.device()
                 .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                    label: Some(&format!("{} group {g}", d.name)),
+                    label: Some(&format!("{name} group {g}")),
                     entries: &entries,
                 })
         })
         .collect()
 }
 
-fn shader(gpu: &Gpu, pass: &CompiledPass) -> wgpu::ShaderModule {
+/// Hands a module naga validated (in [`crate::codegen`]) to wgpu: the one
+/// place a shader module is created.
+pub fn shader_module(gpu: &Gpu, label: &str, module: &naga::Module) -> wgpu::ShaderModule {
     gpu.device()
         .create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(&pass.desc.name),
-            source: wgpu::ShaderSource::Naga(Cow::Owned(pass.validated.module.clone())),
+            label: Some(label),
+            source: wgpu::ShaderSource::Naga(Cow::Owned(module.clone())),
         })
 }
 
-fn pipeline_layout(
+/// A pipeline layout of `layouts`, in group order.
+pub fn pipeline_layout(
     gpu: &Gpu,
     name: &str,
     layouts: &[wgpu::BindGroupLayout],
@@ -158,33 +269,53 @@ fn pipeline_layout(
         })
 }
 
-/// Bind group `group` of a pass over the simulation's buffers, for the
-/// given current state. Creates a bind group; submits nothing.
-pub fn bind_group(
+/// Bind group `group` of pass `d` over what `resolve` gives for each of its
+/// bindings' roles: the one way a bind group is made from the registry's
+/// description. A role `resolve` does not give is
+/// [`RuntimeError::MissingResource`], naming the pass. Creates a bind
+/// group; submits nothing.
+pub fn bind_group<'a>(
     gpu: &Gpu,
-    buf: &Buffers,
     d: &PassDesc,
     group: u32,
     layout: &wgpu::BindGroupLayout,
-    current: State,
+    resolve: impl Fn(Resource) -> Option<wgpu::BindingResource<'a>>,
 ) -> Result<wgpu::BindGroup, RuntimeError> {
-    let entries = d
-        .group(group)
+    bind_group_of(gpu, &d.name, &d.bindings, group, layout, resolve)
+}
+
+/// [`bind_group`] for bindings of a module that is no pass (the picture's
+/// post-processing, the colliders' solids, the window's blit).
+pub fn bind_group_of<'a>(
+    gpu: &Gpu,
+    name: &str,
+    bindings: &[BindingDesc],
+    group: u32,
+    layout: &wgpu::BindGroupLayout,
+    resolve: impl Fn(Resource) -> Option<wgpu::BindingResource<'a>>,
+) -> Result<wgpu::BindGroup, RuntimeError> {
+    let entries = bindings
+        .iter()
+        .filter(|b| b.group == group)
         .map(|b| {
+            let resource = resolve(b.resource).ok_or_else(|| RuntimeError::MissingResource {
+                pass: name.to_string(),
+                resource: format!("{:?}", b.resource),
+            })?;
             Ok(wgpu::BindGroupEntry {
                 binding: b.binding,
-                resource: buf.binding(b.resource, current, &d.name)?,
+                resource,
             })
         })
         .collect::<Result<Vec<_>, RuntimeError>>()?;
     Ok(gpu.device().create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(&d.name),
+        label: Some(name),
         layout,
         entries: &entries,
     }))
 }
 
-/// A compute pass and its bind groups over the simulation's buffers.
+/// A compute pass and its bind groups over the system's buffers.
 /// Creates a shader module, layouts, the pipeline and two bind groups;
 /// submits nothing.
 pub fn compute_pass(
@@ -192,44 +323,17 @@ pub fn compute_pass(
     buf: &Buffers,
     pass: &CompiledPass,
 ) -> Result<ComputePass, RuntimeError> {
-    let d = &pass.desc;
-    let PassKind::Compute {
-        entry_point,
-        workgroup_size,
-        ..
-    } = &d.kind
-    else {
-        return Err(RuntimeError::Internal(format!(
-            "pass `{}` is not a compute pass",
-            d.name
-        )));
-    };
-    let module = shader(gpu, pass);
-    let layouts = bind_group_layouts(gpu, d);
-    let layout = pipeline_layout(gpu, &d.name, &layouts);
-    let pipeline = gpu
-        .device()
-        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(&d.name),
-            layout: Some(&layout),
-            module: &module,
-            entry_point: Some(entry_point),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-    let Some(group0) = layouts.first() else {
-        return Err(RuntimeError::Internal(format!(
-            "compute pass `{}` binds nothing",
-            d.name
-        )));
+    let p = ComputePipeline::new(gpu, pass)?;
+    let over = |current: State| {
+        p.group(gpu, 0, |r| buf.binding(r, current))?
+            .ok_or_else(|| {
+                RuntimeError::Internal(format!("compute pass `{}` binds nothing", p.desc.name))
+            })
     };
     Ok(ComputePass {
-        pipeline,
-        groups: [
-            bind_group(gpu, buf, d, 0, group0, State::A)?,
-            bind_group(gpu, buf, d, 0, group0, State::B)?,
-        ],
-        workgroup: workgroup_size[0],
+        groups: [over(State::A)?, over(State::B)?],
+        workgroup: p.workgroup,
+        pipeline: p.pipeline,
     })
 }
 
@@ -276,8 +380,8 @@ pub fn render_pipeline(
             d.name
         )));
     };
-    let module = shader(gpu, pass);
-    let layouts = bind_group_layouts(gpu, d);
+    let module = shader_module(gpu, &d.name, &pass.validated.module);
+    let layouts = bind_group_layouts(gpu, &d.name, &d.bindings);
     let layout = pipeline_layout(gpu, &d.name, &layouts);
     let topology = match state.topology {
         Topology::TriangleList => wgpu::PrimitiveTopology::TriangleList,
@@ -327,5 +431,6 @@ pub fn render_pipeline(
         pipeline,
         layouts,
         state: state.clone(),
+        desc: d.clone(),
     })
 }

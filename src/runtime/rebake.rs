@@ -1,4 +1,5 @@
-//! Re-baking a deforming mesh collider: [`Simulation::rebake`].
+//! Re-baking a deforming mesh collider: [`RunningSystem::rebake`] (an app
+//! calls `Simulation::rebake`, which finds the system that has it).
 //!
 //! Rigid motion needs no re-bake (`movable: true` and
 //! `Simulation::set_collider_transform` change only the transform the
@@ -13,10 +14,10 @@
 use glam::Vec3;
 
 use super::RuntimeError;
-use super::simulation::Simulation;
+use super::system::RunningSystem;
 use crate::ir::{Collide, OpKind, Shape};
 
-impl Simulation {
+impl RunningSystem {
     /// Bakes mesh collider `collider` (the node's name) again with its
     /// vertices at `positions`: in the OBJ file's coordinates, one per
     /// vertex of the file in its order (the effect's `scale`, `rotate` and
@@ -27,31 +28,24 @@ impl Simulation {
     /// bake, allocating only its transient vertex buffer, z-buffers and
     /// per-draw uniforms, and writes the maps' uniforms through the queue.
     pub fn rebake(&mut self, collider: &str, positions: &[Vec3]) -> Result<(), RuntimeError> {
-        let meshes: Vec<(&str, &crate::ir::MeshShape)> = self
-            .compiled
-            .ir
-            .ops
-            .iter()
-            .filter_map(|o| match &o.kind {
-                OpKind::Collide(Collide {
-                    shape: Shape::Mesh(m),
-                    ..
-                }) => Some((o.name.as_str(), &**m)),
-                _ => None,
-            })
-            .collect();
-        let Some(k) = meshes.iter().position(|(n, _)| *n == collider) else {
+        let effect = self.effect();
+        let compiled = &effect.systems[self.index()];
+        let Some(k) = self.mesh_collider(collider) else {
             return Err(RuntimeError::Unknown {
                 what: "mesh collider",
                 name: collider.into(),
-                known: meshes
-                    .iter()
-                    .map(|(n, _)| *n)
+                known: self
+                    .mesh_colliders()
+                    .map(|(n, _)| n)
                     .collect::<Vec<_>>()
                     .join(", "),
             });
         };
-        let shape = meshes[k].1;
+        let shape = compiled
+            .ir
+            .mesh_colliders()
+            .nth(k)
+            .ok_or_else(|| RuntimeError::Internal("mesh collider out of range".into()))?;
         let bad = |message: String| RuntimeError::Mesh {
             name: collider.into(),
             message,
@@ -83,12 +77,29 @@ impl Simulation {
             .depth
             .as_mut()
             .ok_or_else(|| RuntimeError::Internal("mesh collider without depth maps".into()))?;
-        depth.rebake(&self.gpu, &self.compiled.ir, k, &mesh)?;
+        depth.rebake(&self.gpu, &compiled.ir, k, &mesh)?;
         if self.rebaked.len() <= k {
             self.rebaked.resize(k + 1, None);
         }
         self.rebaked[k] = Some(mesh);
         self.rebakes += 1;
         Ok(())
+    }
+
+    /// The system's mesh colliders, by node name, in op order (the order
+    /// their maps are numbered in).
+    pub fn mesh_colliders(&self) -> impl Iterator<Item = (&str, &crate::ir::MeshShape)> {
+        self.compiled().ir.ops.iter().filter_map(|o| match &o.kind {
+            OpKind::Collide(Collide {
+                shape: Shape::Mesh(m),
+                ..
+            }) => Some((o.name.as_str(), &**m)),
+            _ => None,
+        })
+    }
+
+    /// Mesh collider `name`'s place among [`Self::mesh_colliders`].
+    pub(super) fn mesh_collider(&self, name: &str) -> Option<usize> {
+        self.mesh_colliders().position(|(n, _)| n == name)
     }
 }

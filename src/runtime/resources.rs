@@ -1,6 +1,6 @@
-//! The GPU resources of one simulation, by registry role: created from the
-//! pass description and found by [`Resource`] when a bind group or a
-//! command needs them.
+//! The GPU resources of one running system, by registry role: created
+//! from the pass description and found by [`Resource`] when a bind group
+//! or a command needs them; and the [`Events`] an effect's systems share.
 
 use super::RuntimeError;
 use super::device::Gpu;
@@ -13,9 +13,9 @@ pub const COUNTERS: u64 = std::mem::size_of::<crate::structs::Counters>() as u64
 /// which a step's readback copies after the counters.
 pub const FREE_LIST_HEADER: u64 = std::mem::size_of::<crate::structs::FreeListHeader>() as u64;
 
-/// Every buffer of one simulation, by the role it plays in the registry.
+/// Every buffer of one system, by the role it plays in the registry.
 /// Its fields are the runtime's own; an app reaches the buffers it may
-/// bind through `Simulation` (`state_buffer`, `render_bind_group`).
+/// bind through `RunningSystem` (`state_buffer`, `render_bind_group`).
 pub struct Buffers {
     /// The two particle buffers (`State::A`, `State::B`): one is read, the
     /// other written, swapped by the steps.
@@ -45,23 +45,56 @@ pub struct Buffers {
     pub(crate) dead_capacity: u32,
     /// Created on the first particle readback.
     pub(crate) particles: Option<wgpu::Buffer>,
-    /// The sort's keys, order and pipelines (sorted effects; set by
-    /// [`super::Simulation::new`], which can fail on device limits).
+    /// The sort's keys, order and pipelines (sorted systems; set when the
+    /// system is made, which can fail on device limits).
     pub(crate) sort: Option<super::sort::GpuSort>,
     /// The key pass's uniform (`SortView`: eye, network size).
     pub(crate) sort_view: Option<wgpu::Buffer>,
-    /// The mesh colliders' baked depth maps (set by
-    /// [`super::Simulation::new`], which can fail on device limits).
+    /// The mesh colliders' baked depth maps (set when the system is made,
+    /// which can fail on device limits).
     pub(crate) depth: Option<DepthMaps>,
     /// The trails' ring (capacity x length positions), when the effect
     /// draws trails.
     pub(crate) trail: Option<wgpu::Buffer>,
-    /// The sub-emitters' events: heads (each its births' indirect
-    /// dispatch), then records (effects with a `SubEmitter`).
-    pub(crate) events: Option<wgpu::Buffer>,
-    /// The event births' indirect dispatches, one `DispatchArgs` per
-    /// sub-emitter.
-    pub(crate) event_args: Option<wgpu::Buffer>,
+    /// The effect's [`Events`] (effects with a `SubEmitter`), which
+    /// every system binds.
+    pub(crate) events: Option<Events>,
+}
+
+/// The sub-emitters' buffers an effect's systems share: the `Events`
+/// buffer (the heads, then the records parents append and children's
+/// births read) and the event births' indirect dispatches. Cheap to clone
+/// (wgpu buffers are handles).
+#[derive(Clone)]
+pub struct Events {
+    /// Heads, then records ([`crate::Compiled::events_bytes`] bytes).
+    pub(crate) buffer: wgpu::Buffer,
+    /// One `DispatchArgs` per sub-emitter the effect may have.
+    pub(crate) args: wgpu::Buffer,
+}
+
+impl Events {
+    /// The buffers of `compiled`'s events; `None` when it has no
+    /// sub-emitter. Allocates both; submits nothing.
+    pub fn new(gpu: &Gpu, compiled: &crate::Compiled) -> Option<Events> {
+        let bytes = compiled.events_bytes();
+        (bytes > 0).then(|| {
+            let storage = |label: &str, size: u64, usage: wgpu::BufferUsages| {
+                gpu.device().create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size,
+                    usage: wgpu::BufferUsages::STORAGE | usage,
+                    mapped_at_creation: false,
+                })
+            };
+            let args = crate::ir::MAX_SUB_EMITTERS as u64
+                * std::mem::size_of::<crate::structs::DispatchArgs>() as u64;
+            Events {
+                buffer: storage("events", bytes, wgpu::BufferUsages::COPY_SRC),
+                args: storage("event dispatches", args, wgpu::BufferUsages::INDIRECT),
+            }
+        })
+    }
 }
 
 /// Every depth map of an effect's mesh colliders, numbered as the update
@@ -88,7 +121,7 @@ impl DepthMaps {
     /// per mesh collider; does not wait. Fails with
     /// [`RuntimeError::Limit`] past `MAX_DEPTH_MAPS` maps or the device's
     /// largest texture.
-    pub fn bake(gpu: &Gpu, fx: &crate::ir::Effect) -> Result<Option<DepthMaps>, RuntimeError> {
+    pub fn bake(gpu: &Gpu, fx: &crate::ir::System) -> Result<Option<DepthMaps>, RuntimeError> {
         let total = fx.depth_maps().len() as u32;
         if total == 0 {
             return Ok(None);
@@ -148,7 +181,7 @@ impl DepthMaps {
     pub fn rebake(
         &mut self,
         gpu: &Gpu,
-        fx: &crate::ir::Effect,
+        fx: &crate::ir::System,
         k: usize,
         mesh: &crate::mesh::Mesh,
     ) -> Result<(), RuntimeError> {
@@ -255,15 +288,7 @@ impl Buffers {
                     wgpu::BufferUsages::COPY_SRC,
                 )
             }),
-            events: (desc.events_bytes > 0)
-                .then(|| storage("events", desc.events_bytes, wgpu::BufferUsages::COPY_SRC)),
-            event_args: (desc.events_bytes > 0).then(|| {
-                storage(
-                    "event dispatches",
-                    crate::ir::MAX_SUB_EMITTERS as u64 * 12,
-                    wgpu::BufferUsages::INDIRECT,
-                )
-            }),
+            events: None,
         };
         if let Some(fl) = &buf.free_list {
             // Every slot free, lowest on top of the stack.
@@ -285,7 +310,17 @@ impl Buffers {
         current: State,
         pass: &str,
     ) -> Result<&wgpu::Buffer, RuntimeError> {
-        let found = match r {
+        self.find(r, current)
+            .ok_or_else(|| RuntimeError::MissingResource {
+                pass: pass.to_string(),
+                resource: format!("{r:?}"),
+            })
+    }
+
+    /// The buffer that plays `r` when `current` is the state being read,
+    /// if this runtime creates it. A lookup.
+    pub fn find(&self, r: Resource, current: State) -> Option<&wgpu::Buffer> {
+        match r {
             Resource::Globals => Some(&self.globals),
             Resource::Params => self.params.as_ref(),
             Resource::StateCurrent => Some(&self.state[current.index()]),
@@ -300,8 +335,8 @@ impl Buffers {
             Resource::SortView => self.sort_view.as_ref(),
             Resource::DepthMapInfo => self.depth.as_ref().map(|d| &d.info),
             Resource::Trail => self.trail.as_ref(),
-            Resource::Events => self.events.as_ref(),
-            Resource::EventArgs => self.event_args.as_ref(),
+            Resource::Events => self.events.as_ref().map(|e| &e.buffer),
+            Resource::EventArgs => self.events.as_ref().map(|e| &e.args),
             // The network's own uniform table and count, bound by the sort.
             Resource::SortPass | Resource::SortInOrder => None,
             Resource::Camera
@@ -326,44 +361,33 @@ impl Buffers {
             | Resource::TileOut
             | Resource::Bake
             | Resource::LookupPoints
-            | Resource::LookupOut => None,
-        };
-        found.ok_or_else(|| RuntimeError::MissingResource {
-            pass: pass.to_string(),
-            resource: format!("{r:?}"),
-        })
+            | Resource::LookupOut
+            | Resource::SolidUniform
+            | Resource::SolidPlacements
+            | Resource::PostSource
+            | Resource::PostSampler
+            | Resource::PostUniform
+            | Resource::PostGlow
+            | Resource::BlitPicture => None,
+        }
     }
 
     /// What plays `r` in a bind group: a texture view for depth maps and
-    /// the normal-index texture, else [`Self::buffer`]'s buffer. A lookup.
-    pub fn binding(
-        &self,
-        r: Resource,
-        current: State,
-        pass: &str,
-    ) -> Result<wgpu::BindingResource<'_>, RuntimeError> {
-        if let Resource::DepthMap(n) = r {
-            return self
+    /// the normal-index texture, else [`Self::find`]'s buffer; `None` for
+    /// a role this runtime does not create. A lookup.
+    pub fn binding(&self, r: Resource, current: State) -> Option<wgpu::BindingResource<'_>> {
+        match r {
+            Resource::DepthMap(n) => self
                 .depth
                 .as_ref()
                 .and_then(|d| d.views.get(n as usize))
-                .map(wgpu::BindingResource::TextureView)
-                .ok_or_else(|| RuntimeError::MissingResource {
-                    pass: pass.to_string(),
-                    resource: format!("{r:?}"),
-                });
-        }
-        if r == Resource::NormalTable {
-            return self
+                .map(wgpu::BindingResource::TextureView),
+            Resource::NormalTable => self
                 .depth
                 .as_ref()
                 .and_then(|d| d.normal_table.as_ref())
-                .map(|t| wgpu::BindingResource::TextureView(&t.view))
-                .ok_or_else(|| RuntimeError::MissingResource {
-                    pass: pass.to_string(),
-                    resource: format!("{r:?}"),
-                });
+                .map(|t| wgpu::BindingResource::TextureView(&t.view)),
+            _ => self.find(r, current).map(|b| b.as_entire_binding()),
         }
-        Ok(self.buffer(r, current, pass)?.as_entire_binding())
     }
 }

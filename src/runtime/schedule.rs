@@ -287,7 +287,9 @@ pub fn plan_step(desc: &PipelineDesc, input: &StepInput, frame: &FrameState) -> 
             Dispatch::Events(n) => Size::Events(n),
             Dispatch::Single => Size::Invocations(1),
             // A renderer's pass, never part of a step.
-            Dispatch::DrawRange | Dispatch::Tiles => continue,
+            Dispatch::DrawRange | Dispatch::TileRuns | Dispatch::PerTile | Dispatch::TileGrid => {
+                continue;
+            }
         };
         let bound = |name: &str| {
             p.bindings

@@ -1,202 +1,110 @@
-//! An effect running on a device: the [`Simulation`] and its non-blocking
-//! core.
+//! An effect running on a device: the [`Simulation`], its systems, and
+//! its non-blocking core.
 //!
-//! [`Simulation::try_step`] decides on the CPU what the step needs
-//! ([`super::step`]: births per emitter, slots from the CPU heap, the live
-//! range), plans it as commands ([`super::schedule`]) and hands them to the
-//! executor ([`super::executor`]). It never waits: readbacks (counters, the
-//! dead list) are mapped asynchronously and taken in by
-//! [`Simulation::poll_readbacks`] once their callbacks have run. The
-//! decisions of step `s` use the readback of step `s - READBACK_DELAY`, and
-//! only that one, so they never depend on GPU timing: when that readback
-//! has not arrived, `try_step` does nothing and returns `Ok(false)`. A
-//! caller that must not block (a browser's frame callback) calls
-//! `try_step` each frame and steps again on a later frame when it returns
-//! `false`; the blocking helpers in `super::blocking` (`step`, `finish`,
-//! `particles`; native only) wait instead.
+//! A simulation holds one [`RunningSystem`] per system of the effect, the
+//! [`Events`] buffers they share, and what is the effect's: the clock, the
+//! parameters and the camera's eye. [`Simulation::try_step`] steps every
+//! system in file order (a parent's events of a step reach the systems
+//! after it in that step, those before it in the next), once the readback
+//! each one decides with has arrived; it never waits. A caller that must
+//! not block (a browser's frame callback) calls `try_step` each frame and
+//! steps again on a later frame when it returns `false`; the blocking
+//! helpers in `super::blocking` (`step`, `finish`; native only) wait
+//! instead.
+//!
+//! The rule of the API: what names a node (an emitter, a collider) goes to
+//! the system that has it; what the effect shares (a step, a parameter,
+//! the camera) goes to every system; a query is either one system's
+//! ([`Simulation::system`]) or says it is over all of them
+//! ([`Simulation::live`], [`Simulation::totals`]).
 
-use std::collections::VecDeque;
+use std::sync::Arc;
 
 use glam::Mat4;
 
 use super::RuntimeError;
-use super::alloc::CpuHeap;
-use super::births::BirthClock;
 use super::device::Gpu;
-use super::particles::{Particles, decode};
-use super::pipelines::{self, ComputePass, RenderPipeline};
-use super::readback::{InFlight, PendingParticles, Readback, staging_buffer};
-use super::resources::Buffers;
-use super::schedule::{Command, FrameState, READBACK_DELAY, StepInput, plan_step};
-use super::step::{self, StepStats, StepTime};
-use super::uniforms::{self, GlobalsInput};
-use crate::codegen::desc::{AllocatorDesc, Dispatch, PassKind, PassRole, PipelineDesc};
-use crate::codegen::{Compiled, CompiledPass};
-use crate::ir::AttrRole;
+use super::resources::Events;
+use super::step::StepStats;
+use super::system::{RunningSystem, StepContext};
+use crate::codegen::Compiled;
 
 /// The sort's buffers read back: `(keys, order)` by draw position.
 pub type SortState = (Vec<u32>, Vec<u32>);
 
-use super::sort::SortReadback;
-
-/// A compiled effect instantiated on a device.
+/// A compiled effect instantiated on a device: its running systems.
 pub struct Simulation {
     pub(super) gpu: Gpu,
-    pub(super) compiled: Compiled,
-    /// One per step pass of the description, in its order (`None` for the
-    /// sort network's passes, which [`super::sort::GpuSort`] runs).
-    pub(super) passes: Vec<Option<ComputePass>>,
-    pub(super) evaluate: Option<ComputePass>,
-    pub(super) buf: Buffers,
-    pub(super) frame: FrameState,
-    pub(super) step: u32,
-    pub(super) time: f64,
-    pub(super) dt_prev: f32,
-    clock: BirthClock,
-    pub(super) heap: Option<CpuHeap>,
+    compiled: Arc<Compiled>,
+    pub(super) systems: Vec<RunningSystem>,
+    step: u32,
+    time: f64,
+    /// The parameters' values, in declaration order (the effect's
+    /// [`Compiled::params`]; every system has the same ones in that order).
     params: Vec<[f32; 4]>,
     params_dirty: bool,
-    emitter_xf: Vec<Mat4>,
-    collider_xf: Vec<Mat4>,
-    /// Each mesh collider's vertices as last rebaked (placed), if it was,
-    /// and how many rebakes there have been (the renderer redraws solids
-    /// from them).
-    pub(super) rebaked: Vec<Option<crate::mesh::Mesh>>,
-    pub(super) rebakes: u64,
-    pub(super) in_flight: VecDeque<InFlight>,
-    stats: Vec<StepStats>,
-    live: u32,
-    last_plan: Vec<Command>,
-    authored: Vec<String>,
-    pub(super) pending_particles: Option<PendingParticles>,
-    /// Timestamp queries around each pass (`snowdrift bench`); `None` runs
-    /// the passes as usual.
-    #[cfg(feature = "bench")]
-    pub(super) timestamps: Option<super::timing::PassTimestamps>,
-    /// The effect's other systems ([`Compiled::others`]), stepped after
-    /// this one in every step; they share this one's events buffers.
-    pub(super) others: Vec<Simulation>,
 }
 
 impl Simulation {
-    /// Creates the buffers and pipelines of an effect on `gpu`. Fails with
-    /// a message saying what to change when the effect exceeds the device
-    /// ([`RuntimeError::Limit`]).
+    /// Creates the buffers and pipelines of every system of an effect on
+    /// `gpu`. Fails with a message saying what to change when a system
+    /// exceeds the device ([`RuntimeError::Limit`]).
     ///
-    /// Allocates on the GPU: two particle buffers of the whole capacity,
-    /// the uniforms, counters and readback ring, the allocator's and the
-    /// sort's buffers, a compute pipeline and two bind groups per pass, and
-    /// the mesh colliders' depth maps, which it bakes now (one submission
-    /// per mesh collider). Does not wait for the GPU.
-    ///
-    /// An effect with several systems gets them all, each with its own
-    /// buffers and passes, sharing one `Events` buffer (and its dispatch
-    /// arguments) for their sub-emitters.
+    /// Allocates on the GPU, per system: two particle buffers of its whole
+    /// capacity, the uniforms, counters and readback ring, the allocator's
+    /// and the sort's buffers, a compute pipeline and two bind groups per
+    /// pass, and the mesh colliders' depth maps, which it bakes now (one
+    /// submission per mesh collider); and one `Events` buffer (and its
+    /// dispatch arguments) the systems share when the effect has
+    /// sub-emitters. Does not wait for the GPU.
     pub fn new(gpu: &Gpu, compiled: &Compiled) -> Result<Simulation, RuntimeError> {
-        let mut root = Self::one(gpu, compiled, None)?;
-        let shared = root.buf.events.clone().zip(root.buf.event_args.clone());
-        for other in &compiled.others {
-            let mut other = other.clone();
-            other.others.clear();
-            let sim = Self::one(gpu, &other, shared.clone())?;
-            root.others.push(sim);
-        }
-        Ok(root)
-    }
-
-    /// One system: its buffers (the events buffers `shared` when given)
-    /// and passes.
-    fn one(
-        gpu: &Gpu,
-        compiled: &Compiled,
-        shared: Option<(wgpu::Buffer, wgpu::Buffer)>,
-    ) -> Result<Simulation, RuntimeError> {
-        let desc = &compiled.desc;
-        check_limits(gpu, desc)?;
-        let mut buf = Buffers::new(gpu, desc);
-        if let Some((events, args)) = shared {
-            (buf.events, buf.event_args) = (Some(events), Some(args));
-        }
-        buf.depth = super::resources::DepthMaps::bake(gpu, &compiled.ir)?;
-        let sorted = super::schedule::sort_mode(desc).is_some();
-        if sorted {
-            buf.sort = Some(super::sort::GpuSort::new(gpu, desc.capacity)?);
-        }
-        let compiled_pass = |name: &str| -> Result<&CompiledPass, RuntimeError> {
-            compiled
-                .pass(name)
-                .ok_or_else(|| RuntimeError::Internal(format!("pass `{name}` is not compiled")))
-        };
-        let passes = desc
-            .passes
-            .iter()
-            .map(|pd| match pd.kind {
-                PassKind::Compute {
-                    dispatch: Dispatch::SortPairs | Dispatch::SortBlocks,
-                    ..
-                } => Ok(None),
-                _ => pipelines::compute_pass(gpu, &buf, compiled_pass(&pd.name)?).map(Some),
-            })
+        let compiled = Arc::new(compiled.clone());
+        let events = Events::new(gpu, &compiled);
+        let systems = (0..compiled.systems.len())
+            .map(|i| RunningSystem::new(gpu, &compiled, i, events.clone()))
             .collect::<Result<Vec<_>, _>>()?;
-        let evaluate = match &desc.evaluate {
-            Some(pd) => Some(pipelines::compute_pass(
-                gpu,
-                &buf,
-                compiled_pass(&pd.name)?,
-            )?),
-            None => None,
-        };
-        let params = compiled.ir.params.iter().map(|(_, p)| p.default).collect();
-        let authored = compiled
-            .ir
-            .attributes
-            .iter()
-            .filter(|(_, a)| a.role == AttrRole::Author)
-            .map(|(_, a)| a.name.clone())
-            .collect();
-        let sim = Simulation {
+        let params = compiled.params.iter().map(|p| p.default).collect();
+        Ok(Simulation {
             gpu: gpu.clone(),
-            compiled: compiled.clone(),
-            passes,
-            evaluate,
-            frame: FrameState {
-                eye: crate::scene::default_eye(&compiled.ir).to_array(),
-                sort_local: buf
-                    .sort
-                    .as_ref()
-                    .map_or(crate::sort::UNFUSED, |s| s.local()),
-                ..FrameState::default()
-            },
+            compiled,
+            systems,
             step: 0,
             time: 0.0,
-            dt_prev: desc.time_step,
-            clock: BirthClock::new(&desc.emitters),
-            heap: (desc.allocator == AllocatorDesc::CpuHeap).then(|| CpuHeap::new(desc.capacity)),
             params,
             params_dirty: true,
-            emitter_xf: vec![Mat4::IDENTITY; desc.emitters.len()],
-            collider_xf: vec![Mat4::IDENTITY; desc.movable_colliders.len()],
-            rebaked: Vec::new(),
-            rebakes: 0,
-            in_flight: VecDeque::new(),
-            stats: Vec::new(),
-            live: 0,
-            last_plan: Vec::new(),
-            buf,
-            authored,
-            pending_particles: None,
-            #[cfg(feature = "bench")]
-            timestamps: None,
-            others: Vec::new(),
-        };
-        gpu.check()?;
-        Ok(sim)
+        })
     }
 
-    /// The effect's pass description: capacity, particle layout, passes
-    /// and their bindings, emitters, parameters.
-    pub fn desc(&self) -> &PipelineDesc {
-        &self.compiled.desc
+    /// The effect this simulation runs.
+    pub fn compiled(&self) -> &Compiled {
+        &self.compiled
+    }
+
+    /// The device it runs on.
+    pub fn gpu(&self) -> &Gpu {
+        &self.gpu
+    }
+
+    /// Every system, in file order (one in the one-system form).
+    pub fn systems(&self) -> &[RunningSystem] {
+        &self.systems
+    }
+
+    /// The system called `name` (in the one-system form, the effect's
+    /// name).
+    pub fn system(&self, name: &str) -> Option<&RunningSystem> {
+        self.systems.iter().find(|s| s.name() == name)
+    }
+
+    /// The system called `name`, mutably: to read its particles or its
+    /// sort (stepping is the effect's: [`Self::try_step`]).
+    pub fn system_mut(&mut self, name: &str) -> Option<&mut RunningSystem> {
+        self.systems.iter_mut().find(|s| s.name() == name)
+    }
+
+    /// Every system, mutably (to read each one's particles).
+    pub fn systems_mut(&mut self) -> &mut [RunningSystem] {
+        &mut self.systems
     }
 
     /// Steps run so far.
@@ -209,202 +117,70 @@ impl Simulation {
         self.time
     }
 
-    /// Stats of the steps whose readbacks have arrived, in step order.
-    pub fn stats(&self) -> &[StepStats] {
-        &self.stats
+    /// Live particles of every system together, each as of its newest step
+    /// whose readback has arrived.
+    pub fn live(&self) -> u64 {
+        self.systems.iter().map(|s| s.live() as u64).sum()
     }
 
-    /// The commands the last step ran.
-    pub fn last_plan(&self) -> &[Command] {
-        &self.last_plan
+    /// The stats of every system summed, per step, for the steps whose
+    /// readbacks have arrived from every system, in step order.
+    pub fn totals(&self) -> Vec<StepStats> {
+        let steps = self
+            .systems
+            .iter()
+            .map(|s| s.stats().len())
+            .min()
+            .unwrap_or(0);
+        (0..steps)
+            .map(|i| {
+                let mut t = StepStats::default();
+                for s in &self.systems {
+                    let r = &s.stats()[i];
+                    t.step = r.step;
+                    t.spawned += r.spawned;
+                    t.dropped = t.dropped.saturating_add(r.dropped);
+                    t.died += r.died;
+                    t.live += r.live;
+                    t.events += r.events;
+                    t.events_dropped += r.events_dropped;
+                }
+                t
+            })
+            .collect()
     }
 
-    /// The state that lasts across frames (current buffer, sort cursor).
-    pub fn frame_state(&self) -> &FrameState {
-        &self.frame
-    }
-
-    /// Sets the camera's eye the sort measures distances from (back to
-    /// front); takes effect from the next step. The default is the
-    /// effect's `view` eye, or a point framing its emitters and colliders
-    /// from the front, a little above ([`crate::scene::default_eye`]).
-    /// CPU only: the eye goes up with the next step's sort uniform.
+    /// Sets the camera's eye every sorted system measures distances from
+    /// (back to front); takes effect from the next step. The default is
+    /// the effect's `view` eye, or a point framing its emitters and
+    /// colliders from the front, a little above
+    /// ([`crate::scene::default_eye`]). CPU only: the eye goes up with the
+    /// next step's sort uniform.
     pub fn set_camera(&mut self, eye: glam::Vec3) {
-        for o in &mut self.others {
-            o.set_camera(eye);
-        }
-        self.frame.eye = eye.to_array();
-    }
-
-    /// The eye the sort measures distances from.
-    pub fn camera_eye(&self) -> glam::Vec3 {
-        glam::Vec3::from_array(self.frame.eye)
-    }
-
-    /// Whether the effect sorts its particles.
-    pub fn is_sorted(&self) -> bool {
-        self.buf.sort.is_some()
-    }
-
-    /// Instances a renderer draws: the sort network's size for a sorted
-    /// effect (the sprite shader reads the slot from the order and culls
-    /// the padding), else [`Self::draw_range`].
-    pub fn draw_instances(&self) -> u32 {
-        if self.buf.sort.is_some() {
-            self.frame.sort_cursor.size()
-        } else {
-            self.draw_range()
+        for s in &mut self.systems {
+            s.frame.eye = eye.to_array();
         }
     }
 
-    /// Asks for the fraction of adjacent positions of the sort whose keys
-    /// are in order after the last step, counted on the GPU; never waits
-    /// (take it with [`Readback::try_take`]; the blocking form is
-    /// `Simulation::sortedness`, native only). `None` for an unsorted
-    /// effect. Submits one dispatch and a copy into a fresh 4-byte staging
-    /// buffer per request.
-    pub fn request_sortedness(&mut self) -> Option<Readback<f64>> {
-        let n = self.frame.sort_cursor.size();
-        self.buf.sort.as_mut().map(|s| s.request_sortedness(n))
-    }
-
-    /// Asks for the sort's keys and order (slots by draw position, 0 drawn
-    /// first) after the last step; never waits (blocking form:
-    /// `Simulation::sort_state`, native only). `None` when unsorted.
-    /// Allocates a staging buffer of 8 bytes per position of the sort per
-    /// request, and submits the copy.
-    pub fn request_sort_state(&self) -> Option<SortReadback> {
-        let n = self.frame.sort_cursor.size();
-        self.buf.sort.as_ref().map(|s| s.request_read(n))
-    }
-
-    /// Asks for each slot's place in draw order (`rank[slot]`, 0 drawn
-    /// first) for slots `0..range`; never waits (blocking form:
-    /// `Simulation::ranks`, native only). `None` when unsorted. A slot
-    /// outside the order (cannot happen while the range fits the network)
-    /// gets `u32::MAX`. Allocates a staging buffer of 4 bytes per position
-    /// of the sort per request, and submits the copy.
-    pub fn request_ranks(&self, range: u32) -> Option<Readback<Vec<u32>>> {
-        let n = self.frame.sort_cursor.size() as u64;
-        let sort = self.buf.sort.as_ref()?;
-        Some(super::readback::read_buffer(
-            &self.gpu,
-            "ranks readback",
-            sort.order(),
-            0,
-            n * 4,
-            move |b| ranks_of(&bytemuck::pod_collect_to_vec::<u8, u32>(b), range),
-        ))
-    }
-
-    /// The particle buffer the last step wrote (what a renderer should draw).
-    /// Stateless effects hold birth records here, which the render pass
-    /// evaluates in its vertex shader. Which of the two buffers this is
-    /// changes with the steps that swap them.
-    pub fn state_buffer(&self) -> &wgpu::Buffer {
-        &self.buf.state[self.frame.current.index()]
-    }
-
-    /// The sort's order buffer (slots by draw position, back to front: 0
-    /// is drawn first), what a renderer drawing in sorted order reads;
-    /// `None` for an unsorted effect. `draw_instances()` positions are
-    /// meaningful (later ones are padding past the occupied range).
-    pub fn sort_order_buffer(&self) -> Option<&wgpu::Buffer> {
-        self.buf.sort.as_ref().map(|s| s.order())
-    }
-
-    /// The trails' ring (`render: Trails(..)`; `None` without trails):
-    /// `length` positions per slot, slot-major, each `vec4<f32>` (xyz, 1),
-    /// entry `(step / every) % length` written by step `step`. Usage
-    /// `STORAGE | COPY_SRC | COPY_DST`, so an app can copy it out.
-    pub fn trail_buffer(&self) -> Option<&wgpu::Buffer> {
-        self.buf.trail.as_ref()
-    }
-
-    /// Slots a renderer needs to cover: the live range with the CPU heap,
-    /// the whole capacity with the GPU free list.
-    pub fn draw_range(&self) -> u32 {
-        match &self.heap {
-            Some(h) => h.range(),
-            None => self.compiled.desc.capacity,
-        }
-    }
-
-    /// Writes the globals a draw between steps reads (the current time and
-    /// range, no births), so a stateless effect is drawn at `time()`.
-    /// Writes through the queue (applied at the next submission); submits
-    /// and allocates nothing.
-    pub fn prepare_draw(&self) -> Result<(), RuntimeError> {
-        self.write_idle_globals()
-    }
-
-    /// The uniforms a renderer binds with the state buffer (group 0).
-    pub fn uniform_buffers(&self) -> (&wgpu::Buffer, Option<&wgpu::Buffer>) {
-        (&self.buf.globals, self.buf.params.as_ref())
-    }
-
-    /// The render pipeline of the effect's `Render` pass for a target of
-    /// `color` format (and `depth` format, when it has a depth attachment).
-    /// `None` when the effect does not render. Builds a new shader module,
-    /// bind group layouts and render pipeline on every call, so make it
-    /// once per target format and keep it; submits nothing.
-    pub fn render_pipeline(
-        &self,
-        color: wgpu::TextureFormat,
-        depth: Option<wgpu::TextureFormat>,
-    ) -> Result<Option<RenderPipeline>, RuntimeError> {
-        let Some(pd) = self.compiled.desc.pass_with_role(PassRole::Render) else {
-            return Ok(None);
-        };
-        let Some(pass) = self.compiled.pass(&pd.name) else {
-            return Ok(None);
-        };
-        pipelines::render_pipeline(&self.gpu, pass, color, depth).map(Some)
-    }
-
-    /// Group 0 of the render pass over this simulation's buffers, bound to
-    /// the state the last step wrote: make it again after a step that
-    /// swapped the buffers ([`FrameState::current`] changed). Group 1 (the
-    /// camera) is the renderer's own. Creates a bind group on every call;
-    /// submits nothing.
-    pub fn render_bind_group(
-        &self,
-        pipeline: &RenderPipeline,
-    ) -> Result<Option<wgpu::BindGroup>, RuntimeError> {
-        let (Some(pd), Some(layout)) = (
-            self.compiled.desc.pass_with_role(PassRole::Render),
-            pipeline.layouts.first(),
-        ) else {
-            return Ok(None);
-        };
-        pipelines::bind_group(&self.gpu, &self.buf, pd, 0, layout, self.frame.current).map(Some)
-    }
-
-    /// Changes a parameter; takes effect from the next step. Fails with
-    /// [`RuntimeError::UnknownParam`] or [`RuntimeError::ParamValue`]. CPU
-    /// only: the params uniform is uploaded with the next step.
+    /// Changes a parameter of the effect (every system reads it); takes
+    /// effect from the next step. Fails with [`RuntimeError::UnknownParam`]
+    /// or [`RuntimeError::ParamValue`] (the wrong number of components, a
+    /// number that is not finite, or one outside the range of a place in
+    /// any system that reads it). CPU only: the params uniforms are
+    /// uploaded with the next step.
     pub fn set_param(&mut self, name: &str, value: &[f32]) -> Result<(), RuntimeError> {
-        // The parameters are the effect's: every system has them all.
-        for o in &mut self.others {
-            o.set_param_one(name, value)?;
-        }
-        self.set_param_one(name, value)
-    }
-
-    fn set_param_one(&mut self, name: &str, value: &[f32]) -> Result<(), RuntimeError> {
-        let desc = &self.compiled.desc;
-        let Some(i) = desc.params.iter().position(|p| p.name == name) else {
+        let params = &self.compiled.params;
+        let Some(i) = params.iter().position(|p| p.name == name) else {
             return Err(RuntimeError::UnknownParam {
                 name: name.into(),
-                known: desc
-                    .params
+                known: params
                     .iter()
                     .map(|p| p.name.clone())
                     .collect::<Vec<_>>()
                     .join(", "),
             });
         };
-        let p = &desc.params[i];
+        let p = &params[i];
         let width = p.ty.width();
         if value.len() != width {
             return Err(RuntimeError::ParamValue {
@@ -433,148 +209,106 @@ impl Simulation {
         Ok(())
     }
 
-    /// Moves an emitter: its shape is transformed by `m` from the next step.
+    /// Moves an emitter (of whichever system has it: node names are unique
+    /// in an effect): its shape is transformed by `m` from the next step.
     /// CPU only: the transform goes up with the next step's globals.
     pub fn set_emitter_transform(&mut self, name: &str, m: Mat4) -> Result<(), RuntimeError> {
-        // Node names are unique in an effect: the system that has it.
-        if let Some(o) = self
-            .others
-            .iter_mut()
-            .find(|o| o.compiled.desc.emitters.iter().any(|e| e.name == name))
-        {
-            return o.set_emitter_transform(name, m);
+        for s in &mut self.systems {
+            if let Some(i) = s.emitter(name) {
+                s.set_emitter_transform(i, m);
+                return Ok(());
+            }
         }
-        let desc = &self.compiled.desc;
-        let i = desc
-            .emitters
-            .iter()
-            .position(|e| e.name == name)
-            .ok_or_else(|| RuntimeError::Unknown {
-                what: "emitter",
-                name: name.into(),
-                known: desc
-                    .emitters
-                    .iter()
-                    .map(|e| e.name.clone())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })?;
-        self.emitter_xf[i] = m;
-        Ok(())
+        Err(self.unknown("emitter", name, |s| {
+            s.desc().emitters.iter().map(|e| e.name.clone()).collect()
+        }))
     }
 
-    /// Moves a collider declared `movable: true` (rigid motion, uniform scale)
-    /// from the next step. CPU only: the transform goes up with the next
-    /// step's globals; no rebake.
+    /// Moves a collider declared `movable: true` (rigid motion, uniform
+    /// scale) from the next step. CPU only: the transform goes up with the
+    /// next step's globals; no rebake.
     pub fn set_collider_transform(&mut self, name: &str, m: Mat4) -> Result<(), RuntimeError> {
-        if let Some(o) = self
-            .others
-            .iter_mut()
-            .find(|o| o.compiled.desc.movable_colliders.iter().any(|c| c == name))
-        {
-            return o.set_collider_transform(name, m);
+        for s in &mut self.systems {
+            if let Some(i) = s.movable_collider(name) {
+                s.set_collider_transform(i, m);
+                return Ok(());
+            }
         }
-        let desc = &self.compiled.desc;
-        let i = desc
-            .movable_colliders
+        Err(self.unknown("movable collider", name, |s| {
+            s.desc().movable_colliders.clone()
+        }))
+    }
+
+    /// Bakes mesh collider `collider` (of whichever system has it) again
+    /// with its vertices at `positions`; see [`RunningSystem::rebake`].
+    pub fn rebake(&mut self, collider: &str, positions: &[glam::Vec3]) -> Result<(), RuntimeError> {
+        let owner = self
+            .systems
             .iter()
-            .position(|c| c == name)
-            .ok_or_else(|| RuntimeError::Unknown {
-                what: "movable collider",
-                name: name.into(),
-                known: desc.movable_colliders.join(", "),
-            })?;
-        self.collider_xf[i] = m;
-        Ok(())
+            .position(|s| s.mesh_collider(collider).is_some());
+        match owner {
+            Some(i) => self.systems[i].rebake(collider, positions),
+            None => Err(self.unknown("mesh collider", collider, |s| {
+                s.mesh_colliders().map(|(n, _)| n.to_string()).collect()
+            })),
+        }
     }
 
-    /// Where each movable collider is (world from local), by its index in
-    /// the description's `movable_colliders`: the identity until the app
-    /// moves it.
-    pub fn collider_transforms(&self) -> &[Mat4] {
-        &self.collider_xf
+    /// [`RuntimeError::Unknown`] listing what every system has of a kind.
+    fn unknown(
+        &self,
+        what: &'static str,
+        name: &str,
+        known: impl Fn(&RunningSystem) -> Vec<String>,
+    ) -> RuntimeError {
+        RuntimeError::Unknown {
+            what,
+            name: name.into(),
+            known: self
+                .systems
+                .iter()
+                .flat_map(known)
+                .collect::<Vec<_>>()
+                .join(", "),
+        }
     }
 
-    /// The effect this simulation runs.
-    pub fn compiled(&self) -> &crate::Compiled {
-        &self.compiled
-    }
-
-    /// How many times a mesh collider has been rebaked
-    /// ([`Self::rebake`]); a renderer redraws the colliders when it changes.
-    pub fn rebakes(&self) -> u64 {
-        self.rebakes
-    }
-
-    /// Mesh collider `k`'s vertices (placed, in the order of the effect's
-    /// mesh colliders) as last rebaked, or `None` if it never was.
-    pub fn rebaked_mesh(&self, k: usize) -> Option<&crate::mesh::Mesh> {
-        self.rebaked.get(k).and_then(Option::as_ref)
-    }
-
-    /// Whether the readback the next step decides with has been taken in
-    /// (the one of step `steps() - READBACK_DELAY`). Does not poll.
+    /// Whether every system has taken in the readback the next step
+    /// decides with (the one of step `steps() - READBACK_DELAY`). Does not
+    /// poll.
     pub fn ready_to_step(&self) -> bool {
-        self.systems().all(Simulation::ready_one)
-    }
-
-    /// [`Self::ready_to_step`] for this system alone.
-    pub(super) fn ready_one(&self) -> bool {
-        self.in_flight
-            .front()
-            .is_none_or(|f| f.step + READBACK_DELAY > self.step)
+        self.systems.iter().all(RunningSystem::ready)
     }
 
     /// Takes in the readbacks that have arrived and are due, oldest first,
-    /// without waiting; returns how many. A readback is due once the step
-    /// that decides with it is next (step `s` for the readback of step
-    /// `s - READBACK_DELAY`): taking one in earlier would free slots
-    /// earlier, and the decisions would depend on GPU timing. Call it (or
-    /// [`Self::try_step`], which calls it) every frame; the stats of the
-    /// last steps arrive with `Simulation::finish` (native only). Polls the
-    /// device once without blocking; submits and allocates nothing.
+    /// without waiting; returns how many, over every system. A readback is
+    /// due once the step that decides with it is next (step `s` for the
+    /// readback of step `s - READBACK_DELAY`): taking one in earlier would
+    /// free slots earlier, and the decisions would depend on GPU timing.
+    /// Call it (or [`Self::try_step`], which calls it) every frame; the
+    /// stats of the last steps arrive with `Simulation::finish` (native
+    /// only). Polls the device once without blocking; submits and
+    /// allocates nothing.
     pub fn poll_readbacks(&mut self) -> Result<usize, RuntimeError> {
-        let mut taken = self.poll_one()?;
-        for o in &mut self.others {
-            taken += o.poll_one()?;
-        }
-        Ok(taken)
-    }
-
-    fn poll_one(&mut self) -> Result<usize, RuntimeError> {
         self.gpu
             .device()
             .poll(wgpu::PollType::Poll)
             .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
         self.gpu.check()?;
         let mut taken = 0;
-        let step = self.step;
-        while let Some(f) = self
-            .in_flight
-            .front_mut()
-            .filter(|f| f.step + READBACK_DELAY <= step)
-        {
-            let at = f.step;
-            match f.readback.take_if_mapped() {
-                Ok(None) => break,
-                Err(e) => {
-                    return Err(RuntimeError::Gpu(format!("the readback of step {at}: {e}")));
-                }
-                Ok(Some(words)) => {
-                    self.take_front(words)?;
-                    taken += 1;
-                }
-            }
+        for s in &mut self.systems {
+            taken += s.take_due()?;
         }
         Ok(taken)
     }
 
-    /// Advances the simulation by one step of `dt` seconds if the readback
-    /// the step decides with has arrived; never waits. `Ok(false)`: it has
-    /// not, nothing changed, try again later. Polls the device once
-    /// ([`Self::poll_readbacks`]); a step writes its uniforms through the
-    /// queue and submits one command buffer (the passes, the sort, the copy
-    /// into a readback buffer of the ring), allocating nothing on the GPU.
+    /// Advances every system by one step of `dt` seconds if the readbacks
+    /// the step decides with have arrived; never waits. `Ok(false)`: they
+    /// have not, nothing changed, try again later. Polls the device once
+    /// ([`Self::poll_readbacks`]); each system's step writes its uniforms
+    /// through the queue and submits one command buffer (its passes, its
+    /// sort, the copy into a readback buffer of its ring), allocating
+    /// nothing on the GPU.
     pub fn try_step(&mut self, dt: f32) -> Result<bool, RuntimeError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(RuntimeError::BadStep(dt));
@@ -583,283 +317,25 @@ impl Simulation {
         if !self.ready_to_step() {
             return Ok(false);
         }
-        // Every system, in file order: a parent's events of this step
-        // reach the systems after it in this step, those before it in the
-        // next.
-        self.step_now(dt)?;
-        for o in &mut self.others {
-            o.step_now(dt)?;
-        }
-        Ok(true)
-    }
-
-    /// One step, once its readback is in: decide, plan, execute.
-    fn step_now(&mut self, dt: f32) -> Result<(), RuntimeError> {
-        let k = self.step;
-        let desc = &self.compiled.desc;
-        let params = &self.params;
-        let param = |name: &str| {
-            desc.params
-                .iter()
-                .position(|p| p.name == name)
-                .map_or(0.0, |i| params[i][0])
-        };
-        let counts = self
-            .clock
-            .counts(&desc.emitters, &param, self.time, dt as f64);
-        let time = self.time as f32;
-        let births = step::decide_births(
-            desc,
-            &self.compiled.ir,
-            self.heap.as_mut(),
-            &counts,
-            &self.params,
-            StepTime { step: k, time, dt },
-        );
-        // Births decided away on the CPU count as dropped with either
-        // allocator; the GPU free list adds its own when the step is read.
-        let mut stats = StepStats {
-            step: k,
-            dropped: births.dropped,
-            ..Default::default()
-        };
-        if self.heap.is_some() {
-            stats.spawned = births.spawn_total;
-        }
-        let range = self.draw_range();
-        let dt_prev = if k == 0 { dt } else { self.dt_prev };
-        let globals = uniforms::globals_bytes(
-            desc,
-            &GlobalsInput {
-                step: k,
-                time,
-                dt,
-                dt_prev,
-                range,
-                spawn_total: births.spawn_total,
-                starts: &births.starts,
-                emitter_xf: &self.emitter_xf,
-                collider_xf: &self.collider_xf,
-            },
-        )?;
-        let input = StepInput {
-            step: k,
-            time,
+        let cx = StepContext {
             dt,
-            range,
-            spawn_total: births.spawn_total,
-            globals,
-            params: self
-                .params_dirty
-                .then(|| uniforms::params_bytes(desc, &self.params)),
-            spawn_slots: births.spawn_slots,
+            params: &self.params,
+            params_dirty: self.params_dirty,
         };
-        let plan = plan_step(desc, &input, &self.frame);
-        let readback = self.execute(&plan)?;
+        for s in &mut self.systems {
+            s.step(&cx)?;
+        }
         self.params_dirty = false;
-        if let Some(heap) = &mut self.heap {
-            stats.died +=
-                step::free_after_step(&self.compiled.desc, heap, self.time + dt as f64, dt);
-        }
-        self.in_flight.push_back(InFlight {
-            step: k,
-            readback,
-            stats,
-        });
-        self.last_plan = plan;
         self.time += dt as f64;
-        self.dt_prev = dt;
         self.step += 1;
-        self.gpu.check()
-    }
-
-    /// Takes in the oldest readback, whose words have arrived.
-    pub(super) fn take_front(&mut self, words: Vec<u32>) -> Result<(), RuntimeError> {
-        let Some(f) = self.in_flight.pop_front() else {
-            return Ok(());
-        };
-        let mut stats = f.stats;
-        step::apply_readback(
-            &self.compiled.desc,
-            self.heap.as_mut(),
-            self.buf.dead_capacity,
-            f.step,
-            &words,
-            &mut stats,
-            &mut self.live,
-        );
-        self.stats.push(stats);
-        Ok(())
-    }
-
-    /// Globals for passes run between steps (evaluation, benchmarks): the
-    /// current time and range, no births.
-    pub(super) fn write_idle_globals(&self) -> Result<(), RuntimeError> {
-        let desc = &self.compiled.desc;
-        let starts = vec![(0, 0); desc.emitters.len()];
-        let bytes = uniforms::globals_bytes(
-            desc,
-            &GlobalsInput {
-                step: self.step,
-                time: self.time as f32,
-                dt: self.dt_prev,
-                dt_prev: self.dt_prev,
-                range: self.draw_range(),
-                spawn_total: 0,
-                starts: &starts,
-                emitter_xf: &self.emitter_xf,
-                collider_xf: &self.collider_xf,
-            },
-        )?;
-        self.gpu.queue().write_buffer(&self.buf.globals, 0, &bytes);
-        Ok(())
-    }
-
-    /// Asks for the live particles: runs the evaluation pass (stateless
-    /// effects), copies the state and maps it; never waits. Take them with
-    /// [`Self::try_particles`] once they have arrived. Readbacks of steps
-    /// still in flight are unaffected. While an earlier request is still
-    /// pending this does nothing and returns `false` (its particles are
-    /// the ones [`Self::try_particles`] gives), so a caller may ask every
-    /// frame. The first request allocates a staging buffer of the whole
-    /// capacity on the GPU, kept for the next ones. Each request submits
-    /// one command buffer.
-    pub fn request_particles(&mut self) -> Result<bool, RuntimeError> {
-        if self.pending_particles.is_some() {
-            return Ok(false);
-        }
-        let desc = &self.compiled.desc;
-        let range = self.draw_range();
-        let mut source = self.frame.current;
-        let mut enc = self
-            .gpu
-            .device()
-            .create_command_encoder(&Default::default());
-        if let Some(eval) = &self.evaluate {
-            // Stateless: compute the state now from the birth records.
-            self.write_idle_globals()?;
-            {
-                let mut pass = enc.begin_compute_pass(&Default::default());
-                pass.set_pipeline(&eval.pipeline);
-                pass.set_bind_group(0, &eval.groups[self.frame.current.index()], &[]);
-                let (x, y) = super::executor::workgroups(&self.gpu, range, eval.workgroup);
-                pass.dispatch_workgroups(x, y, 1);
-            }
-            source = self.frame.current.other();
-        }
-        let stride = desc.particle.stride as u64;
-        let bytes = range as u64 * stride;
-        let size = desc.capacity as u64 * stride;
-        let gpu = &self.gpu;
-        let staging = self
-            .buf
-            .particles
-            .get_or_insert_with(|| staging_buffer(gpu, "particles readback", size));
-        if range > 0 {
-            enc.copy_buffer_to_buffer(&self.buf.state[source.index()], 0, staging, 0, bytes);
-        }
-        let readback = Readback::submit(gpu, enc, staging, bytes, |b| {
-            bytemuck::pod_collect_to_vec::<u8, f32>(b)
-        });
-        self.pending_particles = Some(PendingParticles { readback, range });
         Ok(true)
     }
 
-    /// The particles asked for with [`Self::request_particles`], once they
-    /// have arrived; `None` before (or when none were asked for). Polls
-    /// the device once; never waits.
-    pub fn try_particles(&mut self) -> Result<Option<Particles>, RuntimeError> {
-        let Some(p) = &mut self.pending_particles else {
-            return Ok(None);
-        };
-        let raw = match p.readback.try_take(&self.gpu) {
-            Ok(None) => return Ok(None),
-            Ok(Some(raw)) => Ok(raw),
-            Err(e) => Err(e),
-        };
-        let range = p.range;
-        self.pending_particles = None;
-        let raw = raw?;
-        Ok(Some(self.decode_particles_of(raw, range)))
+    /// Writes the globals a draw between steps reads, for every system
+    /// (the current time and range, no births), so a stateless system is
+    /// drawn at `time()`. Writes through the queue (applied at the next
+    /// submission); submits and allocates nothing.
+    pub fn prepare_draw(&self) -> Result<(), RuntimeError> {
+        self.systems.iter().try_for_each(RunningSystem::prepare_draw)
     }
-
-    /// Particles from the words of a readback of `range` slots.
-    pub(super) fn decode_particles_of(&self, raw: Vec<f32>, range: u32) -> Particles {
-        decode(
-            &self.compiled.desc.particle,
-            &self.authored,
-            &raw,
-            range as usize,
-            self.dt_prev,
-        )
-    }
-
-    /// The CPU heap, for tests of slot packing.
-    pub fn heap(&self) -> Option<&CpuHeap> {
-        self.heap.as_ref()
-    }
-}
-
-fn check_limits(gpu: &Gpu, desc: &PipelineDesc) -> Result<(), RuntimeError> {
-    let limits = gpu.device().limits();
-    let bytes = desc.capacity as u64 * desc.particle.stride as u64;
-    let max = limits
-        .max_storage_buffer_binding_size
-        .min(limits.max_buffer_size);
-    if bytes > max {
-        let fits = max / desc.particle.stride as u64;
-        return Err(RuntimeError::Limit(format!(
-            "effect `{}`: capacity {} at {} bytes per particle needs {:.1} MiB per particle buffer, \
-             but {} allows {:.1} MiB; lower `capacity` to at most {fits}, or use a device with larger limits",
-            desc.effect,
-            desc.capacity,
-            desc.particle.stride,
-            bytes as f64 / 1048576.0,
-            gpu.adapter_name(),
-            max as f64 / 1048576.0,
-        )));
-    }
-    if let Some(t) = desc.trail {
-        let bytes = t.bytes(desc.capacity);
-        if bytes > max {
-            let fits = max / (desc.capacity as u64 * 16);
-            return Err(RuntimeError::Limit(format!(
-                "effect `{}`: a trail of {} positions for capacity {} needs {:.1} MiB, \
-                 but {} allows {:.1} MiB in one buffer; lower the trail's `length` to at most {fits}, \
-                 or lower `capacity`",
-                desc.effect,
-                t.length,
-                desc.capacity,
-                bytes as f64 / 1048576.0,
-                gpu.adapter_name(),
-                max as f64 / 1048576.0,
-            )));
-        }
-    }
-    let needed = desc
-        .passes
-        .iter()
-        .map(|p| p.bindings.iter().filter(|b| b.is_storage_buffer()).count() as u32)
-        .max()
-        .unwrap_or(0);
-    if needed > limits.max_storage_buffers_per_shader_stage {
-        return Err(RuntimeError::Limit(format!(
-            "effect `{}` needs {needed} storage buffers in one pass; {} allows {}",
-            desc.effect,
-            gpu.adapter_name(),
-            limits.max_storage_buffers_per_shader_stage
-        )));
-    }
-    Ok(())
-}
-
-/// `rank[slot]` for slots `0..range` from an order (slots by position).
-fn ranks_of(order: &[u32], range: u32) -> Vec<u32> {
-    let mut rank = vec![u32::MAX; range as usize];
-    for (pos, &slot) in order.iter().enumerate() {
-        if let Some(r) = rank.get_mut(slot as usize) {
-            *r = pos as u32;
-        }
-    }
-    rank
 }

@@ -201,12 +201,7 @@ impl GpuSort {
             bind_group_layouts: &[Some(&bgl)],
             immediate_size: 0,
         });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("sort"),
-            source: wgpu::ShaderSource::Naga(std::borrow::Cow::Owned(
-                shader.validated.module.clone(),
-            )),
-        });
+        let module = super::pipelines::shader_module(gpu, "sort", &shader.validated.module);
         let pipeline_with = |entry: &str, zero_workgroup: bool| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),

@@ -52,9 +52,12 @@ pub struct Births {
 /// A count that saturated: more than a `u64` holds.
 pub const COUNT_PAST_RANGE: u64 = u64::MAX;
 
-/// The time of a step, for the CPU's lifetime evaluation.
+/// The time of a step and the effect's seed, for the CPU's lifetime
+/// evaluation.
 #[derive(Clone, Copy, Debug)]
 pub struct StepTime {
+    /// The effect's random seed.
+    pub seed: u32,
     /// The step's number.
     pub step: u32,
     /// Simulated seconds at the start of the step.
@@ -73,7 +76,7 @@ pub const GPU_BIRTHS_OVER_CAPACITY: u32 = 1 << 20;
 /// schedule the slot's release; with the GPU free list the GPU picks slots.
 pub fn decide_births(
     desc: &PipelineDesc,
-    fx: &ir::Effect,
+    fx: &ir::System,
     heap: Option<&mut CpuHeap>,
     counts: &[u64],
     params: &[[f32; 4]],
@@ -102,7 +105,7 @@ pub fn decide_births(
                             fx,
                             e,
                             params,
-                            desc.seed,
+                            t.seed,
                             t.step,
                             b.spawn_total,
                             t.time,

@@ -7,14 +7,14 @@
 use super::RuntimeError;
 use super::device::Gpu;
 use super::schedule::{Command, FrameState, Size, State, plan_step};
-use super::simulation::Simulation;
+use super::system::RunningSystem;
 
-impl Simulation {
+impl RunningSystem {
     /// Times each pass of the following steps with `t`'s queries (`None`:
     /// stop timing). Spans are added in the order the passes run. Timed
     /// steps record each pass in a compute pass of its own; with
     /// [`PassTimestamps::wall_clock`] set, each span is also submitted
-    /// alone and waited for, so [`Self::try_step`] then blocks.
+    /// alone and waited for, so `Simulation::try_step` then blocks.
     pub fn set_timestamps(&mut self, t: Option<PassTimestamps>) {
         self.timestamps = t;
     }
@@ -88,11 +88,12 @@ impl Simulation {
     /// on the GPU.
     pub fn encode_updates(&mut self, steps: u32) -> Result<wgpu::CommandBuffer, RuntimeError> {
         self.write_idle_globals()?;
-        let desc = &self.compiled.desc;
+        let effect = self.effect();
+        let desc = &effect.systems[self.index()].desc;
         let input = super::schedule::StepInput {
-            step: self.step,
-            time: self.time as f32,
-            dt: self.dt_prev,
+            step: self.clock.step,
+            time: self.clock.time as f32,
+            dt: self.clock.dt_prev,
             range: self.draw_range(),
             spawn_total: 0,
             globals: Vec::new(),

@@ -12,6 +12,8 @@ use crate::structs::{Collider, Emitter};
 /// What the globals uniform holds for one step (or between steps).
 #[derive(Clone, Copy, Debug)]
 pub struct GlobalsInput<'a> {
+    /// The effect's random seed.
+    pub seed: u32,
     /// The step's number.
     pub step: u32,
     /// Simulated seconds at the start of the step.
@@ -49,8 +51,8 @@ pub fn globals_bytes(desc: &PipelineDesc, g: &GlobalsInput<'_>) -> Result<Vec<u8
                 Ok(())
             }
             None => Err(RuntimeError::Internal(format!(
-                "the globals of `{}` have no room for `{member}`",
-                desc.effect
+                "the globals of system `{}` have no room for `{member}`",
+                desc.system
             ))),
         }
     };
@@ -58,7 +60,7 @@ pub fn globals_bytes(desc: &PipelineDesc, g: &GlobalsInput<'_>) -> Result<Vec<u8
     put("dt", &g.dt.to_le_bytes())?;
     put("dt_prev", &g.dt_prev.to_le_bytes())?;
     put("step", &g.step.to_le_bytes())?;
-    put("seed", &desc.seed.to_le_bytes())?;
+    put("seed", &g.seed.to_le_bytes())?;
     put("range", &g.range.to_le_bytes())?;
     put("spawn_total", &g.spawn_total.to_le_bytes())?;
     put("capacity", &desc.capacity.to_le_bytes())?;

@@ -98,9 +98,16 @@ impl Aabb {
 /// The emitters' spawn shapes and the closed colliders (planes are
 /// unbounded: they only pull the box down onto themselves, see
 /// [`drop_onto_planes`]). Emitter transforms are the identity (an app that
-/// moves an emitter passes its own camera).
-pub fn scene_bounds(fx: &ir::Effect) -> Aabb {
+/// moves an emitter passes its own camera). Every system's together.
+pub fn scene_bounds<'a>(systems: impl IntoIterator<Item = &'a ir::System>) -> Aabb {
     let mut b = Aabb::empty();
+    for fx in systems {
+        system_bounds(fx, &mut b);
+    }
+    b
+}
+
+fn system_bounds(fx: &ir::System, b: &mut Aabb) {
     for e in &fx.emitters {
         match &e.shape {
             SpawnShape::Point { at } => b.add(Vec3::from_array(*at)),
@@ -133,17 +140,16 @@ pub fn scene_bounds(fx: &ir::Effect) -> Aabb {
             _ => {}
         }
     }
-    b
 }
 
-/// Extends `b` so that it reaches each plane collider under it: a fountain
-/// above its ground is framed with the ground in view.
-pub fn drop_onto_planes(fx: &ir::Effect, b: &mut Aabb) {
+/// Extends `b` so that it reaches each plane collider under it, of every
+/// system: a fountain above its ground is framed with the ground in view.
+pub fn drop_onto_planes<'a>(systems: impl IntoIterator<Item = &'a ir::System>, b: &mut Aabb) {
     if b.is_empty() {
         return;
     }
     let c = b.center();
-    for shape in collider_shapes(fx) {
+    for shape in systems.into_iter().flat_map(collider_shapes) {
         if let Shape::Plane { normal, offset } = shape {
             let n = Vec3::from_array(*normal).normalize_or_zero();
             if n == Vec3::ZERO {
@@ -155,12 +161,12 @@ pub fn drop_onto_planes(fx: &ir::Effect, b: &mut Aabb) {
     }
 }
 
-fn collider_shapes(fx: &ir::Effect) -> impl Iterator<Item = &Shape> {
+fn collider_shapes(fx: &ir::System) -> impl Iterator<Item = &Shape> {
     colliders(fx).map(|c| &c.shape)
 }
 
-/// The effect's colliders, in the order of its operations.
-pub fn colliders(fx: &ir::Effect) -> impl Iterator<Item = &ir::Collide> {
+/// A system's colliders, in the order of its operations.
+pub fn colliders(fx: &ir::System) -> impl Iterator<Item = &ir::Collide> {
     fx.ops.iter().filter_map(|op| match &op.kind {
         OpKind::Collide(c) => Some(c),
         _ => None,

@@ -15,11 +15,14 @@ pub use bounds::{Aabb, drop_onto_planes, scene_bounds};
 pub use camera::{Camera, DEFAULT_FOV_Y, Orbit};
 
 /// The box a default view frames before any particle has moved: the
-/// scene's ([`scene_bounds`]) dropped onto its ground planes, or the unit
-/// box around the origin when the effect has nothing to frame.
-pub fn framed_bounds(fx: &crate::ir::Effect) -> Aabb {
-    let mut bounds = scene_bounds(fx);
-    drop_onto_planes(fx, &mut bounds);
+/// scene of every system ([`scene_bounds`]) dropped onto its ground
+/// planes, or the unit box around the origin when the effect has nothing
+/// to frame.
+pub fn framed_bounds<'a>(
+    systems: impl IntoIterator<Item = &'a crate::ir::System> + Clone,
+) -> Aabb {
+    let mut bounds = scene_bounds(systems.clone());
+    drop_onto_planes(systems, &mut bounds);
     if bounds.is_empty() {
         bounds.add_box(glam::Vec3::ZERO, glam::Vec3::ONE);
     }
@@ -29,9 +32,12 @@ pub fn framed_bounds(fx: &crate::ir::Effect) -> Aabb {
 /// The eye a sorted effect measures distances from until the app sets a
 /// camera: the effect's `view` eye, else the eye of [`Camera::framing`]
 /// of [`framed_bounds`] (square aspect; no probe run, so no GPU needed).
-pub fn default_eye(fx: &crate::ir::Effect) -> glam::Vec3 {
-    match &fx.view {
+pub fn default_eye<'a>(
+    view: Option<&crate::ir::View>,
+    systems: impl IntoIterator<Item = &'a crate::ir::System> + Clone,
+) -> glam::Vec3 {
+    match view {
         Some(v) => glam::Vec3::from_array(v.eye),
-        None => Camera::framing(&framed_bounds(fx), 1.0).eye,
+        None => Camera::framing(&framed_bounds(systems), 1.0).eye,
     }
 }

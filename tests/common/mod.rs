@@ -13,7 +13,7 @@ pub mod rng;
 
 use std::sync::OnceLock;
 
-use snowdrift::runtime::{Backend, Gpu, Particles, Simulation, StepStats};
+use snowdrift::runtime::{Backend, Gpu, Particles, RunningSystem, Simulation, StepStats};
 use snowdrift::{Compiled, Overrides};
 
 /// The one device of this test binary.
@@ -56,16 +56,55 @@ pub fn steps(sim: &mut Simulation, n: u32, dt: f32) {
     }
 }
 
-pub fn particles(sim: &mut Simulation) -> Particles {
-    sim.particles()
-        .unwrap_or_else(|e| panic!("particles() after step {}: {e}", sim.steps()))
+/// The one compiled system of an effect in the one-system form (most test
+/// effects are): panics for an effect of several.
+#[track_caller]
+pub fn one(c: &Compiled) -> &snowdrift::codegen::CompiledSystem {
+    let n = c.systems.len();
+    assert_eq!(n, 1, "a test of one system, given an effect of {n}");
+    &c.systems[0]
 }
 
-/// Every step's stats, waiting for the ones in flight.
+/// The one running system of `sim`, to read (see [`only`]).
+#[track_caller]
+pub fn one_running(sim: &Simulation) -> &RunningSystem {
+    let n = sim.systems().len();
+    assert_eq!(n, 1, "a test of one system, given an effect of {n}");
+    &sim.systems()[0]
+}
+
+/// The one system of an effect in the one-system form (most test effects
+/// are): panics for an effect of several.
+#[track_caller]
+pub fn only(sim: &mut Simulation) -> &mut RunningSystem {
+    let n = sim.systems().len();
+    assert_eq!(n, 1, "a test of one system, given an effect of {n}");
+    &mut sim.systems_mut()[0]
+}
+
+/// The live particles of the one system (see [`only`]).
+#[track_caller]
+pub fn particles(sim: &mut Simulation) -> Particles {
+    let steps = sim.steps();
+    only(sim)
+        .particles()
+        .unwrap_or_else(|e| panic!("particles() after step {steps}: {e}"))
+}
+
+/// The particles of system `name`.
+#[track_caller]
+pub fn particles_of(sim: &mut Simulation, name: &str) -> Particles {
+    sim.system_mut(name)
+        .unwrap_or_else(|| panic!("no system `{name}`"))
+        .particles()
+        .unwrap_or_else(|e| panic!("particles() of `{name}`: {e}"))
+}
+
+/// Every step's stats of the one system, waiting for the ones in flight.
+#[track_caller]
 pub fn stats(sim: &mut Simulation) -> Vec<StepStats> {
-    sim.finish()
-        .unwrap_or_else(|e| panic!("finish(): {e}"))
-        .to_vec()
+    sim.finish().unwrap_or_else(|e| panic!("finish(): {e}"));
+    only(sim).stats().to_vec()
 }
 
 /// `text` with its one occurrence of `from` replaced by `to`. Panics when

@@ -276,7 +276,7 @@ struct Counts {
 }
 
 fn validate_again(c: &snowdrift::Compiled) -> Result<(), String> {
-    for p in &c.passes {
+    for p in &common::one(&c).passes {
         let module = naga::front::wgsl::parse_str(&p.wgsl).map_err(|e| {
             format!(
                 "pass `{}` does not parse: {}",
@@ -346,7 +346,7 @@ fn run_case(id: u64, seed: u64, counts: &mut Counts) -> Result<(), String> {
         (Ok(c), None) => {
             counts.accepted += 1;
             validate_again(&c.compiled)?;
-            if c.compiled.desc.is_stateless() {
+            if c.compiled.systems.iter().all(|s| s.desc.is_stateless()) {
                 counts.stateless += 1;
             }
             if case.text.contains("Mesh(") {
@@ -364,19 +364,19 @@ fn run_on_gpu(
 ) -> Result<(), String> {
     let mut sim =
         Simulation::new(common::gpu(), compiled).map_err(|e| format!("Simulation::new: {e}"))?;
-    let dt = compiled.desc.time_step;
+    let dt = compiled.time_step;
     for k in 0..FRAMES {
         sim.step(dt).map_err(|e| format!("step {k}: {e}"))?;
     }
-    let p = sim.particles().map_err(|e| format!("particles: {e}"))?;
+    let p = common::only(&mut sim).particles().map_err(|e| format!("particles: {e}"))?;
     counts.ran += 1;
     counts.frames += FRAMES as u64;
     counts.particles += p.len() as u64;
-    if p.len() as u32 > compiled.desc.capacity {
+    if p.len() as u32 > common::one(&compiled).desc.capacity {
         return Err(format!(
             "{} particles, capacity {}",
             p.len(),
-            compiled.desc.capacity
+            common::one(&compiled).desc.capacity
         ));
     }
     let run_time = FRAMES as f32 * dt;

@@ -88,7 +88,7 @@ pub fn check(file: &str, text: &str, capacity: u32) -> (Report, Option<Compiled>
         capacity: 0,
     };
     if let Some(c) = &compiled {
-        report.stdout = c.systems().map(|s| snowdrift::summary(s) + "\n").collect();
+        report.stdout = snowdrift::summary(c);
         report.wgsl = snowdrift::codegen::wgsl_files(c)
             .into_iter()
             .map(|(file, text)| WgslFile {
@@ -96,8 +96,8 @@ pub fn check(file: &str, text: &str, capacity: u32) -> (Report, Option<Compiled>
                 text: text.to_string(),
             })
             .collect();
-        report.controls = controls(c.ir.params.iter().map(|(_, p)| p));
-        report.capacity = c.systems().map(|s| s.desc.capacity as u64).sum();
+        report.controls = controls(c.params.iter());
+        report.capacity = c.capacity();
     }
     (report, compiled)
 }
@@ -146,14 +146,15 @@ mod tests {
         let (r, c) = check(file, text, 0);
         assert!(r.ok, "{}", r.stderr);
         let c = c.unwrap();
-        assert_eq!(r.stdout, format!("{}\n", snowdrift::summary(&c)));
-        assert_eq!(r.wgsl.len(), c.passes.len());
+        assert_eq!(r.stdout, snowdrift::summary(&c));
+        let passes: usize = c.systems.iter().map(|s| s.passes.len()).sum();
+        assert_eq!(r.wgsl.len(), passes);
         assert!(
             r.wgsl[0].file.starts_with(&format!("{name}.")),
             "{:?}",
             r.wgsl[0].file
         );
-        assert_eq!(r.capacity, c.desc.capacity as u64);
+        assert_eq!(r.capacity, c.capacity());
         assert!(r.diagnostics.iter().all(|m| m.severity == "warning"));
     }
 
@@ -175,9 +176,22 @@ mod tests {
 
     #[test]
     fn a_capacity_override_reaches_every_system() {
-        let (_, file, text) = crate::files::EXAMPLES[0];
-        let (r, _) = check(file, text, 1 << 16);
-        assert_eq!(r.capacity, 1 << 16);
+        let (_, file, text) = crate::files::EXAMPLES
+            .iter()
+            .copied()
+            .find(|(name, ..)| *name == "fireworks")
+            .expect("the fireworks are shipped");
+        let (plain, c) = check(file, text, 0);
+        let c = c.expect("the fireworks compile");
+        let n = c.systems.len() as u64;
+        assert!(n >= 3, "an effect of several systems: {n}");
+        // Each system has its own capacity in the file; the override gives
+        // every one of them the same.
+        assert_ne!(plain.capacity, n * 4096);
+        let (r, c) = check(file, text, 4096);
+        assert_eq!(r.capacity, n * 4096);
+        let c = c.expect("compiles with the override");
+        assert!(c.systems.iter().all(|s| s.desc.capacity == 4096));
     }
 
     #[test]

@@ -89,12 +89,7 @@ mod tests {
         let file = snowdrift::SourceFile::new("pipelines/t.ron", text);
         let c = snowdrift::compile_with_assets(&file, &Default::default(), &assets)
             .unwrap_or_else(|d| panic!("{}", snowdrift::diag::render_all(&d, &file)));
-        c.compiled
-            .ir
-            .params
-            .iter()
-            .map(|(_, p)| p.clone())
-            .collect()
+        c.compiled.params
     }
 
     #[test]

@@ -1,13 +1,13 @@
 //! The running effect on the page's canvas (wasm32 only).
 //!
-//! What `snowdrift view` does, frame for frame: step the [`Simulation`]
-//! once (when the readback the step decides with has arrived: the browser
-//! never blocks), draw it with the headless [`Renderer`] (colliders, then
-//! sprites, tone map and bloom) and copy the picture onto the canvas's
-//! WebGPU surface with the same [`Blit`]. The orbit camera is the view's
-//! ([`Orbit`]), started from the effect's `view:` or, where it has none,
-//! from the box of its emitters and colliders (the view's probe run would
-//! block, which a page cannot).
+//! The same frame loop as `snowdrift view`'s window ([`Playback`]): step
+//! (when the readback the step decides with has arrived: the browser never
+//! blocks, [`Pacing::Poll`]), draw with the headless renderer (colliders,
+//! then sprites, tone map and bloom) and copy the picture onto the
+//! canvas's WebGPU surface with the same [`Blit`]. The orbit camera is the
+//! view's ([`Orbit`]), started from the effect's `view:` or, where it has
+//! none, from the box of its emitters and colliders (the view's probe run
+//! would block, which a page cannot).
 //!
 //! A load that compiles but cannot start (a capacity past the device, a
 //! texture that does not decode) keeps the last good effect running, as
@@ -18,23 +18,18 @@ use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
 use serde::Serialize;
 use snowdrift::Compiled;
-use snowdrift::render::blit::Blit;
-use snowdrift::render::{Camera, DrawPath, Orbit, RenderOptions, Renderer, view};
-use snowdrift::runtime::{Gpu, Simulation};
+use snowdrift::render::blit::{self, Blit};
+use snowdrift::render::playback::{Pacing, Playback};
+use snowdrift::render::{Camera, DrawPath, Orbit, RenderOptions, view};
+use snowdrift::runtime::Gpu;
 use wasm_bindgen::prelude::*;
 
 use crate::check::{Report, check, to_json};
 
-/// The effect running, with what drew it.
+/// The effect running, and the file it is of.
 struct Running {
     file: String,
-    compiled: Compiled,
-    sim: Simulation,
-    renderer: Renderer,
-    /// The parameters set through the controls, applied again on restart.
-    params: Vec<(String, Vec<f32>)>,
-    /// The draw path asked for.
-    path: DrawPath,
+    playback: Playback,
 }
 
 /// The page's name of a draw path: `auto` (what `view` uses), `quads`,
@@ -61,8 +56,6 @@ pub struct Player {
     config: wgpu::SurfaceConfiguration,
     blit: Blit,
     running: Option<Running>,
-    orbit: Option<Orbit>,
-    paused: bool,
     /// When the running effect was loaded (ms, the page's clock), until
     /// its first frame is submitted.
     loaded_at: Option<f64>,
@@ -92,8 +85,8 @@ struct FrameStats {
     /// Whether the last frame stepped (false: paused, or waiting for the
     /// readback a step decides with).
     stepped: bool,
-    /// Live particles of all systems, as of the newest step whose counts
-    /// have come back.
+    /// Live particles of every system together, as of the newest step
+    /// whose counts have come back ([`snowdrift::runtime::Simulation::live`]).
     live: u64,
     /// Milliseconds from the last load to the GPU finishing its first
     /// frame (0 until it has).
@@ -159,8 +152,6 @@ impl Player {
             config,
             blit,
             running: None,
-            orbit: None,
-            paused: false,
             loaded_at: None,
             first_frame_ms: Arc::new(AtomicU64::new(0)),
             gpu_ms: Arc::new(AtomicU64::new(0)),
@@ -209,26 +200,24 @@ impl Player {
             height: self.config.height,
             ..Default::default()
         };
-        let sim = Simulation::new(&self.gpu, &compiled).map_err(|e| e.to_string())?;
-        let renderer =
-            Renderer::with_path(&self.gpu, &compiled, options, path).map_err(|e| e.to_string())?;
-        let same_file = self.running.as_ref().is_some_and(|r| r.file == file);
-        if !same_file || self.orbit.is_none() {
+        // The camera is kept while the file is the same.
+        let kept = self
+            .running
+            .as_ref()
+            .filter(|r| r.file == file)
+            .map(|r| r.playback.orbit.clone());
+        let orbit = kept.unwrap_or_else(|| {
             let camera = view::authored_camera(&compiled, self.aspect()).unwrap_or_else(|| {
-                Camera::framing(
-                    &snowdrift::scene::framed_bounds(&compiled.ir),
-                    self.aspect(),
-                )
+                Camera::framing(&snowdrift::scene::framed_bounds(compiled.irs()), self.aspect())
             });
-            self.orbit = Some(Orbit::from_camera(&camera));
-        }
+            Orbit::from_camera(&camera)
+        });
+        let paused = self.running.as_ref().is_some_and(|r| r.playback.paused);
+        let mut playback = Playback::new(&self.gpu, compiled, options, path.into(), orbit)?;
+        playback.paused = paused;
         self.running = Some(Running {
             file: file.to_string(),
-            compiled,
-            sim,
-            renderer,
-            params: Vec::new(),
-            path,
+            playback,
         });
         self.first_frame_ms.store(0, Ordering::Relaxed);
         Ok(())
@@ -240,15 +229,10 @@ impl Player {
 
     /// Starts the running effect over (its parameters as last set).
     pub fn restart(&mut self) -> Result<(), JsValue> {
-        let Some(r) = &mut self.running else {
-            return Ok(());
-        };
-        let mut sim = Simulation::new(&self.gpu, &r.compiled).map_err(js_err)?;
-        for (name, value) in &r.params {
-            sim.set_param(name, value).map_err(js_err)?;
+        match &mut self.running {
+            Some(r) => r.playback.restart(&self.gpu).map_err(js_err),
+            None => Ok(()),
         }
-        r.sim = sim;
-        Ok(())
     }
 
     /// Sets a parameter of the running effect (no recompile): its
@@ -257,37 +241,36 @@ impl Player {
         let Some(r) = &mut self.running else {
             return Err(js_err("no effect is running"));
         };
-        r.sim.set_param(name, value).map_err(js_err)?;
-        r.params.retain(|(n, _)| n != name);
-        r.params.push((name.to_string(), value.to_vec()));
-        Ok(())
+        r.playback.set_param(name, value).map_err(js_err)
     }
 
     /// Pauses or resumes the simulation (the picture is still drawn).
     pub fn set_paused(&mut self, paused: bool) {
-        self.paused = paused;
+        if let Some(r) = &mut self.running {
+            r.playback.paused = paused;
+        }
     }
 
     /// A drag of `dx`, `dy` CSS pixels scaled to the canvas: the view's
     /// half a turn per canvas height.
     pub fn drag(&mut self, dx: f32, dy: f32) {
         let height = self.config.height as f32;
-        if let Some(o) = &mut self.orbit {
-            o.drag(dx, dy, height);
+        if let Some(r) = &mut self.running {
+            r.playback.orbit.drag(dx, dy, height);
         }
     }
 
     /// Scroll `lines` toward the target (10% a line).
     pub fn scroll(&mut self, lines: f32) {
-        if let Some(o) = &mut self.orbit {
-            o.scroll(lines);
+        if let Some(r) = &mut self.running {
+            r.playback.orbit.scroll(lines);
         }
     }
 
     /// Back to the camera the effect started with.
     pub fn reset_view(&mut self) {
-        if let Some(o) = &mut self.orbit {
-            o.reset();
+        if let Some(r) = &mut self.running {
+            r.playback.orbit.reset();
         }
     }
 
@@ -302,13 +285,7 @@ impl Player {
         self.config.height = h;
         self.surface.configure(self.gpu.device(), &self.config);
         if let Some(r) = &mut self.running {
-            let options = RenderOptions {
-                width: w,
-                height: h,
-                ..*r.renderer.options()
-            };
-            r.renderer =
-                Renderer::with_path(&self.gpu, &r.compiled, options, r.path).map_err(js_err)?;
+            r.playback.resize(&self.gpu, w, h).map_err(js_err)?;
         }
         Ok(())
     }
@@ -326,33 +303,14 @@ impl Player {
                 &serde_json::json!({ "drawn": false, "busy": true }),
             ));
         }
-        let texture = match self.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t)
-            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
-            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                self.surface.configure(self.gpu.device(), &self.config);
-                return Ok(to_json(&serde_json::json!({ "drawn": false })));
-            }
-            _ => return Ok(to_json(&serde_json::json!({ "drawn": false }))),
+        let Some(texture) = blit::acquire(&self.gpu, &self.surface, &self.config).map_err(js_err)?
+        else {
+            return Ok(to_json(&serde_json::json!({ "drawn": false })));
         };
-        let dt = r.compiled.desc.time_step;
-        let stepped = !self.paused && r.sim.try_step(dt).map_err(js_err)?;
-        let aspect = self.config.width as f32 / self.config.height as f32;
-        // `start` sets the orbit with the effect.
-        let camera = self
-            .orbit
-            .as_ref()
-            .ok_or_else(|| js_err("internal error: no camera"))?
-            .camera(aspect);
-        r.renderer.draw(&mut r.sim, &camera).map_err(js_err)?;
-        let view = texture.texture.create_view(&Default::default());
-        let mut enc = self
-            .gpu
-            .device()
-            .create_command_encoder(&Default::default());
-        self.blit
-            .record(&self.gpu, &mut enc, r.renderer.color_view(), &view);
-        self.gpu.queue().submit([enc.finish()]);
+        let report = r
+            .playback
+            .frame(&self.gpu, &self.blit, texture, Pacing::Poll, || {})
+            .map_err(js_err)?;
         let (cell, in_flight, submitted) = (self.gpu_ms.clone(), self.in_flight.clone(), now_ms());
         in_flight.fetch_add(1, Ordering::Relaxed);
         self.gpu.queue().on_submitted_work_done(move || {
@@ -366,19 +324,11 @@ impl Player {
                 cell.store(ms.to_bits(), Ordering::Relaxed);
             });
         }
-        self.gpu.queue().present(texture);
-        self.gpu.check().map_err(js_err)?;
-        let live = r
-            .sim
-            .systems()
-            .filter_map(|s| s.stats().last())
-            .map(|s| s.live as u64)
-            .sum();
         Ok(to_json(&FrameStats {
             drawn: true,
-            steps: r.sim.steps(),
-            stepped,
-            live,
+            steps: report.steps,
+            stepped: report.stepped,
+            live: report.live,
             first_frame_ms: f64::from_bits(self.first_frame_ms.load(Ordering::Relaxed)),
             gpu_ms: f64::from_bits(self.gpu_ms.load(Ordering::Relaxed)),
         }))

@@ -54,7 +54,7 @@ pub(super) fn pass_table(
             .map_err(|d| snowdrift::diag::render_all(&d, &file))?
             .compiled;
         let draw = DrawPath::Auto
-            .resolve(&compiled)
+            .resolve(snowdrift::bench::one_system(&compiled, "per-pass table")?)
             .map_err(|e| e.to_string())?;
         let fx = FrameEffect {
             file: &file,
@@ -183,7 +183,11 @@ pub(super) fn scaling_table(
     let compiled = snowdrift::compile(&file)
         .map_err(|d| snowdrift::diag::render_all(&d, &file))?
         .compiled;
-    let largest = snowdrift::bench::largest_capacity(gpu, compiled.desc.particle.stride);
+    let stride = snowdrift::bench::one_system(&compiled, "scaling table")?
+        .desc
+        .particle
+        .stride;
+    let largest = snowdrift::bench::largest_capacity(gpu, stride);
     let mut sizes = Vec::new();
     for &k in &args.scaling_sizes {
         let n = pow2(k, "--scaling-sizes")?;
@@ -199,7 +203,7 @@ pub(super) fn scaling_table(
         "\nscaling against particles: pipelines/fountain.ron, whole frames at {}x{} by the \
          splat (step, draw, step + draw back to back), median (min-max) of {} frames; the \
          adapter's {} allows at most {} particles of {} bytes:",
-        size.0, size.1, args.frames, largest.1, largest.0, compiled.desc.particle.stride
+        size.0, size.1, args.frames, largest.1, largest.0, stride
     );
     let fx = FrameEffect {
         file: &file,

@@ -26,19 +26,35 @@ use crate::diag::Span;
 pub use expr::lit;
 pub(crate) use expr::{konst, konst3};
 pub use passes::{
-    EVENT_BIRTH_ENTRY, EVENT_PREPARE_ENTRY, RESOLVE_FS, RESOLVE_VS, SPLAT_CHANNELS, SPLAT_ENTRY,
+    EVENT_BIRTH_ENTRY, EVENT_PREPARE_ENTRY, HEADS_BYTES, RESOLVE_FS, RESOLVE_VS, SPLAT_CHANNELS,
+    SPLAT_ENTRY,
     SPLAT_MAX_RADIUS_PX, SPLAT_SAMPLE_MAX, SPLAT_SCALE, birth_module, evaluate_module,
     event_birth_module, event_prepare_module, events_bytes, prepare_module, render_large_module,
     render_module, splat_channels, splat_module, splat_resolve_module, splat_sample_bound,
     splat_scale_for, splat_tint, splat_weighted, splats, update_module,
 };
 pub use passes::{
-    TILE_PX, TILE_RESOLVE_FS, TILE_RESOLVE_VS, TILES_BIN_ENTRY, TILES_COMPOSITE_ENTRY,
+    TILE_PX, TILE_RECORD_VEC4S, TILE_RESOLVE_FS, TILE_RESOLVE_VS, TILES_BIN_ENTRY, TILES_COMPOSITE_ENTRY,
     TILES_EMIT_ENTRY, TILES_MIN_TRANSMITTANCE, TILES_OFFSETS_ENTRY, TILES_SCAN_ENTRY,
     tiles_bin_module, tiles_composite, tiles_composite_module, tiles_emit_module,
     tiles_max_per_sprite, tiles_offsets_module, tiles_resolve_module, tiles_scan_module,
 };
 pub(crate) use writer::{CachedValue, Writer};
+
+/// One system of an effect as its passes are written: the system, and
+/// what its passes read of the effect around it.
+#[derive(Clone, Copy, Debug)]
+pub struct SystemRef<'a> {
+    /// The effect's name (each module's header names it).
+    pub effect: &'a str,
+    /// The file's form (the names of the files `build` writes).
+    pub form: crate::ir::Form,
+    /// The system.
+    pub fx: &'a crate::ir::System,
+    /// Where the effect's events go: the records a parent's update pass
+    /// writes and a child's event births read.
+    pub events: &'a crate::ir::EventLayout,
+}
 
 /// Threads per workgroup of the per-particle passes. 256 rather than 64:
 /// on lavapipe 64 ran the fountain at half the speed at 2^20 particles

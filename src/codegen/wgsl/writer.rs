@@ -9,7 +9,7 @@ use super::super::blocks::Block;
 use super::super::desc::ParticleLayout;
 use super::super::registry::{self, Resource};
 use super::*;
-use crate::ir::{AttrRole, Attribute, Effect, Handle, Ty, ValueNode};
+use crate::ir::{AttrRole, Attribute, System, Handle, Ty, ValueNode};
 
 pub(crate) struct CachedValue {
     pub(crate) name: String,
@@ -17,7 +17,11 @@ pub(crate) struct CachedValue {
 }
 
 pub(crate) struct Writer<'a> {
-    pub(crate) fx: &'a Effect,
+    /// The effect's name.
+    pub(crate) effect: &'a str,
+    pub(crate) fx: &'a System,
+    /// Where the effect's events go.
+    pub(crate) events: &'a crate::ir::EventLayout,
     pub(crate) layout: &'a ParticleLayout,
     pub(crate) out: String,
     pub(crate) indent: usize,
@@ -34,9 +38,11 @@ pub(crate) struct Writer<'a> {
 }
 
 impl<'a> Writer<'a> {
-    pub(crate) fn new(fx: &'a Effect, layout: &'a ParticleLayout) -> Self {
+    pub(crate) fn new(s: SystemRef<'a>, layout: &'a ParticleLayout) -> Self {
         Writer {
-            fx,
+            effect: s.effect,
+            fx: s.fx,
+            events: s.events,
             layout,
             out: String::new(),
             indent: 0,
@@ -111,7 +117,7 @@ impl<'a> Writer<'a> {
     pub(crate) fn header(&mut self, pass: &str) {
         self.line(format!(
             "// snowdrift: effect \"{}\", pass \"{pass}\". Generated; do not edit.",
-            self.fx.name.escape_default()
+            self.effect.escape_default()
         ));
         self.blank();
     }

@@ -5,7 +5,7 @@
 use super::*;
 
 /// Death bookkeeping and the stateless test.
-pub(super) fn analyze(effect: &mut Effect) {
+pub(super) fn analyze(effect: &mut System) {
     let age = effect.builtin_attr(AttrRole::Age);
     let lifetime = effect.builtin_attr(AttrRole::Lifetime);
     let writes_life = effect
@@ -13,7 +13,7 @@ pub(super) fn analyze(effect: &mut Effect) {
         .iter()
         .any(|o| matches!(o.kind, OpKind::Set { attr, .. } if attr == age || attr == lifetime));
     let kill_age = effect.has_kill_age();
-    let cpu_evaluable = |e: &Effect, h: Handle<Expr>| e.reads(&[h]).cpu_evaluable();
+    let cpu_evaluable = |e: &System, h: Handle<Expr>| e.reads(&[h]).cpu_evaluable();
     effect.cpu_lifetimes = kill_age
         && !writes_life
         && effect.allocator == Allocator::CpuHeap
@@ -32,7 +32,7 @@ pub(super) fn analyze(effect: &mut Effect) {
     effect.statefulness = stateless(effect);
 }
 
-pub(super) fn stateless(effect: &Effect) -> Statefulness {
+pub(super) fn stateless(effect: &System) -> Statefulness {
     let stateful = |reason: String| Statefulness::Stateful { reason };
     if let Some(s) = effect.sub_emitters.first() {
         return stateful(format!(
@@ -110,7 +110,7 @@ pub(super) fn closed_form_is_finite(form: &ClosedForm) -> bool {
 }
 
 /// Adds storage the back end needs but the author never sees.
-pub(super) fn add_hidden_attributes(effect: &mut Effect) {
+pub(super) fn add_hidden_attributes(effect: &mut System) {
     // A per-particle stream id, when a step draws random numbers (render
     // expressions cannot: lowering refuses random numbers there).
     let roots = effect.step_roots();

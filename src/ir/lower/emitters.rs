@@ -313,7 +313,7 @@ impl<'a> Lowerer<'a> {
 
     pub(super) fn check_lifetimes(
         &mut self,
-        effect: &Effect,
+        effect: &System,
         emitters: &[(&str, Span, &fx::Spawn)],
     ) {
         let Some(kill) = effect

@@ -2,12 +2,16 @@
 //! lowers their `init` (where `parent.NAME` reads the parent's record),
 //! the parent system lowers what causes an event, how many newborns each
 //! gives and the `when` filter (expressions of the parent). [`Systems`]
-//! holds what one system's lowering needs of the others. Must not know
+//! holds what one system's lowering needs of the others, each system's
+//! [`RecordLayout`] among them (where `parent.NAME` is). Must not know
 //! how the GPU records events (that is codegen's).
 
 use super::*;
 use crate::effect::InputKind;
-use crate::ir::{EventBirth, MAX_EVENT_COUNT, MAX_SUB_EMITTERS, ParentRead, SubEmitter, Trigger};
+use crate::ir::{
+    EventBirth, MAX_EVENT_COUNT, MAX_SUB_EMITTERS, RecordLayout, SubEmitter, Trigger,
+    continuous_max,
+};
 
 /// One `SubEmitter` node of the effect.
 pub struct EdgeSource<'a> {
@@ -24,48 +28,54 @@ pub struct EdgeSource<'a> {
 }
 
 /// The effect-wide facts one system's lowering needs: the systems' names
-/// and declared attributes, and every `SubEmitter` (an edge), in file
-/// order.
+/// and the layouts of their event records, and every `SubEmitter` (an
+/// edge), in file order.
 pub struct Systems<'a> {
-    /// Each system's name (`None` for a one-system effect).
-    pub names: Vec<Option<&'a str>>,
-    /// Each system's declared attributes, for `parent.NAME`.
-    pub attributes: Vec<Vec<(&'a str, Ty)>>,
+    /// Each system's name.
+    pub names: Vec<&'a str>,
+    /// The file's form (a one-system effect has no other system to name).
+    pub form: fx::Form,
+    /// Each system's event record, from its declared attributes.
+    pub records: Vec<RecordLayout>,
     /// Every `SubEmitter`; its index is its edge.
     pub edges: Vec<EdgeSource<'a>>,
 }
 
 impl<'a> Systems<'a> {
-    /// The systems of `sources`: `parent` names resolved (an unknown one
+    /// The systems of `effect`: `parent` names resolved (an unknown one
     /// is an error at it, with the names there are), at most
     /// [`MAX_SUB_EMITTERS`] sub-emitters in all.
-    pub fn new(sources: &'a [fx::SystemSource]) -> Result<Systems<'a>, Vec<Diagnostic>> {
-        let names: Vec<Option<&str>> = sources
+    pub fn new(effect: &'a fx::Effect) -> Result<Systems<'a>, Vec<Diagnostic>> {
+        let names: Vec<&str> = effect
+            .systems
             .iter()
-            .map(|s| s.name.as_ref().map(|n| n.value.as_str()))
+            .map(|s| s.name.value.as_str())
             .collect();
         let mut errors = Vec::new();
         let mut edges = Vec::new();
-        for (child, src) in sources.iter().enumerate() {
-            for (name, node) in src.effect.nodes.iter() {
+        for (child, src) in effect.systems.iter().enumerate() {
+            for (name, node) in src.system.nodes.iter() {
                 let fx::Node::SubEmitter(sub) = &node.value else {
                     continue;
                 };
                 let parent = match &sub.parent {
                     None => child,
-                    Some(p) => match names.iter().position(|n| *n == Some(p.value.as_str())) {
-                        Some(i) => i,
-                        None => {
-                            let known = names.iter().flatten().copied();
+                    Some(p) => match names.iter().position(|n| *n == p.value.as_str()) {
+                        Some(i) if effect.form == fx::Form::Systems => i,
+                        _ => {
                             let mut d =
                                 Diagnostic::error(p.span, format!("unknown system `{}`", p.value))
                                     .with_label("the parent is a system of this effect");
-                            d = if names[0].is_none() {
+                            d = if effect.form == fx::Form::OneSystem {
                                 d.with_help(
                                     "this effect is one system: leave `parent` out, or declare `systems: {..}`",
                                 )
                             } else {
-                                d.with_help(crate::diag::name_help("systems", &p.value, known))
+                                d.with_help(crate::diag::name_help(
+                                    "systems",
+                                    &p.value,
+                                    names.iter().copied(),
+                                ))
                             };
                             errors.push(d);
                             continue;
@@ -92,19 +102,22 @@ impl<'a> Systems<'a> {
         if !errors.is_empty() {
             return Err(errors);
         }
-        let attributes = sources
+        let records = effect
+            .systems
             .iter()
             .map(|s| {
-                s.effect
-                    .attributes
-                    .iter()
-                    .map(|(n, t)| (n.value.as_str(), attr_ty(t.value)))
-                    .collect()
+                RecordLayout::of(
+                    s.system
+                        .attributes
+                        .iter()
+                        .map(|(n, t)| (n.value.as_str(), attr_ty(t.value))),
+                )
             })
             .collect();
         Ok(Systems {
             names,
-            attributes,
+            form: effect.form,
+            records,
             edges,
         })
     }
@@ -131,7 +144,7 @@ impl<'a> Lowerer<'a> {
             .systems
             .edges
             .iter()
-            .position(|e| e.child == self.this && e.name == name)?;
+            .position(|e| Some(e.child) == self.this && e.name == name)?;
         self.parent_inputs = Some(self.systems.edges[edge].parent);
         let init = self.inits(name, &s.init);
         self.parent_inputs = None;
@@ -153,15 +166,19 @@ impl<'a> Lowerer<'a> {
         let systems = self.systems;
         let mut out = Vec::new();
         for (edge, e) in systems.edges.iter().enumerate() {
-            if e.parent != self.this {
+            if Some(e.parent) != self.this {
                 continue;
             }
             let s = e.node;
             let on = match &s.on.value {
                 fx::Event::Death => Some(Trigger::Death),
-                fx::Event::Continuous(rate) => Some(Trigger::Continuous {
-                    rate: self.non_negative(rate, "a continuous event's rate"),
-                }),
+                fx::Event::Continuous(rate) => {
+                    let rate = self.non_negative(rate, "a continuous event's rate");
+                    Some(Trigger::Continuous {
+                        rate,
+                        most: continuous_max(self.time_step, rate),
+                    })
+                }
                 fx::Event::Contact(collider) => self.contact_collider(collider, update),
             };
             let count = match &s.count {
@@ -305,25 +322,12 @@ impl<'a> Lowerer<'a> {
                 return None;
             }
         };
-        let builtin = |vec4, first, ty| Some((ParentRead { vec4, first }, ty));
-        let found = match field {
-            "position" => builtin(1, 0, Ty::Vec3),
-            "age" => builtin(1, 3, Ty::F32),
-            "velocity" => builtin(2, 0, Ty::Vec3),
-            "lifetime" => builtin(2, 3, Ty::F32),
-            _ => self.systems.attributes[parent]
-                .iter()
-                .position(|(n, _)| *n == field)
-                .and_then(|i| builtin(3 + i as u32, 0, self.systems.attributes[parent][i].1)),
-        };
-        let Some((read, ty)) = found else {
-            let names: Vec<&str> = ["position", "velocity", "age", "lifetime"]
-                .into_iter()
-                .chain(self.systems.attributes[parent].iter().map(|(n, _)| *n))
-                .collect();
-            let of = match self.systems.names[parent] {
-                Some(n) => format!("system `{n}`"),
-                None => "the effect".to_string(),
+        let record = &self.systems.records[parent];
+        let Some(field) = record.find(field) else {
+            let names: Vec<&str> = record.fields.iter().map(|f| f.name.as_str()).collect();
+            let of = match self.systems.form {
+                fx::Form::Systems => format!("system `{}`", self.systems.names[parent]),
+                fx::Form::OneSystem => "the effect".to_string(),
             };
             self.error(
                 Diagnostic::error(fspan, format!("the parent has no attribute `{field}`"))
@@ -332,12 +336,13 @@ impl<'a> Lowerer<'a> {
             );
             return None;
         };
+        let (read, ty) = (field.at, field.ty);
         Some(self.add(ExprKind::Builtin(Builtin::Parent(read)), ty, span))
     }
 
     /// A system born from events makes its births on the GPU: it must
     /// allocate there.
-    pub(super) fn check_event_allocator(&mut self, src: &fx::Effect, births: &[EventBirth]) {
+    pub(super) fn check_event_allocator(&mut self, src: &fx::System, births: &[EventBirth]) {
         let Some(first) = births.first() else {
             return;
         };

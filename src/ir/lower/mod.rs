@@ -36,51 +36,77 @@ use super::*;
 use crate::diag::{Diagnostic, SourceFile, Span};
 use crate::effect as fx;
 
-pub use events::{EdgeSource, Systems};
+use events::Systems;
 
-/// Lowers a parsed effect in the one-system form (an effect with
-/// `systems` is an error here: lower each with [`lower_system`]). On
-/// success returns the IR and any warnings; on failure every error (and
-/// warning) found, in file order.
+/// Lowers a parsed effect: its shared settings, then each system (every
+/// problem of every system reported), then where their events go
+/// ([`link`]). On success returns the IR and any warnings; on failure
+/// every error found, in file order (warnings are left out then: with
+/// errors present they are mostly their echoes, as a misspelt reference
+/// leaves its target unused).
 pub fn lower(
     src: &fx::Effect,
     file: &SourceFile,
     assets: &dyn crate::assets::AssetSource,
 ) -> Result<(Effect, Vec<Diagnostic>), Vec<Diagnostic>> {
-    let sources = src.systems().map_err(|d| vec![d])?;
-    let systems = Systems::new(&sources)?;
-    let mut fx = lower_system(&sources[0], &systems, 0, file, assets)?;
-    link(std::slice::from_mut(&mut fx.0));
-    Ok(fx)
-}
-
-/// Lowers system `this` of an effect whose systems are `systems` (the
-/// effect-wide facts one system's lowering needs: every `SubEmitter` and
-/// each system's attributes). Call [`crate::ir::link`] on all of them
-/// afterwards.
-pub fn lower_system(
-    src: &fx::SystemSource,
-    systems: &Systems<'_>,
-    this: usize,
-    file: &SourceFile,
-    assets: &dyn crate::assets::AssetSource,
-) -> Result<(Effect, Vec<Diagnostic>), Vec<Diagnostic>> {
-    let mut l = Lowerer::new(file, assets, systems, this);
-    let effect = l.effect(&src.effect).map(|mut e| {
-        e.system = src.name.as_ref().map(|n| n.value.clone());
-        e
-    });
-    let mut diags = l.diags;
-    // With errors present, "not used" warnings are mostly their echoes
-    // (a misspelt reference leaves its target unused): keep errors only.
+    let systems = Systems::new(src)?;
+    let mut shared = Lowerer::new(file, assets, &systems, None);
+    let settings = shared.shared(&src.shared);
+    let mut diags = std::mem::take(&mut shared.diags);
+    let mut lowered = Vec::new();
+    for (i, s) in src.systems.iter().enumerate() {
+        let mut l = Lowerer::new(file, assets, &systems, Some(i));
+        l.time_step = settings.time_step;
+        let system = l.system(&src.shared, s);
+        diags.append(&mut l.diags);
+        lowered.extend(system);
+    }
     if diags.iter().any(Diagnostic::is_error) {
         diags.retain(Diagnostic::is_error);
     }
     diags.sort_by_key(|d| d.span.start);
-    match effect {
-        Some(e) if !diags.iter().any(Diagnostic::is_error) => Ok((e, diags)),
-        _ => Err(diags),
+    // A problem of the shared parameters is found by every system that
+    // declares them: report it once.
+    let mut seen = Vec::new();
+    diags.retain(|d| {
+        let key = (d.span, d.message.clone());
+        let new = !seen.contains(&key);
+        seen.push(key);
+        new
+    });
+    if diags.iter().any(Diagnostic::is_error) || lowered.len() != src.systems.len() {
+        return Err(diags);
     }
+    let events = link(&lowered);
+    // The effect's parameters: each with every system's ranges.
+    let mut params: Vec<Param> = shared.params.iter().map(|(_, p)| p.clone()).collect();
+    for s in &lowered {
+        for (p, (_, q)) in params.iter_mut().zip(s.params.iter()) {
+            p.ranges.extend(q.ranges.iter().cloned());
+        }
+    }
+    Ok((
+        Effect {
+            name: src.shared.name.value.clone(),
+            form: src.form,
+            seed: settings.seed,
+            time_step: settings.time_step,
+            params,
+            systems: lowered,
+            events,
+            view: settings.view,
+            bloom: settings.bloom,
+        },
+        diags,
+    ))
+}
+
+/// The effect's own settings, checked.
+struct Settings {
+    seed: u32,
+    time_step: f32,
+    view: Option<View>,
+    bloom: Option<Bloom>,
 }
 
 /// Where an expression is evaluated; some names exist only in some places.
@@ -134,8 +160,12 @@ pub(super) struct Lowerer<'a> {
     file: &'a SourceFile,
     /// The effect's systems as this one's lowering sees them.
     systems: &'a Systems<'a>,
-    /// This system's index among them.
-    this: usize,
+    /// This system's index among them; `None` while lowering the
+    /// effect's shared settings.
+    this: Option<usize>,
+    /// The effect's time step, once checked (what a continuous event's
+    /// most events a step are counted in).
+    time_step: f32,
     /// Where named files come from (the compiler opens none itself).
     assets: &'a dyn crate::assets::AssetSource,
     diags: Vec<Diagnostic>,
@@ -183,12 +213,13 @@ impl<'a> Lowerer<'a> {
         file: &'a SourceFile,
         assets: &'a dyn crate::assets::AssetSource,
         systems: &'a Systems<'a>,
-        this: usize,
+        this: Option<usize>,
     ) -> Self {
         Lowerer {
             file,
             systems,
             this,
+            time_step: 1.0 / 60.0,
             assets,
             diags: Vec::new(),
             attrs: Arena::new(),
@@ -226,22 +257,11 @@ impl<'a> Lowerer<'a> {
 
     // ----- the effect ----------------------------------------------------
 
-    fn effect(&mut self, src: &'a fx::Effect) -> Option<Effect> {
+    /// The settings every system shares.
+    fn shared(&mut self, src: &'a fx::Shared) -> Settings {
         if src.name.value.trim().is_empty() {
             self.err(src.name.span, "the effect's name must not be empty");
         }
-        let capacity = match &src.capacity {
-            Some(c) => self.count(c, "capacity", 1, 1 << 26),
-            None => {
-                self.error(
-                    Diagnostic::error(src.name.span, "the effect has no `capacity`")
-                        .with_label("most particles alive at once")
-                        .with_help("add one: `capacity: 10000`"),
-                );
-                1
-            }
-        };
-        self.capacity = Some(capacity);
         let seed = src
             .seed
             .as_ref()
@@ -263,6 +283,20 @@ impl<'a> Lowerer<'a> {
             }
             None => 1.0 / 60.0,
         };
+        self.declare_params(src);
+        Settings {
+            seed,
+            time_step,
+            view: src.view.as_ref().map(|v| self.view(v)),
+            bloom: src.bloom.as_ref().map(|b| self.bloom(&b.value)),
+        }
+    }
+
+    /// One system, with the effect's parameters.
+    fn system(&mut self, shared: &'a fx::Shared, named: &'a fx::NamedSystem) -> Option<System> {
+        let src = &named.system;
+        let capacity = self.count(&src.capacity, "capacity", 1, 1 << 26);
+        self.capacity = Some(capacity);
         let allocator = src
             .allocator
             .as_ref()
@@ -274,7 +308,7 @@ impl<'a> Lowerer<'a> {
             .map_or(Integrator::SemiImplicitEuler, |i| i.value);
 
         self.declare_attributes(src);
-        self.declare_params(src);
+        self.declare_params(shared);
         let (emitter_nodes, nodes) = self.classify_nodes(src);
         let (sub_nodes, op_nodes): (Vec<_>, Vec<_>) = nodes
             .into_iter()
@@ -303,7 +337,7 @@ impl<'a> Lowerer<'a> {
         if emitter_nodes.is_empty() && sub_nodes.is_empty() {
             self.error(
                 Diagnostic::error(
-                    src.nodes_span(),
+                    src.nodes.iter().next().map_or(named.name.span, |(n, _)| n.span),
                     "this effect has no `Spawn` or `SubEmitter` node",
                 )
                 .with_label("no particle is ever born")
@@ -382,8 +416,6 @@ impl<'a> Lowerer<'a> {
                 .with_help("remove `sort:`, or `order: Weighted` to draw back to front"),
             );
         }
-        let view = src.view.as_ref().map(|v| self.view(v));
-        let bloom = src.bloom.as_ref().map(|b| self.bloom(&b.value));
 
         // Value nodes nobody reads: report their errors, then drop them.
         for i in 0..self.value_defs.len() {
@@ -407,11 +439,10 @@ impl<'a> Lowerer<'a> {
         if self.diags.iter().any(Diagnostic::is_error) {
             return None;
         }
-        let mut effect = Effect {
-            name: src.name.value.clone(),
+        let this = self.this?;
+        let mut system = System {
+            name: named.name.value.clone(),
             capacity,
-            seed,
-            time_step,
             allocator,
             layout,
             integrator,
@@ -421,15 +452,12 @@ impl<'a> Lowerer<'a> {
             exprs: std::mem::take(&mut self.exprs),
             emitters,
             sub_emitters,
+            record: self.systems.records[this].clone(),
             event_births,
-            edges: Vec::new(),
-            system: None,
             ops,
             sort,
             sort_key,
             render,
-            view,
-            bloom,
             statefulness: Statefulness::Stateful {
                 reason: String::new(),
             },
@@ -438,19 +466,9 @@ impl<'a> Lowerer<'a> {
             movable_colliders: movable,
             summaries: std::mem::take(&mut self.summaries),
         };
-        self.check_lifetimes(&effect, &emitter_nodes);
-        analyses::analyze(&mut effect);
-        analyses::add_hidden_attributes(&mut effect);
-        Some(effect)
-    }
-}
-
-impl fx::Effect {
-    /// Where to point when the problem is the node table as a whole.
-    fn nodes_span(&self) -> Span {
-        self.nodes
-            .iter()
-            .next()
-            .map_or(self.name.span, |(n, _)| n.span)
+        self.check_lifetimes(&system, &emitter_nodes);
+        analyses::analyze(&mut system);
+        analyses::add_hidden_attributes(&mut system);
+        Some(system)
     }
 }

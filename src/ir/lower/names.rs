@@ -35,7 +35,7 @@ impl<'a> Lowerer<'a> {
         true
     }
 
-    pub(super) fn declare_attributes(&mut self, src: &fx::Effect) {
+    pub(super) fn declare_attributes(&mut self, src: &fx::System) {
         for (role, name, ty) in [
             (AttrRole::Position, "position", Ty::Vec3),
             (AttrRole::Velocity, "velocity", Ty::Vec3),
@@ -82,7 +82,7 @@ impl<'a> Lowerer<'a> {
         }
     }
 
-    pub(super) fn declare_params(&mut self, src: &fx::Effect) {
+    pub(super) fn declare_params(&mut self, src: &fx::Shared) {
         let mut seen: HashMap<&str, Span> = HashMap::new();
         for (name, value) in src.params.iter() {
             if let Some(first) = seen.get(name.value.as_str()) {
@@ -125,7 +125,7 @@ impl<'a> Lowerer<'a> {
     #[allow(clippy::type_complexity)] // three plain lists; a struct would only name them
     pub(super) fn classify_nodes(
         &mut self,
-        src: &'a fx::Effect,
+        src: &'a fx::System,
     ) -> (
         Vec<(&'a str, Span, &'a fx::Spawn)>,
         Vec<(&'a str, Span, &'a fx::Node)>,
@@ -178,7 +178,7 @@ impl<'a> Lowerer<'a> {
 
     pub(super) fn resolve_update(
         &mut self,
-        src: &'a fx::Effect,
+        src: &'a fx::System,
         ops: &[(&'a str, Span, &'a fx::Node)],
     ) -> Vec<(&'a str, Span, &'a fx::Node)> {
         let op_index: HashMap<&str, usize> = ops

@@ -4,7 +4,8 @@
 
 use wgpu::util::DeviceExt;
 
-use super::{Gpu, MapTexture, NormalTable, RuntimeError, internal, shader_module};
+use super::{Gpu, MapTexture, NormalTable, RuntimeError, internal};
+use crate::runtime::pipelines::shader_module;
 use crate::codegen::registry::{self, MAX_DEPTH_MAPS, Resource};
 use crate::depthmap::{Distance, Format, MapSpec, Normals};
 use crate::runtime::readback::{Readback, read_buffer};

@@ -5,7 +5,8 @@
 //! deforming mesh (`Simulation::rebake`) only rasterises: it compiles no
 //! shader and builds no pipeline.
 
-use super::{Gpu, RuntimeError, internal, shader_module, texture_format};
+use super::{Gpu, RuntimeError, internal, texture_format};
+use crate::runtime::pipelines::shader_module;
 use crate::codegen::registry::{self, Resource};
 use crate::depthmap::Format;
 

@@ -5,12 +5,13 @@ use crate::codegen::blocks::Block;
 use crate::codegen::desc::{AgeStorage, ParticleLayout};
 use crate::codegen::registry::Resource;
 use crate::ir::{
-    AttrRole, Attribute, Effect, Emitter, Expr, Falloff, Handle, Integrator, Op, OpKind, SpawnShape,
+    AttrRole, Attribute, Emitter, Expr, Falloff, Handle, Integrator, Op, OpKind, SpawnShape,
 };
 
 /// The birth pass: one invocation per newborn, each running its emitter.
-pub fn birth_module(fx: &Effect, layout: &ParticleLayout) -> Module {
-    let mut w = Writer::new(fx, layout);
+pub fn birth_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+    let fx = s.fx;
+    let mut w = Writer::new(s, layout);
     let mut binds = vec![Resource::Globals, Resource::Params, Resource::StateNext];
     match fx.allocator {
         crate::ir::Allocator::CpuHeap => {

@@ -3,14 +3,15 @@
 use super::super::*;
 use crate::codegen::desc::{AgeStorage, ParticleLayout};
 use crate::codegen::registry::Resource;
-use crate::ir::{ClosedForm, Effect, Statefulness};
+use crate::ir::{ClosedForm, Statefulness};
 
 /// Stateless effects: the particles' state now, from their birth records.
-pub fn evaluate_module(fx: &Effect, layout: &ParticleLayout) -> Module {
+pub fn evaluate_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+    let fx = s.fx;
     let Statefulness::Stateless(form) = &fx.statefulness else {
         unreachable!("only stateless effects are evaluated")
     };
-    let mut w = Writer::new(fx, layout);
+    let mut w = Writer::new(s, layout);
     let binds = [
         Resource::Globals,
         Resource::StateCurrent,

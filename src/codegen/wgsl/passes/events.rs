@@ -26,28 +26,25 @@ use super::super::*;
 use crate::codegen::blocks::Block;
 use crate::codegen::desc::ParticleLayout;
 use crate::codegen::registry::Resource;
-use crate::ir::{
-    AttrRole, Effect, EventBirth, MAX_SUB_EMITTERS, SubEmitter, Trigger, record_attributes,
-};
+use crate::ir::{EventBirth, MAX_SUB_EMITTERS, RecordLayout, SubEmitter, Trigger};
 
 /// The event-prepare pass's entry point.
 pub const EVENT_PREPARE_ENTRY: &str = "event_prepare";
 /// The event-birth passes' entry point.
 pub const EVENT_BIRTH_ENTRY: &str = "event_birth";
-/// Bytes of the heads before the records.
-const HEADS_BYTES: u64 = MAX_SUB_EMITTERS as u64 * 16;
+/// Bytes of the heads before the records: one
+/// [`EventHead`](crate::structs::EventHead) per sub-emitter the effect may
+/// have.
+pub const HEADS_BYTES: u64 =
+    (MAX_SUB_EMITTERS * std::mem::size_of::<crate::structs::EventHead>()) as u64;
 
-/// Bytes of the effect's `Events` buffer, which all its systems share (0:
+/// Bytes of an effect's `Events` buffer, which all its systems share (0:
 /// the effect has no sub-emitter).
-pub fn events_bytes(fx: &Effect) -> u64 {
-    if fx.edges.is_empty() {
+pub fn events_bytes(events: &crate::ir::EventLayout) -> u64 {
+    if events.edges.is_empty() {
         return 0;
     }
-    HEADS_BYTES
-        + fx.edges
-            .iter()
-            .map(|e| e.capacity as u64 * e.vec4s as u64 * 16)
-            .sum::<u64>()
+    HEADS_BYTES + events.record_vec4s() * 16
 }
 
 impl Writer<'_> {
@@ -77,23 +74,22 @@ impl Writer<'_> {
         self.line("return h;");
         self.close();
         self.blank();
-        let attrs = record_attributes(self.fx);
+        let record = &self.fx.record;
+        let vec4s = record.vec4s();
         for s in &self.fx.sub_emitters {
             self.line(format!(
                 "// SubEmitter `{}`: one event of the particle in `slot`.",
                 s.name.escape_default()
             ));
-            let edge = &self.fx.edges[s.edge as usize];
+            let edge = &self.events.edges[s.edge as usize];
             let (cap, base, n) = (edge.capacity, edge.base, edge.vec4s);
             let e = s.edge;
             let mut params = vec![
                 "slot: u32".to_string(),
                 "key: u32".to_string(),
                 "count: u32".to_string(),
-                "r1: vec4<f32>".into(),
-                "r2: vec4<f32>".into(),
             ];
-            params.extend((0..attrs.len()).map(|i| format!("x{i}: vec4<f32>")));
+            params.extend((1..vec4s).map(|k| format!("r{k}: vec4<f32>")));
             self.open(format!("fn record_event_{e}({}) {{", params.join(", ")));
             self.line(format!("let i = atomicAdd(&events.heads[{e}u].count, 1u);"));
             self.line("// Past the capacity: counted dropped by `event_prepare`.");
@@ -101,17 +97,43 @@ impl Writer<'_> {
             self.line("return;");
             self.close();
             self.line(format!("let r = {base}u + i * {n}u;"));
-            self.line(
-                "events.records[r] = vec4<f32>(bitcast<f32>(slot), bitcast<f32>(count), bitcast<f32>(key), 0.0);",
-            );
-            self.line("events.records[r + 1u] = r1;");
-            self.line("events.records[r + 2u] = r2;");
-            for i in 0..attrs.len() {
-                self.line(format!("events.records[r + {}u] = x{i};", i + 3));
+            self.line(format!(
+                "events.records[r + {}u] = vec4<f32>(bitcast<f32>(slot), bitcast<f32>(count), bitcast<f32>(key), 0.0);",
+                RecordLayout::HEADER
+            ));
+            for k in 1..vec4s {
+                self.line(format!("events.records[r + {k}u] = r{k};"));
             }
             self.close();
             self.blank();
         }
+    }
+
+    /// The record's `vec4`s after the header, packed from the particle's
+    /// locals as the system's [`RecordLayout`] says.
+    fn record_args(&self) -> Vec<String> {
+        let record = &self.fx.record;
+        (1..record.vec4s())
+            .map(|k| {
+                let fields = record.in_vec4(k);
+                let mut parts = Vec::new();
+                let mut width = 0;
+                for f in fields {
+                    let h = self
+                        .fx
+                        .attributes
+                        .find(|a| a.name == f.name)
+                        .expect("a record holds attributes of its system");
+                    parts.push(self.attr_name(h));
+                    width = f.at.first as usize + f.ty.width();
+                }
+                if width == 4 && parts.len() == 1 {
+                    return parts.remove(0);
+                }
+                parts.extend((width..4).map(|_| "0.0".to_string()));
+                format!("vec4<f32>({})", parts.join(", "))
+            })
+            .collect()
     }
 
     /// Records the events `fires` selects at this point of the step, from
@@ -129,26 +151,7 @@ impl Writer<'_> {
             return;
         }
         self.use_block(Block::Random);
-        let [pos, age, vel, life] = [
-            AttrRole::Position,
-            AttrRole::Age,
-            AttrRole::Velocity,
-            AttrRole::Lifetime,
-        ]
-        .map(|r| self.attr_role(r));
-        let mut args = vec![
-            format!("vec4<f32>({pos}, {age})"),
-            format!("vec4<f32>({vel}, {life})"),
-        ];
-        for h in record_attributes(self.fx) {
-            let name = self.attr_name(h);
-            args.push(match self.fx.attributes[h].ty.width() {
-                1 => format!("vec4<f32>({name}, 0.0, 0.0, 0.0)"),
-                2 => format!("vec4<f32>({name}, 0.0, 0.0)"),
-                3 => format!("vec4<f32>({name}, 0.0)"),
-                _ => name,
-            });
-        }
+        let args = self.record_args();
         // The parent's identity for random numbers: its state's bits, not
         // its slot (the GPU free list hands slots out in thread order).
         self.line(format!(
@@ -175,13 +178,13 @@ impl Writer<'_> {
                 )
             };
             let mut cond = match &s.on {
-                Trigger::Continuous { rate } => {
+                Trigger::Continuous { rate, most } => {
                     // rate * dt events on average: rounded down, plus one
                     // with the fraction's probability.
                     self.line(format!(
                         "let ev_n = min(u32(floor({} * globals.dt + rand01(ev_key, 1u))), {}u);",
                         lit(*rate),
-                        crate::ir::continuous_max(self.fx.time_step, *rate)
+                        most
                     ));
                     self.line(format!("let ev_count = ev_n * ({count});"));
                     "ev_count > 0u".to_string()
@@ -237,8 +240,9 @@ fn event_salt(e: usize) -> u32 {
 /// Before this system's event births: caps each of its sub-emitters'
 /// counts, counts events and those dropped, writes the births' dispatches
 /// and clears the counts for the parents' next records.
-pub fn event_prepare_module(fx: &Effect, layout: &ParticleLayout) -> Module {
-    let mut w = Writer::new(fx, layout);
+pub fn event_prepare_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+    let fx = s.fx;
+    let mut w = Writer::new(s, layout);
     let binds = [Resource::Counters, Resource::Events, Resource::EventArgs];
     w.header("event_prepare");
     w.alloc_structs(&binds);
@@ -248,7 +252,7 @@ pub fn event_prepare_module(fx: &Effect, layout: &ParticleLayout) -> Module {
     w.line("@compute @workgroup_size(1)");
     w.open(format!("fn {EVENT_PREPARE_ENTRY}() {{"));
     for b in &fx.event_births {
-        let (e, edge) = (b.edge, &fx.edges[b.edge as usize]);
+        let (e, edge) = (b.edge, &s.events.edges[b.edge as usize]);
         w.line(format!("// SubEmitter `{}`", b.name.escape_default()));
         w.open("{");
         w.line(format!(
@@ -277,10 +281,11 @@ pub fn event_prepare_module(fx: &Effect, layout: &ParticleLayout) -> Module {
 /// The births of this system's `SubEmitter` number `i` (in
 /// [`Effect::event_births`]): one invocation per (record, newborn index),
 /// into the buffer the step's simulation wrote.
-pub fn event_birth_module(fx: &Effect, layout: &ParticleLayout, i: usize) -> Module {
+pub fn event_birth_module(s: SystemRef<'_>, layout: &ParticleLayout, i: usize) -> Module {
+    let fx = s.fx;
     let b = &fx.event_births[i];
-    let edge = &fx.edges[b.edge as usize];
-    let mut w = Writer::new(fx, layout);
+    let edge = &s.events.edges[b.edge as usize];
+    let mut w = Writer::new(s, layout);
     let binds = vec![
         Resource::Globals,
         Resource::Params,

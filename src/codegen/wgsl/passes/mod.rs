@@ -13,7 +13,8 @@ mod update;
 pub use birth::birth_module;
 pub use evaluate::evaluate_module;
 pub use events::{
-    EVENT_BIRTH_ENTRY, EVENT_PREPARE_ENTRY, event_birth_module, event_prepare_module, events_bytes,
+    EVENT_BIRTH_ENTRY, EVENT_PREPARE_ENTRY, HEADS_BYTES, event_birth_module, event_prepare_module,
+    events_bytes,
 };
 pub use prepare::prepare_module;
 pub use render::{render_large_module, render_module};
@@ -26,7 +27,7 @@ pub use splat::{
 pub use tiles::{
     BIN_ENTRY as TILES_BIN_ENTRY, COMPOSITE_ENTRY as TILES_COMPOSITE_ENTRY,
     EMIT_ENTRY as TILES_EMIT_ENTRY, MIN_TRANSMITTANCE as TILES_MIN_TRANSMITTANCE,
-    OFFSETS_ENTRY as TILES_OFFSETS_ENTRY, SCAN_ENTRY as TILES_SCAN_ENTRY, TILE_PX, TILE_RESOLVE_FS,
+    OFFSETS_ENTRY as TILES_OFFSETS_ENTRY, RECORD_VEC4S as TILE_RECORD_VEC4S, SCAN_ENTRY as TILES_SCAN_ENTRY, TILE_PX, TILE_RESOLVE_FS,
     TILE_RESOLVE_VS, composites as tiles_composite, max_tiles_per_sprite as tiles_max_per_sprite,
     tiles_bin_module, tiles_composite_module, tiles_emit_module, tiles_offsets_module,
     tiles_resolve_module, tiles_scan_module,
@@ -35,9 +36,9 @@ pub use update::update_module;
 
 use crate::codegen::blocks::Block;
 use crate::codegen::registry::Resource;
-use crate::ir::{Contact, Effect, OpKind};
+use crate::ir::{Contact, System, OpKind};
 
-pub(crate) fn death_binds(fx: &Effect) -> Vec<Resource> {
+pub(crate) fn death_binds(fx: &System) -> Vec<Resource> {
     let any_kill = fx.ops.iter().any(|o| {
         o.kind.is_kill() || matches!(&o.kind, OpKind::Collide(c) if c.contact == Contact::Kill)
     });
@@ -52,7 +53,7 @@ pub(crate) fn death_binds(fx: &Effect) -> Vec<Resource> {
     }
 }
 
-pub(crate) fn death_block(fx: &Effect) -> Option<Block> {
+pub(crate) fn death_block(fx: &System) -> Option<Block> {
     match fx.allocator {
         crate::ir::Allocator::CpuHeap if fx.gpu_deaths => Some(Block::HeapDeath),
         crate::ir::Allocator::GpuFreeList => Some(Block::FreeListDeath),
@@ -60,7 +61,7 @@ pub(crate) fn death_block(fx: &Effect) -> Option<Block> {
     }
 }
 
-pub(crate) fn range_guard(fx: &Effect) -> &'static str {
+pub(crate) fn range_guard(fx: &System) -> &'static str {
     match fx.allocator {
         crate::ir::Allocator::CpuHeap => "globals.range",
         crate::ir::Allocator::GpuFreeList => "globals.capacity",

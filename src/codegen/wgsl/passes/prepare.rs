@@ -3,12 +3,11 @@
 use super::super::*;
 use crate::codegen::desc::ParticleLayout;
 use crate::codegen::registry::Resource;
-use crate::ir::Effect;
 
 /// The GPU free list's indirect-dispatch pass: covers slots up to the
 /// highest ever used.
-pub fn prepare_module(fx: &Effect, layout: &ParticleLayout) -> Module {
-    let mut w = Writer::new(fx, layout);
+pub fn prepare_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+    let mut w = Writer::new(s, layout);
     let binds = [Resource::FreeList, Resource::Indirect];
     w.header("prepare");
     w.alloc_structs(&binds);

@@ -3,32 +3,32 @@
 use super::super::*;
 use crate::codegen::desc::ParticleLayout;
 use crate::codegen::registry::{self, Resource};
-use crate::ir::Effect;
 
 /// Sprites: one camera-facing quad per live particle, read straight from
 /// the particle buffer (the paper's "vertex texture" path). Stateless
 /// effects evaluate their closed form here, as the paper's vertex program.
-pub fn render_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
-    if fx.render.as_ref()?.trail.is_some() {
-        return super::trail::trail_module(fx, layout);
+pub fn render_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+    if s.fx.render.as_ref()?.trail.is_some() {
+        return super::trail::trail_module(s, layout);
     }
-    sprite_module(fx, layout, false)
+    sprite_module(s, layout, false)
 }
 
 /// The quads beside the compute splat: the same sprite shader over the
 /// slots the splat listed as too large to splat (instance `i` draws slot
 /// `large_list_read[i]`, drawn indirect), so each sprite is drawn once.
-pub fn render_large_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
-    if !super::splat::splats(fx) {
+pub fn render_large_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+    if !super::splat::splats(s.fx) {
         return None;
     }
-    sprite_module(fx, layout, true)
+    sprite_module(s, layout, true)
 }
 
-fn sprite_module(fx: &Effect, layout: &ParticleLayout, large_only: bool) -> Option<Module> {
+fn sprite_module(s: SystemRef<'_>, layout: &ParticleLayout, large_only: bool) -> Option<Module> {
+    let fx = s.fx;
     let render = fx.render.as_ref()?;
     let pass = if large_only { "render_large" } else { "render" };
-    let mut w = Writer::new(fx, layout);
+    let mut w = Writer::new(s, layout);
     let textured = render.texture.is_some();
     vertex_start(&mut w, pass, large_only, |w| {
         if textured {

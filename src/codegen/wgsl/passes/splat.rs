@@ -41,7 +41,7 @@
 use super::super::*;
 use crate::codegen::desc::ParticleLayout;
 use crate::codegen::registry::{self, Resource};
-use crate::ir::{Blend, Effect};
+use crate::ir::{Blend, System};
 
 /// The compute splat's entry point.
 pub const SPLAT_ENTRY: &str = "splat";
@@ -82,7 +82,7 @@ pub fn scale_for(capacity: u32, bound: f32) -> f32 {
 /// alpha for a tint (the pass adds `alpha * weight`, weight at most 1) when
 /// the colour expression's structure bounds it (`upper`), else
 /// [`SAMPLE_MAX`].
-pub fn sample_bound(fx: &Effect) -> f32 {
+pub fn sample_bound(fx: &System) -> f32 {
     let Some(render) = fx.render.as_ref() else {
         return SAMPLE_MAX;
     };
@@ -106,7 +106,7 @@ pub const CHANNELS: u32 = 5;
 /// hue is constant ([`tint`]), three for an additive colour, five for
 /// `order: Weighted` (weighted red, green, blue and alpha, and the sum of
 /// `-ln(1 - alpha)`, the log of the transmittance).
-pub fn channels(fx: &Effect) -> u32 {
+pub fn channels(fx: &System) -> u32 {
     if weighted(fx) {
         CHANNELS
     } else if tint(fx).is_some() {
@@ -119,7 +119,7 @@ pub fn channels(fx: &Effect) -> u32 {
 /// The sprites' red, green and blue when they are the same constants for
 /// every particle (only alpha varies, e.g. a gradient whose keys share one
 /// colour): found structurally from the colour expression, never guessed.
-pub fn tint(fx: &Effect) -> Option<[f32; 3]> {
+pub fn tint(fx: &System) -> Option<[f32; 3]> {
     let render = fx.render.as_ref()?;
     if weighted(fx) {
         return None;
@@ -134,7 +134,7 @@ pub fn tint(fx: &Effect) -> Option<[f32; 3]> {
 }
 
 /// The index in `SplatAccum` of the first channel of `pixel`.
-fn pixel_index(fx: &Effect, pixel: &str) -> String {
+fn pixel_index(fx: &System, pixel: &str) -> String {
     match channels(fx) {
         1 => pixel.to_string(),
         n => format!("({pixel}) * {n}u"),
@@ -143,14 +143,14 @@ fn pixel_index(fx: &Effect, pixel: &str) -> String {
 
 /// Per component of `h`: its value when it is the same constant for every
 /// particle. Conservative: anything not understood is unknown.
-fn known(fx: &Effect, h: crate::ir::Handle<crate::ir::Expr>) -> Vec<Option<f32>> {
+fn known(fx: &System, h: crate::ir::Handle<crate::ir::Expr>) -> Vec<Option<f32>> {
     components(fx, h, Fact::Known)
 }
 
 /// Per component of `h`: a value it never exceeds, where one follows from
 /// the expression's structure. Conservative: anything not understood is
 /// unbounded (`None`).
-fn upper(fx: &Effect, h: crate::ir::Handle<crate::ir::Expr>) -> Vec<Option<f32>> {
+fn upper(fx: &System, h: crate::ir::Handle<crate::ir::Expr>) -> Vec<Option<f32>> {
     components(fx, h, Fact::Upper)
 }
 
@@ -168,7 +168,7 @@ enum Fact {
 /// `select` are `a` wherever `a` and `b` agree (`Known`) and stay within
 /// their two sides (`Upper`; `mix` only by a factor in [0, 1], as a
 /// `Gradient`'s blends are); `saturate` is at most 1.
-fn components(fx: &Effect, h: crate::ir::Handle<crate::ir::Expr>, fact: Fact) -> Vec<Option<f32>> {
+fn components(fx: &System, h: crate::ir::Handle<crate::ir::Expr>, fact: Fact) -> Vec<Option<f32>> {
     use crate::ir::{ExprKind, Func};
     let e = &fx.exprs[h];
     let n = e.ty.width();
@@ -216,7 +216,7 @@ fn components(fx: &Effect, h: crate::ir::Handle<crate::ir::Expr>, fact: Fact) ->
 }
 
 /// Whether every component of `h` is within [0, 1] by its structure.
-fn unit(fx: &Effect, h: crate::ir::Handle<crate::ir::Expr>) -> bool {
+fn unit(fx: &System, h: crate::ir::Handle<crate::ir::Expr>) -> bool {
     use crate::ir::{ExprKind, Func};
     let e = &fx.exprs[h];
     match &e.kind {
@@ -230,7 +230,7 @@ fn unit(fx: &Effect, h: crate::ir::Handle<crate::ir::Expr>) -> bool {
 
 /// Whether an effect gets the splat passes: additive sprites only (the sum
 /// does not depend on order; alpha blending does).
-pub fn splats(fx: &Effect) -> bool {
+pub fn splats(fx: &System) -> bool {
     // Textured sprites are drawn as quads (the splat's kernel is the soft
     // round mask only); trails are strips, drawn by the rasteriser. Alpha
     // sprites are splatted only without an order (`order: Weighted`).
@@ -241,7 +241,7 @@ pub fn splats(fx: &Effect) -> bool {
 
 /// Whether the effect's sprites composite by weighted blended OIT
 /// (`blend: Alpha, order: Weighted`).
-pub fn weighted(fx: &Effect) -> bool {
+pub fn weighted(fx: &System) -> bool {
     fx.render
         .as_ref()
         .is_some_and(|r| r.blend == Blend::Alpha && r.weighted && r.trail.is_none())
@@ -313,11 +313,12 @@ impl Writer<'_> {
 }
 
 /// The compute splat of an additive effect's small sprites.
-pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+pub fn splat_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+    let fx = s.fx;
     if !splats(fx) {
         return None;
     }
-    let mut w = Writer::new(fx, layout);
+    let mut w = Writer::new(s, layout);
     w.header("splat");
     w.particle_struct();
     w.globals_struct();
@@ -463,11 +464,12 @@ pub fn splat_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
 }
 
 /// The resolve: adds the accumulated colour to the target and clears it.
-pub fn splat_resolve_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+pub fn splat_resolve_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+    let fx = s.fx;
     if !splats(fx) {
         return None;
     }
-    let mut w = Writer::new(fx, layout);
+    let mut w = Writer::new(s, layout);
     w.header("splat_resolve");
     w.splat_target_struct();
     w.bindings(&[Resource::SplatAccum]);

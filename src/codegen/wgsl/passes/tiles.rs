@@ -56,13 +56,17 @@
 use super::super::*;
 use crate::codegen::desc::ParticleLayout;
 use crate::codegen::registry::{self, Resource};
-use crate::ir::{Blend, Effect, Sort};
+use crate::ir::{Blend, System, Sort};
 
 /// Pixels a tile is wide and high (a tile is one workgroup, one invocation
 /// per pixel).
 pub const TILE_PX: u32 = 16;
-/// The binning passes' workgroup size (invocations are runs or tiles).
+/// The binning passes' workgroup size (invocations are runs or tiles; the
+/// renderer reads it back from naga, as every pass's).
 const WORKGROUP: u32 = 64;
+/// `vec4<u32>`s of one projected sprite in `TileRecords`: centre and
+/// radius, colour, depth.
+pub const RECORD_VEC4S: u32 = 3;
 /// Sprites staged in workgroup memory per batch of the composite: as many
 /// whole 32-sprite mask words as WebGPU's 16 KB of workgroup memory holds,
 /// so a tile's list takes the fewest batches (each batch costs barriers,
@@ -98,7 +102,7 @@ pub const TILE_RESOLVE_FS: &str = "tiles_resolve_fs";
 /// Whether an effect gets the tile compositor's passes: alpha-blended
 /// round sprites composited in order (not `order: Weighted`), untextured,
 /// not trails.
-pub fn composites(fx: &Effect) -> bool {
+pub fn composites(fx: &System) -> bool {
     fx.render.as_ref().is_some_and(|r| {
         r.blend == Blend::Alpha && !r.weighted && r.texture.is_none() && r.trail.is_none()
     })
@@ -161,16 +165,17 @@ impl Writer<'_> {
     }
 }
 
-fn sorted(fx: &Effect) -> bool {
+fn sorted(fx: &System) -> bool {
     fx.sort != Sort::None
 }
 
 /// Pass 1: project every sprite once, count each run's sprites per tile.
-pub fn tiles_bin_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+pub fn tiles_bin_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+    let fx = s.fx;
     if !composites(fx) {
         return None;
     }
-    let mut w = Writer::new(fx, layout);
+    let mut w = Writer::new(s, layout);
     w.header("tiles_bin");
     w.particle_struct();
     w.globals_struct();
@@ -197,7 +202,7 @@ pub fn tiles_bin_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> 
     w.tile_rect_fn();
     w.line("// Nothing to composite at this position.");
     w.open("fn no_sprite(pos: u32) {");
-    w.line("tile_records[3u * pos] = vec4<u32>(0u, 0u, bitcast<u32>(-1.0), bitcast<u32>(-1.0));");
+    w.line(format!("tile_records[{RECORD_VEC4S}u * pos] = vec4<u32>(0u, 0u, bitcast<u32>(-1.0), bitcast<u32>(-1.0));"));
     w.close();
     w.blank();
     w.linear_entry(BIN_ENTRY, "run", "tile_grid.runs");
@@ -238,9 +243,9 @@ pub fn tiles_bin_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> 
     w.line("no_sprite(pos);");
     w.line("continue;");
     w.close();
-    w.line("tile_records[3u * pos] = bitcast<vec4<u32>>(vec4<f32>(centre_px, radius_px));");
-    w.line("tile_records[3u * pos + 1u] = bitcast<vec4<u32>>(color);");
-    w.line("tile_records[3u * pos + 2u] = vec4<u32>(bitcast<u32>(ndc.z), 0u, 0u, 0u);");
+    w.line(format!("tile_records[{RECORD_VEC4S}u * pos] = bitcast<vec4<u32>>(vec4<f32>(centre_px, radius_px));"));
+    w.line(format!("tile_records[{RECORD_VEC4S}u * pos + 1u] = bitcast<vec4<u32>>(color);"));
+    w.line(format!("tile_records[{RECORD_VEC4S}u * pos + 2u] = vec4<u32>(bitcast<u32>(ndc.z), 0u, 0u, 0u);"));
     w.open("for (var ty = rect.y; ty <= rect.w; ty = ty + 1) {");
     w.open("for (var tx = rect.x; tx <= rect.z; tx = tx + 1) {");
     w.line("let h = (u32(ty) * tile_grid.tiles_x + u32(tx)) * tile_grid.runs + run;");
@@ -253,11 +258,12 @@ pub fn tiles_bin_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> 
 }
 
 /// Pass 2: per tile, the runs' first indices within its list.
-pub fn tiles_scan_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+pub fn tiles_scan_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+    let fx = s.fx;
     if !composites(fx) {
         return None;
     }
-    let mut w = Writer::new(fx, layout);
+    let mut w = Writer::new(s, layout);
     w.header("tiles_scan");
     w.tile_structs();
     for r in [Resource::TileGrid, Resource::TileHist, Resource::TileLists] {
@@ -278,11 +284,12 @@ pub fn tiles_scan_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module>
 }
 
 /// Pass 3: the lists' places, one after another; the fallback's draw.
-pub fn tiles_offsets_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+pub fn tiles_offsets_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+    let fx = s.fx;
     if !composites(fx) {
         return None;
     }
-    let mut w = Writer::new(fx, layout);
+    let mut w = Writer::new(s, layout);
     w.header("tiles_offsets");
     w.tile_structs();
     w.draw_args_struct();
@@ -318,11 +325,12 @@ pub fn tiles_offsets_module(fx: &Effect, layout: &ParticleLayout) -> Option<Modu
 }
 
 /// Pass 4: the pairs, each tile's list in draw order.
-pub fn tiles_emit_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+pub fn tiles_emit_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+    let fx = s.fx;
     if !composites(fx) {
         return None;
     }
-    let mut w = Writer::new(fx, layout);
+    let mut w = Writer::new(s, layout);
     w.header("tiles_emit");
     w.splat_target_struct();
     w.tile_structs();
@@ -342,7 +350,7 @@ pub fn tiles_emit_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module>
     w.line("let first = run * tile_grid.run_len;");
     w.line("let end = min(first + tile_grid.run_len, tile_grid.positions);");
     w.open("for (var pos = first; pos < end; pos = pos + 1u) {");
-    w.line("let s = bitcast<vec4<f32>>(tile_records[3u * pos]);");
+    w.line(format!("let s = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos]);"));
     w.open("if (!(s.z > 0.0)) {");
     w.line("continue;");
     w.close();
@@ -362,11 +370,12 @@ pub fn tiles_emit_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module>
 }
 
 /// Pass 5: one workgroup per tile composites its list front to back.
-pub fn tiles_composite_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+pub fn tiles_composite_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+    let fx = s.fx;
     if !composites(fx) {
         return None;
     }
-    let mut w = Writer::new(fx, layout);
+    let mut w = Writer::new(s, layout);
     w.header("tiles_composite");
     w.splat_target_struct();
     w.tile_structs();
@@ -435,11 +444,11 @@ pub fn tiles_composite_module(fx: &Effect, layout: &ParticleLayout) -> Option<Mo
     w.line("// mark the pixels of the tile each sprite covers.");
     w.open("if (li < BATCH && base + li < l.y) {");
     w.line("let pos = tile_pairs[l.x + l.y - 1u - (base + li)];");
-    w.line("let s = bitcast<vec4<f32>>(tile_records[3u * pos]);");
+    w.line(format!("let s = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos]);"));
     w.line("let inv = 1.0 / s.zw;");
     w.line("batch_shape[li] = vec4<f32>(s.xy, inv);");
-    w.line("batch_color[li] = bitcast<vec4<f32>>(tile_records[3u * pos + 1u]);");
-    w.line("batch_depth[li] = bitcast<f32>(tile_records[3u * pos + 2u].x);");
+    w.line(format!("batch_color[li] = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos + 1u]);"));
+    w.line(format!("batch_depth[li] = bitcast<f32>(tile_records[{RECORD_VEC4S}u * pos + 2u].x);"));
     w.line("let lo = max(vec2<i32>(ceil(s.xy - s.zw - 0.5)) - origin, vec2<i32>(0));");
     w.line("let hi = min(vec2<i32>(floor(s.xy + s.zw - 0.5)) - origin, vec2<i32>(i32(TILE) - 1));");
     w.line("let bit = 1u << (li & 31u);");
@@ -507,11 +516,12 @@ pub fn tiles_composite_module(fx: &Effect, layout: &ParticleLayout) -> Option<Mo
 }
 
 /// The resolve: the composited tiles "over" the target.
-pub fn tiles_resolve_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+pub fn tiles_resolve_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+    let fx = s.fx;
     if !composites(fx) {
         return None;
     }
-    let mut w = Writer::new(fx, layout);
+    let mut w = Writer::new(s, layout);
     w.header("tiles_resolve");
     w.splat_target_struct();
     w.line(registry::declaration(Resource::SplatTarget));

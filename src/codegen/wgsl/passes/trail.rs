@@ -13,14 +13,14 @@
 use super::super::*;
 use super::render::{render_values, vertex_start};
 use crate::codegen::desc::ParticleLayout;
-use crate::ir::Effect;
 
 /// The trail module (entry points as the sprites': `sprite_vs`,
 /// `sprite_fs`), or `None` when the effect draws no trails.
-pub fn trail_module(fx: &Effect, layout: &ParticleLayout) -> Option<Module> {
+pub fn trail_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+    let fx = s.fx;
     let render = fx.render.as_ref()?;
     render.trail?;
-    let mut w = Writer::new(fx, layout);
+    let mut w = Writer::new(s, layout);
     vertex_start(&mut w, "render", false, |w| {
         w.trail_binding(true);
         w.blank();

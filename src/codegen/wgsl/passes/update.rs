@@ -5,16 +5,17 @@ use super::*;
 use crate::codegen::blocks::Block;
 use crate::codegen::desc::{AgeStorage, ParticleLayout};
 use crate::codegen::registry::Resource;
-use crate::ir::{AttrRole, Contact, Effect, Integrator, OpKind, Trigger};
+use crate::ir::{AttrRole, Contact, Integrator, OpKind, Trigger};
 
 /// The simulation pass (or one half of it, for the split layout).
-pub fn update_module(fx: &Effect, layout: &ParticleLayout, phase: Phase) -> Module {
+pub fn update_module(s: SystemRef<'_>, layout: &ParticleLayout, phase: Phase) -> Module {
+    let fx = s.fx;
     let (pass, entry) = match phase {
         Phase::Fused => ("update", "update"),
         Phase::Velocity => ("velocity", "velocity"),
         Phase::Position => ("position", "position"),
     };
-    let mut w = Writer::new(fx, layout);
+    let mut w = Writer::new(s, layout);
     let mut binds = vec![
         Resource::Globals,
         Resource::Params,

@@ -1,0 +1,326 @@
+//! Which passes a system gets: one table of roles ([`ROLES`]), each with
+//! the rule that plans its modules from the IR. Stateless systems get a
+//! birth pass and an evaluation pass and no simulation at all; stateful
+//! ones get birth and either one fused update pass or the paper's
+//! separate velocity and position passes; the GPU free list adds a
+//! one-thread `prepare` pass for its indirect dispatch; sub-emitters add
+//! their event passes; a sorted system the sort's; a system that renders
+//! the sprite shader and the draw paths its blend allows.
+//!
+//! Must not validate or describe (that is [`super::generate`]'s): a rule
+//! only writes modules and says how each is run.
+
+use super::desc::{Dispatch, ParticleLayout, PassRole, RenderState, Topology};
+use super::wgsl::{self, Module, Phase, SystemRef};
+use super::{StateIo, sort};
+use crate::ir::{Allocator, Blend, PassLayout};
+
+/// A pass before validation: its module and what the description needs.
+pub(super) struct Planned {
+    pub(super) module: Module,
+    pub(super) role: PassRole,
+    pub(super) kind: PlannedKind,
+    pub(super) io: StateIo,
+}
+
+/// How a planned pass runs.
+pub(super) enum PlannedKind {
+    /// A compute dispatch of this many invocations.
+    Compute(Dispatch),
+    /// A render pipeline with this state.
+    Render(RenderState),
+}
+
+/// The rule of one role: the modules it adds to a system (none when the
+/// system has no such pass).
+type Rule = fn(SystemRef<'_>, &ParticleLayout) -> Vec<Planned>;
+
+/// Every role a system's passes may have, in the order the passes run:
+/// the step's, then evaluation, then drawing. (The split layout's
+/// `Velocity` and `Position` passes come from the `Update` row.)
+pub(super) const ROLES: &[(PassRole, Rule)] = &[
+    (PassRole::Birth, birth),
+    (PassRole::Evaluate, evaluate),
+    (PassRole::Prepare, prepare),
+    (PassRole::Update, update),
+    (PassRole::EventPrepare, event_prepare),
+    (PassRole::EventBirth, event_births),
+    (PassRole::SortStage, sort_stages),
+    (PassRole::Render, render),
+    (PassRole::Splat, splat),
+    (PassRole::SplatResolve, splat_resolve),
+    (PassRole::RenderLarge, render_large),
+    (PassRole::TileBin, tile_bin),
+    (PassRole::TileScan, tile_scan),
+    (PassRole::TileOffsets, tile_offsets),
+    (PassRole::TileEmit, tile_emit),
+    (PassRole::TileComposite, tile_composite),
+    (PassRole::TileResolve, tile_resolve),
+];
+
+/// Every pass of one system, in [`ROLES`] order.
+pub(super) fn plan(s: SystemRef<'_>, layout: &ParticleLayout) -> Vec<Planned> {
+    ROLES.iter().flat_map(|(_, rule)| rule(s, layout)).collect()
+}
+
+fn compute(module: Module, role: PassRole, dispatch: Dispatch, io: StateIo) -> Planned {
+    Planned {
+        module,
+        role,
+        kind: PlannedKind::Compute(dispatch),
+        io,
+    }
+}
+
+/// A render pass of `module`'s `(vertex, fragment)` entry points.
+fn draw(module: Module, role: PassRole, entries: (&str, &str), state: DrawState) -> Planned {
+    Planned {
+        module,
+        role,
+        kind: PlannedKind::Render(RenderState {
+            vertex_entry: entries.0.into(),
+            fragment_entry: entries.1.into(),
+            blend: state.blend,
+            depth_test: state.depth_test,
+            depth_write: state.depth_write,
+            topology: Topology::TriangleList,
+            vertices_per_instance: state.vertices,
+            premultiplied: true,
+        }),
+        io: StateIo::FORWARD,
+    }
+}
+
+/// The parts of a render pass's state that differ between roles.
+struct DrawState {
+    blend: Blend,
+    depth_test: bool,
+    depth_write: bool,
+    vertices: u32,
+}
+
+impl DrawState {
+    /// A full-screen triangle compositing a compute path's picture.
+    fn resolve(blend: Blend) -> DrawState {
+        DrawState {
+            blend,
+            depth_test: false,
+            depth_write: false,
+            vertices: 3,
+        }
+    }
+}
+
+/// Per-slot passes cover the live range (CPU heap) or what `prepare`
+/// wrote (GPU free list).
+fn per_slot(s: SystemRef<'_>) -> Dispatch {
+    match s.fx.allocator {
+        Allocator::CpuHeap => Dispatch::LiveRange,
+        Allocator::GpuFreeList => Dispatch::Indirect,
+    }
+}
+
+fn birth(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    vec![compute(
+        wgsl::birth_module(s, l),
+        PassRole::Birth,
+        Dispatch::Births,
+        StateIo::BIRTH,
+    )]
+}
+
+fn evaluate(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    if !s.fx.is_stateless() {
+        return vec![];
+    }
+    vec![compute(
+        wgsl::evaluate_module(s, l),
+        PassRole::Evaluate,
+        Dispatch::LiveRange,
+        StateIo::FORWARD,
+    )]
+}
+
+fn prepare(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    if s.fx.is_stateless() || s.fx.allocator != Allocator::GpuFreeList {
+        return vec![];
+    }
+    vec![compute(
+        wgsl::prepare_module(s, l),
+        PassRole::Prepare,
+        Dispatch::Single,
+        StateIo::FORWARD,
+    )]
+}
+
+/// The fused update, or the split layout's velocity then position pass
+/// (roles `Velocity` and `Position`, which the split layout's row stands
+/// for).
+fn update(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    if s.fx.is_stateless() {
+        return vec![];
+    }
+    let run = |phase, role, io| compute(wgsl::update_module(s, l, phase), role, per_slot(s), io);
+    match s.fx.layout {
+        PassLayout::Fused => vec![run(Phase::Fused, PassRole::Update, StateIo::FORWARD)],
+        PassLayout::Split => vec![
+            run(Phase::Velocity, PassRole::Velocity, StateIo::FORWARD),
+            run(Phase::Position, PassRole::Position, StateIo::BACK),
+        ],
+    }
+}
+
+/// Events become births after the simulation, into the buffer it wrote
+/// (the split layout's position pass writes back to current).
+fn event_io(s: SystemRef<'_>) -> StateIo {
+    match s.fx.layout {
+        PassLayout::Fused => StateIo::FORWARD,
+        PassLayout::Split => StateIo::BIRTH,
+    }
+}
+
+fn event_prepare(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    if s.fx.event_births.is_empty() {
+        return vec![];
+    }
+    vec![compute(
+        wgsl::event_prepare_module(s, l),
+        PassRole::EventPrepare,
+        Dispatch::Single,
+        event_io(s),
+    )]
+}
+
+fn event_births(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    (s.fx.event_births.iter().enumerate())
+        .map(|(i, b)| {
+            compute(
+                wgsl::event_birth_module(s, l, i),
+                PassRole::EventBirth,
+                Dispatch::Events(b.edge),
+                event_io(s),
+            )
+        })
+        .collect()
+}
+
+/// The sort ends the step: keys of the state it wrote, then passes of the
+/// network (run by the runtime's sort with dynamic offsets).
+fn sort_stages(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    if s.fx.sort == crate::ir::Sort::None {
+        return vec![];
+    }
+    let stage = |module, dispatch| compute(module, PassRole::SortStage, dispatch, StateIo::FORWARD);
+    vec![
+        stage(sort::key_module(s, l), Dispatch::SortPositions),
+        stage(sort::entry_module(sort::GLOBAL), Dispatch::SortPairs),
+        stage(sort::entry_module(sort::LOCAL), Dispatch::SortBlocks),
+    ]
+}
+
+fn render(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let (Some(module), Some(r)) = (wgsl::render_module(s, l), &s.fx.render) else {
+        return vec![];
+    };
+    let state = DrawState {
+        blend: r.blend,
+        // Sprites are tested against the scene's depth; only opaque ones
+        // write it (blended ones are translucent).
+        depth_test: true,
+        depth_write: r.blend == Blend::Opaque,
+        // A trail: two triangles per segment between its points.
+        vertices: r.trail.map_or(6, |t| 6 * t.length),
+    };
+    vec![draw(
+        module,
+        PassRole::Render,
+        (wgsl::SPRITE_VS, wgsl::SPRITE_FS),
+        state,
+    )]
+}
+
+// Additive systems (and alpha with `order: Weighted`): the compute splat
+// for small sprites, its resolve, and the quads for the rest (the renderer
+// picks these or `Render`).
+
+fn splat(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    wgsl::splat_module(s, l)
+        .map(|m| compute(m, PassRole::Splat, Dispatch::DrawRange, StateIo::FORWARD))
+        .into_iter()
+        .collect()
+}
+
+fn splat_resolve(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let (Some(m), Some(r)) = (wgsl::splat_resolve_module(s, l), &s.fx.render) else {
+        return vec![];
+    };
+    let entries = (wgsl::RESOLVE_VS, wgsl::RESOLVE_FS);
+    vec![draw(
+        m,
+        PassRole::SplatResolve,
+        entries,
+        DrawState::resolve(r.blend),
+    )]
+}
+
+fn render_large(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let (Some(m), Some(r)) = (wgsl::render_large_module(s, l), &s.fx.render) else {
+        return vec![];
+    };
+    let state = DrawState {
+        blend: r.blend,
+        depth_test: true,
+        depth_write: false,
+        vertices: 6,
+    };
+    let entries = (wgsl::SPRITE_VS, wgsl::SPRITE_FS);
+    vec![draw(m, PassRole::RenderLarge, entries, state)]
+}
+
+// Ordered alpha: the tile compositor's passes and its resolve (the
+// renderer picks these or `Render`; `Render` is its fallback).
+
+fn tile(module: Option<Module>, role: PassRole, dispatch: Dispatch) -> Vec<Planned> {
+    module
+        .map(|m| compute(m, role, dispatch, StateIo::FORWARD))
+        .into_iter()
+        .collect()
+}
+
+fn tile_bin(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = wgsl::tiles_bin_module(s, l);
+    tile(m, PassRole::TileBin, Dispatch::TileRuns)
+}
+
+fn tile_scan(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = wgsl::tiles_scan_module(s, l);
+    tile(m, PassRole::TileScan, Dispatch::PerTile)
+}
+
+fn tile_offsets(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = wgsl::tiles_offsets_module(s, l);
+    tile(m, PassRole::TileOffsets, Dispatch::Single)
+}
+
+fn tile_emit(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = wgsl::tiles_emit_module(s, l);
+    tile(m, PassRole::TileEmit, Dispatch::TileRuns)
+}
+
+fn tile_composite(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = wgsl::tiles_composite_module(s, l);
+    tile(m, PassRole::TileComposite, Dispatch::TileGrid)
+}
+
+fn tile_resolve(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let (Some(m), Some(r)) = (wgsl::tiles_resolve_module(s, l), &s.fx.render) else {
+        return vec![];
+    };
+    let entries = (wgsl::TILE_RESOLVE_VS, wgsl::TILE_RESOLVE_FS);
+    vec![draw(
+        m,
+        PassRole::TileResolve,
+        entries,
+        DrawState::resolve(r.blend),
+    )]
+}

@@ -1,0 +1,291 @@
+//! How a system's sprites are drawn ([`DrawPath`]), and the screen-space
+//! parts the compute paths share: the scene's depth copied into a buffer
+//! they depth-test against ([`SceneDepth`]), the render pass their
+//! resolves composite in ([`overlay_pass`]), the per-view buffers of their
+//! group 1 ([`ViewBuffers`]) and their compute stages ([`Stage`]).
+
+use crate::codegen::CompiledSystem;
+use crate::codegen::desc::{Dispatch, PassRole, Resource};
+use crate::codegen::CompiledPass;
+use crate::runtime::pipelines::ComputePipeline;
+use crate::runtime::{Gpu, RunningSystem};
+
+use super::RenderError;
+
+/// How sprites are drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DrawPath {
+    /// Instanced camera-facing quads through the rasteriser (every blend).
+    Quads,
+    /// Compute splat for sprites up to 8 px of radius, quads for larger
+    /// ones (additive systems, and alpha ones with `order: Weighted`).
+    Splat,
+    /// The tile compositor for ordered `blend: Alpha` (render/tiles.rs):
+    /// sprites up to 8 px of radius binned into 16x16 tiles in draw order
+    /// and composited front to back per tile; a frame with a larger
+    /// visible sprite is drawn by the quads.
+    Tiles,
+    /// `Splat` where the system has it (additive, or alpha with `order:
+    /// Weighted`), `Tiles` for other untextured alpha sprites, else
+    /// `Quads`.
+    #[default]
+    Auto,
+}
+
+impl DrawPath {
+    /// The path used for `system`: `Auto` resolved; `Splat` or `Tiles` on
+    /// a system without those passes is an error ([`RenderError::Path`]).
+    /// Pure.
+    pub fn resolve(self, system: &CompiledSystem) -> Result<DrawPath, RenderError> {
+        let splat = system.pass_with_role(PassRole::Splat).is_some();
+        let tiles = system.pass_with_role(PassRole::TileBin).is_some();
+        match self {
+            DrawPath::Auto if splat => Ok(DrawPath::Splat),
+            DrawPath::Auto if tiles => Ok(DrawPath::Tiles),
+            DrawPath::Auto => Ok(DrawPath::Quads),
+            DrawPath::Splat if !splat => Err(RenderError::Path(format!(
+                "system `{}` cannot be splatted: only additive sprites and `blend: Alpha` with \
+                 `order: Weighted` are (order matters for sorted alpha blending)",
+                system.name()
+            ))),
+            DrawPath::Tiles if !tiles => Err(RenderError::Path(format!(
+                "system `{}` has no tile compositor: only untextured `blend: Alpha` sprites \
+                 without `order: Weighted` do",
+                system.name()
+            ))),
+            p => Ok(p),
+        }
+    }
+
+    /// Its name on the command line and in the benchmark tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            DrawPath::Quads => "quads",
+            DrawPath::Splat => "splat",
+            DrawPath::Tiles => "tiles",
+            DrawPath::Auto => "auto",
+        }
+    }
+}
+
+/// The scene's depth (what was drawn into the depth attachment before the
+/// sprites: the colliders, or an app's own meshes) as rows of `f32` in a
+/// storage buffer, copied each frame: what the compute paths depth-test
+/// against. Without anything drawn before the sprites there is no copy,
+/// and the buffer is a stub the paths are told not to read.
+pub(crate) struct SceneDepth {
+    /// Rows of `row` bytes (padded as a texture-to-buffer copy needs).
+    pub(crate) buffer: wgpu::Buffer,
+    /// Bytes per row.
+    pub(crate) row: u32,
+    /// The attachment copied, when anything is drawn into it first.
+    source: Option<wgpu::Texture>,
+    size: (u32, u32),
+}
+
+impl SceneDepth {
+    /// The buffer for a `size` target; `source` the depth attachment when
+    /// something is drawn into it before the sprites. Allocates the
+    /// buffer (16 bytes without a source).
+    pub(crate) fn new(gpu: &Gpu, size: (u32, u32), source: Option<&wgpu::Texture>) -> SceneDepth {
+        let row = (size.0 * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let bytes = match source {
+            Some(_) => row as u64 * size.1 as u64,
+            None => 16,
+        };
+        let buffer = gpu.device().create_buffer(&wgpu::BufferDescriptor {
+            label: Some("scene depth"),
+            size: bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        SceneDepth {
+            buffer,
+            row,
+            source: source.cloned(),
+            size,
+        }
+    }
+
+    /// Whether the paths test against it (something is drawn first).
+    pub(crate) fn tested(&self) -> bool {
+        self.source.is_some()
+    }
+
+    /// Floats per row, what the paths index rows by.
+    pub(crate) fn stride(&self) -> u32 {
+        self.row / 4
+    }
+
+    /// Records the copy of the attachment into the buffer (nothing without
+    /// a source).
+    pub(crate) fn copy(&self, enc: &mut wgpu::CommandEncoder) {
+        let Some(texture) = &self.source else {
+            return;
+        };
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::DepthOnly,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.row),
+                    rows_per_image: Some(self.size.1),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.size.0,
+                height: self.size.1,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+}
+
+/// A render pass over what the frame drew (colour and depth loaded and
+/// kept), where a compute path's resolve adds its picture.
+pub(crate) fn overlay_pass<'e>(
+    enc: &'e mut wgpu::CommandEncoder,
+    label: &str,
+    color: &wgpu::TextureView,
+    depth: &wgpu::TextureView,
+) -> wgpu::RenderPass<'e> {
+    enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: color,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Load,
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Load,
+                store: wgpu::StoreOp::Store,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
+/// A compute path's own buffers by the registry role each plays (its
+/// per-view group 1 and what it adds to group 0, such as the splat's
+/// accumulation).
+#[derive(Default)]
+pub(crate) struct ViewBuffers(Vec<(Resource, wgpu::Buffer)>);
+
+impl ViewBuffers {
+    /// Adds `buffer` as `role` (buffers are handles: a clone is the same
+    /// buffer).
+    pub(crate) fn with(mut self, role: Resource, buffer: &wgpu::Buffer) -> Self {
+        self.0.push((role, buffer.clone()));
+        self
+    }
+
+    /// The buffer that plays `role`.
+    pub(crate) fn get(&self, role: Resource) -> Option<&wgpu::Buffer> {
+        self.0.iter().find(|(r, _)| *r == role).map(|(_, b)| b)
+    }
+
+    /// What plays `role` in a bind group.
+    pub(crate) fn binding(&self, role: Resource) -> Option<wgpu::BindingResource<'_>> {
+        self.get(role).map(|b| b.as_entire_binding())
+    }
+}
+
+/// What sizes a compute path's dispatches this draw.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct DrawSize {
+    /// Slots the draw covers (the system's draw range).
+    pub(crate) slots: u32,
+    /// The tile grid (tiles across and down) and its runs of draw
+    /// positions (the tile compositor).
+    pub(crate) tiles: (u32, u32),
+    pub(crate) runs: u32,
+}
+
+/// One compute stage of a draw path: its pipeline (from the compiled pass)
+/// and its group 1 over the path's buffers, made once.
+pub(crate) struct Stage {
+    pub(crate) pipeline: ComputePipeline,
+    view_group: Option<wgpu::BindGroup>,
+}
+
+impl Stage {
+    /// The stage of `pass`, its group 1 over `view`. Creates the pipeline
+    /// and the group; submits nothing.
+    pub(crate) fn new(gpu: &Gpu, pass: &CompiledPass, view: &ViewBuffers) -> Result<Stage, RenderError> {
+        let pipeline = ComputePipeline::new(gpu, pass).map_err(RenderError::runtime)?;
+        let view_group = pipeline
+            .group(gpu, 1, |r| view.binding(r))
+            .map_err(RenderError::runtime)?;
+        Ok(Stage {
+            pipeline,
+            view_group,
+        })
+    }
+
+    /// Group 0 over the system's buffers (the state its last step wrote)
+    /// and the path's own; `None` when the stage binds no group 0.
+    pub(crate) fn system_group(
+        &self,
+        gpu: &Gpu,
+        sys: &RunningSystem,
+        view: &ViewBuffers,
+    ) -> Result<Option<wgpu::BindGroup>, RenderError> {
+        self.pipeline
+            .group(gpu, 0, |r| sys.binding(r).or_else(|| view.binding(r)))
+            .map_err(RenderError::runtime)
+    }
+
+    /// Records the stage with `group0` into `pass`, as many workgroups as
+    /// its description's dispatch asks for at `size`.
+    pub(crate) fn record(
+        &self,
+        pass: &mut wgpu::ComputePass<'_>,
+        group0: Option<&wgpu::BindGroup>,
+        size: DrawSize,
+    ) -> Result<(), RenderError> {
+        let wg = self.pipeline.workgroup;
+        let per = |n: u32| {
+            let groups = n.div_ceil(wg);
+            let x = groups.clamp(1, 65535);
+            (x, groups.div_ceil(x).max(1))
+        };
+        let (x, y) = match self.pipeline.desc.dispatch() {
+            Some(Dispatch::DrawRange) => per(size.slots),
+            Some(Dispatch::TileRuns) => per(size.runs),
+            Some(Dispatch::PerTile) => per(size.tiles.0 * size.tiles.1),
+            Some(Dispatch::TileGrid) => size.tiles,
+            Some(Dispatch::Single) => (1, 1),
+            other => {
+                return Err(RenderError::Gpu(format!(
+                    "internal error: draw stage `{}` has dispatch {other:?}",
+                    self.pipeline.desc.name
+                )));
+            }
+        };
+        pass.set_pipeline(&self.pipeline.pipeline);
+        if let Some(g) = group0 {
+            pass.set_bind_group(0, g, &[]);
+        }
+        if let Some(g) = &self.view_group {
+            pass.set_bind_group(1, g, &[]);
+        }
+        pass.dispatch_workgroups(x, y, 1);
+        Ok(())
+    }
+}
