@@ -109,7 +109,7 @@ fn compile_outcome(text: &str) -> Result<String, String> {
                         format!("pass `{}`: {}", p.desc.name, e.emit_to_string(&p.wgsl))
                     })?;
             }
-            Ok(format!("accepted: {}\n{rendered}", snowdrift::summary(c)))
+            Ok(format!("accepted: {}{rendered}", snowdrift::summary(c)))
         }
     }
 }

@@ -18,17 +18,38 @@ const SYSTEMS: &str = "systems";
 
 /// The effect of a parsed tree.
 pub(super) fn effect(tree: &Value) -> Result<Effect, Diagnostic> {
+    let shared_fields = struct_fields::<Shared>();
+    let system_fields = struct_fields::<System>();
+    let all = || -> Vec<&str> {
+        shared_fields
+            .iter()
+            .chain(system_fields)
+            .copied()
+            .chain([SYSTEMS])
+            .collect()
+    };
     let (fields, name_span) = match &tree.kind {
         Kind::Named {
             name,
             name_span,
             body: Body::Struct(fields),
         } if name == "Effect" => (fields, *name_span),
+        // RON's struct without its name.
+        Kind::Struct(fields) => (fields, tree.head()),
+        Kind::Named {
+            name,
+            name_span,
+            body: Body::Tuple(items),
+        } if name == "Effect" && !items.is_empty() => {
+            let list: Vec<String> = all().iter().map(|f| format!("`{f}: ..`")).collect();
+            return Err(Diagnostic::error(
+                *name_span,
+                format!("`Effect` takes named fields: {}", list.join(", ")),
+            ));
+        }
         // Not `Effect(a: .., ..)`: serde says what is wrong with it.
         _ => return Err(read::<Shared>(tree).expect_err("not an effect struct")),
     };
-    let shared_fields = struct_fields::<Shared>();
-    let system_fields = struct_fields::<System>();
     let mut shared = Vec::new();
     let mut own = Vec::new();
     let mut systems = None;
@@ -40,20 +61,15 @@ pub(super) fn effect(tree: &Value) -> Result<Effect, Diagnostic> {
         } else if system_fields.contains(&f.name.as_str()) {
             own.push(f.clone());
         } else {
-            let all: Vec<&str> = shared_fields
-                .iter()
-                .chain(system_fields)
-                .copied()
-                .chain([SYSTEMS])
-                .collect();
-            let mut e = de::unknown_field(&f.name, &all);
+            let mut e = de::unknown_field(&f.name, &all());
             e.span = Some(f.name_span);
             return Err(e.into_diagnostic());
         }
     }
-    let shared: Shared = read(&named("Effect", name_span, tree.span, shared))?;
+    let shared: Result<Shared, _> = read(&named("Effect", name_span, tree.span, shared));
     match systems {
         Some(list) => {
+            let shared = shared?;
             if let Some(f) = own.first() {
                 let field = &f.name;
                 return Err(Diagnostic::error(
@@ -67,14 +83,35 @@ pub(super) fn effect(tree: &Value) -> Result<Effect, Diagnostic> {
             listed(shared, list)
         }
         None => {
-            if !own.iter().any(|f| f.name == "capacity") {
+            // A missing `capacity` is reported once the rest has parsed
+            // (a placeholder stands in meanwhile), as the lowering of a
+            // checked file would.
+            let missing = !own.iter().any(|f| f.name == "capacity");
+            if missing {
+                own.push(Field {
+                    name: "capacity".into(),
+                    name_span,
+                    value: Value {
+                        kind: Kind::Int(1),
+                        span: name_span,
+                    },
+                });
+            }
+            let system: Result<System, _> = read(&named("System", name_span, tree.span, own));
+            // Either may be wrong: the first problem in the file is the one
+            // reported, as if it were one struct.
+            let (shared, system) = match (shared, system) {
+                (Ok(a), Ok(b)) => (a, b),
+                (Err(a), Err(b)) => return Err(if b.span.start < a.span.start { b } else { a }),
+                (Err(e), _) | (_, Err(e)) => return Err(e),
+            };
+            if missing {
                 return Err(
                     Diagnostic::error(shared.name.span, "the effect has no `capacity`")
                         .with_label("most particles alive at once")
                         .with_help("add one: `capacity: 10000`"),
                 );
             }
-            let system: System = read(&named("System", name_span, tree.span, own))?;
             Ok(Effect {
                 systems: vec![NamedSystem {
                     name: shared.name.clone(),
