@@ -182,30 +182,43 @@ gpu_structs! {
         died: u32 = "atomic<u32>",
         /// Events recorded for the effect's `SubEmitter`s.
         events: u32 = "atomic<u32>",
-        /// Events past a sub-emitter's event capacity, not recorded.
+        /// Events past a sub-emitter's event capacity, not recorded (none:
+        /// a sub-emitter holds a record per slot of its parent, and a
+        /// parent records at most one a step).
         events_dropped: u32 = "atomic<u32>",
     }
 
     /// One `SubEmitter`'s events of a step (`struct EventHead`, in the
-    /// `Events` buffer before the records): the append counter and the
-    /// records the births read. Their dispatch is in `EventArgs`.
+    /// `Events` buffer before the records), and the choice of the births
+    /// that fit when more are asked for than slots are free. Its passes'
+    /// dispatches are in `EventArgs`.
     struct EventHead as "EventHead" {
-        /// Events appended this step (may pass the capacity: those past it
-        /// are counted dropped, not written).
+        /// Events appended this step (a parent records at most one a step,
+        /// so they never pass the capacity).
         count: u32 = "atomic<u32>",
-        /// Records the births read (the count, capped).
+        /// Records the births read (the count `event_prepare` took).
         n: u32 = "u32",
-        /// Padding to 16 bytes.
-        pad0: u32 = "u32",
-        /// Padding to 16 bytes.
-        pad1: u32 = "u32",
+        /// Newborns the records ask for, summed as they are appended.
+        births: u32 = "atomic<u32>",
+        /// The births kept: those whose key is below it, and `ties` of
+        /// those whose key is equal (all: `u32::MAX` and `u32::MAX`); set
+        /// by `event_select` and the picks.
+        threshold: u32 = "u32",
+        /// Free slots still to give at the pick being made.
+        quota: u32 = "u32",
+        /// The key's bits the picks so far fixed (its top 12, then 24).
+        bucket: u32 = "u32",
+        /// Births whose key is the threshold that are kept.
+        ties: u32 = "u32",
+        /// Births whose key is the threshold that took a slot so far.
+        tied: u32 = "atomic<u32>",
     }
 
     /// The GPU free list's header (`struct FreeList`, whose `slots` array
     /// follows): `count` free slots are `slots[0..count]`.
     struct FreeListHeader as "FreeList" {
-        /// Free slots on the stack (signed: a pop may take it below 0, and
-        /// undoes that).
+        /// Free slots on the stack (signed, as the shaders compare it; it
+        /// never goes below 0: births take no more than it).
         count: i32 = "atomic<i32>",
         /// The highest slot ever handed out, plus one.
         high_water: u32 = "atomic<u32>",

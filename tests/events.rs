@@ -78,18 +78,16 @@ fn each_death_gives_count_children_and_the_rest_are_dropped() {
 }
 
 #[test]
-fn events_past_the_event_capacity_are_counted_dropped() {
-    // 2^16 events a step at most: 70000 deaths in one step record 65536.
+fn every_event_of_a_step_is_recorded_however_many() {
+    // A sub-emitter holds a record per slot of its parent: 70000 deaths in
+    // one step (past the 2^16 a step it once held) are all recorded, and
+    // their births all fit the capacity.
     let child = r#""burst": SubEmitter(on: Death, when: "kind < 0.5",
         init: { "lifetime": 100.0, "kind": 1.0 }),"#;
     let st = run(&effect(1 << 17, 70_000, child, ""), DEATH_STEP as u32 + 1);
     let s = &st[DEATH_STEP];
-    assert_eq!(
-        (s.events, s.events_dropped),
-        (65_536, 70_000 - 65_536),
-        "{s:?}"
-    );
-    assert_eq!((s.spawned, s.dropped), (65_536, 0), "{s:?}");
+    assert_eq!((s.events, s.events_dropped), (70_000, 0), "{s:?}");
+    assert_eq!((s.spawned, s.dropped), (70_000, 0), "{s:?}");
 }
 
 #[test]
@@ -410,4 +408,77 @@ fn parameters_and_transforms_reach_the_system_that_has_them() {
         speeds.iter().any(|&v| v > 2.5),
         "spread 4 reached the stars: {speeds:?}"
     );
+}
+
+/// Parents born faster than their free list has slots (emitter births
+/// overflow), whose deaths ask for more children than the child system
+/// has free (event births overflow).
+const OVERFLOW: &str = r#"Effect(
+    name: "overflow",
+    seed: 11,
+    systems: {
+        "parents": System(
+            capacity: 512,
+            allocator: GpuFreeList,
+            nodes: {
+                "emit": Spawn(
+                    bursts: [Burst(at: 0.0, count: 3000, every: 0.05)],
+                    shape: Sphere(center: (0.0, 1.0, 0.0), radius: 1.0),
+                    init: { "velocity": "direction * uniform(0.5, 2.0)", "lifetime": Uniform(0.03, 0.12) },
+                ),
+                "expire": Kill(Age),
+            },
+            update: ["expire"],
+        ),
+        "children": System(
+            capacity: 300,
+            allocator: GpuFreeList,
+            nodes: {
+                "pop": SubEmitter(parent: "parents", on: Death, count: Uniform(1, 6),
+                    init: { "velocity": "parent.velocity + direction * uniform(0.1, 1.0)", "lifetime": Uniform(0.05, 0.3) }),
+                "fade": Kill(Age),
+            },
+            update: ["fade"],
+        ),
+    },
+)"#;
+
+/// Each system's live particles after `steps`, as sorted rows of bits, and
+/// whether its births overflowed.
+fn system_sets(text: &str, steps: u32) -> Vec<(String, Vec<Vec<u32>>, u64)> {
+    let mut s = sim(&compile(text));
+    common::steps(&mut s, steps, DT);
+    s.finish().expect("finish");
+    let names: Vec<String> = s.systems().iter().map(|x| x.name().to_string()).collect();
+    names
+        .into_iter()
+        .map(|name| {
+            let dropped = s.system(&name).expect("system").stats().iter().map(|x| x.dropped).sum();
+            let p = particles_of(&mut s, &name);
+            let mut rows: Vec<Vec<u32>> = (0..p.len())
+                .map(|i| p.row(i).iter().map(|v| v.to_bits()).collect())
+                .collect();
+            rows.sort();
+            (name, rows, dropped)
+        })
+        .collect()
+}
+
+#[test]
+fn births_past_the_free_slots_are_the_same_in_every_run() {
+    let runs: Vec<_> = (0..5).map(|_| system_sets(OVERFLOW, 30)).collect();
+    for (name, rows, dropped) in &runs[0] {
+        // The case the test is for: both overflow, and both have particles.
+        assert!(*dropped > 1000, "{name}: {dropped} births dropped");
+        assert!(rows.len() > 100, "{name}: {} live", rows.len());
+    }
+    for (k, run) in runs.iter().enumerate().skip(1) {
+        for ((name, a, _), (_, b, _)) in runs[0].iter().zip(run) {
+            assert!(a == b, "run {k}: another set of {name} ({} vs {} live)", a.len(), b.len());
+        }
+    }
+    let other = system_sets(&common::replace_once(OVERFLOW, "seed: 11", "seed: 12"), 30);
+    for ((name, a, _), (_, b, _)) in runs[0].iter().zip(&other) {
+        assert_ne!(a, b, "another seed, other {name}");
+    }
 }

@@ -332,6 +332,12 @@ pub enum PassRole {
     EventPrepare,
     /// One sub-emitter's births from the step's events.
     EventBirth,
+    /// Before a sub-emitter's births: whether they fit the free slots.
+    EventSelect,
+    /// A histogram of a sub-emitter's births' keys (when they overflow).
+    EventHistogram,
+    /// A pick over that histogram: which of the births fit.
+    EventPick,
     /// Stateless effects: the state now, from birth records (on readback).
     Evaluate,
     /// One stage of the sort network.
@@ -377,6 +383,9 @@ impl PassRole {
                 | PassRole::Prepare
                 | PassRole::EventPrepare
                 | PassRole::EventBirth
+                | PassRole::EventSelect
+                | PassRole::EventHistogram
+                | PassRole::EventPick
                 | PassRole::SortStage
         )
     }
@@ -488,9 +497,9 @@ pub enum Dispatch {
     Indirect,
     /// One invocation.
     Single,
-    /// Sub-emitter `n`'s births: workgroup counts `event_prepare` wrote
-    /// into entry `n` of `EventArgs`.
-    Events(u32),
+    /// Workgroup counts the event passes wrote into entry `n` of
+    /// `EventArgs` (a sub-emitter's births, histograms or picks).
+    EventArgs(u32),
     /// The sort's key pass: one per position of the network (the occupied
     /// range padded to a power of two).
     SortPositions,

@@ -129,6 +129,12 @@ impl Compiled {
         wgsl::events_bytes(&self.events)
     }
 
+    /// Bytes of the `EventArgs` buffer beside it (the event passes'
+    /// indirect dispatches).
+    pub fn event_args_bytes(&self) -> u64 {
+        wgsl::event_args_bytes()
+    }
+
     /// The particles of every system together at most.
     pub fn capacity(&self) -> u64 {
         self.systems.iter().map(|s| s.desc.capacity as u64).sum()

@@ -37,7 +37,9 @@ type Rule = fn(SystemRef<'_>, &ParticleLayout) -> Vec<Planned>;
 
 /// Every role a system's passes may have, in the order the passes run:
 /// the step's, then evaluation, then drawing. (The split layout's
-/// `Velocity` and `Position` passes come from the `Update` row.)
+/// `Velocity` and `Position` passes come from the `Update` row; each
+/// sub-emitter's `EventSelect`, `EventHistogram` and `EventPick` passes
+/// from the `EventBirth` row, before its births.)
 pub(super) const ROLES: &[(PassRole, Rule)] = &[
     (PassRole::Birth, birth),
     (PassRole::Evaluate, evaluate),
@@ -142,7 +144,7 @@ fn evaluate(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
 }
 
 fn prepare(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
-    if s.fx.is_stateless() || s.fx.allocator != Allocator::GpuFreeList {
+    if s.fx.allocator != Allocator::GpuFreeList {
         return vec![];
     }
     vec![compute(
@@ -191,17 +193,28 @@ fn event_prepare(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
     )]
 }
 
+/// Each `SubEmitter`'s births, after the choice of those that fit
+/// (`wgsl::passes::event_select`): select, the three histograms and picks,
+/// then the births, sub-emitter by sub-emitter (each sees the slots the
+/// one before took).
 fn event_births(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
-    (s.fx.event_births.iter().enumerate())
-        .map(|(i, b)| {
-            compute(
-                wgsl::event_birth_module(s, l, i),
-                PassRole::EventBirth,
-                Dispatch::Events(b.edge),
-                event_io(s),
-            )
-        })
-        .collect()
+    use wgsl::EventArg;
+    let mut out = Vec::new();
+    for (i, b) in s.fx.event_births.iter().enumerate() {
+        let io = event_io(s);
+        let args = |a| Dispatch::EventArgs(wgsl::event_args(b.edge, a));
+        let select = wgsl::event_select_module(s, l, i);
+        out.push(compute(select, PassRole::EventSelect, Dispatch::Single, io));
+        for level in 1..=wgsl::EVENT_SELECT_LEVELS.len() as u32 {
+            let hist = wgsl::event_hist_module(s, l, i, level);
+            out.push(compute(hist, PassRole::EventHistogram, args(EventArg::Histogram), io));
+            let pick = wgsl::event_pick_module(s, l, i, level);
+            out.push(compute(pick, PassRole::EventPick, args(EventArg::Pick), io));
+        }
+        let birth = wgsl::event_birth_module(s, l, i);
+        out.push(compute(birth, PassRole::EventBirth, args(EventArg::Births), io));
+    }
+    out
 }
 
 /// The sort ends the step: keys of the state it wrote, then passes of the

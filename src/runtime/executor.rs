@@ -160,7 +160,7 @@ impl RunningSystem {
                 let args = self.buf.buffer(Resource::Indirect, current, "prepare")?;
                 pass.dispatch_workgroups_indirect(args, 0);
             }
-            Size::Events(n) => {
+            Size::EventArgs(n) => {
                 let args = self
                     .buf
                     .buffer(Resource::EventArgs, current, "event_prepare")?;

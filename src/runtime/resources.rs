@@ -87,8 +87,7 @@ impl Events {
                     mapped_at_creation: false,
                 })
             };
-            let args = crate::ir::MAX_SUB_EMITTERS as u64
-                * std::mem::size_of::<crate::structs::DispatchArgs>() as u64;
+            let args = compiled.event_args_bytes();
             Events {
                 buffer: storage("events", bytes, wgpu::BufferUsages::COPY_SRC),
                 args: storage("event dispatches", args, wgpu::BufferUsages::INDIRECT),

@@ -51,8 +51,9 @@ pub enum Size {
     Invocations(u32),
     /// Workgroup counts the `prepare` pass wrote.
     Indirect,
-    /// Workgroup counts `event_prepare` wrote for sub-emitter `n`.
-    Events(u32),
+    /// Workgroup counts the event passes wrote into entry `n` of
+    /// `EventArgs` (a sub-emitter's births, histograms or picks).
+    EventArgs(u32),
 }
 
 /// State that lasts from one frame to the next, owned by the simulation
@@ -284,7 +285,7 @@ pub fn plan_step(desc: &PipelineDesc, input: &StepInput, frame: &FrameState) -> 
             Dispatch::LiveRange if input.range == 0 => continue,
             Dispatch::LiveRange => Size::Invocations(input.range),
             Dispatch::Indirect => Size::Indirect,
-            Dispatch::Events(n) => Size::Events(n),
+            Dispatch::EventArgs(n) => Size::EventArgs(n),
             Dispatch::Single => Size::Invocations(1),
             // A renderer's pass, never part of a step.
             Dispatch::DrawRange | Dispatch::TileRuns | Dispatch::PerTile | Dispatch::TileGrid => {
@@ -410,7 +411,7 @@ impl fmt::Display for Command {
                 let size = match size {
                     Size::Invocations(n) => format!("{n} invocations"),
                     Size::Indirect => "indirect (prepare's counts)".to_string(),
-                    Size::Events(n) => format!("indirect (sub-emitter {n}'s events)"),
+                    Size::EventArgs(n) => format!("indirect (event dispatch {n})"),
                 };
                 write!(f, "dispatch {name:<12} {size}")?;
                 if let Some(r) = reads {

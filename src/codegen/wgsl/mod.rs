@@ -26,6 +26,10 @@ use crate::diag::Span;
 pub use expr::lit;
 pub(crate) use expr::{konst, konst3};
 pub use passes::{
+    EVENT_ARGS_PER_EDGE, EVENT_SELECT_LEVELS, EventArg, HIST_BUCKETS, event_args, event_args_bytes,
+    event_hist_module, event_pick_module, event_select_module,
+};
+pub use passes::{
     EVENT_BIRTH_ENTRY, EVENT_PREPARE_ENTRY, HEADS_BYTES, RESOLVE_FS, RESOLVE_VS, SPLAT_CHANNELS,
     SPLAT_ENTRY,
     SPLAT_MAX_RADIUS_PX, SPLAT_SAMPLE_MAX, SPLAT_SCALE, birth_module, evaluate_module,

@@ -1,26 +1,30 @@
 //! Events and sub-emitters on the GPU: where the update pass records a
-//! parent's events, and the two passes that turn them into births.
+//! parent's events, and the passes that turn them into births.
 //!
 //! Each `SubEmitter` owns one [`EventHead`](crate::structs::EventHead) of
-//! the registry's `Events` buffer and a range of its records (at most
-//! [`event_capacity`] a step). The update pass appends a record where the
-//! event happens: the parent's slot, how many newborns it gives (drawn
-//! there, keyed by seed, step and slot), and the parent's position and
-//! age, velocity and lifetime, and author attributes, one `vec4` each.
-//! After the update, `event_prepare` (one invocation) caps each count at
-//! the capacity, counts the events and those dropped, writes the births'
-//! indirect dispatch (in `EventArgs`) and clears the count for the next
-//! step; then each
-//! sub-emitter's `event_birth_N` runs one invocation per (record, newborn
-//! index), pops a slot off the GPU free list (an empty list counts the
-//! birth dropped) and runs the node's `init`. No CPU round trip.
+//! the registry's `Events` buffer and a range of its records, one per slot
+//! of its parent (a parent records at most one event of a sub-emitter a
+//! step: it dies once, a contact fires once, a continuous trigger records
+//! one count). The update pass appends a record where the event happens:
+//! the parent's slot, how many newborns it gives (drawn there, keyed by
+//! seed, step and the parent), and the parent's position and age,
+//! velocity and lifetime, and author attributes, one `vec4` each, as its
+//! [`RecordLayout`] says. After the update, `event_prepare` (one
+//! invocation) counts the events, writes the births' indirect dispatch (in
+//! `EventArgs`) and clears the count for the next step; then for each
+//! sub-emitter, [`super::event_select`] chooses which births fit when more
+//! are asked for than slots are free, and `event_birth_N` runs one
+//! invocation per (record, newborn index), pops a slot off the GPU free
+//! list for each birth chosen and runs the node's `init`. No CPU round
+//! trip.
 //!
 //! A newborn's random numbers are keyed by (seed, step, parent, index
 //! within the event), never by where its record landed, so one seed gives
-//! one set of particles whatever order the events were appended in. The
-//! parent is known by a hash of its state (position, age, velocity,
-//! lifetime), not by its slot: the GPU free list hands slots out in thread
-//! order, so a slot differs from run to run where the state does not.
+//! one set of particles whatever order the events were appended in; the
+//! births kept when they overflow are chosen by the same key. The parent
+//! is known by a hash of its state (position, age, velocity, lifetime),
+//! not by its slot: the GPU free list hands slots out in thread order, so a
+//! slot differs from run to run where the state does not.
 
 use super::super::*;
 use crate::codegen::blocks::Block;
@@ -32,11 +36,34 @@ use crate::ir::{EventBirth, MAX_SUB_EMITTERS, RecordLayout, SubEmitter, Trigger}
 pub const EVENT_PREPARE_ENTRY: &str = "event_prepare";
 /// The event-birth passes' entry point.
 pub const EVENT_BIRTH_ENTRY: &str = "event_birth";
-/// Bytes of the heads before the records: one
+/// Buckets of the histogram the choice of births that fit counts keys in
+/// (a key's 12 bits at each of its two picks).
+pub const HIST_BUCKETS: u32 = 4096;
+/// Bytes of the `Events` buffer before the records: one
 /// [`EventHead`](crate::structs::EventHead) per sub-emitter the effect may
-/// have.
-pub const HEADS_BYTES: u64 =
-    (MAX_SUB_EMITTERS * std::mem::size_of::<crate::structs::EventHead>()) as u64;
+/// have, then the histogram.
+pub const HEADS_BYTES: u64 = (MAX_SUB_EMITTERS * std::mem::size_of::<crate::structs::EventHead>())
+    as u64
+    + HIST_BUCKETS as u64 * 4;
+/// Entries of `EventArgs` per sub-emitter: its births', its histograms'
+/// and its picks' workgroup counts ([`event_args`]).
+pub const EVENT_ARGS_PER_EDGE: u32 = 3;
+
+/// What an entry of `EventArgs` dispatches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EventArg {
+    /// The births (one invocation per record and newborn index).
+    Births = 0,
+    /// A histogram of the births' keys (as many invocations).
+    Histogram = 1,
+    /// A pick over the histogram (one workgroup, or none).
+    Pick = 2,
+}
+
+/// The entry of `EventArgs` that dispatches `arg` of sub-emitter `edge`.
+pub fn event_args(edge: u32, arg: EventArg) -> u32 {
+    edge * EVENT_ARGS_PER_EDGE + arg as u32
+}
 
 /// Bytes of an effect's `Events` buffer, which all its systems share (0:
 /// the effect has no sub-emitter).
@@ -47,13 +74,22 @@ pub fn events_bytes(events: &crate::ir::EventLayout) -> u64 {
     HEADS_BYTES + events.record_vec4s() * 16
 }
 
+/// Bytes of the `EventArgs` buffer (every sub-emitter the effect may have).
+pub fn event_args_bytes() -> u64 {
+    (MAX_SUB_EMITTERS as u64)
+        * EVENT_ARGS_PER_EDGE as u64
+        * std::mem::size_of::<crate::structs::DispatchArgs>() as u64
+}
+
 impl Writer<'_> {
     /// The `Events` buffer's struct and constants (after `EventHead`).
     pub(crate) fn events_struct(&mut self) {
         self.gpu_struct::<crate::structs::EventHead>();
-        self.line("// Heads of the effect's sub-emitters, then their records.");
+        self.line("// Heads of the effect's sub-emitters, the histogram their births are");
+        self.line("// chosen by when they overflow, then their records.");
         self.open("struct Events {");
         self.line(format!("heads: array<EventHead, {MAX_SUB_EMITTERS}>,"));
+        self.line(format!("hist: array<atomic<u32>, {HIST_BUCKETS}>,"));
         self.line("records: array<vec4<f32>>,");
         self.close();
         self.blank();
@@ -63,19 +99,25 @@ impl Writer<'_> {
     /// sub-emitter (the pass's step calls them where events happen).
     pub(crate) fn record_event_fns(&mut self) {
         self.use_block(Block::Random);
+        let record = &self.fx.record;
+        let vec4s = record.vec4s();
         self.line("// A particle's identity for its events' random numbers: a hash of");
-        self.line("// its position, age, velocity and lifetime bits. Two runs give a");
-        self.line("// particle the same state but maybe not the same slot.");
-        self.open("fn particle_key(r1: vec4<f32>, r2: vec4<f32>) -> u32 {");
+        self.line("// the bits of its record (position, age, velocity, lifetime and its");
+        self.line("// attributes). Two runs give a particle the same state but maybe not");
+        self.line("// the same slot; equal keys mean equal parents.");
+        let params: Vec<String> = (1..vec4s).map(|k| format!("r{k}: vec4<f32>")).collect();
+        self.open(format!("fn particle_key({}) -> u32 {{", params.join(", ")));
         self.line("var h = pcg(bitcast<u32>(r1.x));");
-        for c in ["r1.y", "r1.z", "r1.w", "r2.x", "r2.y", "r2.z", "r2.w"] {
-            self.line(format!("h = pcg(h ^ bitcast<u32>({c}));"));
+        for k in 1..vec4s {
+            for c in ["x", "y", "z", "w"] {
+                if (k, c) != (1, "x") {
+                    self.line(format!("h = pcg(h ^ bitcast<u32>(r{k}.{c}));"));
+                }
+            }
         }
         self.line("return h;");
         self.close();
         self.blank();
-        let record = &self.fx.record;
-        let vec4s = record.vec4s();
         for s in &self.fx.sub_emitters {
             self.line(format!(
                 "// SubEmitter `{}`: one event of the particle in `slot`.",
@@ -96,6 +138,7 @@ impl Writer<'_> {
             self.open(format!("if (i >= {cap}u) {{"));
             self.line("return;");
             self.close();
+            self.line(format!("atomicAdd(&events.heads[{e}u].births, count);"));
             self.line(format!("let r = {base}u + i * {n}u;"));
             self.line(format!(
                 "events.records[r + {}u] = vec4<f32>(bitcast<f32>(slot), bitcast<f32>(count), bitcast<f32>(key), 0.0);",
@@ -154,10 +197,7 @@ impl Writer<'_> {
         let args = self.record_args();
         // The parent's identity for random numbers: its state's bits, not
         // its slot (the GPU free list hands slots out in thread order).
-        self.line(format!(
-            "let ev_parent = particle_key({}, {});",
-            args[0], args[1]
-        ));
+        self.line(format!("let ev_parent = particle_key({});", args.join(", ")));
         let args = args.join(", ");
         for s in subs {
             let e = s.edge;
@@ -237,6 +277,16 @@ fn event_salt(e: usize) -> u32 {
     0x6a09_e667u32.wrapping_add((e as u32).wrapping_mul(0x9e37_79b9))
 }
 
+/// The key of the birth of sub-emitter `e` from the record whose parent
+/// key is `parent_key`, newborn `k` of it: its random stream, and what the
+/// births that fit are chosen by (the smallest keys).
+pub(super) fn birth_key(e: u32) -> String {
+    format!(
+        "stream_key(globals.seed ^ {}u, globals.step, pcg(parent_key) ^ k)",
+        event_salt(e as usize)
+    )
+}
+
 /// Before this system's event births: caps each of its sub-emitters'
 /// counts, counts events and those dropped, writes the births' dispatches
 /// and clears the counts for the parents' next records.
@@ -267,11 +317,12 @@ pub fn event_prepare_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module
             "let groups = (n * {}u + WORKGROUP - 1u) / WORKGROUP;",
             edge.per
         ));
-        w.line(format!("event_args[{e}u].x = min(groups, 65535u);"));
+        let a = event_args(e, EventArg::Births);
+        w.line(format!("event_args[{a}u].x = min(groups, 65535u);"));
         w.line(format!(
-            "event_args[{e}u].y = select(1u, (groups + 65534u) / 65535u, groups > 65535u);"
+            "event_args[{a}u].y = select(1u, (groups + 65534u) / 65535u, groups > 65535u);"
         ));
-        w.line(format!("event_args[{e}u].z = 1u;"));
+        w.line(format!("event_args[{a}u].z = 1u;"));
         w.close();
     }
     w.close();
@@ -322,15 +373,20 @@ pub fn event_birth_module(s: SystemRef<'_>, layout: &ParticleLayout, i: usize) -
     w.open("if (k >= bitcast<u32>(head.y)) {");
     w.line("return;");
     w.close();
-    w.line("let target_slot = acquire_slot(index);");
-    w.open("if (target_slot == NO_SLOT) {");
+    w.line("// Keyed by the parent and the newborn's index within its event.");
+    w.line(format!("let rng = {};", birth_key(e)));
+    w.line("// Kept when its key is below the threshold `event_select` chose, or");
+    w.line("// one of as many at it as still fit (equal keys: equal newborns).");
+    w.line(format!("let threshold = events.heads[{e}u].threshold;"));
+    w.line("let kept = rng < threshold || (rng == threshold");
+    w.line(format!(
+        "    && atomicAdd(&events.heads[{e}u].tied, 1u) < events.heads[{e}u].ties);"
+    ));
+    w.open("if (!kept) {");
+    w.line("atomicAdd(&counters.dropped, 1u);");
     w.line("return;");
     w.close();
-    w.line("// Keyed by the parent and the newborn's index within its event.");
-    w.line(format!(
-        "let rng = stream_key(globals.seed ^ {}u, globals.step, pcg(parent_key) ^ k);",
-        event_salt(e as usize)
-    ));
+    w.line("let target_slot = pop_slot();");
     w.line("dst[target_slot] = sub_spawn(rng, r);");
     if trail.is_some() {
         w.line(format!(

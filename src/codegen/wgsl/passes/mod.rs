@@ -2,6 +2,7 @@
 
 mod birth;
 mod evaluate;
+pub(crate) mod event_select;
 pub(crate) mod events;
 mod prepare;
 mod render;
@@ -12,8 +13,12 @@ mod update;
 
 pub use birth::birth_module;
 pub use evaluate::evaluate_module;
+pub use event_select::{
+    LEVELS as EVENT_SELECT_LEVELS, event_hist_module, event_pick_module, event_select_module,
+};
 pub use events::{
-    EVENT_BIRTH_ENTRY, EVENT_PREPARE_ENTRY, HEADS_BYTES, event_birth_module, event_prepare_module,
+    EVENT_ARGS_PER_EDGE, EVENT_BIRTH_ENTRY, EVENT_PREPARE_ENTRY, EventArg, HEADS_BYTES,
+    HIST_BUCKETS, event_args, event_args_bytes, event_birth_module, event_prepare_module,
     events_bytes,
 };
 pub use prepare::prepare_module;
