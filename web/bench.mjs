@@ -1,7 +1,9 @@
 // The playground's speed in headless chromium (SwiftShader's WebGPU):
-// `xvfb-run -a node web/bench.mjs` after `./scripts/playground.sh --out
-// target/playground`. Prints Markdown tables and writes
-// target/playground-bench.json. Not a test (timings are reported, not
+// `xvfb-run -a node web/bench.mjs` after `./scripts/test-browser.sh` or
+// `./scripts/playground.sh --out DIR` (then with PLAYGROUND_DIR=DIR; the
+// default is playground/ in cargo's target folder). Prints Markdown tables
+// and writes playground-bench.json in cargo's target folder (CARGO_TARGET_DIR,
+// if set). Not a test (timings are reported, not
 // asserted); compare with `snowdrift bench --tables compile,frames` on
 // the same machine.
 //
@@ -15,7 +17,7 @@
 //   live particles (BENCH_FRAMES=0 leaves them out).
 import { writeFileSync } from "node:fs";
 import { join } from "node:path";
-import { open, newPage, frames, ROOT } from "./tests/browser.mjs";
+import { open, newPage, frames, targetDir } from "./tests/browser.mjs";
 
 const EDITS = 15;
 const FRAMES = 20;
@@ -124,7 +126,7 @@ try {
   await env.close();
 }
 
-writeFileSync(join(ROOT, "target/playground-bench.json"), JSON.stringify(out, null, 2) + "\n");
+writeFileSync(join(targetDir(), "playground-bench.json"), JSON.stringify(out, null, 2) + "\n");
 console.log(`adapter: ${out.adapter}; canvas ${out.canvas.join("x")}\n`);
 console.log("| effect | capacity | compile ms (wasm, page drawing nothing) | compile ms (wasm, effect running) | edit to first frame ms |");
 console.log("|---|---:|---:|---:|---:|");

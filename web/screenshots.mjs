@@ -1,5 +1,7 @@
 // The playground's pictures in docs/ (`node web/screenshots.mjs`, under
-// `xvfb-run -a`, after `./scripts/playground.sh --out target/playground`):
+// `xvfb-run -a`, after `./scripts/test-browser.sh` or `./scripts/playground.sh
+// --out DIR` with PLAYGROUND_DIR=DIR; the default is playground/ in cargo's
+// target folder):
 // the page running the default effect, a diagnostic, the WGSL tab, the
 // params tab. Not a test: the pictures are looked at.
 import { open, newPage, frames, ROOT } from "./tests/browser.mjs";

@@ -10,10 +10,31 @@ import puppeteer from "puppeteer-core";
 import { PNG } from "pngjs";
 import { serve } from "../serve.mjs";
 
-// Paths in the environment (PLAYGROUND_DIR, SNOWDRIFT) are relative to the repository root.
+// Paths in the environment (PLAYGROUND_DIR, SNOWDRIFT) are relative to the
+// repository root; without them, the page and the binary are looked for
+// where the scripts build them, in cargo's target folder (CARGO_TARGET_DIR,
+// if set).
 export const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), "../..");
-export const DIST = resolve(ROOT, process.env.PLAYGROUND_DIR ?? "target/playground");
-export const SNOWDRIFT = resolve(ROOT, process.env.SNOWDRIFT ?? "target/debug/snowdrift");
+
+let target;
+/** The folder cargo builds into, as `cargo metadata` reports it. */
+export function targetDir() {
+  target ??= JSON.parse(
+    execFileSync("cargo", ["metadata", "--format-version", "1", "--no-deps"], {
+      cwd: ROOT,
+      encoding: "utf8",
+      stdio: ["ignore", "pipe", "inherit"],
+    }),
+  ).target_directory;
+  return target;
+}
+
+export const DIST = process.env.PLAYGROUND_DIR
+  ? resolve(ROOT, process.env.PLAYGROUND_DIR)
+  : join(targetDir(), "playground");
+export const SNOWDRIFT = process.env.SNOWDRIFT
+  ? resolve(ROOT, process.env.SNOWDRIFT)
+  : join(targetDir(), "debug", "snowdrift");
 export const CHROMIUM = process.env.CHROMIUM ?? "/usr/bin/chromium";
 
 // Checked on this machine kind: a WebGPU canvas is drawn and captured by
