@@ -13,8 +13,8 @@ use super::device::{Backend, Gpu};
 use super::particles::Particles;
 use super::readback::{MapState, Readback};
 use super::simulation::{Simulation, SortState};
-use super::system::RunningSystem;
 use super::sort::GpuSort;
+use super::system::RunningSystem;
 
 /// How long a readback may take before the run fails instead of hanging.
 const MAP_TIMEOUT: Duration = Duration::from_secs(30);
@@ -30,14 +30,22 @@ impl Gpu {
     /// Blocks until the GPU has finished all submitted work, then fails
     /// with the first GPU error seen ([`Gpu::check`]). Submits nothing.
     pub fn wait(&self) -> Result<(), RuntimeError> {
-        self.device()
-            .poll(wgpu::PollType::Wait {
-                submission_index: None,
-                timeout: None,
-            })
-            .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
-        self.check()
+        self.count_wait();
+        block(self, None)
     }
+}
+
+/// The one poll that waits: until `submission` (or all work, for `None`)
+/// is done, then [`Gpu::check`]. Its callers count themselves in
+/// [`Gpu::waits`].
+fn block(gpu: &Gpu, submission: Option<wgpu::SubmissionIndex>) -> Result<(), RuntimeError> {
+    gpu.device()
+        .poll(wgpu::PollType::Wait {
+            submission_index: submission,
+            timeout: None,
+        })
+        .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
+    gpu.check()
 }
 
 /// Waits for a readback and takes its value: the one place the runtime
@@ -49,14 +57,9 @@ impl Gpu {
 /// Submits and allocates nothing: the copy was submitted with the
 /// readback.
 pub fn wait<T>(gpu: &Gpu, readback: &mut Readback<T>) -> Result<T, RuntimeError> {
+    gpu.count_wait();
     if readback.state() == MapState::Pending {
-        gpu.device()
-            .poll(wgpu::PollType::Wait {
-                submission_index: Some(readback.submission().clone()),
-                timeout: None,
-            })
-            .map_err(|e| RuntimeError::Gpu(e.to_string()))?;
-        gpu.check()?;
+        block(gpu, Some(readback.submission().clone()))?;
     }
     let start = Instant::now();
     loop {

@@ -3,6 +3,7 @@
 //! blocking `Gpu::headless` and `Gpu::wait` are in `super::blocking`
 //! (native only).
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use super::RuntimeError;
@@ -55,6 +56,9 @@ pub struct Gpu {
     errors: Arc<Mutex<Option<String>>>,
     /// Why the device was lost, once wgpu's device-lost callback has run.
     lost: Arc<Mutex<Option<String>>>,
+    /// How many times a blocking form has waited for this device
+    /// ([`Gpu::waits`]).
+    waits: Arc<AtomicU64>,
 }
 
 impl std::fmt::Debug for Gpu {
@@ -197,6 +201,7 @@ impl Gpu {
             adapter,
             errors,
             lost,
+            waits: Arc::new(AtomicU64::new(0)),
         }
     }
 
@@ -239,6 +244,25 @@ impl Gpu {
             ),
             None => "the application's device".into(),
         }
+    }
+
+    /// How many times the runtime has blocked a thread to wait for this
+    /// device (and its clones) since it opened: every wait goes through
+    /// `blocking`'s one poll that waits, which counts it. The non-blocking
+    /// forms never add to it, so an app can check that its frame loop
+    /// never waits. (A driver may still block inside `queue.submit`:
+    /// lavapipe lets one submission run at a time.)
+    pub fn waits(&self) -> u64 {
+        self.waits.load(Ordering::Relaxed)
+    }
+
+    /// Counts a wait (`blocking` calls it where it waits).
+    #[cfg_attr(
+        target_arch = "wasm32",
+        allow(dead_code, reason = "no blocking forms in a browser")
+    )]
+    pub(super) fn count_wait(&self) {
+        self.waits.fetch_add(1, Ordering::Relaxed);
     }
 
     /// Fails with the first GPU error seen since the device opened, or
