@@ -381,18 +381,19 @@ fn cpu_heap_and_gpu_free_list_simulate_the_same_particles() {
     }
 }
 
-/// More deaths in one step than the CPU heap's dead list holds: the rest
-/// wait a step (the particle lives on) rather than leaking their slots,
-/// and the heap and the GPU end in agreement.
+/// Every particle dies in one step by a rule the GPU decides, with the
+/// CPU heap: the dead list has room for all of them, so each frees its
+/// slot in that step (none waits for a later one, which thread order would
+/// choose), the heap and the GPU agree, and two runs give the same counts.
 #[test]
-fn cpu_heap_dead_list_overflow_defers_deaths_without_leaks() {
+fn cpu_heap_mass_death_frees_every_slot_in_its_step() {
     let text = r#"Effect(
     name: "mass death",
     capacity: 65536,
     seed: 6,
     nodes: {
         "e": Spawn(
-            bursts: [Burst(at: 0.0, count: 20000)],
+            bursts: [Burst(at: 0.0, count: 60000)],
             shape: Box(center: (0.0, 0.0, 0.0), half: (1.0, 1.0, 1.0)),
             init: { "velocity": "direction", "lifetime": 100.0 },
         ),
@@ -402,27 +403,29 @@ fn cpu_heap_dead_list_overflow_defers_deaths_without_leaks() {
 )"#;
     let compiled = with(text, Allocator::CpuHeap, None);
     assert!(common::one(&compiled).desc.deaths.gpu_decided);
-    let mut s = sim(&compiled);
-    let dt = 1.0f32 / 60.0;
-    steps(&mut s, 2, dt);
-    assert_eq!(particles(&mut s).len(), 20000);
-    // Step 3 takes everyone past 0.04 s; some deaths may have to wait.
-    let mut n = 2;
-    while !particles(&mut s).is_empty() {
+    let run = || {
+        let mut s = sim(&compiled);
+        let dt = 1.0f32 / 60.0;
+        steps(&mut s, 2, dt);
+        assert_eq!(particles(&mut s).len(), 60000);
+        // The third step takes everyone past 0.04 s.
         step(&mut s, dt);
-        n += 1;
-        assert!(n < 20, "particles still alive after {n} steps");
-        let p = particles(&mut s);
+        assert!(particles(&mut s).is_empty(), "deaths waited a step");
+        steps(&mut s, 3, dt);
+        let st = stats(&mut s);
         let h = common::one_running(&s).heap().unwrap();
-        assert_eq!(h.live() as usize, p.len(), "step {n}");
-        assert!(p.slots.iter().all(|&slot| h.is_live(slot)));
-    }
-    let st = stats(&mut s);
-    assert_eq!(st.iter().map(|x| x.died).sum::<u32>(), 20000);
-    assert_eq!(st.last().unwrap().live, 0);
-    let h = common::one_running(&s).heap().unwrap();
-    assert_eq!((h.live(), h.range(), h.free_slots()), (0, 0, 65536));
-    // The overflow happened: the deaths were spread over several steps.
-    let steps_with_deaths = st.iter().filter(|x| x.died > 0).count();
-    assert!(steps_with_deaths > 1, "the dead list never overflowed");
+        assert_eq!((h.live(), h.range(), h.free_slots()), (0, 0, 65536));
+        st.iter()
+            .map(|x| (x.spawned, x.died, x.live))
+            .collect::<Vec<_>>()
+    };
+    let first = run();
+    let died: Vec<u32> = first.iter().map(|x| x.1).collect();
+    assert_eq!(died.iter().sum::<u32>(), 60000);
+    assert_eq!(
+        died.iter().filter(|&&d| d > 0).count(),
+        1,
+        "every death in one step: {died:?}"
+    );
+    assert_eq!(run(), first, "another run, other counts");
 }

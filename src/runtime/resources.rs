@@ -226,8 +226,10 @@ impl Buffers {
         };
         let heap_alloc = desc.allocator == AllocatorDesc::CpuHeap;
         let dead_capacity = if heap_alloc && desc.deaths.gpu_decided {
-            // Deaths past this in one step wait a step (see heap_death.wgsl).
-            desc.capacity.min((desc.capacity / 8).max(4096))
+            // Room for every slot to die in one step: a shorter list would
+            // keep some deaths for a later step, and which would follow the
+            // GPU's thread order (one seed, different particles).
+            desc.capacity
         } else {
             0
         };
