@@ -201,7 +201,12 @@ fn a_cycle_is_bounded_by_the_capacity() {
     // until the capacity stops it; the excess is counted, nothing hangs.
     let nodes = r#""again": SubEmitter(on: Death, count: 2, init: { "lifetime": 0.05 }),"#;
     let st = run(&effect(1000, 10, nodes, ""), 120);
-    assert_eq!((st[0].spawned, st[0].events), (10, 0), "the burst: {:?}", st[0]);
+    assert_eq!(
+        (st[0].spawned, st[0].events),
+        (10, 0),
+        "the burst: {:?}",
+        st[0]
+    );
     for s in &st[1..] {
         // Every death is an event, and each event asks for two births:
         // each is born or counted dropped, none lost or made up.
@@ -453,7 +458,13 @@ fn system_sets(text: &str, steps: u32) -> Vec<(String, Vec<Vec<u32>>, u64)> {
     names
         .into_iter()
         .map(|name| {
-            let dropped = s.system(&name).expect("system").stats().iter().map(|x| x.dropped).sum();
+            let dropped = s
+                .system(&name)
+                .expect("system")
+                .stats()
+                .iter()
+                .map(|x| x.dropped)
+                .sum();
             let p = particles_of(&mut s, &name);
             let mut rows: Vec<Vec<u32>> = (0..p.len())
                 .map(|i| p.row(i).iter().map(|v| v.to_bits()).collect())
@@ -474,11 +485,55 @@ fn births_past_the_free_slots_are_the_same_in_every_run() {
     }
     for (k, run) in runs.iter().enumerate().skip(1) {
         for ((name, a, _), (_, b, _)) in runs[0].iter().zip(run) {
-            assert!(a == b, "run {k}: another set of {name} ({} vs {} live)", a.len(), b.len());
+            assert!(
+                a == b,
+                "run {k}: another set of {name} ({} vs {} live)",
+                a.len(),
+                b.len()
+            );
         }
     }
     let other = system_sets(&common::replace_once(OVERFLOW, "seed: 11", "seed: 12"), 30);
     for ((name, a, _), (_, b, _)) in runs[0].iter().zip(&other) {
         assert_ne!(a, b, "another seed, other {name}");
     }
+}
+
+#[test]
+fn the_effect_wide_counts_are_the_sums_of_the_systems() {
+    // `live()` and `totals()` (the window's title, the page and `--stats`'
+    // `all` rows) over the three systems of tests/effects/three_systems.ron.
+    let text = std::fs::read_to_string("tests/effects/three_systems.ron").expect("three systems");
+    let mut s = sim(&compile(&text));
+    let dt = s.compiled().time_step;
+    for _ in 0..60 {
+        s.step(dt).expect("step");
+    }
+    s.finish().expect("finish");
+    let names: Vec<String> = s.systems().iter().map(|x| x.name().to_string()).collect();
+    assert_eq!(names, ["rain", "splash", "mist"]);
+    let lens: Vec<u64> = names
+        .iter()
+        .map(|n| particles_of(&mut s, n).len() as u64)
+        .collect();
+    assert!(lens.iter().all(|&n| n > 0), "{lens:?}");
+    assert_eq!(s.live(), lens.iter().sum::<u64>(), "live() of {lens:?}");
+    let totals = s.totals();
+    assert_eq!(totals.len(), 60);
+    for (i, t) in totals.iter().enumerate() {
+        let per: Vec<StepStats> = s.systems().iter().map(|x| x.stats()[i]).collect();
+        assert_eq!(t.live, per.iter().map(|p| p.live).sum::<u32>(), "step {i}");
+        assert_eq!(
+            t.spawned,
+            per.iter().map(|p| p.spawned).sum::<u32>(),
+            "step {i}"
+        );
+        assert_eq!(t.died, per.iter().map(|p| p.died).sum::<u32>(), "step {i}");
+        assert_eq!(
+            t.events,
+            per.iter().map(|p| p.events).sum::<u32>(),
+            "step {i}"
+        );
+    }
+    assert_eq!(totals[59].live as u64, s.live());
 }

@@ -177,3 +177,82 @@ fn the_window_reloads_on_save_and_keeps_the_last_good_effect_on_errors() {
     assert!(status.success(), "{log}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The live particles of `--stats`' `all` row for `frame` (0-based).
+fn all_row_live(stats: &str, frame: u32) -> u64 {
+    let header: Vec<&str> = stats
+        .lines()
+        .find(|l| l.starts_with("system,"))
+        .expect("the --stats header")
+        .split(',')
+        .collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let (frame_col, live_col) = (col("frame"), col("live"));
+    let row = stats
+        .lines()
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .find(|r| r[0] == "all" && r[frame_col] == frame.to_string())
+        .unwrap_or_else(|| panic!("no `all` row for frame {frame}:\n{stats}"));
+    row[live_col].parse().expect("a count")
+}
+
+#[test]
+fn the_title_the_stats_and_the_dumps_count_the_same_particles() {
+    // Three systems (a CPU emitter, its deaths' splashes, their mist), 90
+    // steps: the window's title, `--stats`' total row and `run`'s last
+    // line all say the sum of the three systems' dumps.
+    const FX: &str = "tests/effects/three_systems.ron";
+    const FRAMES: u32 = 90;
+    let dir = std::env::temp_dir().join(format!("snowdrift-agree-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dump = dir.join("p.csv");
+    let run: Run = command()
+        .arg("run")
+        .args([FX, "--frames", &FRAMES.to_string(), "--stats", "--dump"])
+        .arg(&dump)
+        .output()
+        .expect("run")
+        .into();
+    assert!(run.ok(), "{}", run.stderr);
+    let mut per_system = Vec::new();
+    for system in ["rain", "splash", "mist"] {
+        let path = dir.join(format!("p.{system}.csv"));
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        per_system.push(text.lines().count() as u64 - 1);
+    }
+    assert!(
+        per_system.iter().all(|&n| n > 100),
+        "every system has particles: {per_system:?}"
+    );
+    let sum: u64 = per_system.iter().sum();
+    assert_eq!(
+        all_row_live(&run.stdout, FRAMES - 1),
+        sum,
+        "--stats' all row"
+    );
+    let last = run.stderr.lines().last().unwrap_or("");
+    assert!(
+        last.ends_with(&format!("; {sum} live")),
+        "run's last line: {last}"
+    );
+    let view: Run = Command::new(xvfb_run())
+        .args(["-a", env!("CARGO_BIN_EXE_snowdrift"), "view", FX])
+        .args(["--frames", &FRAMES.to_string(), "--size", "160x90"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("xvfb-run runs")
+        .into();
+    assert!(view.ok(), "view failed:\n{}", view.stderr);
+    let title = view
+        .stdout
+        .lines()
+        .find(|l| l.starts_with("snowdrift view: three systems | "))
+        .unwrap_or_else(|| panic!("no title printed:\n{}", view.stdout));
+    assert!(
+        title.contains(&format!(" | {sum} live | ")),
+        "the title `{title}` does not count the {per_system:?} particles of the dumps"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

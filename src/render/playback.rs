@@ -63,8 +63,8 @@ impl Playback {
         orbit: Orbit,
     ) -> Result<Playback, String> {
         let sim = Simulation::new(gpu, &compiled).map_err(|e| e.to_string())?;
-        let renderer =
-            Renderer::with_path(gpu, &compiled, options, paths.clone()).map_err(|e| e.to_string())?;
+        let renderer = Renderer::with_path(gpu, &compiled, options, paths.clone())
+            .map_err(|e| e.to_string())?;
         Ok(Playback {
             compiled,
             sim,
@@ -113,6 +113,15 @@ impl Playback {
         self.params.retain(|(n, _)| n != name);
         self.params.push((name.to_string(), value.to_vec()));
         Ok(())
+    }
+
+    /// Waits for every step's readbacks (`Simulation::finish`, native
+    /// only) and gives the live particles of every system after the last
+    /// step: what a view that ends reports.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn finish(&mut self) -> Result<u64, String> {
+        self.sim.finish().map_err(|e| e.to_string())?;
+        Ok(self.sim.live())
     }
 
     /// A renderer for targets of `width` x `height` (the options and paths

@@ -1,7 +1,7 @@
 //! `snowdrift view`: the live window (winit), with reload on save (notify).
 //!
 //! Each frame steps the simulation once, draws it with the headless
-//! [`Renderer`] (colliders, then sprites) and copies the picture onto the
+//! [`super::Renderer`] (colliders, then sprites) and copies the picture onto the
 //! window's surface ([`super::blit`]): the window shows exactly what
 //! `snowdrift run --png` writes, and a screenshot is that picture read back.
 //!
@@ -59,7 +59,7 @@ pub struct ViewOptions {
 /// for the GPU where the blocking helpers do (`Simulation::step`).
 pub fn run(options: ViewOptions) -> Result<(), String> {
     let mut reloader = Reloader::new(&options.path, options.seed);
-    match reloader.load_file() {
+    match reloader.load_read(std::fs::read_to_string(&options.path)) {
         Reload::Compiled { warnings, .. } => eprint!("{warnings}"),
         Reload::Failed { diagnostics } => {
             eprint!("{diagnostics}");
@@ -288,7 +288,9 @@ impl App {
         // the new one compiles but cannot start (a later window would
         // otherwise be made with an effect that never ran).
         let running = self.reloader.current().cloned();
-        let outcome = self.reloader.load_file();
+        let outcome = self
+            .reloader
+            .load_read(std::fs::read_to_string(&self.options.path));
         self.rewatch();
         let Some(live) = &mut self.live else {
             return Ok(());
@@ -298,7 +300,7 @@ impl App {
                 eprint!("{warnings}");
                 let options = *live.effect.renderer().options();
                 let paths = live.effect.paths().clone();
-                let orbit = live.effect.orbit.clone();
+                let orbit = live.effect.orbit;
                 match Playback::new(&live.gpu, *compiled, options, paths, orbit) {
                     Ok(r) => {
                         let paused = live.effect.paused;
@@ -357,9 +359,11 @@ impl Live {
             return Ok(false);
         };
         let window = self.window.clone();
-        let report = self.effect.frame(&self.gpu, &self.blit, texture, Pacing::Wait, || {
-            window.pre_present_notify()
-        })?;
+        let report = self
+            .effect
+            .frame(&self.gpu, &self.blit, texture, Pacing::Wait, || {
+                window.pre_present_notify()
+            })?;
         self.live = report.live;
         self.frames += 1;
         let now = Instant::now();
@@ -388,6 +392,17 @@ impl Live {
             self.frame_ms,
             self.effect.paused,
         )
+    }
+
+    /// The end of a `--frames` run: waits for the last step's counts, then
+    /// shows and prints the title with them (the count of every system
+    /// after the last step, as `run`'s last line).
+    fn finish(&mut self) -> Result<(), String> {
+        self.live = self.effect.finish()?;
+        let title = self.title();
+        self.window.set_title(&title);
+        println!("{title}");
+        Ok(())
     }
 
     /// Saves the picture the window shows as a PNG.
@@ -447,6 +462,9 @@ impl ApplicationHandler<Event> for App {
                     {
                         if let Some(path) = &self.options.screenshot {
                             result = live.screenshot(path);
+                        }
+                        if result.is_ok() {
+                            result = live.finish();
                         }
                         event_loop.exit();
                     }

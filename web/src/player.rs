@@ -205,10 +205,13 @@ impl Player {
             .running
             .as_ref()
             .filter(|r| r.file == file)
-            .map(|r| r.playback.orbit.clone());
+            .map(|r| r.playback.orbit);
         let orbit = kept.unwrap_or_else(|| {
             let camera = view::authored_camera(&compiled, self.aspect()).unwrap_or_else(|| {
-                Camera::framing(&snowdrift::scene::framed_bounds(compiled.irs()), self.aspect())
+                Camera::framing(
+                    &snowdrift::scene::framed_bounds(compiled.irs()),
+                    self.aspect(),
+                )
             });
             Orbit::from_camera(&camera)
         });
@@ -303,7 +306,8 @@ impl Player {
                 &serde_json::json!({ "drawn": false, "busy": true }),
             ));
         }
-        let Some(texture) = blit::acquire(&self.gpu, &self.surface, &self.config).map_err(js_err)?
+        let Some(texture) =
+            blit::acquire(&self.gpu, &self.surface, &self.config).map_err(js_err)?
         else {
             return Ok(to_json(&serde_json::json!({ "drawn": false })));
         };

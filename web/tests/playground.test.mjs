@@ -3,8 +3,10 @@
 // after building the page with `./scripts/playground.sh --out`).
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
+import { readFileSync } from "node:fs";
+import { join } from "node:path";
 import {
-  open, newPage, frames, shot, lit, changed, bbox, iou, built, snowdrift, scratch, nativePicture,
+  open, newPage, frames, shot, lit, changed, bbox, iou, built, snowdrift, scratch, nativePicture, ROOT,
 } from "./browser.mjs";
 
 let env;
@@ -121,6 +123,43 @@ test("every shipped effect runs in the browser, and the WGSL it shows is byte fo
     const summary = await page.$eval("#summary", (e) => e.textContent);
     assert.equal(summary, snowdrift(["check", file]).stdout, `${file}: the summary differs`);
   }
+  assert.deepEqual(page.errors, []);
+  await page.close();
+});
+
+// The page's count is the window's and `--stats`' (`Simulation::live`):
+// every system's live particles as of the newest step read back, which
+// after S steps is step S - 3 (each step decides with the readback of the
+// step two before it, taken in exactly then).
+const THREE = "tests/effects/three_systems.ron";
+const READBACK_DELAY = 2;
+
+test("the page counts the particles of every system, as `snowdrift run --stats` does", async () => {
+  const page = await newPage(env.browser, env.url);
+  await frames(page, 2);
+  await typeText(page, readFileSync(join(ROOT, THREE), "utf8"));
+  await page.waitForFunction(
+    () => window.playground.running?.text.includes('"three systems"') && window.playground.stats?.steps >= 40,
+    { timeout: 240_000 },
+  );
+  await page.click("#pause");
+  await frames(page, 3);
+  const { steps, live } = await page.evaluate(() => window.playground.stats);
+  await frames(page, 2);
+  assert.equal(await page.evaluate(() => window.playground.stats.steps), steps, "paused, yet it stepped");
+  const newest = steps - 1 - READBACK_DELAY;
+  const r = snowdrift(["run", THREE, "--frames", String(steps), "--stats"]);
+  assert.equal(r.status, 0, r.stderr);
+  const rows = r.stdout.trim().split("\n").map((l) => l.split(","));
+  const [header] = rows;
+  const all = rows.find((row) => row[0] === "all" && row[header.indexOf("frame")] === String(newest));
+  assert.ok(all, `no \`all\` row for frame ${newest}`);
+  const perSystem = rows.filter((row) => row[0] !== "all" && row[header.indexOf("frame")] === String(newest));
+  assert.equal(perSystem.length, 3, "a row per system");
+  const sum = perSystem.reduce((n, row) => n + Number(row[header.indexOf("live")]), 0);
+  assert.ok(perSystem.every((row) => Number(row[header.indexOf("live")]) > 0), JSON.stringify(perSystem));
+  assert.equal(Number(all[header.indexOf("live")]), sum, "the `all` row is the sum of the systems'");
+  assert.equal(live, sum, `the page's count after ${steps} steps`);
   assert.deepEqual(page.errors, []);
   await page.close();
 });
