@@ -84,30 +84,42 @@ fn try_step_makes_the_same_decisions_as_step() {
         // Readbacks are taken in exactly when due, never earlier: after
         // step s, those of steps 0..s - READBACK_DELAY.
         for s in [&blocking, &polled] {
-            assert_eq!(
-                common::one_running(s).stats().len() as u32,
-                s.steps().saturating_sub(READBACK_DELAY),
-                "after {} steps",
-                s.steps()
-            );
+            for system in s.systems() {
+                assert_eq!(
+                    system.stats().len() as u32,
+                    s.steps().saturating_sub(READBACK_DELAY),
+                    "{} after {} steps",
+                    system.name(),
+                    s.steps()
+                );
+            }
         }
     }
     assert_eq!(polled.steps(), 40);
     blocking.finish().expect("finish");
     polled.finish().expect("finish");
-    let (a, b) = (
-        common::one_running(&blocking).stats().to_vec(),
-        common::one_running(&polled).stats().to_vec(),
-    );
-    assert_eq!(
-        a, b,
-        "same stats whatever the GPU's timing ({refused} refusals)"
-    );
-    let (pa, pb) = (
-        common::only(&mut blocking).particles().expect("particles"),
-        common::only(&mut polled).particles().expect("particles"),
-    );
-    assert_eq!(pa.to_csv(), pb.to_csv());
+    // Every system, the sub-emitters fed by events included.
+    let names: Vec<String> = blocking
+        .systems()
+        .iter()
+        .map(|s| s.name().to_string())
+        .collect();
+    assert!(names.len() > 1, "fireworks is an effect of several systems");
+    for name in &names {
+        let (a, b) = (
+            blocking.system(name).expect("system").stats().to_vec(),
+            polled.system(name).expect("system").stats().to_vec(),
+        );
+        assert_eq!(
+            a, b,
+            "{name}: same stats whatever the GPU's timing ({refused} refusals)"
+        );
+        let (pa, pb) = (
+            common::particles_of(&mut blocking, name),
+            common::particles_of(&mut polled, name),
+        );
+        assert_eq!(pa.to_csv(), pb.to_csv(), "{name}");
+    }
 }
 
 #[test]
@@ -133,7 +145,12 @@ fn particles_arrive_without_waiting() {
     let mut s = Simulation::new(&gpu, &compiled).expect("a simulation");
     // Full from the first step (lifetimes of 3 to 4 s: none die here).
     s.set_param("rate", &[1e9]).expect("the fountain's rate");
-    assert!(common::only(&mut s).try_particles().expect("nothing asked").is_none());
+    assert!(
+        common::only(&mut s)
+            .try_particles()
+            .expect("nothing asked")
+            .is_none()
+    );
     let mut stepped = 0;
     while stepped < READBACK_DELAY + 2 {
         if s.try_step(dt).expect("try_step") {
@@ -159,5 +176,10 @@ fn particles_arrive_without_waiting() {
     );
     assert_eq!(p.len(), CAPACITY as usize, "the particles of the last step");
     // Taken once: nothing is pending any more.
-    assert!(common::only(&mut s).try_particles().expect("taken").is_none());
+    assert!(
+        common::only(&mut s)
+            .try_particles()
+            .expect("taken")
+            .is_none()
+    );
 }

@@ -3,7 +3,7 @@
 
 mod common;
 
-use snowdrift::codegen::desc::AllocatorDesc;
+use snowdrift::codegen::desc::{AllocatorDesc, PipelineDesc};
 use snowdrift::runtime::schedule::{FrameState, StepInput, plan_step, render};
 use snowdrift::{Overrides, SourceFile, compile_with, effect};
 
@@ -12,22 +12,39 @@ fn plan_text(path: &str, overrides: &Overrides) -> String {
     let compiled = compile_with(&file, overrides)
         .unwrap_or_else(|d| panic!("{}", snowdrift::diag::render_all(&d, &file)))
         .compiled;
-    let desc = &common::one(&compiled).desc;
+    // Every system of the effect plans its own step; an effect of several
+    // prints one plan per system, headed by its name.
+    let several = compiled.systems.len() > 1;
+    let mut out = String::new();
+    for system in &compiled.systems {
+        if several {
+            out.push_str(&format!("system {}:\n", system.name()));
+        }
+        out.push_str(&plan_system(&system.desc, compiled.time_step));
+    }
+    out
+}
+
+/// The first two steps of one system's schedule, as text.
+fn plan_system(desc: &PipelineDesc, time_step: f32) -> String {
     let mut out = String::new();
     // Step 0 births and reads A; step 1 runs from wherever step 0 left off.
+    // 200 births a step where the system has emitters; a system fed only
+    // by events births on the GPU.
+    let births = if desc.emitters.is_empty() { 0 } else { 200 };
     let mut frame = FrameState::default();
     for step in 0..2 {
         let heap = desc.allocator == AllocatorDesc::CpuHeap;
         let input = StepInput {
             step,
-            time: step as f32 * compiled.time_step,
-            dt: compiled.time_step,
-            range: 200 * (step + 1),
-            spawn_total: 200,
+            time: step as f32 * time_step,
+            dt: time_step,
+            range: births * (step + 1),
+            spawn_total: births,
             globals: vec![0; desc.globals.size as usize],
             params: (step == 0).then(|| vec![0; desc.params_size as usize]),
             spawn_slots: if heap {
-                (200 * step..200 * (step + 1)).collect()
+                (births * step..births * (step + 1)).collect()
             } else {
                 Vec::new()
             },

@@ -102,13 +102,13 @@ fn wgsl_of_every_pass_of_the_test_inputs() {
     let mut names = Vec::new();
     for path in inputs() {
         let effect = format!("in_{}", stem(&path));
-        let compiled = compile(&path);
-        let all = passes(&compiled);
-        assert!(!all.is_empty(), "{effect} has no passes");
-        for pass in all {
-            names.push(pass.desc.name.clone());
-            let name = format!("{effect}__{}", pass.desc.name);
-            insta::assert_snapshot!(name, pass.wgsl);
+        for (system, compiled) in systems(&effect, &compile(&path)) {
+            assert!(!compiled.passes.is_empty(), "{system} has no passes");
+            for pass in &compiled.passes {
+                names.push(pass.desc.name.clone());
+                let name = format!("{system}__{}", pass.desc.name);
+                insta::assert_snapshot!(name, pass.wgsl);
+            }
         }
     }
     // What the inputs are for: each of these passes appears somewhere.

@@ -71,11 +71,22 @@ fn a_hue_that_varies_is_not_a_tint() {
     assert_eq!(splat_tint(&common::one(&c).ir), None);
     assert_eq!(splat_channels(&common::one(&c).ir), 3);
     // The shipped effects whose colour depends on the particle.
-    for name in ["sparks_stateless", "welding"] {
+    for (name, system) in [
+        ("sparks_stateless", "sparks_stateless"),
+        ("welding", "sparks"),
+    ] {
         let c = compile_text(&format!("{name}.ron"), shipped(name));
-        assert_eq!(splat_tint(&common::one(&c).ir), None, "{name}");
-        assert_eq!(splat_channels(&common::one(&c).ir), 3, "{name}");
+        let ir = &c
+            .system(system)
+            .unwrap_or_else(|| panic!("{name} has {system}"))
+            .ir;
+        assert_eq!(splat_tint(ir), None, "{name}.{system}");
+        assert_eq!(splat_channels(ir), 3, "{name}.{system}");
     }
+    // The welding splash's colour is a constant hue, so it is a tint.
+    let c = compile_text("welding.ron", shipped("welding"));
+    let splash = &c.system("splash").expect("welding has splash").ir;
+    assert_eq!(splat_tint(splash), Some([1.0, 0.9, 0.6]));
 }
 
 #[test]

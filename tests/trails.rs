@@ -40,7 +40,9 @@ fn effect(extra: &str, lifetime: f32, bursts: &str) -> String {
 /// Slot `slot`'s ring as the GPU holds it.
 fn ring(sim: &Simulation, slot: u32) -> Vec<[f32; 3]> {
     let g = gpu();
-    let trail = common::one_running(sim).trail_buffer().expect("a trail effect has a ring");
+    let trail = common::one_running(sim)
+        .trail_buffer()
+        .expect("a trail effect has a ring");
     let bytes = (LENGTH * 16) as u64;
     let staging = g.device().create_buffer(&wgpu::BufferDescriptor {
         label: Some("ring readback"),
@@ -170,10 +172,24 @@ fn a_newborn_in_a_used_slot_starts_with_a_ring_of_its_birth_point() {
 #[test]
 fn check_reports_the_ring_and_a_trail_effect_is_stateful() {
     let c = compile(&effect("", 100.0, "Burst(at: 0.0, count: 1)"));
-    let t = common::one(&c).desc.trail.expect("trail");
+    let desc = &common::one(&c).desc;
+    let t = desc.trail.expect("trail");
     assert_eq!((t.length, t.every), (LENGTH as u32, EVERY));
-    assert_eq!(t.bytes(8), 8 * LENGTH as u64 * 16);
-    let why = common::one(&c).desc.stateful_because.as_deref().unwrap_or("");
+    // The size `check` reports is the ring the runtime allocates, and the
+    // ring holds every slot's positions: slot-major, `length` each.
+    let sim = common::sim(&c);
+    let ring = common::one_running(&sim).trail_buffer().expect("a ring");
+    assert_eq!(ring.size(), t.bytes(desc.capacity));
+    let read = snowdrift::runtime::blocking::read_bytes(gpu(), ring, ring.size()).expect("read");
+    assert_eq!(
+        read.len() as u64,
+        desc.capacity as u64 * t.length as u64 * 16
+    );
+    let why = common::one(&c)
+        .desc
+        .stateful_because
+        .as_deref()
+        .unwrap_or("");
     assert!(why.contains("trails"), "{why}");
     let line = snowdrift::summary(&c);
     assert!(
@@ -187,5 +203,4 @@ fn check_reports_the_ring_and_a_trail_effect_is_stateful() {
         other => panic!("{other:?}"),
     };
     assert_eq!(state.vertices_per_instance, 6 * LENGTH as u32);
-    let _ = gpu();
 }
