@@ -3,11 +3,12 @@
 //! `pipelines/textures/flake.png`), and the errors for a missing file or a
 //! file that is not a PNG (at the string, `file:line:col`).
 //!
-//! The texture's origin: [`make_flake`] below writes it (run it with
-//! `cargo test --test render_texture make_flake -- --ignored`).
+//! The texture's origin: [`flake`] below draws it, and a test checks the
+//! shipped file is that drawing.
 //!
-//! Update the golden image after an intended change (look at it first):
-//! `SNOWDRIFT_BLESS=1 cargo test --test render_texture`.
+//! Update the golden image and the shipped texture after an intended
+//! change (look at them first): `SNOWDRIFT_BLESS=1 cargo test --test
+//! render_texture`.
 
 mod common;
 
@@ -21,6 +22,10 @@ use snowdrift::{Compiled, SourceFile};
 
 const TOLERANCE: u8 = 24;
 const MAX_FRACTION: f64 = 0.01;
+
+fn bless() -> bool {
+    std::env::var_os("SNOWDRIFT_BLESS").is_some_and(|v| v != "0" && !v.is_empty())
+}
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -61,7 +66,11 @@ fn draw(compiled: &Compiled, path: DrawPath) -> Image {
 #[test]
 fn a_textured_effect_matches_its_golden_image() {
     let compiled = compile_file("tests/in/textured_sprites.ron");
-    let tex = common::one(&compiled).ir.render.as_ref().and_then(|r| r.texture.as_ref());
+    let tex = common::one(&compiled)
+        .ir
+        .render
+        .as_ref()
+        .and_then(|r| r.texture.as_ref());
     assert!(tex.is_some_and(|t| t.name.ends_with("/pipelines/textures/flake.png")));
     // Additive, but textured: no splat path.
     assert!(DrawPath::Splat.resolve(common::one(&compiled)).is_err());
@@ -71,7 +80,7 @@ fn a_textured_effect_matches_its_golden_image() {
     let out = root().join("target/render-golden/textured_sprites.png");
     std::fs::create_dir_all(out.parent().expect("a parent")).expect("dir");
     snowdrift::io::write_atomic(&out, &img.to_png().expect("png")).expect("write");
-    if std::env::var_os("SNOWDRIFT_BLESS").is_some_and(|v| v != "0" && !v.is_empty()) {
+    if bless() {
         snowdrift::io::write_atomic(&golden, &img.to_png().expect("png")).expect("write");
         return;
     }
@@ -138,12 +147,9 @@ fn a_texture_that_is_not_a_png_is_an_error() {
     assert!(e.contains("t.ron:7:18"), "{e}");
 }
 
-/// Writes `pipelines/textures/flake.png`: a 32x32 soft six-armed snowflake
-/// (white, straight alpha). Deterministic; ignored so that tests never
-/// write into the source tree unasked.
-#[test]
-#[ignore]
-fn make_flake() {
+/// `pipelines/textures/flake.png`: a 32x32 soft six-armed snowflake
+/// (white, straight alpha). Deterministic.
+fn flake() -> Image {
     use std::f32::consts::PI;
     const N: u32 = 32;
     let mut rgba = Vec::with_capacity((N * N * 4) as usize);
@@ -164,7 +170,26 @@ fn make_flake() {
             rgba.extend_from_slice(&[255, 255, 255, (a * 255.0).round() as u8]);
         }
     }
-    let img = Image::new(N, N, rgba).expect("32x32");
+    Image::new(N, N, rgba).expect("32x32")
+}
+
+#[test]
+fn the_shipped_flake_is_the_drawing() {
     let path = root().join("pipelines/textures/flake.png");
-    snowdrift::io::write_atomic(&path, &img.to_png().expect("png")).expect("write");
+    let drawn = flake();
+    if bless() {
+        snowdrift::io::write_atomic(&path, &drawn.to_png().expect("png")).expect("write");
+        return;
+    }
+    let shipped = Image::from_png(&std::fs::read(&path).expect("the shipped flake"))
+        .expect("the shipped flake decodes");
+    assert_eq!((shipped.width, shipped.height), (32, 32));
+    // Not blank: the drawing has a core and arms of every alpha.
+    let alphas: std::collections::BTreeSet<u8> = drawn.rgba.chunks(4).map(|p| p[3]).collect();
+    assert!(alphas.contains(&0) && alphas.contains(&255) && alphas.len() > 32);
+    assert!(
+        shipped.rgba == drawn.rgba,
+        "{} is not what `flake()` draws; bless it after an intended change",
+        path.display()
+    );
 }

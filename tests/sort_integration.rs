@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{compile_with, gpu, sim, step};
+use common::{compile_with, sim, step};
 use glam::Vec3;
 use snowdrift::sort::{DEAD, Direction, sort_key};
 use snowdrift::{Overrides, SourceFile};
@@ -65,9 +65,15 @@ fn full_sort_in_a_running_effect_equals_the_cpu_sort() {
         step(&mut s, 1.0 / 60.0);
     }
     let particles = common::only(&mut s).particles().expect("particles");
-    let (keys, order) = common::one_running(&s).sort_state().expect("readback").expect("sorted");
+    let (keys, order) = common::one_running(&s)
+        .sort_state()
+        .expect("readback")
+        .expect("sorted");
     let n = keys.len();
-    assert!(n.is_power_of_two() && n >= common::one_running(&s).draw_range() as usize, "{n}");
+    assert!(
+        n.is_power_of_two() && n >= common::one_running(&s).draw_range() as usize,
+        "{n}"
+    );
     // The CPU's keys of every position's slot.
     let mut cpu_key = vec![DEAD; n];
     for i in 0..particles.len() {
@@ -96,9 +102,15 @@ fn full_sort_in_a_running_effect_equals_the_cpu_sort() {
         assert!(close(g, own), "position {i}: slot {} key", order[i]);
         assert!(i == 0 || keys[i - 1] <= g, "position {i} out of order");
     }
-    assert_eq!(common::only(&mut s).sortedness().expect("sortedness"), Some(1.0));
+    assert_eq!(
+        common::only(&mut s).sortedness().expect("sortedness"),
+        Some(1.0)
+    );
     // Ranks: the first drawn is the farthest.
-    let ranks = common::one_running(&s).ranks(common::one_running(&s).draw_range()).expect("ranks").expect("sorted");
+    let ranks = common::one_running(&s)
+        .ranks(common::one_running(&s).draw_range())
+        .expect("ranks")
+        .expect("sorted");
     assert_eq!(ranks[order[0] as usize], 0);
 }
 
@@ -129,15 +141,29 @@ fn amortised_cycle_over_unchanged_keys_sorts_completely() {
     let mut before = Vec::new();
     for _ in 0..19 {
         step(&mut s, 1.0 / 60.0);
-        before.push(common::only(&mut s).sortedness().expect("sortedness").expect("sorted"));
+        before.push(
+            common::only(&mut s)
+                .sortedness()
+                .expect("sortedness")
+                .expect("sorted"),
+        );
     }
     assert!(before[0] < 0.9, "{before:?}");
     step(&mut s, 1.0 / 60.0);
-    assert_eq!(common::one_running(&s).frame_state().sort_cursor.cycles(), 1);
-    assert_eq!(common::only(&mut s).sortedness().expect("sortedness"), Some(1.0));
+    assert_eq!(
+        common::one_running(&s).frame_state().sort_cursor.cycles(),
+        1
+    );
+    assert_eq!(
+        common::only(&mut s).sortedness().expect("sortedness"),
+        Some(1.0)
+    );
     for _ in 0..25 {
         step(&mut s, 1.0 / 60.0);
-        assert_eq!(common::only(&mut s).sortedness().expect("sortedness"), Some(1.0));
+        assert_eq!(
+            common::only(&mut s).sortedness().expect("sortedness"),
+            Some(1.0)
+        );
     }
 }
 
@@ -150,7 +176,10 @@ fn orbiting(mode: &str, capacity: u32, frames: u32, speed: f32) -> Vec<f64> {
         .map(|k| {
             s.set_camera(orbit(k as f32 * speed));
             step(&mut s, 1.0 / 60.0);
-            common::only(&mut s).sortedness().expect("sortedness").expect("sorted")
+            common::only(&mut s)
+                .sortedness()
+                .expect("sortedness")
+                .expect("sorted")
         })
         .collect()
 }
@@ -178,68 +207,6 @@ fn amortised_sort_stays_mostly_sorted_while_the_camera_orbits() {
 /// to within a few dozen positions; each cycle's end brings it back to ~0.9.
 const STEADY_BOUND: f64 = 0.4;
 
-/// Writes `docs/sort_sortedness.png`: sortedness over 300 frames of
-/// snow.ron (its full capacity) with the camera orbiting, for P = 1, 4 and
-/// Full. `cargo test --release --test sort_integration -- --ignored plot`
-#[test]
-#[ignore]
-fn plot_sortedness() {
-    let frames = 300;
-    let series: Vec<(&str, [u8; 3], Vec<f64>)> = [
-        ("P = 1", [220, 60, 60], "OddEvenMerge(passes_per_frame: 1)"),
-        ("P = 4", [60, 120, 220], "OddEvenMerge(passes_per_frame: 4)"),
-        ("Full", [40, 160, 60], "Full"),
-    ]
-    .into_iter()
-    .map(|(name, colour, mode)| {
-        let v = orbiting(mode, 262144, frames, 0.01);
-        let min = v[1..].iter().copied().fold(1.0, f64::min);
-        eprintln!("{name}: min sortedness {min:.4} over frames 1..{frames}");
-        (name, colour, v)
-    })
-    .collect();
-    let (w, h, m) = (900u32, 420u32, 40u32);
-    let mut img = image::RgbImage::from_pixel(w, h, image::Rgb([255, 255, 255]));
-    let x_of = |f: usize| m + (f as u32 * (w - 2 * m)) / frames;
-    let y_of = |v: f64| m + ((1.0 - v.clamp(0.0, 1.0)) * (h - 2 * m) as f64) as u32;
-    // Grid: sortedness 0, 0.25, .. 1 and every 50 frames.
-    for g in 0..=4 {
-        let y = y_of(g as f64 / 4.0);
-        for x in m..w - m {
-            img.put_pixel(x, y, image::Rgb([210, 210, 210]));
-        }
-    }
-    for f in (0..=frames as usize).step_by(50) {
-        for y in m..h - m {
-            img.put_pixel(x_of(f), y, image::Rgb([210, 210, 210]));
-        }
-    }
-    for (_, colour, v) in &series {
-        for f in 1..v.len() {
-            let (x0, y0, x1, y1) = (x_of(f - 1), y_of(v[f - 1]), x_of(f), y_of(v[f]));
-            let steps = (x1.abs_diff(x0)).max(y1.abs_diff(y0)).max(1);
-            for t in 0..=steps {
-                let x = x0 as f64 + (x1 as f64 - x0 as f64) * t as f64 / steps as f64;
-                let y = y0 as f64 + (y1 as f64 - y0 as f64) * t as f64 / steps as f64;
-                for (dx, dy) in [(0, 0), (1, 0), (0, 1)] {
-                    img.put_pixel(x as u32 + dx, y as u32 + dy, image::Rgb(*colour));
-                }
-            }
-        }
-    }
-    // A legend: a swatch per series, top left, in series order.
-    for (i, (_, colour, _)) in series.iter().enumerate() {
-        for x in 0..24 {
-            for y in 0..6 {
-                img.put_pixel(m + 8 + x, m + 8 + i as u32 * 12 + y, image::Rgb(*colour));
-            }
-        }
-    }
-    let _ = gpu();
-    img.save("docs/sort_sortedness.png")
-        .expect("writable docs/");
-}
-
 /// The author's key: `key: "age"` with enough passes per frame for the
 /// whole network draws the oldest particle first (largest key first).
 #[test]
@@ -250,7 +217,10 @@ fn author_key_orders_by_age_oldest_first() {
         step(&mut s, 1.0 / 60.0);
     }
     let p = common::only(&mut s).particles().expect("particles");
-    let ranks = common::one_running(&s).ranks(common::one_running(&s).draw_range()).expect("ranks").expect("sorted");
+    let ranks = common::one_running(&s)
+        .ranks(common::one_running(&s).draw_range())
+        .expect("ranks")
+        .expect("sorted");
     let age = p
         .columns
         .iter()
