@@ -395,7 +395,7 @@ impl PassRole {
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct PassDesc {
     /// The pass's name (`birth`, `update`, ...): the key of
-    /// [`super::Compiled::pass`] and the label of its wgpu objects.
+    /// [`super::CompiledSystem::pass`] and the label of its wgpu objects.
     pub name: String,
     /// What the pass is for.
     pub role: PassRole,

@@ -100,7 +100,7 @@ pub struct CompiledSystem {
     pub ir: ir::System,
     /// The pass description the runtime consumes.
     pub desc: PipelineDesc,
-    /// Passes in [`plan::ROLES`] order: the step's, then the evaluation
+    /// Passes in the order of the role table (`plan.rs`): the step's, then the evaluation
     /// pass if any, then the draw paths' (found by role; only the step's
     /// and evaluation are in the description's lists).
     pub passes: Vec<CompiledPass>,

@@ -478,7 +478,7 @@ pub fn declaration(r: Resource) -> String {
 }
 
 /// The declaration of a `read_write` storage row with `read` access, for
-/// a pass that only reads what others write (the sprite shader reading
+/// a pass that only reads what other passes write (the sprite shader reading
 /// the sort's order). `None` for a row that is not `read_write` storage.
 pub fn read_only_declaration(r: Resource) -> Option<String> {
     let d = declaration(r);

@@ -296,7 +296,7 @@ fn u16_at(b: &[u8], i: usize) -> u16 {
 }
 
 /// Decodes one texture's tightly packed texels. `Fixed16` gives two
-/// layers' texels (front, back) per texel, the others one.
+/// layers' texels (front, back) per texel, every other format one.
 pub fn decode_texels(format: Format, bytes: &[u8]) -> Vec<[Texel; 2]> {
     let oct = |code: u16| octahedral::decode(code as u32, OctBits::B16);
     let none = Texel {

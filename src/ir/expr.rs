@@ -425,7 +425,7 @@ fn binop(p: &str) -> Option<(BinOp, u8)> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Signature {
     /// Component-wise over f32 or vecN; scalar arguments widen to the
-    /// vector width of the others. The result has that width.
+    /// vector width of the other arguments. The result has that width.
     Componentwise(usize),
     /// vecN (or f32) -> f32
     Reduce1,

@@ -1,12 +1,12 @@
 //! How a system's sprites are drawn ([`DrawPath`]), and the screen-space
 //! parts the compute paths share: the scene's depth copied into a buffer
-//! they depth-test against ([`SceneDepth`]), the render pass their
-//! resolves composite in ([`overlay_pass`]), the per-view buffers of their
-//! group 1 ([`ViewBuffers`]) and their compute stages ([`Stage`]).
+//! they depth-test against (`SceneDepth`), the render pass their
+//! resolves composite in (`overlay_pass`), the per-view buffers of their
+//! group 1 (`ViewBuffers`) and their compute stages (`Stage`).
 
+use crate::codegen::CompiledPass;
 use crate::codegen::CompiledSystem;
 use crate::codegen::desc::{Dispatch, PassRole, Resource};
-use crate::codegen::CompiledPass;
 use crate::runtime::pipelines::ComputePipeline;
 use crate::runtime::{Gpu, RunningSystem};
 
@@ -227,7 +227,11 @@ pub(crate) struct Stage {
 impl Stage {
     /// The stage of `pass`, its group 1 over `view`. Creates the pipeline
     /// and the group; submits nothing.
-    pub(crate) fn new(gpu: &Gpu, pass: &CompiledPass, view: &ViewBuffers) -> Result<Stage, RenderError> {
+    pub(crate) fn new(
+        gpu: &Gpu,
+        pass: &CompiledPass,
+        view: &ViewBuffers,
+    ) -> Result<Stage, RenderError> {
         let pipeline = ComputePipeline::new(gpu, pass).map_err(RenderError::runtime)?;
         let view_group = pipeline
             .group(gpu, 1, |r| view.binding(r))

@@ -12,7 +12,6 @@
 //! `draw_instances()` and `prepare_draw()`. Group 1 (the registry's
 //! `Camera`) is the renderer's own.
 
-
 use super::RenderError;
 use super::camera::{Camera, CameraUniform, check_size_for_device};
 use super::draw_path::DrawPath;
@@ -67,7 +66,7 @@ pub struct DrawPaths {
 }
 
 impl DrawPaths {
-    /// `path` for system `name`, `self.all` for the others.
+    /// `path` for system `name`, `self.all` for every other system.
     pub fn with(mut self, name: &str, path: DrawPath) -> DrawPaths {
         self.systems.retain(|(n, _)| n != name);
         self.systems.push((name.to_string(), path));
@@ -218,11 +217,15 @@ impl Renderer {
             let path = paths.of(c.name()).resolve(c)?;
             let target = (DEPTH_FORMAT, drawn_first);
             let splat = match path {
-                DrawPath::Splat => Some(SplatPath::new(gpu, c, (w, h), HDR_FORMAT, target, &camera)?),
+                DrawPath::Splat => {
+                    Some(SplatPath::new(gpu, c, (w, h), HDR_FORMAT, target, &camera)?)
+                }
                 _ => None,
             };
             let tiles = match path {
-                DrawPath::Tiles => Some(TilesPath::new(gpu, c, (w, h), HDR_FORMAT, target, &camera)?),
+                DrawPath::Tiles => {
+                    Some(TilesPath::new(gpu, c, (w, h), HDR_FORMAT, target, &camera)?)
+                }
                 _ => None,
             };
             draws.push(SystemDraw {

@@ -1,8 +1,10 @@
 //! What the live window does when the effect file or a file it names (a
 //! mesh, the sprite texture) changes, kept pure so it can be tested without
-//! a window or a device: text and an asset source in, and either a new
-//! effect to restart with, or the diagnostics to print while the last good
-//! effect keeps running.
+//! a window or a device: the file's text (or why it could not be read) and
+//! an asset source in, and either a new effect to restart with, or the
+//! diagnostics to print while the last good effect keeps running. It opens
+//! no file itself: the caller reads the effect file, and the asset source
+//! the files it names.
 
 use std::path::{Path, PathBuf};
 
@@ -102,10 +104,11 @@ impl Reloader {
         self.last_text = None;
     }
 
-    /// Reads the file and looks at its text ([`Self::load`]); a file that
-    /// cannot be read is a failure that keeps the last good effect.
-    pub fn load_file(&mut self) -> Reload {
-        match std::fs::read_to_string(&self.path) {
+    /// Looks at what reading the file gave ([`Self::load`] for its text); a
+    /// file that could not be read is a failure that keeps the last good
+    /// effect.
+    pub fn load_read(&mut self, read: std::io::Result<String>) -> Reload {
+        match read {
             Ok(text) => self.load(&text),
             Err(e) => {
                 // Not the text any more: a later read of the same text
@@ -224,16 +227,22 @@ mod tests {
         let path = dir.join("effect.ron");
         std::fs::write(&path, fountain()).expect("write");
         let mut r = Reloader::new(&path, Some(7));
-        assert_eq!(r.load_file().kind(), "compiled");
+        assert_eq!(
+            r.load_read(std::fs::read_to_string(&path)).kind(),
+            "compiled"
+        );
         std::fs::remove_file(&path).expect("remove");
-        let Reload::Failed { diagnostics } = r.load_file() else {
+        let Reload::Failed { diagnostics } = r.load_read(std::fs::read_to_string(&path)) else {
             panic!("a missing file fails");
         };
         assert!(diagnostics.contains("cannot read"), "{diagnostics}");
         assert!(r.current().is_some());
         // Written back with the same text: loaded again, not `Unchanged`.
         std::fs::write(&path, fountain()).expect("write");
-        assert_eq!(r.load_file().kind(), "compiled");
+        assert_eq!(
+            r.load_read(std::fs::read_to_string(&path)).kind(),
+            "compiled"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 
@@ -247,7 +256,10 @@ mod tests {
         let good = fountain();
         std::fs::write(&path, &good).expect("write");
         let mut r = Reloader::new(&path, None);
-        assert_eq!(r.load_file().kind(), "compiled");
+        assert_eq!(
+            r.load_read(std::fs::read_to_string(&path)).kind(),
+            "compiled"
+        );
         let mesh = good
             .replace(
                 "\"gravity\": Gravity(",
@@ -269,7 +281,7 @@ mod tests {
         ];
         for (what, bytes, says) in bad {
             std::fs::write(&path, bytes).expect("write");
-            let Reload::Failed { diagnostics } = r.load_file() else {
+            let Reload::Failed { diagnostics } = r.load_read(std::fs::read_to_string(&path)) else {
                 panic!("{what}: must fail");
             };
             assert!(diagnostics.contains(says), "{what}: {diagnostics}");
@@ -280,7 +292,10 @@ mod tests {
         }
         // The good text again: a reload, not `Unchanged` (the text changed).
         std::fs::write(&path, &good).expect("write");
-        assert_eq!(r.load_file().kind(), "compiled");
+        assert_eq!(
+            r.load_read(std::fs::read_to_string(&path)).kind(),
+            "compiled"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 

@@ -1,6 +1,7 @@
 //! The sprite's `texture:`: decoded with the `image` crate (feature
-//! `images`), uploaded once, and bound with its sampler in group 1 beside
-//! the camera (the registry's `SpriteTexture` and `SpriteSampler`).
+//! `textures`, which `images` brings), uploaded once, and bound with its
+//! sampler in group 1 beside the camera (the registry's `SpriteTexture`
+//! and `SpriteSampler`).
 //!
 //! Lowering already read the file from the effect's asset source and
 //! checked it starts with the PNG signature (an error at the string); the

@@ -21,7 +21,7 @@ use std::collections::{BinaryHeap, VecDeque};
 /// Marks a free slot in `born`.
 const FREE: u32 = u32::MAX;
 
-/// The CPU heap: which slots are free, who occupies the others (by birth
+/// The CPU heap: which slots are free, who occupies the rest (by birth
 /// step), and when the occupants with known lifetimes die.
 #[derive(Debug, Clone)]
 pub struct CpuHeap {

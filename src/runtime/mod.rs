@@ -17,8 +17,9 @@
 //! - [`resources`], [`pipelines`], [`uniforms`], [`readback`]: buffers by
 //!   registry role; compute and render pipelines from the description;
 //!   uniform bytes; map flags.
-//! - `blocking` (native only): everything that waits (`step`, `finish`,
-//!   `particles`, `Gpu::headless`), for the command line and tests.
+//! - `blocking` (native only): the one wait (`blocking::wait`) and the
+//!   blocking forms built on it (`step`, `finish`, `particles`,
+//!   `Gpu::headless`), for the command line, tests and native apps.
 //! - [`alloc`], [`births`]: the CPU side of birth and death, pure Rust.
 //! - [`particles`]: particles read back, and their CSV form.
 //!
@@ -26,7 +27,11 @@
 //! shader it hands to wgpu is a module naga validated in [`crate::codegen`];
 //! buffer layouts, bindings (with their kinds) and workgroup sizes come
 //! from the pass description, never from constants here; passes are found
-//! by role. The core never waits for the GPU (only `blocking` does), and
+//! by role. The core never waits for the GPU: every wait is
+//! `blocking::wait` (native only), called by `blocking`'s forms and by the
+//! bake's and the lookup kernel's blocking readers (`bake::read_back`,
+//! `GpuLookup::samples`, native only), each beside its non-blocking
+//! `request_*` form; and
 //! decisions never depend on GPU timing: a step decides with the readback
 //! of the step `READBACK_DELAY` before it, taken in exactly then.
 
@@ -54,8 +59,8 @@ pub mod uniforms;
 pub use device::{Backend, Gpu};
 pub use particles::Particles;
 pub use simulation::Simulation;
-pub use system::RunningSystem;
 pub use step::StepStats;
+pub use system::RunningSystem;
 
 /// Everything that can go wrong at run time, each with what to do about it.
 #[derive(Debug, thiserror::Error)]

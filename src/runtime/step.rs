@@ -122,7 +122,7 @@ pub fn decide_births(
         }
         None => {
             // At most `capacity` births can find a slot in one step; the
-            // GPU counts the others as dropped. It is asked for at most
+            // GPU counts the rest as dropped. It is asked for at most
             // GPU_BIRTHS_OVER_CAPACITY more than that (3e38/s would be
             // u32::MAX threads, minutes of dispatch); births past that are
             // dropped here, in `Births::dropped`.

@@ -106,7 +106,7 @@ pub fn stride(n: u32, local: u32, pass: Pass) -> Option<u32> {
 }
 
 /// Passes `range` for `n` keys as dispatches: runs of passes with the same
-/// stride become one local dispatch, the others global ones ([`UNFUSED`]:
+/// stride become one local dispatch, the rest global ones ([`UNFUSED`]:
 /// all global).
 pub fn dispatches_for(n: u32, local: u32, range: Range<u32>) -> Vec<Dispatch> {
     if local == UNFUSED {

@@ -2,7 +2,7 @@
 //! lowers their `init` (where `parent.NAME` reads the parent's record),
 //! the parent system lowers what causes an event, how many newborns each
 //! gives and the `when` filter (expressions of the parent). [`Systems`]
-//! holds what one system's lowering needs of the others, each system's
+//! holds what one system's lowering needs of the rest of the effect, each system's
 //! [`RecordLayout`] among them (where `parent.NAME` is). Must not know
 //! how the GPU records events (that is codegen's).
 

@@ -197,7 +197,10 @@ impl Writer<'_> {
         let args = self.record_args();
         // The parent's identity for random numbers: its state's bits, not
         // its slot (the GPU free list hands slots out in thread order).
-        self.line(format!("let ev_parent = particle_key({});", args.join(", ")));
+        self.line(format!(
+            "let ev_parent = particle_key({});",
+            args.join(", ")
+        ));
         let args = args.join(", ");
         for s in subs {
             let e = s.edge;
@@ -330,7 +333,7 @@ pub fn event_prepare_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module
 }
 
 /// The births of this system's `SubEmitter` number `i` (in
-/// [`Effect::event_births`]): one invocation per (record, newborn index),
+/// [`crate::ir::System::event_births`]): one invocation per (record, newborn index),
 /// into the buffer the step's simulation wrote.
 pub fn event_birth_module(s: SystemRef<'_>, layout: &ParticleLayout, i: usize) -> Module {
     let fx = s.fx;
