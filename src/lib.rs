@@ -96,7 +96,10 @@ impl Overrides {
             replace(&mut sys.passes, self.passes, fallback);
             replace(&mut sys.integrate, self.integrate, fallback);
         }
-        let fallback = e.systems.first().map_or(e.shared.name.span, |s| s.system.capacity.span);
+        let fallback = e
+            .systems
+            .first()
+            .map_or(e.shared.name.span, |s| s.system.capacity.span);
         replace(&mut e.shared.seed, self.seed, fallback);
     }
 }

@@ -304,10 +304,7 @@ fn values_that_share_inputs_are_lowered_once_each() {
         .unwrap_or_else(|(f, d)| panic!("{}", snowdrift::diag::render_all(&d, &f)));
     let ir = &common::one(&c.compiled).ir;
     assert_eq!(ir.values.len(), 40);
-    assert!(
-        ir.cpu_lifetimes,
-        "the lifetime is computable at birth"
-    );
+    assert!(ir.cpu_lifetimes, "the lifetime is computable at birth");
     // The CPU evaluates each value once too: (0.5 + 0.5) forty times over.
     let lifetime = ir.emitters[0].init[0].1;
     let v = snowdrift::ir::eval::eval(ir, lifetime, &snowdrift::ir::eval::Constants);

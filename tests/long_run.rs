@@ -45,15 +45,8 @@ fn fountain_runs_long_with_both_allocators_and_they_agree() {
         // rate * 4 s + one step's births (50.000004, rounded up) + 1: far
         // below the capacity, so nothing drops.
         assert_eq!(bound, 12000 + 51 + 1);
-        let r = check::run(
-            &mut sim,
-            STEPS,
-            compiled.time_step,
-            1000,
-            bound,
-            |_, _| {},
-        )
-        .unwrap_or_else(|e| panic!("{allocator:?}: {e}"));
+        let r = check::run(&mut sim, STEPS, compiled.time_step, 1000, bound, |_, _| {})
+            .unwrap_or_else(|e| panic!("{allocator:?}: {e}"));
         assert_eq!(r.checkpoints, 5);
         assert_eq!(r.dropped, 0, "{allocator:?}");
         // Every step spawns rate * dt = 50 (the clock carries fractions).

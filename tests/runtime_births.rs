@@ -180,10 +180,16 @@ fn lifetimes_are_honoured() {
         );
         let compiled = with_allocator(&text, allocator);
         if what == "GPU-known" {
-            assert!(common::one(&compiled).desc.deaths.gpu_decided && !common::one(&compiled).desc.deaths.cpu_lifetimes);
+            assert!(
+                common::one(&compiled).desc.deaths.gpu_decided
+                    && !common::one(&compiled).desc.deaths.cpu_lifetimes
+            );
         }
         if what == "CPU-known" {
-            assert!(common::one(&compiled).desc.deaths.cpu_lifetimes && !common::one(&compiled).desc.deaths.gpu_decided);
+            assert!(
+                common::one(&compiled).desc.deaths.cpu_lifetimes
+                    && !common::one(&compiled).desc.deaths.gpu_decided
+            );
         }
         let mut s = sim(&compiled);
         for _ in 0..12 {

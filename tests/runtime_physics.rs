@@ -93,7 +93,12 @@ fn gravity_trajectories_match_each_integrators_closed_form() {
             },
         );
         assert!(!common::one(&compiled).desc.is_stateless());
-        let names: Vec<&str> = common::one(&compiled).desc.passes.iter().map(|p| &*p.name).collect();
+        let names: Vec<&str> = common::one(&compiled)
+            .desc
+            .passes
+            .iter()
+            .map(|p| &*p.name)
+            .collect();
         match passes {
             PassLayout::Fused => assert!(names.contains(&"update"), "{names:?}"),
             PassLayout::Split => assert!(

@@ -138,7 +138,9 @@ fn run() -> Result<(), String> {
         let bound = check::live_bound(&compiled, &a.set, a.max_lifetime)?;
         println!(
             "{:?}: {} steps at capacity {}, live bound {bound}",
-            allocator, a.steps, compiled.capacity()
+            allocator,
+            a.steps,
+            compiled.capacity()
         );
         let dt = compiled.time_step;
         let r = check::run(&mut sim, a.steps, dt, a.check_every, bound, |k, r| {

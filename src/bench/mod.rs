@@ -191,7 +191,10 @@ pub fn throughput(
         )?;
         check_mirrors_fountain(&compiled, n)?;
         let dt = compiled.time_step;
-        let stride = one_system(&compiled, "throughput table")?.desc.particle.stride as u64;
+        let stride = one_system(&compiled, "throughput table")?
+            .desc
+            .particle
+            .stride as u64;
         let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
         // Fill every slot in the first step, then stop births.
         sim.set_param("rate", &[n as f32 / dt]).map_err(e)?;

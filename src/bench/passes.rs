@@ -128,7 +128,11 @@ fn filled(
     }
     fill(&mut sim, n, compiled.time_step, max_warmup)?;
     // Enough spans for a step of every pass and the sort's two.
-    let spans = super::one_system(&compiled, "per-pass table")?.desc.passes.len() as u32 + 4;
+    let spans = super::one_system(&compiled, "per-pass table")?
+        .desc
+        .passes
+        .len() as u32
+        + 4;
     let mut t = PassTimestamps::new(gpu, spans);
     t.wall_clock = true;
     super::one_running(&mut sim, "per-pass table")?.set_timestamps(Some(t));

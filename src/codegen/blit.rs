@@ -16,10 +16,7 @@ pub const FRAGMENT: &str = "blit_fs";
 
 /// The whole source: the binding, then `shaders/blit.wgsl`.
 pub fn source() -> String {
-    format!(
-        "{}\n{SOURCE}",
-        hand::declarations(&[Resource::BlitPicture])
-    )
+    format!("{}\n{SOURCE}", hand::declarations(&[Resource::BlitPicture]))
 }
 
 /// The validated module and its binding, or naga's message.

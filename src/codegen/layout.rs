@@ -8,7 +8,7 @@
 //! function of the IR, so generated code is stable.
 
 use super::desc::{AgeStorage, FieldDesc, ParticleLayout, VelocityStorage};
-use crate::ir::{AttrRole, Attribute, System, Handle, Integrator};
+use crate::ir::{AttrRole, Attribute, Handle, Integrator, System};
 
 /// Lays out the attributes of an effect.
 pub fn particle_layout(effect: &System) -> ParticleLayout {

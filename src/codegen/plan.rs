@@ -207,12 +207,22 @@ fn event_births(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
         out.push(compute(select, PassRole::EventSelect, Dispatch::Single, io));
         for level in 1..=wgsl::EVENT_SELECT_LEVELS.len() as u32 {
             let hist = wgsl::event_hist_module(s, l, i, level);
-            out.push(compute(hist, PassRole::EventHistogram, args(EventArg::Histogram), io));
+            out.push(compute(
+                hist,
+                PassRole::EventHistogram,
+                args(EventArg::Histogram),
+                io,
+            ));
             let pick = wgsl::event_pick_module(s, l, i, level);
             out.push(compute(pick, PassRole::EventPick, args(EventArg::Pick), io));
         }
         let birth = wgsl::event_birth_module(s, l, i);
-        out.push(compute(birth, PassRole::EventBirth, args(EventArg::Births), io));
+        out.push(compute(
+            birth,
+            PassRole::EventBirth,
+            args(EventArg::Births),
+            io,
+        ));
     }
     out
 }

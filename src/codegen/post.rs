@@ -52,7 +52,11 @@ pub const BINDINGS: [Resource; 4] = [
 /// The whole source: the shared struct, the bindings, then
 /// `shaders/post.wgsl`.
 pub fn source() -> String {
-    format!("{}\n{}\n{SOURCE}", Post::wgsl(), hand::declarations(&BINDINGS))
+    format!(
+        "{}\n{}\n{SOURCE}",
+        Post::wgsl(),
+        hand::declarations(&BINDINGS)
+    )
 }
 
 /// The validated module and the bindings of every pass (one layout serves

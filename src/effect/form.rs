@@ -144,12 +144,9 @@ fn listed(
             .with_related(first.name.span, "first defined here"));
         }
         for (node, _) in sys.value.nodes.iter() {
-            let twin = out.iter().find(|s| {
-                s.system
-                    .nodes
-                    .iter()
-                    .any(|(n, _)| n.value == node.value)
-            });
+            let twin = out
+                .iter()
+                .find(|s| s.system.nodes.iter().any(|(n, _)| n.value == node.value));
             if let Some(other) = twin {
                 return Err(Diagnostic::error(
                     node.span,

@@ -192,7 +192,7 @@ impl Blit {
     ) -> Result<(), String> {
         let m = &self.module;
         let group = pipelines::bind_group_of(gpu, m.name, &m.bindings, 0, &self.layout, |r| {
-            (r == Resource::BlitPicture).then(|| wgpu::BindingResource::TextureView(picture))
+            (r == Resource::BlitPicture).then_some(wgpu::BindingResource::TextureView(picture))
         })
         .map_err(|e| e.to_string())?;
         draw_fullscreen(encoder, "blit", target, &self.pipeline, &group);

@@ -55,10 +55,10 @@ pub mod view;
 pub mod window;
 
 pub use camera::{Aabb, Camera, Orbit};
+pub use draw_path::DrawPath;
 pub use embed::{CameraMatrices, EffectRenderer};
 pub use gpu::{DrawPaths, RenderOptions, Renderer};
 pub use image::Image;
-pub use draw_path::DrawPath;
 pub use tiles::TileStats;
 
 /// What can go wrong drawing.

@@ -157,16 +157,15 @@ impl Post {
                 contents: bytemuck::bytes_of(&uniform),
                 usage: wgpu::BufferUsages::UNIFORM,
             });
-            let group = pipelines::bind_group_of(gpu, hand.name, &hand.bindings, 0, layout, |r| {
-                match r {
+            let group =
+                pipelines::bind_group_of(gpu, hand.name, &hand.bindings, 0, layout, |r| match r {
                     Resource::PostSource => Some(wgpu::BindingResource::TextureView(source.0)),
                     Resource::PostSampler => Some(wgpu::BindingResource::Sampler(&sampler)),
                     Resource::PostUniform => Some(buffer.as_entire_binding()),
                     Resource::PostGlow => Some(wgpu::BindingResource::TextureView(glow)),
                     _ => None,
-                }
-            })
-            .map_err(RenderError::runtime)?;
+                })
+                .map_err(RenderError::runtime)?;
             Ok::<_, RenderError>(Pass {
                 pipeline: pipeline.clone(),
                 group,

@@ -83,14 +83,19 @@ impl Solids {
         let layouts = pipelines::bind_group_layouts(gpu, hand.name, &hand.bindings);
         let groups = (0..layouts.len() as u32)
             .map(|g| {
-                pipelines::bind_group_of(gpu, hand.name, &hand.bindings, g, &layouts[g as usize], |r| {
-                    match r {
+                pipelines::bind_group_of(
+                    gpu,
+                    hand.name,
+                    &hand.bindings,
+                    g,
+                    &layouts[g as usize],
+                    |r| match r {
                         Resource::Camera => Some(camera.as_entire_binding()),
                         Resource::SolidUniform => Some(solid.as_entire_binding()),
                         Resource::SolidPlacements => Some(placements.as_entire_binding()),
                         _ => None,
-                    }
-                })
+                    },
+                )
             })
             .collect::<Result<Vec<_>, _>>()
             .map_err(RenderError::runtime)?;

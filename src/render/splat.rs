@@ -115,13 +115,13 @@ impl SplatPath {
             .with(Resource::LargeDraw, &large_draw);
 
         let splat = Stage::new(gpu, splat, &view)?;
-        let resolve_pipeline =
-            pipelines::render_pipeline(gpu, resolve, color, Some(depth.0)).map_err(RenderError::runtime)?;
+        let resolve_pipeline = pipelines::render_pipeline(gpu, resolve, color, Some(depth.0))
+            .map_err(RenderError::runtime)?;
         let resolve_groups = resolve_pipeline
             .groups(gpu, |r| view.binding(r))
             .map_err(RenderError::runtime)?;
-        let large_pipeline =
-            pipelines::render_pipeline(gpu, large, color, Some(depth.0)).map_err(RenderError::runtime)?;
+        let large_pipeline = pipelines::render_pipeline(gpu, large, color, Some(depth.0))
+            .map_err(RenderError::runtime)?;
         let large_group1 = large_pipeline
             .group(gpu, 1, |r| view.binding(r))
             .map_err(RenderError::runtime)?
@@ -196,11 +196,9 @@ impl SplatPath {
             self.splat.record(&mut pass, group0.as_ref(), size)?;
         }
         let mut pass = overlay_pass(enc, "splat resolve", color, depth);
-        if let (true, Some(group0), Some(draw)) = (
-            slots > 0,
-            &large_group0,
-            self.view.get(Resource::LargeDraw),
-        ) {
+        if let (true, Some(group0), Some(draw)) =
+            (slots > 0, &large_group0, self.view.get(Resource::LargeDraw))
+        {
             pass.set_pipeline(&self.large.pipeline);
             pass.set_bind_group(0, group0, &[]);
             pass.set_bind_group(1, &self.large_group1, &[]);

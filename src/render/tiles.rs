@@ -133,13 +133,21 @@ impl TilesPath {
             size.0 as u64 * size.1 as u64 * 16,
             U::STORAGE,
         );
-        let state = buffer("tile state", state_bytes, U::STORAGE | U::COPY_DST | U::COPY_SRC);
+        let state = buffer(
+            "tile state",
+            state_bytes,
+            U::STORAGE | U::COPY_DST | U::COPY_SRC,
+        );
         let draw = buffer(
             "tile fallback draw",
             std::mem::size_of::<DrawArgs>() as u64,
             U::STORAGE | U::INDIRECT | U::COPY_DST,
         );
-        let stats_staging = buffer("tile stats readback", state_bytes, U::MAP_READ | U::COPY_DST);
+        let stats_staging = buffer(
+            "tile stats readback",
+            state_bytes,
+            U::MAP_READ | U::COPY_DST,
+        );
         let grid = buffer(
             "tile grid",
             std::mem::size_of::<TileGrid>() as u64,
@@ -161,7 +169,8 @@ impl TilesPath {
             weight_depth: 1.0,
             pad1: 0,
         };
-        gpu.queue().write_buffer(&target, 0, bytemuck::bytes_of(&uniform));
+        gpu.queue()
+            .write_buffer(&target, 0, bytemuck::bytes_of(&uniform));
         let view = ViewBuffers::default()
             .with(Resource::Camera, camera)
             .with(Resource::SplatTarget, &target)
@@ -223,9 +232,9 @@ impl TilesPath {
             return Ok(());
         }
         let buffer = |r: Resource| {
-            self.view.get(r).ok_or_else(|| {
-                RenderError::Gpu(format!("internal error: the tiles have no {r:?}"))
-            })
+            self.view
+                .get(r)
+                .ok_or_else(|| RenderError::Gpu(format!("internal error: the tiles have no {r:?}")))
         };
         let grid = TileGrid {
             tiles_x: self.tiles.0,
@@ -247,7 +256,11 @@ impl TilesPath {
             first_vertex: 0,
             first_instance: 0,
         };
-        queue.write_buffer(buffer(Resource::TileDraw)?, 0, bytemuck::bytes_of(&fallback));
+        queue.write_buffer(
+            buffer(Resource::TileDraw)?,
+            0,
+            bytemuck::bytes_of(&fallback),
+        );
         enc.clear_buffer(buffer(Resource::TileHist)?, 0, None);
         enc.clear_buffer(buffer(Resource::TileState)?, 0, None);
         self.depth.copy(enc);

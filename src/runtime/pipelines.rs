@@ -15,8 +15,8 @@ use super::resources::Buffers;
 use super::schedule::State;
 use crate::codegen::CompiledPass;
 use crate::codegen::desc::{
-    Access, BindingDesc, BindingKind, PassDesc, PassKind, RenderState, Resource, SampleType,
-    Stage, StorageFormat, TextureAccess, TextureDimension, Topology,
+    Access, BindingDesc, BindingKind, PassDesc, PassKind, RenderState, Resource, SampleType, Stage,
+    StorageFormat, TextureAccess, TextureDimension, Topology,
 };
 use crate::ir::Blend;
 

@@ -336,6 +336,8 @@ impl Simulation {
     /// drawn at `time()`. Writes through the queue (applied at the next
     /// submission); submits and allocates nothing.
     pub fn prepare_draw(&self) -> Result<(), RuntimeError> {
-        self.systems.iter().try_for_each(RunningSystem::prepare_draw)
+        self.systems
+            .iter()
+            .try_for_each(RunningSystem::prepare_draw)
     }
 }

@@ -18,9 +18,7 @@ pub use camera::{Camera, DEFAULT_FOV_Y, Orbit};
 /// scene of every system ([`scene_bounds`]) dropped onto its ground
 /// planes, or the unit box around the origin when the effect has nothing
 /// to frame.
-pub fn framed_bounds<'a>(
-    systems: impl IntoIterator<Item = &'a crate::ir::System> + Clone,
-) -> Aabb {
+pub fn framed_bounds<'a>(systems: impl IntoIterator<Item = &'a crate::ir::System> + Clone) -> Aabb {
     let mut bounds = scene_bounds(systems.clone());
     drop_onto_planes(systems, &mut bounds);
     if bounds.is_empty() {

@@ -276,7 +276,7 @@ struct Counts {
 }
 
 fn validate_again(c: &snowdrift::Compiled) -> Result<(), String> {
-    for p in &common::one(&c).passes {
+    for p in &common::one(c).passes {
         let module = naga::front::wgsl::parse_str(&p.wgsl).map_err(|e| {
             format!(
                 "pass `{}` does not parse: {}",
@@ -368,15 +368,17 @@ fn run_on_gpu(
     for k in 0..FRAMES {
         sim.step(dt).map_err(|e| format!("step {k}: {e}"))?;
     }
-    let p = common::only(&mut sim).particles().map_err(|e| format!("particles: {e}"))?;
+    let p = common::only(&mut sim)
+        .particles()
+        .map_err(|e| format!("particles: {e}"))?;
     counts.ran += 1;
     counts.frames += FRAMES as u64;
     counts.particles += p.len() as u64;
-    if p.len() as u32 > common::one(&compiled).desc.capacity {
+    if p.len() as u32 > common::one(compiled).desc.capacity {
         return Err(format!(
             "{} particles, capacity {}",
             p.len(),
-            common::one(&compiled).desc.capacity
+            common::one(compiled).desc.capacity
         ));
     }
     let run_time = FRAMES as f32 * dt;

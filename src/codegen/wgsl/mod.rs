@@ -31,16 +31,15 @@ pub use passes::{
 };
 pub use passes::{
     EVENT_BIRTH_ENTRY, EVENT_PREPARE_ENTRY, HEADS_BYTES, RESOLVE_FS, RESOLVE_VS, SPLAT_CHANNELS,
-    SPLAT_ENTRY,
-    SPLAT_MAX_RADIUS_PX, SPLAT_SAMPLE_MAX, SPLAT_SCALE, birth_module, evaluate_module,
+    SPLAT_ENTRY, SPLAT_MAX_RADIUS_PX, SPLAT_SAMPLE_MAX, SPLAT_SCALE, birth_module, evaluate_module,
     event_birth_module, event_prepare_module, events_bytes, prepare_module, render_large_module,
     render_module, splat_channels, splat_module, splat_resolve_module, splat_sample_bound,
     splat_scale_for, splat_tint, splat_weighted, splats, update_module,
 };
 pub use passes::{
-    TILE_PX, TILE_RECORD_VEC4S, TILE_RESOLVE_FS, TILE_RESOLVE_VS, TILES_BIN_ENTRY, TILES_COMPOSITE_ENTRY,
-    TILES_EMIT_ENTRY, TILES_MIN_TRANSMITTANCE, TILES_OFFSETS_ENTRY, TILES_SCAN_ENTRY,
-    tiles_bin_module, tiles_composite, tiles_composite_module, tiles_emit_module,
+    TILE_PX, TILE_RECORD_VEC4S, TILE_RESOLVE_FS, TILE_RESOLVE_VS, TILES_BIN_ENTRY,
+    TILES_COMPOSITE_ENTRY, TILES_EMIT_ENTRY, TILES_MIN_TRANSMITTANCE, TILES_OFFSETS_ENTRY,
+    TILES_SCAN_ENTRY, tiles_bin_module, tiles_composite, tiles_composite_module, tiles_emit_module,
     tiles_max_per_sprite, tiles_offsets_module, tiles_resolve_module, tiles_scan_module,
 };
 pub(crate) use writer::{CachedValue, Writer};

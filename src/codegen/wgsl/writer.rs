@@ -9,7 +9,7 @@ use super::super::blocks::Block;
 use super::super::desc::ParticleLayout;
 use super::super::registry::{self, Resource};
 use super::*;
-use crate::ir::{AttrRole, Attribute, System, Handle, Ty, ValueNode};
+use crate::ir::{AttrRole, Attribute, Handle, System, Ty, ValueNode};
 
 pub(crate) struct CachedValue {
     pub(crate) name: String,

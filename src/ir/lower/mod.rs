@@ -337,7 +337,10 @@ impl<'a> Lowerer<'a> {
         if emitter_nodes.is_empty() && sub_nodes.is_empty() {
             self.error(
                 Diagnostic::error(
-                    src.nodes.iter().next().map_or(named.name.span, |(n, _)| n.span),
+                    src.nodes
+                        .iter()
+                        .next()
+                        .map_or(named.name.span, |(n, _)| n.span),
                     "this effect has no `Spawn` or `SubEmitter` node",
                 )
                 .with_label("no particle is ever born")

@@ -5,9 +5,9 @@
 use wgpu::util::DeviceExt;
 
 use super::{Gpu, MapTexture, NormalTable, RuntimeError, internal};
-use crate::runtime::pipelines::shader_module;
 use crate::codegen::registry::{self, MAX_DEPTH_MAPS, Resource};
 use crate::depthmap::{Distance, Format, MapSpec, Normals};
+use crate::runtime::pipelines::shader_module;
 use crate::runtime::readback::{Readback, read_buffer};
 
 /// The WGSL lookup run over points on the GPU (tests and benchmarks).

@@ -6,9 +6,9 @@
 //! shader and builds no pipeline.
 
 use super::{Gpu, RuntimeError, internal, texture_format};
-use crate::runtime::pipelines::shader_module;
 use crate::codegen::registry::{self, Resource};
 use crate::depthmap::Format;
+use crate::runtime::pipelines::shader_module;
 
 /// A pipeline's key: the map's format, whether it keeps the farthest
 /// fragment (a back layer), the colour write mask's bits.

@@ -44,7 +44,7 @@ const PICK: u32 = 256;
 /// key (shift, mask), of the births whose higher bits the picks before
 /// fixed.
 pub const LEVELS: [(u32, u32); 3] = [(20, 4095), (8, 4095), (0, 255)];
-const _: () = assert!(1 << 12 == HIST_BUCKETS && HIST_BUCKETS % PICK == 0);
+const _: () = assert!(1 << 12 == HIST_BUCKETS && HIST_BUCKETS.is_multiple_of(PICK));
 
 /// Before the births of this system's `SubEmitter` number `i`: all kept
 /// when they fit, else the histograms and picks dispatched.
@@ -58,7 +58,9 @@ pub fn event_select_module(s: SystemRef<'_>, layout: &ParticleLayout, i: usize) 
     w.bindings(&binds);
     w.line("@compute @workgroup_size(1)");
     w.open(format!("fn {EVENT_SELECT_ENTRY}() {{"));
-    w.line(format!("let births = atomicLoad(&events.heads[{e}u].births);"));
+    w.line(format!(
+        "let births = atomicLoad(&events.heads[{e}u].births);"
+    ));
     w.line(format!("atomicStore(&events.heads[{e}u].births, 0u);"));
     w.line("let free = u32(max(atomicLoad(&free_list.count), 0));");
     let (births, hist, pick) = (
@@ -112,7 +114,10 @@ pub fn event_hist_module(
     );
     w.line(format!("let record = index / {per}u;"));
     w.line(format!("let k = index % {per}u;"));
-    w.line(format!("let r = {}u + record * {}u;", edge.base, edge.vec4s));
+    w.line(format!(
+        "let r = {}u + record * {}u;",
+        edge.base, edge.vec4s
+    ));
     w.line("let head = events.records[r];");
     w.line("let parent_key = bitcast<u32>(head.z);");
     w.open("if (k >= bitcast<u32>(head.y)) {");

@@ -56,7 +56,7 @@
 use super::super::*;
 use crate::codegen::desc::ParticleLayout;
 use crate::codegen::registry::{self, Resource};
-use crate::ir::{Blend, System, Sort};
+use crate::ir::{Blend, Sort, System};
 
 /// Pixels a tile is wide and high (a tile is one workgroup, one invocation
 /// per pixel).
@@ -243,9 +243,15 @@ pub fn tiles_bin_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Mod
     w.line("no_sprite(pos);");
     w.line("continue;");
     w.close();
-    w.line(format!("tile_records[{RECORD_VEC4S}u * pos] = bitcast<vec4<u32>>(vec4<f32>(centre_px, radius_px));"));
-    w.line(format!("tile_records[{RECORD_VEC4S}u * pos + 1u] = bitcast<vec4<u32>>(color);"));
-    w.line(format!("tile_records[{RECORD_VEC4S}u * pos + 2u] = vec4<u32>(bitcast<u32>(ndc.z), 0u, 0u, 0u);"));
+    w.line(format!(
+        "tile_records[{RECORD_VEC4S}u * pos] = bitcast<vec4<u32>>(vec4<f32>(centre_px, radius_px));"
+    ));
+    w.line(format!(
+        "tile_records[{RECORD_VEC4S}u * pos + 1u] = bitcast<vec4<u32>>(color);"
+    ));
+    w.line(format!(
+        "tile_records[{RECORD_VEC4S}u * pos + 2u] = vec4<u32>(bitcast<u32>(ndc.z), 0u, 0u, 0u);"
+    ));
     w.open("for (var ty = rect.y; ty <= rect.w; ty = ty + 1) {");
     w.open("for (var tx = rect.x; tx <= rect.z; tx = tx + 1) {");
     w.line("let h = (u32(ty) * tile_grid.tiles_x + u32(tx)) * tile_grid.runs + run;");
@@ -350,7 +356,9 @@ pub fn tiles_emit_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Mo
     w.line("let first = run * tile_grid.run_len;");
     w.line("let end = min(first + tile_grid.run_len, tile_grid.positions);");
     w.open("for (var pos = first; pos < end; pos = pos + 1u) {");
-    w.line(format!("let s = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos]);"));
+    w.line(format!(
+        "let s = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos]);"
+    ));
     w.open("if (!(s.z > 0.0)) {");
     w.line("continue;");
     w.close();
@@ -444,11 +452,17 @@ pub fn tiles_composite_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Opti
     w.line("// mark the pixels of the tile each sprite covers.");
     w.open("if (li < BATCH && base + li < l.y) {");
     w.line("let pos = tile_pairs[l.x + l.y - 1u - (base + li)];");
-    w.line(format!("let s = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos]);"));
+    w.line(format!(
+        "let s = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos]);"
+    ));
     w.line("let inv = 1.0 / s.zw;");
     w.line("batch_shape[li] = vec4<f32>(s.xy, inv);");
-    w.line(format!("batch_color[li] = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos + 1u]);"));
-    w.line(format!("batch_depth[li] = bitcast<f32>(tile_records[{RECORD_VEC4S}u * pos + 2u].x);"));
+    w.line(format!(
+        "batch_color[li] = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos + 1u]);"
+    ));
+    w.line(format!(
+        "batch_depth[li] = bitcast<f32>(tile_records[{RECORD_VEC4S}u * pos + 2u].x);"
+    ));
     w.line("let lo = max(vec2<i32>(ceil(s.xy - s.zw - 0.5)) - origin, vec2<i32>(0));");
     w.line("let hi = min(vec2<i32>(floor(s.xy + s.zw - 0.5)) - origin, vec2<i32>(i32(TILE) - 1));");
     w.line("let bit = 1u << (li & 31u);");
