@@ -77,10 +77,7 @@ impl ComputePipeline {
         group: u32,
         resolve: impl Fn(Resource) -> Option<wgpu::BindingResource<'a>>,
     ) -> Result<Option<wgpu::BindGroup>, RuntimeError> {
-        match self.layouts.get(group as usize) {
-            Some(layout) => bind_group(gpu, &self.desc, group, layout, resolve).map(Some),
-            None => Ok(None),
-        }
+        group_of(gpu, &self.desc, &self.layouts, group, resolve)
     }
 }
 
@@ -118,10 +115,7 @@ impl RenderPipeline {
         group: u32,
         resolve: impl Fn(Resource) -> Option<wgpu::BindingResource<'a>>,
     ) -> Result<Option<wgpu::BindGroup>, RuntimeError> {
-        match self.layouts.get(group as usize) {
-            Some(layout) => bind_group(gpu, &self.desc, group, layout, resolve).map(Some),
-            None => Ok(None),
-        }
+        group_of(gpu, &self.desc, &self.layouts, group, resolve)
     }
 
     /// Every group `0..layouts.len()` over `resolve` (a group the pass
@@ -267,6 +261,21 @@ pub fn pipeline_layout(
             bind_group_layouts: &refs,
             immediate_size: 0,
         })
+}
+
+/// Bind group `group` of a pipeline made from `d` with `layouts` (index =
+/// group number); `None` when the pass binds nothing there.
+fn group_of<'a>(
+    gpu: &Gpu,
+    d: &PassDesc,
+    layouts: &[wgpu::BindGroupLayout],
+    group: u32,
+    resolve: impl Fn(Resource) -> Option<wgpu::BindingResource<'a>>,
+) -> Result<Option<wgpu::BindGroup>, RuntimeError> {
+    match layouts.get(group as usize) {
+        Some(layout) => bind_group(gpu, d, group, layout, resolve).map(Some),
+        None => Ok(None),
+    }
 }
 
 /// Bind group `group` of pass `d` over what `resolve` gives for each of its

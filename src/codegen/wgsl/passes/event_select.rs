@@ -98,7 +98,7 @@ pub fn event_hist_module(
 ) -> Module {
     let b = &s.fx.event_births[i];
     let edge = &s.events.edges[b.edge as usize];
-    let (e, per) = (b.edge, edge.per);
+    let e = b.edge;
     let mut w = Writer::new(s, layout);
     let binds = [Resource::Globals, Resource::Events];
     w.use_block(Block::Random);
@@ -107,22 +107,7 @@ pub fn event_hist_module(
     w.globals_struct();
     w.alloc_structs(&binds);
     w.bindings(&binds);
-    w.entry_point(
-        EVENT_HIST_ENTRY,
-        "index",
-        &format!("events.heads[{e}u].n * {per}u"),
-    );
-    w.line(format!("let record = index / {per}u;"));
-    w.line(format!("let k = index % {per}u;"));
-    w.line(format!(
-        "let r = {}u + record * {}u;",
-        edge.base, edge.vec4s
-    ));
-    w.line("let head = events.records[r];");
-    w.line("let parent_key = bitcast<u32>(head.z);");
-    w.open("if (k >= bitcast<u32>(head.y)) {");
-    w.line("return;");
-    w.close();
+    w.newborn_entry(EVENT_HIST_ENTRY, e, edge);
     w.line(format!("let key = {};", birth_key(e)));
     let (shift, mask) = LEVELS[level as usize - 1];
     let bucket = format!("(key >> {shift}u) & {mask}u");

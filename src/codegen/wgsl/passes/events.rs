@@ -30,7 +30,7 @@ use super::super::*;
 use crate::codegen::blocks::Block;
 use crate::codegen::desc::ParticleLayout;
 use crate::codegen::registry::Resource;
-use crate::ir::{EventBirth, MAX_SUB_EMITTERS, RecordLayout, SubEmitter, Trigger};
+use crate::ir::{EventBirth, EventEdge, MAX_SUB_EMITTERS, RecordLayout, SubEmitter, Trigger};
 
 /// The event-prepare pass's entry point.
 pub const EVENT_PREPARE_ENTRY: &str = "event_prepare";
@@ -359,23 +359,8 @@ pub fn event_birth_module(s: SystemRef<'_>, layout: &ParticleLayout, i: usize) -
     w.alloc_structs(&binds);
     w.bindings(&binds);
     let trail = w.trail_binding(false);
-    let (e, per) = (b.edge, edge.per);
-    w.entry_point(
-        EVENT_BIRTH_ENTRY,
-        "index",
-        &format!("events.heads[{e}u].n * {per}u"),
-    );
-    w.line(format!("let record = index / {per}u;"));
-    w.line(format!("let k = index % {per}u;"));
-    w.line(format!(
-        "let r = {}u + record * {}u;",
-        edge.base, edge.vec4s
-    ));
-    w.line("let head = events.records[r];");
-    w.line("let parent_key = bitcast<u32>(head.z);");
-    w.open("if (k >= bitcast<u32>(head.y)) {");
-    w.line("return;");
-    w.close();
+    let e = b.edge;
+    w.newborn_entry(EVENT_BIRTH_ENTRY, e, edge);
     w.line("// Keyed by the parent and the newborn's index within its event.");
     w.line(format!("let rng = {};", birth_key(e)));
     w.line("// Kept when its key is below the threshold `event_select` chose, or");
@@ -407,6 +392,26 @@ pub fn event_birth_module(s: SystemRef<'_>, layout: &ParticleLayout, i: usize) -
 }
 
 impl Writer<'_> {
+    /// The entry point of a pass of one invocation per (record, newborn
+    /// index) of sub-emitter `e` (its births, the histograms of their
+    /// keys): `record`, `k`, the record at `r`, its `head` and
+    /// `parent_key`; an invocation past its event's count returns.
+    pub(super) fn newborn_entry(&mut self, entry: &str, e: u32, edge: &EventEdge) {
+        let per = edge.per;
+        self.entry_point(entry, "index", &format!("events.heads[{e}u].n * {per}u"));
+        self.line(format!("let record = index / {per}u;"));
+        self.line(format!("let k = index % {per}u;"));
+        self.line(format!(
+            "let r = {}u + record * {}u;",
+            edge.base, edge.vec4s
+        ));
+        self.line("let head = events.records[r];");
+        self.line("let parent_key = bitcast<u32>(head.z);");
+        self.open("if (k >= bitcast<u32>(head.y)) {");
+        self.line("return;");
+        self.close();
+    }
+
     /// `sub_spawn(rng, r)`: a newborn of `s` from the record at `r`
     /// (`parent.NAME` reads `parent_recN`, the record's `vec4`s).
     fn sub_spawn_fn(&mut self, s: &EventBirth, vec4s: u32) {
