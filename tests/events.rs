@@ -368,7 +368,7 @@ fn parameters_and_transforms_reach_the_system_that_has_them() {
                 "launch",
                 glam::Mat4::from_translation(glam::Vec3::new(10.0, 0.0, 0.0)),
             )
-            .expect("the first system's emitter, by name");
+            .expect("the rockets' emitter, by name");
         }
         common::step(&mut s, DT);
         let r = particles_of(&mut s, "rockets");
