@@ -1,12 +1,15 @@
 //! An app with its own window, device, camera, depth buffer and mesh (a
 //! spinning cube with its own small shader) that draws a snowdrift effect
-//! into the same render pass, depth-tested against the cube.
+//! into its frame, depth-tested against the cube, by the same paths as
+//! `snowdrift run` (the fountain by the compute splat).
 //!
 //! `cargo run --example embed_winit [EFFECT.ron] [--frames N [--screenshot PATH]]`
 //!
 //! What snowdrift needs from the app: its `wgpu::Device` and `Queue`
-//! (`Gpu::from_device`), its target formats (`EffectRenderer::new`), and,
-//! each frame, its render pass and camera matrices (`EffectRenderer::draw`).
+//! (`Gpu::from_device`), its target (`AppTarget`: size, colour format,
+//! depth texture; `EffectRenderer::new`, `resize`), and, each frame, its
+//! render pass (`EffectRenderer::draw`), then its encoder and views after
+//! that pass (`EffectRenderer::composite`), and its camera matrices.
 
 use std::borrow::Cow;
 use std::process::ExitCode;
@@ -14,7 +17,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use glam::{Mat4, Vec3};
-use snowdrift::render::{CameraMatrices, EffectRenderer};
+use snowdrift::render::{AppTarget, CameraMatrices, EffectRenderer, EmbedOptions};
 use snowdrift::runtime::{Gpu, Simulation};
 use wgpu::util::DeviceExt as _;
 use winit::application::ApplicationHandler;
@@ -210,7 +213,7 @@ struct Scene {
     config: wgpu::SurfaceConfiguration,
     device: wgpu::Device,
     queue: wgpu::Queue,
-    depth: wgpu::TextureView,
+    depth: wgpu::Texture,
     cube: Cube,
     sim: Simulation,
     sprites: EffectRenderer,
@@ -219,23 +222,32 @@ struct Scene {
     frames: u32,
 }
 
-fn depth_view(device: &wgpu::Device, w: u32, h: u32) -> wgpu::TextureView {
-    device
-        .create_texture(&wgpu::TextureDescriptor {
-            label: Some("app depth"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: DEPTH,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        })
-        .create_view(&Default::default())
+/// The app's depth buffer. `COPY_SRC`: the compute paths copy it to test
+/// their sprites against the app's meshes.
+fn depth_texture(device: &wgpu::Device, w: u32, h: u32) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("app depth"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: DEPTH,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
+
+/// What snowdrift draws into: the surface's format, the app's depth.
+fn target<'a>(config: &wgpu::SurfaceConfiguration, depth: &'a wgpu::Texture) -> AppTarget<'a> {
+    AppTarget {
+        size: (config.width, config.height),
+        color: config.format,
+        depth: Some(depth),
+    }
 }
 
 impl Scene {
@@ -286,11 +298,17 @@ impl Scene {
         // the app's target formats.
         let gpu = Gpu::from_device(device.clone(), queue.clone());
         let sim = Simulation::new(&gpu, compiled).map_err(|e| e.to_string())?;
-        let sprites = EffectRenderer::new(&gpu, compiled, config.format, Some(DEPTH))
-            .map_err(|e| e.to_string())?;
+        let depth = depth_texture(&device, config.width, config.height);
+        let sprites = EffectRenderer::new(
+            &gpu,
+            compiled,
+            target(&config, &depth),
+            &EmbedOptions::default(),
+        )
+        .map_err(|e| e.to_string())?;
         let cube = Cube::new(&device, config.format)?;
         Ok(Scene {
-            depth: depth_view(&device, config.width, config.height),
+            depth,
             window,
             surface,
             config,
@@ -367,11 +385,14 @@ impl Scene {
         Ok(())
     }
 
-    fn resize(&mut self, size: PhysicalSize<u32>) {
+    fn resize(&mut self, size: PhysicalSize<u32>) -> Result<(), String> {
         self.config.width = size.width.max(1);
         self.config.height = size.height.max(1);
         self.surface.configure(&self.device, &self.config);
-        self.depth = depth_view(&self.device, self.config.width, self.config.height);
+        self.depth = depth_texture(&self.device, self.config.width, self.config.height);
+        self.sprites
+            .resize(target(&self.config, &self.depth))
+            .map_err(|e| e.to_string())
     }
 
     fn frame(&mut self, screenshot: Option<&std::path::Path>) -> Result<(), String> {
@@ -413,6 +434,7 @@ impl Scene {
             .write_buffer(&self.cube.uniform, 0, bytemuck::cast_slice(&scene));
 
         let view = texture.texture.create_view(&Default::default());
+        let depth = self.depth.create_view(&Default::default());
         let mut encoder = self.device.create_command_encoder(&Default::default());
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -432,7 +454,7 @@ impl Scene {
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth,
+                    view: &depth,
                     depth_ops: Some(wgpu::Operations {
                         load: wgpu::LoadOp::Clear(1.0),
                         store: wgpu::StoreOp::Store,
@@ -449,12 +471,17 @@ impl Scene {
             pass.set_vertex_buffer(0, self.cube.vertices.slice(..));
             pass.set_index_buffer(self.cube.indices.slice(..), wgpu::IndexFormat::Uint16);
             pass.draw_indexed(0..self.cube.count, 0, 0..1);
-            // ...then the effect, in the same pass, hidden where the cube
-            // is in front.
+            // ...then the effect's quads, in the same pass, hidden where the
+            // cube is in front...
             self.sprites
                 .draw(&mut pass, &self.sim, &camera)
                 .map_err(|e| e.to_string())?;
         }
+        // ...and after the pass its compute paths (the fountain's splat),
+        // tested against the same depth, composited onto the same colour.
+        self.sprites
+            .composite(&mut encoder, &self.sim, &camera, &view, &depth)
+            .map_err(|e| e.to_string())?;
         self.queue.submit([encoder.finish()]);
         if let Some(path) = screenshot {
             self.save(&texture.texture, path)?;
@@ -491,7 +518,12 @@ impl ApplicationHandler for App {
         let Some(scene) = &mut self.scene else { return };
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
-            WindowEvent::Resized(size) => scene.resize(size),
+            WindowEvent::Resized(size) => {
+                if let Err(e) = scene.resize(size) {
+                    self.error = Some(e);
+                    event_loop.exit();
+                }
+            }
             WindowEvent::RedrawRequested => {
                 let last = self.frames.is_some_and(|n| scene.frames + 1 >= n);
                 let shot = self.screenshot.as_deref().filter(|_| last);

@@ -16,9 +16,13 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
+use common::app::TestApp;
 use common::gpu;
 use glam::Vec3;
-use snowdrift::render::{Camera, DrawPath, Image, RenderOptions, Renderer};
+use snowdrift::render::{
+    Camera, CameraMatrices, DrawPath, DrawPaths, EffectRenderer, EmbedOptions, Image,
+    RenderOptions, Renderer,
+};
 use snowdrift::runtime::Simulation;
 use snowdrift::{Compiled, Overrides, SourceFile};
 
@@ -194,6 +198,108 @@ fn every_shipped_effect_matches_its_golden_image() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The same frame drawn into a test app's own frame (`common::app`: its
+/// HDR target, depth texture and pass) by `EffectRenderer`, colliders
+/// included, every system by `path`.
+fn draw_embedded(
+    compiled: &Compiled,
+    steps: u32,
+    eye: Vec3,
+    target: Vec3,
+    path: DrawPath,
+) -> Image {
+    let gpu = gpu();
+    let mut sim = Simulation::new(gpu, compiled).expect("simulation");
+    sim.set_camera(eye);
+    for _ in 0..steps {
+        sim.step(compiled.time_step).expect("step");
+    }
+    let app = TestApp::new(gpu, (WIDTH, HEIGHT), compiled.bloom);
+    let options = EmbedOptions {
+        paths: path.into(),
+        colliders: true,
+    };
+    let mut effect =
+        EffectRenderer::new(gpu, compiled, app.target(), &options).expect("effect renderer");
+    let camera = Camera::look_at(eye, target, WIDTH as f32 / HEIGHT as f32);
+    app.frame(gpu, &mut effect, &sim, &CameraMatrices::of(&camera), 1.0)
+}
+
+#[test]
+fn every_shipped_effect_drawn_into_an_app_frame_matches_its_golden_image() {
+    let out = root().join("target/render-golden");
+    let mut failures = Vec::new();
+    let mut drawn = Vec::new();
+    for (name, steps, eye, target) in scenes() {
+        let compiled = compile(name, &Overrides::default());
+        for path in [DrawPath::Quads, DrawPath::Splat, DrawPath::Tiles] {
+            if compiled.systems.iter().any(|s| path.resolve(s).is_err()) {
+                continue;
+            }
+            let img = draw_embedded(&compiled, steps, eye, target, path);
+            let name = format!("{name}.app.{}", path.name());
+            let golden = root().join(format!(
+                "tests/golden/{}.png",
+                name.split('.').next().unwrap_or(&name)
+            ));
+            let want = Image::from_png(&std::fs::read(&golden).expect("the golden image"))
+                .expect("the golden image decodes");
+            let d = img.compare(&want, TOLERANCE);
+            if !d.is_some_and(|d| d.fraction <= MAX_FRACTION) {
+                write(&out.join(format!("{name}.png")), &img);
+                failures.push(format!("{name}: {d:?}; see {}/{name}.png", out.display()));
+            }
+            drawn.push(name);
+        }
+    }
+    // Every path was drawn into the app at least once.
+    for path in ["quads", "splat", "tiles"] {
+        assert!(
+            drawn.iter().any(|n| n.ends_with(path)),
+            "no effect drawn by {path}: {drawn:?}"
+        );
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn several_systems_each_by_its_own_path_in_an_app_frame() {
+    // The fireworks' stars by quads, every other system by the splat: the
+    // same picture as the golden (additive: order-free).
+    let (name, steps, eye, target) = scenes()
+        .into_iter()
+        .find(|s| s.0 == "fireworks")
+        .expect("the fireworks' scene");
+    let compiled = compile(name, &Overrides::default());
+    let gpu = gpu();
+    let mut sim = Simulation::new(gpu, &compiled).expect("simulation");
+    for _ in 0..steps {
+        sim.step(compiled.time_step).expect("step");
+    }
+    let app = TestApp::new(gpu, (WIDTH, HEIGHT), compiled.bloom);
+    let options = EmbedOptions {
+        paths: DrawPaths::from(DrawPath::Splat).with("stars", DrawPath::Quads),
+        colliders: true,
+    };
+    let mut effect =
+        EffectRenderer::new(gpu, &compiled, app.target(), &options).expect("effect renderer");
+    assert_eq!(
+        effect.paths(),
+        [
+            ("rockets", DrawPath::Splat),
+            ("exhaust", DrawPath::Splat),
+            ("stars", DrawPath::Quads),
+            ("crackle", DrawPath::Splat)
+        ]
+    );
+    let camera = Camera::look_at(eye, target, WIDTH as f32 / HEIGHT as f32);
+    let img = app.frame(gpu, &mut effect, &sim, &CameraMatrices::of(&camera), 1.0);
+    let golden = root().join("tests/golden/fireworks.png");
+    let want = Image::from_png(&std::fs::read(&golden).expect("golden")).expect("decodes");
+    let d = img.compare(&want, TOLERANCE).expect("same size");
+    assert!(d.fraction <= MAX_FRACTION, "{d:?}");
 }
 
 #[test]

@@ -517,6 +517,11 @@ pub struct FrameRow {
     pub draw_ms: f64,
     /// A whole frame, step then draw, to completion.
     pub total_ms: f64,
+    /// The same frame drawn into an app's target instead
+    /// ([`crate::render::EffectRenderer`]: the app's pass, its clear and
+    /// the quads, then the compute paths over its depth; the colliders
+    /// drawn, no tone map), step then draw, to completion.
+    pub app_ms: f64,
     /// The whole frames' median and spread.
     pub total_spread: Spread,
     /// A plain copy of the effect's particle state buffer (capacity x
@@ -678,8 +683,12 @@ pub fn frames(
                 Some((eye, target)) => Camera::look_at(eye, target, aspect),
                 None => Camera::framing(&crate::scene::scene_bounds(compiled.irs()), aspect),
             };
-            // One untimed frame (pipelines, first use).
+            let mut app = AppFrame::new(gpu, &compiled, (width, height), asked).map_err(r)?;
+            let matrices = crate::render::CameraMatrices::of(&camera);
+            // One untimed frame of each (pipelines, first use).
             renderer.draw(&mut sim, &camera).map_err(r)?;
+            renderer.wait().map_err(r)?;
+            app.frame(gpu, &sim, &matrices).map_err(r)?;
             renderer.wait().map_err(r)?;
             // Each sorted system's sort alone, as in the sort table.
             let mut sorters = Vec::new();
@@ -690,6 +699,7 @@ pub fn frames(
             }
             let mut sort_t = Vec::new();
             let (mut sim_t, mut draw_t, mut total_t) = (Vec::new(), Vec::new(), Vec::new());
+            let mut app_t = Vec::new();
             for _ in 0..frames {
                 if !sorters.is_empty() {
                     let mut sum = 0.0;
@@ -715,6 +725,13 @@ pub fn frames(
                 sim.finish().map_err(e)?;
                 renderer.wait().map_err(r)?;
                 total_t.push(t.elapsed());
+                // The same into the app's frame.
+                let t = Instant::now();
+                sim.step(dt).map_err(e)?;
+                app.frame(gpu, &sim, &matrices).map_err(r)?;
+                sim.finish().map_err(e)?;
+                renderer.wait().map_err(r)?;
+                app_t.push(t.elapsed());
             }
             sim.finish().map_err(e)?;
             live = sim.live();
@@ -736,6 +753,7 @@ pub fn frames(
                 },
                 draw_ms: ms(draw_t)?,
                 total_ms: ms(total_t.clone())?,
+                app_ms: ms(app_t)?,
                 total_spread: Spread::ms(total_t)?,
                 copy_ms: copy.as_secs_f64() * 1e3,
                 warmup_steps: warmup,
@@ -743,6 +761,104 @@ pub fn frames(
         }
     }
     Ok(rows)
+}
+
+/// An app's frame for the frame table: its own HDR colour target and
+/// depth texture, its clear, and the effect drawn into them by
+/// `EffectRenderer` (colliders included, as the renderer draws them).
+struct AppFrame {
+    color: wgpu::TextureView,
+    depth: wgpu::TextureView,
+    effect: crate::render::EffectRenderer,
+}
+
+impl AppFrame {
+    fn new(
+        gpu: &Gpu,
+        compiled: &crate::Compiled,
+        size: (u32, u32),
+        path: crate::render::DrawPath,
+    ) -> Result<AppFrame, crate::render::RenderError> {
+        let texture = |label, format, usage| {
+            gpu.device().create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: size.0,
+                    height: size.1,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        use wgpu::TextureUsages as U;
+        let format = crate::render::post::HDR_FORMAT;
+        let color = texture("bench app colour", format, U::RENDER_ATTACHMENT);
+        let depth_texture = texture(
+            "bench app depth",
+            wgpu::TextureFormat::Depth32Float,
+            U::RENDER_ATTACHMENT | U::COPY_SRC,
+        );
+        let target = crate::render::AppTarget {
+            size,
+            color: format,
+            depth: Some(&depth_texture),
+        };
+        let options = crate::render::EmbedOptions {
+            paths: path.into(),
+            colliders: true,
+        };
+        let effect = crate::render::EffectRenderer::new(gpu, compiled, target, &options)?;
+        Ok(AppFrame {
+            color: color.create_view(&Default::default()),
+            depth: depth_texture.create_view(&Default::default()),
+            effect,
+        })
+    }
+
+    /// The app's frame, submitted (not waited for).
+    fn frame(
+        &mut self,
+        gpu: &Gpu,
+        sim: &Simulation,
+        camera: &crate::render::CameraMatrices,
+    ) -> Result<(), crate::render::RenderError> {
+        let mut enc = gpu.device().create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("bench app pass"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &self.color,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            self.effect.draw(&mut pass, sim, camera)?;
+        }
+        self.effect
+            .composite(&mut enc, sim, camera, &self.color, &self.depth)?;
+        gpu.queue().submit([enc.finish()]);
+        Ok(())
+    }
 }
 
 /// The median time of a plain copy of every system's state buffer (the

@@ -367,7 +367,7 @@ fn frame_table(gpu: &Gpu, args: &BenchArgs, size: (u32, u32)) -> Result<Vec<Fram
         size.0, size.1, args.frames
     );
     println!(
-        "{:>10} {:>9} {:>9} {:>8} {:>6} {:>11} {:>8} {:>9} {:>10} {:>9}",
+        "{:>10} {:>9} {:>9} {:>8} {:>6} {:>11} {:>8} {:>9} {:>10} {:>9} {:>9}",
         "effect",
         "particles",
         "live",
@@ -377,6 +377,7 @@ fn frame_table(gpu: &Gpu, args: &BenchArgs, size: (u32, u32)) -> Result<Vec<Fram
         "sort ms",
         "draw ms",
         "total ms",
+        "app ms",
         "copy ms"
     );
     let paths: Vec<DrawPath> = args
@@ -409,7 +410,7 @@ fn frame_table(gpu: &Gpu, args: &BenchArgs, size: (u32, u32)) -> Result<Vec<Fram
         )?;
         for f in &r {
             println!(
-                "{:>10} {:>9} {:>9} {:>8} {:>6} {:>11.2} {:>8.2} {:>9.2} {:>10.2} {:>9.2}",
+                "{:>10} {:>9} {:>9} {:>8} {:>6} {:>11.2} {:>8.2} {:>9.2} {:>10.2} {:>9.2} {:>9.2}",
                 f.effect,
                 f.particles,
                 f.live,
@@ -419,6 +420,7 @@ fn frame_table(gpu: &Gpu, args: &BenchArgs, size: (u32, u32)) -> Result<Vec<Fram
                 f.sort_ms,
                 f.draw_ms,
                 f.total_ms,
+                f.app_ms,
                 f.copy_ms
             );
         }

@@ -1,68 +1,82 @@
-//! Drawing an effect into an app's own render pass.
+//! Drawing an effect into an app's own frame, by every draw path.
 //!
-//! The app owns the window, the surface, the camera and the depth buffer;
-//! snowdrift records its sprites into the app's `wgpu::RenderPass`, after
-//! (or between) the app's own draws, depth-tested against what the app drew:
+//! The app owns the window, the surface, the camera, the colour target
+//! (any format) and the depth buffer. snowdrift records the sprites of the
+//! systems drawn by quads into the app's render pass, after the app's own
+//! meshes and depth-tested against them, then, after that pass, the
+//! systems drawn by a compute path (the splat, the tiles) into the app's
+//! encoder, composited onto the app's colour and tested against its
+//! depth:
 //!
 //! ```no_run
 //! # fn frame(gpu: &snowdrift::runtime::Gpu, compiled: &snowdrift::Compiled,
 //! #          sim: &mut snowdrift::runtime::Simulation, encoder: &mut wgpu::CommandEncoder,
+//! #          depth_texture: &wgpu::Texture,
 //! #          color: &wgpu::TextureView, depth: &wgpu::TextureView,
 //! #          view: glam::Mat4, proj: glam::Mat4, eye: glam::Vec3)
 //! #          -> Result<(), snowdrift::render::RenderError> {
-//! use snowdrift::render::{CameraMatrices, EffectRenderer};
-//! // Once, for the app's target formats:
-//! let sprites = EffectRenderer::new(
-//!     gpu,
-//!     compiled,
-//!     wgpu::TextureFormat::Bgra8Unorm,
-//!     Some(wgpu::TextureFormat::Depth32Float),
-//! )?;
-//! // Each frame: step, then draw inside the app's pass.
+//! use snowdrift::render::{AppTarget, CameraMatrices, EffectRenderer, EmbedOptions};
+//! // Once, for the app's target (and again after a resize: `resize`):
+//! let target = AppTarget {
+//!     size: (1280, 720),
+//!     color: wgpu::TextureFormat::Rgba16Float,
+//!     depth: Some(depth_texture), // Depth32Float, RENDER_ATTACHMENT | COPY_SRC
+//! };
+//! let mut effect = EffectRenderer::new(gpu, compiled, target, &EmbedOptions::default())?;
+//! // Each frame: step, draw inside the app's pass, composite after it.
 //! sim.step(compiled.time_step).map_err(snowdrift::render::RenderError::runtime)?;
-//! let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-//!     label: Some("app"),
-//!     color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-//!         view: color, depth_slice: None, resolve_target: None,
-//!         ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
-//!     })],
-//!     depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-//!         view: depth,
-//!         depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
-//!         stencil_ops: None,
-//!     }),
-//!     timestamp_writes: None, occlusion_query_set: None, multiview_mask: None,
-//! });
-//! // ... the app's own meshes, writing depth ...
-//! sprites.draw(&mut pass, sim, &CameraMatrices { view, proj, eye })?;
+//! let camera = CameraMatrices { view, proj, eye };
+//! {
+//!     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+//!         label: Some("app"),
+//!         color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+//!             view: color, depth_slice: None, resolve_target: None,
+//!             ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+//!         })],
+//!         depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+//!             view: depth,
+//!             depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+//!             stencil_ops: None,
+//!         }),
+//!         timestamp_writes: None, occlusion_query_set: None, multiview_mask: None,
+//!     });
+//!     // ... the app's own meshes, writing depth ...
+//!     effect.draw(&mut pass, sim, &camera)?;
+//! }
+//! effect.composite(encoder, sim, &camera, color, depth)?;
+//! // ... the app's tone map, bloom, UI ...
 //! # Ok(()) }
 //! ```
 //!
-//! The pipeline is the effect's compiled `Render` pass built by the runtime
-//! for the app's formats; its depth state is the one codegen described:
-//! blended sprites (`Additive`, `Alpha`) test depth and do not write it,
-//! opaque ones write it. The camera is the app's: `proj` maps to wgpu's
-//! clip space (depth 0..1, as
-//! `glam::camera::rh::proj::directx::perspective` does); the sprites
-//! face the camera, their plane taken from `view`.
+//! The pipelines are the effect's compiled passes built by the runtime for
+//! the app's formats, the same as `snowdrift run` and `view` draw with:
+//! the quads' depth state is the one codegen described (blended sprites
+//! test depth and do not write it, opaque ones write it); the splat and
+//! the tiles copy the app's depth into a buffer they test against, so that
+//! texture must be `Depth32Float` with `COPY_SRC`. The camera is the
+//! app's: `proj` maps to wgpu's clip space (depth 0..1, as
+//! `glam::camera::rh::proj::directx::perspective` does); the sprites face
+//! the camera, their plane taken from `view`.
 //!
-//! The sprites write linear colour into the app's target, as the
-//! offscreen renderer writes its HDR target: the tone map and the effect's
-//! `bloom:` ([`super::post`]) are the app's to apply (an app that wants
-//! additive light past 1.0 to glow passes an HDR format, such as
-//! `Rgba16Float`, and tone-maps it its own way).
+//! The sprites write linear colour, as the offscreen renderer writes its
+//! HDR target: the tone map and the effect's `bloom:` ([`super::post`])
+//! are the app's to apply.
 //!
-//! `draw` writes the camera and the effect's globals through the queue, so
-//! they take effect at the app's next `queue.submit`, the one that carries
-//! the pass: draw one effect with one camera per submit (a second camera
-//! needs a second `EffectRenderer`).
+//! `draw` and `composite` write the camera, the globals and the paths'
+//! uniforms through the queue, so they take effect at the app's next
+//! `queue.submit`, the one that carries the frame: draw one effect with
+//! one camera per submit (a second camera needs a second
+//! `EffectRenderer`).
 
 use glam::{Mat4, Vec3};
 
 use super::RenderError;
 use super::camera::{Camera, CameraUniform};
+use super::draw_path::DrawPath;
+use super::frame::{DrawTarget, SystemDraws};
+use super::gpu::DrawPaths;
+use super::solids::Solids;
 use crate::codegen::Compiled;
-use crate::runtime::pipelines::RenderPipeline;
 use crate::runtime::{Gpu, Simulation};
 
 /// The app's camera, as matrices.
@@ -100,71 +114,186 @@ impl CameraMatrices {
     }
 }
 
-/// One effect's sprites, ready to be recorded into an app's render pass
-/// whose colour target has `color_format` and whose depth attachment, if
-/// any, has `depth_format`. An effect with several systems draws each
-/// system that renders, in file order.
+/// The app's target an effect is drawn into.
+#[derive(Clone, Copy, Debug)]
+pub struct AppTarget<'a> {
+    /// Width and height in pixels of the colour and depth attachments.
+    pub size: (u32, u32),
+    /// The colour attachment's format (any renderable one; an HDR format
+    /// such as `Rgba16Float` keeps additive light past 1.0 for the app's
+    /// tone map and bloom).
+    pub color: wgpu::TextureFormat,
+    /// The depth attachment the app draws its meshes into, `None` without
+    /// one. The compute paths depth-test against it by copying it each
+    /// frame: it must be `Depth32Float` with `COPY_SRC` among its usages
+    /// when any system is drawn by the splat or the tiles.
+    pub depth: Option<&'a wgpu::Texture>,
+}
+
+/// How an effect is drawn into an app's frame.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct EmbedOptions {
+    /// The path of each system ([`DrawPath::Auto`] by default: the splat
+    /// for additive systems, the tiles for sorted alpha, quads otherwise;
+    /// quads for every system when the target has no depth).
+    pub paths: DrawPaths,
+    /// Also draw the effect's colliders as solids (as `snowdrift run
+    /// --png` does), in the app's pass before the sprites.
+    pub colliders: bool,
+}
+
+/// One effect, ready to be drawn into an app's frame by every draw path
+/// `snowdrift run` has. A frame is two calls, in this order:
+///
+/// 1. [`EffectRenderer::draw`] inside the app's render pass, after the
+///    app's own meshes: the systems drawn by quads (and the colliders,
+///    when asked for);
+/// 2. [`EffectRenderer::composite`] after that pass ends, into the same
+///    encoder: the systems drawn by the compute splat or the tile
+///    compositor, which read the pass's depth and composite onto its
+///    colour.
+///
+/// An effect with several systems draws each that renders, in file
+/// order, each by its own path.
 pub struct EffectRenderer {
     gpu: Gpu,
+    compiled: Compiled,
+    options: EmbedOptions,
     camera: wgpu::Buffer,
-    /// Per system that renders: its index in the effect, its sprite
-    /// pipeline and camera group.
-    systems: Vec<(usize, RenderPipeline, wgpu::BindGroup)>,
+    draws: SystemDraws,
+    solids: Option<Solids>,
+    /// What an `order: Weighted` sample's weight is measured from: the
+    /// middle of the effect's scene.
+    centre: Vec3,
 }
 
 impl EffectRenderer {
-    /// The sprite pipelines for the app's formats. Fails when no system of
-    /// the effect has a `render`. `gpu` is the app's device
-    /// ([`Gpu::from_device`]) or one snowdrift opened; the simulations drawn
-    /// must live on the same device. Allocates per system that renders a
-    /// render pipeline (shader module and layouts) and the bind group of
-    /// the camera uniform (one for all) and the sprite texture when it has
-    /// one (decoded on the CPU, uploaded through the queue); submits
-    /// nothing, never waits.
+    /// The pipelines for the app's `target`, each system drawn as
+    /// `options` says. Fails when no system has a `render`, when a path
+    /// asked for a system cannot draw it ([`RenderError::Path`], naming
+    /// the system), or when a compute path is drawn over a depth texture
+    /// it cannot copy (naming what to change). `gpu` is the app's device
+    /// ([`Gpu::from_device`]) or one snowdrift opened; the simulations
+    /// drawn must live on the same device. Allocates each system's sprite
+    /// pipeline and groups (decoding and uploading a sprite texture), the
+    /// compute paths' pipelines and buffers for `target.size`, the camera
+    /// uniform and, with `colliders`, the solids' meshes; submits nothing,
+    /// never waits.
     pub fn new(
         gpu: &Gpu,
         compiled: &Compiled,
-        color_format: wgpu::TextureFormat,
-        depth_format: Option<wgpu::TextureFormat>,
+        target: AppTarget<'_>,
+        options: &EmbedOptions,
     ) -> Result<EffectRenderer, RenderError> {
         let camera = gpu.device().create_buffer(&wgpu::BufferDescriptor {
-            label: Some("embedded sprites camera"),
+            label: Some("embedded effect camera"),
             size: std::mem::size_of::<CameraUniform>() as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let mut systems = Vec::new();
-        for (i, c) in compiled.systems.iter().enumerate() {
-            let sprites =
-                super::texture::sprite_pipeline(gpu, c, color_format, depth_format, &camera)?;
-            if let Some((pipeline, group)) = sprites {
-                systems.push((i, pipeline, group));
-            }
-        }
-        if systems.is_empty() {
-            return Err(RenderError::NoSprites);
-        }
+        let (draws, solids) = Self::build(gpu, compiled, target, options, &camera)?;
+        let bounds = crate::scene::scene_bounds(compiled.irs());
         gpu.check().map_err(RenderError::runtime)?;
         Ok(EffectRenderer {
             gpu: gpu.clone(),
+            compiled: compiled.clone(),
+            options: options.clone(),
             camera,
-            systems,
+            draws,
+            solids,
+            centre: bounds.center(),
         })
+    }
+
+    /// The same effect for a new target (a resized window, other formats):
+    /// the pipelines and the compute paths' buffers made again.
+    pub fn resize(&mut self, target: AppTarget<'_>) -> Result<(), RenderError> {
+        let (draws, solids) = Self::build(
+            &self.gpu,
+            &self.compiled,
+            target,
+            &self.options,
+            &self.camera,
+        )?;
+        self.draws = draws;
+        self.solids = solids;
+        Ok(())
+    }
+
+    fn build(
+        gpu: &Gpu,
+        compiled: &Compiled,
+        target: AppTarget<'_>,
+        options: &EmbedOptions,
+        camera: &wgpu::Buffer,
+    ) -> Result<(SystemDraws, Option<Solids>), RenderError> {
+        let (w, h) = target.size;
+        if w == 0 || h == 0 {
+            return Err(RenderError::Size(format!(
+                "the app's target is {w}x{h}: width and height must be at least 1 pixel"
+            )));
+        }
+        let depth = target.depth;
+        if let Some(d) = depth
+            && (d.width(), d.height()) != (w, h)
+        {
+            return Err(RenderError::Size(format!(
+                "the app's depth texture is {}x{} but its target is {w}x{h}: give both the same size",
+                d.width(),
+                d.height()
+            )));
+        }
+        let frame = DrawTarget {
+            size: (w, h),
+            color: target.color,
+            depth: depth.map(|d| d.format()),
+            drawn_first: depth,
+        };
+        let draws = SystemDraws::new(gpu, compiled, &options.paths, frame, camera)?;
+        if let Some(d) = depth
+            && draws.composites()
+            && (d.format() != wgpu::TextureFormat::Depth32Float
+                || !d.usage().contains(wgpu::TextureUsages::COPY_SRC))
+        {
+            return Err(RenderError::Path(format!(
+                "the splat and the tiles depth-test against the app's depth by copying it:                  create it as Depth32Float with COPY_SRC usage (it is {:?} with {:?}), or draw                  every system by quads (EmbedOptions::paths = DrawPath::Quads)",
+                d.format(),
+                d.usage()
+            )));
+        }
+        let solids = match (options.colliders, depth) {
+            (false, _) => None,
+            (true, Some(d)) => Solids::new(gpu, compiled, camera, target.color, d.format())?,
+            (true, None) => {
+                return Err(RenderError::Path(
+                    "colliders are drawn as depth-tested solids: give the target a depth texture"
+                        .into(),
+                ));
+            }
+        };
+        Ok((draws, solids))
+    }
+
+    /// How each system that renders is drawn, by name, in file order.
+    pub fn paths(&self) -> Vec<(&str, DrawPath)> {
+        self.draws.paths()
     }
 
     /// Whether the sprites write depth (only opaque ones do).
     pub fn writes_depth(&self) -> bool {
-        self.systems.iter().any(|(_, p, _)| p.state.depth_write)
+        self.draws.writes_depth()
     }
 
-    /// Records the simulation's current sprites into `pass` with the app's
-    /// camera. Sets the pass's pipeline and bind groups 0 and 1: the app
-    /// sets its own again for draws after this one. Writes the globals and
-    /// the camera through the queue (applied at the app's next submit) and
-    /// creates a bind group per system and call; submits nothing, never
-    /// waits.
+    /// Records the colliders (when asked for) and the systems drawn by
+    /// quads into the app's `pass`, seen by `camera`. Sets the pass's
+    /// pipeline and bind groups 0 and 1: the app sets its own again for
+    /// draws after this one. Writes the camera, the effect's globals and
+    /// the colliders' placements through the queue (applied at the app's
+    /// next submit: one camera per submit), re-uploads the colliders'
+    /// meshes after a rebake, and creates a bind group per system; submits
+    /// nothing, never waits.
     pub fn draw(
-        &self,
+        &mut self,
         pass: &mut wgpu::RenderPass<'_>,
         sim: &Simulation,
         camera: &CameraMatrices,
@@ -173,27 +302,42 @@ impl EffectRenderer {
             .queue()
             .write_buffer(&self.camera, 0, bytemuck::bytes_of(&camera.uniform()));
         sim.prepare_draw().map_err(RenderError::runtime)?;
-        for (i, sys) in sim.systems().iter().enumerate() {
-            let Some((_, pipeline, camera_group)) = self.systems.iter().find(|(k, ..)| *k == i)
-            else {
-                continue;
-            };
-            let instances = sys.draw_instances();
-            if instances == 0 {
-                continue;
-            }
-            // Group 0 over the buffer the last step wrote; the pass keeps
-            // it alive until it has run.
-            let group = sys
-                .render_bind_group(pipeline)
-                .map_err(RenderError::runtime)?
-                .ok_or(RenderError::NoSprites)?;
-            pass.set_pipeline(&pipeline.pipeline);
-            pass.set_bind_group(0, &group, &[]);
-            pass.set_bind_group(1, camera_group, &[]);
-            pass.draw(0..pipeline.state.vertices_per_instance, 0..instances);
+        if let Some(s) = &mut self.solids {
+            s.update(&self.gpu, sim.systems());
+            s.draw(pass);
         }
+        let groups = self.draws.groups(sim.systems())?;
+        self.draws.draw_quads(pass, &groups);
         Ok(())
+    }
+
+    /// Records the systems drawn by the compute splat or the tiles into
+    /// `encoder`, after the app's pass that [`Self::draw`] drew into has
+    /// ended: they test the pass's `depth` and composite onto its `color`
+    /// (the target's views). Nothing when every system is drawn by quads.
+    /// Writes the paths' uniforms through the queue and creates their
+    /// bind groups; submits nothing, never waits.
+    pub fn composite(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        sim: &Simulation,
+        camera: &CameraMatrices,
+        color: &wgpu::TextureView,
+        depth: &wgpu::TextureView,
+    ) -> Result<(), RenderError> {
+        if !self.draws.composites() {
+            return Ok(());
+        }
+        let groups = self.draws.groups(sim.systems())?;
+        let weight_depth = 2.0 * camera.eye.distance(self.centre);
+        self.draws.composite(
+            &self.gpu,
+            sim.systems(),
+            encoder,
+            &groups,
+            (color, depth),
+            weight_depth,
+        )
     }
 }
 

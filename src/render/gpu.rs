@@ -1,6 +1,7 @@
 //! The offscreen renderer ([`Renderer`]): targets, pipelines, the draw
 //! and the picture's readback. The other wgpu-facing files of `render`
-//! are `draw_path.rs` (the paths and what the compute paths share),
+//! are `frame.rs` (every system drawn into a target, shared with
+//! `embed.rs`), `draw_path.rs` (the paths and what the compute paths share),
 //! `splat.rs` and `tiles.rs` (the compute paths), `solids.rs` (the
 //! colliders), `embed.rs` (drawing into an app's pass), `texture.rs`,
 //! `post.rs`, `blit.rs` and `window.rs`; `camera.rs`, `view.rs`,
@@ -15,13 +16,12 @@
 use super::RenderError;
 use super::camera::{Camera, CameraUniform, check_size_for_device};
 use super::draw_path::DrawPath;
+use super::frame::{DrawTarget, SystemDraws};
 use super::image::Image;
 use super::post::{HDR_FORMAT, Post};
 use super::solids::Solids;
-use super::splat::SplatPath;
-use super::tiles::{TileStats, TilesPath};
+use super::tiles::TileStats;
 use crate::codegen::Compiled;
-use crate::runtime::pipelines::RenderPipeline;
 use crate::runtime::readback::Readback;
 use crate::runtime::{Gpu, Simulation};
 
@@ -91,26 +91,6 @@ impl From<DrawPath> for DrawPaths {
     }
 }
 
-struct Sprites {
-    pipeline: RenderPipeline,
-    camera_group: wgpu::BindGroup,
-}
-
-/// How one system of the effect is drawn.
-struct SystemDraw {
-    /// Its index among the simulation's systems.
-    system: usize,
-    /// Its name.
-    name: String,
-    /// The path it is drawn by (resolved).
-    path: DrawPath,
-    sprites: Sprites,
-    /// The compute splat, when this system is drawn by [`DrawPath::Splat`].
-    splat: Option<SplatPath>,
-    /// The tile compositor, when this system is drawn by [`DrawPath::Tiles`].
-    tiles: Option<TilesPath>,
-}
-
 /// Draws one effect's sprites (and its colliders) offscreen and reads the
 /// picture back.
 pub struct Renderer {
@@ -121,7 +101,7 @@ pub struct Renderer {
     depth_view: wgpu::TextureView,
     camera: wgpu::Buffer,
     /// Every system that renders, in file order.
-    draws: Vec<SystemDraw>,
+    draws: SystemDraws,
     /// Every system's colliders, when drawn and there are any.
     solids: Option<Solids>,
     readback: wgpu::Buffer,
@@ -170,17 +150,6 @@ impl Renderer {
         }
         check_size_for_device((w, h), device.limits().max_texture_dimension_2d)
             .map_err(RenderError::Size)?;
-        if let Some((name, _)) = paths
-            .systems
-            .iter()
-            .find(|(n, _)| compiled.system(n).is_none())
-        {
-            let known: Vec<&str> = compiled.systems.iter().map(|s| s.name()).collect();
-            return Err(RenderError::Path(format!(
-                "no system `{name}` to draw; this effect has: {}",
-                known.join(", ")
-            )));
-        }
         // The HDR target drawn into and the 8-bit picture it is tone-mapped to.
         let post = Post::new(gpu, (w, h), compiled.bloom)?;
         // Copied into a buffer for the compute paths' depth test.
@@ -202,47 +171,15 @@ impl Renderer {
         } else {
             None
         };
-        let drawn_first = solids.is_some().then_some(&depth);
-
-        // Each system that renders: its sprite pipeline (the render pass's
-        // validated module and the state codegen described, built by the
-        // runtime) and its compute path where it is drawn so.
-        let mut draws = Vec::new();
-        for (i, c) in compiled.systems.iter().enumerate() {
-            let Some((rp, camera_group)) =
-                super::texture::sprite_pipeline(gpu, c, HDR_FORMAT, Some(DEPTH_FORMAT), &camera)?
-            else {
-                continue;
-            };
-            let path = paths.of(c.name()).resolve(c)?;
-            let target = (DEPTH_FORMAT, drawn_first);
-            let splat = match path {
-                DrawPath::Splat => {
-                    Some(SplatPath::new(gpu, c, (w, h), HDR_FORMAT, target, &camera)?)
-                }
-                _ => None,
-            };
-            let tiles = match path {
-                DrawPath::Tiles => {
-                    Some(TilesPath::new(gpu, c, (w, h), HDR_FORMAT, target, &camera)?)
-                }
-                _ => None,
-            };
-            draws.push(SystemDraw {
-                system: i,
-                name: c.name().to_string(),
-                path,
-                sprites: Sprites {
-                    pipeline: rp,
-                    camera_group,
-                },
-                splat,
-                tiles,
-            });
-        }
-        if draws.is_empty() {
-            return Err(RenderError::NoSprites);
-        }
+        // Each system that renders: its sprite pipeline and its compute
+        // path where it is drawn so, over the colliders' depth.
+        let target = DrawTarget {
+            size: (w, h),
+            color: HDR_FORMAT,
+            depth: Some(DEPTH_FORMAT),
+            drawn_first: solids.is_some().then_some(&depth),
+        };
+        let draws = SystemDraws::new(gpu, compiled, &paths, target, &camera)?;
 
         let padded_row = (w * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
             * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
@@ -269,16 +206,13 @@ impl Renderer {
 
     /// How each system that renders is drawn, by name, in file order.
     pub fn paths(&self) -> Vec<(&str, DrawPath)> {
-        self.draws
-            .iter()
-            .map(|d| (d.name.as_str(), d.path))
-            .collect()
+        self.draws.paths()
     }
 
     /// How system `name` is drawn; `None` when it does not render (or the
     /// effect has no such system).
     pub fn path(&self, name: &str) -> Option<DrawPath> {
-        self.draws.iter().find(|d| d.name == name).map(|d| d.path)
+        self.draws.path(name)
     }
 
     /// What the tile compositor counted in the last draw of system `name`
@@ -287,20 +221,15 @@ impl Renderer {
     /// GPU is done with the draw.
     #[cfg(not(target_arch = "wasm32"))]
     pub fn tile_stats(&self, name: &str) -> Option<Result<TileStats, RenderError>> {
-        self.tiles_of(name).map(|t| t.stats(&self.gpu))
+        self.draws.tiles_of(name).map(|t| t.stats(&self.gpu))
     }
 
     /// [`Self::tile_stats`] without waiting: take it with
     /// [`Readback::try_take`] (before the next request).
     pub fn request_tile_stats(&self, name: &str) -> Option<Readback<TileStats>> {
-        self.tiles_of(name).map(|t| t.request_stats(&self.gpu))
-    }
-
-    fn tiles_of(&self, name: &str) -> Option<&TilesPath> {
         self.draws
-            .iter()
-            .find(|d| d.name == name)
-            .and_then(|d| d.tiles.as_ref())
+            .tiles_of(name)
+            .map(|t| t.request_stats(&self.gpu))
     }
 
     /// The size and background it draws with.
@@ -331,23 +260,7 @@ impl Renderer {
         if let Some(s) = &mut self.solids {
             s.update(&self.gpu, systems);
         }
-        // Group 0 of each system's quads over the buffer its last step
-        // wrote (the registry's roles).
-        let mut groups = Vec::new();
-        for d in &self.draws {
-            let sys = systems.get(d.system).ok_or_else(|| {
-                RenderError::Gpu(format!(
-                    "the simulation has {} systems; this renderer draws {}",
-                    systems.len(),
-                    d.system + 1
-                ))
-            })?;
-            let group = sys
-                .render_bind_group(&d.sprites.pipeline)
-                .map_err(RenderError::runtime)?
-                .ok_or(RenderError::NoSprites)?;
-            groups.push((group, sys.draw_instances()));
-        }
+        let groups = self.draws.groups(systems)?;
         let [r, g, b] = self.options.background;
         let mut enc = device.create_command_encoder(&Default::default());
         {
@@ -382,32 +295,12 @@ impl Renderer {
             if let Some(s) = &self.solids {
                 s.draw(&mut pass);
             }
-            for (d, (group, instances)) in self.draws.iter().zip(&groups) {
-                // The splat and tile paths draw sprites after this pass
-                // (render/splat.rs, render/tiles.rs).
-                if d.splat.is_none() && d.tiles.is_none() && *instances > 0 {
-                    pass.set_pipeline(&d.sprites.pipeline.pipeline);
-                    pass.set_bind_group(0, group, &[]);
-                    pass.set_bind_group(1, &d.sprites.camera_group, &[]);
-                    let per_instance = d.sprites.pipeline.state.vertices_per_instance;
-                    pass.draw(0..per_instance, 0..*instances);
-                }
-            }
+            self.draws.draw_quads(&mut pass, &groups);
         }
         let targets = (self.post.hdr_view(), &self.depth_view);
-        for (d, (group, _)) in self.draws.iter().zip(&groups) {
-            let Some(sys) = systems.get(d.system) else {
-                continue;
-            };
-            if let Some(s) = &d.splat {
-                s.set_weight_depth(&self.gpu, camera);
-                s.encode(&self.gpu, sys, &mut enc, targets)?;
-            }
-            if let Some(t) = &d.tiles {
-                let quads = (&d.sprites.pipeline, group, &d.sprites.camera_group);
-                t.encode(&self.gpu, sys, &mut enc, targets, quads)?;
-            }
-        }
+        let weight_depth = 2.0 * camera.eye.distance(camera.target);
+        self.draws
+            .composite(&self.gpu, systems, &mut enc, &groups, targets, weight_depth)?;
         self.post.record(&mut enc);
         self.gpu.queue().submit([enc.finish()]);
         self.gpu.check().map_err(RenderError::runtime)

@@ -12,8 +12,9 @@
 //!   PNG or GIF.
 //! - [`gpu`]: the wgpu side, in one file: targets, pipelines, the draw and
 //!   the readback.
-//! - [`embed`]: an effect's sprites recorded into an app's own render pass
-//!   with the app's camera and depth attachment.
+//! - [`embed`]: an effect drawn into an app's own frame, by every path,
+//!   with the app's camera, colour target and depth attachment; `frame`
+//!   draws every system into a target for it and for [`gpu`].
 //! - [`reload`]: what the live window does when the effect file changes
 //!   (pure: text in, the effect to run or the diagnostics out).
 //! - [`blit`]: the shader that copies a drawn picture onto a window.
@@ -40,6 +41,7 @@ pub mod blit;
 pub mod camera;
 pub mod draw_path;
 pub mod embed;
+mod frame;
 pub mod gpu;
 pub mod image;
 pub mod playback;
@@ -56,7 +58,7 @@ pub mod window;
 
 pub use camera::{Aabb, Camera, Orbit};
 pub use draw_path::DrawPath;
-pub use embed::{CameraMatrices, EffectRenderer};
+pub use embed::{AppTarget, CameraMatrices, EffectRenderer, EmbedOptions};
 pub use gpu::{DrawPaths, RenderOptions, Renderer};
 pub use image::Image;
 pub use tiles::TileStats;

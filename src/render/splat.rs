@@ -140,15 +140,16 @@ impl SplatPath {
     }
 
     /// `order: Weighted`: the view depth where a sample's weight reaches
-    /// its least, for the next draw (twice the camera's distance to its
-    /// target, so the scene it looks at spans the weights). Writes 4 bytes
-    /// through the queue. Does nothing for an additive system.
-    pub(crate) fn set_weight_depth(&self, gpu: &Gpu, camera: &super::Camera) {
+    /// its least, for the next draw (the renderers give twice the camera's
+    /// distance to what it looks at, so the scene spans the weights).
+    /// Writes 4 bytes through the queue. Does nothing for an additive
+    /// system.
+    pub(crate) fn set_weight_depth(&self, gpu: &Gpu, depth: f32) {
         let (true, Some(target)) = (self.desc.weighted, self.view.get(Resource::SplatTarget))
         else {
             return;
         };
-        let depth = (2.0 * camera.eye.distance(camera.target)).max(1e-3);
+        let depth = depth.max(1e-3);
         let offset = std::mem::offset_of!(SplatTarget, weight_depth) as u64;
         gpu.queue()
             .write_buffer(target, offset, bytemuck::bytes_of(&depth));

@@ -8,6 +8,7 @@
 
 #![allow(dead_code)] // each test binary uses a different part of this
 
+pub mod app;
 pub mod cli;
 pub mod rng;
 

@@ -52,6 +52,7 @@ struct FrameJson<'a> {
     sort_ms: f64,
     draw_ms: f64,
     total_ms: f64,
+    app_ms: f64,
     copy_ms: f64,
     warmup_steps: u32,
 }
@@ -171,6 +172,7 @@ pub(super) fn json(r: &Report) -> String {
                 sort_ms: f.sort_ms,
                 draw_ms: f.draw_ms,
                 total_ms: f.total_ms,
+                app_ms: f.app_ms,
                 copy_ms: f.copy_ms,
                 warmup_steps: f.warmup_steps,
             })
@@ -374,7 +376,9 @@ A step of two systems: {} parents born and dead every step, each \
             o,
             "## Whole frames\n\n{} frames per row, median; simulate = one step to completion, \
              draw = colliders and sprites to completion (no readback), total = step and draw \
-             back to back; copy = a plain copy of the particle state buffer on the same adapter. \
+             back to back; app = the same frame drawn into an app's own target by \
+             `EffectRenderer` (the app's pass and clear, the quads, the compute paths after it; no \
+             tone map); copy = a plain copy of the particle state buffer on the same adapter. \
              Capacity filled first (births at capacity / {FILL_SECONDS} s until 98% live and \
              births run again after the first deaths, at most {MAX_WARMUP} steps). `sort` = the sort alone in the effect's mode, as in the sort table (0: not sorted; a sorted effect's simulate includes its sort). Draw paths: \
              `quads` (instanced quads through the rasteriser) and `splat` (compute splat of \
@@ -383,13 +387,13 @@ A step of two systems: {} parents born and dead every step, each \
             snowdrift::codegen::wgsl::SPLAT_MAX_RADIUS_PX
         );
         o.push_str(
-            "| effect | particles | live | size | blend | path | simulate ms | sort ms | draw ms | total ms | copy ms |\n\
-             |---|---:|---:|---|---|---|---:|---:|---:|---:|---:|\n",
+            "| effect | particles | live | size | blend | path | simulate ms | sort ms | draw ms | total ms | app ms | copy ms |\n\
+             |---|---:|---:|---|---|---|---:|---:|---:|---:|---:|---:|\n",
         );
         for f in &r.frames {
             let _ = writeln!(
                 o,
-                "| {} | {} | {} | {}x{} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
+                "| {} | {} | {} | {}x{} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
                 f.effect,
                 f.particles,
                 f.live,
@@ -401,6 +405,7 @@ A step of two systems: {} parents born and dead every step, each \
                 f.sort_ms,
                 f.draw_ms,
                 f.total_ms,
+                f.app_ms,
                 f.copy_ms
             );
         }
