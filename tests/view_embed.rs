@@ -80,6 +80,57 @@ fn an_app_pass_draws_what_the_renderer_draws_and_tests_its_depth() {
 }
 
 #[test]
+fn an_app_frame_is_the_renderers_picture_for_weighted_alpha_and_trails() {
+    // The weighted splat (its weights measured from the scene, not the
+    // camera's target: both renderers agree whatever the app looks at) and
+    // trails, each by its own path, against the offscreen renderer.
+    let gpu = common::gpu();
+    for (file, path, eye, target) in [
+        (
+            "tests/in/weighted_alpha.ron",
+            DrawPath::Splat,
+            Vec3::new(0.0, 1.0, 4.0),
+            Vec3::new(0.5, 0.5, 0.0),
+        ),
+        (
+            "pipelines/comets.ron",
+            DrawPath::Quads,
+            Vec3::new(0.0, 3.5, 11.0),
+            Vec3::new(0.0, 2.5, 0.0),
+        ),
+    ] {
+        let text = std::fs::read_to_string(format!("{}/{file}", env!("CARGO_MANIFEST_DIR")))
+            .expect("the effect");
+        let compiled = common::compile(&text);
+        let mut sim = common::sim(&compiled);
+        sim.set_camera(eye);
+        common::steps(&mut sim, 60, compiled.time_step);
+        sim.finish().expect("finish");
+        let camera = Camera::look_at(eye, target, W as f32 / H as f32);
+        let options = RenderOptions {
+            width: W,
+            height: H,
+            background: BACKGROUND,
+            colliders: false,
+        };
+        let mut renderer = Renderer::with_path(gpu, &compiled, options, path).expect("renderer");
+        let reference = renderer.render(&mut sim, &camera).expect("render");
+        assert!(reference.lit_pixels(8) > 40, "{file}: in view");
+        let app = TestApp::new(gpu, (W, H), compiled.bloom);
+        let embed = EmbedOptions {
+            paths: path.into(),
+            colliders: false,
+        };
+        let mut effect =
+            EffectRenderer::new(gpu, &compiled, app.target(), &embed).expect("effect renderer");
+        assert!(effect.paths().iter().all(|(_, p)| *p == path), "{file}");
+        let img = app.frame(gpu, &mut effect, &sim, &CameraMatrices::of(&camera), 1.0);
+        let d = img.compare(&reference, 2).expect("same size");
+        assert!(d.fraction < 0.001, "{file} by {path:?}: {d:?}");
+    }
+}
+
+#[test]
 fn an_app_depth_the_compute_paths_cannot_copy_is_an_error_that_says_so() {
     let gpu = common::gpu();
     let text = std::fs::read_to_string(concat!(

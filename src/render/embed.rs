@@ -162,9 +162,6 @@ pub struct EffectRenderer {
     camera: wgpu::Buffer,
     draws: SystemDraws,
     solids: Option<Solids>,
-    /// What an `order: Weighted` sample's weight is measured from: the
-    /// middle of the effect's scene.
-    centre: Vec3,
 }
 
 impl EffectRenderer {
@@ -192,7 +189,6 @@ impl EffectRenderer {
             mapped_at_creation: false,
         });
         let (draws, solids) = Self::build(gpu, compiled, target, options, &camera)?;
-        let bounds = crate::scene::scene_bounds(compiled.irs());
         gpu.check().map_err(RenderError::runtime)?;
         Ok(EffectRenderer {
             gpu: gpu.clone(),
@@ -201,7 +197,6 @@ impl EffectRenderer {
             camera,
             draws,
             solids,
-            centre: bounds.center(),
         })
     }
 
@@ -329,14 +324,13 @@ impl EffectRenderer {
             return Ok(());
         }
         let groups = self.draws.groups(sim.systems())?;
-        let weight_depth = 2.0 * camera.eye.distance(self.centre);
         self.draws.composite(
             &self.gpu,
             sim.systems(),
             encoder,
             &groups,
             (color, depth),
-            weight_depth,
+            camera.eye,
         )
     }
 }

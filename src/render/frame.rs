@@ -59,6 +59,9 @@ struct SystemDraw {
 /// Every system that renders, in file order, ready for one target.
 pub(crate) struct SystemDraws {
     draws: Vec<SystemDraw>,
+    /// The middle of the effect's scene, what an `order: Weighted`
+    /// sample's weight is measured from.
+    centre: glam::Vec3,
 }
 
 /// A frame's group 0 of each system's quads, and how many it draws.
@@ -150,7 +153,8 @@ impl SystemDraws {
         if draws.is_empty() {
             return Err(RenderError::NoSprites);
         }
-        Ok(SystemDraws { draws })
+        let centre = crate::scene::scene_bounds(compiled.irs()).center();
+        Ok(SystemDraws { draws, centre })
     }
 
     /// How each system that renders is drawn, by name, in file order.
@@ -216,9 +220,11 @@ impl SystemDraws {
     /// Records the compute paths after the pass that drew the scene into
     /// `targets` (colour, depth): each splats or bins its sprites, testing
     /// the scene's depth, and composites onto the colour in a render pass
-    /// of its own. `weight_depth` is the view depth where an `order:
-    /// Weighted` sample's weight reaches its least. Writes the paths'
-    /// uniforms and draw arguments through the queue.
+    /// of its own. An `order: Weighted` sample's weight reaches its least
+    /// at twice the distance from `eye` to the middle of the effect's
+    /// scene (so the scene spans the weights, whatever the camera looks
+    /// at). Writes the paths' uniforms and draw arguments through the
+    /// queue.
     pub(crate) fn composite(
         &self,
         gpu: &Gpu,
@@ -226,8 +232,9 @@ impl SystemDraws {
         enc: &mut wgpu::CommandEncoder,
         groups: &FrameGroups,
         targets: (&wgpu::TextureView, &wgpu::TextureView),
-        weight_depth: f32,
+        eye: glam::Vec3,
     ) -> Result<(), RenderError> {
+        let weight_depth = 2.0 * eye.distance(self.centre);
         for (d, (group, _)) in self.draws.iter().zip(&groups.0) {
             let sys = self.system(systems, d)?;
             if let Some(s) = &d.splat {

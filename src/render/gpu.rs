@@ -298,9 +298,8 @@ impl Renderer {
             self.draws.draw_quads(&mut pass, &groups);
         }
         let targets = (self.post.hdr_view(), &self.depth_view);
-        let weight_depth = 2.0 * camera.eye.distance(camera.target);
         self.draws
-            .composite(&self.gpu, systems, &mut enc, &groups, targets, weight_depth)?;
+            .composite(&self.gpu, systems, &mut enc, &groups, targets, camera.eye)?;
         self.post.record(&mut enc);
         self.gpu.queue().submit([enc.finish()]);
         self.gpu.check().map_err(RenderError::runtime)
