@@ -247,6 +247,7 @@ fn target<'a>(config: &wgpu::SurfaceConfiguration, depth: &'a wgpu::Texture) -> 
         size: (config.width, config.height),
         color: config.format,
         depth: Some(depth),
+        reversed_depth: false,
     }
 }
 

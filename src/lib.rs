@@ -71,6 +71,10 @@ pub struct Overrides {
     pub passes: Option<effect::PassLayout>,
     /// Replaces `integrate` (`SemiImplicitEuler` or `Verlet`).
     pub integrate: Option<effect::Integrator>,
+    /// Makes every `Collide` node `movable: true`, so that an app can place
+    /// the whole effect (its emitters and every collider) at run time, as
+    /// an engine's entity transform does (the Bevy plugin).
+    pub movable_colliders: bool,
 }
 
 impl Overrides {
@@ -95,6 +99,13 @@ impl Overrides {
             replace(&mut sys.allocator, self.allocator, fallback);
             replace(&mut sys.passes, self.passes, fallback);
             replace(&mut sys.integrate, self.integrate, fallback);
+            if self.movable_colliders {
+                for (_, node) in &mut sys.nodes.0 {
+                    if let effect::Node::Collide(c) = &mut node.value {
+                        c.movable = true;
+                    }
+                }
+            }
         }
         let fallback = e
             .systems

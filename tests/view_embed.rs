@@ -131,6 +131,66 @@ fn an_app_frame_is_the_renderers_picture_for_weighted_alpha_and_trails() {
 }
 
 #[test]
+fn a_reverse_z_app_frame_is_the_same_picture_and_its_depth_hides_the_sprites() {
+    // An engine's camera (Bevy's): an infinite reverse-Z projection, depth
+    // cleared to 0 and tested nearer-is-larger. The same fountain by the
+    // splat and by the quads, and snow by the tiles, as the standard
+    // convention draws them.
+    let gpu = common::gpu();
+    for (file, path, steps) in [
+        ("fountain", DrawPath::Splat, 40),
+        ("fountain", DrawPath::Quads, 40),
+        ("snow", DrawPath::Tiles, 60),
+    ] {
+        let text = std::fs::read_to_string(format!(
+            "{}/pipelines/{file}.ron",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .expect("the effect");
+        let compiled = common::compile(&text);
+        let eye = Vec3::new(0.0, 1.2, 4.0);
+        let mut sim = common::sim(&compiled);
+        sim.set_camera(eye);
+        common::steps(&mut sim, steps, compiled.time_step);
+        sim.finish().expect("finish");
+        let camera = Camera::look_at(eye, Vec3::new(0.0, 1.0, 0.0), W as f32 / H as f32);
+        let standard = CameraMatrices::of(&camera);
+        let reversed = CameraMatrices {
+            proj: glam::camera::rh::proj::directx::perspective_infinite_reverse(
+                camera.fov_y,
+                camera.aspect,
+                camera.near,
+            ),
+            ..standard
+        };
+        let plain = TestApp::new(gpu, (W, H), compiled.bloom);
+        let mut reverse = TestApp::new(gpu, (W, H), compiled.bloom);
+        reverse.reversed_depth = true;
+        let options = EmbedOptions {
+            paths: path.into(),
+            colliders: false,
+        };
+        let mut a = EffectRenderer::new(gpu, &compiled, plain.target(), &options).expect("a");
+        let mut b = EffectRenderer::new(gpu, &compiled, reverse.target(), &options).expect("b");
+        let want = plain.frame(gpu, &mut a, &sim, &standard, 1.0);
+        assert!(want.lit_pixels(8) > 100, "{file}: in view");
+        let got = reverse.frame(gpu, &mut b, &sim, &reversed, 0.0);
+        let d = got.compare(&want, 2).expect("same size");
+        assert!(
+            d.fraction < 0.002,
+            "{file} by {path:?}: reverse-Z differs: {d:?}"
+        );
+        // Depth 1 is the nearest in reverse-Z: everything is hidden.
+        let hidden = reverse.frame(gpu, &mut b, &sim, &reversed, 1.0);
+        let bg = hidden.pixel(0, 0);
+        assert!(
+            hidden.rgba.chunks_exact(4).all(|p| p == bg),
+            "{file} by {path:?}: sprites ignored the reverse-Z depth"
+        );
+    }
+}
+
+#[test]
 fn an_app_depth_the_compute_paths_cannot_copy_is_an_error_that_says_so() {
     let gpu = common::gpu();
     let text = std::fs::read_to_string(concat!(
@@ -157,6 +217,7 @@ fn an_app_depth_the_compute_paths_cannot_copy_is_an_error_that_says_so() {
         size: (W, H),
         color: wgpu::TextureFormat::Rgba16Float,
         depth: Some(&depth),
+        reversed_depth: false,
     };
     let e = EffectRenderer::new(gpu, &compiled, target, &EmbedOptions::default())
         .err()

@@ -807,6 +807,7 @@ impl AppFrame {
             size,
             color: format,
             depth: Some(&depth_texture),
+            reversed_depth: false,
         };
         let options = crate::render::EmbedOptions {
             paths: path.into(),

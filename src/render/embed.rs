@@ -21,6 +21,7 @@
 //!     size: (1280, 720),
 //!     color: wgpu::TextureFormat::Rgba16Float,
 //!     depth: Some(depth_texture), // Depth32Float, RENDER_ATTACHMENT | COPY_SRC
+//!     reversed_depth: false,      // cleared to 1, nearer is smaller
 //! };
 //! let mut effect = EffectRenderer::new(gpu, compiled, target, &EmbedOptions::default())?;
 //! // Each frame: step, draw inside the app's pass, composite after it.
@@ -77,6 +78,7 @@ use super::frame::{DrawTarget, SystemDraws};
 use super::gpu::DrawPaths;
 use super::solids::Solids;
 use crate::codegen::Compiled;
+use crate::runtime::pipelines::DepthTarget;
 use crate::runtime::{Gpu, Simulation};
 
 /// The app's camera, as matrices.
@@ -128,6 +130,10 @@ pub struct AppTarget<'a> {
     /// frame: it must be `Depth32Float` with `COPY_SRC` among its usages
     /// when any system is drawn by the splat or the tiles.
     pub depth: Option<&'a wgpu::Texture>,
+    /// The depth's convention: `true` when nearer is larger (reverse-Z:
+    /// cleared to 0, tested `GreaterEqual`, as Bevy draws), `false` when
+    /// nearer is smaller (cleared to 1).
+    pub reversed_depth: bool,
 }
 
 /// How an effect is drawn into an app's frame.
@@ -241,7 +247,10 @@ impl EffectRenderer {
         let frame = DrawTarget {
             size: (w, h),
             color: target.color,
-            depth: depth.map(|d| d.format()),
+            depth: depth.map(|d| DepthTarget {
+                format: d.format(),
+                reversed: target.reversed_depth,
+            }),
             drawn_first: depth,
         };
         let draws = SystemDraws::new(gpu, compiled, &options.paths, frame, camera)?;
@@ -258,7 +267,13 @@ impl EffectRenderer {
         }
         let solids = match (options.colliders, depth) {
             (false, _) => None,
-            (true, Some(d)) => Solids::new(gpu, compiled, camera, target.color, d.format())?,
+            (true, Some(d)) => {
+                let depth = DepthTarget {
+                    format: d.format(),
+                    reversed: target.reversed_depth,
+                };
+                Solids::new(gpu, compiled, camera, target.color, depth)?
+            }
             (true, None) => {
                 return Err(RenderError::Path(
                     "colliders are drawn as depth-tested solids: give the target a depth texture"

@@ -19,7 +19,7 @@ use super::gpu::DrawPaths;
 use super::splat::SplatPath;
 use super::tiles::TilesPath;
 use crate::codegen::Compiled;
-use crate::runtime::pipelines::RenderPipeline;
+use crate::runtime::pipelines::{DepthTarget, RenderPipeline};
 use crate::runtime::{Gpu, RunningSystem};
 
 /// The target the systems are drawn into: its size, colour format and
@@ -31,7 +31,7 @@ use crate::runtime::{Gpu, RunningSystem};
 pub(crate) struct DrawTarget<'a> {
     pub(crate) size: (u32, u32),
     pub(crate) color: wgpu::TextureFormat,
-    pub(crate) depth: Option<wgpu::TextureFormat>,
+    pub(crate) depth: Option<DepthTarget>,
     pub(crate) drawn_first: Option<&'a wgpu::Texture>,
 }
 
@@ -108,7 +108,7 @@ impl SystemDraws {
                 (p, _) => p.resolve(c)?,
             };
             let compute = |what: &str| match target.depth {
-                Some(format) => Ok((format, target.drawn_first)),
+                Some(depth) => Ok((depth, target.drawn_first)),
                 None => Err(RenderError::Path(format!(
                     "system `{}` is drawn by the {what}, which composites with a depth \
                      attachment: give the target a depth texture, or draw it by quads",

@@ -167,7 +167,7 @@ impl Renderer {
             mapped_at_creation: false,
         });
         let solids = if options.colliders {
-            Solids::new(gpu, compiled, &camera, HDR_FORMAT, DEPTH_FORMAT)?
+            Solids::new(gpu, compiled, &camera, HDR_FORMAT, DEPTH_FORMAT.into())?
         } else {
             None
         };
@@ -176,7 +176,7 @@ impl Renderer {
         let target = DrawTarget {
             size: (w, h),
             color: HDR_FORMAT,
-            depth: Some(DEPTH_FORMAT),
+            depth: Some(DEPTH_FORMAT.into()),
             drawn_first: solids.is_some().then_some(&depth),
         };
         let draws = SystemDraws::new(gpu, compiled, &paths, target, &camera)?;

@@ -47,7 +47,7 @@ impl Solids {
         compiled: &Compiled,
         camera: &wgpu::Buffer,
         color: wgpu::TextureFormat,
-        depth: wgpu::TextureFormat,
+        depth: crate::runtime::pipelines::DepthTarget,
     ) -> Result<Option<Solids>, RenderError> {
         let mut bounds = scene::scene_bounds(compiled.irs());
         scene::drop_onto_planes(compiled.irs(), &mut bounds);
@@ -119,9 +119,14 @@ impl Solids {
                 ..Default::default()
             },
             depth_stencil: Some(wgpu::DepthStencilState {
-                format: depth,
+                format: depth.format,
                 depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
+                // Nearer, in the target's convention.
+                depth_compare: Some(if depth.reversed {
+                    wgpu::CompareFunction::Greater
+                } else {
+                    wgpu::CompareFunction::Less
+                }),
                 stencil: Default::default(),
                 bias: Default::default(),
             }),

@@ -15,7 +15,7 @@
 
 use crate::codegen::CompiledSystem;
 use crate::codegen::desc::{PassRole, Resource, SplatDesc};
-use crate::runtime::pipelines::{self, RenderPipeline};
+use crate::runtime::pipelines::{self, DepthTarget, RenderPipeline};
 use crate::runtime::{Gpu, RunningSystem};
 use crate::structs::{DrawArgs, SplatTarget};
 
@@ -45,7 +45,7 @@ impl SplatPath {
         system: &CompiledSystem,
         size: (u32, u32),
         color: wgpu::TextureFormat,
-        depth: (wgpu::TextureFormat, Option<&wgpu::Texture>),
+        depth: (DepthTarget, Option<&wgpu::Texture>),
         camera: &wgpu::Buffer,
     ) -> Result<SplatPath, RenderError> {
         let missing = |what: &str| {
@@ -83,7 +83,11 @@ impl SplatPath {
             scale: desc.scale,
             max_radius: desc.max_radius_px,
             depth_stride: scene.stride(),
-            depth_test: scene.tested() as u32,
+            depth_test: match (scene.tested(), depth.0.reversed) {
+                (false, _) => 0,
+                (true, false) => 1,
+                (true, true) => 2,
+            },
             // Set per draw from the camera (`order: Weighted` only).
             weight_depth: 1.0,
             pad1: 0,

@@ -49,7 +49,7 @@ pub fn sprite_pipeline(
     gpu: &Gpu,
     system: &crate::codegen::CompiledSystem,
     color: wgpu::TextureFormat,
-    depth: Option<wgpu::TextureFormat>,
+    depth: Option<crate::runtime::pipelines::DepthTarget>,
     camera: &wgpu::Buffer,
 ) -> Result<Option<(RenderPipeline, wgpu::BindGroup)>, RenderError> {
     let Some(pass) = system.pass_with_role(crate::codegen::desc::PassRole::Render) else {

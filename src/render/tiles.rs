@@ -14,7 +14,7 @@
 
 use crate::codegen::CompiledSystem;
 use crate::codegen::desc::{PassRole, Resource};
-use crate::runtime::pipelines::{self, RenderPipeline};
+use crate::runtime::pipelines::{self, DepthTarget, RenderPipeline};
 use crate::runtime::{Gpu, RunningSystem};
 use crate::structs::{DrawArgs, SplatTarget, TileGrid, TileState};
 
@@ -82,7 +82,7 @@ impl TilesPath {
         system: &CompiledSystem,
         size: (u32, u32),
         color: wgpu::TextureFormat,
-        depth: (wgpu::TextureFormat, Option<&wgpu::Texture>),
+        depth: (DepthTarget, Option<&wgpu::Texture>),
         camera: &wgpu::Buffer,
     ) -> Result<TilesPath, RenderError> {
         let missing = |what: String| {
@@ -165,7 +165,11 @@ impl TilesPath {
             scale: 1.0,
             max_radius: desc.max_radius_px,
             depth_stride: scene.stride(),
-            depth_test: scene.tested() as u32,
+            depth_test: match (scene.tested(), depth.0.reversed) {
+                (false, _) => 0,
+                (true, false) => 1,
+                (true, true) => 2,
+            },
             weight_depth: 1.0,
             pad1: 0,
         };

@@ -172,6 +172,21 @@ impl Gpu {
         Gpu::wrap(device, queue, None)
     }
 
+    /// Uses a device an engine owns and watches itself (Bevy's render
+    /// device): installs no error handler or device-lost callback, so the
+    /// engine's stay and report GPU errors their way, and [`Gpu::check`]
+    /// sees none. Allocates nothing.
+    pub fn shared(device: wgpu::Device, queue: wgpu::Queue) -> Gpu {
+        Gpu {
+            device,
+            queue,
+            adapter: None,
+            errors: Arc::new(Mutex::new(None)),
+            lost: Arc::new(Mutex::new(None)),
+            waits: Arc::new(AtomicU64::new(0)),
+        }
+    }
+
     fn wrap(device: wgpu::Device, queue: wgpu::Queue, adapter: Option<wgpu::AdapterInfo>) -> Gpu {
         let errors = Arc::new(Mutex::new(None));
         let sink = errors.clone();

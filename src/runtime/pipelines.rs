@@ -372,15 +372,46 @@ fn blend_state(blend: Blend, premultiplied: bool) -> Option<wgpu::BlendState> {
     })
 }
 
+/// A target's depth attachment, as a pipeline tests against it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DepthTarget {
+    /// The attachment's format.
+    pub format: wgpu::TextureFormat,
+    /// Nearer is larger (reverse-Z: cleared to 0, tested `GreaterEqual`),
+    /// as Bevy's cameras draw; `false`: nearer is smaller (cleared to 1,
+    /// tested `LessEqual`), as snowdrift's own renderer does.
+    pub reversed: bool,
+}
+
+impl From<wgpu::TextureFormat> for DepthTarget {
+    /// The standard convention (nearer is smaller).
+    fn from(format: wgpu::TextureFormat) -> DepthTarget {
+        DepthTarget {
+            format,
+            reversed: false,
+        }
+    }
+}
+
+impl DepthTarget {
+    /// The comparison that keeps what is nearer or as near.
+    pub fn nearer_or_equal(&self) -> wgpu::CompareFunction {
+        if self.reversed {
+            wgpu::CompareFunction::GreaterEqual
+        } else {
+            wgpu::CompareFunction::LessEqual
+        }
+    }
+}
+
 /// The render pipeline of a `Render` pass for a target of `color` format
-/// and, when the target has one, a depth attachment of `depth` format.
-/// Creates a shader module, layouts and the pipeline on every call;
-/// submits nothing.
+/// and, when the target has one, the depth attachment `depth`. Creates a
+/// shader module, layouts and the pipeline on every call; submits nothing.
 pub fn render_pipeline(
     gpu: &Gpu,
     pass: &CompiledPass,
     color: wgpu::TextureFormat,
-    depth: Option<wgpu::TextureFormat>,
+    depth: Option<DepthTarget>,
 ) -> Result<RenderPipeline, RuntimeError> {
     let d = &pass.desc;
     let PassKind::Render(state) = &d.kind else {
@@ -410,11 +441,11 @@ pub fn render_pipeline(
                 topology,
                 ..Default::default()
             },
-            depth_stencil: depth.map(|format| wgpu::DepthStencilState {
-                format,
+            depth_stencil: depth.map(|depth| wgpu::DepthStencilState {
+                format: depth.format,
                 depth_write_enabled: Some(state.depth_write),
                 depth_compare: Some(if state.depth_test {
-                    wgpu::CompareFunction::LessEqual
+                    depth.nearer_or_equal()
                 } else {
                     wgpu::CompareFunction::Always
                 }),

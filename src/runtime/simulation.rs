@@ -239,6 +239,23 @@ impl Simulation {
         }))
     }
 
+    /// Places the whole effect, as an engine's entity transform does: every
+    /// emitter of every system by `m`, and every collider declared
+    /// `movable` (compile with [`crate::Overrides::movable_colliders`] to
+    /// make them all so). The particles already born stay where they are
+    /// (the simulation is in world space). CPU only, as
+    /// [`Self::set_emitter_transform`].
+    pub fn set_transform(&mut self, m: Mat4) {
+        for s in &mut self.systems {
+            for i in 0..s.desc().emitters.len() {
+                s.set_emitter_transform(i, m);
+            }
+            for i in 0..s.desc().movable_colliders.len() {
+                s.set_collider_transform(i, m);
+            }
+        }
+    }
+
     /// Bakes mesh collider `collider` (of whichever system has it) again
     /// with its vertices at `positions`; see [`RunningSystem::rebake`].
     pub fn rebake(&mut self, collider: &str, positions: &[glam::Vec3]) -> Result<(), RuntimeError> {

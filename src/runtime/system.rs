@@ -361,7 +361,7 @@ impl RunningSystem {
         let Some(pass) = self.compiled().pass(&pd.name) else {
             return Ok(None);
         };
-        pipelines::render_pipeline(&self.gpu, pass, color, depth).map(Some)
+        pipelines::render_pipeline(&self.gpu, pass, color, depth.map(Into::into)).map(Some)
     }
 
     /// Group 0 of the render pass over this system's buffers, bound to

@@ -19,6 +19,8 @@ pub struct TestApp {
     depth: wgpu::Texture,
     readback: wgpu::Buffer,
     row: u32,
+    /// Its depth convention: reverse-Z (cleared to 0) when set.
+    pub reversed_depth: bool,
 }
 
 impl TestApp {
@@ -52,6 +54,7 @@ impl TestApp {
             depth,
             readback,
             row,
+            reversed_depth: false,
         }
     }
 
@@ -61,6 +64,7 @@ impl TestApp {
             size: self.size,
             color: HDR_FORMAT,
             depth: Some(&self.depth),
+            reversed_depth: self.reversed_depth,
         }
     }
 

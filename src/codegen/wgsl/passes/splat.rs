@@ -5,7 +5,7 @@
 //! pixels (the renderer uses [`MAX_RADIUS_PX`]) is splatted: the pass
 //! evaluates the sprite's fragment kernel (`1 - r^2` inside the disc, the
 //! quad's `sprite_fs`) at the centres of the pixels the quad would cover,
-//! depth-tests each against the scene's depth (`LessEqual`, as the quad
+//! depth-tests each against the scene's depth (nearer or equal, as the quad
 //! pipeline; the renderer copies the depth attachment into the `SceneDepth`
 //! storage buffer, a plain load being much cheaper than a `textureLoad` on
 //! lavapipe) and adds premultiplied colour to the registry's `SplatAccum` in
@@ -273,8 +273,19 @@ impl Writer<'_> {
         self.line("// scale: fixed-point units per 1.0 of premultiplied colour;");
         self.line("// max_radius: sprites up to this projected radius (pixels) are");
         self.line("// splatted; depth_stride: floats per row of `scene_depth`;");
-        self.line("// depth_test 0: nothing was drawn before the sprites.");
+        self.line("// depth_test 0: nothing was drawn before the sprites, 1: nearer is");
+        self.line("// smaller (cleared to 1), 2: nearer is larger (reverse-Z, cleared to 0).");
         self.gpu_struct::<crate::structs::SplatTarget>();
+    }
+
+    /// `depth_key(z)`: a depth as a key that is smaller for nearer in
+    /// either of the target's conventions (needs `splat_target`).
+    pub(crate) fn depth_key_fn(&mut self) {
+        self.line("// A depth as a key, smaller for nearer whatever the target's convention.");
+        self.open("fn depth_key(z: f32) -> f32 {");
+        self.line("return select(z, 1.0 - z, splat_target.depth_test == 2u);");
+        self.close();
+        self.blank();
     }
 
     /// The sprite's projected half-extent in pixels (`radius_px`, exact for
@@ -340,6 +351,7 @@ pub fn splat_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module>
     w.line(registry::declaration(Resource::LargeList));
     w.line(registry::declaration(Resource::LargeDraw));
     w.blank();
+    w.depth_key_fn();
     w.line("// A sample adds at most this much to a channel; with the renderer's scale");
     w.line("// no sum can wrap (see the generator's `scale_for`).");
     w.line(format!(
@@ -427,7 +439,7 @@ pub fn splat_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module>
     w.line("let d = (vec2<f32>(f32(x), f32(y)) + 0.5 - centre_px) * inv_radius;");
     w.line("let weight = max(1.0 - dot(d, d), 0.0);");
     w.line("let row = u32(y);");
-    w.open("if (splat_target.depth_test == 0u || ndc.z <= scene_depth[row * splat_target.depth_stride + u32(x)]) {");
+    w.open("if (splat_target.depth_test == 0u || depth_key(ndc.z) <= depth_key(scene_depth[row * splat_target.depth_stride + u32(x)])) {");
     w.line(format!(
         "let i = {};",
         pixel_index(fx, "row * splat_target.width + u32(x)")

@@ -37,7 +37,7 @@
 //!    visits only its own sprites, in order, so a pixel's work is the
 //!    sprites that cover it, not the tile's whole list. Each composites
 //!    premultiplied "under" (`c += t * a * rgb; t *= 1 - a`) with the quads'
-//!    kernel (`a = color.a (1 - r^2)`) and their depth test (`LessEqual`
+//!    kernel (`a = color.a (1 - r^2)`) and their depth test (nearer or equal
 //!    against the solids' depth), and stops when `t < 1e-4`; the workgroup
 //!    stops when every pixel has. It writes `(c, 1 - t)` per pixel into
 //!    `tile_out`, or zero when the frame falls back to the quads.
@@ -199,6 +199,7 @@ pub fn tiles_bin_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Mod
         w.line(registry::declaration(r));
     }
     w.blank();
+    w.depth_key_fn();
     w.tile_rect_fn();
     w.line("// Nothing to composite at this position.");
     w.open("fn no_sprite(pos: u32) {");
@@ -250,7 +251,7 @@ pub fn tiles_bin_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Mod
         "tile_records[{RECORD_VEC4S}u * pos + 1u] = bitcast<vec4<u32>>(color);"
     ));
     w.line(format!(
-        "tile_records[{RECORD_VEC4S}u * pos + 2u] = vec4<u32>(bitcast<u32>(ndc.z), 0u, 0u, 0u);"
+        "tile_records[{RECORD_VEC4S}u * pos + 2u] = vec4<u32>(bitcast<u32>(depth_key(ndc.z)), 0u, 0u, 0u);"
     ));
     w.open("for (var ty = rect.y; ty <= rect.w; ty = ty + 1) {");
     w.open("for (var tx = rect.x; tx <= rect.z; tx = tx + 1) {");
@@ -400,6 +401,7 @@ pub fn tiles_composite_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Opti
         w.line(registry::declaration(r));
     }
     w.blank();
+    w.depth_key_fn();
     w.line(format!("const TILE: u32 = {TILE_PX}u;"));
     w.line("// Sprites staged per batch, and the 32-bit words of a pixel's coverage");
     w.line("// mask of the batch.");
@@ -436,10 +438,11 @@ pub fn tiles_composite_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Opti
     w.line("atomicStore(&done_count, 0u);");
     w.close();
     w.line("let l = workgroupUniformLoad(&list);");
-    w.line("// The solids' depth (the quads' LessEqual test); 1.0 without solids.");
+    w.line("// The scene's depth as a key (the quads' nearer-or-equal test); 1.0,");
+    w.line("// the farthest, when nothing was drawn first.");
     w.line("var scene_z = 1.0;");
     w.open("if (inside && splat_target.depth_test != 0u) {");
-    w.line("scene_z = scene_depth[px.y * splat_target.depth_stride + px.x];");
+    w.line("scene_z = depth_key(scene_depth[px.y * splat_target.depth_stride + px.x]);");
     w.close();
     w.line("let centre = vec2<f32>(px) + 0.5;");
     w.line("var c = vec3<f32>(0.0);");
