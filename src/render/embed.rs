@@ -170,6 +170,13 @@ pub struct EffectRenderer {
     solids: Option<Solids>,
 }
 
+// Kept by an engine per camera in its resources: natively `Send + Sync`.
+#[cfg(not(target_arch = "wasm32"))]
+const _: fn() = || {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<EffectRenderer>();
+};
+
 impl EffectRenderer {
     /// The pipelines for the app's `target`, each system drawn as
     /// `options` says. Fails when no system has a `render`, when a path

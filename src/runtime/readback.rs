@@ -73,8 +73,9 @@ pub(crate) struct PendingParticles {
     pub range: u32,
 }
 
-/// Turns a readback's bytes into its value.
-type Decode<T> = Box<dyn FnOnce(&[u8]) -> T>;
+/// Turns a readback's bytes into its value. `Send + Sync`, so that what
+/// holds a readback (a `Simulation`) can live in an engine's resources.
+type Decode<T> = Box<dyn FnOnce(&[u8]) -> T + Send + Sync>;
 
 /// A copy to the CPU in flight: a staging buffer mapped after a
 /// submission, and how to turn its bytes into a `T`. The one readback
@@ -105,7 +106,7 @@ impl<T> Readback<T> {
         enc: wgpu::CommandEncoder,
         staging: &wgpu::Buffer,
         bytes: u64,
-        decode: impl FnOnce(&[u8]) -> T + 'static,
+        decode: impl FnOnce(&[u8]) -> T + Send + Sync + 'static,
     ) -> Readback<T> {
         let submission = gpu.queue().submit([enc.finish()]);
         Readback::map(staging, bytes, submission, decode)
@@ -117,7 +118,7 @@ impl<T> Readback<T> {
         staging: &wgpu::Buffer,
         bytes: u64,
         submission: wgpu::SubmissionIndex,
-        decode: impl FnOnce(&[u8]) -> T + 'static,
+        decode: impl FnOnce(&[u8]) -> T + Send + Sync + 'static,
     ) -> Readback<T> {
         let flag = MapFlag::default();
         if bytes > 0 {
@@ -204,7 +205,7 @@ pub fn read_buffer<T>(
     source: &wgpu::Buffer,
     offset: u64,
     bytes: u64,
-    decode: impl FnOnce(&[u8]) -> T + 'static,
+    decode: impl FnOnce(&[u8]) -> T + Send + Sync + 'static,
 ) -> Readback<T> {
     let staging = staging_buffer(gpu, label, bytes);
     let mut enc = gpu.device().create_command_encoder(&Default::default());

@@ -45,6 +45,14 @@ pub struct Simulation {
     params_dirty: bool,
 }
 
+// An engine keeps its simulations in its own resources (Bevy's render
+// world, across threads): natively they stay `Send + Sync`.
+#[cfg(not(target_arch = "wasm32"))]
+const _: fn() = || {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<Simulation>();
+};
+
 impl Simulation {
     /// Creates the buffers and pipelines of every system of an effect on
     /// `gpu`. Fails with a message saying what to change when a system

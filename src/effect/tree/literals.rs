@@ -75,7 +75,7 @@ impl Parser<'_> {
         }
         let span = Span::new(start, self.pos);
         let text: String = self.text[span.range()].replace('_', "");
-        let bad = || Diagnostic::error(span, format!("`{}` is not a number", &text));
+        let bad = || Diagnostic::error(span, format!("`{text}` is not a number"));
         if text == "-" || text == "+" || text == "." || text.is_empty() {
             return Err(self.expected_at(start, "a value"));
         }
