@@ -73,11 +73,14 @@ fn setup(
     commands.spawn((
         Mesh3d(meshes.add(Plane3d::default().mesh().size(60.0, 60.0))),
         MeshMaterial3d(materials.add(Color::srgb(0.25, 0.27, 0.3))),
+        // A hair below the statue fountain's own ground (drawn with its
+        // colliders), so the two never fight for a pixel.
+        Transform::from_xyz(0.0, -0.01, 0.0),
     ));
     commands.spawn((
         Mesh3d(meshes.add(Sphere::new(1.0).mesh().uv(48, 24))),
         MeshMaterial3d(materials.add(Color::srgb(0.75, 0.3, 0.2))),
-        Transform::from_xyz(2.5, 1.0, 2.0),
+        Transform::from_xyz(-0.5, 1.0, 3.0),
     ));
     commands.spawn((
         DirectionalLight {
@@ -106,7 +109,8 @@ fn setup(
         Transform::from_xyz(-3.5, 0.0, 1.0),
     ));
     commands.spawn((
-        ParticleEffect::new(assets.load("pipelines/statue_fountain.ron")),
+        // Its statue is a mesh of the effect's own: drawn with it.
+        ParticleEffect::new(assets.load("pipelines/statue_fountain.ron")).with_colliders(),
         Transform::from_xyz(2.5, 0.0, -3.0),
     ));
     commands.spawn((

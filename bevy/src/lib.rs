@@ -61,6 +61,10 @@ pub use asset::{EffectAsset, EffectLoadError, EffectLoader};
 pub struct ParticleEffect {
     /// The effect file.
     pub effect: Handle<EffectAsset>,
+    /// Also draw the effect's collider meshes (as `snowdrift run` draws
+    /// them), placed with the entity. Off by default: an app usually
+    /// draws its own meshes where the colliders are.
+    pub draw_colliders: bool,
     /// Bumped by [`Self::restart`]: the effect starts over (no particles).
     restarts: u32,
 }
@@ -70,8 +74,15 @@ impl ParticleEffect {
     pub fn new(effect: Handle<EffectAsset>) -> ParticleEffect {
         ParticleEffect {
             effect,
+            draw_colliders: false,
             restarts: 0,
         }
+    }
+
+    /// Plays `effect` and draws its collider meshes too.
+    pub fn with_colliders(mut self) -> ParticleEffect {
+        self.draw_colliders = true;
+        self
     }
 
     /// Starts the effect over at the next frame: its particles cleared,

@@ -59,6 +59,7 @@ struct ExtractedEffect {
     transform: glam::Mat4,
     params: BTreeMap<String, Vec<f32>>,
     restarts: u32,
+    draw_colliders: bool,
 }
 
 #[derive(Resource, Default)]
@@ -95,6 +96,7 @@ fn extract_effects(
             transform: glam::Mat4::from_cols_array(&transform.to_matrix().to_cols_array()),
             params: params.map(|p| p.0.clone()).unwrap_or_default(),
             restarts: effect.restarts(),
+            draw_colliders: effect.draw_colliders,
         });
     }
 }
@@ -109,6 +111,8 @@ struct RunningEffect {
     /// The parameters as last applied.
     params: BTreeMap<String, Vec<f32>>,
     starts: u32,
+    /// Whether its colliders are drawn (its renderers are made so).
+    draw_colliders: bool,
     /// Its renderer for each camera, made for that view's target.
     views: HashMap<Entity, ViewDraw>,
 }
@@ -181,6 +185,7 @@ fn step_effects(
                             owed: 0.0,
                             params: BTreeMap::new(),
                             starts,
+                            draw_colliders: x.draw_colliders,
                             views: HashMap::new(),
                         },
                     );
@@ -204,6 +209,10 @@ fn step_effects(
                 }
             }
             r.params = x.params.clone();
+        }
+        if r.draw_colliders != x.draw_colliders {
+            r.draw_colliders = x.draw_colliders;
+            r.views.clear();
         }
         r.sim.set_transform(x.transform);
         if let Some(eye) = eye {
@@ -285,7 +294,11 @@ fn draw_effects(
         };
         let stale = r.views.get(&view_entity).is_none_or(|v| v.target != key);
         if stale {
-            match EffectRenderer::new(&gpu, &r.compiled, app_target, &EmbedOptions::default()) {
+            let options = EmbedOptions {
+                colliders: r.draw_colliders,
+                ..EmbedOptions::default()
+            };
+            match EffectRenderer::new(&gpu, &r.compiled, app_target, &options) {
                 Ok(renderer) => {
                     r.views.insert(
                         view_entity,

@@ -22,10 +22,11 @@ use bevy::asset::LoadState;
 use bevy::camera::{Hdr, RenderTarget};
 use bevy::core_pipeline::tonemapping::Tonemapping;
 use bevy::prelude::*;
-use bevy::render::RenderApp;
 use bevy::render::gpu_readback::{Readback, ReadbackComplete};
 use bevy::render::render_resource::{TextureFormat, TextureUsages};
 use bevy::render::renderer::RenderDevice;
+use bevy::render::settings::WgpuSettings;
+use bevy::render::{RenderApp, RenderPlugin};
 use bevy::time::TimeUpdateStrategy;
 use bevy::window::ExitCondition;
 use snowdrift::render::{Camera as SnowCamera, Image as SnowImage, RenderOptions, Renderer};
@@ -41,6 +42,18 @@ const TARGET: Vec3 = Vec3::new(0.0, 1.4, 0.0);
 
 fn root() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
+/// wgpu as Bevy sets it up in a release build: without wgpu-core's
+/// indirect-draw validation, which (on in debug builds) keeps the
+/// resources of the last indirect draw it checked alive until the next
+/// one, so the buffer count after a despawn would be off by one effect's.
+fn release_wgpu() -> WgpuSettings {
+    let mut settings = WgpuSettings::default();
+    settings
+        .instance_flags
+        .remove(wgpu::InstanceFlags::VALIDATION_INDIRECT_CALL);
+    settings
 }
 
 /// The latest frame read back, as RGBA16F bytes.
@@ -61,6 +74,10 @@ fn app(assets: &Path, watch: bool) -> App {
             .set(WindowPlugin {
                 primary_window: None,
                 exit_condition: ExitCondition::DontExit,
+                ..default()
+            })
+            .set(RenderPlugin {
+                render_creation: release_wgpu().into(),
                 ..default()
             })
             .disable::<bevy::winit::WinitPlugin>()
@@ -429,14 +446,11 @@ fn a_parameter_from_a_bevy_system_reaches_the_effect_and_despawning_frees_its_bu
     app.world_mut().despawn(loud);
     frames(&mut app, 8);
     let after = buffer_bytes(&app);
-    // wgpu-core's indirect-draw validation (on by default, release builds
-    // too) keeps the resources of the last indirect draw it checked until
-    // the next one, so up to one effect's buffers may outlive it; less than
-    // half of two effects' bytes means the rest went, and a second round
-    // shows the remainder does not pile up.
     let effects = during - before;
+    // What may stay: a few small buffers Bevy or wgpu made meanwhile.
+    let slack = 64 * 1024;
     assert!(
-        after - before < effects / 2,
+        after - before < slack,
         "{before} B before, {during} B with two effects, {after} B after despawning them"
     );
     let again = [
@@ -446,13 +460,17 @@ fn a_parameter_from_a_bevy_system_reaches_the_effect_and_despawning_frees_its_bu
     for fx in again {
         run_to(&mut app, fx, 30);
     }
+    assert!(
+        buffer_bytes(&app) - before > effects / 2,
+        "the second round's effects hold their buffers"
+    );
     for fx in again {
         app.world_mut().despawn(fx);
     }
     frames(&mut app, 8);
     let second = buffer_bytes(&app);
     assert!(
-        second - before < effects / 2,
+        second - before < slack,
         "{before} B before, {after} B after one round of two effects, {second} B after a second"
     );
 }
