@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every test: unit, compiler (snapshots, diagnostics, fuzz) and GPU tests on
 # the Vulkan adapter (lavapipe without a GPU), and the browser playground in
-# headless chromium. Unreviewed snapshot changes fail.
+# headless chromium, and the Bevy plugin. Unreviewed snapshot changes fail.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/setup.sh
@@ -16,4 +16,6 @@ cargo run --quiet --example headless >/dev/null
 xvfb-run -a cargo run --quiet --example embed_winit -- --frames 10 >/dev/null
 # The browser playground in a real browser.
 ./scripts/test-browser.sh
+# The Bevy plugin, with a toolchain new enough for Bevy 0.20.
+./scripts/test-bevy.sh
 echo "all tests passed"
