@@ -80,6 +80,41 @@ fn an_app_pass_draws_what_the_renderer_draws_and_tests_its_depth() {
 }
 
 #[test]
+fn drawing_over_the_apps_finished_pass_is_the_same_frame_as_drawing_in_it() {
+    // `draw_over` (its own pass, then the composite) against `draw` in the
+    // app's pass and `composite`: the statue fountain with its colliders
+    // drawn, by the path `run` picks (the tiles) and by the quads.
+    let gpu = common::gpu();
+    // Read from its place: the statue's mesh is named relative to it.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines/statue_fountain.ron");
+    let file = snowdrift::SourceFile::read(path.as_ref()).expect("the effect");
+    let compiled = snowdrift::compile(&file).expect("compiles").compiled;
+    let mut sim = common::sim(&compiled);
+    common::steps(&mut sim, 90, compiled.time_step);
+    sim.finish().expect("finish");
+    let camera = Camera::framing(
+        &snowdrift::scene::scene_bounds(compiled.irs()),
+        W as f32 / H as f32,
+    );
+    let camera = CameraMatrices::of(&camera);
+    for path in [DrawPath::Auto, DrawPath::Quads] {
+        let embed = EmbedOptions {
+            paths: path.into(),
+            colliders: true,
+        };
+        let mut app = TestApp::new(gpu, (W, H), compiled.bloom);
+        let mut effect =
+            EffectRenderer::new(gpu, &compiled, app.target(), &embed).expect("effect renderer");
+        let inside = app.frame(gpu, &mut effect, &sim, &camera, 1.0);
+        app.draw_over = true;
+        let over = app.frame(gpu, &mut effect, &sim, &camera, 1.0);
+        assert!(inside.lit_pixels(8) > 40, "{path:?}: in view");
+        let d = over.compare(&inside, 0).expect("same size");
+        assert!(d.fraction < 0.0005, "{path:?}: {d:?}");
+    }
+}
+
+#[test]
 fn an_app_frame_is_the_renderers_picture_for_weighted_alpha_and_trails() {
     // The weighted splat (its weights measured from the scene, not the
     // camera's target: both renderers agree whatever the app looks at) and

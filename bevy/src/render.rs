@@ -317,38 +317,10 @@ fn draw_effects(
         let Some(v) = r.views.get_mut(&view_entity) else {
             continue;
         };
-        {
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("snowdrift effect"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: color_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Load,
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Load,
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            if let Err(e) = v.renderer.draw(&mut pass, &r.sim, &camera) {
-                error!("snowdrift: effect `{}`: {e}", r.compiled.name);
-                continue;
-            }
-        }
-        if let Err(e) = v
-            .renderer
-            .composite(encoder, &r.sim, &camera, color_view, &depth_view)
+        // Over what Bevy drew: its colour and depth loaded and kept.
+        if let Err(e) =
+            v.renderer
+                .draw_over(encoder, &r.sim, &camera, color_view, Some(&depth_view))
         {
             error!("snowdrift: effect `{}`: {e}", r.compiled.name);
         }

@@ -154,7 +154,7 @@ pub(crate) fn overlay_pass<'e>(
     enc: &'e mut wgpu::CommandEncoder,
     label: &str,
     color: &wgpu::TextureView,
-    depth: &wgpu::TextureView,
+    depth: Option<&wgpu::TextureView>,
 ) -> wgpu::RenderPass<'e> {
     enc.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some(label),
@@ -167,8 +167,8 @@ pub(crate) fn overlay_pass<'e>(
                 store: wgpu::StoreOp::Store,
             },
         })],
-        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-            view: depth,
+        depth_stencil_attachment: depth.map(|view| wgpu::RenderPassDepthStencilAttachment {
+            view,
             depth_ops: Some(wgpu::Operations {
                 load: wgpu::LoadOp::Load,
                 store: wgpu::StoreOp::Store,

@@ -73,8 +73,8 @@ use glam::{Mat4, Vec3};
 
 use super::RenderError;
 use super::camera::{Camera, CameraUniform};
-use super::draw_path::DrawPath;
-use super::frame::{DrawTarget, SystemDraws};
+use super::draw_path::{DrawPath, overlay_pass};
+use super::frame::{DrawTarget, FrameGroups, SystemDraws};
 use super::gpu::DrawPaths;
 use super::solids::Solids;
 use crate::codegen::Compiled;
@@ -267,7 +267,9 @@ impl EffectRenderer {
                 || !d.usage().contains(wgpu::TextureUsages::COPY_SRC))
         {
             return Err(RenderError::Path(format!(
-                "the splat and the tiles depth-test against the app's depth by copying it:                  create it as Depth32Float with COPY_SRC usage (it is {:?} with {:?}), or draw                  every system by quads (EmbedOptions::paths = DrawPath::Quads)",
+                "the splat and the tiles depth-test against the app's depth by copying it: \
+                 create it as Depth32Float with COPY_SRC usage (it is {:?} with {:?}), or draw \
+                 every system by quads (EmbedOptions::paths = DrawPath::Quads)",
                 d.format(),
                 d.usage()
             )));
@@ -315,17 +317,69 @@ impl EffectRenderer {
         sim: &Simulation,
         camera: &CameraMatrices,
     ) -> Result<(), RenderError> {
+        let groups = self.prepare(sim, camera)?;
+        self.draw_in(pass, sim, &groups);
+        Ok(())
+    }
+
+    /// [`Self::draw`] and [`Self::composite`] at once, for an app whose own
+    /// pass has ended: a pass of its own over `color` and `depth` (both
+    /// loaded and kept) for the quads and the colliders, then the compute
+    /// paths. `depth` is the view of the target's depth texture (`None`
+    /// for a target made without one). Each system's bind groups are made
+    /// once for both. Submits nothing, never waits.
+    pub fn draw_over(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        sim: &Simulation,
+        camera: &CameraMatrices,
+        color: &wgpu::TextureView,
+        depth: Option<&wgpu::TextureView>,
+    ) -> Result<(), RenderError> {
+        let groups = self.prepare(sim, camera)?;
+        {
+            let mut pass = overlay_pass(encoder, "snowdrift effect", color, depth);
+            self.draw_in(&mut pass, sim, &groups);
+        }
+        if !self.draws.composites() {
+            return Ok(());
+        }
+        let depth = depth.ok_or_else(|| {
+            RenderError::Path(
+                "the splat and the tiles composite over the target's depth: pass its view".into(),
+            )
+        })?;
+        self.draws.composite(
+            &self.gpu,
+            sim.systems(),
+            encoder,
+            &groups,
+            (color, depth),
+            camera.eye,
+        )
+    }
+
+    /// The camera and the effect's globals written, the systems' bind
+    /// groups made.
+    fn prepare(
+        &self,
+        sim: &Simulation,
+        camera: &CameraMatrices,
+    ) -> Result<FrameGroups, RenderError> {
         self.gpu
             .queue()
             .write_buffer(&self.camera, 0, bytemuck::bytes_of(&camera.uniform()));
         sim.prepare_draw().map_err(RenderError::runtime)?;
+        self.draws.groups(sim.systems())
+    }
+
+    /// The colliders (when asked for) and the quads into `pass`.
+    fn draw_in(&mut self, pass: &mut wgpu::RenderPass<'_>, sim: &Simulation, groups: &FrameGroups) {
         if let Some(s) = &mut self.solids {
             s.update(&self.gpu, sim.systems());
             s.draw(pass);
         }
-        let groups = self.draws.groups(sim.systems())?;
-        self.draws.draw_quads(pass, &groups);
-        Ok(())
+        self.draws.draw_quads(pass, groups);
     }
 
     /// Records the systems drawn by the compute splat or the tiles into

@@ -200,7 +200,7 @@ impl SplatPath {
             };
             self.splat.record(&mut pass, group0.as_ref(), size)?;
         }
-        let mut pass = overlay_pass(enc, "splat resolve", color, depth);
+        let mut pass = overlay_pass(enc, "splat resolve", color, Some(depth));
         if let (true, Some(group0), Some(draw)) =
             (slots > 0, &large_group0, self.view.get(Resource::LargeDraw))
         {

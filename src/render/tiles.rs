@@ -287,7 +287,7 @@ impl TilesPath {
                 stage.record(&mut pass, group0.as_ref(), size)?;
             }
         }
-        let mut pass = overlay_pass(enc, "tiles resolve", color, depth);
+        let mut pass = overlay_pass(enc, "tiles resolve", color, Some(depth));
         pass.set_pipeline(&self.resolve.pipeline);
         for (g, group) in self.resolve_groups.iter().enumerate() {
             pass.set_bind_group(g as u32, group, &[]);

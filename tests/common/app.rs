@@ -21,6 +21,9 @@ pub struct TestApp {
     row: u32,
     /// Its depth convention: reverse-Z (cleared to 0) when set.
     pub reversed_depth: bool,
+    /// Draws the effect with `draw_over` after its own pass ends, instead
+    /// of `draw` in its pass and `composite` after.
+    pub draw_over: bool,
 }
 
 impl TestApp {
@@ -55,6 +58,7 @@ impl TestApp {
             readback,
             row,
             reversed_depth: false,
+            draw_over: false,
         }
     }
 
@@ -69,8 +73,9 @@ impl TestApp {
     }
 
     /// One frame: the app's pass (clear, depth cleared to `depth_clear`,
-    /// the effect's `draw`), the effect's `composite`, the tone map; one
-    /// submission, then the picture read back (waits).
+    /// the effect's `draw`), the effect's `composite` (or, with
+    /// `draw_over`, the pass alone, then the effect's `draw_over`), the
+    /// tone map; one submission, then the picture read back (waits).
     pub fn frame(
         &self,
         gpu: &Gpu,
@@ -112,11 +117,25 @@ impl TestApp {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            effect.draw(&mut pass, sim, camera).expect("draw");
+            if !self.draw_over {
+                effect.draw(&mut pass, sim, camera).expect("draw");
+            }
         }
-        effect
-            .composite(&mut enc, sim, camera, self.post.hdr_view(), &depth_view)
-            .expect("composite");
+        if self.draw_over {
+            effect
+                .draw_over(
+                    &mut enc,
+                    sim,
+                    camera,
+                    self.post.hdr_view(),
+                    Some(&depth_view),
+                )
+                .expect("draw_over");
+        } else {
+            effect
+                .composite(&mut enc, sim, camera, self.post.hdr_view(), &depth_view)
+                .expect("composite");
+        }
         self.post.record(&mut enc);
         let (w, h) = self.size;
         enc.copy_texture_to_buffer(
