@@ -779,22 +779,8 @@ impl AppFrame {
         size: (u32, u32),
         path: crate::render::DrawPath,
     ) -> Result<AppFrame, crate::render::RenderError> {
-        let texture = |label, format, usage| {
-            gpu.device().create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width: size.0,
-                    height: size.1,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
+        let texture =
+            |label, format, usage| crate::render::post::texture(gpu, label, size, format, usage);
         use wgpu::TextureUsages as U;
         let format = crate::render::post::HDR_FORMAT;
         let color = texture("bench app colour", format, U::RENDER_ATTACHMENT);
@@ -830,29 +816,13 @@ impl AppFrame {
     ) -> Result<(), crate::render::RenderError> {
         let mut enc = gpu.device().create_command_encoder(&Default::default());
         {
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("bench app pass"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.color,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let mut pass = crate::render::draw_path::cleared_pass(
+                &mut enc,
+                "bench app pass",
+                &self.color,
+                [0.0; 3],
+                &self.depth,
+            );
             self.effect.draw(&mut pass, sim, camera)?;
         }
         self.effect

@@ -15,7 +15,7 @@
 
 use super::RenderError;
 use super::camera::{Camera, CameraUniform, check_size_for_device};
-use super::draw_path::DrawPath;
+use super::draw_path::{DrawPath, cleared_pass};
 use super::frame::{DrawTarget, SystemDraws};
 use super::image::Image;
 use super::post::{HDR_FORMAT, Post};
@@ -261,37 +261,15 @@ impl Renderer {
             s.update(&self.gpu, systems);
         }
         let groups = self.draws.groups(systems)?;
-        let [r, g, b] = self.options.background;
         let mut enc = device.create_command_encoder(&Default::default());
         {
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("frame"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: self.post.hdr_view(),
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: r as f64,
-                            g: g as f64,
-                            b: b as f64,
-                            a: 1.0,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Store,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let mut pass = cleared_pass(
+                &mut enc,
+                "frame",
+                self.post.hdr_view(),
+                self.options.background,
+                &self.depth_view,
+            );
             if let Some(s) = &self.solids {
                 s.draw(&mut pass);
             }
