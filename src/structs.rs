@@ -306,18 +306,22 @@ gpu_structs! {
         run_len: u32 = "u32",
         /// Draw positions this draw (the sort's size, else the slot range).
         positions: u32 = "u32",
-        /// Padding to 32 bytes.
-        pad0: u32 = "u32",
-        /// Padding to 32 bytes.
-        pad1: u32 = "u32",
-        /// Padding to 32 bytes.
-        pad2: u32 = "u32",
+        /// Pixels a tile is wide and high (the composite form's: its
+        /// workgroup is one tile).
+        tile_px: u32 = "u32",
+        /// Pairs whose shapes are copied into `TileShapes` (its length; the
+        /// pairs past it are read through their draw position).
+        shapes: u32 = "u32",
+        /// Pairs the pair buffer holds: lists longer in all draw the frame
+        /// by the quads.
+        pair_room: u32 = "u32",
     }
 
     /// The tile compositor's counts of one draw (`struct TileState`),
     /// cleared before it: sprites too large to composite (any: the frame is
-    /// drawn by the quads), (tile, sprite) pairs listed and the longest
-    /// tile's list.
+    /// drawn by the quads), (tile, sprite) pairs listed, the longest tile's
+    /// list, and whether the pairs overflowed the pair buffer (the frame is
+    /// drawn by the quads too).
     struct TileState as "TileState" {
         /// Visible sprites larger than the compositor's radius.
         large: u32 = "atomic<u32>",
@@ -325,8 +329,8 @@ gpu_structs! {
         pairs: u32 = "u32",
         /// The longest tile list.
         longest: u32 = "u32",
-        /// Padding to 16 bytes.
-        pad0: u32 = "u32",
+        /// 1 when the pairs are more than the pair buffer holds.
+        overflow: u32 = "u32",
     }
 
     /// One pass of the sort network (`struct SortPass` of

@@ -15,13 +15,19 @@
 //! - Snow and the paper's configuration B at their golden frame and camera:
 //!   within the golden tolerance over the lit pixels.
 //!
+//! Every test of the tiles runs each composite form (`TileForm::Staged`,
+//! batches in workgroup memory; `TileForm::Direct`, one invocation walking
+//! each tile's list), and the two forms' pictures are the same.
+//!
 //! Pictures are written to `target/render-tiles/` to look at.
 
 mod common;
 
 use common::{compile, gpu};
 use glam::Vec3;
-use snowdrift::render::{Camera, DrawPath, Image, RenderOptions, Renderer, TileStats};
+use snowdrift::render::{
+    Camera, DrawPath, DrawPaths, Image, RenderOptions, Renderer, TileForm, TileStats,
+};
 use snowdrift::runtime::Simulation;
 use snowdrift::{Compiled, SourceFile};
 
@@ -39,14 +45,45 @@ fn simulate(c: &Compiled, steps: u32, eye: Vec3) -> Simulation {
     sim
 }
 
-/// The same state drawn by `path`; with the tiles, their counts.
+/// The tiles' composite forms, each test runs both.
+const FORMS: [TileForm; 2] = [TileForm::Staged, TileForm::Direct];
+
+/// The same state drawn by `path` (the tiles in the form `run` picks); with
+/// the tiles, their counts.
 fn draw(
+    c: &Compiled,
+    sim: &mut Simulation,
+    view: (Vec3, Vec3),
+    size: (u32, u32),
+    colliders: bool,
+    path: DrawPath,
+) -> (Image, Option<TileStats>) {
+    draw_form(c, sim, view, size, colliders, path, TileForm::Auto)
+}
+
+/// The state drawn by the tiles in `form`, with their counts.
+fn tiles(
+    c: &Compiled,
+    sim: &mut Simulation,
+    view: (Vec3, Vec3),
+    size: (u32, u32),
+    colliders: bool,
+    form: TileForm,
+) -> (Image, TileStats) {
+    let (img, stats) = draw_form(c, sim, view, size, colliders, DrawPath::Tiles, form);
+    let stats = stats.expect("the tiles' counts");
+    assert_eq!(stats.form, form, "composited in the form asked for");
+    (img, stats)
+}
+
+fn draw_form(
     c: &Compiled,
     sim: &mut Simulation,
     (eye, target): (Vec3, Vec3),
     size: (u32, u32),
     colliders: bool,
     path: DrawPath,
+    form: TileForm,
 ) -> (Image, Option<TileStats>) {
     let options = RenderOptions {
         width: size.0,
@@ -54,7 +91,8 @@ fn draw(
         background: [0.02, 0.02, 0.04],
         colliders,
     };
-    let mut r = Renderer::with_path(gpu(), c, options, path).expect("renderer");
+    let paths = DrawPaths::from(path).with_tile_form(form);
+    let mut r = Renderer::with_path(gpu(), c, options, paths).expect("renderer");
     assert_eq!(
         r.path(common::one(c).name()),
         Some(path),
@@ -118,18 +156,22 @@ fn sorted_layers_are_the_quads_picture_within_one_step() {
     let mut sim = simulate(&c, 3, EYE);
     let view = (EYE, Vec3::ZERO);
     let (quads, _) = draw(&c, &mut sim, view, (96, 96), false, DrawPath::Quads);
-    let (tiles, stats) = draw(&c, &mut sim, view, (96, 96), false, DrawPath::Tiles);
     write("layers.quads.png", &quads);
-    write("layers.tiles.png", &tiles);
-    let stats = stats.expect("the tiles' counts");
-    assert!(!stats.fell_back(), "the tiles drew it: {stats:?}");
-    assert!(
-        stats.longest >= 4,
-        "the layers overlap in a tile: {stats:?}"
-    );
     assert!(quads.lit_pixels(8) > 200, "the layers are drawn");
-    let d = tiles.compare(&quads, 1).expect("same size");
-    assert_eq!(d.pixels, 0, "within one 8-bit step of the quads: {d:?}");
+    for form in FORMS {
+        let (tiles, stats) = tiles(&c, &mut sim, view, (96, 96), false, form);
+        write(&format!("layers.tiles-{}.png", form.name()), &tiles);
+        assert!(!stats.fell_back(), "the tiles drew it: {stats:?}");
+        assert!(
+            stats.longest >= 4,
+            "the layers overlap in a tile: {stats:?}"
+        );
+        let d = tiles.compare(&quads, 1).expect("same size");
+        assert_eq!(
+            d.pixels, 0,
+            "{form:?}: within one 8-bit step of the quads: {d:?}"
+        );
+    }
 
     // The test can fail: the same layers in slot order (near first) are a
     // different picture.
@@ -149,10 +191,12 @@ fn unsorted_layers_follow_the_slots_as_the_quads_do() {
     let mut sim = simulate(&c, 3, EYE);
     let view = (EYE, Vec3::ZERO);
     let (quads, _) = draw(&c, &mut sim, view, (96, 96), false, DrawPath::Quads);
-    let (tiles, stats) = draw(&c, &mut sim, view, (96, 96), false, DrawPath::Tiles);
-    assert!(!stats.expect("counts").fell_back());
-    let d = tiles.compare(&quads, 1).expect("same size");
-    assert_eq!(d.pixels, 0, "{d:?}");
+    for form in FORMS {
+        let (tiles, stats) = tiles(&c, &mut sim, view, (96, 96), false, form);
+        assert!(!stats.fell_back(), "{stats:?}");
+        let d = tiles.compare(&quads, 1).expect("same size");
+        assert_eq!(d.pixels, 0, "{form:?}: {d:?}");
+    }
 }
 
 #[test]
@@ -181,16 +225,60 @@ fn a_tile_listing_thousands_of_sprites_draws_the_quads_picture() {
     let mut sim = simulate(&c, 2, EYE);
     let view = (EYE, Vec3::ZERO);
     let (quads, _) = draw(&c, &mut sim, view, (128, 128), false, DrawPath::Quads);
-    let (tiles, stats) = draw(&c, &mut sim, view, (128, 128), false, DrawPath::Tiles);
     write("cloud.quads.png", &quads);
-    write("cloud.tiles.png", &tiles);
-    let stats = stats.expect("counts");
+    let mut pictures = Vec::new();
+    for form in FORMS {
+        let (tiles, stats) = tiles(&c, &mut sim, view, (128, 128), false, form);
+        write(&format!("cloud.tiles-{}.png", form.name()), &tiles);
+        assert!(!stats.fell_back(), "{stats:?}");
+        assert!(stats.longest > 2000, "a tile lists thousands: {stats:?}");
+        assert!(stats.pairs >= 20000, "{stats:?}");
+        let d = tiles.compare(&quads, 1).expect("same size");
+        eprintln!("cloud: {stats:?}, {d:?}");
+        assert!(d.fraction < 0.01 && d.max <= 3, "{form:?}: {d:?}");
+        pictures.push(tiles);
+    }
+    // The two forms composite the same sprites in the same order with the
+    // same arithmetic.
+    let d = pictures[0].compare(&pictures[1], 0).expect("same size");
+    assert_eq!(d.pixels, 0, "staged and direct: {d:?}");
+}
+
+#[test]
+fn more_pairs_than_the_pair_buffer_holds_draw_the_frame_by_the_quads() {
+    // Sprites of nearly the compositor's largest radius, each covering up
+    // to 36 of the direct form's small tiles: far more pairs than the
+    // buffer's room per slot, so the frame is the sorted quads' own.
+    let c = compile(
+        r#"Effect(
+    name: "big",
+    capacity: 256,
+    seed: 5,
+    attributes: { "tint": Vec4 },
+    nodes: {
+        "emit": Spawn(
+            bursts: [Burst(at: 0.0, count: 256)],
+            shape: Box(center: (0.0, 0.0, 0.0), half: (0.6, 0.6, 0.1)),
+            init: { "lifetime": 100.0, "tint": "vec4(rand(), 0.5, 1.0 - rand(), 0.5)" },
+        ),
+    },
+    sort: Full,
+    render: Sprites(size: 0.24, color: Attr("tint"), blend: Alpha),
+)"#,
+    );
+    let mut sim = simulate(&c, 2, EYE);
+    let view = (EYE, Vec3::ZERO);
+    let (quads, _) = draw(&c, &mut sim, view, (128, 128), false, DrawPath::Quads);
+    let (direct, stats) = tiles(&c, &mut sim, view, (128, 128), false, TileForm::Direct);
+    assert_eq!(stats.large, 0, "no sprite is too large: {stats:?}");
+    assert!(stats.overflow && stats.fell_back(), "{stats:?}");
+    let d = direct.compare(&quads, 0).expect("same size");
+    assert_eq!(d.max, 0, "{d:?}");
+    // The staged form's tiles fit the same sprites in its room.
+    let (staged, stats) = tiles(&c, &mut sim, view, (128, 128), false, TileForm::Staged);
     assert!(!stats.fell_back(), "{stats:?}");
-    assert!(stats.longest > 2000, "a tile lists thousands: {stats:?}");
-    assert!(stats.pairs >= 20000, "{stats:?}");
-    let d = tiles.compare(&quads, 1).expect("same size");
-    eprintln!("cloud: {stats:?}, {d:?}");
-    assert!(d.fraction < 0.01 && d.max <= 3, "{d:?}");
+    let d = staged.compare(&quads, 1).expect("same size");
+    assert!(d.fraction < 0.01, "{d:?}");
 }
 
 #[test]
@@ -201,11 +289,12 @@ fn a_sprite_too_large_for_the_tiles_draws_the_frame_by_the_quads() {
     let mut sim = simulate(&c, 3, EYE);
     let view = (EYE, Vec3::ZERO);
     let (quads, _) = draw(&c, &mut sim, view, (96, 96), false, DrawPath::Quads);
-    let (tiles, stats) = draw(&c, &mut sim, view, (96, 96), false, DrawPath::Tiles);
-    let stats = stats.expect("counts");
-    assert!(stats.fell_back(), "{stats:?}");
-    let d = tiles.compare(&quads, 0).expect("same size");
-    assert_eq!(d.max, 0, "{d:?}");
+    for form in FORMS {
+        let (tiles, stats) = tiles(&c, &mut sim, view, (96, 96), false, form);
+        assert!(stats.fell_back() && stats.large > 0, "{stats:?}");
+        let d = tiles.compare(&quads, 0).expect("same size");
+        assert_eq!(d.max, 0, "{form:?}: {d:?}");
+    }
 }
 
 /// Golden tolerance (`tests/render_golden.rs`): per channel, of 255, and
@@ -239,26 +328,20 @@ fn golden_pair(rel: &str, name: &str, steps: u32, eye: Vec3, target: Vec3) {
         true,
         DrawPath::Quads,
     );
-    let (tiles, stats) = draw(
-        &c,
-        &mut sim,
-        (eye, target),
-        (160, 90),
-        true,
-        DrawPath::Tiles,
-    );
     write(&format!("{name}.quads.png"), &quads);
-    write(&format!("{name}.tiles.png"), &tiles);
-    let stats = stats.expect("counts");
-    assert!(!stats.fell_back(), "{name}: {stats:?}");
     assert!(
         quads.lit_pixels(8) > 40,
         "{name}: the picture is almost blank"
     );
-    let d = tiles.compare(&quads, TOLERANCE).expect("same size");
-    let exact = tiles.compare(&quads, 1).expect("same size");
-    eprintln!("{name}: {stats:?}; tolerance {TOLERANCE}: {d:?}; one step: {exact:?}");
-    assert!(d.fraction <= MAX_FRACTION, "{name}: {d:?}");
+    for form in FORMS {
+        let (tiles, stats) = tiles(&c, &mut sim, (eye, target), (160, 90), true, form);
+        write(&format!("{name}.tiles-{}.png", form.name()), &tiles);
+        assert!(!stats.fell_back(), "{name}: {stats:?}");
+        let d = tiles.compare(&quads, TOLERANCE).expect("same size");
+        let exact = tiles.compare(&quads, 1).expect("same size");
+        eprintln!("{name}: {stats:?}; tolerance {TOLERANCE}: {d:?}; one step: {exact:?}");
+        assert!(d.fraction <= MAX_FRACTION, "{name} {form:?}: {d:?}");
+    }
 }
 
 #[test]

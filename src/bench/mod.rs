@@ -589,7 +589,7 @@ pub fn frames(
     fill_seconds: f32,
     max_warmup: u32,
     frames: u32,
-    paths: &[crate::render::DrawPath],
+    paths: &[crate::render::DrawPaths],
 ) -> Result<Vec<FrameRow>, String> {
     use crate::render::{Camera, RenderOptions, Renderer};
     let e = |e: RuntimeError| e.to_string();
@@ -636,23 +636,28 @@ pub fn frames(
             blend.join("+")
         };
         let capacity = compiled.capacity();
-        for &asked in paths {
+        for asked in paths {
             // `Auto`: the path `run` would choose; a path a system lacks
-            // is skipped.
-            if compiled.systems.iter().any(|s| asked.resolve(s).is_err()) {
+            // is skipped. The tiles are named with their form.
+            if compiled
+                .systems
+                .iter()
+                .any(|s| asked.all.resolve(s).is_err())
+            {
                 continue;
             }
-            let path = match asked {
-                crate::render::DrawPath::Auto => compiled
-                    .systems
-                    .iter()
-                    .filter_map(|s| s.ir.render.as_ref().map(|_| asked.resolve(s)))
-                    .filter_map(Result::ok)
-                    .map(|p| p.name())
-                    .collect::<Vec<_>>()
-                    .join("+"),
-                p => p.name().to_string(),
-            };
+            let form = asked.tile_form.resolve(gpu);
+            let path = compiled
+                .systems
+                .iter()
+                .filter_map(|s| s.ir.render.as_ref().map(|_| asked.all.resolve(s)))
+                .filter_map(Result::ok)
+                .map(|p| match p {
+                    crate::render::DrawPath::Tiles => format!("tiles/{}", form.name()),
+                    p => p.name().to_string(),
+                })
+                .collect::<Vec<_>>()
+                .join("+");
             let mut sim = Simulation::new(gpu, &compiled).map_err(e)?;
             if has_rate_param {
                 sim.set_param("rate", &[target_rate as f32]).map_err(e)?;
@@ -677,13 +682,15 @@ pub fn frames(
                 height,
                 ..Default::default()
             };
-            let mut renderer = Renderer::with_path(gpu, &compiled, options, asked).map_err(r)?;
+            let mut renderer =
+                Renderer::with_path(gpu, &compiled, options, asked.clone()).map_err(r)?;
             let aspect = width as f32 / height as f32;
             let camera = match fx.view {
                 Some((eye, target)) => Camera::look_at(eye, target, aspect),
                 None => Camera::framing(&crate::scene::scene_bounds(compiled.irs()), aspect),
             };
-            let mut app = AppFrame::new(gpu, &compiled, (width, height), asked).map_err(r)?;
+            let mut app =
+                AppFrame::new(gpu, &compiled, (width, height), asked.clone()).map_err(r)?;
             let matrices = crate::render::CameraMatrices::of(&camera);
             // One untimed frame of each (pipelines, first use).
             renderer.draw(&mut sim, &camera).map_err(r)?;
@@ -777,7 +784,7 @@ impl AppFrame {
         gpu: &Gpu,
         compiled: &crate::Compiled,
         size: (u32, u32),
-        path: crate::render::DrawPath,
+        paths: crate::render::DrawPaths,
     ) -> Result<AppFrame, crate::render::RenderError> {
         let texture =
             |label, format, usage| crate::render::post::texture(gpu, label, size, format, usage);
@@ -796,7 +803,7 @@ impl AppFrame {
             reversed_depth: false,
         };
         let options = crate::render::EmbedOptions {
-            paths: path.into(),
+            paths,
             colliders: true,
         };
         let effect = crate::render::EffectRenderer::new(gpu, compiled, target, &options)?;

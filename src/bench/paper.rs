@@ -38,6 +38,8 @@ pub struct PaperConfig<'a> {
     pub paper_fps: f64,
     /// Empty: simulation only.
     pub paths: &'a [crate::render::DrawPath],
+    /// The tile compositor's form, where a path is the tiles.
+    pub tile_form: crate::render::TileForm,
 }
 
 /// The eye and target of the effect's `view`, if it has one.
@@ -99,7 +101,12 @@ pub fn paper_table(
             file: c.file,
             view: view_of(&plain),
         };
-        let r = frames_spread(gpu, &fx, n, size, filling_rule, frames, c.paths)?;
+        let paths: Vec<crate::render::DrawPaths> = c
+            .paths
+            .iter()
+            .map(|&p| crate::render::DrawPaths::from(p).with_tile_form(c.tile_form))
+            .collect();
+        let r = frames_spread(gpu, &fx, n, size, filling_rule, frames, &paths)?;
         for (row, spread) in r {
             push(
                 format!("{} at {}x{}", row.path, row.width, row.height),
@@ -119,7 +126,7 @@ fn frames_spread(
     size: (u32, u32),
     (fill_seconds, max_warmup): (f32, u32),
     count: u32,
-    paths: &[crate::render::DrawPath],
+    paths: &[crate::render::DrawPaths],
 ) -> Result<Vec<(FrameRow, Spread)>, String> {
     let rows = frames(gpu, fx, &[n], size, fill_seconds, max_warmup, count, paths)?;
     Ok(rows
@@ -180,7 +187,7 @@ pub fn scaling_particles(
 ) -> Result<Vec<ScalingRow>, String> {
     let mut rows = Vec::new();
     for &n in sizes {
-        for (f, total) in frames_spread(gpu, fx, n, size, filling_rule, count, &[path])? {
+        for (f, total) in frames_spread(gpu, fx, n, size, filling_rule, count, &[path.into()])? {
             rows.push(ScalingRow {
                 against: "particles".into(),
                 effect: f.effect,

@@ -216,7 +216,7 @@ pub fn pass_table(
     fx: &FrameEffect<'_>,
     n: u32,
     size: (u32, u32),
-    path: crate::render::DrawPath,
+    path: crate::render::DrawPaths,
     frames: u32,
     filling_rule: (f32, u32),
 ) -> Result<Vec<PassRow>, String> {
@@ -295,6 +295,10 @@ pub fn pass_table(
             push(&mut acc_wall, frame, name, *ms);
         }
         push(&mut acc_wall, frame, "draw", draw_wall);
+        for (name, ts, wall) in draw_parts(gpu, &mut renderer, &mut sim, &camera)? {
+            push(&mut acc, frame, &name, ts);
+            push(&mut acc_wall, frame, &name, wall);
+        }
         push(&mut acc, frame, "frame (wall clock)", wall);
         push(&mut acc_wall, frame, "frame (wall clock)", wall);
         pad(&mut acc, frame + 1);
@@ -325,6 +329,61 @@ pub fn pass_table(
         rows.push(row(format!("lookup {c}"), v, w)?);
     }
     Ok(rows)
+}
+
+/// The draw again, cut into its parts (`draw: scene`, `draw: tiles
+/// binning`, ...), each submitted alone and waited for: per part, its name,
+/// its timestamp span and its wall-clock milliseconds.
+fn draw_parts(
+    gpu: &Gpu,
+    renderer: &mut crate::render::Renderer,
+    sim: &mut Simulation,
+    camera: &crate::render::Camera,
+) -> Result<Vec<(String, f64, f64)>, String> {
+    let r = |e: crate::render::RenderError| e.to_string();
+    let mut ts = PassTimestamps::new(gpu, 16);
+    let mut walls = Vec::new();
+    let mut failed = None;
+    let mut enc = gpu.device().create_command_encoder(&Default::default());
+    let mut open = ts.begin(&mut enc, "");
+    gpu.queue().submit([enc.finish()]);
+    let mut start = Instant::now();
+    let mut cut = |name: &'static str, enc: &mut wgpu::CommandEncoder| {
+        ts.end(enc, open);
+        if let Some(span) = ts.spans.last_mut() {
+            span.0 = format!("draw: {name}");
+        }
+        let done = std::mem::replace(
+            enc,
+            gpu.device().create_command_encoder(&Default::default()),
+        );
+        gpu.queue().submit([done.finish()]);
+        if let Err(e) = gpu.wait() {
+            failed.get_or_insert(e.to_string());
+        }
+        walls.push(start.elapsed().as_secs_f64() * 1e3);
+        open = ts.begin(enc, "");
+        start = Instant::now();
+    };
+    renderer
+        .draw_cut(
+            sim,
+            camera,
+            &mut crate::render::draw_path::Cuts::with(&mut cut),
+        )
+        .map_err(r)?;
+    renderer.wait().map_err(r)?;
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    // The span opened after the last cut holds nothing.
+    ts.spans.pop();
+    let spans = read_spans(gpu, &ts)?;
+    Ok(spans
+        .into_iter()
+        .zip(walls)
+        .map(|((name, t), w)| (name, t, w))
+        .collect())
 }
 
 /// One step of `file`'s effect at capacity `n` (filled), wall clock to

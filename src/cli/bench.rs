@@ -10,7 +10,7 @@ use snowdrift::bench::{
     CompileRow, CpuRow, FrameCost, FrameEffect, FrameRow, PaperRow, PassRow, ScalingRow, SortRow,
     Spread, Throughput,
 };
-use snowdrift::render::DrawPath;
+use snowdrift::render::{DrawPath, DrawPaths, TileForm};
 use snowdrift::runtime::{Backend, Gpu};
 
 mod report;
@@ -76,6 +76,11 @@ pub struct BenchArgs {
           default_values = ["pipelines/fountain.ron", "benches/effects/paper_b.ron",
                             "benches/effects/paper_fountain.ron"])]
     pass_effects: Vec<PathBuf>,
+    /// The tile compositor's form in the per-pass and paper tables (and
+    /// the frame table's `tiles`): `auto` is the one `run` picks for the
+    /// adapter.
+    #[arg(long, value_enum, default_value_t = TileFormArg::Auto)]
+    tile_form: TileFormArg,
     /// Capacity of the per-pass table as a power of two (0 to 30).
     #[arg(long, default_value_t = 18, value_parser = clap::value_parser!(u32).range(0..=30))]
     pass_size: u32,
@@ -126,7 +131,32 @@ pub struct BenchArgs {
 enum PathArg {
     Quads,
     Splat,
+    /// The tiles in the form `run` picks for the adapter.
     Tiles,
+    /// The tiles, composited in batches staged in workgroup memory.
+    TilesStaged,
+    /// The tiles, each pixel walking its tile's list on its own.
+    TilesDirect,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub(super) enum TileFormArg {
+    /// Direct on a CPU adapter, staged on a GPU.
+    Auto,
+    /// Batches staged in workgroup memory (16x16 tiles).
+    Staged,
+    /// Each pixel walks its tile's list (8x8 tiles).
+    Direct,
+}
+
+impl From<TileFormArg> for TileForm {
+    fn from(f: TileFormArg) -> TileForm {
+        match f {
+            TileFormArg::Auto => TileForm::Auto,
+            TileFormArg::Staged => TileForm::Staged,
+            TileFormArg::Direct => TileForm::Direct,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -380,13 +410,21 @@ fn frame_table(gpu: &Gpu, args: &BenchArgs, size: (u32, u32)) -> Result<Vec<Fram
         "app ms",
         "copy ms"
     );
-    let paths: Vec<DrawPath> = args
+    let paths: Vec<DrawPaths> = args
         .paths
         .iter()
         .map(|p| match p {
-            PathArg::Quads => DrawPath::Quads,
-            PathArg::Splat => DrawPath::Splat,
-            PathArg::Tiles => DrawPath::Tiles,
+            PathArg::Quads => DrawPath::Quads.into(),
+            PathArg::Splat => DrawPath::Splat.into(),
+            PathArg::Tiles => {
+                DrawPaths::from(DrawPath::Tiles).with_tile_form(args.tile_form.into())
+            }
+            PathArg::TilesStaged => {
+                DrawPaths::from(DrawPath::Tiles).with_tile_form(TileForm::Staged)
+            }
+            PathArg::TilesDirect => {
+                DrawPaths::from(DrawPath::Tiles).with_tile_form(TileForm::Direct)
+            }
         })
         .collect();
     let mut rows = Vec::new();

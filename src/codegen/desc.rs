@@ -106,14 +106,18 @@ pub struct SplatDesc {
 /// The tile compositor's numbers.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
 pub struct TilesDesc {
-    /// Pixels a tile is wide and high.
+    /// Pixels a tile of the staged composite is wide and high.
     pub tile_px: u32,
+    /// Pixels a tile of the direct composite is wide and high.
+    pub direct_tile_px: u32,
     /// Sprites up to this projected radius in pixels are composited; a
     /// frame with a larger visible one falls back to the quads.
     pub max_radius_px: f32,
-    /// The most tiles one composited sprite covers: the pair list holds
-    /// this many per slot of the capacity.
+    /// The most tiles one composited sprite covers, staged and direct:
+    /// the pair list holds this many per slot of the capacity.
     pub max_tiles_per_sprite: u32,
+    /// The same for the direct composite's tiles.
+    pub direct_max_tiles_per_sprite: u32,
     /// Bytes of one projected sprite (`TileRecords`), per draw position.
     pub record_bytes: u32,
 }
@@ -367,6 +371,9 @@ pub enum PassRole {
     /// One workgroup per tile: its list front to back, one invocation per
     /// pixel.
     TileComposite,
+    /// The same, each pixel walking the tile's list on its own (no
+    /// workgroup memory, no barriers; the renderer picks one of the two).
+    TileCompositeDirect,
     /// A full-screen triangle compositing the tiles over the target.
     TileResolve,
 }

@@ -379,8 +379,10 @@ fn describe_system(
             }),
             tiles: with_role(PassRole::TileBin).map(|_| desc::TilesDesc {
                 tile_px: wgsl::TILE_PX,
+                direct_tile_px: wgsl::DIRECT_TILE_PX,
                 max_radius_px: wgsl::SPLAT_MAX_RADIUS_PX,
-                max_tiles_per_sprite: wgsl::tiles_max_per_sprite(),
+                max_tiles_per_sprite: wgsl::tiles_max_per_sprite(wgsl::TILE_PX),
+                direct_max_tiles_per_sprite: wgsl::tiles_max_per_sprite(wgsl::DIRECT_TILE_PX),
                 record_bytes: wgsl::TILE_RECORD_VEC4S * 16,
             }),
         },

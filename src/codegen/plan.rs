@@ -57,6 +57,7 @@ pub(super) const ROLES: &[(PassRole, Rule)] = &[
     (PassRole::TileOffsets, tile_offsets),
     (PassRole::TileEmit, tile_emit),
     (PassRole::TileComposite, tile_composite),
+    (PassRole::TileCompositeDirect, tile_composite_direct),
     (PassRole::TileResolve, tile_resolve),
 ];
 
@@ -333,6 +334,11 @@ fn tile_emit(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
 fn tile_composite(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
     let m = wgsl::tiles_composite_module(s, l);
     tile(m, PassRole::TileComposite, Dispatch::TileGrid)
+}
+
+fn tile_composite_direct(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = wgsl::tiles_composite_direct_module(s, l);
+    tile(m, PassRole::TileCompositeDirect, Dispatch::PerTile)
 }
 
 fn tile_resolve(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {

@@ -68,6 +68,40 @@ impl DrawPath {
     }
 }
 
+/// Where a frame is cut into separately submitted parts, for the
+/// benchmarks' per-pass table: each cut hands the encoder of the part that
+/// ends there (named) to a callback, which may submit it, wait for it and
+/// replace it with a fresh one. Without a callback ([`Cuts::none`]) a frame
+/// is recorded as usual (the tiles' compute passes in one pass).
+pub(crate) struct Cuts<'a>(Option<&'a mut CutFn<'a>>);
+
+/// What a cut calls: the part's name and the encoder that holds it.
+pub(crate) type CutFn<'a> = dyn FnMut(&'static str, &mut wgpu::CommandEncoder) + 'a;
+
+impl<'a> Cuts<'a> {
+    /// No cuts.
+    pub(crate) fn none() -> Cuts<'static> {
+        Cuts(None)
+    }
+
+    /// Cuts that call `f` at the end of each part.
+    pub(crate) fn with(f: &'a mut CutFn<'a>) -> Cuts<'a> {
+        Cuts(Some(f))
+    }
+
+    /// Whether the frame is cut (passes are then ended at each cut).
+    pub(crate) fn active(&self) -> bool {
+        self.0.is_some()
+    }
+
+    /// The part `name` ends here.
+    pub(crate) fn cut(&mut self, name: &'static str, enc: &mut wgpu::CommandEncoder) {
+        if let Some(f) = &mut self.0 {
+            f(name, enc);
+        }
+    }
+}
+
 /// The scene's depth (what was drawn into the depth attachment before the
 /// sprites: the colliders, or an app's own meshes) as rows of `f32` in a
 /// storage buffer, copied each frame: what the compute paths depth-test

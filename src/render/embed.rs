@@ -73,7 +73,7 @@ use glam::{Mat4, Vec3};
 
 use super::RenderError;
 use super::camera::{Camera, CameraUniform};
-use super::draw_path::{DrawPath, overlay_pass};
+use super::draw_path::{Cuts, DrawPath, overlay_pass};
 use super::frame::{DrawTarget, FrameGroups, SystemDraws};
 use super::gpu::DrawPaths;
 use super::solids::Solids;
@@ -356,6 +356,7 @@ impl EffectRenderer {
             &groups,
             (color, depth),
             camera.eye,
+            &mut Cuts::none(),
         )
     }
 
@@ -407,6 +408,7 @@ impl EffectRenderer {
             &groups,
             (color, depth),
             camera.eye,
+            &mut Cuts::none(),
         )
     }
 }

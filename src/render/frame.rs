@@ -14,7 +14,7 @@
 //! step wrote ([`SystemDraws::groups`], made once per frame).
 
 use super::RenderError;
-use super::draw_path::DrawPath;
+use super::draw_path::{Cuts, DrawPath};
 use super::gpu::DrawPaths;
 use super::splat::SplatPath;
 use super::tiles::TilesPath;
@@ -135,6 +135,7 @@ impl SystemDraws {
                     color,
                     compute("tiles")?,
                     camera,
+                    paths.tile_form,
                 )?),
                 _ => None,
             };
@@ -225,6 +226,8 @@ impl SystemDraws {
     /// scene (so the scene spans the weights, whatever the camera looks
     /// at). Writes the paths' uniforms and draw arguments through the
     /// queue.
+    // The frame's parts, as `draw` has them, plus where to cut them.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn composite(
         &self,
         gpu: &Gpu,
@@ -233,6 +236,7 @@ impl SystemDraws {
         groups: &FrameGroups,
         targets: (&wgpu::TextureView, &wgpu::TextureView),
         eye: glam::Vec3,
+        cuts: &mut Cuts<'_>,
     ) -> Result<(), RenderError> {
         let weight_depth = 2.0 * eye.distance(self.centre);
         for (d, (group, _)) in self.draws.iter().zip(&groups.0) {
@@ -240,10 +244,11 @@ impl SystemDraws {
             if let Some(s) = &d.splat {
                 s.set_weight_depth(gpu, weight_depth);
                 s.encode(gpu, sys, enc, targets)?;
+                cuts.cut("splat", enc);
             }
             if let Some(t) = &d.tiles {
                 let quads = (&d.sprites.pipeline, group, &d.sprites.camera_group);
-                t.encode(gpu, sys, enc, targets, quads)?;
+                t.encode(gpu, sys, enc, targets, quads, cuts)?;
             }
         }
         Ok(())

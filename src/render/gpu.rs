@@ -15,11 +15,12 @@
 
 use super::RenderError;
 use super::camera::{Camera, CameraUniform, check_size_for_device};
-use super::draw_path::{DrawPath, cleared_pass};
+use super::draw_path::{Cuts, DrawPath, cleared_pass};
 use super::frame::{DrawTarget, SystemDraws};
 use super::image::Image;
 use super::post::{HDR_FORMAT, Post};
 use super::solids::Solids;
+use super::tiles::TileForm;
 use super::tiles::TileStats;
 use crate::codegen::Compiled;
 use crate::runtime::readback::Readback;
@@ -63,6 +64,8 @@ pub struct DrawPaths {
     pub all: DrawPath,
     /// Paths by system name.
     pub systems: Vec<(String, DrawPath)>,
+    /// The tile compositor's form, for every system it draws.
+    pub tile_form: TileForm,
 }
 
 impl DrawPaths {
@@ -70,6 +73,12 @@ impl DrawPaths {
     pub fn with(mut self, name: &str, path: DrawPath) -> DrawPaths {
         self.systems.retain(|(n, _)| n != name);
         self.systems.push((name.to_string(), path));
+        self
+    }
+
+    /// The same paths, with the tile compositor in `form`.
+    pub fn with_tile_form(mut self, form: TileForm) -> DrawPaths {
+        self.tile_form = form;
         self
     }
 
@@ -87,6 +96,7 @@ impl From<DrawPath> for DrawPaths {
         DrawPaths {
             all,
             systems: Vec::new(),
+            tile_form: TileForm::Auto,
         }
     }
 }
@@ -250,6 +260,18 @@ impl Renderer {
     /// the systems' buffers, and after a rebake uploads the colliders'
     /// meshes again (new vertex and index buffers). One submission.
     pub fn draw(&mut self, sim: &mut Simulation, camera: &Camera) -> Result<(), RenderError> {
+        self.draw_cut(sim, camera, &mut Cuts::none())
+    }
+
+    /// [`Self::draw`], cut into parts at `cuts` (the benchmarks' per-pass
+    /// table submits and times each part: `scene` (the clear, colliders and
+    /// quads), each compute path's parts, `tone map`).
+    pub(crate) fn draw_cut(
+        &mut self,
+        sim: &mut Simulation,
+        camera: &Camera,
+        cuts: &mut Cuts<'_>,
+    ) -> Result<(), RenderError> {
         let device = &self.gpu.device();
         let systems = sim.systems();
         // Globals for now (a stateless system's closed form reads the time).
@@ -275,10 +297,13 @@ impl Renderer {
             }
             self.draws.draw_quads(&mut pass, &groups);
         }
+        cuts.cut("scene", &mut enc);
         let targets = (self.post.hdr_view(), &self.depth_view);
-        self.draws
-            .composite(&self.gpu, systems, &mut enc, &groups, targets, camera.eye)?;
+        self.draws.composite(
+            &self.gpu, systems, &mut enc, &groups, targets, camera.eye, cuts,
+        )?;
         self.post.record(&mut enc);
+        cuts.cut("tone map", &mut enc);
         self.gpu.queue().submit([enc.finish()]);
         self.gpu.check().map_err(RenderError::runtime)
     }

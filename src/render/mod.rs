@@ -61,7 +61,7 @@ pub use draw_path::DrawPath;
 pub use embed::{AppTarget, CameraMatrices, EffectRenderer, EmbedOptions};
 pub use gpu::{DrawPaths, RenderOptions, Renderer};
 pub use image::Image;
-pub use tiles::TileStats;
+pub use tiles::{TileForm, TileStats};
 
 /// What can go wrong drawing.
 #[derive(Debug, thiserror::Error)]

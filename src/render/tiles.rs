@@ -19,21 +19,71 @@ use crate::runtime::{Gpu, RunningSystem};
 use crate::structs::{DrawArgs, SplatTarget, TileGrid, TileState};
 
 use super::RenderError;
-use super::draw_path::{DrawSize, SceneDepth, Stage, ViewBuffers, overlay_pass};
+use super::draw_path::{Cuts, DrawSize, SceneDepth, Stage, ViewBuffers, overlay_pass};
 
 /// The histogram's counters at most (tiles x runs): the runs per tile are
 /// as many as fit, up to [`MAX_RUNS`].
 const HIST_COUNTERS: u32 = 1 << 20;
+/// The most pairs the pair buffer holds per slot of the capacity: the
+/// staged form's worst case (a sprite of the largest radius covers 9 of
+/// its tiles); the direct form's smaller tiles would need 36, and a frame
+/// with more pairs than this in all is drawn by the quads.
+const PAIRS_PER_SLOT: u32 = 9;
+/// Pair shapes copied in list order per slot of the capacity.
+const SHAPES_PER_SLOT: u64 = 2;
 /// Runs of draw positions at most (invocations of the bin and emit passes).
 const MAX_RUNS: u32 = 1024;
-/// The compositor's stages, in dispatch order.
-const STAGES: [PassRole; 5] = [
+/// The compositor's stages, in dispatch order, but the last (the form's).
+const STAGES: [PassRole; 4] = [
     PassRole::TileBin,
     PassRole::TileScan,
     PassRole::TileOffsets,
     PassRole::TileEmit,
-    PassRole::TileComposite,
 ];
+
+/// The form of the tile compositor's last pass (both give the same
+/// picture; see `codegen::wgsl::passes::tiles_composite`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TileForm {
+    /// 16x16 tiles, batches of sprites staged in workgroup memory between
+    /// barriers: for GPUs.
+    Staged,
+    /// 8x8 tiles, each pixel walking its tile's list on its own, with no
+    /// workgroup memory and no barriers: for CPU adapters, where a barrier
+    /// switches between every SIMD group of a workgroup.
+    Direct,
+    /// `Direct` on a CPU adapter (lavapipe, llvmpipe, WARP), `Staged`
+    /// elsewhere (an app's own device included).
+    #[default]
+    Auto,
+}
+
+impl TileForm {
+    /// The form used on `gpu`: `Auto` resolved. Pure.
+    pub fn resolve(self, gpu: &Gpu) -> TileForm {
+        match self {
+            TileForm::Auto if gpu.is_cpu() => TileForm::Direct,
+            TileForm::Auto => TileForm::Staged,
+            form => form,
+        }
+    }
+
+    /// Its name on the command line and in the benchmark tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            TileForm::Staged => "staged",
+            TileForm::Direct => "direct",
+            TileForm::Auto => "auto",
+        }
+    }
+
+    fn role(self) -> PassRole {
+        match self {
+            TileForm::Direct => PassRole::TileCompositeDirect,
+            _ => PassRole::TileComposite,
+        }
+    }
+}
 
 /// What the last draw counted (read back for tests and benchmarks).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -45,14 +95,19 @@ pub struct TileStats {
     pub pairs: u32,
     /// The longest tile list.
     pub longest: u32,
+    /// The pairs were more than the pair buffer holds: the frame's sprites
+    /// were drawn by the quads.
+    pub overflow: bool,
     /// Tiles across and down.
     pub tiles: (u32, u32),
+    /// The composite's form.
+    pub form: TileForm,
 }
 
 impl TileStats {
     /// Whether the frame was drawn by the quads instead of the tiles.
     pub fn fell_back(&self) -> bool {
-        self.large > 0
+        self.large > 0 || self.overflow
     }
 }
 
@@ -64,7 +119,11 @@ pub(crate) struct TilesPath {
     stats_staging: wgpu::Buffer,
     depth: SceneDepth,
     tiles: (u32, u32),
+    tile_px: u32,
+    shapes: u32,
+    pair_room: u32,
     runs: u32,
+    form: TileForm,
 }
 
 impl TilesPath {
@@ -84,7 +143,9 @@ impl TilesPath {
         color: wgpu::TextureFormat,
         depth: (DepthTarget, Option<&wgpu::Texture>),
         camera: &wgpu::Buffer,
+        form: TileForm,
     ) -> Result<TilesPath, RenderError> {
+        let form = form.resolve(gpu);
         let missing = |what: String| {
             RenderError::Gpu(format!(
                 "internal error: system `{}` has no `{what}` pass",
@@ -96,11 +157,18 @@ impl TilesPath {
             .draw
             .tiles
             .ok_or_else(|| missing("tiles".into()))?;
-        let tiles = (size.0.div_ceil(desc.tile_px), size.1.div_ceil(desc.tile_px));
+        let (tile_px, max_tiles) = match form {
+            TileForm::Direct => (desc.direct_tile_px, desc.direct_max_tiles_per_sprite),
+            _ => (desc.tile_px, desc.max_tiles_per_sprite),
+        };
+        let tiles = (size.0.div_ceil(tile_px), size.1.div_ceil(tile_px));
         let tile_count = tiles.0 * tiles.1;
         let runs = (HIST_COUNTERS / tile_count).clamp(1, MAX_RUNS);
         let positions = system.desc.capacity.max(1).next_power_of_two() as u64;
         let capacity = system.desc.capacity.max(1) as u64;
+        // Every sprite's most tiles, up to PAIRS_PER_SLOT a slot (more:
+        // the frame is drawn by the quads).
+        let pair_room = capacity * max_tiles.min(PAIRS_PER_SLOT) as u64;
         let device = gpu.device();
         let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             device.create_buffer(&wgpu::BufferDescriptor {
@@ -117,11 +185,11 @@ impl TilesPath {
             positions * desc.record_bytes as u64,
             U::STORAGE,
         );
-        let pairs = buffer(
-            "tile pairs",
-            capacity * desc.max_tiles_per_sprite as u64 * 4,
-            U::STORAGE,
-        );
+        let pairs = buffer("tile pairs", pair_room * 4, U::STORAGE);
+        // Shapes copied in list order for twice the capacity's pairs (a
+        // frame with more reads the rest through their draw positions).
+        let shapes = capacity * SHAPES_PER_SLOT;
+        let shapes_buffer = buffer("tile shapes", shapes * 16, U::STORAGE);
         let hist = buffer(
             "tile histogram",
             tile_count as u64 * runs as u64 * 4,
@@ -184,11 +252,13 @@ impl TilesPath {
             .with(Resource::TileHist, &hist)
             .with(Resource::TileLists, &lists)
             .with(Resource::TilePairs, &pairs)
+            .with(Resource::TileShapes, &shapes_buffer)
             .with(Resource::TileState, &state)
             .with(Resource::TileDraw, &draw)
             .with(Resource::TileOut, &out);
         let stages = STAGES
             .iter()
+            .chain([form.role()].iter())
             .map(|role| {
                 let pass = system
                     .pass_with_role(*role)
@@ -212,7 +282,11 @@ impl TilesPath {
             stats_staging,
             depth: scene,
             tiles,
+            tile_px,
+            shapes: shapes.min(u32::MAX as u64) as u32,
+            pair_room: pair_room.min(u32::MAX as u64) as u32,
             runs,
+            form,
         })
     }
 
@@ -230,6 +304,7 @@ impl TilesPath {
         enc: &mut wgpu::CommandEncoder,
         (color, depth): (&wgpu::TextureView, &wgpu::TextureView),
         quads: (&RenderPipeline, &wgpu::BindGroup, &wgpu::BindGroup),
+        cuts: &mut Cuts<'_>,
     ) -> Result<(), RenderError> {
         let positions = sys.draw_instances();
         if positions == 0 {
@@ -246,9 +321,9 @@ impl TilesPath {
             runs: self.runs,
             run_len: positions.div_ceil(self.runs).max(1),
             positions,
-            pad0: 0,
-            pad1: 0,
-            pad2: 0,
+            tile_px: self.tile_px,
+            shapes: self.shapes,
+            pair_room: self.pair_room,
         };
         let queue = gpu.queue();
         queue.write_buffer(buffer(Resource::TileGrid)?, 0, bytemuck::bytes_of(&grid));
@@ -278,14 +353,28 @@ impl TilesPath {
             tiles: self.tiles,
             runs: self.runs,
         };
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("tiles"),
-                timestamp_writes: None,
-            });
-            for (stage, group0) in self.stages.iter().zip(&groups) {
-                stage.record(&mut pass, group0.as_ref(), size)?;
+        // The parts a cut frame is split into (the per-pass table's rows):
+        // the stages in one compute pass otherwise.
+        let parts: &[(&'static str, std::ops::Range<usize>)] = if cuts.active() {
+            &[
+                ("tiles binning", 0..1),
+                ("tiles ordering", 1..4),
+                ("tiles compositing", 4..5),
+            ]
+        } else {
+            &[("tiles", 0..5)]
+        };
+        for (name, stages) in parts {
+            {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some(name),
+                    timestamp_writes: None,
+                });
+                for i in stages.clone() {
+                    self.stages[i].record(&mut pass, groups[i].as_ref(), size)?;
+                }
             }
+            cuts.cut(name, enc);
         }
         let mut pass = overlay_pass(enc, "tiles resolve", color, Some(depth));
         pass.set_pipeline(&self.resolve.pipeline);
@@ -298,6 +387,8 @@ impl TilesPath {
         pass.set_bind_group(0, quads.1, &[]);
         pass.set_bind_group(1, quads.2, &[]);
         pass.draw_indirect(buffer(Resource::TileDraw)?, 0);
+        drop(pass);
+        cuts.cut("tiles resolve", enc);
         Ok(())
     }
 
@@ -317,7 +408,7 @@ impl TilesPath {
         if let Some(state) = self.view.get(Resource::TileState) {
             enc.copy_buffer_to_buffer(state, 0, &self.stats_staging, 0, bytes);
         }
-        let tiles = self.tiles;
+        let (tiles, form) = (self.tiles, self.form);
         crate::runtime::readback::Readback::submit(
             gpu,
             enc,
@@ -329,7 +420,9 @@ impl TilesPath {
                     large: s.large,
                     pairs: s.pairs,
                     longest: s.longest,
+                    overflow: s.overflow != 0,
                     tiles,
+                    form,
                 }
             },
         )

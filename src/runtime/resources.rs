@@ -357,6 +357,7 @@ impl Buffers {
             | Resource::TileHist
             | Resource::TileLists
             | Resource::TilePairs
+            | Resource::TileShapes
             | Resource::TileState
             | Resource::TileDraw
             | Resource::TileOut

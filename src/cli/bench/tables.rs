@@ -7,7 +7,7 @@ use std::path::Path;
 use serde::Serialize;
 use snowdrift::SourceFile;
 use snowdrift::bench::{FrameEffect, PaperConfig, PaperRow, PassRow, ScalingRow};
-use snowdrift::render::DrawPath;
+use snowdrift::render::{DrawPath, DrawPaths};
 use snowdrift::runtime::Gpu;
 
 use super::report::range;
@@ -65,7 +65,7 @@ pub(super) fn pass_table(
             &fx,
             n,
             size,
-            draw,
+            DrawPaths::from(draw).with_tile_form(args.tile_form.into()),
             args.frames,
             (FILL_SECONDS, MAX_WARMUP),
         )?;
@@ -141,6 +141,7 @@ pub(super) fn paper_table(
             file,
             paper_fps: *fps,
             paths,
+            tile_form: args.tile_form.into(),
         })
         .collect();
     let rows = snowdrift::bench::paper_table(

@@ -26,6 +26,13 @@ use crate::diag::Span;
 pub use expr::lit;
 pub(crate) use expr::{konst, konst3};
 pub use passes::{
+    DIRECT_TILE_PX, TILE_PX, TILE_RECORD_VEC4S, TILE_RESOLVE_FS, TILE_RESOLVE_VS, TILES_BIN_ENTRY,
+    TILES_COMPOSITE_ENTRY, TILES_DIRECT_ENTRY, TILES_EMIT_ENTRY, TILES_MIN_TRANSMITTANCE,
+    TILES_OFFSETS_ENTRY, TILES_SCAN_ENTRY, tiles_bin_module, tiles_composite,
+    tiles_composite_direct_module, tiles_composite_module, tiles_emit_module, tiles_max_per_sprite,
+    tiles_offsets_module, tiles_resolve_module, tiles_scan_module,
+};
+pub use passes::{
     EVENT_ARGS_PER_EDGE, EVENT_SELECT_LEVELS, EventArg, HIST_BUCKETS, event_args, event_args_bytes,
     event_hist_module, event_pick_module, event_select_module,
 };
@@ -35,12 +42,6 @@ pub use passes::{
     event_birth_module, event_prepare_module, events_bytes, prepare_module, render_large_module,
     render_module, splat_channels, splat_module, splat_resolve_module, splat_sample_bound,
     splat_scale_for, splat_tint, splat_weighted, splats, update_module,
-};
-pub use passes::{
-    TILE_PX, TILE_RECORD_VEC4S, TILE_RESOLVE_FS, TILE_RESOLVE_VS, TILES_BIN_ENTRY,
-    TILES_COMPOSITE_ENTRY, TILES_EMIT_ENTRY, TILES_MIN_TRANSMITTANCE, TILES_OFFSETS_ENTRY,
-    TILES_SCAN_ENTRY, tiles_bin_module, tiles_composite, tiles_composite_module, tiles_emit_module,
-    tiles_max_per_sprite, tiles_offsets_module, tiles_resolve_module, tiles_scan_module,
 };
 pub(crate) use writer::{CachedValue, Writer};
 

@@ -8,6 +8,7 @@ mod prepare;
 mod render;
 mod splat;
 mod tiles;
+mod tiles_composite;
 mod trail;
 mod update;
 
@@ -30,13 +31,16 @@ pub use splat::{
     splat_resolve_module, splats, tint as splat_tint, weighted as splat_weighted,
 };
 pub use tiles::{
-    BIN_ENTRY as TILES_BIN_ENTRY, COMPOSITE_ENTRY as TILES_COMPOSITE_ENTRY,
-    EMIT_ENTRY as TILES_EMIT_ENTRY, MIN_TRANSMITTANCE as TILES_MIN_TRANSMITTANCE,
-    OFFSETS_ENTRY as TILES_OFFSETS_ENTRY, RECORD_VEC4S as TILE_RECORD_VEC4S,
-    SCAN_ENTRY as TILES_SCAN_ENTRY, TILE_PX, TILE_RESOLVE_FS, TILE_RESOLVE_VS,
-    composites as tiles_composite, max_tiles_per_sprite as tiles_max_per_sprite, tiles_bin_module,
-    tiles_composite_module, tiles_emit_module, tiles_offsets_module, tiles_resolve_module,
+    BIN_ENTRY as TILES_BIN_ENTRY, EMIT_ENTRY as TILES_EMIT_ENTRY,
+    MIN_TRANSMITTANCE as TILES_MIN_TRANSMITTANCE, OFFSETS_ENTRY as TILES_OFFSETS_ENTRY,
+    RECORD_VEC4S as TILE_RECORD_VEC4S, SCAN_ENTRY as TILES_SCAN_ENTRY, TILE_RESOLVE_FS,
+    TILE_RESOLVE_VS, composites as tiles_composite, max_tiles_per_sprite as tiles_max_per_sprite,
+    tiles_bin_module, tiles_emit_module, tiles_offsets_module, tiles_resolve_module,
     tiles_scan_module,
+};
+pub use tiles_composite::{
+    COMPOSITE_ENTRY as TILES_COMPOSITE_ENTRY, DIRECT_ENTRY as TILES_DIRECT_ENTRY, DIRECT_TILE_PX,
+    TILE_PX, tiles_composite_direct_module, tiles_composite_module,
 };
 pub use update::update_module;
 

@@ -58,29 +58,13 @@ use crate::codegen::desc::ParticleLayout;
 use crate::codegen::registry::{self, Resource};
 use crate::ir::{Blend, Sort, System};
 
-/// Pixels a tile is wide and high (a tile is one workgroup, one invocation
-/// per pixel).
-pub const TILE_PX: u32 = 16;
 /// The binning passes' workgroup size (invocations are runs or tiles; the
 /// renderer reads it back from naga, as every pass's).
-const WORKGROUP: u32 = 64;
+pub(super) const WORKGROUP: u32 = 64;
 /// `vec4<u32>`s of one projected sprite in `TileRecords`: centre and
-/// radius, colour, depth.
+/// radius in pixels, colour, depth key. A compositing pass reads the first
+/// alone to test a pixel, the others only for the pixels the sprite covers.
 pub const RECORD_VEC4S: u32 = 3;
-/// Sprites staged in workgroup memory per batch of the composite: as many
-/// whole 32-sprite mask words as WebGPU's 16 KB of workgroup memory holds,
-/// so a tile's list takes the fewest batches (each batch costs barriers,
-/// and on a CPU adapter a barrier switches between every SIMD group of the
-/// workgroup). A sprite takes 36 bytes (shape, colour, depth) and one bit
-/// of each of the tile's pixels' masks: 224 sprites, 15.2 KB.
-const BATCH: u32 = {
-    let per_sprite = 16 + 16 + 4 + TILE_PX * TILE_PX / 8;
-    let scalars = 16; // the list, the done count and flag
-    (WORKGROUP_MEMORY - scalars) / per_sprite / 32 * 32
-};
-/// WebGPU's least `maxComputeWorkgroupStorageSize`.
-const WORKGROUP_MEMORY: u32 = 16384;
-const _: () = assert!(BATCH >= 32 && BATCH <= TILE_PX * TILE_PX);
 /// A pixel whose transmittance falls below this is done (3DGS's 1e-4).
 pub const MIN_TRANSMITTANCE: f32 = 1e-4;
 
@@ -92,8 +76,6 @@ pub const SCAN_ENTRY: &str = "tiles_scan";
 pub const OFFSETS_ENTRY: &str = "tiles_offsets";
 /// The pairs.
 pub const EMIT_ENTRY: &str = "tiles_emit";
-/// The compositing, one workgroup per tile.
-pub const COMPOSITE_ENTRY: &str = "tiles_composite";
 /// The resolve's vertex entry point.
 pub const TILE_RESOLVE_VS: &str = "tiles_resolve_vs";
 /// The resolve's fragment entry point.
@@ -112,14 +94,14 @@ pub fn composites(fx: &System) -> bool {
 /// [`super::splat::MAX_RADIUS_PX`] covers: its pixels span at most
 /// `floor(2 r) + 1` columns (and rows), so that many pixels touch at most
 /// `ceil(floor(2 r) / TILE_PX) + 1` tiles a side.
-pub fn max_tiles_per_sprite() -> u32 {
+pub fn max_tiles_per_sprite(tile_px: u32) -> u32 {
     let span = (2.0 * super::splat::MAX_RADIUS_PX).floor() as u32;
-    let side = span.div_ceil(TILE_PX) + 1;
+    let side = span.div_ceil(tile_px) + 1;
     side * side
 }
 
 impl Writer<'_> {
-    fn tile_structs(&mut self) {
+    pub(super) fn tile_structs(&mut self) {
         self.line("// The tile grid (set by the renderer per view and per draw).");
         self.gpu_struct::<crate::structs::TileGrid>();
         self.line("// The draw's counts, cleared before it.");
@@ -129,8 +111,6 @@ impl Writer<'_> {
     /// `tile_rect`: the tiles (first x, first y, last x, last y) whose
     /// pixels' centres a disc may cover; empty (x > z) when none.
     fn tile_rect_fn(&mut self) {
-        self.line(format!("const TILE: u32 = {TILE_PX}u;"));
-        self.blank();
         self.line("// The tiles holding the pixels of the sprite's box (pixel centres within");
         self.line("// the radius of the centre, clipped to the target); x > z when none.");
         self.open("fn tile_rect(centre_px: vec2<f32>, radius_px: vec2<f32>) -> vec4<i32> {");
@@ -145,7 +125,23 @@ impl Writer<'_> {
         self.open("if (first.x > last.x || first.y > last.y) {");
         self.line("return vec4<i32>(1, 1, 0, 0);");
         self.close();
-        self.line("return vec4<i32>(first / i32(TILE), last / i32(TILE));");
+        self.line("let px = i32(tile_grid.tile_px);");
+        self.line("return vec4<i32>(first / px, last / px);");
+        self.close();
+        self.blank();
+    }
+
+    /// `pair_shape(k)`: pair `k`'s sprite centre and radius, from the copy
+    /// in list order where there is one.
+    pub(super) fn pair_shape_fn(&mut self) {
+        self.line("// Pair k's sprite: centre and radius in pixels.");
+        self.open("fn pair_shape(k: u32) -> vec4<f32> {");
+        self.open("if (k < tile_grid.shapes) {");
+        self.line("return bitcast<vec4<f32>>(tile_shapes[k]);");
+        self.close();
+        self.line(format!(
+            "return bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * tile_pairs[k]]);"
+        ));
         self.close();
         self.blank();
     }
@@ -165,7 +161,7 @@ impl Writer<'_> {
     }
 }
 
-fn sorted(fx: &System) -> bool {
+pub(super) fn sorted(fx: &System) -> bool {
     fx.sort != Sort::None
 }
 
@@ -323,7 +319,8 @@ pub fn tiles_offsets_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option
     w.close();
     w.line("tile_state.pairs = start;");
     w.line("tile_state.longest = longest;");
-    w.open("if (atomicLoad(&tile_state.large) == 0u) {");
+    w.line("tile_state.overflow = select(0u, 1u, start > tile_grid.pair_room);");
+    w.open("if (atomicLoad(&tile_state.large) == 0u && start <= tile_grid.pair_room) {");
     w.line("// Every sprite is composited: the quads draw none.");
     w.line("tile_draw.instance_count = 0u;");
     w.close();
@@ -348,6 +345,7 @@ pub fn tiles_emit_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Mo
         Resource::TileHist,
         Resource::TileLists,
         Resource::TilePairs,
+        Resource::TileShapes,
     ] {
         w.line(registry::declaration(r));
     }
@@ -370,166 +368,20 @@ pub fn tiles_emit_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Mo
     w.line("let h = tile * tile_grid.runs + run;");
     w.line("let at = tile_hist[h];");
     w.line("tile_hist[h] = at + 1u;");
-    w.line("tile_pairs[tile_lists[tile].x + at] = pos;");
+    w.line("let k = tile_lists[tile].x + at;");
+    w.open("if (k >= tile_grid.pair_room) {");
+    w.line("// Past the pair buffer: the frame is drawn by the quads.");
+    w.line("continue;");
+    w.close();
+    w.line("tile_pairs[k] = pos;");
+    w.open("if (k < tile_grid.shapes) {");
+    w.line("tile_shapes[k] = bitcast<vec4<u32>>(s);");
+    w.close();
     w.close();
     w.close();
     w.close();
     w.close();
     Some(w.finish("tiles_emit", EMIT_ENTRY))
-}
-
-/// Pass 5: one workgroup per tile composites its list front to back.
-pub fn tiles_composite_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
-    let fx = s.fx;
-    if !composites(fx) {
-        return None;
-    }
-    let mut w = Writer::new(s, layout);
-    w.header("tiles_composite");
-    w.splat_target_struct();
-    w.tile_structs();
-    for r in [
-        Resource::SplatTarget,
-        Resource::SceneDepth,
-        Resource::TileGrid,
-        Resource::TileRecords,
-        Resource::TileLists,
-        Resource::TilePairs,
-        Resource::TileState,
-        Resource::TileOut,
-    ] {
-        w.line(registry::declaration(r));
-    }
-    w.blank();
-    w.depth_key_fn();
-    w.line(format!("const TILE: u32 = {TILE_PX}u;"));
-    w.line("// Sprites staged per batch, and the 32-bit words of a pixel's coverage");
-    w.line("// mask of the batch.");
-    w.line(format!("const BATCH: u32 = {BATCH}u;"));
-    w.line("const WORDS: u32 = BATCH / 32u;");
-    w.line(format!(
-        "const MIN_TRANSMITTANCE: f32 = {};",
-        crate::codegen::wgsl::lit(MIN_TRANSMITTANCE)
-    ));
-    w.blank();
-    w.line("// A batch of the tile's sprites: centre and 1 / radius in pixels,");
-    w.line("// straight colour and alpha, depth.");
-    w.line("var<workgroup> batch_shape: array<vec4<f32>, BATCH>;");
-    w.line("var<workgroup> batch_color: array<vec4<f32>, BATCH>;");
-    w.line("var<workgroup> batch_depth: array<f32, BATCH>;");
-    w.line("// Per pixel of the tile, which of the batch's sprites cover it (bit j:");
-    w.line("// sprite j), set by the sprites, taken (and cleared) by the pixel.");
-    w.line("var<workgroup> cover: array<atomic<u32>, TILE * TILE * WORDS>;");
-    w.line("// The tile's list (first index, length), read by one invocation.");
-    w.line("var<workgroup> list: vec2<u32>;");
-    w.line("// Pixels done (transmittance below MIN_TRANSMITTANCE, or off the target).");
-    w.line("var<workgroup> done_count: atomic<u32>;");
-    w.line("var<workgroup> all_done: u32;");
-    w.blank();
-    w.line("@compute @workgroup_size(TILE, TILE)");
-    w.open(format!("fn {COMPOSITE_ENTRY}(@builtin(workgroup_id) wg: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>, @builtin(local_invocation_index) li: u32) {{"));
-    w.line("let tile = wg.y * tile_grid.tiles_x + wg.x;");
-    w.line("let px = wg.xy * TILE + lid.xy;");
-    w.line("let inside = px.x < splat_target.width && px.y < splat_target.height;");
-    w.open("if (li == 0u) {");
-    w.line("// A visible sprite too large for the tiles: the quads draw the frame.");
-    w.line("let fallback = atomicLoad(&tile_state.large) != 0u;");
-    w.line("list = select(tile_lists[tile], vec2<u32>(0u), fallback);");
-    w.line("atomicStore(&done_count, 0u);");
-    w.close();
-    w.line("let l = workgroupUniformLoad(&list);");
-    w.line("// The scene's depth as a key (the quads' nearer-or-equal test); 1.0,");
-    w.line("// the farthest, when nothing was drawn first.");
-    w.line("var scene_z = 1.0;");
-    w.open("if (inside && splat_target.depth_test != 0u) {");
-    w.line("scene_z = depth_key(scene_depth[px.y * splat_target.depth_stride + px.x]);");
-    w.close();
-    w.line("let centre = vec2<f32>(px) + 0.5;");
-    w.line("var c = vec3<f32>(0.0);");
-    w.line("var t = 1.0;");
-    w.line("var done = !inside;");
-    w.line("var counted = false;");
-    w.line("let origin = vec2<i32>(wg.xy * TILE);");
-    w.open("for (var base = 0u; base < l.y; base = base + BATCH) {");
-    w.line("// Stage the next batch, front to back (the list is back to front), and");
-    w.line("// mark the pixels of the tile each sprite covers.");
-    w.open("if (li < BATCH && base + li < l.y) {");
-    w.line("let pos = tile_pairs[l.x + l.y - 1u - (base + li)];");
-    w.line(format!(
-        "let s = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos]);"
-    ));
-    w.line("let inv = 1.0 / s.zw;");
-    w.line("batch_shape[li] = vec4<f32>(s.xy, inv);");
-    w.line(format!(
-        "batch_color[li] = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos + 1u]);"
-    ));
-    w.line(format!(
-        "batch_depth[li] = bitcast<f32>(tile_records[{RECORD_VEC4S}u * pos + 2u].x);"
-    ));
-    w.line("let lo = max(vec2<i32>(ceil(s.xy - s.zw - 0.5)) - origin, vec2<i32>(0));");
-    w.line("let hi = min(vec2<i32>(floor(s.xy + s.zw - 0.5)) - origin, vec2<i32>(i32(TILE) - 1));");
-    w.line("let bit = 1u << (li & 31u);");
-    w.line("let word = li >> 5u;");
-    w.open("for (var y = lo.y; y <= hi.y; y = y + 1) {");
-    w.open("for (var x = lo.x; x <= hi.x; x = x + 1) {");
-    w.line("let d = (vec2<f32>(origin + vec2<i32>(x, y)) + 0.5 - s.xy) * inv;");
-    w.open("if (dot(d, d) < 1.0) {");
-    w.line("atomicOr(&cover[(u32(y) * TILE + u32(x)) * WORDS + word], bit);");
-    w.close();
-    w.close();
-    w.close();
-    w.close();
-    w.line("workgroupBarrier();");
-    w.line("// This pixel's sprites of the batch in order, each word read and");
-    w.line("// cleared for the next batch (a load and a store: unlike an exchange,");
-    w.line("// neither is a locked instruction on a CPU adapter).");
-    w.open("for (var k = 0u; k < WORDS; k = k + 1u) {");
-    w.line("var bits = atomicLoad(&cover[li * WORDS + k]);");
-    w.open("if (bits != 0u) {");
-    w.line("atomicStore(&cover[li * WORDS + k], 0u);");
-    w.close();
-    w.open("if (done) {");
-    w.line("continue;");
-    w.close();
-    w.open("loop {");
-    w.open("if (bits == 0u) {");
-    w.line("break;");
-    w.close();
-    w.line("let j = k * 32u + firstTrailingBit(bits);");
-    w.line("bits = bits & (bits - 1u);");
-    w.line("let s = batch_shape[j];");
-    w.line("let d = (centre - s.xy) * s.zw;");
-    w.line("let r2 = dot(d, d);");
-    w.open("if (batch_depth[j] <= scene_z) {");
-    w.line("// The quads' kernel, premultiplied, composited under what is in front.");
-    w.line("let q = batch_color[j];");
-    w.line("let a = clamp(q.a * (1.0 - r2), 0.0, 1.0);");
-    w.line("c = c + (t * a) * q.rgb;");
-    w.line("t = t * (1.0 - a);");
-    w.open("if (t < MIN_TRANSMITTANCE) {");
-    w.line("done = true;");
-    w.line("break;");
-    w.close();
-    w.close();
-    w.close();
-    w.close();
-    w.open("if (done && !counted) {");
-    w.line("counted = true;");
-    w.line("atomicAdd(&done_count, 1u);");
-    w.close();
-    w.line("workgroupBarrier();");
-    w.open("if (li == 0u) {");
-    w.line("all_done = atomicLoad(&done_count);");
-    w.close();
-    w.open("if (workgroupUniformLoad(&all_done) == TILE * TILE) {");
-    w.line("break;");
-    w.close();
-    w.close();
-    w.open("if (inside) {");
-    w.line("tile_out[px.y * splat_target.width + px.x] = vec4<f32>(c, 1.0 - t);");
-    w.close();
-    w.close();
-    Some(w.finish("tiles_composite", COMPOSITE_ENTRY))
 }
 
 /// The resolve: the composited tiles "over" the target.
