@@ -129,13 +129,19 @@ fn the_frame_table_is_written_as_json_and_markdown() {
         .map(|r| (string(r, "effect"), string(r, "path"), string(r, "blend")))
         .collect();
     shown.sort_unstable();
+    // The tiles are named with the form `run` picks for the adapter.
+    let tiles = if string(&text, "adapter").contains("(Cpu,") {
+        "tiles/direct"
+    } else {
+        "tiles/staged"
+    };
     assert_eq!(
         shown,
         [
             ("fountain", "quads", "Additive"),
             ("fountain", "splat", "Additive"),
             ("snow", "quads", "Alpha"),
-            ("snow", "tiles", "Alpha"),
+            ("snow", tiles, "Alpha"),
             ("snow_weighted", "quads", "Alpha"),
             ("snow_weighted", "splat", "Alpha")
         ],
@@ -351,9 +357,15 @@ fn the_pass_paper_and_scaling_rows_are_in_the_json() {
     };
     let frame = pass("frame (wall clock)");
     let wall = frame.ms;
+    // The draw's parts are timed on a second draw after the frame, so they
+    // are not among the frame's passes.
     let gpu_passes: Vec<&PassJson> = names
         .iter()
-        .filter(|p| !p.pass.starts_with("lookup") && !p.pass.starts_with("frame"))
+        .filter(|p| {
+            !p.pass.starts_with("lookup")
+                && !p.pass.starts_with("frame")
+                && !p.pass.starts_with("draw: ")
+        })
         .collect();
     assert!(gpu_passes.iter().all(|p| p.ms >= 0.0), "{text}");
     assert!(
@@ -367,6 +379,25 @@ fn the_pass_paper_and_scaling_rows_are_in_the_json() {
     for name in ["update", "sort_key_pass", "sort network", "draw"] {
         assert!(pass(name).wall_ms > 0.0, "{name}: {text}");
     }
+    // The draw cut into its parts, each submitted alone: the scene, the
+    // tiles' four parts, the tone map, each of which took time, in all
+    // about a draw (each part pays its own submission and wait).
+    let parts = [
+        "draw: scene",
+        "draw: tiles binning",
+        "draw: tiles ordering",
+        "draw: tiles compositing",
+        "draw: tiles resolve",
+        "draw: tone map",
+    ];
+    for name in parts {
+        assert!(pass(name).wall_ms > 0.0, "{name}: {text}");
+    }
+    let parts_min: f64 = parts.iter().map(|n| pass(n).spread.wall_ms[0]).sum();
+    assert!(
+        parts_min < 4.0 * pass("draw").spread.wall_ms[1] + 5.0,
+        "the parts are one draw: {parts_min} ms, {text}"
+    );
     // Each median within its spread.
     for p in &names {
         let ([lo, hi], [wlo, whi]) = (p.spread.ms, p.spread.wall_ms);

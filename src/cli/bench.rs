@@ -135,7 +135,7 @@ enum PathArg {
     Tiles,
     /// The tiles, composited in batches staged in workgroup memory.
     TilesStaged,
-    /// The tiles, each pixel walking its tile's list on its own.
+    /// The tiles, one invocation walking each tile's list.
     TilesDirect,
 }
 
@@ -145,7 +145,7 @@ pub(super) enum TileFormArg {
     Auto,
     /// Batches staged in workgroup memory (16x16 tiles).
     Staged,
-    /// Each pixel walks its tile's list (8x8 tiles).
+    /// One invocation walks each tile's list (4x4 tiles).
     Direct,
 }
 

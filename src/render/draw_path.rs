@@ -21,9 +21,10 @@ pub enum DrawPath {
     /// ones (additive systems, and alpha ones with `order: Weighted`).
     Splat,
     /// The tile compositor for ordered `blend: Alpha` (render/tiles.rs):
-    /// sprites up to 8 px of radius binned into 16x16 tiles in draw order
-    /// and composited front to back per tile; a frame with a larger
-    /// visible sprite is drawn by the quads.
+    /// sprites up to 8 px of radius binned into tiles in draw order and
+    /// composited front to back per tile (in the [`super::TileForm`] of
+    /// `DrawPaths::tile_form`); a frame with a larger visible sprite is
+    /// drawn by the quads.
     Tiles,
     /// `Splat` where the system has it (additive, or alpha with `order:
     /// Weighted`), `Tiles` for other untextured alpha sprites, else

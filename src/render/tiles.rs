@@ -48,9 +48,10 @@ pub enum TileForm {
     /// 16x16 tiles, batches of sprites staged in workgroup memory between
     /// barriers: for GPUs.
     Staged,
-    /// 8x8 tiles, each pixel walking its tile's list on its own, with no
-    /// workgroup memory and no barriers: for CPU adapters, where a barrier
-    /// switches between every SIMD group of a workgroup.
+    /// 4x4 tiles, one invocation walking each tile's list and compositing
+    /// each sprite into the pixels it covers, with no workgroup memory and
+    /// no barriers: for CPU adapters, where a barrier switches between
+    /// every SIMD group of a workgroup.
     Direct,
     /// `Direct` on a CPU adapter (lavapipe, llvmpipe, WARP), `Staged`
     /// elsewhere (an app's own device included).

@@ -8,12 +8,16 @@
 //!   the pixels it covers in per-pixel bit masks, so each pixel visits only
 //!   its own sprites. Two barriers a batch: on a GPU they are cheap and the
 //!   list is read once per tile.
-//! - **Direct** ([`tiles_composite_direct_module`], 8x8 tiles): no
-//!   workgroup memory and no barriers. Each pixel walks its tile's list
-//!   itself, with a bounds test per sprite and its own early exit. On a CPU
-//!   adapter a barrier switches between every SIMD group of the workgroup,
-//!   and the direct form avoids all of them; its work is the tile's pixels
-//!   times its list, which the smaller tile keeps short.
+//! - **Direct** ([`tiles_composite_direct_module`], 4x4 tiles): no
+//!   workgroup memory and no barriers. One invocation per tile walks the
+//!   tile's list and composites each sprite into the pixels of the tile it
+//!   covers, kept in `tile_out`, until every pixel is done. On a CPU adapter
+//!   a barrier switches between every SIMD group of the workgroup, and the
+//!   direct form has none; its lanes are tiles, and small tiles keep their
+//!   lists short and alike (measured on lavapipe, snow at 2^20: 4x4 tiles
+//!   129 ms, 8x8 196 ms, 16x16 229 ms; the staged form 437 ms). A first
+//!   direct form with one invocation per pixel walking the whole list took
+//!   1426 ms there (8x8): every pixel pays for every sprite of its tile.
 //!
 //! Both give the same picture: the same sprites in the same order with
 //! the same arithmetic (`d = (centre - s.xy) * (1 / r)`, `r^2 < 1`).
