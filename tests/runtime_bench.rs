@@ -409,14 +409,24 @@ fn the_pass_paper_and_scaling_rows_are_in_the_json() {
     let frame_min = frame.spread.wall_ms[0];
     let pass_mins: f64 = gpu_passes.iter().map(|p| p.spread.wall_ms[0]).sum();
     assert!(pass_mins <= frame_min, "{pass_mins} > {frame_min}: {text}");
-    // The paper's rows: three configurations, four rows (the fountain by
-    // both paths), each with the paper's figure and ours.
+    // The paper's rows: three configurations, five rows (B by both of the
+    // tiles' forms, the fountain by both paths), each with the paper's
+    // figure and ours.
     let fps = field(&text, "paper", "fps");
-    assert_eq!(fps.len(), 4, "{text}");
+    assert_eq!(fps.len(), 5, "{text}");
     assert!(fps.iter().all(|&f| f > 0.0 && f.is_finite()), "{text}");
     assert_eq!(
         field(&text, "paper", "paper_fps"),
-        [10.0, 15.0, 10.0, 10.0],
+        [10.0, 15.0, 15.0, 10.0, 10.0],
+        "{text}"
+    );
+    let frames: Vec<&str> = rows(&text, "paper")
+        .iter()
+        .map(|r| string(r, "frame"))
+        .collect();
+    assert_eq!(
+        frames[1..3],
+        ["tiles/staged at 64x36", "tiles/direct at 64x36"],
         "{text}"
     );
     let adapter = string(&text, "adapter");

@@ -38,8 +38,9 @@ pub struct PaperConfig<'a> {
     pub paper_fps: f64,
     /// Empty: simulation only.
     pub paths: &'a [crate::render::DrawPath],
-    /// The tile compositor's form, where a path is the tiles.
-    pub tile_form: crate::render::TileForm,
+    /// The tile compositor's forms: a path that may be the tiles (`Tiles`,
+    /// `Auto`) is drawn once in each.
+    pub tile_forms: &'a [crate::render::TileForm],
 }
 
 /// The eye and target of the effect's `view`, if it has one.
@@ -101,10 +102,18 @@ pub fn paper_table(
             file: c.file,
             view: view_of(&plain),
         };
-        let paths: Vec<crate::render::DrawPaths> = c
+        use crate::render::{DrawPath, DrawPaths};
+        let paths: Vec<DrawPaths> = c
             .paths
             .iter()
-            .map(|&p| crate::render::DrawPaths::from(p).with_tile_form(c.tile_form))
+            .flat_map(|&p| match p {
+                DrawPath::Tiles | DrawPath::Auto => c
+                    .tile_forms
+                    .iter()
+                    .map(|&f| DrawPaths::from(p).with_tile_form(f))
+                    .collect(),
+                p => vec![DrawPaths::from(p)],
+            })
             .collect();
         let r = frames_spread(gpu, &fx, n, size, filling_rule, frames, &paths)?;
         for (row, spread) in r {

@@ -76,9 +76,10 @@ pub struct BenchArgs {
           default_values = ["pipelines/fountain.ron", "benches/effects/paper_b.ron",
                             "benches/effects/paper_fountain.ron"])]
     pass_effects: Vec<PathBuf>,
-    /// The tile compositor's form in the per-pass and paper tables (and
-    /// the frame table's `tiles`): `auto` is the one `run` picks for the
-    /// adapter.
+    /// The tile compositor's form in the per-pass table and the frame
+    /// table's `tiles` (`auto`: the one `run` picks for the adapter); the
+    /// paper's table draws configuration B in each form unless one is
+    /// given.
     #[arg(long, value_enum, default_value_t = TileFormArg::Auto)]
     tile_form: TileFormArg,
     /// Capacity of the per-pass table as a power of two (0 to 30).

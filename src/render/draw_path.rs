@@ -86,6 +86,7 @@ impl<'a> Cuts<'a> {
     }
 
     /// Cuts that call `f` at the end of each part.
+    #[cfg(feature = "bench")]
     pub(crate) fn with(f: &'a mut CutFn<'a>) -> Cuts<'a> {
         Cuts(Some(f))
     }

@@ -7,7 +7,7 @@ use std::path::Path;
 use serde::Serialize;
 use snowdrift::SourceFile;
 use snowdrift::bench::{FrameEffect, PaperConfig, PaperRow, PassRow, ScalingRow};
-use snowdrift::render::{DrawPath, DrawPaths};
+use snowdrift::render::{DrawPath, DrawPaths, TileForm};
 use snowdrift::runtime::Gpu;
 
 use super::report::range;
@@ -133,6 +133,12 @@ pub(super) fn paper_table(
         };
         files.push(file);
     }
+    // Both of the tiles' forms, unless one is asked for.
+    let forms: &[TileForm] = match args.tile_form.into() {
+        TileForm::Auto => &[TileForm::Staged, TileForm::Direct],
+        TileForm::Staged => &[TileForm::Staged],
+        TileForm::Direct => &[TileForm::Direct],
+    };
     let configs: Vec<PaperConfig<'_>> = PAPER
         .iter()
         .zip(&files)
@@ -141,7 +147,7 @@ pub(super) fn paper_table(
             file,
             paper_fps: *fps,
             paths,
-            tile_form: args.tile_form.into(),
+            tile_forms: forms,
         })
         .collect();
     let rows = snowdrift::bench::paper_table(
