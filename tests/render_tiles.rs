@@ -184,6 +184,25 @@ fn sorted_layers_are_the_quads_picture_within_one_step() {
 }
 
 #[test]
+fn the_direct_forms_tiles_grow_on_a_large_target() {
+    // 4x4 tiles at 640x360 (14400 tiles, 72 runs of the histogram); at
+    // 1280x720 that would leave 18 runs, so the tiles are 8x8 there, and
+    // the picture is still the quads' (small layers: at most 6.5 px of
+    // radius at 1280x720).
+    let c = layers("sort: Full,", 0.03);
+    let mut sim = simulate(&c, 3, EYE);
+    let view = (EYE, Vec3::ZERO);
+    let (_, small) = tiles(&c, &mut sim, view, (640, 360), false, TileForm::Direct);
+    assert_eq!(small.tiles, (160, 90), "{small:?}");
+    let (quads, _) = draw(&c, &mut sim, view, (1280, 720), false, DrawPath::Quads);
+    let (large, stats) = tiles(&c, &mut sim, view, (1280, 720), false, TileForm::Direct);
+    assert_eq!(stats.tiles, (160, 90), "8x8 tiles: {stats:?}");
+    assert!(!stats.fell_back(), "{stats:?}");
+    let d = large.compare(&quads, 1).expect("same size");
+    assert_eq!(d.pixels, 0, "{d:?}");
+}
+
+#[test]
 fn unsorted_layers_follow_the_slots_as_the_quads_do() {
     // No sort: the tiles composite in slot order (a later slot in front),
     // as the quads draw.

@@ -31,6 +31,8 @@ const HIST_COUNTERS: u32 = 1 << 20;
 const PAIRS_PER_SLOT: u32 = 9;
 /// Pair shapes copied in list order per slot of the capacity.
 const SHAPES_PER_SLOT: u64 = 2;
+/// Runs of draw positions the direct form's tile size keeps at least.
+const MIN_RUNS: u32 = 64;
 /// Runs of draw positions at most (invocations of the bin and emit passes).
 const MAX_RUNS: u32 = 1024;
 /// The compositor's stages, in dispatch order, but the last (the form's).
@@ -134,9 +136,12 @@ impl TilesPath {
     ///
     /// Allocates: per draw position (the capacity rounded up to a power of
     /// two, the sort's largest size) the description's record of projected
-    /// sprite; per slot of the capacity its most tiles a sprite covers of
-    /// pair indices; per tile 8 bytes and a histogram row; 16 bytes per
-    /// pixel of composited colour and 4 of copied depth.
+    /// sprite; per slot of the capacity up to `PAIRS_PER_SLOT` pair indices
+    /// (the most tiles a sprite covers) and `SHAPES_PER_SLOT` copied shapes
+    /// of 16 bytes; per tile 8 bytes and a histogram row; 16 bytes per
+    /// pixel of composited colour and 4 of copied depth. The direct form's
+    /// tiles are its least size, doubled for large targets so the histogram
+    /// keeps at least `MIN_RUNS` runs.
     pub(crate) fn new(
         gpu: &Gpu,
         system: &CompiledSystem,
@@ -158,11 +163,24 @@ impl TilesPath {
             .draw
             .tiles
             .ok_or_else(|| missing("tiles".into()))?;
+        let grid = |px: u32| (size.0.div_ceil(px), size.1.div_ceil(px));
         let (tile_px, max_tiles) = match form {
-            TileForm::Direct => (desc.direct_tile_px, desc.direct_max_tiles_per_sprite),
+            TileForm::Direct => {
+                // The least size, doubled while the tiles are too many for
+                // MIN_RUNS runs of the histogram (the binning passes' lanes)
+                // up to the staged form's size.
+                let mut px = desc.direct_tile_px;
+                while px < desc.tile_px && {
+                    let (x, y) = grid(px);
+                    x * y * MIN_RUNS > HIST_COUNTERS
+                } {
+                    px *= 2;
+                }
+                (px, desc.direct_max_tiles_per_sprite)
+            }
             _ => (desc.tile_px, desc.max_tiles_per_sprite),
         };
-        let tiles = (size.0.div_ceil(tile_px), size.1.div_ceil(tile_px));
+        let tiles = grid(tile_px);
         let tile_count = tiles.0 * tiles.1;
         let runs = (HIST_COUNTERS / tile_count).clamp(1, MAX_RUNS);
         let positions = system.desc.capacity.max(1).next_power_of_two() as u64;

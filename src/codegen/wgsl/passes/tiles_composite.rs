@@ -30,7 +30,9 @@ use crate::codegen::registry::{self, Resource};
 /// Pixels a tile of the staged form is wide and high (a tile is one
 /// workgroup, one invocation per pixel).
 pub const TILE_PX: u32 = 16;
-/// Pixels a tile of the direct form is wide and high.
+/// Pixels a tile of the direct form is wide and high at the least (the
+/// renderer doubles it for large targets, so the binning passes keep
+/// enough runs; the direct composite reads the size from `TileGrid`).
 pub const DIRECT_TILE_PX: u32 = 4;
 /// The staged form's entry point, one workgroup per tile.
 pub const COMPOSITE_ENTRY: &str = "tiles_composite";
@@ -194,10 +196,12 @@ pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) 
     w.open("if (tile >= tile_grid.tiles_x * tile_grid.tiles_y) {");
     w.line("return;");
     w.close();
-    w.line("let origin = vec2<i32>(i32(tile % tile_grid.tiles_x), i32(tile / tile_grid.tiles_x)) * i32(TILE);");
+    w.line("// The tile's size is the renderer's (`tile_grid.tile_px`, at least TILE).");
+    w.line("let px = i32(tile_grid.tile_px);");
+    w.line("let origin = vec2<i32>(i32(tile % tile_grid.tiles_x), i32(tile / tile_grid.tiles_x)) * px;");
     w.line("let size = vec2<i32>(i32(splat_target.width), i32(splat_target.height));");
     w.line("// The tile's pixels on the target, less one (the box's last).");
-    w.line("let last = min(origin + i32(TILE), size) - origin - 1;");
+    w.line("let last = min(origin + px, size) - origin - 1;");
     w.line("// A visible sprite too large for the tiles, or more pairs than the");
     w.line("// buffer holds: the quads draw the frame.");
     w.line("let fallback = atomicLoad(&tile_state.large) != 0u || tile_state.overflow != 0u;");
