@@ -38,12 +38,22 @@ enum Command {
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
-    /// Write each pass's validated shader and the pass description.
+    /// Write each pass's validated shader and the pass description, or
+    /// (`--check DIR`) compare them with DIR: a unified diff of each file
+    /// that differs, exit 1 if any does; `--bless` then rewrites DIR.
+    #[command(group(clap::ArgGroup::new("dest").required(true).args(["out", "check"])))]
     Build {
         file: PathBuf,
         /// Directory for the outputs (created if missing).
         #[arg(long)]
-        out: PathBuf,
+        out: Option<PathBuf>,
+        /// Compare what would be written with this directory instead.
+        #[arg(long, value_name = "DIR")]
+        check: Option<PathBuf>,
+        /// With `--check`: write what differs, add what is missing and
+        /// remove this effect's files that build no longer writes.
+        #[arg(long, requires = "check")]
+        bless: bool,
         /// Shading languages to write (default: wgsl). Repeatable.
         #[arg(long = "target", value_enum)]
         targets: Vec<Target>,
@@ -75,7 +85,25 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let ok = match cli.command {
         Command::Check { files } => check::run(&files),
-        Command::Build { file, out, targets } => build::run(&file, &out, &targets),
+        Command::Build {
+            file,
+            out,
+            check,
+            bless,
+            targets,
+        } => {
+            // clap's `dest` group lets exactly one of them through.
+            match (out, check) {
+                (Some(dir), None) => build::run(&file, &build::Dest::Out(dir), &targets),
+                (None, Some(dir)) => {
+                    build::run(&file, &build::Dest::Check { dir, bless }, &targets)
+                }
+                _ => {
+                    eprintln!("error: give one of --out DIR and --check DIR");
+                    false
+                }
+            }
+        }
         Command::Run(args) => run::run(&args),
         Command::Bake { file, out, backend } => bake::run(&file, &out, backend),
         Command::Bench(args) => bench::run(&args),
