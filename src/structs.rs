@@ -137,18 +137,21 @@ gpu_structs! {
         up: [f32; 4] = "vec4<f32>",
     }
 
-    /// One emitter's entry in the globals (`struct Emitter`): where it is
-    /// and which of the step's births are its.
+    /// One emitter's entry in the globals (`struct Emitter`): where it is,
+    /// where it was a step ago, and which of the step's births are its.
     struct Emitter as "Emitter" {
-        /// World from emitter.
+        /// World from emitter, at the end of the step.
         transform: [[f32; 4]; 4] = "mat4x4<f32>",
+        /// World from emitter at the start of the step: births are spread
+        /// between the two, and `emitter.velocity` is their difference.
+        prev_transform: [[f32; 4]; 4] = "mat4x4<f32>",
         /// Its first birth this step (an index into the step's births).
         start: u32 = "u32",
         /// Its births this step.
         count: u32 = "u32",
-        /// Padding to 80 bytes.
+        /// Padding to 144 bytes.
         pad0: u32 = "u32",
-        /// Padding to 80 bytes.
+        /// Padding to 144 bytes.
         pad1: u32 = "u32",
     }
 

@@ -25,7 +25,10 @@ fn s(p: &Path) -> &str {
 fn snow_copy(dir: &Path, gravity: Option<&str>) -> PathBuf {
     let text = std::fs::read_to_string("pipelines/snow.ron").expect("snow.ron");
     let old = "Gravity((0.0, -0.8, 0.0))";
-    assert!(text.contains(old), "snow.ron's gravity moved: update this test");
+    assert!(
+        text.contains(old),
+        "snow.ron's gravity moved: update this test"
+    );
     let text = match gravity {
         Some(g) => text.replace(old, &format!("Gravity((0.0, {g}, 0.0))")),
         None => text,
@@ -60,7 +63,11 @@ fn an_unchanged_effect_passes() {
         "{}",
         run.stdout
     );
-    assert!(!run.stdout.contains("@@"), "no diff expected: {}", run.stdout);
+    assert!(
+        !run.stdout.contains("@@"),
+        "no diff expected: {}",
+        run.stdout
+    );
 }
 
 #[test]
@@ -77,12 +84,24 @@ fn a_changed_effect_fails_with_a_unified_diff() {
     assert!(out.contains(&old_header), "{out}");
     assert!(out.contains("+++ build/snow.update.wgsl"), "{out}");
     assert!(out.contains("\n@@ -"), "{out}");
-    let minus = out.lines().find(|l| l.starts_with('-') && l.contains("-0.8"));
-    let plus = out.lines().find(|l| l.starts_with('+') && l.contains("-1.6"));
+    let minus = out
+        .lines()
+        .find(|l| l.starts_with('-') && l.contains("-0.8"));
+    let plus = out
+        .lines()
+        .find(|l| l.starts_with('+') && l.contains("-1.6"));
     assert!(minus.is_some() && plus.is_some(), "{out}");
     // Only the update pass reads the gravity.
-    assert_eq!(out.lines().filter(|l| l.starts_with("+++ ")).count(), 1, "{out}");
-    assert!(run.stderr.contains("1 of the effect's files differ"), "{}", run.stderr);
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("+++ ")).count(),
+        1,
+        "{out}"
+    );
+    assert!(
+        run.stderr.contains("1 of the effect's files differ"),
+        "{}",
+        run.stderr
+    );
     assert!(run.stderr.contains("--bless"), "{}", run.stderr);
     // A check writes nothing.
     let after = std::fs::read(snaps.join("snow.update.wgsl")).expect("snapshot");
@@ -103,11 +122,19 @@ fn bless_rewrites_the_effects_files_and_leaves_others_alone() {
 
     let run = check(&effect, &snaps, &[]);
     assert_eq!(run.code, Some(1));
-    assert!(run.stdout.contains("+++ /dev/null"), "the stale pass: {}", run.stdout);
+    assert!(
+        run.stdout.contains("+++ /dev/null"),
+        "the stale pass: {}",
+        run.stdout
+    );
     assert!(run.stdout.contains("snow.gone.wgsl"), "{}", run.stdout);
     assert!(!run.stdout.contains("other.update"), "{}", run.stdout);
     assert!(!run.stdout.contains("snow.update.metal"), "{}", run.stdout);
-    assert!(run.stderr.contains("2 of the effect's files differ"), "{}", run.stderr);
+    assert!(
+        run.stderr.contains("2 of the effect's files differ"),
+        "{}",
+        run.stderr
+    );
 
     let run = check(&effect, &snaps, &["--bless"]);
     assert!(run.ok(), "{}{}", run.stdout, run.stderr);

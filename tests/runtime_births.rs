@@ -451,7 +451,9 @@ fn moved_emitters_spawn_where_they_were_moved() {
         assert!(s.set_emitter_transform("nope", m).is_err());
         s.set_emitter_transform("e", m).unwrap();
         steps(&mut s, 5, dt);
-        s.set_emitter_transform("e", Mat4::IDENTITY).unwrap();
+        // Put back, not moved back: the step's births are all at home.
+        assert!(s.place_emitter("nope", m).is_err());
+        s.place_emitter("e", Mat4::IDENTITY).unwrap();
         step(&mut s, dt);
         let p = particles(&mut s);
         let (mut moved, mut home, mut widest) = (0, 0, 0.0f64);

@@ -108,6 +108,10 @@ struct RunningEffect {
     sim: Simulation,
     /// Seconds of the frames' time not yet stepped.
     owed: f64,
+    /// The entity's transform when the last frame's steps ended: a
+    /// frame's steps move the effect from there to the new one in equal
+    /// parts.
+    moved_from: Option<glam::Mat4>,
     /// The parameters as last applied.
     params: BTreeMap<String, Vec<f32>>,
     starts: u32,
@@ -183,6 +187,7 @@ fn step_effects(
                             restarts: x.restarts,
                             sim,
                             owed: 0.0,
+                            moved_from: None,
                             params: BTreeMap::new(),
                             starts,
                             draw_colliders: x.draw_colliders,
@@ -214,15 +219,32 @@ fn step_effects(
             r.draw_colliders = x.draw_colliders;
             r.views.clear();
         }
-        r.sim.set_transform(x.transform);
         if let Some(eye) = eye {
             r.sim.set_camera(eye);
         }
         let dt = r.compiled.time_step as f64;
         r.owed = (r.owed + extracted.dt).min(dt * MAX_STEPS_PER_FRAME as f64);
+        // The frame's motion in equal parts, one a step (births spread
+        // along it, `per_meter` and `emitter.velocity` see it step by step).
+        let from = r.moved_from.unwrap_or(x.transform);
+        let due = (r.owed / dt).floor().max(1.0);
+        let mut k = 0.0;
+        if r.owed < dt {
+            r.sim.set_transform(x.transform);
+        }
         while r.owed >= dt {
+            k += 1.0;
+            let at = snowdrift::runtime::births::transform_between(
+                from,
+                x.transform,
+                ((k / due) as f32).min(1.0),
+            );
+            r.sim.set_transform(at);
             match r.sim.try_step(dt as f32) {
-                Ok(true) => r.owed -= dt,
+                Ok(true) => {
+                    r.owed -= dt;
+                    r.moved_from = Some(at);
+                }
                 // The readback it decides with has not arrived: next frame.
                 Ok(false) => break,
                 Err(e) => {

@@ -6,6 +6,7 @@ mod bench;
 mod build;
 mod check;
 mod interrupt;
+mod motion;
 mod render;
 mod run;
 #[cfg(feature = "window")]

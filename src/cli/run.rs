@@ -22,6 +22,11 @@ pub struct RunArgs {
     /// Set a parameter: NAME=VALUE or NAME=X,Y,Z. Repeatable.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     set: Vec<String>,
+    /// Move an emitter while it runs: NAME=VX,VY,VZ (a straight line at
+    /// that velocity) or NAME=circle:RADIUS,PERIOD (a horizontal circle
+    /// starting where the file puts it). Repeatable.
+    #[arg(long = "move", value_name = "NAME=PATH")]
+    moves: Vec<String>,
     /// Write the live particles at the end as CSV.
     #[arg(long)]
     dump: Option<PathBuf>,
@@ -121,6 +126,16 @@ fn simulate(
     for (name, values) in sets {
         sim.set_param(name, values).map_err(|e| e.to_string())?;
     }
+    let moves = args
+        .moves
+        .iter()
+        .map(|s| super::motion::parse(s))
+        .collect::<Result<Vec<_>, String>>()?;
+    for (name, path) in &moves {
+        // Unknown names fail before the first step.
+        sim.set_emitter_transform(name, path.at(0.0))
+            .map_err(|e| e.to_string())?;
+    }
     let mut recorder =
         super::render::Recorder::new(&args.render, gpu, compiled, sets, args.frames, dt)?;
     // The sort's eye: --camera, else the pictures' camera, else the
@@ -143,6 +158,13 @@ fn simulate(
     });
     let start = std::time::Instant::now();
     for frame in 0..args.frames {
+        // Where each moved emitter is at the end of this step (a step
+        // spreads its births from where the last one ended).
+        for (name, path) in &moves {
+            let t = (frame + 1) as f32 * dt;
+            sim.set_emitter_transform(name, path.at(t))
+                .map_err(|e| e.to_string())?;
+        }
         sim.step(dt).map_err(|e| e.to_string())?;
         if let Some(r) = &mut recorder {
             r.after_step(frame, &mut sim)?;

@@ -277,8 +277,22 @@ pub struct EmitterDesc {
     pub name: String,
     /// Its continuous rate.
     pub rate: RateDesc,
+    /// Its births per metre moved, if it has `per_meter`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub per_meter: Option<PerMeterDesc>,
     /// Its bursts, in the file's order.
     pub bursts: Vec<BurstDesc>,
+}
+
+/// `per_meter`: births per metre that the emitter's anchor (its shape's
+/// centre, point or apex) moves in world space, counted on the CPU from
+/// the step's transforms (fractions carry with the rate's).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct PerMeterDesc {
+    /// Particles per metre.
+    pub rate: RateDesc,
+    /// The anchor, in emitter space.
+    pub anchor: [f32; 3],
 }
 
 /// An emitter's continuous birth rate, in particles per second; the

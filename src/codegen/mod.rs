@@ -43,7 +43,7 @@ mod plan;
 
 use desc::{
     AllocatorDesc, BurstDesc, DeathsDesc, EmitterDesc, ParamDesc, PassDesc, PassKind, PassRole,
-    PipelineDesc, RateDesc, Resource, SortDesc, Stage,
+    PerMeterDesc, PipelineDesc, RateDesc, Resource, SortDesc, Stage,
 };
 use plan::{Planned, PlannedKind};
 use validate::Validated;
@@ -296,16 +296,21 @@ fn describe_system(
             })
         })
         .collect::<Result<_, Diagnostic>>()?;
+    let rate_desc = |r: Option<&Rate>| match r {
+        None => RateDesc::None,
+        Some(Rate::Const(r)) => RateDesc::Const(*r),
+        Some(Rate::Param(p)) => RateDesc::Param(fx.params[*p].name.clone()),
+    };
     let emitters = fx
         .emitters
         .iter()
         .map(|e| EmitterDesc {
             name: e.name.clone(),
-            rate: match &e.rate {
-                None => RateDesc::None,
-                Some(Rate::Const(r)) => RateDesc::Const(*r),
-                Some(Rate::Param(p)) => RateDesc::Param(fx.params[*p].name.clone()),
-            },
+            rate: rate_desc(e.rate.as_ref()),
+            per_meter: e.per_meter.as_ref().map(|r| PerMeterDesc {
+                rate: rate_desc(Some(r)),
+                anchor: e.shape.anchor(),
+            }),
             bursts: e
                 .bursts
                 .iter()

@@ -336,6 +336,11 @@ pub struct Spawn {
     /// Particles per second, 0 or more: a number or an f32 `Param(..)`
     /// (not an expression: the CPU counts births each step).
     pub rate: Option<Input>,
+    /// Particles per metre the emitter moves (`per_meter: 50.0`, a number
+    /// or an f32 `Param(..)`), besides `rate`: a trail behind a moving
+    /// emitter, spread along the segment it covered in the step.
+    #[serde(default)]
+    pub per_meter: Option<Input>,
     /// Particles born all at once at given times, besides `rate`.
     #[serde(default)]
     pub bursts: Vec<Spanned<Burst>>,

@@ -223,6 +223,9 @@ pub enum Builtin {
     Dt,
     /// The emitter shape's direction at the birth point (birth only).
     Direction,
+    /// `emitter.velocity`: how fast the birth point moved with its emitter
+    /// over the step, world units a second (a `Spawn`'s `init` only).
+    EmitterVelocity,
     /// Where along a trail a vertex is: 0 at the particle, 1 at the oldest
     /// position kept (a trail's `width` and `color` only).
     TrailU,

@@ -50,7 +50,22 @@ pub enum SpawnShape {
     },
 }
 
-/// An emitter's continuous rate, in particles per second (0 or more).
+impl SpawnShape {
+    /// The point whose motion is the emitter's, in emitter space (the
+    /// centre, the point, the cone's apex): what `per_meter` measures.
+    pub fn anchor(&self) -> [f32; 3] {
+        match self {
+            SpawnShape::Point { at } => *at,
+            SpawnShape::Sphere { center, .. }
+            | SpawnShape::Box { center, .. }
+            | SpawnShape::Disc { center, .. } => *center,
+            SpawnShape::Cone { apex, .. } => *apex,
+        }
+    }
+}
+
+/// An emitter's continuous rate, in particles per second (0 or more), or
+/// its births per metre moved.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Rate {
     /// A rate fixed in the file.
@@ -83,6 +98,8 @@ pub struct Emitter {
     pub span: Span,
     /// The continuous rate; `None` when only `bursts` spawn.
     pub rate: Option<Rate>,
+    /// Births per metre the emitter's shape moves (`per_meter`).
+    pub per_meter: Option<Rate>,
     /// Bursts, in the order written.
     pub bursts: Vec<Burst>,
     /// Where newborns are placed, in emitter space.

@@ -34,11 +34,14 @@ impl BirthClock {
     }
 
     /// Births per emitter for the step `[t0, t0 + dt)`. `param` gives a
-    /// parameter's current value by name (for `rate: Param(..)`).
+    /// parameter's current value by name (for `rate: Param(..)`); `moved`
+    /// how far each emitter's anchor moved in the step, in metres (for
+    /// `per_meter`; missing entries count as 0).
     pub fn counts(
         &mut self,
         emitters: &[EmitterDesc],
         param: &dyn Fn(&str) -> f32,
+        moved: &[f64],
         t0: f64,
         dt: f64,
     ) -> Vec<u64> {
@@ -47,13 +50,15 @@ impl BirthClock {
             .iter()
             .enumerate()
             .map(|(i, e)| {
-                let rate = match &e.rate {
+                let value = |r: &RateDesc| match r {
                     RateDesc::None => 0.0,
                     RateDesc::Const(r) => *r as f64,
                     RateDesc::Param(name) => param(name).max(0.0) as f64,
                 };
+                let per_meter = e.per_meter.as_ref().map_or(0.0, |p| value(&p.rate));
+                let metres = moved.get(i).copied().unwrap_or(0.0);
                 // Whole particles now; the fraction carries to the next step.
-                self.carry[i] += rate * dt;
+                self.carry[i] += value(&e.rate) * dt + per_meter * metres;
                 let whole = self.carry[i].floor();
                 self.carry[i] -= whole;
                 // Saturates at u64::MAX births a step (a rate past 1e21/s):
@@ -112,6 +117,16 @@ impl BirthClock {
     }
 }
 
+/// A transform `t` of the way from `a` to `b` (scale and translation
+/// linear, rotation by the shorter arc): where an app that runs several
+/// steps in one frame puts a moving emitter before each, so that every
+/// step carries its share of the frame's motion.
+pub fn transform_between(a: glam::Mat4, b: glam::Mat4, t: f32) -> glam::Mat4 {
+    let (sa, ra, ta) = a.to_scale_rotation_translation();
+    let (sb, rb, tb) = b.to_scale_rotation_translation();
+    glam::Mat4::from_scale_rotation_translation(sa.lerp(sb, t), ra.slerp(rb, t), ta.lerp(tb, t))
+}
+
 /// What a newborn's lifetime expression can read on the CPU.
 struct BirthEnv<'a> {
     params: &'a [[f32; 4]],
@@ -128,7 +143,10 @@ impl Env for BirthEnv<'_> {
         match b {
             Builtin::Time => Some([self.time, 0.0, 0.0, 0.0]),
             Builtin::Dt => Some([self.dt, 0.0, 0.0, 0.0]),
-            Builtin::Direction | Builtin::TrailU | Builtin::Parent(_) => None,
+            Builtin::Direction
+            | Builtin::EmitterVelocity
+            | Builtin::TrailU
+            | Builtin::Parent(_) => None,
         }
     }
     fn rand(&self, site: u32) -> Option<f32> {
@@ -173,6 +191,7 @@ mod tests {
         EmitterDesc {
             name: "e".into(),
             rate: RateDesc::Const(rate),
+            per_meter: None,
             bursts,
         }
     }
@@ -183,7 +202,7 @@ mod tests {
         let mut c = BirthClock::new(&e);
         let dt = 1.0 / 60.0;
         let total: u64 = (0..600)
-            .map(|k| c.counts(&e, &|_| 0.0, k as f64 * dt, dt)[0])
+            .map(|k| c.counts(&e, &|_| 0.0, &[], k as f64 * dt, dt)[0])
             .sum();
         let expected = 1234.5 * 10.0;
         assert!(
@@ -206,7 +225,7 @@ mod tests {
         let mut c = BirthClock::new(&e);
         let dt = 0.1;
         let per_step: Vec<u64> = (0..60)
-            .map(|k| c.counts(&e, &|_| 0.0, k as f64 * dt, dt)[0])
+            .map(|k| c.counts(&e, &|_| 0.0, &[], k as f64 * dt, dt)[0])
             .collect();
         assert_eq!(per_step.iter().sum::<u64>(), 300);
         // Fired in the steps containing t = 0.55, 1.55 and 2.55.
@@ -232,7 +251,7 @@ mod tests {
         )];
         let mut c = BirthClock::new(&e);
         let total: u64 = (0..10)
-            .map(|k| c.counts(&e, &|_| 0.0, k as f64, 1.0)[0])
+            .map(|k| c.counts(&e, &|_| 0.0, &[], k as f64, 1.0)[0])
             .sum();
         assert_eq!(total, 7);
     }
@@ -251,8 +270,8 @@ mod tests {
             }],
         )];
         let mut c = BirthClock::new(&e);
-        let first = c.counts(&e, &|_| 0.0, 0.0, 0.1)[0];
-        let second = c.counts(&e, &|_| 0.0, 0.1, 0.1)[0];
+        let first = c.counts(&e, &|_| 0.0, &[], 0.0, 0.1)[0];
+        let second = c.counts(&e, &|_| 0.0, &[], 0.1, 0.1)[0];
         let expect = 0.1 / (1e-9f32 as f64);
         assert!(
             (first as f64 - expect).abs() / expect < 1e-6,
@@ -275,7 +294,7 @@ mod tests {
         let mut c = BirthClock::new(&big);
         // 10^15 repeats in 10^6 s, counted up to u32::MAX repeats of 1000
         // births each: past a u32 of births, held in the u64 count.
-        let n = c.counts(&big, &|_| 0.0, 0.0, 1e6)[0];
+        let n = c.counts(&big, &|_| 0.0, &[], 0.0, 1e6)[0];
         assert_eq!(n, u32::MAX as u64 * 1000);
     }
 
@@ -298,10 +317,10 @@ mod tests {
                 .collect(),
         )];
         let mut c = BirthClock::new(&e);
-        let first = c.counts(&e, &|_| 0.0, 0.0, 2.0)[0];
+        let first = c.counts(&e, &|_| 0.0, &[], 0.0, 2.0)[0];
         assert!(c.evaluations() <= 2 * BURSTS as u64, "{}", c.evaluations());
         let fired = c.fired[0].clone();
-        let second = c.counts(&e, &|_| 0.0, 2.0, 1e6)[0];
+        let second = c.counts(&e, &|_| 0.0, &[], 2.0, 1e6)[0];
         assert!(c.evaluations() <= 4 * BURSTS as u64, "{}", c.evaluations());
         // Every burst reached its u32::MAX repeats (the limit without
         // `times`), all counted in the step's u64 total, and no burst fires
@@ -324,11 +343,11 @@ mod tests {
         )];
         let mut c = BirthClock::new(&e);
         // [0, 1): nothing yet; [1, 1.6): repeats at 1.0, 1.25, 1.5.
-        assert_eq!(c.counts(&e, &|_| 0.0, 0.0, 1.0)[0], 0);
-        assert_eq!(c.counts(&e, &|_| 0.0, 1.0, 0.6)[0], 15);
+        assert_eq!(c.counts(&e, &|_| 0.0, &[], 0.0, 1.0)[0], 0);
+        assert_eq!(c.counts(&e, &|_| 0.0, &[], 1.0, 0.6)[0], 15);
         // [1.6, 100): the other three, then the limit.
-        assert_eq!(c.counts(&e, &|_| 0.0, 1.6, 98.4)[0], 15);
-        assert_eq!(c.counts(&e, &|_| 0.0, 100.0, 1.0)[0], 0);
+        assert_eq!(c.counts(&e, &|_| 0.0, &[], 1.6, 98.4)[0], 15);
+        assert_eq!(c.counts(&e, &|_| 0.0, &[], 100.0, 1.0)[0], 0);
     }
 
     #[test]
@@ -336,10 +355,54 @@ mod tests {
         let e = [EmitterDesc {
             name: "e".into(),
             rate: RateDesc::Param("r".into()),
+            per_meter: None,
             bursts: vec![],
         }];
         let mut c = BirthClock::new(&e);
-        assert_eq!(c.counts(&e, &|_| 100.0, 0.0, 1.0)[0], 100);
-        assert_eq!(c.counts(&e, &|_| -5.0, 1.0, 1.0)[0], 0);
+        assert_eq!(c.counts(&e, &|_| 100.0, &[], 0.0, 1.0)[0], 100);
+        assert_eq!(c.counts(&e, &|_| -5.0, &[], 1.0, 1.0)[0], 0);
+    }
+
+    #[test]
+    fn transforms_between_two_interpolate_each_part() {
+        use glam::{Mat4, Quat, Vec3};
+        let a = Mat4::from_translation(Vec3::new(1.0, 0.0, 0.0));
+        let b = Mat4::from_scale_rotation_translation(
+            Vec3::splat(3.0),
+            Quat::from_rotation_y(std::f32::consts::FRAC_PI_2),
+            Vec3::new(5.0, 2.0, 0.0),
+        );
+        let m = transform_between(a, b, 0.5);
+        let (s, r, t) = m.to_scale_rotation_translation();
+        assert!((s - Vec3::splat(2.0)).length() < 1e-5, "{s}");
+        assert!((t - Vec3::new(3.0, 1.0, 0.0)).length() < 1e-5, "{t}");
+        let angle = r.angle_between(Quat::IDENTITY);
+        assert!((angle - std::f32::consts::FRAC_PI_4).abs() < 1e-5, "{angle}");
+        assert!(transform_between(a, b, 0.0).abs_diff_eq(a, 1e-5));
+        assert!(transform_between(a, b, 1.0).abs_diff_eq(b, 1e-5));
+    }
+
+    #[test]
+    fn per_meter_counts_the_distance_moved_with_the_rate() {
+        let e = [EmitterDesc {
+            name: "e".into(),
+            rate: RateDesc::Const(10.0),
+            per_meter: Some(crate::codegen::desc::PerMeterDesc {
+                rate: RateDesc::Const(40.0),
+                anchor: [0.0; 3],
+            }),
+            bursts: vec![],
+        }];
+        let mut c = BirthClock::new(&e);
+        // 0.5 s at rate 10 and 0.25 m at 40 a metre: 5 + 10.
+        assert_eq!(c.counts(&e, &|_| 0.0, &[0.25], 0.0, 0.5)[0], 15);
+        // Standing still: the rate alone.
+        assert_eq!(c.counts(&e, &|_| 0.0, &[0.0], 0.5, 0.5)[0], 5);
+        // 1/64 m in each of 100 steps of no time (0.625 births a step):
+        // 62 births, the fractions carried from step to step.
+        let total: u64 = (0..100)
+            .map(|k| c.counts(&e, &|_| 0.0, &[1.0 / 64.0], 1.0 + k as f64 * 1e-9, 0.0)[0])
+            .sum();
+        assert_eq!(total, 62);
     }
 }

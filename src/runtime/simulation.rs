@@ -219,11 +219,30 @@ impl Simulation {
 
     /// Moves an emitter (of whichever system has it: node names are unique
     /// in an effect): its shape is transformed by `m` from the next step.
-    /// CPU only: the transform goes up with the next step's globals.
+    /// That step is the motion from where the last step left it to `m`:
+    /// its births are spread along the way, `per_meter` counts the
+    /// distance, and `emitter.velocity` is the motion over the step
+    /// (before the first step, the first call only places it). CPU only:
+    /// the transform goes up with the next step's globals.
     pub fn set_emitter_transform(&mut self, name: &str, m: Mat4) -> Result<(), RuntimeError> {
+        self.with_emitter(name, |s, i| s.set_emitter_transform(i, m))
+    }
+
+    /// Puts an emitter at `m` without moving it there (a teleport, a
+    /// respawn): the next step starts at `m`, with no births along the way
+    /// and no emitter velocity from the jump.
+    pub fn place_emitter(&mut self, name: &str, m: Mat4) -> Result<(), RuntimeError> {
+        self.with_emitter(name, |s, i| s.place_emitter(i, m))
+    }
+
+    fn with_emitter(
+        &mut self,
+        name: &str,
+        f: impl FnOnce(&mut RunningSystem, usize),
+    ) -> Result<(), RuntimeError> {
         for s in &mut self.systems {
             if let Some(i) = s.emitter(name) {
-                s.set_emitter_transform(i, m);
+                f(s, i);
                 return Ok(());
             }
         }

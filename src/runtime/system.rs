@@ -78,6 +78,11 @@ pub struct RunningSystem {
     births: BirthClock,
     pub(super) heap: Option<CpuHeap>,
     emitter_xf: Vec<Mat4>,
+    /// Each emitter's transform when the last step ended (where this step
+    /// starts from). Before the first step: where the app first placed it
+    /// (a placement, not a motion), or `None`, and the first step starts
+    /// where the emitter is then.
+    emitter_prev: Vec<Option<Mat4>>,
     collider_xf: Vec<Mat4>,
     /// Each mesh collider's vertices as last rebaked (placed), if it was,
     /// and how many rebakes there have been (the renderer redraws solids
@@ -173,6 +178,7 @@ impl RunningSystem {
             births: BirthClock::new(&desc.emitters),
             heap: (desc.allocator == AllocatorDesc::CpuHeap).then(|| CpuHeap::new(desc.capacity)),
             emitter_xf: vec![Mat4::IDENTITY; desc.emitters.len()],
+            emitter_prev: vec![None; desc.emitters.len()],
             collider_xf: vec![Mat4::IDENTITY; desc.movable_colliders.len()],
             rebaked: Vec::new(),
             rebakes: 0,
@@ -402,8 +408,19 @@ impl RunningSystem {
         self.desc().movable_colliders.iter().position(|c| c == name)
     }
 
-    /// Moves emitter `i` from the next step.
+    /// Moves emitter `i` from the next step: that step's births are spread
+    /// from where the last step left it to `m`. Before the first step the
+    /// first call places it (no motion).
     pub(super) fn set_emitter_transform(&mut self, i: usize, m: Mat4) {
+        if self.clock.step == 0 && self.emitter_prev[i].is_none() {
+            self.emitter_prev[i] = Some(m);
+        }
+        self.emitter_xf[i] = m;
+    }
+
+    /// Puts emitter `i` at `m` with no motion from where it was.
+    pub(super) fn place_emitter(&mut self, i: usize, m: Mat4) {
+        self.emitter_prev[i] = Some(m);
         self.emitter_xf[i] = m;
     }
 
@@ -485,7 +502,16 @@ impl RunningSystem {
                 .position(|p| p.name == name)
                 .map_or(0.0, |i| params[i][0])
         };
-        let counts = self.births.counts(&desc.emitters, &param, now, dt as f64);
+        let prev: Vec<Mat4> = self
+            .emitter_prev
+            .iter()
+            .zip(&self.emitter_xf)
+            .map(|(p, now)| p.unwrap_or(*now))
+            .collect();
+        let moved = emitters_moved(&desc.emitters, &prev, &self.emitter_xf);
+        let counts = self
+            .births
+            .counts(&desc.emitters, &param, &moved, now, dt as f64);
         let time = now as f32;
         let births = step::decide_births(
             desc,
@@ -524,9 +550,11 @@ impl RunningSystem {
                 spawn_total: births.spawn_total,
                 starts: &births.starts,
                 emitter_xf: &self.emitter_xf,
+                emitter_prev: &prev,
                 collider_xf: &self.collider_xf,
             },
         )?;
+        self.emitter_prev = self.emitter_xf.iter().copied().map(Some).collect();
         let input = StepInput {
             step: k,
             time,
@@ -592,6 +620,7 @@ impl RunningSystem {
                 spawn_total: 0,
                 starts: &starts,
                 emitter_xf: &self.emitter_xf,
+                emitter_prev: &self.emitter_xf,
                 collider_xf: &self.collider_xf,
             },
         )?;
@@ -747,4 +776,23 @@ fn ranks_of(order: &[u32], range: u32) -> Vec<u32> {
         }
     }
     rank
+}
+
+/// How far each `per_meter` emitter's anchor moved between the two
+/// transforms, in world units (0 for the others: their rate is per second).
+fn emitters_moved(
+    emitters: &[crate::codegen::desc::EmitterDesc],
+    before: &[Mat4],
+    now: &[Mat4],
+) -> Vec<f64> {
+    emitters
+        .iter()
+        .zip(before.iter().zip(now))
+        .map(|(e, (b, n))| {
+            e.per_meter.as_ref().map_or(0.0, |p| {
+                let a = glam::Vec3::from(p.anchor);
+                f64::from(n.transform_point3(a).distance(b.transform_point3(a)))
+            })
+        })
+        .collect()
 }

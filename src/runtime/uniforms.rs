@@ -31,6 +31,9 @@ pub struct GlobalsInput<'a> {
     /// Each emitter's transform (world from emitter), by emitter index;
     /// the identity where missing.
     pub emitter_xf: &'a [Mat4],
+    /// Each emitter's transform at the start of the step; `emitter_xf`
+    /// where missing (an emitter that did not move).
+    pub emitter_prev: &'a [Mat4],
     /// Each movable collider's transform (world from local), in the
     /// description's `movable_colliders` order.
     pub collider_xf: &'a [Mat4],
@@ -68,13 +71,14 @@ pub fn globals_bytes(desc: &PipelineDesc, g: &GlobalsInput<'_>) -> Result<Vec<u8
         .starts
         .iter()
         .enumerate()
-        .map(|(i, &(start, count))| Emitter {
-            transform: g
-                .emitter_xf
-                .get(i)
-                .copied()
-                .unwrap_or(Mat4::IDENTITY)
-                .to_cols_array_2d(),
+        .map(|(i, &(start, count))| {
+            let now = g.emitter_xf.get(i).copied().unwrap_or(Mat4::IDENTITY);
+            let before = g.emitter_prev.get(i).copied().unwrap_or(now);
+            (now, before, start, count)
+        })
+        .map(|(now, before, start, count)| Emitter {
+            transform: now.to_cols_array_2d(),
+            prev_transform: before.to_cols_array_2d(),
             start,
             count,
             pad0: 0,

@@ -19,6 +19,7 @@ impl Writer<'_> {
             ExprKind::Builtin(Builtin::Time) => "globals.time".into(),
             ExprKind::Builtin(Builtin::Dt) => "globals.dt".into(),
             ExprKind::Builtin(Builtin::Direction) => "direction".into(),
+            ExprKind::Builtin(Builtin::EmitterVelocity) => "emitter_velocity".into(),
             ExprKind::Builtin(Builtin::TrailU) => "trail_u".into(),
             ExprKind::Builtin(Builtin::Parent(p)) => {
                 let comps = &"xyzw"[p.first as usize..p.first as usize + e.ty.width()];

@@ -8,7 +8,11 @@ use crate::effect::InputKind;
 
 impl<'a> Lowerer<'a> {
     pub(super) fn emitter(&mut self, name: &str, span: Span, s: &'a fx::Spawn) -> Option<Emitter> {
-        let rate = s.rate.as_ref().and_then(|r| self.rate(r, name));
+        let rate = s.rate.as_ref().and_then(|r| self.rate(r, name, "rate"));
+        let per_meter = s
+            .per_meter
+            .as_ref()
+            .and_then(|r| self.rate(r, name, "per_meter"));
         let mut bursts = Vec::new();
         for b in &s.bursts {
             let at = self.non_negative(&b.value.at, "a burst's `at`");
@@ -36,18 +40,22 @@ impl<'a> Lowerer<'a> {
                 times,
             });
         }
-        if s.rate.is_none() && s.bursts.is_empty() {
+        if s.rate.is_none() && s.per_meter.is_none() && s.bursts.is_empty() {
             self.diags.push(
                 Diagnostic::warning(span, format!("emitter `{name}` never spawns"))
-                    .with_label("no `rate` and no `bursts`"),
+                    .with_label("no `rate`, `per_meter` or `bursts`"),
             );
         }
         let shape = self.spawn_shape(&s.shape);
-        let init = self.inits(name, &s.init)?;
+        self.emitter_inputs = true;
+        let init = self.inits(name, &s.init);
+        self.emitter_inputs = false;
+        let init = init?;
         Some(Emitter {
             name: name.to_string(),
             span,
             rate,
+            per_meter,
             bursts,
             shape,
             init,
@@ -117,13 +125,23 @@ impl<'a> Lowerer<'a> {
         self.order_inits(name, inits)
     }
 
-    pub(super) fn rate(&mut self, r: &fx::Input, emitter: &str) -> Option<Rate> {
+    /// A `rate` or a `per_meter` (`field`): a number 0 or more or an f32
+    /// parameter, counted on the CPU each step.
+    pub(super) fn rate(&mut self, r: &fx::Input, emitter: &str, field: &str) -> Option<Rate> {
+        let unit = if field == "rate" {
+            "particles per second"
+        } else {
+            "particles per metre moved"
+        };
         match &r.value {
             InputKind::Number(x) => {
                 if *x < 0.0 {
                     self.error(
-                        Diagnostic::error(r.span, format!("rate must not be negative, found {x}"))
-                            .with_label("particles per second"),
+                        Diagnostic::error(
+                            r.span,
+                            format!("{field} must not be negative, found {x}"),
+                        )
+                        .with_label(unit),
                     );
                 }
                 Some(Rate::Const(*x as f32))
@@ -134,7 +152,7 @@ impl<'a> Lowerer<'a> {
                     self.error(
                         Diagnostic::error(
                             p.span,
-                            format!("rate parameter `{}` must be f32", p.value),
+                            format!("{field} parameter `{}` must be f32", p.value),
                         )
                         .with_label(format!("is {}", self.params[h].ty.name())),
                     );
@@ -142,7 +160,7 @@ impl<'a> Lowerer<'a> {
                 let range = ParamRange {
                     min: 0.0,
                     max: f32::MAX,
-                    place: format!("the rate of emitter `{emitter}`"),
+                    place: format!("the {field} of emitter `{emitter}`"),
                 };
                 let param = &mut self.params[h];
                 if let Some(why) = range.check(param.default[0]) {
@@ -164,7 +182,7 @@ impl<'a> Lowerer<'a> {
                 self.error(
                     Diagnostic::error(
                         r.span,
-                        format!("the rate of `{emitter}` must be a number or `Param(..)`"),
+                        format!("the {field} of `{emitter}` must be a number or `Param(..)`"),
                     )
                     .with_label("the CPU counts births each step, so this cannot be an expression"),
                 );

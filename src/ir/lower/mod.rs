@@ -152,6 +152,7 @@ const RESERVED: &[&str] = &[
     "tau",
     "params",
     "parent",
+    "emitter",
     "true",
     "false",
 ];
@@ -204,6 +205,9 @@ pub(super) struct Lowerer<'a> {
     trail_inputs: bool,
     /// Lowering a `SubEmitter`'s `init`: the system `parent.NAME` reads.
     parent_inputs: Option<usize>,
+    /// Set while lowering a `Spawn`'s `init`, where `emitter.velocity`
+    /// can be read.
+    emitter_inputs: bool,
     /// The effect's capacity once checked (what a trail's ring is sized by).
     capacity: Option<u32>,
 }
@@ -243,6 +247,7 @@ impl<'a> Lowerer<'a> {
             depth_maps: 0,
             trail_inputs: false,
             parent_inputs: None,
+            emitter_inputs: false,
             capacity: None,
         }
     }

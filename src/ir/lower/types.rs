@@ -45,6 +45,11 @@ impl<'a> Lowerer<'a> {
                 {
                     return self.parent_ref(field, fspan, span);
                 }
+                if let AstKind::Name(b) = &base.kind
+                    && b == "emitter"
+                {
+                    return self.emitter_ref(field, fspan, span);
+                }
                 let b = self.check(base, ctx, map)?;
                 self.swizzle(b, field, fspan, span)
             }
@@ -136,6 +141,36 @@ impl<'a> Lowerer<'a> {
         }
     }
 
+    /// `emitter.FIELD`: what the emitter was doing at a birth, in a
+    /// `Spawn`'s `init` only.
+    fn emitter_ref(&mut self, field: &str, fspan: Span, span: Span) -> Option<Handle<Expr>> {
+        if !self.emitter_inputs || !self.value_stack.is_empty() {
+            let in_value = !self.value_stack.is_empty();
+            self.error(
+                Diagnostic::error(span, "`emitter` exists only in a Spawn's `init`")
+                    .with_label(if in_value {
+                        "read in a value node"
+                    } else {
+                        "no emitter here"
+                    })
+                    .with_help(if in_value {
+                        "write the expression that reads `emitter` in the Spawn's `init` itself"
+                    } else {
+                        "only a Spawn's births have an emitter (a SubEmitter's have `parent`)"
+                    }),
+            );
+            return None;
+        }
+        if field != "velocity" {
+            self.error(
+                Diagnostic::error(fspan, format!("an emitter has no `{field}`"))
+                    .with_label("the emitter has `velocity` (how fast it moved over the step)"),
+            );
+            return None;
+        }
+        Some(self.add(ExprKind::Builtin(Builtin::EmitterVelocity), Ty::Vec3, span))
+    }
+
     pub(super) fn name(&mut self, name: &str, span: Span, ctx: Ctx) -> Option<Handle<Expr>> {
         let c = |v: f32| ExprKind::Const([v, 0.0, 0.0, 0.0]);
         match name {
@@ -178,6 +213,13 @@ impl<'a> Lowerer<'a> {
                 self.error(
                     Diagnostic::error(span, "`params` needs a parameter name")
                         .with_label("write `params.NAME`"),
+                );
+                return None;
+            }
+            "emitter" => {
+                self.error(
+                    Diagnostic::error(span, "`emitter` needs a field")
+                        .with_label("write `emitter.velocity`"),
                 );
                 return None;
             }

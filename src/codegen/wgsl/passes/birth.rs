@@ -46,8 +46,16 @@ pub fn birth_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
     w.line("}");
     w.line("let rng = stream_key(globals.seed, globals.step, index);");
     let n = fx.emitters.len();
+    // Where along the emitter's motion in the step this birth is (0 its
+    // start, 1 its end): an emitter's births are spread evenly between.
+    let along = |w: &mut Writer<'_>, e: &str| {
+        w.line(format!(
+            "let along = (f32(index - {e}.start) + 0.5) / f32(max({e}.count, 1u));"
+        ));
+    };
     if n == 1 {
-        w.line("dst[target_slot] = spawn_0(rng);");
+        along(&mut w, "globals.emitters[0u]");
+        w.line("dst[target_slot] = spawn_0(rng, along);");
     } else {
         w.line("var particle: Particle;");
         // Emitters own consecutive ranges of this step's births.
@@ -57,12 +65,15 @@ pub fn birth_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
             w.line(format!("    emitter = {i}u;"));
             w.line("}");
         }
+        along(&mut w, "globals.emitters[emitter]");
         w.open("switch emitter {");
         for i in 0..n {
             if i + 1 == n {
-                w.line(format!("default: {{ particle = spawn_{i}(rng); }}"));
+                w.line(format!("default: {{ particle = spawn_{i}(rng, along); }}"));
             } else {
-                w.line(format!("case {i}u: {{ particle = spawn_{i}(rng); }}"));
+                w.line(format!(
+                    "case {i}u: {{ particle = spawn_{i}(rng, along); }}"
+                ));
             }
         }
         w.close();
@@ -92,8 +103,9 @@ impl Writer<'_> {
         self.reset_values();
         let start = self.out.len();
         self.line(format!("// emitter `{}`", e.name.escape_default()));
-        self.open(format!("fn spawn_{i}(rng: u32) -> Particle {{"));
+        self.open(format!("fn spawn_{i}(rng: u32, along: f32) -> Particle {{"));
         self.line(format!("let xf = globals.emitters[{i}u].transform;"));
+        self.line(format!("let xf0 = globals.emitters[{i}u].prev_transform;"));
         // Shape samples use their own sites, far from the expressions' ones.
         let r = |k: u32| format!("rand01(rng, {}u)", 0x10000 + k);
         let sample = match &e.shape {
@@ -149,13 +161,11 @@ impl Writer<'_> {
         };
         self.line(format!("let s = {sample};"));
         self.line("let direction = normalize((xf * vec4<f32>(s.direction, 0.0)).xyz);");
-        self.newborn(
-            "(xf * vec4<f32>(s.position, 1.0)).xyz",
-            &e.name,
-            e.span,
-            start,
-            &e.init,
-        );
+        self.line("let at = (xf * vec4<f32>(s.position, 1.0)).xyz;");
+        self.line("let at0 = (xf0 * vec4<f32>(s.position, 1.0)).xyz;");
+        self.line("// The birth point's velocity as the emitter moved over the step.");
+        self.line("let emitter_velocity = select(vec3<f32>(0.0), (at - at0) / globals.dt, globals.dt > 0.0);");
+        self.newborn("mix(at0, at, along)", &e.name, e.span, start, &e.init);
     }
 
     /// The rest of a spawn function, after its shape (or its parent's
