@@ -165,7 +165,9 @@ impl Writer<'_> {
         self.line("let at0 = (xf0 * vec4<f32>(s.position, 1.0)).xyz;");
         self.line("// The birth point's velocity as the emitter moved over the step.");
         self.line("let emitter_velocity = select(vec3<f32>(0.0), (at - at0) / globals.dt, globals.dt > 0.0);");
-        self.newborn("mix(at0, at, along)", &e.name, e.span, start, &e.init);
+        // Exact where the emitter stood still (`mix` would round).
+        let position = "at0 + (at - at0) * along";
+        self.newborn(position, &e.name, e.span, start, &e.init);
     }
 
     /// The rest of a spawn function, after its shape (or its parent's
