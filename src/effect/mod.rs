@@ -600,12 +600,16 @@ pub enum Sort {
 
 /// `render`: how the particles are drawn.
 #[derive(Debug, Clone, Deserialize)]
+// One per system, read once: the size of `Sprites`' many fields does not
+// matter.
+#[allow(clippy::large_enum_variant)]
 pub enum Render {
-    /// `Sprites(size, color, blend, texture)`: one camera-facing sprite per
-    /// live particle. Random numbers are not allowed in its inputs.
+    /// `Sprites(size, color, blend, texture, ..)`: one sprite per live
+    /// particle, facing the camera unless `orient` says otherwise. Random
+    /// numbers are not allowed in its inputs.
     Sprites {
         /// Half the sprite's width (its radius) in world units, an f32 0 or
-        /// more (default 0.05).
+        /// more (default 0.05), or a vec2 of half width and half height.
         size: Option<Input>,
         /// Colour, a vec4 of straight (not premultiplied) RGBA; default
         /// opaque white.
@@ -621,6 +625,24 @@ pub enum Render {
         /// compute splat) instead of back to front (`Sorted`, the default).
         #[serde(default)]
         order: Option<Spanned<AlphaOrder>>,
+        /// `rotation: "age * 2.0"`: an f32 angle in radians about the
+        /// sprite's normal (spinning flakes and leaves).
+        #[serde(default)]
+        rotation: Option<Input>,
+        /// Which way the sprite faces (default `FaceCamera`).
+        #[serde(default)]
+        orient: Option<Spanned<Orient>>,
+        /// `frames: (columns, rows)`: the texture is a flipbook atlas of
+        /// that many cells, read left to right, top to bottom.
+        #[serde(default)]
+        frames: Option<Spanned<(Spanned<i64>, Spanned<i64>)>>,
+        /// The flipbook's frame, an f32 expression (default `life *
+        /// columns * rows`: the whole book over a lifetime); it wraps.
+        #[serde(default)]
+        frame: Option<Input>,
+        /// Cross-fade each frame into the next by the frame's fraction.
+        #[serde(default)]
+        blend_frames: Option<Spanned<bool>>,
     },
     /// `Trails(length, every, width, color, blend)`: each live particle
     /// keeps its last `length` positions (a ring written every `every`
@@ -639,6 +661,23 @@ pub enum Render {
         /// How strips combine with what is behind them (default `Alpha`).
         blend: Option<Spanned<Blend>>,
     },
+}
+
+/// Which way a sprite faces (`orient:`).
+#[derive(Debug, Clone, Deserialize)]
+pub enum Orient {
+    /// Square to the camera (the default).
+    FaceCamera,
+    /// Its length along its velocity as seen by the camera (a spark that
+    /// streaks): `stretch`, an f32 expression, multiplies its size along
+    /// the motion (`stretch: "1.0 + 0.05 * length(velocity)"`).
+    AlongVelocity {
+        /// How many times longer along the motion than `size` says.
+        stretch: Input,
+    },
+    /// In the plane through the particle square to this world-space
+    /// normal (a ripple on water, a leaf lying flat).
+    Fixed(V3),
 }
 
 /// How `blend: Alpha` sprites are ordered (`order:`).

@@ -46,6 +46,74 @@ pub struct Render {
     /// `order: Weighted` (with `blend: Alpha`): weighted blended
     /// order-independent transparency instead of back to front.
     pub weighted: bool,
+    /// A sprite's shape beyond a round, camera-facing disc.
+    pub shape: SpriteShape,
+}
+
+impl Render {
+    /// Whether every sprite is the soft round camera-facing disc the
+    /// compute draw paths (splat, tiles) composite: untextured, not a
+    /// trail, not shaped. Others are drawn as quads.
+    pub fn round_disc(&self) -> bool {
+        self.texture.is_none() && self.trail.is_none() && self.shape.is_plain()
+    }
+}
+
+/// How a sprite is turned, stretched and textured (`rotation`, `orient`,
+/// a vec2 `size`, `frames`).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct SpriteShape {
+    /// An f32 angle in radians about the sprite's normal.
+    pub rotation: Option<Handle<Expr>>,
+    /// Which way it faces.
+    pub orient: Orient,
+    /// `size` is a vec2 (half width, half height), not one radius.
+    pub oblong: bool,
+    /// The texture is a flipbook atlas.
+    pub flipbook: Option<Flipbook>,
+}
+
+impl SpriteShape {
+    /// A round disc facing the camera.
+    pub fn is_plain(&self) -> bool {
+        self.rotation.is_none()
+            && self.orient == Orient::FaceCamera
+            && !self.oblong
+            && self.flipbook.is_none()
+    }
+}
+
+/// Which way a sprite faces.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Orient {
+    /// Square to the camera.
+    #[default]
+    FaceCamera,
+    /// Its x along its velocity projected on the camera's plane, `stretch`
+    /// times as long as `size` says.
+    AlongVelocity {
+        /// An f32 expression of the particle.
+        stretch: Handle<Expr>,
+    },
+    /// In the plane square to a unit world-space normal.
+    Fixed {
+        /// The unit normal.
+        normal: [f32; 3],
+    },
+}
+
+/// A flipbook atlas: `columns x rows` cells of the texture, cell 0 at the
+/// top left, read along rows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Flipbook {
+    /// Cells across (1 or more, dividing the texture's width).
+    pub columns: u32,
+    /// Cells down (1 or more, dividing the texture's height).
+    pub rows: u32,
+    /// The frame, an f32 expression; cell `floor(frame)` modulo the cells.
+    pub frame: Handle<Expr>,
+    /// Cross-fade into the next cell by `fract(frame)`.
+    pub blend: bool,
 }
 
 /// A trail's ring (checked: `length` 2 to [`Trail::MAX_LENGTH`], `every`

@@ -377,7 +377,10 @@ mod tests {
         assert!((s - Vec3::splat(2.0)).length() < 1e-5, "{s}");
         assert!((t - Vec3::new(3.0, 1.0, 0.0)).length() < 1e-5, "{t}");
         let angle = r.angle_between(Quat::IDENTITY);
-        assert!((angle - std::f32::consts::FRAC_PI_4).abs() < 1e-5, "{angle}");
+        assert!(
+            (angle - std::f32::consts::FRAC_PI_4).abs() < 1e-5,
+            "{angle}"
+        );
         assert!(transform_between(a, b, 0.0).abs_diff_eq(a, 1e-5));
         assert!(transform_between(a, b, 1.0).abs_diff_eq(b, 1e-5));
     }

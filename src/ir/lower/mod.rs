@@ -26,6 +26,7 @@ mod inputs;
 mod names;
 mod numbers;
 mod ops;
+mod sprites;
 mod types;
 mod values;
 mod view;

@@ -1,5 +1,5 @@
 //! Operation nodes (forces, `Set`, collisions, death rules), collider and
-//! volume shapes, and `render`. Must not decide the order of operations
+//! volume shapes (`render` is in `sprites.rs`). Must not decide the order of operations
 //! beyond the author's `update` list, nor analyse the effect as a whole.
 
 use super::*;
@@ -273,7 +273,7 @@ impl<'a> Lowerer<'a> {
     /// The bytes of a file named in the effect (relative to the effect
     /// file's folder: [`crate::assets::resolve`]) from the asset source,
     /// with the name it was asked for by.
-    fn read_asset(&mut self, written: &str) -> (String, Result<Vec<u8>, String>) {
+    pub(super) fn read_asset(&mut self, written: &str) -> (String, Result<Vec<u8>, String>) {
         let name = crate::assets::resolve(self.file.name(), written);
         let bytes = self.assets.read(&name);
         (name, bytes)
@@ -469,156 +469,6 @@ impl<'a> Lowerer<'a> {
                 inside: false,
             },
         }
-    }
-
-    pub(super) fn render(&mut self, r: &'a fx::Spanned<fx::Render>) -> Option<Render> {
-        let (size, color, blend, texture, order) = match &r.value {
-            fx::Render::Sprites {
-                size,
-                color,
-                blend,
-                texture,
-                order,
-            } => (size, color, blend, texture, order),
-            fx::Render::Trails { .. } => return self.trails(r),
-        };
-        let size = match size {
-            Some(s) => {
-                let h = self.input(s, Some(Ty::F32), Ctx::Render, "the sprite `size`")?;
-                self.const_non_negative(h, s.span, "sprite size");
-                h
-            }
-            None => self.add(ExprKind::Const([0.05, 0.0, 0.0, 0.0]), Ty::F32, r.span),
-        };
-        let color = match color {
-            Some(c) => self.input(c, Some(Ty::Vec4), Ctx::Render, "the sprite `color`")?,
-            None => self.add(ExprKind::Const([1.0; 4]), Ty::Vec4, r.span),
-        };
-        let texture = texture.as_ref().and_then(|t| self.sprite_texture(t));
-        let blend = blend.as_ref().map_or(Blend::Alpha, |b| b.value);
-        let weighted = match order {
-            Some(o) if o.value == fx::AlphaOrder::Weighted => {
-                if blend != Blend::Alpha {
-                    self.error(
-                        Diagnostic::error(o.span, "`order: Weighted` is for `blend: Alpha`")
-                            .with_label("other blend modes need no order")
-                            .with_help("remove `order:`, or use `blend: Alpha`"),
-                    );
-                } else if let Some(t) = &texture {
-                    self.error(
-                        Diagnostic::error(
-                            o.span,
-                            "`order: Weighted` draws the soft round sprite only",
-                        )
-                        .with_label("weighted sprites are splatted")
-                        .with_related(t.span, "the texture")
-                        .with_help(
-                            "remove `texture:`, or `order:` to draw textured sprites back to front",
-                        ),
-                    );
-                }
-                true
-            }
-            _ => false,
-        };
-        Some(Render {
-            size,
-            color,
-            blend,
-            texture,
-            trail: None,
-            weighted,
-        })
-    }
-
-    /// `Trails(..)`: the ring's numbers (its bytes against wgpu's default
-    /// binding limit, reported at `length`), then `width` and `color`,
-    /// where `u` is the place along the strip.
-    fn trails(&mut self, r: &'a fx::Spanned<fx::Render>) -> Option<Render> {
-        let fx::Render::Trails {
-            length,
-            every,
-            width,
-            color,
-            blend,
-        } = &r.value
-        else {
-            return None;
-        };
-        let n = self.count(length, "the trail's length", 2, Trail::MAX_LENGTH as i64);
-        let every = every.as_ref().map_or(1, |e| {
-            self.count(e, "the trail's `every`", 1, Trail::MAX_EVERY as i64)
-        });
-        let trail = Trail { length: n, every };
-        if let Some(capacity) = self.capacity
-            && trail.bytes(capacity) > Trail::MAX_BYTES
-        {
-            let fits = Trail::MAX_BYTES / (capacity as u64 * 16);
-            self.error(
-                Diagnostic::error(
-                    length.span,
-                    format!(
-                        "a trail of {n} positions for capacity {capacity} needs {:.1} MiB, more than the {} MiB one buffer may hold",
-                        trail.bytes(capacity) as f64 / 1048576.0,
-                        Trail::MAX_BYTES >> 20
-                    ),
-                )
-                .with_label("capacity x length x 16 bytes")
-                .with_help(format!(
-                    "lower `length` to at most {fits}, or lower `capacity`"
-                )),
-            );
-        }
-        self.trail_inputs = true;
-        let size = match width {
-            Some(s) => self
-                .input(s, Some(Ty::F32), Ctx::Render, "the trail's `width`")
-                .inspect(|&h| self.const_non_negative(h, s.span, "trail width")),
-            None => Some(self.add(ExprKind::Const([0.05, 0.0, 0.0, 0.0]), Ty::F32, r.span)),
-        };
-        let color = match color {
-            Some(c) => self.input(c, Some(Ty::Vec4), Ctx::Render, "the trail's `color`"),
-            None => Some(self.add(ExprKind::Const([1.0; 4]), Ty::Vec4, r.span)),
-        };
-        self.trail_inputs = false;
-        Some(Render {
-            size: size?,
-            color: color?,
-            blend: blend.as_ref().map_or(Blend::Alpha, |b| b.value),
-            texture: None,
-            trail: Some(trail),
-            weighted: false,
-        })
-    }
-
-    /// `texture: "file.png"`: resolved against the effect file's folder and
-    /// checked here (exists, readable, starts with the PNG signature), so a
-    /// wrong path is an error at the string; the renderer decodes it.
-    fn sprite_texture(&mut self, t: &fx::Spanned<String>) -> Option<SpriteTexture> {
-        const PNG_SIGNATURE: [u8; 8] = [0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
-        let (name, bytes) = self.read_asset(&t.value);
-        let problem = match &bytes {
-            Ok(b) if b.starts_with(&PNG_SIGNATURE) => None,
-            Ok(b) if b.len() < PNG_SIGNATURE.len() => {
-                Some(format!("`{name}` is too short to be a PNG file"))
-            }
-            Ok(_) => Some(format!("`{name}` is not a PNG file")),
-            Err(e) => Some(format!("cannot read the sprite texture `{name}`: {e}")),
-        };
-        if let Some(message) = problem {
-            self.diags.push(
-                Diagnostic::error(t.span, message)
-                    .with_label("the sprite texture")
-                    .with_help("the path is relative to the effect file; give a PNG image, or remove `texture:` for the soft round sprite"),
-            );
-            return None;
-        }
-        Some(SpriteTexture {
-            written: t.value.clone(),
-            name,
-            bytes: crate::assets::AssetBytes(bytes.ok()?.into()),
-            span: t.span,
-        })
     }
 }
 

@@ -30,19 +30,40 @@ fn sprite_module(s: SystemRef<'_>, layout: &ParticleLayout, large_only: bool) ->
     let pass = if large_only { "render_large" } else { "render" };
     let mut w = Writer::new(s, layout);
     let textured = render.texture.is_some();
-    vertex_start(&mut w, pass, large_only, |w| {
+    let shape = &render.shape;
+    let outputs: &[&str] = if shape.flipbook.is_some() {
+        &["@location(2) @interpolate(flat) frame: f32,"]
+    } else {
+        &[]
+    };
+    vertex_start(&mut w, pass, large_only, outputs, |w| {
         if textured {
             w.line(registry::declaration(Resource::SpriteTexture));
             w.line(registry::declaration(Resource::SpriteSampler));
         }
     });
     render_values(&mut w, render, "size");
+    if let Some(book) = &shape.flipbook {
+        let start = w.out.len();
+        w.ensure_values(&[book.frame]);
+        let frame = w.expr(book.frame);
+        w.line(format!("out.frame = {frame};"));
+        w.regions.push(Region {
+            range: start..w.out.len(),
+            node: "render".into(),
+            span: w.fx.exprs[book.frame].span,
+        });
+    }
     w.line("// Two triangles: corners (-1,-1) (1,-1) (-1,1) / (-1,1) (1,-1) (1,1).");
     w.line("let corner_index = array<u32, 6>(0u, 1u, 2u, 2u, 1u, 3u)[vertex % 6u];");
     w.line("let corner = vec2<f32>(f32(corner_index & 1u), f32(corner_index >> 1u)) * 2.0 - 1.0;");
-    w.line(
-        "let world = a_position + (camera.right.xyz * corner.x + camera.up.xyz * corner.y) * size;",
-    );
+    if shape.is_plain() {
+        w.line(
+            "let world = a_position + (camera.right.xyz * corner.x + camera.up.xyz * corner.y) * size;",
+        );
+    } else {
+        shaped_corner(&mut w, render);
+    }
     w.line("out.clip = camera.view_proj * vec4<f32>(world, 1.0);");
     w.line("out.uv = corner;");
     w.line("out.color = color;");
@@ -55,7 +76,11 @@ fn sprite_module(s: SystemRef<'_>, layout: &ParticleLayout, large_only: bool) ->
     ));
     if textured {
         w.line("// The sprite's texture (straight alpha) over the quad, v down.");
-        w.line("let tex = textureSample(sprite_texture, sprite_sampler, vec2<f32>(in.uv.x, -in.uv.y) * 0.5 + 0.5);");
+        w.line("let st = vec2<f32>(in.uv.x, -in.uv.y) * 0.5 + 0.5;");
+        match &shape.flipbook {
+            None => w.line("let tex = textureSample(sprite_texture, sprite_sampler, st);"),
+            Some(book) => flipbook_sample(&mut w, book),
+        }
         if render.blend == crate::ir::Blend::Opaque {
             w.line("// An opaque cut-out: texels under half alpha are holes.");
             w.open("if (tex.a < 0.5) {");
@@ -85,6 +110,114 @@ fn sprite_module(s: SystemRef<'_>, layout: &ParticleLayout, large_only: bool) ->
     Some(w.finish(pass, SPRITE_VS))
 }
 
+/// `world`, the corner's place, for a sprite that is turned, stretched
+/// or oblong: its axes by `orient`, its half extents by `size` (and
+/// `stretch`), the corner turned by `rotation` in its plane.
+fn shaped_corner(w: &mut Writer, render: &crate::ir::Render) {
+    use crate::ir::Orient;
+    let shape = &render.shape;
+    let start = w.out.len();
+    let mut exprs = Vec::new();
+    exprs.extend(shape.rotation);
+    if let Orient::AlongVelocity { stretch } = shape.orient {
+        exprs.push(stretch);
+    }
+    w.ensure_values(&exprs);
+    w.line("var half = vec2<f32>(size);");
+    match shape.orient {
+        Orient::FaceCamera => {
+            w.line("let axis_x = camera.right.xyz;");
+            w.line("let axis_y = camera.up.xyz;");
+        }
+        Orient::AlongVelocity { stretch } => {
+            let stretch = w.expr(stretch);
+            w.line("// Along the velocity as the camera sees it: its part in the");
+            w.line("// camera's plane (straight at the camera: no direction, no stretch).");
+            w.line("let facing = cross(camera.right.xyz, camera.up.xyz);");
+            w.line("let seen = a_velocity - facing * dot(a_velocity, facing);");
+            w.line("let moving = dot(seen, seen) > 1e-12;");
+            w.line("let axis_x = select(camera.right.xyz, normalize(seen), moving);");
+            w.line("let axis_y = cross(facing, axis_x);");
+            w.line(format!(
+                "half.x *= select(1.0, max({stretch}, 0.0), moving);"
+            ));
+        }
+        Orient::Fixed { normal } => {
+            let (x, y) = plane_axes(normal);
+            w.line(format!("// In the plane square to {}.", konst3(normal)));
+            w.line(format!("let axis_x = {};", konst3(x)));
+            w.line(format!("let axis_y = {};", konst3(y)));
+        }
+    }
+    match shape.rotation {
+        Some(r) => {
+            let r = w.expr(r);
+            w.line(format!("let spin = vec2<f32>(cos({r}), sin({r}));"));
+            w.line("let local = corner * half;");
+            w.line("let turned = vec2<f32>(spin.x * local.x - spin.y * local.y, spin.y * local.x + spin.x * local.y);");
+        }
+        None => w.line("let turned = corner * half;"),
+    }
+    w.line("let world = a_position + axis_x * turned.x + axis_y * turned.y;");
+    w.regions.push(Region {
+        range: start..w.out.len(),
+        node: "render".into(),
+        span: w.fx.exprs[render.size].span,
+    });
+}
+
+/// Two unit axes spanning the plane square to the unit `n`, right-handed
+/// (`x` cross `y` is `n`): `x` level (no y part) unless `n` is vertical.
+fn plane_axes(n: [f32; 3]) -> ([f32; 3], [f32; 3]) {
+    let n = glam::Vec3::from(n);
+    let x = if n.y.abs() < 0.999 {
+        glam::Vec3::Y.cross(n).normalize()
+    } else {
+        glam::Vec3::X
+    };
+    let y = n.cross(x).normalize();
+    (x.into(), y.into())
+}
+
+/// `let tex = ..` from a flipbook: cell `floor(frame)` (wrapped) of the
+/// atlas, cross-faded into the next by the frame's fraction when it
+/// blends.
+fn flipbook_sample(w: &mut Writer, book: &crate::ir::Flipbook) {
+    let (c, r) = (book.columns as f32, book.rows as f32);
+    let cells = lit(c * r);
+    w.line(format!(
+        "// Flipbook: {} x {} cells, cell 0 at the top left, along rows.",
+        book.columns, book.rows
+    ));
+    w.line(format!(
+        "let k = in.frame - {cells} * floor(in.frame / {cells});"
+    ));
+    w.line(format!("let cell = min(floor(k), {cells} - 1.0);"));
+    let at = |cell: &str| {
+        format!(
+            "(vec2<f32>({cell} - {c} * floor({cell} / {c}), floor({cell} / {c})) + st) / vec2<f32>({c}, {r})",
+            c = lit(c),
+            r = lit(r)
+        )
+    };
+    w.line(format!(
+        "let tex0 = textureSample(sprite_texture, sprite_sampler, {});",
+        at("cell")
+    ));
+    if book.blend {
+        w.line(format!(
+            "let next = select(cell + 1.0, 0.0, cell + 1.0 >= {cells});"
+        ));
+        w.line(format!(
+            "let tex1 = textureSample(sprite_texture, sprite_sampler, {});",
+            at("next")
+        ));
+        w.line("let tex = mix(tex0, tex1, k - cell);");
+    } else {
+        w.line("let tex = tex0;");
+    }
+}
+
 /// `let {size_name} = ..; let color = ..;`: the render's size (a trail's
 /// width) and colour, traced to the file's `render` for naga's errors.
 pub(super) fn render_values(w: &mut Writer, render: &crate::ir::Render, size_name: &str) {
@@ -110,6 +243,7 @@ pub(super) fn vertex_start(
     w: &mut Writer,
     pass: &str,
     large_only: bool,
+    outputs: &[&str],
     extra: impl FnOnce(&mut Writer),
 ) {
     let fx = w.fx;
@@ -123,6 +257,9 @@ pub(super) fn vertex_start(
     w.line("@builtin(position) clip: vec4<f32>,");
     w.line("@location(0) uv: vec2<f32>,");
     w.line("@location(1) color: vec4<f32>,");
+    for o in outputs {
+        w.line(*o);
+    }
     w.close();
     w.blank();
     w.bindings(&[Resource::Globals, Resource::Params, Resource::StateCurrent]);

@@ -231,12 +231,12 @@ fn unit(fx: &System, h: crate::ir::Handle<crate::ir::Expr>) -> bool {
 /// Whether an effect gets the splat passes: additive sprites only (the sum
 /// does not depend on order; alpha blending does).
 pub fn splats(fx: &System) -> bool {
-    // Textured sprites are drawn as quads (the splat's kernel is the soft
-    // round mask only); trails are strips, drawn by the rasteriser. Alpha
+    // Textured and shaped sprites are drawn as quads (the splat's kernel
+    // is the soft round mask only); trails are strips, drawn by the rasteriser. Alpha
     // sprites are splatted only without an order (`order: Weighted`).
-    fx.render.as_ref().is_some_and(|r| {
-        (r.blend == Blend::Additive || weighted(fx)) && r.texture.is_none() && r.trail.is_none()
-    })
+    fx.render
+        .as_ref()
+        .is_some_and(|r| (r.blend == Blend::Additive || weighted(fx)) && r.round_disc())
 }
 
 /// Whether the effect's sprites composite by weighted blended OIT

@@ -82,12 +82,12 @@ pub const TILE_RESOLVE_VS: &str = "tiles_resolve_vs";
 pub const TILE_RESOLVE_FS: &str = "tiles_resolve_fs";
 
 /// Whether an effect gets the tile compositor's passes: alpha-blended
-/// round sprites composited in order (not `order: Weighted`), untextured,
-/// not trails.
+/// round sprites composited in order (not `order: Weighted`): untextured,
+/// unshaped camera-facing discs, not trails.
 pub fn composites(fx: &System) -> bool {
-    fx.render.as_ref().is_some_and(|r| {
-        r.blend == Blend::Alpha && !r.weighted && r.texture.is_none() && r.trail.is_none()
-    })
+    fx.render
+        .as_ref()
+        .is_some_and(|r| r.blend == Blend::Alpha && !r.weighted && r.round_disc())
 }
 
 /// The most tiles a sprite of projected radius at most the splat's

@@ -21,7 +21,7 @@ pub fn trail_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module>
     let render = fx.render.as_ref()?;
     render.trail?;
     let mut w = Writer::new(s, layout);
-    vertex_start(&mut w, "render", false, |w| {
+    vertex_start(&mut w, "render", false, &[], |w| {
         w.trail_binding(true);
         w.blank();
         w.line("// Point j of a slot's strip: 0 is the particle now, j >= 1 the ring's");
