@@ -95,6 +95,12 @@ fn scenes() -> Vec<(&'static str, u32, Vec3, Vec3)> {
             Vec3::new(0.0, 0.6, 0.0),
         ),
         (
+            "sparks",
+            90,
+            Vec3::new(-0.9, 2.4, 4.4),
+            Vec3::new(-0.2, 0.3, 0.2),
+        ),
+        (
             "statue_fountain",
             150,
             Vec3::new(2.4, 2.6, 4.6),

@@ -43,6 +43,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         include_str!("../../pipelines/welding.ron"),
     ),
     (
+        "sparks",
+        "pipelines/sparks.ron",
+        include_str!("../../pipelines/sparks.ron"),
+    ),
+    (
         "sparks_stateless",
         "pipelines/sparks_stateless.ron",
         include_str!("../../pipelines/sparks_stateless.ron"),
