@@ -95,6 +95,12 @@ fn scenes() -> Vec<(&'static str, u32, Vec3, Vec3)> {
             Vec3::new(0.0, 0.6, 0.0),
         ),
         (
+            "smoke",
+            240,
+            Vec3::new(0.9, 1.6, 5.2),
+            Vec3::new(1.0, 1.4, 0.0),
+        ),
+        (
             "sparks",
             90,
             Vec3::new(-0.9, 2.4, 4.4),

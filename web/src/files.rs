@@ -43,6 +43,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         include_str!("../../pipelines/welding.ron"),
     ),
     (
+        "smoke",
+        "pipelines/smoke.ron",
+        include_str!("../../pipelines/smoke.ron"),
+    ),
+    (
         "sparks",
         "pipelines/sparks.ron",
         include_str!("../../pipelines/sparks.ron"),
@@ -69,6 +74,10 @@ const ASSETS: &[(&str, &[u8])] = &[
     (
         "pipelines/textures/flake.png",
         include_bytes!("../../pipelines/textures/flake.png"),
+    ),
+    (
+        "pipelines/textures/smoke.png",
+        include_bytes!("../../pipelines/textures/smoke.png"),
     ),
 ];
 
