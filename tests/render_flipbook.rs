@@ -38,7 +38,8 @@ fn noise(x: f32, y: f32, seed: u32) -> f32 {
     let s = |t: f32| t * t * (3.0 - 2.0 * t);
     let (sx, sy) = (s(fx), s(fy));
     let a = lattice(ix, iy, seed) + (lattice(ix + 1, iy, seed) - lattice(ix, iy, seed)) * sx;
-    let b = lattice(ix, iy + 1, seed) + (lattice(ix + 1, iy + 1, seed) - lattice(ix, iy + 1, seed)) * sx;
+    let b = lattice(ix, iy + 1, seed)
+        + (lattice(ix + 1, iy + 1, seed) - lattice(ix, iy + 1, seed)) * sx;
     a + (b - a) * sy
 }
 
@@ -126,7 +127,10 @@ fn the_puff_thins_and_spreads_from_cell_to_cell() {
         (total, spread / total)
     };
     let (first, last) = (cell(0), cell(SIDE * SIDE - 1));
-    assert!(last.1 > first.1 * 1.4, "the last puff spreads: {first:?} then {last:?}");
+    assert!(
+        last.1 > first.1 * 1.4,
+        "the last puff spreads: {first:?} then {last:?}"
+    );
     // Each cell's edge is clear (no cell bleeds into its neighbour).
     for k in 0..SIDE * SIDE {
         for i in 0..CELL {

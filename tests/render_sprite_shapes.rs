@@ -217,7 +217,11 @@ fn a_fixed_sprite_is_seen_face_on_or_edge_on() {
 fn atlas(dir: &Path) -> [[u8; 3]; 8] {
     let colours: [[u8; 3]; 8] = std::array::from_fn(|k| {
         let k = k as u8;
-        [20 + 30 * k, 235 - 30 * k, if k.is_multiple_of(2) { 40 } else { 220 }]
+        [
+            20 + 30 * k,
+            235 - 30 * k,
+            if k.is_multiple_of(2) { 40 } else { 220 },
+        ]
     });
     let (w, h) = (32u32, 16u32);
     let mut rgba = Vec::new();

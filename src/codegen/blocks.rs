@@ -14,6 +14,9 @@ pub enum Block {
     /// `spawn.wgsl`: emitter shapes (where a newborn starts, and its
     /// direction).
     Spawn,
+    /// `spawn_mesh.wgsl`: births on and in triangle meshes (needs `Spawn`
+    /// and `Random`, and the `spawn_meshes` binding).
+    SpawnMesh,
     /// `math.wgsl`: helpers of the expression language WGSL lacks.
     Math,
     /// `heap_birth.wgsl`: births take the slots the CPU heap uploaded.
@@ -37,11 +40,12 @@ pub enum Block {
 
 impl Block {
     /// Every block, in declaration order.
-    pub const ALL: [Block; 12] = [
+    pub const ALL: [Block; 13] = [
         Block::Random,
         Block::Noise,
         Block::Shapes,
         Block::Spawn,
+        Block::SpawnMesh,
         Block::Math,
         Block::HeapBirth,
         Block::HeapDeath,
@@ -60,6 +64,7 @@ impl Block {
             Block::Noise => "noise.wgsl",
             Block::Shapes => "shapes.wgsl",
             Block::Spawn => "spawn.wgsl",
+            Block::SpawnMesh => "spawn_mesh.wgsl",
             Block::Math => "math.wgsl",
             Block::HeapBirth => "heap_birth.wgsl",
             Block::HeapDeath => "heap_death.wgsl",
@@ -79,6 +84,7 @@ impl Block {
             Block::Noise => include_str!("../../shaders/noise.wgsl"),
             Block::Shapes => include_str!("../../shaders/shapes.wgsl"),
             Block::Spawn => include_str!("../../shaders/spawn.wgsl"),
+            Block::SpawnMesh => include_str!("../../shaders/spawn_mesh.wgsl"),
             Block::Math => include_str!("../../shaders/math.wgsl"),
             Block::HeapBirth => include_str!("../../shaders/heap_birth.wgsl"),
             Block::HeapDeath => include_str!("../../shaders/heap_death.wgsl"),
@@ -94,6 +100,7 @@ impl Block {
     pub fn requires(self) -> &'static [Block] {
         match self {
             Block::Noise => &[Block::Random],
+            Block::SpawnMesh => &[Block::Spawn, Block::Random],
             Block::DepthMapLookup => &[Block::Octahedral],
             Block::DepthMapNormalTable => &[Block::DepthMapLookup],
             _ => &[],

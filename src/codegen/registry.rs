@@ -60,6 +60,9 @@ pub enum Resource {
     /// `textureLoad` by mesh colliders with `normals: Table`
     /// (`crate::depthmap::normals`).
     NormalTable,
+    /// The mesh emitters' triangles ([`crate::ir::System::spawn_meshes`]),
+    /// read by the birth pass.
+    SpawnMeshes,
     /// The sprite's texture.
     SpriteTexture,
     /// The sampler of the sprite's texture.
@@ -414,6 +417,12 @@ pub fn entry(r: Resource) -> Entry {
         Resource::PostUniform => row("post", "var<uniform> post: Post;", 0, 40),
         Resource::PostGlow => row("glow", "var glow: texture_2d<f32>;", 0, 41),
         Resource::BlitPicture => row("picture", "var picture: texture_2d<f32>;", 0, 42),
+        Resource::SpawnMeshes => row(
+            "spawn_meshes",
+            "var<storage, read> spawn_meshes: array<vec4<f32>>;",
+            0,
+            43,
+        ),
     }
 }
 
@@ -435,6 +444,7 @@ pub fn all() -> Vec<Entry> {
         Resource::DepthSampler,
         Resource::DepthMapInfo,
         Resource::NormalTable,
+        Resource::SpawnMeshes,
         Resource::SpriteTexture,
         Resource::SpriteSampler,
         Resource::SplatAccum,

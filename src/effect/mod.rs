@@ -453,6 +453,32 @@ pub enum Shape {
         #[serde(default)]
         radius: Option<Num>,
     },
+    /// `Mesh(file, scale, rotate, translate, on)`: on a triangle mesh's
+    /// surface, uniform by area (`direction` its normal there), or inside
+    /// a closed one (`direction` random). The OBJ loads as a mesh
+    /// collider's does.
+    Mesh {
+        /// The OBJ file's path, relative to the effect file.
+        file: Spanned<String>,
+        /// Uniform scale, more than 0 (default 1).
+        scale: Option<Num>,
+        /// Degrees about x, then y, then z (default 0).
+        rotate: Option<V3>,
+        /// Offset applied after scale and rotation (default 0).
+        translate: Option<V3>,
+        /// `Surface` (default) or `Volume`.
+        #[serde(default)]
+        on: Option<Spanned<MeshSpawn>>,
+    },
+}
+
+/// Where on a mesh an emitter places its births.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+pub enum MeshSpawn {
+    /// Uniform over the surface's area.
+    Surface,
+    /// Uniform inside a closed mesh.
+    Volume,
 }
 
 /// `Wind(velocity: vec3, coupling: c)`: velocity relaxes toward the wind's.

@@ -520,6 +520,12 @@ pub struct System {
     pub exprs: Arena<Expr>,
     /// The `Spawn` nodes, in file order.
     pub emitters: Vec<Emitter>,
+    /// The triangles of the emitters with a `Mesh` shape, three `vec4`s
+    /// each (the corners, in emitter space; the first's `w` is the
+    /// cumulative share of the mesh's area up to and including this
+    /// triangle, 1 at its last). The birth pass reads them as
+    /// `spawn_meshes`.
+    pub spawn_meshes: Vec<[f32; 4]>,
     /// The events this system's particles record: every `SubEmitter` of
     /// the effect whose parent this system is, in edge order.
     pub sub_emitters: Vec<SubEmitter>,

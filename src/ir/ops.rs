@@ -48,6 +48,21 @@ pub enum SpawnShape {
         /// Radius of the opening at the apex (0: a point).
         radius: f32,
     },
+    /// On a triangle mesh's surface (uniform by area) or inside it (a
+    /// closed mesh, uniform by volume). The triangles are in the system's
+    /// [`System::spawn_meshes`](crate::ir::System::spawn_meshes).
+    Mesh {
+        /// The first of its triangles' `vec4`s there (three a triangle).
+        base: u32,
+        /// How many triangles, 1 or more.
+        triangles: u32,
+        /// Inside, not on the surface.
+        volume: bool,
+        /// The mesh's bounds, in emitter space.
+        lo: [f32; 3],
+        /// The mesh's bounds, in emitter space.
+        hi: [f32; 3],
+    },
 }
 
 impl SpawnShape {
@@ -60,6 +75,7 @@ impl SpawnShape {
             | SpawnShape::Box { center, .. }
             | SpawnShape::Disc { center, .. } => *center,
             SpawnShape::Cone { apex, .. } => *apex,
+            SpawnShape::Mesh { lo, hi, .. } => std::array::from_fn(|i| 0.5 * (lo[i] + hi[i])),
         }
     }
 }

@@ -59,6 +59,9 @@ pub struct Buffers {
     /// The effect's [`Events`] (effects with a `SubEmitter`), which
     /// every system binds.
     pub(crate) events: Option<Events>,
+    /// The mesh emitters' triangles ([`crate::ir::System::spawn_meshes`]),
+    /// uploaded once when the system is made.
+    pub(crate) spawn_meshes: Option<wgpu::Buffer>,
 }
 
 /// The sub-emitters' buffers an effect's systems share: the `Events`
@@ -290,6 +293,7 @@ impl Buffers {
                 )
             }),
             events: None,
+            spawn_meshes: None,
         };
         if let Some(fl) = &buf.free_list {
             // Every slot free, lowest on top of the stack.
@@ -337,6 +341,7 @@ impl Buffers {
             Resource::DepthMapInfo => self.depth.as_ref().map(|d| &d.info),
             Resource::Trail => self.trail.as_ref(),
             Resource::Events => self.events.as_ref().map(|e| &e.buffer),
+            Resource::SpawnMeshes => self.spawn_meshes.as_ref(),
             Resource::EventArgs => self.events.as_ref().map(|e| &e.args),
             // The network's own uniform table and count, bound by the sort.
             Resource::SortPass | Resource::SortInOrder => None,

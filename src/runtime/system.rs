@@ -120,6 +120,18 @@ impl RunningSystem {
         let mut buf = Buffers::new(gpu, desc);
         buf.events = events;
         buf.depth = super::resources::DepthMaps::bake(gpu, &compiled.ir)?;
+        let meshes = &compiled.ir.spawn_meshes;
+        if !meshes.is_empty() {
+            use wgpu::util::DeviceExt as _;
+            let data: &[u8] = bytemuck::cast_slice(meshes);
+            buf.spawn_meshes = Some(gpu.device().create_buffer_init(
+                &wgpu::util::BufferInitDescriptor {
+                    label: Some("spawn meshes"),
+                    contents: data,
+                    usage: wgpu::BufferUsages::STORAGE,
+                },
+            ));
+        }
         let sorted = super::schedule::sort_mode(desc).is_some();
         if sorted {
             buf.sort = Some(super::sort::GpuSort::new(gpu, desc.capacity)?);

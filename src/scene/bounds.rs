@@ -123,6 +123,10 @@ fn system_bounds(fx: &ir::System, b: &mut Aabb) {
             SpawnShape::Cone { apex, radius, .. } => {
                 b.add_box(Vec3::from_array(*apex), Vec3::splat(*radius))
             }
+            SpawnShape::Mesh { lo, hi, .. } => {
+                b.add(Vec3::from_array(*lo));
+                b.add(Vec3::from_array(*hi));
+            }
         }
     }
     for shape in collider_shapes(fx) {

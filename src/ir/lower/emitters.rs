@@ -193,6 +193,29 @@ impl<'a> Lowerer<'a> {
 
     pub(super) fn spawn_shape(&mut self, s: &fx::Spanned<fx::Shape>) -> SpawnShape {
         match &s.value {
+            fx::Shape::Mesh {
+                file,
+                scale,
+                rotate,
+                translate,
+                on,
+            } => {
+                let placement = crate::mesh::Placement {
+                    scale: scale
+                        .as_ref()
+                        .map_or(1.0, |s| self.positive(s, "the mesh's scale")),
+                    rotate_deg: rotate
+                        .as_ref()
+                        .map_or(glam::Vec3::ZERO, |r| Self::vec3(r).into()),
+                    translate: translate
+                        .as_ref()
+                        .map_or(glam::Vec3::ZERO, |t| Self::vec3(t).into()),
+                };
+                let volume = on
+                    .as_ref()
+                    .is_some_and(|o| o.value == fx::MeshSpawn::Volume);
+                self.spawn_mesh(file, &placement, volume, on.as_ref().map(|o| o.span))
+            }
             fx::Shape::Point(at) => SpawnShape::Point { at: Self::vec3(at) },
             fx::Shape::Sphere {
                 center,

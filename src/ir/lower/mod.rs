@@ -26,6 +26,7 @@ mod inputs;
 mod names;
 mod numbers;
 mod ops;
+mod spawn_mesh;
 mod sprites;
 mod types;
 mod values;
@@ -209,6 +210,9 @@ pub(super) struct Lowerer<'a> {
     /// Set while lowering a `Spawn`'s `init`, where `emitter.velocity`
     /// can be read.
     emitter_inputs: bool,
+    /// The triangles of the mesh emitters lowered so far
+    /// ([`System::spawn_meshes`]).
+    spawn_meshes: Vec<[f32; 4]>,
     /// The effect's capacity once checked (what a trail's ring is sized by).
     capacity: Option<u32>,
 }
@@ -249,6 +253,7 @@ impl<'a> Lowerer<'a> {
             trail_inputs: false,
             parent_inputs: None,
             emitter_inputs: false,
+            spawn_meshes: Vec::new(),
             capacity: None,
         }
     }
@@ -460,6 +465,7 @@ impl<'a> Lowerer<'a> {
             values: std::mem::take(&mut self.values),
             exprs: std::mem::take(&mut self.exprs),
             emitters,
+            spawn_meshes: std::mem::take(&mut self.spawn_meshes),
             sub_emitters,
             record: self.systems.records[this].clone(),
             event_births,

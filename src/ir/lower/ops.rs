@@ -286,6 +286,22 @@ impl<'a> Lowerer<'a> {
         file: &fx::Spanned<String>,
         placement: &crate::mesh::Placement,
     ) -> crate::mesh::Mesh {
+        let (mesh, warnings) = self.load_mesh_quietly(file, placement);
+        for w in &warnings {
+            self.diags
+                .push(Diagnostic::warning(file.span, w.to_string()).with_label("open mesh"));
+        }
+        mesh
+    }
+
+    /// [`Self::load_mesh`] leaving the warnings to the caller (an emitter's
+    /// surface need not be closed); an error is reported at `file` and
+    /// gives an empty mesh.
+    pub(super) fn load_mesh_quietly(
+        &mut self,
+        file: &fx::Spanned<String>,
+        placement: &crate::mesh::Placement,
+    ) -> (crate::mesh::Mesh, Vec<crate::mesh::MeshWarning>) {
         let (name, bytes) = self.read_asset(&file.value);
         let path = std::path::Path::new(&name);
         let loaded = bytes
@@ -295,20 +311,14 @@ impl<'a> Lowerer<'a> {
             })
             .and_then(|bytes| crate::mesh::parse_obj(path, &bytes, placement));
         match loaded {
-            Ok(loaded) => {
-                for w in &loaded.warnings {
-                    self.diags.push(
-                        Diagnostic::warning(file.span, w.to_string()).with_label("open mesh"),
-                    );
-                }
-                loaded.mesh
-            }
+            Ok(loaded) => (loaded.mesh, loaded.warnings),
             Err(e) => {
                 self.error(Diagnostic::error(file.span, e.to_string()).with_label("this mesh"));
-                crate::mesh::Mesh {
+                let empty = crate::mesh::Mesh {
                     positions: Vec::new(),
                     triangles: Vec::new(),
-                }
+                };
+                (empty, Vec::new())
             }
         }
     }

@@ -25,6 +25,10 @@ pub fn birth_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
     }
     w.use_block(Block::Random);
     w.use_block(Block::Spawn);
+    if !fx.spawn_meshes.is_empty() {
+        binds.push(Resource::SpawnMeshes);
+        w.use_block(Block::SpawnMesh);
+    }
     w.header("birth");
     w.particle_struct();
     w.globals_struct();
@@ -157,6 +161,28 @@ impl Writer<'_> {
                 r(1),
                 r(2),
                 r(3)
+            ),
+            SpawnShape::Mesh {
+                base,
+                triangles,
+                volume: false,
+                ..
+            } => format!(
+                "spawn_mesh_surface({base}u, {triangles}u, {}, {}, {})",
+                r(0),
+                r(1),
+                r(2)
+            ),
+            SpawnShape::Mesh {
+                base,
+                triangles,
+                volume: true,
+                lo,
+                hi,
+            } => format!(
+                "spawn_mesh_volume(rng, {base}u, {triangles}u, {}, {})",
+                konst3(*lo),
+                konst3(*hi)
             ),
         };
         self.line(format!("let s = {sample};"));
