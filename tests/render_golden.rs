@@ -107,6 +107,12 @@ fn scenes() -> Vec<(&'static str, u32, Vec3, Vec3)> {
             Vec3::new(-0.2, 0.3, 0.2),
         ),
         (
+            "statue_dust",
+            180,
+            Vec3::new(2.4, 2.6, 4.6),
+            Vec3::new(-0.3, 1.2, 0.0),
+        ),
+        (
             "statue_fountain",
             150,
             Vec3::new(2.4, 2.6, 4.6),

@@ -48,6 +48,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         include_str!("../../pipelines/smoke.ron"),
     ),
     (
+        "statue_dust",
+        "pipelines/statue_dust.ron",
+        include_str!("../../pipelines/statue_dust.ron"),
+    ),
+    (
         "sparks",
         "pipelines/sparks.ron",
         include_str!("../../pipelines/sparks.ron"),
