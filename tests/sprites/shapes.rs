@@ -5,11 +5,9 @@
 //! frame k shows atlas cell k). Each is measured in the picture: the lit
 //! pixels' principal axis and elongation, the centre pixel's colour.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 
-use common::gpu;
+use crate::common::gpu;
 use glam::Vec3;
 use snowdrift::render::{Camera, DrawPath, Image, RenderOptions, Renderer};
 use snowdrift::runtime::Simulation;
@@ -74,7 +72,7 @@ fn draw(compiled: &Compiled, k: f32) -> Image {
     };
     let mut r = Renderer::with_path(gpu, compiled, options, DrawPath::Auto).expect("renderer");
     assert_eq!(
-        r.path(common::one(compiled).name()),
+        r.path(crate::common::one(compiled).name()),
         Some(DrawPath::Quads),
         "shaped sprites are drawn as quads"
     );

@@ -4,7 +4,7 @@
 //! `pipelines/smoke.ron`, which plays it over each puff's life.
 //!
 //! After an intended change to the drawing, rewrite the shipped atlas (and
-//! look at it): `SNOWDRIFT_BLESS=1 cargo test --test render_flipbook`.
+//! look at it): `SNOWDRIFT_BLESS=1 cargo test --test sprites flipbook`.
 
 use std::path::PathBuf;
 

@@ -5,9 +5,7 @@
 //! and of the torus (a shape that is not convex), placed by `scale` and
 //! `translate` and moved with the emitter.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use glam::{Mat4, Vec3};
 
 /// 20,000 particles born in one step on `shape`, standing still, with

@@ -3,9 +3,7 @@
 //! `emitter.velocity` inherited by newborns. Expected values come from the
 //! path (its length, its speed), never from an earlier run.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use glam::{Mat4, Vec3};
 use snowdrift::Overrides;
 use snowdrift::effect::Allocator;
@@ -213,7 +211,7 @@ fn placing_an_emitter_is_not_moving_it() {
 
 #[test]
 fn run_move_carries_an_emitter_along_a_path() {
-    use common::cli::snowdrift;
+    use crate::common::cli::snowdrift;
     // 3 m/s for 60 steps of 1/60 s (3 m) at 200 a metre: 600 births.
     let run = snowdrift([
         "run",

@@ -1,0 +1,9 @@
+//! Sprites beyond the round camera-facing disc (one test binary):
+//! `shapes` (orientation, rotation, oblong sizes, flipbook cells measured
+//! in the picture), `flipbook` (the shipped smoke atlas and the code that
+//! draws it).
+
+#[path = "../common/mod.rs"]
+mod common;
+mod flipbook;
+mod shapes;
