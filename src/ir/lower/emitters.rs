@@ -200,17 +200,7 @@ impl<'a> Lowerer<'a> {
                 translate,
                 on,
             } => {
-                let placement = crate::mesh::Placement {
-                    scale: scale
-                        .as_ref()
-                        .map_or(1.0, |s| self.positive(s, "the mesh's scale")),
-                    rotate_deg: rotate
-                        .as_ref()
-                        .map_or(glam::Vec3::ZERO, |r| Self::vec3(r).into()),
-                    translate: translate
-                        .as_ref()
-                        .map_or(glam::Vec3::ZERO, |t| Self::vec3(t).into()),
-                };
+                let placement = self.placement(scale, rotate, translate);
                 let volume = on
                     .as_ref()
                     .is_some_and(|o| o.value == fx::MeshSpawn::Volume);

@@ -196,17 +196,7 @@ impl<'a> Lowerer<'a> {
                 maps,
                 normals,
             } => {
-                let placement = crate::mesh::Placement {
-                    scale: scale
-                        .as_ref()
-                        .map_or(1.0, |s| self.positive(s, "the mesh's scale")),
-                    rotate_deg: rotate
-                        .as_ref()
-                        .map_or(glam::Vec3::ZERO, |r| Self::vec3(r).into()),
-                    translate: translate
-                        .as_ref()
-                        .map_or(glam::Vec3::ZERO, |t| Self::vec3(t).into()),
-                };
+                let placement = self.placement(scale, rotate, translate);
                 let maps: Vec<_> = self
                     .maps(maps.as_ref(), s.span)
                     .into_iter()
@@ -281,6 +271,27 @@ impl<'a> Lowerer<'a> {
 
     /// Loads a collider's mesh, relative to the effect file; errors and the
     /// open-mesh warning point at the `file` string.
+    /// A mesh's `scale` (more than 0, default 1), `rotate` and `translate`
+    /// (default 0), as a collider's or an emitter's mesh is placed.
+    pub(super) fn placement(
+        &mut self,
+        scale: &Option<fx::Num>,
+        rotate: &Option<fx::V3>,
+        translate: &Option<fx::V3>,
+    ) -> crate::mesh::Placement {
+        crate::mesh::Placement {
+            scale: scale
+                .as_ref()
+                .map_or(1.0, |s| self.positive(s, "the mesh's scale")),
+            rotate_deg: rotate
+                .as_ref()
+                .map_or(glam::Vec3::ZERO, |r| Self::vec3(r).into()),
+            translate: translate
+                .as_ref()
+                .map_or(glam::Vec3::ZERO, |t| Self::vec3(t).into()),
+        }
+    }
+
     fn load_mesh(
         &mut self,
         file: &fx::Spanned<String>,
