@@ -129,7 +129,7 @@ impl Gen {
     // ----- nodes ---------------------------------------------------------------
 
     pub(crate) fn shape(&mut self) -> String {
-        match self.rng.below(5) {
+        match self.rng.below(6) {
             0 => format!("Point({})", self.vec_lit(3, -1.0, 1.0)),
             1 => format!(
                 "Sphere(center: {}, radius: {}, surface: {})",
@@ -147,6 +147,20 @@ impl Gen {
                 };
                 let half = self.site(good, |_| "(0.5, -0.5, 0.5)".into(), "spawn box half");
                 format!("Box(center: {}, half: {half})", self.vec_lit(3, -1.0, 1.0))
+            }
+            4 => {
+                // The shipped meshes, small ones (inside a mesh, the birth
+                // pass tests every triangle for each try).
+                let (file, on) = *self.rng.pick(&[
+                    ("meshes/box.obj", "Volume"),
+                    ("meshes/box.obj", "Surface"),
+                    ("meshes/sphere.obj", "Surface"),
+                ]);
+                format!(
+                    "Mesh(file: \"{file}\", scale: {}, translate: {}, on: {on})",
+                    self.positive(0.2, 2.0, "spawn mesh scale"),
+                    self.vec_lit(3, -1.0, 1.0)
+                )
             }
             3 => format!(
                 "Disc(center: {}, normal: {}, radius: {})",
@@ -599,6 +613,23 @@ impl Gen {
                 r.push(format!("color: {}", self.input(Ty::V4, Ctx::Frame, false)));
             }
             r.push(format!("blend: {blend}"));
+            if self.rng.chance(20) {
+                r.push(format!(
+                    "rotation: {}",
+                    self.input(Ty::F32, Ctx::Frame, false)
+                ));
+            }
+            match self.rng.below(10) {
+                0 => r.push(format!(
+                    "orient: AlongVelocity(stretch: {})",
+                    self.input(Ty::F32, Ctx::Frame, false)
+                )),
+                1 => r.push(format!(
+                    "orient: Fixed({})",
+                    self.direction("sprite normal")
+                )),
+                _ => {}
+            }
             writeln!(t, "    render: Sprites({}),", r.join(", ")).unwrap();
         }
         if self.rng.chance(30) {
