@@ -250,15 +250,23 @@ fn distance(a: [f64; 3], b: [u8; 3]) -> f64 {
         .sqrt()
 }
 
+/// A still sprite showing cell `params.k` of the [`atlas`] (written into
+/// a temporary folder `name`), cross-fading when `blend`.
+fn flipbook(name: &str, blend: bool) -> (Compiled, [[u8; 3]; 8]) {
+    let dir = temp_dir(name);
+    let colours = atlas(&dir);
+    let render = format!(
+        r#"Sprites(size: 0.4, blend: Opaque, texture: "atlas.png", frames: (4, 2), frame: "params.k", blend_frames: {blend})"#
+    );
+    (
+        compile_in(&dir, &one_sprite("(0.0, 0.0, 0.0)", &render)),
+        colours,
+    )
+}
+
 #[test]
 fn flipbook_frame_k_shows_atlas_cell_k() {
-    let dir = temp_dir("flipbook");
-    let colours = atlas(&dir);
-    let text = one_sprite(
-        "(0.0, 0.0, 0.0)",
-        r#"Sprites(size: 0.4, blend: Opaque, texture: "atlas.png", frames: (4, 2), frame: "params.k")"#,
-    );
-    let compiled = compile_in(&dir, &text);
+    let (compiled, colours) = flipbook("flipbook", false);
     // Frame 8 and -1 wrap to cells 0 and 7.
     for (frame, cell) in [
         (0.0, 0),
@@ -285,13 +293,7 @@ fn flipbook_frame_k_shows_atlas_cell_k() {
 
 #[test]
 fn blended_frames_cross_fade_into_the_next_cell() {
-    let dir = temp_dir("blend");
-    let colours = atlas(&dir);
-    let text = one_sprite(
-        "(0.0, 0.0, 0.0)",
-        r#"Sprites(size: 0.4, blend: Opaque, texture: "atlas.png", frames: (4, 2), frame: "params.k", blend_frames: true)"#,
-    );
-    let compiled = compile_in(&dir, &text);
+    let (compiled, colours) = flipbook("blend", true);
     for (frame, a, b, t) in [
         (2.25f32, 2usize, 3usize, 0.25f64),
         (3.5, 3, 4, 0.5),
