@@ -70,19 +70,15 @@ impl Lowerer<'_> {
         for (t, area) in mesh.triangles.iter().zip(&areas) {
             running += *area as f64;
             let [a, b, c] = corners(t);
-            // The last share is exactly 1, whatever the rounding.
-            let share = if running >= total {
-                1.0
-            } else {
-                (running / total) as f32
-            };
+            let share = (running / total) as f32;
             self.spawn_meshes.push([a.x, a.y, a.z, share]);
             self.spawn_meshes.push([b.x, b.y, b.z, 0.0]);
             self.spawn_meshes.push([c.x, c.y, c.z, 0.0]);
         }
-        if let Some(last) = self.spawn_meshes.len().checked_sub(3) {
-            self.spawn_meshes[last][3] = 1.0;
-        }
+        // The last share is exactly 1, whatever the rounding (the mesh has
+        // a triangle: an empty one returned above).
+        let last = self.spawn_meshes.len() - 3;
+        self.spawn_meshes[last][3] = 1.0;
         let (lo, hi) = mesh.positions.iter().fold(
             (glam::Vec3::splat(f32::MAX), glam::Vec3::splat(f32::MIN)),
             |(lo, hi), p| (lo.min(*p), hi.max(*p)),
