@@ -9,7 +9,7 @@ use snowdrift::mesh::{Mesh, generate};
 fn main() -> std::io::Result<()> {
     let dir = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "meshes".into()));
     std::fs::create_dir_all(&dir)?;
-    let meshes: [(&str, Mesh, &str); 4] = [
+    let meshes: [(&str, Mesh, &str); 6] = [
         (
             "sphere",
             generate::sphere(1.0, 48, 24),
@@ -30,13 +30,23 @@ fn main() -> std::io::Result<()> {
             generate::statue(40, 10),
             "generate::statue(40, 10)",
         ),
+        ("leaf", generate::leaf(8), "generate::leaf(8)"),
+        (
+            "pebble",
+            generate::sphere(1.0, 10, 11),
+            "generate::sphere(1.0, 10, 11)",
+        ),
     ];
     for (name, mesh, call) in meshes {
         let path = dir.join(format!("{name}.obj"));
         let mut out = std::io::BufWriter::new(std::fs::File::create(&path)?);
+        let shape = match mesh.boundary_edges() {
+            0 => "closed, counter-clockwise seen from outside",
+            _ => "an open sheet, counter-clockwise seen from above",
+        };
         let comment = format!(
             "snowdrift: {call} (src/mesh/generate.rs), written by `cargo run --example make_meshes`.\n\
-             {} vertices, {} triangles, closed, counter-clockwise seen from outside.",
+             {} vertices, {} triangles, {shape}.",
             mesh.positions.len(),
             mesh.triangles.len()
         );

@@ -90,6 +90,8 @@ pub struct Compiled {
     pub view: Option<ir::View>,
     /// The picture's bloom, when the file asks for one.
     pub bloom: Option<ir::Bloom>,
+    /// The light that shades mesh particles and the colliders.
+    pub light: ir::Light,
 }
 
 /// One system of a compiled effect: its IR (for the CPU side of births:
@@ -224,6 +226,7 @@ pub fn generate(effect: ir::Effect) -> Result<Compiled, Vec<Diagnostic>> {
         events: effect.events,
         view: effect.view,
         bloom: effect.bloom,
+        light: effect.light,
     })
 }
 

@@ -252,8 +252,13 @@ fn render(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
         // write it (blended ones are translucent).
         depth_test: true,
         depth_write: r.blend == Blend::Opaque,
-        // A trail: two triangles per segment between its points.
-        vertices: r.trail.map_or(6, |t| 6 * t.length),
+        // A trail: two triangles per segment between its points; a mesh:
+        // its corners.
+        vertices: match (&r.trail, &r.mesh) {
+            (Some(t), _) => 6 * t.length,
+            (_, Some(m)) => 3 * m.triangles(),
+            _ => 6,
+        },
     };
     vec![draw(
         module,

@@ -63,6 +63,9 @@ pub enum Resource {
     /// The mesh emitters' triangles ([`crate::ir::System::spawn_meshes`]),
     /// read by the birth pass.
     SpawnMeshes,
+    /// The corners of the mesh each particle draws
+    /// ([`crate::ir::MeshParticles::vertices`]), read by `render: Meshes`.
+    ParticleMesh,
     /// The sprite's texture.
     SpriteTexture,
     /// The sampler of the sprite's texture.
@@ -423,6 +426,12 @@ pub fn entry(r: Resource) -> Entry {
             0,
             43,
         ),
+        Resource::ParticleMesh => row(
+            "particle_mesh",
+            "var<storage, read> particle_mesh: array<vec4<f32>>;",
+            0,
+            44,
+        ),
     }
 }
 
@@ -445,6 +454,7 @@ pub fn all() -> Vec<Entry> {
         Resource::DepthMapInfo,
         Resource::NormalTable,
         Resource::SpawnMeshes,
+        Resource::ParticleMesh,
         Resource::SpriteTexture,
         Resource::SpriteSampler,
         Resource::SplatAccum,

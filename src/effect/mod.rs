@@ -134,6 +134,21 @@ pub struct Shared {
     /// `bloom`: bright light blurred and added back before the tone map
     /// (default: none).
     pub bloom: Option<Spanned<Bloom>>,
+    /// `light`: the one directional light (plus ambient) that shades mesh
+    /// particles and the colliders (default: from above, a little in
+    /// front and to the right, ambient 0.35).
+    pub light: Option<Spanned<Light>>,
+}
+
+/// `Light(direction: (x, y, z), ambient: a)`: a directional light.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Light {
+    /// Towards the light (normalised; must not be zero).
+    pub direction: V3,
+    /// 0 to 1 (default 0.35): the share of light a surface facing away
+    /// still gets.
+    pub ambient: Option<Num>,
 }
 
 /// `System(capacity: .., nodes: {..}, update: [..], render: ..)`: one
@@ -687,6 +702,39 @@ pub enum Render {
         /// How strips combine with what is behind them (default `Alpha`).
         blend: Option<Spanned<Blend>>,
     },
+    /// `Meshes(file, scale, orient, color)`: an instance of the OBJ mesh
+    /// per live particle, opaque, lit by the effect's `light:`,
+    /// depth-tested and writing depth. Random numbers are not allowed in
+    /// its inputs.
+    Meshes {
+        /// The OBJ file's path, relative to the effect file (loaded as a
+        /// mesh collider's is, its own coordinates about the particle).
+        file: Spanned<String>,
+        /// Uniform scale of the mesh, an f32 expression (default 1).
+        #[serde(default)]
+        scale: Option<Input>,
+        /// How each instance is turned (default: as modelled).
+        #[serde(default)]
+        orient: Option<Spanned<MeshOrient>>,
+        /// Colour, a vec4 (its alpha is ignored: meshes are opaque);
+        /// default white.
+        #[serde(default)]
+        color: Option<Input>,
+    },
+}
+
+/// How a mesh particle is turned (`Meshes(orient: ..)`).
+#[derive(Debug, Clone, Deserialize)]
+pub enum MeshOrient {
+    /// A random orientation of its own, uniform over all rotations, kept
+    /// for its life.
+    Random,
+    /// The mesh's +z along the velocity, its +y as near world up as that
+    /// allows (as modelled while it stands still).
+    AlongVelocity,
+    /// `Rotation("vec3(..)")`: angles in radians about x, then y, then z,
+    /// a vec3 expression of the particle (a leaf that tumbles).
+    Rotation(Input),
 }
 
 /// Which way a sprite faces (`orient:`).

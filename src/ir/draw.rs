@@ -48,6 +48,9 @@ pub struct Render {
     pub weighted: bool,
     /// A sprite's shape beyond a round, camera-facing disc.
     pub shape: SpriteShape,
+    /// `Meshes(..)`: an instanced mesh per particle instead of a sprite;
+    /// `size` is then its scale and `blend` is `Opaque`.
+    pub mesh: Option<MeshParticles>,
 }
 
 impl Render {
@@ -55,7 +58,66 @@ impl Render {
     /// compute draw paths (splat, tiles) composite: untextured, not a
     /// trail, not shaped. Others are drawn as quads.
     pub fn round_disc(&self) -> bool {
-        self.texture.is_none() && self.trail.is_none() && self.shape.is_plain()
+        self.texture.is_none()
+            && self.trail.is_none()
+            && self.mesh.is_none()
+            && self.shape.is_plain()
+    }
+}
+
+/// `render: Meshes(..)`: the mesh every particle draws, its orientation
+/// and the effect's light it is shaded by.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshParticles {
+    /// The asset name the file resolved to.
+    pub name: String,
+    /// Two `vec4` per corner, three corners per triangle, unindexed: the
+    /// position (w = 1) and the face's unit normal (w = 0), in the mesh's
+    /// own coordinates.
+    pub vertices: Vec<[f32; 4]>,
+    /// How each instance is turned.
+    pub orient: MeshOrient,
+    /// The light that shades it (the effect's).
+    pub light: Light,
+}
+
+impl MeshParticles {
+    /// Triangles in the mesh.
+    pub fn triangles(&self) -> u32 {
+        (self.vertices.len() / 6) as u32
+    }
+}
+
+/// How a mesh particle is turned.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MeshOrient {
+    /// As modelled.
+    Modelled,
+    /// A random rotation per particle, uniform, kept for its life.
+    Random,
+    /// Its +z along the velocity, its +y as near world up as that allows.
+    AlongVelocity,
+    /// A vec3 of angles in radians about x, then y, then z.
+    Rotation(Handle<Expr>),
+}
+
+/// The effect's one directional light and ambient (`light: Light(..)`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    /// Unit vector towards the light.
+    pub direction: [f32; 3],
+    /// 0 to 1: the share of light a surface facing away still gets.
+    pub ambient: f32,
+}
+
+impl Default for Light {
+    /// From above, a little in front and to the right; ambient 0.35.
+    fn default() -> Self {
+        let d = glam::Vec3::new(0.4, 1.0, 0.6).normalize();
+        Light {
+            direction: d.into(),
+            ambient: 0.35,
+        }
     }
 }
 

@@ -484,6 +484,8 @@ pub struct Effect {
     pub view: Option<View>,
     /// The picture's bloom, when the file asks for one.
     pub bloom: Option<Bloom>,
+    /// The light that shades mesh particles and the colliders.
+    pub light: Light,
 }
 
 impl Effect {

@@ -1,5 +1,6 @@
-//! Procedural closed meshes, outward-facing (counter-clockwise seen from
-//! outside). `examples/make_meshes.rs` writes the shipped `meshes/*.obj`
+//! Procedural meshes: closed ones outward-facing (counter-clockwise seen
+//! from outside), and one open sheet (the leaf, counter-clockwise seen
+//! from above). `examples/make_meshes.rs` writes the shipped `meshes/*.obj`
 //! with these functions; `meshes/README.md` lists the parameters.
 
 use std::f32::consts::{PI, TAU};
@@ -158,6 +159,55 @@ pub fn statue(segments: u32, head_rings: u32) -> Mesh {
     revolve(&profile, segments)
 }
 
+/// A leaf for mesh particles: an open sheet, 1 long along x (from -0.5 to
+/// 0.5) and 0.5 across at its widest, folded along its midrib so its edges
+/// stand 0.04 above it, counter-clockwise seen from above (+y), in
+/// `segments` steps along its length (`4 * (segments - 1)` triangles; it
+/// panics for `segments < 2`).
+pub fn leaf(segments: u32) -> Mesh {
+    assert!(segments >= 2, "a leaf needs 2 segments or more");
+    let n = segments;
+    let x = |i: u32| i as f32 / n as f32 - 0.5;
+    // Half the width at step i: 0 at the tip and the stalk.
+    let half = |i: u32| 0.25 * (PI * i as f32 / n as f32).sin().powf(0.8);
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    // The midrib's points 0..=n, then each inner step's two edge points.
+    for i in 0..=n {
+        positions.push(Vec3::new(x(i), 0.0, 0.0));
+    }
+    let edge = |i: u32, side: u32| n + 1 + 2 * (i - 1) + side;
+    for i in 1..n {
+        let lift = 0.16 * half(i);
+        positions.push(Vec3::new(x(i), lift, -half(i))); // side 0: -z
+        positions.push(Vec3::new(x(i), lift, half(i))); // side 1: +z
+    }
+    for i in 0..n {
+        let (a, b) = (i, i + 1);
+        for side in 0..2 {
+            let quad: Vec<u32> = [(i, side), (i + 1, side)]
+                .iter()
+                .filter(|(k, _)| *k >= 1 && *k < n)
+                .map(|&(k, s)| edge(k, s))
+                .collect();
+            let mut corners = vec![a, b];
+            corners.extend(quad.iter().rev());
+            // A fan over the midrib segment and its edge points, each
+            // wound to face up.
+            for t in 1..corners.len() - 1 {
+                let tri = [corners[0], corners[t], corners[t + 1]];
+                let [p, q, r] = tri.map(|k| positions[k as usize]);
+                let up = (q - p).cross(r - p).y > 0.0;
+                triangles.push(if up { tri } else { [tri[0], tri[2], tri[1]] });
+            }
+        }
+    }
+    Mesh {
+        positions,
+        triangles,
+    }
+}
+
 /// The volume enclosed (positive for outward-facing triangles).
 pub fn signed_volume(m: &Mesh) -> f32 {
     m.triangles
@@ -192,5 +242,22 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_leaf_is_one_sheet_facing_up() {
+        let m = leaf(8);
+        assert_eq!(m.triangles.len(), 4 * 7);
+        for t in &m.triangles {
+            let [a, b, c] = t.map(|i| m.positions[i as usize]);
+            let n = (b - a).cross(c - a);
+            assert!(n.length() > 1e-6, "degenerate triangle {t:?}");
+            assert!(n.normalize().y > 0.9, "triangle {t:?} faces {n}");
+        }
+        // One sheet: every edge is shared by at most two triangles, and the
+        // outline (the boundary) runs round both sides.
+        assert_eq!(m.boundary_edges(), 2 * 8);
+        let (lo, hi) = m.bounds();
+        assert!((hi.x - lo.x - 1.0).abs() < 1e-6 && (hi.z - lo.z - 0.5).abs() < 0.01);
     }
 }

@@ -62,10 +62,11 @@ impl Solids {
         use wgpu::util::DeviceExt as _;
         let hand = crate::codegen::solids::module().map_err(RenderError::Shader)?;
         let module = pipelines::shader_module(gpu, hand.name, &hand.validated.module);
-        let light = Vec3::new(0.4, 1.0, 0.6).normalize();
+        let light = compiled.light;
+        let [x, y, z] = light.direction;
         let uniform = crate::structs::Solid {
-            color: [0.55, 0.56, 0.6, 0.35],
-            light: [light.x, light.y, light.z, 0.0],
+            color: [0.55, 0.56, 0.6, light.ambient],
+            light: [x, y, z, 0.0],
         };
         let solid = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("solid"),

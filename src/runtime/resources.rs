@@ -62,6 +62,9 @@ pub struct Buffers {
     /// The mesh emitters' triangles ([`crate::ir::System::spawn_meshes`]),
     /// uploaded once when the system is made.
     pub(crate) spawn_meshes: Option<wgpu::Buffer>,
+    /// The mesh every particle draws ([`crate::ir::MeshParticles`]'s
+    /// corners), uploaded once.
+    pub(crate) particle_mesh: Option<wgpu::Buffer>,
 }
 
 /// The sub-emitters' buffers an effect's systems share: the `Events`
@@ -294,6 +297,7 @@ impl Buffers {
             }),
             events: None,
             spawn_meshes: None,
+            particle_mesh: None,
         };
         if let Some(fl) = &buf.free_list {
             // Every slot free, lowest on top of the stack.
@@ -342,6 +346,7 @@ impl Buffers {
             Resource::Trail => self.trail.as_ref(),
             Resource::Events => self.events.as_ref().map(|e| &e.buffer),
             Resource::SpawnMeshes => self.spawn_meshes.as_ref(),
+            Resource::ParticleMesh => self.particle_mesh.as_ref(),
             Resource::EventArgs => self.events.as_ref().map(|e| &e.args),
             // The network's own uniform table and count, bound by the sort.
             Resource::SortPass | Resource::SortInOrder => None,

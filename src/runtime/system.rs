@@ -120,18 +120,10 @@ impl RunningSystem {
         let mut buf = Buffers::new(gpu, desc);
         buf.events = events;
         buf.depth = super::resources::DepthMaps::bake(gpu, &compiled.ir)?;
-        let meshes = &compiled.ir.spawn_meshes;
-        if !meshes.is_empty() {
-            use wgpu::util::DeviceExt as _;
-            let data: &[u8] = bytemuck::cast_slice(meshes);
-            buf.spawn_meshes = Some(gpu.device().create_buffer_init(
-                &wgpu::util::BufferInitDescriptor {
-                    label: Some("spawn meshes"),
-                    contents: data,
-                    usage: wgpu::BufferUsages::STORAGE,
-                },
-            ));
-        }
+        buf.spawn_meshes = constant_storage(gpu, "spawn meshes", &compiled.ir.spawn_meshes);
+        let drawn_mesh = compiled.ir.render.as_ref().and_then(|r| r.mesh.as_ref());
+        buf.particle_mesh =
+            drawn_mesh.and_then(|m| constant_storage(gpu, "particle mesh", &m.vertices));
         let sorted = super::schedule::sort_mode(desc).is_some();
         if sorted {
             buf.sort = Some(super::sort::GpuSort::new(gpu, desc.capacity)?);
@@ -807,4 +799,18 @@ fn emitters_moved(
             })
         })
         .collect()
+}
+
+/// A read-only storage buffer holding `data`, uploaded once; `None` when
+/// there is nothing to hold.
+fn constant_storage(gpu: &Gpu, label: &str, data: &[[f32; 4]]) -> Option<wgpu::Buffer> {
+    use wgpu::util::DeviceExt as _;
+    (!data.is_empty()).then(|| {
+        gpu.device()
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::cast_slice(data),
+                usage: wgpu::BufferUsages::STORAGE,
+            })
+    })
 }

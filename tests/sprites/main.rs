@@ -1,9 +1,10 @@
 //! Sprites beyond the round camera-facing disc (one test binary):
 //! `shapes` (orientation, rotation, oblong sizes, flipbook cells measured
 //! in the picture), `flipbook` (the shipped smoke atlas and the code that
-//! draws it).
+//! draws it), `meshes` (mesh particles: shading, size, depth, orientation).
 
 #[path = "../common/mod.rs"]
 mod common;
 mod flipbook;
+mod meshes;
 mod shapes;

@@ -67,6 +67,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
 /// The meshes and textures an effect may name.
 const ASSETS: &[(&str, &[u8])] = &[
     ("meshes/box.obj", include_bytes!("../../meshes/box.obj")),
+    ("meshes/leaf.obj", include_bytes!("../../meshes/leaf.obj")),
+    (
+        "meshes/pebble.obj",
+        include_bytes!("../../meshes/pebble.obj"),
+    ),
     (
         "meshes/sphere.obj",
         include_bytes!("../../meshes/sphere.obj"),

@@ -23,6 +23,7 @@ mod emitters;
 mod events;
 mod fold;
 mod inputs;
+mod meshes;
 mod names;
 mod numbers;
 mod ops;
@@ -59,6 +60,7 @@ pub fn lower(
     for (i, s) in src.systems.iter().enumerate() {
         let mut l = Lowerer::new(file, assets, &systems, Some(i));
         l.time_step = settings.time_step;
+        l.light = settings.light;
         let system = l.system(&src.shared, s);
         diags.append(&mut l.diags);
         lowered.extend(system);
@@ -98,6 +100,7 @@ pub fn lower(
             events,
             view: settings.view,
             bloom: settings.bloom,
+            light: settings.light,
         },
         diags,
     ))
@@ -109,6 +112,7 @@ struct Settings {
     time_step: f32,
     view: Option<View>,
     bloom: Option<Bloom>,
+    light: Light,
 }
 
 /// Where an expression is evaluated; some names exist only in some places.
@@ -169,6 +173,9 @@ pub(super) struct Lowerer<'a> {
     /// The effect's time step, once checked (what a continuous event's
     /// most events a step are counted in).
     time_step: f32,
+    /// The effect's light, once checked (what mesh particles are shaded
+    /// by).
+    light: Light,
     /// Where named files come from (the compiler opens none itself).
     assets: &'a dyn crate::assets::AssetSource,
     diags: Vec<Diagnostic>,
@@ -229,6 +236,7 @@ impl<'a> Lowerer<'a> {
             systems,
             this,
             time_step: 1.0 / 60.0,
+            light: Light::default(),
             assets,
             diags: Vec::new(),
             attrs: Arena::new(),
@@ -300,6 +308,10 @@ impl<'a> Lowerer<'a> {
             time_step,
             view: src.view.as_ref().map(|v| self.view(v)),
             bloom: src.bloom.as_ref().map(|b| self.bloom(&b.value)),
+            light: src
+                .light
+                .as_ref()
+                .map_or(Light::default(), |l| self.light(&l.value)),
         }
     }
 
@@ -407,8 +419,12 @@ impl<'a> Lowerer<'a> {
             && r.blend == Blend::Alpha
             && !r.weighted
         {
-            let (fx::Render::Sprites { blend, .. } | fx::Render::Trails { blend, .. }) = &fr.value;
-            let span = blend.as_ref().map_or(fr.span, |b| b.span);
+            let span = match &fr.value {
+                fx::Render::Sprites { blend, .. } | fx::Render::Trails { blend, .. } => {
+                    blend.as_ref().map_or(fr.span, |b| b.span)
+                }
+                fx::Render::Meshes { .. } => fr.span,
+            };
             self.diags.push(
                 Diagnostic::warning(
                     span,

@@ -19,7 +19,10 @@ impl<'a> Lowerer<'a> {
             blend_frames,
         } = &r.value
         else {
-            return self.trails(r);
+            return match &r.value {
+                fx::Render::Meshes { .. } => self.meshes(r),
+                _ => self.trails(r),
+            };
         };
         let size = match size {
             Some(s) => self.sprite_size(s)?,
@@ -92,6 +95,7 @@ impl<'a> Lowerer<'a> {
             trail: None,
             weighted,
             shape,
+            mesh: None,
         })
     }
 
@@ -153,6 +157,7 @@ impl<'a> Lowerer<'a> {
             trail: Some(trail),
             weighted: false,
             shape: SpriteShape::default(),
+            mesh: None,
         })
     }
 

@@ -4,6 +4,7 @@ mod birth;
 mod evaluate;
 pub(crate) mod event_select;
 pub(crate) mod events;
+mod meshes;
 mod prepare;
 mod render;
 mod splat;

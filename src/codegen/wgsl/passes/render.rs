@@ -8,8 +8,12 @@ use crate::codegen::registry::{self, Resource};
 /// the particle buffer (the paper's "vertex texture" path). Stateless
 /// effects evaluate their closed form here, as the paper's vertex program.
 pub fn render_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
-    if s.fx.render.as_ref()?.trail.is_some() {
+    let render = s.fx.render.as_ref()?;
+    if render.trail.is_some() {
         return super::trail::trail_module(s, layout);
+    }
+    if render.mesh.is_some() {
+        return super::meshes::mesh_module(s, layout);
     }
     sprite_module(s, layout, false)
 }
