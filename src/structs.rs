@@ -127,7 +127,7 @@ macro_rules! gpu_structs {
 
 gpu_structs! {
     /// The camera uniform the sprite, splat and solid shaders read
-    /// (`struct Camera`), 96 bytes: `right` and `up` span the sprite plane.
+    /// (`struct Camera`), 112 bytes: `right` and `up` span the sprite plane.
     struct CameraUniform as "Camera" {
         /// Clip from world.
         view_proj: [[f32; 4]; 4] = "mat4x4<f32>",
@@ -135,6 +135,11 @@ gpu_structs! {
         right: [f32; 4] = "vec4<f32>",
         /// The camera's up vector (xyz).
         up: [f32; 4] = "vec4<f32>",
+        /// The last row of `view_proj`'s inverse: a point at depth `z`
+        /// (NDC) lies `1 / (depth.z * z + depth.w)` in front of the camera
+        /// (its x and y parts are 0 for every perspective camera), what
+        /// soft sprites compare the scene's depth with their own by.
+        depth: [f32; 4] = "vec4<f32>",
     }
 
     /// One emitter's entry in the globals (`struct Emitter`): where it is,

@@ -66,6 +66,9 @@ pub enum Resource {
     /// The corners of the mesh each particle draws
     /// ([`crate::ir::MeshParticles::vertices`]), read by `render: Meshes`.
     ParticleMesh,
+    /// The scene's depth behind soft sprites drawn as quads (a copy of the
+    /// depth attachment, per view).
+    SoftDepth,
     /// The sprite's texture.
     SpriteTexture,
     /// The sampler of the sprite's texture.
@@ -426,6 +429,7 @@ pub fn entry(r: Resource) -> Entry {
             0,
             43,
         ),
+        Resource::SoftDepth => row("soft_depth", "var soft_depth: texture_depth_2d;", 1, 17),
         Resource::ParticleMesh => row(
             "particle_mesh",
             "var<storage, read> particle_mesh: array<vec4<f32>>;",
@@ -455,6 +459,7 @@ pub fn all() -> Vec<Entry> {
         Resource::NormalTable,
         Resource::SpawnMeshes,
         Resource::ParticleMesh,
+        Resource::SoftDepth,
         Resource::SpriteTexture,
         Resource::SpriteSampler,
         Resource::SplatAccum,

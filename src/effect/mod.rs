@@ -684,6 +684,11 @@ pub enum Render {
         /// Cross-fade each frame into the next by the frame's fraction.
         #[serde(default)]
         blend_frames: Option<Spanned<bool>>,
+        /// `soft: d`: fade a sprite out as it comes within `d` world units
+        /// of the solid depth behind it (more than 0), so it does not cut a
+        /// hard line into the ground.
+        #[serde(default)]
+        soft: Option<Num>,
     },
     /// `Trails(length, every, width, color, blend)`: each live particle
     /// keeps its last `length` positions (a ring written every `every`

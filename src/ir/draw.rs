@@ -48,6 +48,9 @@ pub struct Render {
     pub weighted: bool,
     /// A sprite's shape beyond a round, camera-facing disc.
     pub shape: SpriteShape,
+    /// `soft: d`: the sprite fades out linearly over the last `d` world
+    /// units before the scene's depth behind it (more than 0).
+    pub soft: Option<f32>,
     /// `Meshes(..)`: an instanced mesh per particle instead of a sprite;
     /// `size` is then its scale and `blend` is `Opaque`.
     pub mesh: Option<MeshParticles>,

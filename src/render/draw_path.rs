@@ -1,6 +1,7 @@
 //! How a system's sprites are drawn ([`DrawPath`]), and the screen-space
 //! parts the compute paths share: the scene's depth copied into a buffer
-//! they depth-test against (`SceneDepth`), the render pass their
+//! they depth-test against (`SceneDepth`), the copy soft quads read
+//! (`SoftDepth`), the render pass their
 //! resolves composite in (`overlay_pass`), the per-view buffers of their
 //! group 1 (`ViewBuffers`) and their compute stages (`Stage`).
 
@@ -181,6 +182,84 @@ impl SceneDepth {
                 depth_or_array_layers: 1,
             },
         );
+    }
+}
+
+/// The scene's depth behind soft sprites drawn as quads: a texture of the
+/// depth attachment's format and size that the sprites read while the
+/// attachment itself stays bound for their depth test (a pass cannot read
+/// its own attachment). Copied after the scene's pass each frame when
+/// something is drawn into the attachment first; cleared to the far plane
+/// once otherwise, so nothing fades.
+pub(crate) struct SoftDepth {
+    texture: wgpu::Texture,
+    pub(crate) view: wgpu::TextureView,
+    source: Option<wgpu::Texture>,
+}
+
+impl SoftDepth {
+    /// The copy for a `size` target of `depth`; `source` the attachment
+    /// when something is drawn into it before the sprites. Allocates the
+    /// texture; without a source, clears it to the far plane (submitted
+    /// now).
+    pub(crate) fn new(
+        gpu: &Gpu,
+        size: (u32, u32),
+        depth: crate::runtime::pipelines::DepthTarget,
+        source: Option<&wgpu::Texture>,
+    ) -> SoftDepth {
+        let texture = gpu.device().create_texture(&wgpu::TextureDescriptor {
+            label: Some("soft depth"),
+            size: wgpu::Extent3d {
+                width: size.0,
+                height: size.1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: depth.format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_DST
+                | wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        if source.is_none() {
+            let mut enc = gpu.device().create_command_encoder(&Default::default());
+            enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("soft depth clear"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(if depth.reversed { 0.0 } else { 1.0 }),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            gpu.queue().submit([enc.finish()]);
+        }
+        SoftDepth {
+            texture,
+            view,
+            source: source.cloned(),
+        }
+    }
+
+    /// Records the copy of the attachment (nothing without a source).
+    pub(crate) fn copy(&self, enc: &mut wgpu::CommandEncoder) {
+        if let Some(source) = &self.source {
+            enc.copy_texture_to_texture(
+                source.as_image_copy(),
+                self.texture.as_image_copy(),
+                self.texture.size(),
+            );
+        }
     }
 }
 

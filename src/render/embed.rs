@@ -108,10 +108,12 @@ impl CameraMatrices {
     pub fn uniform(&self) -> CameraUniform {
         let right = self.view.row(0).truncate().normalize_or(Vec3::X);
         let up = self.view.row(1).truncate().normalize_or(Vec3::Y);
+        let view_proj = self.proj * self.view;
         CameraUniform {
-            view_proj: (self.proj * self.view).to_cols_array_2d(),
+            view_proj: view_proj.to_cols_array_2d(),
             right: right.extend(0.0).to_array(),
             up: up.extend(0.0).to_array(),
+            depth: crate::scene::depth_row(view_proj),
         }
     }
 }

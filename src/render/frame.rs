@@ -7,14 +7,16 @@
 //!    is in front of and behind the sprites (the colliders, or the app's
 //!    meshes): the systems drawn by [`DrawPath::Quads`];
 //! 2. [`SystemDraws::composite`], after that pass, in the same encoder:
-//!    the compute paths ([`DrawPath::Splat`], [`DrawPath::Tiles`]), which
-//!    read the pass's depth and composite onto its colour.
+//!    the soft quads (`soft:`), in a pass of their own over a copy of the
+//!    depth ([`super::draw_path::SoftDepth`]), then the compute paths
+//!    ([`DrawPath::Splat`], [`DrawPath::Tiles`]), which read the pass's
+//!    depth and composite onto its colour.
 //!
 //! Both read the group 0 each system's quads bind over the buffer its last
 //! step wrote ([`SystemDraws::groups`], made once per frame).
 
 use super::RenderError;
-use super::draw_path::{Cuts, DrawPath};
+use super::draw_path::{Cuts, DrawPath, SoftDepth};
 use super::gpu::DrawPaths;
 use super::splat::SplatPath;
 use super::tiles::TilesPath;
@@ -49,6 +51,8 @@ struct SystemDraw {
     name: String,
     /// The path it is drawn by (resolved).
     path: DrawPath,
+    /// Soft quads: drawn after the scene's pass, over its depth's copy.
+    soft: bool,
     sprites: Sprites,
     /// The compute splat, when drawn by [`DrawPath::Splat`].
     splat: Option<SplatPath>,
@@ -62,6 +66,8 @@ pub(crate) struct SystemDraws {
     /// The middle of the effect's scene, what an `order: Weighted`
     /// sample's weight is measured from.
     centre: glam::Vec3,
+    /// The scene's depth that soft sprites read, when any system has them.
+    soft_depth: Option<SoftDepth>,
 }
 
 /// A frame's group 0 of each system's quads, and how many it draws.
@@ -93,13 +99,37 @@ impl SystemDraws {
                 known.join(", ")
             )));
         }
+        let any_soft = compiled
+            .systems
+            .iter()
+            .any(|c| c.ir.render.as_ref().is_some_and(|r| r.soft.is_some()));
+        let soft_depth = match (any_soft, target.depth) {
+            (false, _) => None,
+            (true, Some(depth)) => {
+                Some(SoftDepth::new(gpu, target.size, depth, target.drawn_first))
+            }
+            (true, None) => {
+                return Err(RenderError::Path(
+                    "soft sprites fade against the target's depth: give the target a depth                      texture, or remove `soft`"
+                        .into(),
+                ));
+            }
+        };
         let mut draws = Vec::new();
         for (i, c) in compiled.systems.iter().enumerate() {
-            let Some((pipeline, camera_group)) =
-                super::texture::sprite_pipeline(gpu, c, target.color, target.depth, camera)?
+            let soft_view = soft_depth.as_ref().map(|s| &s.view);
+            let Some((pipeline, camera_group)) = super::texture::sprite_pipeline(
+                gpu,
+                c,
+                target.color,
+                target.depth,
+                camera,
+                soft_view,
+            )?
             else {
                 continue;
             };
+            let soft = c.ir.render.as_ref().is_some_and(|r| r.soft.is_some());
             let asked = paths.of(c.name());
             let path = match (asked, target.depth) {
                 // Without a depth target the compute paths have nothing to
@@ -124,6 +154,7 @@ impl SystemDraws {
                     color,
                     compute("splat")?,
                     camera,
+                    soft_view,
                 )?),
                 _ => None,
             };
@@ -143,6 +174,7 @@ impl SystemDraws {
                 system: i,
                 name: c.name().to_string(),
                 path,
+                soft: soft && path == DrawPath::Quads,
                 sprites: Sprites {
                     pipeline,
                     camera_group,
@@ -155,7 +187,11 @@ impl SystemDraws {
             return Err(RenderError::NoSprites);
         }
         let centre = crate::scene::scene_bounds(compiled.irs()).center();
-        Ok(SystemDraws { draws, centre })
+        Ok(SystemDraws {
+            draws,
+            centre,
+            soft_depth,
+        })
     }
 
     /// How each system that renders is drawn, by name, in file order.
@@ -207,8 +243,20 @@ impl SystemDraws {
     /// draw in [`Self::composite`]). Sets the pass's pipeline and groups 0
     /// and 1.
     pub(crate) fn draw_quads(&self, pass: &mut wgpu::RenderPass<'_>, groups: &FrameGroups) {
+        self.record_quads(pass, groups, |d| {
+            d.splat.is_none() && d.tiles.is_none() && !d.soft
+        });
+    }
+
+    /// Records the quads of the systems `which` picks into `pass`.
+    fn record_quads(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        groups: &FrameGroups,
+        which: impl Fn(&SystemDraw) -> bool,
+    ) {
         for (d, (group, instances)) in self.draws.iter().zip(&groups.0) {
-            if d.splat.is_none() && d.tiles.is_none() && *instances > 0 {
+            if which(d) && *instances > 0 {
                 pass.set_pipeline(&d.sprites.pipeline.pipeline);
                 pass.set_bind_group(0, group, &[]);
                 pass.set_bind_group(1, &d.sprites.camera_group, &[]);
@@ -238,6 +286,17 @@ impl SystemDraws {
         eye: glam::Vec3,
         cuts: &mut Cuts<'_>,
     ) -> Result<(), RenderError> {
+        if let Some(soft) = &self.soft_depth {
+            // Soft quads (and the quads a compute path falls back to): over
+            // a copy of the scene's depth, in a pass of their own that
+            // still tests the attachment.
+            soft.copy(enc);
+        }
+        if self.draws.iter().any(|d| d.soft) {
+            let mut pass =
+                super::draw_path::overlay_pass(enc, "soft sprites", targets.0, Some(targets.1));
+            self.record_quads(&mut pass, groups, |d| d.soft);
+        }
         let weight_depth = 2.0 * eye.distance(self.centre);
         for (d, (group, _)) in self.draws.iter().zip(&groups.0) {
             let sys = self.system(systems, d)?;
@@ -259,7 +318,7 @@ impl SystemDraws {
     pub(crate) fn composites(&self) -> bool {
         self.draws
             .iter()
-            .any(|d| d.splat.is_some() || d.tiles.is_some())
+            .any(|d| d.splat.is_some() || d.tiles.is_some() || d.soft)
     }
 
     fn system<'s>(

@@ -37,7 +37,8 @@ pub(crate) struct SplatPath {
 impl SplatPath {
     /// Pipelines and buffers for a target of `size` whose depth (what is
     /// drawn before the sprites, `None`: nothing) is `depth`, drawing with
-    /// `camera`. Allocates the accumulation buffer (`channels` `u32`s a
+    /// `camera` (and `soft`, the scene depth's copy soft large quads
+    /// read). Allocates the accumulation buffer (`channels` `u32`s a
     /// pixel), the scene depth's copy, a list of the capacity's slots and
     /// the uniforms; creates three pipelines and their groups.
     pub(crate) fn new(
@@ -47,6 +48,7 @@ impl SplatPath {
         color: wgpu::TextureFormat,
         depth: (DepthTarget, Option<&wgpu::Texture>),
         camera: &wgpu::Buffer,
+        soft: Option<&wgpu::TextureView>,
     ) -> Result<SplatPath, RenderError> {
         let missing = |what: &str| {
             RenderError::Gpu(format!(
@@ -127,7 +129,11 @@ impl SplatPath {
         let large_pipeline = pipelines::render_pipeline(gpu, large, color, Some(depth.0))
             .map_err(RenderError::runtime)?;
         let large_group1 = large_pipeline
-            .group(gpu, 1, |r| view.binding(r))
+            .group(gpu, 1, |r| match r {
+                // Soft large quads fade against the scene's depth's copy.
+                Resource::SoftDepth => soft.map(wgpu::BindingResource::TextureView),
+                r => view.binding(r),
+            })
             .map_err(RenderError::runtime)?
             .ok_or_else(|| missing("render_large with a camera"))?;
 

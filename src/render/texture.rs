@@ -51,6 +51,7 @@ pub fn sprite_pipeline(
     color: wgpu::TextureFormat,
     depth: Option<crate::runtime::pipelines::DepthTarget>,
     camera: &wgpu::Buffer,
+    soft: Option<&wgpu::TextureView>,
 ) -> Result<Option<(RenderPipeline, wgpu::BindGroup)>, RenderError> {
     let Some(pass) = system.pass_with_role(crate::codegen::desc::PassRole::Render) else {
         return Ok(None);
@@ -58,12 +59,13 @@ pub fn sprite_pipeline(
     let pipeline = crate::runtime::pipelines::render_pipeline(gpu, pass, color, depth)
         .map_err(RenderError::runtime)?;
     let texture = system.ir.render.as_ref().and_then(|r| r.texture.as_ref());
-    let group = sprite_group(gpu, texture, &pipeline, camera)?;
+    let group = sprite_group(gpu, texture, &pipeline, camera, soft)?;
     Ok(Some((pipeline, group)))
 }
 
-/// The sprite group (group 1): the camera, and the texture with its sampler
-/// when the system has one. Creates the bind group; with a texture, also
+/// The sprite group (group 1): the camera, the scene's depth behind soft
+/// sprites (`soft`), and the texture with its sampler when the system has
+/// one. Creates the bind group; with a texture, also
 /// decodes it, allocates the texture and a sampler, and uploads the pixels
 /// through the queue (at the next submission). Fails with
 /// [`RenderError::Texture`] when it cannot be decoded or is larger than the
@@ -73,15 +75,19 @@ pub fn sprite_group(
     texture: Option<&SpriteTexture>,
     pipeline: &RenderPipeline,
     camera: &wgpu::Buffer,
+    soft: Option<&wgpu::TextureView>,
 ) -> Result<wgpu::BindGroup, RenderError> {
     let device = &gpu.device();
     let no_camera =
         || RenderError::Gpu("internal error: the sprite shader binds no camera (group 1)".into());
+    let shared = |r: Resource| match r {
+        Resource::Camera => Some(camera.as_entire_binding()),
+        Resource::SoftDepth => soft.map(wgpu::BindingResource::TextureView),
+        _ => None,
+    };
     let Some(texture) = texture else {
         return pipeline
-            .group(gpu, 1, |r| {
-                (r == Resource::Camera).then(|| camera.as_entire_binding())
-            })
+            .group(gpu, 1, shared)
             .map_err(RenderError::runtime)?
             .ok_or_else(no_camera);
     };
@@ -125,10 +131,9 @@ pub fn sprite_group(
     });
     pipeline
         .group(gpu, 1, |r| match r {
-            Resource::Camera => Some(camera.as_entire_binding()),
             Resource::SpriteTexture => Some(wgpu::BindingResource::TextureView(&view)),
             Resource::SpriteSampler => Some(wgpu::BindingResource::Sampler(&sampler)),
-            _ => None,
+            r => shared(r),
         })
         .map_err(RenderError::runtime)?
         .ok_or_else(no_camera)

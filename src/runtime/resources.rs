@@ -356,6 +356,7 @@ impl Buffers {
             | Resource::DepthSampler
             | Resource::SpriteTexture
             | Resource::SpriteSampler
+            | Resource::SoftDepth
             | Resource::SplatAccum
             | Resource::SplatTarget
             | Resource::SceneDepth

@@ -104,8 +104,14 @@ impl Camera {
             view_proj: self.view_proj().to_cols_array_2d(),
             right: [r.x, r.y, r.z, 0.0],
             up: [u.x, u.y, u.z, 0.0],
+            depth: depth_row(self.view_proj()),
         }
     }
+}
+
+/// [`CameraUniform::depth`] of `view_proj`: its inverse's last row (pure).
+pub fn depth_row(view_proj: Mat4) -> [f32; 4] {
+    view_proj.inverse().row(3).to_array()
 }
 
 /// An orbit camera: yaw and pitch around a target at a distance. Dragging

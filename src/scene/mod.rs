@@ -12,7 +12,7 @@ mod camera;
 
 pub use bounds::colliders;
 pub use bounds::{Aabb, drop_onto_planes, scene_bounds};
-pub use camera::{Camera, DEFAULT_FOV_Y, Orbit};
+pub use camera::{Camera, DEFAULT_FOV_Y, Orbit, depth_row};
 
 /// The box a default view frames before any particle has moved: the
 /// scene of every system ([`scene_bounds`]) dropped onto its ground

@@ -48,6 +48,7 @@ impl<'a> Lowerer<'a> {
             trail: None,
             weighted: false,
             shape: SpriteShape::default(),
+            soft: None,
             mesh: Some(MeshParticles {
                 name: mesh.0,
                 vertices: mesh.1,

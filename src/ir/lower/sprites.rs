@@ -17,6 +17,7 @@ impl<'a> Lowerer<'a> {
             frames,
             frame,
             blend_frames,
+            soft,
         } = &r.value
         else {
             return match &r.value {
@@ -95,6 +96,7 @@ impl<'a> Lowerer<'a> {
             trail: None,
             weighted,
             shape,
+            soft: soft.as_ref().map(|d| self.soft(d, blend)),
             mesh: None,
         })
     }
@@ -157,8 +159,22 @@ impl<'a> Lowerer<'a> {
             trail: Some(trail),
             weighted: false,
             shape: SpriteShape::default(),
+            soft: None,
             mesh: None,
         })
+    }
+
+    /// `soft: d`: more than 0, on a blended sprite (an opaque one has no
+    /// alpha to fade).
+    fn soft(&mut self, d: &fx::Num, blend: Blend) -> f32 {
+        if blend == Blend::Opaque {
+            self.error(
+                Diagnostic::error(d.span, "`soft` fades blended sprites; these are opaque")
+                    .with_label("an opaque sprite has no alpha to fade")
+                    .with_help("use `blend: Alpha` or `blend: Additive`, or remove `soft`"),
+            );
+        }
+        self.positive(d, "`soft`")
     }
 
     /// `size`: an f32 radius or a vec2 of half extents, not negative.

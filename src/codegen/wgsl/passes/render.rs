@@ -35,15 +35,21 @@ fn sprite_module(s: SystemRef<'_>, layout: &ParticleLayout, large_only: bool) ->
     let mut w = Writer::new(s, layout);
     let textured = render.texture.is_some();
     let shape = &render.shape;
-    let outputs: &[&str] = if shape.flipbook.is_some() {
-        &["@location(2) @interpolate(flat) frame: f32,"]
-    } else {
-        &[]
-    };
-    vertex_start(&mut w, pass, large_only, outputs, |w| {
+    let mut outputs = Vec::new();
+    if shape.flipbook.is_some() {
+        outputs.push("@location(2) @interpolate(flat) frame: f32,");
+    }
+    let soft = render.soft;
+    if soft.is_some() {
+        outputs.push("@location(3) view_depth: f32,");
+    }
+    vertex_start(&mut w, pass, large_only, &outputs, |w| {
         if textured {
             w.line(registry::declaration(Resource::SpriteTexture));
             w.line(registry::declaration(Resource::SpriteSampler));
+        }
+        if soft.is_some() {
+            w.line(registry::declaration(Resource::SoftDepth));
         }
     });
     render_values(&mut w, render, "size");
@@ -71,6 +77,9 @@ fn sprite_module(s: SystemRef<'_>, layout: &ParticleLayout, large_only: bool) ->
     w.line("out.clip = camera.view_proj * vec4<f32>(world, 1.0);");
     w.line("out.uv = corner;");
     w.line("out.color = color;");
+    if soft.is_some() {
+        w.line("out.view_depth = out.clip.w;");
+    }
     w.line("return out;");
     w.close();
     w.blank();
@@ -78,6 +87,13 @@ fn sprite_module(s: SystemRef<'_>, layout: &ParticleLayout, large_only: bool) ->
     w.open(format!(
         "fn {SPRITE_FS}(in: VertexOut) -> @location(0) vec4<f32> {{"
     ));
+    let fade = match soft {
+        Some(d) => {
+            soft_fade(&mut w, d);
+            " * fade"
+        }
+        None => "",
+    };
     if textured {
         w.line("// The sprite's texture (straight alpha) over the quad, v down.");
         w.line("let st = vec2<f32>(in.uv.x, -in.uv.y) * 0.5 + 0.5;");
@@ -92,7 +108,7 @@ fn sprite_module(s: SystemRef<'_>, layout: &ParticleLayout, large_only: bool) ->
             w.close();
             w.line("return vec4<f32>(in.color.rgb * tex.rgb, 1.0);");
         } else {
-            w.line("let a = in.color.a * tex.a;");
+            w.line(format!("let a = in.color.a * tex.a{fade};"));
             w.line("return vec4<f32>(in.color.rgb * tex.rgb * a, a);");
         }
         w.close();
@@ -107,11 +123,28 @@ fn sprite_module(s: SystemRef<'_>, layout: &ParticleLayout, large_only: bool) ->
         w.line("return vec4<f32>(in.color.rgb, 1.0);");
     } else {
         w.line("// A soft round sprite: alpha falls to zero at the rim.");
-        w.line("let a = in.color.a * (1.0 - r2);");
+        w.line(format!("let a = in.color.a * (1.0 - r2){fade};"));
         w.line("return vec4<f32>(in.color.rgb * a, a);");
     }
     w.close();
     Some(w.finish(pass, SPRITE_VS))
+}
+
+/// `let fade = ..`: a soft sprite's fragment fades linearly to 0 over the
+/// last `d` world units before the scene's depth behind it (both
+/// distances along the view axis: the fragment's own from its clip `w`,
+/// the scene's from its NDC depth through the camera's `depth` row).
+fn soft_fade(w: &mut Writer, d: f32) {
+    w.line(format!(
+        "// Soft: gone where it meets the scene, whole {} in front.",
+        lit(d)
+    ));
+    w.line("let scene = textureLoad(soft_depth, vec2<i32>(in.clip.xy), 0);");
+    w.line("let behind = 1.0 / (camera.depth.z * scene + camera.depth.w);");
+    w.line(format!(
+        "let fade = clamp((behind - in.view_depth) / {}, 0.0, 1.0);",
+        lit(d)
+    ));
 }
 
 /// `world`, the corner's place, for a sprite that is turned, stretched

@@ -437,9 +437,26 @@ pub fn splat_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module>
     w.open("loop {");
     w.open("if (x <= x_end) {");
     w.line("let d = (vec2<f32>(f32(x), f32(y)) + 0.5 - centre_px) * inv_radius;");
-    w.line("let weight = max(1.0 - dot(d, d), 0.0);");
+    let soft = fx.render.as_ref().and_then(|r| r.soft);
+    w.line(format!(
+        "{} weight = max(1.0 - dot(d, d), 0.0);",
+        if soft.is_some() { "var" } else { "let" }
+    ));
     w.line("let row = u32(y);");
     w.open("if (splat_target.depth_test == 0u || depth_key(ndc.z) <= depth_key(scene_depth[row * splat_target.depth_stride + u32(x)])) {");
+    if let Some(d) = soft {
+        w.line(format!(
+            "// Soft: gone where it meets the scene, whole {} in front.",
+            crate::codegen::wgsl::lit(d)
+        ));
+        w.open("if (splat_target.depth_test != 0u) {");
+        w.line("let behind = 1.0 / (camera.depth.z * scene_depth[row * splat_target.depth_stride + u32(x)] + camera.depth.w);");
+        w.line(format!(
+            "weight *= clamp((behind - centre_clip.w) / {}, 0.0, 1.0);",
+            crate::codegen::wgsl::lit(d)
+        ));
+        w.close();
+    }
     w.line(format!(
         "let i = {};",
         pixel_index(fx, "row * splat_target.width + u32(x)")

@@ -150,7 +150,10 @@ pub fn tiles_composite_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Opti
     w.open("if (batch_depth[j] <= scene_z) {");
     w.line("// The quads' kernel, premultiplied, composited under what is in front.");
     w.line("let q = batch_color[j];");
-    w.line("let a = clamp(q.a * (1.0 - r2), 0.0, 1.0);");
+    w.line(format!(
+        "let a = clamp(q.a * (1.0 - r2), 0.0, 1.0){};",
+        soft_factor(fx, "batch_depth[j]")
+    ));
     w.line("c = c + (t * a) * q.rgb;");
     w.line("t = t * (1.0 - a);");
     w.open("if (t < MIN_TRANSMITTANCE) {");
@@ -242,7 +245,13 @@ pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) 
     w.line(format!(
         "let q = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos + 1u]);"
     ));
-    w.line("let a = clamp(q.a * (1.0 - r2), 0.0, 1.0);");
+    if s.fx.render.as_ref().is_some_and(|r| r.soft.is_some()) {
+        w.line("let scene_w = view_depth(scene_z);");
+    }
+    w.line(format!(
+        "let a = clamp(q.a * (1.0 - r2), 0.0, 1.0){};",
+        soft_factor(s.fx, "z")
+    ));
     w.line("acc = vec4<f32>(acc.rgb + (acc.w * a) * q.rgb, acc.w * (1.0 - a));");
     w.line("tile_out[at] = acc;");
     w.open("if (acc.w < MIN_TRANSMITTANCE) {");
@@ -265,11 +274,26 @@ pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) 
     Some(w.finish("tiles_composite_direct", DIRECT_ENTRY))
 }
 
+/// ` * fade`: a soft sprite's fade at this pixel, the sprite's depth key
+/// `key` against the scene's distance `scene_w` (empty when not soft).
+fn soft_factor(fx: &crate::ir::System, key: &str) -> String {
+    match fx.render.as_ref().and_then(|r| r.soft) {
+        Some(d) => format!(
+            " * clamp((scene_w - view_depth({key})) / {}, 0.0, 1.0)",
+            crate::codegen::wgsl::lit(d)
+        ),
+        None => String::new(),
+    }
+}
+
 impl Writer<'_> {
     /// Both forms' declarations: structs, bindings, the depth key and the
     /// constants, for tiles of `tile_px`.
     fn composite_head(&mut self, name: &str, tile_px: u32) {
         self.header(name);
+        if self.fx.render.as_ref().is_some_and(|r| r.soft.is_some()) {
+            self.gpu_struct::<crate::structs::CameraUniform>();
+        }
         self.splat_target_struct();
         self.tile_structs();
         for r in [
@@ -285,8 +309,19 @@ impl Writer<'_> {
         ] {
             self.line(registry::declaration(r));
         }
+        let soft = self.fx.render.as_ref().is_some_and(|r| r.soft.is_some());
+        if soft {
+            self.line(registry::declaration(Resource::Camera));
+        }
         self.blank();
         self.depth_key_fn();
+        if soft {
+            self.line("// The distance in front of the camera of a depth key.");
+            self.open("fn view_depth(key: f32) -> f32 {");
+            self.line("return 1.0 / (camera.depth.z * depth_key(key) + camera.depth.w);");
+            self.close();
+            self.blank();
+        }
         self.pair_shape_fn();
         self.line(format!("const TILE: u32 = {tile_px}u;"));
         self.line(format!(
@@ -304,6 +339,9 @@ impl Writer<'_> {
         self.open(format!("if ({inside} && splat_target.depth_test != 0u) {{"));
         self.line("scene_z = depth_key(scene_depth[px.y * splat_target.depth_stride + px.x]);");
         self.close();
+        if self.fx.render.as_ref().is_some_and(|r| r.soft.is_some()) {
+            self.line("let scene_w = view_depth(scene_z);");
+        }
         self.line("let centre = vec2<f32>(px) + 0.5;");
         self.line("var c = vec3<f32>(0.0);");
         self.line("var t = 1.0;");
