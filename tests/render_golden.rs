@@ -113,6 +113,12 @@ fn scenes() -> Vec<(&'static str, u32, Vec3, Vec3)> {
             Vec3::new(-0.3, 1.2, 0.0),
         ),
         (
+            "leaves",
+            300,
+            Vec3::new(2.4, 2.4, 4.4),
+            Vec3::new(-0.1, 1.1, 0.0),
+        ),
+        (
             "statue_fountain",
             150,
             Vec3::new(2.4, 2.6, 4.6),

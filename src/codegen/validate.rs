@@ -349,7 +349,8 @@ mod tests {
              x += textureSampleLevel(depth_map_0, depth_sampler, vec2<f32>(0.5), 0, 0.0).x;\n\
              x += solid.color.x + placements[0][0].x + post.sigma;\n\
              x += textureSampleLevel(source, linear_clamp, vec2<f32>(0.5), 0.0).x;\n\
-             x += textureLoad(glow, vec2<u32>(0u), 0).x + textureLoad(picture, vec2<u32>(0u), 0).x;\n",
+             x += textureLoad(glow, vec2<u32>(0u), 0).x + textureLoad(picture, vec2<u32>(0u), 0).x;\n\
+             x += textureLoad(soft_depth, vec2<u32>(0u), 0);\n",
         );
         for n in 1..MAX_DEPTH_MAPS {
             s.push_str(&format!(

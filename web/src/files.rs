@@ -53,6 +53,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         include_str!("../../pipelines/statue_dust.ron"),
     ),
     (
+        "leaves",
+        "pipelines/leaves.ron",
+        include_str!("../../pipelines/leaves.ron"),
+    ),
+    (
         "sparks",
         "pipelines/sparks.ron",
         include_str!("../../pipelines/sparks.ron"),
