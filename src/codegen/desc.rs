@@ -498,6 +498,9 @@ pub struct RenderState {
     pub vertices_per_instance: u32,
     /// The fragment shader's output is colour times alpha.
     pub premultiplied: bool,
+    /// Triangles seen from behind (clockwise on screen) are not drawn:
+    /// mesh particles of a closed mesh, whose back faces are hidden.
+    pub cull_back: bool,
 }
 
 /// A render pass's primitive topology.

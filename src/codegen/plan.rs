@@ -89,6 +89,7 @@ fn draw(module: Module, role: PassRole, entries: (&str, &str), state: DrawState)
             topology: Topology::TriangleList,
             vertices_per_instance: state.vertices,
             premultiplied: true,
+            cull_back: state.cull_back,
         }),
         io: StateIo::FORWARD,
     }
@@ -100,6 +101,7 @@ struct DrawState {
     depth_test: bool,
     depth_write: bool,
     vertices: u32,
+    cull_back: bool,
 }
 
 impl DrawState {
@@ -110,6 +112,7 @@ impl DrawState {
             depth_test: false,
             depth_write: false,
             vertices: 3,
+            cull_back: false,
         }
     }
 }
@@ -259,6 +262,8 @@ fn render(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
             (_, Some(m)) => 3 * m.triangles(),
             _ => 6,
         },
+        // A closed mesh's back faces are behind its front ones.
+        cull_back: r.mesh.as_ref().is_some_and(|m| m.closed),
     };
     vec![draw(
         module,
@@ -301,6 +306,7 @@ fn render_large(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
         depth_test: true,
         depth_write: false,
         vertices: 6,
+        cull_back: false,
     };
     let entries = (wgsl::SPRITE_VS, wgsl::SPRITE_FS);
     vec![draw(m, PassRole::RenderLarge, entries, state)]

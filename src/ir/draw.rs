@@ -78,6 +78,9 @@ pub struct MeshParticles {
     /// position (w = 1) and the face's unit normal (w = 0), in the mesh's
     /// own coordinates.
     pub vertices: Vec<[f32; 4]>,
+    /// The mesh is closed (no boundary edges): its back faces are hidden
+    /// and need not be drawn.
+    pub closed: bool,
     /// How each instance is turned.
     pub orient: MeshOrient,
     /// The light that shades it (the effect's).

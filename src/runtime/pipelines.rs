@@ -439,6 +439,7 @@ pub fn render_pipeline(
             },
             primitive: wgpu::PrimitiveState {
                 topology,
+                cull_mode: state.cull_back.then_some(wgpu::Face::Back),
                 ..Default::default()
             },
             depth_stencil: depth.map(|depth| wgpu::DepthStencilState {

@@ -52,17 +52,20 @@ impl<'a> Lowerer<'a> {
             mesh: Some(MeshParticles {
                 name: mesh.0,
                 vertices: mesh.1,
+                closed: mesh.2,
                 orient: orient?,
                 light: self.light,
             }),
         })
     }
 
-    /// The mesh's corners as [`MeshParticles::vertices`] packs them, and
-    /// the asset name; an empty or oversized mesh is an error at `file`.
-    fn particle_mesh(&mut self, file: &fx::Spanned<String>) -> (String, Vec<[f32; 4]>) {
+    /// The mesh's corners as [`MeshParticles::vertices`] packs them, the
+    /// asset name and whether it is closed; an empty or oversized mesh is
+    /// an error at `file`.
+    fn particle_mesh(&mut self, file: &fx::Spanned<String>) -> (String, Vec<[f32; 4]>, bool) {
         let name = crate::assets::resolve(self.file.name(), &file.value);
-        let (mesh, _) = self.load_mesh_quietly(file, &crate::mesh::Placement::default());
+        let (mesh, warnings) = self.load_mesh_quietly(file, &crate::mesh::Placement::default());
+        let closed = warnings.is_empty() && mesh.boundary_edges() == 0;
         let reported = self
             .diags
             .iter()
@@ -74,7 +77,7 @@ impl<'a> Lowerer<'a> {
                         .with_label("this mesh"),
                 );
             }
-            return (name, Vec::new());
+            return (name, Vec::new(), false);
         }
         if mesh.triangles.len() > MAX_MESH_TRIANGLES {
             self.error(
@@ -88,14 +91,14 @@ impl<'a> Lowerer<'a> {
                 .with_label("every particle draws all of them")
                 .with_help("decimate the mesh in the modelling tool"),
             );
-            return (name, Vec::new());
+            return (name, Vec::new(), false);
         }
         let vertices = mesh
             .flat_vertices()
             .iter()
             .flat_map(|v| [[v[0], v[1], v[2], 1.0], [v[3], v[4], v[5], 0.0]])
             .collect();
-        (name, vertices)
+        (name, vertices, closed)
     }
 
     /// `light: Light(direction, ambient)`: a non-zero direction, an
