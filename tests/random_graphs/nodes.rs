@@ -599,7 +599,27 @@ impl Gen {
                 writeln!(t, "    sort: OddEvenMerge(passes_per_frame: {ppf}{key}),").unwrap();
             }
         }
-        if self.rng.chance(80) {
+        if self.rng.chance(12) {
+            // Mesh particles: a shipped mesh, closed or open.
+            let file = *self.rng.pick(&["meshes/box.obj", "meshes/leaf.obj"]);
+            let mut r = vec![format!("file: \"{file}\"")];
+            if self.rng.chance(60) {
+                r.push(format!("scale: {}", self.input(Ty::F32, Ctx::Frame, true)));
+            }
+            match self.rng.below(4) {
+                0 => r.push("orient: Random".into()),
+                1 => r.push("orient: AlongVelocity".into()),
+                2 => r.push(format!(
+                    "orient: Rotation({})",
+                    self.input(Ty::V3, Ctx::Frame, false)
+                )),
+                _ => {}
+            }
+            if self.rng.chance(60) {
+                r.push(format!("color: {}", self.input(Ty::V4, Ctx::Frame, false)));
+            }
+            writeln!(t, "    render: Meshes({}),", r.join(", ")).unwrap();
+        } else if self.rng.chance(80) {
             let mut r = Vec::new();
             if self.rng.chance(70) {
                 let size = if self.rng.chance(30) {
@@ -629,6 +649,12 @@ impl Gen {
                     self.direction("sprite normal")
                 )),
                 _ => {}
+            }
+            if blend != "Opaque" && self.rng.chance(15) {
+                r.push(format!(
+                    "soft: {}",
+                    self.positive(0.05, 0.5, "soft distance")
+                ));
             }
             writeln!(t, "    render: Sprites({}),", r.join(", ")).unwrap();
         }
