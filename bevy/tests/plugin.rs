@@ -6,6 +6,7 @@
 //! - the fountain drawn by Bevy is the picture snowdrift's own renderer
 //!   draws of the same effect, camera and steps (the lit pixels' box, and
 //!   their light);
+//! - so are the leaves (mesh particles) and the smoke (soft sprites);
 //! - a Bevy sphere in front of the jet hides the particles behind it;
 //! - moving the entity moves the particles;
 //! - a parameter set from a Bevy system reaches the effect, and
@@ -251,10 +252,11 @@ fn native(file: &str, steps: u32) -> SnowImage {
 }
 
 fn spawn_fountain(app: &mut App, at: Vec3) -> Entity {
-    let handle = app
-        .world()
-        .resource::<AssetServer>()
-        .load("pipelines/fountain.ron");
+    spawn_effect(app, "pipelines/fountain.ron", at)
+}
+
+fn spawn_effect(app: &mut App, file: &'static str, at: Vec3) -> Entity {
+    let handle = app.world().resource::<AssetServer>().load(file);
     app.world_mut()
         .spawn((ParticleEffect::new(handle), Transform::from_translation(at)))
         .id()
@@ -293,6 +295,43 @@ fn the_fountain_in_bevy_is_snowdrifts_picture_of_it() {
         (0.9..=1.1).contains(&ratio),
         "light {la:.0} in Bevy, {lb:.0} in snowdrift ({ratio:.3})"
     );
+}
+
+#[test]
+fn mesh_particles_and_soft_sprites_in_bevy_are_snowdrifts_pictures_of_them() {
+    // The leaves (mesh particles, lit, writing depth) and the smoke (soft,
+    // flipbook, sorted alpha), each in its own app, against snowdrift's
+    // own renderer after as many steps.
+    for (file, name) in [
+        ("pipelines/leaves.ron", "leaves"),
+        ("pipelines/smoke.ron", "smoke"),
+    ] {
+        let mut app = app(&root(), false);
+        let fx = spawn_effect(&mut app, file, Vec3::ZERO);
+        run_to(&mut app, fx, 120);
+        let steps = stats(&mut app, fx).steps;
+        let got = picture(&app);
+        let want = native(file, steps);
+        let (a, la) = lit(&got);
+        let (b, lb) = lit(&want);
+        let (a, b) = (
+            a.unwrap_or_else(|| panic!("Bevy drew nothing of {name}")),
+            b.unwrap_or_else(|| panic!("snowdrift drew nothing of {name}")),
+        );
+        save(&format!("{name}.bevy"), &got);
+        save(&format!("{name}.snowdrift"), &want);
+        let overlap = iou(a, b);
+        let ratio = la / lb;
+        eprintln!("{name} after {steps} steps: IoU {overlap:.3}, light ratio {ratio:.3}");
+        assert!(
+            overlap > 0.8,
+            "{name}: lit boxes {a:?} and {b:?}: IoU {overlap:.3}"
+        );
+        assert!(
+            (0.9..=1.1).contains(&ratio),
+            "{name}: light {la:.0} in Bevy, {lb:.0} in snowdrift ({ratio:.3})"
+        );
+    }
 }
 
 #[test]

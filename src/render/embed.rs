@@ -269,9 +269,10 @@ impl EffectRenderer {
                 || !d.usage().contains(wgpu::TextureUsages::COPY_SRC))
         {
             return Err(RenderError::Path(format!(
-                "the splat and the tiles depth-test against the app's depth by copying it: \
+                "the splat, the tiles and soft sprites read the app's depth by copying it: \
                  create it as Depth32Float with COPY_SRC usage (it is {:?} with {:?}), or draw \
-                 every system by quads (EmbedOptions::paths = DrawPath::Quads)",
+                 every system by quads (EmbedOptions::paths = DrawPath::Quads) and remove \
+                 `soft` from the effect",
                 d.format(),
                 d.usage()
             )));

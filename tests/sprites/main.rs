@@ -7,6 +7,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 mod flipbook;
+mod measure;
 mod meshes;
 mod shapes;
 mod soft;

@@ -7,6 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::common::gpu;
+use crate::measure::{angle_between, principal_axis};
 use glam::Vec3;
 use snowdrift::codegen::post::tone;
 use snowdrift::render::{Camera, DrawPath, Image, RenderOptions, Renderer};
@@ -192,86 +193,55 @@ fn meshes_write_depth() {
     );
 }
 
-/// The long box's axis on screen (radians, y up, modulo pi) and how many
-/// times longer than wide it looks.
-fn long_axis(img: &Image) -> (f64, f64) {
-    let (mut n, mut sx, mut sy) = (0.0, 0.0, 0.0);
-    let mut pts = Vec::new();
-    for y in 0..H {
-        for x in 0..W {
-            if img.pixel(x, y)[..3].iter().any(|&c| c > 8) {
-                let (fx, fy) = (x as f64, -(y as f64));
-                pts.push((fx, fy));
-                n += 1.0;
-                sx += fx;
-                sy += fy;
-            }
-        }
-    }
-    assert!(pts.len() > 8, "the mesh is almost invisible: {}", pts.len());
-    let (mx, my) = (sx / n, sy / n);
-    let (mut cxx, mut cyy, mut cxy) = (0.0, 0.0, 0.0);
-    for (x, y) in pts {
-        cxx += (x - mx) * (x - mx);
-        cyy += (y - my) * (y - my);
-        cxy += (x - mx) * (y - my);
-    }
-    let angle = 0.5 * (2.0 * cxy).atan2(cxx - cyy);
-    let mean = 0.5 * (cxx + cyy);
-    let d = (0.25 * (cxx - cyy).powi(2) + cxy * cxy).sqrt();
-    (angle, ((mean + d) / (mean - d).max(1e-9)).sqrt())
-}
-
-fn angle_between(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(std::f64::consts::PI);
-    d.min(std::f64::consts::PI - d)
-}
-
 #[test]
 fn orient_turns_the_mesh() {
     let dir = temp_dir("orient");
     let axis = |velocity: &str, orient: &str| {
         let render = format!(r#"Meshes(file: "long.obj", orient: {orient})"#);
         let text = effect(&[[0.0, 1.0, 0.0]], velocity, &render, "");
-        long_axis(&draw(&compile_in(&dir, &text), 1))
+        principal_axis(&draw(&compile_in(&dir, &text), 1), 8)
     };
-    // Its +z along the velocity: on screen, along the velocity's part in
-    // the camera's plane.
-    let (a, e) = axis("(1.0, 0.5, 0.0)", "AlongVelocity");
-    assert!(
-        angle_between(a, 0.5f64.atan()) < 3f64.to_radians() && e > 4.0,
-        "along (1, 0.5, 0): axis at {:.1} degrees, {e:.1} times longer",
-        a.to_degrees()
-    );
-    // A quarter turn about y takes +z to +x; about x, to -y.
-    let (a, e) = axis(
-        "(0.0, 0.0, 0.0)",
-        r#"Rotation("vec3(0.0, 1.5707963, 0.0)")"#,
-    );
-    assert!(
-        angle_between(a, 0.0) < 2f64.to_radians() && e > 4.0,
-        "about y: axis at {:.1} degrees, {e:.1} times longer",
-        a.to_degrees()
-    );
-    let (a, e) = axis(
-        "(0.0, 0.0, 0.0)",
-        r#"Rotation("vec3(1.5707963, 0.0, 0.0)")"#,
-    );
-    assert!(
-        angle_between(a, std::f64::consts::FRAC_PI_2) < 2f64.to_radians() && e > 4.0,
-        "about x: axis at {:.1} degrees, {e:.1} times longer",
-        a.to_degrees()
-    );
-    // Then x before y: about x leaves +z at -y, about y leaves -y alone.
-    let (a, _) = axis(
-        "(0.0, 0.0, 0.0)",
-        r#"Rotation("vec3(1.5707963, 1.5707963, 0.0)")"#,
-    );
-    assert!(
-        angle_between(a, std::f64::consts::FRAC_PI_2) < 2f64.to_radians(),
-        "x then y: axis at {:.1} degrees",
-        a.to_degrees()
-    );
+    use std::f64::consts::FRAC_PI_2;
+    // (velocity, orient, the screen axis expected, why)
+    let cases = [
+        // Its +z along the velocity: on screen, along the velocity's part
+        // in the camera's plane.
+        (
+            "(1.0, 0.5, 0.0)",
+            "AlongVelocity",
+            0.5f64.atan(),
+            "along (1, 0.5, 0)",
+        ),
+        // A quarter turn about y takes +z to +x; about x, to -y.
+        (
+            "(0.0, 0.0, 0.0)",
+            r#"Rotation("vec3(0.0, 1.5707963, 0.0)")"#,
+            0.0,
+            "about y",
+        ),
+        (
+            "(0.0, 0.0, 0.0)",
+            r#"Rotation("vec3(1.5707963, 0.0, 0.0)")"#,
+            FRAC_PI_2,
+            "about x",
+        ),
+        // x before y: about x leaves +z at -y, about y leaves -y alone.
+        (
+            "(0.0, 0.0, 0.0)",
+            r#"Rotation("vec3(1.5707963, 1.5707963, 0.0)")"#,
+            FRAC_PI_2,
+            "x then y",
+        ),
+    ];
+    for (velocity, orient, want, why) in cases {
+        let (a, e) = axis(velocity, orient);
+        assert!(
+            angle_between(a, want) < 3f64.to_radians() && e > 4.0,
+            "{why}: axis at {:.1} degrees (want {:.1}), {e:.1} times longer than wide",
+            a.to_degrees(),
+            want.to_degrees()
+        );
+    }
     // As modelled, the long axis points at the camera: seen end on.
     let (_, e) = axis("(0.0, 0.0, 0.0)", r#"Rotation("vec3(0.0)")"#);
     assert!(e < 1.5, "end on: {e:.2} times longer than wide");

@@ -8,6 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::common::gpu;
+use crate::measure::{angle_between, principal_axis};
 use glam::Vec3;
 use snowdrift::render::{Camera, DrawPath, Image, RenderOptions, Renderer};
 use snowdrift::runtime::Simulation;
@@ -80,50 +81,6 @@ fn draw(compiled: &Compiled, k: f32) -> Image {
         .expect("render")
 }
 
-/// The lit pixels' principal axis (radians, image y up, in (-pi/2,
-/// pi/2]) and the ratio of the spreads along and across it, weighted by
-/// brightness.
-fn principal_axis(img: &Image) -> (f64, f64) {
-    let (mut sw, mut sx, mut sy) = (0.0, 0.0, 0.0);
-    let mut pts = Vec::new();
-    for y in 0..H {
-        for x in 0..W {
-            let p = img.pixel(x, y);
-            let wgt = (p[0] as f64 + p[1] as f64 + p[2] as f64) / 765.0;
-            if wgt > 0.05 {
-                // y up, as the camera's.
-                let (fx, fy) = (x as f64, -(y as f64));
-                pts.push((fx, fy, wgt));
-                sw += wgt;
-                sx += wgt * fx;
-                sy += wgt * fy;
-            }
-        }
-    }
-    assert!(
-        pts.len() > 20,
-        "the sprite is almost invisible: {} pixels",
-        pts.len()
-    );
-    let (mx, my) = (sx / sw, sy / sw);
-    let (mut cxx, mut cyy, mut cxy) = (0.0, 0.0, 0.0);
-    for (x, y, wgt) in pts {
-        cxx += wgt * (x - mx) * (x - mx);
-        cyy += wgt * (y - my) * (y - my);
-        cxy += wgt * (x - mx) * (y - my);
-    }
-    let angle = 0.5 * (2.0 * cxy).atan2(cxx - cyy);
-    let mean = 0.5 * (cxx + cyy);
-    let d = (0.25 * (cxx - cyy).powi(2) + cxy * cxy).sqrt();
-    (angle, ((mean + d) / (mean - d).max(1e-9)).sqrt())
-}
-
-fn angle_between(a: f64, b: f64) -> f64 {
-    // Axes, not directions: modulo pi.
-    let d = (a - b).rem_euclid(std::f64::consts::PI);
-    d.min(std::f64::consts::PI - d)
-}
-
 #[test]
 fn a_stretched_sprite_lies_along_its_screen_velocity() {
     let dir = temp_dir("stretch");
@@ -138,7 +95,7 @@ fn a_stretched_sprite_lies_along_its_screen_velocity() {
             r#"Sprites(size: 0.12, blend: Additive, orient: AlongVelocity(stretch: "4.0"))"#,
         );
         let img = draw(&compile_in(&dir, &text), 0.0);
-        let (angle, elongation) = principal_axis(&img);
+        let (angle, elongation) = principal_axis(&img, 20);
         assert!(
             angle_between(angle, expected) < 3f64.to_radians(),
             "{velocity}: axis at {:.1} degrees, velocity at {:.1}",
@@ -155,7 +112,7 @@ fn a_stretched_sprite_lies_along_its_screen_velocity() {
         "(1.0, 0.5, 0.0)",
         r#"Sprites(size: 0.12, blend: Additive, orient: AlongVelocity(stretch: "1.0"))"#,
     );
-    let (_, elongation) = principal_axis(&draw(&compile_in(&dir, &text), 0.0));
+    let (_, elongation) = principal_axis(&draw(&compile_in(&dir, &text), 0.0), 20);
     assert!(
         elongation < 1.15,
         "a stretch of 1 is round: {elongation:.2}"
@@ -170,7 +127,7 @@ fn rotation_turns_an_oblong_sprite() {
             "(0.0, 0.0, 0.0)",
             &format!(r#"Sprites(size: (0.3, 0.06), blend: Additive, rotation: "{angle:?}")"#),
         );
-        let (axis, elongation) = principal_axis(&draw(&compile_in(&dir, &text), 0.0));
+        let (axis, elongation) = principal_axis(&draw(&compile_in(&dir, &text), 0.0), 20);
         assert!(
             angle_between(axis, angle) < 2f64.to_radians(),
             "rotation {angle}: axis at {:.1} degrees",
