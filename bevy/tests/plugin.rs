@@ -228,8 +228,10 @@ fn iou(a: (u32, u32, u32, u32), b: (u32, u32, u32, u32)) -> f64 {
 /// snowdrift's own picture of `file` after `steps` steps from `EYE`.
 fn native(file: &str, steps: u32) -> SnowImage {
     let gpu = Gpu::headless(Backend::Vulkan).expect("a Vulkan adapter (lavapipe)");
-    let text = std::fs::read_to_string(root().join(file)).expect("the effect");
-    let source = snowdrift::SourceFile::new(file, text);
+    let path = root().join(file);
+    let text = std::fs::read_to_string(&path).expect("the effect");
+    // By its whole path: the meshes it names are found beside it.
+    let source = snowdrift::SourceFile::new(path.to_string_lossy().into_owned(), text);
     let compiled = snowdrift::compile(&source).expect("compiles").compiled;
     let mut sim = Simulation::new(&gpu, &compiled).expect("simulation");
     sim.set_camera(glam::Vec3::from_array(EYE.to_array()));
