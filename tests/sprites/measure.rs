@@ -1,7 +1,31 @@
-//! What the sprite tests measure in a picture: the lit pixels' principal
-//! axis and elongation.
+//! What the sprite tests draw and measure: the picture drawn by the quads,
+//! and the lit pixels' principal axis and elongation.
 
-use snowdrift::render::Image;
+use glam::Vec3;
+use snowdrift::Compiled;
+use snowdrift::render::{Camera, DrawPath, Image, RenderOptions, Renderer};
+use snowdrift::runtime::Simulation;
+
+/// The picture of `sim` from `eye` looking at `target`, drawn by the
+/// `Auto` path, which must resolve to the quads (`what` says why).
+pub(crate) fn quads_picture(
+    compiled: &Compiled,
+    sim: &mut Simulation,
+    options: RenderOptions,
+    (eye, target): (Vec3, Vec3),
+    what: &str,
+) -> Image {
+    let aspect = options.width as f32 / options.height as f32;
+    let gpu = crate::common::gpu();
+    let mut r = Renderer::with_path(gpu, compiled, options, DrawPath::Auto).expect("renderer");
+    assert_eq!(
+        r.path(crate::common::one(compiled).name()),
+        Some(DrawPath::Quads),
+        "{what}"
+    );
+    r.render(sim, &Camera::look_at(eye, target, aspect))
+        .expect("render")
+}
 
 /// The lit pixels' principal axis (radians, image y up, in (-pi/2,
 /// pi/2]) and the ratio of the spreads along and across it, weighted by

@@ -7,10 +7,10 @@
 use std::path::{Path, PathBuf};
 
 use crate::common::gpu;
-use crate::measure::{angle_between, principal_axis};
+use crate::measure::{angle_between, principal_axis, quads_picture};
 use glam::Vec3;
 use snowdrift::codegen::post::tone;
-use snowdrift::render::{Camera, DrawPath, Image, RenderOptions, Renderer};
+use snowdrift::render::{Image, RenderOptions};
 use snowdrift::runtime::Simulation;
 use snowdrift::{Compiled, SourceFile};
 
@@ -107,14 +107,8 @@ fn draw(compiled: &Compiled, steps: u32) -> Image {
         background: [0.0; 3],
         colliders: false,
     };
-    let mut r = Renderer::with_path(gpu, compiled, options, DrawPath::Auto).expect("renderer");
-    assert_eq!(
-        r.path(crate::common::one(compiled).name()),
-        Some(DrawPath::Quads),
-        "mesh particles are drawn by the rasteriser"
-    );
-    r.render(&mut sim, &Camera::look_at(eye, target, W as f32 / H as f32))
-        .expect("render")
+    let what = "mesh particles are drawn by the rasteriser";
+    quads_picture(compiled, &mut sim, options, (eye, target), what)
 }
 
 fn centre(img: &Image) -> [u8; 4] {

@@ -8,9 +8,9 @@
 use std::path::{Path, PathBuf};
 
 use crate::common::gpu;
-use crate::measure::{angle_between, principal_axis};
+use crate::measure::{angle_between, principal_axis, quads_picture};
 use glam::Vec3;
-use snowdrift::render::{Camera, DrawPath, Image, RenderOptions, Renderer};
+use snowdrift::render::{Image, RenderOptions};
 use snowdrift::runtime::Simulation;
 use snowdrift::{Compiled, SourceFile};
 
@@ -71,14 +71,8 @@ fn draw(compiled: &Compiled, k: f32) -> Image {
         height: H,
         ..Default::default()
     };
-    let mut r = Renderer::with_path(gpu, compiled, options, DrawPath::Auto).expect("renderer");
-    assert_eq!(
-        r.path(crate::common::one(compiled).name()),
-        Some(DrawPath::Quads),
-        "shaped sprites are drawn as quads"
-    );
-    r.render(&mut sim, &Camera::look_at(eye, target, W as f32 / H as f32))
-        .expect("render")
+    let what = "shaped sprites are drawn as quads";
+    quads_picture(compiled, &mut sim, options, (eye, target), what)
 }
 
 #[test]
