@@ -110,7 +110,8 @@ impl SystemDraws {
             }
             (true, None) => {
                 return Err(RenderError::Path(
-                    "soft sprites fade against the target's depth: give the target a depth                      texture, or remove `soft`"
+                    "soft sprites fade against the target's depth: give the target a depth \
+                     texture, or remove `soft`"
                         .into(),
                 ));
             }
