@@ -562,6 +562,11 @@ pub struct System {
 }
 
 impl System {
+    /// `soft: d` of the system's sprites, when they are soft.
+    pub fn soft(&self) -> Option<f32> {
+        self.render.as_ref().and_then(|r| r.soft)
+    }
+
     /// The first attribute with this role, if the system has one.
     pub fn attr(&self, role: AttrRole) -> Option<Handle<Attribute>> {
         self.attributes.find(|a| a.role == role)

@@ -99,10 +99,7 @@ impl SystemDraws {
                 known.join(", ")
             )));
         }
-        let any_soft = compiled
-            .systems
-            .iter()
-            .any(|c| c.ir.render.as_ref().is_some_and(|r| r.soft.is_some()));
+        let any_soft = compiled.systems.iter().any(|c| c.ir.soft().is_some());
         let soft_depth = match (any_soft, target.depth) {
             (false, _) => None,
             (true, Some(depth)) => {
@@ -130,7 +127,7 @@ impl SystemDraws {
             else {
                 continue;
             };
-            let soft = c.ir.render.as_ref().is_some_and(|r| r.soft.is_some());
+            let soft = c.ir.soft().is_some();
             let asked = paths.of(c.name());
             let path = match (asked, target.depth) {
                 // Without a depth target the compute paths have nothing to

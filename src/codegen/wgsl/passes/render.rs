@@ -140,11 +140,18 @@ fn soft_fade(w: &mut Writer, d: f32) {
         lit(d)
     ));
     w.line("let scene = textureLoad(soft_depth, vec2<i32>(in.clip.xy), 0);");
-    w.line("let behind = 1.0 / (camera.depth.z * scene + camera.depth.w);");
+    w.line(format!("let behind = {};", view_depth("scene")));
     w.line(format!(
         "let fade = clamp((behind - in.view_depth) / {}, 0.0, 1.0);",
         lit(d)
     ));
+}
+
+/// The distance in front of the camera of the point at NDC depth `z` (a
+/// WGSL expression), through the camera's `depth` row: what every soft
+/// path compares the scene with the sprite by.
+pub(super) fn view_depth(z: &str) -> String {
+    format!("1.0 / (camera.depth.z * {z} + camera.depth.w)")
 }
 
 /// `world`, the corner's place, for a sprite that is turned, stretched

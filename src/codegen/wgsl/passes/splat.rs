@@ -437,7 +437,7 @@ pub fn splat_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module>
     w.open("loop {");
     w.open("if (x <= x_end) {");
     w.line("let d = (vec2<f32>(f32(x), f32(y)) + 0.5 - centre_px) * inv_radius;");
-    let soft = fx.render.as_ref().and_then(|r| r.soft);
+    let soft = fx.soft();
     w.line(format!(
         "{} weight = max(1.0 - dot(d, d), 0.0);",
         if soft.is_some() { "var" } else { "let" }
@@ -450,7 +450,10 @@ pub fn splat_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module>
             crate::codegen::wgsl::lit(d)
         ));
         w.open("if (splat_target.depth_test != 0u) {");
-        w.line("let behind = 1.0 / (camera.depth.z * scene_depth[row * splat_target.depth_stride + u32(x)] + camera.depth.w);");
+        w.line(format!(
+            "let behind = {};",
+            super::render::view_depth("scene_depth[row * splat_target.depth_stride + u32(x)]")
+        ));
         w.line(format!(
             "weight *= clamp((behind - centre_clip.w) / {}, 0.0, 1.0);",
             crate::codegen::wgsl::lit(d)

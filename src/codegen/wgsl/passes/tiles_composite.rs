@@ -245,7 +245,7 @@ pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) 
     w.line(format!(
         "let q = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos + 1u]);"
     ));
-    if s.fx.render.as_ref().is_some_and(|r| r.soft.is_some()) {
+    if s.fx.soft().is_some() {
         w.line("let scene_w = view_depth(scene_z);");
     }
     w.line(format!(
@@ -277,7 +277,7 @@ pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) 
 /// ` * fade`: a soft sprite's fade at this pixel, the sprite's depth key
 /// `key` against the scene's distance `scene_w` (empty when not soft).
 fn soft_factor(fx: &crate::ir::System, key: &str) -> String {
-    match fx.render.as_ref().and_then(|r| r.soft) {
+    match fx.soft() {
         Some(d) => format!(
             " * clamp((scene_w - view_depth({key})) / {}, 0.0, 1.0)",
             crate::codegen::wgsl::lit(d)
@@ -291,7 +291,7 @@ impl Writer<'_> {
     /// constants, for tiles of `tile_px`.
     fn composite_head(&mut self, name: &str, tile_px: u32) {
         self.header(name);
-        if self.fx.render.as_ref().is_some_and(|r| r.soft.is_some()) {
+        if self.fx.soft().is_some() {
             self.gpu_struct::<crate::structs::CameraUniform>();
         }
         self.splat_target_struct();
@@ -309,7 +309,7 @@ impl Writer<'_> {
         ] {
             self.line(registry::declaration(r));
         }
-        let soft = self.fx.render.as_ref().is_some_and(|r| r.soft.is_some());
+        let soft = self.fx.soft().is_some();
         if soft {
             self.line(registry::declaration(Resource::Camera));
         }
@@ -318,7 +318,10 @@ impl Writer<'_> {
         if soft {
             self.line("// The distance in front of the camera of a depth key.");
             self.open("fn view_depth(key: f32) -> f32 {");
-            self.line("return 1.0 / (camera.depth.z * depth_key(key) + camera.depth.w);");
+            self.line(format!(
+                "return {};",
+                super::render::view_depth("depth_key(key)")
+            ));
             self.close();
             self.blank();
         }
@@ -339,7 +342,7 @@ impl Writer<'_> {
         self.open(format!("if ({inside} && splat_target.depth_test != 0u) {{"));
         self.line("scene_z = depth_key(scene_depth[px.y * splat_target.depth_stride + px.x]);");
         self.close();
-        if self.fx.render.as_ref().is_some_and(|r| r.soft.is_some()) {
+        if self.fx.soft().is_some() {
             self.line("let scene_w = view_depth(scene_z);");
         }
         self.line("let centre = vec2<f32>(px) + 0.5;");
