@@ -84,6 +84,7 @@ const SETTLE_FRAMES = 20;
 const APART_FRAMES = 10;
 const MIN_LIT = 40;
 const MIN_MOVING = 80;
+const MORE_TRIES = 2;
 
 async function framesBy5(page, n) {
   for (let done = 0; done < n; done += 5) await frames(page, Math.min(5, n - done), 120_000);
@@ -101,14 +102,24 @@ test("every shipped effect runs in the browser, and the WGSL it shows is byte fo
     assert.equal(await page.evaluate(() => window.playground.report.start_error), null, file);
     await framesBy5(page, SETTLE_FRAMES);
     const a = await shot(page);
-    await framesBy5(page, APART_FRAMES);
-    const b = await shot(page);
+    // A slow effect (the smoke: soft, faint puffs drifting half a metre a
+    // second) may change fewer pixels in APART_FRAMES than MIN_MOVING; it
+    // gets up to MORE_TRIES further waits, each compared with `a` again. A
+    // frozen picture changes 0 pixels however long it waits.
+    let apart = 0;
+    let b;
+    let moving = 0;
+    for (let tries = 0; tries <= MORE_TRIES && moving <= MIN_MOVING; tries++) {
+      await framesBy5(page, APART_FRAMES);
+      apart += APART_FRAMES;
+      b = await shot(page);
+      moving = changed(a, b).count;
+    }
     const litA = lit(a).count;
     const litB = lit(b).count;
-    const moving = changed(a, b).count;
-    t.diagnostic(`${file}: ${litA} then ${litB} lit pixels of ${a.width * a.height}, ${moving} changed`);
+    t.diagnostic(`${file}: ${litA} then ${litB} lit pixels of ${a.width * a.height}, ${moving} changed in ${apart} frames`);
     assert.ok(Math.min(litA, litB) > MIN_LIT, `${file}: only ${litA} then ${litB} lit pixels: the canvas is (nearly) blank`);
-    assert.ok(moving > MIN_MOVING, `${file}: two screenshots ${APART_FRAMES} frames apart differ in only ${moving} pixels: the picture is frozen`);
+    assert.ok(moving > MIN_MOVING, `${file}: two screenshots ${apart} frames apart differ in only ${moving} pixels: the picture is frozen`);
     const shown = {};
     const names = await page.$$eval("#wgsl-files option", (os) => os.map((o) => o.value));
     for (const name of names) {
