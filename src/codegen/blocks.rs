@@ -36,11 +36,17 @@ pub enum Block {
     /// `depthmap_normal_table.wgsl`: normals read from the normal-index
     /// texture (`normals: Table`; needs `DepthMapLookup`).
     DepthMapNormalTable,
+    /// `kernels.wgsl`: the SPH kernels (`poly6`, `spiky_grad`,
+    /// `visc_lap`; the twins of `ir::kernels`).
+    Kernels,
+    /// `grid.wgsl`: the neighbour grid's cell of a position and its table
+    /// index (the twin of `ir::Neighbors::cell_of`).
+    Grid,
 }
 
 impl Block {
     /// Every block, in declaration order.
-    pub const ALL: [Block; 13] = [
+    pub const ALL: [Block; 15] = [
         Block::Random,
         Block::Noise,
         Block::Shapes,
@@ -54,6 +60,8 @@ impl Block {
         Block::Octahedral,
         Block::DepthMapLookup,
         Block::DepthMapNormalTable,
+        Block::Kernels,
+        Block::Grid,
     ];
 
     /// The file's name under `shaders/` (what the generated module's
@@ -73,6 +81,8 @@ impl Block {
             Block::Octahedral => "octahedral.wgsl",
             Block::DepthMapLookup => "depthmap_lookup.wgsl",
             Block::DepthMapNormalTable => "depthmap_normal_table.wgsl",
+            Block::Kernels => "kernels.wgsl",
+            Block::Grid => "grid.wgsl",
         }
     }
 
@@ -93,6 +103,8 @@ impl Block {
             Block::Octahedral => include_str!("../../shaders/octahedral.wgsl"),
             Block::DepthMapLookup => include_str!("../../shaders/depthmap_lookup.wgsl"),
             Block::DepthMapNormalTable => crate::depthmap::normals::TABLE_WGSL,
+            Block::Kernels => include_str!("../../shaders/kernels.wgsl"),
+            Block::Grid => include_str!("../../shaders/grid.wgsl"),
         }
     }
 

@@ -71,6 +71,10 @@ pub struct PipelineDesc {
     /// allocates `capacity x length` positions of 16 bytes.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub trail: Option<TrailDesc>,
+    /// The neighbour grid, when the system has a `Neighbors` node: what
+    /// the runtime sizes its buffers by.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grid: Option<GridDesc>,
     /// What a renderer sizes its compute draw paths' buffers and uniforms
     /// by, when the system has them.
     pub draw: DrawDesc,
@@ -331,6 +335,19 @@ pub struct DeathsDesc {
     pub gpu_decided: bool,
 }
 
+/// The neighbour grid's sizes ([`crate::ir::Neighbors`]): the runtime
+/// allocates `cells` counts, `cells + 1` starts, `blocks` block sums, two
+/// u32 per slot (rank, order) and `sums` vec4 per slot.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct GridDesc {
+    /// Cells of the table.
+    pub cells: u32,
+    /// Workgroups of the scan.
+    pub blocks: u32,
+    /// Sums per slot.
+    pub sums: u32,
+}
+
 /// What a pass is for. The plan and the runtime find passes by role; a new
 /// kind of pass is a new role.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq, Hash)]
@@ -345,6 +362,21 @@ pub enum PassRole {
     Position,
     /// The GPU free list's indirect-dispatch arguments.
     Prepare,
+    /// The neighbour grid: each live particle counted into its cell, its
+    /// place in the cell kept.
+    GridCount,
+    /// The grid's scan: each block of cells' exclusive sums and total (the
+    /// counts zeroed for the next step).
+    GridScan,
+    /// The scan's block totals summed (one workgroup).
+    GridBlockScan,
+    /// Each cell's start made global (the block's sum added).
+    GridOffsets,
+    /// The slots written in cell order.
+    GridScatter,
+    /// The `Neighbors` sums: each particle's loop over the 27 cells around
+    /// it.
+    NeighborSums,
     /// After the update: the sub-emitters' event counts capped, counted
     /// and turned into their births' dispatches.
     EventPrepare,
@@ -402,6 +434,12 @@ impl PassRole {
                 | PassRole::Velocity
                 | PassRole::Position
                 | PassRole::Prepare
+                | PassRole::GridCount
+                | PassRole::GridScan
+                | PassRole::GridBlockScan
+                | PassRole::GridOffsets
+                | PassRole::GridScatter
+                | PassRole::NeighborSums
                 | PassRole::EventPrepare
                 | PassRole::EventBirth
                 | PassRole::EventSelect
@@ -521,6 +559,9 @@ pub enum Dispatch {
     Indirect,
     /// One invocation.
     Single,
+    /// This many invocations, known when the effect is compiled (the
+    /// neighbour grid's cells, its scan's blocks).
+    Fixed(u32),
     /// Workgroup counts the event passes wrote into entry `n` of
     /// `EventArgs` (a sub-emitter's births, histograms or picks).
     EventArgs(u32),

@@ -378,6 +378,11 @@ fn describe_system(
                 length: t.length,
                 every: t.every,
             }),
+        grid: fx.neighbors.as_ref().map(|n| desc::GridDesc {
+            cells: n.cells(),
+            blocks: n.blocks(),
+            sums: n.sums.len() as u32,
+        }),
         draw: desc::DrawDesc {
             splat: with_role(PassRole::Splat).map(|_| desc::SplatDesc {
                 channels: wgsl::splat_channels(fx),

@@ -44,6 +44,12 @@ pub(super) const ROLES: &[(PassRole, Rule)] = &[
     (PassRole::Birth, birth),
     (PassRole::Evaluate, evaluate),
     (PassRole::Prepare, prepare),
+    (PassRole::GridCount, grid_count),
+    (PassRole::GridScan, grid_scan),
+    (PassRole::GridBlockScan, grid_block_scan),
+    (PassRole::GridOffsets, grid_offsets),
+    (PassRole::GridScatter, grid_scatter),
+    (PassRole::NeighborSums, neighbor_sums),
     (PassRole::Update, update),
     (PassRole::EventPrepare, event_prepare),
     (PassRole::EventBirth, event_births),
@@ -157,6 +163,56 @@ fn prepare(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
         Dispatch::Single,
         StateIo::FORWARD,
     )]
+}
+
+// The neighbour grid, before the update that reads its sums: a counting
+// sort of the live particles into cells, then the sums over it
+// (`wgsl::passes::neighbors`).
+
+fn grid_pass(
+    s: SystemRef<'_>,
+    role: PassRole,
+    module: impl FnOnce() -> Module,
+    dispatch: impl FnOnce(&crate::ir::Neighbors) -> Dispatch,
+) -> Vec<Planned> {
+    let Some(n) = &s.fx.neighbors else {
+        return vec![];
+    };
+    vec![compute(module(), role, dispatch(n), StateIo::FORWARD)]
+}
+
+fn grid_count(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = || wgsl::grid_count_module(s, l);
+    grid_pass(s, PassRole::GridCount, m, |_| per_slot(s))
+}
+
+fn grid_scan(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = || wgsl::grid_scan_module(s, l);
+    grid_pass(s, PassRole::GridScan, m, |n| {
+        Dispatch::Fixed(n.blocks() * wgsl::WORKGROUP)
+    })
+}
+
+fn grid_block_scan(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = || wgsl::grid_block_scan_module(s, l);
+    grid_pass(s, PassRole::GridBlockScan, m, |_| {
+        Dispatch::Fixed(wgsl::WORKGROUP)
+    })
+}
+
+fn grid_offsets(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = || wgsl::grid_offsets_module(s, l);
+    grid_pass(s, PassRole::GridOffsets, m, |n| Dispatch::Fixed(n.cells()))
+}
+
+fn grid_scatter(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = || wgsl::grid_scatter_module(s, l);
+    grid_pass(s, PassRole::GridScatter, m, |_| per_slot(s))
+}
+
+fn neighbor_sums(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = || wgsl::neighbors_module(s, l);
+    grid_pass(s, PassRole::NeighborSums, m, |_| per_slot(s))
 }
 
 /// The fused update, or the split layout's velocity then position pass

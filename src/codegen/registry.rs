@@ -161,6 +161,21 @@ pub enum Resource {
     /// The picture the window's blit copies onto its surface
     /// (`shaders/blit.wgsl`).
     BlitPicture,
+    /// The neighbour grid's particles per cell, counted by `grid_count`
+    /// and zeroed again by `grid_scan` once read.
+    GridCounts,
+    /// Each cell's first place in `GridOrder` (one past the last cell:
+    /// the particles in the grid), written by the scan.
+    GridStarts,
+    /// The scan's per-block totals, then their exclusive sums.
+    GridBlocks,
+    /// Each slot's place within its cell, from `grid_count`'s atomic add.
+    GridRanks,
+    /// The slots in cell order, written by `grid_scatter`.
+    GridOrder,
+    /// Each slot's neighbour sums, one vec4 per sum, written by the
+    /// `neighbors` pass and read by the update.
+    NeighborSums,
 }
 
 /// One row of the table.
@@ -436,6 +451,42 @@ pub fn entry(r: Resource) -> Entry {
             0,
             44,
         ),
+        Resource::GridCounts => row(
+            "grid_counts",
+            "var<storage, read_write> grid_counts: array<atomic<u32>>;",
+            0,
+            45,
+        ),
+        Resource::GridStarts => row(
+            "grid_starts",
+            "var<storage, read_write> grid_starts: array<u32>;",
+            0,
+            46,
+        ),
+        Resource::GridBlocks => row(
+            "grid_blocks",
+            "var<storage, read_write> grid_blocks: array<u32>;",
+            0,
+            47,
+        ),
+        Resource::GridRanks => row(
+            "grid_ranks",
+            "var<storage, read_write> grid_ranks: array<u32>;",
+            0,
+            48,
+        ),
+        Resource::GridOrder => row(
+            "grid_order",
+            "var<storage, read_write> grid_order: array<u32>;",
+            0,
+            49,
+        ),
+        Resource::NeighborSums => row(
+            "neighbor_sums",
+            "var<storage, read_write> neighbor_sums: array<vec4<f32>>;",
+            0,
+            50,
+        ),
     }
 }
 
@@ -493,6 +544,12 @@ pub fn all() -> Vec<Entry> {
         Resource::PostUniform,
         Resource::PostGlow,
         Resource::BlitPicture,
+        Resource::GridCounts,
+        Resource::GridStarts,
+        Resource::GridBlocks,
+        Resource::GridRanks,
+        Resource::GridOrder,
+        Resource::NeighborSums,
     ]
     .into_iter()
     .chain((0..MAX_DEPTH_MAPS).map(Resource::DepthMap))

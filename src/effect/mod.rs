@@ -320,6 +320,28 @@ pub enum Node {
     /// An emitter driven by the particles' own events (death, contact, or
     /// continuously along their paths), on the GPU.
     SubEmitter(SubEmitter),
+    /// Sums over the other particles within `radius`, found through a
+    /// grid rebuilt on the GPU every step; the update reads them by name
+    /// (`"crowd.NAME"`).
+    Neighbors(Neighbors),
+}
+
+/// `Neighbors(radius: r, bounds: ((..), (..)), sums: {"NAME": "<expr>"})`:
+/// per particle, each sum of its expression over every other particle
+/// closer than `radius`. Inside a sum, `other.NAME` reads the other
+/// particle's attribute, `offset` is its position minus this one's,
+/// `distance` their distance, and `poly6`, `spiky_grad` and `visc_lap`
+/// are the SPH kernels.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Neighbors {
+    /// The interaction radius, > 0: the grid's cell size.
+    pub radius: Num,
+    /// The grid's extent, `(min, max)` corners: cells inside it are
+    /// stored densely, cells outside it hashed into the same table.
+    pub bounds: Spanned<(V3, V3)>,
+    /// The sums, by name: each an expression of f32 or a vector.
+    pub sums: Entries<Name, Input>,
 }
 
 impl Node {
@@ -340,6 +362,7 @@ impl Node {
             Node::Collide(_) => "Collide",
             Node::Kill(_) => "Kill",
             Node::SubEmitter(_) => "SubEmitter",
+            Node::Neighbors(_) => "Neighbors",
         }
     }
 }

@@ -301,6 +301,23 @@ fn call(f: Func, args: &[([f32; 4], usize)], n: usize) -> Option<[f32; 4]> {
         }
         // Noise stays on the GPU; nothing folds it.
         Func::Noise | Func::Curl => return None,
+        Func::Poly6 => [
+            super::kernels::poly6(args[0].0[0], args[1].0[0]),
+            0.0,
+            0.0,
+            0.0,
+        ],
+        Func::ViscLap => [
+            super::kernels::visc_lap(args[0].0[0], args[1].0[0]),
+            0.0,
+            0.0,
+            0.0,
+        ],
+        Func::SpikyGrad => {
+            let o = args[0].0;
+            let g = super::kernels::spiky_grad([o[0], o[1], o[2]], args[1].0[0]);
+            [g[0], g[1], g[2], 0.0]
+        }
     })
 }
 

@@ -441,6 +441,10 @@ pub enum Signature {
     NoiseScalar,
     /// vec3 -> vec3
     NoiseVector,
+    /// (f32, f32) -> f32: a kernel of a distance and a radius.
+    Kernel,
+    /// (vec3, f32) -> vec3: a kernel's gradient at an offset.
+    KernelGrad,
 }
 
 /// One built-in function of the language.
@@ -454,7 +458,8 @@ pub struct FuncDef {
     pub signature: Signature,
     /// The WGSL spelling: a WGSL built-in, except for three helpers from
     /// `shaders/` (`mod_` + the type's name, e.g. `mod_vec3`, for the
-    /// floored modulo; `value_noise`; `curl_noise`).
+    /// floored modulo; `value_noise`; `curl_noise`; the SPH kernels
+    /// `sd_poly6`, `sd_spiky_grad`, `sd_visc_lap`).
     pub wgsl: &'static str,
 }
 
@@ -522,6 +527,9 @@ pub const FUNCTIONS: &[FuncDef] = {
         fd("reflect", Func::Reflect, VectorBinary, "reflect"),
         fd("noise", Func::Noise, NoiseScalar, "value_noise"),
         fd("curl", Func::Curl, NoiseVector, "curl_noise"),
+        fd("poly6", Func::Poly6, Kernel, "sd_poly6"),
+        fd("spiky_grad", Func::SpikyGrad, KernelGrad, "sd_spiky_grad"),
+        fd("visc_lap", Func::ViscLap, Kernel, "sd_visc_lap"),
     ]
 };
 
@@ -643,6 +651,9 @@ mod tests {
             Reflect,
             Noise,
             Curl,
+            Poly6,
+            SpikyGrad,
+            ViscLap,
         ];
         assert_eq!(all.len(), FUNCTIONS.len());
         for f in all {

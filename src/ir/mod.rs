@@ -29,12 +29,14 @@ mod draw;
 pub mod eval;
 pub mod expr;
 mod lower;
+mod neighbors;
 mod ops;
 pub mod walk;
 
 pub use arena::{Arena, Handle};
 pub use draw::*;
 pub use lower::lower;
+pub use neighbors::*;
 pub use ops::*;
 
 use crate::diag::Span;
@@ -232,6 +234,17 @@ pub enum Builtin {
     /// `parent.NAME`: the attribute of the particle whose event caused
     /// this birth, as it was at the event (a `SubEmitter`'s `init` only).
     Parent(ParentRead),
+    /// `other.NAME`: the other particle's attribute (a `Neighbors` sum
+    /// only).
+    Other(Handle<Attribute>),
+    /// `offset`: the other particle's position minus this one's (a
+    /// `Neighbors` sum only).
+    Offset,
+    /// `distance`: the length of `offset` (a `Neighbors` sum only).
+    Distance,
+    /// `NODE.NAME`: sum number `n` of the system's `Neighbors` node, this
+    /// step's (update only).
+    NeighborSum(u32),
 }
 
 /// A prefix operator of the expression language.
@@ -378,6 +391,14 @@ pub enum Func {
     Noise,
     /// Curl of a noise potential at a point (vec3 to vec3, divergence free).
     Curl,
+    /// `poly6(d, h)`: the SPH density kernel ([`kernels::poly6`]).
+    Poly6,
+    /// `spiky_grad(offset, h)`: the spiky kernel's gradient
+    /// ([`kernels::spiky_grad`]).
+    SpikyGrad,
+    /// `visc_lap(d, h)`: the viscosity kernel's Laplacian
+    /// ([`kernels::visc_lap`]).
+    ViscLap,
 }
 
 /// What an expression node computes. Operands are handles into
@@ -557,6 +578,9 @@ pub struct System {
     pub gpu_deaths: bool,
     /// Names of movable colliders, by index.
     pub movable_colliders: Vec<String>,
+    /// The system's neighbour grid and sums, when it has a `Neighbors`
+    /// node.
+    pub neighbors: Option<Neighbors>,
     /// What each value node reads, summarised once when it was lowered.
     pub summaries: walk::Summaries,
 }

@@ -146,7 +146,11 @@ impl Env for BirthEnv<'_> {
             Builtin::Direction
             | Builtin::EmitterVelocity
             | Builtin::TrailU
-            | Builtin::Parent(_) => None,
+            | Builtin::Parent(_)
+            | Builtin::Other(_)
+            | Builtin::Offset
+            | Builtin::Distance
+            | Builtin::NeighborSum(_) => None,
         }
     }
     fn rand(&self, site: u32) -> Option<f32> {

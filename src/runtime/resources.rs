@@ -65,6 +65,19 @@ pub struct Buffers {
     /// The mesh every particle draws ([`crate::ir::MeshParticles`]'s
     /// corners), uploaded once.
     pub(crate) particle_mesh: Option<wgpu::Buffer>,
+    /// The neighbour grid and its sums, when the system has `Neighbors`.
+    pub(crate) grid: Option<GridBuffers>,
+}
+
+/// The neighbour grid's buffers ([`crate::codegen::desc::GridDesc`]), by
+/// registry role.
+pub struct GridBuffers {
+    pub(crate) counts: wgpu::Buffer,
+    pub(crate) starts: wgpu::Buffer,
+    pub(crate) blocks: wgpu::Buffer,
+    pub(crate) ranks: wgpu::Buffer,
+    pub(crate) order: wgpu::Buffer,
+    pub(crate) sums: wgpu::Buffer,
 }
 
 /// The sub-emitters' buffers an effect's systems share: the `Events`
@@ -298,6 +311,16 @@ impl Buffers {
             events: None,
             spawn_meshes: None,
             particle_mesh: None,
+            // The counts start at zero (buffers are created zeroed); the
+            // scan zeroes them again as it reads them.
+            grid: desc.grid.map(|g| GridBuffers {
+                counts: storage("grid counts", g.cells as u64 * 4, copy_src),
+                starts: storage("grid starts", (g.cells as u64 + 1) * 4, copy_src),
+                blocks: storage("grid blocks", g.blocks as u64 * 4, copy_src),
+                ranks: storage("grid ranks", capacity * 4, copy_src),
+                order: storage("grid order", capacity * 4, copy_src),
+                sums: storage("neighbour sums", capacity * g.sums as u64 * 16, copy_src),
+            }),
         };
         if let Some(fl) = &buf.free_list {
             // Every slot free, lowest on top of the stack.
@@ -347,6 +370,12 @@ impl Buffers {
             Resource::Events => self.events.as_ref().map(|e| &e.buffer),
             Resource::SpawnMeshes => self.spawn_meshes.as_ref(),
             Resource::ParticleMesh => self.particle_mesh.as_ref(),
+            Resource::GridCounts => self.grid.as_ref().map(|g| &g.counts),
+            Resource::GridStarts => self.grid.as_ref().map(|g| &g.starts),
+            Resource::GridBlocks => self.grid.as_ref().map(|g| &g.blocks),
+            Resource::GridRanks => self.grid.as_ref().map(|g| &g.ranks),
+            Resource::GridOrder => self.grid.as_ref().map(|g| &g.order),
+            Resource::NeighborSums => self.grid.as_ref().map(|g| &g.sums),
             Resource::EventArgs => self.events.as_ref().map(|e| &e.args),
             // The network's own uniform table and count, bound by the sort.
             Resource::SortPass | Resource::SortInOrder => None,

@@ -287,6 +287,7 @@ pub fn plan_step(desc: &PipelineDesc, input: &StepInput, frame: &FrameState) -> 
             Dispatch::Indirect => Size::Indirect,
             Dispatch::EventArgs(n) => Size::EventArgs(n),
             Dispatch::Single => Size::Invocations(1),
+            Dispatch::Fixed(n) => Size::Invocations(n),
             // A renderer's pass, never part of a step.
             Dispatch::DrawRange | Dispatch::TileRuns | Dispatch::PerTile | Dispatch::TileGrid => {
                 continue;

@@ -25,6 +25,10 @@ impl Writer<'_> {
                 let comps = &"xyzw"[p.first as usize..p.first as usize + e.ty.width()];
                 format!("parent_rec{}.{comps}", p.vec4)
             }
+            ExprKind::Builtin(Builtin::Other(a)) => self.other_attr(*a),
+            ExprKind::Builtin(Builtin::Offset) => "offset".into(),
+            ExprKind::Builtin(Builtin::Distance) => "distance".into(),
+            ExprKind::Builtin(Builtin::NeighborSum(k)) => self.neighbor_sum(*k, e.ty),
             ExprKind::Rand { site } => {
                 self.use_block(Block::Random);
                 format!("rand01(rng, {site}u)")
@@ -56,6 +60,10 @@ impl Writer<'_> {
                     }
                     Func::Curl => {
                         self.use_block(Block::Noise);
+                        format!("{}({joined})", f.wgsl_name())
+                    }
+                    Func::Poly6 | Func::SpikyGrad | Func::ViscLap => {
+                        self.use_block(Block::Kernels);
                         format!("{}({joined})", f.wgsl_name())
                     }
                     _ => format!("{}({joined})", f.wgsl_name()),

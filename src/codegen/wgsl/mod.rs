@@ -43,6 +43,10 @@ pub use passes::{
     render_module, splat_channels, splat_module, splat_resolve_module, splat_sample_bound,
     splat_scale_for, splat_tint, splat_weighted, splats, update_module,
 };
+pub use passes::{
+    grid_block_scan_module, grid_count_module, grid_offsets_module, grid_scan_module,
+    grid_scatter_module, neighbors_module,
+};
 pub(crate) use writer::{CachedValue, Writer};
 
 /// One system of an effect as its passes are written: the system, and

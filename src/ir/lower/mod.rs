@@ -25,6 +25,7 @@ mod fold;
 mod inputs;
 mod meshes;
 mod names;
+mod neighbors;
 mod numbers;
 mod ops;
 mod spawn_mesh;
@@ -123,6 +124,8 @@ enum Ctx {
     Render,
     /// The sort's `key` (per frame, like `render`).
     Sort,
+    /// A `Neighbors` sum: once per pair, in the step.
+    Neighbor,
 }
 
 impl Ctx {
@@ -222,6 +225,12 @@ pub(super) struct Lowerer<'a> {
     spawn_meshes: Vec<[f32; 4]>,
     /// The effect's capacity once checked (what a trail's ring is sized by).
     capacity: Option<u32>,
+    /// Lowering a `Neighbors` sum: `other.NAME`, `offset` and `distance`
+    /// exist.
+    neighbor_inputs: bool,
+    /// The system's `Neighbors` sums by name, once lowered (what
+    /// `NODE.NAME` reads).
+    neighbor_table: Option<neighbors::NeighborTable>,
 }
 
 impl<'a> Lowerer<'a> {
@@ -263,6 +272,8 @@ impl<'a> Lowerer<'a> {
             emitter_inputs: false,
             spawn_meshes: Vec::new(),
             capacity: None,
+            neighbor_inputs: false,
+            neighbor_table: None,
         }
     }
 
@@ -336,7 +347,19 @@ impl<'a> Lowerer<'a> {
         let (sub_nodes, op_nodes): (Vec<_>, Vec<_>) = nodes
             .into_iter()
             .partition(|(_, _, n)| matches!(n, fx::Node::SubEmitter(_)));
+        let (grid_nodes, op_nodes): (Vec<_>, Vec<_>) = op_nodes
+            .into_iter()
+            .partition(|(_, _, n)| matches!(n, fx::Node::Neighbors(_)));
         let update = self.resolve_update(src, &op_nodes);
+        // The sums first: the update's nodes read them by name.
+        let grid_nodes: Vec<_> = grid_nodes
+            .into_iter()
+            .filter_map(|(name, span, n)| match n {
+                fx::Node::Neighbors(g) => Some((name, span, g)),
+                _ => None,
+            })
+            .collect();
+        let neighbors = self.neighbors(&grid_nodes, capacity);
 
         // Emitters first, so rand sites of births come before updates.
         let mut emitters = Vec::new();
@@ -495,6 +518,7 @@ impl<'a> Lowerer<'a> {
             cpu_lifetimes: false,
             gpu_deaths: false,
             movable_colliders: movable,
+            neighbors,
             summaries: std::mem::take(&mut self.summaries),
         };
         self.check_lifetimes(&system, &emitter_nodes);

@@ -152,7 +152,10 @@ impl<'a> Lowerer<'a> {
                     KillRule::When(self.input(i, Some(Ty::Bool), u, &of("When"))?)
                 }
             }),
-            fx::Node::Spawn(_) | fx::Node::Value(_) | fx::Node::SubEmitter(_) => {
+            fx::Node::Spawn(_)
+            | fx::Node::Value(_)
+            | fx::Node::SubEmitter(_)
+            | fx::Node::Neighbors(_) => {
                 unreachable!("classified as emitters, values and sub-emitters")
             }
         };

@@ -50,6 +50,16 @@ impl<'a> Lowerer<'a> {
                 {
                     return self.emitter_ref(field, fspan, span);
                 }
+                if let AstKind::Name(b) = &base.kind
+                    && b == "other"
+                {
+                    return self.neighbor_builtin("other", Some((field, fspan)), span);
+                }
+                if let AstKind::Name(b) = &base.kind
+                    && self.is_neighbors(b)
+                {
+                    return self.neighbor_sum_ref(field, fspan, span, ctx);
+                }
                 let b = self.check(base, ctx, map)?;
                 self.swizzle(b, field, fspan, span)
             }
@@ -222,6 +232,10 @@ impl<'a> Lowerer<'a> {
                         .with_label("write `emitter.velocity`"),
                 );
                 return None;
+            }
+            "other" => return self.neighbor_builtin("other", None, span),
+            "offset" | "distance" if self.neighbor_inputs || self.attr_named(name).is_none() => {
+                return self.neighbor_builtin(name, None, span);
             }
             _ => {}
         }
@@ -536,6 +550,24 @@ impl<'a> Lowerer<'a> {
                     Ty::Vec3
                 };
                 Some(self.add(ExprKind::Call(func, args), ty, span))
+            }
+            Signature::Kernel => {
+                if !arity(self, 2) {
+                    return None;
+                }
+                if tys[0] != Ty::F32 || tys[1] != Ty::F32 {
+                    return wrong(self, "(f32 distance, f32 radius)");
+                }
+                Some(self.add(ExprKind::Call(func, args), Ty::F32, span))
+            }
+            Signature::KernelGrad => {
+                if !arity(self, 2) {
+                    return None;
+                }
+                if tys[0] != Ty::Vec3 || tys[1] != Ty::F32 {
+                    return wrong(self, "(vec3 offset, f32 radius)");
+                }
+                Some(self.add(ExprKind::Call(func, args), Ty::Vec3, span))
             }
         }
     }

@@ -5,6 +5,7 @@ mod evaluate;
 pub(crate) mod event_select;
 pub(crate) mod events;
 mod meshes;
+mod neighbors;
 mod prepare;
 mod render;
 mod splat;
@@ -22,6 +23,10 @@ pub use events::{
     EVENT_ARGS_PER_EDGE, EVENT_BIRTH_ENTRY, EVENT_PREPARE_ENTRY, EventArg, HEADS_BYTES,
     HIST_BUCKETS, event_args, event_args_bytes, event_birth_module, event_prepare_module,
     events_bytes,
+};
+pub use neighbors::{
+    grid_block_scan_module, grid_count_module, grid_offsets_module, grid_scan_module,
+    grid_scatter_module, neighbors_module,
 };
 pub use prepare::prepare_module;
 pub use render::{render_large_module, render_module};

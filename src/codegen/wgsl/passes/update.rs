@@ -39,6 +39,7 @@ pub fn update_module(s: SystemRef<'_>, layout: &ParticleLayout, phase: Phase) ->
     w.params_struct();
     w.alloc_structs(&binds);
     w.bindings(&binds);
+    w.neighbor_sums_binding();
     if phase != Phase::Position {
         w.depth_map_bindings();
     }

@@ -1,0 +1,370 @@
+//! The neighbour grid, rebuilt every step as a counting sort, and the
+//! `Neighbors` sums over it: `grid_count` (each live particle's cell and
+//! its place in it), `grid_scan` and `grid_block_scan` (the cells' exclusive
+//! sums, in blocks of [`SCAN_BLOCK`] cells, then over the blocks),
+//! `grid_offsets` (the block's sum added to each cell's start),
+//! `grid_scatter` (the slots in cell order) and `neighbors` (each
+//! particle, in cell order, walks the 27 cells around its own).
+//!
+//! No cell has a cap: a cell holds every particle counted into it, so an
+//! overcrowded cell costs time, never a neighbour. A table index outside
+//! the bounds is a hash and may hold several cells: the loop takes a
+//! particle only from the cell it lies in, so none is counted twice.
+
+use super::super::*;
+use super::range_guard;
+use crate::codegen::desc::{AgeStorage, ParticleLayout};
+use crate::codegen::registry::{self, Resource};
+use crate::ir::{AttrRole, Integrator, Neighbors, SCAN_BLOCK};
+
+/// The grid's geometry as constants, and the cell helpers.
+fn grid_consts(w: &mut Writer<'_>, n: &Neighbors) {
+    let [x, y, z] = n.min;
+    let [dx, dy, dz] = n.dims;
+    w.line(format!(
+        "const GRID_MIN: vec3<f32> = vec3<f32>({}, {}, {});",
+        lit(x),
+        lit(y),
+        lit(z)
+    ));
+    w.line(format!("const GRID_RADIUS: f32 = {};", lit(n.radius)));
+    w.line(format!(
+        "const GRID_DIMS: vec3<u32> = vec3<u32>({dx}u, {dy}u, {dz}u);"
+    ));
+    w.line(format!("const GRID_CELLS: u32 = {}u;", n.cells()));
+    w.blank();
+    w.use_block(crate::codegen::blocks::Block::Grid);
+}
+
+fn grid(s: SystemRef<'_>) -> &Neighbors {
+    s.fx.neighbors
+        .as_ref()
+        .expect("grid passes are planned only for a system with `Neighbors`")
+}
+
+/// A per-slot pass over the state: its header, particle struct, the
+/// bindings it writes and those it only reads (declared read-only), and
+/// the grid's constants.
+fn per_slot_start<'a>(
+    s: SystemRef<'a>,
+    layout: &'a ParticleLayout,
+    pass: &str,
+    writes: &[Resource],
+    reads: &[Resource],
+) -> Writer<'a> {
+    let mut w = Writer::new(s, layout);
+    w.header(pass);
+    w.particle_struct();
+    w.globals_struct();
+    if reads.contains(&Resource::Params) {
+        w.params_struct();
+    }
+    for r in reads {
+        if *r == Resource::Params && s.fx.params.is_empty() {
+            continue;
+        }
+        w.line(registry::read_only_declaration(*r).unwrap_or_else(|| registry::declaration(*r)));
+    }
+    w.bindings(writes);
+    grid_consts(&mut w, grid(s));
+    w
+}
+
+/// Each live particle counted into its cell; its place there kept.
+pub fn grid_count_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+    let reads = [Resource::Globals, Resource::StateCurrent];
+    let writes = [Resource::GridCounts, Resource::GridRanks];
+    let mut w = per_slot_start(s, layout, "grid_count", &writes, &reads);
+    let (lane, pos) = (w.lifetime_lane(), w.position_lane());
+    w.entry_point("grid_count", "slot", range_guard(s.fx));
+    w.line("let p = &src[slot];");
+    w.open(format!("if (!(p.{lane} > 0.0)) {{"));
+    w.line("return;");
+    w.close();
+    w.line(format!("let cell = grid_bucket(grid_cell(p.{pos}));"));
+    w.line("grid_ranks[slot] = atomicAdd(&grid_counts[cell], 1u);");
+    w.close();
+    w.finish("grid_count", "grid_count")
+}
+
+/// The workgroup's inclusive scan of `v` over its 256 invocations
+/// (Hillis and Steele in workgroup memory); every invocation calls it.
+fn workgroup_scan(w: &mut Writer<'_>) {
+    w.line(format!("var<workgroup> scan: array<u32, {WORKGROUP}>;"));
+    w.blank();
+    w.line("// The sum of `v` over invocations 0..=t (every invocation calls it).");
+    w.open("fn inclusive_scan(t: u32, v: u32) -> u32 {");
+    w.line("scan[t] = v;");
+    w.line("workgroupBarrier();");
+    w.open(format!(
+        "for (var step = 1u; step < {WORKGROUP}u; step = step * 2u) {{"
+    ));
+    w.line("let add = select(0u, scan[t - step], t >= step);");
+    w.line("workgroupBarrier();");
+    w.line("scan[t] = scan[t] + add;");
+    w.line("workgroupBarrier();");
+    w.close();
+    w.line("return scan[t];");
+    w.close();
+    w.blank();
+}
+
+const PER_INVOCATION: u32 = SCAN_BLOCK / WORKGROUP;
+
+/// Each block of `SCAN_BLOCK` cells: its cells' exclusive sums and its
+/// total; the counts are zeroed as they are read, ready for the next step.
+pub fn grid_scan_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+    let mut w = Writer::new(s, layout);
+    let binds = [
+        Resource::GridCounts,
+        Resource::GridStarts,
+        Resource::GridBlocks,
+    ];
+    w.header("grid_scan");
+    w.bindings(&binds);
+    w.line(format!("const GRID_CELLS: u32 = {}u;", grid(s).cells()));
+    w.line(format!("const PER_INVOCATION: u32 = {PER_INVOCATION}u;"));
+    workgroup_scan(&mut w);
+    w.line(format!("@compute @workgroup_size({WORKGROUP})"));
+    w.open("fn grid_scan(@builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>, @builtin(local_invocation_index) t: u32) {");
+    w.line("// Two dimensions, so a dispatch can pass the 65535-workgroup limit.");
+    w.line("let block = group.x + group.y * groups.x;");
+    w.line(format!(
+        "let first = block * {SCAN_BLOCK}u + t * PER_INVOCATION;"
+    ));
+    w.line("var counts: array<u32, PER_INVOCATION>;");
+    w.line("var total = 0u;");
+    w.open("for (var i = 0u; i < PER_INVOCATION; i = i + 1u) {");
+    w.line("let c = first + i;");
+    w.open("if (c < GRID_CELLS) {");
+    w.line("counts[i] = atomicExchange(&grid_counts[c], 0u);");
+    w.close();
+    w.line("total = total + counts[i];");
+    w.close();
+    w.line("let inclusive = inclusive_scan(t, total);");
+    w.line("var start = inclusive - total;");
+    w.open("for (var i = 0u; i < PER_INVOCATION; i = i + 1u) {");
+    w.line("let c = first + i;");
+    w.open("if (c < GRID_CELLS) {");
+    w.line("grid_starts[c] = start;");
+    w.close();
+    w.line("start = start + counts[i];");
+    w.close();
+    w.open(format!("if (t == {}u) {{", WORKGROUP - 1));
+    w.open(
+        "if (block * {SCAN_BLOCK}u < GRID_CELLS) {"
+            .replace("{SCAN_BLOCK}", &SCAN_BLOCK.to_string()),
+    );
+    w.line("grid_blocks[block] = inclusive;");
+    w.close();
+    w.close();
+    w.close();
+    w.finish("grid_scan", "grid_scan")
+}
+
+/// One workgroup: the blocks' totals turned into their exclusive sums, and
+/// the grand total written one past the last cell's start.
+pub fn grid_block_scan_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+    let n = grid(s);
+    let mut w = Writer::new(s, layout);
+    let binds = [Resource::GridStarts, Resource::GridBlocks];
+    w.header("grid_block_scan");
+    w.bindings(&binds);
+    w.line(format!("const GRID_CELLS: u32 = {}u;", n.cells()));
+    w.line(format!("const BLOCKS: u32 = {}u;", n.blocks()));
+    w.line(format!(
+        "const PER_INVOCATION: u32 = {}u;",
+        n.blocks().div_ceil(WORKGROUP)
+    ));
+    workgroup_scan(&mut w);
+    w.line(format!("@compute @workgroup_size({WORKGROUP})"));
+    w.open("fn grid_block_scan(@builtin(local_invocation_index) t: u32) {");
+    w.line("let first = t * PER_INVOCATION;");
+    w.line("var total = 0u;");
+    w.open("for (var i = 0u; i < PER_INVOCATION; i = i + 1u) {");
+    w.open("if (first + i < BLOCKS) {");
+    w.line("total = total + grid_blocks[first + i];");
+    w.close();
+    w.close();
+    w.line("let inclusive = inclusive_scan(t, total);");
+    w.line("var start = inclusive - total;");
+    w.open("for (var i = 0u; i < PER_INVOCATION; i = i + 1u) {");
+    w.open("if (first + i < BLOCKS) {");
+    w.line("let b = grid_blocks[first + i];");
+    w.line("grid_blocks[first + i] = start;");
+    w.line("start = start + b;");
+    w.close();
+    w.close();
+    w.open(format!("if (t == {}u) {{", WORKGROUP - 1));
+    w.line("grid_starts[GRID_CELLS] = inclusive;");
+    w.close();
+    w.close();
+    w.finish("grid_block_scan", "grid_block_scan")
+}
+
+/// Each cell's start made global: its block's exclusive sum added.
+pub fn grid_offsets_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+    let mut w = Writer::new(s, layout);
+    w.header("grid_offsets");
+    w.line(registry::declaration(Resource::GridStarts));
+    w.line(registry::read_only_declaration(Resource::GridBlocks).unwrap_or_default());
+    w.blank();
+    w.line(format!("const GRID_CELLS: u32 = {}u;", grid(s).cells()));
+    w.entry_point("grid_offsets", "c", "GRID_CELLS");
+    w.line(format!(
+        "grid_starts[c] = grid_starts[c] + grid_blocks[c / {SCAN_BLOCK}u];"
+    ));
+    w.close();
+    w.finish("grid_offsets", "grid_offsets")
+}
+
+/// Each live particle's slot written at its cell's start plus its rank.
+pub fn grid_scatter_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+    let reads = [
+        Resource::Globals,
+        Resource::StateCurrent,
+        Resource::GridStarts,
+        Resource::GridRanks,
+    ];
+    let writes = [Resource::GridOrder];
+    let mut w = per_slot_start(s, layout, "grid_scatter", &writes, &reads);
+    let (lane, pos) = (w.lifetime_lane(), w.position_lane());
+    w.entry_point("grid_scatter", "slot", range_guard(s.fx));
+    w.line("let p = &src[slot];");
+    w.open(format!("if (!(p.{lane} > 0.0)) {{"));
+    w.line("return;");
+    w.close();
+    w.line(format!("let cell = grid_bucket(grid_cell(p.{pos}));"));
+    w.line("grid_order[grid_starts[cell] + grid_ranks[slot]] = slot;");
+    w.close();
+    w.finish("grid_scatter", "grid_scatter")
+}
+
+/// The sums: invocation `i` takes the `i`-th particle in cell order (so
+/// neighbouring invocations read neighbouring cells), and adds each sum's
+/// term for every other particle closer than the radius in the 27 cells
+/// around its own.
+pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+    let n = grid(s);
+    let reads = [
+        Resource::Globals,
+        Resource::Params,
+        Resource::StateCurrent,
+        Resource::GridStarts,
+        Resource::GridOrder,
+    ];
+    let writes = [Resource::NeighborSums];
+    let mut w = per_slot_start(s, layout, "neighbors", &writes, &reads);
+    let k = n.sums.len();
+    w.line(format!("const NEIGHBOR_SUMS: u32 = {k}u;"));
+    w.line(format!(
+        "const RADIUS2: f32 = {};",
+        lit(n.radius * n.radius)
+    ));
+    w.blank();
+    w.entry_point("neighbors", "i", "grid_starts[GRID_CELLS]");
+    w.line("let slot = grid_order[i];");
+    w.line("let p = src[slot];");
+    let vel = if s.fx.integrator == Integrator::Verlet {
+        VelLanes::PreviousPosition
+    } else {
+        VelLanes::Velocity
+    };
+    w.load_particle(vel, AgeStorage::Age);
+    let roots: Vec<_> = n.sums.iter().map(|x| x.expr).collect();
+    w.ensure_values(&roots);
+    for (j, sum) in n.sums.iter().enumerate() {
+        w.line(format!("var sum{j} = {}(0.0);", sum.ty.wgsl()));
+    }
+    let pos = w.position_lane();
+    w.line("let home = grid_cell(a_position);");
+    w.open("for (var dz = -1; dz <= 1; dz = dz + 1) {");
+    w.open("for (var dy = -1; dy <= 1; dy = dy + 1) {");
+    w.open("for (var dx = -1; dx <= 1; dx = dx + 1) {");
+    w.line("let cell = home + vec3<i32>(dx, dy, dz);");
+    w.line("let bucket = grid_bucket(cell);");
+    w.line("let end = grid_starts[bucket + 1u];");
+    w.open("for (var j = grid_starts[bucket]; j < end; j = j + 1u) {");
+    w.line("let o = grid_order[j];");
+    w.line("let q = &src[o];");
+    w.line(format!("let o_position = q.{pos};"));
+    w.line("let offset = o_position - a_position;");
+    w.line("let d2 = dot(offset, offset);");
+    w.line("// Not itself, within the radius, and from this cell (a hashed");
+    w.line("// bucket may hold another cell's particles too).");
+    w.open("if (o == slot || d2 >= RADIUS2 || any(grid_cell(o_position) != cell)) {");
+    w.line("continue;");
+    w.close();
+    w.line("let distance = sqrt(d2);");
+    for (j, sum) in n.sums.iter().enumerate() {
+        let start = w.out.len();
+        let term = w.expr(sum.expr);
+        w.line(format!("sum{j} = sum{j} + {term};"));
+        w.regions.push(Region {
+            range: start..w.out.len(),
+            node: n.name.clone(),
+            span: n.span,
+        });
+    }
+    w.close();
+    w.close();
+    w.close();
+    w.close();
+    for (j, sum) in n.sums.iter().enumerate() {
+        let pad = match sum.ty.width() {
+            4 => format!("sum{j}"),
+            1 => format!("vec4<f32>(sum{j}, 0.0, 0.0, 0.0)"),
+            2 => format!("vec4<f32>(sum{j}, 0.0, 0.0)"),
+            _ => format!("vec4<f32>(sum{j}, 0.0)"),
+        };
+        w.line(format!(
+            "neighbor_sums[slot * NEIGHBOR_SUMS + {j}u] = {pad};"
+        ));
+    }
+    w.close();
+    w.finish("neighbors", "neighbors")
+}
+
+impl Writer<'_> {
+    /// `other.NAME` inside the neighbour loop: read from the other
+    /// particle `q` (its position is `o_position`; under Verlet its
+    /// velocity from the previous position it stores).
+    pub(crate) fn other_attr(&self, a: crate::ir::Handle<crate::ir::Attribute>) -> String {
+        let attr = &self.fx.attributes[a];
+        let role = attr.role;
+        let field = self
+            .layout
+            .fields
+            .iter()
+            .find(|f| f.name == attr.name)
+            .expect("every attribute a sum reads is stored");
+        let read = format!(
+            "q.l{}.{}",
+            field.lane,
+            crate::codegen::layout::swizzle(field.component, field.ty.width())
+        );
+        match role {
+            AttrRole::Position => "o_position".into(),
+            AttrRole::Velocity if self.fx.integrator == Integrator::Verlet => {
+                format!("((o_position - {read}) / globals.dt_prev)")
+            }
+            _ => read,
+        }
+    }
+
+    /// `NODE.NAME` in the update: sum `k` of this slot.
+    pub(crate) fn neighbor_sum(&self, k: u32, ty: crate::ir::Ty) -> String {
+        let comps = &"xyzw"[..ty.width()];
+        format!("neighbor_sums[slot * NEIGHBOR_SUMS + {k}u].{comps}")
+    }
+
+    /// The update's read of the sums: their binding and count.
+    pub(crate) fn neighbor_sums_binding(&mut self) {
+        if let Some(n) = &self.fx.neighbors {
+            let k = n.sums.len();
+            self.line(registry::read_only_declaration(Resource::NeighborSums).unwrap_or_default());
+            self.line(format!("const NEIGHBOR_SUMS: u32 = {k}u;"));
+            self.blank();
+        }
+    }
+}
