@@ -171,7 +171,8 @@ pub fn summary(c: &Compiled) -> String {
 }
 
 /// The summary line of one system of `c`: its passes, attributes, bytes
-/// per particle, capacity, why it is stateful, its sort and trails.
+/// per particle, capacity, why it is stateful, its sort, trails and
+/// neighbour grid (with the memory each takes).
 pub fn system_summary(c: &Compiled, sys: &codegen::CompiledSystem) -> String {
     let d = &sys.desc;
     let passes: Vec<&str> = d.passes.iter().map(|p| p.name.as_str()).collect();
@@ -204,8 +205,18 @@ pub fn system_summary(c: &Compiled, sys: &codegen::CompiledSystem) -> String {
             t.bytes(d.capacity) as f64 / 1048576.0
         )
     });
+    let grid = sys.ir.neighbors.as_ref().map_or(String::new(), |n| {
+        let [x, y, z] = n.dims;
+        format!(
+            "; a neighbour grid of {x}x{y}x{z} cells {} wide with {} sum{} ({:.1} MiB: 8 bytes a cell, 8 a slot, 16 a sum a slot)",
+            n.radius,
+            n.sums.len(),
+            if n.sums.len() == 1 { "" } else { "s" },
+            n.bytes(d.capacity) as f64 / 1048576.0
+        )
+    });
     format!(
-        "{}: {} pass{} ({}), {} attributes ({} declared), {} bytes per particle, capacity {}, {}{}{}",
+        "{}: {} pass{} ({}), {} attributes ({} declared), {} bytes per particle, capacity {}, {}{}{}{}",
         match c.form {
             ir::Form::OneSystem => c.name.clone(),
             ir::Form::Systems => format!("{}/{}", c.name, sys.name()),
@@ -219,7 +230,8 @@ pub fn system_summary(c: &Compiled, sys: &codegen::CompiledSystem) -> String {
         d.capacity,
         state,
         sort,
-        trail
+        trail,
+        grid
     )
 }
 

@@ -105,9 +105,9 @@ fn brute(pos: &[[f32; 3]], w: &[f32], i: usize, r: f32, band: f64) -> Brute {
             b.edge.push(term);
             continue;
         }
-        for k in 0..8 {
-            b.sum[k] += term[k];
-            b.scale[k] += term[k].abs();
+        for (k, t) in term.iter().enumerate() {
+            b.sum[k] += t;
+            b.scale[k] += t.abs();
         }
     }
     b

@@ -35,6 +35,10 @@ pub(crate) struct Writer<'a> {
     /// Depth maps the colliders written so far looked up (the next mesh
     /// collider's first map).
     pub(crate) depth_maps_used: u32,
+    /// The module binds the neighbour sums (the update's passes); elsewhere
+    /// (the birth pass's Verlet start, before the grid is built this step)
+    /// a sum reads as zero.
+    pub(crate) neighbor_sums_bound: bool,
 }
 
 impl<'a> Writer<'a> {
@@ -54,6 +58,7 @@ impl<'a> Writer<'a> {
             attr_version: HashMap::new(),
             temp: 0,
             depth_maps_used: 0,
+            neighbor_sums_bound: false,
         }
     }
 

@@ -54,9 +54,10 @@ impl<'a> Lowerer<'a> {
                 Diagnostic::error(
                     n.radius.span,
                     format!(
-                        "a radius of {} makes {cells} grid cells over the bounds; at most {limit} fit ({} per particle slot)",
+                        "a radius of {} makes {cells} grid cells over the bounds; at most {limit} fit ({} per particle slot, never fewer than {})",
                         n.radius.value,
-                        crate::ir::CELLS_PER_SLOT
+                        crate::ir::CELLS_PER_SLOT,
+                        crate::ir::MIN_CELL_LIMIT
                     ),
                 )
                 .with_label("too small for these bounds")

@@ -352,8 +352,13 @@ impl Writer<'_> {
         }
     }
 
-    /// `NODE.NAME` in the update: sum `k` of this slot.
+    /// `NODE.NAME` in the update: sum `k` of this slot. In the birth
+    /// pass's Verlet start (forces at birth, before this step's grid
+    /// exists) a newborn has no neighbours yet: zero.
     pub(crate) fn neighbor_sum(&self, k: u32, ty: crate::ir::Ty) -> String {
+        if !self.neighbor_sums_bound {
+            return super::super::expr::konst([0.0; 4], ty);
+        }
         let comps = &"xyzw"[..ty.width()];
         format!("neighbor_sums[slot * NEIGHBOR_SUMS + {k}u].{comps}")
     }
@@ -365,6 +370,7 @@ impl Writer<'_> {
             self.line(registry::read_only_declaration(Resource::NeighborSums).unwrap_or_default());
             self.line(format!("const NEIGHBOR_SUMS: u32 = {k}u;"));
             self.blank();
+            self.neighbor_sums_bound = true;
         }
     }
 }
