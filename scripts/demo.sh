@@ -26,3 +26,5 @@ echo "per-frame stats in out/fountain-stats.csv, the live particles in out/fount
 echo "the fountain drawn: PNG frames in out/fountain-frames/ (frame-00000.png ...), the animation in out/fountain.gif"
 "$bin" run pipelines/fireworks.ron --frames 360 --frame-every 3 --gif out/fireworks.gif
 echo "the fireworks (rockets, bursts, trails, crackle, bloom) in out/fireworks.gif"
+"$bin" run pipelines/flock.ron --frames 360 --frame-every 3 --gif out/flock.gif
+echo "the flock (boids on the GPU neighbour grid, wheeling round the statue) in out/flock.gif"

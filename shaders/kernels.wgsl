@@ -1,5 +1,6 @@
 // The SPH kernels of the expression language (Müller, Charypar and Gross
-// 2003), h the radius; the CPU twins are `ir::kernels`.
+// 2003), h the radius, and `clamp_length`; the CPU twins are `ir::kernels`
+// and `ir::eval`.
 
 const SD_PI: f32 = 3.14159265358979;
 
@@ -28,4 +29,10 @@ fn sd_visc_lap(d: f32, h: f32) -> f32 {
         return 0.0;
     }
     return 45.0 / (SD_PI * pow(h, 6.0)) * (h - d);
+}
+
+// `v` shortened to `max` when it is longer (a flock's speed limit).
+fn sd_clamp_length(v: vec3<f32>, max_len: f32) -> vec3<f32> {
+    let len = length(v);
+    return select(v, v * (max_len / len), len > max_len);
 }

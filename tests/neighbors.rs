@@ -283,3 +283,99 @@ fn a_symmetric_pair_force_conserves_momentum() {
         "momentum drifted by {drift:e} (velocities changed by {changed:e} in all)"
     );
 }
+
+#[test]
+fn the_same_effect_gives_the_same_particles_every_run() {
+    // Each cell's particles are put in slot order before the sums, so the
+    // terms add in one order however the GPU's threads ran the counts.
+    let text = replace_once(
+        &sums_effect(
+            "vec3(uniform(-1.0, 1.0), uniform(-1.0, 1.0), uniform(-1.0, 1.0))",
+            0.24,
+            0.8,
+        ),
+        "\"velocity\": (0.0, 0.0, 0.0)",
+        "\"velocity\": \"rand_dir()\"",
+    );
+    let text = replace_once(&text, "update: [", "update: [\"mix\", ");
+    let text = replace_once(
+        &text,
+        "\"set_n\":",
+        "\"mix\": Force(\"crowd.grad * 0.01 + crowd.pull\"),\n        \"set_n\":",
+    );
+    let c = compile(&text);
+    let run = || {
+        let mut s = sim(&c);
+        steps(&mut s, 30, 1.0 / 60.0);
+        particles(&mut s)
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a.len(), N);
+    assert!(a == b, "two runs of one effect and seed differ");
+}
+
+#[test]
+fn a_flock_keeps_under_its_max_speed() {
+    // The shipped flock: every bird's speed at most `max_speed` (2.6 m/s;
+    // the collisions after it only slow birds down), and the flock flying.
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/pipelines/flock.ron"))
+        .expect("pipelines/flock.ron");
+    let file = snowdrift::SourceFile::new("pipelines/flock.ron", text);
+    let c = snowdrift::compile(&file)
+        .unwrap_or_else(|d| panic!("{}", snowdrift::diag::render_all(&d, &file)))
+        .compiled;
+    let mut s = sim(&c);
+    let mut fastest: f64 = 0.0;
+    let mut mean = 0.0;
+    for _ in 0..4 {
+        steps(&mut s, 30, 1.0 / 60.0);
+        let p = particles(&mut s);
+        assert_eq!(p.len(), 3000);
+        let speeds: Vec<f64> = (0..p.len()).map(|i| length(p.velocity(i))).collect();
+        fastest = speeds.iter().copied().fold(fastest, f64::max);
+        mean = speeds.iter().sum::<f64>() / speeds.len() as f64;
+    }
+    eprintln!("flock: fastest {fastest:.4} m/s, mean {mean:.3} m/s (max_speed 2.6)");
+    assert!(
+        fastest <= 2.6 * (1.0 + 1e-5),
+        "a bird flies at {fastest} m/s"
+    );
+    assert!(mean > 1.0, "the flock hardly flies: mean speed {mean}");
+}
+
+#[test]
+fn a_flock_is_the_neighbors_node_and_set_the_readme_gives() {
+    // pipelines/flock.ron with its `Flock` written out as the README's
+    // expansion: the same particles, bit for bit.
+    let root = env!("CARGO_MANIFEST_DIR");
+    let text = std::fs::read_to_string(format!("{root}/pipelines/flock.ron")).expect("flock.ron");
+    let start = text.find("\"flock\": Flock(").expect("the Flock node");
+    let close = "\n        ),\n";
+    let end = start + text[start..].find(close).expect("its end") + close.len();
+    let expanded = format!(
+        "{}{}{}",
+        &text[..start],
+        r#""flock": Neighbors(radius: 0.35, bounds: ((-3.5, 0.0, -3.5), (3.5, 3.5, 3.5)), sums: {
+            "n": 1.0,
+            "away": "-offset / max(distance * distance, 1e-6)",
+            "heading": "other.velocity",
+            "mid": "offset",
+        }),
+        "steer": Set(attr: "velocity", value: "clamp_length(velocity + (0.015 * flock.away + (flock.n > 0.0 ? 1.2 * (flock.heading / flock.n - velocity) + 0.6 * flock.mid / flock.n : vec3(0.0))) * dt, 2.6)"),
+"#,
+        &text[end..]
+    );
+    let expanded = replace_once(&expanded, "\"flock\", \"statue\"", "\"steer\", \"statue\"");
+    let run = |text: &str| {
+        let file = snowdrift::SourceFile::new("pipelines/flock.ron", text);
+        let c = snowdrift::compile(&file)
+            .unwrap_or_else(|d| panic!("{}\n{text}", snowdrift::diag::render_all(&d, &file)))
+            .compiled;
+        let mut s = sim(&c);
+        steps(&mut s, 40, 1.0 / 60.0);
+        particles(&mut s)
+    };
+    let (a, b) = (run(&text), run(&expanded));
+    assert_eq!(a.len(), 3000);
+    assert!(a == b, "the Flock and its expansion differ");
+}

@@ -119,6 +119,12 @@ fn scenes() -> Vec<(&'static str, u32, Vec3, Vec3)> {
             Vec3::new(-0.1, 1.1, 0.0),
         ),
         (
+            "flock",
+            220,
+            Vec3::new(2.6, 2.8, 5.0),
+            Vec3::new(0.0, 1.4, 0.0),
+        ),
+        (
             "statue_fountain",
             150,
             Vec3::new(2.4, 2.6, 4.6),

@@ -374,6 +374,8 @@ pub enum PassRole {
     GridOffsets,
     /// The slots written in cell order.
     GridScatter,
+    /// Each cell's slots put in slot order (the sums' one order).
+    GridSort,
     /// The `Neighbors` sums: each particle's loop over the 27 cells around
     /// it.
     NeighborSums,
@@ -439,6 +441,7 @@ impl PassRole {
                 | PassRole::GridBlockScan
                 | PassRole::GridOffsets
                 | PassRole::GridScatter
+                | PassRole::GridSort
                 | PassRole::NeighborSums
                 | PassRole::EventPrepare
                 | PassRole::EventBirth

@@ -49,6 +49,7 @@ pub(super) const ROLES: &[(PassRole, Rule)] = &[
     (PassRole::GridBlockScan, grid_block_scan),
     (PassRole::GridOffsets, grid_offsets),
     (PassRole::GridScatter, grid_scatter),
+    (PassRole::GridSort, grid_sort),
     (PassRole::NeighborSums, neighbor_sums),
     (PassRole::Update, update),
     (PassRole::EventPrepare, event_prepare),
@@ -208,6 +209,11 @@ fn grid_offsets(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
 fn grid_scatter(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
     let m = || wgsl::grid_scatter_module(s, l);
     grid_pass(s, PassRole::GridScatter, m, |_| per_slot(s))
+}
+
+fn grid_sort(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = || wgsl::grid_sort_module(s, l);
+    grid_pass(s, PassRole::GridSort, m, |n| Dispatch::Fixed(n.cells()))
 }
 
 fn neighbor_sums(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {

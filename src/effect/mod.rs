@@ -324,6 +324,30 @@ pub enum Node {
     /// grid rebuilt on the GPU every step; the update reads them by name
     /// (`"crowd.NAME"`).
     Neighbors(Neighbors),
+    /// Boids (Reynolds 1987) on the neighbour grid: separation, alignment
+    /// and cohesion within `radius`, the speed kept under `max_speed`. An
+    /// operation (listed in `update`) and the grid's `Neighbors` at once.
+    Flock(Flock),
+}
+
+/// `Flock(radius, bounds, separation, alignment, cohesion, max_speed)`:
+/// the README gives the `Neighbors` sums and the `Set` it stands for.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Flock {
+    /// How far a bird sees its flockmates, > 0.
+    pub radius: Num,
+    /// The grid's extent, as `Neighbors`' `bounds`.
+    pub bounds: Spanned<(V3, V3)>,
+    /// 1/s², ≥ 0: how hard a bird keeps off the others (each pushes as
+    /// 1 / distance).
+    pub separation: Num,
+    /// 1/s, ≥ 0: how fast it turns to its flockmates' mean velocity.
+    pub alignment: Num,
+    /// 1/s², ≥ 0: how hard it steers to their centre.
+    pub cohesion: Num,
+    /// Units/s, > 0: the most speed a bird keeps.
+    pub max_speed: Num,
 }
 
 /// `Neighbors(radius: r, bounds: ((..), (..)), sums: {"NAME": "<expr>"})`:
@@ -363,6 +387,7 @@ impl Node {
             Node::Kill(_) => "Kill",
             Node::SubEmitter(_) => "SubEmitter",
             Node::Neighbors(_) => "Neighbors",
+            Node::Flock(_) => "Flock",
         }
     }
 }

@@ -313,6 +313,13 @@ fn call(f: Func, args: &[([f32; 4], usize)], n: usize) -> Option<[f32; 4]> {
             0.0,
             0.0,
         ],
+        Func::ClampLength => {
+            let v = args[0].0;
+            let m = args[1].0[0];
+            let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            let k = if len > m { m / len } else { 1.0 };
+            [v[0] * k, v[1] * k, v[2] * k, 0.0]
+        }
         Func::SpikyGrad => {
             let o = args[0].0;
             let g = super::kernels::spiky_grad([o[0], o[1], o[2]], args[1].0[0]);

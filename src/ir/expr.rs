@@ -443,7 +443,8 @@ pub enum Signature {
     NoiseVector,
     /// (f32, f32) -> f32: a kernel of a distance and a radius.
     Kernel,
-    /// (vec3, f32) -> vec3: a kernel's gradient at an offset.
+    /// (vec3, f32) -> vec3: a kernel's gradient at an offset, a vector
+    /// clamped to a length.
     KernelGrad,
 }
 
@@ -530,6 +531,12 @@ pub const FUNCTIONS: &[FuncDef] = {
         fd("poly6", Func::Poly6, Kernel, "sd_poly6"),
         fd("spiky_grad", Func::SpikyGrad, KernelGrad, "sd_spiky_grad"),
         fd("visc_lap", Func::ViscLap, Kernel, "sd_visc_lap"),
+        fd(
+            "clamp_length",
+            Func::ClampLength,
+            KernelGrad,
+            "sd_clamp_length",
+        ),
     ]
 };
 
@@ -654,6 +661,7 @@ mod tests {
             Poly6,
             SpikyGrad,
             ViscLap,
+            ClampLength,
         ];
         assert_eq!(all.len(), FUNCTIONS.len());
         for f in all {

@@ -399,6 +399,8 @@ pub enum Func {
     /// `visc_lap(d, h)`: the viscosity kernel's Laplacian
     /// ([`kernels::visc_lap`]).
     ViscLap,
+    /// `clamp_length(v, max)`: `v` shortened to `max` when longer (vec3).
+    ClampLength,
 }
 
 /// What an expression node computes. Operands are handles into

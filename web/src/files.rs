@@ -58,6 +58,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         include_str!("../../pipelines/leaves.ron"),
     ),
     (
+        "flock",
+        "pipelines/flock.ron",
+        include_str!("../../pipelines/flock.ron"),
+    ),
+    (
         "sparks",
         "pipelines/sparks.ron",
         include_str!("../../pipelines/sparks.ron"),

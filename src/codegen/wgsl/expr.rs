@@ -62,7 +62,7 @@ impl Writer<'_> {
                         self.use_block(Block::Noise);
                         format!("{}({joined})", f.wgsl_name())
                     }
-                    Func::Poly6 | Func::SpikyGrad | Func::ViscLap => {
+                    Func::Poly6 | Func::SpikyGrad | Func::ViscLap | Func::ClampLength => {
                         self.use_block(Block::Kernels);
                         format!("{}({joined})", f.wgsl_name())
                     }

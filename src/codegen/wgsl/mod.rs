@@ -45,7 +45,7 @@ pub use passes::{
 };
 pub use passes::{
     grid_block_scan_module, grid_count_module, grid_offsets_module, grid_scan_module,
-    grid_scatter_module, neighbors_module,
+    grid_scatter_module, grid_sort_module, neighbors_module,
 };
 pub(crate) use writer::{CachedValue, Writer};
 

@@ -231,6 +231,9 @@ pub(super) struct Lowerer<'a> {
     /// The system's `Neighbors` sums by name, once lowered (what
     /// `NODE.NAME` reads).
     neighbor_table: Option<neighbors::NeighborTable>,
+    /// Lowering an expression snowdrift wrote (a `Flock`'s): `grid` names
+    /// the system's neighbour grid.
+    generated_text: bool,
 }
 
 impl<'a> Lowerer<'a> {
@@ -274,6 +277,7 @@ impl<'a> Lowerer<'a> {
             capacity: None,
             neighbor_inputs: false,
             neighbor_table: None,
+            generated_text: false,
         }
     }
 
@@ -351,11 +355,14 @@ impl<'a> Lowerer<'a> {
             .into_iter()
             .partition(|(_, _, n)| matches!(n, fx::Node::Neighbors(_)));
         let update = self.resolve_update(src, &op_nodes);
-        // The sums first: the update's nodes read them by name.
+        // The sums first: the update's nodes read them by name. A `Flock`
+        // is an operation with a grid of its own.
         let grid_nodes: Vec<_> = grid_nodes
             .into_iter()
+            .chain(op_nodes.iter().copied())
             .filter_map(|(name, span, n)| match n {
-                fx::Node::Neighbors(g) => Some((name, span, g)),
+                fx::Node::Neighbors(g) => Some((name, span, neighbors::Grid::Sums(g))),
+                fx::Node::Flock(f) => Some((name, span, neighbors::Grid::Flock(f))),
                 _ => None,
             })
             .collect();

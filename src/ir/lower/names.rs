@@ -210,6 +210,11 @@ impl<'a> Lowerer<'a> {
                         .with_label("emitters run every step without being listed")
                         .with_help("remove it from `update`"),
                 ),
+                Some(("Neighbors", _)) => self.error(
+                    Diagnostic::error(name.span, format!("`{}` is a Neighbors node", name.value))
+                        .with_label("its sums are computed every step without being listed")
+                        .with_help("remove it from `update`; read its sums as `NODE.NAME` in the update's nodes"),
+                ),
                 Some(("Value", _)) => self.error(
                     Diagnostic::error(name.span, format!("`{}` is a Value node", name.value))
                         .with_label("values are computed where they are read")

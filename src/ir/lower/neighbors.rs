@@ -5,6 +5,7 @@
 
 use super::*;
 use crate::diag::name_help;
+use crate::ir::expr;
 
 /// What expressions see of the system's `Neighbors` node while the rest
 /// of it lowers: its name and each sum's name and type.
@@ -13,14 +14,38 @@ pub(super) struct NeighborTable {
     pub(super) sums: Vec<(String, Ty)>,
 }
 
+/// A node that gives its system a neighbour grid.
+#[derive(Clone, Copy)]
+pub(super) enum Grid<'a> {
+    /// `Neighbors(..)`: the author's sums.
+    Sums(&'a fx::Neighbors),
+    /// `Flock(..)`: the sums a flock steers by ([`FLOCK_SUMS`]).
+    Flock(&'a fx::Flock),
+}
+
+/// The sums of a `Flock`, by name: how many flockmates, the separation's
+/// push (each neighbour's away from it, as 1 / distance), their velocities
+/// and their offsets (their centre is `mid / n` away).
+pub const FLOCK_SUMS: &[(&str, &str)] = &[
+    ("n", "1.0"),
+    ("away", "-offset / max(distance * distance, 1e-6)"),
+    ("heading", "other.velocity"),
+    ("mid", "offset"),
+];
+
+/// A `Flock`'s velocity after one step: its acceleration over `dt`, the
+/// speed kept under `max_speed`; `grid` reads its sums, `{s}`, `{a}`,
+/// `{c}`, `{m}` are its numbers.
+pub const FLOCK_VELOCITY: &str = "clamp_length(velocity + ({s} * grid.away + (grid.n > 0.0 ? {a} * (grid.heading / grid.n - velocity) + {c} * grid.mid / grid.n : vec3(0.0))) * dt, {m})";
+
 impl<'a> Lowerer<'a> {
     /// The system's `Neighbors` node (at most one), checked and lowered.
     pub(super) fn neighbors(
         &mut self,
-        nodes: &[(&'a str, Span, &'a fx::Neighbors)],
+        nodes: &[(&'a str, Span, Grid<'a>)],
         capacity: u32,
     ) -> Option<Neighbors> {
-        let (&(name, span, n), rest) = nodes.split_first()?;
+        let (&(name, span, grid), rest) = nodes.split_first()?;
         for &(_, other, _) in rest {
             self.error(
                 Diagnostic::error(other, "a system has at most one `Neighbors` node")
@@ -28,12 +53,16 @@ impl<'a> Lowerer<'a> {
                     .with_help("put every sum into the first node's `sums`"),
             );
         }
-        let radius = self.positive(&n.radius, "the neighbour radius");
-        let (lo, hi) = (&n.bounds.value.0, &n.bounds.value.1);
+        let (radius_num, bounds) = match grid {
+            Grid::Sums(n) => (&n.radius, &n.bounds),
+            Grid::Flock(f) => (&f.radius, &f.bounds),
+        };
+        let radius = self.positive(radius_num, "the neighbour radius");
+        let (lo, hi) = (&bounds.value.0, &bounds.value.1);
         let (min, max) = (Self::vec3(lo), Self::vec3(hi));
         if (0..3).any(|i| max[i] <= min[i]) {
             self.error(
-                Diagnostic::error(n.bounds.span, "the grid's bounds are empty")
+                Diagnostic::error(bounds.span, "the grid's bounds are empty")
                     .with_label(format!(
                         "max {max:?} is not above min {min:?} on every axis"
                     ))
@@ -52,10 +81,10 @@ impl<'a> Lowerer<'a> {
                 ((max[0] - min[0]) * (max[1] - min[1]) * (max[2] - min[2]) / limit as f32).cbrt();
             self.error(
                 Diagnostic::error(
-                    n.radius.span,
+                    radius_num.span,
                     format!(
                         "a radius of {} makes {cells} grid cells over the bounds; at most {limit} fit ({} per particle slot, never fewer than {})",
-                        n.radius.value,
+                        radius_num.value,
                         crate::ir::CELLS_PER_SLOT,
                         crate::ir::MIN_CELL_LIMIT
                     ),
@@ -69,15 +98,30 @@ impl<'a> Lowerer<'a> {
         }
         let mut sums = Vec::new();
         let mut table = Vec::new();
-        for (sum, input) in &n.sums.0 {
+        let written: Vec<(String, Span, Option<&'a fx::Input>)> = match grid {
+            Grid::Sums(n) => n
+                .sums
+                .0
+                .iter()
+                .map(|(k, v)| (k.value.clone(), v.span, Some(v)))
+                .collect(),
+            Grid::Flock(_) => FLOCK_SUMS
+                .iter()
+                .map(|(k, _)| (k.to_string(), span, None))
+                .collect(),
+        };
+        for (k, (sum, at, input)) in written.iter().enumerate() {
             self.neighbor_inputs = true;
-            let h = self.input_any(input, Ctx::Neighbor);
+            let h = match input {
+                Some(i) => self.input_any(i, Ctx::Neighbor),
+                None => self.generated(FLOCK_SUMS[k].1, span, Ctx::Neighbor),
+            };
             self.neighbor_inputs = false;
             let Some(h) = h else { continue };
             let ty = self.exprs[h].ty;
             if ty == Ty::Bool {
                 self.error(
-                    Diagnostic::error(input.span, format!("sum `{}` is a bool", sum.value))
+                    Diagnostic::error(*at, format!("sum `{sum}` is a bool"))
                         .with_label("a sum adds numbers")
                         .with_help("count with `x ? 1.0 : 0.0`"),
                 );
@@ -96,17 +140,17 @@ impl<'a> Lowerer<'a> {
                 } else {
                     "a sum cannot read the sums it is part of"
                 };
-                self.error(Diagnostic::error(input.span, why).with_label("in this sum"));
+                self.error(Diagnostic::error(*at, why).with_label("in this sum"));
                 continue;
             }
-            table.push((sum.value.clone(), ty));
+            table.push((sum.clone(), ty));
             sums.push(NeighborSum {
-                name: sum.value.clone(),
+                name: sum.clone(),
                 ty,
                 expr: h,
             });
         }
-        if sums.is_empty() && !n.sums.0.is_empty() {
+        if sums.len() != written.len() {
             return None;
         }
         if sums.is_empty() {
@@ -131,11 +175,54 @@ impl<'a> Lowerer<'a> {
         })
     }
 
-    /// Whether `name` is the system's `Neighbors` node.
+    /// Whether `name` is the system's neighbour grid's node (in text a
+    /// `Flock` generates, `grid` is).
     pub(super) fn is_neighbors(&self, name: &str) -> bool {
-        self.node_kinds
-            .get(name)
-            .is_some_and(|(kind, _)| *kind == "Neighbors")
+        (self.generated_text && name == "grid")
+            || self
+                .node_kinds
+                .get(name)
+                .is_some_and(|(kind, _)| matches!(*kind, "Neighbors" | "Flock"))
+    }
+
+    /// An expression snowdrift writes for a node (a `Flock`'s), lowered
+    /// as if the author had written it at `span`. It names only what
+    /// every system has, so it never fails on an author's file.
+    pub(super) fn generated(&mut self, text: &str, span: Span, ctx: Ctx) -> Option<Handle<Expr>> {
+        let ast = match expr::parse(text) {
+            Ok(a) => a,
+            Err(e) => {
+                self.error(Diagnostic::error(
+                    span,
+                    format!(
+                        "internal error: snowdrift's own expression `{text}` does not parse: {}",
+                        e.message
+                    ),
+                ));
+                return None;
+            }
+        };
+        self.generated_text = true;
+        let h = self.check(&ast, ctx, TextSpan(span));
+        self.generated_text = false;
+        h
+    }
+
+    /// A `Flock` as the one operation it stands for: `Set` of the
+    /// velocity ([`FLOCK_VELOCITY`]), its numbers checked.
+    pub(super) fn flock_op(&mut self, f: &fx::Flock, span: Span) -> Option<OpKind> {
+        let s = self.non_negative(&f.separation, "separation");
+        let a = self.non_negative(&f.alignment, "alignment");
+        let c = self.non_negative(&f.cohesion, "cohesion");
+        let m = self.positive(&f.max_speed, "max_speed");
+        let text = FLOCK_VELOCITY
+            .replace("{s}", &format!("{s:?}"))
+            .replace("{a}", &format!("{a:?}"))
+            .replace("{c}", &format!("{c:?}"))
+            .replace("{m}", &format!("{m:?}"));
+        let value = self.generated(&text, span, Ctx::Update)?;
+        let attr = self.attr_named("velocity")?;
+        Some(OpKind::Set { attr, value })
     }
 
     /// `NODE.NAME`: sum `NAME` of the `Neighbors` node, in the update.

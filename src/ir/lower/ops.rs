@@ -152,6 +152,7 @@ impl<'a> Lowerer<'a> {
                     KillRule::When(self.input(i, Some(Ty::Bool), u, &of("When"))?)
                 }
             }),
+            fx::Node::Flock(f) => self.flock_op(f, span)?,
             fx::Node::Spawn(_)
             | fx::Node::Value(_)
             | fx::Node::SubEmitter(_)

@@ -565,7 +565,7 @@ impl<'a> Lowerer<'a> {
                     return None;
                 }
                 if tys[0] != Ty::Vec3 || tys[1] != Ty::F32 {
-                    return wrong(self, "(vec3 offset, f32 radius)");
+                    return wrong(self, "(vec3, f32)");
                 }
                 Some(self.add(ExprKind::Call(func, args), Ty::Vec3, span))
             }

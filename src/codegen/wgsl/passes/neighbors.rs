@@ -3,7 +3,8 @@
 //! its place in it), `grid_scan` and `grid_block_scan` (the cells' exclusive
 //! sums, in blocks of [`SCAN_BLOCK`] cells, then over the blocks),
 //! `grid_offsets` (the block's sum added to each cell's start),
-//! `grid_scatter` (the slots in cell order) and `neighbors` (each
+//! `grid_scatter` (the slots in cell order), `grid_sort` (each cell's
+//! slots in slot order, so the sums add in one order) and `neighbors` (each
 //! particle, in cell order, walks the 27 cells around its own).
 //!
 //! No cell has a cap: a cell holds every particle counted into it, so an
@@ -238,6 +239,34 @@ pub fn grid_scatter_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module 
     w.line("grid_order[grid_starts[cell] + grid_ranks[slot]] = slot;");
     w.close();
     w.finish("grid_scatter", "grid_scatter")
+}
+
+/// Each cell's slots put in slot order, one invocation per cell (an
+/// insertion sort: a cell of k particles takes about k² / 4 moves). The
+/// atomic adds of `grid_count` give places in thread order, which varies
+/// from run to run; in slot order the sums add their terms in the same
+/// order every run, so one file and seed give the same particles.
+pub fn grid_sort_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+    let mut w = Writer::new(s, layout);
+    w.header("grid_sort");
+    w.line(registry::read_only_declaration(Resource::GridStarts).unwrap_or_default());
+    w.line(registry::declaration(Resource::GridOrder));
+    w.blank();
+    w.line(format!("const GRID_CELLS: u32 = {}u;", grid(s).cells()));
+    w.entry_point("grid_sort", "c", "GRID_CELLS");
+    w.line("let lo = grid_starts[c];");
+    w.line("let hi = grid_starts[c + 1u];");
+    w.open("for (var i = lo + 1u; i < hi; i = i + 1u) {");
+    w.line("let v = grid_order[i];");
+    w.line("var j = i;");
+    w.open("while (j > lo && grid_order[j - 1u] > v) {");
+    w.line("grid_order[j] = grid_order[j - 1u];");
+    w.line("j = j - 1u;");
+    w.close();
+    w.line("grid_order[j] = v;");
+    w.close();
+    w.close();
+    w.finish("grid_sort", "grid_sort")
 }
 
 /// The sums: invocation `i` takes the `i`-th particle in cell order (so
