@@ -870,6 +870,7 @@ fn time_state_copy(gpu: &Gpu, sim: &Simulation, times: u32) -> Result<Duration, 
 mod compile;
 mod cpu;
 pub mod events;
+pub mod neighbors;
 mod paper;
 mod passes;
 mod sort;
@@ -877,6 +878,7 @@ mod sort;
 pub use compile::*;
 pub use cpu::*;
 pub use events::{EventRow, table as events_table};
+pub use neighbors::{NeighborRow, table as neighbors_table};
 pub use paper::*;
 pub use passes::*;
 pub use sort::*;

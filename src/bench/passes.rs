@@ -152,15 +152,15 @@ fn by_name(spans: impl IntoIterator<Item = (String, f64)>) -> Vec<(String, f64)>
 }
 
 /// One step's spans, each summed by name.
-struct TimedStep {
+pub(super) struct TimedStep {
     /// From timestamp queries.
-    gpu: Vec<(String, f64)>,
+    pub(super) gpu: Vec<(String, f64)>,
     /// On the CPU's clock, each span submitted alone.
-    wall: Vec<(String, f64)>,
+    pub(super) wall: Vec<(String, f64)>,
 }
 
 /// One timed step.
-fn timed_step(gpu: &Gpu, sim: &mut Simulation, dt: f32) -> Result<TimedStep, String> {
+pub(super) fn timed_step(gpu: &Gpu, sim: &mut Simulation, dt: f32) -> Result<TimedStep, String> {
     let e = |e: RuntimeError| e.to_string();
     sim.finish().map_err(e)?;
     if let Some(t) = super::one_running(sim, "per-pass table")?.timestamps_mut() {

@@ -108,13 +108,16 @@ pub struct BenchArgs {
     /// maps listed one a line).
     #[arg(long, default_value = "benches/effects/depth_maps.ron")]
     depth_map_file: PathBuf,
+    /// Particle counts of the neighbour-grid table, as powers of two.
+    #[arg(long, value_delimiter = ',', default_values_t = [16, 18, 20])]
+    neighbor_sizes: Vec<u32>,
     /// Where the scaling plot is written (`-` for nowhere).
     #[arg(long, default_value = "docs/scaling.png")]
     plot: PathBuf,
     /// Tables to run.
     #[arg(long, value_enum, value_delimiter = ',',
           default_values = ["throughput", "cpu", "allocators", "frames", "sort", "compile",
-                            "passes", "paper", "scaling", "events"])]
+                            "passes", "paper", "scaling", "events", "neighbors"])]
     tables: Vec<Table>,
     /// A line the Markdown report says about the machine (e.g. that its
     /// cores were shared with other work while it ran).
@@ -180,6 +183,9 @@ enum Table {
     /// A step whose 2^16 deaths each give 8 children on the GPU, beside
     /// the same births from a CPU emitter.
     Events,
+    /// The neighbour grid's build and sums at scale, beside the same on
+    /// the CPU (rayon).
+    Neighbors,
 }
 
 /// Everything measured, for the JSON and Markdown reports.
@@ -196,6 +202,7 @@ struct Report {
     paper: Vec<PaperRow>,
     scaling: Vec<ScalingRow>,
     events: Vec<snowdrift::bench::EventRow>,
+    neighbors: Vec<snowdrift::bench::NeighborRow>,
     /// The largest capacity the adapter allows the fountain, and the limit.
     largest: Option<(u64, &'static str)>,
 }
@@ -335,6 +342,26 @@ fn run_inner(args: &BenchArgs) -> Result<(), String> {
         );
         for r in &report.events {
             println!("{:>32}: {:8.3} ms per step", r.case, r.ms);
+        }
+    }
+    if args.tables.contains(&Table::Neighbors) {
+        if let Some(k) = args.neighbor_sizes.iter().find(|k| **k > 24) {
+            return Err(format!("--neighbor-sizes: 2^{k} is past the table's 2^24"));
+        }
+        report.neighbors = snowdrift::bench::neighbors_table(&gpu, &args.neighbor_sizes, 5)?;
+        println!(
+            "\nneighbour grid: median ms per step (grid passes, neighbour pass, whole step; CPU rayon step):"
+        );
+        for r in &report.neighbors {
+            println!(
+                "{:>9} particles, {:5.1} neighbours: grid {:8.2}, sums {:8.2}, step {:8.2}; CPU {:8.2}",
+                r.particles,
+                r.neighbours,
+                r.grid_ms.median,
+                r.sums_ms.median,
+                r.step_ms.median,
+                r.cpu_ms.median
+            );
         }
     }
     if args.tables.contains(&Table::Scaling) {

@@ -124,6 +124,7 @@ struct ReportJson<'a> {
     tables: super::tables::JsonSections<'a>,
     compile: Vec<CompileJson<'a>>,
     events: &'a [snowdrift::bench::EventRow],
+    neighbors: &'a [snowdrift::bench::NeighborRow],
 }
 
 pub(super) fn json(r: &Report) -> String {
@@ -213,6 +214,7 @@ pub(super) fn json(r: &Report) -> String {
             })
             .collect(),
         events: &r.events,
+        neighbors: &r.neighbors,
         tables: super::tables::json_sections(&r.passes, &r.paper, &r.scaling, r.largest),
         compile: r
             .compile
@@ -368,6 +370,40 @@ A step of two systems: {} parents born and dead every step, each \
         );
         for e in &r.events {
             let _ = writeln!(o, "| {} | {} | {:.2} |", e.case, e.births_per_step, e.ms);
+        }
+        let _ = writeln!(o);
+    }
+    if !r.neighbors.is_empty() {
+        let _ = writeln!(
+            o,
+            "## Neighbour grid
+
+A weakly compressible SPH step (`Neighbors` sums of density, pressure and \
+             viscosity, radius {}, particles filling a cube at about 30 neighbours each): the \
+             grid's passes (count, scan, block scan, offsets, scatter, the cells' sort) and the \
+             neighbour pass on the CPU's clock, each submitted alone; the whole step waited for; \
+             and the same grid, sums and update on the CPU with rayon ({} threads) from the same \
+             particles, in the same run. Median (min-max) of 5 steps, ms; ns per particle of the \
+             GPU's grid + sums and of the CPU's step.
+
+| particles | neighbours | grid ms | neighbour pass ms | GPU step ms | CPU (rayon) step ms | GPU ns/particle | CPU ns/particle |\n|---:|---:|---:|---:|---:|---:|---:|---:|",
+            snowdrift::bench::neighbors::RADIUS,
+            rayon::current_num_threads()
+        );
+        for row in &r.neighbors {
+            let per = |ms: f64| ms * 1e6 / row.particles as f64;
+            let _ = writeln!(
+                o,
+                "| {} | {:.1} | {} | {} | {} | {} | {:.1} | {:.1} |",
+                row.particles,
+                row.neighbours,
+                row.grid_ms.show(2),
+                row.sums_ms.show(2),
+                row.step_ms.show(2),
+                row.cpu_ms.show(2),
+                per(row.grid_ms.median + row.sums_ms.median),
+                per(row.cpu_ms.median)
+            );
         }
         let _ = writeln!(o);
     }
