@@ -350,7 +350,10 @@ mod tests {
              x += solid.color.x + placements[0][0].x + post.sigma;\n\
              x += textureSampleLevel(source, linear_clamp, vec2<f32>(0.5), 0.0).x;\n\
              x += textureLoad(glow, vec2<u32>(0u), 0).x + textureLoad(picture, vec2<u32>(0u), 0).x;\n\
-             x += textureLoad(soft_depth, vec2<u32>(0u), 0);\n",
+             x += textureLoad(soft_depth, vec2<u32>(0u), 0);\n\
+             grid_ranks[0] = atomicAdd(&grid_counts[0], 1u) + grid_blocks[0];\n\
+             grid_order[grid_starts[0]] = grid_ranks[1];\n\
+             neighbor_sums[0] = vec4<f32>(x);\n",
         );
         for n in 1..MAX_DEPTH_MAPS {
             s.push_str(&format!(
