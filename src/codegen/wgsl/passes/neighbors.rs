@@ -71,21 +71,34 @@ fn per_slot_start<'a>(
     w
 }
 
-/// Each live particle counted into its cell; its place there kept.
-pub fn grid_count_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
-    let reads = [Resource::Globals, Resource::StateCurrent];
-    let writes = [Resource::GridCounts, Resource::GridRanks];
-    let mut w = per_slot_start(s, layout, "grid_count", &writes, &reads);
+/// A per-slot pass that, for each live particle, finds its cell `cell`
+/// and runs `line` (what `grid_count` and `grid_scatter` do with it).
+fn per_live_cell(
+    s: SystemRef<'_>,
+    layout: &ParticleLayout,
+    pass: &str,
+    (writes, reads): (&[Resource], &[Resource]),
+    line: &str,
+) -> Module {
+    let mut w = per_slot_start(s, layout, pass, writes, reads);
     let (lane, pos) = (w.lifetime_lane(), w.position_lane());
-    w.entry_point("grid_count", "slot", range_guard(s.fx));
+    w.entry_point(pass, "slot", range_guard(s.fx));
     w.line("let p = &src[slot];");
     w.open(format!("if (!(p.{lane} > 0.0)) {{"));
     w.line("return;");
     w.close();
     w.line(format!("let cell = grid_bucket(grid_cell(p.{pos}));"));
-    w.line("grid_ranks[slot] = atomicAdd(&grid_counts[cell], 1u);");
+    w.line(line);
     w.close();
-    w.finish("grid_count", "grid_count")
+    w.finish(pass, pass)
+}
+
+/// Each live particle counted into its cell; its place there kept.
+pub fn grid_count_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+    let reads = [Resource::Globals, Resource::StateCurrent];
+    let writes = [Resource::GridCounts, Resource::GridRanks];
+    let line = "grid_ranks[slot] = atomicAdd(&grid_counts[cell], 1u);";
+    per_live_cell(s, layout, "grid_count", (&writes, &reads), line)
 }
 
 /// The workgroup's inclusive scan of `v` over its 256 invocations
@@ -228,17 +241,8 @@ pub fn grid_scatter_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module 
         Resource::GridRanks,
     ];
     let writes = [Resource::GridOrder];
-    let mut w = per_slot_start(s, layout, "grid_scatter", &writes, &reads);
-    let (lane, pos) = (w.lifetime_lane(), w.position_lane());
-    w.entry_point("grid_scatter", "slot", range_guard(s.fx));
-    w.line("let p = &src[slot];");
-    w.open(format!("if (!(p.{lane} > 0.0)) {{"));
-    w.line("return;");
-    w.close();
-    w.line(format!("let cell = grid_bucket(grid_cell(p.{pos}));"));
-    w.line("grid_order[grid_starts[cell] + grid_ranks[slot]] = slot;");
-    w.close();
-    w.finish("grid_scatter", "grid_scatter")
+    let line = "grid_order[grid_starts[cell] + grid_ranks[slot]] = slot;";
+    per_live_cell(s, layout, "grid_scatter", (&writes, &reads), line)
 }
 
 /// Each cell's slots put in slot order, one invocation per cell (an
