@@ -73,8 +73,12 @@ impl<'a> Lowerer<'a> {
         if radius <= 0.0 {
             return None;
         }
+        // Saturating: a tiny radius over wide bounds is an error below,
+        // with the count, not an overflow.
         let across = |i: usize| (((max[i] - min[i]) / radius).ceil() as u64).max(1);
-        let cells = across(0) * across(1) * across(2);
+        let cells = across(0)
+            .saturating_mul(across(1))
+            .saturating_mul(across(2));
         let limit = crate::ir::cell_limit(capacity);
         if cells > limit {
             let fits =
@@ -83,15 +87,17 @@ impl<'a> Lowerer<'a> {
                 Diagnostic::error(
                     radius_num.span,
                     format!(
-                        "a radius of {} makes {cells} grid cells over the bounds; at most {limit} fit ({} per particle slot, never fewer than {})",
+                        "a radius of {:?} makes {} grid cells over the bounds; at most {limit} fit ({} per particle slot, never fewer than {})",
                         radius_num.value,
+                        if cells == u64::MAX { "more than 10^19".to_string() } else { cells.to_string() },
                         crate::ir::CELLS_PER_SLOT,
                         crate::ir::MIN_CELL_LIMIT
                     ),
                 )
                 .with_label("too small for these bounds")
                 .with_help(format!(
-                    "make the radius at least {fits:.4}, or the bounds smaller"
+                    "make the radius at least {}, or the bounds smaller",
+                    if fits < 1000.0 { format!("{fits:.4}") } else { format!("{fits:.3e}") }
                 )),
             );
             return None;
