@@ -216,9 +216,15 @@ fn grid_sort(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
     grid_pass(s, PassRole::GridSort, m, |n| Dispatch::Fixed(n.cells()))
 }
 
+/// One pass per pass of sums (`sums`, then `then`), in order.
 fn neighbor_sums(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
-    let m = || wgsl::neighbors_module(s, l);
-    grid_pass(s, PassRole::NeighborSums, m, |_| per_slot(s))
+    let passes = s.fx.neighbors.as_ref().map_or(0, |n| n.passes.len());
+    (0..passes)
+        .map(|p| {
+            let m = wgsl::neighbors_module(s, l, p);
+            compute(m, PassRole::NeighborSums, per_slot(s), StateIo::FORWARD)
+        })
+        .collect()
 }
 
 /// The fused update, or the split layout's velocity then position pass

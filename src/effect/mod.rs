@@ -9,17 +9,20 @@
 //! The README documents every node; keep it in step with this file. The
 //! types are split by concern: this file the effect and its nodes,
 //! `collide.rs` the colliders and their depth maps, `input.rs` the forms
-//! a node's input may take.
+//! a node's input may take, `neighbors.rs` the nodes of the neighbour
+//! grid.
 
 mod collide;
 pub mod de;
 mod form;
 mod input;
+mod neighbors;
 pub mod spanned;
 pub mod tree;
 
 pub use collide::*;
 pub use input::*;
+pub use neighbors::*;
 
 use std::fmt;
 use std::marker::PhantomData;
@@ -328,44 +331,10 @@ pub enum Node {
     /// and cohesion within `radius`, the speed kept under `max_speed`. An
     /// operation (listed in `update`) and the grid's `Neighbors` at once.
     Flock(Flock),
-}
-
-/// `Flock(radius, bounds, separation, alignment, cohesion, max_speed)`:
-/// the README gives the `Neighbors` sums and the `Set` it stands for.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Flock {
-    /// How far a bird sees its flockmates, > 0.
-    pub radius: Num,
-    /// The grid's extent, as `Neighbors`' `bounds`.
-    pub bounds: Spanned<(V3, V3)>,
-    /// 1/s², ≥ 0: how hard a bird keeps off the others (each pushes as
-    /// 1 / distance).
-    pub separation: Num,
-    /// 1/s, ≥ 0: how fast it turns to its flockmates' mean velocity.
-    pub alignment: Num,
-    /// 1/s², ≥ 0: how hard it steers to their centre.
-    pub cohesion: Num,
-    /// Units/s, > 0: the most speed a bird keeps.
-    pub max_speed: Num,
-}
-
-/// `Neighbors(radius: r, bounds: ((..), (..)), sums: {"NAME": "<expr>"})`:
-/// per particle, each sum of its expression over every other particle
-/// closer than `radius`. Inside a sum, `other.NAME` reads the other
-/// particle's attribute, `offset` is its position minus this one's,
-/// `distance` their distance, and `poly6`, `spiky_grad` and `visc_lap`
-/// are the SPH kernels.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Neighbors {
-    /// The interaction radius, > 0: the grid's cell size.
-    pub radius: Num,
-    /// The grid's extent, `(min, max)` corners: cells inside it are
-    /// stored densely, cells outside it hashed into the same table.
-    pub bounds: Spanned<(V3, V3)>,
-    /// The sums, by name: each an expression of f32 or a vector.
-    pub sums: Entries<Name, Input>,
+    /// A weakly compressible SPH fluid on the neighbour grid: density,
+    /// then pressure and viscosity. An operation (listed in `update`) and
+    /// the grid's `Neighbors` at once.
+    Fluid(Fluid),
 }
 
 impl Node {
@@ -388,6 +357,7 @@ impl Node {
             Node::SubEmitter(_) => "SubEmitter",
             Node::Neighbors(_) => "Neighbors",
             Node::Flock(_) => "Flock",
+            Node::Fluid(_) => "Fluid",
         }
     }
 }

@@ -243,8 +243,11 @@ pub enum Builtin {
     /// `distance`: the length of `offset` (a `Neighbors` sum only).
     Distance,
     /// `NODE.NAME`: sum number `n` of the system's `Neighbors` node, this
-    /// step's (update only).
+    /// step's (in the update, and in a sum of a later pass than its own).
     NeighborSum(u32),
+    /// `other.NODE.NAME`: the other particle's sum number `n`, from an
+    /// earlier pass (a `Neighbors` sum of a later pass only).
+    OtherSum(u32),
 }
 
 /// A prefix operator of the expression language.

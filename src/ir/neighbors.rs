@@ -36,12 +36,22 @@ pub struct Neighbors {
     pub min: [f32; 3],
     /// Cells across, up and deep over the bounds (each at least 1).
     pub dims: [u32; 3],
-    /// The sums, in file order; a sum's index is its place in the
-    /// per-slot block of `neighbor_sums`.
+    /// The sums, in file order (`sums`, then `then`); a sum's index is
+    /// its place in the per-slot block of `neighbor_sums`.
     pub sums: Vec<NeighborSum>,
+    /// Where each pass's sums end in `sums`: one pass per entry, in order
+    /// (`[k]` for `sums` alone, `[k, n]` with `then`); a pass reads only
+    /// the sums of the passes before it.
+    pub passes: Vec<usize>,
 }
 
 impl Neighbors {
+    /// The sums of pass `i`, as a range of `sums`.
+    pub fn pass(&self, i: usize) -> std::ops::Range<usize> {
+        let start = if i == 0 { 0 } else { self.passes[i - 1] };
+        start..self.passes[i]
+    }
+
     /// Cells of the table: the bounds' cells (hashed cells share them).
     pub fn cells(&self) -> u32 {
         self.dims[0] * self.dims[1] * self.dims[2]
@@ -109,13 +119,20 @@ pub struct NeighborSum {
 pub mod kernels {
     use std::f32::consts::PI;
 
+    /// `h` to the `n`: multiplied out, because `powi`'s rounding is not
+    /// specified (folded at compile time, it may differ from run time, and
+    /// a `Fluid`'s constants must be the same wherever they are computed).
+    fn pow(h: f32, n: u32) -> f32 {
+        (0..n).fold(1.0, |p, _| p * h)
+    }
+
     /// `poly6(d, h)`: 315 / (64 π h⁹) (h² - d²)³ within h, else 0.
     pub fn poly6(d: f32, h: f32) -> f32 {
         if d >= h {
             return 0.0;
         }
         let k = h * h - d * d;
-        315.0 / (64.0 * PI * h.powi(9)) * k * k * k
+        315.0 / (64.0 * PI * pow(h, 9)) * k * k * k
     }
 
     /// `spiky_grad(offset, h)`: the gradient with respect to this
@@ -127,7 +144,7 @@ pub mod kernels {
         if d >= h || d <= 0.0 {
             return [0.0; 3];
         }
-        let k = 45.0 / (PI * h.powi(6)) * (h - d) * (h - d) / d;
+        let k = 45.0 / (PI * pow(h, 6)) * (h - d) * (h - d) / d;
         offset.map(|o| o * k)
     }
 
@@ -137,6 +154,23 @@ pub mod kernels {
         if d >= h {
             return 0.0;
         }
-        45.0 / (PI * h.powi(6)) * (h - d)
+        45.0 / (PI * pow(h, 6)) * (h - d)
+    }
+
+    /// The mass that gives particles `h / 2` apart on a cubic lattice the
+    /// density `rest` under `poly6` (each counting itself): `rest` over the
+    /// lattice's kernel sum. A `Fluid`'s particles have this mass.
+    pub fn lattice_mass(rest: f32, h: f32) -> f32 {
+        let s = f64::from(h) / 2.0;
+        let mut sum = 0.0f64;
+        for i in -2i32..=2 {
+            for j in -2i32..=2 {
+                for k in -2i32..=2 {
+                    let d = s * f64::from(i * i + j * j + k * k).sqrt();
+                    sum += f64::from(poly6(d as f32, h));
+                }
+            }
+        }
+        (f64::from(rest) / sum) as f32
     }
 }

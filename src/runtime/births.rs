@@ -150,7 +150,8 @@ impl Env for BirthEnv<'_> {
             | Builtin::Other(_)
             | Builtin::Offset
             | Builtin::Distance
-            | Builtin::NeighborSum(_) => None,
+            | Builtin::NeighborSum(_)
+            | Builtin::OtherSum(_) => None,
         }
     }
     fn rand(&self, site: u32) -> Option<f32> {

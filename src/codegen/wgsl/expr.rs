@@ -29,6 +29,7 @@ impl Writer<'_> {
             ExprKind::Builtin(Builtin::Offset) => "offset".into(),
             ExprKind::Builtin(Builtin::Distance) => "distance".into(),
             ExprKind::Builtin(Builtin::NeighborSum(k)) => self.neighbor_sum(*k, e.ty),
+            ExprKind::Builtin(Builtin::OtherSum(k)) => self.other_sum(*k, e.ty),
             ExprKind::Rand { site } => {
                 self.use_block(Block::Random);
                 format!("rand01(rng, {site}u)")

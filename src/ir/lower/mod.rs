@@ -225,13 +225,13 @@ pub(super) struct Lowerer<'a> {
     spawn_meshes: Vec<[f32; 4]>,
     /// The effect's capacity once checked (what a trail's ring is sized by).
     capacity: Option<u32>,
-    /// Lowering a `Neighbors` sum: `other.NAME`, `offset` and `distance`
-    /// exist.
-    neighbor_inputs: bool,
+    /// Lowering a `Neighbors` sum of this pass: `other.NAME`, `offset` and
+    /// `distance` exist, and the sums of earlier passes can be read.
+    neighbor_pass: Option<usize>,
     /// The system's `Neighbors` sums by name, once lowered (what
     /// `NODE.NAME` reads).
     neighbor_table: Option<neighbors::NeighborTable>,
-    /// Lowering an expression snowdrift wrote (a `Flock`'s): `grid` names
+    /// Lowering an expression snowdrift wrote (a `Flock`'s, a `Fluid`'s): `grid` names
     /// the system's neighbour grid.
     generated_text: bool,
 }
@@ -275,7 +275,7 @@ impl<'a> Lowerer<'a> {
             emitter_inputs: false,
             spawn_meshes: Vec::new(),
             capacity: None,
-            neighbor_inputs: false,
+            neighbor_pass: None,
             neighbor_table: None,
             generated_text: false,
         }
@@ -363,6 +363,7 @@ impl<'a> Lowerer<'a> {
             .filter_map(|(name, span, n)| match n {
                 fx::Node::Neighbors(g) => Some((name, span, neighbors::Grid::Sums(g))),
                 fx::Node::Flock(f) => Some((name, span, neighbors::Grid::Flock(f))),
+                fx::Node::Fluid(f) => Some((name, span, neighbors::Grid::Fluid(f))),
                 _ => None,
             })
             .collect();

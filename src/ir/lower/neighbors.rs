@@ -8,10 +8,12 @@ use crate::diag::name_help;
 use crate::ir::expr;
 
 /// What expressions see of the system's `Neighbors` node while the rest
-/// of it lowers: its name and each sum's name and type.
+/// of it lowers: its name, every sum's name and pass, and each sum lowered
+/// so far with its type.
 pub(super) struct NeighborTable {
     pub(super) node: String,
-    pub(super) sums: Vec<(String, Ty)>,
+    pub(super) declared: Vec<(String, usize)>,
+    pub(super) sums: Vec<(String, Ty, usize)>,
 }
 
 /// A node that gives its system a neighbour grid.
@@ -21,6 +23,9 @@ pub(super) enum Grid<'a> {
     Sums(&'a fx::Neighbors),
     /// `Flock(..)`: the sums a flock steers by ([`FLOCK_SUMS`]).
     Flock(&'a fx::Flock),
+    /// `Fluid(..)`: an SPH fluid's density, then its forces
+    /// ([`FLUID_SUMS`]).
+    Fluid(&'a fx::Fluid),
 }
 
 /// The sums of a `Flock`, by name: how many flockmates, the separation's
@@ -38,6 +43,39 @@ pub const FLOCK_SUMS: &[(&str, &str)] = &[
 /// `{c}`, `{m}` are its numbers.
 pub const FLOCK_VELOCITY: &str = "clamp_length(velocity + ({s} * grid.away + (grid.n > 0.0 ? {a} * (grid.heading / grid.n - velocity) + {c} * grid.mid / grid.n : vec3(0.0))) * dt, {m})";
 
+/// The sums of a `Fluid` (weakly compressible SPH, Müller et al. 2003,
+/// with the symmetric pressure force of Monaghan 1992), by name and pass:
+/// the density less the particle's own share `{own}` (= `{m}` poly6(0)),
+/// then the pressure's and the viscosity's accelerations, which read both
+/// particles' densities. The pressure is `{k}` (ρ - `{rho}`), never below 0
+/// (no tension, so a free surface does not clump); `{m}` is the mass that
+/// gives particles `{h}` / 2 apart on a lattice the density `{rho}`, `{nu}`
+/// the viscosity.
+pub const FLUID_SUMS: &[(&str, &str, usize)] = &[
+    ("density", "{m} * poly6(distance, {h})", 0),
+    (
+        "pressure",
+        "-{k} * {m} * (max(grid.density + {own} - {rho}, 0.0) / ((grid.density + {own}) * (grid.density + {own})) + max(other.grid.density + {own} - {rho}, 0.0) / ((other.grid.density + {own}) * (other.grid.density + {own}))) * spiky_grad(offset, {h})",
+        1,
+    ),
+    (
+        "viscosity",
+        "{nu} * {m} * (other.velocity - velocity) * visc_lap(distance, {h}) / (other.grid.density + {own})",
+        1,
+    ),
+];
+
+/// A `Fluid`'s acceleration: its pressure and viscosity sums.
+pub const FLUID_FORCE: &str = "grid.pressure + grid.viscosity";
+
+/// Where a sum's expression comes from.
+enum Source<'a> {
+    /// The author's.
+    Input(&'a fx::Input),
+    /// Snowdrift's, for a `Flock` or a `Fluid`.
+    Text(String),
+}
+
 impl<'a> Lowerer<'a> {
     /// The system's `Neighbors` node (at most one), checked and lowered.
     pub(super) fn neighbors(
@@ -50,14 +88,95 @@ impl<'a> Lowerer<'a> {
             self.error(
                 Diagnostic::error(other, "a system has at most one `Neighbors` node")
                     .with_related(span, "the first is here")
-                    .with_help("put every sum into the first node's `sums`"),
+                    .with_help("put every sum into the first node's `sums` (or its `then`)"),
             );
         }
         let (radius_num, bounds) = match grid {
             Grid::Sums(n) => (&n.radius, &n.bounds),
             Grid::Flock(f) => (&f.radius, &f.bounds),
+            Grid::Fluid(f) => (&f.radius, &f.bounds),
         };
         let radius = self.positive(radius_num, "the neighbour radius");
+        let (min, dims) = self.grid_cells(radius_num, radius, bounds, capacity)?;
+        let written = self.written_sums(grid, span)?;
+        self.neighbor_table = Some(NeighborTable {
+            node: name.to_string(),
+            declared: written.iter().map(|(n, _, _, p)| (n.clone(), *p)).collect(),
+            sums: Vec::new(),
+        });
+        let mut sums = Vec::new();
+        for (sum, at, source, pass) in &written {
+            self.neighbor_pass = Some(*pass);
+            let h = match source {
+                Source::Input(i) => self.input_any(i, Ctx::Neighbor),
+                Source::Text(t) => self.generated(t, span, Ctx::Neighbor),
+            };
+            self.neighbor_pass = None;
+            let Some(h) = h else { continue };
+            let ty = self.exprs[h].ty;
+            if ty == Ty::Bool {
+                self.error(
+                    Diagnostic::error(*at, format!("sum `{sum}` is a bool"))
+                        .with_label("a sum adds numbers")
+                        .with_help("count with `x ? 1.0 : 0.0`"),
+                );
+                continue;
+            }
+            let mut random = false;
+            walk::each(&self.exprs, &self.values, &[h], |e| {
+                random |= matches!(e.kind, ExprKind::Rand { .. })
+            });
+            if random {
+                self.error(
+                    Diagnostic::error(
+                        *at,
+                        "a sum draws no random numbers: each pair would see another",
+                    )
+                    .with_label("in this sum"),
+                );
+                continue;
+            }
+            if let Some(t) = self.neighbor_table.as_mut() {
+                t.sums.push((sum.clone(), ty, *pass));
+            }
+            sums.push(NeighborSum {
+                name: sum.clone(),
+                ty,
+                expr: h,
+            });
+        }
+        if sums.len() != written.len() {
+            return None;
+        }
+        let mut passes: Vec<usize> = Vec::new();
+        for (k, (_, _, _, pass)) in written.iter().enumerate() {
+            if *pass == passes.len() {
+                passes.push(k + 1);
+            } else {
+                passes[*pass] = k + 1;
+            }
+        }
+        Some(Neighbors {
+            name: name.to_string(),
+            span,
+            radius,
+            min,
+            dims,
+            sums,
+            passes,
+        })
+    }
+
+    /// The grid's minimum corner and cells across, the bounds and the cell
+    /// count checked (a radius that makes too many cells is an error at
+    /// `radius`, with the count).
+    fn grid_cells(
+        &mut self,
+        radius_num: &fx::Num,
+        radius: f32,
+        bounds: &fx::Spanned<(fx::V3, fx::V3)>,
+        capacity: u32,
+    ) -> Option<([f32; 3], [u32; 3])> {
         let (lo, hi) = (&bounds.value.0, &bounds.value.1);
         let (min, max) = (Self::vec3(lo), Self::vec3(hi));
         if (0..3).any(|i| max[i] <= min[i]) {
@@ -102,64 +221,63 @@ impl<'a> Lowerer<'a> {
             );
             return None;
         }
-        let mut sums = Vec::new();
-        let mut table = Vec::new();
-        let written: Vec<(String, Span, Option<&'a fx::Input>)> = match grid {
-            Grid::Sums(n) => n
-                .sums
-                .0
-                .iter()
-                .map(|(k, v)| (k.value.clone(), v.span, Some(v)))
-                .collect(),
+        Some((min, [0, 1, 2].map(|i| across(i) as u32)))
+    }
+
+    /// Every sum of the grid's node with where it is written, its source
+    /// and its pass; `None` (and an error) when there are none, or a
+    /// `Fluid`'s numbers are out of range.
+    fn written_sums(
+        &mut self,
+        grid: Grid<'a>,
+        span: Span,
+    ) -> Option<Vec<(String, Span, Source<'a>, usize)>> {
+        let written: Vec<_> = match grid {
+            Grid::Sums(n) => {
+                let first = n.sums.0.iter().map(|e| (e, 0));
+                let then = n.then.0.iter().map(|e| (e, 1));
+                first
+                    .chain(then)
+                    .map(|((k, v), p)| (k.value.clone(), v.span, Source::Input(v), p))
+                    .collect()
+            }
             Grid::Flock(_) => FLOCK_SUMS
                 .iter()
-                .map(|(k, _)| (k.to_string(), span, None))
+                .map(|(k, t)| (k.to_string(), span, Source::Text(t.to_string()), 0))
                 .collect(),
-        };
-        for (k, (sum, at, input)) in written.iter().enumerate() {
-            self.neighbor_inputs = true;
-            let h = match input {
-                Some(i) => self.input_any(i, Ctx::Neighbor),
-                None => self.generated(FLOCK_SUMS[k].1, span, Ctx::Neighbor),
-            };
-            self.neighbor_inputs = false;
-            let Some(h) = h else { continue };
-            let ty = self.exprs[h].ty;
-            if ty == Ty::Bool {
-                self.error(
-                    Diagnostic::error(*at, format!("sum `{sum}` is a bool"))
-                        .with_label("a sum adds numbers")
-                        .with_help("count with `x ? 1.0 : 0.0`"),
-                );
-                continue;
-            }
-            let mut random = false;
-            let mut nested = false;
-            walk::each(&self.exprs, &self.values, &[h], |e| match &e.kind {
-                ExprKind::Rand { .. } => random = true,
-                ExprKind::Builtin(Builtin::NeighborSum(_)) => nested = true,
-                _ => {}
-            });
-            if random || nested {
-                let why = if random {
-                    "a sum draws no random numbers: each pair would see another"
-                } else {
-                    "a sum cannot read the sums it is part of"
+            Grid::Fluid(f) => {
+                let h = self.positive(&f.radius, "the neighbour radius");
+                let rho = self.positive(&f.rest_density, "rest_density");
+                let k = self.positive(&f.stiffness, "stiffness");
+                let nu = self.non_negative(&f.viscosity, "viscosity");
+                if h <= 0.0 || rho <= 0.0 {
+                    return None;
+                }
+                let m = crate::ir::kernels::lattice_mass(rho, h);
+                let own = m * crate::ir::kernels::poly6(0.0, h);
+                let text = |t: &str| {
+                    [
+                        ("{m}", m),
+                        ("{h}", h),
+                        ("{k}", k),
+                        ("{rho}", rho),
+                        ("{own}", own),
+                        ("{nu}", nu),
+                    ]
+                    .iter()
+                    .fold(t.to_string(), |t, (key, v)| {
+                        t.replace(key, &format!("{v:?}"))
+                    })
                 };
-                self.error(Diagnostic::error(*at, why).with_label("in this sum"));
-                continue;
+                FLUID_SUMS
+                    .iter()
+                    .map(|(n, t, p)| (n.to_string(), span, Source::Text(text(t)), *p))
+                    .collect()
             }
-            table.push((sum.clone(), ty));
-            sums.push(NeighborSum {
-                name: sum.clone(),
-                ty,
-                expr: h,
-            });
-        }
-        if sums.len() != written.len() {
-            return None;
-        }
-        if sums.is_empty() {
+        };
+        if let Grid::Sums(n) = grid
+            && n.sums.0.is_empty()
+        {
             self.error(
                 Diagnostic::error(span, "this `Neighbors` node has no sums")
                     .with_label("nothing to compute")
@@ -167,18 +285,7 @@ impl<'a> Lowerer<'a> {
             );
             return None;
         }
-        self.neighbor_table = Some(NeighborTable {
-            node: name.to_string(),
-            sums: table,
-        });
-        Some(Neighbors {
-            name: name.to_string(),
-            span,
-            radius,
-            min,
-            dims: [0, 1, 2].map(|i| across(i) as u32),
-            sums,
-        })
+        Some(written)
     }
 
     /// Whether `name` is the system's neighbour grid's node (in text a
@@ -188,7 +295,7 @@ impl<'a> Lowerer<'a> {
             || self
                 .node_kinds
                 .get(name)
-                .is_some_and(|(kind, _)| matches!(*kind, "Neighbors" | "Flock"))
+                .is_some_and(|(kind, _)| matches!(*kind, "Neighbors" | "Flock" | "Fluid"))
     }
 
     /// An expression snowdrift writes for a node (a `Flock`'s), lowered
@@ -231,32 +338,64 @@ impl<'a> Lowerer<'a> {
         Some(OpKind::Set { attr, value })
     }
 
-    /// `NODE.NAME`: sum `NAME` of the `Neighbors` node, in the update.
+    /// `NODE.NAME` (`other` false): sum `NAME` of the `Neighbors` node, in
+    /// the update or in a sum of a later pass; `other.NODE.NAME` (`other`
+    /// true): the other particle's, in a sum of a later pass.
     pub(super) fn neighbor_sum_ref(
         &mut self,
-        field: &str,
-        fspan: Span,
+        (field, fspan): (&str, Span),
         span: Span,
         ctx: Ctx,
+        other: bool,
     ) -> Option<Handle<Expr>> {
-        if ctx != Ctx::Update || !self.value_stack.is_empty() || self.neighbor_inputs {
+        let pass = self.neighbor_pass;
+        let placed = match pass {
+            Some(_) => true,
+            None => ctx == Ctx::Update && !other,
+        };
+        if !placed || !self.value_stack.is_empty() {
             let here = if !self.value_stack.is_empty() {
                 "read in a value node"
-            } else if self.neighbor_inputs {
-                "read in a sum"
+            } else if other {
+                "no other particle here"
             } else {
                 "not in the update"
             };
+            let (what, help) = if other {
+                (
+                    "another particle's sums exist only in a `then` sum",
+                    "read `other.NODE.NAME` in one of the node's `then` sums",
+                )
+            } else {
+                (
+                    "neighbour sums exist only in the update's nodes and in `then` sums",
+                    "read them in a node listed in `update` (a `Force`, a `Set`), in its own expression",
+                )
+            };
             self.error(
-                Diagnostic::error(span, "neighbour sums exist only in the update's nodes")
+                Diagnostic::error(span, what)
                     .with_label(here)
-                    .with_help("read them in a node listed in `update` (a `Force`, a `Set`), in its own expression"),
+                    .with_help(help),
             );
             return None;
         }
         let table = self.neighbor_table.as_ref()?;
-        let Some(k) = table.sums.iter().position(|(n, _)| n == field) else {
-            let names: Vec<String> = table.sums.iter().map(|(n, _)| n.clone()).collect();
+        let found = table.sums.iter().position(|(n, _, _)| n == field);
+        let later = match (found, pass) {
+            (Some(k), Some(p)) => table.sums[k].2 >= p,
+            (None, Some(_)) => table.declared.iter().any(|(n, _)| n == field),
+            _ => false,
+        };
+        if later {
+            self.error(
+                Diagnostic::error(span, "a sum reads only the sums of an earlier pass")
+                    .with_label(format!("`{field}` is summed in this pass or after it"))
+                    .with_help("read it in a `then` sum, which runs after `sums`"),
+            );
+            return None;
+        }
+        let Some(k) = found else {
+            let names: Vec<String> = table.declared.iter().map(|(n, _)| n.clone()).collect();
             let node = table.node.clone();
             self.error(
                 Diagnostic::error(fspan, format!("`{node}` has no sum `{field}`"))
@@ -266,7 +405,12 @@ impl<'a> Lowerer<'a> {
             return None;
         };
         let ty = table.sums[k].1;
-        Some(self.add(ExprKind::Builtin(Builtin::NeighborSum(k as u32)), ty, span))
+        let read = if other {
+            Builtin::OtherSum(k as u32)
+        } else {
+            Builtin::NeighborSum(k as u32)
+        };
+        Some(self.add(ExprKind::Builtin(read), ty, span))
     }
 
     /// `other.NAME`, `offset` and `distance`: only in a sum, outside value
@@ -277,7 +421,7 @@ impl<'a> Lowerer<'a> {
         field: Option<(&str, Span)>,
         span: Span,
     ) -> Option<Handle<Expr>> {
-        if !self.neighbor_inputs || !self.value_stack.is_empty() {
+        if self.neighbor_pass.is_none() || !self.value_stack.is_empty() {
             let in_value = !self.value_stack.is_empty();
             self.error(
                 Diagnostic::error(span, format!("`{what}` exists only in a `Neighbors` sum"))

@@ -153,6 +153,9 @@ impl<'a> Lowerer<'a> {
                 }
             }),
             fx::Node::Flock(f) => self.flock_op(f, span)?,
+            fx::Node::Fluid(_) => {
+                OpKind::Accelerate(self.generated(neighbors::FLUID_FORCE, span, Ctx::Update)?)
+            }
             fx::Node::Spawn(_)
             | fx::Node::Value(_)
             | fx::Node::SubEmitter(_)

@@ -50,6 +50,13 @@ impl<'a> Lowerer<'a> {
                 {
                     return self.emitter_ref(field, fspan, span);
                 }
+                if let AstKind::Member(inner, node, _) = &base.kind
+                    && let AstKind::Name(o) = &inner.kind
+                    && o == "other"
+                    && self.is_neighbors(node)
+                {
+                    return self.neighbor_sum_ref((field, fspan), span, ctx, true);
+                }
                 if let AstKind::Name(b) = &base.kind
                     && b == "other"
                 {
@@ -58,7 +65,7 @@ impl<'a> Lowerer<'a> {
                 if let AstKind::Name(b) = &base.kind
                     && self.is_neighbors(b)
                 {
-                    return self.neighbor_sum_ref(field, fspan, span, ctx);
+                    return self.neighbor_sum_ref((field, fspan), span, ctx, false);
                 }
                 let b = self.check(base, ctx, map)?;
                 self.swizzle(b, field, fspan, span)
@@ -234,7 +241,9 @@ impl<'a> Lowerer<'a> {
                 return None;
             }
             "other" => return self.neighbor_builtin("other", None, span),
-            "offset" | "distance" if self.neighbor_inputs || self.attr_named(name).is_none() => {
+            "offset" | "distance"
+                if self.neighbor_pass.is_some() || self.attr_named(name).is_none() =>
+            {
                 return self.neighbor_builtin(name, None, span);
             }
             _ => {}

@@ -273,12 +273,21 @@ pub fn grid_sort_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
     w.finish("grid_sort", "grid_sort")
 }
 
-/// The sums: invocation `i` takes the `i`-th particle in cell order (so
-/// neighbouring invocations read neighbouring cells), and adds each sum's
-/// term for every other particle closer than the radius in the 27 cells
-/// around its own.
-pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+/// The name of the sums' pass `pass`: `neighbors`, then `neighbors_then`.
+pub fn neighbors_pass_name(pass: usize) -> &'static str {
+    ["neighbors", "neighbors_then"][pass]
+}
+
+/// The sums of pass `pass` (`sums`, then `then`): invocation `i` takes
+/// the `i`-th particle in cell order (so neighbouring invocations read
+/// neighbouring cells), and adds each sum's term for every other particle
+/// closer than the radius in the 27 cells around its own. A later pass
+/// reads the earlier passes' sums, of both particles, from the same
+/// buffer it writes its own into (other places of it).
+pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout, pass: usize) -> Module {
     let n = grid(s);
+    let name = neighbors_pass_name(pass);
+    let range = n.pass(pass);
     let reads = [
         Resource::Globals,
         Resource::Params,
@@ -287,15 +296,16 @@ pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
         Resource::GridOrder,
     ];
     let writes = [Resource::NeighborSums];
-    let mut w = per_slot_start(s, layout, "neighbors", &writes, &reads);
+    let mut w = per_slot_start(s, layout, name, &writes, &reads);
     let k = n.sums.len();
     w.line(format!("const NEIGHBOR_SUMS: u32 = {k}u;"));
+    w.neighbor_sums_bound = true;
     w.line(format!(
         "const RADIUS2: f32 = {};",
         lit(n.radius * n.radius)
     ));
     w.blank();
-    w.entry_point("neighbors", "i", "grid_starts[GRID_CELLS]");
+    w.entry_point(name, "i", "grid_starts[GRID_CELLS]");
     w.line("let slot = grid_order[i];");
     w.line("let p = src[slot];");
     let vel = if s.fx.integrator == Integrator::Verlet {
@@ -304,9 +314,10 @@ pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
         VelLanes::Velocity
     };
     w.load_particle(vel, AgeStorage::Age);
-    let roots: Vec<_> = n.sums.iter().map(|x| x.expr).collect();
+    let sums = &n.sums[range.clone()];
+    let roots: Vec<_> = sums.iter().map(|x| x.expr).collect();
     w.ensure_values(&roots);
-    for (j, sum) in n.sums.iter().enumerate() {
+    for (j, sum) in sums.iter().enumerate() {
         w.line(format!("var sum{j} = {}(0.0);", sum.ty.wgsl()));
     }
     let pos = w.position_lane();
@@ -336,7 +347,7 @@ pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
     w.line("continue;");
     w.close();
     w.line("let distance = sqrt(d2);");
-    for (j, sum) in n.sums.iter().enumerate() {
+    for (j, sum) in sums.iter().enumerate() {
         let start = w.out.len();
         let term = w.expr(sum.expr);
         w.line(format!("sum{j} = sum{j} + {term};"));
@@ -350,7 +361,8 @@ pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
     w.close();
     w.close();
     w.close();
-    for (j, sum) in n.sums.iter().enumerate() {
+    for (j, sum) in sums.iter().enumerate() {
+        let at = range.start + j;
         let pad = match sum.ty.width() {
             4 => format!("sum{j}"),
             1 => format!("vec4<f32>(sum{j}, 0.0, 0.0, 0.0)"),
@@ -358,11 +370,11 @@ pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
             _ => format!("vec4<f32>(sum{j}, 0.0)"),
         };
         w.line(format!(
-            "neighbor_sums[slot * NEIGHBOR_SUMS + {j}u] = {pad};"
+            "neighbor_sums[slot * NEIGHBOR_SUMS + {at}u] = {pad};"
         ));
     }
     w.close();
-    w.finish("neighbors", "neighbors")
+    w.finish(name, name)
 }
 
 impl Writer<'_> {
@@ -401,6 +413,13 @@ impl Writer<'_> {
         }
         let comps = &"xyzw"[..ty.width()];
         format!("neighbor_sums[slot * NEIGHBOR_SUMS + {k}u].{comps}")
+    }
+
+    /// `other.NODE.NAME` inside the neighbour loop: the other particle
+    /// `o`'s sum `k`, of an earlier pass.
+    pub(crate) fn other_sum(&self, k: u32, ty: crate::ir::Ty) -> String {
+        let comps = &"xyzw"[..ty.width()];
+        format!("neighbor_sums[o * NEIGHBOR_SUMS + {k}u].{comps}")
     }
 
     /// The update's read of the sums: their binding and count.
