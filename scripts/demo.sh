@@ -28,3 +28,5 @@ echo "the fountain drawn: PNG frames in out/fountain-frames/ (frame-00000.png ..
 echo "the fireworks (rockets, bursts, trails, crackle, bloom) in out/fireworks.gif"
 "$bin" run pipelines/flock.ron --frames 360 --frame-every 3 --gif out/flock.gif
 echo "the flock (boids on the GPU neighbour grid, wheeling round the statue) in out/flock.gif"
+"$bin" run pipelines/splash.ron --frames 1200 --frame-every 6 --gif out/splash.gif
+echo "the splash (an SPH fluid on the neighbour grid, dropped into a tank) in out/splash.gif"

@@ -98,9 +98,9 @@ fn then_sums_read_both_particles_first_pass_sums_as_brute_force_does() {
         .collect();
     let (mut worst, mut undecided, mut neighbours) = (0.0f64, 0, 0usize);
     for i in 0..N {
-        // A pair on the radius, here or at a neighbour (whose density this
-        // particle's second pass reads), leaves the sums undecided.
-        if near[i].1 || near[i].0.iter().any(|&(j, _)| near[j].1) {
+        // A pair on the radius leaves `both` undecided (its term has no
+        // kernel that vanishes there, as poly6 does in the densities).
+        if near[i].1 {
             undecided += 1;
             continue;
         }
@@ -147,7 +147,7 @@ fn then_sums_read_both_particles_first_pass_sums_as_brute_force_does() {
         "two passes: {N} particles, {:.1} neighbours each, worst relative error {worst:.2e}, {undecided} undecided",
         neighbours as f64 / (N - undecided) as f64
     );
-    assert!(undecided <= N / 100, "{undecided} particles undecided");
+    assert!(undecided <= N / 1000, "{undecided} particles undecided");
     assert!(
         neighbours > 20 * (N - undecided),
         "too few neighbours to test"

@@ -125,6 +125,12 @@ fn scenes() -> Vec<(&'static str, u32, Vec3, Vec3)> {
             Vec3::new(0.0, 1.4, 0.0),
         ),
         (
+            "splash",
+            300,
+            Vec3::new(0.55, 0.5, 0.95),
+            Vec3::new(0.0, 0.16, 0.0),
+        ),
+        (
             "statue_fountain",
             150,
             Vec3::new(2.4, 2.6, 4.6),

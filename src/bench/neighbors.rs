@@ -1,24 +1,28 @@
-//! `snowdrift bench --tables neighbors`: the neighbour grid at scale. A
-//! weakly compressible SPH step (density, pressure and viscosity sums on
+//! `snowdrift bench --tables neighbors`: the neighbour grid at scale. The
+//! `Fluid` step (a density pass, then a pressure and viscosity pass, on
 //! one grid, about 30 neighbours a particle) at each size: the grid's
-//! build (count, scans, offsets, scatter, the cells' sort) and the
-//! neighbour pass timed apart on the CPU's clock, each pass submitted
-//! alone, and the same grid and sums on the CPU (rayon), from the same
-//! particles, in the same run.
+//! build (count, scans, offsets, scatter, the cells' sort) and the two
+//! neighbour passes timed apart on the CPU's clock, each pass submitted
+//! alone, and the same grid, passes and update on the CPU (rayon), from
+//! the same particles, in the same run.
 
 use std::time::Instant;
 
 use super::*;
 use crate::ir::{Neighbors, kernels};
 
-/// Particles per cubic unit: with radius [`RADIUS`], about 30 neighbours.
+/// Particles per cubic unit: with radius [`RADIUS`], about 30 neighbours
+/// (and about `RADIUS / 2` apart, as a `Fluid` is born).
 const DENSITY: f64 = 7162.0;
 /// The interaction radius.
 pub const RADIUS: f32 = 0.1;
-/// The pressure's stiffness and rest density, the viscosity.
-const STIFFNESS: f32 = 0.02;
-const REST: f32 = 20000.0;
-const VISCOSITY: f32 = 1e-4;
+/// The fluid's rest density, stiffness and viscosity.
+const REST: f32 = 1000.0;
+const STIFFNESS: f32 = 30.0;
+const VISCOSITY: f32 = 0.005;
+/// A step short enough that the particles hardly move over the timed
+/// steps (their neighbours stay about 30).
+const TIME_STEP: f32 = 0.0005;
 
 /// One row: a size and its median milliseconds per step.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -29,7 +33,7 @@ pub struct NeighborRow {
     pub neighbours: f64,
     /// The grid's passes, summed.
     pub grid_ms: Spread,
-    /// The neighbour pass.
+    /// The two neighbour passes (density, then forces), summed.
     pub sums_ms: Spread,
     /// The whole step (births, grid, sums, update), waited for.
     pub step_ms: Spread,
@@ -45,26 +49,22 @@ fn effect(n: u32, side: f32) -> String {
     name: "neighbors_bench",
     capacity: {n},
     seed: 3,
-    attributes: {{ "density": F32 }},
+    time_step: {TIME_STEP:?},
     nodes: {{
         "fill": Spawn(
             bursts: [Burst(at: 0.0, count: {n})],
             shape: Box(center: (0.0, 0.0, 0.0), half: ({h:?}, {h:?}, {h:?})),
-            init: {{ "velocity": (0.0, 0.0, 0.0), "lifetime": 1000000.0, "density": {REST:?} }},
+            init: {{ "velocity": (0.0, 0.0, 0.0), "lifetime": 1000000.0 }},
         ),
-        "fluid": Neighbors(
+        "fluid": Fluid(
             radius: {RADIUS:?},
             bounds: ((-{h:?}, -{h:?}, -{h:?}), ({h:?}, {h:?}, {h:?})),
-            sums: {{
-                "rho": "poly6(distance, {RADIUS:?})",
-                "press": "spiky_grad(offset, {RADIUS:?}) * (-({STIFFNESS:?} * max(density - {REST:?}, 0.0) + {STIFFNESS:?} * max(other.density - {REST:?}, 0.0)) / (2.0 * max(other.density, 1.0)))",
-                "visc": "(other.velocity - velocity) * (visc_lap(distance, {RADIUS:?}) / max(other.density, 1.0))",
-            }},
+            rest_density: {REST:?},
+            stiffness: {STIFFNESS:?},
+            viscosity: {VISCOSITY:?},
         ),
-        "push": Force("(fluid.press + fluid.visc * {VISCOSITY:?}) / max(density, 1.0)"),
-        "dens": Set(attr: "density", value: "fluid.rho + poly6(0.0, {RADIUS:?})"),
     }},
-    update: ["push", "dens"],
+    update: ["fluid"],
 )"#
     )
 }
@@ -74,13 +74,13 @@ fn effect(n: u32, side: f32) -> String {
 struct P {
     x: [f32; 3],
     v: [f32; 3],
-    density: f32,
 }
 
 /// The CPU's step: the same counting sort into the same cells (counts,
-/// exclusive scan, scatter) and the same sums and update, in parallel
-/// over particles. Returns the particles after it and the mean count of
-/// neighbours.
+/// exclusive scan, scatter), then the `Fluid`'s two passes (each
+/// particle's density, then its pressure and viscosity from both
+/// densities) and the update, each in parallel over particles. Returns
+/// the particles after it and the mean count of neighbours.
 fn cpu_step(grid: &Neighbors, ps: &[P], dt: f32) -> (Vec<P>, f64) {
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicU32, Ordering};
@@ -103,57 +103,83 @@ fn cpu_step(grid: &Neighbors, ps: &[P], dt: f32) -> (Vec<P>, f64) {
             order[(starts[*b as usize] + r) as usize].store(i as u32, Ordering::Relaxed);
         });
     let order: Vec<u32> = order.into_iter().map(|a| a.into_inner()).collect();
-    let r2 = RADIUS * RADIUS;
-    let pressure = |d: f32| STIFFNESS * (d - REST).max(0.0);
-    let out: Vec<(P, u32)> = ps
+    // As on the GPU: the positions (and here the cells) in cell order, so
+    // the candidates are read in a row, and the particles taken in cell
+    // order; the state of a particle is read only for a neighbour.
+    let sorted: Vec<([f32; 3], [i32; 3])> = order
         .par_iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let (c0, _) = home[i];
-            let (mut rho, mut press, mut visc, mut n) = (0.0f32, [0.0f32; 3], [0.0f32; 3], 0u32);
-            for dz in -1..=1 {
-                for dy in -1..=1 {
-                    for dx in -1..=1 {
-                        let cell = [c0[0] + dx, c0[1] + dy, c0[2] + dz];
-                        let b = grid.bucket(cell) as usize;
-                        for &o in &order[starts[b] as usize..starts[b + 1] as usize] {
-                            let o = o as usize;
-                            let q = &ps[o];
-                            let off = [0, 1, 2].map(|k| q.x[k] - p.x[k]);
-                            let d2 = off[0] * off[0] + off[1] * off[1] + off[2] * off[2];
-                            if o == i || d2 >= r2 || home[o].0 != cell {
-                                continue;
-                            }
-                            let d = d2.sqrt();
-                            n += 1;
-                            rho += kernels::poly6(d, RADIUS);
-                            let g = kernels::spiky_grad(off, RADIUS);
-                            let k = -(pressure(p.density) + pressure(q.density))
-                                / (2.0 * q.density.max(1.0));
-                            let l = kernels::visc_lap(d, RADIUS) / q.density.max(1.0);
-                            for a in 0..3 {
-                                press[a] += g[a] * k;
-                                visc[a] += (q.v[a] - p.v[a]) * l;
-                            }
+        .map(|&o| (ps[o as usize].x, home[o as usize].0))
+        .collect();
+    let r2 = RADIUS * RADIUS;
+    // Every other particle within the radius of the one at place `t` of
+    // the order: its place, offset and distance, through the 27 cells
+    // around its own.
+    let each = |t: usize, f: &mut dyn FnMut(usize, [f32; 3], f32)| {
+        let (x, c0) = sorted[t];
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let cell = [c0[0] + dx, c0[1] + dy, c0[2] + dz];
+                    let b = grid.bucket(cell) as usize;
+                    let run = starts[b] as usize..starts[b + 1] as usize;
+                    for (u, (y, c)) in sorted[run.clone()].iter().enumerate() {
+                        let u = run.start + u;
+                        let off = [0, 1, 2].map(|k| y[k] - x[k]);
+                        let d2 = off[0] * off[0] + off[1] * off[1] + off[2] * off[2];
+                        if u == t || d2 >= r2 || *c != cell {
+                            continue;
                         }
+                        f(u, off, d2.sqrt());
                     }
                 }
             }
-            let inv = 1.0 / p.density.max(1.0);
-            let v = [0, 1, 2].map(|a| p.v[a] + (press[a] + visc[a] * VISCOSITY) * inv * dt);
-            let next = P {
-                x: [0, 1, 2].map(|a| p.x[a] + v[a] * dt),
-                v,
-                density: rho + kernels::poly6(0.0, RADIUS),
-            };
-            (next, n)
+        }
+    };
+    let m = kernels::lattice_mass(REST, RADIUS);
+    let own = m * kernels::poly6(0.0, RADIUS);
+    // Each place's density and neighbours.
+    let density: Vec<(f32, u32)> = (0..ps.len())
+        .into_par_iter()
+        .map(|t| {
+            let (mut rho, mut n) = (own, 0u32);
+            each(t, &mut |_, _, d| {
+                rho += m * kernels::poly6(d, RADIUS);
+                n += 1;
+            });
+            (rho, n)
         })
         .collect();
-    let total: u64 = out.iter().map(|(_, n)| *n as u64).sum();
-    (
-        out.into_iter().map(|(p, _)| p).collect(),
-        total as f64 / ps.len() as f64,
-    )
+    let share = |rho: f32| (rho - REST).max(0.0) / (rho * rho);
+    let moved: Vec<P> = (0..ps.len())
+        .into_par_iter()
+        .map(|t| {
+            let p = &ps[order[t] as usize];
+            let ri = density[t].0;
+            let mut acc = [0.0f32; 3];
+            each(t, &mut |u, off, d| {
+                let rj = density[u].0;
+                let q = &ps[order[u] as usize];
+                let g = kernels::spiky_grad(off, RADIUS);
+                let k = -STIFFNESS * m * (share(ri) + share(rj));
+                let l = VISCOSITY * m * kernels::visc_lap(d, RADIUS) / rj;
+                for a in 0..3 {
+                    acc[a] += g[a] * k + (q.v[a] - p.v[a]) * l;
+                }
+            });
+            let v = [0, 1, 2].map(|a| p.v[a] + acc[a] * dt);
+            P {
+                x: [0, 1, 2].map(|a| p.x[a] + v[a] * dt),
+                v,
+            }
+        })
+        .collect();
+    // Back in slot order.
+    let mut out = ps.to_vec();
+    for (t, p) in moved.into_iter().enumerate() {
+        out[order[t] as usize] = p;
+    }
+    let total: u64 = density.iter().map(|(_, n)| *n as u64).sum();
+    (out, total as f64 / ps.len() as f64)
 }
 
 /// The table at `2^sizes` particles, `steps` timed steps each.
@@ -196,18 +222,16 @@ pub fn table(gpu: &Gpu, sizes: &[u32], steps: u32) -> Result<Vec<NeighborRow>, S
                     .sum()
             };
             grid_ms.push(of(&|p| p.starts_with("grid_")));
-            sums_ms.push(of(&|p| p == "neighbors"));
+            sums_ms.push(of(&|p| p.starts_with("neighbors")));
         }
         // The CPU from the particles the GPU has now.
         let read = one_running(&mut sim, "neighbour table")?
             .particles()
             .map_err(e)?;
-        let dcol = read.column("density").ok_or("no density column")?;
         let ps: Vec<P> = (0..read.len())
             .map(|i| P {
                 x: read.position(i),
                 v: read.velocity(i),
-                density: read.row(i)[dcol],
             })
             .collect();
         let mut cpu_ms = Vec::new();

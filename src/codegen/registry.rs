@@ -173,6 +173,10 @@ pub enum Resource {
     GridRanks,
     /// The slots in cell order, written by `grid_scatter`.
     GridOrder,
+    /// The positions in cell order (`GridOrder`'s particles'), written by
+    /// `grid_sort`: the neighbour loop reads its candidates' positions in
+    /// a row, not scattered over the state.
+    GridPositions,
     /// Each slot's neighbour sums, one vec4 per sum, written by the
     /// `neighbors` pass and read by the update.
     NeighborSums,
@@ -481,6 +485,12 @@ pub fn entry(r: Resource) -> Entry {
             0,
             49,
         ),
+        Resource::GridPositions => row(
+            "grid_positions",
+            "var<storage, read_write> grid_positions: array<vec4<f32>>;",
+            0,
+            51,
+        ),
         Resource::NeighborSums => row(
             "neighbor_sums",
             "var<storage, read_write> neighbor_sums: array<vec4<f32>>;",
@@ -549,6 +559,7 @@ pub fn all() -> Vec<Entry> {
         Resource::GridBlocks,
         Resource::GridRanks,
         Resource::GridOrder,
+        Resource::GridPositions,
         Resource::NeighborSums,
     ]
     .into_iter()

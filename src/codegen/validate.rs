@@ -353,6 +353,7 @@ mod tests {
              x += textureLoad(soft_depth, vec2<u32>(0u), 0);\n\
              grid_ranks[0] = atomicAdd(&grid_counts[0], 1u) + grid_blocks[0];\n\
              grid_order[grid_starts[0]] = grid_ranks[1];\n\
+             grid_positions[0] = vec4<f32>(x);\n\
              neighbor_sums[0] = vec4<f32>(x);\n",
         );
         for n in 1..MAX_DEPTH_MAPS {

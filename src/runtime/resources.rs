@@ -77,6 +77,7 @@ pub struct GridBuffers {
     pub(crate) blocks: wgpu::Buffer,
     pub(crate) ranks: wgpu::Buffer,
     pub(crate) order: wgpu::Buffer,
+    pub(crate) positions: wgpu::Buffer,
     pub(crate) sums: wgpu::Buffer,
 }
 
@@ -319,6 +320,7 @@ impl Buffers {
                 blocks: storage("grid blocks", g.blocks as u64 * 4, copy_src),
                 ranks: storage("grid ranks", capacity * 4, copy_src),
                 order: storage("grid order", capacity * 4, copy_src),
+                positions: storage("grid positions", capacity * 16, copy_src),
                 sums: storage("neighbour sums", capacity * g.sums as u64 * 16, copy_src),
             }),
         };
@@ -375,6 +377,7 @@ impl Buffers {
             Resource::GridBlocks => self.grid.as_ref().map(|g| &g.blocks),
             Resource::GridRanks => self.grid.as_ref().map(|g| &g.ranks),
             Resource::GridOrder => self.grid.as_ref().map(|g| &g.order),
+            Resource::GridPositions => self.grid.as_ref().map(|g| &g.positions),
             Resource::NeighborSums => self.grid.as_ref().map(|g| &g.sums),
             Resource::EventArgs => self.events.as_ref().map(|e| &e.args),
             // The network's own uniform table and count, bound by the sort.

@@ -63,6 +63,11 @@ pub const EXAMPLES: &[(&str, &str, &str)] = &[
         include_str!("../../pipelines/flock.ron"),
     ),
     (
+        "splash",
+        "pipelines/splash.ron",
+        include_str!("../../pipelines/splash.ron"),
+    ),
+    (
         "sparks",
         "pipelines/sparks.ron",
         include_str!("../../pipelines/sparks.ron"),

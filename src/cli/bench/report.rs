@@ -378,15 +378,15 @@ A step of two systems: {} parents born and dead every step, each \
             o,
             "## Neighbour grid
 
-A weakly compressible SPH step (`Neighbors` sums of density, pressure and \
-             viscosity, radius {}, particles filling a cube at about 30 neighbours each): the \
-             grid's passes (count, scan, block scan, offsets, scatter, the cells' sort) and the \
-             neighbour pass on the CPU's clock, each submitted alone; the whole step waited for; \
-             and the same grid, sums and update on the CPU with rayon ({} threads) from the same \
-             particles, in the same run. Median (min-max) of 5 steps, ms; ns per particle of the \
+The `Fluid` step (weakly compressible SPH: a density pass, then a pressure and \
+             viscosity pass, radius {}, particles filling a cube at about 30 neighbours each): \
+             the grid's passes (count, scan, block scan, offsets, scatter, the cells' sort) and \
+             the two neighbour passes on the CPU's clock, each submitted alone; the whole step \
+             waited for; and the same grid, passes and update on the CPU with rayon ({} threads) \
+             from the same particles, in the same run. Median (min-max) of 5 steps, ms; ns per particle of the \
              GPU's grid + sums and of the CPU's step.
 
-| particles | neighbours | grid ms | neighbour pass ms | GPU step ms | CPU (rayon) step ms | GPU ns/particle | CPU ns/particle |\n|---:|---:|---:|---:|---:|---:|---:|---:|",
+| particles | neighbours | grid ms | neighbour passes ms | GPU step ms | CPU (rayon) step ms | GPU ns/particle | CPU ns/particle |\n|---:|---:|---:|---:|---:|---:|---:|---:|",
             snowdrift::bench::neighbors::RADIUS,
             rayon::current_num_threads()
         );

@@ -39,6 +39,9 @@ pub(crate) struct Writer<'a> {
     /// (the birth pass's Verlet start, before the grid is built this step)
     /// a sum reads as zero.
     pub(crate) neighbor_sums_bound: bool,
+    /// In a later pass of sums: this particle's earlier sums are read once,
+    /// before the loop over its neighbours, into `own_sumK`.
+    pub(crate) own_sums_hoisted: bool,
 }
 
 impl<'a> Writer<'a> {
@@ -59,6 +62,7 @@ impl<'a> Writer<'a> {
             temp: 0,
             depth_maps_used: 0,
             neighbor_sums_bound: false,
+            own_sums_hoisted: false,
         }
     }
 

@@ -246,15 +246,19 @@ pub fn grid_scatter_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module 
 }
 
 /// Each cell's slots put in slot order, one invocation per cell (an
-/// insertion sort: a cell of k particles takes about k² / 4 moves). The
-/// atomic adds of `grid_count` give places in thread order, which varies
-/// from run to run; in slot order the sums add their terms in the same
-/// order every run, so one file and seed give the same particles.
+/// insertion sort: a cell of k particles takes about k² / 4 moves), then
+/// their positions copied in that order. The atomic adds of `grid_count`
+/// give places in thread order, which varies from run to run; in slot
+/// order the sums add their terms in the same order every run, so one
+/// file and seed give the same particles.
 pub fn grid_sort_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
     let mut w = Writer::new(s, layout);
     w.header("grid_sort");
+    w.particle_struct();
+    w.line(registry::declaration(Resource::StateCurrent));
     w.line(registry::read_only_declaration(Resource::GridStarts).unwrap_or_default());
     w.line(registry::declaration(Resource::GridOrder));
+    w.line(registry::declaration(Resource::GridPositions));
     w.blank();
     w.line(format!("const GRID_CELLS: u32 = {}u;", grid(s).cells()));
     w.entry_point("grid_sort", "c", "GRID_CELLS");
@@ -268,6 +272,12 @@ pub fn grid_sort_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
     w.line("j = j - 1u;");
     w.close();
     w.line("grid_order[j] = v;");
+    w.close();
+    let pos = w.position_lane();
+    w.open("for (var i = lo; i < hi; i = i + 1u) {");
+    w.line(format!(
+        "grid_positions[i] = vec4<f32>(src[grid_order[i]].{pos}, 0.0);"
+    ));
     w.close();
     w.close();
     w.finish("grid_sort", "grid_sort")
@@ -294,6 +304,7 @@ pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout, pass: usize) 
         Resource::StateCurrent,
         Resource::GridStarts,
         Resource::GridOrder,
+        Resource::GridPositions,
     ];
     let writes = [Resource::NeighborSums];
     let mut w = per_slot_start(s, layout, name, &writes, &reads);
@@ -320,7 +331,20 @@ pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout, pass: usize) 
     for (j, sum) in sums.iter().enumerate() {
         w.line(format!("var sum{j} = {}(0.0);", sum.ty.wgsl()));
     }
-    let pos = w.position_lane();
+    // This particle's sums of earlier passes, read once (not once a
+    // neighbour: the loop's loads of a buffer it writes are not hoisted).
+    let mut own = std::collections::BTreeSet::new();
+    crate::ir::walk::each(&s.fx.exprs, &s.fx.values, &roots, |e| {
+        if let crate::ir::ExprKind::Builtin(crate::ir::Builtin::NeighborSum(k)) = e.kind {
+            own.insert(k);
+        }
+    });
+    for k in &own {
+        w.line(format!(
+            "let own_sum{k} = neighbor_sums[slot * NEIGHBOR_SUMS + {k}u];"
+        ));
+    }
+    w.own_sums_hoisted = true;
     w.line("let home = grid_cell(a_position);");
     w.open("for (var dz = -1; dz <= 1; dz = dz + 1) {");
     w.open("for (var dy = -1; dy <= 1; dy = dy + 1) {");
@@ -335,17 +359,19 @@ pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout, pass: usize) 
     w.line("let bucket = grid_bucket(first);");
     w.line("let end = grid_starts[bucket + u32(wide) + 1u];");
     w.open("for (var j = grid_starts[bucket]; j < end; j = j + 1u) {");
-    w.line("let o = grid_order[j];");
-    w.line("let q = &src[o];");
-    w.line(format!("let o_position = q.{pos};"));
+    w.line("// The candidates' positions lie in a row in cell order; the other");
+    w.line("// particle's slot and state are read only for a neighbour.");
+    w.line("let o_position = grid_positions[j].xyz;");
     w.line("let offset = o_position - a_position;");
     w.line("let d2 = dot(offset, offset);");
     w.line("let oc = grid_cell(o_position);");
-    w.line("// Not itself, within the radius, and from the run's cells (a hashed");
-    w.line("// bucket may hold other cells' particles too).");
-    w.open("if (o == slot || d2 >= RADIUS2 || any(oc.yz != first.yz) || oc.x < first.x || oc.x > first.x + wide) {");
+    w.line("// Not itself (its place `i`), within the radius, and from the run's");
+    w.line("// cells (a hashed bucket may hold other cells' particles too).");
+    w.open("if (j == i || d2 >= RADIUS2 || any(oc.yz != first.yz) || oc.x < first.x || oc.x > first.x + wide) {");
     w.line("continue;");
     w.close();
+    w.line("let o = grid_order[j];");
+    w.line("let q = &src[o];");
     w.line("let distance = sqrt(d2);");
     for (j, sum) in sums.iter().enumerate() {
         let start = w.out.len();
@@ -412,6 +438,9 @@ impl Writer<'_> {
             return super::super::expr::konst([0.0; 4], ty);
         }
         let comps = &"xyzw"[..ty.width()];
+        if self.own_sums_hoisted {
+            return format!("own_sum{k}.{comps}");
+        }
         format!("neighbor_sums[slot * NEIGHBOR_SUMS + {k}u].{comps}")
     }
 
