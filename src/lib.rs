@@ -208,10 +208,15 @@ pub fn system_summary(c: &Compiled, sys: &codegen::CompiledSystem) -> String {
     let grid = sys.ir.neighbors.as_ref().map_or(String::new(), |n| {
         let [x, y, z] = n.dims;
         format!(
-            "; a neighbour grid of {x}x{y}x{z} cells {} wide with {} sum{} ({:.1} MiB: 8 bytes a cell, 8 a slot, 16 a sum a slot)",
+            "; a neighbour grid of {x}x{y}x{z} cells {} wide with {} sum{}{} ({:.1} MiB: 8 bytes a cell, 24 a slot, 16 a sum a slot)",
             n.radius,
             n.sums.len(),
             if n.sums.len() == 1 { "" } else { "s" },
+            if n.passes.len() > 1 {
+                format!(" in {} passes", n.passes.len())
+            } else {
+                String::new()
+            },
             n.bytes(d.capacity) as f64 / 1048576.0
         )
     });

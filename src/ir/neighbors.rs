@@ -64,13 +64,14 @@ impl Neighbors {
 
     /// Bytes of the grid and the sums for `capacity` slots: per cell a
     /// count and a start (and one start past the end), per block its sum,
-    /// per slot its rank, its place in cell order and a vec4 per sum.
+    /// per slot its rank, its place in cell order, its position there (a
+    /// vec4) and a vec4 per sum.
     pub fn bytes(&self, capacity: u32) -> u64 {
         let cells = self.cells() as u64;
         let slots = capacity as u64;
         4 * (2 * cells + 1)
             + 4 * self.blocks() as u64
-            + 8 * slots
+            + 24 * slots
             + 16 * slots * self.sums.len() as u64
     }
 

@@ -529,6 +529,7 @@ impl<'a> Lowerer<'a> {
             neighbors,
             summaries: std::mem::take(&mut self.summaries),
         };
+        self.drop_unread_grid(&mut system);
         self.check_lifetimes(&system, &emitter_nodes);
         analyses::analyze(&mut system);
         analyses::add_hidden_attributes(&mut system);

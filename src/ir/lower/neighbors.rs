@@ -288,6 +288,40 @@ impl<'a> Lowerer<'a> {
         Some(written)
     }
 
+    /// A grid whose sums no operation reads would be built every step for
+    /// nothing: it is dropped, with a warning at a `Neighbors` node (a
+    /// `Flock` or `Fluid` reads its own sums, so it is unread only when it
+    /// is not in `update`, which is warned already).
+    pub(super) fn drop_unread_grid(&mut self, system: &mut System) {
+        let Some(n) = &system.neighbors else { return };
+        let mut read = false;
+        for op in &system.ops {
+            for root in system.op_exprs(op) {
+                system.visit(root, &mut |e| {
+                    read |= matches!(e.kind, ExprKind::Builtin(Builtin::NeighborSum(_)))
+                });
+            }
+        }
+        if read {
+            return;
+        }
+        let sums = self
+            .node_kinds
+            .get(n.name.as_str())
+            .is_some_and(|(kind, _)| *kind == "Neighbors");
+        if sums {
+            self.diags.push(
+                Diagnostic::warning(n.span, format!("the sums of `{}` are never read", n.name))
+                    .with_label("no node in `update` reads them: no grid is built")
+                    .with_help(format!(
+                        "read them in a node in `update`, as `{}.{}`, or remove the node",
+                        n.name, n.sums[0].name
+                    )),
+            );
+        }
+        system.neighbors = None;
+    }
+
     /// Whether `name` is the system's neighbour grid's node (in text a
     /// `Flock` generates, `grid` is).
     pub(super) fn is_neighbors(&self, name: &str) -> bool {
