@@ -194,6 +194,10 @@ gpu_structs! {
         /// a sub-emitter holds a record per slot of its parent, and a
         /// parent records at most one a step).
         events_dropped: u32 = "atomic<u32>",
+        /// Particles whose loop over a grid cell the adapter ended early
+        /// (llvmpipe ends a shader invocation's loops after 65535
+        /// iterations in all): an error, never a silent loss.
+        neighbors_cut: u32 = "atomic<u32>",
     }
 
     /// One `SubEmitter`'s events of a step (`struct EventHead`, in the

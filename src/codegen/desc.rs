@@ -374,8 +374,11 @@ pub enum PassRole {
     GridOffsets,
     /// The slots written in cell order.
     GridScatter,
-    /// Each cell's slots put in slot order (the sums' one order).
+    /// Each slot's place in its cell in slot order (the sums' one order):
+    /// the cell's slots before it counted.
     GridSort,
+    /// Each slot and its position written at that place.
+    GridPlace,
     /// The `Neighbors` sums: each particle's loop over the 27 cells around
     /// it.
     NeighborSums,
@@ -442,6 +445,7 @@ impl PassRole {
                 | PassRole::GridOffsets
                 | PassRole::GridScatter
                 | PassRole::GridSort
+                | PassRole::GridPlace
                 | PassRole::NeighborSums
                 | PassRole::EventPrepare
                 | PassRole::EventBirth

@@ -50,6 +50,7 @@ pub(super) const ROLES: &[(PassRole, Rule)] = &[
     (PassRole::GridOffsets, grid_offsets),
     (PassRole::GridScatter, grid_scatter),
     (PassRole::GridSort, grid_sort),
+    (PassRole::GridPlace, grid_place),
     (PassRole::NeighborSums, neighbor_sums),
     (PassRole::Update, update),
     (PassRole::EventPrepare, event_prepare),
@@ -213,7 +214,12 @@ fn grid_scatter(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
 
 fn grid_sort(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
     let m = || wgsl::grid_sort_module(s, l);
-    grid_pass(s, PassRole::GridSort, m, |n| Dispatch::Fixed(n.cells()))
+    grid_pass(s, PassRole::GridSort, m, |_| per_slot(s))
+}
+
+fn grid_place(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = || wgsl::grid_place_module(s, l);
+    grid_pass(s, PassRole::GridPlace, m, |_| per_slot(s))
 }
 
 /// One pass per pass of sums (`sums`, then `then`), in order.

@@ -29,6 +29,9 @@ pub struct StepStats {
     pub events: u32,
     /// Events past a sub-emitter's capacity for one step, not recorded.
     pub events_dropped: u32,
+    /// Particles whose neighbour loop the adapter ended early (the step
+    /// that reads this back fails).
+    pub neighbors_cut: u32,
 }
 
 /// This step's births, decided on the CPU.
@@ -172,6 +175,7 @@ pub fn apply_readback(
     let n = COUNTER_WORDS;
     let counters: Counters = read_struct(words);
     debug_assert_eq!(Counters::size() as usize, n * 4);
+    stats.neighbors_cut = counters.neighbors_cut;
     let rest = words.get(n..).unwrap_or(&[]);
     match heap {
         Some(heap) => {

@@ -603,7 +603,14 @@ impl RunningSystem {
             &mut stats,
             &mut self.live,
         );
+        let cut = stats.neighbors_cut;
         self.stats.push(stats);
+        if cut > 0 {
+            return Err(RuntimeError::Limit(format!(
+                "system `{}`, step {}: the adapter ended {cut} of the neighbour grid's loops early (one a particle in its sort and in each pass of sums), so sums would be short: llvmpipe ends a shader invocation's loops after 65535 iterations in all, and these particles have more particles than that in their cells; make the crowding smaller (fewer particles within `radius` of each other, or a smaller `radius`), or run on a GPU",
+                self.effect.systems[self.index].ir.name, f.step
+            )));
+        }
         Ok(())
     }
 

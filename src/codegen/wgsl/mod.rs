@@ -44,8 +44,8 @@ pub use passes::{
     splat_scale_for, splat_tint, splat_weighted, splats, update_module,
 };
 pub use passes::{
-    grid_block_scan_module, grid_count_module, grid_offsets_module, grid_scan_module,
-    grid_scatter_module, grid_sort_module, neighbors_module,
+    grid_block_scan_module, grid_count_module, grid_offsets_module, grid_place_module,
+    grid_scan_module, grid_scatter_module, grid_sort_module, neighbors_module,
 };
 pub(crate) use writer::{CachedValue, Writer};
 

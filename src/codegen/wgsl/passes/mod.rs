@@ -25,8 +25,8 @@ pub use events::{
     events_bytes,
 };
 pub use neighbors::{
-    grid_block_scan_module, grid_count_module, grid_offsets_module, grid_scan_module,
-    grid_scatter_module, grid_sort_module, neighbors_module,
+    grid_block_scan_module, grid_count_module, grid_offsets_module, grid_place_module,
+    grid_scan_module, grid_scatter_module, grid_sort_module, neighbors_module,
 };
 pub use prepare::prepare_module;
 pub use render::{render_large_module, render_module};

@@ -66,19 +66,21 @@ fn per_slot_start<'a>(
         }
         w.line(registry::read_only_declaration(*r).unwrap_or_else(|| registry::declaration(*r)));
     }
+    w.alloc_structs(writes);
     w.bindings(writes);
     grid_consts(&mut w, grid(s));
     w
 }
 
-/// A per-slot pass that, for each live particle, finds its cell `cell`
-/// and runs `line` (what `grid_count` and `grid_scatter` do with it).
+/// A per-slot pass that, for each live particle `p` at `slot`, finds its
+/// cell `cell` and writes `body` (what each per-slot grid pass does with
+/// it; `body` is given the position's field of `p`).
 fn per_live_cell(
     s: SystemRef<'_>,
     layout: &ParticleLayout,
     pass: &str,
     (writes, reads): (&[Resource], &[Resource]),
-    line: &str,
+    body: impl FnOnce(&mut Writer<'_>, &str),
 ) -> Module {
     let mut w = per_slot_start(s, layout, pass, writes, reads);
     let (lane, pos) = (w.lifetime_lane(), w.position_lane());
@@ -88,7 +90,7 @@ fn per_live_cell(
     w.line("return;");
     w.close();
     w.line(format!("let cell = grid_bucket(grid_cell(p.{pos}));"));
-    w.line(line);
+    body(&mut w, &pos);
     w.close();
     w.finish(pass, pass)
 }
@@ -97,8 +99,9 @@ fn per_live_cell(
 pub fn grid_count_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
     let reads = [Resource::Globals, Resource::StateCurrent];
     let writes = [Resource::GridCounts, Resource::GridRanks];
-    let line = "grid_ranks[slot] = atomicAdd(&grid_counts[cell], 1u);";
-    per_live_cell(s, layout, "grid_count", (&writes, &reads), line)
+    per_live_cell(s, layout, "grid_count", (&writes, &reads), |w, _| {
+        w.line("grid_ranks[slot] = atomicAdd(&grid_counts[cell], 1u);")
+    })
 }
 
 /// The workgroup's inclusive scan of `v` over its 256 invocations
@@ -241,46 +244,62 @@ pub fn grid_scatter_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module 
         Resource::GridRanks,
     ];
     let writes = [Resource::GridOrder];
-    let line = "grid_order[grid_starts[cell] + grid_ranks[slot]] = slot;";
-    per_live_cell(s, layout, "grid_scatter", (&writes, &reads), line)
+    per_live_cell(s, layout, "grid_scatter", (&writes, &reads), |w, _| {
+        w.line("grid_order[grid_starts[cell] + grid_ranks[slot]] = slot;")
+    })
 }
 
-/// Each cell's slots put in slot order, one invocation per cell (an
-/// insertion sort: a cell of k particles takes about k² / 4 moves), then
-/// their positions copied in that order. The atomic adds of `grid_count`
-/// give places in thread order, which varies from run to run; in slot
-/// order the sums add their terms in the same order every run, so one
-/// file and seed give the same particles.
+/// Each live slot's place in cell order, its cell's slots in slot order:
+/// its cell's start plus the count of the slots `grid_scatter` put in the
+/// cell that are smaller than it (kept in `grid_ranks`, whose atomic ranks
+/// are spent). The atomic adds of `grid_count` give places in thread
+/// order, which varies from run to run; in slot order the sums add their
+/// terms in the same order every run, so one file and seed give the same
+/// particles. Each invocation reads its own cell once, so a crowded cell
+/// costs each of its particles one pass over it (no invocation sorts a
+/// whole cell).
 pub fn grid_sort_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
-    let mut w = Writer::new(s, layout);
-    w.header("grid_sort");
-    w.particle_struct();
-    w.line(registry::declaration(Resource::StateCurrent));
-    w.line(registry::read_only_declaration(Resource::GridStarts).unwrap_or_default());
-    w.line(registry::declaration(Resource::GridOrder));
-    w.line(registry::declaration(Resource::GridPositions));
-    w.blank();
-    w.line(format!("const GRID_CELLS: u32 = {}u;", grid(s).cells()));
-    w.entry_point("grid_sort", "c", "GRID_CELLS");
-    w.line("let lo = grid_starts[c];");
-    w.line("let hi = grid_starts[c + 1u];");
-    w.open("for (var i = lo + 1u; i < hi; i = i + 1u) {");
-    w.line("let v = grid_order[i];");
-    w.line("var j = i;");
-    w.open("while (j > lo && grid_order[j - 1u] > v) {");
-    w.line("grid_order[j] = grid_order[j - 1u];");
-    w.line("j = j - 1u;");
+    let reads = [
+        Resource::Globals,
+        Resource::StateCurrent,
+        Resource::GridStarts,
+    ];
+    let writes = [Resource::Counters, Resource::GridOrder, Resource::GridRanks];
+    per_live_cell(s, layout, "grid_sort", (&writes, &reads), |w, _| {
+        w.line("let hi = grid_starts[cell + 1u];");
+        w.line("var place = grid_starts[cell];");
+        w.line("var j = grid_starts[cell];");
+        w.open("for (; j < hi; j = j + 1u) {");
+        w.line("place = place + select(0u, 1u, grid_order[j] < slot);");
+        w.close();
+        w.line("grid_ranks[slot] = place;");
+        cut_check(w, "j < hi");
+    })
+}
+
+/// Counts this invocation in `neighbors_cut` when `cut` holds: its loop
+/// ended before its cell did (an adapter's loop limit; no GPU has one, but
+/// llvmpipe stops every loop of an invocation after 65535 iterations).
+fn cut_check(w: &mut Writer<'_>, cut: &str) {
+    w.line("// The adapter ended a loop early (llvmpipe's limit): the step fails.");
+    w.open(format!("if ({cut}) {{"));
+    w.line("atomicAdd(&counters.neighbors_cut, 1u);");
     w.close();
-    w.line("grid_order[j] = v;");
-    w.close();
-    let pos = w.position_lane();
-    w.open("for (var i = lo; i < hi; i = i + 1u) {");
-    w.line(format!(
-        "grid_positions[i] = vec4<f32>(src[grid_order[i]].{pos}, 0.0);"
-    ));
-    w.close();
-    w.close();
-    w.finish("grid_sort", "grid_sort")
+}
+
+/// Each live slot, and its position, written at its place in cell order.
+pub fn grid_place_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Module {
+    let reads = [
+        Resource::Globals,
+        Resource::StateCurrent,
+        Resource::GridRanks,
+    ];
+    let writes = [Resource::GridOrder, Resource::GridPositions];
+    per_live_cell(s, layout, "grid_place", (&writes, &reads), |w, pos| {
+        w.line("let place = grid_ranks[slot];");
+        w.line("grid_order[place] = slot;");
+        w.line(format!("grid_positions[place] = vec4<f32>(p.{pos}, 0.0);"));
+    })
 }
 
 /// The name of the sums' pass `pass`: `neighbors`, then `neighbors_then`.
@@ -306,7 +325,7 @@ pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout, pass: usize) 
         Resource::GridOrder,
         Resource::GridPositions,
     ];
-    let writes = [Resource::NeighborSums];
+    let writes = [Resource::Counters, Resource::NeighborSums];
     let mut w = per_slot_start(s, layout, name, &writes, &reads);
     let k = n.sums.len();
     w.line(format!("const NEIGHBOR_SUMS: u32 = {k}u;"));
@@ -346,7 +365,9 @@ pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout, pass: usize) 
     }
     w.own_sums_hoisted = true;
     w.line("let home = grid_cell(a_position);");
-    w.open("for (var dz = -1; dz <= 1; dz = dz + 1) {");
+    w.line("var cut = false;");
+    w.line("var dz = -1;");
+    w.open("for (; dz <= 1; dz = dz + 1) {");
     w.open("for (var dy = -1; dy <= 1; dy = dy + 1) {");
     w.line("let row = home + vec3<i32>(0, dy, dz);");
     w.line("// Three cells along x inside the bounds are one run of the order (their");
@@ -358,7 +379,8 @@ pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout, pass: usize) 
     w.line("let first = row + vec3<i32>(select(r - 1, -1, whole), 0, 0);");
     w.line("let bucket = grid_bucket(first);");
     w.line("let end = grid_starts[bucket + u32(wide) + 1u];");
-    w.open("for (var j = grid_starts[bucket]; j < end; j = j + 1u) {");
+    w.line("var j = grid_starts[bucket];");
+    w.open("for (; j < end; j = j + 1u) {");
     w.line("// The candidates' positions lie in a row in cell order; the other");
     w.line("// particle's slot and state are read only for a neighbour.");
     w.line("let o_position = grid_positions[j].xyz;");
@@ -384,9 +406,12 @@ pub fn neighbors_module(s: SystemRef<'_>, layout: &ParticleLayout, pass: usize) 
         });
     }
     w.close();
+    w.line("cut = cut || j < end;");
     w.close();
     w.close();
     w.close();
+    // An outer loop ended early by the limit leaves `dz` short.
+    cut_check(&mut w, "cut || dz <= 1");
     for (j, sum) in sums.iter().enumerate() {
         let at = range.start + j;
         let pad = match sum.ty.width() {
