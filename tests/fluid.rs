@@ -250,11 +250,6 @@ fn a_fluid_is_the_neighbors_node_and_force_the_readme_gives() {
     // expansion: the same particles, bit for bit. `m` is the mass that
     // gives a lattice `radius / 2` apart the rest density, `own` its
     // share of its own density (m poly6(0, radius)).
-    let root = env!("CARGO_MANIFEST_DIR");
-    let text = std::fs::read_to_string(format!("{root}/pipelines/splash.ron")).expect("splash.ron");
-    let start = text.find("\"water\": Fluid(").expect("the Fluid node");
-    let close = "\n        ),\n";
-    let end = start + text[start..].find(close).expect("its end") + close.len();
     let (h, rho, k, nu) = (0.05f32, 1000.0f32, 30.0f32, 0.005f32);
     let m = kernels::lattice_mass(rho, h);
     let own = m * kernels::poly6(0.0, h);
@@ -271,17 +266,9 @@ fn a_fluid_is_the_neighbors_node_and_force_the_readme_gives() {
         "flow": Force("water.pressure + water.viscosity"),
 "#
     );
-    let expanded = format!("{}{expansion}{}", &text[..start], &text[end..]);
+    let (text, expanded) = expand_node("splash.ron", "\"water\": Fluid(", &expansion);
     let expanded = replace_once(&expanded, "\"water\", \"tank\"", "\"flow\", \"tank\"");
-    let run = |text: &str| {
-        let file = snowdrift::SourceFile::new("pipelines/splash.ron", text);
-        let c = snowdrift::compile(&file)
-            .unwrap_or_else(|d| panic!("{}\n{text}", snowdrift::diag::render_all(&d, &file)))
-            .compiled;
-        let mut s = sim(&c);
-        steps(&mut s, 60, 0.002);
-        particles(&mut s)
-    };
+    let run = |text: &str| particles_after("pipelines/splash.ron", text, 60, 0.002);
     let (a, b) = (run(&text), run(&expanded));
     assert_eq!(a.len(), 3072);
     assert!(a == b, "the Fluid and its expansion differ");

@@ -347,14 +347,9 @@ fn a_flock_keeps_under_its_max_speed() {
 fn a_flock_is_the_neighbors_node_and_set_the_readme_gives() {
     // pipelines/flock.ron with its `Flock` written out as the README's
     // expansion: the same particles, bit for bit.
-    let root = env!("CARGO_MANIFEST_DIR");
-    let text = std::fs::read_to_string(format!("{root}/pipelines/flock.ron")).expect("flock.ron");
-    let start = text.find("\"flock\": Flock(").expect("the Flock node");
-    let close = "\n        ),\n";
-    let end = start + text[start..].find(close).expect("its end") + close.len();
-    let expanded = format!(
-        "{}{}{}",
-        &text[..start],
+    let (text, expanded) = expand_node(
+        "flock.ron",
+        "\"flock\": Flock(",
         r#""flock": Neighbors(radius: 0.35, bounds: ((-3.5, 0.0, -3.5), (3.5, 3.5, 3.5)), sums: {
             "n": 1.0,
             "away": "-offset / max(distance * distance, 1e-6)",
@@ -363,18 +358,9 @@ fn a_flock_is_the_neighbors_node_and_set_the_readme_gives() {
         }),
         "steer": Set(attr: "velocity", value: "clamp_length(velocity + (0.015 * flock.away + (flock.n > 0.0 ? 1.2 * (flock.heading / flock.n - velocity) + 0.6 * flock.mid / flock.n : vec3(0.0))) * dt, 2.6)"),
 "#,
-        &text[end..]
     );
     let expanded = replace_once(&expanded, "\"flock\", \"statue\"", "\"steer\", \"statue\"");
-    let run = |text: &str| {
-        let file = snowdrift::SourceFile::new("pipelines/flock.ron", text);
-        let c = snowdrift::compile(&file)
-            .unwrap_or_else(|d| panic!("{}\n{text}", snowdrift::diag::render_all(&d, &file)))
-            .compiled;
-        let mut s = sim(&c);
-        steps(&mut s, 40, 1.0 / 60.0);
-        particles(&mut s)
-    };
+    let run = |text: &str| particles_after("pipelines/flock.ron", text, 40, 1.0 / 60.0);
     let (a, b) = (run(&text), run(&expanded));
     assert_eq!(a.len(), 3000);
     assert!(a == b, "the Flock and its expansion differ");

@@ -119,6 +119,34 @@ pub fn replace_once(text: &str, from: &str, to: &str) -> String {
     text.replacen(from, to, 1)
 }
 
+/// A shipped effect's text (`pipelines/FILE`), and the same text with the
+/// node that starts `start` (up to the line that closes it, `        ),`)
+/// replaced by `expansion`: how the README's expansions of a node are
+/// held to the node.
+pub fn expand_node(file: &str, start: &str, expansion: &str) -> (String, String) {
+    let path = format!("{}/pipelines/{file}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let at = text
+        .find(start)
+        .unwrap_or_else(|| panic!("no `{start}` in {path}"));
+    let close = "\n        ),\n";
+    let end = at + text[at..].find(close).expect("the node's end") + close.len();
+    let expanded = format!("{}{expansion}{}", &text[..at], &text[end..]);
+    (text, expanded)
+}
+
+/// The particles of an effect's text, read as the file `path` (where its
+/// meshes are found from), after `n` steps of `dt` from its start.
+pub fn particles_after(path: &str, text: &str, n: u32, dt: f32) -> Particles {
+    let file = snowdrift::SourceFile::new(path, text);
+    let compiled = snowdrift::compile(&file)
+        .unwrap_or_else(|d| panic!("{}\n{text}", snowdrift::diag::render_all(&d, &file)))
+        .compiled;
+    let mut s = sim(&compiled);
+    steps(&mut s, n, dt);
+    particles(&mut s)
+}
+
 pub fn length(v: [f32; 3]) -> f64 {
     v.iter().map(|x| (*x as f64).powi(2)).sum::<f64>().sqrt()
 }
