@@ -3,14 +3,17 @@
 //! its place in it), `grid_scan` and `grid_block_scan` (the cells' exclusive
 //! sums, in blocks of [`SCAN_BLOCK`] cells, then over the blocks),
 //! `grid_offsets` (the block's sum added to each cell's start),
-//! `grid_scatter` (the slots in cell order), `grid_sort` (each cell's
-//! slots in slot order, so the sums add in one order) and `neighbors` (each
-//! particle, in cell order, walks the 27 cells around its own).
+//! `grid_scatter` (the slots in cell order), `grid_sort` and `grid_place`
+//! (each cell's slots, and their positions, in slot order, so the sums add
+//! in one order) and `neighbors` and `neighbors_then` (each particle, in
+//! cell order, walks the 27 cells around its own; the second pass reads
+//! the first's sums).
 //!
 //! No cell has a cap: a cell holds every particle counted into it, so an
-//! overcrowded cell costs time, never a neighbour. A table index outside
-//! the bounds is a hash and may hold several cells: the loop takes a
-//! particle only from the cell it lies in, so none is counted twice.
+//! overcrowded cell costs time, never a neighbour; a loop an adapter ends
+//! early (llvmpipe's limit) is counted and fails the step. A table index
+//! outside the bounds is a hash and may hold several cells: the loop takes
+//! a particle only from the cell it lies in, so none is counted twice.
 
 use super::super::*;
 use super::range_guard;
