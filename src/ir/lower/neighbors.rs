@@ -68,6 +68,14 @@ pub const FLUID_SUMS: &[(&str, &str, usize)] = &[
 /// A `Fluid`'s acceleration: its pressure and viscosity sums.
 pub const FLUID_FORCE: &str = "grid.pressure + grid.viscosity";
 
+/// Snowdrift's text `template` with each `{key}` replaced by its number,
+/// written as Rust's shortest `f32` that reads back the same.
+fn fill(template: &str, numbers: &[(&str, f32)]) -> String {
+    numbers.iter().fold(template.to_string(), |t, (key, v)| {
+        t.replace(key, &format!("{v:?}"))
+    })
+}
+
 /// Where a sum's expression comes from.
 enum Source<'a> {
     /// The author's.
@@ -98,7 +106,7 @@ impl<'a> Lowerer<'a> {
         };
         let radius = self.positive(radius_num, "the neighbour radius");
         let (min, dims) = self.grid_cells(radius_num, radius, bounds, capacity)?;
-        let written = self.written_sums(grid, span)?;
+        let written = self.written_sums(grid, span, radius)?;
         self.neighbor_table = Some(NeighborTable {
             node: name.to_string(),
             declared: written.iter().map(|(n, _, _, p)| (n.clone(), *p)).collect(),
@@ -226,11 +234,12 @@ impl<'a> Lowerer<'a> {
 
     /// Every sum of the grid's node with where it is written, its source
     /// and its pass; `None` (and an error) when there are none, or a
-    /// `Fluid`'s numbers are out of range.
+    /// `Fluid`'s numbers are out of range. `h` is the checked radius.
     fn written_sums(
         &mut self,
         grid: Grid<'a>,
         span: Span,
+        h: f32,
     ) -> Option<Vec<(String, Span, Source<'a>, usize)>> {
         let written: Vec<_> = match grid {
             Grid::Sums(n) => {
@@ -246,32 +255,28 @@ impl<'a> Lowerer<'a> {
                 .map(|(k, t)| (k.to_string(), span, Source::Text(t.to_string()), 0))
                 .collect(),
             Grid::Fluid(f) => {
-                let h = self.positive(&f.radius, "the neighbour radius");
                 let rho = self.positive(&f.rest_density, "rest_density");
                 let k = self.positive(&f.stiffness, "stiffness");
                 let nu = self.non_negative(&f.viscosity, "viscosity");
-                if h <= 0.0 || rho <= 0.0 {
+                if rho <= 0.0 {
                     return None;
                 }
                 let m = crate::ir::kernels::lattice_mass(rho, h);
                 let own = m * crate::ir::kernels::poly6(0.0, h);
-                let text = |t: &str| {
-                    [
-                        ("{m}", m),
-                        ("{h}", h),
-                        ("{k}", k),
-                        ("{rho}", rho),
-                        ("{own}", own),
-                        ("{nu}", nu),
-                    ]
-                    .iter()
-                    .fold(t.to_string(), |t, (key, v)| {
-                        t.replace(key, &format!("{v:?}"))
-                    })
-                };
+                let numbers = [
+                    ("{m}", m),
+                    ("{h}", h),
+                    ("{k}", k),
+                    ("{rho}", rho),
+                    ("{own}", own),
+                    ("{nu}", nu),
+                ];
                 FLUID_SUMS
                     .iter()
-                    .map(|(n, t, p)| (n.to_string(), span, Source::Text(text(t)), *p))
+                    .map(|(n, t, p)| {
+                        let text = Source::Text(fill(t, &numbers));
+                        (n.to_string(), span, text, *p)
+                    })
                     .collect()
             }
         };
@@ -362,11 +367,10 @@ impl<'a> Lowerer<'a> {
         let a = self.non_negative(&f.alignment, "alignment");
         let c = self.non_negative(&f.cohesion, "cohesion");
         let m = self.positive(&f.max_speed, "max_speed");
-        let text = FLOCK_VELOCITY
-            .replace("{s}", &format!("{s:?}"))
-            .replace("{a}", &format!("{a:?}"))
-            .replace("{c}", &format!("{c:?}"))
-            .replace("{m}", &format!("{m:?}"));
+        let text = fill(
+            FLOCK_VELOCITY,
+            &[("{s}", s), ("{a}", a), ("{c}", c), ("{m}", m)],
+        );
         let value = self.generated(&text, span, Ctx::Update)?;
         let attr = self.attr_named("velocity")?;
         Some(OpKind::Set { attr, value })
