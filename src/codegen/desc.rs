@@ -122,7 +122,7 @@ pub struct TilesDesc {
     pub max_tiles_per_sprite: u32,
     /// The same for the direct composite's tiles.
     pub direct_max_tiles_per_sprite: u32,
-    /// Bytes of one projected sprite (`TileRecords`), per draw position.
+    /// Bytes of one projected sprite (`TileRecords`), per slot.
     pub record_bytes: u32,
 }
 
@@ -411,7 +411,9 @@ pub enum PassRole {
     /// `Splat`; `Render` draws every sprite).
     RenderLarge,
     /// The tile compositor (`blend: Alpha` with an order): project each
-    /// sprite once and count the tiles it covers, per run of draw positions.
+    /// slot's sprite once into its record, in slot order.
+    TileProject,
+    /// Count the tiles each sprite covers, per run of draw positions.
     TileBin,
     /// Per tile: each run's first index within the tile's list.
     TileScan,

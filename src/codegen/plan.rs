@@ -60,6 +60,7 @@ pub(super) const ROLES: &[(PassRole, Rule)] = &[
     (PassRole::Splat, splat),
     (PassRole::SplatResolve, splat_resolve),
     (PassRole::RenderLarge, render_large),
+    (PassRole::TileProject, tile_project),
     (PassRole::TileBin, tile_bin),
     (PassRole::TileScan, tile_scan),
     (PassRole::TileOffsets, tile_offsets),
@@ -394,6 +395,11 @@ fn tile(module: Option<Module>, role: PassRole, dispatch: Dispatch) -> Vec<Plann
         .map(|m| compute(m, role, dispatch, StateIo::FORWARD))
         .into_iter()
         .collect()
+}
+
+fn tile_project(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = wgsl::tiles_project_module(s, l);
+    tile(m, PassRole::TileProject, Dispatch::DrawRange)
 }
 
 fn tile_bin(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {

@@ -33,10 +33,14 @@ const PAIRS_PER_SLOT: u32 = 9;
 const SHAPES_PER_SLOT: u64 = 2;
 /// Runs of draw positions the direct form's tile size keeps at least.
 const MIN_RUNS: u32 = 64;
+/// Draw positions one run holds at most: an invocation walks its run in
+/// one loop, and llvmpipe ends a loop after 65535 iterations.
+const MAX_RUN_LEN: u32 = 1 << 15;
 /// Runs of draw positions at most (invocations of the bin and emit passes).
 const MAX_RUNS: u32 = 1024;
 /// The compositor's stages, in dispatch order, but the last (the form's).
-const STAGES: [PassRole; 4] = [
+const STAGES: [PassRole; 5] = [
+    PassRole::TileProject,
     PassRole::TileBin,
     PassRole::TileScan,
     PassRole::TileOffsets,
@@ -88,6 +92,19 @@ impl TileForm {
     }
 }
 
+/// The direct form's tile size on a target of `size` for `positions` draw
+/// positions: `least`, doubled up to `most` while the tiles are too many
+/// for enough runs of the histogram: `MIN_RUNS` (the binning passes'
+/// lanes), and runs of at most `MAX_RUN_LEN` positions (one loop each).
+fn direct_tile_px(size: (u32, u32), positions: u32, least: u32, most: u32) -> u32 {
+    let min_runs = MIN_RUNS.max(positions.div_ceil(MAX_RUN_LEN));
+    let mut px = least;
+    while px < most && size.0.div_ceil(px) * size.1.div_ceil(px) * min_runs > HIST_COUNTERS {
+        px *= 2;
+    }
+    px
+}
+
 /// What the last draw counted (read back for tests and benchmarks).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TileStats {
@@ -134,14 +151,14 @@ impl TilesPath {
     /// drawn before the sprites, `None`: nothing) is `depth`, drawing with
     /// `camera`.
     ///
-    /// Allocates: per draw position (the capacity rounded up to a power of
-    /// two, the sort's largest size) the description's record of projected
-    /// sprite; per slot of the capacity up to `PAIRS_PER_SLOT` pair indices
+    /// Allocates: per slot of the capacity the description's record of
+    /// projected sprite, up to `PAIRS_PER_SLOT` pair indices
     /// (the most tiles a sprite covers) and `SHAPES_PER_SLOT` copied shapes
     /// of 16 bytes; per tile 8 bytes and a histogram row; 16 bytes per
     /// pixel of composited colour and 4 of copied depth. The direct form's
     /// tiles are its least size, doubled for large targets so the histogram
-    /// keeps at least `MIN_RUNS` runs.
+    /// keeps at least `MIN_RUNS` runs, and runs of at most `MAX_RUN_LEN`
+    /// positions.
     pub(crate) fn new(
         gpu: &Gpu,
         system: &CompiledSystem,
@@ -166,16 +183,8 @@ impl TilesPath {
         let grid = |px: u32| (size.0.div_ceil(px), size.1.div_ceil(px));
         let (tile_px, max_tiles) = match form {
             TileForm::Direct => {
-                // The least size, doubled while the tiles are too many for
-                // MIN_RUNS runs of the histogram (the binning passes' lanes)
-                // up to the staged form's size.
-                let mut px = desc.direct_tile_px;
-                while px < desc.tile_px && {
-                    let (x, y) = grid(px);
-                    x * y * MIN_RUNS > HIST_COUNTERS
-                } {
-                    px *= 2;
-                }
+                let positions = system.desc.capacity.max(1).next_power_of_two();
+                let px = direct_tile_px(size, positions, desc.direct_tile_px, desc.tile_px);
                 (px, desc.direct_max_tiles_per_sprite)
             }
             _ => (desc.tile_px, desc.max_tiles_per_sprite),
@@ -183,7 +192,6 @@ impl TilesPath {
         let tiles = grid(tile_px);
         let tile_count = tiles.0 * tiles.1;
         let runs = (HIST_COUNTERS / tile_count).clamp(1, MAX_RUNS);
-        let positions = system.desc.capacity.max(1).next_power_of_two() as u64;
         let capacity = system.desc.capacity.max(1) as u64;
         // Every sprite's most tiles, up to PAIRS_PER_SLOT a slot (more:
         // the frame is drawn by the quads).
@@ -201,7 +209,7 @@ impl TilesPath {
         let state_bytes = std::mem::size_of::<TileState>() as u64;
         let records = buffer(
             "tile records",
-            positions * desc.record_bytes as u64,
+            capacity * desc.record_bytes as u64,
             U::STORAGE,
         );
         let pairs = buffer("tile pairs", pair_room * 4, U::STORAGE);
@@ -376,12 +384,12 @@ impl TilesPath {
         // the stages in one compute pass otherwise.
         let parts: &[(&'static str, std::ops::Range<usize>)] = if cuts.active() {
             &[
-                ("tiles binning", 0..1),
-                ("tiles ordering", 1..4),
-                ("tiles compositing", 4..5),
+                ("tiles binning", 0..2),
+                ("tiles ordering", 2..5),
+                ("tiles compositing", 5..6),
             ]
         } else {
-            &[("tiles", 0..5)]
+            &[("tiles", 0..6)]
         };
         for (name, stages) in parts {
             {
@@ -445,5 +453,40 @@ impl TilesPath {
                 }
             },
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_direct_tiles_keep_enough_runs_short_enough_for_one_loop() {
+        let runs = |size: (u32, u32), px: u32| {
+            (HIST_COUNTERS / (size.0.div_ceil(px) * size.1.div_ceil(px))).min(MAX_RUNS)
+        };
+        // 4x4 at 640x360 (14400 tiles, 72 runs) up to 2^21 positions.
+        for positions in [1 << 16, 1 << 20, 1 << 21] {
+            assert_eq!(direct_tile_px((640, 360), positions, 4, 16), 4);
+        }
+        // 2^22 positions need 128 runs of 2^15: 8x8 tiles (3600, 291 runs).
+        assert_eq!(direct_tile_px((640, 360), 1 << 22, 4, 16), 8);
+        // 8x8 at 1280x720 (14400 tiles), 16x16 at 4K.
+        assert_eq!(direct_tile_px((1280, 720), 1 << 20, 4, 16), 8);
+        assert_eq!(direct_tile_px((3840, 2160), 1 << 20, 4, 16), 16);
+        // Wherever the size stops short of the staged form's, every run
+        // fits one loop.
+        for size in [(640, 360), (1280, 720), (1920, 1080)] {
+            for log in 10..=24 {
+                let positions = 1u32 << log;
+                let px = direct_tile_px(size, positions, 4, 16);
+                if px < 16 {
+                    assert!(
+                        positions.div_ceil(runs(size, px)) <= MAX_RUN_LEN,
+                        "{size:?} 2^{log}: {px}"
+                    );
+                }
+            }
+        }
     }
 }

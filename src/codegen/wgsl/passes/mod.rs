@@ -39,9 +39,10 @@ pub use splat::{
 pub use tiles::{
     BIN_ENTRY as TILES_BIN_ENTRY, EMIT_ENTRY as TILES_EMIT_ENTRY,
     MIN_TRANSMITTANCE as TILES_MIN_TRANSMITTANCE, OFFSETS_ENTRY as TILES_OFFSETS_ENTRY,
-    RECORD_VEC4S as TILE_RECORD_VEC4S, SCAN_ENTRY as TILES_SCAN_ENTRY, TILE_RESOLVE_FS,
-    TILE_RESOLVE_VS, composites as tiles_composite, max_tiles_per_sprite as tiles_max_per_sprite,
-    tiles_bin_module, tiles_emit_module, tiles_offsets_module, tiles_resolve_module,
+    PROJECT_ENTRY as TILES_PROJECT_ENTRY, RECORD_VEC4S as TILE_RECORD_VEC4S,
+    SCAN_ENTRY as TILES_SCAN_ENTRY, TILE_RESOLVE_FS, TILE_RESOLVE_VS,
+    composites as tiles_composite, max_tiles_per_sprite as tiles_max_per_sprite, tiles_bin_module,
+    tiles_emit_module, tiles_offsets_module, tiles_project_module, tiles_resolve_module,
     tiles_scan_module,
 };
 pub use tiles_composite::{

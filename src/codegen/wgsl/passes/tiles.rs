@@ -2,34 +2,37 @@
 //! order by compute, one workgroup per screen tile, instead of drawn as
 //! quads.
 //!
-//! Five compute passes and a resolve, all over the renderer's per-view
+//! Six compute passes and a resolve, all over the renderer's per-view
 //! resources (group 1) and the simulation's state (group 0):
 //!
-//! 1. `tiles_bin`: the draw positions (the sort's order buffer, back to
+//! 1. `tiles_project`: one invocation per slot projects its sprite once, by
+//!    the splat's own writer of the sprite's size, colour and projected
+//!    radius (`sprite_values`, `sprite_extent`), into the slot's record in
+//!    `tile_records` (three `vec4`: centre and radius, colour, depth; an
+//!    empty radius for none). In slot order, so every lane is busy and the
+//!    state is read in order. A visible sprite larger than the splat's
+//!    radius is counted in `tile_state.large`.
+//! 2. `tiles_bin`: the draw positions (the sort's order buffer, back to
 //!    front, when the effect is sorted; else the slots, the quads' order)
 //!    are cut into `tile_grid.runs` runs of consecutive positions, one
-//!    invocation per run walking its run in order. Each sprite is
-//!    projected once, by the splat's own writer of the sprite's size,
-//!    colour and projected radius (`sprite_values`, `sprite_extent`), and
-//!    kept in `tile_records` (three `vec4` per position: centre and radius,
-//!    colour, depth); a run counts, per tile, the sprites of the
-//!    run that cover the tile (`tile_hist[tile * runs + run]`, written by
-//!    that run's invocation only, so no atomics). A visible sprite larger
-//!    than the splat's radius is counted in `tile_state.large`.
-//! 2. `tiles_scan`: per tile, the runs' counts become each run's first
+//!    invocation per run walking its run in order and reading each
+//!    sprite's shape from its record. A run counts, per tile, the sprites
+//!    of the run that cover the tile (`tile_hist[tile * runs + run]`,
+//!    written by that run's invocation only, so no atomics).
+//! 3. `tiles_scan`: per tile, the runs' counts become each run's first
 //!    index within the tile's list (an exclusive scan over the runs, in
 //!    place), and the total is the tile's list length.
-//! 3. `tiles_offsets`: one invocation places the tiles' lists one after
+//! 4. `tiles_offsets`: one invocation places the tiles' lists one after
 //!    another in `tile_pairs` and records the longest; with a large sprite
 //!    it leaves the quads' indirect draw as the renderer wrote it (every
 //!    sprite), else sets its instance count to 0.
-//! 4. `tiles_emit`: each run walks its positions in order again and writes
-//!    each position into the lists of the tiles it covers, at the run's
+//! 5. `tiles_emit`: each run walks its positions in order again and writes
+//!    each sprite's slot into the lists of the tiles it covers, at the run's
 //!    index. So each tile's list holds its sprites in draw order (back to
 //!    front), whatever order the invocations ran in: a counting sort by
 //!    tile, stable because a run is walked by one invocation and the runs'
 //!    places follow their order.
-//! 5. `tiles_composite`: one workgroup per tile, one invocation per pixel,
+//! 6. `tiles_composite`: one workgroup per tile, one invocation per pixel,
 //!    walks the tile's list from its end (front to back) in batches of
 //!    [`BATCH`] sprites staged in workgroup memory. Each staged sprite marks
 //!    the pixels of the tile its disc covers in a per-pixel bit mask of the
@@ -38,7 +41,8 @@
 //!    sprites that cover it, not the tile's whole list. Each composites
 //!    premultiplied "under" (`c += t * a * rgb; t *= 1 - a`) with the quads'
 //!    kernel (`a = color.a (1 - r^2)`) and their depth test (nearer or equal
-//!    against the solids' depth), and stops when `t < 1e-4`; the workgroup
+//!    against the solids' depth), and stops when `t` falls below
+//!    [`MIN_TRANSMITTANCE`]; the workgroup
 //!    stops when every pixel has. It writes `(c, 1 - t)` per pixel into
 //!    `tile_out`, or zero when the frame falls back to the quads.
 //!
@@ -61,14 +65,24 @@ use crate::ir::{Blend, Sort, System};
 /// The binning passes' workgroup size (invocations are runs or tiles; the
 /// renderer reads it back from naga, as every pass's).
 pub(super) const WORKGROUP: u32 = 64;
+/// The run passes' workgroup size (bin and emit: an invocation walks a
+/// whole run, and the runs are at most a thousand). Small, so that a CPU
+/// adapter, which runs a workgroup on one thread, spreads the runs over
+/// its threads (64 put 72 runs on one thread of two on lavapipe).
+pub(super) const RUN_WORKGROUP: u32 = 8;
 /// `vec4<u32>`s of one projected sprite in `TileRecords`: centre and
 /// radius in pixels, colour, depth key. A compositing pass reads the first
 /// alone to test a pixel, the others only for the pixels the sprite covers.
 pub const RECORD_VEC4S: u32 = 3;
-/// A pixel whose transmittance falls below this is done (3DGS's 1e-4).
-pub const MIN_TRANSMITTANCE: f32 = 1e-4;
+/// A pixel whose transmittance falls below this is done: the sprites
+/// behind it could add at most this much of their colour, under half an
+/// 8-bit step for colours up to 1 (an HDR colour c: at most c / 510). 3DGS
+/// stops at 1e-4; this stops 17% sooner for snow at 2^20 on lavapipe.
+pub const MIN_TRANSMITTANCE: f32 = 1.0 / 510.0;
 
 /// The entry points, in dispatch order.
+pub const PROJECT_ENTRY: &str = "tiles_project";
+/// Per run of draw positions: its sprites per tile.
 pub const BIN_ENTRY: &str = "tiles_bin";
 /// Per tile: the runs' places within its list.
 pub const SCAN_ENTRY: &str = "tiles_scan";
@@ -146,15 +160,14 @@ impl Writer<'_> {
         self.blank();
     }
 
-    /// A compute entry point over `what` (`let {var}`), leaving past `guard`.
-    fn linear_entry(&mut self, name: &str, var: &str, guard: &str) {
-        self.line(format!("@compute @workgroup_size({WORKGROUP})"));
+    /// A compute entry point over `what` (`let {var}`), leaving past `guard`,
+    /// in workgroups of `size`.
+    fn linear_entry(&mut self, name: &str, var: &str, guard: &str, size: u32) {
+        self.line(format!("@compute @workgroup_size({size})"));
         self.open(format!(
             "fn {name}(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {{"
         ));
-        self.line(format!(
-            "let {var} = gid.x + gid.y * groups.x * {WORKGROUP}u;"
-        ));
+        self.line(format!("let {var} = gid.x + gid.y * groups.x * {size}u;"));
         self.open(format!("if ({var} >= {guard}) {{"));
         self.line("return;");
         self.close();
@@ -165,14 +178,15 @@ pub(super) fn sorted(fx: &System) -> bool {
     fx.sort != Sort::None
 }
 
-/// Pass 1: project every sprite once, count each run's sprites per tile.
-pub fn tiles_bin_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+/// Pass 1: project every slot's sprite once, in slot order (every lane
+/// busy, the state read in order), into its record.
+pub fn tiles_project_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
     let fx = s.fx;
     if !composites(fx) {
         return None;
     }
     let mut w = Writer::new(s, layout);
-    w.header("tiles_bin");
+    w.header("tiles_project");
     w.particle_struct();
     w.globals_struct();
     w.params_struct();
@@ -180,75 +194,126 @@ pub fn tiles_bin_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Mod
     w.splat_target_struct();
     w.tile_structs();
     w.bindings(&[Resource::Globals, Resource::Params, Resource::StateCurrent]);
-    if sorted(fx) {
-        w.line("// Draw order from the sort (back to front; the network writes it).");
-        w.line(registry::read_only_declaration(Resource::SortOrder).unwrap_or_default());
-    }
     for r in [
         Resource::Camera,
         Resource::SplatTarget,
-        Resource::TileGrid,
         Resource::TileRecords,
-        Resource::TileHist,
         Resource::TileState,
     ] {
         w.line(registry::declaration(r));
     }
     w.blank();
     w.depth_key_fn();
-    w.tile_rect_fn();
-    w.line("// Nothing to composite at this position.");
-    w.open("fn no_sprite(pos: u32) {");
-    w.line(format!("tile_records[{RECORD_VEC4S}u * pos] = vec4<u32>(0u, 0u, bitcast<u32>(-1.0), bitcast<u32>(-1.0));"));
+    w.line("// Nothing to composite in this slot.");
+    w.open("fn no_sprite(slot: u32) {");
+    w.line(format!("tile_records[{RECORD_VEC4S}u * slot] = vec4<u32>(0u, 0u, bitcast<u32>(-1.0), bitcast<u32>(-1.0));"));
     w.close();
     w.blank();
-    w.linear_entry(BIN_ENTRY, "run", "tile_grid.runs");
-    w.line("let first = run * tile_grid.run_len;");
-    w.line("let end = min(first + tile_grid.run_len, tile_grid.positions);");
-    w.line("// The run's positions in draw order, by this invocation alone.");
-    w.open("for (var pos = first; pos < end; pos = pos + 1u) {");
-    if sorted(fx) {
-        w.line("let slot = sort_order[pos];");
-    } else {
-        w.line("let slot = pos;");
-    }
-    w.open(format!("if (slot >= {}) {{", super::range_guard(fx)));
-    w.line("no_sprite(pos);");
-    w.line("continue;");
-    w.close();
-    w.sprite_values("no_sprite(pos); continue;");
+    w.linear_entry(PROJECT_ENTRY, "slot", super::range_guard(fx), WORKGROUP);
+    w.sprite_values("no_sprite(slot); return;");
     w.sprite_extent();
     w.line("let ndc = centre_clip.xyz / centre_clip.w;");
     w.line("// Behind the eye, before the near or past the far plane: the quad");
     w.line("// (all of it at the centre's view depth) is clipped away.");
     w.open("if (!(centre_clip.w > 0.0) || ndc.z < 0.0 || ndc.z > 1.0) {");
-    w.line("no_sprite(pos);");
-    w.line("continue;");
+    w.line("no_sprite(slot);");
+    w.line("return;");
     w.close();
     w.line("// Pixel coordinates, y down, as the rasteriser's framebuffer.");
     w.line("let centre_px = vec2<f32>(ndc.x + 1.0, 1.0 - ndc.y) * half_px;");
-    w.line("let rect = tile_rect(centre_px, radius_px);");
+    w.line("// Whether any pixel centre of the target is within the sprite's box.");
+    w.line("let lo = max(ceil(centre_px - radius_px - 0.5), vec2<f32>(0.0));");
+    w.line("let hi = min(floor(centre_px + radius_px - 0.5), vec2<f32>(f32(splat_target.width), f32(splat_target.height)) - 1.0);");
+    w.line("let visible = lo.x <= hi.x && lo.y <= hi.y;");
     w.open("if (!small) {");
-    w.open("if (rect.x <= rect.z) {");
+    w.open("if (visible) {");
     w.line("// Visible and too large: the frame is drawn by the quads.");
     w.line("atomicAdd(&tile_state.large, 1u);");
     w.close();
-    w.line("no_sprite(pos);");
-    w.line("continue;");
+    w.line("no_sprite(slot);");
+    w.line("return;");
     w.close();
-    w.open("if (!(min(radius_px.x, radius_px.y) > 0.0) || rect.x > rect.z) {");
-    w.line("no_sprite(pos);");
-    w.line("continue;");
+    w.open("if (!(min(radius_px.x, radius_px.y) > 0.0) || !visible) {");
+    w.line("no_sprite(slot);");
+    w.line("return;");
     w.close();
     w.line(format!(
-        "tile_records[{RECORD_VEC4S}u * pos] = bitcast<vec4<u32>>(vec4<f32>(centre_px, radius_px));"
+        "tile_records[{RECORD_VEC4S}u * slot] = bitcast<vec4<u32>>(vec4<f32>(centre_px, radius_px));"
     ));
     w.line(format!(
-        "tile_records[{RECORD_VEC4S}u * pos + 1u] = bitcast<vec4<u32>>(color);"
+        "tile_records[{RECORD_VEC4S}u * slot + 1u] = bitcast<vec4<u32>>(color);"
     ));
     w.line(format!(
-        "tile_records[{RECORD_VEC4S}u * pos + 2u] = vec4<u32>(bitcast<u32>(depth_key(ndc.z)), 0u, 0u, 0u);"
+        "tile_records[{RECORD_VEC4S}u * slot + 2u] = vec4<u32>(bitcast<u32>(depth_key(ndc.z)), 0u, 0u, 0u);"
     ));
+    w.close();
+    Some(w.finish("tiles_project", PROJECT_ENTRY))
+}
+
+impl Writer<'_> {
+    /// A binning pass's walk of its run of draw positions in order: `s`,
+    /// each composited sprite's shape (centre, radius) from its slot's
+    /// record, and `rect`, its tiles; `slot` its slot.
+    fn run_walk(&mut self) {
+        let fx = self.fx;
+        self.line("let first = run * tile_grid.run_len;");
+        self.line("let end = min(first + tile_grid.run_len, tile_grid.positions);");
+        self.line("// The run's positions in draw order, by this invocation alone.");
+        self.open("for (var pos = first; pos < end; pos = pos + 1u) {");
+        if sorted(fx) {
+            self.line("let slot = sort_order[pos];");
+        } else {
+            self.line("let slot = pos;");
+        }
+        self.open(format!("if (slot >= {}) {{", super::range_guard(fx)));
+        self.line("continue;");
+        self.close();
+        self.line(format!(
+            "let s = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * slot]);"
+        ));
+        self.open("if (!(s.z > 0.0)) {");
+        self.line("continue;");
+        self.close();
+        self.line("let rect = tile_rect(s.xy, s.zw);");
+    }
+
+    /// The declarations both binning passes read: the globals (the slot
+    /// range), the draw order when sorted, and `resources`.
+    fn run_walk_head(&mut self, name: &str, resources: &[Resource]) {
+        self.header(name);
+        self.globals_struct();
+        self.splat_target_struct();
+        self.tile_structs();
+        self.line(registry::declaration(Resource::Globals));
+        if sorted(self.fx) {
+            self.line("// Draw order from the sort (back to front; the network writes it).");
+            self.line(registry::read_only_declaration(Resource::SortOrder).unwrap_or_default());
+        }
+        for r in resources {
+            self.line(registry::declaration(*r));
+        }
+        self.blank();
+        self.tile_rect_fn();
+    }
+}
+
+/// Pass 2: count each run's sprites per tile.
+pub fn tiles_bin_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+    if !composites(s.fx) {
+        return None;
+    }
+    let mut w = Writer::new(s, layout);
+    w.run_walk_head(
+        "tiles_bin",
+        &[
+            Resource::SplatTarget,
+            Resource::TileGrid,
+            Resource::TileRecords,
+            Resource::TileHist,
+        ],
+    );
+    w.linear_entry(BIN_ENTRY, "run", "tile_grid.runs", RUN_WORKGROUP);
+    w.run_walk();
     w.open("for (var ty = rect.y; ty <= rect.w; ty = ty + 1) {");
     w.open("for (var tx = rect.x; tx <= rect.z; tx = tx + 1) {");
     w.line("let h = (u32(ty) * tile_grid.tiles_x + u32(tx)) * tile_grid.runs + run;");
@@ -260,7 +325,7 @@ pub fn tiles_bin_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Mod
     Some(w.finish("tiles_bin", BIN_ENTRY))
 }
 
-/// Pass 2: per tile, the runs' first indices within its list.
+/// Pass 3: per tile, the runs' first indices within its list.
 pub fn tiles_scan_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
     let fx = s.fx;
     if !composites(fx) {
@@ -273,7 +338,12 @@ pub fn tiles_scan_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Mo
         w.line(registry::declaration(r));
     }
     w.blank();
-    w.linear_entry(SCAN_ENTRY, "tile", "tile_grid.tiles_x * tile_grid.tiles_y");
+    w.linear_entry(
+        SCAN_ENTRY,
+        "tile",
+        "tile_grid.tiles_x * tile_grid.tiles_y",
+        WORKGROUP,
+    );
     w.line("var total = 0u;");
     w.line("let row = tile * tile_grid.runs;");
     w.open("for (var run = 0u; run < tile_grid.runs; run = run + 1u) {");
@@ -286,7 +356,7 @@ pub fn tiles_scan_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Mo
     Some(w.finish("tiles_scan", SCAN_ENTRY))
 }
 
-/// Pass 3: the lists' places, one after another; the fallback's draw.
+/// Pass 4: the lists' places, one after another; the fallback's draw.
 pub fn tiles_offsets_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
     let fx = s.fx;
     if !composites(fx) {
@@ -328,40 +398,27 @@ pub fn tiles_offsets_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option
     Some(w.finish("tiles_offsets", OFFSETS_ENTRY))
 }
 
-/// Pass 4: the pairs, each tile's list in draw order.
+/// Pass 5: the pairs (each a sprite's slot), each tile's list in draw
+/// order.
 pub fn tiles_emit_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
-    let fx = s.fx;
-    if !composites(fx) {
+    if !composites(s.fx) {
         return None;
     }
     let mut w = Writer::new(s, layout);
-    w.header("tiles_emit");
-    w.splat_target_struct();
-    w.tile_structs();
-    for r in [
-        Resource::SplatTarget,
-        Resource::TileGrid,
-        Resource::TileRecords,
-        Resource::TileHist,
-        Resource::TileLists,
-        Resource::TilePairs,
-        Resource::TileShapes,
-    ] {
-        w.line(registry::declaration(r));
-    }
-    w.blank();
-    w.tile_rect_fn();
-    w.linear_entry(EMIT_ENTRY, "run", "tile_grid.runs");
-    w.line("let first = run * tile_grid.run_len;");
-    w.line("let end = min(first + tile_grid.run_len, tile_grid.positions);");
-    w.open("for (var pos = first; pos < end; pos = pos + 1u) {");
-    w.line(format!(
-        "let s = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos]);"
-    ));
-    w.open("if (!(s.z > 0.0)) {");
-    w.line("continue;");
-    w.close();
-    w.line("let rect = tile_rect(s.xy, s.zw);");
+    w.run_walk_head(
+        "tiles_emit",
+        &[
+            Resource::SplatTarget,
+            Resource::TileGrid,
+            Resource::TileRecords,
+            Resource::TileHist,
+            Resource::TileLists,
+            Resource::TilePairs,
+            Resource::TileShapes,
+        ],
+    );
+    w.linear_entry(EMIT_ENTRY, "run", "tile_grid.runs", RUN_WORKGROUP);
+    w.run_walk();
     w.open("for (var ty = rect.y; ty <= rect.w; ty = ty + 1) {");
     w.open("for (var tx = rect.x; tx <= rect.z; tx = tx + 1) {");
     w.line("let tile = u32(ty) * tile_grid.tiles_x + u32(tx);");
@@ -373,7 +430,7 @@ pub fn tiles_emit_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Mo
     w.line("// Past the pair buffer: the frame is drawn by the quads.");
     w.line("continue;");
     w.close();
-    w.line("tile_pairs[k] = pos;");
+    w.line("tile_pairs[k] = slot;");
     w.open("if (k < tile_grid.shapes) {");
     w.line("tile_shapes[k] = bitcast<vec4<u32>>(s);");
     w.close();

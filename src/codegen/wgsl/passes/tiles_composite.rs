@@ -11,7 +11,12 @@
 //! - **Direct** ([`tiles_composite_direct_module`], 4x4 tiles): no
 //!   workgroup memory and no barriers. One invocation per tile walks the
 //!   tile's list and composites each sprite into the pixels of the tile it
-//!   covers, kept in `tile_out`, until every pixel is done. On a CPU adapter
+//!   covers until every pixel is done. At 4x4 the tile's 16 pixels are
+//!   kept in registers and every sprite is tested against each of them,
+//!   unrolled: no load or store per pixel, which on lavapipe costs a
+//!   scalar access per lane (snow's compositing at 2^20: 149 ms with the
+//!   pixels in `tile_out`, 62 to 70 ms in registers). A larger tile (on a
+//!   large target) keeps its pixels in `tile_out`. On a CPU adapter
 //!   a barrier switches between every SIMD group of the workgroup, and the
 //!   direct form has none; its lanes are tiles, and small tiles keep their
 //!   lists short and alike (measured on lavapipe, snow at 2^20: 4x4 tiles
@@ -53,8 +58,8 @@ pub const BATCH: u32 = {
 /// WebGPU's least `maxComputeWorkgroupStorageSize`.
 const WORKGROUP_MEMORY: u32 = 16384;
 const _: () = assert!(BATCH >= 32 && BATCH <= TILE_PX * TILE_PX);
-/// Pass 5, staged: one workgroup per tile composites its list front to
-/// back in batches staged in workgroup memory.
+/// The last pass, staged: one workgroup per tile composites its list
+/// front to back in batches staged in workgroup memory.
 pub fn tiles_composite_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
     let fx = s.fx;
     if !composites(fx) {
@@ -182,9 +187,10 @@ pub fn tiles_composite_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Opti
     Some(w.finish("tiles_composite", COMPOSITE_ENTRY))
 }
 
-/// Pass 5, direct: one invocation per tile walks the tile's list front to
-/// back, compositing each sprite into the pixels of the tile it covers,
-/// kept in `tile_out` (no workgroup memory, no barriers).
+/// The last pass, direct: one invocation per tile walks the tile's list
+/// front to back, compositing each sprite into the pixels of the tile it
+/// covers, kept in registers at the least tile size, else in `tile_out`
+/// (no workgroup memory, no barriers).
 pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
     if !composites(s.fx) {
         return None;
@@ -209,6 +215,11 @@ pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) 
     w.line("// buffer holds: the quads draw the frame.");
     w.line("let fallback = atomicLoad(&tile_state.large) != 0u || tile_state.overflow != 0u;");
     w.line("let l = select(tile_lists[tile], vec2<u32>(0u), fallback);");
+    w.open("if (tile_grid.tile_px == TILE) {");
+    w.direct_in_registers();
+    w.line("return;");
+    w.close();
+    w.line("// A larger tile (a large target): its pixels kept in `tile_out`.");
     w.line("// Each pixel starts with no colour and full transmittance (in w).");
     w.open("for (var y = 0; y <= last.y; y = y + 1) {");
     w.open("for (var x = 0; x <= last.x; x = x + 1) {");
@@ -223,6 +234,14 @@ pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) 
     w.line("let inv = 1.0 / s.zw;");
     w.line("let lo = max(vec2<i32>(ceil(s.xy - s.zw - 0.5)) - origin, vec2<i32>(0));");
     w.line("let hi = min(vec2<i32>(floor(s.xy + s.zw - 0.5)) - origin, last);");
+    w.line("// The sprite's depth and colour, read once for all its pixels.");
+    w.line("let slot = tile_pairs[i - 1u];");
+    w.line(format!(
+        "let z = bitcast<f32>(tile_records[{RECORD_VEC4S}u * slot + 2u].x);"
+    ));
+    w.line(format!(
+        "let q = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * slot + 1u]);"
+    ));
     w.open("for (var y = lo.y; y <= hi.y; y = y + 1) {");
     w.open("for (var x = lo.x; x <= hi.x; x = x + 1) {");
     w.line("let p = origin + vec2<i32>(x, y);");
@@ -236,15 +255,8 @@ pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) 
     w.open("if (splat_target.depth_test != 0u) {");
     w.line("scene_z = depth_key(scene_depth[u32(p.y) * splat_target.depth_stride + u32(p.x)]);");
     w.close();
-    w.line("let pos = tile_pairs[i - 1u];");
-    w.line(format!(
-        "let z = bitcast<f32>(tile_records[{RECORD_VEC4S}u * pos + 2u].x);"
-    ));
     w.open("if (acc.w >= MIN_TRANSMITTANCE && z <= scene_z) {");
     w.line("// The quads' kernel, premultiplied, composited under what is in front.");
-    w.line(format!(
-        "let q = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos + 1u]);"
-    ));
     if s.fx.soft().is_some() {
         w.line("let scene_w = view_depth(scene_z);");
     }
@@ -287,6 +299,88 @@ fn soft_factor(fx: &crate::ir::System, key: &str) -> String {
 }
 
 impl Writer<'_> {
+    /// The direct form at its least tile size: the tile's pixels' colour
+    /// and transmittance (`c<j>`, pixel `j` row by row) and scene depth
+    /// keys (`z<j>`) in registers, each sprite tested against every pixel
+    /// with the staged form's arithmetic (no loads or stores per pixel).
+    /// Needs `origin`, `last` and `l`; pixels off the target start done.
+    fn direct_in_registers(&mut self) {
+        let soft = self.fx.soft().is_some();
+        let n = DIRECT_TILE_PX * DIRECT_TILE_PX;
+        self.line("// Per pixel: its centre, colour and transmittance (in w; 0 off the");
+        self.line("// target, so it takes nothing), the scene's depth key (the quads'");
+        self.line("// nearer-or-equal test; 1.0, the farthest, when nothing was drawn first).");
+        self.line("let corner = vec2<f32>(origin) + 0.5;");
+        for j in 0..n {
+            let (x, y) = (j % DIRECT_TILE_PX, j / DIRECT_TILE_PX);
+            self.line(format!("let m{j} = vec2<f32>({x}.0, {y}.0) + corner;"));
+            self.line(format!(
+                "var c{j} = vec4<f32>(0.0, 0.0, 0.0, select(0.0, 1.0, {x} <= last.x && {y} <= last.y));"
+            ));
+            self.line(format!("var z{j} = 1.0;"));
+            self.open(format!(
+                "if (splat_target.depth_test != 0u && {x} <= last.x && {y} <= last.y) {{"
+            ));
+            self.line(format!(
+                "z{j} = depth_key(scene_depth[u32(origin.y + {y}) * splat_target.depth_stride + u32(origin.x + {x})]);"
+            ));
+            self.close();
+            if soft {
+                self.line(format!("let w{j} = view_depth(z{j});"));
+            }
+        }
+        self.line("// Pixels not done yet.");
+        self.line("var open = (last.x + 1) * (last.y + 1);");
+        self.line("// The list is back to front: walk it from its end.");
+        self.open("for (var i = l.x + l.y; i > l.x && open > 0; i = i - 1u) {");
+        self.line("let s = pair_shape(i - 1u);");
+        self.line("let inv = 1.0 / s.zw;");
+        self.line("// The pixels of its box, as the staged form marks them.");
+        self.line("let lo = vec2<i32>(ceil(s.xy - s.zw - 0.5)) - origin;");
+        self.line("let hi = vec2<i32>(floor(s.xy + s.zw - 0.5)) - origin;");
+        self.line("let slot = tile_pairs[i - 1u];");
+        self.line(format!(
+            "let z = bitcast<f32>(tile_records[{RECORD_VEC4S}u * slot + 2u].x);"
+        ));
+        self.line(format!(
+            "let q = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * slot + 1u]);"
+        ));
+        for j in 0..n {
+            let (x, y) = (j % DIRECT_TILE_PX, j / DIRECT_TILE_PX);
+            self.open("{");
+            self.line(format!("let d = (m{j} - s.xy) * inv;"));
+            self.line("let r2 = dot(d, d);");
+            self.open(format!(
+                "if (r2 < 1.0 && lo.x <= {x} && {x} <= hi.x && lo.y <= {y} && {y} <= hi.y && c{j}.w >= MIN_TRANSMITTANCE && z <= z{j}) {{"
+            ));
+            if soft {
+                self.line(format!("let scene_w = w{j};"));
+            }
+            self.line(format!(
+                "let a = clamp(q.a * (1.0 - r2), 0.0, 1.0){};",
+                soft_factor(self.fx, "z")
+            ));
+            self.line(format!(
+                "c{j} = vec4<f32>(c{j}.rgb + (c{j}.w * a) * q.rgb, c{j}.w * (1.0 - a));"
+            ));
+            self.open(format!("if (c{j}.w < MIN_TRANSMITTANCE) {{"));
+            self.line("open = open - 1;");
+            self.close();
+            self.close();
+            self.close();
+        }
+        self.close();
+        self.line("// Transmittance to coverage, for the resolve.");
+        for j in 0..n {
+            let (x, y) = (j % DIRECT_TILE_PX, j / DIRECT_TILE_PX);
+            self.open(format!("if ({x} <= last.x && {y} <= last.y) {{"));
+            self.line(format!(
+                "tile_out[u32(origin.y + {y}) * splat_target.width + u32(origin.x + {x})] = vec4<f32>(c{j}.rgb, 1.0 - c{j}.w);"
+            ));
+            self.close();
+        }
+    }
+
     /// Both forms' declarations: structs, bindings, the depth key and the
     /// constants, for tiles of `tile_px`.
     fn composite_head(&mut self, name: &str, tile_px: u32) {
