@@ -11,14 +11,18 @@ source scripts/cargo-target.sh
 bevy_cargo
 
 export INSTA_UPDATE=no
+# Bevy's crates optimised at level 1, not the workspace's 2: the plugin's
+# tests run a few seconds either way, and building Bevy is most of this
+# script's time (CI builds it from nothing).
+DEPS_OPT1=(--config 'profile.dev.package."*".opt-level=1')
 # One Bevy app at a time: each owns a renderer, and two cores are busy
 # enough with one.
-"${BEVY_CARGO[@]}" test "${BEVY_FLAGS[@]}" -p snowdrift-bevy --tests -- --test-threads=1
+"${BEVY_CARGO[@]}" test "${BEVY_FLAGS[@]}" "${DEPS_OPT1[@]}" -p snowdrift-bevy --tests -- --test-threads=1
 # The example: the lit scene with three effects, 90 frames, a screenshot.
 shot="$(cargo_target_dir)/bevy-tests/bevy_scene.png"
 mkdir -p "$(dirname "$shot")"
 rm -f "$shot"
-xvfb-run -a "${BEVY_CARGO[@]}" run --quiet "${BEVY_FLAGS[@]}" -p snowdrift-bevy --example bevy_scene -- \
+xvfb-run -a "${BEVY_CARGO[@]}" run --quiet "${BEVY_FLAGS[@]}" "${DEPS_OPT1[@]}" -p snowdrift-bevy --example bevy_scene -- \
     --frames 90 --screenshot "$shot" >/dev/null
 if [[ ! -s "$shot" ]]; then
     echo "test-bevy: the example exited without writing its screenshot $shot" >&2

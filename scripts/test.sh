@@ -7,15 +7,21 @@ cd "$(dirname "$0")/.."
 source scripts/setup.sh
 
 export INSTA_UPDATE=no
-cargo test --all-targets
+# Each step says how long it took (stderr).
+step() {
+    local start=$SECONDS
+    "$@"
+    echo "test: $((SECONDS - start)) s: $*" >&2
+}
+step cargo test --all-targets
 # The playground's Rust side, natively (its pure parts).
-cargo test --quiet -p snowdrift-web
-cargo run --quiet --example headless >/dev/null
+step cargo test --quiet -p snowdrift-web
+step cargo run --quiet --example headless >/dev/null
 # The embedding example in a virtual display (tests/view_window.rs runs
 # `snowdrift view --frames --screenshot` the same way).
-xvfb-run -a cargo run --quiet --example embed_winit -- --frames 10 >/dev/null
+step xvfb-run -a cargo run --quiet --example embed_winit -- --frames 10 >/dev/null
 # The browser playground in a real browser.
-./scripts/test-browser.sh
+step ./scripts/test-browser.sh
 # The Bevy plugin, with a toolchain new enough for Bevy 0.20.
-./scripts/test-bevy.sh
+step ./scripts/test-bevy.sh
 echo "all tests passed"
