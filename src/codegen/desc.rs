@@ -427,6 +427,9 @@ pub enum PassRole {
     /// The same, each pixel walking the tile's list on its own (no
     /// workgroup memory, no barriers; the renderer picks one of the two).
     TileCompositeDirect,
+    /// The direct form at its least tile size, the tile's pixels in
+    /// registers (the renderer picks it when its tiles are that size).
+    TileCompositeRegisters,
     /// A full-screen triangle compositing the tiles over the target.
     TileResolve,
 }

@@ -67,6 +67,7 @@ pub(super) const ROLES: &[(PassRole, Rule)] = &[
     (PassRole::TileEmit, tile_emit),
     (PassRole::TileComposite, tile_composite),
     (PassRole::TileCompositeDirect, tile_composite_direct),
+    (PassRole::TileCompositeRegisters, tile_composite_registers),
     (PassRole::TileResolve, tile_resolve),
 ];
 
@@ -430,6 +431,11 @@ fn tile_composite(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
 fn tile_composite_direct(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
     let m = wgsl::tiles_composite_direct_module(s, l);
     tile(m, PassRole::TileCompositeDirect, Dispatch::PerTile)
+}
+
+fn tile_composite_registers(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
+    let m = wgsl::tiles_composite_registers_module(s, l);
+    tile(m, PassRole::TileCompositeRegisters, Dispatch::PerTile)
 }
 
 fn tile_resolve(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {

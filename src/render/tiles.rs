@@ -84,8 +84,11 @@ impl TileForm {
         }
     }
 
-    fn role(self) -> PassRole {
+    /// The composite's pass for tiles of `tile_px` (`least`: the direct
+    /// form's least size, whose pixels fit in registers).
+    fn role(self, tile_px: u32, least: u32) -> PassRole {
         match self {
+            TileForm::Direct if tile_px == least => PassRole::TileCompositeRegisters,
             TileForm::Direct => PassRole::TileCompositeDirect,
             _ => PassRole::TileComposite,
         }
@@ -285,7 +288,7 @@ impl TilesPath {
             .with(Resource::TileOut, &out);
         let stages = STAGES
             .iter()
-            .chain([form.role()].iter())
+            .chain([form.role(tile_px, desc.direct_tile_px)].iter())
             .map(|role| {
                 let pass = system
                     .pass_with_role(*role)

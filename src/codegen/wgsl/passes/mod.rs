@@ -47,7 +47,8 @@ pub use tiles::{
 };
 pub use tiles_composite::{
     COMPOSITE_ENTRY as TILES_COMPOSITE_ENTRY, DIRECT_ENTRY as TILES_DIRECT_ENTRY, DIRECT_TILE_PX,
-    TILE_PX, tiles_composite_direct_module, tiles_composite_module,
+    REGISTERS_ENTRY as TILES_REGISTERS_ENTRY, TILE_PX, tiles_composite_direct_module,
+    tiles_composite_module, tiles_composite_registers_module,
 };
 pub use update::update_module;
 

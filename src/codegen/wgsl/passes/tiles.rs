@@ -276,44 +276,50 @@ impl Writer<'_> {
         self.close();
         self.line("let rect = tile_rect(s.xy, s.zw);");
     }
-
-    /// The declarations both binning passes read: the globals (the slot
-    /// range), the draw order when sorted, and `resources`.
-    fn run_walk_head(&mut self, name: &str, resources: &[Resource]) {
-        self.header(name);
-        self.globals_struct();
-        self.splat_target_struct();
-        self.tile_structs();
-        self.line(registry::declaration(Resource::Globals));
-        if sorted(self.fx) {
-            self.line("// Draw order from the sort (back to front; the network writes it).");
-            self.line(registry::read_only_declaration(Resource::SortOrder).unwrap_or_default());
-        }
-        for r in resources {
-            self.line(registry::declaration(*r));
-        }
-        self.blank();
-        self.tile_rect_fn();
-    }
 }
 
-/// Pass 2: count each run's sprites per tile.
-pub fn tiles_bin_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+/// A run pass (bin, emit) up to its walk's body (see `run_walk`): the
+/// globals (the slot range), the draw order when sorted, the records and
+/// the histogram, then `more` resources; the entry point `entry`.
+fn run_pass<'a>(
+    s: SystemRef<'a>,
+    layout: &'a ParticleLayout,
+    name: &str,
+    entry: &str,
+    more: &[Resource],
+) -> Option<Writer<'a>> {
     if !composites(s.fx) {
         return None;
     }
     let mut w = Writer::new(s, layout);
-    w.run_walk_head(
-        "tiles_bin",
-        &[
-            Resource::SplatTarget,
-            Resource::TileGrid,
-            Resource::TileRecords,
-            Resource::TileHist,
-        ],
-    );
-    w.linear_entry(BIN_ENTRY, "run", "tile_grid.runs", RUN_WORKGROUP);
+    w.header(name);
+    w.globals_struct();
+    w.splat_target_struct();
+    w.tile_structs();
+    w.line(registry::declaration(Resource::Globals));
+    if sorted(s.fx) {
+        w.line("// Draw order from the sort (back to front; the network writes it).");
+        w.line(registry::read_only_declaration(Resource::SortOrder).unwrap_or_default());
+    }
+    let common = [
+        Resource::SplatTarget,
+        Resource::TileGrid,
+        Resource::TileRecords,
+        Resource::TileHist,
+    ];
+    for r in common.iter().chain(more) {
+        w.line(registry::declaration(*r));
+    }
+    w.blank();
+    w.tile_rect_fn();
+    w.linear_entry(entry, "run", "tile_grid.runs", RUN_WORKGROUP);
     w.run_walk();
+    Some(w)
+}
+
+/// Pass 2: count each run's sprites per tile.
+pub fn tiles_bin_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
+    let mut w = run_pass(s, layout, "tiles_bin", BIN_ENTRY, &[])?;
     w.open("for (var ty = rect.y; ty <= rect.w; ty = ty + 1) {");
     w.open("for (var tx = rect.x; tx <= rect.z; tx = tx + 1) {");
     w.line("let h = (u32(ty) * tile_grid.tiles_x + u32(tx)) * tile_grid.runs + run;");
@@ -401,24 +407,12 @@ pub fn tiles_offsets_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option
 /// Pass 5: the pairs (each a sprite's slot), each tile's list in draw
 /// order.
 pub fn tiles_emit_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
-    if !composites(s.fx) {
-        return None;
-    }
-    let mut w = Writer::new(s, layout);
-    w.run_walk_head(
-        "tiles_emit",
-        &[
-            Resource::SplatTarget,
-            Resource::TileGrid,
-            Resource::TileRecords,
-            Resource::TileHist,
-            Resource::TileLists,
-            Resource::TilePairs,
-            Resource::TileShapes,
-        ],
-    );
-    w.linear_entry(EMIT_ENTRY, "run", "tile_grid.runs", RUN_WORKGROUP);
-    w.run_walk();
+    let more = [
+        Resource::TileLists,
+        Resource::TilePairs,
+        Resource::TileShapes,
+    ];
+    let mut w = run_pass(s, layout, "tiles_emit", EMIT_ENTRY, &more)?;
     w.open("for (var ty = rect.y; ty <= rect.w; ty = ty + 1) {");
     w.open("for (var tx = rect.x; tx <= rect.z; tx = tx + 1) {");
     w.line("let tile = u32(ty) * tile_grid.tiles_x + u32(tx);");

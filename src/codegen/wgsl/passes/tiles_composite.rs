@@ -41,8 +41,11 @@ pub const TILE_PX: u32 = 16;
 pub const DIRECT_TILE_PX: u32 = 4;
 /// The staged form's entry point, one workgroup per tile.
 pub const COMPOSITE_ENTRY: &str = "tiles_composite";
-/// The direct form's entry point, one workgroup per tile.
+/// The direct form's entry point, one invocation per tile.
 pub const DIRECT_ENTRY: &str = "tiles_composite_direct";
+/// The direct form's entry point at its least tile size, the pixels in
+/// registers.
+pub const REGISTERS_ENTRY: &str = "tiles_composite_registers";
 
 /// Sprites staged in workgroup memory per batch of the composite: as many
 /// whole 32-sprite mask words as WebGPU's 16 KB of workgroup memory holds,
@@ -189,8 +192,8 @@ pub fn tiles_composite_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Opti
 
 /// The last pass, direct: one invocation per tile walks the tile's list
 /// front to back, compositing each sprite into the pixels of the tile it
-/// covers, kept in registers at the least tile size, else in `tile_out`
-/// (no workgroup memory, no barriers).
+/// covers, kept in `tile_out` (no workgroup memory, no barriers; at the
+/// least tile size the renderer picks the registers module instead).
 pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
     if !composites(s.fx) {
         return None;
@@ -215,11 +218,6 @@ pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) 
     w.line("// buffer holds: the quads draw the frame.");
     w.line("let fallback = atomicLoad(&tile_state.large) != 0u || tile_state.overflow != 0u;");
     w.line("let l = select(tile_lists[tile], vec2<u32>(0u), fallback);");
-    w.open("if (tile_grid.tile_px == TILE) {");
-    w.direct_in_registers();
-    w.line("return;");
-    w.close();
-    w.line("// A larger tile (a large target): its pixels kept in `tile_out`.");
     w.line("// Each pixel starts with no colour and full transmittance (in w).");
     w.open("for (var y = 0; y <= last.y; y = y + 1) {");
     w.open("for (var x = 0; x <= last.x; x = x + 1) {");
@@ -284,6 +282,43 @@ pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) 
     w.close();
     w.close();
     Some(w.finish("tiles_composite_direct", DIRECT_ENTRY))
+}
+
+/// The last pass, direct, at the least tile size: the loop form's walk,
+/// the tile's pixels in registers (see `direct_in_registers`). The
+/// renderer picks it when its direct tiles are `DIRECT_TILE_PX` wide; a
+/// module of its own, so that an adapter drawing larger tiles never
+/// compiles its unrolled body (SwiftShader took minutes over it).
+pub fn tiles_composite_registers_module(
+    s: SystemRef<'_>,
+    layout: &ParticleLayout,
+) -> Option<Module> {
+    if !composites(s.fx) {
+        return None;
+    }
+    let mut w = Writer::new(s, layout);
+    w.composite_head("tiles_composite_registers", DIRECT_TILE_PX);
+    w.line(format!("@compute @workgroup_size({WORKGROUP})"));
+    w.open(format!("fn {REGISTERS_ENTRY}(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {{"));
+    w.line(format!(
+        "let tile = gid.x + gid.y * groups.x * {WORKGROUP}u;"
+    ));
+    w.open("if (tile >= tile_grid.tiles_x * tile_grid.tiles_y) {");
+    w.line("return;");
+    w.close();
+    w.line("// The renderer's tile size is TILE (it picks this pass only then).");
+    w.line("let px = i32(TILE);");
+    w.line("let origin = vec2<i32>(i32(tile % tile_grid.tiles_x), i32(tile / tile_grid.tiles_x)) * px;");
+    w.line("let size = vec2<i32>(i32(splat_target.width), i32(splat_target.height));");
+    w.line("// The tile's pixels on the target, less one (the box's last).");
+    w.line("let last = min(origin + px, size) - origin - 1;");
+    w.line("// A visible sprite too large for the tiles, or more pairs than the");
+    w.line("// buffer holds: the quads draw the frame.");
+    w.line("let fallback = atomicLoad(&tile_state.large) != 0u || tile_state.overflow != 0u;");
+    w.line("let l = select(tile_lists[tile], vec2<u32>(0u), fallback);");
+    w.direct_in_registers();
+    w.close();
+    Some(w.finish("tiles_composite_registers", REGISTERS_ENTRY))
 }
 
 /// ` * fade`: a soft sprite's fade at this pixel, the sprite's depth key
