@@ -200,18 +200,11 @@ pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) 
     }
     let mut w = Writer::new(s, layout);
     w.composite_head("tiles_composite_direct", DIRECT_TILE_PX);
-    w.line(format!("@compute @workgroup_size({WORKGROUP})"));
-    w.open(format!("fn {DIRECT_ENTRY}(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {{"));
-    w.line(format!(
-        "let tile = gid.x + gid.y * groups.x * {WORKGROUP}u;"
-    ));
-    w.open("if (tile >= tile_grid.tiles_x * tile_grid.tiles_y) {");
-    w.line("return;");
-    w.close();
-    w.line("// The tile's size is the renderer's (`tile_grid.tile_px`, at least TILE).");
-    w.line("let px = i32(tile_grid.tile_px);");
-    w.line("let origin = vec2<i32>(i32(tile % tile_grid.tiles_x), i32(tile / tile_grid.tiles_x)) * px;");
-    w.line("let size = vec2<i32>(i32(splat_target.width), i32(splat_target.height));");
+    w.direct_entry(
+        DIRECT_ENTRY,
+        "// The tile's size is the renderer's (`tile_grid.tile_px`, at least TILE).",
+        "i32(tile_grid.tile_px)",
+    );
     w.line("// The tile's pixels on the target, less one (the box's last).");
     w.line("let last = min(origin + px, size) - origin - 1;");
     w.line("// A visible sprite too large for the tiles, or more pairs than the");
@@ -298,18 +291,11 @@ pub fn tiles_composite_registers_module(
     }
     let mut w = Writer::new(s, layout);
     w.composite_head("tiles_composite_registers", DIRECT_TILE_PX);
-    w.line(format!("@compute @workgroup_size({WORKGROUP})"));
-    w.open(format!("fn {REGISTERS_ENTRY}(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {{"));
-    w.line(format!(
-        "let tile = gid.x + gid.y * groups.x * {WORKGROUP}u;"
-    ));
-    w.open("if (tile >= tile_grid.tiles_x * tile_grid.tiles_y) {");
-    w.line("return;");
-    w.close();
-    w.line("// The renderer's tile size is TILE (it picks this pass only then).");
-    w.line("let px = i32(TILE);");
-    w.line("let origin = vec2<i32>(i32(tile % tile_grid.tiles_x), i32(tile / tile_grid.tiles_x)) * px;");
-    w.line("let size = vec2<i32>(i32(splat_target.width), i32(splat_target.height));");
+    w.direct_entry(
+        REGISTERS_ENTRY,
+        "// The renderer's tile size is TILE (it picks this pass only then).",
+        "i32(TILE)",
+    );
     w.line("// The tile's pixels on the target, less one (the box's last).");
     w.line("let last = min(origin + px, size) - origin - 1;");
     w.line("// A visible sprite too large for the tiles, or more pairs than the");
@@ -334,6 +320,24 @@ fn soft_factor(fx: &crate::ir::System, key: &str) -> String {
 }
 
 impl Writer<'_> {
+    /// A direct composite's entry point `entry`, one invocation per tile,
+    /// up to the tile's `origin` (its size `px`, `why` said above it) and
+    /// the target's `size`.
+    fn direct_entry(&mut self, entry: &str, why: &str, px: &str) {
+        self.line(format!("@compute @workgroup_size({WORKGROUP})"));
+        self.open(format!("fn {entry}(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {{"));
+        self.line(format!(
+            "let tile = gid.x + gid.y * groups.x * {WORKGROUP}u;"
+        ));
+        self.open("if (tile >= tile_grid.tiles_x * tile_grid.tiles_y) {");
+        self.line("return;");
+        self.close();
+        self.line(why);
+        self.line(format!("let px = {px};"));
+        self.line("let origin = vec2<i32>(i32(tile % tile_grid.tiles_x), i32(tile / tile_grid.tiles_x)) * px;");
+        self.line("let size = vec2<i32>(i32(splat_target.width), i32(splat_target.height));");
+    }
+
     /// The direct form at its least tile size: the tile's pixels' colour
     /// and transmittance (`c<j>`, pixel `j` row by row) and scene depth
     /// keys (`z<j>`) in registers, each sprite tested against every pixel
