@@ -100,9 +100,11 @@ impl TileForm {
 /// for enough runs of the histogram: `MIN_RUNS` (the binning passes'
 /// lanes), and runs of at most `MAX_RUN_LEN` positions (one loop each).
 fn direct_tile_px(size: (u32, u32), positions: u32, least: u32, most: u32) -> u32 {
-    let min_runs = MIN_RUNS.max(positions.div_ceil(MAX_RUN_LEN));
+    // In u64: a large capacity on a large target passes u32.
+    let min_runs = MIN_RUNS.max(positions.div_ceil(MAX_RUN_LEN)) as u64;
+    let tiles = |px: u32| size.0.div_ceil(px) as u64 * size.1.div_ceil(px) as u64;
     let mut px = least;
-    while px < most && size.0.div_ceil(px) * size.1.div_ceil(px) * min_runs > HIST_COUNTERS {
+    while px < most && tiles(px) * min_runs > HIST_COUNTERS as u64 {
         px *= 2;
     }
     px
@@ -477,6 +479,8 @@ mod tests {
         // 8x8 at 1280x720 (14400 tiles), 16x16 at 4K.
         assert_eq!(direct_tile_px((1280, 720), 1 << 20, 4, 16), 8);
         assert_eq!(direct_tile_px((3840, 2160), 1 << 20, 4, 16), 16);
+        // 2^30 positions at 4K: the product passes u32, and stays 16x16.
+        assert_eq!(direct_tile_px((3840, 2160), 1 << 30, 4, 16), 16);
         // Wherever the size stops short of the staged form's, every run
         // fits one loop.
         for size in [(640, 360), (1280, 720), (1920, 1080)] {
