@@ -205,12 +205,6 @@ pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) 
         "// The tile's size is the renderer's (`tile_grid.tile_px`, at least TILE).",
         "i32(tile_grid.tile_px)",
     );
-    w.line("// The tile's pixels on the target, less one (the box's last).");
-    w.line("let last = min(origin + px, size) - origin - 1;");
-    w.line("// A visible sprite too large for the tiles, or more pairs than the");
-    w.line("// buffer holds: the quads draw the frame.");
-    w.line("let fallback = atomicLoad(&tile_state.large) != 0u || tile_state.overflow != 0u;");
-    w.line("let l = select(tile_lists[tile], vec2<u32>(0u), fallback);");
     w.line("// Each pixel starts with no colour and full transmittance (in w).");
     w.open("for (var y = 0; y <= last.y; y = y + 1) {");
     w.open("for (var x = 0; x <= last.x; x = x + 1) {");
@@ -296,12 +290,6 @@ pub fn tiles_composite_registers_module(
         "// The renderer's tile size is TILE (it picks this pass only then).",
         "i32(TILE)",
     );
-    w.line("// The tile's pixels on the target, less one (the box's last).");
-    w.line("let last = min(origin + px, size) - origin - 1;");
-    w.line("// A visible sprite too large for the tiles, or more pairs than the");
-    w.line("// buffer holds: the quads draw the frame.");
-    w.line("let fallback = atomicLoad(&tile_state.large) != 0u || tile_state.overflow != 0u;");
-    w.line("let l = select(tile_lists[tile], vec2<u32>(0u), fallback);");
     w.direct_in_registers();
     w.close();
     Some(w.finish("tiles_composite_registers", REGISTERS_ENTRY))
@@ -321,8 +309,9 @@ fn soft_factor(fx: &crate::ir::System, key: &str) -> String {
 
 impl Writer<'_> {
     /// A direct composite's entry point `entry`, one invocation per tile,
-    /// up to the tile's `origin` (its size `px`, `why` said above it) and
-    /// the target's `size`.
+    /// up to the tile's `origin` (its size `px`, `why` said above it), the
+    /// target's `size`, the tile's `last` pixel and its list `l` (empty
+    /// when the frame falls back to the quads).
     fn direct_entry(&mut self, entry: &str, why: &str, px: &str) {
         self.line(format!("@compute @workgroup_size({WORKGROUP})"));
         self.open(format!("fn {entry}(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {{"));
@@ -336,6 +325,14 @@ impl Writer<'_> {
         self.line(format!("let px = {px};"));
         self.line("let origin = vec2<i32>(i32(tile % tile_grid.tiles_x), i32(tile / tile_grid.tiles_x)) * px;");
         self.line("let size = vec2<i32>(i32(splat_target.width), i32(splat_target.height));");
+        self.line("// The tile's pixels on the target, less one (the box's last).");
+        self.line("let last = min(origin + px, size) - origin - 1;");
+        self.line("// A visible sprite too large for the tiles, or more pairs than the");
+        self.line("// buffer holds: the quads draw the frame.");
+        self.line(
+            "let fallback = atomicLoad(&tile_state.large) != 0u || tile_state.overflow != 0u;",
+        );
+        self.line("let l = select(tile_lists[tile], vec2<u32>(0u), fallback);");
     }
 
     /// The direct form at its least tile size: the tile's pixels' colour
