@@ -122,7 +122,7 @@ pub struct TilesDesc {
     pub max_tiles_per_sprite: u32,
     /// The same for the direct composite's tiles.
     pub direct_max_tiles_per_sprite: u32,
-    /// Bytes of one projected sprite (`TileRecords`), per slot.
+    /// Bytes of one projected sprite (`TileRecords`), per draw position.
     pub record_bytes: u32,
 }
 
@@ -588,6 +588,9 @@ pub enum Dispatch {
     SortBlocks,
     /// One per slot a renderer covers (`RunningSystem::draw_range()`).
     DrawRange,
+    /// One per draw position (`RunningSystem::draw_instances()`: the
+    /// sort's positions when sorted, else the draw range).
+    DrawPositions,
     /// The tile compositor: one per run of draw positions (the renderer
     /// sizes the runs, [`crate::structs::TileGrid::runs`]).
     TileRuns,

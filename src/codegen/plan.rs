@@ -400,7 +400,7 @@ fn tile(module: Option<Module>, role: PassRole, dispatch: Dispatch) -> Vec<Plann
 
 fn tile_project(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {
     let m = wgsl::tiles_project_module(s, l);
-    tile(m, PassRole::TileProject, Dispatch::DrawRange)
+    tile(m, PassRole::TileProject, Dispatch::DrawPositions)
 }
 
 fn tile_bin(s: SystemRef<'_>, l: &ParticleLayout) -> Vec<Planned> {

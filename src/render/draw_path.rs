@@ -365,6 +365,8 @@ impl ViewBuffers {
 pub(crate) struct DrawSize {
     /// Slots the draw covers (the system's draw range).
     pub(crate) slots: u32,
+    /// Draw positions (`RunningSystem::draw_instances()`).
+    pub(crate) positions: u32,
     /// The tile grid (tiles across and down) and its runs of draw
     /// positions (the tile compositor).
     pub(crate) tiles: (u32, u32),
@@ -425,6 +427,7 @@ impl Stage {
         };
         let (x, y) = match self.pipeline.desc.dispatch() {
             Some(Dispatch::DrawRange) => per(size.slots),
+            Some(Dispatch::DrawPositions) => per(size.positions),
             Some(Dispatch::TileRuns) => per(size.runs),
             Some(Dispatch::PerTile) => per(size.tiles.0 * size.tiles.1),
             Some(Dispatch::TileGrid) => size.tiles,

@@ -201,6 +201,7 @@ impl SplatPath {
             });
             let size = DrawSize {
                 slots,
+                positions: slots,
                 tiles: (0, 0),
                 runs: 0,
             };

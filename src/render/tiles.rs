@@ -156,8 +156,9 @@ impl TilesPath {
     /// drawn before the sprites, `None`: nothing) is `depth`, drawing with
     /// `camera`.
     ///
-    /// Allocates: per slot of the capacity the description's record of
-    /// projected sprite, up to `PAIRS_PER_SLOT` pair indices
+    /// Allocates: per draw position (the capacity, padded to a power of
+    /// two when sorted) the description's record of projected sprite; per
+    /// slot of the capacity up to `PAIRS_PER_SLOT` pair indices
     /// (the most tiles a sprite covers) and `SHAPES_PER_SLOT` copied shapes
     /// of 16 bytes; per tile 8 bytes and a histogram row; 16 bytes per
     /// pixel of composited colour and 4 of copied depth. The direct form's
@@ -212,9 +213,15 @@ impl TilesPath {
         };
         use wgpu::BufferUsages as U;
         let state_bytes = std::mem::size_of::<TileState>() as u64;
+        // A record per draw position: a sorted effect's positions are its
+        // occupied range padded to a power of two.
+        let positions = match system.ir.sort != crate::ir::Sort::None {
+            true => capacity.next_power_of_two(),
+            false => capacity,
+        };
         let records = buffer(
             "tile records",
-            capacity * desc.record_bytes as u64,
+            positions * desc.record_bytes as u64,
             U::STORAGE,
         );
         let pairs = buffer("tile pairs", pair_room * 4, U::STORAGE);
@@ -382,6 +389,7 @@ impl TilesPath {
             .collect::<Result<_, _>>()?;
         let size = DrawSize {
             slots: sys.draw_range(),
+            positions,
             tiles: self.tiles,
             runs: self.runs,
         };

@@ -289,7 +289,11 @@ pub fn plan_step(desc: &PipelineDesc, input: &StepInput, frame: &FrameState) -> 
             Dispatch::Single => Size::Invocations(1),
             Dispatch::Fixed(n) => Size::Invocations(n),
             // A renderer's pass, never part of a step.
-            Dispatch::DrawRange | Dispatch::TileRuns | Dispatch::PerTile | Dispatch::TileGrid => {
+            Dispatch::DrawRange
+            | Dispatch::DrawPositions
+            | Dispatch::TileRuns
+            | Dispatch::PerTile
+            | Dispatch::TileGrid => {
                 continue;
             }
         };
