@@ -321,9 +321,6 @@ gpu_structs! {
         /// Pixels a tile is wide and high (the composite form's: its
         /// workgroup is one tile).
         tile_px: u32 = "u32",
-        /// Pairs whose shapes are copied into `TileShapes` (its length; the
-        /// pairs past it are read through their draw position).
-        shapes: u32 = "u32",
         /// Pairs the pair buffer holds: lists longer in all draw the frame
         /// by the quads.
         pair_room: u32 = "u32",

@@ -113,10 +113,6 @@ pub enum Resource {
     /// The tiles' lists of draw positions, each tile's in draw order (per
     /// view).
     TilePairs,
-    /// The first `TileGrid::shapes` pairs' sprite shapes (centre and
-    /// radius), copied in list order so a tile's walk reads them in order
-    /// (per view).
-    TileShapes,
     /// The draw's counts (`TileState`, per view).
     TileState,
     /// The quads' indirect draw arguments when the frame falls back to
@@ -382,12 +378,6 @@ pub fn entry(r: Resource) -> Entry {
             1,
             12,
         ),
-        Resource::TileShapes => row(
-            "tile_shapes",
-            "var<storage, read_write> tile_shapes: array<vec4<u32>>;",
-            1,
-            16,
-        ),
         Resource::TileState => row(
             "tile_state",
             "var<storage, read_write> tile_state: TileState;",
@@ -537,7 +527,6 @@ pub fn all() -> Vec<Entry> {
         Resource::TileHist,
         Resource::TileLists,
         Resource::TilePairs,
-        Resource::TileShapes,
         Resource::TileState,
         Resource::TileDraw,
         Resource::TileOut,

@@ -343,7 +343,7 @@ mod tests {
              events.records[atomicAdd(&events.count, 1u)] = trail[1];\n\
              event_args[0].x = indirect.x;\n\
              tile_hist[0] = tile_grid.runs + tile_records[0].x + tile_lists[0].x;\n\
-             tile_pairs[0] = atomicAdd(&tile_state.large, atomicLoad(&tile_draw.instances)) + tile_shapes[0].x;\n\
+             tile_pairs[0] = atomicAdd(&tile_state.large, atomicLoad(&tile_draw.instances));\n\
              tile_out[0] = vec4<f32>(x) + spawn_meshes[0] + particle_mesh[0];\n\
              x += textureLoad(dm_normal_table, vec2<u32>(0u), 0).x;\n\
              x += textureSampleLevel(depth_map_0, depth_sampler, vec2<f32>(0.5), 0, 0.0).x;\n\

@@ -29,8 +29,6 @@ const HIST_COUNTERS: u32 = 1 << 20;
 /// its tiles); the direct form's smaller tiles would need 36, and a frame
 /// with more pairs than this in all is drawn by the quads.
 const PAIRS_PER_SLOT: u32 = 9;
-/// Pair shapes copied in list order per slot of the capacity.
-const SHAPES_PER_SLOT: u64 = 2;
 /// Runs of draw positions the direct form's tile size keeps at least.
 const MIN_RUNS: u32 = 64;
 /// Draw positions one run holds at most: an invocation walks its run in
@@ -145,7 +143,6 @@ pub(crate) struct TilesPath {
     depth: SceneDepth,
     tiles: (u32, u32),
     tile_px: u32,
-    shapes: u32,
     pair_room: u32,
     runs: u32,
     form: TileForm,
@@ -159,8 +156,7 @@ impl TilesPath {
     /// Allocates: per draw position (the capacity, padded to a power of
     /// two when sorted) the description's record of projected sprite; per
     /// slot of the capacity up to `PAIRS_PER_SLOT` pair indices
-    /// (the most tiles a sprite covers) and `SHAPES_PER_SLOT` copied shapes
-    /// of 16 bytes; per tile 8 bytes and a histogram row; 16 bytes per
+    /// (the most tiles a sprite covers); per tile 8 bytes and a histogram row; 16 bytes per
     /// pixel of composited colour and 4 of copied depth. The direct form's
     /// tiles are its least size, doubled for large targets so the histogram
     /// keeps at least `MIN_RUNS` runs, and runs of at most `MAX_RUN_LEN`
@@ -225,10 +221,6 @@ impl TilesPath {
             U::STORAGE,
         );
         let pairs = buffer("tile pairs", pair_room * 4, U::STORAGE);
-        // Shapes copied in list order for twice the capacity's pairs (a
-        // frame with more reads the rest through their draw positions).
-        let shapes = capacity * SHAPES_PER_SLOT;
-        let shapes_buffer = buffer("tile shapes", shapes * 16, U::STORAGE);
         let hist = buffer(
             "tile histogram",
             tile_count as u64 * runs as u64 * 4,
@@ -291,7 +283,6 @@ impl TilesPath {
             .with(Resource::TileHist, &hist)
             .with(Resource::TileLists, &lists)
             .with(Resource::TilePairs, &pairs)
-            .with(Resource::TileShapes, &shapes_buffer)
             .with(Resource::TileState, &state)
             .with(Resource::TileDraw, &draw)
             .with(Resource::TileOut, &out);
@@ -322,7 +313,6 @@ impl TilesPath {
             depth: scene,
             tiles,
             tile_px,
-            shapes: shapes.min(u32::MAX as u64) as u32,
             pair_room: pair_room.min(u32::MAX as u64) as u32,
             runs,
             form,
@@ -361,7 +351,6 @@ impl TilesPath {
             run_len: positions.div_ceil(self.runs).max(1),
             positions,
             tile_px: self.tile_px,
-            shapes: self.shapes,
             pair_room: self.pair_room,
         };
         let queue = gpu.queue();

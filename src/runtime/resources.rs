@@ -400,7 +400,6 @@ impl Buffers {
             | Resource::TileHist
             | Resource::TileLists
             | Resource::TilePairs
-            | Resource::TileShapes
             | Resource::TileState
             | Resource::TileDraw
             | Resource::TileOut

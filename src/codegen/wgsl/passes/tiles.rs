@@ -149,14 +149,14 @@ impl Writer<'_> {
         self.blank();
     }
 
-    /// `pair_shape(k)`: pair `k`'s sprite centre and radius, from the copy
-    /// in list order where there is one.
+    /// `pair_shape(k)`: pair `k`'s sprite centre and radius, from its
+    /// record (a tile's records are in draw order, so its list reads them
+    /// in address order; a copy of the shapes in list order, written by the
+    /// emit pass, cost snow at 2^20 on lavapipe 13 ms more there than it
+    /// saved the composite).
     pub(super) fn pair_shape_fn(&mut self) {
         self.line("// Pair k's sprite: centre and radius in pixels.");
         self.open("fn pair_shape(k: u32) -> vec4<f32> {");
-        self.open("if (k < tile_grid.shapes) {");
-        self.line("return bitcast<vec4<f32>>(tile_shapes[k]);");
-        self.close();
         self.line(format!(
             "return bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * tile_pairs[k]]);"
         ));
@@ -412,11 +412,7 @@ pub fn tiles_offsets_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option
 /// Pass 5: the pairs (each a sprite's draw position), each tile's list in
 /// draw order.
 pub fn tiles_emit_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Module> {
-    let more = [
-        Resource::TileLists,
-        Resource::TilePairs,
-        Resource::TileShapes,
-    ];
+    let more = [Resource::TileLists, Resource::TilePairs];
     let mut w = run_pass(s, layout, "tiles_emit", EMIT_ENTRY, &more)?;
     w.open("for (var ty = rect.y; ty <= rect.w; ty = ty + 1) {");
     w.open("for (var tx = rect.x; tx <= rect.z; tx = tx + 1) {");
@@ -430,9 +426,6 @@ pub fn tiles_emit_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option<Mo
     w.line("continue;");
     w.close();
     w.line("tile_pairs[k] = pos;");
-    w.open("if (k < tile_grid.shapes) {");
-    w.line("tile_shapes[k] = bitcast<vec4<u32>>(s);");
-    w.close();
     w.close();
     w.close();
     w.close();

@@ -433,7 +433,6 @@ impl Writer<'_> {
             Resource::TileRecords,
             Resource::TileLists,
             Resource::TilePairs,
-            Resource::TileShapes,
             Resource::TileState,
             Resource::TileOut,
         ] {
