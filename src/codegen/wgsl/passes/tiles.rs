@@ -32,10 +32,10 @@
 //!    sprite), else sets its instance count to 0.
 //! 5. `tiles_emit`: each run walks its positions in order again and writes
 //!    each sprite's draw position (its record) into the lists of the tiles
-//!    it covers, at the run's index. So each tile's list holds its sprites in draw order (back to
-//!    front), whatever order the invocations ran in: a counting sort by
-//!    tile, stable because a run is walked by one invocation and the runs'
-//!    places follow their order.
+//!    it covers, at the run's index. So each tile's list holds its sprites
+//!    in draw order (back to front), whatever order the invocations ran in:
+//!    a counting sort by tile, stable because a run is walked by one
+//!    invocation and the runs' places follow their order.
 //! 6. `tiles_composite`: one workgroup per tile, one invocation per pixel,
 //!    walks the tile's list from its end (front to back) in batches of
 //!    [`BATCH`] sprites staged in workgroup memory. Each staged sprite marks
@@ -272,8 +272,8 @@ pub fn tiles_project_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option
 
 impl Writer<'_> {
     /// A binning pass's walk of its run of draw positions in order: `s`,
-    /// each composited sprite's shape (centre, radius) from its slot's
-    /// record, and `rect`, its tiles; `slot` its slot.
+    /// each composited sprite's shape (centre, radius) from the record of
+    /// its draw position `pos`, and `rect`, its tiles.
     fn run_walk(&mut self) {
         self.line("let first = run * tile_grid.run_len;");
         self.line("let end = min(first + tile_grid.run_len, tile_grid.positions);");
@@ -290,8 +290,8 @@ impl Writer<'_> {
 }
 
 /// A run pass (bin, emit) up to its walk's body (see `run_walk`): the
-/// globals (the slot range), the draw order when sorted, the records and
-/// the histogram, then `more` resources; the entry point `entry`.
+/// target, the grid, the records and the histogram, then `more`
+/// resources; the entry point `entry`.
 fn run_pass<'a>(
     s: SystemRef<'a>,
     layout: &'a ParticleLayout,

@@ -220,12 +220,12 @@ pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) 
     w.line("let lo = max(vec2<i32>(ceil(s.xy - s.zw - 0.5)) - origin, vec2<i32>(0));");
     w.line("let hi = min(vec2<i32>(floor(s.xy + s.zw - 0.5)) - origin, last);");
     w.line("// The sprite's depth and colour, read once for all its pixels.");
-    w.line("let slot = tile_pairs[i - 1u];");
+    w.line("let pos = tile_pairs[i - 1u];");
     w.line(format!(
-        "let z = bitcast<f32>(tile_records[{RECORD_VEC4S}u * slot + 2u].x);"
+        "let z = bitcast<f32>(tile_records[{RECORD_VEC4S}u * pos + 2u].x);"
     ));
     w.line(format!(
-        "let q = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * slot + 1u]);"
+        "let q = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos + 1u]);"
     ));
     w.open("for (var y = lo.y; y <= hi.y; y = y + 1) {");
     w.open("for (var x = lo.x; x <= hi.x; x = x + 1) {");
@@ -374,12 +374,12 @@ impl Writer<'_> {
         self.line("// The pixels of its box, as the staged form marks them.");
         self.line("let lo = vec2<i32>(ceil(s.xy - s.zw - 0.5)) - origin;");
         self.line("let hi = vec2<i32>(floor(s.xy + s.zw - 0.5)) - origin;");
-        self.line("let slot = tile_pairs[i - 1u];");
+        self.line("let pos = tile_pairs[i - 1u];");
         self.line(format!(
-            "let z = bitcast<f32>(tile_records[{RECORD_VEC4S}u * slot + 2u].x);"
+            "let z = bitcast<f32>(tile_records[{RECORD_VEC4S}u * pos + 2u].x);"
         ));
         self.line(format!(
-            "let q = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * slot + 1u]);"
+            "let q = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos + 1u]);"
         ));
         for j in 0..n {
             let (x, y) = (j % DIRECT_TILE_PX, j / DIRECT_TILE_PX);
