@@ -15,6 +15,10 @@
 //! - Snow and the paper's configuration B at their golden frame and camera:
 //!   within the golden tolerance over the lit pixels.
 //!
+//! - A sprite's colour packed into its record (`pack_paint`, run on the
+//!   GPU against its unpacking) is back to within 1/65534 of its largest
+//!   channel, HDR and negative colours included; its depth key exactly.
+//!
 //! Every test of the tiles runs each composite form (`TileForm::Staged`,
 //! batches in workgroup memory; `TileForm::Direct`, one invocation walking
 //! each tile's list), and the two forms' pictures are the same.
@@ -382,5 +386,114 @@ fn paper_b_by_the_tiles_is_the_quads_picture() {
         120,
         Vec3::new(0.0, 2.0, 5.0),
         Vec3::new(0.0, 1.0, 0.0),
+    );
+}
+
+/// Packs and unpacks each colour of `colours` with the record's paint
+/// functions on the GPU: the colours and depth keys it gives back.
+fn paint_round_trip(colours: &[[f32; 4]]) -> (Vec<[f32; 4]>, Vec<f32>) {
+    use wgpu::util::DeviceExt;
+    let kernel = format!(
+        "{}\n{}\n{}",
+        snowdrift::codegen::wgsl::TILE_PAINT_PACK_WGSL,
+        snowdrift::codegen::wgsl::TILE_PAINT_UNPACK_WGSL,
+        r#"
+@group(0) @binding(0) var<storage, read> colours: array<vec4<f32>>;
+@group(0) @binding(1) var<storage, read_write> back: array<vec4<f32>>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= arrayLength(&colours) { return; }
+    let q = pack_paint(colours[i], f32(i) * 0.001);
+    back[2u * i] = paint_color(q);
+    back[2u * i + 1u] = vec4<f32>(bitcast<f32>(q.w), 0.0, 0.0, 0.0);
+}
+"#
+    );
+    let gpu = gpu();
+    let module = common::kernel::module(gpu, "paint test", &kernel);
+    let input = gpu
+        .device()
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: None,
+            contents: bytemuck::cast_slice(colours),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+    let bytes = (colours.len() * 32) as u64;
+    let back = common::kernel::output(gpu, bytes);
+    common::kernel::dispatch(
+        gpu,
+        &module,
+        vec![input.as_entire_binding(), back.as_entire_binding()],
+        (colours.len() as u32).div_ceil(64),
+    );
+    let out: Vec<[f32; 4]> = common::kernel::read(gpu, &back, bytes);
+    let colours = out.iter().step_by(2).copied().collect();
+    let depths = out.iter().skip(1).step_by(2).map(|d| d[0]).collect();
+    (colours, depths)
+}
+
+#[test]
+fn the_paint_keeps_a_colour_within_its_bound() {
+    let mut rng = common::rng::Rng::new(0x7a1e_5eed);
+    // Colours up to 1, HDR ones up to 100 and past, negative channels, one
+    // channel far below the others, and the edge cases.
+    let mut colours: Vec<[f32; 4]> = (0..40_000)
+        .map(|i| {
+            let scale = [1.0, 100.0, 4000.0, 1e-3][i % 4];
+            let u = rng.unit();
+            let c = [
+                u[0] as f32,
+                u[1] as f32,
+                u[2] as f32,
+                (u[0] * u[1]).abs() as f32,
+            ];
+            c.map(|v| v * scale)
+        })
+        .collect();
+    colours.extend([
+        [0.0; 4],
+        [1.0, 1.0, 1.0, 1.0],
+        [0.9, 0.0, 1e-9, 0.5],
+        [-2.0, 0.5, 0.25, 1.0],
+        [f32::NAN, 0.5, 0.5, 0.5],
+        [f32::INFINITY, 0.5, 0.5, 0.5],
+    ]);
+    let (back, depths) = paint_round_trip(&colours);
+    let mut worst = 0.0f64;
+    for (i, (c, b)) in colours.iter().zip(&back).enumerate() {
+        let m = c.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        if c.iter().any(|v| !v.is_finite()) {
+            // Whatever it becomes, no NaN or infinity reaches the composite.
+            assert!(
+                b.iter().all(|v| v.is_finite()),
+                "colour {c:?} came back {b:?}"
+            );
+            continue;
+        }
+        for (v, w) in c.iter().zip(b) {
+            let err = (*v as f64 - *w as f64).abs();
+            // The fractions' rounding, and f32 arithmetic around it.
+            let bound = m as f64 / 65534.0 * (1.0 + 1e-5) + m as f64 * 1e-7;
+            assert!(
+                err <= bound,
+                "colour {i} {c:?} came back {b:?}: {err} past {bound}"
+            );
+            if m > 0.0 {
+                worst = worst.max(err / m as f64);
+            }
+        }
+        assert_eq!(depths[i], i as f32 * 0.001, "colour {i}: its depth key");
+    }
+    println!(
+        "paint: {} colours, worst error {worst:.3e} of the largest channel (bound {:.3e})",
+        colours.len(),
+        1.0 / 65534.0
+    );
+    // Rounding to 16 bits is all the error: it comes near its bound.
+    assert!(
+        worst > 0.5 / 65534.0,
+        "worst error {worst}: suspiciously exact"
     );
 }

@@ -99,9 +99,11 @@ pub enum Resource {
     LargeDraw,
     /// The tile compositor's grid (`TileGrid`, per view, group 1).
     TileGrid,
-    /// The tile compositor's projected sprites, three `vec4<u32>` (f32
-    /// bits) per draw position: centre and radius in pixels (a negative
-    /// radius: nothing to composite), colour, depth (per view).
+    /// The tile compositor's projected sprites, two `vec4<u32>` per draw
+    /// position: in the first half the shape, centre and radius in pixels
+    /// (f32 bits; a negative radius: nothing to composite), in the second,
+    /// `tile_grid.positions` on, the paint, colour packed and depth key
+    /// (`wgsl::TILE_PAINT_PACK_WGSL`; per view).
     TileRecords,
     /// Per tile, per run of draw positions: how many of the run's sprites
     /// the tile lists, then the run's first index within the tile's list

@@ -1,6 +1,7 @@
 //! Shared by the test binaries: one headless device per binary, small
 //! helpers for inline effects and variants of effect files, the one
-//! random generator ([`rng`]) and the one way to run the binary ([`cli`]).
+//! random generator ([`rng`]), the one way to run the binary ([`cli`]) and
+//! to run a WGSL kernel ([`kernel`]).
 //!
 //! The device is opened once, lazily, on Vulkan (Mesa lavapipe on machines
 //! without a GPU). Without an adapter every test that needs it panics with
@@ -10,6 +11,7 @@
 
 pub mod app;
 pub mod cli;
+pub mod kernel;
 pub mod rng;
 
 use std::sync::OnceLock;

@@ -26,12 +26,13 @@ use crate::diag::Span;
 pub use expr::lit;
 pub(crate) use expr::{konst, konst3};
 pub use passes::{
-    DIRECT_TILE_PX, TILE_PX, TILE_RECORD_VEC4S, TILE_RESOLVE_FS, TILE_RESOLVE_VS, TILES_BIN_ENTRY,
-    TILES_COMPOSITE_ENTRY, TILES_DIRECT_ENTRY, TILES_EMIT_ENTRY, TILES_MIN_TRANSMITTANCE,
-    TILES_OFFSETS_ENTRY, TILES_PROJECT_ENTRY, TILES_REGISTERS_ENTRY, TILES_SCAN_ENTRY,
-    tiles_bin_module, tiles_composite, tiles_composite_direct_module, tiles_composite_module,
-    tiles_composite_registers_module, tiles_emit_module, tiles_max_per_sprite,
-    tiles_offsets_module, tiles_project_module, tiles_resolve_module, tiles_scan_module,
+    DIRECT_TILE_PX, TILE_PAINT_PACK_WGSL, TILE_PAINT_UNPACK_WGSL, TILE_PX, TILE_RECORD_VEC4S,
+    TILE_RESOLVE_FS, TILE_RESOLVE_VS, TILES_BIN_ENTRY, TILES_COMPOSITE_ENTRY, TILES_DIRECT_ENTRY,
+    TILES_EMIT_ENTRY, TILES_MIN_TRANSMITTANCE, TILES_OFFSETS_ENTRY, TILES_PROJECT_ENTRY,
+    TILES_REGISTERS_ENTRY, TILES_SCAN_ENTRY, tiles_bin_module, tiles_composite,
+    tiles_composite_direct_module, tiles_composite_module, tiles_composite_registers_module,
+    tiles_emit_module, tiles_max_per_sprite, tiles_offsets_module, tiles_project_module,
+    tiles_resolve_module, tiles_scan_module,
 };
 pub use passes::{
     EVENT_ARGS_PER_EDGE, EVENT_SELECT_LEVELS, EventArg, HIST_BUCKETS, event_args, event_args_bytes,

@@ -10,7 +10,9 @@
 //!    the quads' order) projects its slot's sprite once, by the splat's
 //!    own writer of the sprite's size, colour and projected radius
 //!    (`sprite_values`, `sprite_extent`), into the position's record in
-//!    `tile_records` (three `vec4`: centre and radius, colour, depth; an
+//!    `tile_records` (two `vec4`s in two halves of the buffer: the shape,
+//!    centre and radius, at `pos`, which is all the binning passes read;
+//!    the paint, colour packed and depth key, at `positions + pos`; an
 //!    empty radius for none). Every lane is busy, and the state is read
 //!    through the draw order once, so that every later pass reads the
 //!    records in order (snow at 2^20 on lavapipe: the project pass 18 →
@@ -74,10 +76,46 @@ pub(super) const WORKGROUP: u32 = 64;
 /// adapter, which runs a workgroup on one thread, spreads the runs over
 /// its threads (64 put 72 runs on one thread of two on lavapipe).
 pub(super) const RUN_WORKGROUP: u32 = 8;
-/// `vec4<u32>`s of one projected sprite in `TileRecords`: centre and
-/// radius in pixels, colour, depth key. A compositing pass reads the first
-/// alone to test a pixel, the others only for the pixels the sprite covers.
-pub const RECORD_VEC4S: u32 = 3;
+/// `vec4<u32>`s of one projected sprite in `TileRecords`: its shape
+/// (centre and radius in pixels) in the buffer's first half, at its draw
+/// position, and its paint (colour and depth key, [`PAINT_PACK_WGSL`])
+/// in the second, at `tile_grid.positions` past it. The binning passes and
+/// a composite's pixel test read the shapes alone, 16 bytes apart (snow at
+/// 2^20 on lavapipe: the draw 79 → 69 ms against three `vec4`s a record,
+/// the colour unpacked and the depth in one of its own).
+pub const RECORD_VEC4S: u32 = 2;
+/// The record word holding the shape of draw position `pos` (a WGSL
+/// expression): the records buffer's first half, as [`RECORD_VEC4S`] lays
+/// it out.
+fn shape_at(pos: &str) -> String {
+    format!("tile_records[{pos}]")
+}
+/// The record word holding the paint of draw position `pos`: the records
+/// buffer's second half.
+pub(super) fn paint_at(pos: &str) -> String {
+    format!("tile_records[tile_grid.positions + {pos}]")
+}
+/// A sprite's paint, its record's second `vec4`: the colour as 16-bit
+/// signed fractions of its largest magnitude (x: r and g, y: b and a),
+/// that magnitude (z), the depth key (w). The fractions' error is half a
+/// 16-bit step, 1/65534 of the largest channel (and f32 rounding): under
+/// half an 8-bit step for colours up to 100 (`tests/render_tiles.rs` runs
+/// both functions on the GPU).
+pub const PAINT_PACK_WGSL: &str = "\
+// A sprite's colour and depth key as its record's paint.
+fn pack_paint(c: vec4<f32>, depth: f32) -> vec4<u32> {
+    let m = max(max(abs(c.r), abs(c.g)), max(abs(c.b), abs(c.a)));
+    // No colour, or not a finite one: none.
+    let ok = m > 0.0 && m < 3.0e38;
+    let k = select(0.0, 1.0 / m, ok);
+    return vec4<u32>(pack2x16snorm(c.rg * k), pack2x16snorm(c.ba * k), bitcast<u32>(select(0.0, m, ok)), bitcast<u32>(depth));
+}";
+/// The colour of a paint ([`PAINT_PACK_WGSL`]).
+pub const PAINT_UNPACK_WGSL: &str = "\
+// The colour of a sprite's paint (its depth key is `bitcast<f32>(q.w)`).
+fn paint_color(q: vec4<u32>) -> vec4<f32> {
+    return vec4<f32>(unpack2x16snorm(q.x), unpack2x16snorm(q.y)) * bitcast<f32>(q.z);
+}";
 /// A pixel whose transmittance falls below this is done: the sprites
 /// behind it could add at most this much of their colour, under half an
 /// 8-bit step for colours up to 1 (an HDR colour c: at most c / 510). 3DGS
@@ -149,17 +187,29 @@ impl Writer<'_> {
         self.blank();
     }
 
-    /// `pair_shape(k)`: pair `k`'s sprite centre and radius, from its
-    /// record (a tile's records are in draw order, so its list reads them
-    /// in address order; a copy of the shapes in list order, written by the
-    /// emit pass, cost snow at 2^20 on lavapipe 13 ms more there than it
-    /// saved the composite).
-    pub(super) fn pair_shape_fn(&mut self) {
-        self.line("// Pair k's sprite: centre and radius in pixels.");
-        self.open("fn pair_shape(k: u32) -> vec4<f32> {");
-        self.line(format!(
-            "return bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * tile_pairs[k]]);"
-        ));
+    /// The paint's functions: [`PAINT_PACK_WGSL`] with `pack` (the
+    /// project pass), else [`PAINT_UNPACK_WGSL`] (the compositing passes).
+    pub(super) fn paint_fns(&mut self, pack: bool) {
+        let text = if pack {
+            PAINT_PACK_WGSL
+        } else {
+            PAINT_UNPACK_WGSL
+        };
+        for l in text.lines() {
+            self.line(l);
+        }
+        self.blank();
+    }
+
+    /// `sprite_shape(pos)`: the centre and radius of the sprite at draw
+    /// position `pos` (a pair holds it), from its record (a tile's records
+    /// are in draw order, so its list reads them in address order; a copy
+    /// of the shapes in list order, written by the emit pass, cost snow at
+    /// 2^20 on lavapipe 13 ms more there than it saved the composite).
+    pub(super) fn sprite_shape_fn(&mut self) {
+        self.line("// The sprite at draw position pos: centre and radius in pixels.");
+        self.open("fn sprite_shape(pos: u32) -> vec4<f32> {");
+        self.line(format!("return bitcast<vec4<f32>>({});", shape_at("pos")));
         self.close();
         self.blank();
     }
@@ -213,12 +263,26 @@ pub fn tiles_project_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option
     }
     w.blank();
     w.depth_key_fn();
-    w.line("// Nothing to composite at this draw position.");
-    w.open("fn no_sprite(pos: u32) {");
-    w.line(format!("tile_records[{RECORD_VEC4S}u * pos] = vec4<u32>(0u, 0u, bitcast<u32>(-1.0), bitcast<u32>(-1.0));"));
+    w.paint_fns(true);
+    // The projection is a function whose every exit returns the record,
+    // and the entry point stores each half once: one store site each (on
+    // lavapipe a store site is a loop over the SIMD lanes). Five early
+    // stores of an empty record, the form before, measured the same (28
+    // against 29 ms at 2^20): the time is in the gather, not the stores.
+    w.line("// A draw position's record: its sprite's centre and radius in pixels,");
+    w.line("// colour and depth key. A radius of -1: nothing to composite there.");
+    w.open("struct Record {");
+    w.line("shape: vec4<f32>,");
+    w.line("color: vec4<f32>,");
+    w.line("depth: f32,");
     w.close();
     w.blank();
-    w.linear_entry(PROJECT_ENTRY, "pos", "tile_grid.positions", WORKGROUP);
+    w.line(
+        "const NO_SPRITE: Record = Record(vec4<f32>(0.0, 0.0, -1.0, -1.0), vec4<f32>(0.0), 0.0);",
+    );
+    w.blank();
+    w.line("// The record of draw position `pos`.");
+    w.open("fn project(pos: u32) -> Record {");
     if sorted(fx) {
         w.line("// The state is read through the draw order, so that the run passes");
         w.line("// read the records in order.");
@@ -227,17 +291,15 @@ pub fn tiles_project_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option
         w.line("let slot = pos;");
     }
     w.open(format!("if (slot >= {}) {{", super::range_guard(fx)));
-    w.line("no_sprite(pos);");
-    w.line("return;");
+    w.line("return NO_SPRITE;");
     w.close();
-    w.sprite_values("no_sprite(pos); return;");
+    w.sprite_values("return NO_SPRITE;");
     w.sprite_extent();
     w.line("let ndc = centre_clip.xyz / centre_clip.w;");
     w.line("// Behind the eye, before the near or past the far plane: the quad");
     w.line("// (all of it at the centre's view depth) is clipped away.");
     w.open("if (!(centre_clip.w > 0.0) || ndc.z < 0.0 || ndc.z > 1.0) {");
-    w.line("no_sprite(pos);");
-    w.line("return;");
+    w.line("return NO_SPRITE;");
     w.close();
     w.line("// Pixel coordinates, y down, as the rasteriser's framebuffer.");
     w.line("let centre_px = vec2<f32>(ndc.x + 1.0, 1.0 - ndc.y) * half_px;");
@@ -250,21 +312,23 @@ pub fn tiles_project_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Option
     w.line("// Visible and too large: the frame is drawn by the quads.");
     w.line("atomicAdd(&tile_state.large, 1u);");
     w.close();
-    w.line("no_sprite(pos);");
-    w.line("return;");
+    w.line("return NO_SPRITE;");
     w.close();
     w.open("if (!(min(radius_px.x, radius_px.y) > 0.0) || !visible) {");
-    w.line("no_sprite(pos);");
-    w.line("return;");
+    w.line("return NO_SPRITE;");
     w.close();
+    w.line("return Record(vec4<f32>(centre_px, radius_px), color, depth_key(ndc.z));");
+    w.close();
+    w.blank();
+    w.linear_entry(PROJECT_ENTRY, "pos", "tile_grid.positions", WORKGROUP);
+    w.line("let r = project(pos);");
     w.line(format!(
-        "tile_records[{RECORD_VEC4S}u * pos] = bitcast<vec4<u32>>(vec4<f32>(centre_px, radius_px));"
+        "{} = bitcast<vec4<u32>>(r.shape);",
+        shape_at("pos")
     ));
     w.line(format!(
-        "tile_records[{RECORD_VEC4S}u * pos + 1u] = bitcast<vec4<u32>>(color);"
-    ));
-    w.line(format!(
-        "tile_records[{RECORD_VEC4S}u * pos + 2u] = vec4<u32>(bitcast<u32>(depth_key(ndc.z)), 0u, 0u, 0u);"
+        "{} = pack_paint(r.color, r.depth);",
+        paint_at("pos")
     ));
     w.close();
     Some(w.finish("tiles_project", PROJECT_ENTRY))
@@ -279,9 +343,7 @@ impl Writer<'_> {
         self.line("let end = min(first + tile_grid.run_len, tile_grid.positions);");
         self.line("// The run's positions in draw order, by this invocation alone.");
         self.open("for (var pos = first; pos < end; pos = pos + 1u) {");
-        self.line(format!(
-            "let s = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos]);"
-        ));
+        self.line(format!("let s = bitcast<vec4<f32>>({});", shape_at("pos")));
         self.open("if (!(s.z > 0.0)) {");
         self.line("continue;");
         self.close();

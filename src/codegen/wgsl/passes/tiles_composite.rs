@@ -28,7 +28,7 @@
 //! the same arithmetic (`d = (centre - s.xy) * (1 / r)`, `r^2 < 1`).
 
 use super::super::*;
-use super::tiles::{MIN_TRANSMITTANCE, RECORD_VEC4S, WORKGROUP, composites};
+use super::tiles::{MIN_TRANSMITTANCE, WORKGROUP, composites, paint_at};
 use crate::codegen::desc::ParticleLayout;
 use crate::codegen::registry::{self, Resource};
 
@@ -112,15 +112,12 @@ pub fn tiles_composite_module(s: SystemRef<'_>, layout: &ParticleLayout) -> Opti
     w.open("if (li < BATCH && base + li < l.y) {");
     w.line("let k = l.x + l.y - 1u - (base + li);");
     w.line("let pos = tile_pairs[k];");
-    w.line("let s = pair_shape(k);");
+    w.line("let s = sprite_shape(pos);");
     w.line("let inv = 1.0 / s.zw;");
     w.line("batch_shape[li] = vec4<f32>(s.xy, inv);");
-    w.line(format!(
-        "batch_color[li] = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos + 1u]);"
-    ));
-    w.line(format!(
-        "batch_depth[li] = bitcast<f32>(tile_records[{RECORD_VEC4S}u * pos + 2u].x);"
-    ));
+    w.line(format!("let paint = {};", paint_at("pos")));
+    w.line("batch_color[li] = paint_color(paint);");
+    w.line("batch_depth[li] = bitcast<f32>(paint.w);");
     w.line("let lo = max(vec2<i32>(ceil(s.xy - s.zw - 0.5)) - origin, vec2<i32>(0));");
     w.line("let hi = min(vec2<i32>(floor(s.xy + s.zw - 0.5)) - origin, vec2<i32>(i32(TILE) - 1));");
     w.line("let bit = 1u << (li & 31u);");
@@ -215,18 +212,15 @@ pub fn tiles_composite_direct_module(s: SystemRef<'_>, layout: &ParticleLayout) 
     w.line("var open = (last.x + 1) * (last.y + 1);");
     w.line("// The list is back to front: walk it from its end.");
     w.open("for (var i = l.x + l.y; i > l.x && open > 0; i = i - 1u) {");
-    w.line("let s = pair_shape(i - 1u);");
+    w.line("let pos = tile_pairs[i - 1u];");
+    w.line("let s = sprite_shape(pos);");
     w.line("let inv = 1.0 / s.zw;");
     w.line("let lo = max(vec2<i32>(ceil(s.xy - s.zw - 0.5)) - origin, vec2<i32>(0));");
     w.line("let hi = min(vec2<i32>(floor(s.xy + s.zw - 0.5)) - origin, last);");
     w.line("// The sprite's depth and colour, read once for all its pixels.");
-    w.line("let pos = tile_pairs[i - 1u];");
-    w.line(format!(
-        "let z = bitcast<f32>(tile_records[{RECORD_VEC4S}u * pos + 2u].x);"
-    ));
-    w.line(format!(
-        "let q = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos + 1u]);"
-    ));
+    w.line(format!("let paint = {};", paint_at("pos")));
+    w.line("let z = bitcast<f32>(paint.w);");
+    w.line("let q = paint_color(paint);");
     w.open("for (var y = lo.y; y <= hi.y; y = y + 1) {");
     w.open("for (var x = lo.x; x <= hi.x; x = x + 1) {");
     w.line("let p = origin + vec2<i32>(x, y);");
@@ -369,18 +363,15 @@ impl Writer<'_> {
         self.line("var open = (last.x + 1) * (last.y + 1);");
         self.line("// The list is back to front: walk it from its end.");
         self.open("for (var i = l.x + l.y; i > l.x && open > 0; i = i - 1u) {");
-        self.line("let s = pair_shape(i - 1u);");
+        self.line("let pos = tile_pairs[i - 1u];");
+        self.line("let s = sprite_shape(pos);");
         self.line("let inv = 1.0 / s.zw;");
         self.line("// The pixels of its box, as the staged form marks them.");
         self.line("let lo = vec2<i32>(ceil(s.xy - s.zw - 0.5)) - origin;");
         self.line("let hi = vec2<i32>(floor(s.xy + s.zw - 0.5)) - origin;");
-        self.line("let pos = tile_pairs[i - 1u];");
-        self.line(format!(
-            "let z = bitcast<f32>(tile_records[{RECORD_VEC4S}u * pos + 2u].x);"
-        ));
-        self.line(format!(
-            "let q = bitcast<vec4<f32>>(tile_records[{RECORD_VEC4S}u * pos + 1u]);"
-        ));
+        self.line(format!("let paint = {};", paint_at("pos")));
+        self.line("let z = bitcast<f32>(paint.w);");
+        self.line("let q = paint_color(paint);");
         for j in 0..n {
             let (x, y) = (j % DIRECT_TILE_PX, j / DIRECT_TILE_PX);
             self.open("{");
@@ -454,7 +445,8 @@ impl Writer<'_> {
             self.close();
             self.blank();
         }
-        self.pair_shape_fn();
+        self.sprite_shape_fn();
+        self.paint_fns(false);
         self.line(format!("const TILE: u32 = {tile_px}u;"));
         self.line(format!(
             "const MIN_TRANSMITTANCE: f32 = {};",
