@@ -54,52 +54,21 @@ fn every_code_decodes_the_same_from_the_table_as_with_alu() {
         snowdrift::depthmap::lookup::LOOKUP_WGSL,
         normals::TABLE_WGSL
     );
-    let module = snowdrift::codegen::hand::validate_library(&src)
-        .unwrap_or_else(|e| panic!("the table's WGSL does not validate: {e}"));
-    let module = snowdrift::runtime::pipelines::shader_module(gpu, "normal table test", &module);
+    let module = common::kernel::module(gpu, "normal table test", &src);
     let table = bake::NormalTable::new(gpu);
-    let dev = &gpu.device();
     let n = (TABLE_SIZE * TABLE_SIZE) as usize;
     let bytes = (n * 2 * 16) as u64;
-    let out = dev.create_buffer(&wgpu::BufferDescriptor {
-        label: None,
-        size: bytes,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: None,
-        layout: None,
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
-    let group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: None,
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(&table.view),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: out.as_entire_binding(),
-            },
+    let out = common::kernel::output(gpu, bytes);
+    common::kernel::dispatch(
+        gpu,
+        &module,
+        vec![
+            wgpu::BindingResource::TextureView(&table.view),
+            out.as_entire_binding(),
         ],
-    });
-    let mut enc = dev.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &group, &[]);
-        pass.dispatch_workgroups((n as u32).div_ceil(256), 1, 1);
-    }
-    gpu.queue().submit([enc.finish()]);
-    let raw = snowdrift::runtime::blocking::read_bytes(gpu, &out, bytes)
-        .unwrap_or_else(|e| panic!("{e}"));
-    let got: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&raw);
+        (n as u32).div_ceil(256),
+    );
+    let got: Vec<[f32; 4]> = common::kernel::read(gpu, &out, bytes);
 
     let (mut table_vs_cpu, mut table_vs_alu, mut differ) = (0u32, 0u32, 0usize);
     let mut max_angle = 0.0f64;

@@ -118,67 +118,33 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 fn wgsl_matches_cpu_on_the_gpu() {
     let src = format!("{}\n{KERNEL}", octahedral::WGSL);
     let gpu = common::gpu();
-    let module = snowdrift::codegen::hand::validate_library(&src)
-        .unwrap_or_else(|e| panic!("octahedral.wgsl does not validate: {e}"));
-    let module = snowdrift::runtime::pipelines::shader_module(gpu, "octahedral test", &module);
+    let module = common::kernel::module(gpu, "octahedral test", &src);
     let n = 1 << 16;
     let dirs = directions(n, 4242);
-    let dev = &gpu.device();
     let input: Vec<[f32; 4]> = dirs.iter().map(|d| [d.x, d.y, d.z, 0.0]).collect();
-    let dirs_buf = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: None,
-        contents: bytemuck::cast_slice(&input),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
-    let storage = |bytes: u64| {
-        dev.create_buffer(&wgpu::BufferDescriptor {
+    let dirs_buf = gpu
+        .device()
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: None,
-            size: bytes,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        })
-    };
+            contents: bytemuck::cast_slice(&input),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
     let codes_bytes = (n * 6 * 4) as u64;
     let dec_bytes = (n * 3 * 16) as u64;
-    let (codes, decoded) = (storage(codes_bytes), storage(dec_bytes));
-    let pipeline = dev.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: None,
-        layout: None,
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
-    let group = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: None,
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: dirs_buf.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: codes.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: decoded.as_entire_binding(),
-            },
+    let codes = common::kernel::output(gpu, codes_bytes);
+    let decoded = common::kernel::output(gpu, dec_bytes);
+    common::kernel::dispatch(
+        gpu,
+        &module,
+        vec![
+            dirs_buf.as_entire_binding(),
+            codes.as_entire_binding(),
+            decoded.as_entire_binding(),
         ],
-    });
-    let mut enc = dev.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &group, &[]);
-        pass.dispatch_workgroups((n as u32).div_ceil(64), 1, 1);
-    }
-    gpu.queue().submit([enc.finish()]);
-    let read = snowdrift::runtime::blocking::read_bytes;
-    let codes: Vec<u32> = bytemuck::pod_collect_to_vec(&read(gpu, &codes, codes_bytes).unwrap());
-    let decoded: Vec<[f32; 4]> =
-        bytemuck::pod_collect_to_vec(&read(gpu, &decoded, dec_bytes).unwrap());
+        (n as u32).div_ceil(64),
+    );
+    let codes: Vec<u32> = common::kernel::read(gpu, &codes, codes_bytes);
+    let decoded: Vec<[f32; 4]> = common::kernel::read(gpu, &decoded, dec_bytes);
 
     let mut code_mismatch = [0usize; 6];
     let mut max_ulps = 0u32;
